@@ -1,0 +1,297 @@
+//! Clamped B-splines with uniform interior knots (reading note 15).
+
+use crate::{PathError, Vec2};
+
+/// Position and its first three derivatives with respect to the knot
+/// parameter `u ∈ [0, 1]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derivs {
+    /// `C(u)` in metres.
+    pub c: Vec2,
+    /// `dC/du`.
+    pub d1: Vec2,
+    /// `d²C/du²`.
+    pub d2: Vec2,
+    /// `d³C/du³`.
+    pub d3: Vec2,
+}
+
+/// A clamped B-spline of degree `p = min(3, n − 1)` through `n ≥ 2` control
+/// points, on the knot vector
+/// `[0, …, 0, 1/(n−p), 2/(n−p), …, 1, …, 1]` (`p + 1` zeros and ones).
+///
+/// The curve starts at the first control point, ends at the last, and
+/// approximates the others (section 3.4: the designer drags them to edit the
+/// path). With 2 points it is the segment between them, with 3 a parabola.
+///
+/// Evaluation uses de Boor's algorithm on the curve and on its hodographs
+/// (derivative curves, control points `Q_i = p (P_{i+1} − P_i) / (u_{i+p+1} − u_{i+1})`),
+/// so one query costs `O(p²)` whatever `n` is: the span of a uniform knot
+/// vector is found by one multiplication.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BSpline {
+    degree: usize,
+    knots: Vec<f64>,
+    /// Control points of the curve and of its derivatives: `levels[k]` is the
+    /// k-th hodograph (degree `p − k`), empty when `k > p`.
+    levels: [Vec<Vec2>; 4],
+}
+
+impl BSpline {
+    /// Builds the clamped spline; validates the points.
+    ///
+    /// Errors: fewer than 2 points, a non-finite coordinate, or two
+    /// consecutive points closer than 1 µm (each error names the point).
+    pub fn new(control_points: &[Vec2]) -> Result<Self, PathError> {
+        validate_points(control_points)?;
+        let n = control_points.len();
+        let degree = (n - 1).min(3);
+        let spans = n - degree;
+        let mut knots = Vec::with_capacity(n + degree + 1);
+        knots.extend(std::iter::repeat_n(0.0, degree + 1));
+        knots.extend((1..spans).map(|i| i as f64 / spans as f64));
+        knots.extend(std::iter::repeat_n(1.0, degree + 1));
+
+        let mut levels: [Vec<Vec2>; 4] = Default::default();
+        levels[0] = control_points.to_vec();
+        for k in 1..=degree {
+            let prev = &levels[k - 1];
+            let p = (degree - (k - 1)) as f64;
+            // Knots of level k-1 are knots[k-1 .. len-(k-1)].
+            let off = k - 1;
+            let q: Vec<Vec2> = (0..prev.len() - 1)
+                .map(|i| {
+                    let du = knots[off + i + (degree - off) + 1] - knots[off + i + 1];
+                    (prev[i + 1] - prev[i]) * (p / du)
+                })
+                .collect();
+            levels[k] = q;
+        }
+        Ok(Self {
+            degree,
+            knots,
+            levels,
+        })
+    }
+
+    /// The degree `p = min(3, n − 1)`.
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+
+    /// The full knot vector (length `n + p + 1`).
+    pub fn knots(&self) -> &[f64] {
+        &self.knots
+    }
+
+    /// The control points in metres.
+    pub fn control_points(&self) -> &[Vec2] {
+        &self.levels[0]
+    }
+
+    /// Number of knot spans, `n − p` (each is one polynomial piece).
+    pub fn spans(&self) -> usize {
+        self.levels[0].len() - self.degree
+    }
+
+    /// Index of the knot span holding `u` (clamped to `[0, 1]`), in
+    /// `[p, n − 1]`. O(1) because the interior knots are uniform.
+    #[inline]
+    pub fn span(&self, u: f64) -> usize {
+        let spans = self.spans();
+        let i = (u.clamp(0.0, 1.0) * spans as f64) as usize;
+        self.degree + i.min(spans - 1)
+    }
+
+    /// `C(u)` and its derivatives up to order `order` (≤ 3; higher orders
+    /// are returned as zero), `u` clamped to `[0, 1]`.
+    #[inline]
+    pub fn eval(&self, u: f64, order: usize) -> Derivs {
+        let u = u.clamp(0.0, 1.0);
+        let k = self.span(u);
+        let mut out = [Vec2::zeros(); 4];
+        for (level, slot) in out.iter_mut().enumerate().take(order.min(3) + 1) {
+            if level > self.degree {
+                break;
+            }
+            *slot = self.de_boor(level, k, u);
+        }
+        Derivs {
+            c: out[0],
+            d1: out[1],
+            d2: out[2],
+            d3: out[3],
+        }
+    }
+
+    /// de Boor's algorithm on hodograph `level` (degree `p − level`, knots
+    /// `knots[level .. len − level]`) in curve span `k`.
+    #[inline]
+    fn de_boor(&self, level: usize, k: usize, u: f64) -> Vec2 {
+        let p = self.degree - level;
+        let pts = &self.levels[level];
+        let t = &self.knots[level..self.knots.len() - level];
+        let k = k - level; // span index in this level's knot vector
+        let mut d = [Vec2::zeros(); 4];
+        for (j, dj) in d.iter_mut().enumerate().take(p + 1) {
+            *dj = pts[j + k - p];
+        }
+        for r in 1..=p {
+            for j in (r..=p).rev() {
+                let lo = t[j + k - p];
+                let hi = t[j + 1 + k - r];
+                let denom = hi - lo;
+                let alpha = if denom > 0.0 { (u - lo) / denom } else { 0.0 };
+                d[j] = d[j - 1] * (1.0 - alpha) + d[j] * alpha;
+            }
+        }
+        d[p]
+    }
+
+    /// The `p + 1` non-zero basis functions `N_{k−p,p}(u) … N_{k,p}(u)` at `u`
+    /// in span `k = span(u)` (Cox–de Boor recursion; they sum to 1).
+    pub fn basis(&self, u: f64) -> (usize, [f64; 4]) {
+        let u = u.clamp(0.0, 1.0);
+        let k = self.span(u);
+        let p = self.degree;
+        let t = &self.knots;
+        let mut n = [0.0; 4];
+        let mut left = [0.0; 4];
+        let mut right = [0.0; 4];
+        n[0] = 1.0;
+        for j in 1..=p {
+            left[j] = u - t[k + 1 - j];
+            right[j] = t[k + j] - u;
+            let mut saved = 0.0;
+            for r in 0..j {
+                let denom = right[r + 1] + left[j - r];
+                let temp = if denom != 0.0 { n[r] / denom } else { 0.0 };
+                n[r] = saved + right[r + 1] * temp;
+                saved = left[j - r] * temp;
+            }
+            n[j] = saved;
+        }
+        (k, n)
+    }
+}
+
+/// Checks count, finiteness and consecutive repeats of control points.
+pub(crate) fn validate_points(points: &[Vec2]) -> Result<(), PathError> {
+    if points.len() < 2 {
+        return Err(PathError::TooFewPoints {
+            count: points.len(),
+        });
+    }
+    for (index, p) in points.iter().enumerate() {
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return Err(PathError::NonFinite {
+                index,
+                x: p.x,
+                y: p.y,
+            });
+        }
+    }
+    for index in 1..points.len() {
+        if (points[index] - points[index - 1]).norm() < 1e-6 {
+            return Err(PathError::Repeated {
+                index,
+                previous: index - 1,
+                x: points[index].x,
+                y: points[index].y,
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[[f64; 2]]) -> Vec<Vec2> {
+        v.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+    }
+
+    #[test]
+    fn clamped_ends_and_degrees() {
+        let s = BSpline::new(&pts(&[[0.0, 0.0], [4.0, 0.0], [8.0, 2.0], [12.0, 2.0]])).unwrap();
+        assert_eq!(s.degree(), 3);
+        assert!((s.eval(0.0, 0).c - Vec2::new(0.0, 0.0)).norm() < 1e-12);
+        assert!((s.eval(1.0, 0).c - Vec2::new(12.0, 2.0)).norm() < 1e-12);
+        // Bezier end derivative: 3 (P1 - P0).
+        assert!((s.eval(0.0, 1).d1 - Vec2::new(12.0, 0.0)).norm() < 1e-12);
+        let two = BSpline::new(&pts(&[[0.0, 0.0], [2.0, 0.0]])).unwrap();
+        assert_eq!(two.degree(), 1);
+        assert!((two.eval(0.5, 3).c - Vec2::new(1.0, 0.0)).norm() < 1e-12);
+        assert_eq!(two.eval(0.5, 3).d2, Vec2::zeros());
+        let three = BSpline::new(&pts(&[[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]])).unwrap();
+        assert_eq!(three.degree(), 2);
+        assert!((three.eval(0.5, 0).c - Vec2::new(1.0, 0.5)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn basis_sums_to_one_and_matches_de_boor() {
+        let p = pts(&[
+            [0.0, 0.0],
+            [1.0, 2.0],
+            [3.0, 1.0],
+            [4.0, 4.0],
+            [6.0, 0.0],
+            [7.0, 1.0],
+        ]);
+        let s = BSpline::new(&p).unwrap();
+        for i in 0..=100 {
+            let u = i as f64 / 100.0;
+            let (k, n) = s.basis(u);
+            let sum: f64 = n.iter().take(4).sum();
+            assert!((sum - 1.0).abs() < 1e-12);
+            let mut c = Vec2::zeros();
+            for (j, nj) in n.iter().enumerate() {
+                c += p[k - 3 + j] * *nj;
+            }
+            assert!((c - s.eval(u, 0).c).norm() < 1e-12, "u = {u}");
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let s = BSpline::new(&pts(&[
+            [0.0, 0.0],
+            [1.0, 2.0],
+            [3.0, 1.0],
+            [4.0, 4.0],
+            [6.0, 0.0],
+        ]))
+        .unwrap();
+        let h = 1e-6;
+        for &u in &[0.1, 0.37, 0.6, 0.9] {
+            let d = s.eval(u, 3);
+            let fd1 = (s.eval(u + h, 0).c - s.eval(u - h, 0).c) / (2.0 * h);
+            let fd2 = (s.eval(u + h, 1).d1 - s.eval(u - h, 1).d1) / (2.0 * h);
+            let fd3 = (s.eval(u + h, 2).d2 - s.eval(u - h, 2).d2) / (2.0 * h);
+            assert!((d.d1 - fd1).norm() < 1e-5 * (1.0 + d.d1.norm()));
+            assert!((d.d2 - fd2).norm() < 1e-4 * (1.0 + d.d2.norm()));
+            assert!((d.d3 - fd3).norm() < 1e-3 * (1.0 + d.d3.norm()));
+        }
+    }
+
+    #[test]
+    fn bad_points_are_named() {
+        assert_eq!(
+            BSpline::new(&pts(&[[0.0, 0.0]])).unwrap_err(),
+            PathError::TooFewPoints { count: 1 }
+        );
+        match BSpline::new(&pts(&[[0.0, 0.0], [1.0, f64::NAN]])).unwrap_err() {
+            PathError::NonFinite { index: 1, .. } => {}
+            e => panic!("{e}"),
+        }
+        match BSpline::new(&pts(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [2.0, 0.0]])).unwrap_err() {
+            PathError::Repeated {
+                index: 2,
+                previous: 1,
+                ..
+            } => {}
+            e => panic!("{e}"),
+        }
+    }
+}

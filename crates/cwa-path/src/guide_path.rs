@@ -1,0 +1,150 @@
+//! The guide path: a B-spline re-parameterised by arc length.
+
+use crate::arc_length::ArcLengthTable;
+use crate::bspline::{BSpline, Derivs};
+use crate::{cross, PathError, Vec2};
+
+/// What the path is at one arc length: the quantities the EPC needs
+/// (section 3.5.2: `R_d`, `T_d`, `k_d`; Samson's `c_c`, `g_c`, eq. 3.6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathSample {
+    /// Arc length from the start, `s ∈ [0, L]`, metres.
+    pub s_m: f64,
+    /// Knot parameter `u ∈ [0, 1]` of this point (a hint for later queries).
+    pub u: f64,
+    /// Position `R_d` in the world frame, metres.
+    pub position_in_world: Vec2,
+    /// Unit tangent `T_d` in the direction of increasing `s`.
+    pub tangent_in_world: Vec2,
+    /// Signed curvature `κ_d` in 1/m, positive when the path turns left
+    /// (counter-clockwise): `κ = (C' × C'') / |C'|³`.
+    pub curvature_per_m: f64,
+    /// `dκ_d/ds` in 1/m² (Samson's `g_c`, eq. 3.6):
+    /// `dκ/ds = [(C' × C''') / |C'|³ − 3 (C' × C'')(C'·C'') / |C'|⁵] / |C'|`.
+    pub dcurvature_per_m2: f64,
+}
+
+impl PathSample {
+    /// The unit normal `N_d = rot90(T_d)`, pointing to the path's left.
+    pub fn normal_in_world(&self) -> Vec2 {
+        crate::rot90(self.tangent_in_world)
+    }
+
+    /// Signed lateral offset of `point` from this path point along the left
+    /// normal, metres (positive to the left of the path's forward direction).
+    pub fn lateral_offset_m(&self, point: Vec2) -> f64 {
+        (point - self.position_in_world).dot(&self.normal_in_world())
+    }
+}
+
+/// A guide path: clamped B-spline (note 15) with an arc-length table.
+///
+/// Construction validates the control points (≥ 2, finite, no consecutive
+/// repeats), the length (> 1 µm) and the absence of cusps (the speed `|C'(u)|`
+/// never falls below `1e-6 · L`), so every query has a well-defined tangent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuidePath {
+    spline: BSpline,
+    table: ArcLengthTable,
+}
+
+impl GuidePath {
+    /// Builds a guide path through `control_points` (metres, world frame).
+    pub fn new(control_points: &[Vec2]) -> Result<Self, PathError> {
+        let spline = BSpline::new(control_points)?;
+        let table = ArcLengthTable::new(&spline);
+        let length = table.length();
+        if !(length > 1e-6) {
+            return Err(PathError::ZeroLength);
+        }
+        // Cusp check on the grid and the cell midpoints.
+        let cells = table.cells();
+        for j in 0..=2 * cells {
+            let u = j as f64 / (2 * cells) as f64;
+            if spline.eval(u, 1).d1.norm() < 1e-6 * length {
+                let n = control_points.len();
+                let near_index = ((u * (n - 1) as f64).round() as usize).min(n - 1);
+                return Err(PathError::Cusp { near_index });
+            }
+        }
+        Ok(Self { spline, table })
+    }
+
+    /// Builds a path from `[x, y]` pairs.
+    pub fn from_xy(points: &[[f64; 2]]) -> Result<Self, PathError> {
+        let v: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+        Self::new(&v)
+    }
+
+    /// The underlying B-spline.
+    pub fn spline(&self) -> &BSpline {
+        &self.spline
+    }
+
+    /// The control points, metres.
+    pub fn control_points(&self) -> &[Vec2] {
+        self.spline.control_points()
+    }
+
+    /// Total length `L` in metres.
+    pub fn length_m(&self) -> f64 {
+        self.table.length()
+    }
+
+    /// The path at arc length `s_m` (clamped to `[0, L]`).
+    /// Cost O(log N) for the grid search plus a few evaluations.
+    pub fn sample(&self, s_m: f64) -> PathSample {
+        let s = if s_m.is_nan() { 0.0 } else { s_m };
+        let u = self.table.u_of_s(&self.spline, s);
+        self.sample_at_param_with_s(u, s.clamp(0.0, self.length_m()))
+    }
+
+    /// Position `R_d(s)`, metres.
+    pub fn position(&self, s_m: f64) -> Vec2 {
+        self.sample(s_m).position_in_world
+    }
+
+    /// Unit tangent `T_d(s)`.
+    pub fn tangent(&self, s_m: f64) -> Vec2 {
+        self.sample(s_m).tangent_in_world
+    }
+
+    /// Signed curvature `κ_d(s)`, 1/m.
+    pub fn curvature(&self, s_m: f64) -> f64 {
+        self.sample(s_m).curvature_per_m
+    }
+
+    /// The path at knot parameter `u ∈ [0, 1]`; O(1).
+    pub fn sample_at_param(&self, u: f64) -> PathSample {
+        let u = u.clamp(0.0, 1.0);
+        let s = self.table.s_of_u(&self.spline, u);
+        self.sample_at_param_with_s(u, s)
+    }
+
+    pub(crate) fn derivs(&self, u: f64, order: usize) -> Derivs {
+        self.spline.eval(u, order)
+    }
+
+    pub(crate) fn table(&self) -> &ArcLengthTable {
+        &self.table
+    }
+
+    fn sample_at_param_with_s(&self, u: f64, s_m: f64) -> PathSample {
+        let d = self.spline.eval(u, 3);
+        let speed = d.d1.norm();
+        let tangent = d.d1 / speed;
+        let c12 = cross(d.d1, d.d2);
+        let c13 = cross(d.d1, d.d3);
+        let s3 = speed * speed * speed;
+        let curvature = c12 / s3;
+        let dk_du = c13 / s3 - 3.0 * c12 * d.d1.dot(&d.d2) / (s3 * speed * speed);
+        PathSample {
+            s_m,
+            u,
+            position_in_world: d.c,
+            tangent_in_world: tangent,
+            curvature_per_m: curvature,
+            dcurvature_per_m2: dk_du / speed,
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! Nearest point on the guide path: a global search for starts and resets,
+//! and a local tracker for every control step (reading note 9).
+
+use crate::{GuidePath, PathSample, Vec2};
+
+/// Newton iterations for the foot point `(C(u) − R)·C'(u) = 0` from `u0`,
+/// each step limited to `max_step_m` of arc (approximately) and the whole
+/// search to `window_m` around `u0`, `u` kept in `[lo, hi]`.
+fn refine(path: &GuidePath, point: Vec2, u0: f64, window_m: f64, lo: f64, hi: f64) -> f64 {
+    let mut u = u0;
+    let speed0 = path.derivs(u0, 1).d1.norm().max(1e-12);
+    let du_window = window_m / speed0;
+    let (lo, hi) = ((u0 - du_window).max(lo), (u0 + du_window).min(hi));
+    for _ in 0..8 {
+        let d = path.derivs(u, 2);
+        let r = d.c - point;
+        let g1 = r.dot(&d.d1);
+        let speed2 = d.d1.norm_squared();
+        let g2 = speed2 + r.dot(&d.d2);
+        // Newton where the distance is locally convex, else a gradient step.
+        let mut du = if g2 > 0.1 * speed2 {
+            -g1 / g2
+        } else {
+            -g1 / speed2
+        };
+        let max_du = window_m.min(0.5) / speed2.sqrt().max(1e-12);
+        du = du.clamp(-max_du, max_du);
+        let next = (u + du).clamp(lo, hi);
+        let moved = (next - u).abs() * speed2.sqrt();
+        u = next;
+        if moved < 1e-10 {
+            break;
+        }
+    }
+    u
+}
+
+impl GuidePath {
+    /// The globally nearest point of the path to `point` (metres, world).
+    ///
+    /// Samples the whole arc-length grid (O(N), N ≥ 4 cells per span), keeps
+    /// the local minima of the distance, refines the best four by Newton on
+    /// `(C(u) − R)·C'(u) = 0` inside their cells and returns the closest. Use
+    /// it at the start and on resets (section 4.3.3), not every step.
+    pub fn nearest_global(&self, point: Vec2) -> PathSample {
+        let table = self.table();
+        let n = table.cells();
+        let dist: Vec<f64> = (0..=n)
+            .map(|j| (self.derivs(table.u_at(j), 0).c - point).norm_squared())
+            .collect();
+        let mut candidates: Vec<usize> = (0..=n)
+            .filter(|&j| (j == 0 || dist[j] <= dist[j - 1]) && (j == n || dist[j] <= dist[j + 1]))
+            .collect();
+        candidates.sort_by(|&a, &b| dist[a].total_cmp(&dist[b]));
+        let mut best: Option<(f64, f64)> = None;
+        for &j in candidates.iter().take(4) {
+            let lo = table.u_at(j.saturating_sub(1));
+            let hi = table.u_at((j + 1).min(n));
+            let u = refine(self, point, table.u_at(j), f64::INFINITY, lo, hi);
+            let d = (self.derivs(u, 0).c - point).norm_squared();
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, u));
+            }
+        }
+        let u = best.map_or(0.0, |(_, u)| u);
+        self.sample_at_param(u)
+    }
+}
+
+/// Local nearest-point tracking from the previous desired point.
+///
+/// Each call runs a few Newton steps on the foot-point condition
+/// `(C(u) − R)·C'(u) = 0` starting from the last parameter, never moving
+/// more than `window_m` of arc. The cost per call is constant (no search over
+/// the control points), and because it follows the path continuously it does
+/// not jump to another branch of a U-turn or a loop that passes near itself
+/// (note 9). The result is the perpendicular projection `l ⟂ T_d` of
+/// chapter 3 wherever that exists; past an end it stays at the end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathTracker {
+    current: PathSample,
+}
+
+impl PathTracker {
+    /// Starts tracking at `start` (usually from [`GuidePath::nearest_global`]).
+    pub fn new(start: PathSample) -> Self {
+        Self { current: start }
+    }
+
+    /// Starts at the global nearest point of `point`.
+    pub fn at_nearest(path: &GuidePath, point: Vec2) -> Self {
+        Self::new(path.nearest_global(point))
+    }
+
+    /// The current desired point.
+    pub fn current(&self) -> &PathSample {
+        &self.current
+    }
+
+    /// Moves the desired point to the local projection of `point`, searching
+    /// at most `window_m` (metres of arc, > 0) from the last one; returns it.
+    /// `hint_ds_m` is the expected advance (e.g. `s_d' · ds`), used as the
+    /// Newton start.
+    pub fn track(
+        &mut self,
+        path: &GuidePath,
+        point: Vec2,
+        hint_ds_m: f64,
+        window_m: f64,
+    ) -> PathSample {
+        let window = if window_m.is_finite() && window_m > 0.0 {
+            window_m
+        } else {
+            0.5
+        };
+        let u0 = self.current.u;
+        let speed = path.derivs(u0, 1).d1.norm().max(1e-12);
+        let hint = if hint_ds_m.is_finite() {
+            hint_ds_m.clamp(-window, window)
+        } else {
+            0.0
+        };
+        let start = (u0 + hint / speed).clamp(0.0, 1.0);
+        let speed0 = path.derivs(start, 1).d1.norm().max(1e-12);
+        // Keep within the window around the *previous* point.
+        let du_w = window / speed;
+        let lo = (u0 - du_w).max(0.0);
+        let hi = (u0 + du_w).min(1.0);
+        let u = refine(
+            path,
+            point,
+            start.clamp(lo, hi),
+            window + (start - u0).abs() * speed0,
+            lo,
+            hi,
+        );
+        self.current = path.sample_at_param(u);
+        self.current
+    }
+
+    /// Replaces the desired point (a reset, section 4.3.3).
+    pub fn reset(&mut self, sample: PathSample) {
+        self.current = sample;
+    }
+}

@@ -1,0 +1,122 @@
+//! Nearest point: global search, local tracking, U-turns and loops (note 9).
+
+use cwa_path::builder::{straight, u_turn, PathBuilder};
+use cwa_path::{GuidePath, PathTracker, Vec2};
+use proptest::prelude::*;
+use std::f64::consts::PI;
+
+#[test]
+fn global_nearest_on_a_straight() {
+    let p = straight(10.0).unwrap();
+    let n = p.nearest_global(Vec2::new(3.3, 0.7));
+    assert!((n.s_m - 3.3).abs() < 1e-6, "{}", n.s_m);
+    assert!((n.lateral_offset_m(Vec2::new(3.3, 0.7)) - 0.7).abs() < 1e-6);
+    // Beyond the end: the end point.
+    let e = p.nearest_global(Vec2::new(12.0, 0.0));
+    assert!((e.s_m - 10.0).abs() < 1e-9);
+}
+
+#[test]
+fn global_nearest_picks_the_right_leg_of_a_u_turn() {
+    let p = u_turn(10.0, 1.0).unwrap(); // legs at y = 0 and y ≈ 2
+    let low = p.nearest_global(Vec2::new(5.0, 0.9));
+    let high = p.nearest_global(Vec2::new(5.0, 1.1));
+    assert!(low.position_in_world.y < 0.1, "{:?}", low.position_in_world);
+    assert!(
+        high.position_in_world.y > 1.9,
+        "{:?}",
+        high.position_in_world
+    );
+}
+
+#[test]
+fn tracker_does_not_jump_to_the_other_leg_of_a_u_turn() {
+    let p = u_turn(10.0, 1.0).unwrap();
+    let mut tr = PathTracker::at_nearest(&p, Vec2::new(0.0, 0.0));
+    // Drive along y = 1.2 (closer to the upper leg!) from x = 0 to 8 while
+    // the tracker follows the lower leg.
+    let mut last_s = 0.0;
+    for k in 0..=800 {
+        let x = k as f64 * 0.01;
+        let sample = tr.track(&p, Vec2::new(x, 1.2), 0.01, 0.5);
+        assert!(
+            sample.position_in_world.y < 0.05,
+            "jumped at x={x}: {:?}",
+            sample.position_in_world
+        );
+        assert!(sample.s_m >= last_s - 1e-9);
+        last_s = sample.s_m;
+    }
+    assert!((last_s - 8.0).abs() < 0.01, "{last_s}");
+    // The global search would have jumped.
+    assert!(p.nearest_global(Vec2::new(8.0, 1.2)).position_in_world.y > 1.9);
+}
+
+#[test]
+fn tracker_follows_a_loop_that_crosses_itself() {
+    // A figure with a full loop: straight, 360° left turn, straight on.
+    let p = PathBuilder::new()
+        .straight(5.0)
+        .left_turn(2.0, 2.0 * PI)
+        .straight(5.0)
+        .build()
+        .unwrap();
+    let mut tr = PathTracker::at_nearest(&p, Vec2::new(0.0, 0.0));
+    let l = p.length_m();
+    let mut s = 0.0;
+    while s < l {
+        s += 0.02;
+        let target = p.sample(s);
+        let got = tr.track(
+            &p,
+            target.position_in_world + target.normal_in_world() * 0.3,
+            0.02,
+            0.5,
+        );
+        assert!(
+            (got.s_m - s.min(l)).abs() < 0.02,
+            "at s={s} got {}",
+            got.s_m
+        );
+    }
+}
+
+fn random_path() -> impl Strategy<Value = GuidePath> {
+    prop::collection::vec((-0.6f64..0.6, 1.0f64..3.0), 3..12).prop_filter_map(
+        "valid path",
+        |steps| {
+            let mut pts = vec![Vec2::new(0.0, 0.0)];
+            let mut h: f64 = 0.0;
+            for (dh, len) in steps {
+                h += dh;
+                let last = pts[pts.len() - 1];
+                pts.push(last + Vec2::new(h.cos(), h.sin()) * len);
+            }
+            GuidePath::new(&pts).ok()
+        },
+    )
+}
+
+proptest! {
+    #[test]
+    fn projection_is_idempotent(path in random_path(), frac in 0.05f64..0.95, off in -0.5f64..0.5) {
+        let base = path.sample(frac * path.length_m());
+        let point = base.position_in_world + base.normal_in_world() * off;
+        let once = path.nearest_global(point);
+        let twice = path.nearest_global(once.position_in_world);
+        prop_assert!((once.s_m - twice.s_m).abs() < 1e-6, "{} vs {}", once.s_m, twice.s_m);
+        let mut tr = PathTracker::new(once);
+        let again = tr.track(&path, point, 0.0, 0.5);
+        prop_assert!((again.s_m - once.s_m).abs() < 1e-6);
+    }
+
+    #[test]
+    fn s_and_u_round_trip(path in random_path(), frac in 0.0f64..1.0) {
+        let s = frac * path.length_m();
+        let sample = path.sample(s);
+        prop_assert!((sample.s_m - s).abs() < 1e-9);
+        let back = path.sample_at_param(sample.u);
+        prop_assert!((back.s_m - s).abs() < 1e-9, "{} vs {}", back.s_m, s);
+        prop_assert!((sample.tangent_in_world.norm() - 1.0).abs() < 1e-12);
+    }
+}
