@@ -1,1 +1,168 @@
-fn main() {}
+//! `cwa`: the Collaborative Wheelchair Assistant's command line.
+//!
+//! Without a subcommand it runs the built-in demo scenario on the simulated
+//! chair and says where the outputs are.
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use cwa_sim::{run, write_outputs, Scenario};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
+
+  name = "Follow the path from an off-path start"
+
+  [path]                       # one of: control_points (metres) or file
+  control_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0], [12.0, 2.0]]
+  # file = "corridor.toml"     # a path file, relative to the scenario
+
+  [start]
+  x_m = 0.0
+  y_m = 0.8
+  heading_deg = 0.0
+
+  [chair]                      # limits; defaults from the preset
+  v_max_mps = 1.0
+  omega_max_radps = 1.0
+  # accel_max_mps2, track_width_m, wheel_radius_m, ref_offset_m
+
+  [controller]
+  preset = "chair"             # chair | thesis-ch3 | thesis-h2
+  mode = "elastic"             # free | constrained | elastic | auto
+  # overrides: p, d, beta, fx_max, fy_max, deadband, singular_deg (half-width
+  # of the singular region round 90°, default 10), singular_hysteresis_deg,
+  # singular_turn_radps, lambda_min, lambda_max, bias ("thesis"|"projection"),
+  # approach_limit_deg, approach_gain_per_m, lateral_demand_max_per_m
+  # (0 = off), auto_speed_mps.  P = p·I, D = d·I.
+
+  [input]                      # stick keyframes, each held until the next
+  keyframes = [
+    { t_s = 0.0,  fx = 10.0, fy = 0.0 },
+    { t_s = 10.0, fx = 10.0, fy = 5.0 },
+  ]
+  # interpolation = "linear"   # default "hold"
+
+  [sim]
+  dt_s = 0.01
+  duration_s = 30.0
+  # stop_at_end = true         # end the run once stopped at the path's end
+
+  [expect]                     # optional; checked with --check
+  # reached_end, final_abs_lateral_error_m_below, max_abs_lateral_error_m_below,
+  # max_abs_lateral_error_m_above, singular_steps_at_least, singular_steps_at_most,
+  # backward_distance_m_above, final_lateral_error_m_between = [lo, hi]
+
+Stick values are in the controller's force units: v = v_max · fx / fx_max,
+saturated, negative for backward; fy > 0 pushes to the chair's left.
+
+OUTPUTS
+  DIR/trace.csv       t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,
+                      lateral_error_m,lambda,fx,fy,mode,singular,saturated,...
+  DIR/summary.json    duration_s, distance_m, final_lateral_error_m,
+                      max_abs_lateral_error_m, singular_steps, reached_end, ...
+  DIR/trajectory.png  guide path thin, driven path thick, start and end marked
+"#;
+
+const DEMO: &str = include_str!("../../../examples/scenarios/01_follow_from_offset.toml");
+
+#[derive(Parser)]
+#[command(
+    name = "cwa",
+    version,
+    about = "Collaborative Wheelchair Assistant: the Elastic Path Controller on a simulated chair."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
+    #[command(after_help = SCENARIO_HELP)]
+    Sim {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Also check the scenario's [expect] table; exit non-zero if it fails.
+        #[arg(long)]
+        check: bool,
+    },
+    /// Run the built-in demo scenario (what `cwa` does with no subcommand).
+    Demo {
+        /// Output directory.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+}
+
+fn simulate(scenario: &Scenario, out: &Path, check: bool) -> Result<()> {
+    let result = run(scenario);
+    let files = write_outputs(out, scenario, &result)
+        .with_context(|| format!("writing outputs to {}", out.display()))?;
+    let s = &result.summary;
+    println!("{}", scenario.name);
+    println!(
+        "  {:.1} s, {:.2} m driven, final lateral error {:+.4} m, max |error| {:.3} m, {} singular steps, reached end: {}",
+        s.duration_s, s.distance_m, s.final_lateral_error_m, s.max_abs_lateral_error_m, s.singular_steps, s.reached_end
+    );
+    println!("  trace:      {}", files.trace_csv.display());
+    println!("  summary:    {}", files.summary_json.display());
+    println!("  trajectory: {}", files.trajectory_png.display());
+    if check {
+        match &scenario.expect {
+            None => bail!("--check: the scenario has no [expect] table"),
+            Some(e) => {
+                let failures = e.failures(s);
+                if !failures.is_empty() {
+                    bail!("expectations failed:\n  - {}", failures.join("\n  - "));
+                }
+                println!("  expectations: all hold");
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main_result() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Sim {
+            scenario,
+            out,
+            check,
+        }) => {
+            let sc = Scenario::load(&scenario)?;
+            simulate(&sc, &out, check)
+        }
+        Some(Command::Demo { out }) => demo(&out),
+        None => demo(Path::new("out/demo")),
+    }
+}
+
+fn demo(out: &Path) -> Result<()> {
+    let sc = Scenario::parse(
+        DEMO,
+        "examples/scenarios/01_follow_from_offset.toml (built in)",
+        None,
+    )?;
+    println!("Demo: the simulated chair follows a guide path from an off-path start (Elastic Mode, `chair` preset).");
+    simulate(&sc, out, false)?;
+    println!(
+        "Run `cwa sim --help` for the scenario format; more scenarios are in examples/scenarios/."
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match main_result() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

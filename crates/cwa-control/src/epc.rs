@@ -1,0 +1,239 @@
+//! The Elastic Path Controller's law (sections 3.5.2 and 3.6, eqs. 3.10–3.21),
+//! referenced to the desired tangent `T_d` (section 3.6.1).
+//!
+//! Everything is expressed in the *travel frame* (note 7): `T` is the
+//! direction the chair's reference point moves in (its heading, or heading
+//! + π when backing), `T_d` the path tangent in that direction, and
+//! derivatives are taken with respect to the distance travelled, which
+//! always grows. Backing along the path is then the same, stable law.
+
+use crate::elastic::elastic_coefficient;
+use crate::params::{BiasForm, EpcParams};
+use cwa_path::{cross, rot90, Vec2};
+use nalgebra::Matrix2;
+
+/// The geometry the law needs at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpcGeometry {
+    /// The chair's reference point `R`, world frame, metres.
+    pub position_in_world: Vec2,
+    /// Unit travel tangent `T` (eq. 3.27).
+    pub travel_tangent_in_world: Vec2,
+    /// Unit vector of the chair's own left (`rot90` of its heading): where a
+    /// positive sideways stick value points (notes 8 and 11).
+    pub chair_left_in_world: Vec2,
+    /// Desired point `R_d` (eq. 3.10), metres.
+    pub desired_position_in_world: Vec2,
+    /// Unit desired tangent `T_d` in the direction of travel.
+    pub desired_tangent_in_world: Vec2,
+    /// Curvature of the path in the direction of travel, 1/m
+    /// (`κ_d N_d = dT_d/ds_d`).
+    pub desired_curvature_per_m: f64,
+}
+
+/// What the law computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpcOutput {
+    /// Commanded curvature of the chair's travel, `κ = (kN)·N`, 1/m
+    /// (`ω = κ |v|`).
+    pub curvature_per_m: f64,
+    /// `s_d'' = Tᵀ U` (eq. 3.13).
+    pub s_d_second_per_m: f64,
+    /// `s_d' = ds_d/ds`.
+    pub s_d_prime: f64,
+    /// Elastic coefficient λ (eq. 3.23).
+    pub lambda: f64,
+    /// Position error `l = R − R_d` (eq. 3.10), metres.
+    pub l_in_world: Vec2,
+    /// `l' = T − s_d' T_d` (eq. 3.11).
+    pub l_prime_in_world: Vec2,
+    /// Signed normal offset `l·N_d`, metres (left of the travel direction).
+    pub l_normal_m: f64,
+    /// Restoring force `F_γ = P l + D l'` (eq. 3.20), 1/m.
+    pub restoring_force: Vec2,
+    /// Normal force `F⊥` (eq. 3.21), 1/m.
+    pub normal_force: Vec2,
+    /// Control `u` (eq. 3.20) after the limits, 1/m.
+    pub u: Vec2,
+    /// Bias `b` (eq. 3.15).
+    pub b: Vec2,
+    /// `det M = −cos Δθ` (eq. 3.29).
+    pub det_m: f64,
+    /// Whether the approach-angle barrier or the lateral-demand bound
+    /// changed `u`.
+    pub limited: bool,
+}
+
+/// The control matrix `M = I − T Tᵀ − T_d Tᵀ` (eq. 3.15).
+pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
+    Matrix2::identity() - t * t.transpose() - t_d * t.transpose()
+}
+
+/// Evaluates the EPC for one control cycle.
+///
+/// * `f_y`: sideways stick value after the dead band (eq. 3.22), force units;
+///   positive pushes to the chair's left.
+/// * `beta`: the normal-force scale in effect (0 in Constrained and Auto
+///   Mode); `λ` always uses `l_max` from `params.beta` (eq. 3.24).
+///
+/// Steps, with `N_d = rot90(T_d)`, `Δθ` the angle from `T_d` to `T`:
+/// 1. `l = R − R_d` (3.10); the desired point is the perpendicular
+///    projection (note 9), so `s_d' = cos Δθ / (1 − κ_d l·N_d)` (the
+///    denominator kept ≥ 0.05 near the path's centre of curvature) and
+///    `l' = T − s_d' T_d` (3.11).
+/// 2. `F⊥ = β (I − T_d T_dᵀ) R F` (3.21) with `R F = F_y · left` (note 8: a
+///    push to the user's left moves the chair left, forward or backward;
+///    `‖F⊥‖ = β|F_y|` when aligned).
+/// 3. `u = −(1 − λ)(P l + D l') + λ F⊥` (3.20), λ from (3.23).
+/// 4. Limits (beyond the thesis, see [`EpcParams`]): the normal part `u_n`
+///    is bounded by the lateral demand and the approach-angle barrier.
+/// 5. `b` (3.15, see [`BiasForm`]), `U = M⁻¹ (u − b)` (3.17),
+///    `kN = (I − TTᵀ) U` (3.14), `s_d'' = TᵀU` (3.13).
+///
+/// `det M = −cos Δθ`; the caller keeps the chair out of the singular region
+/// (section 3.6.5). If `M` is singular anyway the curvature is 0.
+pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOutput {
+    let t = g.travel_tangent_in_world;
+    let t_d = g.desired_tangent_in_world;
+    let n_d = rot90(t_d);
+    let kappa_d = g.desired_curvature_per_m;
+    let cos_dt = t.dot(&t_d);
+    let sin_dt = cross(t_d, t); // = T·N_d = l_n'
+
+    let l = g.position_in_world - g.desired_position_in_world;
+    let l_n = l.dot(&n_d);
+    let denom = (1.0 - kappa_d * l_n).max(0.05);
+    let s_d_prime = cos_dt / denom;
+    let l_prime = t - t_d * s_d_prime;
+
+    let lambda = elastic_coefficient(
+        f_y,
+        params.fy_max,
+        l.norm(),
+        params.l_max_m(),
+        params.lambda_min,
+        params.lambda_max,
+    );
+    let force = g.chair_left_in_world * f_y;
+    let normal_force = (force - t_d * t_d.dot(&force)) * beta;
+    let restoring_force = l * params.p + l_prime * params.d;
+    let u_raw = -restoring_force * (1.0 - lambda) + normal_force * lambda;
+
+    // Physical limits on the normal part of u.
+    let u_t = u_raw.dot(&t_d);
+    let u_n_raw = u_raw.dot(&n_d);
+    let mut u_n = u_n_raw;
+    if let Some(m) = params.lateral_demand_max_per_m {
+        u_n = u_n.clamp(-m, m);
+    }
+    if let Some(limit_deg) = params.approach_limit_deg {
+        let s = limit_deg.to_radians().sin();
+        let k = params.approach_gain_per_m;
+        u_n = u_n.clamp(-k * (s + sin_dt), k * (s - sin_dt));
+    }
+    let limited = u_n != u_n_raw;
+    let u = t_d * u_t + n_d * u_n;
+
+    let b = match params.bias {
+        BiasForm::Thesis => -n_d * (s_d_prime * s_d_prime * kappa_d),
+        BiasForm::Projection => -n_d * (s_d_prime * kappa_d * cos_dt),
+    };
+    let m = control_matrix(t, t_d);
+    let det_m = m.determinant();
+    let (curvature, s_dd) = match m.try_inverse() {
+        Some(m_inv) => {
+            let big_u = m_inv * (u - b);
+            let k_n = big_u - t * t.dot(&big_u); // (I − TTᵀ)U, eq. 3.14
+            (k_n.dot(&rot90(t)), t.dot(&big_u))
+        }
+        None => (0.0, 0.0),
+    };
+    EpcOutput {
+        curvature_per_m: curvature,
+        s_d_second_per_m: s_dd,
+        s_d_prime,
+        lambda,
+        l_in_world: l,
+        l_prime_in_world: l_prime,
+        l_normal_m: l_n,
+        restoring_force,
+        normal_force,
+        u,
+        b,
+        det_m,
+        limited,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::thesis_ch3;
+
+    fn unit(a: f64) -> Vec2 {
+        Vec2::new(a.cos(), a.sin())
+    }
+
+    #[test]
+    fn det_m_is_minus_cos_delta_theta() {
+        for i in 0..36 {
+            for j in 0..36 {
+                let (th, thd) = (i as f64 * 0.17, j as f64 * 0.31);
+                let m = control_matrix(unit(th), unit(thd));
+                assert!((m.determinant() + (th - thd).cos()).abs() < 1e-12);
+                // Eq. 3.28 entry by entry.
+                let (s, c, sd, cd) = (th.sin(), th.cos(), thd.sin(), thd.cos());
+                assert!((m[(0, 0)] - (s * s - c * cd)).abs() < 1e-12);
+                assert!((m[(0, 1)] + s * (c + cd)).abs() < 1e-12);
+                assert!((m[(1, 0)] + c * (s + sd)).abs() < 1e-12);
+                assert!((m[(1, 1)] - (c * c - s * sd)).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn feedback_linearisation_gives_l_second_equal_u() {
+        // On a straight path (b = 0) the commanded kN and s_d'' satisfy
+        // M U + b = u, i.e. kN − s_d'' T_d = u (eq. 3.15 with b = 0).
+        let params = thesis_ch3().epc;
+        let g = EpcGeometry {
+            position_in_world: Vec2::new(1.0, 0.7),
+            travel_tangent_in_world: unit(0.4),
+            chair_left_in_world: unit(0.4 + std::f64::consts::FRAC_PI_2),
+            desired_position_in_world: Vec2::new(1.0, 0.0),
+            desired_tangent_in_world: Vec2::new(1.0, 0.0),
+            desired_curvature_per_m: 0.0,
+        };
+        let out = evaluate(&params, &g, 3.0, params.beta);
+        let kn = rot90(g.travel_tangent_in_world) * out.curvature_per_m;
+        let lhs = kn - g.desired_tangent_in_world * out.s_d_second_per_m;
+        assert!((lhs - out.u).norm() < 1e-12, "{lhs:?} vs {:?}", out.u);
+        assert!((out.det_m + 0.4f64.cos()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn normal_force_points_to_the_users_left_forward_and_backward() {
+        let params = thesis_ch3().epc;
+        let base = EpcGeometry {
+            position_in_world: Vec2::zeros(),
+            travel_tangent_in_world: Vec2::new(1.0, 0.0),
+            chair_left_in_world: Vec2::new(0.0, 1.0),
+            desired_position_in_world: Vec2::zeros(),
+            desired_tangent_in_world: Vec2::new(1.0, 0.0),
+            desired_curvature_per_m: 0.0,
+        };
+        let fwd = evaluate(&params, &base, 4.0, 5.0);
+        assert!((fwd.normal_force - Vec2::new(0.0, 20.0)).norm() < 1e-12);
+        assert!(fwd.curvature_per_m > 0.0, "turns left");
+        // Backing: travel along −x, heading still +x (left is still +y).
+        let back = EpcGeometry {
+            travel_tangent_in_world: Vec2::new(-1.0, 0.0),
+            desired_tangent_in_world: Vec2::new(-1.0, 0.0),
+            ..base
+        };
+        let b = evaluate(&params, &back, 4.0, 5.0);
+        assert!((b.normal_force - Vec2::new(0.0, 20.0)).norm() < 1e-12);
+        // Travelling along −x, moving to +y is a right turn of the travel direction.
+        assert!(b.curvature_per_m < 0.0);
+    }
+}

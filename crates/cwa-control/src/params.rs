@@ -1,0 +1,177 @@
+//! Parameters of the Elastic Path Controller.
+
+use crate::error::{in_range, non_negative, positive, ParamError};
+use serde::{Deserialize, Serialize};
+
+/// Which bias `b` the control matrix equation (3.15) uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BiasForm {
+    /// `b = −(s_d')² κ_d N_d`, as eq. (3.15) prints it (`s_d` integrated).
+    Thesis,
+    /// `b = −s_d' κ_d cos Δθ N_d`: the same bias evaluated for a desired
+    /// point held at the perpendicular projection (note 9). The lateral error
+    /// then obeys `l'' = u` exactly on curved paths too, so the steady offset
+    /// is `β|F_y|/P` on arcs (with the thesis form it is larger by the factor
+    /// `(1−λ)P / ((1−λ)P − κ_d² s_d'²)`).
+    Projection,
+}
+
+/// The parameters of the linear EPC (section 3.6) and of the physical limits
+/// added for a real chair.
+///
+/// Units: `s` in metres, so `l''` and `u` are in 1/m, `P` in 1/m², `D` in 1/m;
+/// stick values are in the controller's force units (±`fx_max`, ±`fy_max`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpcParams {
+    /// Proportional gain, `P = p·I` (eq. 3.18), 1/m².
+    pub p: f64,
+    /// Derivative gain, `D = d·I` (eq. 3.18), 1/m.
+    pub d: f64,
+    /// Normal-force scale `β` (eq. 3.21), (1/m) per force unit. 0 makes
+    /// Elastic Mode behave as Constrained Mode.
+    pub beta: f64,
+    /// Full-scale forward stick value `F_xmax`.
+    pub fx_max: f64,
+    /// Full-scale sideways stick value `F_ymax` (eq. 3.23).
+    pub fy_max: f64,
+    /// Dead band `c_y` on `F_y` (eq. 3.22), force units, `< fy_max`.
+    pub deadband: f64,
+    /// Lower clamp of the elastic coefficient, `λ_min` (eq. 3.23: 0.1).
+    pub lambda_min: f64,
+    /// Upper clamp of the elastic coefficient, `λ_max` (eq. 3.23: 0.9).
+    pub lambda_max: f64,
+    /// Half-width of the singular region round ±90°, degrees (note 10: 10,
+    /// the region `[80°, 100°]`).
+    pub singular_deg: f64,
+    /// Hysteresis at the singular region's edge, degrees: the chair leaves
+    /// the region only `singular_hysteresis_deg` inside its edge.
+    pub singular_hysteresis_deg: f64,
+    /// Largest turn rate of the pure rotation in the singular region, rad/s
+    /// (at full forward stick; scaled by `|F_x|/F_xmax`, never above `ω_max`).
+    pub singular_turn_radps: f64,
+    /// Form of the bias `b` in eq. (3.15).
+    pub bias: BiasForm,
+    /// Largest angle between the travel direction and the path that the
+    /// controller may steer towards, degrees, or `None` for no limit (the
+    /// thesis). A barrier on the normal part of `u`,
+    /// `−k (sin θ_a + sin Δθ) ≤ u_n ≤ k (sin θ_a − sin Δθ)`, keeps
+    /// `|Δθ| ≤ θ_a` since `l_n' = sin Δθ`; it is inactive in steady state.
+    pub approach_limit_deg: Option<f64>,
+    /// Gain `k` of that barrier, 1/m.
+    pub approach_gain_per_m: f64,
+    /// Largest magnitude of the normal part of `u` (the lateral
+    /// "acceleration" `l_n''` per metre travelled), 1/m, or `None`.
+    pub lateral_demand_max_per_m: Option<f64>,
+    /// Speed of Auto Mode along the path, m/s (section 3.2.3).
+    pub auto_speed_mps: f64,
+}
+
+impl EpcParams {
+    /// `l_max = β ‖P⁻¹‖ F_ymax` (eq. 3.24): the steady offset at full push.
+    pub fn l_max_m(&self) -> f64 {
+        self.beta * self.fy_max / self.p
+    }
+
+    /// Rejects values that make no controller, naming the field
+    /// (`controller.<name>`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("controller.p", self.p)?;
+        positive("controller.d", self.d)?;
+        non_negative("controller.beta", self.beta)?;
+        positive("controller.fx_max", self.fx_max)?;
+        positive("controller.fy_max", self.fy_max)?;
+        non_negative("controller.deadband", self.deadband)?;
+        if self.deadband >= self.fy_max {
+            return Err(ParamError::new(
+                "controller.deadband",
+                format!(
+                    "must be smaller than fy_max = {}, got {}",
+                    self.fy_max, self.deadband
+                ),
+            ));
+        }
+        in_range("controller.lambda_min", self.lambda_min, 0.0, 1.0)?;
+        in_range("controller.lambda_max", self.lambda_max, 0.0, 1.0)?;
+        if !(self.lambda_min > 0.0 && self.lambda_max < 1.0 && self.lambda_min < self.lambda_max) {
+            return Err(ParamError::new(
+                "controller.lambda_min",
+                format!(
+                    "need 0 < lambda_min < lambda_max < 1 (section 3.6.3), got {} and {}",
+                    self.lambda_min, self.lambda_max
+                ),
+            ));
+        }
+        in_range("controller.singular_deg", self.singular_deg, 0.5, 45.0)?;
+        in_range(
+            "controller.singular_hysteresis_deg",
+            self.singular_hysteresis_deg,
+            0.0,
+            20.0,
+        )?;
+        if self.singular_deg + self.singular_hysteresis_deg >= 89.0 {
+            return Err(ParamError::new(
+                "controller.singular_hysteresis_deg",
+                "region plus hysteresis must stay below 89°",
+            ));
+        }
+        positive("controller.singular_turn_radps", self.singular_turn_radps)?;
+        if let Some(a) = self.approach_limit_deg {
+            in_range(
+                "controller.approach_limit_deg",
+                a,
+                5.0,
+                90.0 - self.singular_deg,
+            )?;
+        }
+        positive("controller.approach_gain_per_m", self.approach_gain_per_m)?;
+        if let Some(m) = self.lateral_demand_max_per_m {
+            positive("controller.lateral_demand_max_per_m", m)?;
+        }
+        non_negative("controller.auto_speed_mps", self.auto_speed_mps)?;
+        Ok(())
+    }
+}
+
+/// The control mode (section 3.3, 3.2.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Free Mode (3.3.1): `v` from `F_x`, `ω` from `F_y`, no path.
+    Free,
+    /// Constrained Mode (3.3.2): Elastic Mode with `β = 0`.
+    Constrained,
+    /// Elastic Mode (3.3.3): the EPC with the normal force.
+    Elastic,
+    /// Auto Mode (3.2.3): along the path at a constant speed.
+    Auto,
+}
+
+impl Mode {
+    /// The mode's name as written in files and traces.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Mode::Free => "free",
+            Mode::Constrained => "constrained",
+            Mode::Elastic => "elastic",
+            Mode::Auto => "auto",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = ParamError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "free" => Ok(Mode::Free),
+            "constrained" => Ok(Mode::Constrained),
+            "elastic" => Ok(Mode::Elastic),
+            "auto" => Ok(Mode::Auto),
+            _ => Err(ParamError::new(
+                "controller.mode",
+                format!("unknown mode {s:?}; use free, constrained, elastic or auto"),
+            )),
+        }
+    }
+}

@@ -1,0 +1,170 @@
+//! Named parameter presets (note 14).
+
+use crate::chair::ChairLimits;
+use crate::error::ParamError;
+use crate::params::{BiasForm, EpcParams};
+
+/// A named set of controller parameters and chair limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Preset {
+    /// The preset's name (`chair`, `thesis-ch3`, `thesis-h2`).
+    pub name: &'static str,
+    /// Controller parameters.
+    pub epc: EpcParams,
+    /// Chair limits.
+    pub limits: ChairLimits,
+}
+
+/// The names [`preset`] knows.
+pub const PRESET_NAMES: [&str; 3] = ["chair", "thesis-ch3", "thesis-h2"];
+
+/// The H2-optimal per-axis gains of the double integrator for the
+/// perturbation `ε` (section 4.2, eqs. 4.2–4.5): with `Q = diag(1 + ε², ε²)`
+/// and `R = ε²` the Riccati solution gives `p = √(q₁/r) = √(1 + 1/ε²)` and
+/// `d = √(q₂/r + 2p) = √(1 + 2p)`. ε = 0.01 gives `p = 100.005`, `d = 14.178`
+/// (note 6).
+pub fn h2_gains(epsilon: f64) -> (f64, f64) {
+    let p = (1.0 + 1.0 / (epsilon * epsilon)).sqrt();
+    (p, (1.0 + 2.0 * p).sqrt())
+}
+
+/// The `chair` preset's perturbation ε: chosen so that `p = 2 /m²`.
+///
+/// Why `p = 2`: with the chair's `v_max = 1 m/s`, `ω_max = 1 rad/s` it can
+/// turn at 1 /m. Near the path (`λ ≈ 0.5`) the error then decays like
+/// `e^{−0.56 s}`: from 1 m to 1 cm in about 8 m, "over a few metres". A
+/// stiffer `p` asks for curvatures beyond 1 /m as soon as the chair is a
+/// metre off (`(1 − λ)·p·l`), where the ω limit breaks the linearisation.
+pub const CHAIR_EPSILON: f64 = 0.577_350_269_189_625_8; // 1/√3 → p = 2
+
+/// Looks a preset up by name.
+pub fn preset(name: &str) -> Result<Preset, ParamError> {
+    match name {
+        "chair" => Ok(chair()),
+        "thesis-ch3" => Ok(thesis_ch3()),
+        "thesis-h2" => Ok(thesis_h2()),
+        _ => Err(ParamError::new(
+            "controller.preset",
+            format!(
+                "unknown preset {name:?}; use one of {}",
+                PRESET_NAMES.join(", ")
+            ),
+        )),
+    }
+}
+
+/// `chair`: SI units for a real indoor chair. `P = 2 /m²`, `D` from the H2
+/// relation (`d = √(1 + 2p) = √5`), `β` such that a full sideways push gives
+/// `l_max = 1 m` (eq. 3.24), approach angle ≤ 45°, lateral demand ≤ 0.8 /m
+/// so the curvature asked for stays within `ω_max / v_max`.
+pub fn chair() -> Preset {
+    let (p, d) = h2_gains(CHAIR_EPSILON);
+    let fy_max = 10.0;
+    let l_max_m = 1.0;
+    Preset {
+        name: "chair",
+        epc: EpcParams {
+            p,
+            d,
+            beta: p * l_max_m / fy_max,
+            fx_max: 10.0,
+            fy_max,
+            deadband: 0.5,
+            lambda_min: 0.1,
+            lambda_max: 0.9,
+            singular_deg: 10.0,
+            singular_hysteresis_deg: 2.0,
+            singular_turn_radps: 0.6,
+            bias: BiasForm::Projection,
+            approach_limit_deg: Some(45.0),
+            approach_gain_per_m: 3.0,
+            lateral_demand_max_per_m: Some(0.8),
+            auto_speed_mps: 0.5,
+        },
+        limits: ChairLimits {
+            v_max_mps: 1.0,
+            omega_max_radps: 1.0,
+            accel_max_mps2: 0.5,
+        },
+    }
+}
+
+/// Chair limits of the thesis presets: the thesis's simulations have none,
+/// so the turn rate is capped far above anything its law asks for
+/// (50 rad/s at 1 unit/s) and the speed changes at once.
+fn thesis_limits() -> ChairLimits {
+    ChairLimits {
+        v_max_mps: 1.0,
+        omega_max_radps: 50.0,
+        accel_max_mps2: 100.0,
+    }
+}
+
+/// `thesis-ch3`: section 3.6.3 as written, in the thesis's own units.
+/// `P = 4I`, `β = 5`, `F_ymax = 10` (so `l_max = 12.5`, eq. 3.24),
+/// `D = 2√P = 4I` (critically damped restoring force, eq. 3.19; the text
+/// gives no D), no dead band, the printed bias, no approach limit.
+pub fn thesis_ch3() -> Preset {
+    Preset {
+        name: "thesis-ch3",
+        epc: EpcParams {
+            p: 4.0,
+            d: 4.0,
+            beta: 5.0,
+            fx_max: 10.0,
+            fy_max: 10.0,
+            deadband: 0.0,
+            lambda_min: 0.1,
+            lambda_max: 0.9,
+            singular_deg: 10.0,
+            singular_hysteresis_deg: 2.0,
+            singular_turn_radps: 1.0,
+            bias: BiasForm::Thesis,
+            approach_limit_deg: None,
+            approach_gain_per_m: 3.0,
+            lateral_demand_max_per_m: None,
+            auto_speed_mps: 0.5,
+        },
+        limits: thesis_limits(),
+    }
+}
+
+/// `thesis-h2`: section 4.2's H2 gains `P = 100I`, `D = 14.2I` with the
+/// chapter-3 normal force (`β = 5`, `F_ymax = 10`, so `l_max = 0.5`).
+pub fn thesis_h2() -> Preset {
+    let mut p = thesis_ch3();
+    p.name = "thesis-h2";
+    p.epc.p = 100.0;
+    p.epc.d = 14.2;
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_have_their_l_max() {
+        for name in PRESET_NAMES {
+            let p = preset(name).unwrap();
+            p.epc.validate().unwrap();
+            p.limits.validate().unwrap();
+        }
+        assert!((thesis_ch3().epc.l_max_m() - 12.5).abs() < 1e-12);
+        assert!((chair().epc.l_max_m() - 1.0).abs() < 1e-12);
+        assert!((thesis_h2().epc.l_max_m() - 0.5).abs() < 1e-12);
+        assert!(preset("fast")
+            .unwrap_err()
+            .to_string()
+            .contains("controller.preset"));
+    }
+
+    #[test]
+    fn h2_gains_match_note_6() {
+        let (p, d) = h2_gains(0.01);
+        assert!((p - 100.005).abs() < 1e-3, "{p}");
+        assert!((d - 14.178).abs() < 1e-3, "{d}");
+        let (p, _) = h2_gains(CHAIR_EPSILON);
+        assert!((p - 2.0).abs() < 1e-12);
+    }
+}

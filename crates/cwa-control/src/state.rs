@@ -1,0 +1,118 @@
+//! What goes into and comes out of one control cycle.
+
+use crate::params::Mode;
+use cwa_path::Vec2;
+
+/// The chair's pose: reference point (axle midpoint) and heading, world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pose2 {
+    /// x, metres.
+    pub x_m: f64,
+    /// y, metres.
+    pub y_m: f64,
+    /// Heading, radians, counter-clockwise from +x.
+    pub heading_rad: f64,
+}
+
+impl Pose2 {
+    /// Makes a pose.
+    pub fn new(x_m: f64, y_m: f64, heading_rad: f64) -> Self {
+        Self {
+            x_m,
+            y_m,
+            heading_rad,
+        }
+    }
+
+    /// The position as a vector.
+    pub fn position_in_world(&self) -> Vec2 {
+        Vec2::new(self.x_m, self.y_m)
+    }
+
+    /// Unit heading vector.
+    pub fn heading_in_world(&self) -> Vec2 {
+        Vec2::new(self.heading_rad.cos(), self.heading_rad.sin())
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.x_m.is_finite() && self.y_m.is_finite() && self.heading_rad.is_finite()
+    }
+}
+
+/// The stick (or force sensor) reading in the chair frame (note 11):
+/// `fx` forward (speed axis), `fy` to the left (steering axis), in the
+/// controller's force units (full scale ±`fx_max`, ±`fy_max`; larger
+/// magnitudes are saturated).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StickInput {
+    /// Forward component `F_x`.
+    pub fx: f64,
+    /// Leftward component `F_y`.
+    pub fy: f64,
+}
+
+impl StickInput {
+    /// Makes a stick reading.
+    pub fn new(fx: f64, fy: f64) -> Self {
+        Self { fx, fy }
+    }
+}
+
+/// The body command sent to the chair's base.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Forward speed `v`, m/s (negative backing).
+    pub v_mps: f64,
+    /// Turn rate `ω`, rad/s, counter-clockwise positive.
+    pub omega_radps: f64,
+}
+
+impl Command {
+    /// The stop command.
+    pub const STOP: Command = Command {
+        v_mps: 0.0,
+        omega_radps: 0.0,
+    };
+}
+
+/// How the cycle went.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Status {
+    /// Normal operation.
+    Ok,
+    /// The guided chair is at an end of the path and stopped there.
+    EndOfPath,
+    /// An input was not finite or out of range: the command is a stop.
+    InvalidInput(String),
+}
+
+/// The result of one control cycle: the command and what the controller saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepReport {
+    /// The command (always finite).
+    pub command: Command,
+    /// The mode that produced it.
+    pub mode: Mode,
+    /// Arc length of the desired point, metres.
+    pub s_d_m: f64,
+    /// Signed lateral error, metres, positive to the left of the path's
+    /// forward direction.
+    pub lateral_error_m: f64,
+    /// Heading relative to the path's forward tangent, `Δθ ∈ (−π, π]`.
+    pub delta_theta_rad: f64,
+    /// Elastic coefficient λ (0 outside the guided modes' law).
+    pub lambda: f64,
+    /// Commanded travel curvature, 1/m.
+    pub curvature_per_m: f64,
+    /// In the singular region (turning on the spot).
+    pub singular: bool,
+    /// The turn rate was saturated at `ω_max`.
+    pub saturated: bool,
+    /// The approach-angle or lateral-demand limit changed `u`.
+    pub limited: bool,
+    /// Effective sideways stick value after the dead band.
+    pub fy_effective: f64,
+    /// Status of the cycle.
+    pub status: Status,
+}

@@ -1,0 +1,35 @@
+//! Errors of the simulation layer.
+
+use thiserror::Error;
+
+/// A scenario that cannot be run, or an output that cannot be written.
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// A scenario file that does not parse or validate: names the file, the
+    /// key and what is wrong.
+    #[error("{file}: {key}: {message}")]
+    Scenario {
+        /// The scenario file (or `<inline>`).
+        file: String,
+        /// The offending key, e.g. `controller.p` or `input.keyframes[2].t_s`.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Drawing a plot failed.
+    #[error("plot {path}: {message}")]
+    Plot {
+        /// The image file.
+        path: String,
+        /// The cause.
+        message: String,
+    },
+}

@@ -1,0 +1,176 @@
+//! Trajectory figure in the style of Fig. 3.26: guide path thin, driven
+//! path thick, start and end marked.
+
+use crate::error::SimError;
+use crate::files::temp_beside;
+use crate::trace::Trace;
+use cwa_path::GuidePath;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+/// Registers the bundled DejaVu Sans as plotters' `sans-serif` (the
+/// machine's own fonts are not used, so plots look the same everywhere).
+pub fn register_fonts() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        );
+    });
+}
+
+fn plot_err(file: &Path, e: impl std::fmt::Display) -> SimError {
+    SimError::Plot {
+        path: file.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Equal-aspect bounds round a set of points, with a margin.
+pub fn equal_aspect_bounds(
+    points: impl Iterator<Item = (f64, f64)>,
+    width_px: u32,
+    height_px: u32,
+) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if !x0.is_finite() {
+        return ((-1.0, 1.0), (-1.0, 1.0));
+    }
+    let margin = 0.08 * (x1 - x0).max(y1 - y0).max(1.0);
+    let (mut x0, mut x1, mut y0, mut y1) = (x0 - margin, x1 + margin, y0 - margin, y1 + margin);
+    let want = width_px as f64 / height_px as f64;
+    let (w, h) = (x1 - x0, y1 - y0);
+    if w / h < want {
+        let extra = (h * want - w) / 2.0;
+        x0 -= extra;
+        x1 += extra;
+    } else {
+        let extra = (w / want - h) / 2.0;
+        y0 -= extra;
+        y1 += extra;
+    }
+    ((x0, x1), (y0, y1))
+}
+
+/// Draws `trajectory.png`-style figure to `file` (PNG), atomically.
+pub fn plot_trajectory(
+    file: &Path,
+    title: &str,
+    path: &GuidePath,
+    trace: &Trace,
+) -> Result<(), SimError> {
+    register_fonts();
+    let (w, h) = (1000u32, 700u32);
+    let n = 400usize;
+    let guide: Vec<(f64, f64)> = (0..=n)
+        .map(|i| {
+            let p = path.position(path.length_m() * i as f64 / n as f64);
+            (p.x, p.y)
+        })
+        .collect();
+    let stride = (trace.rows.len() / 4000).max(1);
+    let mut driven: Vec<(f64, f64)> = trace
+        .rows
+        .iter()
+        .step_by(stride)
+        .map(|r| (r.x_m, r.y_m))
+        .collect();
+    if let Some(last) = trace.rows.last() {
+        driven.push((last.x_m, last.y_m));
+    }
+    // Plot area is smaller than the image by the label areas.
+    let ((x0, x1), (y0, y1)) =
+        equal_aspect_bounds(guide.iter().chain(driven.iter()).copied(), w - 90, h - 100);
+    let tmp = temp_beside(file);
+    {
+        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(file, e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| plot_err(file, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| plot_err(file, e))?;
+        chart
+            .draw_series(LineSeries::new(
+                guide.clone(),
+                RGBColor(90, 90, 90).stroke_width(1),
+            ))
+            .map_err(|e| plot_err(file, e))?
+            .label("guide path")
+            .legend(|(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    RGBColor(90, 90, 90).stroke_width(1),
+                )
+            });
+        let cps: Vec<(f64, f64)> = path.control_points().iter().map(|p| (p.x, p.y)).collect();
+        if cps.len() <= 200 {
+            chart
+                .draw_series(
+                    cps.iter()
+                        .map(|&c| Cross::new(c, 3, RGBColor(160, 160, 200))),
+                )
+                .map_err(|e| plot_err(file, e))?
+                .label("control points")
+                .legend(|(x, y)| Cross::new((x + 10, y), 3, RGBColor(160, 160, 200)));
+        }
+        chart
+            .draw_series(LineSeries::new(driven.clone(), BLUE.stroke_width(3)))
+            .map_err(|e| plot_err(file, e))?
+            .label("driven path")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
+        if let (Some(first), Some(last)) = (driven.first(), driven.last()) {
+            chart
+                .draw_series(std::iter::once(Circle::new(*first, 7, GREEN.filled())))
+                .map_err(|e| plot_err(file, e))?
+                .label("start")
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, GREEN.filled()));
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(*last, 8, RED.filled())))
+                .map_err(|e| plot_err(file, e))?
+                .label("end")
+                .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| plot_err(file, e))?;
+        root.present().map_err(|e| plot_err(file, e))?;
+    }
+    std::fs::rename(&tmp, file).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        SimError::Io {
+            path: file.display().to_string(),
+            source,
+        }
+    })
+}

@@ -1,0 +1,84 @@
+//! The fixed-step simulation loop.
+
+use crate::scenario::Scenario;
+use crate::summary::Summary;
+use crate::trace::{Trace, TraceRow};
+use crate::unicycle::integrate;
+use cwa_control::{Controller, Status};
+use std::sync::Arc;
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Every step.
+    pub trace: Trace,
+    /// The summary.
+    pub summary: Summary,
+}
+
+/// Runs `scenario`: at each step `t = k·dt` the stick script is read, the
+/// controller computes the command from the current pose, and the unicycle
+/// is integrated exactly over `dt`. Deterministic: the same scenario gives a
+/// bit-identical trace.
+pub fn run(scenario: &Scenario) -> RunResult {
+    let dt = scenario.sim.dt_s;
+    let steps = (scenario.sim.duration_s / dt).round() as u64;
+    let path = Arc::new(scenario.path.clone());
+    let mut controller = match Controller::new(
+        path.clone(),
+        scenario.params,
+        scenario.limits,
+        scenario.mode,
+        scenario.start,
+    ) {
+        Ok(c) => c,
+        // Scenario validation already checked these; an empty run is the
+        // safe answer if it ever fails.
+        Err(_) => {
+            return RunResult {
+                trace: Trace::default(),
+                summary: Summary::of(&scenario.name, &Trace::default(), dt, path.length_m()),
+            }
+        }
+    };
+    let mut pose = scenario.start;
+    let mut trace = Trace {
+        rows: Vec::with_capacity(steps as usize),
+    };
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let stick = scenario.input.at(t);
+        let rep = controller.step(pose, stick, dt);
+        let status = match rep.status {
+            Status::Ok => "ok",
+            Status::EndOfPath => "end",
+            Status::InvalidInput(_) => "invalid",
+        };
+        trace.rows.push(TraceRow {
+            t_s: t,
+            x_m: pose.x_m,
+            y_m: pose.y_m,
+            heading_rad: pose.heading_rad,
+            v_mps: rep.command.v_mps,
+            omega_radps: rep.command.omega_radps,
+            s_d_m: rep.s_d_m,
+            lateral_error_m: rep.lateral_error_m,
+            lambda: rep.lambda,
+            fx: stick.fx,
+            fy: stick.fy,
+            mode: rep.mode,
+            singular: rep.singular,
+            saturated: rep.saturated,
+            limited: rep.limited,
+            delta_theta_rad: rep.delta_theta_rad,
+            curvature_per_m: rep.curvature_per_m,
+            status,
+        });
+        if scenario.sim.stop_at_end && rep.status == Status::EndOfPath && rep.command.v_mps == 0.0 {
+            break;
+        }
+        pose = integrate(pose, rep.command, dt);
+    }
+    let summary = Summary::of(&scenario.name, &trace, dt, path.length_m());
+    RunResult { trace, summary }
+}

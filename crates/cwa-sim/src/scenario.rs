@@ -1,0 +1,515 @@
+//! Scenario files (TOML): path, start, chair, controller, stick script, run.
+//!
+//! ```toml
+//! name = "Follow the path from an off-path start"
+//!
+//! [path]                       # one of: control_points (metres) or file
+//! control_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0], [12.0, 2.0]]
+//!
+//! [start]
+//! x_m = 0.0
+//! y_m = 0.8
+//! heading_deg = 0.0
+//!
+//! [chair]                      # limits; defaults from the preset
+//! v_max_mps = 1.0
+//! omega_max_radps = 1.0
+//!
+//! [controller]
+//! preset = "chair"             # chair | thesis-ch3 | thesis-h2
+//! mode = "elastic"             # free | constrained | elastic | auto
+//!
+//! [input]                      # stick keyframes, each held until the next
+//! keyframes = [
+//!   { t_s = 0.0,  fx = 10.0, fy = 0.0 },
+//!   { t_s = 10.0, fx = 10.0, fy = 5.0 },
+//! ]
+//!
+//! [sim]
+//! dt_s = 0.01
+//! duration_s = 30.0
+//! ```
+//!
+//! Unknown keys are errors. `[controller]` may override any preset value:
+//! `p`, `d`, `beta`, `fx_max`, `fy_max`, `deadband`, `singular_deg`,
+//! `singular_hysteresis_deg`, `singular_turn_radps`, `lambda_min`,
+//! `lambda_max`, `bias` (`"thesis"` | `"projection"`), `approach_limit_deg`,
+//! `approach_gain_per_m`, `lateral_demand_max_per_m` (0 switches a limit
+//! off), `auto_speed_mps`. `[chair]` also takes `accel_max_mps2`,
+//! `track_width_m`, `wheel_radius_m`, `ref_offset_m`. `[input]` takes
+//! `interpolation = "hold" | "linear"`. `[sim]` takes `stop_at_end`
+//! (default true: the run ends once the chair has stopped at the path's
+//! end). An optional `[expect]` table states what the run must show; the
+//! scenario tests check it.
+
+use crate::error::SimError;
+use crate::input::{Interpolation, Keyframe, StickScript};
+use cwa_control::{
+    preset, BiasForm, ChairGeometry, ChairLimits, EpcParams, Mode, ParamError, Pose2,
+};
+use cwa_path::{GuidePath, PathFile, PathFormat};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `[path]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathSection {
+    /// Control points `[x_m, y_m]` of the cubic B-spline.
+    pub control_points: Option<Vec<[f64; 2]>>,
+    /// A path file (TOML or JSON), relative to the scenario file.
+    pub file: Option<String>,
+}
+
+/// `[start]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSection {
+    /// x, metres.
+    pub x_m: f64,
+    /// y, metres.
+    pub y_m: f64,
+    /// Heading, degrees counter-clockwise from +x.
+    #[serde(default)]
+    pub heading_deg: f64,
+}
+
+/// `[chair]`: overrides of the preset's limits and the geometry.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ChairSection {
+    pub v_max_mps: Option<f64>,
+    pub omega_max_radps: Option<f64>,
+    pub accel_max_mps2: Option<f64>,
+    pub track_width_m: Option<f64>,
+    pub wheel_radius_m: Option<f64>,
+    pub ref_offset_m: Option<f64>,
+}
+
+fn default_preset() -> String {
+    "chair".into()
+}
+fn default_mode() -> Mode {
+    Mode::Elastic
+}
+
+/// `[controller]`: preset, mode and overrides (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ControllerSection {
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    #[serde(default = "default_mode")]
+    pub mode: Mode,
+    pub p: Option<f64>,
+    pub d: Option<f64>,
+    pub beta: Option<f64>,
+    pub fx_max: Option<f64>,
+    pub fy_max: Option<f64>,
+    pub deadband: Option<f64>,
+    pub lambda_min: Option<f64>,
+    pub lambda_max: Option<f64>,
+    pub singular_deg: Option<f64>,
+    pub singular_hysteresis_deg: Option<f64>,
+    pub singular_turn_radps: Option<f64>,
+    pub bias: Option<BiasForm>,
+    pub approach_limit_deg: Option<f64>,
+    pub approach_gain_per_m: Option<f64>,
+    pub lateral_demand_max_per_m: Option<f64>,
+    pub auto_speed_mps: Option<f64>,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            preset: default_preset(),
+            mode: default_mode(),
+            p: None,
+            d: None,
+            beta: None,
+            fx_max: None,
+            fy_max: None,
+            deadband: None,
+            lambda_min: None,
+            lambda_max: None,
+            singular_deg: None,
+            singular_hysteresis_deg: None,
+            singular_turn_radps: None,
+            bias: None,
+            approach_limit_deg: None,
+            approach_gain_per_m: None,
+            lateral_demand_max_per_m: None,
+            auto_speed_mps: None,
+        }
+    }
+}
+
+/// `[input]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputSection {
+    /// Keyframes in strictly increasing time.
+    #[serde(default)]
+    pub keyframes: Vec<Keyframe>,
+    /// `hold` (default) or `linear`.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+}
+
+fn default_dt() -> f64 {
+    0.01
+}
+fn default_duration() -> f64 {
+    30.0
+}
+fn default_true() -> bool {
+    true
+}
+
+/// `[sim]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// Fixed step, seconds, in (0, 0.1].
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    /// Simulated time, seconds, in (0, 3600].
+    #[serde(default = "default_duration")]
+    pub duration_s: f64,
+    /// End the run once the chair has stopped at the end of the path.
+    #[serde(default = "default_true")]
+    pub stop_at_end: bool,
+}
+
+impl Default for SimSection {
+    fn default() -> Self {
+        Self {
+            dt_s: default_dt(),
+            duration_s: default_duration(),
+            stop_at_end: true,
+        }
+    }
+}
+
+/// `[expect]`: what a run must show (checked by the scenario tests and by
+/// `cwa sim --check`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct Expectations {
+    pub reached_end: Option<bool>,
+    pub final_abs_lateral_error_m_below: Option<f64>,
+    pub max_abs_lateral_error_m_below: Option<f64>,
+    pub max_abs_lateral_error_m_above: Option<f64>,
+    pub singular_steps_at_least: Option<u64>,
+    pub singular_steps_at_most: Option<u64>,
+    pub backward_distance_m_above: Option<f64>,
+    pub final_lateral_error_m_between: Option<[f64; 2]>,
+}
+
+/// The whole scenario file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct ScenarioFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub path: PathSection,
+    pub start: StartSection,
+    #[serde(default)]
+    pub chair: ChairSection,
+    #[serde(default)]
+    pub controller: ControllerSection,
+    #[serde(default)]
+    pub input: InputSection,
+    #[serde(default)]
+    pub sim: SimSection,
+    #[serde(default)]
+    pub expect: Option<Expectations>,
+}
+
+/// A validated, ready-to-run scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Its name.
+    pub name: String,
+    /// The guide path.
+    pub path: GuidePath,
+    /// Start pose.
+    pub start: Pose2,
+    /// Chair limits (preset, then `[chair]`).
+    pub limits: ChairLimits,
+    /// Chair geometry.
+    pub geometry: ChairGeometry,
+    /// Controller parameters (preset, then `[controller]`).
+    pub params: EpcParams,
+    /// The preset's name.
+    pub preset: String,
+    /// Control mode.
+    pub mode: Mode,
+    /// The stick script.
+    pub input: StickScript,
+    /// Run settings.
+    pub sim: SimSection,
+    /// Expectations, if any.
+    pub expect: Option<Expectations>,
+}
+
+fn err(file: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
+    SimError::Scenario {
+        file: file.to_string(),
+        key: key.into(),
+        message: message.into(),
+    }
+}
+
+fn from_param(file: &str, e: ParamError) -> SimError {
+    err(file, e.field, e.message)
+}
+
+fn finite(file: &str, key: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(err(file, key, format!("must be a finite number, got {v}")))
+    }
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file; a `[path] file` is resolved
+    /// relative to it.
+    pub fn load(file: &Path) -> Result<Self, SimError> {
+        let name = file.display().to_string();
+        let text = std::fs::read_to_string(file).map_err(|source| SimError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        Self::parse(&text, &name, file.parent())
+    }
+
+    /// Parses and validates scenario text. `label` names it in errors;
+    /// `base_dir` resolves `[path] file`.
+    pub fn parse(text: &str, label: &str, base_dir: Option<&Path>) -> Result<Self, SimError> {
+        let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let key = e
+                .span()
+                .map(|s| key_at(text, s.start))
+                .unwrap_or_else(|| "(file)".into());
+            err(label, key, e.message().to_string())
+        })?;
+        Self::from_file(raw, label, base_dir)
+    }
+
+    /// Validates an already-parsed scenario.
+    pub fn from_file(
+        raw: ScenarioFile,
+        label: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<Self, SimError> {
+        let f = label;
+        // Path.
+        let path = match (&raw.path.control_points, &raw.path.file) {
+            (Some(_), Some(_)) => {
+                return Err(err(
+                    f,
+                    "path",
+                    "give either control_points or file, not both",
+                ))
+            }
+            (None, None) => return Err(err(f, "path", "give control_points or file")),
+            (Some(points), None) => GuidePath::from_xy(points)
+                .map_err(|e| err(f, "path.control_points", e.to_string()))?,
+            (None, Some(p)) => {
+                let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(p), |d| d.join(p));
+                load_path_file(&full).map_err(|e| err(f, "path.file", e.to_string()))?
+            }
+        };
+        // Start.
+        finite(f, "start.x_m", raw.start.x_m)?;
+        finite(f, "start.y_m", raw.start.y_m)?;
+        finite(f, "start.heading_deg", raw.start.heading_deg)?;
+        let start = Pose2::new(
+            raw.start.x_m,
+            raw.start.y_m,
+            raw.start.heading_deg.to_radians(),
+        );
+        // Preset and overrides.
+        let pre = preset(&raw.controller.preset).map_err(|e| from_param(f, e))?;
+        let mut limits = pre.limits;
+        let c = &raw.chair;
+        if let Some(v) = c.v_max_mps {
+            limits.v_max_mps = v;
+        }
+        if let Some(v) = c.omega_max_radps {
+            limits.omega_max_radps = v;
+        }
+        if let Some(v) = c.accel_max_mps2 {
+            limits.accel_max_mps2 = v;
+        }
+        limits.validate().map_err(|e| from_param(f, e))?;
+        let mut geometry = ChairGeometry::default();
+        if let Some(v) = c.track_width_m {
+            geometry.track_width_m = v;
+        }
+        if let Some(v) = c.wheel_radius_m {
+            geometry.wheel_radius_m = v;
+        }
+        if let Some(v) = c.ref_offset_m {
+            geometry.ref_offset_m = v;
+        }
+        geometry.validate().map_err(|e| from_param(f, e))?;
+        let params = apply_overrides(pre.epc, &raw.controller);
+        params.validate().map_err(|e| from_param(f, e))?;
+        // Input.
+        let mut last_t = f64::NEG_INFINITY;
+        for (i, k) in raw.input.keyframes.iter().enumerate() {
+            let key = |name: &str| format!("input.keyframes[{i}].{name}");
+            finite(f, &key("t_s"), k.t_s)?;
+            finite(f, &key("fx"), k.fx)?;
+            finite(f, &key("fy"), k.fy)?;
+            if k.t_s < 0.0 {
+                return Err(err(f, key("t_s"), format!("must be ≥ 0, got {}", k.t_s)));
+            }
+            if k.t_s <= last_t {
+                return Err(err(
+                    f,
+                    key("t_s"),
+                    format!("times must increase strictly; {} follows {last_t}", k.t_s),
+                ));
+            }
+            last_t = k.t_s;
+        }
+        // Sim.
+        let s = raw.sim;
+        if !(s.dt_s.is_finite() && s.dt_s > 0.0 && s.dt_s <= 0.1) {
+            return Err(err(
+                f,
+                "sim.dt_s",
+                format!("must be in (0, 0.1] s, got {}", s.dt_s),
+            ));
+        }
+        if !(s.duration_s.is_finite() && s.duration_s > 0.0 && s.duration_s <= 3600.0) {
+            return Err(err(
+                f,
+                "sim.duration_s",
+                format!("must be in (0, 3600] s, got {}", s.duration_s),
+            ));
+        }
+        if s.duration_s / s.dt_s > 2.0e7 {
+            return Err(err(
+                f,
+                "sim.dt_s",
+                "more than 20 million steps; use a larger dt_s or a shorter run",
+            ));
+        }
+        Ok(Self {
+            name: raw.name,
+            path,
+            start,
+            limits,
+            geometry,
+            params,
+            preset: raw.controller.preset.clone(),
+            mode: raw.controller.mode,
+            input: StickScript::new(raw.input.keyframes, raw.input.interpolation),
+            sim: s,
+            expect: raw.expect,
+        })
+    }
+}
+
+/// Applies `[controller]` overrides to a preset (0 switches the optional
+/// limits off).
+fn apply_overrides(mut p: EpcParams, c: &ControllerSection) -> EpcParams {
+    let set = |dst: &mut f64, v: Option<f64>| {
+        if let Some(v) = v {
+            *dst = v;
+        }
+    };
+    set(&mut p.p, c.p);
+    set(&mut p.d, c.d);
+    set(&mut p.beta, c.beta);
+    set(&mut p.fx_max, c.fx_max);
+    set(&mut p.fy_max, c.fy_max);
+    set(&mut p.deadband, c.deadband);
+    set(&mut p.lambda_min, c.lambda_min);
+    set(&mut p.lambda_max, c.lambda_max);
+    set(&mut p.singular_deg, c.singular_deg);
+    set(&mut p.singular_hysteresis_deg, c.singular_hysteresis_deg);
+    set(&mut p.singular_turn_radps, c.singular_turn_radps);
+    set(&mut p.approach_gain_per_m, c.approach_gain_per_m);
+    set(&mut p.auto_speed_mps, c.auto_speed_mps);
+    if let Some(b) = c.bias {
+        p.bias = b;
+    }
+    if let Some(a) = c.approach_limit_deg {
+        p.approach_limit_deg = (a != 0.0).then_some(a);
+    }
+    if let Some(m) = c.lateral_demand_max_per_m {
+        p.lateral_demand_max_per_m = (m != 0.0).then_some(m);
+    }
+    p
+}
+
+/// The dotted key of the TOML entry at byte `offset` (best effort: the
+/// nearest `[table]` header above and the key on that line).
+fn key_at(text: &str, offset: usize) -> String {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let line_no = before.matches('\n').count() + 1;
+    let table = before
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && !l.starts_with("[["))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let key = line.split('=').next().unwrap_or("").trim();
+    let key = if key.is_empty() || key.starts_with('[') || key.starts_with('{') {
+        None
+    } else {
+        Some(key)
+    };
+    match (table, key) {
+        (Some(t), Some(k)) => format!("{t}.{k} (line {line_no})"),
+        (None, Some(k)) => format!("{k} (line {line_no})"),
+        (Some(t), None) => format!("{t} (line {line_no})"),
+        (None, None) => format!("line {line_no}"),
+    }
+}
+
+/// Loads and validates a path file (`.toml` or `.json`).
+pub fn load_path_file(file: &Path) -> Result<GuidePath, SimError> {
+    let name = file.display().to_string();
+    let format = file
+        .extension()
+        .and_then(|e| e.to_str())
+        .and_then(PathFormat::from_extension)
+        .ok_or_else(|| err(&name, "(file name)", "path files end in .toml or .json"))?;
+    let text = std::fs::read_to_string(file).map_err(|source| SimError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let pf =
+        PathFile::parse(&text, format).map_err(|e| err(&name, "control_points", e.to_string()))?;
+    pf.to_guide_path()
+        .map_err(|e| err(&name, "control_points", e.to_string()))
+}
+
+/// Writes a path file atomically (`.toml` or `.json` by extension).
+pub fn save_path_file(file: &Path, path: &GuidePath, name: Option<String>) -> Result<(), SimError> {
+    let label = file.display().to_string();
+    let format = file
+        .extension()
+        .and_then(|e| e.to_str())
+        .and_then(PathFormat::from_extension)
+        .ok_or_else(|| err(&label, "(file name)", "path files end in .toml or .json"))?;
+    let text = PathFile::from_path(path, name)
+        .to_text(format)
+        .map_err(|e| err(&label, "control_points", e.to_string()))?;
+    crate::files::write_atomic(file, text.as_bytes())
+}
