@@ -28,14 +28,25 @@ pub fn h2_gains(epsilon: f64) -> (f64, f64) {
     (p, (1.0 + 2.0 * p).sqrt())
 }
 
-/// The `chair` preset's perturbation ε: chosen so that `p = 2 /m²`.
-///
-/// Why `p = 2`: with the chair's `v_max = 1 m/s`, `ω_max = 1 rad/s` it can
-/// turn at 1 /m. Near the path (`λ ≈ 0.5`) the error then decays like
-/// `e^{−0.56 s}`: from 1 m to 1 cm in about 8 m, "over a few metres". A
-/// stiffer `p` asks for curvatures beyond 1 /m as soon as the chair is a
-/// metre off (`(1 − λ)·p·l`), where the ω limit breaks the linearisation.
-pub const CHAIR_EPSILON: f64 = 0.577_350_269_189_625_8; // 1/√3 → p = 2
+/// The elastic coefficient the `chair` preset is designed at: λ = 0.5 near
+/// the path with no push and in every steady state (eq. 3.26), where the
+/// closed loop is `l'' + (1 − λ₀)D l' + (1 − λ₀)P l = 0`.
+pub const CHAIR_LAMBDA0: f64 = 0.5;
+
+/// The `chair` preset's gains: H2-optimal (section 4.2) for the loop it
+/// actually runs near the path, `P = p_h2/(1 − λ₀)`, `D = d_h2/(1 − λ₀)`,
+/// with `(p_h2, d_h2) = h2_gains(ε)` and ε picked from the chair's limits so
+/// that the demand to return from `l_ref` is what the chair can turn:
+/// `p_h2 · l_ref = κ_max = ω_max / v_max`, i.e. `ε = 1/√(p_h2² − 1)`.
+/// For `v_max = 1 m/s`, `ω_max = 1 rad/s`, `l_ref = 0.8 m` (80 % of the 1 m
+/// full-push offset): `p_h2 = 1.25 /m²`, ε = 4/3, `P = 2.5 /m²`,
+/// `D = 2√3.5 = 3.742 /m`.
+pub fn chair_gains(v_max_mps: f64, omega_max_radps: f64, l_ref_m: f64) -> (f64, f64) {
+    let p_h2 = (omega_max_radps / v_max_mps / l_ref_m).max(1.0 + 1e-9);
+    let epsilon = 1.0 / (p_h2 * p_h2 - 1.0).sqrt();
+    let (p, d) = h2_gains(epsilon);
+    (p / (1.0 - CHAIR_LAMBDA0), d / (1.0 - CHAIR_LAMBDA0))
+}
 
 /// Looks a preset up by name.
 pub fn preset(name: &str) -> Result<Preset, ParamError> {
@@ -53,12 +64,18 @@ pub fn preset(name: &str) -> Result<Preset, ParamError> {
     }
 }
 
-/// `chair`: SI units for a real indoor chair. `P = 2 /m²`, `D` from the H2
-/// relation (`d = √(1 + 2p) = √5`), `β` such that a full sideways push gives
-/// `l_max = 1 m` (eq. 3.24), approach angle ≤ 45°, lateral demand ≤ 0.8 /m
-/// so the curvature asked for stays within `ω_max / v_max`.
+/// `chair`: SI units for a real indoor chair (1.0 m/s, 1.0 rad/s,
+/// 0.5 m/s²). Gains from [`chair_gains`] (`P = 2.5 /m²`, `D = 3.742 /m`);
+/// `β` such that a full sideways push gives `l_max = 1 m` (eq. 3.24); dead
+/// band 0.5; approach angle ≤ 45° and lateral demand ≤ 0.8 /m so the
+/// curvature asked for stays within `ω_max / v_max`; the projection bias.
 pub fn chair() -> Preset {
-    let (p, d) = h2_gains(CHAIR_EPSILON);
+    let limits = ChairLimits {
+        v_max_mps: 1.0,
+        omega_max_radps: 1.0,
+        accel_max_mps2: 0.5,
+    };
+    let (p, d) = chair_gains(limits.v_max_mps, limits.omega_max_radps, 0.8);
     let fy_max = 10.0;
     let l_max_m = 1.0;
     Preset {
@@ -164,7 +181,8 @@ mod tests {
         let (p, d) = h2_gains(0.01);
         assert!((p - 100.005).abs() < 1e-3, "{p}");
         assert!((d - 14.178).abs() < 1e-3, "{d}");
-        let (p, _) = h2_gains(CHAIR_EPSILON);
-        assert!((p - 2.0).abs() < 1e-12);
+        let (p, d) = chair_gains(1.0, 1.0, 0.8);
+        assert!((p - 2.5).abs() < 1e-9, "{p}");
+        assert!((d - 2.0 * 3.5f64.sqrt()).abs() < 1e-9, "{d}");
     }
 }

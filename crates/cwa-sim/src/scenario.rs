@@ -513,3 +513,114 @@ pub fn save_path_file(file: &Path, path: &GuidePath, name: Option<String>) -> Re
         .map_err(|e| err(&label, "control_points", e.to_string()))?;
     crate::files::write_atomic(file, text.as_bytes())
 }
+
+impl Scenario {
+    /// A scenario built in code: `preset` and `mode` as in a file, no stick
+    /// input (add it with [`Scenario::with_keyframes`]), 30 s at 10 ms.
+    pub fn new(
+        name: &str,
+        path: GuidePath,
+        start: Pose2,
+        preset_name: &str,
+        mode: Mode,
+    ) -> Result<Self, SimError> {
+        let pre = preset(preset_name).map_err(|e| from_param(name, e))?;
+        Ok(Self {
+            name: name.to_string(),
+            path,
+            start,
+            limits: pre.limits,
+            geometry: ChairGeometry::default(),
+            params: pre.epc,
+            preset: preset_name.to_string(),
+            mode,
+            input: StickScript::new(Vec::new(), Interpolation::Hold),
+            sim: SimSection::default(),
+            expect: None,
+        })
+    }
+
+    /// Replaces the stick script (keyframes must have increasing `t_s`).
+    pub fn with_keyframes(
+        mut self,
+        keyframes: Vec<Keyframe>,
+        interpolation: Interpolation,
+    ) -> Self {
+        self.input = StickScript::new(keyframes, interpolation);
+        self
+    }
+
+    /// Sets the run's duration, seconds.
+    pub fn with_duration(mut self, duration_s: f64) -> Self {
+        self.sim.duration_s = duration_s;
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+name = "t"
+[path]
+control_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0]]
+[start]
+x_m = 0.0
+y_m = 0.5
+"#;
+
+    fn parse(text: &str) -> Result<Scenario, SimError> {
+        Scenario::parse(text, "s.toml", None)
+    }
+
+    #[test]
+    fn defaults_and_overrides() {
+        let s = parse(GOOD).unwrap();
+        assert_eq!(s.preset, "chair");
+        assert_eq!(s.mode, Mode::Elastic);
+        assert_eq!(s.sim.dt_s, 0.01);
+        let t = format!("{GOOD}[controller]\npreset = \"thesis-ch3\"\np = 9.0\napproach_limit_deg = 40.0\n[chair]\nv_max_mps = 0.7\n");
+        let s = parse(&t).unwrap();
+        assert_eq!(s.params.p, 9.0);
+        assert_eq!(s.params.approach_limit_deg, Some(40.0));
+        assert_eq!(s.limits.v_max_mps, 0.7);
+        let off = format!("{GOOD}[controller]\napproach_limit_deg = 0.0\n");
+        assert_eq!(parse(&off).unwrap().params.approach_limit_deg, None);
+    }
+
+    fn error_of(text: &str) -> String {
+        parse(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn errors_name_the_file_the_key_and_the_problem() {
+        let e = error_of(&format!("{GOOD}[controller]\np = -1.0\n"));
+        assert!(e.starts_with("s.toml: controller.p: "), "{e}");
+        let e = error_of(&format!("{GOOD}[controller]\ncolour = 3\n"));
+        assert!(
+            e.contains("s.toml") && e.contains("controller.colour") && e.contains("unknown field"),
+            "{e}"
+        );
+        let e = error_of(&GOOD.replace("[8.0, 2.0]", "[4.0, 0.0]"));
+        assert!(
+            e.contains("path.control_points") && e.contains("control point 2"),
+            "{e}"
+        );
+        let e = error_of(&format!("{GOOD}[input]\nkeyframes = [{{ t_s = 1.0, fx = 1.0, fy = 0.0 }}, {{ t_s = 0.5, fx = 1.0, fy = 0.0 }}]\n"));
+        assert!(e.contains("input.keyframes[1].t_s"), "{e}");
+        let e = error_of(&format!("{GOOD}[sim]\ndt_s = 0.0\n"));
+        assert!(e.contains("sim.dt_s"), "{e}");
+        let e = error_of(&format!("{GOOD}[controller]\nmode = \"turbo\"\n"));
+        assert!(e.contains("controller.mode"), "{e}");
+        let e = error_of(&format!("{GOOD}[controller]\npreset = \"fast\"\n"));
+        assert!(e.contains("controller.preset"), "{e}");
+        let e = error_of(&format!("{GOOD}[chair]\nomega_max_radps = nan\n"));
+        assert!(e.contains("chair.omega_max_radps"), "{e}");
+        let e = error_of(&GOOD.replace("y_m = 0.5", "y_m = inf"));
+        assert!(e.contains("start.y_m"), "{e}");
+        let e =
+            error_of(&GOOD.replace("control_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0]]", ""));
+        assert!(e.contains("path"), "{e}");
+    }
+}
