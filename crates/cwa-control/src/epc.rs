@@ -2,8 +2,8 @@
 //! referenced to the desired tangent `T_d` (section 3.6.1).
 //!
 //! Everything is expressed in the *travel frame* (note 7): `T` is the
-//! direction the chair's reference point moves in (its heading, or heading
-//! + π when backing), `T_d` the path tangent in that direction, and
+//! direction the chair's reference point moves in (its heading, or the
+//! heading turned by π when backing), `T_d` the path tangent in that direction, and
 //! derivatives are taken with respect to the distance travelled, which
 //! always grows. Backing along the path is then the same, stable law.
 

@@ -87,7 +87,7 @@ impl ArcLengthTable {
         };
         for _ in 0..4 {
             let f = s0 + integrate_speed(spline, u0, u) - s;
-            let speed = spline.eval(u, 1).d1.norm();
+            let speed = spline.derivative(u, 1).norm();
             if speed <= 0.0 {
                 break;
             }
@@ -111,7 +111,7 @@ pub(crate) fn integrate_speed(spline: &BSpline, a: f64, b: f64) -> f64 {
     let mid = 0.5 * (a + b);
     let mut acc = 0.0;
     for i in 0..5 {
-        acc += GL_W[i] * spline.eval(mid + half * GL_X[i], 1).d1.norm();
+        acc += GL_W[i] * spline.derivative(mid + half * GL_X[i], 1).norm();
     }
     acc * half
 }

@@ -124,6 +124,18 @@ impl BSpline {
         }
     }
 
+    /// Only the `level`-th derivative `dᵏC/duᵏ` (k ≤ 3) at `u` (clamped);
+    /// cheaper than [`Self::eval`] when one derivative is all that is needed
+    /// (the arc-length integrand `|C'(u)|`).
+    #[inline]
+    pub fn derivative(&self, u: f64, level: usize) -> Vec2 {
+        if level > self.degree {
+            return Vec2::zeros();
+        }
+        let u = u.clamp(0.0, 1.0);
+        self.de_boor(level, self.span(u), u)
+    }
+
     /// de Boor's algorithm on hodograph `level` (degree `p − level`, knots
     /// `knots[level .. len − level]`) in curve span `k`.
     #[inline]

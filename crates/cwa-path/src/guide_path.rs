@@ -54,14 +54,14 @@ impl GuidePath {
         let spline = BSpline::new(control_points)?;
         let table = ArcLengthTable::new(&spline);
         let length = table.length();
-        if !(length > 1e-6) {
+        if length.is_nan() || length <= 1e-6 {
             return Err(PathError::ZeroLength);
         }
         // Cusp check on the grid and the cell midpoints.
         let cells = table.cells();
         for j in 0..=2 * cells {
             let u = j as f64 / (2 * cells) as f64;
-            if spline.eval(u, 1).d1.norm() < 1e-6 * length {
+            if spline.derivative(u, 1).norm() < 1e-6 * length {
                 let n = control_points.len();
                 let near_index = ((u * (n - 1) as f64).round() as usize).min(n - 1);
                 return Err(PathError::Cusp { near_index });
@@ -123,6 +123,10 @@ impl GuidePath {
 
     pub(crate) fn derivs(&self, u: f64, order: usize) -> Derivs {
         self.spline.eval(u, order)
+    }
+
+    pub(crate) fn speed(&self, u: f64) -> f64 {
+        self.spline.derivative(u, 1).norm()
     }
 
     pub(crate) fn table(&self) -> &ArcLengthTable {

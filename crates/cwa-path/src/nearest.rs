@@ -4,13 +4,9 @@
 use crate::{GuidePath, PathSample, Vec2};
 
 /// Newton iterations for the foot point `(C(u) − R)·C'(u) = 0` from `u0`,
-/// each step limited to `max_step_m` of arc (approximately) and the whole
-/// search to `window_m` around `u0`, `u` kept in `[lo, hi]`.
-fn refine(path: &GuidePath, point: Vec2, u0: f64, window_m: f64, lo: f64, hi: f64) -> f64 {
-    let mut u = u0;
-    let speed0 = path.derivs(u0, 1).d1.norm().max(1e-12);
-    let du_window = window_m / speed0;
-    let (lo, hi) = ((u0 - du_window).max(lo), (u0 + du_window).min(hi));
+/// each step limited to about 0.5 m of arc, `u` kept in `[lo, hi]`.
+fn refine(path: &GuidePath, point: Vec2, u0: f64, lo: f64, hi: f64) -> f64 {
+    let mut u = u0.clamp(lo, hi);
     for _ in 0..8 {
         let d = path.derivs(u, 2);
         let r = d.c - point;
@@ -23,7 +19,7 @@ fn refine(path: &GuidePath, point: Vec2, u0: f64, window_m: f64, lo: f64, hi: f6
         } else {
             -g1 / speed2
         };
-        let max_du = window_m.min(0.5) / speed2.sqrt().max(1e-12);
+        let max_du = 0.5 / speed2.sqrt().max(1e-12);
         du = du.clamp(-max_du, max_du);
         let next = (u + du).clamp(lo, hi);
         let moved = (next - u).abs() * speed2.sqrt();
@@ -56,7 +52,7 @@ impl GuidePath {
         for &j in candidates.iter().take(4) {
             let lo = table.u_at(j.saturating_sub(1));
             let hi = table.u_at((j + 1).min(n));
-            let u = refine(self, point, table.u_at(j), f64::INFINITY, lo, hi);
+            let u = refine(self, point, table.u_at(j), lo, hi);
             let d = (self.derivs(u, 0).c - point).norm_squared();
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, u));
@@ -114,26 +110,18 @@ impl PathTracker {
             0.5
         };
         let u0 = self.current.u;
-        let speed = path.derivs(u0, 1).d1.norm().max(1e-12);
+        let speed = path.speed(u0).max(1e-12);
         let hint = if hint_ds_m.is_finite() {
             hint_ds_m.clamp(-window, window)
         } else {
             0.0
         };
         let start = (u0 + hint / speed).clamp(0.0, 1.0);
-        let speed0 = path.derivs(start, 1).d1.norm().max(1e-12);
         // Keep within the window around the *previous* point.
         let du_w = window / speed;
         let lo = (u0 - du_w).max(0.0);
         let hi = (u0 + du_w).min(1.0);
-        let u = refine(
-            path,
-            point,
-            start.clamp(lo, hi),
-            window + (start - u0).abs() * speed0,
-            lo,
-            hi,
-        );
+        let u = refine(path, point, start, lo, hi);
         self.current = path.sample_at_param(u);
         self.current
     }

@@ -89,45 +89,31 @@ fn random_sticks(
     limits: ChairLimits,
     sticks: &[(f64, f64, f64)],
 ) -> Result<(), TestCaseError> {
-    {
-        let pre = cwa_control::Preset {
-            name: "test",
-            epc,
-            limits,
-        };
-        let start = pose_on(&path, 15.0, 0.0, 0.0);
-        let mut c = Controller::new(
-            Arc::new(path.clone()),
-            pre.epc,
-            pre.limits,
-            Mode::Elastic,
-            start,
-        )
-        .unwrap();
-        let mut pose: Pose2 = start;
-        let dt = 0.01;
-        for &(fx, fy, hold_s) in sticks {
-            let s_before = c.s_d_m();
-            let mut signed = 0.0;
-            let steps = (hold_s / dt) as usize;
-            for _ in 0..steps {
-                let rep = c.step(pose, StickInput::new(fx, fy), dt);
-                prop_assert!(!rep.singular, "singular step at s = {}", rep.s_d_m);
-                prop_assert!(rep.command.omega_radps.abs() <= pre.limits.omega_max_radps + 1e-12);
-                prop_assert!(rep.command.v_mps.is_finite());
-                let along = pose.heading_rad.cos() * path.sample(rep.s_d_m).tangent_in_world.x
-                    + pose.heading_rad.sin() * path.sample(rep.s_d_m).tangent_in_world.y;
-                signed += rep.command.v_mps * dt * along.signum();
-                pose = integrate(pose, rep.command, dt);
-            }
-            let moved = c.s_d_m() - s_before;
-            // Progress: the desired point moves the way the chair drives.
-            if signed.abs() > 0.5 {
-                prop_assert!(
-                    moved * signed > 0.0,
-                    "drove {signed} m along, desired point moved {moved} m"
-                );
-            }
+    let start = pose_on(path, 15.0, 0.0, 0.0);
+    let mut c = Controller::new(Arc::new(path.clone()), epc, limits, Mode::Elastic, start).unwrap();
+    let mut pose: Pose2 = start;
+    let dt = 0.01;
+    for &(fx, fy, hold_s) in sticks {
+        let s_before = c.s_d_m();
+        let mut signed = 0.0;
+        let steps = (hold_s / dt) as usize;
+        for _ in 0..steps {
+            let rep = c.step(pose, StickInput::new(fx, fy), dt);
+            prop_assert!(!rep.singular, "singular step at s = {}", rep.s_d_m);
+            prop_assert!(rep.command.omega_radps.abs() <= limits.omega_max_radps + 1e-12);
+            prop_assert!(rep.command.v_mps.is_finite());
+            let tangent = path.sample(rep.s_d_m).tangent_in_world;
+            let along = pose.heading_in_world().dot(&tangent);
+            signed += rep.command.v_mps * dt * along.signum();
+            pose = integrate(pose, rep.command, dt);
+        }
+        let moved = c.s_d_m() - s_before;
+        // Progress: the desired point moves the way the chair drives.
+        if signed.abs() > 0.5 {
+            prop_assert!(
+                moved * signed > 0.0,
+                "drove {signed} m along, desired point moved {moved} m"
+            );
         }
     }
     Ok(())

@@ -1,0 +1,157 @@
+//! The `cwa` binary, run as a user would.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn cwa() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cwa"))
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cwa-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn sim_writes_trace_summary_and_plot() {
+    let out = temp_dir("sim");
+    let scenario = repo().join("examples/scenarios/03_obstacle_deviation.toml");
+    let o = cwa()
+        .arg("sim")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .arg("--check")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("trace.csv") && stdout.contains("expectations: all hold"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated"));
+    let cols = header.split(',').count();
+    assert!(csv.lines().skip(1).all(|l| l.split(',').count() == cols));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "duration_s",
+        "distance_m",
+        "final_lateral_error_m",
+        "max_abs_lateral_error_m",
+        "singular_steps",
+        "reached_end",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(summary["reached_end"], serde_json::Value::Bool(true));
+    let png = std::fs::read(out.join("trajectory.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 10_000);
+    // No temporary files left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn bad_scenario_exits_non_zero_naming_file_and_key() {
+    let dir = temp_dir("bad");
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\nbeta = -2.0\n").unwrap();
+    let o = cwa()
+        .arg("sim")
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("controller.beta") && err.contains("≥ 0"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("o").exists(),
+        "nothing written for a bad scenario"
+    );
+
+    std::fs::write(&f, "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[sim]\nspeed = 3\n").unwrap();
+    let o = cwa().arg("sim").arg(&f).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("sim.speed") && err.contains("unknown field"),
+        "{err}"
+    );
+
+    let o = cwa()
+        .arg("sim")
+        .arg(dir.join("missing.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("missing.toml"), "{err}");
+}
+
+#[test]
+fn failed_expectations_exit_non_zero() {
+    let dir = temp_dir("expect");
+    let f = dir.join("e.toml");
+    std::fs::write(
+        &f,
+        "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[input]\nkeyframes = [{ t_s = 0.0, fx = 10.0, fy = 0.0 }]\n[sim]\nduration_s = 2.0\n[expect]\nreached_end = true\n",
+    )
+    .unwrap();
+    let o = cwa()
+        .arg("sim")
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .arg("--check")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("reached_end"), "{err}");
+}
+
+#[test]
+fn help_documents_the_scenario_format() {
+    let o = cwa().args(["sim", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    for word in [
+        "SCENARIO FORMAT",
+        "[path]",
+        "[start]",
+        "[controller]",
+        "keyframes",
+        "thesis-ch3",
+        "singular_deg",
+        "trace.csv",
+    ] {
+        assert!(help.contains(word), "help lacks {word}");
+    }
+}
+
+#[test]
+fn no_subcommand_runs_the_demo_and_says_where_outputs_are() {
+    let dir = temp_dir("demo");
+    let o = cwa().current_dir(&dir).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("out/demo/trajectory.png"), "{stdout}");
+    assert!(dir.join("out/demo/trace.csv").exists());
+}
