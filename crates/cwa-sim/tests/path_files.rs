@@ -1,0 +1,93 @@
+//! Path files on disk: atomic save, load, validation, and `[path] file`.
+
+use cwa_path::builder::PathBuilder;
+use cwa_sim::{load_path_file, run, save_path_file, Scenario};
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("cwa-pathfiles-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn save_and_load_round_trip_in_toml_and_json() {
+    let dir = temp_dir("rt");
+    let path = PathBuilder::new()
+        .straight(3.0)
+        .left_turn(4.0, 1.0)
+        .build()
+        .unwrap();
+    for name in ["p.toml", "p.json"] {
+        let f = dir.join(name);
+        save_path_file(&f, &path, Some("corridor".into())).unwrap();
+        assert_eq!(load_path_file(&f).unwrap(), path);
+    }
+    let entries: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(entries.len(), 2, "no temporary files left: {entries:?}");
+    assert!(save_path_file(&dir.join("p.txt"), &path, None).is_err());
+}
+
+#[test]
+fn bad_path_files_name_the_file_and_the_point() {
+    let dir = temp_dir("bad");
+    let f = dir.join("bad.toml");
+    std::fs::write(
+        &f,
+        "control_points = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [2.0, 1.0]]\n",
+    )
+    .unwrap();
+    let e = load_path_file(&f).unwrap_err().to_string();
+    assert!(
+        e.contains("bad.toml") && e.contains("control point 2"),
+        "{e}"
+    );
+    std::fs::write(&f, "control_points = [[0.0, 0.0]]\n").unwrap();
+    let e = load_path_file(&f).unwrap_err().to_string();
+    assert!(e.contains("at least 2"), "{e}");
+    std::fs::write(&f, "control_points = [[0.0, 0.0], [1.0, nan]]\n").unwrap();
+    let e = load_path_file(&f).unwrap_err().to_string();
+    assert!(
+        e.contains("control point 1") && e.contains("not finite"),
+        "{e}"
+    );
+    std::fs::write(&f, "control_points = [[0.0, 0.0], [1.0, 0.0]]\nwidth = 3\n").unwrap();
+    assert!(load_path_file(&f)
+        .unwrap_err()
+        .to_string()
+        .contains("width"));
+}
+
+#[test]
+fn a_scenario_can_name_a_path_file_relative_to_itself() {
+    let dir = temp_dir("scn");
+    let path = PathBuilder::new()
+        .straight(5.0)
+        .left_turn(5.0, 0.8)
+        .build()
+        .unwrap();
+    save_path_file(&dir.join("route.json"), &path, None).unwrap();
+    let scn = dir.join("s.toml");
+    std::fs::write(
+        &scn,
+        "name = \"from file\"\n[path]\nfile = \"route.json\"\n[start]\nx_m = 0.0\ny_m = 0.4\n[input]\nkeyframes = [{ t_s = 0.0, fx = 10.0, fy = 0.0 }]\n[sim]\nduration_s = 20.0\n",
+    )
+    .unwrap();
+    let sc = Scenario::load(&scn).unwrap();
+    assert_eq!(sc.path, path);
+    let r = run(&sc);
+    assert!(r.summary.reached_end);
+    std::fs::write(
+        &scn,
+        "name = \"x\"\n[path]\nfile = \"nope.json\"\n[start]\nx_m = 0.0\ny_m = 0.0\n",
+    )
+    .unwrap();
+    let e = Scenario::load(&scn).unwrap_err().to_string();
+    assert!(
+        e.contains("s.toml") && e.contains("path.file") && e.contains("nope.json"),
+        "{e}"
+    );
+}
