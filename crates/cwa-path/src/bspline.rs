@@ -187,6 +187,21 @@ impl BSpline {
     }
 }
 
+/// Checks every point is finite; the error names the first that is not.
+pub(crate) fn check_finite(points: &[Vec2]) -> Result<(), PathError> {
+    match points
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
+        Some(index) => Err(PathError::NonFinite {
+            index,
+            x: points[index].x,
+            y: points[index].y,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Checks count, finiteness and consecutive repeats of control points.
 pub(crate) fn validate_points(points: &[Vec2]) -> Result<(), PathError> {
     if points.len() < 2 {
@@ -194,15 +209,7 @@ pub(crate) fn validate_points(points: &[Vec2]) -> Result<(), PathError> {
             count: points.len(),
         });
     }
-    for (index, p) in points.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            return Err(PathError::NonFinite {
-                index,
-                x: p.x,
-                y: p.y,
-            });
-        }
-    }
+    check_finite(points)?;
     for index in 1..points.len() {
         if (points[index] - points[index - 1]).norm() < 1e-6 {
             return Err(PathError::Repeated {

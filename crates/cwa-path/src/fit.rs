@@ -5,7 +5,7 @@
 //! recorded; a smooth B-spline with fewer control points is fitted to them,
 //! the designer then edits the control points by hand.
 
-use crate::bspline::validate_points;
+use crate::bspline::{check_finite, validate_points};
 use crate::{BSpline, GuidePath, PathError, Vec2};
 use nalgebra::{DMatrix, DVector};
 
@@ -53,15 +53,7 @@ pub struct Fit {
 /// Errors: a non-finite point (named), fewer than 2 distinct points, fewer
 /// distinct points than control points, a negative or non-finite `μ`.
 pub fn fit_polyline(points: &[Vec2], options: &FitOptions) -> Result<Fit, PathError> {
-    for (index, p) in points.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            return Err(PathError::NonFinite {
-                index,
-                x: p.x,
-                y: p.y,
-            });
-        }
-    }
+    check_finite(points)?;
     if !(options.smoothing.is_finite() && options.smoothing >= 0.0) {
         return Err(PathError::Fit(format!(
             "smoothing must be a finite number ≥ 0, got {}",

@@ -13,17 +13,21 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap()
 }
 
+fn control_points(case: &Value) -> Vec<Vec2> {
+    case["control_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| Vec2::new(f(&p[0]), f(&p[1])))
+        .collect()
+}
+
 #[test]
 fn knots_length_position_tangent_curvature_match_scipy() {
     let cases = cases();
     assert!(cases.len() >= 5);
     for (ci, case) in cases.iter().enumerate() {
-        let pts: Vec<Vec2> = case["control_points"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|p| Vec2::new(f(&p[0]), f(&p[1])))
-            .collect();
+        let pts = control_points(case);
         let path = GuidePath::new(&pts).unwrap();
         assert_eq!(
             path.spline().degree(),
@@ -66,12 +70,7 @@ fn knots_length_position_tangent_curvature_match_scipy() {
 #[test]
 fn curvature_derivative_matches_finite_difference_of_curvature() {
     for case in cases() {
-        let pts: Vec<Vec2> = case["control_points"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|p| Vec2::new(f(&p[0]), f(&p[1])))
-            .collect();
+        let pts = control_points(&case);
         let path = GuidePath::new(&pts).unwrap();
         let l = path.length_m();
         for i in 1..20 {

@@ -482,14 +482,24 @@ fn key_at(text: &str, offset: usize) -> String {
     }
 }
 
+/// The path-file format named by `file`'s extension.
+fn path_format(file: &Path) -> Result<PathFormat, SimError> {
+    file.extension()
+        .and_then(|e| e.to_str())
+        .and_then(PathFormat::from_extension)
+        .ok_or_else(|| {
+            err(
+                &file.display().to_string(),
+                "(file name)",
+                "path files end in .toml or .json",
+            )
+        })
+}
+
 /// Loads and validates a path file (`.toml` or `.json`).
 pub fn load_path_file(file: &Path) -> Result<GuidePath, SimError> {
     let name = file.display().to_string();
-    let format = file
-        .extension()
-        .and_then(|e| e.to_str())
-        .and_then(PathFormat::from_extension)
-        .ok_or_else(|| err(&name, "(file name)", "path files end in .toml or .json"))?;
+    let format = path_format(file)?;
     let text = std::fs::read_to_string(file).map_err(|source| SimError::Io {
         path: name.clone(),
         source,
@@ -503,11 +513,7 @@ pub fn load_path_file(file: &Path) -> Result<GuidePath, SimError> {
 /// Writes a path file atomically (`.toml` or `.json` by extension).
 pub fn save_path_file(file: &Path, path: &GuidePath, name: Option<String>) -> Result<(), SimError> {
     let label = file.display().to_string();
-    let format = file
-        .extension()
-        .and_then(|e| e.to_str())
-        .and_then(PathFormat::from_extension)
-        .ok_or_else(|| err(&label, "(file name)", "path files end in .toml or .json"))?;
+    let format = path_format(file)?;
     let text = PathFile::from_path(path, name)
         .to_text(format)
         .map_err(|e| err(&label, "control_points", e.to_string()))?;
