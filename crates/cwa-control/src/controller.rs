@@ -4,10 +4,11 @@ use crate::chair::ChairLimits;
 use crate::elastic::dead_band;
 use crate::epc::{self, EpcGeometry};
 use crate::error::ParamError;
-use crate::params::{EpcParams, Mode};
+use crate::params::{DesiredPoint, EpcParams, Law, Mode};
+use crate::samson::{samson_turn_rate, SamsonOutput};
 use crate::singularity::{rotation_direction, SingularityGuard};
 use crate::state::{Command, Pose2, Status, StepReport, StickInput};
-use cwa_path::{cross, rot90, GuidePath, PathTracker};
+use cwa_path::{cross, rot90, GuidePath, PathSample, PathTracker, Vec2};
 use std::sync::Arc;
 
 /// The CWA controller: Free, Constrained, Elastic and Auto Mode over one
@@ -27,6 +28,46 @@ pub struct Controller {
     singular: SingularityGuard,
     v_mps: f64,
     direction: f64,
+    /// Integrated desired point: `s_d'` in the travel frame.
+    s_d_prime: f64,
+    /// Direction along the path (`σ·direction`) at the last step; 0 = unset.
+    along: f64,
+    steps_since_reset: u64,
+}
+
+/// `s_d'` of the perpendicular projection, `cos Δθ / (1 − κ_d l_n)`, in the
+/// travel frame (denominator kept ≥ 0.05).
+fn s_d_prime_from_geometry(position: Vec2, travel: Vec2, desired: &PathSample, sigma: f64) -> f64 {
+    let t_d = desired.tangent_in_world * sigma;
+    let l_n = (position - desired.position_in_world).dot(&rot90(t_d));
+    travel.dot(&t_d) / (1.0 - desired.curvature_per_m * sigma * l_n).max(0.05)
+}
+
+/// For Brent's original planner, `l(0) ⟂ T`: the point where the chair's
+/// normal line meets the path, by Newton on `(C(s) − R)·T = 0` from the
+/// nearest point (within 2 m of arc); the nearest point if that fails.
+fn normal_line_point(path: &GuidePath, position: Vec2, heading: Vec2) -> PathSample {
+    let mut p = path.nearest_global(position);
+    let start = p;
+    for _ in 0..20 {
+        let f = (p.position_in_world - position).dot(&heading);
+        let df = p.tangent_in_world.dot(&heading);
+        if df.abs() < 1e-3 {
+            return start;
+        }
+        let step = (-f / df).clamp(-0.5, 0.5);
+        p = path.advance(&p, step);
+        if step.abs() < 1e-10 {
+            break;
+        }
+    }
+    if (p.s_m - start.s_m).abs() <= 2.0
+        && (p.position_in_world - position).dot(&heading).abs() < 1e-6
+    {
+        p
+    } else {
+        start
+    }
 }
 
 /// Wraps an angle to `(−π, π]`.
@@ -54,7 +95,16 @@ impl Controller {
         if !start.is_finite() {
             return Err(ParamError::new("start", "pose must be finite"));
         }
-        let tracker = PathTracker::at_nearest(&path, start.position_in_world());
+        let tracker =
+            if params.law == Law::Brent && params.desired_point == DesiredPoint::Integrated {
+                PathTracker::new(normal_line_point(
+                    &path,
+                    start.position_in_world(),
+                    start.heading_in_world(),
+                ))
+            } else {
+                PathTracker::at_nearest(&path, start.position_in_world())
+            };
         Ok(Self {
             path,
             params,
@@ -64,6 +114,9 @@ impl Controller {
             singular: SingularityGuard::default(),
             v_mps: 0.0,
             direction: 1.0,
+            s_d_prime: 1.0,
+            along: 0.0,
+            steps_since_reset: 0,
         })
     }
 
@@ -122,6 +175,7 @@ impl Controller {
             saturated: false,
             limited: false,
             fy_effective: 0.0,
+            reset: false,
             status: Status::InvalidInput(why),
         }
     }
@@ -167,8 +221,13 @@ impl Controller {
 
         let position = pose.position_in_world();
         let heading = pose.heading_in_world();
-        let window_m = 0.5 + 2.0 * self.v_mps.abs() * dt_s;
-        let desired = self.tracker.track(&self.path, position, 0.0, window_m);
+        let reset = self.maybe_reset(position);
+        let desired = if self.integrated() {
+            *self.tracker.current()
+        } else {
+            let window_m = 0.5 + 2.0 * self.v_mps.abs() * dt_s;
+            self.tracker.track(&self.path, position, 0.0, window_m)
+        };
         let t = desired.tangent_in_world;
         let delta_heading = wrap_angle(cross(t, heading).atan2(t.dot(&heading)));
         let lateral = desired.lateral_offset_m(position);
@@ -185,6 +244,7 @@ impl Controller {
             saturated: false,
             limited: false,
             fy_effective: fy,
+            reset,
             status: Status::Ok,
         };
 
@@ -209,14 +269,19 @@ impl Controller {
             Mode::Constrained => (lim.v_max_mps * fx / p.fx_max, 0.0, 0.0),
             _ => (lim.v_max_mps * fx / p.fx_max, p.beta, fy),
         };
-        let inside = self.singular.update(
-            delta_heading,
-            p.singular_deg.to_radians(),
-            p.singular_hysteresis_deg.to_radians(),
-        );
+        // The singular region (3.6.5) belongs to the new EPC and its
+        // nonlinear form; Brent's original and Samson's law run without it.
+        let handles_singularity = matches!(p.law, Law::Epc | Law::Nonlinear);
+        let inside = handles_singularity
+            && self.singular.update(
+                delta_heading,
+                p.singular_deg.to_radians(),
+                p.singular_hysteresis_deg.to_radians(),
+            );
         if inside {
             report.singular = true;
             self.v_mps = 0.0;
+            self.along = 0.0;
             if v_target != 0.0 {
                 let rate = p.singular_turn_radps.min(lim.omega_max_radps)
                     * (v_target.abs() / lim.v_max_mps).min(1.0);
@@ -252,29 +317,113 @@ impl Controller {
         if remaining <= 1e-3 && v_target != 0.0 {
             report.status = Status::EndOfPath;
         }
-        let g = EpcGeometry {
-            position_in_world: position,
-            travel_tangent_in_world: travel,
-            chair_left_in_world: rot90(heading),
-            desired_position_in_world: desired.position_in_world,
-            desired_tangent_in_world: t * sigma,
-            desired_curvature_per_m: desired.curvature_per_m * sigma,
+        let ds = v.abs() * dt_s;
+
+        let curvature = if p.law == Law::Samson {
+            match samson_turn_rate(
+                v,
+                lateral,
+                delta_heading,
+                desired.curvature_per_m,
+                desired.dcurvature_per_m2,
+                p.p,
+                p.d,
+                0.05,
+            ) {
+                SamsonOutput::TurnRate(w) => {
+                    if v == 0.0 {
+                        0.0
+                    } else {
+                        w / v.abs()
+                    }
+                }
+                SamsonOutput::CentreOfCurvature => {
+                    report.singular = true;
+                    v = 0.0;
+                    0.0
+                }
+            }
+        } else {
+            // The integrated desired point keeps its own s_d'; it is set from
+            // the geometry whenever the direction along the path changes.
+            let integrated = self.integrated();
+            if integrated && sigma * direction != self.along {
+                self.s_d_prime = s_d_prime_from_geometry(position, travel, &desired, sigma);
+            }
+            self.along = sigma * direction;
+            let g = EpcGeometry {
+                position_in_world: position,
+                travel_tangent_in_world: travel,
+                chair_left_in_world: rot90(heading),
+                desired_position_in_world: desired.position_in_world,
+                desired_tangent_in_world: t * sigma,
+                desired_curvature_per_m: desired.curvature_per_m * sigma,
+                s_d_prime: integrated.then_some(self.s_d_prime),
+            };
+            let out = epc::evaluate(&p, &g, fy_used, beta);
+            report.lambda = out.lambda;
+            report.limited = out.limited;
+            if integrated && ds > 0.0 {
+                // Integrate s_d'' = TᵀU (eq. 3.13) over ds (Fig. 3.9).
+                let advance = self.s_d_prime * ds + 0.5 * out.s_d_second_per_m * ds * ds;
+                self.s_d_prime += out.s_d_second_per_m * ds;
+                let next = self.path.advance(&desired, sigma * advance);
+                self.tracker.reset(next);
+            }
+            out.curvature_per_m
         };
-        let out = epc::evaluate(&p, &g, fy_used, beta);
-        let mut omega = out.curvature_per_m * v.abs();
+        let mut omega = curvature * v.abs();
         if omega.abs() > lim.omega_max_radps {
             omega = omega.signum() * lim.omega_max_radps;
             report.saturated = true;
         }
         self.v_mps = v;
-        report.lambda = out.lambda;
-        report.curvature_per_m = out.curvature_per_m;
-        report.limited = out.limited;
+        report.curvature_per_m = curvature;
         report.command = Command {
             v_mps: v,
             omega_radps: omega,
         };
         self.finish(report)
+    }
+
+    fn integrated(&self) -> bool {
+        self.params.desired_point == DesiredPoint::Integrated
+            && matches!(self.params.law, Law::Epc | Law::Brent | Law::Nonlinear)
+    }
+
+    /// Section 4.3.3: reset the integrated desired point to the nearest path
+    /// point when the normal angle α between `l` and `T_d` leaves
+    /// `[θ, 180° − θ]` (only while `‖l‖ ≥ ts`, below which α is noise), or
+    /// every N samples. Returns whether it reset.
+    fn maybe_reset(&mut self, position: Vec2) -> bool {
+        if !self.integrated() {
+            return false;
+        }
+        self.steps_since_reset += 1;
+        let d = *self.tracker.current();
+        let l = position - d.position_in_world;
+        let angle_fires = self.params.reset_angle_deg.is_some_and(|th| {
+            let n = l.norm();
+            n >= self.params.ts_m && {
+                let alpha = (l.dot(&d.tangent_in_world) / n)
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees();
+                alpha < th || alpha > 180.0 - th
+            }
+        });
+        let count_fires = self
+            .params
+            .reset_every_n
+            .is_some_and(|n| self.steps_since_reset >= n as u64);
+        if angle_fires || count_fires {
+            self.tracker.reset(self.path.nearest_global(position));
+            self.steps_since_reset = 0;
+            self.along = 0.0; // s_d' is set from the geometry at the next use
+            true
+        } else {
+            false
+        }
     }
 
     /// The last guard: a non-finite command never leaves the controller.

@@ -8,7 +8,7 @@
 //! always grows. Backing along the path is then the same, stable law.
 
 use crate::elastic::elastic_coefficient;
-use crate::params::{BiasForm, EpcParams};
+use crate::params::{BiasForm, EpcParams, Law};
 use cwa_path::{cross, rot90, Vec2};
 use nalgebra::Matrix2;
 
@@ -29,6 +29,25 @@ pub struct EpcGeometry {
     /// Curvature of the path in the direction of travel, 1/m
     /// (`κ_d N_d = dT_d/ds_d`).
     pub desired_curvature_per_m: f64,
+    /// `s_d'` when the desired point is integrated (its state); `None` for
+    /// the projected desired point, where it follows from the geometry.
+    pub s_d_prime: Option<f64>,
+}
+
+/// The nonlinear EPC's restoring force without damping (eqs. 4.11–4.12):
+/// `F_γ(l) = ((F_m − T)(1 − e^{−δ‖l‖}) + T) · l / max(‖l‖, ts)`.
+///
+/// Its magnitude rises from 0 at `l = 0` (linearly, with slope `T/ts`, for
+/// `‖l‖ < ts`), is continuous at `‖l‖ = ts`, and tends to `F_m` as
+/// `‖l‖ → ∞` (Fig. 4.3), so a normal force above `F_m` can take the chair
+/// any distance from the path (section 4.3.1).
+pub fn nonlinear_restoring(l: Vec2, f_m: f64, threshold: f64, decay_per_m: f64, ts_m: f64) -> Vec2 {
+    let n = l.norm();
+    if n == 0.0 {
+        return Vec2::zeros(); // eq. 4.10
+    }
+    let magnitude = (f_m - threshold) * (1.0 - (-decay_per_m * n).exp()) + threshold;
+    l * (magnitude / n.max(ts_m))
 }
 
 /// What the law computed.
@@ -41,7 +60,7 @@ pub struct EpcOutput {
     pub s_d_second_per_m: f64,
     /// `s_d' = ds_d/ds`.
     pub s_d_prime: f64,
-    /// Elastic coefficient λ (eq. 3.23).
+    /// Elastic coefficient λ (eq. 3.23); 0 for the nonlinear EPC, which has none.
     pub lambda: f64,
     /// Position error `l = R − R_d` (eq. 3.10), metres.
     pub l_in_world: Vec2,
@@ -69,7 +88,8 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
     Matrix2::identity() - t * t.transpose() - t_d * t.transpose()
 }
 
-/// Evaluates the EPC for one control cycle.
+/// Evaluates the EPC (or Brent's original planner, or the nonlinear EPC,
+/// as `params.law` says) for one control cycle.
 ///
 /// * `f_y`: sideways stick value after the dead band (eq. 3.22), force units;
 ///   positive pushes to the chair's left.
@@ -84,7 +104,9 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
 /// 2. `F⊥ = β (I − T_d T_dᵀ) R F` (3.21) with `R F = F_y · left` (note 8: a
 ///    push to the user's left moves the chair left, forward or backward;
 ///    `‖F⊥‖ = β|F_y|` when aligned).
-/// 3. `u = −(1 − λ)(P l + D l') + λ F⊥` (3.20), λ from (3.23).
+/// 3. `u = −(1 − λ)(P l + D l') + λ F⊥` (3.20), λ from (3.23); for the
+///    nonlinear EPC `u = −F_γ(l) − D l' + F⊥` (4.11–4.12, `+F⊥` per note 2),
+///    see [`nonlinear_restoring`]. Brent's original uses `F⊥ = β F_y M_r T`.
 /// 4. Limits (beyond the thesis, see [`EpcParams`]): the normal part `u_n`
 ///    is bounded by the lateral demand and the approach-angle barrier.
 /// 5. `b` (3.15, see [`BiasForm`]), `U = M⁻¹ (u − b)` (3.17),
@@ -102,22 +124,45 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
 
     let l = g.position_in_world - g.desired_position_in_world;
     let l_n = l.dot(&n_d);
-    let denom = (1.0 - kappa_d * l_n).max(0.05);
-    let s_d_prime = cos_dt / denom;
+    let s_d_prime = g
+        .s_d_prime
+        .unwrap_or_else(|| cos_dt / (1.0 - kappa_d * l_n).max(0.05));
     let l_prime = t - t_d * s_d_prime;
 
-    let lambda = elastic_coefficient(
-        f_y,
-        params.fy_max,
-        l.norm(),
-        params.l_max_m(),
-        params.lambda_min,
-        params.lambda_max,
-    );
-    let force = g.chair_left_in_world * f_y;
-    let normal_force = (force - t_d * t_d.dot(&force)) * beta;
-    let restoring_force = l * params.p + l_prime * params.d;
-    let u_raw = -restoring_force * (1.0 - lambda) + normal_force * lambda;
+    let normal_force = match params.law {
+        // Brent's original: always perpendicular to the chair (F⊥ = β F_y M_r T).
+        Law::Brent => rot90(t) * (beta * f_y),
+        // Eq. 3.21: the stick force in the world, projected normal to T_d.
+        _ => {
+            let force = g.chair_left_in_world * f_y;
+            (force - t_d * t_d.dot(&force)) * beta
+        }
+    };
+    let (lambda, restoring_force, u_raw) = match params.law {
+        Law::Nonlinear => {
+            // Eqs. 4.11–4.12: no elastic coefficient.
+            let f = nonlinear_restoring(
+                l,
+                params.f_m,
+                params.threshold,
+                params.decay_per_m,
+                params.ts_m,
+            ) + l_prime * params.d;
+            (0.0, f, normal_force - f)
+        }
+        _ => {
+            let lambda = elastic_coefficient(
+                f_y,
+                params.fy_max,
+                l.norm(),
+                params.l_max_m(),
+                params.lambda_min,
+                params.lambda_max,
+            );
+            let f = l * params.p + l_prime * params.d;
+            (lambda, f, -f * (1.0 - lambda) + normal_force * lambda)
+        }
+    };
 
     // Physical limits on the normal part of u.
     let u_t = u_raw.dot(&t_d);
@@ -203,6 +248,7 @@ mod tests {
             desired_position_in_world: Vec2::new(1.0, 0.0),
             desired_tangent_in_world: Vec2::new(1.0, 0.0),
             desired_curvature_per_m: 0.0,
+            s_d_prime: None,
         };
         let out = evaluate(&params, &g, 3.0, params.beta);
         let kn = rot90(g.travel_tangent_in_world) * out.curvature_per_m;
@@ -221,6 +267,7 @@ mod tests {
             desired_position_in_world: Vec2::zeros(),
             desired_tangent_in_world: Vec2::new(1.0, 0.0),
             desired_curvature_per_m: 0.0,
+            s_d_prime: None,
         };
         let fwd = evaluate(&params, &base, 4.0, 5.0);
         assert!((fwd.normal_force - Vec2::new(0.0, 20.0)).norm() < 1e-12);
@@ -235,5 +282,32 @@ mod tests {
         assert!((b.normal_force - Vec2::new(0.0, 20.0)).norm() < 1e-12);
         // Travelling along −x, moving to +y is a right turn of the travel direction.
         assert!(b.curvature_per_m < 0.0);
+    }
+
+    #[test]
+    fn nonlinear_restoring_force_eqs_4_9_to_4_12() {
+        let (fm, t, delta, ts) = (8.0, 1.0, 1.0, 0.25);
+        let dir = Vec2::new(0.6, 0.8);
+        let mag = |r: f64| nonlinear_restoring(dir * r, fm, t, delta, ts).norm();
+        assert_eq!(mag(0.0), 0.0, "eq. 4.10 at l = 0");
+        // Continuous at ‖l‖ = ts (both sides within rounding of the step).
+        let (below, above) = (mag(ts - 1e-9), mag(ts + 1e-9));
+        assert!((below - above).abs() < 1e-7, "{below} vs {above}");
+        // Eq. 4.11 value at ts: ((F_m − T)(1 − e^{−δ ts}) + T).
+        assert!((mag(ts) - ((fm - t) * (1.0 - (-delta * ts).exp()) + t)).abs() < 1e-12);
+        // Linear near 0 with slope → T/ts, continuous at 0.
+        assert!((mag(1e-6) / 1e-6 - t / ts).abs() < 1e-4);
+        // Monotonic and tends to F_m (Fig. 4.3).
+        let mut last = 0.0;
+        for i in 1..2000 {
+            let m = mag(i as f64 * 0.01);
+            assert!(m >= last);
+            assert!(m < fm);
+            last = m;
+        }
+        assert!((mag(50.0) - fm).abs() < 1e-9);
+        // Always opposite to l in u = −F_γ.
+        let f = nonlinear_restoring(dir * 3.0, fm, t, delta, ts);
+        assert!((f.normalize() - dir).norm() < 1e-12);
     }
 }

@@ -17,6 +17,48 @@ pub enum BiasForm {
     Projection,
 }
 
+/// Which control law runs in the guided modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Law {
+    /// The new EPC (section 3.6): referenced to the desired tangent `T_d`.
+    Epc,
+    /// Brent's original path planner (3.5.2, 3.6.1), the "old EPC" of
+    /// Fig. 3.28: the same law with the normal force perpendicular to the
+    /// chair's own tangent `T` (`F⊥ = β F_y M_r T`) and the desired point
+    /// integrated from `s_d''` with `l(0) ⟂ T`.
+    Brent,
+    /// The nonlinear EPC (4.3.2, eqs. 4.9–4.12): saturating restoring force.
+    Nonlinear,
+    /// Samson's path controller (3.5.1, eqs. 3.3–3.9).
+    Samson,
+}
+
+impl Law {
+    /// The law's name as written in files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Law::Epc => "epc",
+            Law::Brent => "brent",
+            Law::Nonlinear => "nonlinear",
+            Law::Samson => "samson",
+        }
+    }
+}
+
+/// Where the desired point `R_d` comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DesiredPoint {
+    /// The perpendicular projection of the chair on the path, tracked
+    /// locally every step (chapter 3's simulations, note 9).
+    Projection,
+    /// Integrated: `s_d'' = TᵀU` (eq. 3.13) and `s_d'` are integrated over
+    /// `ds = |v| dt` (Brent's planner, Fig. 3.9); it can drift from the
+    /// projection, which the reset of section 4.3.3 corrects.
+    Integrated,
+}
+
 /// The parameters of the linear EPC (section 3.6) and of the physical limits
 /// added for a real chair.
 ///
@@ -66,6 +108,24 @@ pub struct EpcParams {
     pub lateral_demand_max_per_m: Option<f64>,
     /// Speed of Auto Mode along the path, m/s (section 3.2.3).
     pub auto_speed_mps: f64,
+    /// The control law of the guided modes.
+    pub law: Law,
+    /// Nonlinear EPC: largest restoring force `F_m` (eq. 4.9), 1/m.
+    pub f_m: f64,
+    /// Nonlinear EPC: threshold `T` (eq. 4.9), `0 < T < F_m`, 1/m.
+    pub threshold: f64,
+    /// Nonlinear EPC: decay rate `δ` of `e^{−δ‖l‖}` (note 3), 1/m.
+    pub decay_per_m: f64,
+    /// Nonlinear EPC: small-error threshold `ts` (eqs. 4.11–4.12), metres.
+    pub ts_m: f64,
+    /// Where the desired point comes from.
+    pub desired_point: DesiredPoint,
+    /// Reset the desired point to the nearest path point when the normal
+    /// angle `α` between `l` and `T_d` leaves `[θ, 180° − θ]` (section 4.3.3;
+    /// the thesis's θ = 80°), degrees, or `None`.
+    pub reset_angle_deg: Option<f64>,
+    /// Reset every N samples instead (the first remedy of 4.3.3), or `None`.
+    pub reset_every_n: Option<u32>,
 }
 
 impl EpcParams {
@@ -130,6 +190,27 @@ impl EpcParams {
             positive("controller.lateral_demand_max_per_m", m)?;
         }
         non_negative("controller.auto_speed_mps", self.auto_speed_mps)?;
+        positive("controller.f_m", self.f_m)?;
+        positive("controller.threshold", self.threshold)?;
+        if self.threshold >= self.f_m {
+            return Err(ParamError::new(
+                "controller.threshold",
+                format!(
+                    "must be below f_m = {} (eq. 4.9), got {}",
+                    self.f_m, self.threshold
+                ),
+            ));
+        }
+        positive("controller.decay_per_m", self.decay_per_m)?;
+        positive("controller.ts_m", self.ts_m)?;
+        if let Some(a) = self.reset_angle_deg {
+            in_range("controller.reset_angle_deg", a, 1.0, 89.9)?;
+        }
+        if let Some(n) = self.reset_every_n {
+            if n == 0 {
+                return Err(ParamError::new("controller.reset_every_n", "must be ≥ 1"));
+            }
+        }
         Ok(())
     }
 }

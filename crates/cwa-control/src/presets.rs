@@ -2,7 +2,7 @@
 
 use crate::chair::ChairLimits;
 use crate::error::ParamError;
-use crate::params::{BiasForm, EpcParams};
+use crate::params::{BiasForm, DesiredPoint, EpcParams, Law};
 
 /// A named set of controller parameters and chair limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,7 +16,13 @@ pub struct Preset {
 }
 
 /// The names [`preset`] knows.
-pub const PRESET_NAMES: [&str; 3] = ["chair", "thesis-ch3", "thesis-h2"];
+pub const PRESET_NAMES: [&str; 5] = [
+    "chair",
+    "chair-nonlinear",
+    "thesis-ch3",
+    "thesis-h2",
+    "thesis-nonlinear",
+];
 
 /// The H2-optimal per-axis gains of the double integrator for the
 /// perturbation `ε` (section 4.2, eqs. 4.2–4.5): with `Q = diag(1 + ε², ε²)`
@@ -54,6 +60,8 @@ pub fn preset(name: &str) -> Result<Preset, ParamError> {
         "chair" => Ok(chair()),
         "thesis-ch3" => Ok(thesis_ch3()),
         "thesis-h2" => Ok(thesis_h2()),
+        "chair-nonlinear" => Ok(chair_nonlinear()),
+        "thesis-nonlinear" => Ok(thesis_nonlinear()),
         _ => Err(ParamError::new(
             "controller.preset",
             format!(
@@ -97,6 +105,16 @@ pub fn chair() -> Preset {
             approach_gain_per_m: 3.0,
             lateral_demand_max_per_m: Some(0.8),
             auto_speed_mps: 0.5,
+            law: Law::Epc,
+            // Nonlinear EPC in SI: at most the lateral demand bound, small-
+            // error stiffness T/ts equal to P.
+            f_m: 0.8,
+            threshold: 0.1,
+            decay_per_m: 1.0,
+            ts_m: 0.1 / p,
+            desired_point: DesiredPoint::Projection,
+            reset_angle_deg: Some(80.0),
+            reset_every_n: None,
         },
         limits: ChairLimits {
             v_max_mps: 1.0,
@@ -141,6 +159,16 @@ pub fn thesis_ch3() -> Preset {
             approach_gain_per_m: 3.0,
             lateral_demand_max_per_m: None,
             auto_speed_mps: 0.5,
+            law: Law::Epc,
+            // Section 4.3.4: F_m = 8, T = 1; δ = 1 (note 3); ts = T/P = 0.25
+            // so the small-error stiffness equals the linear P = 4.
+            f_m: 8.0,
+            threshold: 1.0,
+            decay_per_m: 1.0,
+            ts_m: 0.25,
+            desired_point: DesiredPoint::Projection,
+            reset_angle_deg: Some(80.0),
+            reset_every_n: None,
         },
         limits: thesis_limits(),
     }
@@ -153,6 +181,32 @@ pub fn thesis_h2() -> Preset {
     p.name = "thesis-h2";
     p.epc.p = 100.0;
     p.epc.d = 14.2;
+    p
+}
+
+/// `chair-nonlinear`: the `chair` preset with the nonlinear EPC
+/// (`F_m = 0.8 /m`, `T = 0.1 /m`, `δ = 1 /m`, `ts = T/P = 0.04 m`) and
+/// `β = 0.1`, so a full push (`F⊥ = 1.0 /m`) exceeds `F_m` and the chair can
+/// leave the path as far as the user wants (section 4.3.1); the desired
+/// point is integrated and reset at α < 80° (4.3.3).
+pub fn chair_nonlinear() -> Preset {
+    let mut p = chair();
+    p.name = "chair-nonlinear";
+    p.epc.law = Law::Nonlinear;
+    p.epc.beta = 0.1;
+    p.epc.desired_point = DesiredPoint::Integrated;
+    p
+}
+
+/// `thesis-nonlinear`: section 4.3.4 as written. `F_m = 8`, `T = 1`, a
+/// normal force of at most 10 (`β = 1`), `δ = 1`, `ts = 0.25`, `D = 4`,
+/// desired point integrated and reset when α < 80°.
+pub fn thesis_nonlinear() -> Preset {
+    let mut p = thesis_ch3();
+    p.name = "thesis-nonlinear";
+    p.epc.law = Law::Nonlinear;
+    p.epc.beta = 1.0;
+    p.epc.desired_point = DesiredPoint::Integrated;
     p
 }
 

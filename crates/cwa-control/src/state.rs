@@ -113,6 +113,9 @@ pub struct StepReport {
     pub limited: bool,
     /// Effective sideways stick value after the dead band.
     pub fy_effective: f64,
+    /// The desired point was reset to the nearest path point this cycle
+    /// (section 4.3.3).
+    pub reset: bool,
     /// Status of the cycle.
     pub status: Status,
 }

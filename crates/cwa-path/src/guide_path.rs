@@ -121,6 +121,32 @@ impl GuidePath {
         self.sample_at_param_with_s(u, s)
     }
 
+    /// The path `ds_m` metres of arc on from `from` (negative: back), in
+    /// O(1): a step in the knot parameter from `from.u` and two Newton
+    /// corrections on `s(u)` (more for long steps). Clamped to `[0, L]`. Used to integrate the
+    /// desired point (Brent's planner, Fig. 3.9).
+    pub fn advance(&self, from: &PathSample, ds_m: f64) -> PathSample {
+        let target =
+            (from.s_m + if ds_m.is_finite() { ds_m } else { 0.0 }).clamp(0.0, self.length_m());
+        if target <= 0.0 {
+            return self.sample_at_param(0.0);
+        }
+        if target >= self.length_m() {
+            return self.sample_at_param(1.0);
+        }
+        let mut u = from.u;
+        for _ in 0..6 {
+            let s = self.table.s_of_u(&self.spline, u);
+            let speed = self.speed(u).max(1e-12);
+            let du = (target - s) / speed;
+            u = (u + du).clamp(0.0, 1.0);
+            if (du * speed).abs() < 1e-12 {
+                break;
+            }
+        }
+        self.sample_at_param(u)
+    }
+
     pub(crate) fn derivs(&self, u: f64, order: usize) -> Derivs {
         self.spline.eval(u, order)
     }

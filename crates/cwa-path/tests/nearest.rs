@@ -120,3 +120,14 @@ proptest! {
         prop_assert!((sample.tangent_in_world.norm() - 1.0).abs() < 1e-12);
     }
 }
+
+proptest! {
+    #[test]
+    fn advance_moves_by_arc_length(path in random_path(), frac in 0.0f64..1.0, ds in -3.0f64..3.0) {
+        let from = path.sample(frac * path.length_m());
+        let to = path.advance(&from, ds);
+        let want = (from.s_m + ds).clamp(0.0, path.length_m());
+        prop_assert!((to.s_m - want).abs() < 1e-9, "{} vs {}", to.s_m, want);
+        prop_assert!((to.position_in_world - path.position(want)).norm() < 1e-8);
+    }
+}

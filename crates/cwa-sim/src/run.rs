@@ -73,6 +73,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
             delta_theta_rad: rep.delta_theta_rad,
             curvature_per_m: rep.curvature_per_m,
             status,
+            reset: rep.reset,
         });
         if scenario.sim.stop_at_end && rep.status == Status::EndOfPath && rep.command.v_mps == 0.0 {
             break;

@@ -35,7 +35,10 @@
 //! `singular_hysteresis_deg`, `singular_turn_radps`, `lambda_min`,
 //! `lambda_max`, `bias` (`"thesis"` | `"projection"`), `approach_limit_deg`,
 //! `approach_gain_per_m`, `lateral_demand_max_per_m` (0 switches a limit
-//! off), `auto_speed_mps`. `[chair]` also takes `accel_max_mps2`,
+//! off), `auto_speed_mps`, `law` (`"epc"` | `"brent"` | `"nonlinear"` |
+//! `"samson"`), the nonlinear EPC's `f_m`, `threshold`, `decay_per_m`,
+//! `ts_m`, `desired_point` (`"projection"` | `"integrated"`),
+//! `reset_angle_deg`, `reset_every_n` (0 = off). `[chair]` also takes `accel_max_mps2`,
 //! `track_width_m`, `wheel_radius_m`, `ref_offset_m`. `[input]` takes
 //! `interpolation = "hold" | "linear"`. `[sim]` takes `stop_at_end`
 //! (default true: the run ends once the chair has stopped at the path's
@@ -45,7 +48,8 @@
 use crate::error::SimError;
 use crate::input::{Interpolation, Keyframe, StickScript};
 use cwa_control::{
-    preset, BiasForm, ChairGeometry, ChairLimits, EpcParams, Mode, ParamError, Pose2,
+    preset, BiasForm, ChairGeometry, ChairLimits, DesiredPoint, EpcParams, Law, Mode, ParamError,
+    Pose2,
 };
 use cwa_path::{GuidePath, PathFile, PathFormat};
 use serde::{Deserialize, Serialize};
@@ -119,6 +123,14 @@ pub struct ControllerSection {
     pub approach_gain_per_m: Option<f64>,
     pub lateral_demand_max_per_m: Option<f64>,
     pub auto_speed_mps: Option<f64>,
+    pub law: Option<Law>,
+    pub f_m: Option<f64>,
+    pub threshold: Option<f64>,
+    pub decay_per_m: Option<f64>,
+    pub ts_m: Option<f64>,
+    pub desired_point: Option<DesiredPoint>,
+    pub reset_angle_deg: Option<f64>,
+    pub reset_every_n: Option<u32>,
 }
 
 impl Default for ControllerSection {
@@ -142,6 +154,14 @@ impl Default for ControllerSection {
             approach_gain_per_m: None,
             lateral_demand_max_per_m: None,
             auto_speed_mps: None,
+            law: None,
+            f_m: None,
+            threshold: None,
+            decay_per_m: None,
+            ts_m: None,
+            desired_point: None,
+            reset_angle_deg: None,
+            reset_every_n: None,
         }
     }
 }
@@ -450,6 +470,22 @@ fn apply_overrides(mut p: EpcParams, c: &ControllerSection) -> EpcParams {
     }
     if let Some(m) = c.lateral_demand_max_per_m {
         p.lateral_demand_max_per_m = (m != 0.0).then_some(m);
+    }
+    set(&mut p.f_m, c.f_m);
+    set(&mut p.threshold, c.threshold);
+    set(&mut p.decay_per_m, c.decay_per_m);
+    set(&mut p.ts_m, c.ts_m);
+    if let Some(l) = c.law {
+        p.law = l;
+    }
+    if let Some(d) = c.desired_point {
+        p.desired_point = d;
+    }
+    if let Some(a) = c.reset_angle_deg {
+        p.reset_angle_deg = (a != 0.0).then_some(a);
+    }
+    if let Some(n) = c.reset_every_n {
+        p.reset_every_n = (n != 0).then_some(n);
     }
     p
 }

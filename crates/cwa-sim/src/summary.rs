@@ -26,6 +26,8 @@ pub struct Summary {
     pub limited_steps: u64,
     /// Steps whose input was rejected (stop commanded).
     pub invalid_steps: u64,
+    /// Resets of the desired point to the nearest path point (4.3.3).
+    pub resets: u64,
     /// Whether the desired point reached the path's end (within 5 cm).
     pub reached_end: bool,
     /// Final desired arc length, m.
@@ -51,6 +53,7 @@ impl Summary {
             saturated_steps: 0,
             limited_steps: 0,
             invalid_steps: 0,
+            resets: 0,
             reached_end: false,
             final_s_d_m: rows.last().map_or(0.0, |r| r.s_d_m),
             path_length_m,
@@ -66,6 +69,7 @@ impl Summary {
             s.saturated_steps += u64::from(r.saturated);
             s.limited_steps += u64::from(r.limited);
             s.invalid_steps += u64::from(r.status == "invalid");
+            s.resets += u64::from(r.reset);
             if r.s_d_m >= path_length_m - 0.05 {
                 s.reached_end = true;
             }

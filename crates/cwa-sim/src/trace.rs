@@ -43,10 +43,12 @@ pub struct TraceRow {
     pub curvature_per_m: f64,
     /// The controller's status word (`ok`, `end`, `invalid`).
     pub status: &'static str,
+    /// The desired point was reset to the nearest path point (4.3.3).
+    pub reset: bool,
 }
 
 /// The CSV header (the first 14 columns are the stable interface).
-pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status";
+pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset";
 
 /// A whole trace.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -65,7 +67,7 @@ impl Trace {
         for r in &self.rows {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.t_s,
                 r.x_m,
                 r.y_m,
@@ -83,7 +85,8 @@ impl Trace {
                 u8::from(r.limited),
                 r.delta_theta_rad,
                 r.curvature_per_m,
-                r.status
+                r.status,
+                u8::from(r.reset)
             );
         }
         out

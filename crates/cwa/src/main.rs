@@ -34,7 +34,10 @@ const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
   # of the singular region round 90°, default 10), singular_hysteresis_deg,
   # singular_turn_radps, lambda_min, lambda_max, bias ("thesis"|"projection"),
   # approach_limit_deg, approach_gain_per_m, lateral_demand_max_per_m
-  # (0 = off), auto_speed_mps.  P = p·I, D = d·I.
+  # (0 = off), auto_speed_mps, law ("epc"|"brent"|"nonlinear"|"samson"),
+  # f_m, threshold, decay_per_m, ts_m (nonlinear EPC), desired_point
+  # ("projection"|"integrated"), reset_angle_deg, reset_every_n (0 = off).
+  # P = p·I, D = d·I; presets also: chair-nonlinear, thesis-nonlinear.
 
   [input]                      # stick keyframes, each held until the next
   keyframes = [
