@@ -125,12 +125,15 @@ pub fn chair() -> Preset {
 }
 
 /// Chair limits of the thesis presets: the thesis's simulations have none,
-/// so the turn rate is capped far above anything its law asks for
-/// (50 rad/s at 1 unit/s) and the speed changes at once.
+/// so the turn rate is capped well above what a chair can do (5 rad/s at
+/// 1 unit/s, curvature radius 0.2) and the speed changes at once. The cap
+/// keeps the heading change per 10 ms step below 3°: with a larger one the
+/// literal law can turn the chair across the whole 20° singular region in a
+/// single step.
 fn thesis_limits() -> ChairLimits {
     ChairLimits {
         v_max_mps: 1.0,
-        omega_max_radps: 50.0,
+        omega_max_radps: 5.0,
         accel_max_mps2: 100.0,
     }
 }

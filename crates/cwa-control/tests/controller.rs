@@ -80,12 +80,12 @@ fn free_mode_maps_the_stick_to_speed_and_turn_rate() {
     let r = c.step(Pose2::default(), StickInput::new(5.0, -10.0), 0.01);
     assert!((r.command.v_mps - 0.5).abs() < 1e-12);
     assert!(
-        (r.command.omega_radps + 50.0).abs() < 1e-12,
+        (r.command.omega_radps + 5.0).abs() < 1e-12,
         "full right stick: −ω_max"
     );
     let r = c.step(Pose2::default(), StickInput::new(40.0, 3.0), 0.01);
     assert!((r.command.v_mps - 1.0).abs() < 1e-12, "saturated");
-    assert!((r.command.omega_radps - 15.0).abs() < 1e-12);
+    assert!((r.command.omega_radps - 1.5).abs() < 1e-12);
 }
 
 #[test]

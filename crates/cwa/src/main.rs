@@ -67,6 +67,23 @@ OUTPUTS
   DIR/trajectory.png  guide path thin, driven path thick, start and end marked
 "#;
 
+const COMPARE_HELP: &str = r#"COMPARISONS
+  fig3-28  old (Brent's original) vs new EPC under a switching sideways push
+  fig3-20  initial angular error vs distance to reach the path
+  fig4-3   the nonlinear EPC's steady restoring force vs distance
+  fig4-7   linear vs nonlinear EPC under a steady full push (Figs. 4.5, 4.7)
+  fig4-6   the nearest-point reset on a sharp bend
+  samson   Samson's controller vs the new EPC on a curve, centre of curvature included
+
+Each runs with the thesis's presets (setting "thesis") and with the chair presets
+and their physical limits ("chair"), over a small grid round the reconstruction.
+The report states which claims hold, with the numbers.
+
+COMPARISON FILE (TOML)
+  comparison = "fig4-7"          # or "all"
+  settings = ["thesis", "chair"]
+"#;
+
 const DEMO: &str = include_str!("../../../examples/scenarios/01_follow_from_offset.toml");
 
 #[derive(Parser)]
@@ -93,6 +110,22 @@ enum Command {
         /// Also check the scenario's [expect] table; exit non-zero if it fails.
         #[arg(long)]
         check: bool,
+    },
+    /// Reproduce the thesis's comparison figures and write PNGs and REPORT.md.
+    #[command(after_help = COMPARE_HELP)]
+    Compare {
+        /// A comparison name (fig3-28, fig3-20, fig4-3, fig4-7, fig4-6, samson) or `all`.
+        #[arg(required_unless_present = "file")]
+        name: Option<String>,
+        /// A comparison file (TOML: comparison = "...", settings = ["thesis", "chair"]).
+        #[arg(long, conflicts_with = "name")]
+        file: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
+        /// Which settings: thesis, chair or both.
+        #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
+        settings: String,
     },
     /// Run the built-in demo scenario (what `cwa` does with no subcommand).
     Demo {
@@ -142,8 +175,58 @@ fn main_result() -> Result<()> {
             simulate(&sc, &out, check)
         }
         Some(Command::Demo { out }) => demo(&out),
+        Some(Command::Compare {
+            name,
+            file,
+            out,
+            settings,
+        }) => compare(name, file, &out, &settings),
         None => demo(Path::new("out/demo")),
     }
+}
+
+fn compare(name: Option<String>, file: Option<PathBuf>, out: &Path, settings: &str) -> Result<()> {
+    use cwa_compare::{ComparisonFile, Setting, COMPARISONS};
+    let (name, settings) = match file {
+        Some(f) => {
+            let text =
+                std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
+            let cf = ComparisonFile::parse(&text, &f.display().to_string())?;
+            (cf.comparison, cf.settings)
+        }
+        None => {
+            let s = match settings {
+                "thesis" => vec![Setting::Thesis],
+                "chair" => vec![Setting::Chair],
+                _ => vec![Setting::Thesis, Setting::Chair],
+            };
+            (name.unwrap_or_else(|| "all".into()), s)
+        }
+    };
+    let names: Vec<&str> = if name == "all" {
+        COMPARISONS.to_vec()
+    } else {
+        vec![name.as_str()]
+    };
+    let mut results = Vec::new();
+    for n in &names {
+        for &s in &settings {
+            let c = cwa_compare::run(n, s)?;
+            let held = c.claims.iter().filter(|c| c.holds).count();
+            println!(
+                "{n} ({}): {held} of {} claims hold",
+                s.as_str(),
+                c.claims.len()
+            );
+            for cl in c.claims.iter().filter(|c| !c.holds) {
+                println!("  does not hold: {} ({})", cl.text, cl.evidence);
+            }
+            results.push(c);
+        }
+    }
+    let report = cwa_compare::write_report(out, &results)?;
+    println!("report: {}", report.display());
+    Ok(())
 }
 
 fn demo(out: &Path) -> Result<()> {

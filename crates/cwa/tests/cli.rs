@@ -155,3 +155,39 @@ fn no_subcommand_runs_the_demo_and_says_where_outputs_are() {
     assert!(stdout.contains("out/demo/trajectory.png"), "{stdout}");
     assert!(dir.join("out/demo/trace.csv").exists());
 }
+
+#[test]
+fn compare_writes_a_report_with_figures() {
+    let dir = temp_dir("compare");
+    let o = cwa()
+        .args(["compare", "fig4-3", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("fig4-3 (thesis): 4 of 4 claims hold") && stdout.contains("REPORT.md"),
+        "{stdout}"
+    );
+    assert!(
+        dir.join("REPORT.md").exists()
+            && dir.join("fig4-3-thesis.png").exists()
+            && dir.join("fig4-3-chair.png").exists()
+    );
+    let f = dir.join("c.toml");
+    std::fs::write(&f, "comparison = \"samson\"\nsettings = [\"chair\"]\n").unwrap();
+    let o = cwa()
+        .arg("compare")
+        .arg("--file")
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(&f, "comparison = \"fig9\"\n").unwrap();
+    let o = cwa().arg("compare").arg("--file").arg(&f).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("fig9"), "{err}");
+}

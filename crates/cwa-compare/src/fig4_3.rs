@@ -1,0 +1,118 @@
+//! Fig. 4.3: the nonlinear EPC's steady restoring force against distance.
+
+use crate::report::{Claim, Comparison, Figure, Setting, Table};
+use crate::runner::{f, nonlinear_preset};
+use cwa_control::epc::nonlinear_restoring;
+use cwa_control::preset;
+use cwa_path::Vec2;
+
+/// Eq. (4.8) in steady state (`y' = 0`): `F = (F_m − T)(1 − e^{−δy}) + T`.
+pub fn steady_restoring(y: f64, f_m: f64, t: f64, delta: f64) -> f64 {
+    (f_m - t) * (1.0 - (-delta * y).exp()) + t
+}
+
+/// Runs the comparison.
+pub fn run(setting: Setting) -> Comparison {
+    let (f_m, t, delta, ts, y_max, unit) = match setting {
+        Setting::Thesis => (
+            10.0,
+            1.0,
+            1.0,
+            preset("thesis-nonlinear").map_or(0.25, |p| p.epc.ts_m),
+            10.0,
+            "units",
+        ),
+        Setting::Chair => {
+            let p = preset(nonlinear_preset(setting)).map(|p| p.epc).ok();
+            (
+                p.map_or(0.8, |p| p.f_m),
+                p.map_or(0.1, |p| p.threshold),
+                p.map_or(1.0, |p| p.decay_per_m),
+                p.map_or(0.04, |p| p.ts_m),
+                10.0,
+                "m",
+            )
+        }
+    };
+    let n = 1000;
+    let ys: Vec<f64> = (0..=n).map(|i| y_max * i as f64 / n as f64).collect();
+    let scalar: Vec<(f64, f64)> = ys
+        .iter()
+        .map(|&y| (y, steady_restoring(y, f_m, t, delta)))
+        .collect();
+    let vector: Vec<(f64, f64)> = ys
+        .iter()
+        .map(|&y| {
+            (
+                y,
+                nonlinear_restoring(Vec2::new(0.0, y), f_m, t, delta, ts).norm(),
+            )
+        })
+        .collect();
+    let monotonic =
+        scalar.windows(2).all(|w| w[1].1 > w[0].1) && vector.windows(2).all(|w| w[1].1 >= w[0].1);
+    let at_end = scalar[n].1;
+    let cont = (nonlinear_restoring(Vec2::new(ts * (1.0 - 1e-9), 0.0), f_m, t, delta, ts).norm()
+        - nonlinear_restoring(Vec2::new(ts * (1.0 + 1e-9), 0.0), f_m, t, delta, ts).norm())
+    .abs();
+    let claims = vec![
+        Claim {
+            text: "The steady restoring force starts at the threshold T (eq. 4.8)".into(),
+            holds: (scalar[0].1 - t).abs() < 1e-12,
+            evidence: format!("F(0) = {}, T = {t}", f(scalar[0].1, 6)),
+        },
+        Claim {
+            text: "It increases monotonically with the distance".into(),
+            holds: monotonic,
+            evidence: format!(
+                "{} samples on [0, {y_max}] {unit}, eq. 4.8 and eqs. 4.11–4.12",
+                n + 1
+            ),
+        },
+        Claim {
+            text: "It approaches F_m asymptotically".into(),
+            holds: at_end < f_m && (f_m - at_end) / f_m < 1e-3,
+            evidence: format!(
+                "F({y_max}) = {}, F_m = {f_m}, gap {}",
+                f(at_end, 5),
+                f(f_m - at_end, 5)
+            ),
+        },
+        Claim {
+            text: "The vector form (4.11–4.12) is 0 at l = 0 and continuous at ‖l‖ = ts".into(),
+            holds: vector[0].1 == 0.0 && cont < 1e-6,
+            evidence: format!("|F(0)| = {}, jump at ts = {ts}: {cont:.1e}", vector[0].1),
+        },
+    ];
+    let rows = [0.0, ts, 0.5, 1.0, 2.0, 4.0, y_max]
+        .iter()
+        .map(|&y| {
+            vec![
+                f(y, 2),
+                f(steady_restoring(y, f_m, t, delta), 4),
+                f(
+                    nonlinear_restoring(Vec2::new(y, 0.0), f_m, t, delta, ts).norm(),
+                    4,
+                ),
+            ]
+        })
+        .collect();
+    Comparison {
+        name: "fig4-3".into(),
+        setting,
+        title: "Fig. 4.3: steady restoring force vs distance".into(),
+        reconstruction: format!(
+            "Fig. 4.3's parameters are given: F_m = {f_m}, T = {t}; the decay δ = {delta} per {unit} (note 3). Shown are the scalar steady law of eq. 4.8 (F(0) = T) and the magnitude of the vector law of eqs. 4.11–4.12 used by the controller, which is linear below ts = {ts} {unit} so that it is continuous at 0."
+        ),
+        claims,
+        tables: vec![Table { caption: format!("Restoring force against distance ({unit})"), header: ["distance", "eq. 4.8", "eqs. 4.11–4.12"].map(String::from).to_vec(), rows }],
+        figures: vec![Figure {
+            file: format!("fig4-3-{}.png", setting.as_str()),
+            title: format!("Steady restoring force, F_m = {f_m}, T = {t} ({})", setting.as_str()),
+            x_label: format!("distance from the path ({unit})"),
+            y_label: "restoring force".into(),
+            series: vec![("eq. 4.8".into(), scalar), ("eqs. 4.11-4.12".into(), vector)],
+            equal_aspect: false,
+        }],
+    }
+}

@@ -1,0 +1,197 @@
+//! Fig. 4.6: the nearest-point reset of section 4.3.3 on a sharp bend.
+
+use crate::metrics::distance;
+use crate::report::{Claim, Comparison, Figure, Setting, Table};
+use crate::runner::{f, nonlinear_preset, Run};
+use cwa_control::Pose2;
+use cwa_path::builder::PathBuilder;
+use cwa_path::GuidePath;
+use cwa_sim::RunResult;
+use std::f64::consts::FRAC_PI_2;
+
+struct Stats {
+    resets: u64,
+    worst_alpha_dev_deg: f64,
+    reset_gap: f64,
+    final_err: f64,
+}
+
+/// α (degrees) between `l` and `T_d` at each row, with the distance driven;
+/// only where `‖l‖ ≥ min_l`.
+fn alphas(path: &GuidePath, r: &RunResult, min_l: f64) -> Vec<(f64, f64)> {
+    let d = distance(&r.trace, 0.01);
+    r.trace
+        .rows
+        .iter()
+        .zip(d)
+        .filter_map(|(row, s)| {
+            let p = path.sample(row.s_d_m);
+            let l = cwa_path::Vec2::new(row.x_m, row.y_m) - p.position_in_world;
+            (l.norm() >= min_l).then(|| {
+                (
+                    s,
+                    (l.dot(&p.tangent_in_world) / l.norm())
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees(),
+                )
+            })
+        })
+        .collect()
+}
+
+fn stats(path: &GuidePath, r: &RunResult, min_l: f64) -> Stats {
+    let worst = alphas(path, r, min_l)
+        .iter()
+        .map(|&(_, a)| (a - 90.0).abs())
+        .fold(0.0, f64::max);
+    // At a reset the desired point must be the globally nearest point.
+    let mut gap: f64 = 0.0;
+    for row in r.trace.rows.iter().filter(|row| row.reset) {
+        let at = cwa_path::Vec2::new(row.x_m, row.y_m);
+        let nearest = path.nearest_global(at);
+        gap = gap.max(
+            ((at - path.position(row.s_d_m)).norm() - (at - nearest.position_in_world).norm())
+                .abs(),
+        );
+    }
+    Stats {
+        resets: r.summary.resets,
+        worst_alpha_dev_deg: worst,
+        reset_gap: gap,
+        final_err: r.summary.final_lateral_error_m,
+    }
+}
+
+/// Runs the comparison.
+pub fn run(setting: Setting) -> Comparison {
+    let name = nonlinear_preset(setting);
+    let (leg, radii, pushes, min_l, unit) = match setting {
+        Setting::Thesis => (15.0, [1.0, 2.0, 4.0], [7.0, 10.0], 0.25, "units"),
+        Setting::Chair => (6.0, [0.8, 1.5, 3.0], [7.0, 10.0], 0.04, "m"),
+    };
+    let (chosen_r, chosen_push) = (radii[1], pushes[0]);
+    let mk = |radius: f64| {
+        PathBuilder::new()
+            .straight(leg)
+            .left_turn(radius, FRAC_PI_2)
+            .straight(2.0 * leg)
+            .build()
+    };
+    let scenario = |path: &GuidePath, push: f64, reset: bool| {
+        // Push to the right (outside the left bend) from 2 s until past the bend, then let go.
+        let t_off = 2.0 + leg + chosen_r * FRAC_PI_2;
+        let mut r = Run::new(
+            path,
+            Pose2::new(0.0, 0.0, 0.0),
+            name,
+            10.0,
+            0.0,
+            t_off + 2.0 * leg + 10.0,
+        );
+        r.keys = vec![(0.0, 10.0, 0.0), (2.0, 10.0, -push), (t_off, 10.0, 0.0)];
+        if !reset {
+            r.reset_angle_deg = Some(None);
+        }
+        r.go()
+    };
+    let mut rows = Vec::new();
+    let mut chosen = None;
+    for &radius in &radii {
+        let Ok(path) = mk(radius) else { continue };
+        for &push in &pushes {
+            let with = scenario(&path, push, true);
+            let without = scenario(&path, push, false);
+            let (sw, so) = (stats(&path, &with, min_l), stats(&path, &without, min_l));
+            rows.push(vec![
+                f(radius, 1),
+                f(push, 0),
+                sw.resets.to_string(),
+                f(sw.worst_alpha_dev_deg, 1),
+                format!("{:.1e}", sw.reset_gap),
+                f(sw.final_err, 3),
+                f(so.worst_alpha_dev_deg, 1),
+                f(so.final_err, 3),
+            ]);
+            if radius == chosen_r && push == chosen_push {
+                chosen = Some((path.clone(), with, without, sw, so));
+            }
+        }
+    }
+    let Some((path, with, without, sw, so)) = chosen else {
+        unreachable!("chosen point is in the grid")
+    };
+    let claims = vec![
+        Claim {
+            text: "On the bend α leaves [80°, 100°] and the reset fires".into(),
+            holds: sw.resets >= 1 && so.worst_alpha_dev_deg > 10.0,
+            evidence: format!("{} resets; without reset |α − 90°| reaches {}°", sw.resets, f(so.worst_alpha_dev_deg, 1)),
+        },
+        Claim {
+            text: "At each reset the desired point jumps to the nearest path point".into(),
+            holds: sw.resets >= 1 && sw.reset_gap < 1e-6,
+            evidence: format!("largest gap between |R − R_d| and the global nearest distance at a reset: {:.1e} {unit}", sw.reset_gap),
+        },
+        Claim {
+            text: "With the reset α stays closer to 90° than without".into(),
+            holds: sw.worst_alpha_dev_deg < so.worst_alpha_dev_deg,
+            evidence: format!("max |α − 90°|: {}° with, {}° without (only where ‖l‖ ≥ ts)", f(sw.worst_alpha_dev_deg, 1), f(so.worst_alpha_dev_deg, 1)),
+        },
+        Claim {
+            text: "After the push the chair returns to the path".into(),
+            holds: sw.final_err.abs() < 0.05 * (chosen_push * 0.1).max(0.2),
+            evidence: format!("final lateral error {} {unit}", f(sw.final_err, 3)),
+        },
+    ];
+    let guide: Vec<(f64, f64)> = (0..=400)
+        .map(|i| path.position(path.length_m() * i as f64 / 400.0))
+        .map(|p| (p.x, p.y))
+        .collect();
+    let desired: Vec<(f64, f64)> = with
+        .trace
+        .rows
+        .iter()
+        .step_by(5)
+        .map(|r| path.position(r.s_d_m))
+        .map(|p| (p.x, p.y))
+        .collect();
+    let chair: Vec<(f64, f64)> = with
+        .trace
+        .rows
+        .iter()
+        .step_by(5)
+        .map(|r| (r.x_m, r.y_m))
+        .collect();
+    Comparison {
+        name: "fig4-6".into(),
+        setting,
+        title: "Fig. 4.6: nearest-point reset on a sharp bend".into(),
+        reconstruction: format!(
+            "The thesis gives the threshold (80°) but not the path or push. Here a straight of {leg} {unit}, a 90° left bend of radius {chosen_r} {unit}, and a straight; the `{name}` preset (nonlinear EPC, desired point integrated from s_d'' as in Brent's planner); the chair is pushed to the right (outside the bend) with {chosen_push} from 2 s until past the bend, then released. The push stays below F_m (section 4.3.2: above it the chair breaks away for good), because Fig. 4.6 shows the chair coming back to the path's end E; the grid's push of 10 breaks away, comes back to the first straight heading against the path, and follows it backwards (the direction of travel decides the path direction, note 7). α is measured only where ‖l‖ ≥ ts = {min_l} {unit}, below which its direction is noise. Grid: bend radius {radii:?} {unit} × push {pushes:?}; each with and without the reset."
+        ),
+        claims,
+        tables: vec![Table {
+            caption: "Grid: with reset (resets, max |α − 90°|, gap to the nearest point at resets, final error) | without reset (max |α − 90°|, final error)".into(),
+            header: ["radius", "push", "resets", "max |α−90°|", "reset gap", "final l", "no reset: max |α−90°|", "no reset: final l"].map(String::from).to_vec(),
+            rows,
+        }],
+        figures: vec![
+            Figure {
+                file: format!("fig4-6-{}-paths.png", setting.as_str()),
+                title: format!("Chair and desired point with the reset ({})", setting.as_str()),
+                x_label: format!("x ({unit})"),
+                y_label: format!("y ({unit})"),
+                series: vec![("guide path".into(), guide), ("chair".into(), chair), ("desired point".into(), desired)],
+                equal_aspect: true,
+            },
+            Figure {
+                file: format!("fig4-6-{}-alpha.png", setting.as_str()),
+                title: format!("Normal angle α with and without the reset ({})", setting.as_str()),
+                x_label: format!("distance driven ({unit})"),
+                y_label: "α (degrees)".into(),
+                series: vec![("with reset".into(), alphas(&path, &with, min_l)), ("without reset".into(), alphas(&path, &without, min_l))],
+                equal_aspect: false,
+            },
+        ],
+    }
+}

@@ -1,0 +1,92 @@
+//! The thesis's comparisons, reproduced on the simulator (issue 3).
+//!
+//! Each comparison runs the simulator over a small grid of parameters round
+//! a reconstruction of the thesis's figure (the thesis does not give every
+//! parameter), measures what the figure claims, draws PNG figures and
+//! writes its part of `REPORT.md`. Every comparison runs twice: with the
+//! thesis's own presets and units (`Setting::Thesis`) and with the `chair`
+//! preset and its physical limits (`Setting::Chair`). A claim that does not
+//! hold somewhere in the grid is reported with its numbers, never hidden.
+//!
+//! | name | figure | what it compares |
+//! |---|---|---|
+//! | `fig3-28` | Fig. 3.28 | Brent's original (old) EPC vs the new EPC under a switching sideways push |
+//! | `fig3-20` | Fig. 3.20 | initial angular error vs distance to reach the path |
+//! | `fig4-3` | Fig. 4.3 | the nonlinear EPC's steady restoring force vs distance |
+//! | `fig4-7` | Figs. 4.5, 4.7 | linear vs nonlinear EPC under a steady full push |
+//! | `fig4-6` | Fig. 4.6 | the nearest-point reset on a sharp bend |
+//! | `samson` | sections 3.5.1, 3.5.3 | Samson's controller vs the new EPC on a curve, centre of curvature included |
+#![warn(missing_docs)]
+
+mod chart;
+mod fig3_20;
+mod fig3_28;
+mod fig4_3;
+mod fig4_6;
+mod fig4_7;
+mod metrics;
+mod report;
+mod runner;
+mod samson_vs_epc;
+
+pub use report::{write_report, Claim, CompareError, Comparison, Figure, Setting, Table};
+
+/// The names of the shipped comparisons, in report order.
+pub const COMPARISONS: [&str; 6] = ["fig3-28", "fig3-20", "fig4-3", "fig4-7", "fig4-6", "samson"];
+
+/// A comparison file: which comparison and in which settings.
+///
+/// ```toml
+/// comparison = "fig4-7"
+/// settings = ["thesis", "chair"]
+/// ```
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComparisonFile {
+    /// One of [`COMPARISONS`], or `all`.
+    pub comparison: String,
+    /// `thesis`, `chair`, or both (the default).
+    #[serde(default = "both")]
+    pub settings: Vec<Setting>,
+}
+
+fn both() -> Vec<Setting> {
+    vec![Setting::Thesis, Setting::Chair]
+}
+
+impl ComparisonFile {
+    /// Parses a comparison file's text; `label` names it in errors.
+    pub fn parse(text: &str, label: &str) -> Result<Self, CompareError> {
+        let f: Self = toml::from_str(text)
+            .map_err(|e| CompareError::Input(format!("{label}: {}", e.message())))?;
+        if f.comparison != "all" && !COMPARISONS.contains(&f.comparison.as_str()) {
+            return Err(CompareError::Input(format!(
+                "{label}: comparison: unknown {:?}; use one of {} or all",
+                f.comparison,
+                COMPARISONS.join(", ")
+            )));
+        }
+        if f.settings.is_empty() {
+            return Err(CompareError::Input(format!(
+                "{label}: settings: give at least one of thesis, chair"
+            )));
+        }
+        Ok(f)
+    }
+}
+
+/// Runs comparison `name` in `setting`.
+pub fn run(name: &str, setting: Setting) -> Result<Comparison, CompareError> {
+    match name {
+        "fig3-28" => Ok(fig3_28::run(setting)),
+        "fig3-20" => Ok(fig3_20::run(setting)),
+        "fig4-3" => Ok(fig4_3::run(setting)),
+        "fig4-7" => Ok(fig4_7::run(setting)),
+        "fig4-6" => Ok(fig4_6::run(setting)),
+        "samson" => Ok(samson_vs_epc::run(setting)),
+        _ => Err(CompareError::Input(format!(
+            "unknown comparison {name:?}; use one of {} or all",
+            COMPARISONS.join(", ")
+        ))),
+    }
+}

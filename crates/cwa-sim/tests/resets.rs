@@ -1,0 +1,43 @@
+//! The nearest-point reset (section 4.3.3): angle criterion and every-N
+//! variant, logged in the trace.
+
+use cwa_sim::Scenario;
+
+fn scenario(extra: &str) -> Scenario {
+    let text = format!(
+        "name = \"r\"\n[path]\ncontrol_points = [[0.0, 0.0], [10.0, 0.0], [20.0, 0.0], [25.0, 5.0], [25.0, 15.0], [25.0, 25.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\npreset = \"thesis-nonlinear\"\n{extra}\n[input]\nkeyframes = [{{ t_s = 0.0, fx = 10.0, fy = 0.0 }}, {{ t_s = 2.0, fx = 10.0, fy = -7.0 }}, {{ t_s = 25.0, fx = 10.0, fy = 0.0 }}]\n[sim]\nduration_s = 30.0\n"
+    );
+    Scenario::parse(&text, "r.toml", None).unwrap()
+}
+
+#[test]
+fn every_n_samples_resets_on_schedule() {
+    let r = cwa_sim::run(&scenario("reset_angle_deg = 0.0\nreset_every_n = 100"));
+    let resets: Vec<usize> = r
+        .trace
+        .rows
+        .iter()
+        .enumerate()
+        .filter(|(_, row)| row.reset)
+        .map(|(i, _)| i)
+        .collect();
+    assert!(resets.len() >= 20, "{}", resets.len());
+    assert!(
+        resets.windows(2).all(|w| w[1] - w[0] == 100),
+        "{:?}",
+        &resets[..5]
+    );
+    assert_eq!(r.summary.resets as usize, resets.len());
+    assert!(r.trace.to_csv().lines().next().unwrap().ends_with(",reset"));
+}
+
+#[test]
+fn angle_reset_fires_on_the_bend_and_only_then() {
+    let r = cwa_sim::run(&scenario(""));
+    assert!(r.summary.resets >= 1);
+    let off = cwa_sim::run(&scenario("reset_angle_deg = 0.0"));
+    assert_eq!(off.summary.resets, 0);
+    // A projected desired point never needs a reset.
+    let proj = cwa_sim::run(&scenario("desired_point = \"projection\""));
+    assert_eq!(proj.summary.resets, 0);
+}
