@@ -49,6 +49,7 @@ pub mod presets;
 pub mod samson;
 pub mod singularity;
 mod state;
+pub mod tuning;
 
 pub use chair::{ChairGeometry, ChairLimits, WheelSpeeds};
 pub use controller::{wrap_angle, Controller};
