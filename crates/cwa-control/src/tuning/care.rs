@@ -138,7 +138,7 @@ fn finish(p: &Problem, x: DMatrix<f64>, iterations: usize) -> Result<CareSolutio
         res.norm()
     };
     let closed_loop_abscissa = spectral_abscissa(&(&p.a - &p.b * &k));
-    if !(closed_loop_abscissa < 0.0) || !x.iter().all(|v| v.is_finite()) {
+    if !hurwitz(closed_loop_abscissa) || !x.iter().all(|v| v.is_finite()) {
         return Err(TuningError::NoStabilisingSolution(format!(
             "the closed loop A − BK is not Hurwitz (largest real part {closed_loop_abscissa:.3e}); is (Q, A) detectable?"
         )));
@@ -238,7 +238,7 @@ pub fn solve_care(
     // Polish with Newton–Kleinman where it keeps the loop stable.
     for _ in 0..2 {
         let k = gain(&p, &((&x + x.transpose()) * 0.5));
-        if !(spectral_abscissa(&(&p.a - &p.b * &k)) < 0.0) {
+        if !hurwitz(spectral_abscissa(&(&p.a - &p.b * &k))) {
             break;
         }
         match kleinman_step(&p, &k) {
@@ -270,7 +270,7 @@ pub fn solve_care_newton(
         });
     }
     finite("K0", k0)?;
-    if !(spectral_abscissa(&(&p.a - &p.b * k0)) < 0.0) {
+    if !hurwitz(spectral_abscissa(&(&p.a - &p.b * k0))) {
         return Err(TuningError::Parameter {
             name: "K0",
             message: "A − B·K0 must be Hurwitz".into(),
@@ -364,4 +364,9 @@ mod tests {
             "{e:?}"
         );
     }
+}
+
+/// Whether a spectral abscissa means Hurwitz (`< 0`; NaN is not).
+fn hurwitz(abscissa: f64) -> bool {
+    abscissa < 0.0
 }
