@@ -292,6 +292,11 @@ pub fn solve_care_newton(
     finish(&p, x, iterations)
 }
 
+/// Whether a spectral abscissa means Hurwitz (`< 0`; NaN is not).
+fn hurwitz(abscissa: f64) -> bool {
+    abscissa < 0.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,9 +369,4 @@ mod tests {
             "{e:?}"
         );
     }
-}
-
-/// Whether a spectral abscissa means Hurwitz (`< 0`; NaN is not).
-fn hurwitz(abscissa: f64) -> bool {
-    abscissa < 0.0
 }
