@@ -1,4 +1,4 @@
-//! Line charts for the comparisons.
+//! Line charts for the comparisons (and `cwa tune`).
 
 use crate::report::Figure;
 use cwa_sim::files::temp_beside;

@@ -16,23 +16,34 @@
 //! | `fig4-7` | Figs. 4.5, 4.7 | linear vs nonlinear EPC under a steady full push |
 //! | `fig4-6` | Fig. 4.6 | the nearest-point reset on a sharp bend |
 //! | `samson` | sections 3.5.1, 3.5.3 | Samson's controller vs the new EPC on a curve, centre of curvature included |
+//! | `h2-disturbance` | section 4.2 | RMS lateral error under an equivalent disturbance, H2 gains vs `thesis-ch3` |
 #![warn(missing_docs)]
 
-mod chart;
+pub mod chart;
 mod fig3_20;
 mod fig3_28;
 mod fig4_3;
 mod fig4_6;
 mod fig4_7;
+mod h2_disturbance;
 mod metrics;
 mod report;
 mod runner;
 mod samson_vs_epc;
 
+pub use chart::draw as draw_figure;
 pub use report::{write_report, Claim, CompareError, Comparison, Figure, Setting, Table};
 
 /// The names of the shipped comparisons, in report order.
-pub const COMPARISONS: [&str; 6] = ["fig3-28", "fig3-20", "fig4-3", "fig4-7", "fig4-6", "samson"];
+pub const COMPARISONS: [&str; 7] = [
+    "fig3-28",
+    "fig3-20",
+    "fig4-3",
+    "fig4-7",
+    "fig4-6",
+    "samson",
+    "h2-disturbance",
+];
 
 /// A comparison file: which comparison and in which settings.
 ///
@@ -84,6 +95,7 @@ pub fn run(name: &str, setting: Setting) -> Result<Comparison, CompareError> {
         "fig4-7" => Ok(fig4_7::run(setting)),
         "fig4-6" => Ok(fig4_6::run(setting)),
         "samson" => Ok(samson_vs_epc::run(setting)),
+        "h2-disturbance" => Ok(h2_disturbance::run(setting)),
         _ => Err(CompareError::Input(format!(
             "unknown comparison {name:?}; use one of {} or all",
             COMPARISONS.join(", ")

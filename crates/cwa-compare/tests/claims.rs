@@ -123,5 +123,17 @@ fn comparison_files_and_names_are_checked() {
         ComparisonFile::parse("comparison = \"fig4-7\"\nsettings = [\"sim\"]\n", "c.toml").is_err()
     );
     assert!(run("nope", Setting::Thesis).is_err());
-    assert_eq!(COMPARISONS.len(), 6);
+    assert_eq!(COMPARISONS.len(), 7);
+}
+
+#[test]
+fn h2_gains_reduce_the_rms_error_under_disturbance() {
+    for s in [Setting::Thesis, Setting::Chair] {
+        let c = run("h2-disturbance", s).unwrap();
+        assert!(
+            holds(&c, "The H2 gains give a smaller RMS lateral error"),
+            "{s:?}: {:?}",
+            c.claims
+        );
+    }
 }

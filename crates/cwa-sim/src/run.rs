@@ -5,6 +5,9 @@ use crate::summary::Summary;
 use crate::trace::{Trace, TraceRow};
 use crate::unicycle::integrate;
 use cwa_control::{Controller, Status};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use std::sync::Arc;
 
 /// The outcome of a run.
@@ -18,8 +21,9 @@ pub struct RunResult {
 
 /// Runs `scenario`: at each step `t = k·dt` the stick script is read, the
 /// controller computes the command from the current pose, and the unicycle
-/// is integrated exactly over `dt`. Deterministic: the same scenario gives a
-/// bit-identical trace.
+/// is integrated exactly over `dt`, with the `[disturbance]` curvature
+/// added. Deterministic: the same scenario (and seed) gives a bit-identical
+/// trace.
 pub fn run(scenario: &Scenario) -> RunResult {
     let dt = scenario.sim.dt_s;
     let steps = (scenario.sim.duration_s / dt).round() as u64;
@@ -42,6 +46,9 @@ pub fn run(scenario: &Scenario) -> RunResult {
         }
     };
     let mut pose = scenario.start;
+    let sigma = scenario.disturbance.curvature_sigma_per_m;
+    let mut rng = ChaCha8Rng::seed_from_u64(scenario.disturbance.seed);
+    let noise = Normal::new(0.0, sigma.max(0.0)).ok();
     let mut trace = Trace {
         rows: Vec::with_capacity(steps as usize),
     };
@@ -78,7 +85,13 @@ pub fn run(scenario: &Scenario) -> RunResult {
         if scenario.sim.stop_at_end && rep.status == Status::EndOfPath && rep.command.v_mps == 0.0 {
             break;
         }
-        pose = integrate(pose, rep.command, dt);
+        let mut actual = rep.command;
+        if sigma > 0.0 {
+            if let Some(n) = noise {
+                actual.omega_radps += n.sample(&mut rng) * rep.command.v_mps.abs();
+            }
+        }
+        pose = integrate(pose, actual, dt);
     }
     let summary = Summary::of(&scenario.name, &trace, dt, path.length_m());
     RunResult { trace, summary }

@@ -94,9 +94,6 @@ pub struct ChairSection {
 fn default_preset() -> String {
     "chair".into()
 }
-fn default_mode() -> Mode {
-    Mode::Elastic
-}
 
 /// `[controller]`: preset, mode and overrides (see the module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,8 +102,8 @@ fn default_mode() -> Mode {
 pub struct ControllerSection {
     #[serde(default = "default_preset")]
     pub preset: String,
-    #[serde(default = "default_mode")]
-    pub mode: Mode,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<Mode>,
     pub p: Option<f64>,
     pub d: Option<f64>,
     pub beta: Option<f64>,
@@ -137,7 +134,7 @@ impl Default for ControllerSection {
     fn default() -> Self {
         Self {
             preset: default_preset(),
-            mode: default_mode(),
+            mode: None,
             p: None,
             d: None,
             beta: None,
@@ -213,6 +210,21 @@ impl Default for SimSection {
     }
 }
 
+/// `[disturbance]`: the equivalent disturbance `w` of section 4.2 (eq. 4.1,
+/// `l'' = u + w`), entering the plant as extra curvature: the chair turns
+/// at `ω_cmd + w·|v|`, with `w ~ N(0, σ²)` drawn afresh each step from a
+/// seeded ChaCha8 generator (same seed, same run).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSection {
+    /// Standard deviation σ of `w`, 1/m (0 = none).
+    #[serde(default)]
+    pub curvature_sigma_per_m: f64,
+    /// Seed of the generator.
+    #[serde(default)]
+    pub seed: u64,
+}
+
 /// `[expect]`: what a run must show (checked by the scenario tests and by
 /// `cwa sim --check`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -248,6 +260,8 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub sim: SimSection,
     #[serde(default)]
+    pub disturbance: DisturbanceSection,
+    #[serde(default)]
     pub expect: Option<Expectations>,
 }
 
@@ -274,6 +288,8 @@ pub struct Scenario {
     pub input: StickScript,
     /// Run settings.
     pub sim: SimSection,
+    /// Plant disturbance.
+    pub disturbance: DisturbanceSection,
     /// Expectations, if any.
     pub expect: Option<Expectations>,
 }
@@ -357,7 +373,20 @@ impl Scenario {
             raw.start.heading_deg.to_radians(),
         );
         // Preset and overrides.
-        let pre = preset(&raw.controller.preset).map_err(|e| from_param(f, e))?;
+        let (pre, from_file) = if raw.controller.preset.ends_with(".toml") {
+            let full: PathBuf = base_dir.map_or_else(
+                || PathBuf::from(&raw.controller.preset),
+                |d| d.join(&raw.controller.preset),
+            );
+            let (pre, overrides) =
+                load_preset_file(&full).map_err(|e| err(f, "controller.preset", e.to_string()))?;
+            (pre, Some(overrides))
+        } else {
+            (
+                preset(&raw.controller.preset).map_err(|e| from_param(f, e))?,
+                None,
+            )
+        };
         let mut limits = pre.limits;
         let c = &raw.chair;
         if let Some(v) = c.v_max_mps {
@@ -381,7 +410,10 @@ impl Scenario {
             geometry.ref_offset_m = v;
         }
         geometry.validate().map_err(|e| from_param(f, e))?;
-        let params = apply_overrides(pre.epc, &raw.controller);
+        let base = from_file
+            .as_ref()
+            .map_or(pre.epc, |o| apply_overrides(pre.epc, o));
+        let params = apply_overrides(base, &raw.controller);
         params.validate().map_err(|e| from_param(f, e))?;
         // Input.
         let mut last_t = f64::NEG_INFINITY;
@@ -418,6 +450,14 @@ impl Scenario {
                 format!("must be in (0, 3600] s, got {}", s.duration_s),
             ));
         }
+        let w = raw.disturbance.curvature_sigma_per_m;
+        if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
+            return Err(err(
+                f,
+                "disturbance.curvature_sigma_per_m",
+                format!("must be in [0, 100] 1/m, got {w}"),
+            ));
+        }
         if s.duration_s / s.dt_s > 2.0e7 {
             return Err(err(
                 f,
@@ -433,9 +473,10 @@ impl Scenario {
             geometry,
             params,
             preset: raw.controller.preset.clone(),
-            mode: raw.controller.mode,
+            mode: raw.controller.mode.unwrap_or(Mode::Elastic),
             input: StickScript::new(raw.input.keyframes, raw.input.interpolation),
             sim: s,
+            disturbance: raw.disturbance,
             expect: raw.expect,
         })
     }
@@ -518,6 +559,49 @@ fn key_at(text: &str, offset: usize) -> String {
     }
 }
 
+/// Reads a controller preset file: a `[controller]` table of its own (no
+/// `mode`) whose `preset` names a built-in preset, with overrides, e.g. as
+/// written by `cwa tune h2 --write`:
+///
+/// ```toml
+/// preset = "thesis-h2"
+/// p = 100.005
+/// d = 14.178
+/// ```
+pub fn load_preset_file(file: &Path) -> Result<(cwa_control::Preset, ControllerSection), SimError> {
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(file).map_err(|source| SimError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let c: ControllerSection = toml::from_str(&text).map_err(|e| {
+        let key = e
+            .span()
+            .map(|s| key_at(&text, s.start))
+            .unwrap_or_else(|| "(file)".into());
+        err(&name, key, e.message().to_string())
+    })?;
+    if c.mode.is_some() {
+        return Err(err(
+            &name,
+            "mode",
+            "a preset file does not set the mode; the scenario does",
+        ));
+    }
+    let pre = preset(&c.preset).map_err(|e| err(&name, "preset", e.message))?;
+    apply_overrides(pre.epc, &c)
+        .validate()
+        .map_err(|e| err(&name, e.field, e.message))?;
+    Ok((pre, c))
+}
+
+/// The text of a preset file: `preset = base` and the given overrides.
+pub fn preset_file_text(comment: &str, overrides: &ControllerSection) -> Result<String, SimError> {
+    let body = toml::to_string(overrides).map_err(|e| err("(preset)", "(file)", e.to_string()))?;
+    let header: String = comment.lines().map(|l| format!("# {l}\n")).collect();
+    Ok(format!("{header}{body}"))
+}
+
 /// The path-file format named by `file`'s extension.
 fn path_format(file: &Path) -> Result<PathFormat, SimError> {
     file.extension()
@@ -578,6 +662,7 @@ impl Scenario {
             mode,
             input: StickScript::new(Vec::new(), Interpolation::Hold),
             sim: SimSection::default(),
+            disturbance: DisturbanceSection::default(),
             expect: None,
         })
     }

@@ -9,6 +9,8 @@ use cwa_sim::{run, write_outputs, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod tune;
+
 const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
 
   name = "Follow the path from an off-path start"
@@ -127,10 +129,52 @@ enum Command {
         #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
         settings: String,
     },
+    /// Tune the EPC's gains.
+    Tune {
+        #[command(subcommand)]
+        what: TuneCommand,
+    },
     /// Run the built-in demo scenario (what `cwa` does with no subcommand).
     Demo {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum TuneCommand {
+    /// H2-optimal gains (section 4.2): P̃, F̃, P, D, the closed-loop H2 norm and damping.
+    #[command(
+        after_help = "The H2 problem is not scale-free: eps = 0.01 gives P ~ 100 per unit^2, far too stiff for a chair in metres.\n--for-chair picks eps from the chair's limits so that the return from l_ref asks for at most the chair's sharpest turn\n(p = (omega_max/v_max)/l_ref, eps = 1/sqrt(p^2 - 1)), and scales the gains for lambda = 0.5, the value near the path.\nThe disturbance demo is `cwa compare h2-disturbance`."
+    )]
+    H2 {
+        /// The perturbation ε of eq. 4.3.
+        #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+        epsilon: f64,
+        /// Pick ε from the chair's limits instead (see below).
+        #[arg(long)]
+        for_chair: bool,
+        /// --for-chair: largest speed, m/s.
+        #[arg(long, default_value_t = 1.0)]
+        v_max: f64,
+        /// --for-chair: largest turn rate, rad/s.
+        #[arg(long, default_value_t = 1.0)]
+        omega_max: f64,
+        /// --for-chair: the offset whose return may ask for the sharpest turn, m.
+        #[arg(long, default_value_t = 0.8)]
+        l_ref: f64,
+        /// --for-chair: the steady offset of a full push the written preset keeps (sets β), m.
+        #[arg(long, default_value_t = 1.0)]
+        l_max: f64,
+        /// Sweep ε from 0.1 to 0.001: a table and a PNG of gain against H2 norm.
+        #[arg(long, conflicts_with_all = ["write", "for_chair"])]
+        sweep: bool,
+        /// Write the gains as a controller preset file that `cwa sim` accepts.
+        #[arg(long)]
+        write: Option<PathBuf>,
+        /// Output directory of --sweep.
+        #[arg(long, default_value = "out/tune")]
         out: PathBuf,
     },
 }
@@ -175,6 +219,30 @@ fn main_result() -> Result<()> {
             simulate(&sc, &out, check)
         }
         Some(Command::Demo { out }) => demo(&out),
+        Some(Command::Tune {
+            what:
+                TuneCommand::H2 {
+                    epsilon,
+                    for_chair,
+                    v_max,
+                    omega_max,
+                    l_ref,
+                    l_max,
+                    sweep,
+                    write,
+                    out,
+                },
+        }) => tune::h2(&tune::H2Options {
+            epsilon,
+            for_chair,
+            v_max_mps: v_max,
+            omega_max_radps: omega_max,
+            l_ref_m: l_ref,
+            l_max_m: l_max,
+            sweep,
+            write,
+            out,
+        }),
         Some(Command::Compare {
             name,
             file,

@@ -1,0 +1,139 @@
+//! `cwa tune h2`: H2-optimal EPC gains (section 4.2).
+
+use anyhow::{Context, Result};
+use cwa_compare::{draw_figure, Figure};
+use cwa_control::presets::CHAIR_LAMBDA0;
+use cwa_control::tuning::{chair_epsilon, epc_h2, EpcH2};
+use cwa_sim::scenario::{preset_file_text, ControllerSection};
+use nalgebra::DMatrix;
+use std::path::{Path, PathBuf};
+
+/// Options of `cwa tune h2`.
+pub struct H2Options {
+    pub epsilon: f64,
+    pub for_chair: bool,
+    pub v_max_mps: f64,
+    pub omega_max_radps: f64,
+    pub l_ref_m: f64,
+    pub l_max_m: f64,
+    pub sweep: bool,
+    pub write: Option<PathBuf>,
+    pub out: PathBuf,
+}
+
+fn print_matrix(name: &str, m: &DMatrix<f64>) {
+    println!("{name} =");
+    for i in 0..m.nrows() {
+        // Entries that round to zero print as 0.0000, not −0.0000.
+        let row: Vec<String> = (0..m.ncols())
+            .map(|j| m[(i, j)])
+            .map(|v| if v.abs() < 5e-5 { 0.0 } else { v })
+            .map(|v| format!("{v:>10.4}"))
+            .collect();
+        println!("  [{} ]", row.join(""));
+    }
+}
+
+fn report(h: &EpcH2) {
+    print_matrix("P̃", &h.p_tilde);
+    print_matrix("F̃", &h.f_tilde);
+    println!(
+        "PD gains: P = {:.3} I, D = {:.3} I  (F̃ = (−P, −D), eq. 4.5)",
+        h.p, h.d
+    );
+    println!(
+        "closed-loop H2 norm ‖T_zw‖₂ = {:.6} (z = l), {:.6} (z̃ of eq. 4.3)",
+        h.h2_norm, h.h2_norm_extended
+    );
+    println!(
+        "damping ratio ζ = {:.4}; Riccati relative residual {:.1e}",
+        h.damping_ratio, h.residual
+    );
+}
+
+pub fn h2(o: &H2Options) -> Result<()> {
+    if o.sweep {
+        return sweep(&o.out);
+    }
+    let (epsilon, base) = if o.for_chair {
+        let eps = chair_epsilon(o.v_max_mps, o.omega_max_radps, o.l_ref_m)?;
+        println!(
+            "--for-chair: κ_max = ω_max/v_max = {:.3} /m; returning from l_ref = {} m may ask for at most κ_max, so p = κ_max/l_ref = {:.4} /m² and ε = 1/√(p² − 1) = {eps:.6}",
+            o.omega_max_radps / o.v_max_mps,
+            o.l_ref_m,
+            o.omega_max_radps / o.v_max_mps / o.l_ref_m
+        );
+        (eps, "chair")
+    } else {
+        (o.epsilon, "thesis-h2")
+    };
+    let h = epc_h2(epsilon)?;
+    println!("H2-optimal EPC gains (section 4.2), ε = {epsilon}");
+    report(&h);
+    let (p, d) = if o.for_chair {
+        // The chair runs at λ ≈ 0.5 near the path, where u = −(1 − λ)(P l + D l').
+        let (p, d) = (h.p / (1.0 - CHAIR_LAMBDA0), h.d / (1.0 - CHAIR_LAMBDA0));
+        println!("chair preset gains (designed at λ₀ = {CHAIR_LAMBDA0}, so (1 − λ₀)P, (1 − λ₀)D are the H2 gains): P = {p:.4} /m², D = {d:.4} /m");
+        (p, d)
+    } else {
+        (h.p, h.d)
+    };
+    if let Some(file) = &o.write {
+        let mut c = ControllerSection {
+            preset: base.into(),
+            p: Some(p),
+            d: Some(d),
+            ..ControllerSection::default()
+        };
+        if o.for_chair {
+            c.beta = Some(p * o.l_max_m / 10.0);
+        }
+        let comment = if o.for_chair {
+            format!("H2-optimal EPC gains for a chair (cwa tune h2 --for-chair): v_max = {} m/s, omega_max = {} rad/s, l_ref = {} m, eps = {epsilon}; beta keeps l_max = {} m.\nSet the same limits in the scenario's [chair] table.", o.v_max_mps, o.omega_max_radps, o.l_ref_m, o.l_max_m)
+        } else {
+            format!("H2-optimal EPC gains (cwa tune h2), eps = {epsilon}: P = p*I, D = d*I (section 4.2).")
+        };
+        let text = preset_file_text(&comment, &c)?;
+        cwa_sim::files::write_atomic(file, text.as_bytes())
+            .with_context(|| format!("writing {}", file.display()))?;
+        println!(
+            "wrote {}; use it in a scenario with [controller] preset = \"{}\"",
+            file.display(),
+            file.display()
+        );
+    }
+    Ok(())
+}
+
+fn sweep(out: &Path) -> Result<()> {
+    let n = 9;
+    println!(
+        "{:>10} {:>12} {:>10} {:>14} {:>14} {:>8}",
+        "ε", "P", "D", "‖T_zw‖₂ (l)", "‖T_zw‖₂ (z̃)", "ζ"
+    );
+    let mut pts = Vec::new();
+    for i in 0..n {
+        let eps = 10f64.powf(-1.0 - 2.0 * i as f64 / (n - 1) as f64);
+        let h = epc_h2(eps)?;
+        println!(
+            "{eps:>10.5} {:>12.4} {:>10.4} {:>14.6} {:>14.6} {:>8.4}",
+            h.p, h.d, h.h2_norm, h.h2_norm_extended, h.damping_ratio
+        );
+        pts.push((h.h2_norm, h.p));
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let file = out.join("h2-sweep.png");
+    draw_figure(
+        &file,
+        &Figure {
+            file: "h2-sweep.png".into(),
+            title: "H2 trade-off: gain P against closed-loop H2 norm, ε from 0.1 to 0.001".into(),
+            x_label: "‖T_zw‖₂ (w to l)".into(),
+            y_label: "P".into(),
+            series: vec![("H2-optimal gains".into(), pts)],
+            equal_aspect: false,
+        },
+    )?;
+    println!("figure: {}", file.display());
+    Ok(())
+}
