@@ -1,0 +1,220 @@
+//! Obstacles as declared in a scenario, validated into parry2d shapes.
+
+use crate::error::WorldError;
+use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, SharedShape};
+use serde::{Deserialize, Serialize};
+
+/// An obstacle in a scenario file (`[[world.obstacles]]`), metres/degrees.
+///
+/// ```toml
+/// [[world.obstacles]]
+/// name = "bin"
+/// shape = "circle"
+/// x_m = 4.0
+/// y_m = 0.8
+/// radius_m = 0.3
+///
+/// [[world.obstacles]]
+/// name = "wall"
+/// shape = "rectangle"        # centre, size, rotation
+/// x_m = 8.0
+/// y_m = 0.0
+/// length_m = 0.2             # along its own x axis
+/// width_m = 3.0
+/// angle_deg = 0.0
+///
+/// [[world.obstacles]]
+/// name = "table"
+/// shape = "polygon"          # convex, counter-clockwise or clockwise
+/// points = [[2.0, 2.0], [3.0, 2.0], [3.0, 3.0]]
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ObstacleSpec {
+    /// A circle (a bin, a pillar).
+    Circle {
+        /// Name used in messages and traces.
+        #[serde(default)]
+        name: Option<String>,
+        /// Centre x, m.
+        x_m: f64,
+        /// Centre y, m.
+        y_m: f64,
+        /// Radius, m (> 0).
+        radius_m: f64,
+    },
+    /// A rectangle, axis-aligned or rotated (walls, boxes, door posts).
+    Rectangle {
+        /// Name.
+        #[serde(default)]
+        name: Option<String>,
+        /// Centre x, m.
+        x_m: f64,
+        /// Centre y, m.
+        y_m: f64,
+        /// Side along its own x axis, m (> 0).
+        length_m: f64,
+        /// Side along its own y axis, m (> 0).
+        width_m: f64,
+        /// Rotation, degrees counter-clockwise.
+        #[serde(default)]
+        angle_deg: f64,
+    },
+    /// A convex polygon.
+    Polygon {
+        /// Name.
+        #[serde(default)]
+        name: Option<String>,
+        /// Vertices `[x_m, y_m]`, at least 3, convex.
+        points: Vec<[f64; 2]>,
+    },
+}
+
+/// A named line (a target line, section 5.5.2), metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineSpec {
+    /// Name the scenario refers to.
+    pub name: String,
+    /// One end `[x_m, y_m]`.
+    pub from: [f64; 2],
+    /// The other end.
+    pub to: [f64; 2],
+}
+
+/// A validated obstacle: a shape at a pose.
+#[derive(Clone)]
+pub struct Obstacle {
+    /// Its name.
+    pub name: String,
+    /// parry2d shape.
+    pub shape: SharedShape,
+    /// Where it is.
+    pub pose: Pose,
+}
+
+impl std::fmt::Debug for Obstacle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Obstacle")
+            .field("name", &self.name)
+            .finish()
+    }
+}
+
+fn bad(name: &str, message: impl Into<String>) -> WorldError {
+    WorldError::Obstacle {
+        name: name.to_string(),
+        message: message.into(),
+    }
+}
+
+fn finite(name: &str, what: &str, v: f64) -> Result<(), WorldError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(bad(name, format!("{what} must be finite, got {v}")))
+    }
+}
+
+impl ObstacleSpec {
+    /// The obstacle's name, or `#index` if it has none.
+    pub fn label(&self, index: usize) -> String {
+        let n = match self {
+            ObstacleSpec::Circle { name, .. }
+            | ObstacleSpec::Rectangle { name, .. }
+            | ObstacleSpec::Polygon { name, .. } => name,
+        };
+        n.clone().unwrap_or_else(|| format!("#{index}"))
+    }
+
+    /// Validates and builds the parry2d shape; errors name the obstacle.
+    pub fn build(&self, index: usize) -> Result<Obstacle, WorldError> {
+        let name = self.label(index);
+        let n = name.as_str();
+        let (shape, pose) = match *self {
+            ObstacleSpec::Circle {
+                x_m, y_m, radius_m, ..
+            } => {
+                finite(n, "x_m", x_m)?;
+                finite(n, "y_m", y_m)?;
+                if !(radius_m.is_finite() && radius_m > 0.0) {
+                    return Err(bad(
+                        n,
+                        format!("radius_m must be a finite number > 0, got {radius_m}"),
+                    ));
+                }
+                (
+                    SharedShape::new(Ball::new(radius_m)),
+                    Pose::translation(x_m, y_m),
+                )
+            }
+            ObstacleSpec::Rectangle {
+                x_m,
+                y_m,
+                length_m,
+                width_m,
+                angle_deg,
+                ..
+            } => {
+                finite(n, "x_m", x_m)?;
+                finite(n, "y_m", y_m)?;
+                finite(n, "angle_deg", angle_deg)?;
+                for (what, v) in [("length_m", length_m), ("width_m", width_m)] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return Err(bad(
+                            n,
+                            format!("{what} must be a finite number > 0, got {v}"),
+                        ));
+                    }
+                }
+                (
+                    SharedShape::new(Cuboid::new(Vector::new(0.5 * length_m, 0.5 * width_m))),
+                    Pose::new(Vector::new(x_m, y_m), angle_deg.to_radians()),
+                )
+            }
+            ObstacleSpec::Polygon { ref points, .. } => {
+                if points.len() < 3 {
+                    return Err(bad(
+                        n,
+                        format!("a polygon needs at least 3 points, got {}", points.len()),
+                    ));
+                }
+                for (i, p) in points.iter().enumerate() {
+                    if !(p[0].is_finite() && p[1].is_finite()) {
+                        return Err(bad(n, format!("point {i} is not finite")));
+                    }
+                }
+                let mut pts: Vec<Vector> = points.iter().map(|p| Vector::new(p[0], p[1])).collect();
+                // Signed area: orient counter-clockwise, reject degenerate.
+                let area: f64 = (0..pts.len())
+                    .map(|i| {
+                        let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+                        a.x * b.y - b.x * a.y
+                    })
+                    .sum::<f64>()
+                    * 0.5;
+                if area.abs() < 1e-9 {
+                    return Err(bad(n, "the polygon is degenerate (zero area)"));
+                }
+                if area < 0.0 {
+                    pts.reverse();
+                }
+                let convex = (0..pts.len()).all(|i| {
+                    let (a, b, c) = (pts[i], pts[(i + 1) % pts.len()], pts[(i + 2) % pts.len()]);
+                    (b - a).perp_dot(c - b) >= -1e-12
+                });
+                if !convex {
+                    return Err(bad(
+                        n,
+                        "the polygon is not convex; split it into convex pieces",
+                    ));
+                }
+                let poly = ConvexPolygon::from_convex_polyline(pts)
+                    .ok_or_else(|| bad(n, "the polygon is degenerate"))?;
+                (SharedShape::new(poly), Pose::IDENTITY)
+            }
+        };
+        Ok(Obstacle { name, shape, pose })
+    }
+}

@@ -1,0 +1,241 @@
+//! The ring of ultrasonic range sensors (Fig. 5.9).
+
+use crate::error::{param, WorldError};
+use crate::world::World;
+use cwa_path::Vec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+/// One sensor's reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Echo {
+    /// An echo at this range from the sensor, metres.
+    Range(f64),
+    /// No echo: nothing within range, or a dropout. Never reported as 0 m.
+    NoEcho,
+}
+
+impl Echo {
+    /// The range, if any.
+    pub fn range_m(&self) -> Option<f64> {
+        match self {
+            Echo::Range(r) => Some(*r),
+            Echo::NoEcho => None,
+        }
+    }
+}
+
+/// Parameters of the ring. Defaults: 24 sensors 15° apart (sensor 0 facing
+/// forward, counter-clockwise), mounted 0.35 m from the VCP, ranges
+/// 0.05–3.0 m, a 15° beam sampled by 5 rays, 10 Hz, no noise, no dropouts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RingParams {
+    /// Number of sensors.
+    pub count: usize,
+    /// Angle between neighbours, degrees (Fig. 5.9: 15°).
+    pub spacing_deg: f64,
+    /// Distance of each sensor from the VCP, m.
+    pub mount_radius_m: f64,
+    /// Shortest range the sensor reports (closer echoes read this), m.
+    pub min_range_m: f64,
+    /// Longest range; beyond it there is no echo, m.
+    pub max_range_m: f64,
+    /// Full beam width, degrees.
+    pub beam_width_deg: f64,
+    /// Rays cast across each beam (the shortest hit is the echo).
+    pub rays_per_beam: usize,
+    /// Readings per second (held between updates).
+    pub update_hz: f64,
+    /// Standard deviation of additive range noise, m.
+    pub noise_sigma_m: f64,
+    /// Probability that a reading is lost (no echo).
+    pub dropout_probability: f64,
+    /// Seed of the noise and dropouts.
+    pub seed: u64,
+}
+
+impl Default for RingParams {
+    fn default() -> Self {
+        Self {
+            count: 24,
+            spacing_deg: 15.0,
+            mount_radius_m: 0.35,
+            min_range_m: 0.05,
+            max_range_m: 3.0,
+            beam_width_deg: 15.0,
+            rays_per_beam: 5,
+            update_hz: 10.0,
+            noise_sigma_m: 0.0,
+            dropout_probability: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+impl RingParams {
+    /// Rejects nonsense, naming the field (`sensors.<name>`).
+    pub fn validate(&self) -> Result<(), WorldError> {
+        if !(1..=360).contains(&self.count) {
+            return Err(param(
+                "sensors.count",
+                format!("must be 1 to 360, got {}", self.count),
+            ));
+        }
+        if !(1..=64).contains(&self.rays_per_beam) {
+            return Err(param(
+                "sensors.rays_per_beam",
+                format!("must be 1 to 64, got {}", self.rays_per_beam),
+            ));
+        }
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(param(f, format!("must be a finite number > 0, got {v}")))
+            }
+        };
+        pos("sensors.spacing_deg", self.spacing_deg)?;
+        pos("sensors.max_range_m", self.max_range_m)?;
+        pos("sensors.update_hz", self.update_hz)?;
+        for (f, v) in [
+            ("sensors.mount_radius_m", self.mount_radius_m),
+            ("sensors.min_range_m", self.min_range_m),
+            ("sensors.noise_sigma_m", self.noise_sigma_m),
+            ("sensors.beam_width_deg", self.beam_width_deg),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(param(f, format!("must be a finite number ≥ 0, got {v}")));
+            }
+        }
+        if self.min_range_m >= self.max_range_m {
+            return Err(param("sensors.min_range_m", "must be below max_range_m"));
+        }
+        if !(0.0..=1.0).contains(&self.dropout_probability) {
+            return Err(param(
+                "sensors.dropout_probability",
+                format!("must be in [0, 1], got {}", self.dropout_probability),
+            ));
+        }
+        if self.beam_width_deg >= 180.0 {
+            return Err(param("sensors.beam_width_deg", "must be below 180"));
+        }
+        Ok(())
+    }
+}
+
+/// The sensor ring with its last readings and its seeded generator.
+#[derive(Debug, Clone)]
+pub struct UltrasonicRing {
+    params: RingParams,
+    rng: ChaCha8Rng,
+    noise: Option<Normal<f64>>,
+    readings: Vec<Echo>,
+    next_update_s: f64,
+}
+
+impl UltrasonicRing {
+    /// Makes the ring (validated).
+    pub fn new(params: RingParams) -> Result<Self, WorldError> {
+        params.validate()?;
+        let noise = (params.noise_sigma_m > 0.0)
+            .then(|| Normal::new(0.0, params.noise_sigma_m).ok())
+            .flatten();
+        Ok(Self {
+            params,
+            rng: ChaCha8Rng::seed_from_u64(params.seed),
+            noise,
+            readings: vec![Echo::NoEcho; params.count],
+            next_update_s: 0.0,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &RingParams {
+        &self.params
+    }
+
+    /// Direction of sensor `i` in the chair frame, radians (sensor 0 forward).
+    pub fn sensor_angle_rad(&self, i: usize) -> f64 {
+        (i as f64 * self.params.spacing_deg).to_radians()
+    }
+
+    /// The last readings.
+    pub fn readings(&self) -> &[Echo] {
+        &self.readings
+    }
+
+    /// At time `t_s`, takes new readings if an update is due (every
+    /// `1/update_hz` s) and returns whether it did; between updates the last
+    /// readings are held.
+    pub fn update(
+        &mut self,
+        t_s: f64,
+        world: &World,
+        vcp_in_world: Vec2,
+        heading_rad: f64,
+    ) -> bool {
+        if t_s + 1e-12 < self.next_update_s {
+            return false;
+        }
+        self.next_update_s = t_s + 1.0 / self.params.update_hz;
+        self.scan(world, vcp_in_world, heading_rad);
+        true
+    }
+
+    /// Takes one reading from every sensor now: rays across each beam from
+    /// the sensor's mount point, the shortest hit within `max_range_m`,
+    /// plus noise, clamped to `[min_range_m, max_range_m]`; a dropout or no
+    /// hit gives [`Echo::NoEcho`].
+    pub fn scan(&mut self, world: &World, vcp_in_world: Vec2, heading_rad: f64) -> &[Echo] {
+        let p = self.params;
+        let half = 0.5 * p.beam_width_deg.to_radians();
+        for i in 0..p.count {
+            let a = heading_rad + self.sensor_angle_rad(i);
+            let mount = vcp_in_world + Vec2::new(a.cos(), a.sin()) * p.mount_radius_m;
+            let mut best: Option<f64> = None;
+            for k in 0..p.rays_per_beam {
+                let off = if p.rays_per_beam == 1 {
+                    0.0
+                } else {
+                    -half + 2.0 * half * k as f64 / (p.rays_per_beam - 1) as f64
+                };
+                let dir = Vec2::new((a + off).cos(), (a + off).sin());
+                if let Some(t) = world.ray_cast(mount, dir, p.max_range_m) {
+                    best = Some(best.map_or(t, |b: f64| b.min(t)));
+                }
+            }
+            let dropped =
+                p.dropout_probability > 0.0 && self.rng.random::<f64>() < p.dropout_probability;
+            self.readings[i] = match (best, dropped) {
+                (Some(r), false) => {
+                    let noisy = r + self.noise.map_or(0.0, |n| n.sample(&mut self.rng));
+                    if noisy > p.max_range_m {
+                        Echo::NoEcho
+                    } else {
+                        Echo::Range(noisy.max(p.min_range_m))
+                    }
+                }
+                _ => Echo::NoEcho,
+            };
+        }
+        &self.readings
+    }
+
+    /// The nearest reading as the distance from the VCP (range plus the
+    /// mount radius) and the unit direction towards it in the chair frame,
+    /// or `None` if no sensor has an echo.
+    pub fn nearest(&self) -> Option<(f64, Vec2)> {
+        self.readings
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| e.range_m().map(|r| (r + self.params.mount_radius_m, i)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(d, i)| {
+                let a = self.sensor_angle_rad(i);
+                (d, Vec2::new(a.cos(), a.sin()))
+            })
+    }
+}

@@ -1,0 +1,143 @@
+//! The world: obstacles and named lines; distance and ray queries.
+
+use crate::error::{param, WorldError};
+use crate::footprint::Footprint;
+use crate::obstacle::{LineSpec, Obstacle, ObstacleSpec};
+use cwa_path::Vec2;
+use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::query::{self, Ray};
+
+/// Closer than this counts as touching (rounding of exact contact), m.
+pub const CONTACT_TOLERANCE_M: f64 = 1e-9;
+
+/// Clearance of the footprint at one pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clearance {
+    /// Shortest distance from the footprint to any obstacle, m (0 when
+    /// touching or overlapping; +∞ with no obstacles).
+    pub min_m: f64,
+    /// The footprint touches (within [`CONTACT_TOLERANCE_M`]) or overlaps an obstacle.
+    pub collided: bool,
+    /// The nearest obstacle's name.
+    pub nearest: Option<String>,
+}
+
+/// Obstacles and lines.
+#[derive(Debug, Clone, Default)]
+pub struct World {
+    obstacles: Vec<Obstacle>,
+    lines: Vec<(String, Vec2, Vec2)>,
+}
+
+pub(crate) fn v(p: Vec2) -> Vector {
+    Vector::new(p.x, p.y)
+}
+
+impl World {
+    /// Builds the world; errors name the obstacle or line.
+    pub fn new(obstacles: &[ObstacleSpec], lines: &[LineSpec]) -> Result<Self, WorldError> {
+        let obstacles = obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| o.build(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut ls = Vec::new();
+        for l in lines {
+            let (a, b) = (Vec2::new(l.from[0], l.from[1]), Vec2::new(l.to[0], l.to[1]));
+            if !(a.iter().chain(b.iter()).all(|c| c.is_finite())) || (a - b).norm() < 1e-9 {
+                return Err(param(
+                    &format!("world.lines.{}", l.name),
+                    "needs two distinct finite end points",
+                ));
+            }
+            ls.push((l.name.clone(), a, b));
+        }
+        Ok(Self {
+            obstacles,
+            lines: ls,
+        })
+    }
+
+    /// Whether there is nothing in it.
+    pub fn is_empty(&self) -> bool {
+        self.obstacles.is_empty()
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// A named line's end points.
+    pub fn line(&self, name: &str) -> Option<(Vec2, Vec2)> {
+        self.lines.iter().find(|l| l.0 == name).map(|l| (l.1, l.2))
+    }
+
+    /// Clearance of `footprint` with its VCP at `position_in_world`,
+    /// heading `heading_rad` (parry2d distance queries).
+    pub fn clearance(
+        &self,
+        footprint: &Footprint,
+        position_in_world: Vec2,
+        heading_rad: f64,
+    ) -> Clearance {
+        let shape = footprint.shape();
+        let pose = footprint.pose_in_world(position_in_world, heading_rad);
+        let mut best = Clearance {
+            min_m: f64::INFINITY,
+            collided: false,
+            nearest: None,
+        };
+        for o in &self.obstacles {
+            let d = query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
+                .map(|d| d.distance)
+                .unwrap_or(f64::INFINITY);
+            if d < best.min_m {
+                best = Clearance {
+                    min_m: d,
+                    collided: d <= CONTACT_TOLERANCE_M,
+                    nearest: Some(o.name.clone()),
+                };
+            }
+        }
+        best
+    }
+
+    /// Distance along the ray from `origin` in unit direction `dir` to the
+    /// first obstacle within `max_m`, or `None` (solid: an origin inside an
+    /// obstacle reads 0).
+    pub fn ray_cast(&self, origin: Vec2, dir: Vec2, max_m: f64) -> Option<f64> {
+        let ray = Ray::new(v(origin), v(dir));
+        self.obstacles
+            .iter()
+            .filter_map(|o| o.shape.cast_ray(&o.pose, &ray, max_m, true))
+            .fold(None, |acc: Option<f64>, t| {
+                Some(acc.map_or(t, |a| a.min(t)))
+            })
+    }
+
+    /// Signed distance from the footprint's front border to the named line
+    /// (section 5.5.2): positive while the front is short of the line (on the
+    /// side of the VCP), negative once it has crossed. `None` for an
+    /// unknown line.
+    pub fn front_to_line(
+        &self,
+        footprint: &Footprint,
+        position_in_world: Vec2,
+        heading_rad: f64,
+        line: &str,
+    ) -> Option<f64> {
+        let (a, b) = self.line(line)?;
+        let n = cwa_path::rot90((b - a).normalize());
+        let side = |p: Vec2| (p - a).dot(&n);
+        let vcp_side = side(position_in_world).signum();
+        let vcp_side = if vcp_side == 0.0 { 1.0 } else { vcp_side };
+        let (fl, fr) = footprint.front_corners(position_in_world, heading_rad);
+        Some((side(fl) * vcp_side).min(side(fr) * vcp_side))
+    }
+
+    /// A pose helper for parry2d.
+    pub(crate) fn pose(position: Vec2, heading_rad: f64) -> Pose {
+        Pose::new(v(position), heading_rad)
+    }
+}

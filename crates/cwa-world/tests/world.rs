@@ -1,0 +1,244 @@
+//! Sensors against analytic distances, collisions on hand-made poses, and
+//! named errors for bad obstacles.
+
+use cwa_path::Vec2;
+use cwa_world::{Echo, Footprint, ObstacleSpec, RingParams, UltrasonicRing, World};
+use proptest::prelude::*;
+
+fn circle(name: &str, x: f64, y: f64, r: f64) -> ObstacleSpec {
+    ObstacleSpec::Circle {
+        name: Some(name.into()),
+        x_m: x,
+        y_m: y,
+        radius_m: r,
+    }
+}
+
+fn wall(x: f64) -> ObstacleSpec {
+    ObstacleSpec::Rectangle {
+        name: Some("wall".into()),
+        x_m: x,
+        y_m: 0.0,
+        length_m: 0.2,
+        width_m: 20.0,
+        angle_deg: 0.0,
+    }
+}
+
+fn narrow_ring() -> UltrasonicRing {
+    // One ray per beam so the reading is the ray distance exactly.
+    UltrasonicRing::new(RingParams {
+        rays_per_beam: 1,
+        beam_width_deg: 0.0,
+        max_range_m: 10.0,
+        ..RingParams::default()
+    })
+    .unwrap()
+}
+
+proptest! {
+    /// Each sensor's range to a circle equals the analytic ray–circle distance.
+    #[test]
+    fn ranges_to_a_circle_match_the_analytic_distance(
+        cx in -3.0f64..3.0, cy in -3.0f64..3.0, r in 0.1f64..1.0, heading in -3.1f64..3.1,
+    ) {
+        prop_assume!((cx * cx + cy * cy).sqrt() > r + 0.4);
+        let world = World::new(&[circle("c", cx, cy, r)], &[]).unwrap();
+        let mut ring = narrow_ring();
+        ring.scan(&world, Vec2::zeros(), heading);
+        for (i, e) in ring.readings().iter().enumerate() {
+            let a = heading + ring.sensor_angle_rad(i);
+            let dir = Vec2::new(a.cos(), a.sin());
+            let o = dir * ring.params().mount_radius_m;
+            // Ray o + t·dir against |p − c| = r.
+            let oc = o - Vec2::new(cx, cy);
+            let b = oc.dot(&dir);
+            let disc = b * b - (oc.norm_squared() - r * r);
+            let want = if disc >= 0.0 && -b - disc.sqrt() >= 0.0 { Some(-b - disc.sqrt()) } else { None };
+            let want = want.filter(|&t| t <= 10.0);
+            match (e, want) {
+                (Echo::Range(got), Some(w)) => prop_assert!((got - w.max(0.05)).abs() < 1e-9, "sensor {i}: {got} vs {w}"),
+                (Echo::NoEcho, None) => {}
+                (got, w) => prop_assert!(false, "sensor {}: {:?} vs {:?}", i, got, w),
+            }
+        }
+    }
+}
+
+#[test]
+fn ranges_to_a_wall_at_many_poses() {
+    let world = World::new(&[wall(5.0)], &[]).unwrap();
+    let mut ring = narrow_ring();
+    for k in 0..50 {
+        let x = -2.0 + k as f64 * 0.1;
+        let heading = -0.5 + k as f64 * 0.02;
+        ring.scan(&world, Vec2::new(x, 0.3), heading);
+        for (i, e) in ring.readings().iter().enumerate() {
+            let a = heading + ring.sensor_angle_rad(i);
+            let (c, s) = (a.cos(), a.sin());
+            let ox = x + 0.35 * c;
+            let want = if c > 1e-9 { Some((4.9 - ox) / c) } else { None }.filter(|&t| t <= 10.0);
+            match (e.range_m(), want) {
+                (Some(got), Some(w)) => {
+                    assert!((got - w).abs() < 1e-9, "x={x} sensor {i}: {got} vs {w}")
+                }
+                (None, None) => {}
+                (g, w) => panic!("x={x} sensor {i}: {g:?} vs {w:?} (s={s})"),
+            }
+        }
+    }
+}
+
+#[test]
+fn dropouts_are_no_echo_never_zero_and_noise_is_seeded() {
+    let world = World::new(&[wall(1.5)], &[]).unwrap();
+    let params = RingParams {
+        dropout_probability: 0.5,
+        noise_sigma_m: 0.02,
+        seed: 42,
+        ..RingParams::default()
+    };
+    let mut a = UltrasonicRing::new(params).unwrap();
+    let mut b = UltrasonicRing::new(params).unwrap();
+    let mut dropped = 0;
+    for _ in 0..40 {
+        let ra = a.scan(&world, Vec2::zeros(), 0.0).to_vec();
+        let rb = b.scan(&world, Vec2::zeros(), 0.0).to_vec();
+        assert_eq!(ra, rb, "same seed, same readings");
+        dropped += usize::from(ra[0] == Echo::NoEcho);
+        for e in &ra {
+            if let Echo::Range(r) = e {
+                assert!(*r >= 0.05, "never 0 m");
+            }
+        }
+    }
+    assert!(
+        (10..=30).contains(&dropped),
+        "about half the forward readings dropped: {dropped}"
+    );
+}
+
+#[test]
+fn collision_on_hand_made_poses() {
+    let fp = Footprint {
+        length_m: 1.0,
+        width_m: 0.6,
+        offset_m: 0.0,
+    };
+    let world = World::new(&[wall(2.0)], &[]).unwrap();
+    // Wall's near face at x = 1.9; the footprint's front at x + 0.5.
+    let apart = world.clearance(&fp, Vec2::new(1.399, 0.0), 0.0);
+    assert!(
+        !apart.collided && (apart.min_m - 0.001).abs() < 1e-9,
+        "{apart:?}"
+    );
+    let touching = world.clearance(&fp, Vec2::new(1.4, 0.0), 0.0);
+    assert!(
+        touching.collided && touching.min_m.abs() < 1e-9,
+        "{touching:?}"
+    );
+    let overlapping = world.clearance(&fp, Vec2::new(1.6, 0.0), 0.0);
+    assert!(overlapping.collided && overlapping.min_m == 0.0);
+    assert_eq!(overlapping.nearest.as_deref(), Some("wall"));
+    // Rotated 90°: the width now faces the wall.
+    let turned = world.clearance(&fp, Vec2::new(1.5, 0.0), std::f64::consts::FRAC_PI_2);
+    assert!(!turned.collided && (turned.min_m - 0.1).abs() < 1e-9);
+    // A circle 1 mm from the side.
+    let w = World::new(&[circle("bin", 0.0, 0.6, 0.299)], &[]).unwrap();
+    let c = w.clearance(&fp, Vec2::zeros(), 0.0);
+    assert!(!c.collided && (c.min_m - 0.001).abs() < 1e-9, "{c:?}");
+    // A rotated rectangle and a polygon.
+    let w = World::new(
+        &[
+            ObstacleSpec::Rectangle {
+                name: Some("box".into()),
+                x_m: 3.0,
+                y_m: 0.0,
+                length_m: 1.0,
+                width_m: 1.0,
+                angle_deg: 45.0,
+            },
+            ObstacleSpec::Polygon {
+                name: Some("table".into()),
+                points: vec![[0.0, 3.0], [1.0, 3.0], [0.5, 4.0]],
+            },
+        ],
+        &[],
+    )
+    .unwrap();
+    let c = w.clearance(&fp, Vec2::zeros(), 0.0);
+    assert_eq!(c.nearest.as_deref(), Some("box"));
+    assert!(
+        (c.min_m - (3.0 - 0.5f64.sqrt() - 0.5)).abs() < 1e-9,
+        "{c:?}"
+    );
+}
+
+#[test]
+fn front_border_to_a_target_line() {
+    let world = World::new(
+        &[],
+        &[cwa_world::LineSpec {
+            name: "target".into(),
+            from: [3.0, -2.0],
+            to: [3.0, 2.0],
+        }],
+    )
+    .unwrap();
+    let fp = Footprint::default();
+    let d = world
+        .front_to_line(&fp, Vec2::new(1.0, 0.0), 0.0, "target")
+        .unwrap();
+    assert!((d - (2.0 - 0.55)).abs() < 1e-12);
+    let crossed = world
+        .front_to_line(&fp, Vec2::new(2.6, 0.0), 0.0, "target")
+        .unwrap();
+    assert!(crossed < 0.0);
+    assert!(world
+        .front_to_line(&fp, Vec2::zeros(), 0.0, "nope")
+        .is_none());
+}
+
+#[test]
+fn bad_obstacles_are_named() {
+    let cases = vec![
+        (circle("bin", 0.0, 0.0, -1.0), "bin"),
+        (circle("bin", f64::NAN, 0.0, 1.0), "bin"),
+        (
+            ObstacleSpec::Rectangle {
+                name: None,
+                x_m: 0.0,
+                y_m: 0.0,
+                length_m: 0.0,
+                width_m: 1.0,
+                angle_deg: 0.0,
+            },
+            "#0",
+        ),
+        (
+            ObstacleSpec::Polygon {
+                name: Some("flat".into()),
+                points: vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]],
+            },
+            "flat",
+        ),
+        (
+            ObstacleSpec::Polygon {
+                name: Some("two".into()),
+                points: vec![[0.0, 0.0], [1.0, 0.0]],
+            },
+            "two",
+        ),
+        (
+            ObstacleSpec::Polygon {
+                name: Some("star".into()),
+                points: vec![[0.0, 0.0], [2.0, 0.0], [1.0, 0.3], [2.0, 2.0], [0.0, 2.0]],
+            },
+            "star",
+        ),
+    ];
+    for (o, name) in cases {
+        let e = World::new(&[o], &[]).unwrap_err().to_string();
+        assert!(e.contains(&format!("obstacle {name}")), "{e}");
+    }
+}
