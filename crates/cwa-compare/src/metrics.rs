@@ -148,6 +148,11 @@ mod tests {
             curvature_per_m: 0.0,
             status: "ok",
             reset: false,
+            min_clearance_m: f64::NAN,
+            collided: false,
+            f_ob_in_chair: [0.0; 2],
+            f_fb_in_chair: [0.0; 2],
+            front_to_target_m: f64::NAN,
         }
     }
 

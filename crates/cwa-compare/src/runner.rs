@@ -84,6 +84,7 @@ impl<'a> Run<'a> {
                 return RunResult {
                     trace: Trace::default(),
                     summary: cwa_sim::Summary::of("invalid", &Trace::default(), 0.01, 0.0),
+                    sensors: None,
                 }
             }
         };

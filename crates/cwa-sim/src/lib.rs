@@ -25,4 +25,4 @@ pub use output::{write_outputs, Outputs};
 pub use run::{run, RunResult};
 pub use scenario::{load_path_file, save_path_file, Expectations, Scenario};
 pub use summary::Summary;
-pub use trace::{Trace, TraceRow, TRACE_HEADER};
+pub use trace::{SensorLog, Trace, TraceRow, TRACE_HEADER};

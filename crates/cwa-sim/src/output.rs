@@ -46,7 +46,11 @@ pub fn write_outputs(
         &scenario.name,
         &scenario.path,
         &result.trace,
+        Some(&scenario.world),
     )?;
+    if let Some(log) = &result.sensors {
+        write_atomic(&dir.join("sensors.csv"), log.to_csv().as_bytes())?;
+    }
     Ok(out)
 }
 
@@ -116,6 +120,28 @@ impl Expectations {
                     "final_lateral_error_m = {:.4} is not in [{lo}, {hi}]",
                     s.final_lateral_error_m
                 ));
+            }
+        }
+        if let Some(want) = self.collided {
+            if s.collided != want {
+                f.push(format!(
+                    "collided is {} (expected {want}){}",
+                    s.collided,
+                    s.first_collision_t_s
+                        .map_or(String::new(), |t| format!(", first at {t:.2} s"))
+                ));
+            }
+        }
+        if let Some(b) = self.min_clearance_m_above {
+            match s.min_clearance_m {
+                Some(m) if m > b => {}
+                m => f.push(format!("min_clearance_m = {m:?} is not above {b}")),
+            }
+        }
+        if let Some(b) = self.final_front_to_target_m_below {
+            match s.final_front_to_target_m {
+                Some(d) if d < b => {}
+                d => f.push(format!("final_front_to_target_m = {d:?} is not below {b}")),
             }
         }
         if s.invalid_steps > 0 {

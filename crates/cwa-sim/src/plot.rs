@@ -5,6 +5,7 @@ use crate::error::SimError;
 use crate::files::temp_beside;
 use crate::trace::Trace;
 use cwa_path::GuidePath;
+use cwa_world::World;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -75,6 +76,7 @@ pub fn plot_trajectory(
     title: &str,
     path: &GuidePath,
     trace: &Trace,
+    world: Option<&World>,
 ) -> Result<(), SimError> {
     register_fonts();
     let (w, h) = (1000u32, 700u32);
@@ -96,8 +98,27 @@ pub fn plot_trajectory(
         driven.push((last.x_m, last.y_m));
     }
     // Plot area is smaller than the image by the label areas.
-    let ((x0, x1), (y0, y1)) =
-        equal_aspect_bounds(guide.iter().chain(driven.iter()).copied(), w - 90, h - 100);
+    let outlines: Vec<Vec<(f64, f64)>> = world.map_or_else(Vec::new, |w| {
+        w.outlines()
+            .iter()
+            .map(|o| o.iter().map(|p| (p[0], p[1])).collect())
+            .collect()
+    });
+    let lines: Vec<Vec<(f64, f64)>> = world.map_or_else(Vec::new, |w| {
+        w.lines()
+            .map(|(_, a, b)| vec![(a.x, a.y), (b.x, b.y)])
+            .collect()
+    });
+    let ((x0, x1), (y0, y1)) = equal_aspect_bounds(
+        guide
+            .iter()
+            .chain(driven.iter())
+            .chain(outlines.iter().flatten())
+            .chain(lines.iter().flatten())
+            .copied(),
+        w - 90,
+        h - 100,
+    );
     let tmp = temp_beside(file);
     {
         let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
@@ -130,6 +151,38 @@ pub fn plot_trajectory(
                 )
             });
         let cps: Vec<(f64, f64)> = path.control_points().iter().map(|p| (p.x, p.y)).collect();
+        for (i, o) in outlines.iter().enumerate() {
+            let s = chart
+                .draw_series(std::iter::once(Polygon::new(
+                    o.clone(),
+                    RGBColor(200, 120, 60).mix(0.5).filled(),
+                )))
+                .map_err(|e| plot_err(file, e))?;
+            if i == 0 {
+                s.label("obstacles").legend(|(x, y)| {
+                    Rectangle::new(
+                        [(x, y - 4), (x + 16, y + 4)],
+                        RGBColor(200, 120, 60).mix(0.5).filled(),
+                    )
+                });
+            }
+        }
+        for (i, l) in lines.iter().enumerate() {
+            let s = chart
+                .draw_series(LineSeries::new(
+                    l.clone(),
+                    RGBColor(220, 180, 0).stroke_width(2),
+                ))
+                .map_err(|e| plot_err(file, e))?;
+            if i == 0 {
+                s.label("target line").legend(|(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 20, y)],
+                        RGBColor(220, 180, 0).stroke_width(2),
+                    )
+                });
+            }
+        }
         if cps.len() <= 200 {
             chart
                 .draw_series(

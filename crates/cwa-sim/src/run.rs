@@ -2,9 +2,13 @@
 
 use crate::scenario::Scenario;
 use crate::summary::Summary;
+use crate::trace::SensorLog;
 use crate::trace::{Trace, TraceRow};
 use crate::unicycle::integrate;
 use cwa_control::{Controller, Status};
+use cwa_path::Vec2;
+use cwa_world::feedback::{feedback_force, path_error_force_in_chair, F_MAX};
+use cwa_world::{obstacle_force_in_chair, UltrasonicRing};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -17,6 +21,8 @@ pub struct RunResult {
     pub trace: Trace,
     /// The summary.
     pub summary: Summary,
+    /// Sensor readings, when `[sim] sensors_csv = true`.
+    pub sensors: Option<SensorLog>,
 }
 
 /// Runs `scenario`: at each step `t = k·dt` the stick script is read, the
@@ -42,10 +48,14 @@ pub fn run(scenario: &Scenario) -> RunResult {
             return RunResult {
                 trace: Trace::default(),
                 summary: Summary::of(&scenario.name, &Trace::default(), dt, path.length_m()),
+                sensors: None,
             }
         }
     };
     let mut pose = scenario.start;
+    let with_world = !scenario.world.is_empty();
+    let mut ring = UltrasonicRing::new(scenario.sensors).ok();
+    let mut sensor_log = (with_world && scenario.sim.sensors_csv).then(SensorLog::default);
     let sigma = scenario.disturbance.curvature_sigma_per_m;
     let mut rng = ChaCha8Rng::seed_from_u64(scenario.disturbance.seed);
     let noise = Normal::new(0.0, sigma.max(0.0)).ok();
@@ -61,6 +71,39 @@ pub fn run(scenario: &Scenario) -> RunResult {
             Status::EndOfPath => "end",
             Status::InvalidInput(_) => "invalid",
         };
+        // The world: clearance, sensors, obstacle and feedback force. The
+        // feedback force is only recorded (felt), never fed to the chair.
+        let position = pose.position_in_world();
+        let (clearance, f_ob) = match (with_world, ring.as_mut()) {
+            (true, Some(ring)) => {
+                let c = scenario
+                    .world
+                    .clearance(&scenario.footprint, position, pose.heading_rad);
+                if ring.update(t, &scenario.world, position, pose.heading_rad) {
+                    if let Some(log) = sensor_log.as_mut() {
+                        log.rows
+                            .push((t, ring.readings().iter().map(|e| e.range_m()).collect()));
+                    }
+                }
+                (
+                    Some(c),
+                    obstacle_force_in_chair(ring.nearest(), &scenario.obstacle_force),
+                )
+            }
+            _ => (None, Vec2::zeros()),
+        };
+        let l = position - path.position(rep.s_d_m);
+        let f_pe = path_error_force_in_chair(l, pose.heading_rad, scenario.params.p);
+        let f_fb = feedback_force(f_pe, f_ob, F_MAX);
+        let front = scenario
+            .target_line
+            .as_deref()
+            .and_then(|name| {
+                scenario
+                    .world
+                    .front_to_line(&scenario.footprint, position, pose.heading_rad, name)
+            })
+            .unwrap_or(f64::NAN);
         trace.rows.push(TraceRow {
             t_s: t,
             x_m: pose.x_m,
@@ -81,6 +124,11 @@ pub fn run(scenario: &Scenario) -> RunResult {
             curvature_per_m: rep.curvature_per_m,
             status,
             reset: rep.reset,
+            min_clearance_m: clearance.as_ref().map_or(f64::NAN, |c| c.min_m),
+            collided: clearance.as_ref().is_some_and(|c| c.collided),
+            f_ob_in_chair: [f_ob.x, f_ob.y],
+            f_fb_in_chair: [f_fb.x, f_fb.y],
+            front_to_target_m: front,
         });
         if scenario.sim.stop_at_end && rep.status == Status::EndOfPath && rep.command.v_mps == 0.0 {
             break;
@@ -94,5 +142,9 @@ pub fn run(scenario: &Scenario) -> RunResult {
         pose = integrate(pose, actual, dt);
     }
     let summary = Summary::of(&scenario.name, &trace, dt, path.length_m());
-    RunResult { trace, summary }
+    RunResult {
+        trace,
+        summary,
+        sensors: sensor_log,
+    }
 }

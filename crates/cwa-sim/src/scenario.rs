@@ -52,6 +52,9 @@ use cwa_control::{
     Pose2,
 };
 use cwa_path::{GuidePath, PathFile, PathFormat};
+use cwa_world::{
+    Footprint, ForceCurveParams, LineSpec, ObstacleSpec, RingParams, World, WorldError,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -198,6 +201,9 @@ pub struct SimSection {
     /// End the run once the chair has stopped at the end of the path.
     #[serde(default = "default_true")]
     pub stop_at_end: bool,
+    /// Also write every sensor's range to `sensors.csv`.
+    #[serde(default)]
+    pub sensors_csv: bool,
 }
 
 impl Default for SimSection {
@@ -206,8 +212,25 @@ impl Default for SimSection {
             dt_s: default_dt(),
             duration_s: default_duration(),
             stop_at_end: true,
+            sensors_csv: false,
         }
     }
+}
+
+/// `[world]`: obstacles and named lines (see [`cwa_world::ObstacleSpec`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldSection {
+    /// The obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Named lines.
+    #[serde(default)]
+    pub lines: Vec<LineSpec>,
+    /// The line whose distance from the footprint's front border is traced
+    /// (section 5.5.2).
+    #[serde(default)]
+    pub target_line: Option<String>,
 }
 
 /// `[disturbance]`: the equivalent disturbance `w` of section 4.2 (eq. 4.1,
@@ -239,6 +262,9 @@ pub struct Expectations {
     pub singular_steps_at_most: Option<u64>,
     pub backward_distance_m_above: Option<f64>,
     pub final_lateral_error_m_between: Option<[f64; 2]>,
+    pub collided: Option<bool>,
+    pub min_clearance_m_above: Option<f64>,
+    pub final_front_to_target_m_below: Option<f64>,
 }
 
 /// The whole scenario file as written.
@@ -261,6 +287,14 @@ pub struct ScenarioFile {
     pub sim: SimSection,
     #[serde(default)]
     pub disturbance: DisturbanceSection,
+    #[serde(default)]
+    pub world: WorldSection,
+    #[serde(default)]
+    pub footprint: Footprint,
+    #[serde(default)]
+    pub sensors: RingParams,
+    #[serde(default)]
+    pub obstacle_force: ForceCurveParams,
     #[serde(default)]
     pub expect: Option<Expectations>,
 }
@@ -290,6 +324,16 @@ pub struct Scenario {
     pub sim: SimSection,
     /// Plant disturbance.
     pub disturbance: DisturbanceSection,
+    /// Obstacles and lines.
+    pub world: World,
+    /// The named target line, if any.
+    pub target_line: Option<String>,
+    /// The chair's footprint.
+    pub footprint: Footprint,
+    /// The ultrasonic ring.
+    pub sensors: RingParams,
+    /// The obstacle-force curve.
+    pub obstacle_force: ForceCurveParams,
     /// Expectations, if any.
     pub expect: Option<Expectations>,
 }
@@ -299,6 +343,14 @@ fn err(file: &str, key: impl Into<String>, message: impl Into<String>) -> SimErr
         file: file.to_string(),
         key: key.into(),
         message: message.into(),
+    }
+}
+
+fn world_err(file: &str, e: WorldError) -> SimError {
+    match e {
+        WorldError::Parameter { field, message } => err(file, field, message),
+        WorldError::Obstacle { .. } => err(file, "world.obstacles", e.to_string()),
+        WorldError::Device { .. } => err(file, "(device)", e.to_string()),
     }
 }
 
@@ -450,6 +502,21 @@ impl Scenario {
                 format!("must be in (0, 3600] s, got {}", s.duration_s),
             ));
         }
+        // World.
+        let world =
+            World::new(&raw.world.obstacles, &raw.world.lines).map_err(|e| world_err(f, e))?;
+        if let Some(t) = &raw.world.target_line {
+            if world.line(t).is_none() {
+                return Err(err(
+                    f,
+                    "world.target_line",
+                    format!("no line named {t:?} in world.lines"),
+                ));
+            }
+        }
+        raw.footprint.validate().map_err(|e| world_err(f, e))?;
+        raw.sensors.validate().map_err(|e| world_err(f, e))?;
+        raw.obstacle_force.validate().map_err(|e| world_err(f, e))?;
         let w = raw.disturbance.curvature_sigma_per_m;
         if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
             return Err(err(
@@ -477,6 +544,11 @@ impl Scenario {
             input: StickScript::new(raw.input.keyframes, raw.input.interpolation),
             sim: s,
             disturbance: raw.disturbance,
+            world,
+            target_line: raw.world.target_line.clone(),
+            footprint: raw.footprint,
+            sensors: raw.sensors,
+            obstacle_force: raw.obstacle_force,
             expect: raw.expect,
         })
     }
@@ -663,6 +735,11 @@ impl Scenario {
             input: StickScript::new(Vec::new(), Interpolation::Hold),
             sim: SimSection::default(),
             disturbance: DisturbanceSection::default(),
+            world: World::default(),
+            target_line: None,
+            footprint: Footprint::default(),
+            sensors: RingParams::default(),
+            obstacle_force: ForceCurveParams::default(),
             expect: None,
         })
     }

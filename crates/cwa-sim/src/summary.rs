@@ -36,6 +36,14 @@ pub struct Summary {
     pub path_length_m: f64,
     /// Steps simulated.
     pub steps: u64,
+    /// Smallest footprint–obstacle clearance, m (`null` with no obstacles).
+    pub min_clearance_m: Option<f64>,
+    /// Whether the footprint ever touched an obstacle.
+    pub collided: bool,
+    /// When it first did, s.
+    pub first_collision_t_s: Option<f64>,
+    /// Front border to the target line at the end, m (negative: crossed).
+    pub final_front_to_target_m: Option<f64>,
 }
 
 impl Summary {
@@ -58,6 +66,13 @@ impl Summary {
             final_s_d_m: rows.last().map_or(0.0, |r| r.s_d_m),
             path_length_m,
             steps: rows.len() as u64,
+            min_clearance_m: None,
+            collided: false,
+            first_collision_t_s: None,
+            final_front_to_target_m: rows
+                .last()
+                .map(|r| r.front_to_target_m)
+                .filter(|v| v.is_finite()),
         };
         for r in rows {
             s.distance_m += r.v_mps.abs() * dt_s;
@@ -70,6 +85,16 @@ impl Summary {
             s.limited_steps += u64::from(r.limited);
             s.invalid_steps += u64::from(r.status == "invalid");
             s.resets += u64::from(r.reset);
+            if r.min_clearance_m.is_finite() {
+                s.min_clearance_m = Some(
+                    s.min_clearance_m
+                        .map_or(r.min_clearance_m, |m: f64| m.min(r.min_clearance_m)),
+                );
+            }
+            if r.collided && !s.collided {
+                s.collided = true;
+                s.first_collision_t_s = Some(r.t_s);
+            }
             if r.s_d_m >= path_length_m - 0.05 {
                 s.reached_end = true;
             }

@@ -45,10 +45,59 @@ pub struct TraceRow {
     pub status: &'static str,
     /// The desired point was reset to the nearest path point (4.3.3).
     pub reset: bool,
+    /// Shortest distance from the footprint to an obstacle, m (NaN: none).
+    pub min_clearance_m: f64,
+    /// The footprint touches or overlaps an obstacle.
+    pub collided: bool,
+    /// Obstacle force in the chair frame (section 5.4.1).
+    pub f_ob_in_chair: [f64; 2],
+    /// Feedback force `F_FB = F_pe + F_ob`, saturated, chair frame (note 13).
+    pub f_fb_in_chair: [f64; 2],
+    /// Footprint front border to the target line, m (NaN: no line).
+    pub front_to_target_m: f64,
 }
 
 /// The CSV header (the first 14 columns are the stable interface).
-pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset";
+pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m";
+
+/// A number for the CSV: empty when not finite (no obstacle, no line).
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        v.to_string()
+    } else {
+        String::new()
+    }
+}
+
+/// Every sensor's reading at each update (`sensors.csv`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SensorLog {
+    /// `(t_s, ranges)`; `None` is no echo.
+    pub rows: Vec<(f64, Vec<Option<f64>>)>,
+}
+
+impl SensorLog {
+    /// CSV: `t_s,s00_m,…`, an empty cell for no echo.
+    pub fn to_csv(&self) -> String {
+        let n = self.rows.first().map_or(0, |r| r.1.len());
+        let mut out = String::from("t_s");
+        for i in 0..n {
+            let _ = write!(out, ",s{i:02}_m");
+        }
+        out.push('\n');
+        for (t, r) in &self.rows {
+            let _ = write!(out, "{t}");
+            for e in r {
+                out.push(',');
+                if let Some(v) = e {
+                    let _ = write!(out, "{v}");
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
 
 /// A whole trace.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -67,7 +116,7 @@ impl Trace {
         for r in &self.rows {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.t_s,
                 r.x_m,
                 r.y_m,
@@ -86,7 +135,14 @@ impl Trace {
                 r.delta_theta_rad,
                 r.curvature_per_m,
                 r.status,
-                u8::from(r.reset)
+                u8::from(r.reset),
+                num(r.min_clearance_m),
+                u8::from(r.collided),
+                r.f_ob_in_chair[0],
+                r.f_ob_in_chair[1],
+                r.f_fb_in_chair[0],
+                r.f_fb_in_chair[1],
+                num(r.front_to_target_m)
             );
         }
         out

@@ -28,7 +28,14 @@ fn every_n_samples_resets_on_schedule() {
         &resets[..5]
     );
     assert_eq!(r.summary.resets as usize, resets.len());
-    assert!(r.trace.to_csv().lines().next().unwrap().ends_with(",reset"));
+    assert!(r
+        .trace
+        .to_csv()
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .any(|c| c == "reset"));
 }
 
 #[test]

@@ -128,6 +128,47 @@ impl ObstacleSpec {
         n.clone().unwrap_or_else(|| format!("#{index}"))
     }
 
+    /// The outline as a closed list of world points (for drawing; a circle
+    /// as 48 points).
+    pub fn outline(&self) -> Vec<[f64; 2]> {
+        match *self {
+            ObstacleSpec::Circle {
+                x_m, y_m, radius_m, ..
+            } => (0..=48)
+                .map(|i| {
+                    let a = i as f64 / 48.0 * std::f64::consts::TAU;
+                    [x_m + radius_m * a.cos(), y_m + radius_m * a.sin()]
+                })
+                .collect(),
+            ObstacleSpec::Rectangle {
+                x_m,
+                y_m,
+                length_m,
+                width_m,
+                angle_deg,
+                ..
+            } => {
+                let (s, c) = angle_deg.to_radians().sin_cos();
+                [
+                    (1.0, 1.0),
+                    (-1.0, 1.0),
+                    (-1.0, -1.0),
+                    (1.0, -1.0),
+                    (1.0, 1.0),
+                ]
+                .iter()
+                .map(|&(u, v)| {
+                    let (dx, dy) = (0.5 * length_m * u, 0.5 * width_m * v);
+                    [x_m + c * dx - s * dy, y_m + s * dx + c * dy]
+                })
+                .collect()
+            }
+            ObstacleSpec::Polygon { ref points, .. } => {
+                points.iter().chain(points.first()).copied().collect()
+            }
+        }
+    }
+
     /// Validates and builds the parry2d shape; errors name the obstacle.
     pub fn build(&self, index: usize) -> Result<Obstacle, WorldError> {
         let name = self.label(index);

@@ -26,7 +26,12 @@ pub struct Clearance {
 #[derive(Debug, Clone, Default)]
 pub struct World {
     obstacles: Vec<Obstacle>,
+    outlines: Vec<Vec<[f64; 2]>>,
     lines: Vec<(String, Vec2, Vec2)>,
+}
+
+fn specs_outlines(specs: &[ObstacleSpec]) -> Vec<Vec<[f64; 2]>> {
+    specs.iter().map(ObstacleSpec::outline).collect()
 }
 
 pub(crate) fn v(p: Vec2) -> Vector {
@@ -36,6 +41,7 @@ pub(crate) fn v(p: Vec2) -> Vector {
 impl World {
     /// Builds the world; errors name the obstacle or line.
     pub fn new(obstacles: &[ObstacleSpec], lines: &[LineSpec]) -> Result<Self, WorldError> {
+        let obstacles_specs = obstacles;
         let obstacles = obstacles
             .iter()
             .enumerate()
@@ -52,8 +58,10 @@ impl World {
             }
             ls.push((l.name.clone(), a, b));
         }
+        let outlines = specs_outlines(obstacles_specs);
         Ok(Self {
             obstacles,
+            outlines,
             lines: ls,
         })
     }
@@ -66,6 +74,16 @@ impl World {
     /// The obstacles.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
+    }
+
+    /// Obstacle outlines (closed point lists) for drawing.
+    pub fn outlines(&self) -> &[Vec<[f64; 2]>] {
+        &self.outlines
+    }
+
+    /// The named lines.
+    pub fn lines(&self) -> impl Iterator<Item = (&str, Vec2, Vec2)> {
+        self.lines.iter().map(|(n, a, b)| (n.as_str(), *a, *b))
     }
 
     /// A named line's end points.

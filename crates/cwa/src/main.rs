@@ -9,6 +9,7 @@ use cwa_sim::{run, write_outputs, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod plot_force;
 mod tune;
 
 const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
@@ -129,6 +130,11 @@ enum Command {
         #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
         settings: String,
     },
+    /// Draw figures.
+    Plot {
+        #[command(subcommand)]
+        what: PlotCommand,
+    },
     /// Tune the EPC's gains.
     Tune {
         #[command(subcommand)]
@@ -139,6 +145,40 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum PlotCommand {
+    /// The three obstacle-force curves (Figs. 5.11-5.13) with H_min, H_max and r_s marked.
+    ObstacleForce {
+        /// Security-region radius r_s, m.
+        #[arg(long, default_value_t = 1.5)]
+        r_s: f64,
+        /// Effective length of the chair L_w (VCP to its border), m.
+        #[arg(long, default_value_t = 0.55)]
+        lw: f64,
+        /// Clearance C_r, m.
+        #[arg(long, default_value_t = 0.1)]
+        cr: f64,
+        /// Largest force F_max.
+        #[arg(long, default_value_t = 2.5)]
+        fmax: f64,
+        /// Junction of hyperbola and line H_max, m.
+        #[arg(long, default_value_t = 1.0)]
+        hmax: f64,
+        /// Slope k (< 0) of the line, per metre.
+        #[arg(long, default_value_t = -2.0, allow_negative_numbers = true)]
+        k: f64,
+        /// a of the linear curve (its force at d = 0).
+        #[arg(long, default_value_t = 5.0)]
+        a: f64,
+        /// The PNG to write.
+        #[arg(long, default_value = "out/obstacle-force.png")]
+        out: PathBuf,
+        /// Also write the sampled curves (d_m,linear,hyperbola,hybrid) to this CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
     },
 }
 
@@ -219,6 +259,32 @@ fn main_result() -> Result<()> {
             simulate(&sc, &out, check)
         }
         Some(Command::Demo { out }) => demo(&out),
+        Some(Command::Plot {
+            what:
+                PlotCommand::ObstacleForce {
+                    r_s,
+                    lw,
+                    cr,
+                    fmax,
+                    hmax,
+                    k,
+                    a,
+                    out,
+                    csv,
+                },
+        }) => {
+            let p = cwa_world::ForceCurveParams {
+                r_s_m: r_s,
+                lw_m: lw,
+                cr_m: cr,
+                f_max: fmax,
+                h_max_m: hmax,
+                k_per_m: k,
+                a_linear: a,
+                ..Default::default()
+            };
+            plot_force::obstacle_force(&p, &out, csv.as_ref())
+        }
         Some(Command::Tune {
             what:
                 TuneCommand::H2 {

@@ -257,3 +257,75 @@ fn tune_h2_for_a_chair_gives_the_chair_preset_and_sweeps() {
         );
     }
 }
+
+#[test]
+fn plot_obstacle_force_draws_and_samples_the_curves() {
+    let dir = temp_dir("force");
+    let png = dir.join("f.png");
+    let csv = dir.join("f.csv");
+    let o = cwa()
+        .args(["plot", "obstacle-force", "--r-s", "1.6", "--out"])
+        .arg(&png)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains("a = ") && stdout.contains("F0 = ") && stdout.contains("Hmin = "),
+        "{stdout}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("d_m,linear,hyperbola,hybrid"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() >= 1000);
+    assert!(rows.last().unwrap()[0] > 1.6, "beyond r_s");
+    assert!(rows
+        .iter()
+        .filter(|r| r[0] >= 1.6)
+        .all(|r| r[1] == 0.0 && r[2] == 0.0 && r[3] == 0.0));
+    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+    let o = cwa()
+        .args(["plot", "obstacle-force", "--hmax", "0.5", "--out"])
+        .arg(dir.join("g.png"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("h_max_m"), "{err}");
+}
+
+#[test]
+fn sim_with_obstacles_writes_world_columns_summary_and_sensor_csv() {
+    let out = temp_dir("world");
+    let o = cwa()
+        .arg("sim")
+        .arg(repo().join("examples/scenarios/07_wall_approach.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--check")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "min_clearance_m",
+        "collided",
+        "f_ob_x",
+        "f_ob_y",
+        "f_fb_x",
+        "f_fb_y",
+    ] {
+        assert!(header.split(',').any(|c| c == col), "trace lacks {col}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in ["min_clearance_m", "collided", "first_collision_t_s"] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    assert!(out.join("sensors.csv").exists());
+}
