@@ -51,12 +51,6 @@ fn driving_into_the_wall_is_detected_with_its_time() {
     assert!(r.summary.collided);
     let t = r.summary.first_collision_t_s.unwrap();
     assert!(t > 12.0 && t < 14.5, "{t}");
-    assert_eq!(
-        r.summary.min_clearance_m,
-        Some(0.0)
-            .filter(|_| true)
-            .map(|_| r.summary.min_clearance_m.unwrap())
-    );
     assert!(r.summary.min_clearance_m.unwrap() <= 1e-9);
 }
 
