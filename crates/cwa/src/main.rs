@@ -54,20 +54,40 @@ const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
   duration_s = 30.0
   # stop_at_end = true         # end the run once stopped at the path's end
 
+  [world]                      # optional: obstacles and lines (section 5.5)
+  obstacles = [
+    { name = "bin", shape = "circle", x_m = 4.0, y_m = 0.45, radius_m = 0.3 },
+    { name = "wall", shape = "rectangle", x_m = 8.0, y_m = 0.0, length_m = 0.2, width_m = 3.0, angle_deg = 0.0 },
+    { name = "table", shape = "polygon", points = [[2.0, 2.0], [3.0, 2.0], [3.0, 3.0]] },
+  ]
+  lines = [{ name = "target", from = [7.6, -1.5], to = [7.6, 1.5] }]
+  target_line = "target"
+  # [footprint] length_m, width_m, offset_m
+  # [sensors] count, spacing_deg, mount_radius_m, min_range_m, max_range_m,
+  #   beam_width_deg, rays_per_beam, update_hz, noise_sigma_m, dropout_probability, seed
+  # [obstacle_force] curve ("linear"|"hyperbola"|"hybrid"), r_s_m, lw_m, cr_m,
+  #   f_max, h_max_m, k_per_m, a_linear
+  # [disturbance] curvature_sigma_per_m, seed   (plant noise, section 4.2)
+  # [sim] sensors_csv = true  writes DIR/sensors.csv
+
   [expect]                     # optional; checked with --check
   # reached_end, final_abs_lateral_error_m_below, max_abs_lateral_error_m_below,
   # max_abs_lateral_error_m_above, singular_steps_at_least, singular_steps_at_most,
-  # backward_distance_m_above, final_lateral_error_m_between = [lo, hi]
+  # backward_distance_m_above, final_lateral_error_m_between = [lo, hi],
+  # collided, min_clearance_m_above, final_front_to_target_m_below
 
 Stick values are in the controller's force units: v = v_max · fx / fx_max,
 saturated, negative for backward; fy > 0 pushes to the chair's left.
 
 OUTPUTS
   DIR/trace.csv       t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,
-                      lateral_error_m,lambda,fx,fy,mode,singular,saturated,...
+                      lateral_error_m,lambda,fx,fy,mode,singular,saturated,...,
+                      min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y
   DIR/summary.json    duration_s, distance_m, final_lateral_error_m,
                       max_abs_lateral_error_m, singular_steps, reached_end, ...
-  DIR/trajectory.png  guide path thin, driven path thick, start and end marked
+  DIR/trajectory.png  guide path thin, driven path thick, start and end marked,
+                      obstacles and lines
+  DIR/sensors.csv     t_s,s00_m..s23_m (empty: no echo), with [sim] sensors_csv
 "#;
 
 const COMPARE_HELP: &str = r#"COMPARISONS
