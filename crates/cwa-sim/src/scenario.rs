@@ -381,13 +381,7 @@ impl Scenario {
     /// Parses and validates scenario text. `label` names it in errors;
     /// `base_dir` resolves `[path] file`.
     pub fn parse(text: &str, label: &str, base_dir: Option<&Path>) -> Result<Self, SimError> {
-        let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let key = e
-                .span()
-                .map(|s| key_at(text, s.start))
-                .unwrap_or_else(|| "(file)".into());
-            err(label, key, e.message().to_string())
-        })?;
+        let raw: ScenarioFile = parse_toml(text, label)?;
         Self::from_file(raw, label, base_dir)
     }
 
@@ -603,6 +597,18 @@ fn apply_overrides(mut p: EpcParams, c: &ControllerSection) -> EpcParams {
     p
 }
 
+/// Parses TOML text into `T`; an error names `label`, the key (located by
+/// the parser's span) and the parser's message.
+fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, label: &str) -> Result<T, SimError> {
+    toml::from_str(text).map_err(|e| {
+        let key = e
+            .span()
+            .map(|s| key_at(text, s.start))
+            .unwrap_or_else(|| "(file)".into());
+        err(label, key, e.message().to_string())
+    })
+}
+
 /// The dotted key of the TOML entry at byte `offset` (best effort: the
 /// nearest `[table]` header above and the key on that line).
 fn key_at(text: &str, offset: usize) -> String {
@@ -646,13 +652,7 @@ pub fn load_preset_file(file: &Path) -> Result<(cwa_control::Preset, ControllerS
         path: name.clone(),
         source,
     })?;
-    let c: ControllerSection = toml::from_str(&text).map_err(|e| {
-        let key = e
-            .span()
-            .map(|s| key_at(&text, s.start))
-            .unwrap_or_else(|| "(file)".into());
-        err(&name, key, e.message().to_string())
-    })?;
+    let c: ControllerSection = parse_toml(&text, &name)?;
     if c.mode.is_some() {
         return Err(err(
             &name,
