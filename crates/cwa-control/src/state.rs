@@ -96,6 +96,8 @@ pub struct StepReport {
     pub mode: Mode,
     /// Arc length of the desired point, metres.
     pub s_d_m: f64,
+    /// The desired point `R_d` the cycle used, world frame, metres.
+    pub desired_position_in_world: Vec2,
     /// Signed lateral error, metres, positive to the left of the path's
     /// forward direction.
     pub lateral_error_m: f64,

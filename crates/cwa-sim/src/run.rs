@@ -92,7 +92,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
             }
             _ => (None, Vec2::zeros()),
         };
-        let l = position - path.position(rep.s_d_m);
+        let l = position - rep.desired_position_in_world;
         let f_pe = path_error_force_in_chair(l, pose.heading_rad, scenario.params.p);
         let f_fb = feedback_force(f_pe, f_ob, F_MAX);
         let front = scenario
