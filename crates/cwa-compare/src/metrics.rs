@@ -153,6 +153,8 @@ mod tests {
             f_ob_in_chair: [0.0; 2],
             f_fb_in_chair: [0.0; 2],
             front_to_target_m: f64::NAN,
+            singular_case: 0,
+            danger: false,
         }
     }
 

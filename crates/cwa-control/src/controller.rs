@@ -6,7 +6,7 @@ use crate::epc::{self, EpcGeometry};
 use crate::error::ParamError;
 use crate::params::{DesiredPoint, EpcParams, Law, Mode};
 use crate::samson::{samson_turn_rate, SamsonOutput};
-use crate::singularity::{rotation_direction, SingularityGuard};
+use crate::singularity::{singular_motion, SingularityGuard};
 use crate::state::{Command, Pose2, Status, StepReport, StickInput};
 use cwa_path::{cross, rot90, GuidePath, PathSample, PathTracker, Vec2};
 use std::sync::Arc;
@@ -173,6 +173,7 @@ impl Controller {
             lambda: 0.0,
             curvature_per_m: 0.0,
             singular: self.singular.inside(),
+            singular_case: None,
             saturated: false,
             limited: false,
             fy_effective: 0.0,
@@ -194,8 +195,11 @@ impl Controller {
     ///   the same with `β = 0`; Auto Mode (3.2.3): the same with `β = 0` and
     ///   `v` the configured `auto_speed_mps` forward along the path.
     ///   `ω = κ |v|` (travel curvature times speed, note 7).
-    /// * Singular region (3.6.5): pure rotation towards the path direction
-    ///   at `singular_turn_radps · |F_x|/F_xmax` (≤ `ω_max`), `v = 0`.
+    /// * Singular region (3.6.5): the four cases of Fig. 3.22, see
+    ///   [`crate::singularity::singular_motion`]: a turn towards the path's
+    ///   forward tangent (≤ `ω_max`), on the spot for a forward push,
+    ///   backing for a backward one. Outside it the exit guard
+    ///   ([`EpcParams::singular_guard`]) keeps the law from steering back in.
     /// * Speed ramps at most `accel_max · dt` per cycle; in the guided modes
     ///   it is also capped by `√(2 a · remaining)` so the chair stops at the
     ///   path's end; `|ω| ≤ ω_max` always (saturation is reported).
@@ -243,6 +247,7 @@ impl Controller {
             lambda: 0.0,
             curvature_per_m: 0.0,
             singular: false,
+            singular_case: None,
             saturated: false,
             limited: false,
             fy_effective: fy,
@@ -281,17 +286,37 @@ impl Controller {
                 p.singular_hysteresis_deg.to_radians(),
             );
         if inside {
+            // Fig. 3.22: turn towards the path's forward tangent; back while
+            // turning when the push is backward (cases ② and ④).
             report.singular = true;
-            self.v_mps = 0.0;
             self.along = 0.0;
-            if v_target != 0.0 {
-                let rate = p.singular_turn_radps.min(lim.omega_max_radps)
-                    * (v_target.abs() / lim.v_max_mps).min(1.0);
-                report.command = Command {
-                    v_mps: 0.0,
-                    omega_radps: rotation_direction(delta_heading) * rate,
-                };
+            let push_left = if p.fy_max > p.deadband {
+                fy_used / (p.fy_max - p.deadband)
+            } else {
+                0.0
+            };
+            let m = singular_motion(
+                delta_heading,
+                (v_target / lim.v_max_mps).clamp(-1.0, 1.0),
+                push_left,
+                p.singular_turn_radps,
+                lim.omega_max_radps,
+                lim.v_max_mps,
+            );
+            report.singular_case = m.case;
+            let v = if m.v_target_mps < 0.0 {
+                self.ramp(m.v_target_mps, dt_s)
+            } else {
+                0.0
+            };
+            self.v_mps = v;
+            if v != 0.0 {
+                self.direction = v.signum();
             }
+            report.command = Command {
+                v_mps: v,
+                omega_radps: m.omega_radps,
+            };
             return self.finish(report);
         }
 
@@ -364,7 +389,7 @@ impl Controller {
             };
             let out = epc::evaluate(&p, &g, fy_used, beta);
             report.lambda = out.lambda;
-            report.limited = out.limited;
+            report.limited = out.limited || out.guarded;
             if integrated && ds > 0.0 {
                 // Integrate s_d'' = TᵀU (eq. 3.13) over ds (Fig. 3.9).
                 let advance = self.s_d_prime * ds + 0.5 * out.s_d_second_per_m * ds * ds;

@@ -81,6 +81,36 @@ pub struct EpcOutput {
     /// Whether the approach-angle barrier or the lateral-demand bound
     /// changed `u`.
     pub limited: bool,
+    /// Whether the exit guard bounded the curvature
+    /// ([`EpcParams::singular_guard`]).
+    pub guarded: bool,
+}
+
+/// The exit guard's bounds on the travel curvature (note 10,
+/// [`EpcParams::singular_guard`]): `[κ_lo, κ_hi]` with
+/// `κ_hi = κ_d s_d' + k (sin θ_g − sin Δθ)/cos Δθ` and
+/// `κ_lo = κ_d s_d' − k (sin θ_g + sin Δθ)/cos Δθ`.
+///
+/// Since `(sin Δθ)' = cos Δθ (κ − κ_d s_d')` for either desired point (with
+/// its own `s_d'`), a curvature inside the bounds gives
+/// `(sin Δθ)' ≤ k (sin θ_g − sin Δθ)` and `≥ −k (sin θ_g + sin Δθ)`: `|Δθ|`
+/// approaches `θ_g` at most exponentially, never crosses it. `Δθ` is in the
+/// travel frame (`cos Δθ ≥ 0`); `None` when `cos Δθ ≤ 1e-9`.
+pub fn exit_guard_bounds(
+    sin_dt: f64,
+    cos_dt: f64,
+    kappa_d_s_d_prime: f64,
+    guard_rad: f64,
+    gain_per_m: f64,
+) -> Option<(f64, f64)> {
+    if !(cos_dt > 1e-9) {
+        return None;
+    }
+    let s_g = guard_rad.sin();
+    Some((
+        kappa_d_s_d_prime - gain_per_m * (s_g + sin_dt) / cos_dt,
+        kappa_d_s_d_prime + gain_per_m * (s_g - sin_dt) / cos_dt,
+    ))
 }
 
 /// The control matrix `M = I − T Tᵀ − T_d Tᵀ` (eq. 3.15).
@@ -111,6 +141,9 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
 ///    is bounded by the lateral demand and the approach-angle barrier.
 /// 5. `b` (3.15, see [`BiasForm`]), `U = M⁻¹ (u − b)` (3.17),
 ///    `kN = (I − TTᵀ) U` (3.14), `s_d'' = TᵀU` (3.13).
+///
+/// 6. The exit guard (EPC and nonlinear EPC, when `singular_guard`): the
+///    curvature is clamped to [`exit_guard_bounds`].
 ///
 /// `det M = −cos Δθ`; the caller keeps the chair out of the singular region
 /// (section 3.6.5). If `M` is singular anyway the curvature is 0.
@@ -193,6 +226,21 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
         }
         None => (0.0, 0.0),
     };
+    let mut curvature = curvature;
+    let mut guarded = false;
+    if params.singular_guard && matches!(params.law, Law::Epc | Law::Nonlinear) {
+        if let Some((lo, hi)) = exit_guard_bounds(
+            sin_dt,
+            cos_dt,
+            kappa_d * s_d_prime,
+            params.singular_guard_rad(),
+            params.approach_gain_per_m,
+        ) {
+            let c = curvature.clamp(lo, hi);
+            guarded = c != curvature;
+            curvature = c;
+        }
+    }
     EpcOutput {
         curvature_per_m: curvature,
         s_d_second_per_m: s_dd,
@@ -207,6 +255,7 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
         b,
         det_m,
         limited,
+        guarded,
     }
 }
 
@@ -239,8 +288,10 @@ mod tests {
     #[test]
     fn feedback_linearisation_gives_l_second_equal_u() {
         // On a straight path (b = 0) the commanded kN and s_d'' satisfy
-        // M U + b = u, i.e. kN − s_d'' T_d = u (eq. 3.15 with b = 0).
-        let params = thesis_ch3().epc;
+        // M U + b = u, i.e. kN − s_d'' T_d = u (eq. 3.15 with b = 0). The
+        // exit guard is off: it bounds the curvature after this identity.
+        let mut params = thesis_ch3().epc;
+        params.singular_guard = false;
         let g = EpcGeometry {
             position_in_world: Vec2::new(1.0, 0.7),
             travel_tangent_in_world: unit(0.4),

@@ -57,4 +57,5 @@ pub use elastic::{dead_band, elastic_coefficient};
 pub use error::ParamError;
 pub use params::{BiasForm, DesiredPoint, EpcParams, Law, Mode};
 pub use presets::{preset, Preset, PRESET_NAMES};
+pub use singularity::SingularCase;
 pub use state::{Command, Pose2, Status, StepReport, StickInput};

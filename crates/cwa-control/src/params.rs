@@ -4,17 +4,44 @@ use crate::error::{in_range, non_negative, positive, ParamError};
 use serde::{Deserialize, Serialize};
 
 /// Which bias `b` the control matrix equation (3.15) uses.
+///
+/// Each form is exact for one kind of desired point (note 9), and the
+/// presets pair them so: [`DesiredPoint::Integrated`] with
+/// [`BiasForm::Thesis`], [`DesiredPoint::Projection`] with
+/// [`BiasForm::Projection`] ([`BiasForm::consistent_with`]).
+///
+/// The other two pairings are reachable only by setting both keys, and
+/// [`EpcParams::warnings`] names them. The projected point with the printed
+/// bias leaves `l_n'' = u_n + κ_d² s_d'² l_n` on a curve: an anti-stiffness
+/// that enlarges the steady offset on arcs. With λ fixed the offset would
+/// grow by `(1−λ)P / ((1−λ)P − κ_d² s_d'²)`; since λ (eq. 3.23) falls as
+/// `‖l‖` grows, the real growth is smaller. With `x = l/l_max`,
+/// `a = F_y/F_ymax`, the steady offset solves
+/// `½(1 − a² + x²)·x − ½(1 + a² − x²)·a = (κ_d² s_d'²/P)·x`,
+/// `s_d' = 1/(1 − κ_d l)` (measured: 0.5851 m instead of 0.5500 m on a 3 m
+/// arc with the `chair` gains, a factor of 1.064). On tight arcs it can
+/// drive the chair to the centre of curvature.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BiasForm {
-    /// `b = −(s_d')² κ_d N_d`, as eq. (3.15) prints it (`s_d` integrated).
+    /// `b = −(s_d')² κ_d N_d`, as eq. (3.15) prints it: exact for the
+    /// integrated desired point (`s_d'' = TᵀU`, eq. 3.13).
     Thesis,
     /// `b = −s_d' κ_d cos Δθ N_d`: the same bias evaluated for a desired
     /// point held at the perpendicular projection (note 9). The lateral error
-    /// then obeys `l'' = u` exactly on curved paths too, so the steady offset
-    /// is `β|F_y|/P` on arcs (with the thesis form it is larger by the factor
-    /// `(1−λ)P / ((1−λ)P − κ_d² s_d'²)`).
+    /// then obeys `l_n'' = u_n` exactly on curved paths too, so the steady
+    /// offset is `β|F_y|/P` on arcs.
     Projection,
+}
+
+impl BiasForm {
+    /// The bias that is exact for `desired_point` (note 9).
+    pub fn consistent_with(desired_point: DesiredPoint) -> BiasForm {
+        match desired_point {
+            DesiredPoint::Integrated => BiasForm::Thesis,
+            DesiredPoint::Projection => BiasForm::Projection,
+        }
+    }
 }
 
 /// Which control law runs in the guided modes.
@@ -32,6 +59,26 @@ pub enum Law {
     Nonlinear,
     /// Samson's path controller (3.5.1, eqs. 3.3–3.9).
     Samson,
+}
+
+impl BiasForm {
+    /// The form's name as written in files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            BiasForm::Thesis => "thesis",
+            BiasForm::Projection => "projection",
+        }
+    }
+}
+
+impl DesiredPoint {
+    /// The desired point's name as written in files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            DesiredPoint::Projection => "projection",
+            DesiredPoint::Integrated => "integrated",
+        }
+    }
 }
 
 impl Law {
@@ -91,8 +138,20 @@ pub struct EpcParams {
     /// the region only `singular_hysteresis_deg` inside its edge.
     pub singular_hysteresis_deg: f64,
     /// Largest turn rate of the pure rotation in the singular region, rad/s
-    /// (at full forward stick; scaled by `|F_x|/F_xmax`, never above `ω_max`).
+    /// (at a full push; scaled by the push, never above `ω_max`; see
+    /// [`crate::singularity::singular_motion`]).
     pub singular_turn_radps: f64,
+    /// The exit guard (note 10): outside the singular region, the travel
+    /// direction is kept within `θ_g = 90° − singular_deg −
+    /// singular_hysteresis_deg` of the path, so the law cannot steer the
+    /// chair back into the region it has just left. A barrier on the
+    /// commanded curvature, exact for both desired points since
+    /// `(sin Δθ)' = cos Δθ (κ − κ_d s_d')`:
+    /// `−k (sin θ_g + sin Δθ) ≤ cos Δθ (κ − κ_d s_d') ≤ k (sin θ_g − sin Δθ)`
+    /// with `k = approach_gain_per_m`. Inactive near the path. `false`
+    /// restores the literal law of the thesis (which chatters on the
+    /// region's edge) for the comparisons.
+    pub singular_guard: bool,
     /// Form of the bias `b` in eq. (3.15).
     pub bias: BiasForm,
     /// Largest angle between the travel direction and the path that the
@@ -132,6 +191,35 @@ impl EpcParams {
     /// `l_max = β ‖P⁻¹‖ F_ymax` (eq. 3.24): the steady offset at full push.
     pub fn l_max_m(&self) -> f64 {
         self.beta * self.fy_max / self.p
+    }
+
+    /// The exit guard's angle `θ_g = 90° − singular_deg −
+    /// singular_hysteresis_deg`, radians: the edge at which a chair leaves
+    /// the singular region.
+    pub fn singular_guard_rad(&self) -> f64 {
+        (90.0 - self.singular_deg - self.singular_hysteresis_deg).to_radians()
+    }
+
+    /// Warnings about valid but questionable combinations, for the caller
+    /// to show (stderr in the `cwa` binary). Today: a bias that does not
+    /// match the desired point (see [`BiasForm`]).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        let uses_bias = !matches!(self.law, Law::Samson);
+        if uses_bias && self.bias != BiasForm::consistent_with(self.desired_point) {
+            let what = match self.desired_point {
+                DesiredPoint::Projection => "the projected desired point with the printed bias (eq. 3.15) adds an anti-stiffness κ_d² s_d'² l_n on curves: the steady offset on arcs exceeds β|F_y|/P (eq. 3.26), and on tight arcs a small push can drive the chair to the centre of curvature",
+                DesiredPoint::Integrated => "the integrated desired point with the projection bias is not the thesis's law: l'' = u no longer holds on curves",
+            };
+            w.push(format!(
+                "controller.bias = {:?} with controller.desired_point = {:?}: {what}; note 9 pairs {:?} with {:?}",
+                self.bias.as_str(),
+                self.desired_point.as_str(),
+                BiasForm::consistent_with(self.desired_point).as_str(),
+                self.desired_point.as_str()
+            ));
+        }
+        w
     }
 
     /// Rejects values that make no controller, naming the field

@@ -100,6 +100,7 @@ pub fn chair() -> Preset {
             singular_deg: 10.0,
             singular_hysteresis_deg: 2.0,
             singular_turn_radps: 0.6,
+            singular_guard: true,
             bias: BiasForm::Projection,
             approach_limit_deg: Some(45.0),
             approach_gain_per_m: 3.0,
@@ -141,7 +142,11 @@ fn thesis_limits() -> ChairLimits {
 /// `thesis-ch3`: section 3.6.3 as written, in the thesis's own units.
 /// `P = 4I`, `β = 5`, `F_ymax = 10` (so `l_max = 12.5`, eq. 3.24),
 /// `D = 2√P = 4I` (critically damped restoring force, eq. 3.19; the text
-/// gives no D), no dead band, the printed bias, no approach limit.
+/// gives no D), no dead band, no approach limit. The thesis's own
+/// formulation (note 9): the desired point integrated from `s_d'' = TᵀU`
+/// (eq. 3.13) with the printed bias (eq. 3.15) that is exact for it, and
+/// the nearest-point reset of section 4.3.3 at α outside [80°, 100°]. The
+/// exit guard is on (`singular_guard = false` gives the literal law).
 pub fn thesis_ch3() -> Preset {
     Preset {
         name: "thesis-ch3",
@@ -157,6 +162,7 @@ pub fn thesis_ch3() -> Preset {
             singular_deg: 10.0,
             singular_hysteresis_deg: 2.0,
             singular_turn_radps: 1.0,
+            singular_guard: true,
             bias: BiasForm::Thesis,
             approach_limit_deg: None,
             approach_gain_per_m: 3.0,
@@ -169,7 +175,7 @@ pub fn thesis_ch3() -> Preset {
             threshold: 1.0,
             decay_per_m: 1.0,
             ts_m: 0.25,
-            desired_point: DesiredPoint::Projection,
+            desired_point: DesiredPoint::Integrated,
             reset_angle_deg: Some(80.0),
             reset_every_n: None,
         },
@@ -191,13 +197,15 @@ pub fn thesis_h2() -> Preset {
 /// (`F_m = 0.8 /m`, `T = 0.1 /m`, `δ = 1 /m`, `ts = T/P = 0.04 m`) and
 /// `β = 0.1`, so a full push (`F⊥ = 1.0 /m`) exceeds `F_m` and the chair can
 /// leave the path as far as the user wants (section 4.3.1); the desired
-/// point is integrated and reset at α < 80° (4.3.3).
+/// point is integrated and reset at α < 80° (4.3.3), with the printed
+/// bias that is exact for it (note 9).
 pub fn chair_nonlinear() -> Preset {
     let mut p = chair();
     p.name = "chair-nonlinear";
     p.epc.law = Law::Nonlinear;
     p.epc.beta = 0.1;
     p.epc.desired_point = DesiredPoint::Integrated;
+    p.epc.bias = BiasForm::consistent_with(DesiredPoint::Integrated);
     p
 }
 
@@ -231,6 +239,28 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("controller.preset"));
+    }
+
+    #[test]
+    fn every_preset_pairs_its_desired_point_with_the_bias_exact_for_it() {
+        for name in PRESET_NAMES {
+            let p = preset(name).unwrap().epc;
+            assert_eq!(p.bias, BiasForm::consistent_with(p.desired_point), "{name}");
+            assert!(p.warnings().is_empty(), "{name}: {:?}", p.warnings());
+            assert!(p.singular_guard, "{name}: the exit guard is on by default");
+        }
+        for name in ["thesis-ch3", "thesis-h2", "thesis-nonlinear"] {
+            let p = preset(name).unwrap().epc;
+            assert_eq!(p.desired_point, DesiredPoint::Integrated, "{name}");
+            assert_eq!(p.bias, BiasForm::Thesis, "{name}");
+            assert_eq!(p.reset_angle_deg, Some(80.0), "{name}");
+        }
+        let mut p = chair().epc;
+        p.bias = BiasForm::Thesis;
+        let w = p.warnings();
+        assert!(w.len() == 1 && w[0].contains("anti-stiffness"), "{w:?}");
+        p.law = Law::Samson;
+        assert!(p.warnings().is_empty(), "Samson's law has no bias");
     }
 
     #[test]

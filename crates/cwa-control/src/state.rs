@@ -1,6 +1,7 @@
 //! What goes into and comes out of one control cycle.
 
 use crate::params::Mode;
+use crate::singularity::SingularCase;
 use cwa_path::Vec2;
 
 /// The chair's pose: reference point (axle midpoint) and heading, world frame.
@@ -109,9 +110,13 @@ pub struct StepReport {
     pub curvature_per_m: f64,
     /// In the singular region (turning on the spot).
     pub singular: bool,
+    /// The case of Fig. 3.22 the chair is in, inside the singular region
+    /// (`None` outside it, or with no push).
+    pub singular_case: Option<SingularCase>,
     /// The turn rate was saturated at `ω_max`.
     pub saturated: bool,
-    /// The approach-angle or lateral-demand limit changed `u`.
+    /// The approach-angle or lateral-demand limit changed `u`, or the exit
+    /// guard bounded the curvature.
     pub limited: bool,
     /// Effective sideways stick value after the dead band.
     pub fy_effective: f64,

@@ -106,6 +106,22 @@ impl Expectations {
                 ));
             }
         }
+        if let Some(n) = self.singular_entries_at_most {
+            if s.singular_entries > n {
+                f.push(format!(
+                    "singular_entries = {} is more than {n}",
+                    s.singular_entries
+                ));
+            }
+        }
+        if let Some(d) = self.danger {
+            if (s.danger_steps > 0) != d {
+                f.push(format!(
+                    "danger = {d} expected, but the chair was in danger for {} steps",
+                    s.danger_steps
+                ));
+            }
+        }
         if let Some(b) = self.backward_distance_m_above {
             if s.backward_distance_m <= b {
                 f.push(format!(

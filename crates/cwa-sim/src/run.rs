@@ -8,7 +8,7 @@ use crate::unicycle::integrate;
 use cwa_control::{Controller, Status};
 use cwa_path::Vec2;
 use cwa_world::feedback::{feedback_force, path_error_force_in_chair, F_MAX};
-use cwa_world::{obstacle_force_in_chair, UltrasonicRing};
+use cwa_world::{in_danger, obstacle_force_in_chair, UltrasonicRing};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -74,7 +74,7 @@ pub fn run(scenario: &Scenario) -> RunResult {
         // The world: clearance, sensors, obstacle and feedback force. The
         // feedback force is only recorded (felt), never fed to the chair.
         let position = pose.position_in_world();
-        let (clearance, f_ob) = match (with_world, ring.as_mut()) {
+        let (clearance, f_ob, danger) = match (with_world, ring.as_mut()) {
             (true, Some(ring)) => {
                 let c = scenario
                     .world
@@ -85,12 +85,14 @@ pub fn run(scenario: &Scenario) -> RunResult {
                             .push((t, ring.readings().iter().map(|e| e.range_m()).collect()));
                     }
                 }
+                let nearest = ring.nearest();
                 (
                     Some(c),
-                    obstacle_force_in_chair(ring.nearest(), &scenario.obstacle_force),
+                    obstacle_force_in_chair(nearest, &scenario.obstacle_force),
+                    in_danger(nearest.map(|n| n.0), scenario.obstacle_force.r_s_m),
                 )
             }
-            _ => (None, Vec2::zeros()),
+            _ => (None, Vec2::zeros(), false),
         };
         let l = position - rep.desired_position_in_world;
         let f_pe = path_error_force_in_chair(l, pose.heading_rad, scenario.params.p);
@@ -129,6 +131,8 @@ pub fn run(scenario: &Scenario) -> RunResult {
             f_ob_in_chair: [f_ob.x, f_ob.y],
             f_fb_in_chair: [f_fb.x, f_fb.y],
             front_to_target_m: front,
+            singular_case: rep.singular_case.map_or(0, |c| c.number()),
+            danger,
         });
         if scenario.sim.stop_at_end && rep.status == Status::EndOfPath && rep.command.v_mps == 0.0 {
             break;

@@ -32,8 +32,11 @@
 //!
 //! Unknown keys are errors. `[controller]` may override any preset value:
 //! `p`, `d`, `beta`, `fx_max`, `fy_max`, `deadband`, `singular_deg`,
-//! `singular_hysteresis_deg`, `singular_turn_radps`, `lambda_min`,
-//! `lambda_max`, `bias` (`"thesis"` | `"projection"`), `approach_limit_deg`,
+//! `singular_hysteresis_deg`, `singular_turn_radps`, `singular_guard`
+//! (`false`: the literal law, which chatters on the singular region's
+//! edge), `lambda_min`, `lambda_max`, `bias` (`"thesis"` | `"projection"`;
+//! it follows `desired_point` unless set too, and a mismatched pair gets a
+//! warning, see [`Scenario::warnings`]), `approach_limit_deg`,
 //! `approach_gain_per_m`, `lateral_demand_max_per_m` (0 switches a limit
 //! off), `auto_speed_mps`, `law` (`"epc"` | `"brent"` | `"nonlinear"` |
 //! `"samson"`), the nonlinear EPC's `f_m`, `threshold`, `decay_per_m`,
@@ -118,6 +121,7 @@ pub struct ControllerSection {
     pub singular_deg: Option<f64>,
     pub singular_hysteresis_deg: Option<f64>,
     pub singular_turn_radps: Option<f64>,
+    pub singular_guard: Option<bool>,
     pub bias: Option<BiasForm>,
     pub approach_limit_deg: Option<f64>,
     pub approach_gain_per_m: Option<f64>,
@@ -149,6 +153,7 @@ impl Default for ControllerSection {
             singular_deg: None,
             singular_hysteresis_deg: None,
             singular_turn_radps: None,
+            singular_guard: None,
             bias: None,
             approach_limit_deg: None,
             approach_gain_per_m: None,
@@ -260,6 +265,8 @@ pub struct Expectations {
     pub max_abs_lateral_error_m_above: Option<f64>,
     pub singular_steps_at_least: Option<u64>,
     pub singular_steps_at_most: Option<u64>,
+    pub singular_entries_at_most: Option<u64>,
+    pub danger: Option<bool>,
     pub backward_distance_m_above: Option<f64>,
     pub final_lateral_error_m_between: Option<[f64; 2]>,
     pub collided: Option<bool>,
@@ -569,8 +576,8 @@ fn apply_overrides(mut p: EpcParams, c: &ControllerSection) -> EpcParams {
     set(&mut p.singular_turn_radps, c.singular_turn_radps);
     set(&mut p.approach_gain_per_m, c.approach_gain_per_m);
     set(&mut p.auto_speed_mps, c.auto_speed_mps);
-    if let Some(b) = c.bias {
-        p.bias = b;
+    if let Some(g) = c.singular_guard {
+        p.singular_guard = g;
     }
     if let Some(a) = c.approach_limit_deg {
         p.approach_limit_deg = (a != 0.0).then_some(a);
@@ -586,7 +593,12 @@ fn apply_overrides(mut p: EpcParams, c: &ControllerSection) -> EpcParams {
         p.law = l;
     }
     if let Some(d) = c.desired_point {
+        // The bias follows the desired point (note 9) unless set as well.
         p.desired_point = d;
+        p.bias = BiasForm::consistent_with(d);
+    }
+    if let Some(b) = c.bias {
+        p.bias = b;
     }
     if let Some(a) = c.reset_angle_deg {
         p.reset_angle_deg = (a != 0.0).then_some(a);
@@ -713,6 +725,16 @@ pub fn save_path_file(file: &Path, path: &GuidePath, name: Option<String>) -> Re
 }
 
 impl Scenario {
+    /// Warnings about valid but questionable settings, for the caller to
+    /// show (the `cwa` binary prints them on stderr), each naming the file.
+    pub fn warnings(&self) -> Vec<String> {
+        self.params
+            .warnings()
+            .into_iter()
+            .map(|w| format!("{}: warning: {w}", self.name))
+            .collect()
+    }
+
     /// A scenario built in code: `preset` and `mode` as in a file, no stick
     /// input (add it with [`Scenario::with_keyframes`]), 30 s at 10 ms.
     pub fn new(
@@ -791,6 +813,39 @@ y_m = 0.5
         assert_eq!(s.limits.v_max_mps, 0.7);
         let off = format!("{GOOD}[controller]\napproach_limit_deg = 0.0\n");
         assert_eq!(parse(&off).unwrap().params.approach_limit_deg, None);
+        let g = format!("{GOOD}[controller]\nsingular_guard = false\n");
+        assert!(!parse(&g).unwrap().params.singular_guard);
+    }
+
+    #[test]
+    fn issue_8_the_bias_follows_the_desired_point_and_a_mismatch_warns() {
+        let s = parse(GOOD).unwrap();
+        assert!(s.warnings().is_empty());
+        let t = format!("{GOOD}[controller]\ndesired_point = \"integrated\"\n");
+        let s = parse(&t).unwrap();
+        assert_eq!(s.params.bias, BiasForm::Thesis);
+        assert!(s.warnings().is_empty());
+        let t = format!(
+            "{GOOD}[controller]\npreset = \"thesis-ch3\"\ndesired_point = \"projection\"\n"
+        );
+        let s = parse(&t).unwrap();
+        assert_eq!(s.params.bias, BiasForm::Projection);
+        assert!(s.warnings().is_empty());
+        // Asked for explicitly: reachable, with a warning naming both keys.
+        let t = format!("{GOOD}[controller]\npreset = \"thesis-ch3\"\ndesired_point = \"projection\"\nbias = \"thesis\"\n");
+        let s = parse(&t).unwrap();
+        assert_eq!(
+            (s.params.desired_point, s.params.bias),
+            (DesiredPoint::Projection, BiasForm::Thesis)
+        );
+        let w = s.warnings();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("controller.bias")
+                && w[0].contains("controller.desired_point")
+                && w[0].contains("anti-stiffness"),
+            "{w:?}"
+        );
     }
 
     fn error_of(text: &str) -> String {

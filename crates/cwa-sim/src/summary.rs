@@ -20,6 +20,9 @@ pub struct Summary {
     pub max_abs_lateral_error_m: f64,
     /// Steps spent in the singular region.
     pub singular_steps: u64,
+    /// Entries into the singular region: steps inside it whose previous
+    /// step was outside (a run that starts inside counts one).
+    pub singular_entries: u64,
     /// Steps with the turn rate saturated.
     pub saturated_steps: u64,
     /// Steps with the approach/lateral-demand limit active.
@@ -44,6 +47,10 @@ pub struct Summary {
     pub first_collision_t_s: Option<f64>,
     /// Front border to the target line at the end, m (negative: crossed).
     pub final_front_to_target_m: Option<f64>,
+    /// Steps in danger: an echo inside the security region (Fig. 5.10).
+    pub danger_steps: u64,
+    /// When the chair was first in danger, s.
+    pub first_danger_t_s: Option<f64>,
 }
 
 impl Summary {
@@ -58,6 +65,7 @@ impl Summary {
             final_lateral_error_m: rows.last().map_or(0.0, |r| r.lateral_error_m),
             max_abs_lateral_error_m: 0.0,
             singular_steps: 0,
+            singular_entries: 0,
             saturated_steps: 0,
             limited_steps: 0,
             invalid_steps: 0,
@@ -73,8 +81,17 @@ impl Summary {
                 .last()
                 .map(|r| r.front_to_target_m)
                 .filter(|v| v.is_finite()),
+            danger_steps: 0,
+            first_danger_t_s: None,
         };
+        let mut was_singular = false;
         for r in rows {
+            s.singular_entries += u64::from(r.singular && !was_singular);
+            was_singular = r.singular;
+            s.danger_steps += u64::from(r.danger);
+            if r.danger && s.first_danger_t_s.is_none() {
+                s.first_danger_t_s = Some(r.t_s);
+            }
             s.distance_m += r.v_mps.abs() * dt_s;
             if r.v_mps < 0.0 {
                 s.backward_distance_m += -r.v_mps * dt_s;

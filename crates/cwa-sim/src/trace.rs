@@ -55,10 +55,16 @@ pub struct TraceRow {
     pub f_fb_in_chair: [f64; 2],
     /// Footprint front border to the target line, m (NaN: no line).
     pub front_to_target_m: f64,
+    /// The case of Fig. 3.22 inside the singular region (1–4; 0 outside it
+    /// or with no push).
+    pub singular_case: u8,
+    /// In danger: an echo inside the security region `r_s` (section 5.4.1,
+    /// Fig. 5.10).
+    pub danger: bool,
 }
 
 /// The CSV header (the first 14 columns are the stable interface).
-pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m";
+pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m,singular_case,danger";
 
 /// A number for the CSV: empty when not finite (no obstacle, no line).
 fn num(v: f64) -> String {
@@ -116,7 +122,7 @@ impl Trace {
         for r in &self.rows {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.t_s,
                 r.x_m,
                 r.y_m,
@@ -142,7 +148,9 @@ impl Trace {
                 r.f_ob_in_chair[1],
                 r.f_fb_in_chair[0],
                 r.f_fb_in_chair[1],
-                num(r.front_to_target_m)
+                num(r.front_to_target_m),
+                r.singular_case,
+                u8::from(r.danger)
             );
         }
         out

@@ -48,12 +48,11 @@ fn singular_starts_turn_on_the_spot_leave_the_region_and_reach_the_path() {
                     out < 80.0 && out > 70.0,
                     "{what}: leaves just inside the edge, |Δθ| = {out}"
                 );
-                if preset == "chair" {
-                    assert!(
-                        rows[leave..].iter().all(|r| !r.singular),
-                        "{what}: never re-enters"
-                    );
-                }
+                assert!(
+                    rows[leave..].iter().all(|r| !r.singular),
+                    "{what}: never re-enters (exit guard)"
+                );
+                assert_eq!(r.summary.singular_entries, 1, "{what}");
                 let last = rows.last().unwrap();
                 assert!(
                     last.lateral_error_m.abs() < 0.01,
@@ -70,19 +69,141 @@ fn r_omega_max(preset: &str) -> f64 {
 }
 
 #[test]
-fn no_stick_no_motion_even_in_the_region() {
+fn no_push_no_motion_even_in_the_region() {
     let path = PathBuilder::new().straight(10.0).build().unwrap();
     let r = run_const(
         &path,
         pose_on(&path, 2.0, 0.0, 90f64.to_radians()),
         "chair",
         0.0,
-        5.0,
+        0.0,
         3.0,
     );
     assert!(r
         .trace
         .rows
         .iter()
-        .all(|row| row.v_mps == 0.0 && row.omega_radps == 0.0));
+        .all(|row| row.v_mps == 0.0 && row.omega_radps == 0.0 && row.singular_case == 0));
+}
+
+/// Issue 8, item 2: the literal law steers straight back into the region
+/// it has just left; the exit guard stops that. Counted by
+/// `singular_entries`.
+#[test]
+fn issue_8_exit_guard_stops_the_chatter_of_the_literal_law() {
+    let path = cwa_path::builder::straight(120.0).unwrap();
+    let mut literal_entries = Vec::new();
+    for (off, deg) in [(3.0, 85.0), (5.0, 60.0), (5.0, 80.0), (-2.0, -85.0)] {
+        let start = pose_on(&path, 2.0, off, f64::to_radians(deg));
+        let run_with = |guard: bool| {
+            let sc = cwa_sim::Scenario::new(
+                "guard",
+                path.clone(),
+                start,
+                "thesis-ch3",
+                cwa_control::Mode::Elastic,
+            )
+            .unwrap();
+            let mut sc = sc
+                .with_keyframes(
+                    vec![cwa_sim::input::Keyframe {
+                        t_s: 0.0,
+                        fx: 10.0,
+                        fy: 0.0,
+                    }],
+                    cwa_sim::input::Interpolation::Hold,
+                )
+                .with_duration(60.0);
+            sc.params.singular_guard = guard;
+            cwa_sim::run(&sc)
+        };
+        let guarded = run_with(true);
+        let literal = run_with(false);
+        let what = format!("offset {off}, Δθ₀ = {deg}°");
+        let starts_inside = u64::from(guarded.trace.rows[0].singular);
+        assert!(
+            guarded.summary.singular_entries <= starts_inside.max(1),
+            "{what}: guarded run entered {} times",
+            guarded.summary.singular_entries
+        );
+        assert!(
+            guarded.summary.final_lateral_error_m.abs() < 0.01,
+            "{what}: reaches the path"
+        );
+        literal_entries.push(literal.summary.singular_entries);
+    }
+    // The literal law re-enters many times from the same starts.
+    assert!(
+        literal_entries.iter().any(|&n| n > 10),
+        "literal entries {literal_entries:?}"
+    );
+}
+
+/// Issue 8, item 3: cases ② and ④ end to end. A backward push with the
+/// chair square to the path: it backs while turning towards the path's
+/// forward tangent, leaves the region with its heading forward, then backs
+/// along the path (Fig. 3.22, note 7).
+#[test]
+fn issue_8_backward_cases_back_while_turning_then_back_along_the_path() {
+    let path = cwa_path::builder::straight(30.0).unwrap();
+    for (deg, case, fx, fy) in [
+        (88.0, 2u8, -8.0, 0.0),
+        (-88.0, 4, -8.0, 0.0),
+        // F_x = 0: a push to the chair's left while it points left of the
+        // path is backward along the path (the thesis's case ② picture).
+        (88.0, 2, 0.0, 8.0),
+    ] {
+        let what = format!("Δθ₀ = {deg}°, fx {fx}, fy {fy}");
+        let start = pose_on(&path, 15.0, 0.0, f64::to_radians(deg));
+        let r = run_keys(&path, start, "chair", &[(0.0, fx, fy)], 20.0);
+        let rows = &r.trace.rows;
+        let leave = rows
+            .iter()
+            .position(|r| !r.singular)
+            .unwrap_or_else(|| panic!("{what}: never left the region"));
+        assert!(leave > 1, "{what}");
+        for row in &rows[..leave] {
+            assert_eq!(row.singular_case, case, "{what}");
+            assert_eq!(row.omega_radps.signum(), -deg.signum(), "{what}: turn sign");
+            assert!(row.v_mps <= 0.0, "{what}: never forward while turning");
+        }
+        assert!(
+            rows[..leave].iter().any(|r| r.v_mps < 0.0),
+            "{what}: backs while turning"
+        );
+        let out = rows[leave].delta_theta_rad.to_degrees().abs();
+        assert!(
+            out < 80.0,
+            "{what}: heading towards the forward tangent, {out}°"
+        );
+        if fx < 0.0 {
+            // Then it backs along the path: the desired point moves back.
+            let last = rows.last().unwrap();
+            assert!(last.s_d_m < 13.0, "{what}: s_d = {}", last.s_d_m);
+            assert!(
+                last.delta_theta_rad.abs() < 0.2,
+                "{what}: heading kept forward"
+            );
+            assert!(r.summary.backward_distance_m > 2.0, "{what}");
+        }
+        assert_eq!(r.summary.singular_entries, 1, "{what}");
+    }
+}
+
+/// Issue 8, item 3: cases ① and ③ turn on the spot towards the forward
+/// tangent, then drive forward.
+#[test]
+fn issue_8_forward_cases_turn_on_the_spot_then_drive_forward() {
+    let path = cwa_path::builder::straight(30.0).unwrap();
+    for (deg, case) in [(88.0, 1u8), (-88.0, 3)] {
+        let start = pose_on(&path, 5.0, 0.0, f64::to_radians(deg));
+        let r = run_keys(&path, start, "chair", &[(0.0, 8.0, 0.0)], 15.0);
+        let rows = &r.trace.rows;
+        let leave = rows.iter().position(|r| !r.singular).unwrap();
+        assert!(rows[..leave]
+            .iter()
+            .all(|r| r.singular_case == case && r.v_mps == 0.0));
+        assert!(rows.last().unwrap().s_d_m > 10.0, "drives forward");
+        assert_eq!(r.summary.backward_distance_m, 0.0);
+    }
 }

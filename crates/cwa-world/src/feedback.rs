@@ -36,11 +36,19 @@ pub fn feedback_force(f_pe_in_chair: Vec2, f_ob_in_chair: Vec2, f_max: f64) -> V
     }
 }
 
-/// The stick force from the device's reading (note 12): `X` to the right,
-/// `Y` down, each in ±1000; `F_x = −(Y/Y_max)·F_max`,
-/// `F_y = −(X/X_max)·F_max`. Out of range or non-finite is an error naming
-/// the axis (the caller stops the chair).
-pub fn stick_from_device(x: f64, y: f64) -> Result<Vec2, WorldError> {
+/// The stick reading in the controller's units from the device's reading
+/// (note 12): `X` to the right, `Y` down, each in ±1000;
+/// `F_x = −(Y/Y_max)·fx_max`, `F_y = −(X/X_max)·fy_max`.
+///
+/// This is the one mapping from device units to the stick: every input that
+/// reads a device uses it, so the full deflection is the controller's full
+/// stick (`±fx_max`, `±fy_max`, the `[controller]` values) and gives full
+/// speed. Note 12 writes the same law with `F_max = 2.5`, the device's force
+/// scale; the stick is read in the controller's units instead, while the
+/// feedback force goes back in the device's ([`device_from_force`]).
+/// Out of range or non-finite is an error naming the axis (the caller stops
+/// the chair); `fx_max`, `fy_max` must be positive and finite.
+pub fn stick_from_device(x: f64, y: f64, fx_max: f64, fy_max: f64) -> Result<Vec2, WorldError> {
     for (axis, v) in [("X", x), ("Y", y)] {
         if !(v.is_finite() && v.abs() <= DEVICE_MAX) {
             return Err(WorldError::Device {
@@ -50,9 +58,17 @@ pub fn stick_from_device(x: f64, y: f64) -> Result<Vec2, WorldError> {
             });
         }
     }
+    for (field, v) in [("controller.fx_max", fx_max), ("controller.fy_max", fy_max)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(crate::error::param(
+                field,
+                format!("must be positive and finite, got {v}"),
+            ));
+        }
+    }
     Ok(Vec2::new(
-        -(y / DEVICE_MAX) * F_MAX,
-        -(x / DEVICE_MAX) * F_MAX,
+        -(y / DEVICE_MAX) * fx_max,
+        -(x / DEVICE_MAX) * fy_max,
     ))
 }
 
@@ -77,29 +93,36 @@ mod tests {
 
     #[test]
     fn device_scaling_round_trips_and_matches_note_12() {
-        // Handle pushed forward (up the screen, Y negative) → forward force.
+        // Handle pushed fully forward (up the screen, Y negative) → full
+        // forward stick in the controller's units.
         assert_eq!(
-            stick_from_device(0.0, -1000.0).unwrap(),
-            Vec2::new(2.5, 0.0)
+            stick_from_device(0.0, -1000.0, 10.0, 8.0).unwrap(),
+            Vec2::new(10.0, 0.0)
         );
-        // Handle to the left (X negative) → leftward force.
+        // Handle half to the left (X negative) → half the leftward stick.
         assert_eq!(
-            stick_from_device(-500.0, 0.0).unwrap(),
-            Vec2::new(0.0, 1.25)
+            stick_from_device(-500.0, 0.0, 10.0, 8.0).unwrap(),
+            Vec2::new(0.0, 4.0)
         );
+        // With F_max as the scale it is note 12's law, and the feedback
+        // mapping is its inverse.
         for &(x, y) in &[(123.0, -456.0), (-1000.0, 1000.0), (0.0, 0.0)] {
-            let f = stick_from_device(x, y).unwrap();
+            let f = stick_from_device(x, y, F_MAX, F_MAX).unwrap();
             let (bx, by) = device_from_force(f);
             assert!((bx - x).abs() < 1e-9 && (by - y).abs() < 1e-9);
         }
         assert!(matches!(
-            stick_from_device(1000.5, 0.0),
+            stick_from_device(1000.5, 0.0, 10.0, 10.0),
             Err(WorldError::Device { axis: "X", .. })
         ));
         assert!(matches!(
-            stick_from_device(0.0, f64::NAN),
+            stick_from_device(0.0, f64::NAN, 10.0, 10.0),
             Err(WorldError::Device { axis: "Y", .. })
         ));
+        assert!(stick_from_device(0.0, 0.0, 0.0, 10.0)
+            .unwrap_err()
+            .to_string()
+            .contains("controller.fx_max"));
         assert_eq!(device_from_force(Vec2::new(100.0, 0.0)), (0.0, -1000.0));
     }
 

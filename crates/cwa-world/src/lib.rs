@@ -9,10 +9,12 @@
 //!   (VCP): collision and clearance, and the front border's distance to a
 //!   target line (section 5.5.2);
 //! * [`UltrasonicRing`]: 24 sensors 15° apart round the VCP (Fig. 5.9);
+//! * [`in_danger`]: the security region of radius `r_s` (Fig. 5.10);
 //! * [`ForceCurve`], [`ForceCurveParams`]: the linear (eqs. 5.1–5.2),
 //!   hyperbola (5.4) and hybrid (5.5–5.7, as corrected in note 1) curves;
 //! * [`feedback`]: `F_FB = F_pe + F_ob` saturated at `F_max` (note 13) and the
-//!   force-feedback joystick's ±1000 units (note 12).
+//!   force-feedback joystick's ±1000 units (note 12), mapped to the
+//!   controller's full stick ([`feedback::stick_from_device`]).
 //!
 //! Frames: world (REP 103) and chair (x forward, y left).
 #![warn(missing_docs)]
@@ -22,6 +24,7 @@ pub mod feedback;
 mod footprint;
 mod obstacle;
 mod obstacle_force;
+mod security_region;
 mod sensors;
 mod world;
 
@@ -29,5 +32,6 @@ pub use error::WorldError;
 pub use footprint::Footprint;
 pub use obstacle::{LineSpec, ObstacleSpec};
 pub use obstacle_force::{obstacle_force_in_chair, ForceCurve, ForceCurveParams, HybridDerived};
+pub use security_region::in_danger;
 pub use sensors::{Echo, RingParams, UltrasonicRing};
 pub use world::{Clearance, World};

@@ -31,11 +31,14 @@ const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
   # accel_max_mps2, track_width_m, wheel_radius_m, ref_offset_m
 
   [controller]
-  preset = "chair"             # chair | thesis-ch3 | thesis-h2
+  preset = "chair"             # chair | chair-nonlinear | thesis-ch3 | thesis-h2 | thesis-nonlinear
   mode = "elastic"             # free | constrained | elastic | auto
   # overrides: p, d, beta, fx_max, fy_max, deadband, singular_deg (half-width
   # of the singular region round 90°, default 10), singular_hysteresis_deg,
-  # singular_turn_radps, lambda_min, lambda_max, bias ("thesis"|"projection"),
+  # singular_turn_radps, singular_guard (default true; false = the literal
+  # law, which re-enters the region), lambda_min, lambda_max,
+  # bias ("thesis"|"projection"; follows desired_point unless set too:
+  # a mismatched pair is accepted with a warning on stderr),
   # approach_limit_deg, approach_gain_per_m, lateral_demand_max_per_m
   # (0 = off), auto_speed_mps, law ("epc"|"brent"|"nonlinear"|"samson"),
   # f_m, threshold, decay_per_m, ts_m (nonlinear EPC), desired_point
@@ -73,6 +76,7 @@ const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
   [expect]                     # optional; checked with --check
   # reached_end, final_abs_lateral_error_m_below, max_abs_lateral_error_m_below,
   # max_abs_lateral_error_m_above, singular_steps_at_least, singular_steps_at_most,
+  # singular_entries_at_most, danger (true: the chair must be in danger at some time),
   # backward_distance_m_above, final_lateral_error_m_between = [lo, hi],
   # collided, min_clearance_m_above, final_front_to_target_m_below
 
@@ -82,9 +86,12 @@ saturated, negative for backward; fy > 0 pushes to the chair's left.
 OUTPUTS
   DIR/trace.csv       t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,
                       lateral_error_m,lambda,fx,fy,mode,singular,saturated,...,
-                      min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y
+                      min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,
+                      front_to_target_m,singular_case (Fig. 3.22, 1-4),
+                      danger (an echo inside the security region r_s)
   DIR/summary.json    duration_s, distance_m, final_lateral_error_m,
-                      max_abs_lateral_error_m, singular_steps, reached_end, ...
+                      max_abs_lateral_error_m, singular_steps, singular_entries,
+                      danger_steps, first_danger_t_s, reached_end, ...
   DIR/trajectory.png  guide path thin, driven path thick, start and end marked,
                       obstacles and lines
   DIR/sensors.csv     t_s,s00_m..s23_m (empty: no echo), with [sim] sensors_csv
@@ -240,6 +247,9 @@ enum TuneCommand {
 }
 
 fn simulate(scenario: &Scenario, out: &Path, check: bool) -> Result<()> {
+    for w in scenario.warnings() {
+        eprintln!("{w}");
+    }
     let result = run(scenario);
     let files = write_outputs(out, scenario, &result)
         .with_context(|| format!("writing outputs to {}", out.display()))?;
