@@ -2,8 +2,8 @@
 //! sideways push switching sign while the chair drives along the path.
 
 use crate::metrics::{error_vs_distance, heading_oscillations, left_for_good, xy};
-use crate::report::{Claim, Comparison, Figure, Setting, Table};
-use crate::runner::{f, linear_preset, Run};
+use crate::report::{Claim, CompareError, Comparison, Figure, Setting, Table};
+use crate::runner::{f, guard_claim, linear_preset, Run, RunAudit};
 use cwa_control::{preset, DesiredPoint, Law, Pose2};
 use cwa_path::GuidePath;
 use cwa_sim::RunResult;
@@ -12,7 +12,9 @@ struct Outcome {
     max_err: f64,
     osc: f64,
     left: bool,
-    singular: u64,
+    singular_s: f64,
+    entries: u64,
+    distance: f64,
     result: RunResult,
 }
 
@@ -24,7 +26,17 @@ fn pattern(amp: f64, half_s: f64) -> Vec<(f64, f64, f64)> {
     keys
 }
 
-fn one(path: &GuidePath, preset_name: &str, law: Law, amp: f64, half_s: f64, far: f64) -> Outcome {
+#[allow(clippy::too_many_arguments)]
+fn one(
+    path: &GuidePath,
+    preset_name: &str,
+    law: Law,
+    guard: bool,
+    amp: f64,
+    half_s: f64,
+    far: f64,
+    audit: &mut Vec<RunAudit>,
+) -> Result<Outcome, CompareError> {
     let duration = 6.0 * half_s + 40.0;
     let mut run = Run::new(
         path,
@@ -36,26 +48,39 @@ fn one(path: &GuidePath, preset_name: &str, law: Law, amp: f64, half_s: f64, far
     );
     run.keys = pattern(amp, half_s);
     run.law = Some(law);
+    run.singular_guard = Some(guard);
     if law == Law::Brent {
         // Brent's planner integrates its desired point; the original has no reset.
         run.desired_point = Some(DesiredPoint::Integrated);
         run.reset_angle_deg = Some(None);
     }
-    let result = run.go();
+    let label = format!(
+        "{} ±{amp}, h = {half_s} s",
+        match (law, guard) {
+            (Law::Brent, _) => "old EPC",
+            (_, true) => "new EPC",
+            (_, false) => "new EPC, literal",
+        }
+    );
+    let result = run.go(&label, audit)?;
     let planned = (duration / 0.01).round() as usize;
-    Outcome {
+    Ok(Outcome {
         max_err: result.summary.max_abs_lateral_error_m,
         osc: heading_oscillations(&result.trace, 5f64.to_radians()),
         left: left_for_good(&result.trace, planned, far),
-        singular: result.summary.singular_steps,
+        singular_s: result.summary.singular_steps as f64 * 0.01,
+        entries: result.summary.singular_entries,
+        distance: result.summary.distance_m,
         result,
-    }
+    })
 }
 
 /// Runs the comparison.
-pub fn run(setting: Setting) -> Comparison {
+pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let name = linear_preset(setting);
-    let l_max = preset(name).map(|p| p.epc.l_max_m()).unwrap_or(1.0);
+    let pre = preset(name).map_err(|e| CompareError::Run(e.to_string()))?;
+    let l_max = pre.epc.l_max_m();
+    let v = pre.limits.v_max_mps;
     let (path, halves, unit) = match setting {
         Setting::Thesis => (
             GuidePath::from_xy(&[
@@ -80,63 +105,101 @@ pub fn run(setting: Setting) -> Comparison {
             "m",
         ),
     };
-    let Ok(path) = path else {
-        unreachable!("fixed path is valid")
-    };
+    let path = path.map_err(|e| CompareError::Run(format!("fig3-28 path: {e}")))?;
     let chosen = halves[1];
     let far = 1.5 * l_max;
+    let mut audit = Vec::new();
     let mut rows = Vec::new();
     let mut new_ever_left = false;
-    let mut at = std::collections::HashMap::new();
+    let mut min_cover: f64 = f64::INFINITY;
+    let mut osc_ok = true;
+    let mut left_ok = true;
+    let mut osc_ev = Vec::new();
+    let mut left_ev = Vec::new();
+    let mut lit_entries = Vec::new();
+    let mut figs = None;
     for &h in &halves {
         for amp in [5.0, 10.0] {
-            let new = one(&path, name, Law::Epc, amp, h, far);
-            let old = one(&path, name, Law::Brent, amp, h, far);
+            let new = one(&path, name, Law::Epc, true, amp, h, far, &mut audit)?;
+            let lit = one(&path, name, Law::Epc, false, amp, h, far, &mut audit)?;
+            let old = one(&path, name, Law::Brent, false, amp, h, far, &mut audit)?;
             new_ever_left |= new.left;
+            let allowed_m = (6.0 * h + 40.0) * v;
+            min_cover = min_cover.min(new.distance / allowed_m);
+            lit_entries.push(format!("±{amp}, h = {h}: {}", lit.entries));
+            if amp == 5.0 {
+                osc_ok &= old.osc > new.osc;
+                osc_ev.push(format!(
+                    "h = {h}: old {}, new {}",
+                    f(old.osc, 1),
+                    f(new.osc, 1)
+                ));
+            } else {
+                left_ok &= old.left && !new.left;
+                left_ev.push(format!(
+                    "h = {h}: old left = {}, max |l| {}; new left = {}, max |l| {}",
+                    old.left,
+                    f(old.max_err, 2),
+                    new.left,
+                    f(new.max_err, 2)
+                ));
+            }
             rows.push(vec![
                 f(h, 0),
                 format!("±{amp}"),
                 f(new.max_err, 2),
                 f(new.osc, 1),
                 yes(new.left),
-                new.singular.to_string(),
+                f(new.singular_s, 2),
+                new.entries.to_string(),
+                f(new.distance, 1),
+                f(lit.singular_s, 2),
+                lit.entries.to_string(),
+                f(lit.distance, 1),
                 f(old.max_err, 2),
                 f(old.osc, 1),
                 yes(old.left),
+                f(old.distance, 1),
             ]);
             if h == chosen {
-                at.insert(amp as i32, (new, old));
+                match figs.take() {
+                    None => figs = Some((new, old, None)),
+                    Some((n5, o5, _)) => figs = Some((n5, o5, Some((new, old)))),
+                }
             }
         }
     }
-    let (n5, o5) = &at[&5];
-    let (n10, o10) = &at[&10];
+    let Some((n5, o5, Some((n10, o10)))) = figs else {
+        return Err(CompareError::Run(
+            "fig3-28: the chosen half-period is not in the grid".into(),
+        ));
+    };
     let claims = vec![
         Claim {
-            text: "At ±5 the old EPC oscillates in heading more than the new one".into(),
-            holds: o5.osc > n5.osc,
-            evidence: format!(
-                "heading oscillations (>5° swings): old {}, new {} (half-period {chosen} s)",
-                f(o5.osc, 1),
-                f(n5.osc, 1)
-            ),
+            text: "At ±5 the old EPC oscillates in heading more than the new one, at every half-period".into(),
+            holds: osc_ok,
+            evidence: format!("heading oscillations (>5° swings): {}", osc_ev.join("; ")),
         },
         Claim {
-            text: "At ±10 the old EPC leaves the path for good, the new one does not".into(),
-            holds: o10.left && !n10.left,
-            evidence: format!(
-                "old: left = {}, max |l| = {} {unit}; new: left = {}, max |l| = {} {unit}",
-                o10.left,
-                f(o10.max_err, 2),
-                n10.left,
-                f(n10.max_err, 2)
-            ),
+            text: "At ±10 the old EPC leaves the path for good, the new one does not, at every half-period".into(),
+            holds: left_ok,
+            evidence: left_ev.join("; "),
         },
         Claim {
             text: "The new EPC never leaves the path for good (whole grid)".into(),
             holds: !new_ever_left,
             evidence: format!("over half-periods {halves:?} s and ±5, ±10"),
         },
+        Claim {
+            text: "The new EPC keeps driving: it covers at least 95 % of the distance the run allows (whole grid)".into(),
+            holds: min_cover >= 0.95,
+            evidence: format!(
+                "least distance covered {} % of v_max × duration; the literal law (guard off) enters the region {}",
+                f(100.0 * min_cover, 1),
+                lit_entries.join(", ")
+            ),
+        },
+        guard_claim(&audit),
     ];
     // Guide path clipped to where the chairs drove, so the figure shows them.
     let (new_xy, old_xy) = (xy(&n5.result.trace, 3000), xy(&o5.result.trace, 3000));
@@ -152,19 +215,19 @@ pub fn run(setting: Setting) -> Comparison {
         .filter(|p| p.0 <= x_hi)
         .collect();
     let file = |s: &str| format!("fig3-28-{}-{s}.png", setting.as_str());
-    Comparison {
+    Ok(Comparison {
         name: "fig3-28".into(),
         setting,
         title: "Fig. 3.28: old (Brent's original) vs new EPC under a switching push".into(),
         reconstruction: format!(
-            "The thesis gives neither gains, speed nor switching period. Both laws use the `{name}` gains (P, D, β, λ of eq. 3.23); the chair drives at full speed (1 {unit}/s) along a gentle S-shaped path; the sideways stick alternates +A, −A six times with a half-period h, then is released. h = {chosen} s is chosen so that the chair travels about {chosen} {unit} per swing, several times the swing itself ({} {unit} at ±5): at h much shorter than that no controller can follow without turning square to the path. The old EPC uses its own reference (F⊥ = βF_y M_r T, integrated desired point with l(0) ⟂ T, no reset, no singularity handling); the new one the perpendicular projection. 'Leaves the path for good' means the run ended early (the chair turned round and stopped at a path end) or it finished more than 1.5 l_max = {} {unit} off the path.",
-            f(2.0 * l_max * 0.5, 1),
+            "The thesis gives neither gains, speed nor switching period. Both laws use the `{name}` gains (P, D, β, λ of eq. 3.23); the chair drives at full speed (1 {unit}/s) along a gentle S-shaped path; the sideways stick alternates +A, −A six times with a half-period h, then is released. The old EPC uses its own reference (F⊥ = βF_y M_r T, integrated desired point with l(0) ⟂ T, no reset, no singularity handling); the new one the preset's desired point, with the exit guard (the `new` columns) and without it (the literal law, `literal` columns). 'Leaves the path for good' means the run ended early (the chair turned round and stopped at a path end) or it finished more than 1.5 l_max = {} {unit} off the path.",
             f(far, 2)
         ),
+        how: "Each claim is taken over every half-period of the grid, not one. Heading oscillations count swings of Δθ across ±5° (full periods); because that cannot see chatter on the singular region's edge (near ±80°), the table adds the time spent turning on the spot, the region's entries and the distance covered, and the fourth claim requires ≥ 95 % of v_max × duration driven. The guard claim counts entries per run against 1 + the push's sign reversals.".into(),
         claims,
         tables: vec![Table {
-            caption: format!("Grid (h = half-period in s; new | old): max |l| in {unit}, heading oscillations, left for good, singular steps"),
-            header: ["h", "push", "new max |l|", "new osc.", "new left", "new singular", "old max |l|", "old osc.", "old left"].map(String::from).to_vec(),
+            caption: format!("Grid (h = half-period in s). new = EPC with the exit guard, literal = EPC without it, old = Brent's original: max |l| ({unit}), heading oscillations, left for good, time in the singular region (s), its entries, distance covered ({unit})"),
+            header: ["h", "push", "new max |l|", "new osc.", "new left", "new singular s", "new entries", "new distance", "literal singular s", "literal entries", "literal distance", "old max |l|", "old osc.", "old left", "old distance"].map(String::from).to_vec(),
             rows,
         }],
         figures: vec![
@@ -185,7 +248,8 @@ pub fn run(setting: Setting) -> Comparison {
                 equal_aspect: false,
             },
         ],
-    }
+        audit,
+    })
 }
 
 fn yes(b: bool) -> String {

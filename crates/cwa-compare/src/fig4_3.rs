@@ -1,6 +1,6 @@
 //! Fig. 4.3: the nonlinear EPC's steady restoring force against distance.
 
-use crate::report::{Claim, Comparison, Figure, Setting, Table};
+use crate::report::{Claim, CompareError, Comparison, Figure, Setting, Table};
 use crate::runner::{f, nonlinear_preset};
 use cwa_control::epc::nonlinear_restoring;
 use cwa_control::preset;
@@ -12,7 +12,7 @@ pub fn steady_restoring(y: f64, f_m: f64, t: f64, delta: f64) -> f64 {
 }
 
 /// Runs the comparison.
-pub fn run(setting: Setting) -> Comparison {
+pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let (f_m, t, delta, ts, y_max, unit) = match setting {
         Setting::Thesis => (
             10.0,
@@ -97,7 +97,7 @@ pub fn run(setting: Setting) -> Comparison {
             ]
         })
         .collect();
-    Comparison {
+    Ok(Comparison {
         name: "fig4-3".into(),
         setting,
         title: "Fig. 4.3: steady restoring force vs distance".into(),
@@ -114,5 +114,7 @@ pub fn run(setting: Setting) -> Comparison {
             series: vec![("eq. 4.8".into(), scalar), ("eqs. 4.11-4.12".into(), vector)],
             equal_aspect: false,
         }],
-    }
+        how: "Eq. 4.8 is evaluated on its own (a closed form) beside the controller's vector law on 1001 points of [0, 10]: F(0) = T to 1e-12, strictly increasing, within 0.1 % of F_m (below it) at the end, and the vector law's jump across ts below 1e-6.".into(),
+        audit: Vec::new(),
+    })
 }

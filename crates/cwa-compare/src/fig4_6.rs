@@ -1,8 +1,8 @@
 //! Fig. 4.6: the nearest-point reset of section 4.3.3 on a sharp bend.
 
-use crate::metrics::distance;
-use crate::report::{Claim, Comparison, Figure, Setting, Table};
-use crate::runner::{f, nonlinear_preset, Run};
+use crate::metrics::{dense_nearest_distance, distance};
+use crate::report::{Claim, CompareError, Comparison, Figure, Setting, Table};
+use crate::runner::{f, guard_claim, nonlinear_preset, Run, RunAudit};
 use cwa_control::Pose2;
 use cwa_path::builder::PathBuilder;
 use cwa_path::GuidePath;
@@ -45,15 +45,13 @@ fn stats(path: &GuidePath, r: &RunResult, min_l: f64) -> Stats {
         .iter()
         .map(|&(_, a)| (a - 90.0).abs())
         .fold(0.0, f64::max);
-    // At a reset the desired point must be the globally nearest point.
+    // At a reset the desired point must be the globally nearest point,
+    // checked against an independent dense search (1 cm samples, refined).
     let mut gap: f64 = 0.0;
     for row in r.trace.rows.iter().filter(|row| row.reset) {
         let at = cwa_path::Vec2::new(row.x_m, row.y_m);
-        let nearest = path.nearest_global(at);
-        gap = gap.max(
-            ((at - path.position(row.s_d_m)).norm() - (at - nearest.position_in_world).norm())
-                .abs(),
-        );
+        let dense = dense_nearest_distance(path, at, 0.01);
+        gap = gap.max(((at - path.position(row.s_d_m)).norm() - dense).abs());
     }
     Stats {
         resets: r.summary.resets,
@@ -64,7 +62,7 @@ fn stats(path: &GuidePath, r: &RunResult, min_l: f64) -> Stats {
 }
 
 /// Runs the comparison.
-pub fn run(setting: Setting) -> Comparison {
+pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let name = nonlinear_preset(setting);
     let (leg, radii, pushes, min_l, unit) = match setting {
         Setting::Thesis => (15.0, [1.0, 2.0, 4.0], [7.0, 10.0], 0.25, "units"),
@@ -78,7 +76,8 @@ pub fn run(setting: Setting) -> Comparison {
             .straight(2.0 * leg)
             .build()
     };
-    let scenario = |path: &GuidePath, push: f64, reset: bool| {
+    let mut audit: Vec<RunAudit> = Vec::new();
+    let mut scenario = |path: &GuidePath, push: f64, reset: bool, radius: f64| {
         // Push to the right (outside the left bend) from 2 s until past the bend, then let go.
         let t_off = 2.0 + leg + chosen_r * FRAC_PI_2;
         let mut r = Run::new(
@@ -93,15 +92,18 @@ pub fn run(setting: Setting) -> Comparison {
         if !reset {
             r.reset_angle_deg = Some(None);
         }
-        r.go()
+        r.go(
+            &format!("bend r = {radius}, push {push}, reset {reset}"),
+            &mut audit,
+        )
     };
     let mut rows = Vec::new();
     let mut chosen = None;
     for &radius in &radii {
         let Ok(path) = mk(radius) else { continue };
         for &push in &pushes {
-            let with = scenario(&path, push, true);
-            let without = scenario(&path, push, false);
+            let with = scenario(&path, push, true, radius)?;
+            let without = scenario(&path, push, false, radius)?;
             let (sw, so) = (stats(&path, &with, min_l), stats(&path, &without, min_l));
             rows.push(vec![
                 f(radius, 1),
@@ -119,7 +121,9 @@ pub fn run(setting: Setting) -> Comparison {
         }
     }
     let Some((path, with, without, sw, so)) = chosen else {
-        unreachable!("chosen point is in the grid")
+        return Err(CompareError::Run(
+            "fig4-6: the chosen bend is not in the grid".into(),
+        ));
     };
     let claims = vec![
         Claim {
@@ -130,7 +134,7 @@ pub fn run(setting: Setting) -> Comparison {
         Claim {
             text: "At each reset the desired point jumps to the nearest path point".into(),
             holds: sw.resets >= 1 && sw.reset_gap < 1e-6,
-            evidence: format!("largest gap between |R − R_d| and the global nearest distance at a reset: {:.1e} {unit}", sw.reset_gap),
+            evidence: format!("largest gap between |R − R_d| and the nearest distance by an independent dense search at a reset: {:.1e} {unit}", sw.reset_gap),
         },
         Claim {
             text: "With the reset α stays closer to 90° than without".into(),
@@ -142,6 +146,7 @@ pub fn run(setting: Setting) -> Comparison {
             holds: sw.final_err.abs() < 0.05 * (chosen_push * 0.1).max(0.2),
             evidence: format!("final lateral error {} {unit}", f(sw.final_err, 3)),
         },
+        guard_claim(&audit),
     ];
     let guide: Vec<(f64, f64)> = (0..=400)
         .map(|i| path.position(path.length_m() * i as f64 / 400.0))
@@ -162,7 +167,7 @@ pub fn run(setting: Setting) -> Comparison {
         .step_by(5)
         .map(|r| (r.x_m, r.y_m))
         .collect();
-    Comparison {
+    Ok(Comparison {
         name: "fig4-6".into(),
         setting,
         title: "Fig. 4.6: nearest-point reset on a sharp bend".into(),
@@ -193,5 +198,7 @@ pub fn run(setting: Setting) -> Comparison {
                 equal_aspect: false,
             },
         ],
-    }
+        how: "The reset fires: at least one reset, and without it |α − 90°| exceeds 10°. The jump goes to the nearest point: at every reset, |R − R_d| equals the distance to the path found by a dense search of its own (1 cm samples and a golden-section refinement, using only the path's position function) to 1e-6. α closer to 90°: the largest |α − 90°| with the reset below the one without. The return: the final |l| below 5 % of the push's offset scale.".into(),
+        audit,
+    })
 }

@@ -1,13 +1,59 @@
 //! Figs. 4.5 and 4.7: linear against nonlinear EPC under a steady full push.
 
-use crate::metrics::{distance_to_reach, error_at_distance, error_vs_distance};
-use crate::report::{Claim, Comparison, Figure, Setting, Table};
-use crate::runner::{f, linear_preset, nonlinear_preset, Run};
-use cwa_control::{preset, Pose2};
+use crate::metrics::{distance, distance_to_reach, error_at_distance, error_vs_distance};
+use crate::report::{Claim, CompareError, Comparison, Figure, Setting, Table};
+use crate::runner::{f, guard_claim, linear_preset, nonlinear_preset, Run, RunAudit};
+use cwa_control::{preset, EpcParams, Pose2};
 use cwa_path::builder::straight;
 use cwa_sim::RunResult;
 
-fn push(path: &cwa_path::GuidePath, preset_name: &str, ramp_s: f64, duration_s: f64) -> RunResult {
+/// The nonlinear EPC's steady drift rate `dl/ds = sin Δθ` at distance `l`
+/// under a full push, from the law alone (eqs. 4.11–4.12 with `+F⊥`, note
+/// 2): in a steady drift `l_n'' = 0`, so the normal force `βF cos Δθ`
+/// balances the restoring force `F_γ(l)` and the damping `D sin Δθ`:
+/// `A cos x − B sin x = C` with `A = βF`, `B = D`, `C = F_γ(l)`, whose
+/// root is `x = acos(C/√(A²+B²)) − atan2(B, A)`. `l = ∞` gives the
+/// asymptote (`C = F_m`). `None` when `C ≥ √(A²+B²)` (no drift: bounded).
+pub fn predicted_drift_rate(p: &EpcParams, f_y: f64, l: f64) -> Option<f64> {
+    let a = p.beta * f_y;
+    let b = p.d;
+    let c = if l.is_finite() {
+        (p.f_m - p.threshold) * (1.0 - (-p.decay_per_m * l).exp()) + p.threshold
+    } else {
+        p.f_m
+    };
+    let r = (a * a + b * b).sqrt();
+    (c < r).then(|| ((c / r).acos() - b.atan2(a)).sin())
+}
+
+/// Measured drift over the window of distance driven `[from, to]`:
+/// `(Δ|l| / Δs, the prediction averaged over the window's rows)`.
+fn drift(r: &RunResult, p: &EpcParams, f_y: f64, from: f64, to: f64) -> Option<(f64, f64)> {
+    let d = distance(&r.trace, 0.01);
+    let idx: Vec<usize> = (0..d.len())
+        .filter(|&i| d[i] >= from && d[i] <= to)
+        .collect();
+    let (&i0, &i1) = (idx.first()?, idx.last()?);
+    if d[i1] - d[i0] < 0.5 * (to - from) {
+        return None;
+    }
+    let rows = &r.trace.rows;
+    let measured =
+        (rows[i1].lateral_error_m.abs() - rows[i0].lateral_error_m.abs()) / (d[i1] - d[i0]);
+    let mut sum = 0.0;
+    for &i in &idx {
+        sum += predicted_drift_rate(p, f_y, rows[i].lateral_error_m.abs())?;
+    }
+    Some((measured, sum / idx.len() as f64))
+}
+
+fn push(
+    path: &cwa_path::GuidePath,
+    preset_name: &str,
+    ramp_s: f64,
+    duration_s: f64,
+    audit: &mut Vec<RunAudit>,
+) -> Result<RunResult, CompareError> {
     let mut r = Run::new(
         path,
         Pose2::new(0.0, 0.0, 0.0),
@@ -20,20 +66,28 @@ fn push(path: &cwa_path::GuidePath, preset_name: &str, ramp_s: f64, duration_s: 
         r.keys = vec![(0.0, 10.0, 0.0), (ramp_s, 10.0, 10.0)];
         r.linear = true;
     }
-    r.go()
+    r.go(&format!("{preset_name}, full push, ramp {ramp_s} s"), audit)
 }
 
 /// Runs the comparison.
-pub fn run(setting: Setting) -> Comparison {
+pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let (lin, non) = (linear_preset(setting), nonlinear_preset(setting));
-    let l_max = preset(lin).map(|p| p.epc.l_max_m()).unwrap_or(1.0);
+    let bad = |e: cwa_control::ParamError| CompareError::Run(e.to_string());
+    let l_max = preset(lin).map_err(bad)?.epc.l_max_m();
+    let np = preset(non).map_err(bad)?.epc;
+    let fy_eff = cwa_control::dead_band(np.fy_max, np.deadband);
+    let mut audit = Vec::new();
     let (len, duration, unit) = match setting {
         Setting::Thesis => (400.0, 140.0, "units"),
         Setting::Chair => (200.0, 140.0, "m"),
     };
-    let Ok(path) = straight(len) else {
-        unreachable!("fixed path is valid")
-    };
+    let path = straight(len).map_err(|e| CompareError::Run(format!("fig4-7 path: {e}")))?;
+    // Two windows of distance driven, late in the run, for the drift.
+    let windows = [
+        (0.5 * duration, 0.7 * duration),
+        (0.75 * duration, 0.95 * duration),
+    ];
+    let asymptote = predicted_drift_rate(&np, fy_eff, f64::INFINITY);
     let ramps = [0.0, 10.0, 40.0];
     let chosen = 10.0;
     let mut rows = Vec::new();
@@ -41,8 +95,8 @@ pub fn run(setting: Setting) -> Comparison {
     let mut linear_ok_everywhere = true;
     let mut nonlinear_ok_everywhere = true;
     for &ramp in &ramps {
-        let a = push(&path, lin, ramp, duration);
-        let b = push(&path, non, ramp, duration);
+        let a = push(&path, lin, ramp, duration, &mut audit)?;
+        let b = push(&path, non, ramp, duration, &mut audit)?;
         let (la, lb) = (
             error_at_distance(&a.trace, 0.01, 100.0),
             error_at_distance(&b.trace, 0.01, 100.0),
@@ -52,8 +106,19 @@ pub fn run(setting: Setting) -> Comparison {
             distance_to_reach(&b.trace, 0.01, 0.4 * l_max),
         );
         linear_ok_everywhere &= a.summary.max_abs_lateral_error_m <= 1.01 * l_max;
-        nonlinear_ok_everywhere &= lb.abs() > 3.0 * l_max;
-        let to3 = distance_to_reach(&b.trace, 0.01, 3.0 * l_max);
+        let dr: Vec<Option<(f64, f64)>> = windows
+            .iter()
+            .map(|&(x, y)| drift(&b, &np, fy_eff, x, y))
+            .collect();
+        let drift_ok = dr
+            .iter()
+            .all(|w| matches!(w, Some((m, p)) if *m > 0.0 && ((m - p) / p).abs() < 0.03));
+        nonlinear_ok_everywhere &= drift_ok;
+        let dtext = dr
+            .iter()
+            .map(|w| w.map_or("—".into(), |(m, p)| format!("{} ({})", f(m, 4), f(p, 4))))
+            .collect::<Vec<_>>()
+            .join(", ");
         rows.push(vec![
             f(ramp, 0),
             f(a.summary.max_abs_lateral_error_m, 3),
@@ -63,14 +128,16 @@ pub fn run(setting: Setting) -> Comparison {
             f(lb, 3),
             rb.map_or("never".into(), |v| f(v, 2)),
             b.summary.singular_steps.to_string(),
-            to3.map_or("never".into(), |v| f(v, 1)),
+            dtext.clone(),
         ]);
         if ramp == chosen {
-            chosen_runs = Some((a, b, la, lb, ra, rb));
+            chosen_runs = Some((a, b, la, lb, ra, rb, dtext, drift_ok));
         }
     }
-    let Some((a, b, _la, lb, ra, rb)) = chosen_runs else {
-        unreachable!("chosen ramp is in the grid")
+    let Some((a, b, _la, lb, ra, rb, dtext, drift_ok)) = chosen_runs else {
+        return Err(CompareError::Run(
+            "fig4-7: the chosen ramp is not in the grid".into(),
+        ));
     };
     let claims = vec![
         Claim {
@@ -88,14 +155,15 @@ pub fn run(setting: Setting) -> Comparison {
             ),
         },
         Claim {
-            text:
-                "The nonlinear EPC keeps moving away: deviation after 100 of travel exceeds 3 l_max"
-                    .into(),
-            holds: lb.abs() > 3.0 * l_max,
+            text: "The nonlinear EPC keeps moving away: a sustained positive drift rate dl/ds that matches the law's prediction".into(),
+            holds: drift_ok && asymptote.is_some_and(|r| r > 0.0),
             evidence: format!(
-                "|l(100)| = {} {unit} vs 3 l_max = {}{}",
+                "measured (predicted) drift rate over distance windows {windows:?} {unit}: {dtext}; asymptotic prediction {} per {unit} (from βF cos Δθ − D sin Δθ = F_m with βF = {}, D = {}, F_m = {}); |l(100)| = {} {unit}{}",
+                asymptote.map_or("none (bounded)".into(), |r| f(r, 4)),
+                f(np.beta * fy_eff, 3),
+                f(np.d, 3),
+                f(np.f_m, 3),
                 f(lb.abs(), 2),
-                f(3.0 * l_max, 2),
                 if nonlinear_ok_everywhere {
                     "; holds over the grid".to_string()
                 } else {
@@ -112,8 +180,9 @@ pub fn run(setting: Setting) -> Comparison {
                 rb.map_or("never".into(), |v| f(v, 2))
             ),
         },
+        guard_claim(&audit),
     ];
-    Comparison {
+    Ok(Comparison {
         name: "fig4-7".into(),
         setting,
         title: "Figs. 4.5 and 4.7: linear vs nonlinear EPC under a steady full push".into(),
@@ -129,8 +198,8 @@ pub fn run(setting: Setting) -> Comparison {
         ),
         claims,
         tables: vec![Table {
-            caption: format!("Grid (distances in {unit}): linear max |l|, |l| after 100, distance to 0.4 l_max, singular steps; nonlinear |l| after 100, distance to 0.4 l_max, singular steps, distance to 3 l_max"),
-            header: ["ramp (s)", "lin. max |l|", "lin. l(100)", "lin. to 0.4 l_max", "lin. singular", "nonlin. l(100)", "nonlin. to 0.4 l_max", "nonlin. singular", "nonlin. to 3 l_max"].map(String::from).to_vec(),
+            caption: format!("Grid (distances in {unit}): linear max |l|, |l| after 100, distance to 0.4 l_max, singular steps; nonlinear |l| after 100, distance to 0.4 l_max, singular steps, measured drift rate d|l|/ds with the law's prediction"),
+            header: ["ramp (s)", "lin. max |l|", "lin. l(100)", "lin. to 0.4 l_max", "lin. singular", "nonlin. l(100)", "nonlin. to 0.4 l_max", "nonlin. singular", "nonlin. drift rate (predicted), two windows"].map(String::from).to_vec(),
             rows,
         }],
         figures: vec![Figure {
@@ -141,5 +210,7 @@ pub fn run(setting: Setting) -> Comparison {
             series: vec![("linear EPC".into(), error_vs_distance(&a.trace, 0.01, 3000)), ("nonlinear EPC".into(), error_vs_distance(&b.trace, 0.01, 3000))],
             equal_aspect: false,
         }],
-    }
+        how: "Linear: the largest |l| of the run against 1.01 l_max (eq. 3.24). Nonlinear: unboundedness is a sustained drift, so the drift rate Δ|l|/Δs is measured over two late windows of distance driven and compared (within 3 %) with the rate the law itself predicts at the row's |l| (steady drift: βF cos Δθ − D sin Δθ = F_γ(|l|), solved in closed form), and the predicted asymptote (F_γ → F_m) must be positive. 'Responds faster': distance driven to 0.4 l_max.".into(),
+        audit,
+    })
 }

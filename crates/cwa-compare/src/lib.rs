@@ -16,10 +16,18 @@
 //! | `fig4-7` | Figs. 4.5, 4.7 | linear vs nonlinear EPC under a steady full push |
 //! | `fig4-6` | Fig. 4.6 | the nearest-point reset on a sharp bend |
 //! | `samson` | sections 3.5.1, 3.5.3 | Samson's controller vs the new EPC on a curve, centre of curvature included |
-//! | `h2-disturbance` | section 4.2 | RMS lateral error under an equivalent disturbance, H2 gains vs `thesis-ch3` |
+//! | `h2-disturbance` | section 4.2 | the H2 cost under an equivalent disturbance over a grid of gains, and at equal control effort |
+//! | `eq3-26` | eq. 3.26 | the steady offset under a sideways push on arcs, for each pairing of desired point and bias |
+//!
+//! Every claim is decided by a measure that a wrong implementation would
+//! fail, stated in the report's "How each claim is decided"; every
+//! simulating comparison also checks the exit guard (issue 8): no guarded
+//! run enters the singular region more than once per start or push
+//! reversal ([`runner::guard_claim`]).
 #![warn(missing_docs)]
 
 pub mod chart;
+mod eq3_26;
 mod fig3_20;
 mod fig3_28;
 mod fig4_3;
@@ -28,16 +36,18 @@ mod fig4_7;
 mod h2_disturbance;
 mod metrics;
 mod report;
-mod runner;
+pub mod runner;
 mod samson_vs_epc;
 
 pub use chart::draw as draw_figure;
+pub use eq3_26::anti_stiffness_offset;
 pub use report::{write_report, Claim, CompareError, Comparison, Figure, Setting, Table};
 
 /// The names of the shipped comparisons, in report order.
-pub const COMPARISONS: [&str; 7] = [
+pub const COMPARISONS: [&str; 8] = [
     "fig3-28",
     "fig3-20",
+    "eq3-26",
     "fig4-3",
     "fig4-7",
     "fig4-6",
@@ -89,13 +99,14 @@ impl ComparisonFile {
 /// Runs comparison `name` in `setting`.
 pub fn run(name: &str, setting: Setting) -> Result<Comparison, CompareError> {
     match name {
-        "fig3-28" => Ok(fig3_28::run(setting)),
-        "fig3-20" => Ok(fig3_20::run(setting)),
-        "fig4-3" => Ok(fig4_3::run(setting)),
-        "fig4-7" => Ok(fig4_7::run(setting)),
-        "fig4-6" => Ok(fig4_6::run(setting)),
-        "samson" => Ok(samson_vs_epc::run(setting)),
-        "h2-disturbance" => Ok(h2_disturbance::run(setting)),
+        "fig3-28" => fig3_28::run(setting),
+        "fig3-20" => fig3_20::run(setting),
+        "eq3-26" => eq3_26::run(setting),
+        "fig4-3" => fig4_3::run(setting),
+        "fig4-7" => fig4_7::run(setting),
+        "fig4-6" => fig4_6::run(setting),
+        "samson" => samson_vs_epc::run(setting),
+        "h2-disturbance" => h2_disturbance::run(setting),
         _ => Err(CompareError::Input(format!(
             "unknown comparison {name:?}; use one of {} or all",
             COMPARISONS.join(", ")

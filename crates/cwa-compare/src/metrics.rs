@@ -16,6 +16,43 @@ pub fn distance(trace: &Trace, dt_s: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The distance from `point` to the nearest point of `path` by a dense
+/// search that uses only [`cwa_path::GuidePath::position`]: samples every
+/// `step_m` of arc length, then a golden-section refinement round the best
+/// sample (to 1e-10 of arc). Independent of the controller's nearest-point
+/// functions, so that it can check them.
+pub fn dense_nearest_distance(
+    path: &cwa_path::GuidePath,
+    point: cwa_path::Vec2,
+    step_m: f64,
+) -> f64 {
+    let len = path.length_m();
+    let n = ((len / step_m).ceil() as usize).max(2);
+    let at = |s: f64| (path.position(s.clamp(0.0, len)) - point).norm();
+    let (mut best_s, mut best) = (0.0, f64::INFINITY);
+    for i in 0..=n {
+        let s = len * i as f64 / n as f64;
+        let d = at(s);
+        if d < best {
+            best = d;
+            best_s = s;
+        }
+    }
+    let h = len / n as f64;
+    let (mut a, mut b) = ((best_s - h).max(0.0), (best_s + h).min(len));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    while b - a > 1e-10 {
+        let c = b - g * (b - a);
+        let d = a + g * (b - a);
+        if at(c) < at(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    best.min(at(0.5 * (a + b)))
+}
+
 /// `(distance, lateral error)` pairs, thinned to at most `max_points`.
 pub fn error_vs_distance(trace: &Trace, dt_s: f64, max_points: usize) -> Vec<(f64, f64)> {
     let d = distance(trace, dt_s);
@@ -155,6 +192,22 @@ mod tests {
             front_to_target_m: f64::NAN,
             singular_case: 0,
             danger: false,
+        }
+    }
+
+    #[test]
+    fn dense_search_finds_the_distance_to_a_straight_path() {
+        // A straight path from (0, 0) to (10, 0): beside it the distance is
+        // |y|, beyond its end the distance to the end point.
+        let path = cwa_path::builder::straight(10.0).unwrap();
+        for (x, y, want) in [
+            (3.3, 0.7, 0.7),
+            (7.01, -2.5, 2.5),
+            (13.0, 4.0, 5.0),
+            (-3.0, 0.0, 3.0),
+        ] {
+            let d = dense_nearest_distance(&path, cwa_path::Vec2::new(x, y), 0.01);
+            assert!((d - want).abs() < 1e-9, "({x}, {y}): {d} vs {want}");
         }
     }
 

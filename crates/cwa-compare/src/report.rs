@@ -12,9 +12,12 @@ pub enum CompareError {
     /// A bad request (unknown name, bad comparison file).
     #[error("{0}")]
     Input(String),
-    /// Writing the report or a figure failed.
+    /// Writing the report or a figure failed, or a scenario was refused.
     #[error(transparent)]
     Output(#[from] cwa_sim::SimError),
+    /// A run or a measure failed (named).
+    #[error("{0}")]
+    Run(String),
 }
 
 /// Which presets a comparison uses.
@@ -88,12 +91,17 @@ pub struct Comparison {
     pub title: String,
     /// How the thesis's unknown parameters were reconstructed, and why.
     pub reconstruction: String,
+    /// How each claim is decided: what is measured, against what
+    /// independent computation, and the threshold.
+    pub how: String,
     /// The claims, checked.
     pub claims: Vec<Claim>,
     /// The grid's numbers.
     pub tables: Vec<Table>,
     /// Figures.
     pub figures: Vec<Figure>,
+    /// Every run's singular-region entries (the exit-guard claim).
+    pub audit: Vec<crate::runner::RunAudit>,
 }
 
 impl Comparison {
@@ -133,6 +141,9 @@ pub fn write_report(
     for c in comparisons {
         let _ = writeln!(md, "\n## {} ({})\n", c.title, c.setting.as_str());
         let _ = writeln!(md, "**Reconstruction.** {}\n", c.reconstruction);
+        if !c.how.is_empty() {
+            let _ = writeln!(md, "**How each claim is decided.** {}\n", c.how);
+        }
         let _ = writeln!(md, "| claim | holds | numbers |\n|---|---|---|");
         for cl in &c.claims {
             let _ = writeln!(

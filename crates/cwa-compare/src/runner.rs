@@ -1,10 +1,74 @@
 //! Building and running the comparison scenarios.
 
-use crate::report::Setting;
-use cwa_control::{DesiredPoint, Law, Mode, Pose2};
+use crate::report::{Claim, CompareError, Setting};
+use cwa_control::{BiasForm, DesiredPoint, Law, Mode, Pose2};
 use cwa_path::GuidePath;
 use cwa_sim::input::{Interpolation, Keyframe};
-use cwa_sim::{run, RunResult, Scenario, Trace};
+use cwa_sim::{run, RunResult, Scenario};
+
+/// One run's singular-region entries, for the exit-guard claim (issue 8).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunAudit {
+    /// What the run was.
+    pub label: String,
+    /// Whether the exit guard was on.
+    pub guard: bool,
+    /// Entries into the singular region (`singular_entries`).
+    pub entries: u64,
+    /// Steps inside it.
+    pub singular_steps: u64,
+    /// The most entries the guard allows: one per start, plus one per
+    /// reversal of the push ([`push_reversals`]).
+    pub allowed: u64,
+}
+
+/// Reversals of the push in a keyframe list `(t_s, fx, fy)`: sign changes
+/// of `fx` and of `fy` (a release to 0 in between still counts as one).
+pub fn push_reversals(keys: &[(f64, f64, f64)]) -> u64 {
+    let flips = |axis: &dyn Fn(&(f64, f64, f64)) -> f64| {
+        let mut last = 0.0f64;
+        let mut n = 0;
+        for k in keys {
+            let v = axis(k);
+            if v != 0.0 {
+                if last != 0.0 && v.signum() != last.signum() {
+                    n += 1;
+                }
+                last = v;
+            }
+        }
+        n
+    };
+    flips(&|k| k.1) + flips(&|k| k.2)
+}
+
+/// The claim every simulating comparison makes (issue 8, item 2): with the
+/// exit guard, no run enters the singular region more than once per start
+/// or per push reversal. Lists the literal (guard off) runs beside it.
+pub fn guard_claim(audit: &[RunAudit]) -> Claim {
+    let guarded: Vec<&RunAudit> = audit.iter().filter(|a| a.guard).collect();
+    let literal: Vec<&RunAudit> = audit.iter().filter(|a| !a.guard).collect();
+    let worst = guarded
+        .iter()
+        .filter(|a| a.entries > a.allowed)
+        .map(|a| format!("{}: {} entries, {} allowed", a.label, a.entries, a.allowed))
+        .collect::<Vec<_>>();
+    let max_entries = guarded.iter().map(|a| a.entries).max().unwrap_or(0);
+    let lit_max = literal.iter().map(|a| a.entries).max();
+    Claim {
+        text: "With the exit guard no run enters the singular region more than once per start or push reversal".into(),
+        holds: !guarded.is_empty() && worst.is_empty(),
+        evidence: format!(
+            "{} guarded runs, at most {max_entries} entries in one{}{}",
+            guarded.len(),
+            if worst.is_empty() { String::new() } else { format!("; over: {}", worst.join("; ")) },
+            match lit_max {
+                Some(m) => format!("; {} literal runs (guard off): up to {m} entries", literal.len()),
+                None => String::new(),
+            }
+        ),
+    }
+}
 
 /// The linear preset of a setting.
 pub fn linear_preset(setting: Setting) -> &'static str {
@@ -36,6 +100,15 @@ pub struct Run<'a> {
     pub desired_point: Option<DesiredPoint>,
     /// Reset angle override (`Some(None)` switches it off).
     pub reset_angle_deg: Option<Option<f64>>,
+    /// Bias override, applied after the desired point's (which brings its
+    /// own consistent bias).
+    pub bias: Option<BiasForm>,
+    /// Exit-guard override (`Some(false)`: the literal law).
+    pub singular_guard: Option<bool>,
+    /// Gains override `(p, d)`.
+    pub gains: Option<(f64, f64)>,
+    /// Plant disturbance `(σ per metre, seed)` (section 4.2).
+    pub disturbance: Option<(f64, u64)>,
     /// Stick keyframes `(t_s, fx, fy)`.
     pub keys: Vec<(f64, f64, f64)>,
     /// Linear interpolation of the keys.
@@ -63,6 +136,10 @@ impl<'a> Run<'a> {
             law: None,
             desired_point: None,
             reset_angle_deg: None,
+            bias: None,
+            singular_guard: None,
+            gains: None,
+            disturbance: None,
             keys: vec![(0.0, fx, fy)],
             linear: false,
             duration_s,
@@ -70,33 +147,44 @@ impl<'a> Run<'a> {
         }
     }
 
-    /// Runs it.
-    pub fn go(&self) -> RunResult {
-        let mut sc = match Scenario::new(
+    /// Runs it, and records its singular-region entries in `audit` under
+    /// `label`. A desired-point override brings the bias that is exact for
+    /// it (note 9).
+    pub fn go(&self, label: &str, audit: &mut Vec<RunAudit>) -> Result<RunResult, CompareError> {
+        let mut sc = Scenario::new(
             "comparison",
             self.path.clone(),
             self.start,
             self.preset,
             Mode::Elastic,
-        ) {
-            Ok(s) => s,
-            Err(_) => {
-                return RunResult {
-                    trace: Trace::default(),
-                    summary: cwa_sim::Summary::of("invalid", &Trace::default(), 0.01, 0.0),
-                    sensors: None,
-                }
-            }
-        };
+        )?;
         if let Some(l) = self.law {
             sc.params.law = l;
         }
         if let Some(d) = self.desired_point {
             sc.params.desired_point = d;
+            sc.params.bias = BiasForm::consistent_with(d);
+        }
+        if let Some(b) = self.bias {
+            sc.params.bias = b;
         }
         if let Some(r) = self.reset_angle_deg {
             sc.params.reset_angle_deg = r;
         }
+        if let Some(g) = self.singular_guard {
+            sc.params.singular_guard = g;
+        }
+        if let Some((p, d)) = self.gains {
+            sc.params.p = p;
+            sc.params.d = d;
+        }
+        if let Some((sigma, seed)) = self.disturbance {
+            sc.disturbance.curvature_sigma_per_m = sigma;
+            sc.disturbance.seed = seed;
+        }
+        sc.params
+            .validate()
+            .map_err(|e| CompareError::Run(format!("{label}: {e}")))?;
         sc.sim.stop_at_end = self.stop_at_end;
         let frames = self
             .keys
@@ -108,9 +196,23 @@ impl<'a> Run<'a> {
         } else {
             Interpolation::Hold
         };
-        run(&sc
+        let guard = sc.params.singular_guard && matches!(sc.params.law, Law::Epc | Law::Nonlinear);
+        let result = run(&sc
             .with_keyframes(frames, interp)
-            .with_duration(self.duration_s))
+            .with_duration(self.duration_s));
+        if result.trace.rows.is_empty() {
+            return Err(CompareError::Run(format!("{label}: the run has no step")));
+        }
+        if matches!(self.law.unwrap_or(Law::Epc), Law::Epc | Law::Nonlinear) {
+            audit.push(RunAudit {
+                label: label.to_string(),
+                guard,
+                entries: result.summary.singular_entries,
+                singular_steps: result.summary.singular_steps,
+                allowed: 1 + push_reversals(&self.keys),
+            });
+        }
+        Ok(result)
     }
 }
 

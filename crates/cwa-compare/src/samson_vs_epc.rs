@@ -3,26 +3,37 @@
 //! curvature.
 
 use crate::metrics::{distance_to_converge, error_vs_distance};
-use crate::report::{Claim, Comparison, Figure, Setting, Table};
-use crate::runner::{f, linear_preset, pose_on, Run};
-use cwa_control::Law;
+use crate::report::{Claim, CompareError, Comparison, Figure, Setting, Table};
+use crate::runner::{f, guard_claim, linear_preset, pose_on, Run};
+use cwa_control::samson::{samson_turn_rate, SamsonOutput};
+use cwa_control::{preset, Law};
 use cwa_path::builder::PathBuilder;
 
+/// Eq. 3.9 at `Δθ = 0` on an arc (`g_c = 0`), in closed form:
+/// `ω/v = (c_c − P l/q)/q` with `q = 1 − c_c l`. Written out here, apart
+/// from [`samson_turn_rate`], to check it.
+fn closed_form_curvature(c_c: f64, l: f64, p: f64) -> f64 {
+    let q = 1.0 - c_c * l;
+    (c_c - p * l / q) / q
+}
+
 /// Runs the comparison.
-pub fn run(setting: Setting) -> Comparison {
+pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let name = linear_preset(setting);
+    let gains = preset(name)
+        .map_err(|e| CompareError::Run(e.to_string()))?
+        .epc;
     let (radius, unit) = match setting {
         Setting::Thesis => (5.0, "units"),
         Setting::Chair => (3.0, "m"),
     };
-    let Ok(path) = PathBuilder::new()
+    let path = PathBuilder::new()
         .straight(2.0)
         .left_turn(radius, 1.5 * std::f64::consts::PI)
         .straight(10.0)
         .build()
-    else {
-        unreachable!("fixed path is valid")
-    };
+        .map_err(|e| CompareError::Run(format!("samson path: {e}")))?;
+    let mut audit = Vec::new();
     // Offsets to the left (towards the centre of the left arc) are positive.
     let offsets = [
         -0.4 * radius,
@@ -39,10 +50,11 @@ pub fn run(setting: Setting) -> Comparison {
     let mut conv = Vec::new();
     for &off in &offsets {
         let start = pose_on(&path, s0, off, 0.0);
-        let epc = Run::new(&path, start, name, 10.0, 0.0, duration).go();
+        let epc = Run::new(&path, start, name, 10.0, 0.0, duration)
+            .go(&format!("EPC from l₀ = {off}"), &mut audit)?;
         let mut sam_run = Run::new(&path, start, name, 10.0, 0.0, duration);
         sam_run.law = Some(Law::Samson);
-        let sam = sam_run.go();
+        let sam = sam_run.go(&format!("Samson from l₀ = {off}"), &mut audit)?;
         let de = distance_to_converge(&epc.trace, 0.01, tol, 2.0);
         let ds = distance_to_converge(&sam.trace, 0.01, tol, 2.0);
         let stopped = sam.summary.singular_steps > 0;
@@ -75,6 +87,26 @@ pub fn run(setting: Setting) -> Comparison {
     }
     let ordinary = &conv[..3];
     let near = conv[4];
+    // The breakdown itself, with the stop band off (band = 0): the
+    // curvature eq. 3.9 demands as the chair nears the centre of curvature,
+    // heading along the path, against the closed form.
+    let c_c = 1.0 / radius;
+    let qs = [0.3, 0.1, 0.03, 0.01, 0.003, 0.001];
+    let mut demand = Vec::new();
+    for &q in &qs {
+        let l = (1.0 - q) / c_c;
+        let got = match samson_turn_rate(1.0, l, 0.0, c_c, 0.0, gains.p, gains.d, 0.0) {
+            SamsonOutput::TurnRate(w) => w,
+            SamsonOutput::CentreOfCurvature => f64::NAN,
+        };
+        demand.push((q, got, closed_form_curvature(c_c, l, gains.p)));
+    }
+    let agrees = demand.iter().all(|&(_, g, c)| ((g - c) / c).abs() < 1e-9);
+    // Growth: |κ| ∝ q⁻² (log–log slope −2) as q → 0.
+    let (q0, k0) = (demand[1].0, demand[1].1.abs());
+    let (q1, k1) = (demand[5].0, demand[5].1.abs());
+    let slope = (k1.ln() - k0.ln()) / (q1.ln() - q0.ln());
+    let kappa_max = 1.0 / 0.2; // the thesis presets' ω_max / v_max, the tightest of both settings
     let claims = vec![
         Claim {
             text: "Both controllers reach the path from ordinary off-path starts".into(),
@@ -93,22 +125,33 @@ pub fn run(setting: Setting) -> Comparison {
                 .join("; "),
         },
         Claim {
-            text: "Near the centre of curvature Samson's law breaks down, the EPC does not".into(),
-            holds: near.3 && near.1.is_some(),
+            text: "Near the centre of curvature Samson's law breaks down: its demanded curvature grows without bound as |1 − c_c l| → 0".into(),
+            holds: agrees && slope < -1.9 && k1 > 100.0 * kappa_max,
             evidence: format!(
-                "l₀ = {} (1 − c_c l = {}): Samson {}; EPC reaches the path after {} {unit}",
-                f(near.0, 2),
-                f(1.0 - near.0 / radius, 2),
-                if near.3 {
-                    "stops (eq. 3.9 divides by 1 − c_c l → 0)"
-                } else {
-                    "keeps going"
-                },
-                near.1.map_or("never".into(), |v| f(v, 2))
+                "eq. 3.9 with the stop band off, heading along the path: |κ| = {} at 1 − c_c l = {}; log–log slope {} (closed form −2); matches the closed form (c_c − P l/q)/q: {agrees}; the tightest chair limit is {kappa_max} /{unit}",
+                demand.iter().map(|d| f(d.1.abs(), 1)).collect::<Vec<_>>().join(", "),
+                qs.iter().map(|q| q.to_string()).collect::<Vec<_>>().join(", "),
+                f(slope, 3)
             ),
         },
+        Claim {
+            text: "From the same start near the centre the EPC reaches the path".into(),
+            holds: near.1.is_some(),
+            evidence: format!(
+                "l₀ = {} (1 − c_c l = {}): EPC reaches the path after {} {unit}; Samson {}",
+                f(near.0, 2),
+                f(1.0 - near.0 / radius, 2),
+                near.1.map_or("never".into(), |v| f(v, 2)),
+                if near.3 { "stops (CWA's stop band |1 − c_c l| < 0.05)" } else { "keeps going" }
+            ),
+        },
+        guard_claim(&audit),
     ];
-    Comparison {
+    let demand_rows = demand
+        .iter()
+        .map(|&(q, g, c)| vec![q.to_string(), f(g, 3), f(c, 3)])
+        .collect();
+    Ok(Comparison {
         name: "samson".into(),
         setting,
         title: "Samson's controller vs the new EPC on a curve".into(),
@@ -120,6 +163,10 @@ pub fn run(setting: Setting) -> Comparison {
             caption: format!("Starts and outcomes (distances in {unit})"),
             header: ["l₀", "1 − c_c l₀", "EPC reaches", "EPC saturated", "Samson reaches", "Samson saturated", "Samson blow-up", "Samson driven"].map(String::from).to_vec(),
             rows,
+        }, Table {
+            caption: format!("Samson's demanded curvature (1/{unit}) near the centre of curvature, eq. 3.9 with the stop band off, heading along the path"),
+            header: ["1 − c_c l", "eq. 3.9", "closed form (c_c − P l/q)/q"].map(String::from).to_vec(),
+            rows: demand_rows,
         }],
         figures: vec![Figure {
             file: format!("samson-{}.png", setting.as_str()),
@@ -129,5 +176,7 @@ pub fn run(setting: Setting) -> Comparison {
             series,
             equal_aspect: false,
         }],
-    }
+        how: "'Reaches the path': lateral error below the tolerance, held for 2 (distance). The breakdown is shown on the law itself, with CWA's stop band switched off: eq. 3.9's demanded curvature at 1 − c_c l = 0.3 … 0.001, checked against its closed form at Δθ = 0 (to 1e-9), its log–log slope (< −1.9, closed form −2) and its size at 0.001 (above 100 × the tightest curvature any preset allows).".into(),
+        audit,
+    })
 }

@@ -10,27 +10,83 @@ fn holds(c: &Comparison, prefix: &str) -> bool {
         .holds
 }
 
+/// The exit-guard claim (issue 8, item 2) holds in every comparison that
+/// simulates: no guarded run enters the singular region more than once per
+/// start or push reversal.
+fn guard_holds(c: &Comparison) {
+    assert!(!c.audit.is_empty(), "{}: no run audited", c.name);
+    assert!(
+        holds(c, "With the exit guard no run enters"),
+        "{} ({:?}): {:?}",
+        c.name,
+        c.setting,
+        c.claim("With the exit guard")
+    );
+    assert!(c
+        .audit
+        .iter()
+        .filter(|a| a.guard)
+        .all(|a| a.entries <= a.allowed));
+}
+
 #[test]
 fn fig3_28_old_vs_new_epc() {
+    for s in [Setting::Thesis, Setting::Chair] {
+        let c = run("fig3-28", s).unwrap();
+        guard_holds(&c);
+        assert!(holds(&c, "The new EPC never leaves"), "{s:?}");
+        assert!(
+            holds(&c, "The new EPC keeps driving"),
+            "{s:?}: {:?}",
+            c.claims
+        );
+        // Over several half-periods the thesis's two claims do not hold
+        // everywhere (at h = 10 s the old EPC blows up before it can
+        // oscillate; at h = 40 s it stays on; with the chair's limits it
+        // never leaves): reported as not holding.
+        assert!(!holds(&c, "At ±5 the old EPC oscillates"), "{s:?}");
+        assert!(
+            !holds(&c, "At ±10 the old EPC leaves the path for good"),
+            "{s:?}"
+        );
+    }
+    // Before the guard, the literal law chattered on the region's edge.
     let t = run("fig3-28", Setting::Thesis).unwrap();
-    assert!(holds(&t, "At ±5 the old EPC oscillates"), "{:?}", t.claims);
-    assert!(
-        holds(&t, "At ±10 the old EPC leaves the path for good"),
-        "{:?}",
-        t.claims
-    );
-    assert!(holds(&t, "The new EPC never leaves"), "{:?}", t.claims);
-    // With the chair's limits the old EPC no longer blows up: reported as not holding.
-    let c = run("fig3-28", Setting::Chair).unwrap();
-    assert!(holds(&c, "The new EPC never leaves"));
-    assert!(!holds(&c, "At ±10 the old EPC leaves the path for good"));
+    let literal_max = t
+        .audit
+        .iter()
+        .filter(|a| !a.guard)
+        .map(|a| a.entries)
+        .max()
+        .unwrap();
+    assert!(literal_max > 100, "{literal_max}");
 }
 
 #[test]
 fn fig3_20_angular_error_lengthens_the_route() {
     for s in [Setting::Thesis, Setting::Chair] {
         let c = run("fig3-20", s).unwrap();
+        guard_holds(&c);
         assert!(c.claims.iter().all(|x| x.holds), "{s:?}: {:?}", c.claims);
+    }
+}
+
+#[test]
+fn eq3_26_steady_offset_on_arcs() {
+    for s in [Setting::Thesis, Setting::Chair] {
+        let c = run("eq3-26", s).unwrap();
+        guard_holds(&c);
+        assert!(
+            holds(&c, "With the projected desired point and its bias"),
+            "{s:?}: {:?}",
+            c.claims
+        );
+        assert!(holds(&c, "The mismatched pairing"), "{s:?}: {:?}", c.claims);
+        // The thesis's literal formulation misses eq. 3.26 on arcs by about
+        // 2 % (tangential damping of the integrated point): reported.
+        assert!(!holds(&c, "With the thesis's formulation"), "{s:?}");
+        let ev = &c.claim("With the thesis's formulation").unwrap().evidence;
+        assert!(ev.contains("worst deviation"), "{ev}");
     }
 }
 
@@ -44,29 +100,26 @@ fn fig4_3_restoring_force_curve() {
 }
 
 #[test]
-fn fig4_7_linear_levels_off_nonlinear_breaks_away() {
+fn fig4_7_linear_levels_off_nonlinear_drifts_as_predicted() {
+    for s in [Setting::Thesis, Setting::Chair] {
+        let c = run("fig4-7", s).unwrap();
+        guard_holds(&c);
+        assert!(c.claims.iter().all(|x| x.holds), "{s:?}: {:?}", c.claims);
+    }
+    // The thesis setting's drift is 0.3458 per unit (10 cos Δθ − 4 sin Δθ = 8).
     let t = run("fig4-7", Setting::Thesis).unwrap();
-    assert!(
-        holds(&t, "The linear EPC's deviation levels off"),
-        "{:?}",
-        t.claims
-    );
-    assert!(
-        holds(&t, "The linear EPC responds faster"),
-        "{:?}",
-        t.claims
-    );
-    // With D = 4 the nonlinear deviation is 33.5 after 100 of travel and
-    // passes 3 l_max = 37.5 only after about 110: reported as not holding.
-    assert!(!holds(&t, "The nonlinear EPC keeps moving away"));
-    let c = run("fig4-7", Setting::Chair).unwrap();
-    assert!(c.claims.iter().all(|x| x.holds), "{:?}", c.claims);
+    assert!(t
+        .claim("The nonlinear EPC keeps moving away")
+        .unwrap()
+        .evidence
+        .contains("asymptotic prediction 0.3458"));
 }
 
 #[test]
 fn fig4_6_nearest_point_reset() {
     for s in [Setting::Thesis, Setting::Chair] {
         let c = run("fig4-6", s).unwrap();
+        guard_holds(&c);
         assert!(c.claims.iter().all(|x| x.holds), "{s:?}: {:?}", c.claims);
     }
 }
@@ -75,6 +128,7 @@ fn fig4_6_nearest_point_reset() {
 fn samson_breaks_down_at_the_centre_of_curvature() {
     for s in [Setting::Thesis, Setting::Chair] {
         let c = run("samson", s).unwrap();
+        guard_holds(&c);
         assert!(c.claims.iter().all(|x| x.holds), "{s:?}: {:?}", c.claims);
     }
 }
@@ -123,17 +177,22 @@ fn comparison_files_and_names_are_checked() {
         ComparisonFile::parse("comparison = \"fig4-7\"\nsettings = [\"sim\"]\n", "c.toml").is_err()
     );
     assert!(run("nope", Setting::Thesis).is_err());
-    assert_eq!(COMPARISONS.len(), 7);
+    assert_eq!(COMPARISONS.len(), 8);
 }
 
 #[test]
-fn h2_gains_reduce_the_rms_error_under_disturbance() {
-    for s in [Setting::Thesis, Setting::Chair] {
-        let c = run("h2-disturbance", s).unwrap();
-        assert!(
-            holds(&c, "The H2 gains give a smaller RMS lateral error"),
-            "{s:?}: {:?}",
-            c.claims
-        );
-    }
+fn h2_pair_is_found_best_for_its_cost_with_the_chair() {
+    let c = run("h2-disturbance", Setting::Chair).unwrap();
+    guard_holds(&c);
+    assert!(c.claims.iter().all(|x| x.holds), "{:?}", c.claims);
+    // The thesis's printed gains are H2 for l'' = u, but λ = 0.5 halves
+    // the loop's gains: the scan finds a better pair. Reported.
+    let t = run("h2-disturbance", Setting::Thesis).unwrap();
+    guard_holds(&t);
+    assert!(!holds(&t, "Over a grid of gains round the H2 pair"));
+    assert!(t
+        .claim("Over a grid")
+        .unwrap()
+        .evidence
+        .contains("1 − λ = 0.5"));
 }

@@ -143,7 +143,10 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
 ///    `kN = (I − TTᵀ) U` (3.14), `s_d'' = TᵀU` (3.13).
 ///
 /// 6. The exit guard (EPC and nonlinear EPC, when `singular_guard`): the
-///    curvature is clamped to [`exit_guard_bounds`].
+///    curvature is clamped to [`exit_guard_bounds`], and `s_d''` is taken
+///    from the tangential part of eq. 3.15 with that curvature,
+///    `s_d'' = κ (N·T_d) − u·T_d`, so the integrated desired point keeps
+///    its own law.
 ///
 /// `det M = −cos Δθ`; the caller keeps the chair out of the singular region
 /// (section 3.6.5). If `M` is singular anyway the curvature is 0.
@@ -226,7 +229,7 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
         }
         None => (0.0, 0.0),
     };
-    let mut curvature = curvature;
+    let (mut curvature, mut s_dd) = (curvature, s_dd);
     let mut guarded = false;
     if params.singular_guard && matches!(params.law, Law::Epc | Law::Nonlinear) {
         if let Some((lo, hi)) = exit_guard_bounds(
@@ -238,6 +241,12 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
         ) {
             let c = curvature.clamp(lo, hi);
             guarded = c != curvature;
+            if guarded {
+                // Keep the desired point's law: the tangential part of
+                // M U + b = u (eq. 3.15) with the bounded curvature,
+                // kN·T_d − s_d'' = u·T_d, so l·T_d still obeys u_t.
+                s_dd = c * rot90(t).dot(&t_d) - u.dot(&t_d);
+            }
             curvature = c;
         }
     }

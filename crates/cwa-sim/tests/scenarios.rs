@@ -26,7 +26,33 @@ fn every_example_scenario_meets_its_expectations() {
             .rows
             .iter()
             .all(|r| r.v_mps.is_finite() && r.omega_radps.is_finite()));
+        // Issue 8: with the exit guard, at most one entry into the singular
+        // region per start and per reversal of the push.
+        let allowed = 1
+            + reversals(result.trace.rows.iter().map(|r| r.fx))
+            + reversals(result.trace.rows.iter().map(|r| r.fy));
+        assert!(
+            result.summary.singular_entries <= allowed,
+            "{}: {} entries, {allowed} allowed",
+            f.display(),
+            result.summary.singular_entries
+        );
     }
+}
+
+/// Sign changes of a stick axis over a run (zeros in between skipped).
+fn reversals(values: impl Iterator<Item = f64>) -> u64 {
+    let mut last = 0.0f64;
+    let mut n = 0;
+    for v in values {
+        if v != 0.0 {
+            if last != 0.0 && v.signum() != last.signum() {
+                n += 1;
+            }
+            last = v;
+        }
+    }
+    n
 }
 
 #[test]

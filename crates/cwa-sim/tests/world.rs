@@ -153,3 +153,108 @@ fn bad_world_definitions_name_the_obstacle_and_key() {
         "{e}"
     );
 }
+
+/// Issue 8, item 5: the security region (Fig. 5.10). A round obstacle
+/// dead ahead on a straight path: the chair is first in danger when its
+/// VCP comes within r_s of the obstacle's surface, which a closed form
+/// gives (`x_c − ρ − r_s` at 1 m/s), to within one 10 Hz sensor update.
+#[test]
+fn issue_8_danger_starts_when_an_echo_enters_the_security_region() {
+    let text = r#"
+name = "danger"
+[path]
+control_points = [[0.0, 0.0], [5.0, 0.0], [10.0, 0.0]]
+[start]
+x_m = 0.0
+y_m = 0.0
+[controller]
+mode = "constrained"
+[chair]
+accel_max_mps2 = 100.0
+[input]
+keyframes = [{ t_s = 0.0, fx = 10.0, fy = 0.0 }]
+[sim]
+duration_s = 4.0
+[world]
+obstacles = [{ name = "post", shape = "circle", x_m = 5.0, y_m = 0.0, radius_m = 0.2 }]
+"#;
+    let sc = Scenario::parse(text, "danger", None).unwrap();
+    let r_s = sc.obstacle_force.r_s_m;
+    let r = run(&sc);
+    let t = r.summary.first_danger_t_s.expect("in danger at some time");
+    // The VCP is at x = t (1 m/s, the speed reached at once).
+    let closed = 5.0 - 0.2 - r_s;
+    assert!(
+        t >= closed - 0.011 && t <= closed + 0.1 + 0.011,
+        "{t} vs {closed}"
+    );
+    let rows = &r.trace.rows;
+    assert!(rows
+        .iter()
+        .take_while(|x| x.t_s < closed - 0.011)
+        .all(|x| !x.danger));
+    assert!(rows
+        .iter()
+        .filter(|x| x.t_s > closed + 0.2)
+        .all(|x| x.danger));
+    assert_eq!(
+        r.summary.danger_steps,
+        rows.iter().filter(|x| x.danger).count() as u64
+    );
+    assert!(r
+        .trace
+        .to_csv()
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",singular_case,danger"));
+    // No obstacle, never in danger.
+    let calm = text.replace(
+        r#"obstacles = [{ name = "post", shape = "circle", x_m = 5.0, y_m = 0.0, radius_m = 0.2 }]"#,
+        "",
+    );
+    let r = run(&Scenario::parse(&calm, "calm", None).unwrap());
+    assert_eq!(
+        (r.summary.danger_steps, r.summary.first_danger_t_s),
+        (0, None)
+    );
+}
+
+/// Issue 8, item 5: one mapping from the device's units to the stick, so
+/// full deflection of the force-feedback joystick is full speed.
+#[test]
+fn issue_8_full_device_deflection_gives_full_speed() {
+    use cwa_control::{preset, Controller, Mode, Pose2, StickInput};
+    use cwa_world::feedback::stick_from_device;
+    use std::sync::Arc;
+    let path = Arc::new(cwa_path::builder::straight(50.0).unwrap());
+    for name in cwa_control::PRESET_NAMES {
+        let pre = preset(name).unwrap();
+        // Handle fully forward: Y = −1000 (note 12: Y down).
+        let f = stick_from_device(0.0, -1000.0, pre.epc.fx_max, pre.epc.fy_max).unwrap();
+        for mode in [Mode::Free, Mode::Constrained, Mode::Elastic] {
+            let mut c = Controller::new(
+                path.clone(),
+                pre.epc,
+                pre.limits,
+                mode,
+                Pose2::new(1.0, 0.0, 0.0),
+            )
+            .unwrap();
+            let mut v: f64 = 0.0;
+            for _ in 0..1000 {
+                v = c
+                    .step(Pose2::new(1.0, 0.0, 0.0), StickInput::new(f.x, f.y), 0.01)
+                    .command
+                    .v_mps;
+            }
+            assert!(
+                (v - pre.limits.v_max_mps).abs() < 1e-9,
+                "{name} {mode:?}: v = {v}"
+            );
+        }
+        // Fully left: X = −1000 gives the full sideways stick.
+        let f = stick_from_device(-1000.0, 0.0, pre.epc.fx_max, pre.epc.fy_max).unwrap();
+        assert_eq!((f.x, f.y), (0.0, pre.epc.fy_max), "{name}");
+    }
+}
