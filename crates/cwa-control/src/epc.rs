@@ -103,7 +103,7 @@ pub fn exit_guard_bounds(
     guard_rad: f64,
     gain_per_m: f64,
 ) -> Option<(f64, f64)> {
-    if !(cos_dt > 1e-9) {
+    if cos_dt.is_nan() || cos_dt <= 1e-9 {
         return None;
     }
     let s_g = guard_rad.sin();

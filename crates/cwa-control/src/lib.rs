@@ -22,8 +22,14 @@
 //! * Derivatives are with respect to the distance travelled, `ds = |v| dt`;
 //!   the law works in the travel frame, so backing (Fig. 3.27) is stable
 //!   with the heading kept (note 7).
-//! * The desired point is the perpendicular projection of the chair on the
-//!   path, tracked locally (note 9); `s_d'` follows from that geometry.
+//! * The desired point is either the perpendicular projection of the chair
+//!   on the path, tracked locally (the `chair` preset), or integrated from
+//!   `s_d'' = TᵀU` (eq. 3.13, the thesis presets); each preset pairs it with
+//!   the bias of eq. 3.15 exact for it ([`BiasForm`], note 9).
+//! * Singular region (note 10): the four cases of Fig. 3.22
+//!   ([`singularity::singular_motion`]) inside, and an exit guard outside
+//!   ([`EpcParams::singular_guard`], [`epc::exit_guard_bounds`]) so the law
+//!   cannot steer straight back in.
 //! * A push to the user's left moves the chair to the user's left, forward
 //!   or backward, and `‖F⊥‖ = β|F_y|` when aligned (note 8).
 //!

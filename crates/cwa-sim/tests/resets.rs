@@ -40,8 +40,13 @@ fn every_n_samples_resets_on_schedule() {
 
 #[test]
 fn angle_reset_fires_on_the_bend_and_only_then() {
-    let r = cwa_sim::run(&scenario(""));
-    assert!(r.summary.resets >= 1);
+    // The literal law (no exit guard) lets α leave [80°, 100°] on the bend.
+    let r = cwa_sim::run(&scenario("singular_guard = false"));
+    assert!(r.summary.resets >= 1, "{}", r.summary.resets);
+    // With the guard the integrated point keeps up there, and a tighter
+    // threshold still fires.
+    let g = cwa_sim::run(&scenario("reset_angle_deg = 88.0"));
+    assert!(g.summary.resets >= 1, "{}", g.summary.resets);
     let off = cwa_sim::run(&scenario("reset_angle_deg = 0.0"));
     assert_eq!(off.summary.resets, 0);
     // A projected desired point never needs a reset.

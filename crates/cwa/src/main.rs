@@ -103,11 +103,15 @@ const COMPARE_HELP: &str = r#"COMPARISONS
   fig4-3   the nonlinear EPC's steady restoring force vs distance
   fig4-7   linear vs nonlinear EPC under a steady full push (Figs. 4.5, 4.7)
   fig4-6   the nearest-point reset on a sharp bend
+  eq3-26   the steady offset under a sideways push on arcs, each desired-point/bias pairing
   samson   Samson's controller vs the new EPC on a curve, centre of curvature included
+  h2-disturbance  the H2 cost under a seeded disturbance: a grid of gains, and equal effort
 
 Each runs with the thesis's presets (setting "thesis") and with the chair presets
 and their physical limits ("chair"), over a small grid round the reconstruction.
-The report states which claims hold, with the numbers.
+The report states which claims hold, with the numbers, and how each is decided.
+Every simulating comparison also checks that no run with the exit guard enters the
+singular region more than once per start or push reversal.
 
 COMPARISON FILE (TOML)
   comparison = "fig4-7"          # or "all"
@@ -144,7 +148,7 @@ enum Command {
     /// Reproduce the thesis's comparison figures and write PNGs and REPORT.md.
     #[command(after_help = COMPARE_HELP)]
     Compare {
-        /// A comparison name (fig3-28, fig3-20, fig4-3, fig4-7, fig4-6, samson) or `all`.
+        /// A comparison name (fig3-28, fig3-20, eq3-26, fig4-3, fig4-7, fig4-6, samson, h2-disturbance) or `all`.
         #[arg(required_unless_present = "file")]
         name: Option<String>,
         /// A comparison file (TOML: comparison = "...", settings = ["thesis", "chair"]).

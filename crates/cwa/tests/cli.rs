@@ -329,3 +329,58 @@ fn sim_with_obstacles_writes_world_columns_summary_and_sensor_csv() {
     }
     assert!(out.join("sensors.csv").exists());
 }
+
+/// Issue 8: the help lists every comparison and every preset, so that it
+/// cannot drift from the code.
+#[test]
+fn help_lists_every_comparison_and_preset() {
+    let compare = cwa().args(["compare", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&compare.stdout);
+    for name in cwa_compare::COMPARISONS {
+        assert!(text.contains(name), "compare --help lacks {name}");
+    }
+    let sim = cwa().args(["sim", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&sim.stdout);
+    for name in cwa_control::PRESET_NAMES {
+        assert!(text.contains(name), "sim --help lacks {name}");
+    }
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    for name in cwa_compare::COMPARISONS
+        .iter()
+        .chain(cwa_control::PRESET_NAMES.iter())
+    {
+        assert!(
+            readme.contains(&format!("`{name}`")) || readme.contains(name),
+            "README lacks {name}"
+        );
+    }
+}
+
+/// Issue 8, item 1: a scenario that asks for the mismatched pairing runs,
+/// with a warning on stderr naming both keys.
+#[test]
+fn a_mismatched_bias_gets_a_warning_on_stderr() {
+    let dir = temp_dir("mismatch");
+    let f = dir.join("m.toml");
+    std::fs::write(
+        &f,
+        "name = \"m\"\n[path]\ncontrol_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\nbias = \"thesis\"\n[sim]\nduration_s = 1.0\n",
+    )
+    .unwrap();
+    let o = cwa()
+        .args(["sim"])
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning")
+            && err.contains("controller.bias")
+            && err.contains("controller.desired_point"),
+        "{err}"
+    );
+}
