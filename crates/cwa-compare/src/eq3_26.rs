@@ -122,9 +122,15 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
         let path = left_turn(radius, 1.5 * std::f64::consts::PI)
             .map_err(|e| CompareError::Run(format!("eq3-26 arc: {e}")))?;
         for fy in [push, -push] {
-            let f_eff = dead_band(fy, p.deadband);
-            let want = p.beta * f_eff / p.p;
-            let closed = anti_stiffness_offset(p.p, p.beta, f_eff, p.fy_max, 1.0 / radius);
+            let f_eff = dead_band(fy, p.stick.deadband);
+            let want = p.elastic.beta * f_eff / p.gains.p;
+            let closed = anti_stiffness_offset(
+                p.gains.p,
+                p.elastic.beta,
+                f_eff,
+                p.stick.fy_max,
+                1.0 / radius,
+            );
             for (i, pairing) in PAIRINGS.iter().enumerate() {
                 let got = steady(&path, name, *pairing, fy, &mut audit)?;
                 let dev = got.map_or(f64::INFINITY, |g| ((g.0 - want) / want).abs());
@@ -189,7 +195,7 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
         title: "Eq. 3.26 on arcs: steady offset under a sideways push".into(),
         reconstruction: format!(
             "A left arc of 270° (radius {radii:?} {unit}), the chair starting on it and driving at full speed with a constant sideways push of ±{push} (towards the centre for +) from the start; `{name}` gains (P = {}, β = {}, dead band {}), each run with the three pairings of desired point and bias of note 9. The steady offset is the mean lateral error while the desired point is in [0.75, 0.9] of the arc (the spread column is the largest departure from that mean).",
-            f(p.p, 3), f(p.beta, 3), f(p.deadband, 2)
+            f(p.gains.p, 3), f(p.elastic.beta, 3), f(p.stick.deadband, 2)
         ),
         how: "Each offset is compared with β|F_y|/P (F_y after the dead band); the mismatched pairing also with the root of its own steady equation 0 = −(1 − λ)P l + λβF + κ² s_d'² l (λ of eq. 3.23, s_d' = 1/(1 − κl)), solved by bisection apart from the controller.".into(),
         claims,

@@ -18,17 +18,17 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
             10.0,
             1.0,
             1.0,
-            preset("thesis-nonlinear").map_or(0.25, |p| p.epc.ts_m),
+            preset("thesis-nonlinear").map_or(0.25, |p| p.epc.nonlinear.ts_m),
             10.0,
             "units",
         ),
         Setting::Chair => {
             let p = preset(nonlinear_preset(setting)).map(|p| p.epc).ok();
             (
-                p.map_or(0.8, |p| p.f_m),
-                p.map_or(0.1, |p| p.threshold),
-                p.map_or(1.0, |p| p.decay_per_m),
-                p.map_or(0.04, |p| p.ts_m),
+                p.map_or(0.8, |p| p.nonlinear.f_m),
+                p.map_or(0.1, |p| p.nonlinear.threshold),
+                p.map_or(1.0, |p| p.nonlinear.decay_per_m),
+                p.map_or(0.04, |p| p.nonlinear.ts_m),
                 10.0,
                 "m",
             )

@@ -15,12 +15,13 @@ use cwa_sim::RunResult;
 /// root is `x = acos(C/√(A²+B²)) − atan2(B, A)`. `l = ∞` gives the
 /// asymptote (`C = F_m`). `None` when `C ≥ √(A²+B²)` (no drift: bounded).
 pub fn predicted_drift_rate(p: &EpcParams, f_y: f64, l: f64) -> Option<f64> {
-    let a = p.beta * f_y;
-    let b = p.d;
+    let a = p.elastic.beta * f_y;
+    let b = p.gains.d;
     let c = if l.is_finite() {
-        (p.f_m - p.threshold) * (1.0 - (-p.decay_per_m * l).exp()) + p.threshold
+        (p.nonlinear.f_m - p.nonlinear.threshold) * (1.0 - (-p.nonlinear.decay_per_m * l).exp())
+            + p.nonlinear.threshold
     } else {
-        p.f_m
+        p.nonlinear.f_m
     };
     let r = (a * a + b * b).sqrt();
     (c < r).then(|| ((c / r).acos() - b.atan2(a)).sin())
@@ -75,7 +76,7 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let bad = |e: cwa_control::ParamError| CompareError::Run(e.to_string());
     let l_max = preset(lin).map_err(bad)?.epc.l_max_m();
     let np = preset(non).map_err(bad)?.epc;
-    let fy_eff = cwa_control::dead_band(np.fy_max, np.deadband);
+    let fy_eff = cwa_control::dead_band(np.stick.fy_max, np.stick.deadband);
     let mut audit = Vec::new();
     let (len, duration, unit) = match setting {
         Setting::Thesis => (400.0, 140.0, "units"),
@@ -160,9 +161,9 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
             evidence: format!(
                 "measured (predicted) drift rate over distance windows {windows:?} {unit}: {dtext}; asymptotic prediction {} per {unit} (from βF cos Δθ − D sin Δθ = F_m with βF = {}, D = {}, F_m = {}); |l(100)| = {} {unit}{}",
                 asymptote.map_or("none (bounded)".into(), |r| f(r, 4)),
-                f(np.beta * fy_eff, 3),
-                f(np.d, 3),
-                f(np.f_m, 3),
+                f(np.elastic.beta * fy_eff, 3),
+                f(np.gains.d, 3),
+                f(np.nonlinear.f_m, 3),
                 f(lb.abs(), 2),
                 if nonlinear_ok_everywhere {
                     "; holds over the grid".to_string()
@@ -188,13 +189,13 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
         title: "Figs. 4.5 and 4.7: linear vs nonlinear EPC under a steady full push".into(),
         reconstruction: format!(
             "A straight path; the chair drives at full speed and the sideways stick goes to full scale (10) over a ramp of {chosen} s and stays there (a hand pushing to full; the thesis says only that the input 'keeps at 10N'). Linear: `{lin}` (β = {}, P = {}, l_max = {} {unit}); nonlinear: `{non}` (F_m = {}, T = {}, normal force up to {} with β = {}). Grid: ramps {ramps:?} s (0 = a step).",
-            preset(lin).map_or(0.0, |p| p.epc.beta),
-            preset(lin).map_or(0.0, |p| p.epc.p),
+            preset(lin).map_or(0.0, |p| p.epc.elastic.beta),
+            preset(lin).map_or(0.0, |p| p.epc.gains.p),
             f(l_max, 2),
-            preset(non).map_or(0.0, |p| p.epc.f_m),
-            preset(non).map_or(0.0, |p| p.epc.threshold),
-            preset(non).map_or(0.0, |p| p.epc.beta * p.epc.fy_max),
-            preset(non).map_or(0.0, |p| p.epc.beta),
+            preset(non).map_or(0.0, |p| p.epc.nonlinear.f_m),
+            preset(non).map_or(0.0, |p| p.epc.nonlinear.threshold),
+            preset(non).map_or(0.0, |p| p.epc.elastic.beta * p.epc.stick.fy_max),
+            preset(non).map_or(0.0, |p| p.epc.elastic.beta),
         ),
         claims,
         tables: vec![Table {

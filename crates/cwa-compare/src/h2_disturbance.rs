@@ -100,7 +100,7 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
         Setting::Chair => ("chair", 4.0 / 3.0, 0.3, "m"),
     };
     let pre = preset(name).map_err(|e| CompareError::Run(e.to_string()))?;
-    let (p0, d0) = (pre.epc.p, pre.epc.d);
+    let (p0, d0) = (pre.epc.gains.p, pre.epc.gains.d);
     let v = pre.limits.v_max_mps;
     let (q1, q2, r) = weights(epsilon);
     let lam = CHAIR_LAMBDA0; // λ = 0.5 near the path with no push (eq. 3.23)

@@ -26,7 +26,6 @@
 //! reversal ([`runner::guard_claim`]).
 #![warn(missing_docs)]
 
-pub mod chart;
 mod eq3_26;
 mod fig3_20;
 mod fig3_28;
@@ -39,7 +38,7 @@ mod report;
 pub mod runner;
 mod samson_vs_epc;
 
-pub use chart::draw as draw_figure;
+pub use cwa_sim::plot::draw_figure;
 pub use eq3_26::anti_stiffness_offset;
 pub use report::{write_report, Claim, CompareError, Comparison, Figure, Setting, Table};
 
@@ -53,6 +52,40 @@ pub const COMPARISONS: [&str; 8] = [
     "fig4-6",
     "samson",
     "h2-disturbance",
+];
+
+/// Every comparison with what it compares, in report order (the names are
+/// [`COMPARISONS`]).
+pub const DESCRIPTIONS: [(&str, &str); 8] = [
+    (
+        "fig3-28",
+        "old (Brent's original) vs new EPC under a switching sideways push",
+    ),
+    (
+        "fig3-20",
+        "initial angular error vs distance to reach the path",
+    ),
+    (
+        "eq3-26",
+        "the steady offset under a sideways push on arcs, each desired-point/bias pairing",
+    ),
+    (
+        "fig4-3",
+        "the nonlinear EPC's steady restoring force vs distance",
+    ),
+    (
+        "fig4-7",
+        "linear vs nonlinear EPC under a steady full push (Figs. 4.5, 4.7)",
+    ),
+    ("fig4-6", "the nearest-point reset on a sharp bend"),
+    (
+        "samson",
+        "Samson's controller vs the new EPC on a curve, centre of curvature included",
+    ),
+    (
+        "h2-disturbance",
+        "the H2 cost under a seeded disturbance: a grid of gains, and equal effort",
+    ),
 ];
 
 /// A comparison file: which comparison and in which settings.
@@ -111,5 +144,14 @@ pub fn run(name: &str, setting: Setting) -> Result<Comparison, CompareError> {
             "unknown comparison {name:?}; use one of {} or all",
             COMPARISONS.join(", ")
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn descriptions_name_every_comparison_in_order() {
+        let names: Vec<&str> = super::DESCRIPTIONS.iter().map(|d| d.0).collect();
+        assert_eq!(names, super::COMPARISONS.to_vec());
     }
 }

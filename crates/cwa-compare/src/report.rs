@@ -63,22 +63,7 @@ pub struct Table {
     pub rows: Vec<Vec<String>>,
 }
 
-/// A figure to draw.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Figure {
-    /// File name (PNG) inside the output directory.
-    pub file: String,
-    /// Title.
-    pub title: String,
-    /// x-axis label.
-    pub x_label: String,
-    /// y-axis label.
-    pub y_label: String,
-    /// Named series of points.
-    pub series: Vec<(String, Vec<(f64, f64)>)>,
-    /// Equal axis scales (a map of the floor), e.g. for trajectories.
-    pub equal_aspect: bool,
-}
+pub use cwa_sim::plot::Figure;
 
 /// Everything one comparison found.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,7 +160,7 @@ pub fn write_report(
             }
         }
         for f in &c.figures {
-            crate::chart::draw(&dir.join(&f.file), f)?;
+            cwa_sim::plot::draw_figure(&dir.join(&f.file), f)?;
             let _ = writeln!(md, "\n![{}]({})", f.title, f.file);
         }
     }

@@ -151,41 +151,39 @@ impl<'a> Run<'a> {
     /// `label`. A desired-point override brings the bias that is exact for
     /// it (note 9).
     pub fn go(&self, label: &str, audit: &mut Vec<RunAudit>) -> Result<RunResult, CompareError> {
-        let mut sc = Scenario::new(
+        let sc = Scenario::new(
             "comparison",
             self.path.clone(),
             self.start,
             self.preset,
             Mode::Elastic,
         )?;
+        let mut params = sc.params();
         if let Some(l) = self.law {
-            sc.params.law = l;
+            params.law = l;
         }
         if let Some(d) = self.desired_point {
-            sc.params.desired_point = d;
-            sc.params.bias = BiasForm::consistent_with(d);
+            params.desired_point.source = d;
+            params.desired_point.bias = BiasForm::consistent_with(d);
         }
         if let Some(b) = self.bias {
-            sc.params.bias = b;
+            params.desired_point.bias = b;
         }
         if let Some(r) = self.reset_angle_deg {
-            sc.params.reset_angle_deg = r;
+            params.desired_point.reset_angle_rad = r.map(f64::to_radians);
         }
         if let Some(g) = self.singular_guard {
-            sc.params.singular_guard = g;
+            params.singular.guard = g;
         }
         if let Some((p, d)) = self.gains {
-            sc.params.p = p;
-            sc.params.d = d;
+            params.gains.p = p;
+            params.gains.d = d;
         }
+        let mut disturbance = sc.disturbance();
         if let Some((sigma, seed)) = self.disturbance {
-            sc.disturbance.curvature_sigma_per_m = sigma;
-            sc.disturbance.seed = seed;
+            disturbance.curvature_sigma_per_m = sigma;
+            disturbance.seed = seed;
         }
-        sc.params
-            .validate()
-            .map_err(|e| CompareError::Run(format!("{label}: {e}")))?;
-        sc.sim.stop_at_end = self.stop_at_end;
         let frames = self
             .keys
             .iter()
@@ -196,10 +194,15 @@ impl<'a> Run<'a> {
         } else {
             Interpolation::Hold
         };
-        let guard = sc.params.singular_guard && matches!(sc.params.law, Law::Epc | Law::Nonlinear);
-        let result = run(&sc
-            .with_keyframes(frames, interp)
-            .with_duration(self.duration_s));
+        let sc = sc
+            .with_params(params)
+            .and_then(|s| s.with_disturbance(disturbance))
+            .and_then(|s| s.with_keyframes(frames, interp))
+            .and_then(|s| s.with_duration(self.duration_s))
+            .map_err(|e| CompareError::Run(format!("{label}: {e}")))?
+            .with_stop_at_end(self.stop_at_end);
+        let guard = params.singular.guard && matches!(params.law, Law::Epc | Law::Nonlinear);
+        let result = run(&sc)?;
         if result.trace.rows.is_empty() {
             return Err(CompareError::Run(format!("{label}: the run has no step")));
         }

@@ -95,11 +95,11 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
     let mut demand = Vec::new();
     for &q in &qs {
         let l = (1.0 - q) / c_c;
-        let got = match samson_turn_rate(1.0, l, 0.0, c_c, 0.0, gains.p, gains.d, 0.0) {
+        let got = match samson_turn_rate(1.0, l, 0.0, c_c, 0.0, gains.gains.p, gains.gains.d, 0.0) {
             SamsonOutput::TurnRate(w) => w,
             SamsonOutput::CentreOfCurvature => f64::NAN,
         };
-        demand.push((q, got, closed_form_curvature(c_c, l, gains.p)));
+        demand.push((q, got, closed_form_curvature(c_c, l, gains.gains.p)));
     }
     let agrees = demand.iter().all(|&(_, g, c)| ((g - c) / c).abs() < 1e-9);
     // Growth: |κ| ∝ q⁻² (log–log slope −2) as q → 0.

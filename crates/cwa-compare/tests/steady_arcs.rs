@@ -38,11 +38,15 @@ fn offset_at(path: &GuidePath, preset_name: &str, fy: f64, bias: Option<&str>, s
         }],
         Interpolation::Hold,
     )
-    .with_duration(40.0);
+    .unwrap()
+    .with_duration(40.0)
+    .unwrap();
     if bias == Some("thesis") {
-        sc.params.bias = cwa_control::BiasForm::Thesis;
+        let mut p = sc.params();
+        p.desired_point.bias = cwa_control::BiasForm::Thesis;
+        sc = sc.with_params(p).unwrap();
     }
-    let r = run(&sc);
+    let r = run(&sc).unwrap();
     let row = r
         .trace
         .rows
@@ -61,14 +65,15 @@ fn issue_8_steady_offset_on_a_3m_arc_tells_the_bias_forms_apart() {
     let path = left_turn(r, 1.5 * std::f64::consts::PI).unwrap(); // 14.1 m
     let p = preset("chair").unwrap().epc;
     for fy in [6.0, -6.0] {
-        let f = cwa_control::dead_band(fy, p.deadband);
-        let want = p.beta * f / p.p;
+        let f = cwa_control::dead_band(fy, p.stick.deadband);
+        let want = p.elastic.beta * f / p.gains.p;
         let got = offset_at(&path, "chair", fy, None, 12.5);
         assert!(
             ((got - want) / want).abs() < 1e-3,
             "projection bias, fy = {fy}: {got} vs β|F|/P = {want}"
         );
-        let anti = anti_stiffness_offset(p.p, p.beta, f, p.fy_max, 1.0 / r).unwrap();
+        let anti =
+            anti_stiffness_offset(p.gains.p, p.elastic.beta, f, p.stick.fy_max, 1.0 / r).unwrap();
         let got = offset_at(&path, "chair", fy, Some("thesis"), 12.5);
         assert!(
             ((got - anti) / anti).abs() < 1e-3,
@@ -77,8 +82,9 @@ fn issue_8_steady_offset_on_a_3m_arc_tells_the_bias_forms_apart() {
         assert!(((anti - want) / want).abs() > 0.02, "the forms differ here");
     }
     // The numbers quoted in the docs and the issue.
-    let f = cwa_control::dead_band(6.0, p.deadband);
-    let anti = anti_stiffness_offset(p.p, p.beta, f, p.fy_max, 1.0 / r).unwrap();
+    let f = cwa_control::dead_band(6.0, p.stick.deadband);
+    let anti =
+        anti_stiffness_offset(p.gains.p, p.elastic.beta, f, p.stick.fy_max, 1.0 / r).unwrap();
     assert!((anti - 0.5851).abs() < 5e-4, "{anti}");
     assert!((anti / 0.55 - 1.064).abs() < 1e-3, "{}", anti / 0.55);
 }

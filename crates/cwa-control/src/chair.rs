@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 
 /// Speed, turn-rate and acceleration limits of the chair.
 ///
-/// Defaults suit an indoor powered wheelchair: 1.0 m/s, 1.0 rad/s, 0.5 m/s².
+/// Defaults suit an indoor powered wheelchair: 1.0 m/s, 1.0 rad/s, 0.5 m/s²,
+/// 1.3 m/s a wheel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChairLimits {
@@ -16,6 +17,9 @@ pub struct ChairLimits {
     pub omega_max_radps: f64,
     /// Largest change of speed, m/s² (speeding up and slowing down).
     pub accel_max_mps2: f64,
+    /// Largest rim speed of either drive wheel, m/s: a command that would
+    /// ask more of a wheel is scaled down, curvature kept.
+    pub wheel_max_mps: f64,
 }
 
 impl Default for ChairLimits {
@@ -24,6 +28,7 @@ impl Default for ChairLimits {
             v_max_mps: 1.0,
             omega_max_radps: 1.0,
             accel_max_mps2: 0.5,
+            wheel_max_mps: 1.3,
         }
     }
 }
@@ -34,6 +39,11 @@ impl ChairLimits {
         positive("chair.v_max_mps", self.v_max_mps)?;
         positive("chair.omega_max_radps", self.omega_max_radps)?;
         positive("chair.accel_max_mps2", self.accel_max_mps2)?;
+        positive("chair.wheel_max_mps", self.wheel_max_mps)?;
+        crate::error::in_range("chair.v_max_mps", self.v_max_mps, 0.0, 10.0)?;
+        crate::error::in_range("chair.omega_max_radps", self.omega_max_radps, 0.0, 100.0)?;
+        crate::error::in_range("chair.accel_max_mps2", self.accel_max_mps2, 0.0, 1000.0)?;
+        crate::error::in_range("chair.wheel_max_mps", self.wheel_max_mps, 0.0, 100.0)?;
         Ok(())
     }
 }
@@ -63,7 +73,7 @@ impl Default for ChairGeometry {
 }
 
 /// Left and right wheel speeds.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct WheelSpeeds {
     /// Left wheel rim speed, m/s.
     pub left_mps: f64,
@@ -80,6 +90,8 @@ impl ChairGeometry {
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("chair.track_width_m", self.track_width_m)?;
         positive("chair.wheel_radius_m", self.wheel_radius_m)?;
+        in_range("chair.track_width_m", self.track_width_m, 0.0, 5.0)?;
+        in_range("chair.wheel_radius_m", self.wheel_radius_m, 0.0, 2.0)?;
         in_range("chair.ref_offset_m", self.ref_offset_m, 0.0, 5.0)?;
         Ok(())
     }

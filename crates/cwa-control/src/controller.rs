@@ -1,13 +1,15 @@
 //! One call per control cycle: state and stick in, command out.
 
-use crate::chair::ChairLimits;
+use crate::chair::{ChairGeometry, ChairLimits};
 use crate::elastic::dead_band;
 use crate::epc::{self, EpcGeometry};
 use crate::error::ParamError;
-use crate::params::{DesiredPoint, EpcParams, Law, Mode};
+use crate::law::{DesiredPoint, Law};
+use crate::mode::Mode;
+use crate::params::EpcParams;
 use crate::samson::{samson_turn_rate, SamsonOutput};
 use crate::singularity::{singular_motion, SingularityGuard};
-use crate::state::{Command, Pose2, Status, StepReport, StickInput};
+use crate::state::{Command, InvalidInput, Pose2, Status, StepReport, StickInput};
 use cwa_path::{cross, rot90, GuidePath, PathSample, PathTracker, Vec2};
 use std::sync::Arc;
 
@@ -23,7 +25,12 @@ pub struct Controller {
     path: Arc<GuidePath>,
     params: EpcParams,
     limits: ChairLimits,
+    geometry: ChairGeometry,
     mode: Mode,
+    /// Supervisor: a speed limit below `v_max` (m/s), set at run time.
+    speed_limit_mps: f64,
+    /// Supervisor: a soft stop in progress (target speed 0, ramped).
+    stopping: bool,
     tracker: PathTracker,
     singular: SingularityGuard,
     v_mps: f64,
@@ -82,7 +89,8 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 impl Controller {
     /// Makes a controller; validates the parameters and starts the desired
-    /// point at the path point nearest `start` (global search).
+    /// point at the path point nearest `start` (global search). The chair's
+    /// geometry is the default one until [`Controller::with_geometry`].
     pub fn new(
         path: Arc<GuidePath>,
         params: EpcParams,
@@ -95,21 +103,25 @@ impl Controller {
         if !start.is_finite() {
             return Err(ParamError::new("start", "pose must be finite"));
         }
-        let tracker =
-            if params.law == Law::Brent && params.desired_point == DesiredPoint::Integrated {
-                PathTracker::new(normal_line_point(
-                    &path,
-                    start.position_in_world(),
-                    start.heading_in_world(),
-                ))
-            } else {
-                PathTracker::at_nearest(&path, start.position_in_world())
-            };
+        let tracker = if params.law == Law::Brent
+            && params.desired_point.source == DesiredPoint::Integrated
+        {
+            PathTracker::new(normal_line_point(
+                &path,
+                start.position_in_world(),
+                start.heading_in_world(),
+            ))
+        } else {
+            PathTracker::at_nearest(&path, start.position_in_world())
+        };
         Ok(Self {
             path,
             params,
             limits,
+            geometry: ChairGeometry::default(),
             mode,
+            speed_limit_mps: limits.v_max_mps,
+            stopping: false,
             tracker,
             singular: SingularityGuard::default(),
             v_mps: 0.0,
@@ -118,6 +130,14 @@ impl Controller {
             along: 0.0,
             steps_since_reset: 0,
         })
+    }
+
+    /// The same controller for a chair of `geometry` (wheel speeds, the
+    /// per-wheel limit, the velocity ratio K); validated.
+    pub fn with_geometry(mut self, geometry: ChairGeometry) -> Result<Self, ParamError> {
+        geometry.validate()?;
+        self.geometry = geometry;
+        Ok(self)
     }
 
     /// The guide path.
@@ -135,15 +155,68 @@ impl Controller {
         &self.limits
     }
 
+    /// The chair geometry.
+    pub fn geometry(&self) -> &ChairGeometry {
+        &self.geometry
+    }
+
     /// The current mode.
     pub fn mode(&self) -> Mode {
         self.mode
     }
 
-    /// Switches mode (takes effect at the next cycle; speed is kept and
+    /// The speed commanded at the last cycle, m/s.
+    pub fn speed_mps(&self) -> f64 {
+        self.v_mps
+    }
+
+    /// Supervisor hook: switches mode between two cycles (speed is kept and
     /// ramps under the acceleration limit).
     pub fn set_mode(&mut self, mode: Mode) {
         self.mode = mode;
+    }
+
+    /// Supervisor hook: replaces the parameters between two cycles
+    /// (validated; the old ones stay on error). The desired point, speed
+    /// and singular-region state carry over.
+    pub fn set_params(&mut self, params: EpcParams) -> Result<(), ParamError> {
+        params.validate()?;
+        self.params = params;
+        Ok(())
+    }
+
+    /// Supervisor hook: a speed limit below `v_max`, m/s, in `[0, v_max]`
+    /// (a larger or non-finite value is an error). The speed ramps down to
+    /// it at the deceleration limit.
+    pub fn set_speed_limit(&mut self, limit_mps: f64) -> Result<(), ParamError> {
+        if !(limit_mps.is_finite() && (0.0..=self.limits.v_max_mps).contains(&limit_mps)) {
+            return Err(ParamError::new(
+                "speed_limit_mps",
+                format!(
+                    "must be in [0, {}] m/s, got {limit_mps}",
+                    self.limits.v_max_mps
+                ),
+            ));
+        }
+        self.speed_limit_mps = limit_mps;
+        Ok(())
+    }
+
+    /// The speed limit in force, m/s.
+    pub fn speed_limit_mps(&self) -> f64 {
+        self.speed_limit_mps
+    }
+
+    /// Supervisor hook: a soft stop (`true`): the target speed is 0 and the
+    /// chair slows at the deceleration limit, steering as usual, until it is
+    /// released (`false`).
+    pub fn set_soft_stop(&mut self, stop: bool) {
+        self.stopping = stop;
+    }
+
+    /// Whether a soft stop is in force.
+    pub fn soft_stop(&self) -> bool {
+        self.stopping
     }
 
     /// The tracked desired point's arc length, metres.
@@ -151,8 +224,9 @@ impl Controller {
         self.tracker.current().s_m
     }
 
-    /// Moves the desired point to the path point nearest `pose` (a reset,
-    /// section 4.3.3).
+    /// Moves the desired point to the path point nearest `pose`, searching
+    /// the whole path (an explicit request; automatic resets search a
+    /// window, see `maybe_reset`).
     pub fn reset_desired_point(&mut self, pose: Pose2) {
         if pose.is_finite() {
             self.tracker
@@ -160,11 +234,13 @@ impl Controller {
         }
     }
 
-    fn stop_report(&mut self, why: String) -> StepReport {
-        self.v_mps = 0.0;
+    fn blank_report(&self, status: Status) -> StepReport {
         let s = *self.tracker.current();
         StepReport {
             command: Command::STOP,
+            wheels: self.geometry.wheel_speeds(0.0, 0.0),
+            velocity_ratio: None,
+            wheel_limited: false,
             mode: self.mode,
             s_d_m: s.s_m,
             desired_position_in_world: s.position_in_world,
@@ -178,16 +254,30 @@ impl Controller {
             limited: false,
             fy_effective: 0.0,
             reset: false,
-            status: Status::InvalidInput(why),
+            status,
         }
     }
 
+    /// An emergency stop: zero command at once, named in the status.
+    fn emergency_stop(&mut self, why: InvalidInput) -> StepReport {
+        self.v_mps = 0.0;
+        self.blank_report(Status::EmergencyStop(why))
+    }
+
+    /// The speed after one cycle towards `v_target`, at most
+    /// `accel_max · dt` away from the last.
     fn ramp(&self, v_target: f64, dt_s: f64) -> f64 {
         let dv = self.limits.accel_max_mps2 * dt_s;
         self.v_mps + (v_target - self.v_mps).clamp(-dv, dv)
     }
 
     /// One control cycle of `dt_s` seconds (finite, > 0, ≤ 1 s).
+    ///
+    /// Stages: [`Self::check_inputs`], the stick's scale and dead band,
+    /// the desired point (tracked or integrated, with the reset of 4.3.3),
+    /// then one of Free Mode, the singular region, or the guided law, and
+    /// [`Self::finish`] (turn-rate saturation, the per-wheel limit, the
+    /// finiteness guard).
     ///
     /// * Free Mode (3.3.1): `v = v_max · F_x/F_xmax`, `ω = ω_max · F_y'/(F_ymax − c_y)`
     ///   with `F_y'` after the dead band; both saturated.
@@ -198,128 +288,196 @@ impl Controller {
     /// * Singular region (3.6.5): the four cases of Fig. 3.22, see
     ///   [`crate::singularity::singular_motion`]: a turn towards the path's
     ///   forward tangent (≤ `ω_max`), on the spot for a forward push,
-    ///   backing for a backward one. Outside it the exit guard
-    ///   ([`EpcParams::singular_guard`]) keeps the law from steering back in.
-    /// * Speed ramps at most `accel_max · dt` per cycle; in the guided modes
-    ///   it is also capped by `√(2 a · remaining)` so the chair stops at the
-    ///   path's end; `|ω| ≤ ω_max` always (saturation is reported).
+    ///   backing for a backward one; a chair that enters moving first slows
+    ///   at the deceleration limit. Outside it the exit guard
+    ///   ([`crate::SingularRegion::guard`]) keeps the law from steering back in.
+    /// * Speed ramps at most `accel_max · dt` per cycle, towards a target
+    ///   capped by the supervisor's speed limit (0 during a soft stop); in
+    ///   the guided modes it is also capped by `√(2 a · remaining)` so the
+    ///   chair stops at the path's end; `|ω| ≤ ω_max` always (saturation is
+    ///   reported); no wheel exceeds `wheel_max_mps`.
     ///
-    /// A non-finite pose, stick or `dt_s` gives the stop command and
-    /// [`Status::InvalidInput`]; the command is finite for every input.
+    /// A non-finite stick is read as neutral (a controlled stop,
+    /// [`Status::InvalidStick`]); a non-finite pose or a bad `dt_s` gives an
+    /// emergency stop ([`Status::EmergencyStop`]). The command is finite for
+    /// every input, and only an emergency stop changes the speed faster
+    /// than the acceleration limit.
     pub fn step(&mut self, pose: Pose2, stick: StickInput, dt_s: f64) -> StepReport {
-        if !pose.is_finite() {
-            return self.stop_report(format!("pose is not finite: {pose:?}"));
-        }
-        if !(stick.fx.is_finite() && stick.fy.is_finite()) {
-            return self.stop_report(format!(
-                "stick reading is not finite: fx = {}, fy = {}",
-                stick.fx, stick.fy
-            ));
-        }
-        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {
-            return self.stop_report(format!("dt_s must be in (0, 1] s, got {dt_s}"));
-        }
+        let (stick, stick_ok) = match self.check_inputs(pose, stick, dt_s) {
+            Ok(v) => v,
+            Err(why) => return self.emergency_stop(why),
+        };
         let p = self.params;
-        let lim = self.limits;
-        let fx = stick.fx.clamp(-p.fx_max, p.fx_max);
-        let fy = dead_band(stick.fy.clamp(-p.fy_max, p.fy_max), p.deadband);
+        let fx = stick.fx.clamp(-p.stick.fx_max, p.stick.fx_max);
+        let fy = dead_band(
+            stick.fy.clamp(-p.stick.fy_max, p.stick.fy_max),
+            p.stick.deadband,
+        );
 
         let position = pose.position_in_world();
         let heading = pose.heading_in_world();
         let reset = self.maybe_reset(position);
-        let desired = if self.integrated() {
+        let desired = self.desired_point(position, dt_s);
+        let t = desired.tangent_in_world;
+        let delta_heading = wrap_angle(cross(t, heading).atan2(t.dot(&heading)));
+
+        let mut report = self.blank_report(if stick_ok {
+            Status::Ok
+        } else {
+            Status::InvalidStick
+        });
+        report.s_d_m = desired.s_m;
+        report.desired_position_in_world = desired.position_in_world;
+        report.lateral_error_m = desired.lateral_offset_m(position);
+        report.delta_theta_rad = delta_heading;
+        report.fy_effective = fy;
+        report.reset = reset;
+        report.singular = false;
+
+        if self.mode == Mode::Free {
+            return self.free_mode(report, fx, fy, dt_s);
+        }
+        let (v_target, beta, fy_used) = self.guided_target(fx, fy, heading, t);
+        // The singular region (3.6.5) belongs to the new EPC and its
+        // nonlinear form; Brent's original and Samson's law run without it.
+        let handles_singularity = matches!(p.law, Law::Epc | Law::Nonlinear);
+        if handles_singularity
+            && self.singular.update(
+                delta_heading,
+                p.singular.half_width_rad,
+                p.singular.hysteresis_rad,
+            )
+        {
+            return self.singular_region(report, delta_heading, v_target, fy_used, dt_s);
+        }
+        self.guided(
+            report, position, heading, desired, v_target, beta, fy_used, dt_s,
+        )
+    }
+
+    /// Stage 1: a non-finite pose or a bad `dt_s` is refused (emergency
+    /// stop); a non-finite stick is replaced by neutral (`false`).
+    fn check_inputs(
+        &self,
+        pose: Pose2,
+        stick: StickInput,
+        dt_s: f64,
+    ) -> Result<(StickInput, bool), InvalidInput> {
+        if !pose.is_finite() {
+            return Err(InvalidInput::Pose);
+        }
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {
+            return Err(InvalidInput::Dt);
+        }
+        if stick.fx.is_finite() && stick.fy.is_finite() {
+            Ok((stick, true))
+        } else {
+            Ok((StickInput::default(), false))
+        }
+    }
+
+    /// Stage 2: the desired point of this cycle: the integrated one as it
+    /// stands, or the local projection tracked from the last.
+    fn desired_point(&mut self, position: Vec2, dt_s: f64) -> PathSample {
+        if self.integrated() {
             *self.tracker.current()
         } else {
             let window_m = 0.5 + 2.0 * self.v_mps.abs() * dt_s;
             self.tracker.track(&self.path, position, 0.0, window_m)
-        };
-        let t = desired.tangent_in_world;
-        let delta_heading = wrap_angle(cross(t, heading).atan2(t.dot(&heading)));
-        let lateral = desired.lateral_offset_m(position);
-
-        let mut report = StepReport {
-            command: Command::STOP,
-            mode: self.mode,
-            s_d_m: desired.s_m,
-            desired_position_in_world: desired.position_in_world,
-            lateral_error_m: lateral,
-            delta_theta_rad: delta_heading,
-            lambda: 0.0,
-            curvature_per_m: 0.0,
-            singular: false,
-            singular_case: None,
-            saturated: false,
-            limited: false,
-            fy_effective: fy,
-            reset,
-            status: Status::Ok,
-        };
-
-        if self.mode == Mode::Free {
-            let v = self.ramp(lim.v_max_mps * fx / p.fx_max, dt_s);
-            let omega = lim.omega_max_radps * fy / (p.fy_max - p.deadband);
-            self.v_mps = v;
-            report.command = Command {
-                v_mps: v,
-                omega_radps: omega,
-            };
-            return self.finish(report);
         }
+    }
 
-        // Guided modes.
-        let (v_target, beta, fy_used) = match self.mode {
+    /// The speed target with the supervisor's limit and soft stop applied.
+    fn supervised(&self, v_target: f64) -> f64 {
+        if self.stopping {
+            0.0
+        } else {
+            v_target.clamp(-self.speed_limit_mps, self.speed_limit_mps)
+        }
+    }
+
+    /// Free Mode (3.3.1).
+    fn free_mode(&mut self, mut report: StepReport, fx: f64, fy: f64, dt_s: f64) -> StepReport {
+        let (p, lim) = (self.params, self.limits);
+        let v = self.ramp(self.supervised(lim.v_max_mps * fx / p.stick.fx_max), dt_s);
+        let omega = lim.omega_max_radps * fy / (p.stick.fy_max - p.stick.deadband);
+        self.v_mps = v;
+        report.command = Command {
+            v_mps: v,
+            omega_radps: omega,
+        };
+        self.finish(report)
+    }
+
+    /// The guided modes' speed target, normal-force scale and sideways push.
+    fn guided_target(&self, fx: f64, fy: f64, heading: Vec2, t: Vec2) -> (f64, f64, f64) {
+        let (p, lim) = (self.params, self.limits);
+        let (v, beta, fy_used) = match self.mode {
             Mode::Auto => (
                 p.auto_speed_mps.min(lim.v_max_mps) * heading.dot(&t).signum(),
                 0.0,
                 0.0,
             ),
-            Mode::Constrained => (lim.v_max_mps * fx / p.fx_max, 0.0, 0.0),
-            _ => (lim.v_max_mps * fx / p.fx_max, p.beta, fy),
+            Mode::Constrained => (lim.v_max_mps * fx / p.stick.fx_max, 0.0, 0.0),
+            _ => (lim.v_max_mps * fx / p.stick.fx_max, p.elastic.beta, fy),
         };
-        // The singular region (3.6.5) belongs to the new EPC and its
-        // nonlinear form; Brent's original and Samson's law run without it.
-        let handles_singularity = matches!(p.law, Law::Epc | Law::Nonlinear);
-        let inside = handles_singularity
-            && self.singular.update(
-                delta_heading,
-                p.singular_deg.to_radians(),
-                p.singular_hysteresis_deg.to_radians(),
-            );
-        if inside {
-            // Fig. 3.22: turn towards the path's forward tangent; back while
-            // turning when the push is backward (cases ② and ④).
-            report.singular = true;
-            self.along = 0.0;
-            let push_left = if p.fy_max > p.deadband {
-                fy_used / (p.fy_max - p.deadband)
-            } else {
-                0.0
-            };
-            let m = singular_motion(
-                delta_heading,
-                (v_target / lim.v_max_mps).clamp(-1.0, 1.0),
-                push_left,
-                p.singular_turn_radps,
-                lim.omega_max_radps,
-                lim.v_max_mps,
-            );
-            report.singular_case = m.case;
-            let v = if m.v_target_mps < 0.0 {
-                self.ramp(m.v_target_mps, dt_s)
-            } else {
-                0.0
-            };
-            self.v_mps = v;
-            if v != 0.0 {
-                self.direction = v.signum();
-            }
-            report.command = Command {
-                v_mps: v,
-                omega_radps: m.omega_radps,
-            };
-            return self.finish(report);
-        }
+        (self.supervised(v), beta, fy_used)
+    }
 
+    /// Inside the singular region: Fig. 3.22, turning towards the path's
+    /// forward tangent; backing while turning when the push is backward
+    /// (cases ② and ④). A chair that comes in moving forward first slows at
+    /// the deceleration limit.
+    fn singular_region(
+        &mut self,
+        mut report: StepReport,
+        delta_heading: f64,
+        v_target: f64,
+        fy_used: f64,
+        dt_s: f64,
+    ) -> StepReport {
+        let (p, lim) = (self.params, self.limits);
+        report.singular = true;
+        self.along = 0.0;
+        let push_left = fy_used / (p.stick.fy_max - p.stick.deadband);
+        let m = singular_motion(
+            delta_heading,
+            (v_target / lim.v_max_mps).clamp(-1.0, 1.0),
+            push_left,
+            p.singular.turn_radps,
+            lim.omega_max_radps,
+            lim.v_max_mps,
+        );
+        report.singular_case = m.case;
+        let v = self.ramp(self.supervised(m.v_target_mps), dt_s);
+        self.v_mps = v;
+        if v != 0.0 {
+            self.direction = v.signum();
+        }
+        report.command = Command {
+            v_mps: v,
+            omega_radps: m.omega_radps,
+        };
+        self.finish(report)
+    }
+
+    /// The guided law: speed (ramped, capped at the path's end), then the
+    /// curvature of the EPC, Brent's planner, the nonlinear EPC or Samson's
+    /// law.
+    #[allow(clippy::too_many_arguments)]
+    fn guided(
+        &mut self,
+        mut report: StepReport,
+        position: Vec2,
+        heading: Vec2,
+        desired: PathSample,
+        v_target: f64,
+        beta: f64,
+        fy_used: f64,
+        dt_s: f64,
+    ) -> StepReport {
+        let (p, lim) = (self.params, self.limits);
+        let t = desired.tangent_in_world;
         let mut v = self.ramp(v_target, dt_s);
         let direction = if v != 0.0 {
             v.signum()
@@ -344,17 +502,15 @@ impl Controller {
         if remaining <= 1e-3 && v_target != 0.0 {
             report.status = Status::EndOfPath;
         }
-        let ds = v.abs() * dt_s;
-
         let curvature = if p.law == Law::Samson {
             match samson_turn_rate(
                 v,
-                lateral,
-                delta_heading,
+                report.lateral_error_m,
+                report.delta_theta_rad,
                 desired.curvature_per_m,
                 desired.dcurvature_per_m2,
-                p.p,
-                p.d,
+                p.gains.p,
+                p.gains.d,
                 0.05,
             ) {
                 SamsonOutput::TurnRate(w) => {
@@ -365,39 +521,26 @@ impl Controller {
                     }
                 }
                 SamsonOutput::CentreOfCurvature => {
+                    // The law is undefined here: stop, at the deceleration
+                    // limit, without turning.
                     report.singular = true;
-                    v = 0.0;
+                    v = self.ramp(0.0, dt_s);
                     0.0
                 }
             }
         } else {
-            // The integrated desired point keeps its own s_d'; it is set from
-            // the geometry whenever the direction along the path changes.
-            let integrated = self.integrated();
-            if integrated && sigma * direction != self.along {
-                self.s_d_prime = s_d_prime_from_geometry(position, travel, &desired, sigma);
-            }
-            self.along = sigma * direction;
-            let g = EpcGeometry {
-                position_in_world: position,
-                travel_tangent_in_world: travel,
-                chair_left_in_world: rot90(heading),
-                desired_position_in_world: desired.position_in_world,
-                desired_tangent_in_world: t * sigma,
-                desired_curvature_per_m: desired.curvature_per_m * sigma,
-                s_d_prime: integrated.then_some(self.s_d_prime),
-            };
-            let out = epc::evaluate(&p, &g, fy_used, beta);
-            report.lambda = out.lambda;
-            report.limited = out.limited || out.guarded;
-            if integrated && ds > 0.0 {
-                // Integrate s_d'' = TᵀU (eq. 3.13) over ds (Fig. 3.9).
-                let advance = self.s_d_prime * ds + 0.5 * out.s_d_second_per_m * ds * ds;
-                self.s_d_prime += out.s_d_second_per_m * ds;
-                let next = self.path.advance(&desired, sigma * advance);
-                self.tracker.reset(next);
-            }
-            out.curvature_per_m
+            self.epc_curvature(
+                &mut report,
+                position,
+                heading,
+                travel,
+                desired,
+                sigma,
+                v,
+                beta,
+                fy_used,
+                dt_s,
+            )
         };
         let mut omega = curvature * v.abs();
         if omega.abs() > lim.omega_max_radps {
@@ -413,8 +556,55 @@ impl Controller {
         self.finish(report)
     }
 
+    /// The EPC (or Brent's planner, or the nonlinear EPC) for this cycle,
+    /// with the integrated desired point advanced by `s_d'' = TᵀU`.
+    #[allow(clippy::too_many_arguments)]
+    fn epc_curvature(
+        &mut self,
+        report: &mut StepReport,
+        position: Vec2,
+        heading: Vec2,
+        travel: Vec2,
+        desired: PathSample,
+        sigma: f64,
+        v: f64,
+        beta: f64,
+        fy_used: f64,
+        dt_s: f64,
+    ) -> f64 {
+        let t = desired.tangent_in_world;
+        let ds = v.abs() * dt_s;
+        // The integrated desired point keeps its own s_d'; it is set from
+        // the geometry whenever the direction along the path changes.
+        let integrated = self.integrated();
+        if integrated && sigma * self.direction != self.along {
+            self.s_d_prime = s_d_prime_from_geometry(position, travel, &desired, sigma);
+        }
+        self.along = sigma * self.direction;
+        let g = EpcGeometry {
+            position_in_world: position,
+            travel_tangent_in_world: travel,
+            chair_left_in_world: rot90(heading),
+            desired_position_in_world: desired.position_in_world,
+            desired_tangent_in_world: t * sigma,
+            desired_curvature_per_m: desired.curvature_per_m * sigma,
+            s_d_prime: integrated.then_some(self.s_d_prime),
+        };
+        let out = epc::evaluate(&self.params, &g, fy_used, beta);
+        report.lambda = out.lambda;
+        report.limited = out.limited || out.guarded;
+        if integrated && ds > 0.0 {
+            // Integrate s_d'' = TᵀU (eq. 3.13) over ds (Fig. 3.9).
+            let advance = self.s_d_prime * ds + 0.5 * out.s_d_second_per_m * ds * ds;
+            self.s_d_prime += out.s_d_second_per_m * ds;
+            let next = self.path.advance(&desired, sigma * advance);
+            self.tracker.reset(next);
+        }
+        out.curvature_per_m
+    }
+
     fn integrated(&self) -> bool {
-        self.params.desired_point == DesiredPoint::Integrated
+        self.params.desired_point.source == DesiredPoint::Integrated
             && matches!(self.params.law, Law::Epc | Law::Brent | Law::Nonlinear)
     }
 
@@ -422,6 +612,10 @@ impl Controller {
     /// point when the normal angle α between `l` and `T_d` leaves
     /// `[θ, 180° − θ]` (only while `‖l‖ ≥ ts`, below which α is noise), or
     /// every N samples. Returns whether it reset.
+    ///
+    /// The search is [`GuidePath::nearest_in_window`] round the current
+    /// desired point, `2‖l‖ + 2 m` either side, at most 20 m: bounded and
+    /// allocation-free whatever the path's size.
     fn maybe_reset(&mut self, position: Vec2) -> bool {
         if !self.integrated() {
             return false;
@@ -429,22 +623,22 @@ impl Controller {
         self.steps_since_reset += 1;
         let d = *self.tracker.current();
         let l = position - d.position_in_world;
-        let angle_fires = self.params.reset_angle_deg.is_some_and(|th| {
+        let angle_fires = self.params.desired_point.reset_angle_rad.is_some_and(|th| {
             let n = l.norm();
-            n >= self.params.ts_m && {
-                let alpha = (l.dot(&d.tangent_in_world) / n)
-                    .clamp(-1.0, 1.0)
-                    .acos()
-                    .to_degrees();
-                alpha < th || alpha > 180.0 - th
+            n >= self.params.nonlinear.ts_m && {
+                let alpha = (l.dot(&d.tangent_in_world) / n).clamp(-1.0, 1.0).acos();
+                alpha < th || alpha > std::f64::consts::PI - th
             }
         });
         let count_fires = self
             .params
+            .desired_point
             .reset_every_n
             .is_some_and(|n| self.steps_since_reset >= n as u64);
         if angle_fires || count_fires {
-            self.tracker.reset(self.path.nearest_global(position));
+            let window_m = (2.0 * l.norm() + 2.0).min(20.0);
+            self.tracker
+                .reset(self.path.nearest_in_window(position, d.s_m, window_m));
             self.steps_since_reset = 0;
             self.along = 0.0; // s_d' is set from the geometry at the next use
             true
@@ -453,13 +647,31 @@ impl Controller {
         }
     }
 
-    /// The last guard: a non-finite command never leaves the controller.
-    fn finish(&mut self, report: StepReport) -> StepReport {
+    /// The last stage: wheel speeds and the per-wheel limit (`v` and `ω`
+    /// scaled down together, curvature kept), the velocity ratio, and the
+    /// guard that no non-finite command leaves the controller.
+    fn finish(&mut self, mut report: StepReport) -> StepReport {
         let c = report.command;
-        if c.v_mps.is_finite() && c.omega_radps.is_finite() && report.lambda.is_finite() {
-            report
-        } else {
-            self.stop_report(format!("internal: non-finite command {c:?} (stopped)"))
+        if !(c.v_mps.is_finite() && c.omega_radps.is_finite() && report.lambda.is_finite()) {
+            return self.emergency_stop(InvalidInput::NonFiniteCommand);
         }
+        let mut wheels = self.geometry.wheel_speeds(c.v_mps, c.omega_radps);
+        let fastest = wheels.left_mps.abs().max(wheels.right_mps.abs());
+        if fastest > self.limits.wheel_max_mps {
+            let k = self.limits.wheel_max_mps / fastest;
+            report.command = Command {
+                v_mps: c.v_mps * k,
+                omega_radps: c.omega_radps * k,
+            };
+            self.v_mps = report.command.v_mps;
+            wheels = self
+                .geometry
+                .wheel_speeds(report.command.v_mps, report.command.omega_radps);
+            report.wheel_limited = true;
+        }
+        report.wheels = wheels;
+        report.velocity_ratio =
+            (wheels.left_mps != 0.0).then(|| wheels.right_mps / wheels.left_mps);
+        report
     }
 }

@@ -8,7 +8,8 @@
 //! always grows. Backing along the path is then the same, stable law.
 
 use crate::elastic::elastic_coefficient;
-use crate::params::{BiasForm, EpcParams, Law};
+use crate::law::{BiasForm, Law};
+use crate::params::EpcParams;
 use cwa_path::{cross, rot90, Vec2};
 use nalgebra::Matrix2;
 
@@ -124,7 +125,7 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
 /// * `f_y`: sideways stick value after the dead band (eq. 3.22), force units;
 ///   positive pushes to the chair's left.
 /// * `beta`: the normal-force scale in effect (0 in Constrained and Auto
-///   Mode); `λ` always uses `l_max` from `params.beta` (eq. 3.24).
+///   Mode); `λ` always uses `l_max` from `params.elastic.beta` (eq. 3.24).
 ///
 /// Steps, with `N_d = rot90(T_d)`, `Δθ` the angle from `T_d` to `T`:
 /// 1. `l = R − R_d` (3.10); the desired point is the perpendicular
@@ -179,23 +180,23 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
             // Eqs. 4.11–4.12: no elastic coefficient.
             let f = nonlinear_restoring(
                 l,
-                params.f_m,
-                params.threshold,
-                params.decay_per_m,
-                params.ts_m,
-            ) + l_prime * params.d;
+                params.nonlinear.f_m,
+                params.nonlinear.threshold,
+                params.nonlinear.decay_per_m,
+                params.nonlinear.ts_m,
+            ) + l_prime * params.gains.d;
             (0.0, f, normal_force - f)
         }
         _ => {
             let lambda = elastic_coefficient(
                 f_y,
-                params.fy_max,
+                params.stick.fy_max,
                 l.norm(),
                 params.l_max_m(),
-                params.lambda_min,
-                params.lambda_max,
+                params.elastic.lambda_min,
+                params.elastic.lambda_max,
             );
-            let f = l * params.p + l_prime * params.d;
+            let f = l * params.gains.p + l_prime * params.gains.d;
             (lambda, f, -f * (1.0 - lambda) + normal_force * lambda)
         }
     };
@@ -204,18 +205,18 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
     let u_t = u_raw.dot(&t_d);
     let u_n_raw = u_raw.dot(&n_d);
     let mut u_n = u_n_raw;
-    if let Some(m) = params.lateral_demand_max_per_m {
+    if let Some(m) = params.bounds.lateral_demand_max_per_m {
         u_n = u_n.clamp(-m, m);
     }
-    if let Some(limit_deg) = params.approach_limit_deg {
-        let s = limit_deg.to_radians().sin();
-        let k = params.approach_gain_per_m;
+    if let Some(limit_rad) = params.bounds.approach_limit_rad {
+        let s = limit_rad.sin();
+        let k = params.bounds.approach_gain_per_m;
         u_n = u_n.clamp(-k * (s + sin_dt), k * (s - sin_dt));
     }
     let limited = u_n != u_n_raw;
     let u = t_d * u_t + n_d * u_n;
 
-    let b = match params.bias {
+    let b = match params.desired_point.bias {
         BiasForm::Thesis => -n_d * (s_d_prime * s_d_prime * kappa_d),
         BiasForm::Projection => -n_d * (s_d_prime * kappa_d * cos_dt),
     };
@@ -231,13 +232,13 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
     };
     let (mut curvature, mut s_dd) = (curvature, s_dd);
     let mut guarded = false;
-    if params.singular_guard && matches!(params.law, Law::Epc | Law::Nonlinear) {
+    if params.singular.guard && matches!(params.law, Law::Epc | Law::Nonlinear) {
         if let Some((lo, hi)) = exit_guard_bounds(
             sin_dt,
             cos_dt,
             kappa_d * s_d_prime,
             params.singular_guard_rad(),
-            params.approach_gain_per_m,
+            params.bounds.approach_gain_per_m,
         ) {
             let c = curvature.clamp(lo, hi);
             guarded = c != curvature;
@@ -300,7 +301,7 @@ mod tests {
         // M U + b = u, i.e. kN − s_d'' T_d = u (eq. 3.15 with b = 0). The
         // exit guard is off: it bounds the curvature after this identity.
         let mut params = thesis_ch3().epc;
-        params.singular_guard = false;
+        params.singular.guard = false;
         let g = EpcGeometry {
             position_in_world: Vec2::new(1.0, 0.7),
             travel_tangent_in_world: unit(0.4),
@@ -310,7 +311,7 @@ mod tests {
             desired_curvature_per_m: 0.0,
             s_d_prime: None,
         };
-        let out = evaluate(&params, &g, 3.0, params.beta);
+        let out = evaluate(&params, &g, 3.0, params.elastic.beta);
         let kn = rot90(g.travel_tangent_in_world) * out.curvature_per_m;
         let lhs = kn - g.desired_tangent_in_world * out.s_d_second_per_m;
         assert!((lhs - out.u).norm() < 1e-12, "{lhs:?} vs {:?}", out.u);

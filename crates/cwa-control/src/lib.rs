@@ -15,7 +15,7 @@
 //! | dead band (3.22), elastic coefficient λ (3.23), `l_max` (3.24) | [`dead_band`], [`elastic_coefficient`], [`EpcParams::l_max_m`] |
 //! | singular region, Fig. 3.22 (3.6.5, 3.29–3.30) | [`singularity`] |
 //! | Samson's controller (3.3–3.9), Brent's original (3.5.2) | [`samson`], [`Law::Brent`] |
-//! | nonlinear EPC (4.9–4.12), nearest-point reset (4.3.3) | [`epc::nonlinear_restoring`], [`EpcParams::reset_angle_deg`] |
+//! | nonlinear EPC (4.9–4.12), nearest-point reset (4.3.3) | [`epc::nonlinear_restoring`], [`DesiredPointParams::reset_angle_rad`] |
 //! | parameter sets (note 14), H2 gains (4.2) | [`presets`] |
 //!
 //! ## Readings taken (see `NOTES.md` of the specification)
@@ -50,9 +50,12 @@ mod controller;
 pub mod elastic;
 pub mod epc;
 mod error;
+mod law;
+mod mode;
 mod params;
 pub mod presets;
 pub mod samson;
+mod serde_units;
 pub mod singularity;
 mod state;
 pub mod tuning;
@@ -61,7 +64,11 @@ pub use chair::{ChairGeometry, ChairLimits, WheelSpeeds};
 pub use controller::{wrap_angle, Controller};
 pub use elastic::{dead_band, elastic_coefficient};
 pub use error::ParamError;
-pub use params::{BiasForm, DesiredPoint, EpcParams, Law, Mode};
+pub use law::{BiasForm, DesiredPoint, Law};
+pub use mode::Mode;
+pub use params::{
+    Bounds, DesiredPointParams, Elastic, EpcParams, Gains, Nonlinear, SingularRegion, StickScale,
+};
 pub use presets::{preset, Preset, PRESET_NAMES};
 pub use singularity::SingularCase;
-pub use state::{Command, Pose2, Status, StepReport, StickInput};
+pub use state::{Command, InvalidInput, Pose2, Status, StepReport, StickInput};

@@ -1,203 +1,173 @@
-//! Parameters of the Elastic Path Controller.
+//! Parameters of the Elastic Path Controller, in groups.
+//!
+//! One struct is the single source of truth: presets build it, files
+//! override it by merging their `[controller]` table into the preset's
+//! serde form (so every field is a file key, by the same name), and
+//! [`EpcParams::validate`] checks it. Angles are radians inside and degrees
+//! in files (`*_deg` keys); an optional limit is switched off by writing 0.
+//!
+//! Units: `s` in metres, so `l''` and `u` are in 1/m, `P` in 1/m², `D` in
+//! 1/m; stick values are in the controller's force units (±`fx_max`,
+//! ±`fy_max`).
 
 use crate::error::{in_range, non_negative, positive, ParamError};
+use crate::law::{BiasForm, DesiredPoint, Law};
+use crate::serde_units::{count_or_off, degrees, degrees_or_off, value_or_off};
 use serde::{Deserialize, Serialize};
 
-/// Which bias `b` the control matrix equation (3.15) uses.
-///
-/// Each form is exact for one kind of desired point (note 9), and the
-/// presets pair them so: [`DesiredPoint::Integrated`] with
-/// [`BiasForm::Thesis`], [`DesiredPoint::Projection`] with
-/// [`BiasForm::Projection`] ([`BiasForm::consistent_with`]).
-///
-/// The other two pairings are reachable only by setting both keys, and
-/// [`EpcParams::warnings`] names them. The projected point with the printed
-/// bias leaves `l_n'' = u_n + κ_d² s_d'² l_n` on a curve: an anti-stiffness
-/// that enlarges the steady offset on arcs. With λ fixed the offset would
-/// grow by `(1−λ)P / ((1−λ)P − κ_d² s_d'²)`; since λ (eq. 3.23) falls as
-/// `‖l‖` grows, the real growth is smaller. With `x = l/l_max`,
-/// `a = F_y/F_ymax`, the steady offset solves
-/// `½(1 − a² + x²)·x − ½(1 + a² − x²)·a = (κ_d² s_d'²/P)·x`,
-/// `s_d' = 1/(1 − κ_d l)` (measured: 0.5851 m instead of 0.5500 m on a 3 m
-/// arc with the `chair` gains, a factor of 1.064). On tight arcs it can
-/// drive the chair to the centre of curvature.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BiasForm {
-    /// `b = −(s_d')² κ_d N_d`, as eq. (3.15) prints it: exact for the
-    /// integrated desired point (`s_d'' = TᵀU`, eq. 3.13).
-    Thesis,
-    /// `b = −s_d' κ_d cos Δθ N_d`: the same bias evaluated for a desired
-    /// point held at the perpendicular projection (note 9). The lateral error
-    /// then obeys `l_n'' = u_n` exactly on curved paths too, so the steady
-    /// offset is `β|F_y|/P` on arcs.
-    Projection,
-}
-
-impl BiasForm {
-    /// The bias that is exact for `desired_point` (note 9).
-    pub fn consistent_with(desired_point: DesiredPoint) -> BiasForm {
-        match desired_point {
-            DesiredPoint::Integrated => BiasForm::Thesis,
-            DesiredPoint::Projection => BiasForm::Projection,
-        }
-    }
-}
-
-/// Which control law runs in the guided modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Law {
-    /// The new EPC (section 3.6): referenced to the desired tangent `T_d`.
-    Epc,
-    /// Brent's original path planner (3.5.2, 3.6.1), the "old EPC" of
-    /// Fig. 3.28: the same law with the normal force perpendicular to the
-    /// chair's own tangent `T` (`F⊥ = β F_y M_r T`) and the desired point
-    /// integrated from `s_d''` with `l(0) ⟂ T`.
-    Brent,
-    /// The nonlinear EPC (4.3.2, eqs. 4.9–4.12): saturating restoring force.
-    Nonlinear,
-    /// Samson's path controller (3.5.1, eqs. 3.3–3.9).
-    Samson,
-}
-
-impl BiasForm {
-    /// The form's name as written in files.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            BiasForm::Thesis => "thesis",
-            BiasForm::Projection => "projection",
-        }
-    }
-}
-
-impl DesiredPoint {
-    /// The desired point's name as written in files.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            DesiredPoint::Projection => "projection",
-            DesiredPoint::Integrated => "integrated",
-        }
-    }
-}
-
-impl Law {
-    /// The law's name as written in files.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Law::Epc => "epc",
-            Law::Brent => "brent",
-            Law::Nonlinear => "nonlinear",
-            Law::Samson => "samson",
-        }
-    }
-}
-
-/// Where the desired point `R_d` comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DesiredPoint {
-    /// The perpendicular projection of the chair on the path, tracked
-    /// locally every step (chapter 3's simulations, note 9).
-    Projection,
-    /// Integrated: `s_d'' = TᵀU` (eq. 3.13) and `s_d'` are integrated over
-    /// `ds = |v| dt` (Brent's planner, Fig. 3.9); it can drift from the
-    /// projection, which the reset of section 4.3.3 corrects.
-    Integrated,
-}
-
-/// The parameters of the linear EPC (section 3.6) and of the physical limits
-/// added for a real chair.
-///
-/// Units: `s` in metres, so `l''` and `u` are in 1/m, `P` in 1/m², `D` in 1/m;
-/// stick values are in the controller's force units (±`fx_max`, ±`fy_max`).
+/// The restoring force's gains, `P = p·I`, `D = d·I` (eq. 3.18).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct EpcParams {
-    /// Proportional gain, `P = p·I` (eq. 3.18), 1/m².
+pub struct Gains {
+    /// Proportional gain `p`, 1/m².
     pub p: f64,
-    /// Derivative gain, `D = d·I` (eq. 3.18), 1/m.
+    /// Derivative gain `d`, 1/m.
     pub d: f64,
-    /// Normal-force scale `β` (eq. 3.21), (1/m) per force unit. 0 makes
-    /// Elastic Mode behave as Constrained Mode.
-    pub beta: f64,
+}
+
+/// The stick's full scale and dead band.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StickScale {
     /// Full-scale forward stick value `F_xmax`.
     pub fx_max: f64,
     /// Full-scale sideways stick value `F_ymax` (eq. 3.23).
     pub fy_max: f64,
     /// Dead band `c_y` on `F_y` (eq. 3.22), force units, `< fy_max`.
     pub deadband: f64,
+}
+
+/// The normal force and the elastic coefficient (eqs. 3.21, 3.23).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Elastic {
+    /// Normal-force scale `β` (eq. 3.21), (1/m) per force unit. 0 makes
+    /// Elastic Mode behave as Constrained Mode.
+    pub beta: f64,
     /// Lower clamp of the elastic coefficient, `λ_min` (eq. 3.23: 0.1).
     pub lambda_min: f64,
     /// Upper clamp of the elastic coefficient, `λ_max` (eq. 3.23: 0.9).
     pub lambda_max: f64,
-    /// Half-width of the singular region round ±90°, degrees (note 10: 10,
-    /// the region `[80°, 100°]`).
-    pub singular_deg: f64,
-    /// Hysteresis at the singular region's edge, degrees: the chair leaves
-    /// the region only `singular_hysteresis_deg` inside its edge.
-    pub singular_hysteresis_deg: f64,
-    /// Largest turn rate of the pure rotation in the singular region, rad/s
-    /// (at a full push; scaled by the push, never above `ω_max`; see
+}
+
+/// The singular region round `Δθ = ±90°` (section 3.6.5, note 10).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SingularRegion {
+    /// Half-width of the region round ±90°, radians (file key
+    /// `half_width_deg`; note 10: 10°, the region `[80°, 100°]`).
+    #[serde(rename = "half_width_deg", with = "degrees")]
+    pub half_width_rad: f64,
+    /// Hysteresis at the region's edge, radians (file key `hysteresis_deg`):
+    /// the chair leaves the region only this far inside its edge.
+    #[serde(rename = "hysteresis_deg", with = "degrees")]
+    pub hysteresis_rad: f64,
+    /// Largest turn rate inside the region, rad/s (at a full push; scaled
+    /// by the push, never above `ω_max`; see
     /// [`crate::singularity::singular_motion`]).
-    pub singular_turn_radps: f64,
-    /// The exit guard (note 10): outside the singular region, the travel
-    /// direction is kept within `θ_g = 90° − singular_deg −
-    /// singular_hysteresis_deg` of the path, so the law cannot steer the
-    /// chair back into the region it has just left. A barrier on the
-    /// commanded curvature, exact for both desired points since
-    /// `(sin Δθ)' = cos Δθ (κ − κ_d s_d')`:
+    pub turn_radps: f64,
+    /// The exit guard (note 10): outside the region, the travel direction
+    /// is kept within `θ_g = 90° − half_width − hysteresis` of the path, so
+    /// the law cannot steer the chair back into the region it has just
+    /// left. A barrier on the commanded curvature, exact for both desired
+    /// points since `(sin Δθ)' = cos Δθ (κ − κ_d s_d')`:
     /// `−k (sin θ_g + sin Δθ) ≤ cos Δθ (κ − κ_d s_d') ≤ k (sin θ_g − sin Δθ)`
-    /// with `k = approach_gain_per_m`. Inactive near the path. `false`
-    /// restores the literal law of the thesis (which chatters on the
-    /// region's edge) for the comparisons.
-    pub singular_guard: bool,
-    /// Form of the bias `b` in eq. (3.15).
-    pub bias: BiasForm,
+    /// with `k = bounds.approach_gain_per_m` ([`crate::epc::exit_guard_bounds`]).
+    /// Inactive near the path. `false` restores the literal law of the
+    /// thesis (which chatters on the region's edge) for the comparisons.
+    pub guard: bool,
+}
+
+/// Physical bounds on the law, beyond the thesis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
     /// Largest angle between the travel direction and the path that the
-    /// controller may steer towards, degrees, or `None` for no limit (the
-    /// thesis). A barrier on the normal part of `u`,
-    /// `−k (sin θ_a + sin Δθ) ≤ u_n ≤ k (sin θ_a − sin Δθ)`, keeps
-    /// `|Δθ| ≤ θ_a` since `l_n' = sin Δθ`; it is inactive in steady state.
-    pub approach_limit_deg: Option<f64>,
-    /// Gain `k` of that barrier, 1/m.
+    /// controller may steer towards, radians (file key
+    /// `approach_limit_deg`, 0 = none, the thesis). A barrier on the normal
+    /// part of `u`, `−k (sin θ_a + sin Δθ) ≤ u_n ≤ k (sin θ_a − sin Δθ)`,
+    /// keeps `|Δθ| ≤ θ_a` since `l_n' = sin Δθ`; inactive in steady state.
+    #[serde(rename = "approach_limit_deg", with = "degrees_or_off", default)]
+    pub approach_limit_rad: Option<f64>,
+    /// Gain `k` of that barrier and of the exit guard, 1/m.
     pub approach_gain_per_m: f64,
     /// Largest magnitude of the normal part of `u` (the lateral
-    /// "acceleration" `l_n''` per metre travelled), 1/m, or `None`.
+    /// "acceleration" `l_n''` per metre travelled), 1/m (0 = none).
+    #[serde(with = "value_or_off", default)]
     pub lateral_demand_max_per_m: Option<f64>,
-    /// Speed of Auto Mode along the path, m/s (section 3.2.3).
-    pub auto_speed_mps: f64,
+}
+
+/// Where the desired point `R_d` comes from, its bias, and its reset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesiredPointParams {
+    /// Projection or integration (note 9).
+    pub source: DesiredPoint,
+    /// Form of the bias `b` in eq. (3.15); a file that sets `source` but
+    /// not `bias` gets the bias exact for that source.
+    pub bias: BiasForm,
+    /// Reset the integrated desired point to the nearest path point when
+    /// the normal angle `α` between `l` and `T_d` leaves `[θ, 180° − θ]`
+    /// (section 4.3.3; the thesis's θ = 80°), radians (file key
+    /// `reset_angle_deg`, 0 = never).
+    #[serde(rename = "reset_angle_deg", with = "degrees_or_off", default)]
+    pub reset_angle_rad: Option<f64>,
+    /// Reset every N samples instead (the first remedy of 4.3.3), 0 = never.
+    #[serde(with = "count_or_off", default)]
+    pub reset_every_n: Option<u32>,
+}
+
+/// The nonlinear EPC's restoring force (eqs. 4.9–4.12).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Nonlinear {
+    /// Largest restoring force `F_m` (eq. 4.9), 1/m.
+    pub f_m: f64,
+    /// Threshold `T` (eq. 4.9), `0 < T < F_m`, 1/m.
+    pub threshold: f64,
+    /// Decay rate `δ` of `e^{−δ‖l‖}` (note 3), 1/m.
+    pub decay_per_m: f64,
+    /// Small-error threshold `ts` (eqs. 4.11–4.12), metres.
+    pub ts_m: f64,
+}
+
+/// The parameters of the controller (section 3.6, 4.3) and of the physical
+/// bounds added for a real chair, in groups. File keys are the field names
+/// (`[controller] gains = { p = 4.0 }`, `[controller.singular]
+/// half_width_deg = 10`, …).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpcParams {
     /// The control law of the guided modes.
     pub law: Law,
-    /// Nonlinear EPC: largest restoring force `F_m` (eq. 4.9), 1/m.
-    pub f_m: f64,
-    /// Nonlinear EPC: threshold `T` (eq. 4.9), `0 < T < F_m`, 1/m.
-    pub threshold: f64,
-    /// Nonlinear EPC: decay rate `δ` of `e^{−δ‖l‖}` (note 3), 1/m.
-    pub decay_per_m: f64,
-    /// Nonlinear EPC: small-error threshold `ts` (eqs. 4.11–4.12), metres.
-    pub ts_m: f64,
-    /// Where the desired point comes from.
-    pub desired_point: DesiredPoint,
-    /// Reset the desired point to the nearest path point when the normal
-    /// angle `α` between `l` and `T_d` leaves `[θ, 180° − θ]` (section 4.3.3;
-    /// the thesis's θ = 80°), degrees, or `None`.
-    pub reset_angle_deg: Option<f64>,
-    /// Reset every N samples instead (the first remedy of 4.3.3), or `None`.
-    pub reset_every_n: Option<u32>,
+    /// Speed of Auto Mode along the path, m/s (section 3.2.3).
+    pub auto_speed_mps: f64,
+    /// `P`, `D`.
+    pub gains: Gains,
+    /// Stick scale and dead band.
+    pub stick: StickScale,
+    /// Normal force and elastic coefficient.
+    pub elastic: Elastic,
+    /// The singular region and its exit guard.
+    pub singular: SingularRegion,
+    /// Bounds beyond the thesis.
+    pub bounds: Bounds,
+    /// The desired point.
+    pub desired_point: DesiredPointParams,
+    /// The nonlinear EPC.
+    pub nonlinear: Nonlinear,
 }
 
 impl EpcParams {
     /// `l_max = β ‖P⁻¹‖ F_ymax` (eq. 3.24): the steady offset at full push.
     pub fn l_max_m(&self) -> f64 {
-        self.beta * self.fy_max / self.p
+        self.elastic.beta * self.stick.fy_max / self.gains.p
     }
 
-    /// The exit guard's angle `θ_g = 90° − singular_deg −
-    /// singular_hysteresis_deg`, radians: the edge at which a chair leaves
-    /// the singular region.
+    /// The exit guard's angle `θ_g = 90° − half_width − hysteresis`,
+    /// radians: the edge at which a chair leaves the singular region.
     pub fn singular_guard_rad(&self) -> f64 {
-        (90.0 - self.singular_deg - self.singular_hysteresis_deg).to_radians()
+        std::f64::consts::FRAC_PI_2 - self.singular.half_width_rad - self.singular.hysteresis_rad
     }
 
     /// Warnings about valid but questionable combinations, for the caller
@@ -205,142 +175,117 @@ impl EpcParams {
     /// match the desired point (see [`BiasForm`]).
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
+        let dp = &self.desired_point;
         let uses_bias = !matches!(self.law, Law::Samson);
-        if uses_bias && self.bias != BiasForm::consistent_with(self.desired_point) {
-            let what = match self.desired_point {
+        if uses_bias && dp.bias != BiasForm::consistent_with(dp.source) {
+            let what = match dp.source {
                 DesiredPoint::Projection => "the projected desired point with the printed bias (eq. 3.15) adds an anti-stiffness κ_d² s_d'² l_n on curves: the steady offset on arcs exceeds β|F_y|/P (eq. 3.26), and on tight arcs a small push can drive the chair to the centre of curvature",
                 DesiredPoint::Integrated => "the integrated desired point with the projection bias is not the thesis's law: l'' = u no longer holds on curves",
             };
             w.push(format!(
-                "controller.bias = {:?} with controller.desired_point = {:?}: {what}; note 9 pairs {:?} with {:?}",
-                self.bias.as_str(),
-                self.desired_point.as_str(),
-                BiasForm::consistent_with(self.desired_point).as_str(),
-                self.desired_point.as_str()
+                "controller.desired_point.bias = {:?} with controller.desired_point.source = {:?}: {what}; note 9 pairs {:?} with {:?}",
+                dp.bias.as_str(),
+                dp.source.as_str(),
+                BiasForm::consistent_with(dp.source).as_str(),
+                dp.source.as_str()
             ));
         }
         w
     }
 
-    /// Rejects values that make no controller, naming the field
-    /// (`controller.<name>`).
+    /// Rejects values that make no controller, naming the field as it is
+    /// written in a file (`controller.gains.p`, …).
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("controller.p", self.p)?;
-        positive("controller.d", self.d)?;
-        non_negative("controller.beta", self.beta)?;
-        positive("controller.fx_max", self.fx_max)?;
-        positive("controller.fy_max", self.fy_max)?;
-        non_negative("controller.deadband", self.deadband)?;
-        if self.deadband >= self.fy_max {
+        in_range("controller.auto_speed_mps", self.auto_speed_mps, 0.0, 10.0)?;
+        let g = &self.gains;
+        in_range("controller.gains.p", g.p, 1e-6, 1e6)?;
+        in_range("controller.gains.d", g.d, 1e-6, 1e6)?;
+        let s = &self.stick;
+        in_range("controller.stick.fx_max", s.fx_max, 1e-6, 1e6)?;
+        in_range("controller.stick.fy_max", s.fy_max, 1e-6, 1e6)?;
+        non_negative("controller.stick.deadband", s.deadband)?;
+        if s.deadband >= s.fy_max {
             return Err(ParamError::new(
-                "controller.deadband",
+                "controller.stick.deadband",
                 format!(
                     "must be smaller than fy_max = {}, got {}",
-                    self.fy_max, self.deadband
+                    s.fy_max, s.deadband
                 ),
             ));
         }
-        in_range("controller.lambda_min", self.lambda_min, 0.0, 1.0)?;
-        in_range("controller.lambda_max", self.lambda_max, 0.0, 1.0)?;
-        if !(self.lambda_min > 0.0 && self.lambda_max < 1.0 && self.lambda_min < self.lambda_max) {
+        let e = &self.elastic;
+        in_range("controller.elastic.beta", e.beta, 0.0, 1e6)?;
+        in_range("controller.elastic.lambda_min", e.lambda_min, 0.0, 1.0)?;
+        in_range("controller.elastic.lambda_max", e.lambda_max, 0.0, 1.0)?;
+        if !(e.lambda_min > 0.0 && e.lambda_max < 1.0 && e.lambda_min < e.lambda_max) {
             return Err(ParamError::new(
-                "controller.lambda_min",
+                "controller.elastic.lambda_min",
                 format!(
                     "need 0 < lambda_min < lambda_max < 1 (section 3.6.3), got {} and {}",
-                    self.lambda_min, self.lambda_max
+                    e.lambda_min, e.lambda_max
                 ),
             ));
         }
-        in_range("controller.singular_deg", self.singular_deg, 0.5, 45.0)?;
+        let r = &self.singular;
         in_range(
-            "controller.singular_hysteresis_deg",
-            self.singular_hysteresis_deg,
+            "controller.singular.half_width_deg",
+            r.half_width_rad.to_degrees(),
+            0.5,
+            45.0,
+        )?;
+        in_range(
+            "controller.singular.hysteresis_deg",
+            r.hysteresis_rad.to_degrees(),
             0.0,
             20.0,
         )?;
-        if self.singular_deg + self.singular_hysteresis_deg >= 89.0 {
+        if (r.half_width_rad + r.hysteresis_rad).to_degrees() >= 89.0 {
             return Err(ParamError::new(
-                "controller.singular_hysteresis_deg",
+                "controller.singular.hysteresis_deg",
                 "region plus hysteresis must stay below 89°",
             ));
         }
-        positive("controller.singular_turn_radps", self.singular_turn_radps)?;
-        if let Some(a) = self.approach_limit_deg {
+        in_range("controller.singular.turn_radps", r.turn_radps, 1e-6, 100.0)?;
+        let b = &self.bounds;
+        if let Some(a) = b.approach_limit_rad {
             in_range(
-                "controller.approach_limit_deg",
-                a,
+                "controller.bounds.approach_limit_deg",
+                a.to_degrees(),
                 5.0,
-                90.0 - self.singular_deg,
+                90.0 - r.half_width_rad.to_degrees(),
             )?;
         }
-        positive("controller.approach_gain_per_m", self.approach_gain_per_m)?;
-        if let Some(m) = self.lateral_demand_max_per_m {
-            positive("controller.lateral_demand_max_per_m", m)?;
+        in_range(
+            "controller.bounds.approach_gain_per_m",
+            b.approach_gain_per_m,
+            1e-6,
+            1e6,
+        )?;
+        if let Some(m) = b.lateral_demand_max_per_m {
+            in_range("controller.bounds.lateral_demand_max_per_m", m, 1e-6, 1e6)?;
         }
-        non_negative("controller.auto_speed_mps", self.auto_speed_mps)?;
-        positive("controller.f_m", self.f_m)?;
-        positive("controller.threshold", self.threshold)?;
-        if self.threshold >= self.f_m {
+        let n = &self.nonlinear;
+        in_range("controller.nonlinear.f_m", n.f_m, 1e-9, 1e6)?;
+        positive("controller.nonlinear.threshold", n.threshold)?;
+        if n.threshold >= n.f_m {
             return Err(ParamError::new(
-                "controller.threshold",
+                "controller.nonlinear.threshold",
                 format!(
                     "must be below f_m = {} (eq. 4.9), got {}",
-                    self.f_m, self.threshold
+                    n.f_m, n.threshold
                 ),
             ));
         }
-        positive("controller.decay_per_m", self.decay_per_m)?;
-        positive("controller.ts_m", self.ts_m)?;
-        if let Some(a) = self.reset_angle_deg {
-            in_range("controller.reset_angle_deg", a, 1.0, 89.9)?;
-        }
-        if let Some(n) = self.reset_every_n {
-            if n == 0 {
-                return Err(ParamError::new("controller.reset_every_n", "must be ≥ 1"));
-            }
+        in_range("controller.nonlinear.decay_per_m", n.decay_per_m, 1e-9, 1e6)?;
+        in_range("controller.nonlinear.ts_m", n.ts_m, 1e-9, 1e6)?;
+        if let Some(a) = self.desired_point.reset_angle_rad {
+            in_range(
+                "controller.desired_point.reset_angle_deg",
+                a.to_degrees(),
+                1.0,
+                89.9,
+            )?;
         }
         Ok(())
-    }
-}
-
-/// The control mode (section 3.3, 3.2.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// Free Mode (3.3.1): `v` from `F_x`, `ω` from `F_y`, no path.
-    Free,
-    /// Constrained Mode (3.3.2): Elastic Mode with `β = 0`.
-    Constrained,
-    /// Elastic Mode (3.3.3): the EPC with the normal force.
-    Elastic,
-    /// Auto Mode (3.2.3): along the path at a constant speed.
-    Auto,
-}
-
-impl Mode {
-    /// The mode's name as written in files and traces.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Mode::Free => "free",
-            Mode::Constrained => "constrained",
-            Mode::Elastic => "elastic",
-            Mode::Auto => "auto",
-        }
-    }
-}
-
-impl std::str::FromStr for Mode {
-    type Err = ParamError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "free" => Ok(Mode::Free),
-            "constrained" => Ok(Mode::Constrained),
-            "elastic" => Ok(Mode::Elastic),
-            "auto" => Ok(Mode::Auto),
-            _ => Err(ParamError::new(
-                "controller.mode",
-                format!("unknown mode {s:?}; use free, constrained, elastic or auto"),
-            )),
-        }
     }
 }

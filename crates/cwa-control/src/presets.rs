@@ -2,7 +2,10 @@
 
 use crate::chair::ChairLimits;
 use crate::error::ParamError;
-use crate::params::{BiasForm, DesiredPoint, EpcParams, Law};
+use crate::law::{BiasForm, DesiredPoint, Law};
+use crate::params::{
+    Bounds, DesiredPointParams, Elastic, EpcParams, Gains, Nonlinear, SingularRegion, StickScale,
+};
 
 /// A named set of controller parameters and chair limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,50 +81,53 @@ pub fn preset(name: &str) -> Result<Preset, ParamError> {
 /// band 0.5; approach angle ≤ 45° and lateral demand ≤ 0.8 /m so the
 /// curvature asked for stays within `ω_max / v_max`; the projection bias.
 pub fn chair() -> Preset {
-    let limits = ChairLimits {
-        v_max_mps: 1.0,
-        omega_max_radps: 1.0,
-        accel_max_mps2: 0.5,
-    };
+    let limits = ChairLimits::default();
     let (p, d) = chair_gains(limits.v_max_mps, limits.omega_max_radps, 0.8);
     let fy_max = 10.0;
     let l_max_m = 1.0;
     Preset {
         name: "chair",
         epc: EpcParams {
-            p,
-            d,
-            beta: p * l_max_m / fy_max,
-            fx_max: 10.0,
-            fy_max,
-            deadband: 0.5,
-            lambda_min: 0.1,
-            lambda_max: 0.9,
-            singular_deg: 10.0,
-            singular_hysteresis_deg: 2.0,
-            singular_turn_radps: 0.6,
-            singular_guard: true,
-            bias: BiasForm::Projection,
-            approach_limit_deg: Some(45.0),
-            approach_gain_per_m: 3.0,
-            lateral_demand_max_per_m: Some(0.8),
-            auto_speed_mps: 0.5,
             law: Law::Epc,
+            auto_speed_mps: 0.5,
+            gains: Gains { p, d },
+            stick: StickScale {
+                fx_max: 10.0,
+                fy_max,
+                deadband: 0.5,
+            },
+            elastic: Elastic {
+                beta: p * l_max_m / fy_max,
+                lambda_min: 0.1,
+                lambda_max: 0.9,
+            },
+            singular: SingularRegion {
+                half_width_rad: 10f64.to_radians(),
+                hysteresis_rad: 2f64.to_radians(),
+                turn_radps: 0.6,
+                guard: true,
+            },
+            bounds: Bounds {
+                approach_limit_rad: Some(45f64.to_radians()),
+                approach_gain_per_m: 3.0,
+                lateral_demand_max_per_m: Some(0.8),
+            },
+            desired_point: DesiredPointParams {
+                source: DesiredPoint::Projection,
+                bias: BiasForm::Projection,
+                reset_angle_rad: Some(80f64.to_radians()),
+                reset_every_n: None,
+            },
             // Nonlinear EPC in SI: at most the lateral demand bound, small-
             // error stiffness T/ts equal to P.
-            f_m: 0.8,
-            threshold: 0.1,
-            decay_per_m: 1.0,
-            ts_m: 0.1 / p,
-            desired_point: DesiredPoint::Projection,
-            reset_angle_deg: Some(80.0),
-            reset_every_n: None,
+            nonlinear: Nonlinear {
+                f_m: 0.8,
+                threshold: 0.1,
+                decay_per_m: 1.0,
+                ts_m: 0.1 / p,
+            },
         },
-        limits: ChairLimits {
-            v_max_mps: 1.0,
-            omega_max_radps: 1.0,
-            accel_max_mps2: 0.5,
-        },
+        limits,
     }
 }
 
@@ -136,6 +142,7 @@ fn thesis_limits() -> ChairLimits {
         v_max_mps: 1.0,
         omega_max_radps: 5.0,
         accel_max_mps2: 100.0,
+        wheel_max_mps: 100.0,
     }
 }
 
@@ -151,33 +158,44 @@ pub fn thesis_ch3() -> Preset {
     Preset {
         name: "thesis-ch3",
         epc: EpcParams {
-            p: 4.0,
-            d: 4.0,
-            beta: 5.0,
-            fx_max: 10.0,
-            fy_max: 10.0,
-            deadband: 0.0,
-            lambda_min: 0.1,
-            lambda_max: 0.9,
-            singular_deg: 10.0,
-            singular_hysteresis_deg: 2.0,
-            singular_turn_radps: 1.0,
-            singular_guard: true,
-            bias: BiasForm::Thesis,
-            approach_limit_deg: None,
-            approach_gain_per_m: 3.0,
-            lateral_demand_max_per_m: None,
-            auto_speed_mps: 0.5,
             law: Law::Epc,
+            auto_speed_mps: 0.5,
+            gains: Gains { p: 4.0, d: 4.0 },
+            stick: StickScale {
+                fx_max: 10.0,
+                fy_max: 10.0,
+                deadband: 0.0,
+            },
+            elastic: Elastic {
+                beta: 5.0,
+                lambda_min: 0.1,
+                lambda_max: 0.9,
+            },
+            singular: SingularRegion {
+                half_width_rad: 10f64.to_radians(),
+                hysteresis_rad: 2f64.to_radians(),
+                turn_radps: 1.0,
+                guard: true,
+            },
+            bounds: Bounds {
+                approach_limit_rad: None,
+                approach_gain_per_m: 3.0,
+                lateral_demand_max_per_m: None,
+            },
+            desired_point: DesiredPointParams {
+                source: DesiredPoint::Integrated,
+                bias: BiasForm::Thesis,
+                reset_angle_rad: Some(80f64.to_radians()),
+                reset_every_n: None,
+            },
             // Section 4.3.4: F_m = 8, T = 1; δ = 1 (note 3); ts = T/P = 0.25
             // so the small-error stiffness equals the linear P = 4.
-            f_m: 8.0,
-            threshold: 1.0,
-            decay_per_m: 1.0,
-            ts_m: 0.25,
-            desired_point: DesiredPoint::Integrated,
-            reset_angle_deg: Some(80.0),
-            reset_every_n: None,
+            nonlinear: Nonlinear {
+                f_m: 8.0,
+                threshold: 1.0,
+                decay_per_m: 1.0,
+                ts_m: 0.25,
+            },
         },
         limits: thesis_limits(),
     }
@@ -188,8 +206,7 @@ pub fn thesis_ch3() -> Preset {
 pub fn thesis_h2() -> Preset {
     let mut p = thesis_ch3();
     p.name = "thesis-h2";
-    p.epc.p = 100.0;
-    p.epc.d = 14.2;
+    p.epc.gains = Gains { p: 100.0, d: 14.2 };
     p
 }
 
@@ -203,9 +220,9 @@ pub fn chair_nonlinear() -> Preset {
     let mut p = chair();
     p.name = "chair-nonlinear";
     p.epc.law = Law::Nonlinear;
-    p.epc.beta = 0.1;
-    p.epc.desired_point = DesiredPoint::Integrated;
-    p.epc.bias = BiasForm::consistent_with(DesiredPoint::Integrated);
+    p.epc.elastic.beta = 0.1;
+    p.epc.desired_point.source = DesiredPoint::Integrated;
+    p.epc.desired_point.bias = BiasForm::consistent_with(DesiredPoint::Integrated);
     p
 }
 
@@ -216,8 +233,8 @@ pub fn thesis_nonlinear() -> Preset {
     let mut p = thesis_ch3();
     p.name = "thesis-nonlinear";
     p.epc.law = Law::Nonlinear;
-    p.epc.beta = 1.0;
-    p.epc.desired_point = DesiredPoint::Integrated;
+    p.epc.elastic.beta = 1.0;
+    p.epc.desired_point.source = DesiredPoint::Integrated;
     p
 }
 
@@ -245,18 +262,22 @@ mod tests {
     fn every_preset_pairs_its_desired_point_with_the_bias_exact_for_it() {
         for name in PRESET_NAMES {
             let p = preset(name).unwrap().epc;
-            assert_eq!(p.bias, BiasForm::consistent_with(p.desired_point), "{name}");
+            let dp = p.desired_point;
+            assert_eq!(dp.bias, BiasForm::consistent_with(dp.source), "{name}");
             assert!(p.warnings().is_empty(), "{name}: {:?}", p.warnings());
-            assert!(p.singular_guard, "{name}: the exit guard is on by default");
+            assert!(p.singular.guard, "{name}: the exit guard is on by default");
         }
         for name in ["thesis-ch3", "thesis-h2", "thesis-nonlinear"] {
-            let p = preset(name).unwrap().epc;
-            assert_eq!(p.desired_point, DesiredPoint::Integrated, "{name}");
-            assert_eq!(p.bias, BiasForm::Thesis, "{name}");
-            assert_eq!(p.reset_angle_deg, Some(80.0), "{name}");
+            let dp = preset(name).unwrap().epc.desired_point;
+            assert_eq!(dp.source, DesiredPoint::Integrated, "{name}");
+            assert_eq!(dp.bias, BiasForm::Thesis, "{name}");
+            assert!(
+                (dp.reset_angle_rad.unwrap().to_degrees() - 80.0).abs() < 1e-12,
+                "{name}"
+            );
         }
         let mut p = chair().epc;
-        p.bias = BiasForm::Thesis;
+        p.desired_point.bias = BiasForm::Thesis;
         let w = p.warnings();
         assert!(w.len() == 1 && w[0].contains("anti-stiffness"), "{w:?}");
         p.law = Law::Samson;

@@ -1,11 +1,13 @@
 //! What goes into and comes out of one control cycle.
 
-use crate::params::Mode;
+use crate::chair::WheelSpeeds;
+use crate::mode::Mode;
 use crate::singularity::SingularCase;
 use cwa_path::Vec2;
+use serde::{Deserialize, Serialize};
 
 /// The chair's pose: reference point (axle midpoint) and heading, world frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pose2 {
     /// x, metres.
     pub x_m: f64,
@@ -45,7 +47,7 @@ impl Pose2 {
 /// `fx` forward (speed axis), `fy` to the left (steering axis), in the
 /// controller's force units (full scale ±`fx_max`, ±`fy_max`; larger
 /// magnitudes are saturated).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct StickInput {
     /// Forward component `F_x`.
     pub fx: f64,
@@ -61,7 +63,7 @@ impl StickInput {
 }
 
 /// The body command sent to the chair's base.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Command {
     /// Forward speed `v`, m/s (negative backing).
     pub v_mps: f64,
@@ -77,22 +79,70 @@ impl Command {
     };
 }
 
-/// How the cycle went.
-#[derive(Debug, Clone, PartialEq)]
+/// Which input a cycle refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InvalidInput {
+    /// The stick reading was not finite: read as neutral, so the chair
+    /// slows at the deceleration limit along the path.
+    Stick,
+    /// The pose was not finite: emergency stop.
+    Pose,
+    /// `dt_s` was not in (0, 1] s: emergency stop.
+    Dt,
+    /// The controller computed a non-finite command (a fault): emergency
+    /// stop.
+    NonFiniteCommand,
+}
+
+/// How the cycle went. `Copy`: a cycle never allocates to report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Status {
     /// Normal operation.
     Ok,
     /// The guided chair is at an end of the path and stopped there.
     EndOfPath,
-    /// An input was not finite or out of range: the command is a stop.
-    InvalidInput(String),
+    /// The stick was refused; the chair is brought to rest at the
+    /// deceleration limit (a controlled stop).
+    InvalidStick,
+    /// Emergency stop: zero speed and turn rate at once, not ramped. The
+    /// only command that may change the speed faster than the
+    /// deceleration limit; named and counted.
+    EmergencyStop(InvalidInput),
+}
+
+impl Status {
+    /// The status word written in traces: `ok`, `end`, `invalid-stick`,
+    /// `emergency-stop`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::EndOfPath => "end",
+            Status::InvalidStick => "invalid-stick",
+            Status::EmergencyStop(_) => "emergency-stop",
+        }
+    }
+
+    /// Whether this cycle was an emergency stop.
+    pub fn is_emergency_stop(&self) -> bool {
+        matches!(self, Status::EmergencyStop(_))
+    }
 }
 
 /// The result of one control cycle: the command and what the controller saw.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepReport {
     /// The command (always finite).
     pub command: Command,
+    /// The command as wheel rim speeds (the chair's geometry).
+    pub wheels: WheelSpeeds,
+    /// The velocity ratio `K = v_right / v_left` of the command (eq. 3.2),
+    /// `None` when the left wheel stands.
+    pub velocity_ratio: Option<f64>,
+    /// A wheel would have exceeded `wheel_max_mps`: `v` and `ω` were scaled
+    /// down together, curvature kept.
+    pub wheel_limited: bool,
     /// The mode that produced it.
     pub mode: Mode,
     /// Arc length of the desired point, metres.

@@ -1,6 +1,6 @@
 //! One-step behaviour of the controller: every mode, bad input, no NaN.
 
-use cwa_control::{preset, Command, Controller, Mode, Pose2, Status, StickInput};
+use cwa_control::{preset, Command, Controller, InvalidInput, Mode, Pose2, Status, StickInput};
 use cwa_path::builder::{left_turn, straight};
 use cwa_path::GuidePath;
 use proptest::prelude::*;
@@ -13,60 +13,59 @@ fn controller(path: GuidePath, preset_name: &str, mode: Mode, start: Pose2) -> C
 
 #[test]
 fn non_finite_input_gives_a_stop_and_an_error_status() {
-    let mut c = controller(
-        straight(10.0).unwrap(),
-        "chair",
-        Mode::Elastic,
-        Pose2::new(1.0, 0.0, 0.0),
-    );
-    // Get moving first.
-    for _ in 0..100 {
-        c.step(Pose2::new(1.0, 0.0, 0.0), StickInput::new(10.0, 0.0), 0.01);
-    }
-    let cases: [(Pose2, StickInput, f64); 6] = [
-        (
-            Pose2::new(f64::NAN, 0.0, 0.0),
-            StickInput::new(10.0, 0.0),
-            0.01,
-        ),
+    let moving = || {
+        let mut c = controller(
+            straight(10.0).unwrap(),
+            "chair",
+            Mode::Elastic,
+            Pose2::new(1.0, 0.0, 0.0),
+        );
+        // Get moving first.
+        for _ in 0..100 {
+            c.step(Pose2::new(1.0, 0.0, 0.0), StickInput::new(10.0, 0.0), 0.01);
+        }
+        c
+    };
+    let ok = Pose2::new(1.0, 0.0, 0.0);
+    // A bad pose or step: an emergency stop, named.
+    for (pose, dt, why) in [
+        (Pose2::new(f64::NAN, 0.0, 0.0), 0.01, InvalidInput::Pose),
         (
             Pose2::new(1.0, 0.0, f64::INFINITY),
-            StickInput::new(10.0, 0.0),
             0.01,
+            InvalidInput::Pose,
         ),
-        (
-            Pose2::new(1.0, 0.0, 0.0),
-            StickInput::new(f64::NAN, 0.0),
-            0.01,
-        ),
-        (
-            Pose2::new(1.0, 0.0, 0.0),
-            StickInput::new(10.0, f64::NEG_INFINITY),
-            0.01,
-        ),
-        (
-            Pose2::new(1.0, 0.0, 0.0),
-            StickInput::new(10.0, 0.0),
-            f64::NAN,
-        ),
-        (Pose2::new(1.0, 0.0, 0.0), StickInput::new(10.0, 0.0), -0.01),
-    ];
-    for (pose, stick, dt) in cases {
-        let r = c.step(pose, stick, dt);
+        (ok, f64::NAN, InvalidInput::Dt),
+        (ok, -0.01, InvalidInput::Dt),
+    ] {
+        let mut c = moving();
+        let r = c.step(pose, StickInput::new(10.0, 0.0), dt);
         assert_eq!(r.command, Command::STOP);
+        assert_eq!(r.status, Status::EmergencyStop(why));
+        // After a stop the speed ramps up again from zero.
+        let r = c.step(ok, StickInput::new(10.0, 0.0), 0.01);
         assert!(
-            matches!(r.status, Status::InvalidInput(ref why) if !why.is_empty()),
-            "{:?}",
-            r.status
+            (r.command.v_mps - 0.005).abs() < 1e-12,
+            "{}",
+            r.command.v_mps
         );
     }
-    // After a stop the speed ramps up again from zero.
-    let r = c.step(Pose2::new(1.0, 0.0, 0.0), StickInput::new(10.0, 0.0), 0.01);
-    assert!(
-        (r.command.v_mps - 0.005).abs() < 1e-12,
-        "{}",
-        r.command.v_mps
-    );
+    // A bad stick: read as neutral, the chair slows at the deceleration limit.
+    for stick in [
+        StickInput::new(f64::NAN, 0.0),
+        StickInput::new(10.0, f64::NEG_INFINITY),
+    ] {
+        let mut c = moving();
+        let v0 = c.speed_mps();
+        let r = c.step(ok, stick, 0.01);
+        assert_eq!(r.status, Status::InvalidStick);
+        assert!(
+            (v0 - r.command.v_mps - 0.5 * 0.01).abs() < 1e-12,
+            "{v0} → {}",
+            r.command.v_mps
+        );
+        assert!(r.command.omega_radps.is_finite());
+    }
 }
 
 #[test]

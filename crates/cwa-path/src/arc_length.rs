@@ -57,6 +57,20 @@ impl ArcLengthTable {
         self.cells
     }
 
+    /// The grid cell holding arc length `s` (clamped), O(log N), no
+    /// allocation.
+    pub(crate) fn cell_of_s(&self, s: f64) -> usize {
+        let s = if s.is_nan() {
+            0.0
+        } else {
+            s.clamp(0.0, self.length())
+        };
+        self.s
+            .partition_point(|&v| v <= s)
+            .saturating_sub(1)
+            .min(self.cells - 1)
+    }
+
     /// `u_j`.
     pub(crate) fn u_at(&self, j: usize) -> f64 {
         j as f64 / self.cells as f64

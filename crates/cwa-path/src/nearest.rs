@@ -63,6 +63,60 @@ impl GuidePath {
     }
 }
 
+impl GuidePath {
+    /// The nearest point of the path to `point` within `window_m` of arc
+    /// either side of `around_s_m`: the grid cells of that stretch sampled,
+    /// the best four local minima refined by Newton, the closest returned.
+    ///
+    /// Allocation-free and bounded: its cost grows with the window (about
+    /// 4 cells per span), not with the path. For resets (section 4.3.3),
+    /// where the nearest point is near the desired point it replaces; the
+    /// whole-path [`GuidePath::nearest_global`] is for the start and for an
+    /// explicit request.
+    pub fn nearest_in_window(&self, point: Vec2, around_s_m: f64, window_m: f64) -> PathSample {
+        let table = self.table();
+        let w = if window_m.is_finite() {
+            window_m.max(0.0)
+        } else {
+            0.0
+        };
+        let j0 = table.cell_of_s(around_s_m - w);
+        let j1 = (table.cell_of_s(around_s_m + w) + 1).min(table.cells());
+        let d2 = |j: usize| (self.derivs(table.u_at(j), 0).c - point).norm_squared();
+        // The four best local minima, kept in a fixed array.
+        let mut best: [(f64, usize); 4] = [(f64::INFINITY, j0); 4];
+        let (mut prev, mut here) = (f64::INFINITY, d2(j0));
+        for j in j0..=j1 {
+            let next = if j < j1 { d2(j + 1) } else { f64::INFINITY };
+            if here <= prev && here <= next {
+                if let Some(slot) = best
+                    .iter_mut()
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+                    .filter(|slot| here < slot.0)
+                {
+                    *slot = (here, j);
+                }
+            }
+            prev = here;
+            here = next;
+        }
+        let mut out: Option<(f64, f64)> = None;
+        for &(d, j) in &best {
+            if !d.is_finite() {
+                continue;
+            }
+            let lo = table.u_at(j.saturating_sub(1).max(j0));
+            let hi = table.u_at((j + 1).min(j1));
+            let u = refine(self, point, table.u_at(j), lo, hi);
+            let d = (self.derivs(u, 0).c - point).norm_squared();
+            if out.is_none_or(|(bd, _)| d < bd) {
+                out = Some((d, u));
+            }
+        }
+        self.sample_at_param(out.map_or(table.u_at(j0), |(_, u)| u))
+    }
+}
+
 /// Local nearest-point tracking from the previous desired point.
 ///
 /// Each call runs a few Newton steps on the foot-point condition

@@ -2,10 +2,12 @@
 //!
 //! A [`Scenario`] (TOML file, see [`scenario`]) gives the guide path, the
 //! start pose, the chair, the controller preset and mode, and a scripted
-//! stick. [`run`] steps the controller and integrates the unicycle exactly
-//! ([`unicycle::integrate`]) at a fixed `dt_s`; the result is a [`Trace`]
-//! and a [`Summary`], written by [`write_outputs`] as `trace.csv`,
-//! `summary.json` and `trajectory.png`. Runs are deterministic: the same
+//! stick. [`run_streaming`] steps the runtime's one control cycle
+//! ([`cwa_runtime::Cycle`]) round a simulated chair and ring and integrates
+//! the unicycle exactly ([`unicycle::integrate`]) at a fixed `dt_s`,
+//! handing each [`TraceRow`] to a sink; [`simulate_into`] streams them to
+//! `trace.csv` with `summary.json` and `trajectory.png`, in bounded memory;
+//! [`run`] keeps a short run in memory. Runs are deterministic: the same
 //! scenario gives a bit-identical trace.
 #![warn(missing_docs)]
 
@@ -18,11 +20,15 @@ mod run;
 pub mod scenario;
 mod summary;
 mod trace;
+mod trail;
 pub mod unicycle;
 
 pub use error::SimError;
-pub use output::{write_outputs, Outputs};
-pub use run::{run, RunResult};
+pub use output::{simulate_into, Outputs};
+pub use run::{
+    run, run_streaming, NullSink, RunResult, StreamOutcome, TraceSink, MAX_IN_MEMORY_STEPS,
+};
 pub use scenario::{load_path_file, save_path_file, Expectations, Scenario};
-pub use summary::Summary;
+pub use summary::{Summary, SummaryBuilder};
 pub use trace::{SensorLog, Trace, TraceRow, TRACE_HEADER};
+pub use trail::Trail;

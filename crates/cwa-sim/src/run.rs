@@ -1,18 +1,40 @@
-//! The fixed-step simulation loop.
+//! The fixed-step simulation loop: the simulated chair and ring round the
+//! runtime's one [`Cycle`].
 
+use crate::error::SimError;
 use crate::scenario::Scenario;
-use crate::summary::Summary;
-use crate::trace::SensorLog;
-use crate::trace::{Trace, TraceRow};
+use crate::summary::{Summary, SummaryBuilder};
+use crate::trace::{SensorLog, Trace, TraceRow};
+use crate::trail::Trail;
 use crate::unicycle::integrate;
 use cwa_control::{Controller, Status};
-use cwa_path::Vec2;
-use cwa_world::feedback::{feedback_force, path_error_force_in_chair, F_MAX};
-use cwa_world::{in_danger, obstacle_force_in_chair, UltrasonicRing};
+use cwa_runtime::{Cycle, CycleInput};
+use cwa_world::{Echo, UltrasonicRing};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use std::sync::Arc;
+
+/// Where a run's rows go as they are made: memory ([`run`]), a file
+/// (`cwa sim`, [`crate::simulate_into`]), or nowhere.
+pub trait TraceSink {
+    /// One step's row.
+    fn row(&mut self, row: &TraceRow) -> Result<(), SimError>;
+    /// One update of the sensor ring (only with `[sim] sensors_csv`).
+    fn sensors(&mut self, _t_s: f64, _readings: &[Echo]) -> Result<(), SimError> {
+        Ok(())
+    }
+}
+
+/// A sink that keeps nothing (for long runs measured by their summary).
+#[derive(Debug, Default)]
+pub struct NullSink;
+
+impl TraceSink for NullSink {
+    fn row(&mut self, _row: &TraceRow) -> Result<(), SimError> {
+        Ok(())
+    }
+}
 
 /// The outcome of a run.
 #[derive(Debug, Clone)]
@@ -25,130 +47,198 @@ pub struct RunResult {
     pub sensors: Option<SensorLog>,
 }
 
-/// Runs `scenario`: at each step `t = k·dt` the stick script is read, the
-/// controller computes the command from the current pose, and the unicycle
-/// is integrated exactly over `dt`, with the `[disturbance]` curvature
-/// added. Deterministic: the same scenario (and seed) gives a bit-identical
-/// trace.
-pub fn run(scenario: &Scenario) -> RunResult {
-    let dt = scenario.sim.dt_s;
-    let steps = (scenario.sim.duration_s / dt).round() as u64;
-    let path = Arc::new(scenario.path.clone());
-    let mut controller = match Controller::new(
-        path.clone(),
-        scenario.params,
-        scenario.limits,
-        scenario.mode,
-        scenario.start,
-    ) {
-        Ok(c) => c,
-        // Scenario validation already checked these; an empty run is the
-        // safe answer if it ever fails.
-        Err(_) => {
-            return RunResult {
-                trace: Trace::default(),
-                summary: Summary::of(&scenario.name, &Trace::default(), dt, path.length_m()),
-                sensors: None,
-            }
+/// What a streamed run keeps: its summary and a decimated trail of the
+/// chair's positions for the plot (bounded, see [`Trail`]).
+#[derive(Debug, Clone)]
+pub struct StreamOutcome {
+    /// The summary.
+    pub summary: Summary,
+    /// Positions, thinned to at most a few thousand.
+    pub trail: Trail,
+}
+
+/// The most steps [`run`] keeps in memory; longer runs stream
+/// ([`run_streaming`]).
+pub const MAX_IN_MEMORY_STEPS: u64 = 2_000_000;
+
+struct Collect {
+    trace: Trace,
+    sensors: Option<SensorLog>,
+}
+
+impl TraceSink for Collect {
+    fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
+        self.trace.rows.push(row.clone());
+        Ok(())
+    }
+    fn sensors(&mut self, t_s: f64, readings: &[Echo]) -> Result<(), SimError> {
+        if let Some(log) = self.sensors.as_mut() {
+            log.rows
+                .push((t_s, readings.iter().map(|e| e.range_m()).collect()));
         }
+        Ok(())
+    }
+}
+
+/// Runs `scenario` and keeps every row in memory (at most
+/// [`MAX_IN_MEMORY_STEPS`] steps; longer scenarios are refused, use
+/// [`run_streaming`]). See [`run_streaming`] for the loop.
+pub fn run(scenario: &Scenario) -> Result<RunResult, SimError> {
+    if scenario.steps() > MAX_IN_MEMORY_STEPS {
+        return Err(SimError::Scenario {
+            file: scenario.name().to_string(),
+            key: "sim.duration_s".into(),
+            message: format!(
+                "{} steps are more than the {MAX_IN_MEMORY_STEPS} kept in memory; stream the run (cwa sim does)",
+                scenario.steps()
+            ),
+        });
+    }
+    let mut sink = Collect {
+        trace: Trace {
+            rows: Vec::with_capacity(scenario.steps() as usize + 1),
+        },
+        sensors: scenario.sim().sensors_csv.then(SensorLog::default),
     };
-    let mut pose = scenario.start;
-    let with_world = !scenario.world.is_empty();
-    let mut ring = UltrasonicRing::new(scenario.sensors).ok();
-    let mut sensor_log = (with_world && scenario.sim.sensors_csv).then(SensorLog::default);
-    let sigma = scenario.disturbance.curvature_sigma_per_m;
-    let mut rng = ChaCha8Rng::seed_from_u64(scenario.disturbance.seed);
+    let out = run_streaming(scenario, &mut sink)?;
+    Ok(RunResult {
+        trace: sink.trace,
+        summary: out.summary,
+        sensors: sink.sensors,
+    })
+}
+
+/// Runs `scenario`, handing each row to `sink` as it is made: memory stays
+/// bounded whatever the duration.
+///
+/// At each step `t = k·dt` the stick script is read, the simulated ring
+/// updates at its rate, the runtime's [`Cycle`] computes the command and
+/// the forces from the current pose, and the unicycle is integrated
+/// exactly over `dt`, with the `[disturbance]` curvature added. The world's
+/// ground truth (clearance, collision, distance to the target line) is
+/// measured alongside. Deterministic: the same scenario (and seeds) gives a
+/// bit-identical trace. Errors: the controller or cycle cannot be built
+/// (never for a validated scenario), or the sink fails.
+pub fn run_streaming(
+    scenario: &Scenario,
+    sink: &mut dyn TraceSink,
+) -> Result<StreamOutcome, SimError> {
+    let label = scenario.name();
+    let fail = |key: &str, e: String| SimError::Scenario {
+        file: label.to_string(),
+        key: key.to_string(),
+        message: e,
+    };
+    let dt = scenario.sim().dt_s;
+    let steps = scenario.steps();
+    let path = Arc::new(scenario.path().clone());
+    let params = scenario.params();
+    let controller = Controller::new(
+        path.clone(),
+        params,
+        scenario.limits(),
+        scenario.mode(),
+        scenario.start(),
+    )
+    .and_then(|c| c.with_geometry(scenario.geometry()))
+    .map_err(|e| fail(&e.field, e.message))?;
+    let mut cycle = Cycle::new(controller, scenario.sensors(), scenario.obstacle_force())
+        .map_err(|e| fail("controller", e.to_string()))?;
+    let world = scenario.world();
+    let with_world = !world.is_empty();
+    let mut ring = if with_world {
+        Some(UltrasonicRing::new(scenario.sensors()).map_err(|e| fail("sensors", e.to_string()))?)
+    } else {
+        None
+    };
+    let log_sensors = with_world && scenario.sim().sensors_csv;
+    let disturbance = scenario.disturbance();
+    let sigma = disturbance.curvature_sigma_per_m;
+    let mut rng = ChaCha8Rng::seed_from_u64(disturbance.seed);
     let noise = Normal::new(0.0, sigma.max(0.0)).ok();
-    let mut trace = Trace {
-        rows: Vec::with_capacity(steps as usize),
-    };
+    let input = scenario.input();
+    let footprint = scenario.footprint();
+    let target = scenario.target_line();
+    let reach = (1.5 * params.l_max_m()).max(1.0);
+    let mut summary = SummaryBuilder::new(label, dt, path.length_m(), reach);
+    let mut trail = Trail::new(4000);
+    let mut pose = scenario.start();
     for k in 0..steps {
         let t = k as f64 * dt;
-        let stick = scenario.input.at(t);
-        let rep = controller.step(pose, stick, dt);
-        let status = match rep.status {
-            Status::Ok => "ok",
-            Status::EndOfPath => "end",
-            Status::InvalidInput(_) => "invalid",
-        };
-        // The world: clearance, sensors, obstacle and feedback force. The
-        // feedback force is only recorded (felt), never fed to the chair.
+        let stick = input.at(t);
         let position = pose.position_in_world();
-        let (clearance, f_ob, danger) = match (with_world, ring.as_mut()) {
-            (true, Some(ring)) => {
-                let c = scenario
-                    .world
-                    .clearance(&scenario.footprint, position, pose.heading_rad);
-                if ring.update(t, &scenario.world, position, pose.heading_rad) {
-                    if let Some(log) = sensor_log.as_mut() {
-                        log.rows
-                            .push((t, ring.readings().iter().map(|e| e.range_m()).collect()));
-                    }
+        let echoes = match ring.as_mut() {
+            Some(ring) => {
+                if ring.update(t, world, position, pose.heading_rad) && log_sensors {
+                    sink.sensors(t, ring.readings())?;
                 }
-                let nearest = ring.nearest();
-                (
-                    Some(c),
-                    obstacle_force_in_chair(nearest, &scenario.obstacle_force),
-                    in_danger(nearest.map(|n| n.0), scenario.obstacle_force.r_s_m),
-                )
+                Some(ring.readings())
             }
-            _ => (None, Vec2::zeros(), false),
+            None => None,
         };
-        let l = position - rep.desired_position_in_world;
-        let f_pe = path_error_force_in_chair(l, pose.heading_rad, scenario.params.p);
-        let f_fb = feedback_force(f_pe, f_ob, F_MAX);
-        let front = scenario
-            .target_line
-            .as_deref()
-            .and_then(|name| {
-                scenario
-                    .world
-                    .front_to_line(&scenario.footprint, position, pose.heading_rad, name)
-            })
+        let rep = cycle.step(&CycleInput {
+            pose,
+            stick,
+            dt_s: dt,
+            echoes,
+        });
+        let step = rep.step;
+        // Ground truth of the simulated world, measured, never fed back.
+        let clearance = with_world.then(|| world.clearance(&footprint, position, pose.heading_rad));
+        let front = target
+            .and_then(|name| world.front_to_line(&footprint, position, pose.heading_rad, name))
             .unwrap_or(f64::NAN);
-        trace.rows.push(TraceRow {
+        let row = TraceRow {
             t_s: t,
             x_m: pose.x_m,
             y_m: pose.y_m,
             heading_rad: pose.heading_rad,
-            v_mps: rep.command.v_mps,
-            omega_radps: rep.command.omega_radps,
-            s_d_m: rep.s_d_m,
-            lateral_error_m: rep.lateral_error_m,
-            lambda: rep.lambda,
+            v_mps: step.command.v_mps,
+            omega_radps: step.command.omega_radps,
+            left_mps: step.wheels.left_mps,
+            right_mps: step.wheels.right_mps,
+            velocity_ratio: step.velocity_ratio.unwrap_or(f64::NAN),
+            wheel_limited: step.wheel_limited,
+            s_d_m: step.s_d_m,
+            lateral_error_m: step.lateral_error_m,
+            lambda: step.lambda,
             fx: stick.fx,
             fy: stick.fy,
-            mode: rep.mode,
-            singular: rep.singular,
-            saturated: rep.saturated,
-            limited: rep.limited,
-            delta_theta_rad: rep.delta_theta_rad,
-            curvature_per_m: rep.curvature_per_m,
-            status,
-            reset: rep.reset,
+            mode: step.mode,
+            singular: step.singular,
+            saturated: step.saturated,
+            limited: step.limited,
+            delta_theta_rad: step.delta_theta_rad,
+            curvature_per_m: step.curvature_per_m,
+            status: step.status,
+            reset: step.reset,
             min_clearance_m: clearance.as_ref().map_or(f64::NAN, |c| c.min_m),
             collided: clearance.as_ref().is_some_and(|c| c.collided),
-            f_ob_in_chair: [f_ob.x, f_ob.y],
-            f_fb_in_chair: [f_fb.x, f_fb.y],
+            f_ob_in_chair: rep.f_ob_in_chair,
+            f_fb_in_chair: rep.f_fb_in_chair,
             front_to_target_m: front,
-            singular_case: rep.singular_case.map_or(0, |c| c.number()),
-            danger,
-        });
-        if scenario.sim.stop_at_end && rep.status == Status::EndOfPath && rep.command.v_mps == 0.0 {
+            singular_case: step.singular_case.map_or(0, |c| c.number()),
+            danger: rep.danger,
+        };
+        summary.push(&row);
+        trail.push(pose.x_m, pose.y_m);
+        sink.row(&row)?;
+        if scenario.sim().stop_at_end
+            && step.status == Status::EndOfPath
+            && step.command.v_mps == 0.0
+        {
             break;
         }
-        let mut actual = rep.command;
+        let mut actual = step.command;
         if sigma > 0.0 {
             if let Some(n) = noise {
-                actual.omega_radps += n.sample(&mut rng) * rep.command.v_mps.abs();
+                actual.omega_radps += n.sample(&mut rng) * step.command.v_mps.abs();
             }
         }
         pose = integrate(pose, actual, dt);
     }
-    let summary = Summary::of(&scenario.name, &trace, dt, path.length_m());
-    RunResult {
-        trace,
-        summary,
-        sensors: sensor_log,
-    }
+    Ok(StreamOutcome {
+        summary: summary.finish(),
+        trail,
+    })
 }

@@ -1,6 +1,6 @@
 //! The summary of a run (`summary.json`).
 
-use crate::trace::Trace;
+use crate::trace::{Trace, TraceRow};
 use serde::{Deserialize, Serialize};
 
 /// What a run came to.
@@ -27,11 +27,18 @@ pub struct Summary {
     pub saturated_steps: u64,
     /// Steps with the approach/lateral-demand limit active.
     pub limited_steps: u64,
-    /// Steps whose input was rejected (stop commanded).
+    /// Steps whose stick was refused (read as neutral: a controlled stop).
     pub invalid_steps: u64,
+    /// Emergency stops: steps whose pose or step was refused, or whose
+    /// command was not finite (zero command at once, not ramped).
+    pub emergency_stops: u64,
+    /// Steps where the per-wheel limit scaled the command down.
+    pub wheel_limited_steps: u64,
     /// Resets of the desired point to the nearest path point (4.3.3).
     pub resets: u64,
-    /// Whether the desired point reached the path's end (within 5 cm).
+    /// Whether the chair reached the path's end: the desired point within
+    /// 5 cm of it with the chair near the path (`|l|` within the reach
+    /// tolerance, `max(1 m, 1.5 l_max)`).
     pub reached_end: bool,
     /// Final desired arc length, m.
     pub final_s_d_m: f64,
@@ -53,69 +60,121 @@ pub struct Summary {
     pub first_danger_t_s: Option<f64>,
 }
 
-impl Summary {
-    /// Summarises `trace` of a run on a path of `path_length_m`, step `dt_s`.
-    pub fn of(name: &str, trace: &Trace, dt_s: f64, path_length_m: f64) -> Self {
-        let rows = &trace.rows;
-        let mut s = Summary {
-            name: name.to_string(),
-            duration_s: rows.len() as f64 * dt_s,
-            distance_m: 0.0,
-            backward_distance_m: 0.0,
-            final_lateral_error_m: rows.last().map_or(0.0, |r| r.lateral_error_m),
-            max_abs_lateral_error_m: 0.0,
-            singular_steps: 0,
-            singular_entries: 0,
-            saturated_steps: 0,
-            limited_steps: 0,
-            invalid_steps: 0,
-            resets: 0,
-            reached_end: false,
-            final_s_d_m: rows.last().map_or(0.0, |r| r.s_d_m),
-            path_length_m,
-            steps: rows.len() as u64,
-            min_clearance_m: None,
-            collided: false,
-            first_collision_t_s: None,
-            final_front_to_target_m: rows
-                .last()
-                .map(|r| r.front_to_target_m)
-                .filter(|v| v.is_finite()),
-            danger_steps: 0,
-            first_danger_t_s: None,
-        };
-        let mut was_singular = false;
-        for r in rows {
-            s.singular_entries += u64::from(r.singular && !was_singular);
-            was_singular = r.singular;
-            s.danger_steps += u64::from(r.danger);
-            if r.danger && s.first_danger_t_s.is_none() {
-                s.first_danger_t_s = Some(r.t_s);
-            }
-            s.distance_m += r.v_mps.abs() * dt_s;
-            if r.v_mps < 0.0 {
-                s.backward_distance_m += -r.v_mps * dt_s;
-            }
-            s.max_abs_lateral_error_m = s.max_abs_lateral_error_m.max(r.lateral_error_m.abs());
-            s.singular_steps += u64::from(r.singular);
-            s.saturated_steps += u64::from(r.saturated);
-            s.limited_steps += u64::from(r.limited);
-            s.invalid_steps += u64::from(r.status == "invalid");
-            s.resets += u64::from(r.reset);
-            if r.min_clearance_m.is_finite() {
-                s.min_clearance_m = Some(
-                    s.min_clearance_m
-                        .map_or(r.min_clearance_m, |m: f64| m.min(r.min_clearance_m)),
-                );
-            }
-            if r.collided && !s.collided {
-                s.collided = true;
-                s.first_collision_t_s = Some(r.t_s);
-            }
-            if r.s_d_m >= path_length_m - 0.05 {
-                s.reached_end = true;
-            }
+/// Builds a [`Summary`] row by row, in constant memory (for streamed runs).
+#[derive(Debug, Clone)]
+pub struct SummaryBuilder {
+    s: Summary,
+    dt_s: f64,
+    reach_tolerance_m: f64,
+    was_singular: bool,
+    last_front: Option<f64>,
+}
+
+impl SummaryBuilder {
+    /// A builder for a run on a path of `path_length_m`, step `dt_s`; the
+    /// end counts as reached with the chair within `reach_tolerance_m` of
+    /// the path there.
+    pub fn new(name: &str, dt_s: f64, path_length_m: f64, reach_tolerance_m: f64) -> Self {
+        Self {
+            s: Summary {
+                name: name.to_string(),
+                duration_s: 0.0,
+                distance_m: 0.0,
+                backward_distance_m: 0.0,
+                final_lateral_error_m: 0.0,
+                max_abs_lateral_error_m: 0.0,
+                singular_steps: 0,
+                singular_entries: 0,
+                saturated_steps: 0,
+                limited_steps: 0,
+                invalid_steps: 0,
+                emergency_stops: 0,
+                wheel_limited_steps: 0,
+                resets: 0,
+                reached_end: false,
+                final_s_d_m: 0.0,
+                path_length_m,
+                steps: 0,
+                min_clearance_m: None,
+                collided: false,
+                first_collision_t_s: None,
+                final_front_to_target_m: None,
+                danger_steps: 0,
+                first_danger_t_s: None,
+            },
+            dt_s,
+            reach_tolerance_m,
+            was_singular: false,
+            last_front: None,
         }
-        s
+    }
+
+    /// Adds one row.
+    pub fn push(&mut self, r: &TraceRow) {
+        let s = &mut self.s;
+        let dt = self.dt_s;
+        s.steps += 1;
+        s.duration_s = s.steps as f64 * dt;
+        s.distance_m += r.v_mps.abs() * dt;
+        if r.v_mps < 0.0 {
+            s.backward_distance_m += -r.v_mps * dt;
+        }
+        s.final_lateral_error_m = r.lateral_error_m;
+        s.final_s_d_m = r.s_d_m;
+        s.max_abs_lateral_error_m = s.max_abs_lateral_error_m.max(r.lateral_error_m.abs());
+        s.singular_steps += u64::from(r.singular);
+        s.singular_entries += u64::from(r.singular && !self.was_singular);
+        self.was_singular = r.singular;
+        s.saturated_steps += u64::from(r.saturated);
+        s.limited_steps += u64::from(r.limited);
+        s.invalid_steps += u64::from(r.status == cwa_control::Status::InvalidStick);
+        s.emergency_stops += u64::from(r.status.is_emergency_stop());
+        s.wheel_limited_steps += u64::from(r.wheel_limited);
+        s.resets += u64::from(r.reset);
+        if r.min_clearance_m.is_finite() {
+            s.min_clearance_m = Some(
+                s.min_clearance_m
+                    .map_or(r.min_clearance_m, |m: f64| m.min(r.min_clearance_m)),
+            );
+        }
+        if r.collided && !s.collided {
+            s.collided = true;
+            s.first_collision_t_s = Some(r.t_s);
+        }
+        s.danger_steps += u64::from(r.danger);
+        if r.danger && s.first_danger_t_s.is_none() {
+            s.first_danger_t_s = Some(r.t_s);
+        }
+        if r.s_d_m >= s.path_length_m - 0.05 && r.lateral_error_m.abs() <= self.reach_tolerance_m {
+            s.reached_end = true;
+        }
+        self.last_front = r
+            .front_to_target_m
+            .is_finite()
+            .then_some(r.front_to_target_m);
+    }
+
+    /// The summary of the rows pushed.
+    pub fn finish(mut self) -> Summary {
+        self.s.final_front_to_target_m = self.last_front;
+        self.s
+    }
+}
+
+impl Summary {
+    /// Summarises `trace` of a run on a path of `path_length_m`, step
+    /// `dt_s`, with the end's reach tolerance (see [`SummaryBuilder`]).
+    pub fn of(
+        name: &str,
+        trace: &Trace,
+        dt_s: f64,
+        path_length_m: f64,
+        reach_tolerance_m: f64,
+    ) -> Self {
+        let mut b = SummaryBuilder::new(name, dt_s, path_length_m, reach_tolerance_m);
+        for r in &trace.rows {
+            b.push(r);
+        }
+        b.finish()
     }
 }

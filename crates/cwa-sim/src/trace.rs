@@ -1,6 +1,6 @@
 //! The per-step trace of a run and its CSV form.
 
-use cwa_control::Mode;
+use cwa_control::{Mode, Status};
 use std::fmt::Write;
 
 /// One row of the trace: the state at `t_s`, the stick, and the command the
@@ -19,6 +19,15 @@ pub struct TraceRow {
     pub v_mps: f64,
     /// Commanded turn rate, rad/s.
     pub omega_radps: f64,
+    /// Commanded left wheel rim speed, m/s.
+    pub left_mps: f64,
+    /// Commanded right wheel rim speed, m/s.
+    pub right_mps: f64,
+    /// Velocity ratio `K = v_right/v_left` (eq. 3.2); NaN with the left
+    /// wheel at rest (an empty CSV cell).
+    pub velocity_ratio: f64,
+    /// The per-wheel limit scaled the command down.
+    pub wheel_limited: bool,
     /// Desired point's arc length, m.
     pub s_d_m: f64,
     /// Signed lateral error, m, positive left of the path's forward direction.
@@ -41,8 +50,9 @@ pub struct TraceRow {
     pub delta_theta_rad: f64,
     /// Commanded curvature, 1/m.
     pub curvature_per_m: f64,
-    /// The controller's status word (`ok`, `end`, `invalid`).
-    pub status: &'static str,
+    /// The controller's status (`ok`, `end`, `invalid-stick`,
+    /// `emergency-stop` in the CSV).
+    pub status: Status,
     /// The desired point was reset to the nearest path point (4.3.3).
     pub reset: bool,
     /// Shortest distance from the footprint to an obstacle, m (NaN: none).
@@ -64,7 +74,7 @@ pub struct TraceRow {
 }
 
 /// The CSV header (the first 14 columns are the stable interface).
-pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m,singular_case,danger";
+pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m,singular_case,danger,left_mps,right_mps,velocity_ratio,wheel_limited";
 
 /// A number for the CSV: empty when not finite (no obstacle, no line).
 fn num(v: f64) -> String {
@@ -83,23 +93,34 @@ pub struct SensorLog {
 }
 
 impl SensorLog {
-    /// CSV: `t_s,s00_m,…`, an empty cell for no echo.
-    pub fn to_csv(&self) -> String {
-        let n = self.rows.first().map_or(0, |r| r.1.len());
+    /// The CSV header for `n` sensors: `t_s,s00_m,…`.
+    pub fn csv_header(n: usize) -> String {
         let mut out = String::from("t_s");
         for i in 0..n {
             let _ = write!(out, ",s{i:02}_m");
         }
         out.push('\n');
-        for (t, r) in &self.rows {
-            let _ = write!(out, "{t}");
-            for e in r {
-                out.push(',');
-                if let Some(v) = e {
-                    let _ = write!(out, "{v}");
-                }
+        out
+    }
+
+    /// Appends one update's CSV line to `out`, an empty cell for no echo.
+    pub fn write_csv_row(out: &mut String, t_s: f64, ranges: impl Iterator<Item = Option<f64>>) {
+        let _ = write!(out, "{t_s}");
+        for e in ranges {
+            out.push(',');
+            if let Some(v) = e {
+                let _ = write!(out, "{v}");
             }
-            out.push('\n');
+        }
+        out.push('\n');
+    }
+
+    /// CSV: `t_s,s00_m,…`, an empty cell for no echo.
+    pub fn to_csv(&self) -> String {
+        let n = self.rows.first().map_or(0, |r| r.1.len());
+        let mut out = Self::csv_header(n);
+        for (t, r) in &self.rows {
+            Self::write_csv_row(&mut out, *t, r.iter().copied());
         }
         out
     }
@@ -112,46 +133,58 @@ pub struct Trace {
     pub rows: Vec<TraceRow>,
 }
 
+impl TraceRow {
+    /// Appends the row's CSV line (with its newline) to `out`. Numbers use
+    /// Rust's shortest round-trip form, so equal runs give equal bytes.
+    pub fn write_csv(&self, out: &mut String) {
+        let r = self;
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.t_s,
+            r.x_m,
+            r.y_m,
+            r.heading_rad,
+            r.v_mps,
+            r.omega_radps,
+            r.s_d_m,
+            r.lateral_error_m,
+            r.lambda,
+            r.fx,
+            r.fy,
+            r.mode.as_str(),
+            u8::from(r.singular),
+            u8::from(r.saturated),
+            u8::from(r.limited),
+            r.delta_theta_rad,
+            r.curvature_per_m,
+            r.status.as_str(),
+            u8::from(r.reset),
+            num(r.min_clearance_m),
+            u8::from(r.collided),
+            r.f_ob_in_chair[0],
+            r.f_ob_in_chair[1],
+            r.f_fb_in_chair[0],
+            r.f_fb_in_chair[1],
+            num(r.front_to_target_m),
+            r.singular_case,
+            u8::from(r.danger),
+            r.left_mps,
+            r.right_mps,
+            num(r.velocity_ratio),
+            u8::from(r.wheel_limited)
+        );
+    }
+}
+
 impl Trace {
-    /// The CSV text: header, then one line per row. Numbers use Rust's
-    /// shortest round-trip form, so equal runs give equal bytes.
+    /// The CSV text: header, then one line per row.
     pub fn to_csv(&self) -> String {
-        let mut out = String::with_capacity(self.rows.len() * 160 + 200);
+        let mut out = String::with_capacity(self.rows.len() * 200 + 300);
         out.push_str(TRACE_HEADER);
         out.push('\n');
         for r in &self.rows {
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.t_s,
-                r.x_m,
-                r.y_m,
-                r.heading_rad,
-                r.v_mps,
-                r.omega_radps,
-                r.s_d_m,
-                r.lateral_error_m,
-                r.lambda,
-                r.fx,
-                r.fy,
-                r.mode.as_str(),
-                u8::from(r.singular),
-                u8::from(r.saturated),
-                u8::from(r.limited),
-                r.delta_theta_rad,
-                r.curvature_per_m,
-                r.status,
-                u8::from(r.reset),
-                num(r.min_clearance_m),
-                u8::from(r.collided),
-                r.f_ob_in_chair[0],
-                r.f_ob_in_chair[1],
-                r.f_fb_in_chair[0],
-                r.f_fb_in_chair[1],
-                num(r.front_to_target_m),
-                r.singular_case,
-                u8::from(r.danger)
-            );
+            r.write_csv(&mut out);
         }
         out
     }

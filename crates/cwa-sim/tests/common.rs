@@ -18,8 +18,10 @@ pub fn run_const(
     let sc = Scenario::new("test", path.clone(), start, preset, Mode::Elastic)
         .unwrap()
         .with_keyframes(vec![Keyframe { t_s: 0.0, fx, fy }], Interpolation::Hold)
-        .with_duration(duration_s);
-    run(&sc)
+        .unwrap()
+        .with_duration(duration_s)
+        .unwrap();
+    run(&sc).unwrap()
 }
 
 /// Runs with keyframes.
@@ -37,8 +39,10 @@ pub fn run_keys(
     let sc = Scenario::new("test", path.clone(), start, preset, Mode::Elastic)
         .unwrap()
         .with_keyframes(frames, Interpolation::Hold)
-        .with_duration(duration_s);
-    run(&sc)
+        .unwrap()
+        .with_duration(duration_s)
+        .unwrap();
+    run(&sc).unwrap()
 }
 
 /// The start pose on the path at arc length `s`, offset `off` to the left,

@@ -51,7 +51,7 @@ fn bad_path_files_name_the_file_and_the_point() {
     std::fs::write(&f, "control_points = [[0.0, 0.0], [1.0, nan]]\n").unwrap();
     let e = load_path_file(&f).unwrap_err().to_string();
     assert!(
-        e.contains("control point 1") && e.contains("not finite"),
+        e.contains("control_points[1][1]") && e.contains("finite"),
         "{e}"
     );
     std::fs::write(&f, "control_points = [[0.0, 0.0], [1.0, 0.0]]\nwidth = 3\n").unwrap();
@@ -77,8 +77,8 @@ fn a_scenario_can_name_a_path_file_relative_to_itself() {
     )
     .unwrap();
     let sc = Scenario::load(&scn).unwrap();
-    assert_eq!(sc.path, path);
-    let r = run(&sc);
+    assert_eq!(*sc.path(), path);
+    let r = run(&sc).unwrap();
     assert!(r.summary.reached_end);
     std::fs::write(
         &scn,

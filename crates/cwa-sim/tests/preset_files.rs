@@ -18,8 +18,7 @@ fn a_written_preset_file_is_accepted_by_a_scenario() {
     let d = dir("ok");
     let c = ControllerSection {
         preset: "thesis-h2".into(),
-        p: Some(100.005),
-        d: Some(14.178),
+        overrides: toml::from_str("gains = { p = 100.005, d = 14.178 }").unwrap(),
         ..ControllerSection::default()
     };
     std::fs::write(
@@ -30,20 +29,26 @@ fn a_written_preset_file_is_accepted_by_a_scenario() {
     let f = d.join("s.toml");
     std::fs::write(
         &f,
-        format!("{SCENARIO}[controller]\npreset = \"h2.toml\"\nbeta = 2.0\n"),
+        format!("{SCENARIO}[controller]\npreset = \"h2.toml\"\nelastic = {{ beta = 2.0 }}\n"),
     )
     .unwrap();
     let sc = Scenario::load(&f).unwrap();
-    assert_eq!(sc.params.p, 100.005);
-    assert_eq!(sc.params.d, 14.178);
+    assert_eq!(sc.params().gains.p, 100.005);
+    assert_eq!(sc.params().gains.d, 14.178);
     assert_eq!(
-        sc.params.beta, 2.0,
+        sc.params().elastic.beta,
+        2.0,
         "the scenario's own overrides apply on top"
     );
-    assert_eq!(sc.limits.omega_max_radps, 5.0, "limits of the base preset");
+    assert_eq!(
+        sc.limits().omega_max_radps,
+        5.0,
+        "limits of the base preset"
+    );
     let (pre, back) = load_preset_file(&d.join("h2.toml")).unwrap();
     assert_eq!(pre.name, "thesis-h2");
-    assert_eq!(back.p, Some(100.005));
+    assert_eq!(pre.epc.gains.p, 100.005);
+    assert_eq!(back.overrides["gains"]["p"].as_float(), Some(100.005));
 }
 
 #[test]
@@ -55,7 +60,10 @@ fn bad_preset_files_are_named() {
         ("preset = \"chair\"\nmode = \"free\"\n", "mode"),
         ("preset = \"chair\"\nspeed = 1\n", "speed"),
         ("preset = \"other.toml\"\n", "preset"),
-        ("preset = \"chair\"\np = -1.0\n", "controller.p"),
+        (
+            "preset = \"chair\"\ngains = { p = -1.0 }\n",
+            "controller.gains.p",
+        ),
     ] {
         std::fs::write(d.join("p.toml"), body).unwrap();
         let e = Scenario::load(&f).unwrap_err().to_string();
@@ -77,10 +85,10 @@ fn the_disturbance_is_seeded_and_validated() {
         let text = format!("{SCENARIO}[input]\nkeyframes = [{{ t_s = 0.0, fx = 10.0, fy = 0.0 }}]\n[sim]\nduration_s = 15.0\n[disturbance]\ncurvature_sigma_per_m = {sigma}\nseed = {seed}\n");
         Scenario::parse(&text, "d.toml", None)
     };
-    let a = run(&with(0.2, 7).unwrap()).trace.to_csv();
-    let b = run(&with(0.2, 7).unwrap()).trace.to_csv();
-    let c = run(&with(0.2, 8).unwrap()).trace.to_csv();
-    let none = run(&with(0.0, 7).unwrap()).trace.to_csv();
+    let a = run(&with(0.2, 7).unwrap()).unwrap().trace.to_csv();
+    let b = run(&with(0.2, 7).unwrap()).unwrap().trace.to_csv();
+    let c = run(&with(0.2, 8).unwrap()).unwrap().trace.to_csv();
+    let none = run(&with(0.0, 7).unwrap()).unwrap().trace.to_csv();
     assert_eq!(a, b, "same seed, same trace");
     assert_ne!(a, c, "another seed, another trace");
     assert_ne!(a, none);

@@ -78,7 +78,9 @@ proptest! {
         sticks in prop::collection::vec((-10.0f64..10.0, -10.0f64..10.0, 1.0f64..4.0), 4..12),
     ) {
         let pre = preset("chair").unwrap();
-        let stiff = EpcParams { p: 10.0, d: 4.0, beta: 1.0, ..pre.epc };
+        let mut stiff = pre.epc;
+        stiff.gains = cwa_control::Gains { p: 10.0, d: 4.0 };
+        stiff.elastic.beta = 1.0;
         random_sticks(&path, stiff, pre.limits, &sticks)?;
     }
 }

@@ -12,7 +12,10 @@ fn scenario(extra: &str) -> Scenario {
 
 #[test]
 fn every_n_samples_resets_on_schedule() {
-    let r = cwa_sim::run(&scenario("reset_angle_deg = 0.0\nreset_every_n = 100"));
+    let r = cwa_sim::run(&scenario(
+        "desired_point = { reset_angle_deg = 0.0, reset_every_n = 100 }",
+    ))
+    .unwrap();
     let resets: Vec<usize> = r
         .trace
         .rows
@@ -41,15 +44,15 @@ fn every_n_samples_resets_on_schedule() {
 #[test]
 fn angle_reset_fires_on_the_bend_and_only_then() {
     // The literal law (no exit guard) lets α leave [80°, 100°] on the bend.
-    let r = cwa_sim::run(&scenario("singular_guard = false"));
+    let r = cwa_sim::run(&scenario("singular = { guard = false }")).unwrap();
     assert!(r.summary.resets >= 1, "{}", r.summary.resets);
     // With the guard the integrated point keeps up there, and a tighter
     // threshold still fires.
-    let g = cwa_sim::run(&scenario("reset_angle_deg = 88.0"));
+    let g = cwa_sim::run(&scenario("desired_point = { reset_angle_deg = 88.0 }")).unwrap();
     assert!(g.summary.resets >= 1, "{}", g.summary.resets);
-    let off = cwa_sim::run(&scenario("reset_angle_deg = 0.0"));
+    let off = cwa_sim::run(&scenario("desired_point = { reset_angle_deg = 0.0 }")).unwrap();
     assert_eq!(off.summary.resets, 0);
     // A projected desired point never needs a reset.
-    let proj = cwa_sim::run(&scenario("desired_point = \"projection\""));
+    let proj = cwa_sim::run(&scenario("desired_point = { source = \"projection\" }")).unwrap();
     assert_eq!(proj.summary.resets, 0);
 }

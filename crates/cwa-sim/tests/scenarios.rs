@@ -15,10 +15,10 @@ fn every_example_scenario_meets_its_expectations() {
     assert!(files.len() >= 5, "the five runs of section 3.7.2 at least");
     for f in files {
         let sc = Scenario::load(&f).unwrap_or_else(|e| panic!("{e}"));
-        let expect = sc
-            .expect
+        let expect = *sc
+            .expect()
             .unwrap_or_else(|| panic!("{} has no [expect] table", f.display()));
-        let result = run(&sc);
+        let result = run(&sc).unwrap();
         let failures = expect.failures(&result.summary);
         assert!(failures.is_empty(), "{}: {failures:?}", f.display());
         assert!(result
@@ -59,8 +59,8 @@ fn reversals(values: impl Iterator<Item = f64>) -> u64 {
 fn same_scenario_same_trace_bit_for_bit() {
     let f = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples/scenarios/03_obstacle_deviation.toml");
-    let a = run(&Scenario::load(&f).unwrap()).trace.to_csv();
-    let b = run(&Scenario::load(&f).unwrap()).trace.to_csv();
+    let a = run(&Scenario::load(&f).unwrap()).unwrap().trace.to_csv();
+    let b = run(&Scenario::load(&f).unwrap()).unwrap().trace.to_csv();
     assert_eq!(a, b);
     assert!(a.lines().count() > 1000);
 }

@@ -113,9 +113,13 @@ fn issue_8_exit_guard_stops_the_chatter_of_the_literal_law() {
                     }],
                     cwa_sim::input::Interpolation::Hold,
                 )
-                .with_duration(60.0);
-            sc.params.singular_guard = guard;
-            cwa_sim::run(&sc)
+                .unwrap()
+                .with_duration(60.0)
+                .unwrap();
+            let mut p = sc.params();
+            p.singular.guard = guard;
+            sc = sc.with_params(p).unwrap();
+            cwa_sim::run(&sc).unwrap()
         };
         let guarded = run_with(true);
         let literal = run_with(false);

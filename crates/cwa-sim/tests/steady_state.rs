@@ -39,8 +39,8 @@ fn steady(
 
 fn expected(preset_name: &str, fy: f64) -> f64 {
     let p = preset(preset_name).unwrap().epc;
-    let f = cwa_control::dead_band(fy, p.deadband);
-    p.beta * f / p.p
+    let f = cwa_control::dead_band(fy, p.stick.deadband);
+    p.elastic.beta * f / p.gains.p
 }
 
 fn check(got: (f64, f64), want: f64, what: &str) {
@@ -140,8 +140,10 @@ fn thesis_ch3_reaches_l_max_12_5_under_a_full_push_applied_gradually() {
         )
         .unwrap()
         .with_keyframes(frames, Interpolation::Linear)
-        .with_duration(150.0);
-        let r = run(&sc);
+        .unwrap()
+        .with_duration(150.0)
+        .unwrap();
+        let r = run(&sc).unwrap();
         let last = r.trace.rows.last().unwrap();
         check(
             (last.lateral_error_m, last.lambda),

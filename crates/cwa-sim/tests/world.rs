@@ -16,7 +16,7 @@ fn example(name: &str) -> String {
 #[test]
 fn the_wall_approach_raises_the_obstacle_force_as_the_chair_closes_in() {
     let sc = Scenario::parse(&example("07_wall_approach.toml"), "07", None).unwrap();
-    let r = run(&sc);
+    let r = run(&sc).unwrap();
     let rows = &r.trace.rows;
     // Far from the wall: no force; at the end, the force pushes back (−x).
     assert_eq!(rows[0].f_ob_in_chair, [0.0, 0.0]);
@@ -47,7 +47,7 @@ fn the_wall_approach_raises_the_obstacle_force_as_the_chair_closes_in() {
 #[test]
 fn driving_into_the_wall_is_detected_with_its_time() {
     let text = example("07_wall_approach.toml").replace("{ t_s = 12.0, fx = 0.0, fy = 0.0 },", "");
-    let r = run(&Scenario::parse(&text, "07-crash", None).unwrap());
+    let r = run(&Scenario::parse(&text, "07-crash", None).unwrap()).unwrap();
     assert!(r.summary.collided);
     let t = r.summary.first_collision_t_s.unwrap();
     assert!(t > 12.0 && t < 14.5, "{t}");
@@ -60,8 +60,8 @@ fn the_feedback_force_never_moves_the_chair() {
     let i = with.find("[world]").unwrap();
     let j = with.find("[sim]").unwrap();
     let without = format!("{}{}", &with[..i], &with[j..]);
-    let a = run(&Scenario::parse(&with, "with", None).unwrap());
-    let b = run(&Scenario::parse(&without, "without", None).unwrap());
+    let a = run(&Scenario::parse(&with, "with", None).unwrap()).unwrap();
+    let b = run(&Scenario::parse(&without, "without", None).unwrap()).unwrap();
     assert_eq!(a.trace.rows.len(), b.trace.rows.len());
     for (x, y) in a.trace.rows.iter().zip(&b.trace.rows) {
         assert_eq!(
@@ -82,13 +82,16 @@ fn same_scenario_and_seed_same_trace_with_noisy_sensors() {
         example("08_obstacle_before_doorway.toml")
     );
     let a = run(&Scenario::parse(&text, "a", None).unwrap())
+        .unwrap()
         .trace
         .to_csv();
     let b = run(&Scenario::parse(&text, "b", None).unwrap())
+        .unwrap()
         .trace
         .to_csv();
     assert_eq!(a, b);
     let c = run(&Scenario::parse(&text.replace("seed = 9", "seed = 10"), "c", None).unwrap())
+        .unwrap()
         .trace
         .to_csv();
     assert_ne!(a, c, "the seed matters");
@@ -179,8 +182,8 @@ duration_s = 4.0
 obstacles = [{ name = "post", shape = "circle", x_m = 5.0, y_m = 0.0, radius_m = 0.2 }]
 "#;
     let sc = Scenario::parse(text, "danger", None).unwrap();
-    let r_s = sc.obstacle_force.r_s_m;
-    let r = run(&sc);
+    let r_s = sc.obstacle_force().r_s_m;
+    let r = run(&sc).unwrap();
     let t = r.summary.first_danger_t_s.expect("in danger at some time");
     // The VCP is at x = t (1 m/s, the speed reached at once).
     let closed = 5.0 - 0.2 - r_s;
@@ -207,13 +210,13 @@ obstacles = [{ name = "post", shape = "circle", x_m = 5.0, y_m = 0.0, radius_m =
         .lines()
         .next()
         .unwrap()
-        .ends_with(",singular_case,danger"));
+        .contains(",singular_case,danger,"));
     // No obstacle, never in danger.
     let calm = text.replace(
         r#"obstacles = [{ name = "post", shape = "circle", x_m = 5.0, y_m = 0.0, radius_m = 0.2 }]"#,
         "",
     );
-    let r = run(&Scenario::parse(&calm, "calm", None).unwrap());
+    let r = run(&Scenario::parse(&calm, "calm", None).unwrap()).unwrap();
     assert_eq!(
         (r.summary.danger_steps, r.summary.first_danger_t_s),
         (0, None)
@@ -231,7 +234,8 @@ fn issue_8_full_device_deflection_gives_full_speed() {
     for name in cwa_control::PRESET_NAMES {
         let pre = preset(name).unwrap();
         // Handle fully forward: Y = −1000 (note 12: Y down).
-        let f = stick_from_device(0.0, -1000.0, pre.epc.fx_max, pre.epc.fy_max).unwrap();
+        let f =
+            stick_from_device(0.0, -1000.0, pre.epc.stick.fx_max, pre.epc.stick.fy_max).unwrap();
         for mode in [Mode::Free, Mode::Constrained, Mode::Elastic] {
             let mut c = Controller::new(
                 path.clone(),
@@ -254,7 +258,8 @@ fn issue_8_full_device_deflection_gives_full_speed() {
             );
         }
         // Fully left: X = −1000 gives the full sideways stick.
-        let f = stick_from_device(-1000.0, 0.0, pre.epc.fx_max, pre.epc.fy_max).unwrap();
-        assert_eq!((f.x, f.y), (0.0, pre.epc.fy_max), "{name}");
+        let f =
+            stick_from_device(-1000.0, 0.0, pre.epc.stick.fx_max, pre.epc.stick.fy_max).unwrap();
+        assert_eq!((f.x, f.y), (0.0, pre.epc.stick.fy_max), "{name}");
     }
 }

@@ -33,5 +33,5 @@ pub use footprint::Footprint;
 pub use obstacle::{LineSpec, ObstacleSpec};
 pub use obstacle_force::{obstacle_force_in_chair, ForceCurve, ForceCurveParams, HybridDerived};
 pub use security_region::in_danger;
-pub use sensors::{Echo, RingParams, UltrasonicRing};
+pub use sensors::{nearest_echo, Echo, RingParams, UltrasonicRing};
 pub use world::{Clearance, World};

@@ -9,7 +9,8 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 /// One sensor's reading.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Echo {
     /// An echo at this range from the sensor, metres.
     Range(f64),
@@ -136,6 +137,28 @@ pub struct UltrasonicRing {
     next_update_s: f64,
 }
 
+/// The nearest of `readings` (one per sensor of a ring laid out by
+/// `params`) as the distance from the VCP (range plus the mount radius) and
+/// the unit direction towards it in the chair frame, or `None` if no sensor
+/// has an echo. A non-finite range counts as the nearest (distance 0):
+/// when in doubt, the obstacle is close.
+pub fn nearest_echo(readings: &[Echo], params: &RingParams) -> Option<(f64, Vec2)> {
+    readings
+        .iter()
+        .enumerate()
+        .filter_map(|(i, e)| {
+            e.range_m().map(|r| {
+                let d = r + params.mount_radius_m;
+                (if d.is_finite() { d.max(0.0) } else { 0.0 }, i)
+            })
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(d, i)| {
+            let a = (i as f64 * params.spacing_deg).to_radians();
+            (d, Vec2::new(a.cos(), a.sin()))
+        })
+}
+
 impl UltrasonicRing {
     /// Makes the ring (validated).
     pub fn new(params: RingParams) -> Result<Self, WorldError> {
@@ -224,18 +247,9 @@ impl UltrasonicRing {
         &self.readings
     }
 
-    /// The nearest reading as the distance from the VCP (range plus the
-    /// mount radius) and the unit direction towards it in the chair frame,
-    /// or `None` if no sensor has an echo.
+    /// The nearest reading as the distance from the VCP; see
+    /// [`nearest_echo`].
     pub fn nearest(&self) -> Option<(f64, Vec2)> {
-        self.readings
-            .iter()
-            .enumerate()
-            .filter_map(|(i, e)| e.range_m().map(|r| (r + self.params.mount_radius_m, i)))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(d, i)| {
-                let a = self.sensor_angle_rad(i);
-                (d, Vec2::new(a.cos(), a.sin()))
-            })
+        nearest_echo(&self.readings, &self.params)
     }
 }

@@ -5,118 +5,28 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use cwa_sim::{run, write_outputs, Scenario};
+use cwa_sim::{simulate_into, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// Prints a line on stdout; a closed stdout (`cwa … | head -1`) ends the
+/// printing quietly instead of a panic.
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::stdout_line(format_args!($($t)*))
+    };
+}
+
+mod help;
 mod plot_force;
 mod tune;
 
-const SCENARIO_HELP: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
-
-  name = "Follow the path from an off-path start"
-
-  [path]                       # one of: control_points (metres) or file
-  control_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0], [12.0, 2.0]]
-  # file = "corridor.toml"     # a path file, relative to the scenario
-
-  [start]
-  x_m = 0.0
-  y_m = 0.8
-  heading_deg = 0.0
-
-  [chair]                      # limits; defaults from the preset
-  v_max_mps = 1.0
-  omega_max_radps = 1.0
-  # accel_max_mps2, track_width_m, wheel_radius_m, ref_offset_m
-
-  [controller]
-  preset = "chair"             # chair | chair-nonlinear | thesis-ch3 | thesis-h2 | thesis-nonlinear
-  mode = "elastic"             # free | constrained | elastic | auto
-  # overrides: p, d, beta, fx_max, fy_max, deadband, singular_deg (half-width
-  # of the singular region round 90°, default 10), singular_hysteresis_deg,
-  # singular_turn_radps, singular_guard (default true; false = the literal
-  # law, which re-enters the region), lambda_min, lambda_max,
-  # bias ("thesis"|"projection"; follows desired_point unless set too:
-  # a mismatched pair is accepted with a warning on stderr),
-  # approach_limit_deg, approach_gain_per_m, lateral_demand_max_per_m
-  # (0 = off), auto_speed_mps, law ("epc"|"brent"|"nonlinear"|"samson"),
-  # f_m, threshold, decay_per_m, ts_m (nonlinear EPC), desired_point
-  # ("projection"|"integrated"), reset_angle_deg, reset_every_n (0 = off).
-  # P = p·I, D = d·I; presets also: chair-nonlinear, thesis-nonlinear.
-
-  [input]                      # stick keyframes, each held until the next
-  keyframes = [
-    { t_s = 0.0,  fx = 10.0, fy = 0.0 },
-    { t_s = 10.0, fx = 10.0, fy = 5.0 },
-  ]
-  # interpolation = "linear"   # default "hold"
-
-  [sim]
-  dt_s = 0.01
-  duration_s = 30.0
-  # stop_at_end = true         # end the run once stopped at the path's end
-
-  [world]                      # optional: obstacles and lines (section 5.5)
-  obstacles = [
-    { name = "bin", shape = "circle", x_m = 4.0, y_m = 0.45, radius_m = 0.3 },
-    { name = "wall", shape = "rectangle", x_m = 8.0, y_m = 0.0, length_m = 0.2, width_m = 3.0, angle_deg = 0.0 },
-    { name = "table", shape = "polygon", points = [[2.0, 2.0], [3.0, 2.0], [3.0, 3.0]] },
-  ]
-  lines = [{ name = "target", from = [7.6, -1.5], to = [7.6, 1.5] }]
-  target_line = "target"
-  # [footprint] length_m, width_m, offset_m
-  # [sensors] count, spacing_deg, mount_radius_m, min_range_m, max_range_m,
-  #   beam_width_deg, rays_per_beam, update_hz, noise_sigma_m, dropout_probability, seed
-  # [obstacle_force] curve ("linear"|"hyperbola"|"hybrid"), r_s_m, lw_m, cr_m,
-  #   f_max, h_max_m, k_per_m, a_linear
-  # [disturbance] curvature_sigma_per_m, seed   (plant noise, section 4.2)
-  # [sim] sensors_csv = true  writes DIR/sensors.csv
-
-  [expect]                     # optional; checked with --check
-  # reached_end, final_abs_lateral_error_m_below, max_abs_lateral_error_m_below,
-  # max_abs_lateral_error_m_above, singular_steps_at_least, singular_steps_at_most,
-  # singular_entries_at_most, danger (true: the chair must be in danger at some time),
-  # backward_distance_m_above, final_lateral_error_m_between = [lo, hi],
-  # collided, min_clearance_m_above, final_front_to_target_m_below
-
-Stick values are in the controller's force units: v = v_max · fx / fx_max,
-saturated, negative for backward; fy > 0 pushes to the chair's left.
-
-OUTPUTS
-  DIR/trace.csv       t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,
-                      lateral_error_m,lambda,fx,fy,mode,singular,saturated,...,
-                      min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,
-                      front_to_target_m,singular_case (Fig. 3.22, 1-4),
-                      danger (an echo inside the security region r_s)
-  DIR/summary.json    duration_s, distance_m, final_lateral_error_m,
-                      max_abs_lateral_error_m, singular_steps, singular_entries,
-                      danger_steps, first_danger_t_s, reached_end, ...
-  DIR/trajectory.png  guide path thin, driven path thick, start and end marked,
-                      obstacles and lines
-  DIR/sensors.csv     t_s,s00_m..s23_m (empty: no echo), with [sim] sensors_csv
-"#;
-
-const COMPARE_HELP: &str = r#"COMPARISONS
-  fig3-28  old (Brent's original) vs new EPC under a switching sideways push
-  fig3-20  initial angular error vs distance to reach the path
-  fig4-3   the nonlinear EPC's steady restoring force vs distance
-  fig4-7   linear vs nonlinear EPC under a steady full push (Figs. 4.5, 4.7)
-  fig4-6   the nearest-point reset on a sharp bend
-  eq3-26   the steady offset under a sideways push on arcs, each desired-point/bias pairing
-  samson   Samson's controller vs the new EPC on a curve, centre of curvature included
-  h2-disturbance  the H2 cost under a seeded disturbance: a grid of gains, and equal effort
-
-Each runs with the thesis's presets (setting "thesis") and with the chair presets
-and their physical limits ("chair"), over a small grid round the reconstruction.
-The report states which claims hold, with the numbers, and how each is decided.
-Every simulating comparison also checks that no run with the exit guard enters the
-singular region more than once per start or push reversal.
-
-COMPARISON FILE (TOML)
-  comparison = "fig4-7"          # or "all"
-  settings = ["thesis", "chair"]
-"#;
+fn stdout_line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    // A closed pipe or stdout is no error of the run: nothing more to say.
+    let _ = o.write_fmt(args).and_then(|()| o.write_all(b"\n"));
+}
 
 const DEMO: &str = include_str!("../../../examples/scenarios/01_follow_from_offset.toml");
 
@@ -134,7 +44,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
-    #[command(after_help = SCENARIO_HELP)]
+    #[command(after_help = help::scenario())]
     Sim {
         /// The scenario (TOML).
         scenario: PathBuf,
@@ -146,7 +56,7 @@ enum Command {
         check: bool,
     },
     /// Reproduce the thesis's comparison figures and write PNGs and REPORT.md.
-    #[command(after_help = COMPARE_HELP)]
+    #[command(after_help = help::compare())]
     Compare {
         /// A comparison name (fig3-28, fig3-20, eq3-26, fig4-3, fig4-7, fig4-6, samson, h2-disturbance) or `all`.
         #[arg(required_unless_present = "file")]
@@ -254,27 +164,26 @@ fn simulate(scenario: &Scenario, out: &Path, check: bool) -> Result<()> {
     for w in scenario.warnings() {
         eprintln!("{w}");
     }
-    let result = run(scenario);
-    let files = write_outputs(out, scenario, &result)
-        .with_context(|| format!("writing outputs to {}", out.display()))?;
-    let s = &result.summary;
-    println!("{}", scenario.name);
-    println!(
+    let (outcome, files) =
+        simulate_into(out, scenario).with_context(|| format!("running into {}", out.display()))?;
+    let s = &outcome.summary;
+    say!("{}", scenario.name());
+    say!(
         "  {:.1} s, {:.2} m driven, final lateral error {:+.4} m, max |error| {:.3} m, {} singular steps, reached end: {}",
         s.duration_s, s.distance_m, s.final_lateral_error_m, s.max_abs_lateral_error_m, s.singular_steps, s.reached_end
     );
-    println!("  trace:      {}", files.trace_csv.display());
-    println!("  summary:    {}", files.summary_json.display());
-    println!("  trajectory: {}", files.trajectory_png.display());
+    say!("  trace:      {}", files.trace_csv.display());
+    say!("  summary:    {}", files.summary_json.display());
+    say!("  trajectory: {}", files.trajectory_png.display());
     if check {
-        match &scenario.expect {
+        match scenario.expect() {
             None => bail!("--check: the scenario has no [expect] table"),
             Some(e) => {
                 let failures = e.failures(s);
                 if !failures.is_empty() {
                     bail!("expectations failed:\n  - {}", failures.join("\n  - "));
                 }
-                println!("  expectations: all hold");
+                say!("  expectations: all hold");
             }
         }
     }
@@ -381,19 +290,19 @@ fn compare(name: Option<String>, file: Option<PathBuf>, out: &Path, settings: &s
         for &s in &settings {
             let c = cwa_compare::run(n, s)?;
             let held = c.claims.iter().filter(|c| c.holds).count();
-            println!(
+            say!(
                 "{n} ({}): {held} of {} claims hold",
                 s.as_str(),
                 c.claims.len()
             );
             for cl in c.claims.iter().filter(|c| !c.holds) {
-                println!("  does not hold: {} ({})", cl.text, cl.evidence);
+                say!("  does not hold: {} ({})", cl.text, cl.evidence);
             }
             results.push(c);
         }
     }
     let report = cwa_compare::write_report(out, &results)?;
-    println!("report: {}", report.display());
+    say!("report: {}", report.display());
     Ok(())
 }
 
@@ -403,9 +312,9 @@ fn demo(out: &Path) -> Result<()> {
         "examples/scenarios/01_follow_from_offset.toml (built in)",
         None,
     )?;
-    println!("Demo: the simulated chair follows a guide path from an off-path start (Elastic Mode, `chair` preset).");
+    say!("Demo: the simulated chair follows a guide path from an off-path start (Elastic Mode, `chair` preset).");
     simulate(&sc, out, false)?;
-    println!(
+    say!(
         "Run `cwa sim --help` for the scenario format; more scenarios are in examples/scenarios/."
     );
     Ok(())

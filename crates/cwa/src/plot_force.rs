@@ -11,12 +11,14 @@ use std::path::{Path, PathBuf};
 pub fn obstacle_force(p: &ForceCurveParams, out: &Path, csv: Option<&PathBuf>) -> Result<()> {
     p.validate()?;
     let h = p.hybrid();
-    println!("obstacle-force curves: r_s = {} m, L_w = {} m, C_r = {} m, F_max = {}, H_max = {} m, k = {} /m, linear a = {}", p.r_s_m, p.lw_m, p.cr_m, p.f_max, p.h_max_m, p.k_per_m, p.a_linear);
-    println!(
+    say!("obstacle-force curves: r_s = {} m, L_w = {} m, C_r = {} m, F_max = {}, H_max = {} m, k = {} /m, linear a = {}", p.r_s_m, p.lw_m, p.cr_m, p.f_max, p.h_max_m, p.k_per_m, p.a_linear);
+    say!(
         "hybrid (note 1): a = {:.6}, F0 = {:.6}, Hmin = {:.6} m",
-        h.a, h.f0, h.h_min_m
+        h.a,
+        h.f0,
+        h.h_min_m
     );
-    println!(
+    say!(
         "hyperbola (eq. 5.4): Hmin = {:.6} m; linear (eqs. 5.1-5.2): b = {:.6} /m, Hmin = {:.6} m",
         p.hyperbola_h_min_m(),
         p.a_linear / p.r_s_m,
@@ -58,7 +60,7 @@ pub fn obstacle_force(p: &ForceCurveParams, out: &Path, csv: Option<&PathBuf>) -
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     draw_figure(out, &fig)?;
-    println!("figure: {}", out.display());
+    say!("figure: {}", out.display());
     if let Some(csv) = csv {
         let mut text = String::from("d_m,linear,hyperbola,hybrid\n");
         for &d in &ds {
@@ -72,7 +74,7 @@ pub fn obstacle_force(p: &ForceCurveParams, out: &Path, csv: Option<&PathBuf>) -
         }
         cwa_sim::files::write_atomic(csv, text.as_bytes())
             .with_context(|| format!("writing {}", csv.display()))?;
-        println!("samples: {} ({} rows)", csv.display(), ds.len());
+        say!("samples: {} ({} rows)", csv.display(), ds.len());
     }
     Ok(())
 }

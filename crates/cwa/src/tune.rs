@@ -22,7 +22,7 @@ pub struct H2Options {
 }
 
 fn print_matrix(name: &str, m: &DMatrix<f64>) {
-    println!("{name} =");
+    say!("{name} =");
     for i in 0..m.nrows() {
         // Entries that round to zero print as 0.0000, not −0.0000.
         let row: Vec<String> = (0..m.ncols())
@@ -30,24 +30,27 @@ fn print_matrix(name: &str, m: &DMatrix<f64>) {
             .map(|v| if v.abs() < 5e-5 { 0.0 } else { v })
             .map(|v| format!("{v:>10.4}"))
             .collect();
-        println!("  [{} ]", row.join(""));
+        say!("  [{} ]", row.join(""));
     }
 }
 
 fn report(h: &EpcH2) {
     print_matrix("P̃", &h.p_tilde);
     print_matrix("F̃", &h.f_tilde);
-    println!(
+    say!(
         "PD gains: P = {:.3} I, D = {:.3} I  (F̃ = (−P, −D), eq. 4.5)",
-        h.p, h.d
+        h.p,
+        h.d
     );
-    println!(
+    say!(
         "closed-loop H2 norm ‖T_zw‖₂ = {:.6} (z = l), {:.6} (z̃ of eq. 4.3)",
-        h.h2_norm, h.h2_norm_extended
+        h.h2_norm,
+        h.h2_norm_extended
     );
-    println!(
+    say!(
         "damping ratio ζ = {:.4}; Riccati relative residual {:.1e}",
-        h.damping_ratio, h.residual
+        h.damping_ratio,
+        h.residual
     );
 }
 
@@ -57,7 +60,7 @@ pub fn h2(o: &H2Options) -> Result<()> {
     }
     let (epsilon, base) = if o.for_chair {
         let eps = chair_epsilon(o.v_max_mps, o.omega_max_radps, o.l_ref_m)?;
-        println!(
+        say!(
             "--for-chair: κ_max = ω_max/v_max = {:.3} /m; returning from l_ref = {} m may ask for at most κ_max, so p = κ_max/l_ref = {:.4} /m² and ε = 1/√(p² − 1) = {eps:.6}",
             o.omega_max_radps / o.v_max_mps,
             o.l_ref_m,
@@ -68,12 +71,12 @@ pub fn h2(o: &H2Options) -> Result<()> {
         (o.epsilon, "thesis-h2")
     };
     let h = epc_h2(epsilon)?;
-    println!("H2-optimal EPC gains (section 4.2), ε = {epsilon}");
+    say!("H2-optimal EPC gains (section 4.2), ε = {epsilon}");
     report(&h);
     let (p, d) = if o.for_chair {
         // The chair runs at λ ≈ 0.5 near the path, where u = −(1 − λ)(P l + D l').
         let (p, d) = (h.p / (1.0 - CHAIR_LAMBDA0), h.d / (1.0 - CHAIR_LAMBDA0));
-        println!("chair preset gains (designed at λ₀ = {CHAIR_LAMBDA0}, so (1 − λ₀)P, (1 − λ₀)D are the H2 gains): P = {p:.4} /m², D = {d:.4} /m");
+        say!("chair preset gains (designed at λ₀ = {CHAIR_LAMBDA0}, so (1 − λ₀)P, (1 − λ₀)D are the H2 gains): P = {p:.4} /m², D = {d:.4} /m");
         (p, d)
     } else {
         (h.p, h.d)
@@ -81,13 +84,26 @@ pub fn h2(o: &H2Options) -> Result<()> {
     if let Some(file) = &o.write {
         let mut c = ControllerSection {
             preset: base.into(),
-            p: Some(p),
-            d: Some(d),
             ..ControllerSection::default()
         };
+        let mut gains = toml::Table::new();
+        gains.insert("p".into(), toml::Value::Float(p));
+        gains.insert("d".into(), toml::Value::Float(d));
+        c.overrides
+            .insert("gains".into(), toml::Value::Table(gains));
         if o.for_chair {
-            c.beta = Some(p * o.l_max_m / 10.0);
+            let mut elastic = toml::Table::new();
+            elastic.insert("beta".into(), toml::Value::Float(p * o.l_max_m / 10.0));
+            c.overrides
+                .insert("elastic".into(), toml::Value::Table(elastic));
         }
+        // Refuse to write a preset that would not load.
+        let base_params = cwa_control::preset(base)?.epc;
+        cwa_sim::scenario::controller_table::apply_overrides(
+            &base_params,
+            &c.overrides,
+            "the preset to write",
+        )?;
         let comment = if o.for_chair {
             format!("H2-optimal EPC gains for a chair (cwa tune h2 --for-chair): v_max = {} m/s, omega_max = {} rad/s, l_ref = {} m, eps = {epsilon}; beta keeps l_max = {} m.\nSet the same limits in the scenario's [chair] table.", o.v_max_mps, o.omega_max_radps, o.l_ref_m, o.l_max_m)
         } else {
@@ -96,7 +112,7 @@ pub fn h2(o: &H2Options) -> Result<()> {
         let text = preset_file_text(&comment, &c)?;
         cwa_sim::files::write_atomic(file, text.as_bytes())
             .with_context(|| format!("writing {}", file.display()))?;
-        println!(
+        say!(
             "wrote {}; use it in a scenario with [controller] preset = \"{}\"",
             file.display(),
             file.display()
@@ -107,17 +123,26 @@ pub fn h2(o: &H2Options) -> Result<()> {
 
 fn sweep(out: &Path) -> Result<()> {
     let n = 9;
-    println!(
+    say!(
         "{:>10} {:>12} {:>10} {:>14} {:>14} {:>8}",
-        "ε", "P", "D", "‖T_zw‖₂ (l)", "‖T_zw‖₂ (z̃)", "ζ"
+        "ε",
+        "P",
+        "D",
+        "‖T_zw‖₂ (l)",
+        "‖T_zw‖₂ (z̃)",
+        "ζ"
     );
     let mut pts = Vec::new();
     for i in 0..n {
         let eps = 10f64.powf(-1.0 - 2.0 * i as f64 / (n - 1) as f64);
         let h = epc_h2(eps)?;
-        println!(
+        say!(
             "{eps:>10.5} {:>12.4} {:>10.4} {:>14.6} {:>14.6} {:>8.4}",
-            h.p, h.d, h.h2_norm, h.h2_norm_extended, h.damping_ratio
+            h.p,
+            h.d,
+            h.h2_norm,
+            h.h2_norm_extended,
+            h.damping_ratio
         );
         pts.push((h.h2_norm, h.p));
     }
@@ -134,6 +159,6 @@ fn sweep(out: &Path) -> Result<()> {
             equal_aspect: false,
         },
     )?;
-    println!("figure: {}", file.display());
+    say!("figure: {}", file.display());
     Ok(())
 }

@@ -70,7 +70,7 @@ fn sim_writes_trace_summary_and_plot() {
 fn bad_scenario_exits_non_zero_naming_file_and_key() {
     let dir = temp_dir("bad");
     let f = dir.join("bad.toml");
-    std::fs::write(&f, "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\nbeta = -2.0\n").unwrap();
+    std::fs::write(&f, "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\nelastic = { beta = -2.0 }\n").unwrap();
     let o = cwa()
         .arg("sim")
         .arg(&f)
@@ -81,7 +81,7 @@ fn bad_scenario_exits_non_zero_naming_file_and_key() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("bad.toml") && err.contains("controller.beta") && err.contains("≥ 0"),
+        err.contains("bad.toml") && err.contains("controller.elastic.beta") && err.contains("-2"),
         "{err}"
     );
     assert!(
@@ -139,7 +139,7 @@ fn help_documents_the_scenario_format() {
         "[controller]",
         "keyframes",
         "thesis-ch3",
-        "singular_deg",
+        "half_width_deg",
         "trace.csv",
     ] {
         assert!(help.contains(word), "help lacks {word}");
@@ -365,7 +365,7 @@ fn a_mismatched_bias_gets_a_warning_on_stderr() {
     let f = dir.join("m.toml");
     std::fs::write(
         &f,
-        "name = \"m\"\n[path]\ncontrol_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\nbias = \"thesis\"\n[sim]\nduration_s = 1.0\n",
+        "name = \"m\"\n[path]\ncontrol_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\ndesired_point = { bias = \"thesis\" }\n[sim]\nduration_s = 1.0\n",
     )
     .unwrap();
     let o = cwa()
@@ -379,8 +379,8 @@ fn a_mismatched_bias_gets_a_warning_on_stderr() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("warning")
-            && err.contains("controller.bias")
-            && err.contains("controller.desired_point"),
+            && err.contains("controller.desired_point.bias")
+            && err.contains("controller.desired_point.source"),
         "{err}"
     );
 }

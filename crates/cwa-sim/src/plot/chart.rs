@@ -1,11 +1,28 @@
-//! Line charts for the comparisons (and `cwa tune`).
+//! Line charts: the comparisons' figures, `cwa tune h2 --sweep`,
+//! `cwa plot obstacle-force`.
 
-use crate::report::Figure;
-use cwa_sim::files::temp_beside;
-use cwa_sim::plot::{equal_aspect_bounds, register_fonts};
-use cwa_sim::SimError;
+use super::{equal_aspect_bounds, register_fonts};
+use crate::error::SimError;
+use crate::files::{commit_temp, temp_beside};
 use plotters::prelude::*;
 use std::path::Path;
+
+/// A figure to draw: named series of points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File name (PNG) inside the output directory.
+    pub file: String,
+    /// Title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// Named series of points.
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+    /// Equal axis scales (a map of the floor), e.g. for trajectories.
+    pub equal_aspect: bool,
+}
 
 const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
@@ -33,7 +50,7 @@ pub fn draw(file: &Path, fig: &Figure) -> Result<(), SimError> {
         fig.series
             .iter()
             .flat_map(|(_, s)| s.iter().copied())
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .filter(|(x, y)| x.is_finite() && y.is_finite() && x.abs() < 1e12 && y.abs() < 1e12)
     };
     let ((x0, x1), (y0, y1)) = if fig.equal_aspect {
         equal_aspect_bounds(pts(), w - 90, h - 100)
@@ -102,11 +119,5 @@ pub fn draw(file: &Path, fig: &Figure) -> Result<(), SimError> {
             .map_err(|e| err(file, e))?;
         root.present().map_err(|e| err(file, e))?;
     }
-    std::fs::rename(&tmp, file).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        SimError::Io {
-            path: file.display().to_string(),
-            source,
-        }
-    })
+    commit_temp(&tmp, file)
 }

@@ -1,81 +1,20 @@
 //! Trajectory figure in the style of Fig. 3.26: guide path thin, driven
 //! path thick, start and end marked.
 
+use super::{equal_aspect_bounds, plot_err, register_fonts};
 use crate::error::SimError;
-use crate::files::temp_beside;
-use crate::trace::Trace;
+use crate::files::{commit_temp, temp_beside};
 use cwa_path::GuidePath;
 use cwa_world::World;
 use plotters::prelude::*;
 use std::path::Path;
-use std::sync::Once;
-
-static FONT: Once = Once::new();
-
-/// Registers the bundled DejaVu Sans as plotters' `sans-serif` (the
-/// machine's own fonts are not used, so plots look the same everywhere).
-pub fn register_fonts() {
-    FONT.call_once(|| {
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!("../assets/DejaVuSans.ttf"),
-        );
-    });
-}
-
-fn plot_err(file: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::Plot {
-        path: file.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
-/// Equal-aspect bounds round a set of points, with a margin.
-pub fn equal_aspect_bounds(
-    points: impl Iterator<Item = (f64, f64)>,
-    width_px: u32,
-    height_px: u32,
-) -> ((f64, f64), (f64, f64)) {
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for (x, y) in points {
-        if x.is_finite() && y.is_finite() {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if !x0.is_finite() {
-        return ((-1.0, 1.0), (-1.0, 1.0));
-    }
-    let margin = 0.08 * (x1 - x0).max(y1 - y0).max(1.0);
-    let (mut x0, mut x1, mut y0, mut y1) = (x0 - margin, x1 + margin, y0 - margin, y1 + margin);
-    let want = width_px as f64 / height_px as f64;
-    let (w, h) = (x1 - x0, y1 - y0);
-    if w / h < want {
-        let extra = (h * want - w) / 2.0;
-        x0 -= extra;
-        x1 += extra;
-    } else {
-        let extra = (w / want - h) / 2.0;
-        y0 -= extra;
-        y1 += extra;
-    }
-    ((x0, x1), (y0, y1))
-}
 
 /// Draws `trajectory.png`-style figure to `file` (PNG), atomically.
 pub fn plot_trajectory(
     file: &Path,
     title: &str,
     path: &GuidePath,
-    trace: &Trace,
+    trail: &[(f64, f64)],
     world: Option<&World>,
 ) -> Result<(), SimError> {
     register_fonts();
@@ -87,16 +26,7 @@ pub fn plot_trajectory(
             (p.x, p.y)
         })
         .collect();
-    let stride = (trace.rows.len() / 4000).max(1);
-    let mut driven: Vec<(f64, f64)> = trace
-        .rows
-        .iter()
-        .step_by(stride)
-        .map(|r| (r.x_m, r.y_m))
-        .collect();
-    if let Some(last) = trace.rows.last() {
-        driven.push((last.x_m, last.y_m));
-    }
+    let driven: Vec<(f64, f64)> = trail.to_vec();
     // Plot area is smaller than the image by the label areas.
     let outlines: Vec<Vec<(f64, f64)>> = world.map_or_else(Vec::new, |w| {
         w.outlines()
@@ -219,11 +149,5 @@ pub fn plot_trajectory(
             .map_err(|e| plot_err(file, e))?;
         root.present().map_err(|e| plot_err(file, e))?;
     }
-    std::fs::rename(&tmp, file).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        SimError::Io {
-            path: file.display().to_string(),
-            source,
-        }
-    })
+    commit_temp(&tmp, file)
 }

@@ -1,0 +1,23 @@
+//! The one control cycle of the Collaborative Wheelchair Assistant.
+//!
+//! [`Cycle::step`] takes the chair's pose, the stick and the sonar ring's
+//! readings, and returns the command (body velocity and wheel speeds), the
+//! feedback force for the joystick and a report. The simulator calls it at
+//! every step; the live loop, replay, the user studies and the ROS 2 node
+//! call the same function, so what is simulated is what runs. The cycle
+//! keeps no clock: time enters as `dt_s`.
+//!
+//! The supervisor hooks a live loop needs act between two cycles: a speed
+//! limit that can change at run time, a soft stop that ramps at the
+//! deceleration limit, parameter changes and a mode change
+//! ([`Cycle::set_speed_limit`], [`Cycle::set_soft_stop`],
+//! [`Cycle::set_params`], [`Cycle::set_mode`]).
+#![warn(missing_docs)]
+
+mod cycle;
+mod error;
+mod report;
+
+pub use cycle::{Cycle, CycleInput};
+pub use error::RuntimeError;
+pub use report::CycleReport;

@@ -1,0 +1,276 @@
+//! Bounds on every number a scenario holds: a wheelchair's world is a few
+//! km across, a run a day at most. Anything outside is refused with the
+//! key's name, so no input can overflow the geometry, hang the plot or
+//! exhaust memory.
+//!
+//! | what | bound |
+//! |---|---|
+//! | coordinates (path, start, obstacles, lines) | `|x|, |y| ≤ 10 000 m` |
+//! | path length | `≤ 100 000 m`, at most 1 000 000 control points |
+//! | obstacle sizes | `≤ 1 000 m`; at most 10 000 obstacles and lines |
+//! | headings | `|heading_deg| ≤ 3 600` |
+//! | `sim.dt_s` | `[0.0001, 0.1]` s |
+//! | `sim.duration_s` | `(0, 86 400]` s, at most 10 000 000 steps |
+//! | keyframes | at most 1 000 000; `0 ≤ t_s ≤ 86 400`; `|fx|, |fy| ≤ 1 000 000` |
+//! | sensors | at most 360, at most 1 000 Hz, at most 64 rays a beam |
+//! | name | at most 200 characters, no control characters |
+
+use super::schema::{Expectations, SimSection, WorldSection};
+use super::toml_error::err;
+use crate::error::SimError;
+use crate::input::Keyframe;
+use cwa_path::GuidePath;
+use cwa_world::{ObstacleSpec, RingParams};
+
+/// Largest `|x|`, `|y|` of any point, m.
+pub const MAX_COORDINATE_M: f64 = 10_000.0;
+/// Longest guide path, m.
+pub const MAX_PATH_LENGTH_M: f64 = 100_000.0;
+/// Most control points of a path.
+pub const MAX_CONTROL_POINTS: usize = 1_000_000;
+/// Largest obstacle dimension, m.
+pub const MAX_OBSTACLE_SIZE_M: f64 = 1_000.0;
+/// Most obstacles (and most lines).
+pub const MAX_OBSTACLES: usize = 10_000;
+/// Longest run, s (a day).
+pub const MAX_DURATION_S: f64 = 86_400.0;
+/// Shortest and longest step, s.
+pub const DT_RANGE_S: (f64, f64) = (1e-4, 0.1);
+/// Most steps of a run.
+pub const MAX_STEPS: f64 = 1e7;
+/// Most keyframes.
+pub const MAX_KEYFRAMES: usize = 1_000_000;
+/// Largest stick value in a keyframe (the controller saturates it).
+pub const MAX_STICK: f64 = 1e6;
+/// Most sensors, fastest update, most rays a beam.
+pub const MAX_SENSORS: (usize, f64, usize) = (360, 1000.0, 64);
+/// Longest name, characters.
+pub const MAX_NAME_CHARS: usize = 200;
+
+fn bounded(f: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), SimError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(err(
+            f,
+            key,
+            format!("must be a finite number in [{lo}, {hi}] {unit}, got {v}"),
+        ))
+    }
+}
+
+/// A coordinate, metres.
+pub fn check_coordinate(f: &str, key: &str, v: f64) -> Result<(), SimError> {
+    bounded(f, key, v, -MAX_COORDINATE_M, MAX_COORDINATE_M, "m")
+}
+
+/// A heading, degrees.
+pub fn check_angle_deg(f: &str, key: &str, v: f64) -> Result<(), SimError> {
+    bounded(f, key, v, -3600.0, 3600.0, "°")
+}
+
+/// A name shown on the terminal and in plots.
+pub fn check_name(f: &str, name: &str) -> Result<(), SimError> {
+    if name.chars().count() > MAX_NAME_CHARS {
+        return Err(err(
+            f,
+            "name",
+            format!("at most {MAX_NAME_CHARS} characters"),
+        ));
+    }
+    if let Some(c) = name.chars().find(|c| c.is_control()) {
+        return Err(err(
+            f,
+            "name",
+            format!(
+                "contains the control character U+{:04X}; use plain text",
+                c as u32
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Control points: count and coordinates.
+pub fn check_points(f: &str, key: &str, points: &[[f64; 2]]) -> Result<(), SimError> {
+    if points.len() > MAX_CONTROL_POINTS {
+        return Err(err(f, key, format!("at most {MAX_CONTROL_POINTS} points")));
+    }
+    for (i, p) in points.iter().enumerate() {
+        check_coordinate(f, &format!("{key}[{i}][0]"), p[0])?;
+        check_coordinate(f, &format!("{key}[{i}][1]"), p[1])?;
+    }
+    Ok(())
+}
+
+/// A built path: finite length within the bound.
+pub fn check_path(f: &str, path: &GuidePath) -> Result<(), SimError> {
+    let len = path.length_m();
+    if !(len.is_finite() && len > 0.0 && len <= MAX_PATH_LENGTH_M) {
+        return Err(err(
+            f,
+            "path",
+            format!("length must be in (0, {MAX_PATH_LENGTH_M}] m, got {len}"),
+        ));
+    }
+    Ok(())
+}
+
+/// `[sim]`: step and duration.
+pub fn check_sim(f: &str, s: &SimSection) -> Result<(), SimError> {
+    bounded(f, "sim.dt_s", s.dt_s, DT_RANGE_S.0, DT_RANGE_S.1, "s")?;
+    if !(s.duration_s.is_finite() && s.duration_s > 0.0 && s.duration_s <= MAX_DURATION_S) {
+        return Err(err(
+            f,
+            "sim.duration_s",
+            format!("must be in (0, {MAX_DURATION_S}] s, got {}", s.duration_s),
+        ));
+    }
+    if s.duration_s / s.dt_s > MAX_STEPS {
+        return Err(err(
+            f,
+            "sim.dt_s",
+            format!("more than {MAX_STEPS} steps; use a larger dt_s or a shorter run"),
+        ));
+    }
+    Ok(())
+}
+
+/// Keyframes: count, finite bounded values, strictly increasing times.
+pub fn check_keyframes(f: &str, keys: &[Keyframe]) -> Result<(), SimError> {
+    if keys.len() > MAX_KEYFRAMES {
+        return Err(err(
+            f,
+            "input.keyframes",
+            format!("at most {MAX_KEYFRAMES}"),
+        ));
+    }
+    let mut last_t = f64::NEG_INFINITY;
+    for (i, k) in keys.iter().enumerate() {
+        let key = |name: &str| format!("input.keyframes[{i}].{name}");
+        bounded(f, &key("t_s"), k.t_s, 0.0, MAX_DURATION_S, "s")?;
+        bounded(f, &key("fx"), k.fx, -MAX_STICK, MAX_STICK, "")?;
+        bounded(f, &key("fy"), k.fy, -MAX_STICK, MAX_STICK, "")?;
+        if k.t_s <= last_t {
+            return Err(err(
+                f,
+                key("t_s"),
+                format!("times must increase strictly; {} follows {last_t}", k.t_s),
+            ));
+        }
+        last_t = k.t_s;
+    }
+    Ok(())
+}
+
+/// `[world]`: counts, coordinates and sizes.
+pub fn check_world(f: &str, w: &WorldSection) -> Result<(), SimError> {
+    if w.obstacles.len() > MAX_OBSTACLES || w.lines.len() > MAX_OBSTACLES {
+        return Err(err(
+            f,
+            "world",
+            format!("at most {MAX_OBSTACLES} obstacles and {MAX_OBSTACLES} lines"),
+        ));
+    }
+    let size = |key: &str, v: f64| bounded(f, key, v, 0.0, MAX_OBSTACLE_SIZE_M, "m");
+    for (i, o) in w.obstacles.iter().enumerate() {
+        let o = o.clone();
+        let key = |name: &str| format!("world.obstacles[{i}].{name}");
+        match o {
+            ObstacleSpec::Circle {
+                x_m, y_m, radius_m, ..
+            } => {
+                check_coordinate(f, &key("x_m"), x_m)?;
+                check_coordinate(f, &key("y_m"), y_m)?;
+                size(&key("radius_m"), radius_m)?;
+            }
+            ObstacleSpec::Rectangle {
+                x_m,
+                y_m,
+                length_m,
+                width_m,
+                angle_deg,
+                ..
+            } => {
+                check_coordinate(f, &key("x_m"), x_m)?;
+                check_coordinate(f, &key("y_m"), y_m)?;
+                size(&key("length_m"), length_m)?;
+                size(&key("width_m"), width_m)?;
+                check_angle_deg(f, &key("angle_deg"), angle_deg)?;
+            }
+            ObstacleSpec::Polygon { points, .. } => {
+                if points.len() > 1000 {
+                    return Err(err(f, key("points"), "at most 1000 vertices"));
+                }
+                check_points(f, &key("points"), &points)?;
+            }
+        }
+    }
+    for (i, l) in w.lines.iter().enumerate() {
+        check_points(f, &format!("world.lines[{i}]"), &[l.from, l.to])?;
+    }
+    Ok(())
+}
+
+/// `[sensors]`: count, rate and rays.
+pub fn check_sensors(f: &str, s: &RingParams) -> Result<(), SimError> {
+    let (n, hz, rays) = MAX_SENSORS;
+    if s.count > n {
+        return Err(err(f, "sensors.count", format!("at most {n}")));
+    }
+    if s.update_hz > hz {
+        return Err(err(f, "sensors.update_hz", format!("at most {hz} Hz")));
+    }
+    if s.rays_per_beam > rays {
+        return Err(err(f, "sensors.rays_per_beam", format!("at most {rays}")));
+    }
+    Ok(())
+}
+
+impl Expectations {
+    /// Rejects thresholds that are not finite: a NaN threshold would pass
+    /// or fail every comparison vacuously.
+    pub fn validate(&self, f: &str) -> Result<(), SimError> {
+        let fields = [
+            (
+                "final_abs_lateral_error_m_below",
+                self.final_abs_lateral_error_m_below,
+            ),
+            (
+                "max_abs_lateral_error_m_below",
+                self.max_abs_lateral_error_m_below,
+            ),
+            (
+                "max_abs_lateral_error_m_above",
+                self.max_abs_lateral_error_m_above,
+            ),
+            ("backward_distance_m_above", self.backward_distance_m_above),
+            ("min_clearance_m_above", self.min_clearance_m_above),
+            (
+                "final_front_to_target_m_below",
+                self.final_front_to_target_m_below,
+            ),
+        ];
+        for (name, v) in fields {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(err(
+                        f,
+                        format!("expect.{name}"),
+                        format!("must be a finite number, got {v}"),
+                    ));
+                }
+            }
+        }
+        if let Some([lo, hi]) = self.final_lateral_error_m_between {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(err(
+                    f,
+                    "expect.final_lateral_error_m_between",
+                    format!("need finite lo ≤ hi, got [{lo}, {hi}]"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
