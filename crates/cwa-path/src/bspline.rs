@@ -187,6 +187,113 @@ impl BSpline {
     }
 }
 
+/// The real roots in `[0, 1]` of `c3 t³ + c2 t² + c1 t + c0`, found
+/// exactly up to rounding: the interval is split at the roots of the
+/// derivative (a quadratic, in closed form) into monotone pieces, and each
+/// piece with a sign change is bisected to machine precision. At most 3.
+fn cubic_roots_in_unit(c3: f64, c2: f64, c1: f64, c0: f64) -> ([f64; 3], usize) {
+    let f = |t: f64| ((c3 * t + c2) * t + c1) * t + c0;
+    // Critical points: 3 c3 t² + 2 c2 t + c1 = 0.
+    let (a, b, c) = (3.0 * c3, 2.0 * c2, c1);
+    let mut cuts = [0.0f64, 1.0, 1.0, 1.0];
+    let mut n_cuts = 1;
+    let mut push = |t: f64| {
+        if t > 0.0 && t < 1.0 && n_cuts < 3 {
+            cuts[n_cuts] = t;
+            n_cuts += 1;
+        }
+    };
+    if a != 0.0 {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            if q != 0.0 {
+                push(q / a);
+                push(c / q);
+            } else {
+                push(0.0);
+            }
+        }
+    } else if b != 0.0 {
+        push(-c / b);
+    }
+    cuts[n_cuts] = 1.0;
+    cuts[..=n_cuts].sort_by(f64::total_cmp);
+    let mut roots = [0.0; 3];
+    let mut n = 0;
+    for w in 0..n_cuts {
+        let (mut lo, mut hi) = (cuts[w], cuts[w + 1]);
+        let (flo, fhi) = (f(lo), f(hi));
+        if flo == 0.0 {
+            if n < 3 {
+                roots[n] = lo;
+                n += 1;
+            }
+            continue;
+        }
+        if flo.signum() == fhi.signum() {
+            continue;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if f(mid).signum() == flo.signum() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        if n < 3 {
+            roots[n] = 0.5 * (lo + hi);
+            n += 1;
+        }
+    }
+    (roots, n)
+}
+
+impl BSpline {
+    /// The smallest speed `|C'(u)|` over the whole curve and where it is,
+    /// `(speed, u)`, computed analytically span by span: on a span,
+    /// `C'(t) = A + B t + C t²` (degree ≤ 2, its coefficients from three
+    /// exact evaluations), so `|C'|²` is a quartic whose extrema are the
+    /// roots of `(A + Bt + Ct²)·(B + 2Ct)`, a cubic solved by
+    /// [`cubic_roots_in_unit`]. A zero speed is a cusp: the curve stops and
+    /// turns back, and has no tangent there. No sampling: a cusp between
+    /// any two grid points is found.
+    pub fn min_speed(&self) -> (f64, f64) {
+        let spans = self.spans();
+        let mut best = (f64::INFINITY, 0.0);
+        for j in 0..spans {
+            let (u0, u1) = (j as f64 / spans as f64, (j + 1) as f64 / spans as f64);
+            let h = u1 - u0;
+            // Evaluate inside the span, away from its knots, so every value
+            // comes from the same polynomial piece.
+            let at = |t: f64| self.derivative((u0 + t * h).clamp(u0, u1), 1);
+            let (q0, q1, q2) = (at(0.25), at(0.5), at(0.75));
+            // Fit C'(t) = A + B t + C t² exactly through t = ¼, ½, ¾.
+            let c = (q0 - q1 * 2.0 + q2) * 8.0;
+            let b = (q2 - q0) * 2.0 - c;
+            let a = q1 - b * 0.5 - c * 0.25;
+            let speed2 = |t: f64| (a + b * t + c * (t * t)).norm_squared();
+            let (roots, n) = cubic_roots_in_unit(
+                2.0 * c.dot(&c),
+                3.0 * b.dot(&c),
+                b.dot(&b) + 2.0 * a.dot(&c),
+                a.dot(&b),
+            );
+            for &t in roots[..n].iter().chain([0.0, 1.0].iter()) {
+                let v = speed2(t).max(0.0).sqrt();
+                if v < best.0 {
+                    best = (v, u0 + t * h);
+                }
+            }
+        }
+        best
+    }
+}
+
 /// Checks every point is finite; the error names the first that is not.
 pub(crate) fn check_finite(points: &[Vec2]) -> Result<(), PathError> {
     match points
@@ -292,6 +399,30 @@ mod tests {
             assert!((d.d2 - fd2).norm() < 1e-4 * (1.0 + d.d2.norm()));
             assert!((d.d3 - fd3).norm() < 1e-3 * (1.0 + d.d3.norm()));
         }
+    }
+
+    #[test]
+    fn min_speed_finds_a_cusp_between_grid_points() {
+        // Three collinear points doubling back: a parabola that stops and
+        // turns at u = 0.4 / 0.6 … wherever the hodograph crosses zero.
+        let s = BSpline::new(&pts(&[[0.0, 0.0], [1.0, 0.0], [0.3, 0.0]])).unwrap();
+        let (v, u) = s.min_speed();
+        assert!(v < 1e-12, "{v} at {u}");
+        // The hodograph of a quadratic is linear: C'(u) = 2[(P1−P0)(1−u) + (P2−P1)u],
+        // zero at u = |P1−P0| / (|P1−P0| + |P2−P1|) = 1/1.7.
+        assert!((u - 1.0 / 1.7).abs() < 1e-9, "{u}");
+        // A cubic with a cusp strictly inside a span.
+        let s = BSpline::new(&pts(&[[0.0, 0.0], [3.0, 1.0], [0.0, 1.0], [3.0, 0.0]])).unwrap();
+        let (v, u) = s.min_speed();
+        // Symmetric about u = ½, where C'(½) = ¾(−P0 − P1 + P2 + P3) = ¾(0, 0).
+        assert!(v < 1e-12 && (u - 0.5).abs() < 1e-9, "{v} at {u}");
+        // A smooth curve: the minimum against a dense scan.
+        let s = BSpline::new(&pts(&[[0.0, 0.0], [2.0, 1.0], [4.0, -1.0], [6.0, 2.0], [8.0, 0.0]])).unwrap();
+        let (v, _) = s.min_speed();
+        let dense = (0..=100_000)
+            .map(|i| s.derivative(i as f64 / 100_000.0, 1).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(v <= dense + 1e-12 && dense - v < 1e-6, "{v} vs {dense}");
     }
 
     #[test]

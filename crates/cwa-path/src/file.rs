@@ -19,6 +19,7 @@ pub struct PathFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
     /// Control points `[x_m, y_m]` of the clamped B-spline.
+    #[serde(deserialize_with = "crate::serde_points::vec")]
     pub control_points: Vec<[f64; 2]>,
 }
 

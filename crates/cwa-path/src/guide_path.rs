@@ -57,15 +57,20 @@ impl GuidePath {
         if length.is_nan() || length <= 1e-6 {
             return Err(PathError::ZeroLength);
         }
-        // Cusp check on the grid and the cell midpoints.
-        let cells = table.cells();
-        for j in 0..=2 * cells {
-            let u = j as f64 / (2 * cells) as f64;
-            if spline.derivative(u, 1).norm() < 1e-6 * length {
-                let n = control_points.len();
-                let near_index = ((u * (n - 1) as f64).round() as usize).min(n - 1);
-                return Err(PathError::Cusp { near_index });
-            }
+        if !length.is_finite() {
+            return Err(PathError::ZeroLength);
+        }
+        // Cusps and zero-speed points, analytically ([`BSpline::min_speed`]):
+        // the mean speed over u ∈ [0, 1] is the length.
+        let (speed, u) = spline.min_speed();
+        if !(speed >= 1e-5 * length) {
+            let at = spline.eval(u, 0).c;
+            let near_index = control_points
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - at).norm().total_cmp(&(b.1 - at).norm()))
+                .map_or(0, |(i, _)| i);
+            return Err(PathError::Cusp { near_index });
         }
         Ok(Self { spline, table })
     }

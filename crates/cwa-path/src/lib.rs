@@ -27,6 +27,7 @@ mod file;
 pub mod fit;
 mod guide_path;
 mod nearest;
+pub mod serde_points;
 mod vec2;
 
 pub use bspline::BSpline;

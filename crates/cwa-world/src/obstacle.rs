@@ -67,6 +67,7 @@ pub enum ObstacleSpec {
         #[serde(default)]
         name: Option<String>,
         /// Vertices `[x_m, y_m]`, at least 3, convex.
+        #[serde(deserialize_with = "cwa_path::serde_points::vec")]
         points: Vec<[f64; 2]>,
     },
 }
@@ -78,8 +79,10 @@ pub struct LineSpec {
     /// Name the scenario refers to.
     pub name: String,
     /// One end `[x_m, y_m]`.
+    #[serde(deserialize_with = "cwa_path::serde_points::one")]
     pub from: [f64; 2],
     /// The other end.
+    #[serde(deserialize_with = "cwa_path::serde_points::one")]
     pub to: [f64; 2],
 }
 
@@ -241,10 +244,26 @@ impl ObstacleSpec {
                 if area < 0.0 {
                     pts.reverse();
                 }
-                let convex = (0..pts.len()).all(|i| {
-                    let (a, b, c) = (pts[i], pts[(i + 1) % pts.len()], pts[(i + 2) % pts.len()]);
-                    (b - a).perp_dot(c - b) >= -1e-12
-                });
+                // Convex exactly when every turn is to the left (or straight
+                // on, never back) *and* the turns add up to one full turn:
+                // a star such as a pentagram turns left at every vertex but
+                // twice round (4π).
+                let m = pts.len();
+                let mut turning = 0.0;
+                let mut convex = true;
+                for i in 0..m {
+                    let (a, b, c) = (pts[i], pts[(i + 1) % m], pts[(i + 2) % m]);
+                    let (e1, e2) = (b - a, c - b);
+                    let cross = e1.perp_dot(e2);
+                    let dot = e1.dot(e2);
+                    if cross < 0.0 || (cross == 0.0 && dot <= 0.0) {
+                        convex = false;
+                        break;
+                    }
+                    turning += cross.atan2(dot);
+                }
+                let convex =
+                    convex && (turning - std::f64::consts::TAU).abs() < std::f64::consts::PI;
                 if !convex {
                     return Err(bad(
                         n,

@@ -242,3 +242,40 @@ fn bad_obstacles_are_named() {
         assert!(e.contains(&format!("obstacle {name}")), "{e}");
     }
 }
+
+/// Issue 9: convexity is decided exactly: a pentagram turns left at every
+/// vertex but twice round, and is refused; convex shapes in either
+/// orientation, with a collinear vertex, are accepted.
+#[test]
+fn issue_9_a_pentagram_is_not_convex() {
+    let star: Vec<[f64; 2]> = (0..5)
+        .map(|k| {
+            let a = std::f64::consts::FRAC_PI_2 + k as f64 * 4.0 * std::f64::consts::PI / 5.0;
+            [a.cos(), a.sin()]
+        })
+        .collect();
+    let pentagon: Vec<[f64; 2]> = (0..5)
+        .map(|k| {
+            let a = std::f64::consts::FRAC_PI_2 + k as f64 * 2.0 * std::f64::consts::PI / 5.0;
+            [a.cos(), a.sin()]
+        })
+        .collect();
+    let poly = |points: Vec<[f64; 2]>| ObstacleSpec::Polygon {
+        name: Some("p".into()),
+        points,
+    };
+    let e = World::new(&[poly(star)], &[]).unwrap_err().to_string();
+    assert!(e.contains("not convex"), "{e}");
+    let mut cw = pentagon.clone();
+    cw.reverse();
+    for ok in [
+        pentagon,
+        cw,
+        vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]],
+    ] {
+        World::new(&[poly(ok.clone())], &[]).unwrap_or_else(|e| panic!("{ok:?}: {e}"));
+    }
+    // Backtracking along an edge is not convex either.
+    let spike = vec![[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]];
+    assert!(World::new(&[poly(spike)], &[]).is_err());
+}

@@ -5,11 +5,19 @@ use cwa_control::Mode;
 use cwa_world::{Footprint, ForceCurveParams, LineSpec, ObstacleSpec, RingParams};
 use serde::{Deserialize, Serialize};
 
+fn opt_points<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
+    #[derive(Deserialize)]
+    struct W(#[serde(deserialize_with = "cwa_path::serde_points::vec")] Vec<[f64; 2]>);
+    Ok(Option::<W>::deserialize(d)?.map(|w| w.0))
+}
+
 /// `[path]`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathSection {
-    /// Control points `[x_m, y_m]` of the cubic B-spline.
+    /// Control points `[x_m, y_m]` of the cubic B-spline (exactly two
+    /// numbers each).
+    #[serde(default, deserialize_with = "opt_points")]
     pub control_points: Option<Vec<[f64; 2]>>,
     /// A path file (TOML or JSON), relative to the scenario file.
     pub file: Option<String>,
@@ -180,6 +188,7 @@ pub struct Expectations {
     pub singular_entries_at_most: Option<u64>,
     pub danger: Option<bool>,
     pub backward_distance_m_above: Option<f64>,
+    #[serde(default, deserialize_with = "cwa_path::serde_points::option")]
     pub final_lateral_error_m_between: Option<[f64; 2]>,
     pub collided: Option<bool>,
     pub min_clearance_m_above: Option<f64>,
