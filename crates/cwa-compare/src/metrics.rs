@@ -174,6 +174,7 @@ mod tests {
             omega_radps: 0.0,
             s_d_m: 0.0,
             lateral_error_m: lat,
+            error_norm_m: lat.abs(),
             lambda: 0.5,
             fx: 0.0,
             fy: 0.0,

@@ -1,9 +1,11 @@
-//! One controller step, including the local nearest-point tracking, on
-//! guide paths of 10, 1 000 and 100 000 control points.
+//! One controller step on guide paths of 10, 1 000 and 100 000 control
+//! points: the median step (local nearest-point tracking), the worst case
+//! (a desired-point reset every step, the windowed search), and beside it
+//! the whole-path search a reset used to call.
 //!
 //! Run: `cargo bench -p cwa-control --bench controller_step -- --quick`.
-//! Target (issue 2): median ≤ 1 µs per step and at most 2× from 10 to
-//! 100 000 points.
+//! Targets (issue 9): median step ≤ 0.5 µs, a reset step ≤ 20 µs, both
+//! independent of the path's size.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use cwa_control::{preset, Controller, Mode, Pose2, StickInput};
@@ -56,5 +58,36 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The worst case: the integrated desired point reset at every step
+/// (`reset_every_n = 1`), each reset a windowed nearest-point search.
+fn bench_reset(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reset_step");
+    for n in [10usize, 1_000, 100_000] {
+        let path = path(n);
+        let s0 = 0.5 * path.length_m();
+        let p = path.sample(s0);
+        let q = p.position_in_world + p.normal_in_world() * 0.3;
+        let pose = Pose2::new(
+            q.x,
+            q.y,
+            p.tangent_in_world.y.atan2(p.tangent_in_world.x) + 0.1,
+        );
+        let pre = preset("chair-nonlinear").expect("preset");
+        let mut epc = pre.epc;
+        epc.desired_point.reset_every_n = Some(1);
+        let mut ctl = Controller::new(Arc::new(path.clone()), epc, pre.limits, Mode::Elastic, pose)
+            .expect("controller");
+        let stick = StickInput::new(6.0, 3.0);
+        group.bench_with_input(BenchmarkId::new("windowed", n), &n, |b, _| {
+            b.iter(|| black_box(ctl.step(black_box(pose), stick, 0.01)))
+        });
+        // The whole-path search, side by side (what a reset called before).
+        group.bench_with_input(BenchmarkId::new("whole-path search", n), &n, |b, _| {
+            b.iter(|| black_box(path.nearest_global(black_box(q))))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_reset);
 criterion_main!(benches);

@@ -2,7 +2,7 @@
 
 use crate::chair::{ChairGeometry, ChairLimits};
 use crate::elastic::dead_band;
-use crate::epc::{self, EpcGeometry};
+use crate::epc::{self, EpcGeometry, EpcLaw};
 use crate::error::ParamError;
 use crate::law::{DesiredPoint, Law};
 use crate::mode::Mode;
@@ -24,6 +24,8 @@ use std::sync::Arc;
 pub struct Controller {
     path: Arc<GuidePath>,
     params: EpcParams,
+    /// The constants derived from `params`, once per change.
+    law: EpcLaw,
     limits: ChairLimits,
     geometry: ChairGeometry,
     mode: Mode,
@@ -117,6 +119,7 @@ impl Controller {
         Ok(Self {
             path,
             params,
+            law: EpcLaw::new(params),
             limits,
             geometry: ChairGeometry::default(),
             mode,
@@ -182,6 +185,7 @@ impl Controller {
     pub fn set_params(&mut self, params: EpcParams) -> Result<(), ParamError> {
         params.validate()?;
         self.params = params;
+        self.law = EpcLaw::new(params);
         Ok(())
     }
 
@@ -319,7 +323,11 @@ impl Controller {
         let reset = self.maybe_reset(position);
         let desired = self.desired_point(position, dt_s);
         let t = desired.tangent_in_world;
-        let delta_heading = wrap_angle(cross(t, heading).atan2(t.dot(&heading)));
+        let cos_heading = t.dot(&heading);
+        let delta_heading = match cross(t, heading).atan2(cos_heading) {
+            d if d == -std::f64::consts::PI => std::f64::consts::PI, // (−π, π]
+            d => d,
+        };
 
         let mut report = self.blank_report(if stick_ok {
             Status::Ok
@@ -342,11 +350,9 @@ impl Controller {
         // nonlinear form; Brent's original and Samson's law run without it.
         let handles_singularity = matches!(p.law, Law::Epc | Law::Nonlinear);
         if handles_singularity
-            && self.singular.update(
-                delta_heading,
-                p.singular.half_width_rad,
-                p.singular.hysteresis_rad,
-            )
+            && self
+                .singular
+                .update_cos(cos_heading.abs(), self.law.cos_enter, self.law.cos_leave)
         {
             return self.singular_region(report, delta_heading, v_target, fy_used, dt_s);
         }
@@ -590,7 +596,7 @@ impl Controller {
             desired_curvature_per_m: desired.curvature_per_m * sigma,
             s_d_prime: integrated.then_some(self.s_d_prime),
         };
-        let out = epc::evaluate(&self.params, &g, fy_used, beta);
+        let out = epc::evaluate_law(&self.law, &g, fy_used, beta);
         report.lambda = out.lambda;
         report.limited = out.limited || out.guarded;
         if integrated && ds > 0.0 {

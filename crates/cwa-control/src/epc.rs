@@ -96,18 +96,19 @@ pub struct EpcOutput {
 /// its own `s_d'`), a curvature inside the bounds gives
 /// `(sin Δθ)' ≤ k (sin θ_g − sin Δθ)` and `≥ −k (sin θ_g + sin Δθ)`: `|Δθ|`
 /// approaches `θ_g` at most exponentially, never crosses it. `Δθ` is in the
-/// travel frame (`cos Δθ ≥ 0`); `None` when `cos Δθ ≤ 1e-9`.
+/// travel frame (`cos Δθ ≥ 0`); `sin_guard = sin θ_g`; `None` when
+/// `cos Δθ ≤ 1e-9`.
 pub fn exit_guard_bounds(
     sin_dt: f64,
     cos_dt: f64,
     kappa_d_s_d_prime: f64,
-    guard_rad: f64,
+    sin_guard: f64,
     gain_per_m: f64,
 ) -> Option<(f64, f64)> {
     if cos_dt.is_nan() || cos_dt <= 1e-9 {
         return None;
     }
-    let s_g = guard_rad.sin();
+    let s_g = sin_guard;
     Some((
         kappa_d_s_d_prime - gain_per_m * (s_g + sin_dt) / cos_dt,
         kappa_d_s_d_prime + gain_per_m * (s_g - sin_dt) / cos_dt,
@@ -152,6 +153,48 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
 /// `det M = −cos Δθ`; the caller keeps the chair out of the singular region
 /// (section 3.6.5). If `M` is singular anyway the curvature is 0.
 pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOutput {
+    evaluate_law(&EpcLaw::new(*params), g, f_y, beta)
+}
+
+/// The parameters with the constants the law derives from them, computed
+/// once (at start-up and on a parameter change) instead of every cycle:
+/// `sin θ_a` of the approach barrier, `sin θ_g` of the exit guard, the
+/// singular region's thresholds on `|cos Δθ|`, and `l_max`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpcLaw {
+    /// The parameters.
+    pub params: EpcParams,
+    /// `sin θ_a` of the approach barrier, if any.
+    pub sin_approach: Option<f64>,
+    /// `sin θ_g = cos(half_width + hysteresis)` of the exit guard.
+    pub sin_guard: f64,
+    /// The chair enters the singular region when `|cos Δθ| ≤ sin(half_width)`.
+    pub cos_enter: f64,
+    /// It leaves when `|cos Δθ| > sin(half_width + hysteresis)`.
+    pub cos_leave: f64,
+    /// `l_max` (eq. 3.24).
+    pub l_max_m: f64,
+}
+
+impl EpcLaw {
+    /// Derives the constants of `params`.
+    pub fn new(params: EpcParams) -> Self {
+        let r = params.singular;
+        Self {
+            params,
+            sin_approach: params.bounds.approach_limit_rad.map(f64::sin),
+            sin_guard: params.singular_guard_rad().sin(),
+            cos_enter: r.half_width_rad.sin(),
+            cos_leave: (r.half_width_rad + r.hysteresis_rad).sin(),
+            l_max_m: params.l_max_m(),
+        }
+    }
+}
+
+/// [`evaluate`] with the derived constants at hand (the controller's
+/// per-cycle call).
+pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOutput {
+    let params = &law.params;
     let t = g.travel_tangent_in_world;
     let t_d = g.desired_tangent_in_world;
     let n_d = rot90(t_d);
@@ -192,7 +235,7 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
                 f_y,
                 params.stick.fy_max,
                 l.norm(),
-                params.l_max_m(),
+                law.l_max_m,
                 params.elastic.lambda_min,
                 params.elastic.lambda_max,
             );
@@ -208,8 +251,7 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
     if let Some(m) = params.bounds.lateral_demand_max_per_m {
         u_n = u_n.clamp(-m, m);
     }
-    if let Some(limit_rad) = params.bounds.approach_limit_rad {
-        let s = limit_rad.sin();
+    if let Some(s) = law.sin_approach {
         let k = params.bounds.approach_gain_per_m;
         u_n = u_n.clamp(-k * (s + sin_dt), k * (s - sin_dt));
     }
@@ -237,7 +279,7 @@ pub fn evaluate(params: &EpcParams, g: &EpcGeometry, f_y: f64, beta: f64) -> Epc
             sin_dt,
             cos_dt,
             kappa_d * s_d_prime,
-            params.singular_guard_rad(),
+            law.sin_guard,
             params.bounds.approach_gain_per_m,
         ) {
             let c = curvature.clamp(lo, hi);

@@ -22,6 +22,21 @@ impl SingularityGuard {
         self.inside
     }
 
+    /// Updates with `|cos Δθ|` against precomputed thresholds and returns
+    /// whether the chair is inside the region now: it enters when
+    /// `|cos Δθ| ≤ cos_enter = sin(half_width)` and leaves when
+    /// `|cos Δθ| > cos_leave = sin(half_width + hysteresis)`. The same
+    /// decision as [`Self::update`], without trigonometry (the per-cycle
+    /// form).
+    pub fn update_cos(&mut self, cos_abs: f64, cos_enter: f64, cos_leave: f64) -> bool {
+        self.inside = if self.inside {
+            cos_abs <= cos_leave
+        } else {
+            cos_abs <= cos_enter
+        };
+        self.inside
+    }
+
     /// Updates with the heading error `Δθ` (radians, any branch) and returns
     /// whether the chair is inside the region now.
     pub fn update(
@@ -212,6 +227,21 @@ mod tests {
             );
         }
         assert!(inverse_determinant_magnitude(std::f64::consts::FRAC_PI_2) > 1e15);
+    }
+
+    #[test]
+    fn the_cosine_form_decides_as_the_angle_form() {
+        let (w, h) = (10f64.to_radians(), 2f64.to_radians());
+        let (ce, cl) = (w.sin(), (w + h).sin());
+        let (mut a, mut b) = (SingularityGuard::default(), SingularityGuard::default());
+        for i in 0..20_000 {
+            let d = (i as f64 * 0.0137).sin() * 3.2;
+            assert_eq!(
+                a.update(d, w, h),
+                b.update_cos(d.cos().abs(), ce, cl),
+                "{d}"
+            );
+        }
     }
 
     #[test]

@@ -35,6 +35,11 @@ pub struct BSpline {
     /// Control points of the curve and of its derivatives: `levels[k]` is the
     /// k-th hodograph (degree `p − k`), empty when `k > p`.
     levels: [Vec<Vec2>; 4],
+    /// Each span's polynomial in its local parameter `t = (u − u_j)·spans ∈
+    /// [0, 1]`: `C = a₀ + a₁t + a₂t² + a₃t³`, from de Boor's exact values and
+    /// derivatives at the span's start (a Taylor expansion, exact for a
+    /// cubic). Evaluation is then Horner's rule, a few multiply–adds.
+    poly: Vec<[Vec2; 4]>,
 }
 
 impl BSpline {
@@ -67,11 +72,27 @@ impl BSpline {
                 .collect();
             levels[k] = q;
         }
-        Ok(Self {
+        let mut spline = Self {
             degree,
             knots,
             levels,
-        })
+            poly: Vec::new(),
+        };
+        let h = 1.0 / spans as f64;
+        spline.poly = (0..spans)
+            .map(|j| {
+                let (u0, k) = (j as f64 * h, degree + j);
+                let mut a = [Vec2::zeros(); 4];
+                let mut scale = 1.0;
+                for (level, slot) in a.iter_mut().enumerate().take(degree + 1) {
+                    // dᵏC/dtᵏ / k! = dᵏC/duᵏ · hᵏ / k!
+                    *slot = spline.de_boor(level, k, u0) * scale;
+                    scale *= h / (level + 1) as f64;
+                }
+                a
+            })
+            .collect();
+        Ok(spline)
     }
 
     /// The degree `p = min(3, n − 1)`.
@@ -103,25 +124,44 @@ impl BSpline {
         self.degree + i.min(spans - 1)
     }
 
+    /// The span of `u` (clamped) and the local parameter `t ∈ [0, 1]`.
+    #[inline]
+    fn local(&self, u: f64) -> (&[Vec2; 4], f64, f64) {
+        let u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) };
+        let spans = self.poly.len();
+        let n = spans as f64;
+        let j = ((u * n) as usize).min(spans - 1);
+        (&self.poly[j], u * n - j as f64, n)
+    }
+
     /// `C(u)` and its derivatives up to order `order` (≤ 3; higher orders
-    /// are returned as zero), `u` clamped to `[0, 1]`.
+    /// are returned as zero), `u` clamped to `[0, 1]`: Horner's rule on the
+    /// span's polynomial (the same values as de Boor's algorithm, to
+    /// rounding).
     #[inline]
     pub fn eval(&self, u: f64, order: usize) -> Derivs {
-        let u = u.clamp(0.0, 1.0);
-        let k = self.span(u);
-        let mut out = [Vec2::zeros(); 4];
-        for (level, slot) in out.iter_mut().enumerate().take(order.min(3) + 1) {
-            if level > self.degree {
-                break;
-            }
-            *slot = self.de_boor(level, k, u);
+        let (a, t, n) = self.local(u);
+        let c = a[0] + (a[1] + (a[2] + a[3] * t) * t) * t;
+        if order == 0 {
+            return Derivs {
+                c,
+                d1: Vec2::zeros(),
+                d2: Vec2::zeros(),
+                d3: Vec2::zeros(),
+            };
         }
-        Derivs {
-            c: out[0],
-            d1: out[1],
-            d2: out[2],
-            d3: out[3],
-        }
+        let d1 = (a[1] + (a[2] * 2.0 + a[3] * (3.0 * t)) * t) * n;
+        let d2 = if order >= 2 {
+            (a[2] * 2.0 + a[3] * (6.0 * t)) * (n * n)
+        } else {
+            Vec2::zeros()
+        };
+        let d3 = if order >= 3 {
+            a[3] * (6.0 * n * n * n)
+        } else {
+            Vec2::zeros()
+        };
+        Derivs { c, d1, d2, d3 }
     }
 
     /// Only the `level`-th derivative `dᵏC/duᵏ` (k ≤ 3) at `u` (clamped);
@@ -129,11 +169,14 @@ impl BSpline {
     /// (the arc-length integrand `|C'(u)|`).
     #[inline]
     pub fn derivative(&self, u: f64, level: usize) -> Vec2 {
-        if level > self.degree {
-            return Vec2::zeros();
+        let (a, t, n) = self.local(u);
+        match level {
+            0 => a[0] + (a[1] + (a[2] + a[3] * t) * t) * t,
+            1 => (a[1] + (a[2] * 2.0 + a[3] * (3.0 * t)) * t) * n,
+            2 => (a[2] * 2.0 + a[3] * (6.0 * t)) * (n * n),
+            3 => a[3] * (6.0 * n * n * n),
+            _ => Vec2::zeros(),
         }
-        let u = u.clamp(0.0, 1.0);
-        self.de_boor(level, self.span(u), u)
     }
 
     /// de Boor's algorithm on hodograph `level` (degree `p − level`, knots
@@ -402,6 +445,34 @@ mod tests {
     }
 
     #[test]
+    fn horner_matches_de_boor_on_every_span_and_level() {
+        for n in [2usize, 3, 4, 7, 40] {
+            let p: Vec<[f64; 2]> = (0..n)
+                .map(|i| [i as f64 * 1.3, ((i * 7919) % 13) as f64 * 0.4])
+                .collect();
+            let s = BSpline::new(&pts(&p)).unwrap();
+            for i in 0..=997 {
+                let u = i as f64 / 997.0;
+                let k = s.span(u);
+                let d = s.eval(u, 3);
+                for (level, got) in [d.c, d.d1, d.d2, d.d3].into_iter().enumerate() {
+                    let want = if level <= s.degree() {
+                        s.de_boor(level, k, u)
+                    } else {
+                        Vec2::zeros()
+                    };
+                    let scale = 1.0 + want.norm();
+                    assert!(
+                        (got - want).norm() < 1e-9 * scale,
+                        "n {n} u {u} level {level}: {got:?} vs {want:?}"
+                    );
+                    assert!((s.derivative(u, level) - want).norm() < 1e-9 * scale);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn min_speed_finds_a_cusp_between_grid_points() {
         // Three collinear points doubling back: a parabola that stops and
         // turns at u = 0.4 / 0.6 … wherever the hodograph crosses zero.
@@ -417,7 +488,14 @@ mod tests {
         // Symmetric about u = ½, where C'(½) = ¾(−P0 − P1 + P2 + P3) = ¾(0, 0).
         assert!(v < 1e-12 && (u - 0.5).abs() < 1e-9, "{v} at {u}");
         // A smooth curve: the minimum against a dense scan.
-        let s = BSpline::new(&pts(&[[0.0, 0.0], [2.0, 1.0], [4.0, -1.0], [6.0, 2.0], [8.0, 0.0]])).unwrap();
+        let s = BSpline::new(&pts(&[
+            [0.0, 0.0],
+            [2.0, 1.0],
+            [4.0, -1.0],
+            [6.0, 2.0],
+            [8.0, 0.0],
+        ]))
+        .unwrap();
         let (v, _) = s.min_speed();
         let dense = (0..=100_000)
             .map(|i| s.derivative(i as f64 / 100_000.0, 1).norm())

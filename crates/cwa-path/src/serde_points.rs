@@ -38,7 +38,10 @@ impl<'de> Deserialize<'de> for Pair {
 
 /// `Vec<[f64; 2]>`, each exactly two numbers.
 pub fn vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error> {
-    Ok(Vec::<Pair>::deserialize(d)?.into_iter().map(|p| p.0).collect())
+    Ok(Vec::<Pair>::deserialize(d)?
+        .into_iter()
+        .map(|p| p.0)
+        .collect())
 }
 
 /// One `[f64; 2]`, exactly two numbers.

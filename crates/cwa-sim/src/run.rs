@@ -201,6 +201,7 @@ pub fn run_streaming(
             wheel_limited: step.wheel_limited,
             s_d_m: step.s_d_m,
             lateral_error_m: step.lateral_error_m,
+            error_norm_m: (position - step.desired_position_in_world).norm(),
             lambda: step.lambda,
             fx: stick.fx,
             fy: stick.fy,

@@ -37,7 +37,7 @@ pub struct Summary {
     /// Resets of the desired point to the nearest path point (4.3.3).
     pub resets: u64,
     /// Whether the chair reached the path's end: the desired point within
-    /// 5 cm of it with the chair near the path (`|l|` within the reach
+    /// 5 cm of it with the chair near it (`‖R − R_d‖` within the reach
     /// tolerance, `max(1 m, 1.5 l_max)`).
     pub reached_end: bool,
     /// Final desired arc length, m.
@@ -145,7 +145,7 @@ impl SummaryBuilder {
         if r.danger && s.first_danger_t_s.is_none() {
             s.first_danger_t_s = Some(r.t_s);
         }
-        if r.s_d_m >= s.path_length_m - 0.05 && r.lateral_error_m.abs() <= self.reach_tolerance_m {
+        if r.s_d_m >= s.path_length_m - 0.05 && r.error_norm_m <= self.reach_tolerance_m {
             s.reached_end = true;
         }
         self.last_front = r

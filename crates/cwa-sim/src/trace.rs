@@ -32,6 +32,9 @@ pub struct TraceRow {
     pub s_d_m: f64,
     /// Signed lateral error, m, positive left of the path's forward direction.
     pub lateral_error_m: f64,
+    /// Distance from the chair to its desired point, `‖l‖ = ‖R − R_d‖`, m
+    /// (beyond a path's end the lateral error can be 0 while this is not).
+    pub error_norm_m: f64,
     /// Elastic coefficient λ.
     pub lambda: f64,
     /// Stick forward value.
@@ -74,7 +77,7 @@ pub struct TraceRow {
 }
 
 /// The CSV header (the first 14 columns are the stable interface).
-pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m,singular_case,danger,left_mps,right_mps,velocity_ratio,wheel_limited";
+pub const TRACE_HEADER: &str = "t_s,x_m,y_m,heading_rad,v_mps,omega_radps,s_d_m,lateral_error_m,lambda,fx,fy,mode,singular,saturated,limited,delta_theta_rad,curvature_per_m,status,reset,min_clearance_m,collided,f_ob_x,f_ob_y,f_fb_x,f_fb_y,front_to_target_m,singular_case,danger,left_mps,right_mps,velocity_ratio,wheel_limited,error_norm_m";
 
 /// A number for the CSV: empty when not finite (no obstacle, no line).
 fn num(v: f64) -> String {
@@ -140,7 +143,7 @@ impl TraceRow {
         let r = self;
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.t_s,
             r.x_m,
             r.y_m,
@@ -172,7 +175,8 @@ impl TraceRow {
             r.left_mps,
             r.right_mps,
             num(r.velocity_ratio),
-            u8::from(r.wheel_limited)
+            u8::from(r.wheel_limited),
+            r.error_norm_m
         );
     }
 }

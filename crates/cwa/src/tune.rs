@@ -54,7 +54,24 @@ fn report(h: &EpcH2) {
     );
 }
 
+/// Refuses options that are not finite positive numbers, naming the flag.
+fn check_options(o: &H2Options) -> Result<()> {
+    for (flag, v) in [
+        ("--epsilon", o.epsilon),
+        ("--v-max", o.v_max_mps),
+        ("--omega-max", o.omega_max_radps),
+        ("--l-ref", o.l_ref_m),
+        ("--l-max", o.l_max_m),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v < 1e6) {
+            anyhow::bail!("{flag}: must be a finite number in (0, 1e6), got {v}");
+        }
+    }
+    Ok(())
+}
+
 pub fn h2(o: &H2Options) -> Result<()> {
+    check_options(o)?;
     if o.sweep {
         return sweep(&o.out);
     }

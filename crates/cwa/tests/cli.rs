@@ -384,3 +384,44 @@ fn a_mismatched_bias_gets_a_warning_on_stderr() {
         "{err}"
     );
 }
+
+/// Issue 9: `cwa tune h2 --for-chair --l-max nan` wrote a preset with
+/// `beta = nan`; now it is refused and nothing is written.
+#[test]
+fn issue_9_tune_refuses_non_finite_options() {
+    let dir = temp_dir("tune-nan");
+    let f = dir.join("p.toml");
+    let o = cwa()
+        .args(["tune", "h2", "--for-chair", "--l-max", "nan", "--write"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("l-max") || err.contains("beta"), "{err}");
+    assert!(!f.exists());
+}
+
+/// Issue 9: a closed stdout (`cwa sim … | head -1`) ends the printing
+/// quietly; the run still completes and writes its files.
+#[test]
+fn issue_9_a_closed_pipe_is_no_panic() {
+    let dir = temp_dir("pipe");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/01_follow_from_offset.toml"
+    );
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "'{}' sim '{}' --out '{}' | head -c 1 > /dev/null",
+            env!("CARGO_BIN_EXE_cwa"),
+            scenario,
+            dir.join("o").display()
+        ))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(dir.join("o").join("summary.json").exists());
+}
