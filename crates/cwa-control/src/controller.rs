@@ -33,6 +33,10 @@ pub struct Controller {
     speed_limit_mps: f64,
     /// Supervisor: a soft stop in progress (target speed 0, ramped).
     stopping: bool,
+    /// The speed at the start of the cycle (for the wheel limit's ramp).
+    v_before: f64,
+    /// The cycle's length (for the wheel limit's ramp).
+    dt_s: f64,
     tracker: PathTracker,
     singular: SingularityGuard,
     v_mps: f64,
@@ -125,6 +129,8 @@ impl Controller {
             mode,
             speed_limit_mps: limits.v_max_mps,
             stopping: false,
+            v_before: 0.0,
+            dt_s: 0.01,
             tracker,
             singular: SingularityGuard::default(),
             v_mps: 0.0,
@@ -277,10 +283,10 @@ impl Controller {
 
     /// One control cycle of `dt_s` seconds (finite, > 0, ≤ 1 s).
     ///
-    /// Stages: [`Self::check_inputs`], the stick's scale and dead band,
+    /// Stages: the inputs checked, the stick's scale and dead band,
     /// the desired point (tracked or integrated, with the reset of 4.3.3),
     /// then one of Free Mode, the singular region, or the guided law, and
-    /// [`Self::finish`] (turn-rate saturation, the per-wheel limit, the
+    /// the finish (turn-rate saturation, the per-wheel limit, the
     /// finiteness guard).
     ///
     /// * Free Mode (3.3.1): `v = v_max · F_x/F_xmax`, `ω = ω_max · F_y'/(F_ymax − c_y)`
@@ -307,10 +313,12 @@ impl Controller {
     /// every input, and only an emergency stop changes the speed faster
     /// than the acceleration limit.
     pub fn step(&mut self, pose: Pose2, stick: StickInput, dt_s: f64) -> StepReport {
+        self.v_before = self.v_mps;
         let (stick, stick_ok) = match self.check_inputs(pose, stick, dt_s) {
             Ok(v) => v,
             Err(why) => return self.emergency_stop(why),
         };
+        self.dt_s = dt_s;
         let p = self.params;
         let fx = stick.fx.clamp(-p.stick.fx_max, p.stick.fx_max);
         let fy = dead_band(
@@ -501,7 +509,11 @@ impl Controller {
         } else {
             desired.s_m
         };
-        let v_cap = (2.0 * lim.accel_max_mps2 * remaining.max(0.0)).sqrt();
+        // The cap may not drop faster than the deceleration limit (in
+        // discrete time √(2a·remaining) can, by a hair, near the end).
+        let v_cap = (2.0 * lim.accel_max_mps2 * remaining.max(0.0))
+            .sqrt()
+            .max(self.v_mps.abs() - lim.accel_max_mps2 * dt_s);
         if v.abs() > v_cap {
             v = v.signum() * v_cap;
         }
@@ -653,9 +665,14 @@ impl Controller {
         }
     }
 
-    /// The last stage: wheel speeds and the per-wheel limit (`v` and `ω`
-    /// scaled down together, curvature kept), the velocity ratio, and the
-    /// guard that no non-finite command leaves the controller.
+    /// The last stage: wheel speeds and the per-wheel limit, the velocity
+    /// ratio, and the guard that no non-finite command leaves the
+    /// controller.
+    ///
+    /// The per-wheel limit scales `v` and `ω` down together (curvature
+    /// kept), but never slows the chair faster than the deceleration limit:
+    /// where that would, `v` slows at the limit and `|ω|` is cut instead,
+    /// so that both wheels fit (`|v| + |ω| w/2 ≤ wheel_max`).
     fn finish(&mut self, mut report: StepReport) -> StepReport {
         let c = report.command;
         if !(c.v_mps.is_finite() && c.omega_radps.is_finite() && report.lambda.is_finite()) {
@@ -663,16 +680,23 @@ impl Controller {
         }
         let mut wheels = self.geometry.wheel_speeds(c.v_mps, c.omega_radps);
         let fastest = wheels.left_mps.abs().max(wheels.right_mps.abs());
-        if fastest > self.limits.wheel_max_mps {
-            let k = self.limits.wheel_max_mps / fastest;
+        let w_max = self.limits.wheel_max_mps;
+        if fastest > w_max {
+            let k = w_max / fastest;
+            let slowest = (self.v_before.abs() - self.limits.accel_max_mps2 * self.dt_s).max(0.0);
+            let speed = (c.v_mps.abs() * k)
+                .max(slowest.min(c.v_mps.abs()))
+                .min(w_max);
+            let v = c.v_mps.signum() * speed;
+            let half = 0.5 * self.geometry.track_width_m;
+            let omega_cap = ((w_max - speed) / half).max(0.0);
+            let omega = c.omega_radps.clamp(-omega_cap, omega_cap);
             report.command = Command {
-                v_mps: c.v_mps * k,
-                omega_radps: c.omega_radps * k,
+                v_mps: v,
+                omega_radps: omega,
             };
-            self.v_mps = report.command.v_mps;
-            wheels = self
-                .geometry
-                .wheel_speeds(report.command.v_mps, report.command.omega_radps);
+            self.v_mps = v;
+            wheels = self.geometry.wheel_speeds(v, omega);
             report.wheel_limited = true;
         }
         report.wheels = wheels;

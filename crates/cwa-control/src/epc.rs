@@ -83,12 +83,12 @@ pub struct EpcOutput {
     /// changed `u`.
     pub limited: bool,
     /// Whether the exit guard bounded the curvature
-    /// ([`EpcParams::singular_guard`]).
+    /// ([`crate::SingularRegion::guard`]).
     pub guarded: bool,
 }
 
 /// The exit guard's bounds on the travel curvature (note 10,
-/// [`EpcParams::singular_guard`]): `[κ_lo, κ_hi]` with
+/// [`crate::SingularRegion::guard`]): `[κ_lo, κ_hi]` with
 /// `κ_hi = κ_d s_d' + k (sin θ_g − sin Δθ)/cos Δθ` and
 /// `κ_lo = κ_d s_d' − k (sin θ_g + sin Δθ)/cos Δθ`.
 ///

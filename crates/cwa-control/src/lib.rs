@@ -28,7 +28,7 @@
 //!   the bias of eq. 3.15 exact for it ([`BiasForm`], note 9).
 //! * Singular region (note 10): the four cases of Fig. 3.22
 //!   ([`singularity::singular_motion`]) inside, and an exit guard outside
-//!   ([`EpcParams::singular_guard`], [`epc::exit_guard_bounds`]) so the law
+//!   ([`SingularRegion::guard`], [`epc::exit_guard_bounds`]) so the law
 //!   cannot steer straight back in.
 //! * A push to the user's left moves the chair to the user's left, forward
 //!   or backward, and `‖F⊥‖ = β|F_y|` when aligned (note 8).

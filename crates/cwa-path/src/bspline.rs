@@ -302,7 +302,7 @@ impl BSpline {
     /// `C'(t) = A + B t + C t²` (degree ≤ 2, its coefficients from three
     /// exact evaluations), so `|C'|²` is a quartic whose extrema are the
     /// roots of `(A + Bt + Ct²)·(B + 2Ct)`, a cubic solved by
-    /// [`cubic_roots_in_unit`]. A zero speed is a cusp: the curve stops and
+    /// `cubic_roots_in_unit` (the derivative's roots in closed form, then bisection on monotone pieces). A zero speed is a cusp: the curve stops and
     /// turns back, and has no tangent there. No sampling: a cusp between
     /// any two grid points is found.
     pub fn min_speed(&self) -> (f64, f64) {

@@ -63,7 +63,7 @@ impl GuidePath {
         // Cusps and zero-speed points, analytically ([`BSpline::min_speed`]):
         // the mean speed over u ∈ [0, 1] is the length.
         let (speed, u) = spline.min_speed();
-        if !(speed >= 1e-5 * length) {
+        if speed.is_nan() || speed < 1e-5 * length {
             let at = spline.eval(u, 0).c;
             let near_index = control_points
                 .iter()

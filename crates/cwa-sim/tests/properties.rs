@@ -120,3 +120,72 @@ fn random_sticks(
     }
     Ok(())
 }
+
+/// A stick value: mostly in range, sometimes beyond full scale, now and
+/// then not a number at all.
+fn stick_value() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        8 => -12.0f64..12.0,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Issue 9: for every law and every preset, from random starts near a
+    /// random path, with random sticks (bad values included) in every mode:
+    /// every command is finite, `|v| ≤ v_max`, `|ω| ≤ ω_max`, no wheel
+    /// exceeds `wheel_max`, and the speed changes by at most `a_max · dt`
+    /// a cycle unless the cycle is a named emergency stop.
+    #[test]
+    fn issue_9_every_law_and_preset_keeps_the_limits(
+        path in smooth_path(30.0),
+        preset_i in 0usize..5,
+        law_i in 0usize..4,
+        mode_i in 0usize..4,
+        wheel_max in prop_oneof![Just(None), (0.4f64..1.3).prop_map(Some)],
+        s0 in 2.0f64..20.0,
+        off in -2.0f64..2.0,
+        dth in -180.0f64..180.0,
+        sticks in prop::collection::vec((stick_value(), stick_value(), 0.2f64..3.0), 2..8),
+    ) {
+        let name = cwa_control::PRESET_NAMES[preset_i];
+        let pre = preset(name).unwrap();
+        let mut epc = pre.epc;
+        epc.law = [cwa_control::Law::Epc, cwa_control::Law::Brent, cwa_control::Law::Nonlinear, cwa_control::Law::Samson][law_i];
+        let mode = [Mode::Free, Mode::Constrained, Mode::Elastic, Mode::Auto][mode_i];
+        let mut lim = pre.limits;
+        if let Some(w) = wheel_max {
+            lim.wheel_max_mps = w;
+        }
+        let start = pose_on(&path, s0, off, dth.to_radians());
+        let mut c = Controller::new(Arc::new(path.clone()), epc, lim, mode, start).unwrap();
+        let geometry = *c.geometry();
+        let dt = 0.01;
+        let mut pose = start;
+        let mut last_v = 0.0f64;
+        for &(fx, fy, hold_s) in &sticks {
+            for _ in 0..(hold_s / dt) as usize {
+                let rep = c.step(pose, StickInput::new(fx, fy), dt);
+                let cmd = rep.command;
+                prop_assert!(cmd.v_mps.is_finite() && cmd.omega_radps.is_finite(), "{name} {:?}: {cmd:?}", epc.law);
+                prop_assert!(cmd.v_mps.abs() <= lim.v_max_mps + 1e-12);
+                prop_assert!(cmd.omega_radps.abs() <= lim.omega_max_radps + 1e-12);
+                let w = geometry.wheel_speeds(cmd.v_mps, cmd.omega_radps);
+                prop_assert!(w.left_mps.abs().max(w.right_mps.abs()) <= lim.wheel_max_mps + 1e-9);
+                if !rep.status.is_emergency_stop() {
+                    prop_assert!(
+                        (cmd.v_mps - last_v).abs() <= lim.accel_max_mps2 * dt + 1e-12,
+                        "{name} {:?} {mode:?}: v {last_v} → {} ({:?}, singular {})",
+                        epc.law, cmd.v_mps, rep.status, rep.singular
+                    );
+                }
+                prop_assert!(rep.lateral_error_m.is_finite() && rep.lambda.is_finite());
+                last_v = cmd.v_mps;
+                pose = integrate(pose, cmd, dt);
+            }
+        }
+    }
+}

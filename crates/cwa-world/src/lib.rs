@@ -34,4 +34,4 @@ pub use obstacle::{LineSpec, ObstacleSpec};
 pub use obstacle_force::{obstacle_force_in_chair, ForceCurve, ForceCurveParams, HybridDerived};
 pub use security_region::in_danger;
 pub use sensors::{nearest_echo, Echo, RingParams, UltrasonicRing};
-pub use world::{Clearance, World};
+pub use world::{Clearance, World, CONTACT_TOLERANCE_M};
