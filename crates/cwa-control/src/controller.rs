@@ -83,6 +83,10 @@ fn normal_line_point(path: &GuidePath, position: Vec2, heading: Vec2) -> PathSam
     }
 }
 
+/// The largest `|x|`, `|y|` of a pose the controller accepts, metres: a
+/// pose beyond it (1000 km) is an odometry fault, and an emergency stop.
+pub const MAX_POSE_M: f64 = 1e6;
+
 /// Wraps an angle to `(−π, π]`.
 pub fn wrap_angle(a: f64) -> f64 {
     let w = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
@@ -308,8 +312,9 @@ impl Controller {
     ///   reported); no wheel exceeds `wheel_max_mps`.
     ///
     /// A non-finite stick is read as neutral (a controlled stop,
-    /// [`Status::InvalidStick`]); a non-finite pose or a bad `dt_s` gives an
-    /// emergency stop ([`Status::EmergencyStop`]). The command is finite for
+    /// [`Status::InvalidStick`]); a non-finite pose, one beyond
+    /// [`MAX_POSE_M`], or a bad `dt_s` gives an emergency stop
+    /// ([`Status::EmergencyStop`]). The command is finite for
     /// every input, and only an emergency stop changes the speed faster
     /// than the acceleration limit.
     pub fn step(&mut self, pose: Pose2, stick: StickInput, dt_s: f64) -> StepReport {
@@ -377,7 +382,11 @@ impl Controller {
         stick: StickInput,
         dt_s: f64,
     ) -> Result<(StickInput, bool), InvalidInput> {
-        if !pose.is_finite() {
+        if !pose.is_finite()
+            || pose.x_m.abs() > MAX_POSE_M
+            || pose.y_m.abs() > MAX_POSE_M
+            || pose.heading_rad.abs() > 1e6
+        {
             return Err(InvalidInput::Pose);
         }
         if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0) {

@@ -115,6 +115,17 @@ pub fn exit_guard_bounds(
     ))
 }
 
+/// `x` clamped to `[lo, hi]`; bounds that are NaN or crossed leave `x` as
+/// it is (the controller's last guard then decides), where `f64::clamp`
+/// would panic.
+fn clamp_nan_safe(x: f64, lo: f64, hi: f64) -> f64 {
+    if lo <= hi {
+        x.clamp(lo, hi)
+    } else {
+        x
+    }
+}
+
 /// The control matrix `M = I − T Tᵀ − T_d Tᵀ` (eq. 3.15).
 pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
     Matrix2::identity() - t * t.transpose() - t_d * t.transpose()
@@ -249,11 +260,11 @@ pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOu
     let u_n_raw = u_raw.dot(&n_d);
     let mut u_n = u_n_raw;
     if let Some(m) = params.bounds.lateral_demand_max_per_m {
-        u_n = u_n.clamp(-m, m);
+        u_n = clamp_nan_safe(u_n, -m, m);
     }
     if let Some(s) = law.sin_approach {
         let k = params.bounds.approach_gain_per_m;
-        u_n = u_n.clamp(-k * (s + sin_dt), k * (s - sin_dt));
+        u_n = clamp_nan_safe(u_n, -k * (s + sin_dt), k * (s - sin_dt));
     }
     let limited = u_n != u_n_raw;
     let u = t_d * u_t + n_d * u_n;
@@ -282,7 +293,7 @@ pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOu
             law.sin_guard,
             params.bounds.approach_gain_per_m,
         ) {
-            let c = curvature.clamp(lo, hi);
+            let c = clamp_nan_safe(curvature, lo, hi);
             guarded = c != curvature;
             if guarded {
                 // Keep the desired point's law: the tangential part of

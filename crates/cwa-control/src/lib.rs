@@ -61,7 +61,7 @@ mod state;
 pub mod tuning;
 
 pub use chair::{ChairGeometry, ChairLimits, WheelSpeeds};
-pub use controller::{wrap_angle, Controller};
+pub use controller::{wrap_angle, Controller, MAX_POSE_M};
 pub use elastic::{dead_band, elastic_coefficient};
 pub use error::ParamError;
 pub use law::{BiasForm, DesiredPoint, Law};

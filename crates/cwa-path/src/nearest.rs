@@ -20,6 +20,9 @@ fn refine(path: &GuidePath, point: Vec2, u0: f64, lo: f64, hi: f64) -> f64 {
             -g1 / speed2
         };
         let max_du = 0.5 / speed2.sqrt().max(1e-12);
+        if !du.is_finite() {
+            break; // far beyond the path's scale: keep the last estimate
+        }
         du = du.clamp(-max_du, max_du);
         let next = (u + du).clamp(lo, hi);
         let moved = (next - u).abs() * speed2.sqrt();
