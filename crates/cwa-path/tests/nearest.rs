@@ -131,3 +131,39 @@ proptest! {
         prop_assert!((to.position_in_world - path.position(want)).norm() < 1e-8);
     }
 }
+
+/// Issue 9: the windowed search of a reset finds the nearest point of its
+/// window, checked against a dense search of that stretch of arc (1 mm
+/// samples, using only `position`), and never looks outside it.
+#[test]
+fn issue_9_the_windowed_search_finds_the_nearest_point_of_its_window() {
+    let pts: Vec<Vec2> = (0..60)
+        .map(|i| Vec2::new(i as f64, 2.0 * (i as f64 * 0.3).sin()))
+        .collect();
+    let path = GuidePath::new(&pts).unwrap();
+    for k in 0..40 {
+        let s0 = 3.0 + k as f64 * 1.37;
+        let w = 0.5 + (k % 7) as f64;
+        let base = path.sample(s0);
+        let q = base.position_in_world
+            + base.normal_in_world() * (((k % 5) as f64 - 2.0) * 0.7)
+            + Vec2::new(0.3, 0.0);
+        let got = path.nearest_in_window(q, s0, w);
+        assert!(
+            got.s_m >= s0 - w - 1e-6 && got.s_m <= s0 + w + 1e-6,
+            "outside the window"
+        );
+        let (a, b) = ((s0 - w).max(0.0), (s0 + w).min(path.length_m()));
+        let n = ((b - a) / 0.001).ceil() as usize;
+        let dense = (0..=n)
+            .map(|i| (path.position(a + (b - a) * i as f64 / n as f64) - q).norm())
+            .fold(f64::INFINITY, f64::min);
+        let d = (got.position_in_world - q).norm();
+        // Never worse than the dense search; better by at most its sampling
+        // error (a 1 mm grid misses a minimum by up to ~(0.5 mm)²/2d).
+        assert!(
+            d <= dense + 1e-9 && dense - d < 1e-4,
+            "k {k}: {d} vs dense {dense}"
+        );
+    }
+}

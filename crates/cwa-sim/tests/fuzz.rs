@@ -79,7 +79,9 @@ where
 
 /// The example files of a kind, as text.
 fn corpus(dir: &str, ext: &str) -> Vec<String> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(dir);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(dir);
     let mut v: Vec<String> = std::fs::read_dir(root)
         .map(|d| {
             d.flatten()
@@ -95,8 +97,20 @@ fn corpus(dir: &str, ext: &str) -> Vec<String> {
 
 /// Values that broke things before (issue 9) and their neighbours.
 const EXTREMES: [&str; 14] = [
-    "1e308", "-1e308", "1.8e308", "nan", "inf", "-inf", "-0.0", "0", "1e-300", "1e155",
-    "9007199254740993", "-1", "3600", "0.00018",
+    "1e308",
+    "-1e308",
+    "1.8e308",
+    "nan",
+    "inf",
+    "-inf",
+    "-0.0",
+    "0",
+    "1e-300",
+    "1e155",
+    "9007199254740993",
+    "-1",
+    "3600",
+    "0.00018",
 ];
 
 /// Keys and tables to insert.
@@ -191,13 +205,15 @@ fn number_spans(s: &str) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
-        let starts = b[i].is_ascii_digit()
-            || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit());
+        let starts =
+            b[i].is_ascii_digit() || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit());
         let prev_ok = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_');
         if starts && prev_ok {
             let a = i;
             i += 1;
-            while i < b.len() && (b[i].is_ascii_digit() || matches!(b[i], b'.' | b'e' | b'E' | b'-' | b'+')) {
+            while i < b.len()
+                && (b[i].is_ascii_digit() || matches!(b[i], b'.' | b'e' | b'E' | b'-' | b'+'))
+            {
                 i += 1;
             }
             out.push((a, i));
@@ -266,7 +282,9 @@ fn fuzz_the_path_file_parser() {
                     if len.is_finite() && len < 1e5 {
                         for i in 0..=20 {
                             let p = path.sample(len * i as f64 / 20.0);
-                            prop_assert!(p.position_in_world.x.is_finite() && p.curvature_per_m.is_finite());
+                            prop_assert!(
+                                p.position_in_world.x.is_finite() && p.curvature_per_m.is_finite()
+                            );
                             let q = path.nearest_global(p.position_in_world + Vec2::new(0.3, -0.2));
                             prop_assert!(q.s_m.is_finite());
                         }
@@ -325,21 +343,44 @@ fn fuzz_controller_step() {
             0..PRESET_NAMES.len(),
             0usize..4,
             0usize..4,
-            prop::collection::vec((wild(), wild(), wild(), wild(), wild(), prop_oneof![9 => Just(0.01), 1 => wild()]), 1..300),
+            prop::collection::vec(
+                (
+                    wild(),
+                    wild(),
+                    wild(),
+                    wild(),
+                    wild(),
+                    prop_oneof![9 => Just(0.01), 1 => wild()],
+                ),
+                1..300,
+            ),
         ),
         |(pi, name_i, law_i, mode_i, steps)| {
             let pre = preset(PRESET_NAMES[name_i]).unwrap();
             let mut epc = pre.epc;
-            epc.law = [cwa_control::Law::Epc, cwa_control::Law::Brent, cwa_control::Law::Nonlinear, cwa_control::Law::Samson][law_i];
+            epc.law = [
+                cwa_control::Law::Epc,
+                cwa_control::Law::Brent,
+                cwa_control::Law::Nonlinear,
+                cwa_control::Law::Samson,
+            ][law_i];
             let mode = [Mode::Free, Mode::Constrained, Mode::Elastic, Mode::Auto][mode_i];
             let path = std::sync::Arc::new(paths[pi].clone());
-            let mut c = Controller::new(path, epc, pre.limits, mode, Pose2::new(0.5, 0.2, 0.1)).unwrap();
+            let mut c =
+                Controller::new(path, epc, pre.limits, mode, Pose2::new(0.5, 0.2, 0.1)).unwrap();
             for (x, y, h, fx, fy, dt) in steps {
                 let r = c.step(Pose2::new(x, y, h), StickInput::new(fx, fy), dt);
-                prop_assert!(r.command.v_mps.is_finite() && r.command.omega_radps.is_finite(), "{r:?}");
+                prop_assert!(
+                    r.command.v_mps.is_finite() && r.command.omega_radps.is_finite(),
+                    "{r:?}"
+                );
                 prop_assert!(r.command.v_mps.abs() <= pre.limits.v_max_mps + 1e-12);
                 prop_assert!(r.command.omega_radps.abs() <= pre.limits.omega_max_radps + 1e-12);
-                prop_assert!(r.lambda.is_finite() && r.wheels.left_mps.is_finite() && r.wheels.right_mps.is_finite());
+                prop_assert!(
+                    r.lambda.is_finite()
+                        && r.wheels.left_mps.is_finite()
+                        && r.wheels.right_mps.is_finite()
+                );
             }
             Ok(())
         },
