@@ -21,7 +21,7 @@ const BEFORE_CONTROLLER: &str = r#"SCENARIO FORMAT (TOML; unknown keys are error
   omega_max_radps = 1.0
   # accel_max_mps2, wheel_max_mps (either wheel's rim speed; a command
   # beyond it is scaled down, curvature kept), track_width_m,
-  # wheel_radius_m, ref_offset_m: the command is also traced as wheel
+  # wheel_radius_m: the command is also traced as wheel
   # speeds (left_mps, right_mps) and the velocity ratio K (eq. 3.2)
 
 "#;

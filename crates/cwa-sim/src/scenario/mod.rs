@@ -437,7 +437,6 @@ fn chair(
     let mut geometry = ChairGeometry::default();
     set(&mut geometry.track_width_m, c.track_width_m);
     set(&mut geometry.wheel_radius_m, c.wheel_radius_m);
-    set(&mut geometry.ref_offset_m, c.ref_offset_m);
     geometry.validate().map_err(|e| from_param(f, e))?;
     Ok((limits, geometry))
 }

@@ -37,7 +37,9 @@ pub struct StartSection {
 }
 
 /// `[chair]`: overrides of the preset's limits, and the geometry that
-/// turns the command into wheel speeds.
+/// turns the command into wheel speeds. (The controller guides the axle
+/// midpoint, so the thesis's offset `l₂₂` to a point ahead of it is no key:
+/// the velocity ratio `K` is reported from the commanded wheel speeds.)
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChairSection {
@@ -53,8 +55,6 @@ pub struct ChairSection {
     pub track_width_m: Option<f64>,
     /// Drive wheel radius, m.
     pub wheel_radius_m: Option<f64>,
-    /// Axle to reference point O (Fig. 3.4), m; enters the velocity ratio K.
-    pub ref_offset_m: Option<f64>,
 }
 
 fn default_preset() -> String {
