@@ -17,7 +17,9 @@
 mod cycle;
 mod error;
 mod report;
+pub mod supervisor;
 
 pub use cycle::{Cycle, CycleInput};
 pub use error::RuntimeError;
 pub use report::CycleReport;
+pub use supervisor::{Decision, Safety, StickFrame, Supervisor};
