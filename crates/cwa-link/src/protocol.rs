@@ -170,12 +170,10 @@ pub fn decode_client(line: &[u8], fx_max: f64, fy_max: f64) -> Result<ClientMsg,
         }
         ClientMsg::Hello {
             client: Some(name), ..
-        } => {
-            if name.chars().count() > 64 || name.chars().any(|c| c.is_control()) {
-                return Err(LinkError::Malformed(
-                    "client: at most 64 printable characters".into(),
-                ));
-            }
+        } if name.chars().count() > 64 || name.chars().any(|c| c.is_control()) => {
+            return Err(LinkError::Malformed(
+                "client: at most 64 printable characters".into(),
+            ));
         }
         _ => {}
     }
