@@ -16,6 +16,7 @@
 
 mod cycle;
 mod error;
+pub mod live;
 mod report;
 pub mod supervisor;
 

@@ -14,6 +14,7 @@
 mod error;
 pub mod files;
 pub mod input;
+pub mod live;
 mod output;
 pub mod plot;
 mod run;

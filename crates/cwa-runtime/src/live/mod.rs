@@ -1,0 +1,16 @@
+//! The live system's loop (issue 10): the one [`crate::Cycle`] in real time
+//! behind [`Base`] and [`Sensors`] traits, exchanging data with the network
+//! side through lock-free slots.
+
+mod base;
+mod live_loop;
+mod slot;
+mod stats;
+
+pub use base::{Base, NoSensors, Sensors};
+pub use live_loop::{
+    clear_stick, monotonic_ns, try_realtime, write_stick, InputSlot, LiveConfig, LiveLoop,
+    LiveState, LoopOutcome, Record, Request, Shared, STATE_LEN,
+};
+pub use slot::Slot;
+pub use stats::PeriodStats;
