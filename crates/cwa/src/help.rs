@@ -167,3 +167,12 @@ COMPARISON FILE (TOML)
     );
     s
 }
+
+/// `cwa --help`'s after-text: the presets and the comparisons.
+pub fn top() -> String {
+    format!(
+        "PRESETS (cwa sim --help for the scenario format)\n  {}\n\nCOMPARISONS (cwa compare --help)\n  {}\n",
+        cwa_control::PRESET_NAMES.join(", "),
+        cwa_compare::COMPARISONS.join(", ")
+    )
+}

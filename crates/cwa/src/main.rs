@@ -34,7 +34,8 @@ const DEMO: &str = include_str!("../../../examples/scenarios/01_follow_from_offs
 #[command(
     name = "cwa",
     version,
-    about = "Collaborative Wheelchair Assistant: the Elastic Path Controller on a simulated chair."
+    about = "Collaborative Wheelchair Assistant: the Elastic Path Controller on a simulated chair.",
+    after_help = help::top()
 )]
 struct Cli {
     #[command(subcommand)]
