@@ -3,13 +3,17 @@
 //!
 //! Newline-delimited JSON over TCP (`TCP_NODELAY` on both ends): a version
 //! handshake, then stick frames from the client at 50 Hz or more, each
-//! answered by the feedback force and a short state. This crate holds the
-//! pure part: the messages ([`protocol`]), a bounded line framer
-//! ([`framing`]) and the validation of every frame. Nothing here does I/O.
+//! answered by the feedback force and a short state. The messages
+//! ([`protocol`]), a bounded line framer ([`framing`]) and the validation
+//! of every frame are pure; [`server`] (one driver at a time, feeding the
+//! live loop's lock-free input slot) and [`client`] (the joystick side, with
+//! its scripted input) run on tokio.
 #![warn(missing_docs)]
 
+pub mod client;
 pub mod framing;
 pub mod protocol;
+pub mod server;
 
 pub use framing::{Framer, FramingError};
 pub use protocol::{

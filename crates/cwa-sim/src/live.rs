@@ -63,3 +63,36 @@ impl Sensors for SimSensors {
         Some(self.ring.readings())
     }
 }
+
+/// The live loop of a scenario on the simulated chair and ring, as `cwa
+/// serve` runs it: the scenario's path, start, chair, controller, world,
+/// sensors and obstacle force (its `[input]` and `[sim]` are not used).
+pub fn sim_loop(
+    sc: &crate::Scenario,
+    config: cwa_runtime::live::LiveConfig,
+    shared: std::sync::Arc<cwa_runtime::live::Shared>,
+    requests: std::sync::mpsc::Receiver<cwa_runtime::live::Request>,
+    records: Option<std::sync::mpsc::SyncSender<cwa_runtime::live::Record>>,
+) -> Result<cwa_runtime::live::LiveLoop<SimBase, SimSensors>, String> {
+    let controller = cwa_control::Controller::new(
+        std::sync::Arc::new(sc.path().clone()),
+        sc.params(),
+        sc.limits(),
+        sc.mode(),
+        sc.start(),
+    )
+    .and_then(|c| c.with_geometry(sc.geometry()))
+    .map_err(|e| e.to_string())?;
+    let cycle = cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force())
+        .map_err(|e| e.to_string())?;
+    let sensors = SimSensors::new(sc.sensors(), sc.world().clone()).map_err(|e| e.to_string())?;
+    cwa_runtime::live::LiveLoop::new(
+        cycle,
+        SimBase::new(sc.start()),
+        sensors,
+        config,
+        shared,
+        requests,
+        records,
+    )
+}

@@ -1,5 +1,5 @@
-//! Issue 10: the real-time loop allocates nothing per cycle (a counting
-//! allocator watches the whole run), keeps its rate, and holds the chair at
+//! Issue 10: the real-time loop allocates nothing per cycle (a counting allocator
+//! on the loop's thread watches the whole run), keeps its rate, and holds the chair at
 //! rest without a driver.
 
 use cwa_control::{Controller, Mode};
@@ -8,16 +8,20 @@ use cwa_runtime::Cycle;
 use cwa_sim::live::{SimBase, SimSensors};
 use cwa_sim::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Counting on this thread only (the loop runs on the test's thread).
+    static COUNT_HERE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if COUNT_HERE.with(|c| c.get()) {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc(layout) }
@@ -78,9 +82,9 @@ fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
         })
     };
     std::thread::sleep(std::time::Duration::from_millis(20));
-    COUNTING.store(true, Ordering::SeqCst);
+    COUNT_HERE.with(|c| c.set(true));
     let out = lp.run();
-    COUNTING.store(false, Ordering::SeqCst);
+    COUNT_HERE.with(|c| c.set(false));
     shared.stop.store(true, Ordering::Relaxed);
     feeder.join().unwrap();
     assert_eq!(
@@ -101,4 +105,107 @@ fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     let st = LiveState::from_array(&state);
     assert!(st.cycle + 1 >= out.cycles);
     assert!(out.stats.count() > 500);
+}
+
+/// Issue 10: a failure inside the cycle (here the base's odometry) gives an
+/// emergency stop — zero wheel speeds at once — named as such and reported
+/// as a fault.
+#[test]
+fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
+    use cwa_control::{Command, Pose2, WheelSpeeds};
+    use cwa_runtime::live::{Base, NoSensors};
+    use cwa_runtime::Safety;
+    struct Flaky {
+        inner: SimBase,
+        k: u64,
+    }
+    impl Base for Flaky {
+        fn apply(&mut self, c: Command, w: WheelSpeeds, dt: f64) -> Result<(), String> {
+            self.inner.apply(c, w, dt)
+        }
+        fn odometry(&mut self) -> Result<Pose2, String> {
+            self.k += 1;
+            if self.k > 300 {
+                Err("encoder lost".into())
+            } else {
+                self.inner.odometry()
+            }
+        }
+    }
+    let sc = Scenario::parse(LAB, "lab", None).unwrap();
+    let controller = Controller::new(
+        Arc::new(sc.path().clone()),
+        sc.params(),
+        sc.limits(),
+        Mode::Elastic,
+        sc.start(),
+    )
+    .unwrap();
+    let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
+    let shared = Arc::new(Shared::default());
+    let (_tx, rx) = std::sync::mpsc::channel();
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
+    let lp = LiveLoop::new(
+        cycle,
+        Flaky {
+            inner: SimBase::new(sc.start()),
+            k: 0,
+        },
+        NoSensors,
+        LiveConfig {
+            rate_hz: 1000.0,
+            stale_ms: 1000.0,
+            max_cycles: Some(400),
+        },
+        shared.clone(),
+        rx,
+        Some(rec_tx),
+    )
+    .unwrap();
+    let now = cwa_runtime::live::monotonic_ns();
+    // A driver that pushed neutral, then forward (fresh for the whole run).
+    write_stick(
+        &shared.input,
+        cwa_control::StickInput::new(0.0, 0.0),
+        now,
+        1,
+    );
+    let feeder = {
+        let shared = shared.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+            while !shared.stop.load(Ordering::Relaxed) {
+                let t = cwa_runtime::live::monotonic_ns();
+                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        })
+    };
+    let out = lp.run();
+    shared.stop.store(true, Ordering::Relaxed);
+    feeder.join().unwrap();
+    let records: Vec<_> = rec_rx.try_iter().collect();
+    assert!(out.cycles >= 400);
+    let before = &records[290];
+    assert!(
+        before.report.step.command.v_mps > 0.0,
+        "moving before the fault"
+    );
+    let fault = records
+        .iter()
+        .find(|r| r.report.step.status.is_emergency_stop())
+        .unwrap();
+    assert_eq!(fault.report.step.command, Command::STOP);
+    assert_eq!(
+        (
+            fault.report.step.wheels.left_mps,
+            fault.report.step.wheels.right_mps
+        ),
+        (0.0, 0.0)
+    );
+    assert_eq!(fault.safety, Safety::Fault);
+    assert!(records
+        .iter()
+        .skip_while(|r| r.cycle < fault.cycle)
+        .all(|r| r.safety == Safety::Fault));
 }

@@ -18,7 +18,9 @@ macro_rules! say {
 }
 
 mod help;
+mod joystick;
 mod plot_force;
+mod serve;
 mod tune;
 
 fn stdout_line(args: std::fmt::Arguments) {
@@ -44,6 +46,40 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the controller in real time on the simulated chair, with the link
+    /// server for a joystick computer (docs/PROTOCOL.md). Runs until SIGINT,
+    /// SIGTERM or --duration-s; the chair is brought to rest first.
+    #[command(
+        after_help = "The scenario file is the one `cwa sim` reads: its path, start, chair, controller, world,\nsensors and obstacle force set up the session. Its [input] and [sim] tables are not used.\nWith no file, a built-in lab scenario is served: a path through a 0.8 m doorway with a bin\nbeside it (examples/scenarios/08_obstacle_before_doorway.toml).\n\nOn start, stdout shows `link listening on HOST:PORT` (port 0 picks a free port). A status\nline a second goes to stderr. Safety: stale input (no valid frame for --stale-ms, or the link\nlost), a neutral stick, the switch-on inhibit, one driver at a time, bad frames: see\ndocs/PROTOCOL.md."
+    )]
+    Serve {
+        /// The scenario (TOML); the built-in lab scenario if omitted.
+        scenario: Option<PathBuf>,
+        /// The link's address (loopback unless another is given).
+        #[arg(long, default_value = "127.0.0.1:7420")]
+        link: String,
+        /// Control loop rate, Hz, up to 1000.
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        /// Input older than this stops the chair, ms.
+        #[arg(long, default_value_t = 100.0)]
+        stale_ms: f64,
+        /// Stop by itself after this many seconds (as on SIGINT), exit 0.
+        #[arg(long)]
+        duration_s: Option<f64>,
+    },
+    /// The joystick computer's client: send the stick to `cwa serve` and read the feedback force.
+    #[command(
+        after_help = "--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason."
+    )]
+    Joystick {
+        /// The server's link address.
+        #[arg(long, default_value = "127.0.0.1:7420")]
+        connect: String,
+        /// The input back end: script:FILE.
+        #[arg(long)]
+        input: String,
+    },
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
     #[command(after_help = help::scenario())]
     Sim {
@@ -203,6 +239,20 @@ fn main_result() -> Result<()> {
             simulate(&sc, &out, check)
         }
         Some(Command::Demo { out }) => demo(&out),
+        Some(Command::Serve {
+            scenario,
+            link,
+            rate_hz,
+            stale_ms,
+            duration_s,
+        }) => serve::serve(&serve::ServeOptions {
+            scenario,
+            link,
+            rate_hz,
+            stale_ms,
+            duration_s,
+        }),
+        Some(Command::Joystick { connect, input }) => joystick::joystick(&connect, &input),
         Some(Command::Plot {
             what:
                 PlotCommand::ObstacleForce {

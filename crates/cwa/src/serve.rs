@@ -1,0 +1,117 @@
+//! `cwa serve`: the controller in real time on the simulated chair, with
+//! the link server for a joystick computer.
+
+use anyhow::{bail, Context, Result};
+use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
+use cwa_runtime::live::{try_realtime, LiveConfig, LiveState, Shared};
+use cwa_sim::live::sim_loop;
+use cwa_sim::Scenario;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The built-in lab scenario: a path through a 0.8 m doorway with a bin
+/// beside it (section 5.5.3).
+const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
+
+/// Options of `cwa serve`.
+pub struct ServeOptions {
+    pub scenario: Option<PathBuf>,
+    pub link: String,
+    pub rate_hz: f64,
+    pub stale_ms: f64,
+    pub duration_s: Option<f64>,
+}
+
+pub fn serve(o: &ServeOptions) -> Result<()> {
+    let sc = match &o.scenario {
+        Some(f) => Scenario::load(f)?,
+        None => Scenario::parse(LAB, "the built-in lab scenario", None)?,
+    };
+    for w in sc.warnings() {
+        eprintln!("{w}");
+    }
+    if let Some(d) = o.duration_s {
+        if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
+            bail!("--duration-s must be in (0, 86400] s, got {d}");
+        }
+    }
+    let shared = Arc::new(Shared::default());
+    let (_requests_tx, requests_rx) = std::sync::mpsc::channel();
+    let lp = sim_loop(
+        &sc,
+        LiveConfig {
+            rate_hz: o.rate_hz,
+            stale_ms: o.stale_ms,
+            max_cycles: None,
+        },
+        shared.clone(),
+        requests_rx,
+        None,
+    )
+    .map_err(anyhow::Error::msg)?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_io()
+        .enable_time()
+        .build()?;
+    let p = sc.params();
+    let config = ServerConfig {
+        rate_hz: o.rate_hz,
+        stale_ms: o.stale_ms,
+        fx_max: p.stick.fx_max,
+        fy_max: p.stick.fy_max,
+    };
+    rt.block_on(async {
+        let listener = tokio::net::TcpListener::bind(&o.link)
+            .await
+            .with_context(|| format!("--link {}", o.link))?;
+        say!("link listening on {}", listener.local_addr()?);
+        let worker = std::thread::Builder::new()
+            .name("cwa-control-loop".into())
+            .spawn(move || {
+                if let Err(why) = try_realtime(50) {
+                    eprintln!("warning: no real-time priority for the control loop (SCHED_FIFO: {why}); running at normal priority");
+                }
+                lp.run()
+            })?;
+        let driver = Arc::new(Driver::default());
+        let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
+        let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
+        let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
+        let deadline = o.duration_s.map(|d| tokio::time::Instant::now() + Duration::from_secs_f64(d));
+        let mut tick = tokio::time::interval(Duration::from_secs(1));
+        loop {
+            tokio::select! {
+                _ = term.recv() => break,
+                _ = int.recv() => break,
+                _ = async { match deadline { Some(d) => tokio::time::sleep_until(d).await, None => std::future::pending().await } } => break,
+                _ = tick.tick() => {
+                    if let Some((a, _)) = shared.state.read_retry() {
+                        let s = LiveState::from_array(&a);
+                        eprintln!(
+                            "loop {:.0} Hz (p99 {:.0} µs, {} overruns) | client {} | {} | {} | v {:+.2} m/s | l {:+.3} m",
+                            s.rate_hz, s.period_us[1], s.overruns,
+                            driver.address().map_or("none".to_string(), |a| a.to_string()),
+                            s.safety.as_str(), s.mode.as_str(), s.command.v_mps, s.lateral_error_m
+                        );
+                    }
+                }
+            }
+        }
+        shared.stop.store(true, Ordering::Relaxed);
+        let outcome = tokio::task::spawn_blocking(move || worker.join())
+            .await?
+            .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
+        let _ = server.await;
+        say!(
+            "stopped after {} cycles: period p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs, {} overruns",
+            outcome.cycles,
+            outcome.stats.quantile_us(0.5),
+            outcome.stats.quantile_us(0.99),
+            outcome.stats.max_us(),
+            outcome.stats.overruns()
+        );
+        Ok(())
+    })
+}

@@ -1,0 +1,280 @@
+//! Issue 10: the live system's safety rules, end to end: a real link server
+//! on a random loopback port round the real-time loop and the simulated
+//! chair, and a client speaking the protocol over TCP.
+
+use cwa_link::server::{serve, Driver, ServerConfig};
+use cwa_runtime::live::{LiveConfig, LiveState, Shared};
+use cwa_sim::live::sim_loop;
+use cwa_sim::Scenario;
+use std::io::{BufRead, BufReader, Write};
+use std::net::TcpStream;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// A straight 40 m corridor, the chair on it, no world.
+const CORRIDOR: &str = "name = \"corridor\"\n[path]\ncontrol_points = [[0.0, 0.0], [20.0, 0.0], [40.0, 0.0]]\n[start]\nx_m = 1.0\ny_m = 0.0\n";
+
+const RATE_HZ: f64 = 100.0;
+const STALE_MS: f64 = 100.0;
+
+struct Server {
+    addr: String,
+    shared: Arc<Shared>,
+    stopper: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Server {
+    fn start(scenario: &str) -> Self {
+        let sc = Scenario::parse(scenario, "test", None).unwrap();
+        let shared = Arc::new(Shared::default());
+        let (_tx, rx) = std::sync::mpsc::channel();
+        let lp = sim_loop(
+            &sc,
+            LiveConfig {
+                rate_hz: RATE_HZ,
+                stale_ms: STALE_MS,
+                max_cycles: None,
+            },
+            shared.clone(),
+            rx,
+            None,
+        )
+        .unwrap();
+        let p = sc.params();
+        let config = ServerConfig {
+            rate_hz: RATE_HZ,
+            stale_ms: STALE_MS,
+            fx_max: p.stick.fx_max,
+            fy_max: p.stick.fy_max,
+        };
+        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
+        let sh = shared.clone();
+        let stopper = std::thread::spawn(move || {
+            let worker = std::thread::spawn(move || lp.run());
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async move {
+                let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+                addr_tx
+                    .send(listener.local_addr().unwrap().to_string())
+                    .unwrap();
+                serve(listener, sh, Arc::new(Driver::default()), config).await;
+            });
+            worker.join().unwrap();
+        });
+        let addr = addr_rx.recv().unwrap();
+        Self {
+            addr,
+            shared,
+            stopper: Some(stopper),
+        }
+    }
+
+    fn state(&self) -> LiveState {
+        let (a, _) = self.shared.state.read_retry().unwrap();
+        LiveState::from_array(&a)
+    }
+
+    /// Waits until `pred` holds of the state (at most `secs`).
+    fn wait(&self, secs: f64, pred: impl Fn(&LiveState) -> bool) -> LiveState {
+        let t0 = Instant::now();
+        loop {
+            let s = self.state();
+            if pred(&s) {
+                return s;
+            }
+            assert!(
+                t0.elapsed().as_secs_f64() < secs,
+                "timed out in state {s:?}"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.stopper.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+struct Client {
+    w: TcpStream,
+    r: BufReader<TcpStream>,
+    seq: u64,
+}
+
+impl Client {
+    fn connect(addr: &str, role: &str) -> (Self, String) {
+        let s = TcpStream::connect(addr).unwrap();
+        s.set_nodelay(true).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let mut c = Client {
+            r: BufReader::new(s.try_clone().unwrap()),
+            w: s,
+            seq: 0,
+        };
+        c.send(&format!(
+            "{{\"type\":\"hello\",\"version\":1,\"role\":\"{role}\"}}"
+        ));
+        let reply = c.line();
+        (c, reply)
+    }
+    fn send(&mut self, line: &str) {
+        let _ = self.w.write_all(line.as_bytes());
+        let _ = self.w.write_all(b"\n");
+    }
+    fn line(&mut self) -> String {
+        let mut s = String::new();
+        let _ = self.r.read_line(&mut s);
+        s
+    }
+    fn stick(&mut self, fx: f64, fy: f64) -> String {
+        self.seq += 1;
+        let l = format!(
+            "{{\"type\":\"stick\",\"seq\":{},\"fx\":{fx},\"fy\":{fy}}}",
+            self.seq
+        );
+        self.send(&l);
+        self.line()
+    }
+    /// Sends the stick at 50 Hz for `secs`.
+    fn hold(&mut self, fx: f64, fy: f64, secs: f64) {
+        let t0 = Instant::now();
+        while t0.elapsed().as_secs_f64() < secs {
+            let r = self.stick(fx, fy);
+            assert!(r.contains("\"type\":\"feedback\""), "{r}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+fn dist(a: &LiveState, b: &LiveState) -> f64 {
+    ((a.pose.x_m - b.pose.x_m).powi(2) + (a.pose.y_m - b.pose.y_m).powi(2)).sqrt()
+}
+
+#[test]
+fn issue_10_stale_input_stops_the_chair_within_the_bound() {
+    let srv = Server::start(CORRIDOR);
+    let (mut c, welcome) = Client::connect(&srv.addr, "drive");
+    assert!(welcome.contains("\"type\":\"welcome\""), "{welcome}");
+    c.hold(0.0, 0.0, 0.1);
+    c.hold(10.0, 0.0, 2.5);
+    // Silence, the connection left open: the input goes stale.
+    let at_last = srv.state();
+    let v = at_last.command.v_mps;
+    assert!(v > 0.9, "{v}");
+    let rest = srv.wait(5.0, |s| {
+        s.command.v_mps == 0.0 && s.cycle > at_last.cycle + 10
+    });
+    assert_eq!(rest.safety.as_str(), "stale");
+    let a = 0.5; // the chair preset's deceleration
+    let bound = v * STALE_MS / 1e3 + v * v / (2.0 * a) + v / RATE_HZ;
+    let d = dist(&at_last, &rest);
+    // The frame in flight and the state read add at most one more cycle.
+    assert!(
+        d <= bound + v / RATE_HZ + 0.01,
+        "stopped in {d} m, bound {bound} m"
+    );
+    assert!(d >= v * v / (2.0 * a) * 0.8, "it slowed, not braked: {d} m");
+    // Held at rest.
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(srv.state().command.v_mps, 0.0);
+    drop(c);
+}
+
+#[test]
+fn issue_10_neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
+    let srv = Server::start(CORRIDOR);
+    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    c.hold(0.0, 0.0, 0.1);
+    c.hold(6.0, 0.0, 1.5);
+    let before = srv.state();
+    assert!(before.command.v_mps > 0.5);
+    let _ = c.stick(0.0, 0.0);
+    // The next cycles slow down at once (target 0), one a·dt a cycle.
+    let s = srv.wait(1.0, |s| s.cycle >= before.cycle + 3);
+    assert!(
+        s.command.v_mps < before.command.v_mps - 0.01,
+        "{} vs {}",
+        s.command.v_mps,
+        before.command.v_mps
+    );
+    c.hold(6.0, 0.0, 1.0);
+    assert!(srv.state().command.v_mps > 0.3);
+    // The link lost: the chair stops and nobody drives.
+    drop(c);
+    let rest = srv.wait(5.0, |s| s.command.v_mps == 0.0);
+    assert_eq!(rest.safety.as_str(), "no-client");
+}
+
+#[test]
+fn issue_10_switch_on_is_inhibited_until_neutral() {
+    let srv = Server::start(CORRIDOR);
+    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    c.hold(8.0, 0.0, 0.6);
+    let s = srv.state();
+    assert_eq!(s.safety.as_str(), "inhibited");
+    assert_eq!(s.command.v_mps, 0.0, "no motion before neutral");
+    c.hold(0.0, 0.0, 0.1);
+    c.hold(8.0, 0.0, 0.6);
+    let s = srv.state();
+    assert_eq!(s.safety.as_str(), "ok");
+    assert!(s.command.v_mps > 0.1);
+}
+
+#[test]
+fn issue_10_one_driver_at_a_time_and_watchers_welcome() {
+    let srv = Server::start(CORRIDOR);
+    let (mut a, w) = Client::connect(&srv.addr, "drive");
+    assert!(w.contains("welcome"));
+    let (_b, refused) = Client::connect(&srv.addr, "drive");
+    assert!(
+        refused.contains("\"type\":\"refused\"") && refused.contains("another client drives"),
+        "{refused}"
+    );
+    let (mut watcher, w) = Client::connect(&srv.addr, "watch");
+    assert!(w.contains("\"role\":\"watch\""), "{w}");
+    watcher.send("{\"type\":\"ping\",\"seq\":1}");
+    assert!(watcher.line().contains("\"type\":\"feedback\""));
+    // A watcher cannot drive.
+    watcher.send("{\"type\":\"stick\",\"seq\":2,\"fx\":5,\"fy\":0}");
+    assert!(watcher.line().contains("\"type\":\"error\""));
+    a.hold(0.0, 0.0, 0.1);
+}
+
+#[test]
+fn issue_10_bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
+    let srv = Server::start(CORRIDOR);
+    let bad: Vec<Vec<u8>> = vec![
+        b"this is not json".to_vec(),
+        b"{\"type\":\"stick\",\"seq\":1,\"fx\":NaN,\"fy\":0}".to_vec(),
+        b"{\"type\":\"stick\",\"seq\":1,\"fx\":1e999,\"fy\":0}".to_vec(),
+        b"{\"type\":\"stick\",\"seq\":1,\"fx\":99,\"fy\":0}".to_vec(),
+        vec![b'x'; 10 * 1024 * 1024],
+    ];
+    for frame in bad {
+        let (mut c, _) = Client::connect(&srv.addr, "drive");
+        c.hold(0.0, 0.0, 0.1);
+        c.hold(6.0, 0.0, 0.5);
+        let _ = c.w.write_all(&frame);
+        let _ = c.w.write_all(b"\n");
+        let reply = c.line();
+        assert!(reply.contains("\"type\":\"error\""), "{reply}");
+        // Disconnected: the next read sees the end.
+        let mut rest = String::new();
+        let n = c.r.read_line(&mut rest).unwrap_or(0);
+        assert_eq!(n, 0, "still connected after {reply}");
+        // The chair stops, and the server takes a new driver.
+        let s = srv.wait(5.0, |s| s.command.v_mps == 0.0);
+        assert_eq!(s.safety.as_str(), "no-client");
+    }
+    let (_c, w) = Client::connect(&srv.addr, "drive");
+    assert!(w.contains("welcome"), "the server is still up: {w}");
+}
