@@ -50,7 +50,7 @@ enum Command {
     /// server for a joystick computer (docs/PROTOCOL.md). Runs until SIGINT,
     /// SIGTERM or --duration-s; the chair is brought to rest first.
     #[command(
-        after_help = "The scenario file is the one `cwa sim` reads: its path, start, chair, controller, world,\nsensors and obstacle force set up the session. Its [input] and [sim] tables are not used.\nWith no file, a built-in lab scenario is served: a path through a 0.8 m doorway with a bin\nbeside it (examples/scenarios/08_obstacle_before_doorway.toml).\n\nOn start, stdout shows `link listening on HOST:PORT` (port 0 picks a free port). A status\nline a second goes to stderr. Safety: stale input (no valid frame for --stale-ms, or the link\nlost), a neutral stick, the switch-on inhibit, one driver at a time, bad frames: see\ndocs/PROTOCOL.md."
+        after_help = "The scenario file is the one `cwa sim` reads: its path, start, chair, controller, world,\nsensors and obstacle force set up the session. Its [input] and [sim] tables are not used.\nWith no file, a built-in lab scenario is served: a path through a 0.8 m doorway with a bin\nbeside it (examples/scenarios/08_obstacle_before_doorway.toml).\n\nOn start, stdout shows `link listening on HOST:PORT` and `http listening on http://HOST:PORT`\n(port 0 picks a free port). GET /state returns the state as JSON; /ws streams it. A status\nline a second goes to stderr. Safety: stale input (no valid frame for --stale-ms, or the link\nlost), a neutral stick, the switch-on inhibit, one driver at a time, bad frames: see\ndocs/PROTOCOL.md."
     )]
     Serve {
         /// The scenario (TOML); the built-in lab scenario if omitted.
@@ -58,6 +58,9 @@ enum Command {
         /// The link's address (loopback unless another is given).
         #[arg(long, default_value = "127.0.0.1:7420")]
         link: String,
+        /// The HTTP address: GET /state (JSON) and the WebSocket /ws (the state at 40 Hz).
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        http: String,
         /// Control loop rate, Hz, up to 1000.
         #[arg(long, default_value_t = 100.0)]
         rate_hz: f64,
@@ -242,12 +245,14 @@ fn main_result() -> Result<()> {
         Some(Command::Serve {
             scenario,
             link,
+            http,
             rate_hz,
             stale_ms,
             duration_s,
         }) => serve::serve(&serve::ServeOptions {
             scenario,
             link,
+            http,
             rate_hz,
             stale_ms,
             duration_s,

@@ -19,6 +19,7 @@ const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_d
 pub struct ServeOptions {
     pub scenario: Option<PathBuf>,
     pub link: String,
+    pub http: String,
     pub rate_hz: f64,
     pub stale_ms: f64,
     pub duration_s: Option<f64>,
@@ -67,6 +68,10 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             .await
             .with_context(|| format!("--link {}", o.link))?;
         say!("link listening on {}", listener.local_addr()?);
+        let http = tokio::net::TcpListener::bind(&o.http)
+            .await
+            .with_context(|| format!("--http {}", o.http))?;
+        say!("http listening on http://{}", http.local_addr()?);
         let worker = std::thread::Builder::new()
             .name("cwa-control-loop".into())
             .spawn(move || {
@@ -77,6 +82,13 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             })?;
         let driver = Arc::new(Driver::default());
         let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
+        let web = tokio::spawn(cwa_web::serve(
+            http,
+            cwa_web::WebState {
+                shared: shared.clone(),
+                driver: driver.clone(),
+            },
+        ));
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
         let deadline = o.duration_s.map(|d| tokio::time::Instant::now() + Duration::from_secs_f64(d));
@@ -104,6 +116,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             .await?
             .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
         let _ = server.await;
+        let _ = web.await;
         say!(
             "stopped after {} cycles: period p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs, {} overruns",
             outcome.cycles,

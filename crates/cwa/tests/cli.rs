@@ -425,3 +425,116 @@ fn issue_9_a_closed_pipe_is_no_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(dir.join("o").join("summary.json").exists());
 }
+
+/// Issue 10: `cwa serve` on free loopback ports: it says where it listens,
+/// `GET /state` has the fields of the issue, `/ws` streams at 30 Hz or
+/// more, a refused joystick exits non-zero with the server's reason, and
+/// `--duration-s` ends it with exit 0.
+#[test]
+fn issue_10_serve_state_ws_and_a_refused_joystick() {
+    use std::io::{BufRead, BufReader, Read, Write};
+    let mut child = cwa()
+        .args([
+            "serve",
+            "--link",
+            "127.0.0.1:0",
+            "--http",
+            "127.0.0.1:0",
+            "--duration-s",
+            "6",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let (mut link, mut http) = (String::new(), String::new());
+    out.read_line(&mut link).unwrap();
+    out.read_line(&mut http).unwrap();
+    let link = link
+        .trim()
+        .strip_prefix("link listening on ")
+        .unwrap()
+        .to_string();
+    let http = http
+        .trim()
+        .strip_prefix("http listening on http://")
+        .unwrap()
+        .to_string();
+    // GET /state.
+    let mut s = std::net::TcpStream::connect(&http).unwrap();
+    write!(
+        s,
+        "GET /state HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut resp = String::new();
+    s.read_to_string(&mut resp).unwrap();
+    assert!(resp.starts_with("HTTP/1.1 200"), "{resp}");
+    let body = &resp[resp.find("\r\n\r\n").unwrap() + 4..];
+    let v: serde_json::Value = serde_json::from_str(body).unwrap();
+    for key in [
+        "t_s",
+        "cycle",
+        "mode",
+        "pose",
+        "v_mps",
+        "omega_radps",
+        "wheels",
+        "s_d_m",
+        "lateral_error_m",
+        "lambda",
+        "stick",
+        "feedback",
+        "safety",
+        "danger",
+        "client",
+        "loop",
+    ] {
+        assert!(v.get(key).is_some(), "/state lacks {key}: {v}");
+    }
+    assert_eq!(v["safety"], "no-client");
+    assert!(v["loop"]["rate_hz"].as_f64() == Some(100.0));
+    // /ws: count messages over one second.
+    let (mut ws, _) = tungstenite::client::client(
+        format!("ws://{http}/ws"),
+        std::net::TcpStream::connect(&http).unwrap(),
+    )
+    .unwrap();
+    let t0 = std::time::Instant::now();
+    let mut n = 0;
+    while t0.elapsed().as_secs_f64() < 1.0 {
+        let m = ws.read().unwrap();
+        if let tungstenite::Message::Text(t) = m {
+            let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
+            assert!(v.get("cycle").is_some());
+            n += 1;
+        }
+    }
+    assert!(n >= 30, "{n} messages in 1 s");
+    // A second driver is refused, with the reason, and exits non-zero.
+    let dir = temp_dir("serve-js");
+    let script = dir.join("s.toml");
+    std::fs::write(&script, "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n").unwrap();
+    let first = cwa()
+        .args(["joystick", "--connect", &link, "--input"])
+        .arg(format!("script:{}", script.display()))
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let second = cwa()
+        .args(["joystick", "--connect", &link, "--input"])
+        .arg(format!("script:{}", script.display()))
+        .output()
+        .unwrap();
+    assert!(!second.status.success());
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        err.contains("refused") && err.contains("another client drives"),
+        "{err}"
+    );
+    let first = first.wait_with_output().unwrap();
+    assert!(first.status.success());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "--duration-s ends with exit 0");
+}
