@@ -17,6 +17,7 @@ pub mod input;
 pub mod live;
 mod output;
 pub mod plot;
+pub mod recording;
 mod run;
 pub mod scenario;
 mod summary;

@@ -70,6 +70,16 @@ enum Command {
         /// Stop by itself after this many seconds (as on SIGINT), exit 0.
         #[arg(long)]
         duration_s: Option<f64>,
+        /// The folder of the session's recording, session.mcap (default out/sessions/<UTC timestamp>/).
+        #[arg(long)]
+        record: Option<PathBuf>,
+    },
+    /// Run a recorded session's inputs through the same cycle on the simulated chair and compare
+    /// every command bit for bit: prints `bit-identical (N cycles)` and exits 0, or the first cycle
+    /// that differs, with both values, and exits 1.
+    Replay {
+        /// The recording (session.mcap).
+        file: PathBuf,
     },
     /// The joystick computer's client: send the stick to `cwa serve` and read the feedback force.
     #[command(
@@ -249,6 +259,7 @@ fn main_result() -> Result<()> {
             rate_hz,
             stale_ms,
             duration_s,
+            record,
         }) => serve::serve(&serve::ServeOptions {
             scenario,
             link,
@@ -256,7 +267,25 @@ fn main_result() -> Result<()> {
             rate_hz,
             stale_ms,
             duration_s,
+            record,
         }),
+        Some(Command::Replay { file }) => match cwa_sim::recording::replay(&file)? {
+            cwa_sim::recording::ReplayOutcome::BitIdentical { cycles } => {
+                say!("bit-identical ({cycles} cycles)");
+                Ok(())
+            }
+            cwa_sim::recording::ReplayOutcome::Differs {
+                cycle,
+                recorded,
+                replayed,
+            } => {
+                say!(
+                    "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
+                    recorded.0, recorded.1, replayed.0, replayed.1
+                );
+                std::process::exit(1);
+            }
+        },
         Some(Command::Joystick { connect, input }) => joystick::joystick(&connect, &input),
         Some(Command::Plot {
             what:

@@ -23,12 +23,34 @@ pub struct ServeOptions {
     pub rate_hz: f64,
     pub stale_ms: f64,
     pub duration_s: Option<f64>,
+    pub record: Option<PathBuf>,
 }
 
 pub fn serve(o: &ServeOptions) -> Result<()> {
-    let sc = match &o.scenario {
-        Some(f) => Scenario::load(f)?,
-        None => Scenario::parse(LAB, "the built-in lab scenario", None)?,
+    let (text, dir) = match &o.scenario {
+        Some(f) => (
+            cwa_sim::files::read_text(f)?,
+            f.parent().map(|d| d.to_path_buf()),
+        ),
+        None => (LAB.to_string(), None),
+    };
+    let label = o
+        .scenario
+        .as_ref()
+        .map_or("the built-in lab scenario".to_string(), |f| {
+            f.display().to_string()
+        });
+    let sc = Scenario::parse(&text, &label, dir.as_deref())?;
+    let record_dir = o.record.clone().unwrap_or_else(|| {
+        cwa_sim::recording::default_session_dir(std::path::Path::new("out/sessions"))
+    });
+    let record_file = record_dir.join("session.mcap");
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(1 << 16);
+    let info = cwa_sim::recording::SessionInfo {
+        scenario_toml: text.clone(),
+        scenario_dir: dir.map(|d| std::fs::canonicalize(&d).unwrap_or(d)),
+        rate_hz: o.rate_hz,
+        stale_ms: o.stale_ms,
     };
     for w in sc.warnings() {
         eprintln!("{w}");
@@ -49,9 +71,15 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         },
         shared.clone(),
         requests_rx,
-        None,
+        Some(rec_tx),
     )
     .map_err(anyhow::Error::msg)?;
+    let recorder = {
+        let file = record_file.clone();
+        std::thread::Builder::new()
+            .name("cwa-recorder".into())
+            .spawn(move || cwa_sim::recording::record(&file, &info, rec_rx))?
+    };
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_io()
         .enable_time()
@@ -117,6 +145,10 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
         let _ = server.await;
         let _ = web.await;
+        let recorded = tokio::task::spawn_blocking(move || recorder.join())
+            .await?
+            .map_err(|_| anyhow::anyhow!("the recorder panicked"))??;
+        say!("recorded {recorded} cycles to {}", record_file.display());
         say!(
             "stopped after {} cycles: period p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs, {} overruns",
             outcome.cycles,

@@ -538,3 +538,87 @@ fn issue_10_serve_state_ws_and_a_refused_joystick() {
     let status = child.wait().unwrap();
     assert!(status.success(), "--duration-s ends with exit 0");
 }
+
+/// Issue 10: a served session is recorded, and `cwa replay` runs its inputs
+/// through the same cycle bit for bit; a changed command is found with its
+/// cycle, a truncated file is refused with an error, never a panic.
+#[test]
+fn issue_10_a_recorded_session_replays_bit_for_bit() {
+    use std::io::{BufRead, BufReader};
+    let dir = temp_dir("record");
+    let rec = dir.join("sess");
+    let mut child = cwa()
+        .args([
+            "serve",
+            "--link",
+            "127.0.0.1:0",
+            "--http",
+            "127.0.0.1:0",
+            "--duration-s",
+            "3",
+            "--record",
+        ])
+        .arg(&rec)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut link = String::new();
+    out.read_line(&mut link).unwrap();
+    let link = link
+        .trim()
+        .strip_prefix("link listening on ")
+        .unwrap()
+        .to_string();
+    let script = dir.join("s.toml");
+    std::fs::write(&script, "rate_hz = 50\nduration_s = 2\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 8, fy = 4 }]\nat_end = \"disconnect\"\n").unwrap();
+    let js = cwa()
+        .args(["joystick", "--connect", &link, "--input"])
+        .arg(format!("script:{}", script.display()))
+        .output()
+        .unwrap();
+    assert!(
+        js.status.success(),
+        "{}",
+        String::from_utf8_lossy(&js.stderr)
+    );
+    assert!(child.wait().unwrap().success());
+    let file = rec.join("session.mcap");
+    let o = cwa().arg("replay").arg(&file).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("bit-identical ("),
+        "{text}"
+    );
+    // A command changed in the file: found, with its cycle.
+    let mut bytes = std::fs::read(&file).unwrap();
+    let needle = b"\"v_mps\":0.";
+    let at = bytes
+        .windows(needle.len())
+        .enumerate()
+        .filter(|(_, w)| *w == needle)
+        .map(|(i, _)| i)
+        .nth(60)
+        .expect("a moving cycle");
+    let d = at + needle.len();
+    bytes[d] = if bytes[d] == b'9' { b'8' } else { b'9' };
+    let tampered = dir.join("tampered.mcap");
+    std::fs::write(&tampered, &bytes).unwrap();
+    let o = cwa().arg("replay").arg(&tampered).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text.contains("differs") && text.contains("recorded v ="),
+        "{text}"
+    );
+    // Truncated: an error that names the file, no panic.
+    let truncated = dir.join("truncated.mcap");
+    std::fs::write(&truncated, &std::fs::read(&file).unwrap()[..5000]).unwrap();
+    let o = cwa().arg("replay").arg(&truncated).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("truncated.mcap") && !err.contains("panicked"),
+        "{err}"
+    );
+}

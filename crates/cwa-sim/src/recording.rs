@@ -1,0 +1,364 @@
+//! Recorded sessions (`session.mcap`) and their replay.
+//!
+//! A served session is recorded cycle by cycle into an MCAP file with
+//! JSON-schema channels (Foxglove opens and plots it): `/stick` (the stick
+//! received and the one applied, with the cycle it was applied in, the
+//! soft stop and the safety state), `/state`, `/command`, `/wheels`,
+//! `/feedback` and `/loop` (the period). A metadata record `cwa-session`
+//! holds the scenario's text and the loop's rate, so that [`replay`] can
+//! rebuild the same cycle and run the recorded inputs through it.
+//!
+//! The file is written beside its name and renamed into place when the
+//! session closes (synced), so a recording is never left half-written
+//! under its name.
+
+use crate::error::SimError;
+use crate::files::commit_temp;
+use crate::live::{SimBase, SimSensors};
+use crate::Scenario;
+use cwa_control::{Mode, StickInput};
+use cwa_runtime::live::{Base, Record, Sensors};
+use cwa_runtime::{Cycle, CycleInput};
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::Receiver;
+
+/// What a session needs to be replayed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionInfo {
+    /// The scenario's TOML text.
+    pub scenario_toml: String,
+    /// The folder its relative files (`[path] file`) are resolved in.
+    pub scenario_dir: Option<PathBuf>,
+    /// The loop's rate, Hz.
+    pub rate_hz: f64,
+    /// The staleness limit, ms.
+    pub stale_ms: f64,
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
+    move |source| SimError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> SimError + '_ {
+    move |e| SimError::Io {
+        path: path.display().to_string(),
+        source: std::io::Error::other(e.to_string()),
+    }
+}
+
+/// The channels, with their JSON schemas.
+const CHANNELS: [(&str, &str); 6] = [
+    (
+        "/stick",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"received":{"type":"object","properties":{"fx":{"type":"number"},"fy":{"type":"number"}}},"applied":{"type":"object","properties":{"fx":{"type":"number"},"fy":{"type":"number"}}},"soft_stop":{"type":"boolean"},"safety":{"type":"string"}}}"#,
+    ),
+    (
+        "/state",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"t_s":{"type":"number"},"mode":{"type":"string"},"pose":{"type":"object","properties":{"x_m":{"type":"number"},"y_m":{"type":"number"},"heading_rad":{"type":"number"}}},"s_d_m":{"type":"number"},"lateral_error_m":{"type":"number"},"lambda":{"type":"number"},"danger":{"type":"boolean"},"nearest_echo_m":{"type":["number","null"]},"status":{"type":"string"}}}"#,
+    ),
+    (
+        "/command",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"v_mps":{"type":"number"},"omega_radps":{"type":"number"}}}"#,
+    ),
+    (
+        "/wheels",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"left_mps":{"type":"number"},"right_mps":{"type":"number"}}}"#,
+    ),
+    (
+        "/feedback",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"fx":{"type":"number"},"fy":{"type":"number"},"f_ob":{"type":"array"},"f_pe":{"type":"array"}}}"#,
+    ),
+    (
+        "/loop",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"period_us":{"type":"number"}}}"#,
+    ),
+];
+
+/// Records every [`Record`] from `records` into `file` until the sender
+/// is dropped (the loop has stopped), then closes the file cleanly.
+/// Returns the number of cycles recorded.
+pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Result<u64, SimError> {
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    }
+    let tmp = crate::files::temp_beside(file);
+    let out = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    let result = (|| {
+        let mut w = mcap::Writer::with_options(
+            BufWriter::new(out),
+            mcap::WriteOptions::new().compression(None).profile("cwa"),
+        )
+        .map_err(mcap_err(file))?;
+        let mut meta = BTreeMap::new();
+        meta.insert("scenario_toml".to_string(), info.scenario_toml.clone());
+        if let Some(d) = &info.scenario_dir {
+            meta.insert("scenario_dir".to_string(), d.display().to_string());
+        }
+        meta.insert("rate_hz".to_string(), info.rate_hz.to_string());
+        meta.insert("stale_ms".to_string(), info.stale_ms.to_string());
+        meta.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+        w.write_metadata(&mcap::records::Metadata {
+            name: "cwa-session".into(),
+            metadata: meta,
+        })
+        .map_err(mcap_err(file))?;
+        let mut ids = [0u16; 6];
+        for (i, (topic, schema)) in CHANNELS.iter().enumerate() {
+            let s = w
+                .add_schema(&topic[1..], "jsonschema", schema.as_bytes())
+                .map_err(mcap_err(file))?;
+            ids[i] = w
+                .add_channel(s, topic, "json", &BTreeMap::new())
+                .map_err(mcap_err(file))?;
+        }
+        let mut n = 0u64;
+        for r in records {
+            let t_ns = (r.t_s * 1e9).round() as u64;
+            let step = &r.report.step;
+            let msgs = [
+                json!({"cycle": r.cycle, "received": {"fx": r.received.fx, "fy": r.received.fy}, "applied": {"fx": r.applied.fx, "fy": r.applied.fy}, "soft_stop": r.soft_stop, "safety": r.safety.as_str()}),
+                json!({"cycle": r.cycle, "t_s": r.t_s, "mode": step.mode.as_str(), "pose": {"x_m": r.pose.x_m, "y_m": r.pose.y_m, "heading_rad": r.pose.heading_rad}, "s_d_m": step.s_d_m, "lateral_error_m": step.lateral_error_m, "lambda": step.lambda, "danger": r.report.danger, "nearest_echo_m": r.report.nearest_echo_m, "status": step.status.as_str()}),
+                json!({"cycle": r.cycle, "v_mps": step.command.v_mps, "omega_radps": step.command.omega_radps}),
+                json!({"cycle": r.cycle, "left_mps": step.wheels.left_mps, "right_mps": step.wheels.right_mps}),
+                json!({"cycle": r.cycle, "fx": r.report.f_fb_in_chair[0], "fy": r.report.f_fb_in_chair[1], "f_ob": r.report.f_ob_in_chair, "f_pe": r.report.f_pe_in_chair}),
+                json!({"cycle": r.cycle, "period_us": r.period_us}),
+            ];
+            for (i, m) in msgs.iter().enumerate() {
+                let data = serde_json::to_vec(m).map_err(|e| SimError::Io {
+                    path: file.display().to_string(),
+                    source: std::io::Error::other(e),
+                })?;
+                w.write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id: ids[i],
+                        sequence: r.cycle as u32,
+                        log_time: t_ns,
+                        publish_time: t_ns,
+                    },
+                    &data,
+                )
+                .map_err(mcap_err(file))?;
+            }
+            n += 1;
+        }
+        w.finish().map_err(mcap_err(file))?;
+        Ok(n)
+    })();
+    match result {
+        Ok(n) => {
+            commit_temp(&tmp, file)?;
+            Ok(n)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+/// How a replay compared with the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplayOutcome {
+    /// Every command the same to the bit.
+    BitIdentical {
+        /// Cycles compared.
+        cycles: u64,
+    },
+    /// The first cycle whose command differs, with both.
+    Differs {
+        /// The cycle.
+        cycle: u64,
+        /// `(v, ω)` recorded.
+        recorded: (f64, f64),
+        /// `(v, ω)` replayed.
+        replayed: (f64, f64),
+    },
+}
+
+struct Cyc {
+    applied: StickInput,
+    soft_stop: bool,
+    mode: Option<Mode>,
+    command: Option<(f64, f64)>,
+}
+
+fn field<'a>(
+    v: &'a serde_json::Value,
+    key: &str,
+    file: &Path,
+) -> Result<&'a serde_json::Value, SimError> {
+    v.get(key).ok_or_else(|| SimError::Io {
+        path: file.display().to_string(),
+        source: std::io::Error::other(format!("a recorded message lacks {key:?}")),
+    })
+}
+
+fn num(v: &serde_json::Value, file: &Path) -> Result<f64, SimError> {
+    v.as_f64().ok_or_else(|| SimError::Io {
+        path: file.display().to_string(),
+        source: std::io::Error::other(format!("a recorded value {v} is not a number")),
+    })
+}
+
+/// Replays `file`: rebuilds the session's cycle from its metadata and runs
+/// the recorded inputs (the stick applied and the soft stop of every cycle,
+/// the mode) through it on the simulated chair, comparing each command to
+/// the recorded one bit for bit. A damaged or truncated file is an error.
+pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
+    let bytes = std::fs::read(file).map_err(io_err(file))?;
+    let bad = |m: String| SimError::Io {
+        path: file.display().to_string(),
+        source: std::io::Error::other(m),
+    };
+    // The session's metadata.
+    let mut info = None;
+    for rec in mcap::read::LinearReader::new(&bytes).map_err(mcap_err(file))? {
+        if let mcap::records::Record::Metadata(m) = rec.map_err(mcap_err(file))? {
+            if m.name == "cwa-session" {
+                info = Some(m.metadata);
+            }
+        }
+    }
+    let info = info.ok_or_else(|| bad("no cwa-session metadata: not a CWA recording".into()))?;
+    let get = |k: &str| {
+        info.get(k)
+            .cloned()
+            .ok_or_else(|| bad(format!("cwa-session lacks {k}")))
+    };
+    let dir = info.get("scenario_dir").map(PathBuf::from);
+    let scenario = Scenario::parse(
+        &get("scenario_toml")?,
+        "the recorded scenario",
+        dir.as_deref(),
+    )?;
+    let rate_hz: f64 = get("rate_hz")?.parse().map_err(|_| bad("rate_hz".into()))?;
+    if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
+        return Err(bad(format!("rate_hz {rate_hz} out of range")));
+    }
+    // The per-cycle inputs and commands.
+    let mut cycles: BTreeMap<u64, Cyc> = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+        let msg = msg.map_err(mcap_err(file))?;
+        let v: serde_json::Value = serde_json::from_slice(&msg.data)
+            .map_err(|e| bad(format!("a message is not JSON: {e}")))?;
+        let k = field(&v, "cycle", file)?
+            .as_u64()
+            .ok_or_else(|| bad("cycle is not an integer".into()))?;
+        let c = cycles.entry(k).or_insert(Cyc {
+            applied: StickInput::default(),
+            soft_stop: true,
+            mode: None,
+            command: None,
+        });
+        match msg.channel.topic.as_str() {
+            "/stick" => {
+                let a = field(&v, "applied", file)?;
+                c.applied = StickInput::new(
+                    num(field(a, "fx", file)?, file)?,
+                    num(field(a, "fy", file)?, file)?,
+                );
+                c.soft_stop = field(&v, "soft_stop", file)?.as_bool().unwrap_or(true);
+            }
+            "/state" => {
+                let m = field(&v, "mode", file)?.as_str().unwrap_or("");
+                c.mode = Some(m.parse().map_err(|_| bad(format!("unknown mode {m:?}")))?);
+            }
+            "/command" => {
+                c.command = Some((
+                    num(field(&v, "v_mps", file)?, file)?,
+                    num(field(&v, "omega_radps", file)?, file)?,
+                ));
+            }
+            _ => {}
+        }
+    }
+    // The same cycle on the simulated chair.
+    let controller = cwa_control::Controller::new(
+        std::sync::Arc::new(scenario.path().clone()),
+        scenario.params(),
+        scenario.limits(),
+        scenario.mode(),
+        scenario.start(),
+    )
+    .and_then(|c| c.with_geometry(scenario.geometry()))
+    .map_err(|e| bad(e.to_string()))?;
+    let mut cycle = Cycle::new(controller, scenario.sensors(), scenario.obstacle_force())
+        .map_err(|e| bad(e.to_string()))?;
+    let mut base = SimBase::new(scenario.start());
+    let mut sensors = SimSensors::new(scenario.sensors(), scenario.world().clone())
+        .map_err(|e| bad(e.to_string()))?;
+    let dt = 1.0 / rate_hz;
+    let mut n = 0u64;
+    for (expect_k, (k, c)) in cycles.iter().enumerate() {
+        if *k != expect_k as u64 {
+            return Err(bad(format!(
+                "the recording skips from cycle {} to {k}: truncated or damaged",
+                expect_k.saturating_sub(1)
+            )));
+        }
+        let Some(recorded) = c.command else {
+            return Err(bad(format!(
+                "cycle {k} has no command: truncated or damaged"
+            )));
+        };
+        if let Some(m) = c.mode {
+            if m != cycle.controller().mode() {
+                cycle.set_mode(m);
+            }
+        }
+        cycle.set_soft_stop(c.soft_stop);
+        let pose = base.odometry().map_err(bad)?;
+        let t = *k as f64 * dt;
+        let echoes = sensors.read(t, pose);
+        let r = cycle.step(&CycleInput {
+            pose,
+            stick: c.applied,
+            dt_s: dt,
+            echoes,
+        });
+        let got = (r.step.command.v_mps, r.step.command.omega_radps);
+        if got.0.to_bits() != recorded.0.to_bits() || got.1.to_bits() != recorded.1.to_bits() {
+            return Ok(ReplayOutcome::Differs {
+                cycle: *k,
+                recorded,
+                replayed: got,
+            });
+        }
+        base.apply(r.step.command, r.step.wheels, dt).map_err(bad)?;
+        n += 1;
+    }
+    if n == 0 {
+        return Err(bad("the recording holds no cycle".into()));
+    }
+    Ok(ReplayOutcome::BitIdentical { cycles: n })
+}
+
+/// `out/sessions/<UTC timestamp>/`, the default recording folder.
+pub fn default_session_dir(root: &Path) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    root.join(format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    ))
+}
