@@ -278,3 +278,20 @@ fn issue_10_bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
     let (_c, w) = Client::connect(&srv.addr, "drive");
     assert!(w.contains("welcome"), "the server is still up: {w}");
 }
+
+#[test]
+fn issue_10_the_danger_state_shows_in_the_state() {
+    let lab = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
+    let srv = Server::start(lab);
+    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    c.hold(0.0, 0.0, 0.1);
+    let t0 = Instant::now();
+    let mut seen = false;
+    while t0.elapsed().as_secs_f64() < 15.0 && !seen {
+        let r = c.stick(10.0, 0.0);
+        seen = r.contains("\"danger\":true");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(seen, "no danger reported near the bin");
+    assert!(srv.state().danger);
+}
