@@ -5,7 +5,7 @@
 use cwa_control::{Controller, Mode};
 use cwa_runtime::live::{write_stick, LiveConfig, LiveLoop, LiveState, Shared};
 use cwa_runtime::Cycle;
-use cwa_sim::live::{SimBase, SimSensors};
+use cwa_sim::live::SimBase;
 use cwa_sim::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -39,23 +39,11 @@ const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_d
 #[test]
 fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     let sc = Scenario::parse(LAB, "lab", None).unwrap();
-    let controller = Controller::new(
-        Arc::new(sc.path().clone()),
-        sc.params(),
-        sc.limits(),
-        Mode::Elastic,
-        sc.start(),
-    )
-    .unwrap();
-    let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
     let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
-    let sensors = SimSensors::new(sc.sensors(), sc.world().clone()).unwrap();
-    let lp = LiveLoop::new(
-        cycle,
-        SimBase::new(sc.start()),
-        sensors,
+    let lp = cwa_sim::live::sim_loop(
+        &sc,
         LiveConfig {
             rate_hz: 500.0,
             stale_ms: 100.0,
@@ -141,6 +129,7 @@ fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
         sc.start(),
     )
     .unwrap();
+    // The cycle by hand: this test puts a failing base under it.
     let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
     let shared = Arc::new(Shared::default());
     let (_tx, rx) = std::sync::mpsc::channel();

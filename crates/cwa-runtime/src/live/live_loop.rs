@@ -381,31 +381,20 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             }
             self.cycle.set_soft_stop(decision.soft_stop);
             let t = k as f64 * dt;
-            let report = match self.base.odometry() {
-                Ok(pose) => {
-                    let echoes = self.sensors.read(t, pose);
-                    let r = self.cycle.step(&CycleInput {
-                        pose,
-                        stick: decision.stick,
-                        dt_s: dt,
-                        echoes,
-                    });
-                    (pose, r)
-                }
-                Err(_) => {
-                    let pose = Pose2::new(f64::NAN, f64::NAN, f64::NAN);
-                    (
-                        pose,
-                        self.cycle.step(&CycleInput {
-                            pose,
-                            stick: decision.stick,
-                            dt_s: dt,
-                            echoes: None,
-                        }),
-                    )
-                }
+            // A failed odometry read is a non-finite pose: the cycle's own
+            // input check turns it into an emergency stop.
+            let odometry = self.base.odometry().ok();
+            let pose = odometry.unwrap_or(Pose2::new(f64::NAN, f64::NAN, f64::NAN));
+            let echoes = match odometry {
+                Some(p) => self.sensors.read(t, p),
+                None => None,
             };
-            let (pose, report) = report;
+            let report = self.cycle.step(&CycleInput {
+                pose,
+                stick: decision.stick,
+                dt_s: dt,
+                echoes,
+            });
             let step = report.step;
             if step.status.is_emergency_stop() {
                 self.supervisor.report_fault();
