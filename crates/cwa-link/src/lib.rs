@@ -6,12 +6,14 @@
 //! answered by the feedback force and a short state. The messages
 //! ([`protocol`]), a bounded line framer ([`framing`]) and the validation
 //! of every frame are pure; [`server`] (one driver at a time, feeding the
-//! live loop's lock-free input slot) and [`client`] (the joystick side, with
-//! its scripted input) run on tokio.
+//! live loop's lock-free input slot) and [`client`] (the joystick side) run on
+//! tokio; [`input`] holds the joystick's back ends (evdev force-feedback
+//! joystick, terminal keyboard, script).
 #![warn(missing_docs)]
 
 pub mod client;
 pub mod framing;
+pub mod input;
 pub mod protocol;
 pub mod server;
 

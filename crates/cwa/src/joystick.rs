@@ -1,20 +1,40 @@
 //! `cwa joystick`: the joystick computer's client.
 
 use anyhow::{bail, Result};
-use cwa_link::client::{drive_script, Ended, LastFeedback, Script};
+use cwa_link::client::{drive, Ended, LastFeedback};
+use cwa_link::input::evdev_device::EvdevStick;
+use cwa_link::input::script::{Script, ScriptSource};
+use cwa_link::input::terminal::{KeyboardSource, RawTerminal};
+use cwa_link::input::{InputKind, StickSource};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-pub fn joystick(connect: &str, input: &str) -> Result<()> {
-    let script = match input.split_once(':') {
-        Some(("script", file)) => {
-            let text = cwa_sim::files::read_text(std::path::Path::new(file))?;
-            Script::parse(&text, file).map_err(anyhow::Error::msg)?
+pub fn joystick(connect: &str, input: &str, rate_hz: f64) -> Result<()> {
+    if !(rate_hz.is_finite() && (50.0..=1000.0).contains(&rate_hz)) {
+        bail!("--rate-hz must be in [50, 1000], got {rate_hz}");
+    }
+    // The terminal's mode is restored when `_terminal` drops, on every
+    // way out of this function.
+    let mut _terminal = None;
+    let mut source: Box<dyn StickSource> = match InputKind::parse(input)? {
+        InputKind::Script(file) => {
+            let text = cwa_sim::files::read_text(std::path::Path::new(&file))?;
+            Box::new(ScriptSource::new(
+                Script::parse(&text, &file).map_err(anyhow::Error::msg)?,
+            ))
         }
-        _ if input == "keyboard" || input.starts_with("evdev") => {
-            bail!("--input {input}: not available in this build yet; use script:FILE")
+        InputKind::Evdev(device) => {
+            let stick = EvdevStick::open(device.as_deref().map(std::path::Path::new), rate_hz)?;
+            if let Some(why) = &stick.no_force {
+                eprintln!("warning: {why}");
+            }
+            eprintln!("joystick: {}", stick.path().display());
+            Box::new(stick)
         }
-        _ => bail!("--input {input}: use script:FILE"),
+        InputKind::Keyboard => {
+            _terminal = Some(RawTerminal::enter()?);
+            Box::new(KeyboardSource::start(rate_hz)?)
+        }
     };
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_io()
@@ -25,15 +45,16 @@ pub fn joystick(connect: &str, input: &str) -> Result<()> {
     let ended = rt.block_on(async {
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
-        let drive = drive_script(connect, &script, stop.clone(), last.clone());
-        tokio::pin!(drive);
+        let driving = drive(connect, source.as_mut(), stop.clone(), last.clone());
+        tokio::pin!(driving);
         let r = tokio::select! {
-            r = &mut drive => r,
-            _ = term.recv() => { stop.store(true, Ordering::Relaxed); drive.await }
-            _ = int.recv() => { stop.store(true, Ordering::Relaxed); drive.await }
+            r = &mut driving => r,
+            _ = term.recv() => { stop.store(true, Ordering::Relaxed); driving.await }
+            _ = int.recv() => { stop.store(true, Ordering::Relaxed); driving.await }
         };
         Ok::<_, anyhow::Error>(r)
     })?;
+    drop(_terminal);
     let replies = last.lock().map(|l| l.replies).unwrap_or(0);
     match ended.map_err(anyhow::Error::msg)? {
         Ended::Done => {
@@ -43,5 +64,8 @@ pub fn joystick(connect: &str, input: &str) -> Result<()> {
         Ended::Refused(reason) => bail!("refused by the server: {reason}"),
         Ended::ServerError(reason) => bail!("the server reported an error: {reason}"),
         Ended::Closed => bail!("the server closed the connection"),
+        Ended::InputFault(reason) => {
+            bail!("the input failed: {reason}; neutral was sent and the link closed")
+        }
     }
 }

@@ -89,9 +89,14 @@ enum Command {
         /// The server's link address.
         #[arg(long, default_value = "127.0.0.1:7420")]
         connect: String,
-        /// The input back end: script:FILE.
+        /// The input back end: evdev (the first joystick under /dev/input),
+        /// evdev:DEVICE, keyboard (the terminal's arrow keys) or script:FILE.
         #[arg(long)]
         input: String,
+        /// Frames a second for evdev and keyboard, in [50, 1000] (a script
+        /// gives its own).
+        #[arg(long, default_value_t = 50.0)]
+        rate_hz: f64,
     },
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
     #[command(after_help = help::scenario())]
@@ -286,7 +291,11 @@ fn main_result() -> Result<()> {
                 std::process::exit(1);
             }
         },
-        Some(Command::Joystick { connect, input }) => joystick::joystick(&connect, &input),
+        Some(Command::Joystick {
+            connect,
+            input,
+            rate_hz,
+        }) => joystick::joystick(&connect, &input, rate_hz),
         Some(Command::Plot {
             what:
                 PlotCommand::ObstacleForce {

@@ -95,11 +95,9 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         let listener = tokio::net::TcpListener::bind(&o.link)
             .await
             .with_context(|| format!("--link {}", o.link))?;
-        say!("link listening on {}", listener.local_addr()?);
         let http = tokio::net::TcpListener::bind(&o.http)
             .await
             .with_context(|| format!("--http {}", o.http))?;
-        say!("http listening on http://{}", http.local_addr()?);
         let worker = std::thread::Builder::new()
             .name("cwa-control-loop".into())
             .spawn(move || {
@@ -108,6 +106,17 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
                 }
                 lp.run()
             })?;
+        // Announce the ports once the loop has published its first state,
+        // so that the first /state a client reads is a real one.
+        let waited = tokio::time::Instant::now();
+        while shared.state.read().is_none_or(|(_, version)| version == 0) {
+            if worker.is_finished() || waited.elapsed() > Duration::from_secs(5) {
+                bail!("the control loop did not start");
+            }
+            tokio::time::sleep(Duration::from_millis(1)).await;
+        }
+        say!("link listening on {}", listener.local_addr()?);
+        say!("http listening on http://{}", http.local_addr()?);
         let driver = Arc::new(Driver::default());
         let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
         let web = tokio::spawn(cwa_web::serve(

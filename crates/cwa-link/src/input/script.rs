@@ -1,0 +1,164 @@
+//! `--input script:FILE`: a scripted stick, keyframes held until the next.
+
+use super::{InputError, Sample, StickSource};
+use serde::Deserialize;
+
+/// What a script does when its `duration_s` is over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AtEnd {
+    /// Send neutral until stopped.
+    Neutral,
+    /// Keep sending the last value until stopped.
+    Hold,
+    /// Keep the connection open and send nothing more (the server then
+    /// finds the input stale) until stopped.
+    Silent,
+    /// Close the connection and exit.
+    Disconnect,
+}
+
+/// One keyframe: from `t_s` on the stick reads `(fx, fy)`, controller units.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Key {
+    /// Time from the start, s.
+    pub t_s: f64,
+    /// Forward stick.
+    pub fx: f64,
+    /// Leftward stick.
+    pub fy: f64,
+}
+
+/// A scripted stick (`--input script:FILE`).
+///
+/// ```toml
+/// rate_hz = 50
+/// duration_s = 10
+/// keyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 1, fx = 6, fy = 0 }]
+/// at_end = "neutral"
+/// ```
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Script {
+    /// Frames a second, in [50, 1000].
+    pub rate_hz: f64,
+    /// Length of the script, s, in (0, 86 400].
+    pub duration_s: f64,
+    /// Keyframes in strictly increasing time, each held until the next.
+    pub keyframes: Vec<Key>,
+    /// What happens at `duration_s`.
+    pub at_end: AtEnd,
+}
+
+impl Script {
+    /// Parses and checks a script; errors name the file and the key.
+    pub fn parse(text: &str, label: &str) -> Result<Self, String> {
+        let s: Script = toml::from_str(text).map_err(|e| format!("{label}: {}", e.message()))?;
+        if !(s.rate_hz.is_finite() && (50.0..=1000.0).contains(&s.rate_hz)) {
+            return Err(format!(
+                "{label}: rate_hz: must be in [50, 1000] Hz, got {}",
+                s.rate_hz
+            ));
+        }
+        if !(s.duration_s.is_finite() && s.duration_s > 0.0 && s.duration_s <= 86_400.0) {
+            return Err(format!(
+                "{label}: duration_s: must be in (0, 86400] s, got {}",
+                s.duration_s
+            ));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, k) in s.keyframes.iter().enumerate() {
+            for (name, v) in [("t_s", k.t_s), ("fx", k.fx), ("fy", k.fy)] {
+                if !v.is_finite() || v.abs() > 1e6 {
+                    return Err(format!(
+                        "{label}: keyframes[{i}].{name}: must be a finite number, got {v}"
+                    ));
+                }
+            }
+            if k.t_s < 0.0 || k.t_s <= last {
+                return Err(format!(
+                    "{label}: keyframes[{i}].t_s: times must be ≥ 0 and increase strictly"
+                ));
+            }
+            last = k.t_s;
+        }
+        Ok(s)
+    }
+
+    /// The stick at `t_s` (neutral before the first keyframe).
+    pub fn at(&self, t_s: f64) -> (f64, f64) {
+        let i = self.keyframes.partition_point(|k| k.t_s <= t_s);
+        if i == 0 {
+            (0.0, 0.0)
+        } else {
+            let k = self.keyframes[i - 1];
+            (k.fx, k.fy)
+        }
+    }
+}
+
+impl StickSource for ScriptSource {
+    fn rate_hz(&self) -> f64 {
+        self.script.rate_hz
+    }
+
+    fn sample(&mut self, t_s: f64) -> Result<Sample, InputError> {
+        if t_s < self.script.duration_s {
+            self.last = self.script.at(t_s);
+            return Ok(Sample::Stick(self.last.0, self.last.1));
+        }
+        Ok(match self.script.at_end {
+            AtEnd::Neutral => Sample::Stick(0.0, 0.0),
+            AtEnd::Hold => Sample::Stick(self.last.0, self.last.1),
+            AtEnd::Silent => Sample::Silent,
+            AtEnd::Disconnect => Sample::Disconnect,
+        })
+    }
+}
+
+/// A [`Script`] played as a stick source.
+#[derive(Debug, Clone)]
+pub struct ScriptSource {
+    script: Script,
+    last: (f64, f64),
+}
+
+impl ScriptSource {
+    /// Plays `script` from its start.
+    pub fn new(script: Script) -> Self {
+        Self {
+            script,
+            last: (0.0, 0.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scripts_are_checked_and_held() {
+        let s = Script::parse(
+            "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 1, fx = 6, fy = -2 }]\nat_end = \"hold\"\n",
+            "s.toml",
+        )
+        .unwrap();
+        assert_eq!(s.at(0.5), (0.0, 0.0));
+        assert_eq!(s.at(2.0), (6.0, -2.0));
+        let mut src = ScriptSource::new(s);
+        assert_eq!(src.sample(2.0).unwrap(), Sample::Stick(6.0, -2.0));
+        // Past duration_s, "hold" keeps the last value.
+        assert_eq!(src.sample(9.0).unwrap(), Sample::Stick(6.0, -2.0));
+        for (bad, key) in [
+            ("rate_hz = 10\nduration_s = 3\nkeyframes = []\nat_end = \"hold\"\n", "rate_hz"),
+            ("rate_hz = 50\nduration_s = nan\nkeyframes = []\nat_end = \"hold\"\n", "duration_s"),
+            ("rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 1, fx = 0, fy = 0 }, { t_s = 0.5, fx = 0, fy = 0 }]\nat_end = \"hold\"\n", "keyframes[1].t_s"),
+            ("rate_hz = 50\nduration_s = 3\nkeyframes = []\nat_end = \"explode\"\n", "unknown variant"),
+        ] {
+            let e = Script::parse(bad, "s.toml").unwrap_err();
+            assert!(e.contains("s.toml") && e.contains(key), "{e}");
+        }
+    }
+}
