@@ -74,6 +74,14 @@ pub fn sim_loop(
     requests: std::sync::mpsc::Receiver<cwa_runtime::live::Request>,
     records: Option<std::sync::mpsc::SyncSender<cwa_runtime::live::Record>>,
 ) -> Result<cwa_runtime::live::LiveLoop<SimBase, SimSensors>, String> {
+    let max = cwa_runtime::live::MAX_RECORDED_SENSORS;
+    if sc.sensors().count > max {
+        return Err(format!(
+            "{}: sensors.count = {}: a served session records at most {max} sensors",
+            sc.name(),
+            sc.sensors().count
+        ));
+    }
     let controller = cwa_control::Controller::new(
         std::sync::Arc::new(sc.path().clone()),
         sc.params(),

@@ -87,6 +87,26 @@ pub fn simulate_into(
     dir: &Path,
     scenario: &Scenario,
 ) -> Result<(StreamOutcome, Outputs), SimError> {
+    let with_sensors = scenario.sim().sensors_csv && !scenario.world().is_empty();
+    let written = write_outputs(dir, scenario, with_sensors, |sink| {
+        run_streaming(scenario, sink).map(|o| (o, true))
+    })?;
+    written.ok_or_else(|| SimError::Io {
+        path: dir.display().to_string(),
+        source: std::io::Error::other("the run's outputs were not committed"),
+    })
+}
+
+/// Writes the outputs of `run` (which streams its rows into the sink it is
+/// given and says whether to keep them) into `dir`, as [`simulate_into`]
+/// does: staged, then moved into place, `summary.json` last. `None` when
+/// `run` said not to keep them; the old outputs are then left as they were.
+pub(crate) fn write_outputs(
+    dir: &Path,
+    scenario: &Scenario,
+    with_sensors: bool,
+    run: impl FnOnce(&mut dyn TraceSink) -> Result<(StreamOutcome, bool), SimError>,
+) -> Result<Option<(StreamOutcome, Outputs)>, SimError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     for entry in std::fs::read_dir(dir).map_err(io(dir))?.flatten() {
         if entry.file_name().to_string_lossy().starts_with(STAGING) {
@@ -95,7 +115,7 @@ pub fn simulate_into(
     }
     let stage = dir.join(format!("{STAGING}{}", std::process::id()));
     std::fs::create_dir(&stage).map_err(io(&stage))?;
-    let result = stage_run(&stage, dir, scenario);
+    let result = stage_run(&stage, dir, scenario, with_sensors, run);
     let _ = std::fs::remove_dir_all(&stage);
     result
 }
@@ -104,7 +124,9 @@ fn stage_run(
     stage: &Path,
     dir: &Path,
     scenario: &Scenario,
-) -> Result<(StreamOutcome, Outputs), SimError> {
+    with_sensors: bool,
+    run: impl FnOnce(&mut dyn TraceSink) -> Result<(StreamOutcome, bool), SimError>,
+) -> Result<Option<(StreamOutcome, Outputs)>, SimError> {
     let open = |name: &str| -> Result<(BufWriter<std::fs::File>, PathBuf), SimError> {
         let p = stage.join(name);
         let f = std::fs::File::create(&p).map_err(io(&p))?;
@@ -112,7 +134,6 @@ fn stage_run(
     };
     let (mut trace, trace_path) = open("trace.csv")?;
     writeln!(trace, "{TRACE_HEADER}").map_err(io(&trace_path))?;
-    let with_sensors = scenario.sim().sensors_csv && !scenario.world().is_empty();
     let sensors = if with_sensors {
         let (w, p) = open("sensors.csv")?;
         Some((w, p, false))
@@ -125,7 +146,10 @@ fn stage_run(
         sensors,
         line: String::with_capacity(512),
     };
-    let outcome = run_streaming(scenario, &mut sink)?;
+    let (outcome, keep) = run(&mut sink)?;
+    if !keep {
+        return Ok(None);
+    }
     let FileSink {
         trace,
         trace_path,
@@ -167,7 +191,7 @@ fn stage_run(
     }
     commit_temp(&stage.join("trajectory.png"), &out.trajectory_png)?;
     commit_temp(&stage.join("summary.json"), &out.summary_json)?;
-    Ok((outcome, out))
+    Ok(Some((outcome, out)))
 }
 
 impl Expectations {

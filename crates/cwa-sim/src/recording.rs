@@ -4,7 +4,8 @@
 //! JSON-schema channels (Foxglove opens and plots it): `/stick` (the stick
 //! received and the one applied, with the cycle it was applied in, the
 //! soft stop and the safety state), `/state`, `/command`, `/wheels`,
-//! `/feedback` and `/loop` (the period). A metadata record `cwa-session`
+//! `/feedback`, `/sonar` (the ring's ranges the cycle used, `null` for no
+//! echo) and `/loop` (the period). A metadata record `cwa-session`
 //! holds the scenario's text and the loop's rate, so that [`replay`] can
 //! rebuild the same cycle and run the recorded inputs through it.
 //!
@@ -53,7 +54,7 @@ fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> SimError + '_ {
 }
 
 /// The channels, with their JSON schemas.
-const CHANNELS: [(&str, &str); 6] = [
+const CHANNELS: [(&str, &str); 7] = [
     (
         "/stick",
         r#"{"type":"object","properties":{"cycle":{"type":"integer"},"received":{"type":"object","properties":{"fx":{"type":"number"},"fy":{"type":"number"}}},"applied":{"type":"object","properties":{"fx":{"type":"number"},"fy":{"type":"number"}}},"soft_stop":{"type":"boolean"},"safety":{"type":"string"}}}"#,
@@ -73,6 +74,10 @@ const CHANNELS: [(&str, &str); 6] = [
     (
         "/feedback",
         r#"{"type":"object","properties":{"cycle":{"type":"integer"},"fx":{"type":"number"},"fy":{"type":"number"},"f_ob":{"type":"array"},"f_pe":{"type":"array"}}}"#,
+    ),
+    (
+        "/sonar",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"ranges_m":{"type":"array","items":{"type":["number","null"]}}}}"#,
     ),
     (
         "/loop",
@@ -108,7 +113,7 @@ pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Res
             metadata: meta,
         })
         .map_err(mcap_err(file))?;
-        let mut ids = [0u16; 6];
+        let mut ids = [0u16; CHANNELS.len()];
         for (i, (topic, schema)) in CHANNELS.iter().enumerate() {
             let s = w
                 .add_schema(&topic[1..], "jsonschema", schema.as_bytes())
@@ -127,6 +132,7 @@ pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Res
                 json!({"cycle": r.cycle, "v_mps": step.command.v_mps, "omega_radps": step.command.omega_radps}),
                 json!({"cycle": r.cycle, "left_mps": step.wheels.left_mps, "right_mps": step.wheels.right_mps}),
                 json!({"cycle": r.cycle, "fx": r.report.f_fb_in_chair[0], "fy": r.report.f_fb_in_chair[1], "f_ob": r.report.f_ob_in_chair, "f_pe": r.report.f_pe_in_chair}),
+                json!({"cycle": r.cycle, "ranges_m": r.sonar.as_slice().iter().map(|v| v.is_finite().then_some(*v)).collect::<Vec<_>>()}),
                 json!({"cycle": r.cycle, "period_us": r.period_us}),
             ];
             for (i, m) in msgs.iter().enumerate() {
@@ -206,16 +212,25 @@ fn num(v: &serde_json::Value, file: &Path) -> Result<f64, SimError> {
     })
 }
 
-/// Replays `file`: rebuilds the session's cycle from its metadata and runs
-/// the recorded inputs (the stick applied and the soft stop of every cycle,
-/// the mode) through it on the simulated chair, comparing each command to
-/// the recorded one bit for bit. A damaged or truncated file is an error.
-pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
-    let bytes = std::fs::read(file).map_err(io_err(file))?;
-    let bad = |m: String| SimError::Io {
+/// A recording read back: the session's scenario, rate and cycles.
+struct Loaded {
+    scenario: Scenario,
+    rate_hz: f64,
+    cycles: BTreeMap<u64, Cyc>,
+}
+
+fn bad_file(file: &Path) -> impl Fn(String) -> SimError + '_ {
+    move |m| SimError::Io {
         path: file.display().to_string(),
         source: std::io::Error::other(m),
-    };
+    }
+}
+
+/// Reads `file`; a damaged or truncated file, or one that is not a CWA
+/// recording, is an error naming it.
+fn load(file: &Path) -> Result<Loaded, SimError> {
+    let bytes = std::fs::read(file).map_err(io_err(file))?;
+    let bad = bad_file(file);
     // The session's metadata.
     let mut info = None;
     for rec in mcap::read::LinearReader::new(&bytes).map_err(mcap_err(file))? {
@@ -278,6 +293,52 @@ pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
             _ => {}
         }
     }
+    Ok(Loaded {
+        scenario,
+        rate_hz,
+        cycles,
+    })
+}
+
+/// Replays `file`: rebuilds the session's cycle from its metadata and runs
+/// the recorded inputs (the stick applied and the soft stop of every cycle,
+/// the mode) through it on the simulated chair, comparing each command to
+/// the recorded one bit for bit. A damaged or truncated file is an error.
+pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
+    let loaded = load(file)?;
+    Ok(run_replay(&loaded, file, &mut crate::run::NullSink)?.0)
+}
+
+/// [`replay`], and when the replay is bit-identical, the session's `cwa
+/// sim` outputs (`trace.csv`, `summary.json`, `trajectory.png`) written
+/// into `dir` as [`crate::simulate_into`] writes them. When a command
+/// differs the outputs are not written (the replay is then not the
+/// session) and `None` is returned with the difference.
+pub fn replay_into(
+    file: &Path,
+    dir: &Path,
+) -> Result<(ReplayOutcome, Option<crate::output::Outputs>), SimError> {
+    let loaded = load(file)?;
+    let mut outcome = None;
+    let written = crate::output::write_outputs(dir, &loaded.scenario, false, |sink| {
+        let (o, stream) = run_replay(&loaded, file, sink)?;
+        let keep = matches!(o, ReplayOutcome::BitIdentical { .. });
+        outcome = Some(o);
+        Ok((stream, keep))
+    })?;
+    let outcome = outcome.ok_or_else(|| bad_file(file)("the replay did not run".into()))?;
+    Ok((outcome, written.map(|(_, out)| out)))
+}
+
+/// Runs the loaded cycles, each row into `sink`, until the end or the
+/// first command that differs.
+fn run_replay(
+    loaded: &Loaded,
+    file: &Path,
+    sink: &mut dyn crate::run::TraceSink,
+) -> Result<(ReplayOutcome, crate::run::StreamOutcome), SimError> {
+    let bad = bad_file(file);
+    let (scenario, rate_hz, cycles) = (&loaded.scenario, loaded.rate_hz, &loaded.cycles);
     // The same cycle on the simulated chair.
     let controller = cwa_control::Controller::new(
         std::sync::Arc::new(scenario.path().clone()),
@@ -294,6 +355,9 @@ pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
     let mut sensors = SimSensors::new(scenario.sensors(), scenario.world().clone())
         .map_err(|e| bad(e.to_string()))?;
     let dt = 1.0 / rate_hz;
+    let truth = crate::run::GroundTruth::of(scenario);
+    let mut summary = crate::run::summary_for(scenario, dt);
+    let mut trail = crate::trail::Trail::new(4000);
     let mut n = 0u64;
     for (expect_k, (k, c)) in cycles.iter().enumerate() {
         if *k != expect_k as u64 {
@@ -313,7 +377,7 @@ pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
             }
         }
         cycle.set_soft_stop(c.soft_stop);
-        let pose = base.odometry().map_err(bad)?;
+        let pose = base.odometry().map_err(&bad)?;
         let t = *k as f64 * dt;
         let echoes = sensors.read(t, pose);
         let r = cycle.step(&CycleInput {
@@ -322,21 +386,39 @@ pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
             dt_s: dt,
             echoes,
         });
+        let row = truth.row(t, pose, c.applied, &r);
+        summary.push(&row);
+        trail.push(pose.x_m, pose.y_m);
+        sink.row(&row)?;
         let got = (r.step.command.v_mps, r.step.command.omega_radps);
         if got.0.to_bits() != recorded.0.to_bits() || got.1.to_bits() != recorded.1.to_bits() {
-            return Ok(ReplayOutcome::Differs {
-                cycle: *k,
-                recorded,
-                replayed: got,
-            });
+            let stream = crate::run::StreamOutcome {
+                summary: summary.finish(),
+                trail,
+            };
+            return Ok((
+                ReplayOutcome::Differs {
+                    cycle: *k,
+                    recorded,
+                    replayed: got,
+                },
+                stream,
+            ));
         }
-        base.apply(r.step.command, r.step.wheels, dt).map_err(bad)?;
+        base.apply(r.step.command, r.step.wheels, dt)
+            .map_err(&bad)?;
         n += 1;
     }
     if n == 0 {
         return Err(bad("the recording holds no cycle".into()));
     }
-    Ok(ReplayOutcome::BitIdentical { cycles: n })
+    Ok((
+        ReplayOutcome::BitIdentical { cycles: n },
+        crate::run::StreamOutcome {
+            summary: summary.finish(),
+            trail,
+        },
+    ))
 }
 
 /// `out/sessions/<UTC timestamp>/`, the default recording folder.

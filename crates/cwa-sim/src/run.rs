@@ -57,6 +57,88 @@ pub struct StreamOutcome {
     pub trail: Trail,
 }
 
+/// A summary of a run of `scenario` at step `dt_s`: the end of the path
+/// counts as reached within `max(1.5·l_max, 1 m)`.
+pub(crate) fn summary_for(scenario: &Scenario, dt_s: f64) -> SummaryBuilder {
+    let reach = (1.5 * scenario.params().l_max_m()).max(1.0);
+    SummaryBuilder::new(scenario.name(), dt_s, scenario.path().length_m(), reach)
+}
+
+/// The simulated world's ground truth beside a cycle: clearance,
+/// collision and distance to the target line, measured and never fed back.
+pub(crate) struct GroundTruth<'a> {
+    world: &'a cwa_world::World,
+    footprint: cwa_world::Footprint,
+    target: Option<&'a str>,
+}
+
+impl<'a> GroundTruth<'a> {
+    pub(crate) fn of(scenario: &'a Scenario) -> Self {
+        Self {
+            world: scenario.world(),
+            footprint: scenario.footprint(),
+            target: scenario.target_line(),
+        }
+    }
+
+    /// The trace row of one cycle at `t_s`, from the pose it used, the
+    /// stick it was given and its report.
+    pub(crate) fn row(
+        &self,
+        t_s: f64,
+        pose: cwa_control::Pose2,
+        stick: cwa_control::StickInput,
+        rep: &cwa_runtime::CycleReport,
+    ) -> TraceRow {
+        let step = &rep.step;
+        let position = pose.position_in_world();
+        let clearance = (!self.world.is_empty()).then(|| {
+            self.world
+                .clearance(&self.footprint, position, pose.heading_rad)
+        });
+        let front = self
+            .target
+            .and_then(|name| {
+                self.world
+                    .front_to_line(&self.footprint, position, pose.heading_rad, name)
+            })
+            .unwrap_or(f64::NAN);
+        TraceRow {
+            t_s,
+            x_m: pose.x_m,
+            y_m: pose.y_m,
+            heading_rad: pose.heading_rad,
+            v_mps: step.command.v_mps,
+            omega_radps: step.command.omega_radps,
+            left_mps: step.wheels.left_mps,
+            right_mps: step.wheels.right_mps,
+            velocity_ratio: step.velocity_ratio.unwrap_or(f64::NAN),
+            wheel_limited: step.wheel_limited,
+            s_d_m: step.s_d_m,
+            lateral_error_m: step.lateral_error_m,
+            error_norm_m: (position - step.desired_position_in_world).norm(),
+            lambda: step.lambda,
+            fx: stick.fx,
+            fy: stick.fy,
+            mode: step.mode,
+            singular: step.singular,
+            saturated: step.saturated,
+            limited: step.limited,
+            delta_theta_rad: step.delta_theta_rad,
+            curvature_per_m: step.curvature_per_m,
+            status: step.status,
+            reset: step.reset,
+            min_clearance_m: clearance.as_ref().map_or(f64::NAN, |c| c.min_m),
+            collided: clearance.as_ref().is_some_and(|c| c.collided),
+            f_ob_in_chair: rep.f_ob_in_chair,
+            f_fb_in_chair: rep.f_fb_in_chair,
+            front_to_target_m: front,
+            singular_case: step.singular_case.map_or(0, |c| c.number()),
+            danger: rep.danger,
+        }
+    }
+}
+
 /// The most steps [`run`] keeps in memory; longer runs stream
 /// ([`run_streaming`]).
 pub const MAX_IN_MEMORY_STEPS: u64 = 2_000_000;
@@ -157,10 +239,8 @@ pub fn run_streaming(
     let mut rng = ChaCha8Rng::seed_from_u64(disturbance.seed);
     let noise = Normal::new(0.0, sigma.max(0.0)).ok();
     let input = scenario.input();
-    let footprint = scenario.footprint();
-    let target = scenario.target_line();
-    let reach = (1.5 * params.l_max_m()).max(1.0);
-    let mut summary = SummaryBuilder::new(label, dt, path.length_m(), reach);
+    let truth = GroundTruth::of(scenario);
+    let mut summary = summary_for(scenario, dt);
     let mut trail = Trail::new(4000);
     let mut pose = scenario.start();
     for k in 0..steps {
@@ -183,44 +263,7 @@ pub fn run_streaming(
             echoes,
         });
         let step = rep.step;
-        // Ground truth of the simulated world, measured, never fed back.
-        let clearance = with_world.then(|| world.clearance(&footprint, position, pose.heading_rad));
-        let front = target
-            .and_then(|name| world.front_to_line(&footprint, position, pose.heading_rad, name))
-            .unwrap_or(f64::NAN);
-        let row = TraceRow {
-            t_s: t,
-            x_m: pose.x_m,
-            y_m: pose.y_m,
-            heading_rad: pose.heading_rad,
-            v_mps: step.command.v_mps,
-            omega_radps: step.command.omega_radps,
-            left_mps: step.wheels.left_mps,
-            right_mps: step.wheels.right_mps,
-            velocity_ratio: step.velocity_ratio.unwrap_or(f64::NAN),
-            wheel_limited: step.wheel_limited,
-            s_d_m: step.s_d_m,
-            lateral_error_m: step.lateral_error_m,
-            error_norm_m: (position - step.desired_position_in_world).norm(),
-            lambda: step.lambda,
-            fx: stick.fx,
-            fy: stick.fy,
-            mode: step.mode,
-            singular: step.singular,
-            saturated: step.saturated,
-            limited: step.limited,
-            delta_theta_rad: step.delta_theta_rad,
-            curvature_per_m: step.curvature_per_m,
-            status: step.status,
-            reset: step.reset,
-            min_clearance_m: clearance.as_ref().map_or(f64::NAN, |c| c.min_m),
-            collided: clearance.as_ref().is_some_and(|c| c.collided),
-            f_ob_in_chair: rep.f_ob_in_chair,
-            f_fb_in_chair: rep.f_fb_in_chair,
-            front_to_target_m: front,
-            singular_case: step.singular_case.map_or(0, |c| c.number()),
-            danger: rep.danger,
-        };
+        let row = truth.row(t, pose, stick, &rep);
         summary.push(&row);
         trail.push(pose.x_m, pose.y_m);
         sink.row(&row)?;

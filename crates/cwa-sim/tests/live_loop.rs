@@ -198,3 +198,87 @@ fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
         .skip_while(|r| r.cycle < fault.cycle)
         .all(|r| r.safety == Safety::Fault));
 }
+
+/// Issue 10: each cycle's sonar readings are in its record; a ring that
+/// reports more readings than a record holds is a fault, and the chair
+/// stops rather than record part of the ring.
+#[test]
+fn issue_10_sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
+    use cwa_runtime::live::{Sensors, MAX_RECORDED_SENSORS};
+    use cwa_runtime::Safety;
+    use cwa_world::Echo;
+    struct Growing {
+        k: u64,
+        echoes: Vec<Echo>,
+    }
+    impl Sensors for Growing {
+        fn read(&mut self, _t_s: f64, _pose: cwa_control::Pose2) -> Option<&[Echo]> {
+            self.k += 1;
+            if self.k == 300 {
+                self.echoes.resize(MAX_RECORDED_SENSORS + 1, Echo::Range(3.0));
+            }
+            Some(&self.echoes)
+        }
+    }
+    let sc = Scenario::parse(LAB, "lab", None).unwrap();
+    let controller = Controller::new(
+        Arc::new(sc.path().clone()),
+        sc.params(),
+        sc.limits(),
+        Mode::Elastic,
+        sc.start(),
+    )
+    .unwrap();
+    let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
+    let shared = Arc::new(Shared::default());
+    let (_tx, rx) = std::sync::mpsc::channel();
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
+    let mut echoes = vec![Echo::NoEcho; 24];
+    echoes[3] = Echo::Range(1.25);
+    let lp = LiveLoop::new(
+        cycle,
+        SimBase::new(sc.start()),
+        Growing { k: 0, echoes },
+        LiveConfig {
+            rate_hz: 1000.0,
+            stale_ms: 1000.0,
+            max_cycles: Some(1500),
+        },
+        shared.clone(),
+        rx,
+        Some(rec_tx),
+    )
+    .unwrap();
+    write_stick(
+        &shared.input,
+        cwa_control::StickInput::new(0.0, 0.0),
+        cwa_runtime::live::monotonic_ns(),
+        1,
+    );
+    let feeder = {
+        let shared = shared.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+            while !shared.stop.load(Ordering::Relaxed) {
+                let t = cwa_runtime::live::monotonic_ns();
+                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        })
+    };
+    lp.run();
+    shared.stop.store(true, Ordering::Relaxed);
+    feeder.join().unwrap();
+    let records: Vec<_> = rec_rx.try_iter().collect();
+    let r = &records[200];
+    assert_eq!(r.sonar.count, 24);
+    assert_eq!(r.sonar.as_slice()[3], 1.25);
+    assert!(r.sonar.as_slice()[0].is_nan(), "no echo is NaN");
+    assert!(r.report.step.command.v_mps > 0.0, "moving before the fault");
+    assert!(records
+        .iter()
+        .filter(|r| r.cycle >= 300)
+        .all(|r| r.safety == Safety::Fault));
+    let last = records.last().unwrap();
+    assert_eq!(last.report.step.command.v_mps, 0.0, "stopped");
+}

@@ -80,6 +80,10 @@ enum Command {
     Replay {
         /// The recording (session.mcap).
         file: PathBuf,
+        /// Also write the session's trace.csv, summary.json and
+        /// trajectory.png here (as `cwa sim` does), when bit-identical.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// The joystick computer's client: send the stick to `cwa serve` and read the feedback force.
     #[command(
@@ -274,23 +278,40 @@ fn main_result() -> Result<()> {
             duration_s,
             record,
         }),
-        Some(Command::Replay { file }) => match cwa_sim::recording::replay(&file)? {
-            cwa_sim::recording::ReplayOutcome::BitIdentical { cycles } => {
-                say!("bit-identical ({cycles} cycles)");
-                Ok(())
+        Some(Command::Replay { file, out }) => {
+            let (outcome, written) = match &out {
+                Some(dir) => cwa_sim::recording::replay_into(&file, dir)?,
+                None => (cwa_sim::recording::replay(&file)?, None),
+            };
+            match outcome {
+                cwa_sim::recording::ReplayOutcome::BitIdentical { cycles } => {
+                    say!("bit-identical ({cycles} cycles)");
+                    if let Some(o) = written {
+                        say!(
+                            "wrote {}, {} and {}",
+                            o.trace_csv.display(),
+                            o.summary_json.display(),
+                            o.trajectory_png.display()
+                        );
+                    }
+                    Ok(())
+                }
+                cwa_sim::recording::ReplayOutcome::Differs {
+                    cycle,
+                    recorded,
+                    replayed,
+                } => {
+                    say!(
+                        "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
+                        recorded.0, recorded.1, replayed.0, replayed.1
+                    );
+                    if out.is_some() {
+                        say!("no outputs written: the replay is not the session");
+                    }
+                    std::process::exit(1);
+                }
             }
-            cwa_sim::recording::ReplayOutcome::Differs {
-                cycle,
-                recorded,
-                replayed,
-            } => {
-                say!(
-                    "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
-                    recorded.0, recorded.1, replayed.0, replayed.1
-                );
-                std::process::exit(1);
-            }
-        },
+        }
         Some(Command::Joystick {
             connect,
             input,

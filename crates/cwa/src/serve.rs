@@ -45,7 +45,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         cwa_sim::recording::default_session_dir(std::path::Path::new("out/sessions"))
     });
     let record_file = record_dir.join("session.mcap");
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(1 << 16);
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(1 << 14);
     let info = cwa_sim::recording::SessionInfo {
         scenario_toml: text.clone(),
         scenario_dir: dir.map(|d| std::fs::canonicalize(&d).unwrap_or(d)),

@@ -594,6 +594,43 @@ fn issue_10_a_recorded_session_replays_bit_for_bit() {
         o.status.success() && text.contains("bit-identical ("),
         "{text}"
     );
+    // --out: the session's cwa sim outputs, one trace row a cycle.
+    let cycles: usize = text
+        .trim()
+        .strip_prefix("bit-identical (")
+        .and_then(|t| t.split(' ').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let outd = dir.join("replayed");
+    let o = cwa()
+        .arg("replay")
+        .arg(&file)
+        .arg("--out")
+        .arg(&outd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trace = std::fs::read_to_string(outd.join("trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), cycles + 1);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(outd.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["distance_m"].as_f64().unwrap() > 0.1, "{summary}");
+    assert!(
+        std::fs::metadata(outd.join("trajectory.png"))
+            .unwrap()
+            .len()
+            > 1000
+    );
+    // The sonar ring's 24 ranges are a channel of their own.
+    let raw = std::fs::read(&file).unwrap();
+    let sonar = String::from_utf8_lossy(&raw);
+    let at = sonar
+        .find("{\"cycle\":100,\"ranges_m\":[")
+        .expect("a /sonar message");
+    let list = &sonar[at..];
+    let list = &list[list.find('[').unwrap() + 1..list.find(']').unwrap()];
+    assert_eq!(list.split(',').count(), 24, "{list}");
     // A command changed in the file: found, with its cycle.
     let mut bytes = std::fs::read(&file).unwrap();
     let needle = b"\"v_mps\":0.";

@@ -13,6 +13,7 @@ use super::stats::PeriodStats;
 use crate::supervisor::{Safety, StickFrame, Supervisor};
 use crate::{Cycle, CycleInput, CycleReport};
 use cwa_control::{Command, EpcParams, Mode, Pose2, StickInput};
+use cwa_world::Echo;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
@@ -43,6 +44,44 @@ pub enum Request {
     SpeedLimit(f64),
 }
 
+/// The most sonar readings a cycle records. A ring that reports more is a
+/// fault: the loop stops the chair rather than record part of it.
+pub const MAX_RECORDED_SENSORS: usize = 64;
+
+/// One cycle's sonar readings as recorded, by value (nothing allocated):
+/// `ranges_m[i]` for `i < count`, NaN where sensor `i` had no echo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SonarRanges {
+    /// Readings held (0: no sonar).
+    pub count: usize,
+    /// The ranges, m.
+    pub ranges_m: [f64; MAX_RECORDED_SENSORS],
+}
+
+impl SonarRanges {
+    /// The readings of `echoes`; `None` if there are more than
+    /// [`MAX_RECORDED_SENSORS`].
+    pub fn of(echoes: Option<&[Echo]>) -> Option<Self> {
+        let e = echoes.unwrap_or(&[]);
+        if e.len() > MAX_RECORDED_SENSORS {
+            return None;
+        }
+        let mut ranges_m = [f64::NAN; MAX_RECORDED_SENSORS];
+        for (r, echo) in ranges_m.iter_mut().zip(e) {
+            *r = echo.range_m().unwrap_or(f64::NAN);
+        }
+        Some(Self {
+            count: e.len(),
+            ranges_m,
+        })
+    }
+
+    /// The readings held.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.ranges_m[..self.count]
+    }
+}
+
 /// One cycle as recorded: what was applied and what came of it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Record {
@@ -64,6 +103,8 @@ pub struct Record {
     pub report: CycleReport,
     /// The period that ended at this cycle's start, µs.
     pub period_us: f64,
+    /// The sonar readings the cycle used.
+    pub sonar: SonarRanges,
 }
 
 /// The state slot's width (see [`LiveState::to_array`]).
@@ -389,6 +430,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                 Some(p) => self.sensors.read(t, p),
                 None => None,
             };
+            let sonar = SonarRanges::of(echoes);
             let report = self.cycle.step(&CycleInput {
                 pose,
                 stick: decision.stick,
@@ -396,7 +438,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                 echoes,
             });
             let step = report.step;
-            if step.status.is_emergency_stop() {
+            if step.status.is_emergency_stop() || sonar.is_none() {
                 self.supervisor.report_fault();
             }
             if self.base.apply(step.command, step.wheels, dt).is_err() {
@@ -447,6 +489,10 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                     safety,
                     report,
                     period_us,
+                    sonar: sonar.unwrap_or(SonarRanges {
+                        count: 0,
+                        ranges_m: [f64::NAN; MAX_RECORDED_SENSORS],
+                    }),
                 };
                 if let Err(TrySendError::Full(_)) = tx.try_send(rec) {
                     self.dropped_records += 1;

@@ -10,7 +10,7 @@ mod stats;
 pub use base::{Base, NoSensors, Sensors};
 pub use live_loop::{
     clear_stick, monotonic_ns, try_realtime, write_stick, InputSlot, LiveConfig, LiveLoop,
-    LiveState, LoopOutcome, Record, Request, Shared, STATE_LEN,
+    LiveState, LoopOutcome, Record, Request, Shared, SonarRanges, MAX_RECORDED_SENSORS, STATE_LEN,
 };
 pub use slot::Slot;
 pub use stats::PeriodStats;
