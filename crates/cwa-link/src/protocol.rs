@@ -86,6 +86,11 @@ pub enum ServerMsg {
         seq: u64,
         /// The control cycle the state is from.
         cycle: u64,
+        /// The `seq` of the driver's stick frame that cycle's command was
+        /// computed from (`null`: none yet). A client learns from it when
+        /// a frame it sent has reached the chair.
+        #[serde(default)]
+        applied_seq: Option<u64>,
         /// Feedback force `F_FB`, chair frame, forward (±2.5, note 12).
         ffx: f64,
         /// Feedback force, leftward.

@@ -6,7 +6,7 @@
 
 use crate::framing::Framer;
 use crate::protocol::{decode_client, encode, ClientMsg, Role, ServerMsg, PROTOCOL_VERSION};
-use cwa_runtime::live::{clear_stick, monotonic_ns, write_stick, LiveState, Shared};
+use cwa_runtime::live::{clear_stick, monotonic_ns, write_stick_frame, LiveState, Shared};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -71,6 +71,7 @@ pub fn feedback(shared: &Shared, seq: u64) -> ServerMsg {
         Some(s) => ServerMsg::Feedback {
             seq,
             cycle: s.cycle,
+            applied_seq: s.frame_seq,
             ffx: s.feedback[0],
             ffy: s.feedback[1],
             safety: s.safety.as_str().into(),
@@ -82,6 +83,7 @@ pub fn feedback(shared: &Shared, seq: u64) -> ServerMsg {
         None => ServerMsg::Feedback {
             seq,
             cycle: 0,
+            applied_seq: None,
             ffx: 0.0,
             ffy: 0.0,
             safety: "no-client".into(),
@@ -196,7 +198,7 @@ async fn client(
                             send(&mut stream, &ServerMsg::Error { reason: "a watcher cannot drive".into() }).await?;
                             return Ok(());
                         };
-                        write_stick(&shared.input, cwa_control::StickInput::new(fx, fy), monotonic_ns(), id);
+                        write_stick_frame(&shared.input, cwa_control::StickInput::new(fx, fy), monotonic_ns(), id, seq);
                         send(&mut stream, &feedback(&shared, seq)).await?;
                     }
                     (true, ClientMsg::Ping { seq }) => send(&mut stream, &feedback(&shared, seq)).await?,

@@ -215,7 +215,8 @@ fn issue_10_sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
         fn read(&mut self, _t_s: f64, _pose: cwa_control::Pose2) -> Option<&[Echo]> {
             self.k += 1;
             if self.k == 300 {
-                self.echoes.resize(MAX_RECORDED_SENSORS + 1, Echo::Range(3.0));
+                self.echoes
+                    .resize(MAX_RECORDED_SENSORS + 1, Echo::Range(3.0));
             }
             Some(&self.echoes)
         }

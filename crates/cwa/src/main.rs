@@ -17,6 +17,7 @@ macro_rules! say {
     };
 }
 
+mod bench;
 mod help;
 mod joystick;
 mod plot_force;
@@ -74,6 +75,21 @@ enum Command {
         #[arg(long)]
         record: Option<PathBuf>,
     },
+    /// Measure the live system's timing, each figure beside its floor in
+    /// the same run: the loop's period jitter at 100 Hz and 1 kHz beside a
+    /// bare loop (idle, then both cores loaded), and the link's latency
+    /// over loopback beside a bare TCP echo.
+    Bench {
+        /// `loop`, `latency` or `all`.
+        #[arg(default_value = "all")]
+        what: String,
+        /// Length of each loop round, s.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        /// Frames of each kind in the latency run.
+        #[arg(long, default_value_t = 10_000)]
+        frames: usize,
+    },
     /// Run a recorded session's inputs through the same cycle on the simulated chair and compare
     /// every command bit for bit: prints `bit-identical (N cycles)` and exits 0, or the first cycle
     /// that differs, with both values, and exits 1.
@@ -87,7 +103,7 @@ enum Command {
     },
     /// The joystick computer's client: send the stick to `cwa serve` and read the feedback force.
     #[command(
-        after_help = "--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason."
+        after_help = "--input evdev[:DEVICE]  a Linux force-feedback joystick (default: the first under /dev/input with\n                      ABS_X, ABS_Y and FF_CONSTANT). Axes by note 12: full deflection is the full stick.\n                      One FF_CONSTANT effect plays the feedback force. A missing device is named.\n--input keyboard      the terminal's arrow keys: up/down forward/back, left/right sideways, 1-9/0 level\n                      10-100 % (default 50 %), space neutral, q quit. A held key repeats; 0.6 s after\n                      the last repeat the axis returns to neutral.\n--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason. A failing input sends neutral and closes."
     )]
     Joystick {
         /// The server's link address.
@@ -278,6 +294,15 @@ fn main_result() -> Result<()> {
             duration_s,
             record,
         }),
+        Some(Command::Bench {
+            what,
+            seconds,
+            frames,
+        }) => match what.as_str() {
+            // The load processes of the loop benchmark.
+            "burn" => bench::burn(seconds),
+            _ => bench::bench(&what, seconds, frames),
+        },
         Some(Command::Replay { file, out }) => {
             let (outcome, written) = match &out {
                 Some(dir) => cwa_sim::recording::replay_into(&file, dir)?,

@@ -18,17 +18,45 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
 
-/// The input slot's layout: `[present, fx, fy, received_ns, session]`.
-pub type InputSlot = Slot<5>;
+/// The input slot's layout: `[present, fx, fy, received_ns, session,
+/// seq + 1]` (0 in the last place: the frame had no sequence number).
+pub type InputSlot = Slot<6>;
 
 /// Writes the driver's stick into the input slot (the link's side).
 pub fn write_stick(slot: &InputSlot, stick: StickInput, received_ns: u64, session: u64) {
-    slot.write(&[1.0, stick.fx, stick.fy, received_ns as f64, session as f64]);
+    slot.write(&[
+        1.0,
+        stick.fx,
+        stick.fy,
+        received_ns as f64,
+        session as f64,
+        0.0,
+    ]);
+}
+
+/// [`write_stick`] for the link's frame number `seq`: the loop's state
+/// then tells which frame its command was computed from
+/// ([`LiveState::frame_seq`]).
+pub fn write_stick_frame(
+    slot: &InputSlot,
+    stick: StickInput,
+    received_ns: u64,
+    session: u64,
+    seq: u64,
+) {
+    slot.write(&[
+        1.0,
+        stick.fx,
+        stick.fy,
+        received_ns as f64,
+        session as f64,
+        (seq as f64) + 1.0,
+    ]);
 }
 
 /// Marks that nobody drives (the link's side, on disconnect).
 pub fn clear_stick(slot: &InputSlot) {
-    slot.write(&[0.0, 0.0, 0.0, 0.0, 0.0]);
+    slot.write(&[0.0; 6]);
 }
 
 /// A request from outside, applied between two cycles. Passed by value
@@ -147,6 +175,11 @@ pub struct LiveState {
     pub period_us: [f64; 3],
     /// Missed deadlines.
     pub overruns: u64,
+    /// The link frame the cycle read (its `seq`), if it had one.
+    pub frame_seq: Option<u64>,
+    /// When the cycle's command was ready, ns on the monotonic clock
+    /// ([`monotonic_ns`]).
+    pub computed_ns: u64,
 }
 
 fn mode_index(m: Mode) -> f64 {
@@ -197,8 +230,8 @@ impl LiveState {
             self.period_us[1],
             self.period_us[2],
             self.overruns as f64,
-            0.0,
-            0.0,
+            self.frame_seq.map_or(0.0, |q| q as f64 + 1.0),
+            self.computed_ns as f64,
         ]
     }
 
@@ -234,6 +267,8 @@ impl LiveState {
             rate_hz: a[20],
             period_us: [a[21], a[22], a[23]],
             overruns: a[24] as u64,
+            frame_seq: (a[25] >= 1.0).then(|| (a[25] - 1.0) as u64),
+            computed_ns: a[26] as u64,
         }
     }
 }
@@ -292,6 +327,33 @@ fn sleep_until(deadline_ns: u64) {
             break;
         }
     }
+}
+
+/// The floor a loop's timing is measured against: the same clock, the
+/// same absolute-deadline sleep and the same statistics as
+/// [`LiveLoop::run`], and no work, for `cycles` periods at `rate_hz`
+/// (`stop` ends it early). The caller chooses the thread's priority.
+pub fn bare_loop(rate_hz: f64, cycles: u64, stop: &AtomicBool) -> PeriodStats {
+    let mut stats = PeriodStats::default();
+    if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
+        return stats;
+    }
+    let period_ns = (1e9 / rate_hz) as u64;
+    let start = monotonic_ns();
+    let mut last = start;
+    for k in 0..=cycles {
+        let deadline = start + k * period_ns;
+        sleep_until(deadline);
+        let now = monotonic_ns();
+        if k > 0 {
+            stats.record((now - last) as f64 / 1e3, now > deadline + period_ns);
+        }
+        last = now;
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+    }
+    stats
 }
 
 /// Asks for real-time priority (SCHED_FIFO) for the calling thread;
@@ -382,6 +444,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         let mut last_start = start;
         let mut k: u64 = 0;
         let mut last_input = None;
+        let mut last_seq = None;
         let mut stopping_cycles = 0u64;
         // The quantiles scan the histogram: once a second, not every cycle.
         let every = (self.config.rate_hz as u64).max(1);
@@ -414,6 +477,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                     received_ns: a[3] as u64,
                     session: a[4] as u64,
                 });
+                last_seq = (a[0] != 0.0 && a[5] >= 1.0).then(|| (a[5] - 1.0) as u64);
             }
             let mut decision = self.supervisor.decide(now, last_input);
             if stop_asked {
@@ -476,6 +540,8 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                     quantiles
                 },
                 overruns: self.stats.overruns(),
+                frame_seq: last_seq,
+                computed_ns: monotonic_ns(),
             };
             self.shared.state.write(&state.to_array());
             if let Some(tx) = &self.records {

@@ -1,0 +1,457 @@
+//! `cwa bench`: the live system's timing, each figure measured beside its
+//! floor in the same run (these machines are shared VMs with millisecond
+//! outliers, so only side-by-side ratios mean anything).
+//!
+//! - `loop`: the control loop's period jitter `|T_k − T|` (p50, p99, max)
+//!   at 100 Hz and 1 kHz, beside a bare loop of the same kind (same clock,
+//!   same absolute-deadline sleep, same priority, no work) running at the
+//!   same time; one rate at a time, idle, then with both cores loaded by
+//!   two other processes. The live loops drive the built-in lab scenario with its
+//!   sonar and record the session, as `cwa serve` does.
+//! - `latency`: over loopback TCP, the link's round trip (a stick frame
+//!   out, its feedback reply back), beside a bare TCP echo of the same
+//!   bytes, in alternating blocks; and the stick-to-command time, one way,
+//!   from a frame's write to the end of the first cycle whose command was
+//!   computed from it (the loop's state names the frame and the time, on
+//!   the same monotonic clock).
+
+use anyhow::{bail, Context, Result};
+use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
+use cwa_runtime::live::{bare_loop, try_realtime, write_stick, LiveConfig, PeriodStats, Shared};
+use cwa_sim::live::sim_loop;
+use std::io::{BufRead, BufReader, Write};
+use std::net::{TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
+
+/// Keeps a core busy for `seconds` (the load of `cwa bench loop`).
+pub fn burn(seconds: f64) -> Result<()> {
+    let end = Instant::now() + Duration::from_secs_f64(seconds.clamp(0.0, 3600.0));
+    let mut x = 1u64;
+    while Instant::now() < end {
+        for _ in 0..100_000 {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        }
+        std::hint::black_box(x);
+    }
+    Ok(())
+}
+
+/// Jitter figures of one loop, µs.
+struct Jitter {
+    p50: f64,
+    p99: f64,
+    max: f64,
+    overruns: u64,
+    periods: u64,
+}
+
+fn jitter(s: &PeriodStats, rate_hz: f64) -> Jitter {
+    let t = 1e6 / rate_hz;
+    Jitter {
+        p50: s.jitter_quantile_us(t, 0.5),
+        p99: s.jitter_quantile_us(t, 0.99),
+        max: s.max_jitter_us(t),
+        overruns: s.overruns(),
+        periods: s.count(),
+    }
+}
+
+fn lab() -> Result<cwa_sim::Scenario> {
+    Ok(cwa_sim::Scenario::parse(
+        LAB,
+        "the built-in lab scenario",
+        None,
+    )?)
+}
+
+/// A live loop on the lab scenario at `rate_hz`, recording into `dir`,
+/// with a driver that pushes forward after a neutral start. Returns the
+/// loop's period statistics.
+fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path) -> Result<PeriodStats> {
+    let sc = lab()?;
+    let shared = Arc::new(Shared::default());
+    let (_req_tx, req_rx) = std::sync::mpsc::channel();
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(1 << 14);
+    let lp = sim_loop(
+        &sc,
+        LiveConfig {
+            rate_hz,
+            stale_ms: 100.0,
+            max_cycles: Some(cycles),
+        },
+        shared.clone(),
+        req_rx,
+        Some(rec_tx),
+    )
+    .map_err(anyhow::Error::msg)?;
+    let info = cwa_sim::recording::SessionInfo {
+        scenario_toml: LAB.to_string(),
+        scenario_dir: None,
+        rate_hz,
+        stale_ms: 100.0,
+    };
+    let file = dir.join(format!("bench-{rate_hz:.0}hz.mcap"));
+    let recorder = std::thread::spawn(move || cwa_sim::recording::record(&file, &info, rec_rx));
+    let done = Arc::new(AtomicBool::new(false));
+    let feeder = {
+        let (shared, done) = (shared.clone(), done.clone());
+        std::thread::spawn(move || {
+            let start = Instant::now();
+            while !done.load(Ordering::Relaxed) {
+                let fx = if start.elapsed() < Duration::from_millis(300) {
+                    0.0
+                } else {
+                    3.0
+                };
+                let now = cwa_runtime::live::monotonic_ns();
+                write_stick(&shared.input, cwa_control::StickInput::new(fx, 0.0), now, 1);
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        })
+    };
+    let worker = std::thread::spawn(move || {
+        let _ = try_realtime(50);
+        lp.run()
+    });
+    let out = worker
+        .join()
+        .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
+    done.store(true, Ordering::Relaxed);
+    let _ = feeder.join();
+    recorder
+        .join()
+        .map_err(|_| anyhow::anyhow!("the recorder panicked"))??;
+    Ok(out.stats)
+}
+
+/// One round of the loop benchmark: the bare and the live loop at
+/// `rate_hz`, side by side, for `seconds`. (One rate at a time: four
+/// real-time loops on two cores, their deadlines aligned on the same
+/// milliseconds, would queue behind each other.)
+fn loop_round(
+    rate_hz: f64,
+    seconds: f64,
+    loaded: bool,
+    dir: &std::path::Path,
+) -> Result<(Jitter, Jitter)> {
+    let mut burners = Vec::new();
+    if loaded {
+        let exe = std::env::current_exe().context("the cwa binary")?;
+        for _ in 0..2 {
+            burners.push(
+                std::process::Command::new(&exe)
+                    .args(["bench", "burn", "--seconds"])
+                    .arg(format!("{}", seconds + 30.0))
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn()
+                    .context("starting a load process")?,
+            );
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let never = Arc::new(AtomicBool::new(false));
+    let cycles = (seconds * rate_hz).round() as u64;
+    let bare = std::thread::spawn(move || {
+        let _ = try_realtime(50);
+        bare_loop(rate_hz, cycles, &never)
+    });
+    let live = live_round(rate_hz, cycles, dir);
+    let bare = bare
+        .join()
+        .map_err(|_| anyhow::anyhow!("the bare loop panicked"));
+    for mut b in burners {
+        let _ = b.kill();
+        let _ = b.wait();
+    }
+    Ok((jitter(&bare?, rate_hz), jitter(&live?, rate_hz)))
+}
+
+fn quantiles(mut v: Vec<f64>) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let i = ((v.len() as f64 * p).ceil() as usize).clamp(1, v.len()) - 1;
+        v[i]
+    };
+    (q(0.5), q(0.99), v[v.len() - 1])
+}
+
+/// A pseudo-random pause in [0, 1 ms) (xorshift), ns.
+fn next_phase(state: &mut u64) -> u64 {
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    *state % 1_000_000
+}
+
+fn read_reply(r: &mut BufReader<TcpStream>, line: &mut String, what: &str) -> Result<()> {
+    line.clear();
+    let n = r
+        .read_line(line)
+        .with_context(|| format!("no reply within 2 s to {what}"))?;
+    if n == 0 {
+        bail!("the connection closed at {what}");
+    }
+    Ok(())
+}
+
+fn connect(addr: std::net::SocketAddr) -> Result<(TcpStream, BufReader<TcpStream>)> {
+    let s = TcpStream::connect(addr)?;
+    s.set_nodelay(true)?;
+    s.set_read_timeout(Some(Duration::from_secs(2)))?;
+    let r = BufReader::new(s.try_clone()?);
+    Ok((s, r))
+}
+
+/// Latency figures, µs: echo round trip, link round trip, stick to
+/// command; and the count of round trips over 20 ms (Nagle stalls).
+struct Latency {
+    echo: (f64, f64, f64),
+    link: (f64, f64, f64),
+    to_command: (f64, f64, f64),
+    stalls: usize,
+    frames: usize,
+}
+
+fn latency(frames: usize) -> Result<Latency> {
+    let sc = lab()?;
+    let p = sc.params();
+    let shared = Arc::new(Shared::default());
+    let (_req_tx, req_rx) = std::sync::mpsc::channel();
+    let rate_hz = 1000.0;
+    let lp = sim_loop(
+        &sc,
+        LiveConfig {
+            rate_hz,
+            stale_ms: 100.0,
+            max_cycles: None,
+        },
+        shared.clone(),
+        req_rx,
+        None,
+    )
+    .map_err(anyhow::Error::msg)?;
+    let worker = std::thread::spawn(move || {
+        let _ = try_realtime(50);
+        lp.run()
+    });
+    // The link server on its own tokio thread.
+    let config = ServerConfig {
+        rate_hz,
+        stale_ms: 100.0,
+        fx_max: p.stick.fx_max,
+        fy_max: p.stick.fy_max,
+    };
+    let std_listener = TcpListener::bind("127.0.0.1:0")?;
+    std_listener.set_nonblocking(true)?;
+    let link_addr = std_listener.local_addr()?;
+    let server = {
+        let shared = shared.clone();
+        std::thread::spawn(move || -> Result<()> {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_io()
+                .enable_time()
+                .build()?;
+            rt.block_on(async move {
+                let l = tokio::net::TcpListener::from_std(std_listener)?;
+                link_serve(l, shared, Arc::new(Driver::default()), config).await;
+                Ok(())
+            })
+        })
+    };
+    // The bare echo: lines back as they come, TCP_NODELAY.
+    let echo_listener = TcpListener::bind("127.0.0.1:0")?;
+    let echo_addr = echo_listener.local_addr()?;
+    let echo = std::thread::spawn(move || -> std::io::Result<()> {
+        let (s, _) = echo_listener.accept()?;
+        s.set_nodelay(true)?;
+        let mut w = s.try_clone()?;
+        let mut r = BufReader::new(s);
+        let mut line = String::new();
+        while r.read_line(&mut line)? > 0 {
+            w.write_all(line.as_bytes())?;
+            line.clear();
+        }
+        Ok(())
+    });
+    let result = (|| -> Result<Latency> {
+        let (mut link, mut link_r) = connect(link_addr)?;
+        let (mut echo_w, mut echo_r) = connect(echo_addr)?;
+        let mut line = String::new();
+        link.write_all(
+            b"{\"type\":\"hello\",\"version\":1,\"role\":\"drive\",\"client\":\"cwa bench\"}\n",
+        )?;
+        read_reply(&mut link_r, &mut line, "the hello")?;
+        if !line.contains("\"welcome\"") {
+            bail!("the server did not welcome the bench client: {line}");
+        }
+        let (mut e_rtt, mut l_rtt, mut s2c) = (Vec::new(), Vec::new(), Vec::new());
+        let mut seq = 0u64;
+        // Each frame (link and echo alike) leaves after a pseudo-random
+        // pause, at a random phase of the loop's period, as a joystick's
+        // frames do: otherwise ping-pong locks onto the cycle and every
+        // frame waits a whole period.
+        let mut phase = 0x2545_f491_4f6c_dd1du64;
+        let block = 500;
+        while l_rtt.len() < frames {
+            let n = block.min(frames - l_rtt.len());
+            for _ in 0..n {
+                let frame = format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":0.0,\"fy\":0.0}}\n");
+                // The same pause as before a link frame: both paths start cold.
+                std::thread::sleep(Duration::from_nanos(next_phase(&mut phase)));
+                let t0 = Instant::now();
+                echo_w.write_all(frame.as_bytes())?;
+                read_reply(&mut echo_r, &mut line, "an echo")?;
+                e_rtt.push(t0.elapsed().as_secs_f64() * 1e6);
+            }
+            for _ in 0..n {
+                // Neutral first (switch-on inhibit), then a forward push.
+                let fx = if seq < 200 { 0.0 } else { 2.0 };
+                std::thread::sleep(Duration::from_nanos(next_phase(&mut phase)));
+                let frame =
+                    format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":{fx:.1},\"fy\":0.0}}\n");
+                let t0 = Instant::now();
+                let sent_ns = cwa_runtime::live::monotonic_ns();
+                link.write_all(frame.as_bytes())?;
+                loop {
+                    read_reply(&mut link_r, &mut line, "a stick frame")?;
+                    match cwa_link::decode_server(line.trim_end().as_bytes())? {
+                        cwa_link::ServerMsg::Feedback { seq: s, .. } if s == seq => break,
+                        cwa_link::ServerMsg::Error { reason } => {
+                            bail!("the server refused frame {seq}: {reason}")
+                        }
+                        _ => {}
+                    }
+                }
+                l_rtt.push(t0.elapsed().as_secs_f64() * 1e6);
+                // Stick to command, one way: from the frame's write to the
+                // end of the first cycle that computed its command from
+                // it, both on the monotonic clock (the bench shares the
+                // process with the loop and reads its state slot).
+                let wait_from = Instant::now();
+                let ready_ns = loop {
+                    if let Some((a, _)) = shared.state.read() {
+                        let st = cwa_runtime::live::LiveState::from_array(&a);
+                        if st.frame_seq.is_some_and(|q| q >= seq) {
+                            break st.computed_ns;
+                        }
+                    }
+                    if wait_from.elapsed() > Duration::from_secs(2) {
+                        bail!("frame {seq} did not reach a cycle within 2 s");
+                    }
+                    std::hint::spin_loop();
+                };
+                s2c.push(ready_ns.saturating_sub(sent_ns) as f64 / 1e3);
+                seq += 1;
+            }
+        }
+        let _ = link.write_all(b"{\"type\":\"bye\"}\n");
+        let stalls = e_rtt
+            .iter()
+            .chain(&l_rtt)
+            .filter(|&&us| us > 20_000.0)
+            .count();
+        Ok(Latency {
+            echo: quantiles(e_rtt),
+            link: quantiles(l_rtt),
+            to_command: quantiles(s2c),
+            stalls,
+            frames,
+        })
+    })();
+    shared.stop.store(true, Ordering::Relaxed);
+    let _ = worker.join();
+    let _ = server.join();
+    let _ = echo.join();
+    result
+}
+
+/// Runs `what` (`loop`, `latency` or `all`) and prints the figures.
+pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
+    if !(seconds.is_finite() && (1.0..=3600.0).contains(&seconds)) {
+        bail!("--seconds must be in [1, 3600], got {seconds}");
+    }
+    if !(100..=1_000_000).contains(&frames) {
+        bail!("--frames must be in [100, 1000000], got {frames}");
+    }
+    if !matches!(what, "loop" | "latency" | "all") {
+        bail!("cwa bench {what}: expected loop, latency or all");
+    }
+    // Probed on a thread of its own: threads and processes inherit the
+    // policy, and only the loops may have it.
+    let probe = std::thread::spawn(|| try_realtime(50))
+        .join()
+        .map_err(|_| anyhow::anyhow!("the priority probe panicked"))?;
+    match probe {
+        Ok(()) => say!("real-time priority (SCHED_FIFO 50): yes"),
+        Err(why) => {
+            say!("real-time priority (SCHED_FIFO): no ({why}); figures are at normal priority")
+        }
+    }
+    if what != "latency" {
+        let dir = std::env::temp_dir().join(format!("cwa-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        for loaded in [false, true] {
+            say!(
+                "\nloop period jitter |T_k - T| over {seconds} s a rate, {} (µs; bare = same clock and sleep, no work)",
+                if loaded { "both cores loaded by 2 other processes" } else { "idle" }
+            );
+            say!("| rate | loop | periods | p50 | p99 | max | overruns | p99 live/bare |");
+            say!("|---|---|---|---|---|---|---|---|");
+            for rate in [100.0, 1000.0] {
+                let (b, l) = match loop_round(rate, seconds, loaded, &dir) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        let _ = std::fs::remove_dir_all(&dir);
+                        return Err(e);
+                    }
+                };
+                for (name, j) in [("bare", &b), ("live", &l)] {
+                    let ratio = if name == "live" {
+                        format!("{:.2}", l.p99.max(1.0) / b.p99.max(1.0))
+                    } else {
+                        String::new()
+                    };
+                    say!(
+                        "| {rate:.0} Hz | {name} | {} | {:.0} | {:.0} | {:.0} | {} | {ratio} |",
+                        j.periods,
+                        j.p50,
+                        j.p99,
+                        j.max,
+                        j.overruns
+                    );
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    if what != "loop" {
+        let l = latency(frames)?;
+        say!(
+            "\nlatency over loopback TCP, {} frames a kind, TCP_NODELAY, control loop at 1 kHz (µs)",
+            l.frames
+        );
+        say!("| path | p50 | p99 | max |");
+        say!("|---|---|---|---|");
+        for (name, q) in [
+            ("bare TCP echo (round trip)", l.echo),
+            ("link: stick frame → feedback reply", l.link),
+            (
+                "stick frame written → a cycle's command from it (one way)",
+                l.to_command,
+            ),
+        ] {
+            say!("| {name} | {:.0} | {:.0} | {:.0} |", q.0, q.1, q.2);
+        }
+        say!(
+            "link p99 / echo p99 = {:.2}; round trips over 20 ms (Nagle stalls): {}",
+            l.link.1 / l.echo.1.max(1.0),
+            l.stalls
+        );
+    }
+    Ok(())
+}
