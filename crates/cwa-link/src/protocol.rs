@@ -20,6 +20,10 @@ pub enum Role {
     Drive,
     /// Only watches (sends pings, gets the state).
     Watch,
+    /// Watches, and becomes the driver with its first stick frame if
+    /// nobody drives then (the GUI's page). While another client drives,
+    /// its frames are answered (with `driving: false`) but not applied.
+    DriveIfFree,
 }
 
 /// Client → server.
@@ -105,6 +109,9 @@ pub enum ServerMsg {
         omega_radps: f64,
         /// In the security region's danger state.
         danger: bool,
+        /// Whether this client is the driver (its sticks are applied).
+        #[serde(default)]
+        driving: bool,
     },
     /// A bad frame: the reason; the server then closes.
     Error {

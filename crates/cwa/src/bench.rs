@@ -5,7 +5,7 @@
 //! - `loop`: the control loop's period jitter `|T_k − T|` (p50, p99, max)
 //!   at 100 Hz and 1 kHz, beside a bare loop of the same kind (same clock,
 //!   same absolute-deadline sleep, same priority, no work) running at the
-//!   same time; one rate at a time, idle, then with both cores loaded by
+//!   same time on the same core, half a period apart; one rate at a time, idle, then with both cores loaded by
 //!   two other processes. The live loops drive the built-in lab scenario with its
 //!   sonar and record the session, as `cwa serve` does.
 //! - `latency`: over loopback TCP, the link's round trip (a stick frame
@@ -17,7 +17,9 @@
 
 use anyhow::{bail, Context, Result};
 use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
-use cwa_runtime::live::{bare_loop, try_realtime, write_stick, LiveConfig, PeriodStats, Shared};
+use cwa_runtime::live::{
+    bare_loop, pin_to_cpu, try_realtime, write_stick, LiveConfig, PeriodStats, Shared,
+};
 use cwa_sim::live::sim_loop;
 use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
@@ -71,7 +73,7 @@ fn lab() -> Result<cwa_sim::Scenario> {
 /// A live loop on the lab scenario at `rate_hz`, recording into `dir`,
 /// with a driver that pushes forward after a neutral start. Returns the
 /// loop's period statistics.
-fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path) -> Result<PeriodStats> {
+fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> Result<PeriodStats> {
     let sc = lab()?;
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
@@ -114,6 +116,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path) -> Result<Period
         })
     };
     let worker = std::thread::spawn(move || {
+        let _ = pin_to_cpu(cpu);
         let _ = try_realtime(50);
         lp.run()
     });
@@ -156,11 +159,18 @@ fn loop_round(
     }
     let never = Arc::new(AtomicBool::new(false));
     let cycles = (seconds * rate_hz).round() as u64;
+    // Both loops on the same core: a VM's cores are disturbed unequally
+    // (steal time), and side by side must mean the same disturbances.
+    let cpu = std::thread::available_parallelism().map_or(0, |n| n.get() - 1);
     let bare = std::thread::spawn(move || {
+        let _ = pin_to_cpu(cpu);
         let _ = try_realtime(50);
+        // Half a period out of phase with the live loop, so that the two
+        // never wake at the same instant and queue for the same timer.
+        std::thread::sleep(Duration::from_secs_f64(0.5 / rate_hz));
         bare_loop(rate_hz, cycles, &never)
     });
-    let live = live_round(rate_hz, cycles, dir);
+    let live = live_round(rate_hz, cycles, dir, cpu);
     let bare = bare
         .join()
         .map_err(|_| anyhow::anyhow!("the bare loop panicked"));

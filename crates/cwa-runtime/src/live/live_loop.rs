@@ -293,6 +293,9 @@ pub struct Shared {
     pub state: Slot<STATE_LEN>,
     /// Set to stop the loop (SIGINT, SIGTERM, `--duration-s`).
     pub stop: AtomicBool,
+    /// Set to send the joystick no force (the GUI's force-feedback
+    /// switch); the force is still computed, shown and recorded.
+    pub feedback_off: AtomicBool,
 }
 
 /// Nanoseconds on the monotonic clock.
@@ -364,6 +367,27 @@ pub fn try_realtime(priority: i32) -> Result<(), String> {
     };
     // SAFETY: sets the scheduling policy of this thread (pid 0).
     let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error().to_string())
+    }
+}
+
+/// Keeps the calling thread on CPU `cpu` (for a loop on an isolated core,
+/// and for side-by-side benchmarks that must see the same core's
+/// disturbances); returns the reason when it cannot.
+pub fn pin_to_cpu(cpu: usize) -> Result<(), String> {
+    if cpu >= libc::CPU_SETSIZE as usize {
+        return Err(format!("CPU {cpu} is beyond the set size"));
+    }
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes inside
+    // it (checked above); sched_setaffinity reads it for this thread.
+    let r = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
     if r == 0 {
         Ok(())
     } else {
