@@ -153,6 +153,24 @@ impl Controller {
         Ok(self)
     }
 
+    /// A new controller like this one (parameters, limits, geometry,
+    /// mode) on `path` (or this one's), starting from `start` as
+    /// [`Controller::new`] does: the GUI's reset and path choice.
+    pub fn restarted(
+        &self,
+        path: Option<Arc<GuidePath>>,
+        start: Pose2,
+    ) -> Result<Self, ParamError> {
+        Controller::new(
+            path.unwrap_or_else(|| self.path.clone()),
+            self.params,
+            self.limits,
+            self.mode,
+            start,
+        )?
+        .with_geometry(self.geometry)
+    }
+
     /// The guide path.
     pub fn path(&self) -> &GuidePath {
         &self.path

@@ -340,7 +340,12 @@ mod tests {
             Outcome::Reply(ServerMsg::Welcome { .. })
         ));
         assert!(!page.driving() && driver.address().is_none());
-        assert!(driving(&page.on_frame(stick(7).as_bytes(), &shared, &driver, &CONFIG)));
+        assert!(driving(&page.on_frame(
+            stick(7).as_bytes(),
+            &shared,
+            &driver,
+            &CONFIG
+        )));
         assert_eq!(driver.address(), Some(addr(1)));
         assert_eq!(shared.input.read().unwrap().0[5], 8.0, "seq 7 in the slot");
         // A joystick asking to drive is refused; a second page only watches.
@@ -351,12 +356,22 @@ mod tests {
         ));
         let mut other = Session::new(addr(3));
         other.on_frame(hello("drive-if-free").as_bytes(), &shared, &driver, &CONFIG);
-        assert!(!driving(&other.on_frame(stick(50).as_bytes(), &shared, &driver, &CONFIG)));
+        assert!(!driving(&other.on_frame(
+            stick(50).as_bytes(),
+            &shared,
+            &driver,
+            &CONFIG
+        )));
         assert_eq!(shared.input.read().unwrap().0[5], 8.0, "not applied");
         // The first page leaves: the slot is cleared, the other may drive.
         page.end(&shared, &driver);
         assert_eq!(shared.input.read().unwrap().0[0], 0.0);
-        assert!(driving(&other.on_frame(stick(51).as_bytes(), &shared, &driver, &CONFIG)));
+        assert!(driving(&other.on_frame(
+            stick(51).as_bytes(),
+            &shared,
+            &driver,
+            &CONFIG
+        )));
         // A pure watcher that sends a stick is closed with an error.
         let mut w = Session::new(addr(4));
         w.on_frame(hello("watch").as_bytes(), &shared, &driver, &CONFIG);

@@ -49,3 +49,15 @@ pub enum PathError {
     #[error("path file: {0}")]
     File(String),
 }
+
+impl PathError {
+    /// The control point at fault, where the error names one (for an
+    /// editor to mark it).
+    pub fn point_index(&self) -> Option<usize> {
+        match self {
+            Self::NonFinite { index, .. } | Self::Repeated { index, .. } => Some(*index),
+            Self::Cusp { near_index } => Some(*near_index),
+            _ => None,
+        }
+    }
+}

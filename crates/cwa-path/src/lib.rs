@@ -29,6 +29,7 @@ mod guide_path;
 mod nearest;
 pub mod serde_points;
 mod vec2;
+pub mod walkthrough;
 
 pub use bspline::BSpline;
 pub use error::PathError;

@@ -90,6 +90,19 @@ impl Cycle {
         }
     }
 
+    /// Supervisor: start again from `pose` on `path` (or the same path):
+    /// a new controller with the same parameters, limits, geometry and
+    /// mode (the old one stays on error). Only between two cycles, with
+    /// the chair at rest (the live loop checks).
+    pub fn restart(
+        &mut self,
+        path: Option<std::sync::Arc<cwa_path::GuidePath>>,
+        pose: cwa_control::Pose2,
+    ) -> Result<(), RuntimeError> {
+        self.controller = self.controller.restarted(path, pose)?;
+        Ok(())
+    }
+
     /// The controller (read only).
     pub fn controller(&self) -> &Controller {
         &self.controller

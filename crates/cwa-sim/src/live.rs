@@ -34,6 +34,14 @@ impl Base for SimBase {
     fn odometry(&mut self) -> Result<Pose2, String> {
         Ok(self.pose)
     }
+
+    fn reset_pose(&mut self, pose: Pose2) -> Result<(), String> {
+        if !pose.is_finite() {
+            return Err("the pose is not finite".into());
+        }
+        self.pose = pose;
+        Ok(())
+    }
 }
 
 /// A simulated ring of sensors in a simulated world.

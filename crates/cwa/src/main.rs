@@ -59,9 +59,13 @@ enum Command {
         /// The link's address (loopback unless another is given).
         #[arg(long, default_value = "127.0.0.1:7420")]
         link: String,
-        /// The HTTP address: GET /state (JSON) and the WebSocket /ws (the state at 40 Hz).
+        /// The HTTP address: the GUI at /, GET /state (JSON), the WebSocket /ws (the state at
+        /// 40 Hz) and /link (the link for the page).
         #[arg(long, default_value = "127.0.0.1:8080")]
         http: String,
+        /// The folder of path files the GUI lists, edits and saves (created on the first save).
+        #[arg(long, default_value = "paths")]
+        paths: PathBuf,
         /// Control loop rate, Hz, up to 1000.
         #[arg(long, default_value_t = 100.0)]
         rate_hz: f64,
@@ -281,6 +285,7 @@ fn main_result() -> Result<()> {
             scenario,
             link,
             http,
+            paths,
             rate_hz,
             stale_ms,
             duration_s,
@@ -289,6 +294,7 @@ fn main_result() -> Result<()> {
             scenario,
             link,
             http,
+            paths,
             rate_hz,
             stale_ms,
             duration_s,

@@ -20,6 +20,7 @@ pub struct ServeOptions {
     pub scenario: Option<PathBuf>,
     pub link: String,
     pub http: String,
+    pub paths: PathBuf,
     pub rate_hz: f64,
     pub stale_ms: f64,
     pub duration_s: Option<f64>,
@@ -61,7 +62,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         }
     }
     let shared = Arc::new(Shared::default());
-    let (_requests_tx, requests_rx) = std::sync::mpsc::channel();
+    let (requests_tx, requests_rx) = std::sync::mpsc::channel();
     let lp = sim_loop(
         &sc,
         LiveConfig {
@@ -119,12 +120,31 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         say!("http listening on http://{}", http.local_addr()?);
         let driver = Arc::new(Driver::default());
         let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
+        let scene = cwa_web::Scene {
+            name: sc.name().to_string(),
+            path_name: o
+                .scenario
+                .as_ref()
+                .and_then(|f| f.file_stem())
+                .map_or("lab".to_string(), |n| n.to_string_lossy().into_owned()),
+            path: Arc::new(sc.path().clone()),
+            world: sc.world().clone(),
+            footprint: sc.footprint(),
+            ring: sc.sensors(),
+            r_s_m: sc.obstacle_force().r_s_m,
+            start: sc.start(),
+            params: sc.params(),
+        };
         let web = tokio::spawn(cwa_web::serve(
             http,
-            cwa_web::WebState {
-                shared: shared.clone(),
-                driver: driver.clone(),
-            },
+            cwa_web::WebState::new(
+                shared.clone(),
+                driver.clone(),
+                config,
+                requests_tx,
+                scene,
+                o.paths.clone(),
+            ),
         ));
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;

@@ -14,6 +14,13 @@ pub trait Base {
 
     /// The chair's pose now (odometry), world frame. An error is a fault.
     fn odometry(&mut self) -> Result<Pose2, String>;
+
+    /// Declares the chair to be at `pose` (the GUI's initial pose, with the
+    /// chair at rest): a real base resets its odometry there, a simulated
+    /// one moves its chair. By default a base cannot, and says so.
+    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), String> {
+        Err("this base cannot set its pose".into())
+    }
 }
 
 /// The sonar ring: the latest reading of each sensor.

@@ -60,8 +60,9 @@ pub fn clear_stick(slot: &InputSlot) {
 }
 
 /// A request from outside, applied between two cycles. Passed by value
-/// (no `Box`), so that taking it frees nothing in the loop.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// (no `Box`): taking one frees nothing in the loop, but for a restart on
+/// a new path, an operator's act at rest, which drops the old path.
+#[derive(Debug, Clone, PartialEq)]
 #[allow(clippy::large_enum_variant)]
 pub enum Request {
     /// Switch mode.
@@ -70,7 +71,19 @@ pub enum Request {
     Params(EpcParams),
     /// A speed limit, m/s.
     SpeedLimit(f64),
+    /// Start again from `pose` on `path` (or the same path): the base is
+    /// told its pose and the controller starts afresh. Applied only with
+    /// the chair at rest; [`Shared::restarts`] counts those applied.
+    Restart {
+        /// The new guide path, if any.
+        path: Option<Arc<cwa_path::GuidePath>>,
+        /// The pose, world frame.
+        pose: Pose2,
+    },
 }
+
+/// The sonar slot's width: `[count, r_0 … r_63]`, NaN for no echo.
+pub const SONAR_LEN: usize = MAX_RECORDED_SENSORS + 1;
 
 /// The most sonar readings a cycle records. A ring that reports more is a
 /// fault: the loop stops the chair rather than record part of it.
@@ -296,6 +309,10 @@ pub struct Shared {
     /// Set to send the joystick no force (the GUI's force-feedback
     /// switch); the force is still computed, shown and recorded.
     pub feedback_off: AtomicBool,
+    /// The sonar ranges of the latest cycle (for the GUI's rays).
+    pub sonar: Slot<SONAR_LEN>,
+    /// Restarts applied (see [`Request::Restart`]).
+    pub restarts: std::sync::atomic::AtomicU64,
 }
 
 /// Nanoseconds on the monotonic clock.
@@ -492,6 +509,15 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                     }
                     Request::Params(p) => self.cycle.set_params(p),
                     Request::SpeedLimit(v) => self.cycle.set_speed_limit(v),
+                    Request::Restart { path, pose } => {
+                        if self.cycle.controller().speed_mps() == 0.0
+                            && self.base.reset_pose(pose).is_ok()
+                            && self.cycle.restart(path, pose).is_ok()
+                        {
+                            self.shared.restarts.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Ok(())
+                    }
                 };
             }
             // The driver's stick, never waiting on the link.
@@ -519,6 +545,12 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                 None => None,
             };
             let sonar = SonarRanges::of(echoes);
+            if let Some(r) = &sonar {
+                let mut a = [f64::NAN; SONAR_LEN];
+                a[0] = r.count as f64;
+                a[1..].copy_from_slice(&r.ranges_m);
+                self.shared.sonar.write(&a);
+            }
             let report = self.cycle.step(&CycleInput {
                 pose,
                 stick: decision.stick,

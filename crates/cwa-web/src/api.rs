@@ -1,0 +1,162 @@
+//! `/api/mode`, `/api/beta`, `/api/feedback`, `/api/reset`: the GUI's
+//! control-mode and initialisation zones. Each change goes to the loop and
+//! takes effect between two cycles.
+
+use crate::{error, WebState};
+use axum::extract::State;
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use cwa_control::{Mode, Pose2};
+use cwa_runtime::live::{LiveState, Request};
+use serde::Deserialize;
+use serde_json::json;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+/// `{"mode": "free" | "constrained" | "elastic" | "auto"}`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeBody {
+    /// The mode.
+    pub mode: String,
+}
+
+/// `POST /api/mode`.
+pub async fn set_mode(State(st): State<WebState>, Json(b): Json<ModeBody>) -> Response {
+    let mode: Mode = match b.mode.parse() {
+        Ok(m) => m,
+        Err(_) => {
+            return error(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                format!(
+                    "mode: expected free, constrained, elastic or auto, got {:?}",
+                    b.mode
+                ),
+                None,
+            )
+        }
+    };
+    match st.request(Request::Mode(mode)) {
+        Ok(()) => Json(json!({ "mode": mode.as_str() })).into_response(),
+        Err(r) => r,
+    }
+}
+
+/// `{"beta": β}`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BetaBody {
+    /// The elastic coefficient's scale `β` (eq. 3.24), ≥ 0.
+    pub beta: f64,
+}
+
+/// `POST /api/beta`: the parameters with this `β`, validated here and by
+/// the loop.
+pub async fn set_beta(State(st): State<WebState>, Json(b): Json<BetaBody>) -> Response {
+    let params = {
+        let Ok(sc) = st.scene.lock() else {
+            return error(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "the scene is unavailable",
+                None,
+            );
+        };
+        let mut p = sc.params;
+        p.elastic.beta = b.beta;
+        p
+    };
+    if let Err(e) = params.validate() {
+        return error(StatusCode::UNPROCESSABLE_ENTITY, e.to_string(), None);
+    }
+    if let Err(r) = st.request(Request::Params(params)) {
+        return r;
+    }
+    if let Ok(mut sc) = st.scene.lock() {
+        sc.params = params;
+    }
+    Json(json!({ "beta": b.beta, "l_max_m": params.l_max_m() })).into_response()
+}
+
+/// `{"on": bool}`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedbackBody {
+    /// Force feedback on the joystick.
+    pub on: bool,
+}
+
+/// `POST /api/feedback`: the joystick's force on or off (the force is
+/// still computed and shown).
+pub async fn set_feedback(State(st): State<WebState>, Json(b): Json<FeedbackBody>) -> Response {
+    st.shared.feedback_off.store(!b.on, Ordering::Relaxed);
+    Json(json!({ "on": b.on })).into_response()
+}
+
+/// `{"x_m", "y_m", "heading_rad"}`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseBody {
+    /// x, m.
+    pub x_m: f64,
+    /// y, m.
+    pub y_m: f64,
+    /// Heading, rad.
+    pub heading_rad: f64,
+}
+
+/// The latest state, if any.
+pub(crate) fn latest(st: &WebState) -> Option<LiveState> {
+    st.shared
+        .state
+        .read_retry()
+        .filter(|(_, v)| *v > 0)
+        .map(|(a, _)| LiveState::from_array(&a))
+}
+
+/// Asks the loop to restart from `pose` (on `path`, if any) and waits for
+/// it to be applied (at most 1 s). Refused while the chair moves.
+pub(crate) async fn restart(
+    st: &WebState,
+    path: Option<std::sync::Arc<cwa_path::GuidePath>>,
+    pose: Pose2,
+) -> Result<(), Response> {
+    if !pose.is_finite() || pose.x_m.abs() > 1e6 || pose.y_m.abs() > 1e6 {
+        return Err(error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "the pose must be finite and within 1000 km",
+            None,
+        ));
+    }
+    let moving = latest(st).is_none_or(|s| s.command.v_mps != 0.0 || s.command.omega_radps != 0.0);
+    if moving {
+        return Err(error(
+            StatusCode::CONFLICT,
+            "stop the chair first: a reset or a new path is taken only at rest",
+            None,
+        ));
+    }
+    let before = st.shared.restarts.load(Ordering::Relaxed);
+    st.request(Request::Restart { path, pose })?;
+    for _ in 0..100 {
+        if st.shared.restarts.load(Ordering::Relaxed) > before {
+            return Ok(());
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    Err(error(
+        StatusCode::CONFLICT,
+        "the loop did not take it: the chair was moving",
+        None,
+    ))
+}
+
+/// `POST /api/reset`: the chair at a new initial pose (at rest only).
+pub async fn reset(State(st): State<WebState>, Json(b): Json<PoseBody>) -> Response {
+    let pose = Pose2::new(b.x_m, b.y_m, b.heading_rad);
+    match restart(&st, None, pose).await {
+        Ok(()) => Json(json!({ "x_m": b.x_m, "y_m": b.y_m, "heading_rad": b.heading_rad }))
+            .into_response(),
+        Err(r) => r,
+    }
+}
