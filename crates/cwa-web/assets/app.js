@@ -49,7 +49,7 @@
     $('init-y').value = s.y_m.toFixed(2);
     $('init-heading').value = (s.heading_rad * 180 / Math.PI).toFixed(0);
     $('beta').value = app.scene.beta;
-    $('beta-value').textContent = Number(app.scene.beta).toFixed(1);
+    $('beta-value').textContent = Number(app.scene.beta).toFixed(2);
   }
 
   async function loadPaths() {
@@ -176,6 +176,16 @@
     };
   }
 
+  // Leaving the page (closing, reloading, navigating away, or being put in
+  // the back-forward cache) ends the link at once, so the server frees the
+  // driver's place and stops the chair.
+  window.addEventListener('pagehide', () => {
+    if (link.ws && link.ws.readyState === 1) {
+      link.ws.send(JSON.stringify({ type: 'bye' }));
+      link.ws.close();
+    }
+  });
+
   // The stick from the three inputs: the on-screen stick while it is
   // held, else the arrow keys, else a gamepad. Full deflection is the
   // controller's full stick (note 12's axes: up is forward, left is +y).
@@ -223,6 +233,9 @@
       const n = Math.hypot(dx, dy);
       if (n > 1) { dx /= n; dy /= n; }
       place(dx, dy);
+      // A small dead zone round the centre: a finger put down there is
+      // neutral (the switch-on inhibit waits for neutral).
+      if (n < 0.08) { dx = 0; dy = 0; }
       // Screen up (−dy) is forward; screen left (−dx) is +y.
       input.pointer = [-dy, -dx];
     };
@@ -282,10 +295,10 @@
     for (const btn of document.querySelectorAll('[data-mode]')) {
       btn.addEventListener('click', () => api('POST', '/api/mode', { mode: btn.dataset.mode }).catch(showPageError));
     }
-    $('beta').addEventListener('input', () => { $('beta-value').textContent = Number($('beta').value).toFixed(1); });
+    $('beta').addEventListener('input', () => { $('beta-value').textContent = Number($('beta').value).toFixed(2); });
     $('beta').addEventListener('change', () => {
       api('POST', '/api/beta', { beta: Number($('beta').value) })
-        .then((r) => { $('beta-value').textContent = r.beta.toFixed(1) + ' (l_max ' + r.l_max_m.toFixed(2) + ' m)'; })
+        .then((r) => { $('beta-value').textContent = r.beta.toFixed(2) + ' (l_max ' + r.l_max_m.toFixed(2) + ' m)'; })
         .catch(showPageError);
     });
     $('feedback').addEventListener('change', () => api('POST', '/api/feedback', { on: $('feedback').checked }).catch(showPageError));
@@ -349,7 +362,7 @@
 
   // ---------------------------------------------------------------- editor
   function startEdit(points) {
-    app.edit = { points, samples: [], error: '', errorIndex: null, selected: null, pending: false, dirty: true };
+    app.edit = { points, samples: [], error: '', errorIndex: null, selected: null, pending: false, dirty: true, version: 0 };
     $('edit-error').textContent = '';
     app.view.follow = false;
     $('follow').checked = false;
@@ -379,6 +392,7 @@
       ed.errorIndex = e.index === undefined ? null : e.index;
     }
     ed.pending = false;
+    ed.version += 1;
     $('edit-error').textContent = ed.error;
     if (ed.dirty) preview();
   }
@@ -386,6 +400,7 @@
   function changed() {
     if (!app.edit) return;
     app.edit.dirty = true;
+    app.edit.version += 1;
     preview();
   }
 
@@ -480,8 +495,16 @@
     ctx.lineWidth = 1;
     const [wx0, wy1] = toWorld(0, 0), [wx1, wy0] = toWorld(display.clientWidth, display.clientHeight);
     if ((wx1 - wx0) < 400) {
-      for (let x = Math.floor(wx0); x <= wx1; x++) { polyline([[x, wy0], [x, wy1]]); ctx.stroke(); }
-      for (let y = Math.floor(wy0); y <= wy1; y++) { polyline([[wx0, y], [wx1, y]]); ctx.stroke(); }
+      ctx.beginPath();
+      for (let x = Math.floor(wx0); x <= wx1; x++) {
+        const [sx] = toScreen(x, 0);
+        ctx.moveTo(sx, 0); ctx.lineTo(sx, display.height);
+      }
+      for (let y = Math.floor(wy0); y <= wy1; y++) {
+        const [, sy] = toScreen(0, y);
+        ctx.moveTo(0, sy); ctx.lineTo(display.width, sy);
+      }
+      ctx.stroke();
     }
     // Obstacles and lines.
     ctx.fillStyle = '#9ca3af';
@@ -719,11 +742,19 @@
   }
 
   // ---------------------------------------------------------------- frame loop
+  // Frames are drawn only when something changed (a new state, the view,
+  // the editor): a tablet's battery and a test machine's cores are spared.
+  let drawn = { st: null, view: '', edit: 0, w: 0, h: 0 };
   function frame() {
     pollGamepad();
-    drawDisplay();
-    drawFfw();
-    drawPlots();
+    const viewKey = [app.view.cx, app.view.cy, app.view.scale, app.view.follow, app.placing].join(',');
+    const editKey = app.edit ? app.edit.version : -1;
+    const size = display.clientWidth * 10000 + display.clientHeight;
+    if (app.st !== drawn.st || viewKey !== drawn.view || editKey !== drawn.edit || size !== drawn.w) {
+      drawDisplay();
+      if (app.st !== drawn.st) { drawFfw(); drawPlots(); }
+      drawn = { st: app.st, view: viewKey, edit: editKey, w: size };
+    }
     const st = app.st;
     if (st && st.server_ms && st.server_ms !== app.stats.drawnServerMs) {
       // Display lag: from the server's time of a state to the end of the

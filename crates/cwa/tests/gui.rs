@@ -1,0 +1,680 @@
+//! Issue 11: the GUI in a real browser: Debian's Chromium, headless, driven
+//! through chromedriver (WebDriver) against a real `cwa serve` on loopback.
+//!
+//! Without `chromium` and `chromedriver` on the machine the test says why
+//! and passes, unless `CWA_REQUIRE_BROWSER=1` (as `.ci/run` sets, after
+//! installing them), when it fails. Screenshots of each state go to
+//! `out/gui-test/` at the workspace root.
+
+use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::{json, Value};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+thread_local! { static T0: Instant = Instant::now(); }
+
+fn find_on_path(name: &str) -> Option<PathBuf> {
+    std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join(name))
+            .find(|f| f.is_file())
+    })
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cwa-gui-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A child process stopped (SIGTERM, then kill) when dropped.
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.0.id().to_string()])
+            .status();
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(5) {
+            if let Ok(Some(_)) = self.0.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `cwa serve` on random loopback ports: (process, http address).
+fn serve(dir: &Path) -> (Proc, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
+        .args([
+            "serve",
+            "--link",
+            "127.0.0.1:0",
+            "--http",
+            "127.0.0.1:0",
+            "--duration-s",
+            "300",
+            "--paths",
+        ])
+        .arg(dir.join("paths"))
+        .arg("--record")
+        .arg(dir.join("rec"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut http = None;
+    for _ in 0..2 {
+        let mut line = String::new();
+        out.read_line(&mut line).unwrap();
+        if let Some(a) = line.trim().strip_prefix("http listening on http://") {
+            http = Some(a.to_string());
+        }
+    }
+    // Keep reading stdout so the server never blocks on a full pipe.
+    std::thread::spawn(move || {
+        let mut sink = String::new();
+        let _ = out.read_to_string(&mut sink);
+    });
+    (Proc(child), http.expect("the http address"))
+}
+
+fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Value) {
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    let body = body.map(|b| b.to_string()).unwrap_or_default();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    let mut resp = String::new();
+    s.read_to_string(&mut resp).unwrap();
+    let code = resp[9..12].parse().unwrap();
+    let text = &resp[resp.find("\r\n\r\n").unwrap() + 4..];
+    (code, serde_json::from_str(text).unwrap_or(Value::Null))
+}
+
+fn state(addr: &str) -> Value {
+    http(addr, "GET", "/state", None).1
+}
+
+/// Polls `/state` until `pred` holds, at most `secs`; returns the state.
+fn wait_state(addr: &str, secs: f64, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
+    let t = Instant::now();
+    loop {
+        let s = state(addr);
+        if pred(&s) {
+            return s;
+        }
+        assert!(
+            t.elapsed().as_secs_f64() < secs,
+            "{what}: not within {secs} s; last state {s}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+async fn js(c: &Client, script: &str) -> Value {
+    c.execute(script, vec![]).await.unwrap()
+}
+
+async fn wait_js(c: &Client, script: &str, secs: f64, what: &str) -> Value {
+    let t = Instant::now();
+    loop {
+        let v = js(c, script).await;
+        if v.as_bool() == Some(true) {
+            return v;
+        }
+        assert!(
+            t.elapsed().as_secs_f64() < secs,
+            "{what}: not within {secs} s"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+async fn shot(c: &Client, name: &str) {
+    let dir = repo().join("out/gui-test");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = c.screenshot().await.unwrap();
+    std::fs::write(dir.join(name), png).unwrap();
+}
+
+/// Holds the on-screen stick pushed by `(dx, dy)` pixels from its centre
+/// (screen up is forward): pointer down at the centre (neutral first, as
+/// the switch-on inhibit wants), then a slow move.
+async fn push_stick(c: &Client, dx: f64, dy: f64) {
+    js(
+        c,
+        "document.getElementById('stick').scrollIntoView({ block: 'center' }); return true",
+    )
+    .await;
+    let stick = c.find(Locator::Css("#stick")).await.unwrap();
+    let actions = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveToElement {
+            element: stick,
+            duration: None,
+            x: 0.0,
+            y: 0.0,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::Pause {
+            duration: Duration::from_millis(150),
+        })
+        .then(PointerAction::MoveBy {
+            duration: Some(Duration::from_millis(300)),
+            x: dx,
+            y: dy,
+        });
+    c.perform_actions(actions).await.unwrap();
+}
+
+async fn release_stick(c: &Client) {
+    let actions = MouseActions::new("mouse".into()).then(PointerAction::Up {
+        button: MOUSE_BUTTON_LEFT,
+    });
+    c.perform_actions(actions).await.unwrap();
+    c.release_actions().await.unwrap();
+}
+
+/// Clicks the display at `(x, y)` pixels from its centre.
+async fn click_display(c: &Client, x: f64, y: f64) {
+    let display = c.find(Locator::Css("#display")).await.unwrap();
+    let actions = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveToElement {
+            element: display,
+            duration: None,
+            x,
+            y,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(actions).await.unwrap();
+}
+
+/// Drags on the display from `a` to `b` (pixels from its centre).
+async fn drag_display(c: &Client, a: (f64, f64), b: (f64, f64)) {
+    let display = c.find(Locator::Css("#display")).await.unwrap();
+    let actions = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveToElement {
+            element: display,
+            duration: None,
+            x: a.0,
+            y: a.1,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::MoveBy {
+            duration: Some(Duration::from_millis(200)),
+            x: b.0 - a.0,
+            y: b.1 - a.1,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(actions).await.unwrap();
+}
+
+async fn click(c: &Client, css: &str) {
+    c.find(Locator::Css(css))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+}
+
+async fn type_into(c: &Client, css: &str, text: &str) {
+    let e = c.find(Locator::Css(css)).await.unwrap();
+    e.clear().await.unwrap();
+    e.send_keys(text).await.unwrap();
+}
+
+fn chromedriver(dir: &Path) -> Option<(Proc, u16)> {
+    let driver = find_on_path("chromedriver")?;
+    if !Path::new(CHROMIUM).exists() {
+        return None;
+    }
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let child = Command::new(driver)
+        .arg(format!("--port={port}"))
+        .arg(format!(
+            "--log-path={}",
+            dir.join("chromedriver.log").display()
+        ))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    let p = Proc(child);
+    let t = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        if t.elapsed() > Duration::from_secs(10) {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Some((p, port))
+}
+
+async fn browser(port: u16, profile: &Path) -> Client {
+    let mut caps = serde_json::Map::new();
+    caps.insert(
+        "goog:chromeOptions".into(),
+        json!({
+            "binary": CHROMIUM,
+            "args": [
+                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                "--no-first-run", "--disable-quic", "--window-size=1280,800",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        }),
+    );
+    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+        .capabilities(caps)
+        .connect(&format!("http://127.0.0.1:{port}"))
+        .await
+        .expect("a WebDriver session in headless Chromium")
+}
+
+fn v(s: &Value) -> f64 {
+    s["v_mps"].as_f64().unwrap()
+}
+
+#[tokio::test]
+async fn issue_11_the_gui_in_a_real_browser() {
+    T0.with(|_| ());
+    let dir = temp_dir("browser");
+    let Some((_driver, port)) = chromedriver(&dir) else {
+        let why = "chromium and chromedriver are not installed (apt-get install chromium chromium-driver)";
+        assert!(
+            std::env::var_os("CWA_REQUIRE_BROWSER").is_none(),
+            "CWA_REQUIRE_BROWSER is set but {why}"
+        );
+        eprintln!("skipped: {why}");
+        return;
+    };
+    let (_server, addr) = serve(&dir);
+    let c = browser(port, &dir.join("profile")).await;
+    let page = format!("http://{addr}/");
+    c.goto(&page).await.unwrap();
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "The page loads with no console error."
+    );
+    // The page loads with no console error.
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st",
+        10.0,
+        "the page starts",
+    )
+    .await;
+    let errors = js(&c, "return window.cwaErrors").await;
+    assert_eq!(errors, json!([]), "console errors on load");
+    shot(&c, "01-loaded-1280x800.png").await;
+    c.set_window_size(800, 1280).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    shot(&c, "01-loaded-800x1280.png").await;
+    c.set_window_size(1280, 800).await.unwrap();
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Each mode button changes the server's"
+    );
+    // Each mode button changes the server's mode.
+    for mode in ["free", "constrained", "auto", "elastic"] {
+        click(&c, &format!("[data-mode=\"{mode}\"]")).await;
+        wait_state(&addr, 2.0, &format!("mode {mode}"), |s| s["mode"] == mode);
+    }
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Dragging the stick forward moves the "
+    );
+    // Dragging the stick forward moves the chair; the display follows;
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "releasing the stick stops the chair."
+    );
+    // releasing the stick stops the chair.
+    let before = state(&addr);
+    push_stick(&c, 0.0, -55.0).await;
+    let moving = wait_state(&addr, 3.0, "the chair moves", |s| v(s) > 0.2);
+    assert_eq!(moving["safety"], "ok", "{moving}");
+    assert!(moving["client"].is_string(), "the page drives: {moving}");
+    tokio::time::sleep(Duration::from_millis(1200)).await;
+    let s = state(&addr);
+    let moved = ((s["pose"]["x_m"].as_f64().unwrap() - before["pose"]["x_m"].as_f64().unwrap())
+        .powi(2)
+        + (s["pose"]["y_m"].as_f64().unwrap() - before["pose"]["y_m"].as_f64().unwrap()).powi(2))
+    .sqrt();
+    assert!(moved > 0.3, "moved {moved} m");
+    let drawn = js(&c, "return window.cwa.lastDrawnPose").await;
+    let dx = drawn["x_m"].as_f64().unwrap() - s["pose"]["x_m"].as_f64().unwrap();
+    let dy = drawn["y_m"].as_f64().unwrap() - s["pose"]["y_m"].as_f64().unwrap();
+    assert!(
+        (dx * dx + dy * dy).sqrt() < 0.3,
+        "the drawn chair {drawn} is where the chair is {s}"
+    );
+    assert_eq!(
+        drawn["view_cx"], drawn["x_m"],
+        "the display follows the chair"
+    );
+    shot(&c, "02-driving.png").await;
+    release_stick(&c).await;
+    let released = Instant::now();
+    wait_state(&addr, 4.0, "released: the chair stops", |s| v(s) == 0.0);
+    eprintln!(
+        "stick released → stopped in {:.0} ms",
+        released.elapsed().as_secs_f64() * 1e3
+    );
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Closing the page stops the chair with"
+    );
+    // Closing the page stops the chair within the stale time (then the
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "ramp at the deceleration limit brings"
+    );
+    // ramp at the deceleration limit brings it to rest), and frees the
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "driver's place. The page is opened in"
+    );
+    // driver's place. The page is opened in a second tab, driven, closed.
+    let first = c.window().await.unwrap();
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Leaving the first page frees its plac"
+    );
+    // Leaving the first page frees its place as driver.
+    c.goto("about:blank").await.unwrap();
+    wait_state(&addr, 2.0, "the first page's place freed", |s| {
+        s["client"].is_null()
+    });
+    let tab = c.new_window(true).await.unwrap();
+    c.switch_to_window(tab.handle).await.unwrap();
+    c.goto(&page).await.unwrap();
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st",
+        10.0,
+        "the page in a new tab",
+    )
+    .await;
+    push_stick(&c, 0.0, -55.0).await;
+    let going = wait_state(&addr, 3.0, "moving again", |s| v(s) > 0.2);
+    let v0 = v(&going);
+    c.close_window().await.unwrap();
+    let closed = Instant::now();
+    let s = wait_state(&addr, 1.0, "the page's link is gone", |s| {
+        s["safety"] == "no-client" || s["safety"] == "stale"
+    });
+    let dt_ms = closed.elapsed().as_secs_f64() * 1e3;
+    assert!(
+        dt_ms < 100.0 + 200.0,
+        "stop began {dt_ms:.0} ms after closing: {s}"
+    );
+    let stopped = wait_state(
+        &addr,
+        1.0 + v0 / 0.5,
+        "the chair stops after the page closed",
+        |s| v(s) == 0.0,
+    );
+    eprintln!(
+        "page closed → {} in {dt_ms:.0} ms, at rest in {:.0} ms (from {v0:.2} m/s)",
+        s["safety"],
+        closed.elapsed().as_secs_f64() * 1e3
+    );
+    let _ = stopped;
+    wait_state(&addr, 2.0, "the closed page's place as driver freed", |s| {
+        s["client"].is_null()
+    });
+    c.switch_to_window(first).await.unwrap();
+    c.goto(&page).await.unwrap();
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st",
+        10.0,
+        "the page again",
+    )
+    .await;
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "The editor creates a path, saves it, "
+    );
+    // The editor creates a path, saves it, and it appears in #path-list.
+    click(&c, "#edit-new").await;
+    for (x, y) in [(-240.0, 40.0), (-80.0, -60.0), (80.0, 60.0), (240.0, -20.0)] {
+        click_display(&c, x, y).await;
+    }
+    wait_js(
+        &c,
+        "return window.cwa.edit.points.length === 4 && window.cwa.edit.samples.length > 10",
+        5.0,
+        "the live B-spline",
+    )
+    .await;
+    shot(&c, "03-editor.png").await;
+    type_into(&c, "#edit-name", "gui-test-path").await;
+    click(&c, "#edit-save").await;
+    wait_js(
+        &c,
+        "return !!document.querySelector('#path-list [data-path=\"gui-test-path\"]')",
+        5.0,
+        "the saved path listed",
+    )
+    .await;
+    assert!(dir.join("paths/gui-test-path.toml").is_file());
+    let listed = http(&addr, "GET", "/api/paths", None).1;
+    assert!(
+        listed["paths"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("gui-test-path")),
+        "{listed}"
+    );
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Saved again: the previous version is "
+    );
+    // Saved again: the previous version is kept.
+    click_display(&c, 300.0, 80.0).await;
+    click(&c, "#edit-save").await;
+    wait_js(
+        &c,
+        "return document.getElementById('edit-hint').textContent.indexOf('saved') === 0",
+        5.0,
+        "saved again",
+    )
+    .await;
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    assert!(
+        dir.join("paths/gui-test-path.toml.bak").is_file(),
+        "a backup of the first version"
+    );
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "An invalid edit shows its reason in #"
+    );
+    // An invalid edit shows its reason in #edit-error: a point dragged
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "onto its neighbour repeats it."
+    );
+    // onto its neighbour repeats it.
+    click(&c, "#edit-new").await;
+    click_display(&c, -100.0, 0.0).await;
+    click_display(&c, 100.0, 0.0).await;
+    drag_display(&c, (100.0, 0.0), (-100.0, 0.0)).await;
+    wait_js(
+        &c,
+        "return document.getElementById('edit-error').textContent.indexOf('repeats') >= 0",
+        5.0,
+        "the reason shown",
+    )
+    .await;
+    type_into(&c, "#edit-name", "bad-path").await;
+    click(&c, "#edit-save").await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let reason = c
+        .find(Locator::Css("#edit-error"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(
+        reason.contains("control point 1 repeats point 0"),
+        "{reason}"
+    );
+    assert!(
+        !dir.join("paths/bad-path.toml").exists(),
+        "an invalid path is not saved"
+    );
+    shot(&c, "04-invalid-edit.png").await;
+    click(&c, "#edit-cancel").await;
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Walk-through programming: record whil"
+    );
+    // Walk-through programming: record while driving in Free Mode; the
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "path file it makes is one `cwa sim` a"
+    );
+    // path file it makes is one `cwa sim` accepts.
+    click(&c, "[data-mode=\"free\"]").await;
+    wait_state(&addr, 2.0, "free mode", |s| s["mode"] == "free");
+    click(&c, "#wtp-record").await;
+    wait_js(
+        &c,
+        "return document.getElementById('wtp-status').textContent.indexOf('recording') === 0",
+        3.0,
+        "recording",
+    )
+    .await;
+    push_stick(&c, -20.0, -55.0).await;
+    wait_state(&addr, 3.0, "driving in free mode", |s| v(s) > 0.2);
+    tokio::time::sleep(Duration::from_millis(2500)).await;
+    release_stick(&c).await;
+    wait_state(&addr, 4.0, "stopped", |s| v(s) == 0.0);
+    shot(&c, "05-walk-through-driven.png").await;
+    click(&c, "#wtp-stop").await;
+    wait_js(&c, "return !!window.cwa.edit && window.cwa.edit.points.length >= 2 && window.cwa.edit.samples.length > 2", 5.0, "the recorded control points in the editor").await;
+    shot(&c, "06-walk-through-path.png").await;
+    type_into(&c, "#edit-name", "gui-wtp").await;
+    click(&c, "#edit-save").await;
+    wait_js(
+        &c,
+        "return !!document.querySelector('#path-list [data-path=\"gui-wtp\"]')",
+        5.0,
+        "the taught path listed",
+    )
+    .await;
+    let taught = dir.join("paths/gui-wtp.toml");
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Start at the taught path's first poin"
+    );
+    // Start at the taught path's first point, heading to its second.
+    let file: toml::Value = toml::from_str(&std::fs::read_to_string(&taught).unwrap()).unwrap();
+    let pts = file["control_points"].as_array().unwrap();
+    let p = |i: usize, k: usize| pts[i].as_array().unwrap()[k].as_float().unwrap();
+    let heading_deg = (p(1, 1) - p(0, 1)).atan2(p(1, 0) - p(0, 0)).to_degrees();
+    let start = format!(
+        "[start]\nx_m = {}\ny_m = {}\nheading_deg = {heading_deg}\n",
+        p(0, 0),
+        p(0, 1)
+    );
+    let scenario = dir.join("taught.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "name = \"taught by walk-through\"\n[path]\nfile = \"{}\"\n{start}[controller]\npreset = \"chair\"\nmode = \"elastic\"\n[input]\nkeyframes = [{{ t_s = 0.0, fx = 5.0, fy = 0.0 }}]\n[sim]\ndt_s = 0.01\nduration_s = 5.0\n",
+            taught.display()
+        ),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_cwa"))
+        .arg("sim")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(dir.join("sim"))
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "cwa sim on the taught path: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    eprintln!(
+        "[{:6.1} s] {}",
+        T0.with(|t| t.elapsed().as_secs_f64()),
+        "Choosing the taught path in #path-lis"
+    );
+    // Choosing the taught path in #path-list makes the server follow it.
+    click(&c, "#path-list [data-path=\"gui-wtp\"]").await;
+    wait_js(
+        &c,
+        "return !!document.querySelector('#path-list .current[data-path=\"gui-wtp\"]')",
+        5.0,
+        "the taught path chosen",
+    )
+    .await;
+    let errors = js(&c, "return window.cwaErrors").await;
+    assert_eq!(errors, json!([]), "console errors during the test");
+    shot(&c, "07-taught-path-chosen.png").await;
+    c.close().await.unwrap();
+}
