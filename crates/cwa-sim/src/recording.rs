@@ -421,6 +421,38 @@ fn run_replay(
     ))
 }
 
+/// The chair's positions in a recording, cycle by cycle (from `/state`),
+/// for walk-through programming (`cwa path from-trace`). A damaged file is
+/// an error naming it.
+pub fn recorded_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {
+    let bytes = std::fs::read(file).map_err(io_err(file))?;
+    let bad = bad_file(file);
+    let mut poses: BTreeMap<u64, [f64; 2]> = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+        let msg = msg.map_err(mcap_err(file))?;
+        if msg.channel.topic != "/state" {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_slice(&msg.data)
+            .map_err(|e| bad(format!("a message is not JSON: {e}")))?;
+        let k = field(&v, "cycle", file)?
+            .as_u64()
+            .ok_or_else(|| bad("cycle is not an integer".into()))?;
+        let pose = field(&v, "pose", file)?;
+        poses.insert(
+            k,
+            [
+                num(field(pose, "x_m", file)?, file)?,
+                num(field(pose, "y_m", file)?, file)?,
+            ],
+        );
+    }
+    if poses.is_empty() {
+        return Err(bad("the recording holds no /state message".into()));
+    }
+    Ok(poses.into_values().collect())
+}
+
 /// `out/sessions/<UTC timestamp>/`, the default recording folder.
 pub fn default_session_dir(root: &Path) -> PathBuf {
     let secs = std::time::SystemTime::now()

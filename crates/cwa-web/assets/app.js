@@ -21,7 +21,7 @@
     driving: false,
     engaged: false,
     wtp: false,
-    stats: { wsMessages: 0, wsRateHz: 0, lags: [], lagP50Ms: 0, lagP95Ms: 0, lagMaxMs: 0, frames: 0 },
+    stats: { wsMessages: 0, wsRateHz: 0, received: 0, firstMs: 0, lags: [], lagAll: [], drawMsAll: [], lagP50Ms: 0, lagP95Ms: 0, lagMaxMs: 0, frames: 0 },
   };
   window.cwa = app;
 
@@ -99,6 +99,8 @@
       st.received_ms = Date.now();
       app.st = st;
       app.stats.wsMessages += 1;
+      if (!app.stats.received) app.stats.firstMs = st.received_ms;
+      app.stats.received += 1;
       const p = st.pose;
       if (p.x_m !== null) {
         const last = app.trail[app.trail.length - 1];
@@ -110,7 +112,9 @@
       const ff = Math.hypot(st.feedback.fx, st.feedback.fy);
       app.plots.push([st.t_s, st.lateral_error_m, st.lambda, st.v_mps, ff]);
       while (app.plots.length && app.plots[0][0] < st.t_s - PLOT_SECONDS) app.plots.shift();
-      showStatus(st);
+      // Text changes cost a layout: ten a second are enough to read.
+      if (st.received_ms - (app.statusAt || 0) >= 100) { app.statusAt = st.received_ms; showStatus(st); }
+      render();
     };
     ws.onclose = () => {
       $('safety').textContent = 'disconnected';
@@ -697,6 +701,8 @@
     };
     dot(st.stick.fx / app.scene.fx_max, st.stick.fy / app.scene.fy_max, '#1d4ed8');
     dot(st.feedback.fx / F_MAX, st.feedback.fy / F_MAX, '#dc2626');
+    if (Date.now() - (app.ffwTextAt || 0) < 100) return;
+    app.ffwTextAt = Date.now();
     $('ffw-values').innerHTML =
       '<span style="color:#1d4ed8">● stick ' + st.stick.fx.toFixed(2) + ', ' + st.stick.fy.toFixed(2) + '</span><br>' +
       '<span style="color:#dc2626">● F_FB ' + st.feedback.fx.toFixed(2) + ', ' + st.feedback.fy.toFixed(2) + '</span>' +
@@ -747,13 +753,27 @@
   let drawn = { st: null, view: '', edit: 0, w: 0, h: 0 };
   function frame() {
     pollGamepad();
+    render();
+    requestAnimationFrame(frame);
+  }
+
+  // Draws what changed. Called at each animation frame, and as soon as a
+  // state arrives, so that a state is on the canvas without waiting for
+  // the next frame (browsers without a display run frames irregularly).
+  function render() {
     const viewKey = [app.view.cx, app.view.cy, app.view.scale, app.view.follow, app.placing].join(',');
     const editKey = app.edit ? app.edit.version : -1;
     const size = display.clientWidth * 10000 + display.clientHeight;
     if (app.st !== drawn.st || viewKey !== drawn.view || editKey !== drawn.edit || size !== drawn.w) {
+      const t0 = performance.now();
       drawDisplay();
-      if (app.st !== drawn.st) { drawFfw(); drawPlots(); }
-      drawn = { st: app.st, view: viewKey, edit: editKey, w: size };
+      if (app.st !== drawn.st) {
+        drawFfw();
+        // The plots move slowly (20 s wide): 10 redraws a second suffice.
+        if (t0 - (drawn.plotsAt || 0) > 100) { drawPlots(); drawn.plotsAt = t0; }
+      }
+      drawn = { st: app.st, view: viewKey, edit: editKey, w: size, plotsAt: drawn.plotsAt };
+      if (app.stats.drawMsAll.length < 20000) app.stats.drawMsAll.push(performance.now() - t0);
     }
     const st = app.st;
     if (st && st.server_ms && st.server_ms !== app.stats.drawnServerMs) {
@@ -761,15 +781,17 @@
       // first frame that draws it.
       const s = app.stats;
       s.drawnServerMs = st.server_ms;
-      s.lags.push(Date.now() - st.server_ms);
+      const lag = Date.now() - st.server_ms;
+      s.lags.push(lag);
+      if (s.lagAll.length < 20000) s.lagAll.push(lag);
       if (s.lags.length > 400) s.lags.shift();
       const sorted = s.lags.slice().sort((a, b) => a - b);
       s.lagP50Ms = sorted[Math.floor(sorted.length * 0.5)];
       s.lagP95Ms = sorted[Math.min(sorted.length - 1, Math.floor(sorted.length * 0.95))];
       s.lagMaxMs = sorted[sorted.length - 1];
       s.frames += 1;
+      s.recvLagMs = st.received_ms - st.server_ms;
     }
-    requestAnimationFrame(frame);
   }
 
   // ---------------------------------------------------------------- start

@@ -20,6 +20,7 @@ macro_rules! say {
 mod bench;
 mod help;
 mod joystick;
+mod path_cmd;
 mod plot_force;
 mod serve;
 mod tune;
@@ -37,7 +38,7 @@ const DEMO: &str = include_str!("../../../examples/scenarios/01_follow_from_offs
 #[command(
     name = "cwa",
     version,
-    about = "Collaborative Wheelchair Assistant: the Elastic Path Controller on a simulated chair.",
+    about = "Collaborative Wheelchair Assistant: the Elastic Path Controller on a simulated chair.\nWith no subcommand: the live system and its GUI at http://127.0.0.1:8080 until Ctrl-C.",
     after_help = help::top()
 )]
 struct Cli {
@@ -150,6 +151,11 @@ enum Command {
         #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
         settings: String,
     },
+    /// Guide-path files: walk-through programming from a trace or a recording.
+    Path {
+        #[command(subcommand)]
+        what: PathCommand,
+    },
     /// Draw figures.
     Plot {
         #[command(subcommand)]
@@ -160,10 +166,34 @@ enum Command {
         #[command(subcommand)]
         what: TuneCommand,
     },
-    /// Run the built-in demo scenario (what `cwa` does with no subcommand).
+    /// Run the built-in demo scenario offline and write its outputs. (With no subcommand, `cwa`
+    /// serves the GUI on the simulated chair, as `cwa serve` does.)
     Demo {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum PathCommand {
+    /// Make a path file of a driven trail (section 3.4): the x_m, y_m columns of a trace.csv
+    /// (cwa sim, cwa replay --out) or the poses of a session.mcap, thinned to one control
+    /// point every M metres (the thesis's method) or least-squares fitted.
+    FromTrace {
+        /// trace.csv or session.mcap.
+        trace: PathBuf,
+        /// Spacing of the control points, m.
+        #[arg(long, default_value_t = 0.5)]
+        every_m: f64,
+        /// Fit this many control points instead of thinning.
+        #[arg(long)]
+        fit: Option<usize>,
+        /// The fit's smoothing weight μ ≥ 0 (straighter for larger).
+        #[arg(long, default_value_t = 0.0)]
+        smooth: f64,
+        /// The path file to write (.toml or .json), atomically.
+        #[arg(long)]
         out: PathBuf,
     },
 }
@@ -348,6 +378,16 @@ fn main_result() -> Result<()> {
             input,
             rate_hz,
         }) => joystick::joystick(&connect, &input, rate_hz),
+        Some(Command::Path {
+            what:
+                PathCommand::FromTrace {
+                    trace,
+                    every_m,
+                    fit,
+                    smooth,
+                    out,
+                },
+        }) => path_cmd::from_trace(&trace, every_m, fit, smooth, &out),
         Some(Command::Plot {
             what:
                 PlotCommand::ObstacleForce {
@@ -404,7 +444,17 @@ fn main_result() -> Result<()> {
             out,
             settings,
         }) => compare(name, file, &out, &settings),
-        None => demo(Path::new("out/demo")),
+        // The main job: the live system with its GUI on the simulated chair.
+        None => serve::serve(&serve::ServeOptions {
+            scenario: None,
+            link: "127.0.0.1:7420".into(),
+            http: "127.0.0.1:8080".into(),
+            paths: PathBuf::from("paths"),
+            rate_hz: 100.0,
+            stale_ms: 100.0,
+            duration_s: None,
+            record: None,
+        }),
     }
 }
 

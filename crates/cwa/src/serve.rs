@@ -117,7 +117,9 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             tokio::time::sleep(Duration::from_millis(1)).await;
         }
         say!("link listening on {}", listener.local_addr()?);
-        say!("http listening on http://{}", http.local_addr()?);
+        let http_addr = http.local_addr()?;
+        say!("http listening on http://{http_addr}");
+        say!("GUI: open http://{http_addr} in a browser (Ctrl-C stops the chair and exits)");
         let driver = Arc::new(Driver::default());
         let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
         let scene = cwa_web::Scene {

@@ -147,13 +147,61 @@ fn help_documents_the_scenario_format() {
 }
 
 #[test]
-fn no_subcommand_runs_the_demo_and_says_where_outputs_are() {
+fn demo_writes_its_outputs_and_says_where() {
     let dir = temp_dir("demo");
-    let o = cwa().current_dir(&dir).output().unwrap();
+    let o = cwa().arg("demo").current_dir(&dir).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("out/demo/trajectory.png"), "{stdout}");
     assert!(dir.join("out/demo/trace.csv").exists());
+}
+
+/// Issue 11: with no subcommand, `cwa` is the live system with its GUI on
+/// the simulated chair (the README's first command): it prints the GUI's
+/// address, serves the page, and stops cleanly on SIGTERM. Skipped, with
+/// the reason, when the default ports are taken on this machine.
+#[test]
+fn issue_11_no_subcommand_serves_the_gui() {
+    use std::io::{BufRead, BufReader, Read, Write};
+    for port in [7420, 8080] {
+        if std::net::TcpListener::bind(("127.0.0.1", port)).is_err() {
+            eprintln!("skipped: port {port} is in use here");
+            return;
+        }
+    }
+    let dir = temp_dir("main-job");
+    let mut child = cwa()
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut lines = String::new();
+    for _ in 0..3 {
+        out.read_line(&mut lines).unwrap();
+    }
+    assert!(lines.contains("GUI: open http://127.0.0.1:8080"), "{lines}");
+    let mut s = std::net::TcpStream::connect("127.0.0.1:8080").unwrap();
+    write!(s, "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").unwrap();
+    let mut page = String::new();
+    s.read_to_string(&mut page).unwrap();
+    assert!(
+        page.starts_with("HTTP/1.1 200") && page.contains("id=\"display\""),
+        "{page}"
+    );
+    std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(
+        child.wait().unwrap().success(),
+        "SIGTERM ends the main job with exit 0"
+    );
+    assert!(
+        dir.join("out/sessions").is_dir(),
+        "the session was recorded"
+    );
 }
 
 #[test]
@@ -622,6 +670,16 @@ fn issue_10_a_recorded_session_replays_bit_for_bit() {
             .len()
             > 1000
     );
+    // Walk-through programming works on the recording too (issue 11).
+    let o = cwa()
+        .args(["path", "from-trace"])
+        .arg(&file)
+        .args(["--every-m", "0.3", "--out"])
+        .arg(dir.join("from-session.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("from-session.toml").is_file());
     // The sonar ring's 24 ranges are a channel of their own.
     let raw = std::fs::read(&file).unwrap();
     let sonar = String::from_utf8_lossy(&raw);
@@ -741,4 +799,101 @@ fn issue_10_bench_prints_each_figure_beside_its_floor() {
     let o = cwa().args(["bench", "sideways"]).output().unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("expected loop, latency or all"));
+}
+
+/// Issue 11: `cwa path from-trace` makes a path file of a driven trail,
+/// from a `cwa sim` trace (thinned or fitted), that `cwa sim` accepts; the
+/// path follows the trail (checked against the trace's own points); a bad
+/// row is named by its line.
+#[test]
+fn issue_11_path_from_trace_makes_a_path_cwa_sim_accepts() {
+    let dir = temp_dir("from-trace");
+    let o = cwa()
+        .arg("sim")
+        .arg(repo().join("examples/scenarios/03_obstacle_deviation.toml"))
+        .arg("--out")
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trace = dir.join("run/trace.csv");
+    for (args, name) in [
+        (vec!["--every-m", "1.0"], "thinned.toml"),
+        (vec!["--fit", "12", "--smooth", "0.1"], "fitted.json"),
+    ] {
+        let out = dir.join(name);
+        let o = cwa()
+            .args(["path", "from-trace"])
+            .arg(&trace)
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("control points from"));
+        let sc = dir.join(format!("{name}.scenario.toml"));
+        std::fs::write(
+            &sc,
+            format!(
+                "name = \"taught\"\n[path]\nfile = \"{}\"\n[start]\nx_m = 0.0\ny_m = 0.0\nheading_deg = 0.0\n[controller]\npreset = \"chair\"\nmode = \"elastic\"\n[input]\nkeyframes = [{{ t_s = 0.0, fx = 5.0, fy = 0.0 }}]\n[sim]\ndt_s = 0.01\nduration_s = 3.0\n",
+                out.display()
+            ),
+        )
+        .unwrap();
+        let o = cwa()
+            .arg("sim")
+            .arg(&sc)
+            .arg("--out")
+            .arg(dir.join("rerun"))
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // The thinned path's control points are trace points, in order, about
+    // a metre apart (read back from the file, compared with the trace).
+    let text = std::fs::read_to_string(dir.join("thinned.toml")).unwrap();
+    let file: toml::Value = toml::from_str(&text).unwrap();
+    let cps: Vec<(f64, f64)> = file["control_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p[0].as_float().unwrap(), p[1].as_float().unwrap()))
+        .collect();
+    let rows: Vec<(f64, f64)> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[1].parse().unwrap(), f[2].parse().unwrap())
+        })
+        .collect();
+    for w in cps.windows(2).take(cps.len().saturating_sub(2)) {
+        let d = ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt();
+        assert!((0.99..1.2).contains(&d), "spacing {d}");
+    }
+    for p in &cps {
+        assert!(rows.iter().any(|r| r == p), "{p:?} is a trace point");
+    }
+    // A damaged row is named by its line.
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "t_s,x_m,y_m\n0,0,0\n0.1,zero,0\n").unwrap();
+    let o = cwa()
+        .args(["path", "from-trace"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("x.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("bad.csv:3") && err.contains("x_m"),
+        "{err}"
+    );
+    assert!(!dir.join("x.toml").exists());
 }

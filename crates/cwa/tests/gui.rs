@@ -6,25 +6,16 @@
 //! installing them), when it fails. Screenshots of each state go to
 //! `out/gui-test/` at the workspace root.
 
+mod support;
+
 use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
-use fantoccini::{Client, ClientBuilder, Locator};
+use fantoccini::{Client, Locator};
 use serde_json::{json, Value};
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-const CHROMIUM: &str = "/usr/bin/chromium";
-
-thread_local! { static T0: Instant = Instant::now(); }
-
-fn find_on_path(name: &str) -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join(name))
-            .find(|f| f.is_file())
-    })
-}
+use support::{browser, chromedriver, serve};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -35,63 +26,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-/// A child process stopped (SIGTERM, then kill) when dropped.
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = Command::new("kill")
-            .args(["-TERM", &self.0.id().to_string()])
-            .status();
-        let t = Instant::now();
-        while t.elapsed() < Duration::from_secs(5) {
-            if let Ok(Some(_)) = self.0.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// `cwa serve` on random loopback ports: (process, http address).
-fn serve(dir: &Path) -> (Proc, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
-        .args([
-            "serve",
-            "--link",
-            "127.0.0.1:0",
-            "--http",
-            "127.0.0.1:0",
-            "--duration-s",
-            "300",
-            "--paths",
-        ])
-        .arg(dir.join("paths"))
-        .arg("--record")
-        .arg(dir.join("rec"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
-    let mut http = None;
-    for _ in 0..2 {
-        let mut line = String::new();
-        out.read_line(&mut line).unwrap();
-        if let Some(a) = line.trim().strip_prefix("http listening on http://") {
-            http = Some(a.to_string());
-        }
-    }
-    // Keep reading stdout so the server never blocks on a full pipe.
-    std::thread::spawn(move || {
-        let mut sink = String::new();
-        let _ = out.read_to_string(&mut sink);
-    });
-    (Proc(child), http.expect("the http address"))
 }
 
 fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Value) {
@@ -253,56 +187,9 @@ async fn type_into(c: &Client, css: &str, text: &str) {
     e.send_keys(text).await.unwrap();
 }
 
-fn chromedriver(dir: &Path) -> Option<(Proc, u16)> {
-    let driver = find_on_path("chromedriver")?;
-    if !Path::new(CHROMIUM).exists() {
-        return None;
-    }
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let child = Command::new(driver)
-        .arg(format!("--port={port}"))
-        .arg(format!(
-            "--log-path={}",
-            dir.join("chromedriver.log").display()
-        ))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .ok()?;
-    let p = Proc(child);
-    let t = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        if t.elapsed() > Duration::from_secs(10) {
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Some((p, port))
-}
-
-async fn browser(port: u16, profile: &Path) -> Client {
-    let mut caps = serde_json::Map::new();
-    caps.insert(
-        "goog:chromeOptions".into(),
-        json!({
-            "binary": CHROMIUM,
-            "args": [
-                "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--no-first-run", "--disable-quic", "--window-size=1280,800",
-                format!("--user-data-dir={}", profile.display()),
-            ],
-        }),
-    );
-    ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
-        .capabilities(caps)
-        .connect(&format!("http://127.0.0.1:{port}"))
-        .await
-        .expect("a WebDriver session in headless Chromium")
+/// Prints a step with the time since the test began (seen on failure).
+fn step(t0: Instant, what: &str) {
+    eprintln!("[{:5.1} s] {what}", t0.elapsed().as_secs_f64());
 }
 
 fn v(s: &Value) -> f64 {
@@ -311,7 +198,7 @@ fn v(s: &Value) -> f64 {
 
 #[tokio::test]
 async fn issue_11_the_gui_in_a_real_browser() {
-    T0.with(|_| ());
+    let t0 = Instant::now();
     let dir = temp_dir("browser");
     let Some((_driver, port)) = chromedriver(&dir) else {
         let why = "chromium and chromedriver are not installed (apt-get install chromium chromium-driver)";
@@ -327,11 +214,7 @@ async fn issue_11_the_gui_in_a_real_browser() {
     let page = format!("http://{addr}/");
     c.goto(&page).await.unwrap();
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "The page loads with no console error."
-    );
+    step(t0, "load");
     // The page loads with no console error.
     wait_js(
         &c,
@@ -348,28 +231,15 @@ async fn issue_11_the_gui_in_a_real_browser() {
     shot(&c, "01-loaded-800x1280.png").await;
     c.set_window_size(1280, 800).await.unwrap();
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Each mode button changes the server's"
-    );
+    step(t0, "modes");
     // Each mode button changes the server's mode.
     for mode in ["free", "constrained", "auto", "elastic"] {
         click(&c, &format!("[data-mode=\"{mode}\"]")).await;
         wait_state(&addr, 2.0, &format!("mode {mode}"), |s| s["mode"] == mode);
     }
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Dragging the stick forward moves the "
-    );
+    step(t0, "drive by the stick");
     // Dragging the stick forward moves the chair; the display follows;
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "releasing the stick stops the chair."
-    );
     // releasing the stick stops the chair.
     let before = state(&addr);
     push_stick(&c, 0.0, -55.0).await;
@@ -403,30 +273,11 @@ async fn issue_11_the_gui_in_a_real_browser() {
         released.elapsed().as_secs_f64() * 1e3
     );
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Closing the page stops the chair with"
-    );
+    step(t0, "close the page");
     // Closing the page stops the chair within the stale time (then the
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "ramp at the deceleration limit brings"
-    );
     // ramp at the deceleration limit brings it to rest), and frees the
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "driver's place. The page is opened in"
-    );
     // driver's place. The page is opened in a second tab, driven, closed.
     let first = c.window().await.unwrap();
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Leaving the first page frees its plac"
-    );
     // Leaving the first page frees its place as driver.
     c.goto("about:blank").await.unwrap();
     wait_state(&addr, 2.0, "the first page's place freed", |s| {
@@ -480,11 +331,22 @@ async fn issue_11_the_gui_in_a_real_browser() {
     )
     .await;
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "The editor creates a path, saves it, "
+    step(t0, "initial pose");
+    // The initialisation zone: a pose typed in the fields, then Reset.
+    type_into(&c, "#init-x", "1.5").await;
+    type_into(&c, "#init-y", "-0.4").await;
+    type_into(&c, "#init-heading", "30").await;
+    click(&c, "#reset").await;
+    let s = wait_state(&addr, 2.0, "the chair at the new pose", |s| {
+        (s["pose"]["x_m"].as_f64().unwrap() - 1.5).abs() < 1e-9
+            && (s["pose"]["y_m"].as_f64().unwrap() + 0.4).abs() < 1e-9
+    });
+    assert!(
+        (s["pose"]["heading_rad"].as_f64().unwrap() - 30f64.to_radians()).abs() < 1e-9,
+        "{s}"
     );
+
+    step(t0, "edit and save");
     // The editor creates a path, saves it, and it appears in #path-list.
     click(&c, "#edit-new").await;
     for (x, y) in [(-240.0, 40.0), (-80.0, -60.0), (80.0, 60.0), (240.0, -20.0)] {
@@ -516,11 +378,6 @@ async fn issue_11_the_gui_in_a_real_browser() {
             .contains(&json!("gui-test-path")),
         "{listed}"
     );
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Saved again: the previous version is "
-    );
     // Saved again: the previous version is kept.
     click_display(&c, 300.0, 80.0).await;
     click(&c, "#edit-save").await;
@@ -537,17 +394,8 @@ async fn issue_11_the_gui_in_a_real_browser() {
         "a backup of the first version"
     );
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "An invalid edit shows its reason in #"
-    );
+    step(t0, "invalid edit");
     // An invalid edit shows its reason in #edit-error: a point dragged
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "onto its neighbour repeats it."
-    );
     // onto its neighbour repeats it.
     click(&c, "#edit-new").await;
     click_display(&c, -100.0, 0.0).await;
@@ -581,17 +429,8 @@ async fn issue_11_the_gui_in_a_real_browser() {
     shot(&c, "04-invalid-edit.png").await;
     click(&c, "#edit-cancel").await;
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Walk-through programming: record whil"
-    );
+    step(t0, "walk-through");
     // Walk-through programming: record while driving in Free Mode; the
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "path file it makes is one `cwa sim` a"
-    );
     // path file it makes is one `cwa sim` accepts.
     click(&c, "[data-mode=\"free\"]").await;
     wait_state(&addr, 2.0, "free mode", |s| s["mode"] == "free");
@@ -622,11 +461,6 @@ async fn issue_11_the_gui_in_a_real_browser() {
     )
     .await;
     let taught = dir.join("paths/gui-wtp.toml");
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Start at the taught path's first poin"
-    );
     // Start at the taught path's first point, heading to its second.
     let file: toml::Value = toml::from_str(&std::fs::read_to_string(&taught).unwrap()).unwrap();
     let pts = file["control_points"].as_array().unwrap();
@@ -659,11 +493,7 @@ async fn issue_11_the_gui_in_a_real_browser() {
         String::from_utf8_lossy(&o.stderr)
     );
 
-    eprintln!(
-        "[{:6.1} s] {}",
-        T0.with(|t| t.elapsed().as_secs_f64()),
-        "Choosing the taught path in #path-lis"
-    );
+    step(t0, "choose the taught path");
     // Choosing the taught path in #path-list makes the server follow it.
     click(&c, "#path-list [data-path=\"gui-wtp\"]").await;
     wait_js(
