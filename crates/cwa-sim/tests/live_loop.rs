@@ -36,6 +36,69 @@ static A: Counting = Counting;
 
 const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
 
+/// Runs the lab scenario's cycle in a live loop at 1 kHz over `base` and
+/// `sensors` for `cycles` cycles, with a driver that pushes neutral, then
+/// forward (fresh for the whole run); returns what it did and its records.
+fn drive_lab<B: cwa_runtime::live::Base, S: cwa_runtime::live::Sensors>(
+    base: B,
+    sensors: S,
+    cycles: u64,
+) -> (
+    cwa_runtime::live::LoopOutcome,
+    Vec<cwa_runtime::live::Record>,
+) {
+    let sc = Scenario::parse(LAB, "lab", None).unwrap();
+    let controller = Controller::new(
+        Arc::new(sc.path().clone()),
+        sc.params(),
+        sc.limits(),
+        Mode::Elastic,
+        sc.start(),
+    )
+    .unwrap();
+    // The cycle by hand: the tests put their own base or sensors under it.
+    let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
+    let shared = Arc::new(Shared::default());
+    let (_tx, rx) = std::sync::mpsc::channel();
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
+    let lp = LiveLoop::new(
+        cycle,
+        base,
+        sensors,
+        LiveConfig {
+            rate_hz: 1000.0,
+            stale_ms: 1000.0,
+            max_cycles: Some(cycles),
+        },
+        shared.clone(),
+        rx,
+        Some(rec_tx),
+    )
+    .unwrap();
+    let now = cwa_runtime::live::monotonic_ns();
+    write_stick(
+        &shared.input,
+        cwa_control::StickInput::new(0.0, 0.0),
+        now,
+        1,
+    );
+    let feeder = {
+        let shared = shared.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+            while !shared.stop.load(Ordering::Relaxed) {
+                let t = cwa_runtime::live::monotonic_ns();
+                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        })
+    };
+    let out = lp.run();
+    shared.stop.store(true, Ordering::Relaxed);
+    feeder.join().unwrap();
+    (out, rec_rx.try_iter().collect())
+}
+
 #[test]
 fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     let sc = Scenario::parse(LAB, "lab", None).unwrap();
@@ -120,60 +183,14 @@ fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
             }
         }
     }
-    let sc = Scenario::parse(LAB, "lab", None).unwrap();
-    let controller = Controller::new(
-        Arc::new(sc.path().clone()),
-        sc.params(),
-        sc.limits(),
-        Mode::Elastic,
-        sc.start(),
-    )
-    .unwrap();
-    // The cycle by hand: this test puts a failing base under it.
-    let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
-    let shared = Arc::new(Shared::default());
-    let (_tx, rx) = std::sync::mpsc::channel();
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
-    let lp = LiveLoop::new(
-        cycle,
+    let (out, records) = drive_lab(
         Flaky {
-            inner: SimBase::new(sc.start()),
+            inner: SimBase::new(Scenario::parse(LAB, "lab", None).unwrap().start()),
             k: 0,
         },
         NoSensors,
-        LiveConfig {
-            rate_hz: 1000.0,
-            stale_ms: 1000.0,
-            max_cycles: Some(400),
-        },
-        shared.clone(),
-        rx,
-        Some(rec_tx),
-    )
-    .unwrap();
-    let now = cwa_runtime::live::monotonic_ns();
-    // A driver that pushed neutral, then forward (fresh for the whole run).
-    write_stick(
-        &shared.input,
-        cwa_control::StickInput::new(0.0, 0.0),
-        now,
-        1,
+        400,
     );
-    let feeder = {
-        let shared = shared.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(30));
-            while !shared.stop.load(Ordering::Relaxed) {
-                let t = cwa_runtime::live::monotonic_ns();
-                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
-                std::thread::sleep(std::time::Duration::from_millis(2));
-            }
-        })
-    };
-    let out = lp.run();
-    shared.stop.store(true, Ordering::Relaxed);
-    feeder.join().unwrap();
-    let records: Vec<_> = rec_rx.try_iter().collect();
     assert!(out.cycles >= 400);
     let before = &records[290];
     assert!(
@@ -221,56 +238,10 @@ fn issue_10_sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
             Some(&self.echoes)
         }
     }
-    let sc = Scenario::parse(LAB, "lab", None).unwrap();
-    let controller = Controller::new(
-        Arc::new(sc.path().clone()),
-        sc.params(),
-        sc.limits(),
-        Mode::Elastic,
-        sc.start(),
-    )
-    .unwrap();
-    let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
-    let shared = Arc::new(Shared::default());
-    let (_tx, rx) = std::sync::mpsc::channel();
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
     let mut echoes = vec![Echo::NoEcho; 24];
     echoes[3] = Echo::Range(1.25);
-    let lp = LiveLoop::new(
-        cycle,
-        SimBase::new(sc.start()),
-        Growing { k: 0, echoes },
-        LiveConfig {
-            rate_hz: 1000.0,
-            stale_ms: 1000.0,
-            max_cycles: Some(1500),
-        },
-        shared.clone(),
-        rx,
-        Some(rec_tx),
-    )
-    .unwrap();
-    write_stick(
-        &shared.input,
-        cwa_control::StickInput::new(0.0, 0.0),
-        cwa_runtime::live::monotonic_ns(),
-        1,
-    );
-    let feeder = {
-        let shared = shared.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(30));
-            while !shared.stop.load(Ordering::Relaxed) {
-                let t = cwa_runtime::live::monotonic_ns();
-                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
-                std::thread::sleep(std::time::Duration::from_millis(2));
-            }
-        })
-    };
-    lp.run();
-    shared.stop.store(true, Ordering::Relaxed);
-    feeder.join().unwrap();
-    let records: Vec<_> = rec_rx.try_iter().collect();
+    let start = Scenario::parse(LAB, "lab", None).unwrap().start();
+    let (_, records) = drive_lab(SimBase::new(start), Growing { k: 0, echoes }, 1500);
     let r = &records[200];
     assert_eq!(r.sonar.count, 24);
     assert_eq!(r.sonar.as_slice()[3], 1.25);

@@ -24,13 +24,17 @@ pub type InputSlot = Slot<6>;
 
 /// Writes the driver's stick into the input slot (the link's side).
 pub fn write_stick(slot: &InputSlot, stick: StickInput, received_ns: u64, session: u64) {
+    write_input(slot, stick, received_ns, session, 0.0);
+}
+
+fn write_input(slot: &InputSlot, stick: StickInput, received_ns: u64, session: u64, seq1: f64) {
     slot.write(&[
         1.0,
         stick.fx,
         stick.fy,
         received_ns as f64,
         session as f64,
-        0.0,
+        seq1,
     ]);
 }
 
@@ -44,14 +48,7 @@ pub fn write_stick_frame(
     session: u64,
     seq: u64,
 ) {
-    slot.write(&[
-        1.0,
-        stick.fx,
-        stick.fy,
-        received_ns as f64,
-        session as f64,
-        (seq as f64) + 1.0,
-    ]);
+    write_input(slot, stick, received_ns, session, (seq as f64) + 1.0);
 }
 
 /// Marks that nobody drives (the link's side, on disconnect).
