@@ -346,7 +346,10 @@
     });
     $('wtp-stop').addEventListener('click', async () => {
       try {
-        const r = await api('POST', '/api/wtp/stop', { every_m: Number($('wtp-every').value) });
+        const body = { every_m: Number($('wtp-every').value) };
+        const fit = $('wtp-fit').value.trim();
+        if (fit) body.fit = Math.max(2, Math.round(Number(fit)));
+        const r = await api('POST', '/api/wtp/stop', body);
         app.wtp = false;
         $('wtp-record').disabled = false;
         $('wtp-stop').disabled = true;
