@@ -21,6 +21,7 @@ mod bench;
 mod help;
 mod joystick;
 mod path_cmd;
+mod stats_cmd;
 mod plot_force;
 mod serve;
 mod tune;
@@ -151,6 +152,11 @@ enum Command {
         #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
         settings: String,
     },
+    /// Statistics of the user studies, with MATLAB's semantics.
+    Stats {
+        #[command(subcommand)]
+        what: StatsCommand,
+    },
     /// Guide-path files: walk-through programming from a trace or a recording.
     Path {
         #[command(subcommand)]
@@ -172,6 +178,38 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum StatsCommand {
+    /// The two-sample t-test of MATLAB's ttest2: pooled (equal) or Welch–Satterthwaite
+    /// (unequal) variance, p from Student's t; prints t, df, p and the decision h.
+    Ttest2 {
+        /// Sample a: comma-separated values, or a file of one value a line.
+        #[arg(long)]
+        a: Option<String>,
+        /// Sample b, as --a.
+        #[arg(long)]
+        b: Option<String>,
+        /// Sample a as MEAN,SD,N (SD with n − 1).
+        #[arg(long)]
+        summary_a: Option<String>,
+        /// Sample b as MEAN,SD,N.
+        #[arg(long)]
+        summary_b: Option<String>,
+        /// both | left (mean a < mean b) | right (mean a > mean b).
+        #[arg(long, default_value = "both")]
+        tail: String,
+        /// equal (pooled) | unequal (Welch–Satterthwaite).
+        #[arg(long, default_value = "equal")]
+        vartype: String,
+        /// Significance level.
+        #[arg(long, default_value_t = 0.05)]
+        alpha: f64,
+        /// Print {"t", "df", "p", "h"} as JSON.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -378,6 +416,28 @@ fn main_result() -> Result<()> {
             input,
             rate_hz,
         }) => joystick::joystick(&connect, &input, rate_hz),
+        Some(Command::Stats {
+            what:
+                StatsCommand::Ttest2 {
+                    a,
+                    b,
+                    summary_a,
+                    summary_b,
+                    tail,
+                    vartype,
+                    alpha,
+                    json,
+                },
+        }) => stats_cmd::ttest(&stats_cmd::TTestOptions {
+            a,
+            b,
+            summary_a,
+            summary_b,
+            tail,
+            vartype,
+            alpha,
+            json,
+        }),
         Some(Command::Path {
             what:
                 PathCommand::FromTrace {

@@ -897,3 +897,42 @@ fn issue_11_path_from_trace_makes_a_path_cwa_sim_accepts() {
     );
     assert!(!dir.join("x.toml").exists());
 }
+
+/// Issue 12 (in progress): `cwa stats ttest2`, MATLAB's ttest2, on raw
+/// samples from a list and from a file, and on summaries; the p-values are
+/// SciPy 1.17.1's (`scipy.stats.ttest_ind`, `ttest_ind_from_stats`).
+#[test]
+fn issue_12_stats_ttest2_prints_t_df_p_and_h() {
+    let dir = temp_dir("ttest2");
+    let file = dir.join("b.txt");
+    std::fs::write(&file, "2\n4\n6\n\n8\n10\n12\n14\n").unwrap();
+    let o = cwa()
+        .args(["stats", "ttest2", "--a", "1,2,3,4,5", "--b"])
+        .arg(&file)
+        .args(["--vartype", "unequal", "--tail", "left", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((v["t"].as_f64().unwrap() + 2.809757434745082).abs() < 1e-12, "{v}");
+    assert!((v["df"].as_f64().unwrap() - 8.037105751391467).abs() < 1e-9, "{v}");
+    assert!((v["p"].as_f64().unwrap() - 0.01137362763983546).abs() < 1e-9, "{v}");
+    assert_eq!(v["h"], 1);
+    let o = cwa()
+        .args(["stats", "ttest2", "--summary-a", "5.2,1.1,12", "--summary-b", "4.4,1.6,15"])
+        .args(["--vartype", "unequal"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.contains("p = 0.13749808405") && text.contains("h = 0"), "{text}");
+    let bad = dir.join("bad.txt");
+    std::fs::write(&bad, "1\n2\nthree\n").unwrap();
+    let o = cwa()
+        .args(["stats", "ttest2", "--a"])
+        .arg(&bad)
+        .args(["--b", "1,2,3"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("bad.txt:3"), "{err}");
+}
