@@ -70,7 +70,11 @@ impl Summary {
     pub fn of(values: &[f64], which: &'static str) -> Result<Self, StatsError> {
         for (index, &value) in values.iter().enumerate() {
             if !value.is_finite() {
-                return Err(StatsError::NonFinite { which, index, value });
+                return Err(StatsError::NonFinite {
+                    which,
+                    index,
+                    value,
+                });
             }
         }
         let n = values.len();
@@ -138,7 +142,13 @@ pub struct TTest {
 }
 
 /// The two-sample t-test of the module docs on two summaries.
-pub fn ttest2(a: Summary, b: Summary, tail: Tail, var: VarType, alpha: f64) -> Result<TTest, StatsError> {
+pub fn ttest2(
+    a: Summary,
+    b: Summary,
+    tail: Tail,
+    var: VarType,
+    alpha: f64,
+) -> Result<TTest, StatsError> {
     if !(alpha > 0.0 && alpha < 1.0) {
         return Err(StatsError::Alpha(alpha));
     }
@@ -153,7 +163,10 @@ pub fn ttest2(a: Summary, b: Summary, tail: Tail, var: VarType, alpha: f64) -> R
         VarType::Unequal => {
             let (qa, qb) = (va / na, vb / nb);
             let se2 = qa + qb;
-            (se2.sqrt(), se2 * se2 / (qa * qa / (na - 1.0) + qb * qb / (nb - 1.0)))
+            (
+                se2.sqrt(),
+                se2 * se2 / (qa * qa / (na - 1.0) + qb * qb / (nb - 1.0)),
+            )
         }
     };
     if se == 0.0 || !df.is_finite() {
@@ -184,34 +197,166 @@ mod tests {
     /// `less` is MATLAB's `left`, `greater` is `right`), printed with
     /// `repr(float(…))`: (pair, vartype, tail, t, df, p).
     const REFERENCE: &[(&str, VarType, Tail, f64, f64, f64)] = &[
-        ("a", VarType::Equal, Tail::Both, 4.1306547275267125, 9.0, 0.00255699140721378),
-        ("a", VarType::Equal, Tail::Left, 4.1306547275267125, 9.0, 0.9987215042963931),
-        ("a", VarType::Equal, Tail::Right, 4.1306547275267125, 9.0, 0.00127849570360689),
-        ("a", VarType::Unequal, Tail::Both, 4.004466447217169, 7.197260770278998, 0.004874295467879181),
-        ("a", VarType::Unequal, Tail::Left, 4.004466447217169, 7.197260770278998, 0.9975628522660605),
-        ("a", VarType::Unequal, Tail::Right, 4.004466447217169, 7.197260770278998, 0.0024371477339395907),
-        ("b", VarType::Equal, Tail::Both, -2.1718192359682864, 11.0, 0.05261007172330078),
-        ("b", VarType::Equal, Tail::Left, -2.1718192359682864, 11.0, 0.02630503586165039),
-        ("b", VarType::Equal, Tail::Right, -2.1718192359682864, 11.0, 0.9736949641383497),
-        ("b", VarType::Unequal, Tail::Both, -2.148469786989143, 8.337271070045807, 0.06256265926061105),
-        ("b", VarType::Unequal, Tail::Left, -2.148469786989143, 8.337271070045807, 0.03128132963030553),
-        ("b", VarType::Unequal, Tail::Right, -2.148469786989143, 8.337271070045807, 0.9687186703696945),
-        ("c", VarType::Equal, Tail::Both, -2.4447445584936176, 10.0, 0.03456723739481038),
-        ("c", VarType::Equal, Tail::Left, -2.4447445584936176, 10.0, 0.01728361869740519),
-        ("c", VarType::Equal, Tail::Right, -2.4447445584936176, 10.0, 0.9827163813025948),
-        ("c", VarType::Unequal, Tail::Both, -2.809757434745082, 8.037105751391467, 0.02274725527967092),
-        ("c", VarType::Unequal, Tail::Left, -2.809757434745082, 8.037105751391467, 0.01137362763983546),
-        ("c", VarType::Unequal, Tail::Right, -2.809757434745082, 8.037105751391467, 0.9886263723601645),
+        (
+            "a",
+            VarType::Equal,
+            Tail::Both,
+            4.1306547275267125,
+            9.0,
+            0.00255699140721378,
+        ),
+        (
+            "a",
+            VarType::Equal,
+            Tail::Left,
+            4.1306547275267125,
+            9.0,
+            0.9987215042963931,
+        ),
+        (
+            "a",
+            VarType::Equal,
+            Tail::Right,
+            4.1306547275267125,
+            9.0,
+            0.00127849570360689,
+        ),
+        (
+            "a",
+            VarType::Unequal,
+            Tail::Both,
+            4.004466447217169,
+            7.197260770278998,
+            0.004874295467879181,
+        ),
+        (
+            "a",
+            VarType::Unequal,
+            Tail::Left,
+            4.004466447217169,
+            7.197260770278998,
+            0.9975628522660605,
+        ),
+        (
+            "a",
+            VarType::Unequal,
+            Tail::Right,
+            4.004466447217169,
+            7.197260770278998,
+            0.0024371477339395907,
+        ),
+        (
+            "b",
+            VarType::Equal,
+            Tail::Both,
+            -2.1718192359682864,
+            11.0,
+            0.05261007172330078,
+        ),
+        (
+            "b",
+            VarType::Equal,
+            Tail::Left,
+            -2.1718192359682864,
+            11.0,
+            0.02630503586165039,
+        ),
+        (
+            "b",
+            VarType::Equal,
+            Tail::Right,
+            -2.1718192359682864,
+            11.0,
+            0.9736949641383497,
+        ),
+        (
+            "b",
+            VarType::Unequal,
+            Tail::Both,
+            -2.148469786989143,
+            8.337271070045807,
+            0.06256265926061105,
+        ),
+        (
+            "b",
+            VarType::Unequal,
+            Tail::Left,
+            -2.148469786989143,
+            8.337271070045807,
+            0.03128132963030553,
+        ),
+        (
+            "b",
+            VarType::Unequal,
+            Tail::Right,
+            -2.148469786989143,
+            8.337271070045807,
+            0.9687186703696945,
+        ),
+        (
+            "c",
+            VarType::Equal,
+            Tail::Both,
+            -2.4447445584936176,
+            10.0,
+            0.03456723739481038,
+        ),
+        (
+            "c",
+            VarType::Equal,
+            Tail::Left,
+            -2.4447445584936176,
+            10.0,
+            0.01728361869740519,
+        ),
+        (
+            "c",
+            VarType::Equal,
+            Tail::Right,
+            -2.4447445584936176,
+            10.0,
+            0.9827163813025948,
+        ),
+        (
+            "c",
+            VarType::Unequal,
+            Tail::Both,
+            -2.809757434745082,
+            8.037105751391467,
+            0.02274725527967092,
+        ),
+        (
+            "c",
+            VarType::Unequal,
+            Tail::Left,
+            -2.809757434745082,
+            8.037105751391467,
+            0.01137362763983546,
+        ),
+        (
+            "c",
+            VarType::Unequal,
+            Tail::Right,
+            -2.809757434745082,
+            8.037105751391467,
+            0.9886263723601645,
+        ),
     ];
 
     fn pair(name: &str) -> (Vec<f64>, Vec<f64>) {
         match name {
-            "a" => (vec![12.1, 11.4, 13.2, 12.8, 11.9], vec![10.2, 10.9, 11.5, 10.1, 10.7, 11.0]),
+            "a" => (
+                vec![12.1, 11.4, 13.2, 12.8, 11.9],
+                vec![10.2, 10.9, 11.5, 10.1, 10.7, 11.0],
+            ),
             "b" => (
                 vec![0.31, 0.28, 0.40, 0.35, 0.22, 0.30, 0.27, 0.33],
                 vec![0.36, 0.41, 0.29, 0.44, 0.38],
             ),
-            _ => (vec![1.0, 2.0, 3.0, 4.0, 5.0], vec![2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0]),
+            _ => (
+                vec![1.0, 2.0, 3.0, 4.0, 5.0],
+                vec![2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0],
+            ),
         }
     }
 
@@ -219,10 +364,29 @@ mod tests {
     fn ttest2_matches_scipy_for_both_tails_and_variance_types() {
         for &(name, var, tail, t, df, p) in REFERENCE {
             let (a, b) = pair(name);
-            let r = ttest2(Summary::of(&a, "a").unwrap(), Summary::of(&b, "b").unwrap(), tail, var, 0.05).unwrap();
-            assert!((r.t - t).abs() < 1e-10 * t.abs().max(1.0), "{name} {var:?} {tail:?}: t {} vs {t}", r.t);
-            assert!((r.df - df).abs() < 1e-9 * df, "{name} {var:?}: df {} vs {df}", r.df);
-            assert!((r.p - p).abs() < 1e-9 + 1e-7 * p, "{name} {var:?} {tail:?}: p {} vs {p}", r.p);
+            let r = ttest2(
+                Summary::of(&a, "a").unwrap(),
+                Summary::of(&b, "b").unwrap(),
+                tail,
+                var,
+                0.05,
+            )
+            .unwrap();
+            assert!(
+                (r.t - t).abs() < 1e-10 * t.abs().max(1.0),
+                "{name} {var:?} {tail:?}: t {} vs {t}",
+                r.t
+            );
+            assert!(
+                (r.df - df).abs() < 1e-9 * df,
+                "{name} {var:?}: df {} vs {df}",
+                r.df
+            );
+            assert!(
+                (r.p - p).abs() < 1e-9 + 1e-7 * p,
+                "{name} {var:?} {tail:?}: p {} vs {p}",
+                r.p
+            );
             assert_eq!(r.h, u8::from(p < 0.05));
         }
     }
@@ -234,9 +398,15 @@ mod tests {
         let a = Summary::given(5.2, 1.1, 12, "a").unwrap();
         let b = Summary::given(4.4, 1.6, 15, "b").unwrap();
         let r = ttest2(a, b, Tail::Both, VarType::Unequal, 0.05).unwrap();
-        assert!((r.t - 1.5353417865326584).abs() < 1e-12 && (r.p - 0.1374980840514282).abs() < 1e-9, "{r:?}");
+        assert!(
+            (r.t - 1.5353417865326584).abs() < 1e-12 && (r.p - 0.1374980840514282).abs() < 1e-9,
+            "{r:?}"
+        );
         let r = ttest2(a, b, Tail::Right, VarType::Equal, 0.05).unwrap();
-        assert!((r.t - 1.4731690994789242).abs() < 1e-12 && (r.p - 0.0765927970774845).abs() < 1e-9, "{r:?}");
+        assert!(
+            (r.t - 1.4731690994789242).abs() < 1e-12 && (r.p - 0.0765927970774845).abs() < 1e-9,
+            "{r:?}"
+        );
     }
 
     #[test]
@@ -245,11 +415,30 @@ mod tests {
         let s = Summary::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0], "x").unwrap();
         assert_eq!(s.mean, 5.0);
         assert!((s.sd - (32.0f64 / 7.0).sqrt()).abs() < 1e-15);
-        assert_eq!(Summary::of(&[1.0], "x"), Err(StatsError::TooFew { which: "x", n: 1 }));
-        assert!(matches!(Summary::of(&[1.0, f64::NAN], "y"), Err(StatsError::NonFinite { which: "y", index: 1, .. })));
+        assert_eq!(
+            Summary::of(&[1.0], "x"),
+            Err(StatsError::TooFew { which: "x", n: 1 })
+        );
+        assert!(matches!(
+            Summary::of(&[1.0, f64::NAN], "y"),
+            Err(StatsError::NonFinite {
+                which: "y",
+                index: 1,
+                ..
+            })
+        ));
         let a = Summary::given(1.0, 0.0, 3, "a").unwrap();
-        assert_eq!(ttest2(a, a, Tail::Both, VarType::Equal, 0.05), Err(StatsError::NoVariance));
-        assert_eq!(ttest2(a, a, Tail::Both, VarType::Equal, 1.5), Err(StatsError::Alpha(1.5)));
-        assert!(Summary::given(1.0, -1.0, 3, "b").unwrap_err().to_string().contains("sd"));
+        assert_eq!(
+            ttest2(a, a, Tail::Both, VarType::Equal, 0.05),
+            Err(StatsError::NoVariance)
+        );
+        assert_eq!(
+            ttest2(a, a, Tail::Both, VarType::Equal, 1.5),
+            Err(StatsError::Alpha(1.5))
+        );
+        assert!(Summary::given(1.0, -1.0, 3, "b")
+            .unwrap_err()
+            .to_string()
+            .contains("sd"));
     }
 }

@@ -43,6 +43,7 @@ async fn main() {
         std::process::exit(2);
     };
     let (_server, addr) = support::serve(&dir);
+    let _browser_processes = support::ProfileGuard(dir.join("profile"));
     let c = support::browser(port, &dir.join("profile")).await;
     c.goto(&format!("http://{addr}/")).await.unwrap();
     let t = Instant::now();

@@ -21,9 +21,9 @@ mod bench;
 mod help;
 mod joystick;
 mod path_cmd;
-mod stats_cmd;
 mod plot_force;
 mod serve;
+mod stats_cmd;
 mod tune;
 
 fn stdout_line(args: std::fmt::Arguments) {

@@ -38,9 +38,12 @@ fn summary(arg: &str, flag: &str, which: &'static str) -> Result<Summary> {
         bail!("{flag}: expected MEAN,SD,N, got {arg:?}");
     };
     let num = |v: &str, what: &str| -> Result<f64> {
-        v.parse().with_context(|| format!("{flag}: {what} {v:?} is not a number"))
+        v.parse()
+            .with_context(|| format!("{flag}: {what} {v:?} is not a number"))
     };
-    let n: usize = n.parse().with_context(|| format!("{flag}: N {n:?} is not a whole number"))?;
+    let n: usize = n
+        .parse()
+        .with_context(|| format!("{flag}: N {n:?} is not a whole number"))?;
     Ok(Summary::given(num(m, "MEAN")?, num(s, "SD")?, n, which)?)
 }
 
@@ -57,14 +60,17 @@ pub struct TTestOptions {
 }
 
 pub fn ttest(o: &TTestOptions) -> Result<()> {
-    let side = |raw: &Option<String>, sum: &Option<String>, name: &'static str| -> Result<Summary> {
-        match (raw, sum) {
-            (Some(r), None) => Ok(Summary::of(&sample(r, &format!("--{name}"))?, name)?),
-            (None, Some(s)) => summary(s, &format!("--summary-{name}"), name),
-            (Some(_), Some(_)) => bail!("give --{name} or --summary-{name}, not both"),
-            (None, None) => bail!("sample {name}: give --{name} VALUES|FILE or --summary-{name} MEAN,SD,N"),
-        }
-    };
+    let side =
+        |raw: &Option<String>, sum: &Option<String>, name: &'static str| -> Result<Summary> {
+            match (raw, sum) {
+                (Some(r), None) => Ok(Summary::of(&sample(r, &format!("--{name}"))?, name)?),
+                (None, Some(s)) => summary(s, &format!("--summary-{name}"), name),
+                (Some(_), Some(_)) => bail!("give --{name} or --summary-{name}, not both"),
+                (None, None) => {
+                    bail!("sample {name}: give --{name} VALUES|FILE or --summary-{name} MEAN,SD,N")
+                }
+            }
+        };
     let a = side(&o.a, &o.summary_a, "a")?;
     let b = side(&o.b, &o.summary_b, "b")?;
     let tail = match o.tail.as_str() {
@@ -80,14 +86,25 @@ pub fn ttest(o: &TTestOptions) -> Result<()> {
     };
     let r = ttest2(a, b, tail, var, o.alpha)?;
     if o.json {
-        say!("{}", serde_json::json!({ "t": r.t, "df": r.df, "p": r.p, "h": r.h }));
+        say!(
+            "{}",
+            serde_json::json!({ "t": r.t, "df": r.df, "p": r.p, "h": r.h })
+        );
     } else {
         let alt = match tail {
             Tail::Both => "mean a ≠ mean b",
             Tail::Right => "mean a > mean b",
             Tail::Left => "mean a < mean b",
         };
-        say!("a: mean {}, sd {}, n {}; b: mean {}, sd {}, n {}", a.mean, a.sd, a.n, b.mean, b.sd, b.n);
+        say!(
+            "a: mean {}, sd {}, n {}; b: mean {}, sd {}, n {}",
+            a.mean,
+            a.sd,
+            a.n,
+            b.mean,
+            b.sd,
+            b.n
+        );
         say!("t = {}, df = {}, p = {}", r.t, r.df, r.p);
         if r.h == 1 {
             say!("h = 1: the null hypothesis (equal means) is rejected at alpha = {} in favour of {alt}", o.alpha);

@@ -914,17 +914,36 @@ fn issue_12_stats_ttest2_prints_t_df_p_and_h() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!((v["t"].as_f64().unwrap() + 2.809757434745082).abs() < 1e-12, "{v}");
-    assert!((v["df"].as_f64().unwrap() - 8.037105751391467).abs() < 1e-9, "{v}");
-    assert!((v["p"].as_f64().unwrap() - 0.01137362763983546).abs() < 1e-9, "{v}");
+    assert!(
+        (v["t"].as_f64().unwrap() + 2.809757434745082).abs() < 1e-12,
+        "{v}"
+    );
+    assert!(
+        (v["df"].as_f64().unwrap() - 8.037105751391467).abs() < 1e-9,
+        "{v}"
+    );
+    assert!(
+        (v["p"].as_f64().unwrap() - 0.01137362763983546).abs() < 1e-9,
+        "{v}"
+    );
     assert_eq!(v["h"], 1);
     let o = cwa()
-        .args(["stats", "ttest2", "--summary-a", "5.2,1.1,12", "--summary-b", "4.4,1.6,15"])
+        .args([
+            "stats",
+            "ttest2",
+            "--summary-a",
+            "5.2,1.1,12",
+            "--summary-b",
+            "4.4,1.6,15",
+        ])
         .args(["--vartype", "unequal"])
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success() && text.contains("p = 0.13749808405") && text.contains("h = 0"), "{text}");
+    assert!(
+        o.status.success() && text.contains("p = 0.13749808405") && text.contains("h = 0"),
+        "{text}"
+    );
     let bad = dir.join("bad.txt");
     std::fs::write(&bad, "1\n2\nthree\n").unwrap();
     let o = cwa()

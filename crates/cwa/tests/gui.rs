@@ -210,6 +210,7 @@ async fn issue_11_the_gui_in_a_real_browser() {
         return;
     };
     let (_server, addr) = serve(&dir);
+    let _browser_processes = support::ProfileGuard(dir.join("profile"));
     let c = browser(port, &dir.join("profile")).await;
     let page = format!("http://{addr}/");
     c.goto(&page).await.unwrap();

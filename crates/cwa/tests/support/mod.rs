@@ -40,6 +40,20 @@ impl Drop for Proc {
     }
 }
 
+/// Ends every browser process started with this profile folder when
+/// dropped, even when the test panics (chromedriver, stopped, leaves its
+/// Chromium running).
+pub struct ProfileGuard(pub PathBuf);
+
+impl Drop for ProfileGuard {
+    fn drop(&mut self) {
+        let pattern = format!("user-data-dir={}", self.0.display());
+        let _ = Command::new("pkill")
+            .args(["-KILL", "-f", &pattern])
+            .status();
+    }
+}
+
 /// `cwa serve` on random loopback ports: (process, http address).
 pub fn serve(dir: &Path) -> (Proc, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
