@@ -55,32 +55,7 @@ enum Command {
     #[command(
         after_help = "The scenario file is the one `cwa sim` reads: its path, start, chair, controller, world,\nsensors and obstacle force set up the session. Its [input] and [sim] tables are not used.\nWith no file, a built-in lab scenario is served: a path through a 0.8 m doorway with a bin\nbeside it (examples/scenarios/08_obstacle_before_doorway.toml).\n\nOn start, stdout shows `link listening on HOST:PORT` and `http listening on http://HOST:PORT`\n(port 0 picks a free port). GET /state returns the state as JSON; /ws streams it. A status\nline a second goes to stderr. Safety: stale input (no valid frame for --stale-ms, or the link\nlost), a neutral stick, the switch-on inhibit, one driver at a time, bad frames: see\ndocs/PROTOCOL.md."
     )]
-    Serve {
-        /// The scenario (TOML); the built-in lab scenario if omitted.
-        scenario: Option<PathBuf>,
-        /// The link's address (loopback unless another is given).
-        #[arg(long, default_value = "127.0.0.1:7420")]
-        link: String,
-        /// The HTTP address: the GUI at /, GET /state (JSON), the WebSocket /ws (the state at
-        /// 40 Hz) and /link (the link for the page).
-        #[arg(long, default_value = "127.0.0.1:8080")]
-        http: String,
-        /// The folder of path files the GUI lists, edits and saves (created on the first save).
-        #[arg(long, default_value = "paths")]
-        paths: PathBuf,
-        /// Control loop rate, Hz, up to 1000.
-        #[arg(long, default_value_t = 100.0)]
-        rate_hz: f64,
-        /// Input older than this stops the chair, ms.
-        #[arg(long, default_value_t = 100.0)]
-        stale_ms: f64,
-        /// Stop by itself after this many seconds (as on SIGINT), exit 0.
-        #[arg(long)]
-        duration_s: Option<f64>,
-        /// The folder of the session's recording, session.mcap (default out/sessions/<UTC timestamp>/).
-        #[arg(long)]
-        record: Option<PathBuf>,
-    },
+    Serve(serve::ServeOptions),
     /// Measure the live system's timing, each figure beside its floor in
     /// the same run: the loop's period jitter at 100 Hz and 1 kHz beside a
     /// bare loop (idle, then both cores loaded), and the link's latency
@@ -185,32 +160,7 @@ enum Command {
 enum StatsCommand {
     /// The two-sample t-test of MATLAB's ttest2: pooled (equal) or Welch–Satterthwaite
     /// (unequal) variance, p from Student's t; prints t, df, p and the decision h.
-    Ttest2 {
-        /// Sample a: comma-separated values, or a file of one value a line.
-        #[arg(long)]
-        a: Option<String>,
-        /// Sample b, as --a.
-        #[arg(long)]
-        b: Option<String>,
-        /// Sample a as MEAN,SD,N (SD with n − 1).
-        #[arg(long)]
-        summary_a: Option<String>,
-        /// Sample b as MEAN,SD,N.
-        #[arg(long)]
-        summary_b: Option<String>,
-        /// both | left (mean a < mean b) | right (mean a > mean b).
-        #[arg(long, default_value = "both")]
-        tail: String,
-        /// equal (pooled) | unequal (Welch–Satterthwaite).
-        #[arg(long, default_value = "equal")]
-        vartype: String,
-        /// Significance level.
-        #[arg(long, default_value_t = 0.05)]
-        alpha: f64,
-        /// Print {"t", "df", "p", "h"} as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Ttest2(stats_cmd::TTestOptions),
 }
 
 #[derive(Subcommand)]
@@ -349,25 +299,7 @@ fn main_result() -> Result<()> {
             simulate(&sc, &out, check)
         }
         Some(Command::Demo { out }) => demo(&out),
-        Some(Command::Serve {
-            scenario,
-            link,
-            http,
-            paths,
-            rate_hz,
-            stale_ms,
-            duration_s,
-            record,
-        }) => serve::serve(&serve::ServeOptions {
-            scenario,
-            link,
-            http,
-            paths,
-            rate_hz,
-            stale_ms,
-            duration_s,
-            record,
-        }),
+        Some(Command::Serve(o)) => serve::serve(&o),
         Some(Command::Bench {
             what,
             seconds,
@@ -417,27 +349,8 @@ fn main_result() -> Result<()> {
             rate_hz,
         }) => joystick::joystick(&connect, &input, rate_hz),
         Some(Command::Stats {
-            what:
-                StatsCommand::Ttest2 {
-                    a,
-                    b,
-                    summary_a,
-                    summary_b,
-                    tail,
-                    vartype,
-                    alpha,
-                    json,
-                },
-        }) => stats_cmd::ttest(&stats_cmd::TTestOptions {
-            a,
-            b,
-            summary_a,
-            summary_b,
-            tail,
-            vartype,
-            alpha,
-            json,
-        }),
+            what: StatsCommand::Ttest2(o),
+        }) => stats_cmd::ttest(&o),
         Some(Command::Path {
             what:
                 PathCommand::FromTrace {
@@ -505,16 +418,7 @@ fn main_result() -> Result<()> {
             settings,
         }) => compare(name, file, &out, &settings),
         // The main job: the live system with its GUI on the simulated chair.
-        None => serve::serve(&serve::ServeOptions {
-            scenario: None,
-            link: "127.0.0.1:7420".into(),
-            http: "127.0.0.1:8080".into(),
-            paths: PathBuf::from("paths"),
-            rate_hz: 100.0,
-            stale_ms: 100.0,
-            duration_s: None,
-            record: None,
-        }),
+        None => serve::serve(&serve::ServeOptions::defaults()),
     }
 }
 

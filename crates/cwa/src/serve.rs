@@ -15,16 +15,40 @@ use std::time::Duration;
 /// beside it (section 5.5.3).
 const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
 
-/// Options of `cwa serve`.
+/// Options of `cwa serve` (its command-line flags).
+#[derive(clap::Parser)]
 pub struct ServeOptions {
+    /// The scenario (TOML); the built-in lab scenario if omitted.
     pub scenario: Option<PathBuf>,
+    /// The link's address (loopback unless another is given).
+    #[arg(long, default_value = "127.0.0.1:7420")]
     pub link: String,
+    /// The HTTP address: the GUI at /, GET /state (JSON), the WebSocket /ws (the state at
+    /// 40 Hz) and /link (the link for the page).
+    #[arg(long, default_value = "127.0.0.1:8080")]
     pub http: String,
+    /// The folder of path files the GUI lists, edits and saves (created on the first save).
+    #[arg(long, default_value = "paths")]
     pub paths: PathBuf,
+    /// Control loop rate, Hz, up to 1000.
+    #[arg(long, default_value_t = 100.0)]
     pub rate_hz: f64,
+    /// Input older than this stops the chair, ms.
+    #[arg(long, default_value_t = 100.0)]
     pub stale_ms: f64,
+    /// Stop by itself after this many seconds (as on SIGINT), exit 0.
+    #[arg(long)]
     pub duration_s: Option<f64>,
+    /// The folder of the session's recording, session.mcap (default out/sessions/<UTC timestamp>/).
+    #[arg(long)]
     pub record: Option<PathBuf>,
+}
+
+impl ServeOptions {
+    /// The flags' defaults: the main job (`cwa` with no subcommand).
+    pub fn defaults() -> Self {
+        <Self as clap::Parser>::parse_from(["cwa"])
+    }
 }
 
 pub fn serve(o: &ServeOptions) -> Result<()> {

@@ -47,15 +47,32 @@ fn summary(arg: &str, flag: &str, which: &'static str) -> Result<Summary> {
     Ok(Summary::given(num(m, "MEAN")?, num(s, "SD")?, n, which)?)
 }
 
-/// The options of `cwa stats ttest2`.
+/// The options of `cwa stats ttest2` (its command-line flags).
+#[derive(clap::Args)]
 pub struct TTestOptions {
+    /// Sample a: comma-separated values, or a file of one value a line.
+    #[arg(long)]
     pub a: Option<String>,
+    /// Sample b, as --a.
+    #[arg(long)]
     pub b: Option<String>,
+    /// Sample a as MEAN,SD,N (SD with n − 1).
+    #[arg(long)]
     pub summary_a: Option<String>,
+    /// Sample b as MEAN,SD,N.
+    #[arg(long)]
     pub summary_b: Option<String>,
+    /// both | left (mean a < mean b) | right (mean a > mean b).
+    #[arg(long, default_value = "both")]
     pub tail: String,
+    /// equal (pooled) | unequal (Welch–Satterthwaite).
+    #[arg(long, default_value = "equal")]
     pub vartype: String,
+    /// Significance level.
+    #[arg(long, default_value_t = 0.05)]
     pub alpha: f64,
+    /// Print {"t", "df", "p", "h"} as JSON.
+    #[arg(long)]
     pub json: bool,
 }
 

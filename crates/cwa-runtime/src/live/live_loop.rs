@@ -346,6 +346,38 @@ fn sleep_until(deadline_ns: u64) {
     }
 }
 
+/// Absolute deadlines `start + k·T` on the monotonic clock, and the period
+/// each wake-up ends: the one timing that [`LiveLoop::run`] and its floor
+/// [`bare_loop`] share.
+struct Ticker {
+    start_ns: u64,
+    period_ns: u64,
+    last_ns: u64,
+}
+
+impl Ticker {
+    fn new(rate_hz: f64) -> Self {
+        let start_ns = monotonic_ns();
+        Self {
+            start_ns,
+            period_ns: (1e9 / rate_hz) as u64,
+            last_ns: start_ns,
+        }
+    }
+
+    /// Sleeps until deadline `k`; returns the time of waking (ns), the
+    /// period since the last wake-up (µs), and whether deadline `k` was
+    /// missed by more than a period (an overrun).
+    fn wait(&mut self, k: u64) -> (u64, f64, bool) {
+        let deadline = self.start_ns + k * self.period_ns;
+        sleep_until(deadline);
+        let now = monotonic_ns();
+        let period_us = (now - self.last_ns) as f64 / 1e3;
+        self.last_ns = now;
+        (now, period_us, now > deadline + self.period_ns)
+    }
+}
+
 /// The floor a loop's timing is measured against: the same clock, the
 /// same absolute-deadline sleep and the same statistics as
 /// [`LiveLoop::run`], and no work, for `cycles` periods at `rate_hz`
@@ -355,17 +387,12 @@ pub fn bare_loop(rate_hz: f64, cycles: u64, stop: &AtomicBool) -> PeriodStats {
     if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
         return stats;
     }
-    let period_ns = (1e9 / rate_hz) as u64;
-    let start = monotonic_ns();
-    let mut last = start;
+    let mut ticker = Ticker::new(rate_hz);
     for k in 0..=cycles {
-        let deadline = start + k * period_ns;
-        sleep_until(deadline);
-        let now = monotonic_ns();
+        let (_, period_us, overrun) = ticker.wait(k);
         if k > 0 {
-            stats.record((now - last) as f64 / 1e3, now > deadline + period_ns);
+            stats.record(period_us, overrun);
         }
-        last = now;
         if stop.load(Ordering::Relaxed) {
             break;
         }
@@ -476,10 +503,8 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
     /// chair is brought to rest before it returns: the loop keeps cycling
     /// with a soft stop until the speed is 0 (at most 10 s).
     pub fn run(mut self) -> LoopOutcome {
-        let period_ns = (1e9 / self.config.rate_hz) as u64;
         let dt = 1.0 / self.config.rate_hz;
-        let start = monotonic_ns();
-        let mut last_start = start;
+        let mut ticker = Ticker::new(self.config.rate_hz);
         let mut k: u64 = 0;
         let mut last_input = None;
         let mut last_seq = None;
@@ -488,13 +513,9 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         let every = (self.config.rate_hz as u64).max(1);
         let mut quantiles = [0.0; 3];
         loop {
-            let deadline = start + k * period_ns;
-            sleep_until(deadline);
-            let now = monotonic_ns();
-            let period_us = (now - last_start) as f64 / 1e3;
-            last_start = now;
+            let (now, period_us, overrun) = ticker.wait(k);
             if k > 0 {
-                self.stats.record(period_us, now > deadline + period_ns);
+                self.stats.record(period_us, overrun);
             }
             let stop_asked = self.shared.stop.load(Ordering::Relaxed)
                 || self.config.max_cycles.is_some_and(|m| k >= m);
