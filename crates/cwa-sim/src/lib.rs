@@ -11,6 +11,7 @@
 //! scenario gives a bit-identical trace.
 #![warn(missing_docs)]
 
+pub mod driver;
 mod error;
 pub mod files;
 pub mod input;
@@ -25,10 +26,12 @@ mod trace;
 mod trail;
 pub mod unicycle;
 
+pub use driver::{Driver, Observation};
 pub use error::SimError;
 pub use output::{simulate_into, Outputs};
 pub use run::{
-    run, run_streaming, NullSink, RunResult, StreamOutcome, TraceSink, MAX_IN_MEMORY_STEPS,
+    run, run_driven, run_streaming, NullSink, RunResult, StreamOutcome, TraceSink,
+    MAX_IN_MEMORY_STEPS,
 };
 pub use scenario::{load_path_file, save_path_file, Expectations, Scenario};
 pub use summary::{Summary, SummaryBuilder};

@@ -1,6 +1,7 @@
 //! The fixed-step simulation loop: the simulated chair and ring round the
 //! runtime's one [`Cycle`].
 
+use crate::driver::{Driver, Observation};
 use crate::error::SimError;
 use crate::scenario::Scenario;
 use crate::summary::{Summary, SummaryBuilder};
@@ -23,6 +24,11 @@ pub trait TraceSink {
     /// One update of the sensor ring (only with `[sim] sensors_csv`).
     fn sensors(&mut self, _t_s: f64, _readings: &[Echo]) -> Result<(), SimError> {
         Ok(())
+    }
+    /// Whether the run should end after the last row (a trial's end
+    /// rule); checked after every row. Default: never.
+    fn done(&self) -> bool {
+        false
     }
 }
 
@@ -205,6 +211,20 @@ pub fn run_streaming(
     scenario: &Scenario,
     sink: &mut dyn TraceSink,
 ) -> Result<StreamOutcome, SimError> {
+    run_driven(scenario, &mut scenario.input(), sink)
+}
+
+/// Runs `scenario` with `driver` on the stick instead of its `[input]`
+/// script (the loop of [`run_streaming`]): before each cycle the driver
+/// observes the chair's pose and the previous cycle's report
+/// ([`Observation`]) and returns the stick. The run ends at the scenario's
+/// duration, at the end of the path (`[sim] stop_at_end`), or when
+/// [`TraceSink::done`] says so. Deterministic when the driver is.
+pub fn run_driven(
+    scenario: &Scenario,
+    driver: &mut dyn Driver,
+    sink: &mut dyn TraceSink,
+) -> Result<StreamOutcome, SimError> {
     let label = scenario.name();
     let fail = |key: &str, e: String| SimError::Scenario {
         file: label.to_string(),
@@ -238,14 +258,18 @@ pub fn run_streaming(
     let sigma = disturbance.curvature_sigma_per_m;
     let mut rng = ChaCha8Rng::seed_from_u64(disturbance.seed);
     let noise = Normal::new(0.0, sigma.max(0.0)).ok();
-    let input = scenario.input();
+    let mut last: Option<cwa_runtime::CycleReport> = None;
     let truth = GroundTruth::of(scenario);
     let mut summary = summary_for(scenario, dt);
     let mut trail = Trail::new(4000);
     let mut pose = scenario.start();
     for k in 0..steps {
         let t = k as f64 * dt;
-        let stick = input.at(t);
+        let stick = driver.stick(&Observation {
+            t_s: t,
+            pose,
+            last: last.as_ref(),
+        });
         let position = pose.position_in_world();
         let echoes = match ring.as_mut() {
             Some(ring) => {
@@ -267,6 +291,10 @@ pub fn run_streaming(
         summary.push(&row);
         trail.push(pose.x_m, pose.y_m);
         sink.row(&row)?;
+        last = Some(rep);
+        if sink.done() {
+            break;
+        }
         if scenario.sim().stop_at_end
             && step.status == Status::EndOfPath
             && step.command.v_mps == 0.0

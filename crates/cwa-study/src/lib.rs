@@ -1,7 +1,9 @@
-//! The CWA's user studies (sections 3.8, 5.5 and 6.2 of the thesis). So
-//! far: the statistics the thesis reports, with MATLAB's semantics
-//! ([`stats`]). Protocols, virtual drivers and metrics build on it
-//! (issue 12, in progress).
+//! The statistics the thesis reports on its user studies (sections 3.8
+//! and 5.5), with MATLAB's semantics: sample summaries and the two-sample
+//! t-test `ttest2` ([`stats`]), and the two-sample F-test for variances
+//! `vartest2` ([`vartest`]). The protocols, virtual drivers and metrics
+//! are in `cwa-experiment`, which builds on them.
 #![warn(missing_docs)]
 
 pub mod stats;
+pub mod vartest;

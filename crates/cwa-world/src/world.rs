@@ -121,6 +121,30 @@ impl World {
         best
     }
 
+    /// The index of the obstacle named `name` in [`World::obstacles`].
+    pub fn obstacle_index(&self, name: &str) -> Option<usize> {
+        self.obstacles.iter().position(|o| o.name == name)
+    }
+
+    /// Shortest distance, m, from `footprint` (VCP at `position_in_world`,
+    /// heading `heading_rad`) to obstacle `index` alone (0 when touching or
+    /// overlapping; `None` for no such obstacle). Allocates nothing.
+    pub fn distance_to(
+        &self,
+        footprint: &Footprint,
+        position_in_world: Vec2,
+        heading_rad: f64,
+        index: usize,
+    ) -> Option<f64> {
+        let o = self.obstacles.get(index)?;
+        let pose = footprint.pose_in_world(position_in_world, heading_rad);
+        Some(
+            query::distance(&pose, &footprint.shape(), &o.pose, o.shape.as_ref())
+                .map(|d| d.distance)
+                .unwrap_or(f64::INFINITY),
+        )
+    }
+
     /// Distance along the ray from `origin` in unit direction `dir` to the
     /// first obstacle within `max_m`, or `None` (solid: an origin inside an
     /// obstacle reads 0).

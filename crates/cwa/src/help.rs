@@ -176,3 +176,33 @@ pub fn top() -> String {
         cwa_compare::COMPARISONS.join(", ")
     )
 }
+
+/// `cwa experiment --help`: the protocol format, the drivers and the files.
+pub fn experiment() -> String {
+    "PROTOCOLS (examples/protocols/: lab-task.toml, case1-wall.toml, case2-obstacle.toml)
+  A protocol file (TOML) names its scenario (relative to the file), the drivers' intent
+  (follow-path | stop-at-line | pass-obstacle), trials_per_condition (default 5), order
+  (blocked: the conditions as listed, each one's trials in a row; rotated: the list rotated
+  by one per subject), and:
+    [[conditions]]  name, description, vision = bool, force_feedback = bool, mode (optional)
+    [end]           max_duration_s, on_collision (default true), at_rest_s, on_target
+    [measure]       obstacle (min_distance_m is measured to it), oscillation_band_m (0.05)
+    [target]        one of: cross_line = LINE | pass_line = LINE | reach = { x_m, y_m, radius_m }
+    [driver]        overrides of the virtual population, FIELD = { mean, sd, min, max }
+  The scenario's [input] is not used: the driver drives.
+
+VIRTUAL DRIVERS
+  A seeded model of a user for piloting a study: reaction time, motor noise, preferred
+  speed, an intent, and perception by condition (vision: seen positions with a small bias;
+  force feedback: the feedback force felt and yielded to; neither: a remembered obstacle and
+  dead reckoning, with errors). Each subject draws its own parameters. A model for piloting,
+  not a claim about people (see the cwa-experiment crate docs).
+
+FILES
+  run:     DIR/trials.csv (protocol,condition,subject,trial,seed,travel_time_s,parallel_move,
+           normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,
+           outcome), DIR/trials/sNNN-COND-tNN.csv (traces), DIR/manifest.json, DIR/scene.json
+  analyze: DIR/stats.csv, DIR/ttests.csv, DIR/*.png, DIR/report.md
+"
+    .to_string()
+}

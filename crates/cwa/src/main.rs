@@ -18,6 +18,7 @@ macro_rules! say {
 }
 
 mod bench;
+mod experiment;
 mod help;
 mod joystick;
 mod path_cmd;
@@ -126,6 +127,13 @@ enum Command {
         /// Which settings: thesis, chair or both.
         #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
         settings: String,
+    },
+    /// The user studies (sections 3.8, 5.5): protocols run by virtual drivers or people,
+    /// their metrics, statistics, figures and reports.
+    #[command(after_help = help::experiment())]
+    Experiment {
+        #[command(subcommand)]
+        what: experiment::ExperimentCommand,
     },
     /// Statistics of the user studies, with MATLAB's semantics.
     Stats {
@@ -348,6 +356,7 @@ fn main_result() -> Result<()> {
             input,
             rate_hz,
         }) => joystick::joystick(&connect, &input, rate_hz),
+        Some(Command::Experiment { what }) => experiment::experiment(&what),
         Some(Command::Stats {
             what: StatsCommand::Ttest2(o),
         }) => stats_cmd::ttest(&o),

@@ -293,6 +293,12 @@ impl Scenario {
         Ok(self)
     }
 
+    /// Sets the control mode.
+    pub fn with_mode(mut self, mode: Mode) -> Self {
+        self.mode = mode;
+        self
+    }
+
     /// Whether the run ends once the chair has stopped at the path's end.
     pub fn with_stop_at_end(mut self, stop: bool) -> Self {
         self.sim.stop_at_end = stop;

@@ -1,0 +1,66 @@
+//! Errors of the experiment layer: each names the file, key or trial.
+
+use thiserror::Error;
+
+/// What went wrong, and where.
+#[derive(Debug, Error)]
+pub enum ExperimentError {
+    /// A protocol file that does not parse or validate.
+    #[error("{file}: {key}: {message}")]
+    Protocol {
+        /// The protocol file.
+        file: String,
+        /// The offending key, e.g. `conditions[2].mode`.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A parameter of a command (subjects, seed, sweep values) out of range.
+    #[error("{name}: {message}")]
+    Parameter {
+        /// The parameter, e.g. `--subjects`.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A result file (trials.csv, a trace) that does not parse.
+    #[error("{file}:{line}: {message}")]
+    Data {
+        /// The file.
+        file: String,
+        /// Its 1-based line (0: the file as a whole).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The simulation layer failed (scenario, I/O, plot).
+    #[error(transparent)]
+    Sim(#[from] cwa_sim::SimError),
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+pub(crate) fn protocol_err(
+    file: &str,
+    key: impl Into<String>,
+    message: impl Into<String>,
+) -> ExperimentError {
+    ExperimentError::Protocol {
+        file: file.to_string(),
+        key: key.into(),
+        message: message.into(),
+    }
+}
+
+pub(crate) fn io_err(path: &std::path::Path) -> impl Fn(std::io::Error) -> ExperimentError + '_ {
+    move |source| ExperimentError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}

@@ -1,0 +1,453 @@
+//! The figures of `cwa experiment analyze`, drawn with plotters (PNG,
+//! the bundled DejaVu Sans), each written atomically:
+//!
+//! - `trajectories-COND.png`: a grid of every trial's trajectory in one
+//!   condition, one row per subject and one column per trial (Figs. 5.17,
+//!   5.21), drawn over the guide path (grey), the obstacles (brown) and the
+//!   lines (yellow); green for success, orange for target unreached, red
+//!   for a collision. The first [`GRID_SUBJECTS`] subjects are drawn.
+//! - `normplot-min_distance_m.png`: the normal-probability plot of the
+//!   shortest distance per condition (Figs. 5.18, 5.22), as MATLAB's
+//!   `normplot`: the `i`-th smallest of `n` values against the standard
+//!   normal quantile `Φ⁻¹((i − 0.5)/n)`, with a line through each
+//!   condition's first and third quartiles.
+//! - `joystick-move.png`: the parallel and normal joystick move of every
+//!   trial against its number within its condition, with each condition's
+//!   mean per trial number (Figs. 3.30, 3.31).
+
+use crate::analyze::Analysis;
+use crate::error::ExperimentError;
+use crate::metrics::Outcome;
+use crate::run::SceneFile;
+use cwa_sim::files::{commit_temp, temp_beside};
+use plotters::prelude::*;
+use statrs::distribution::{ContinuousCDF, Normal};
+use std::path::Path;
+
+/// The most subjects a trajectory grid shows.
+pub const GRID_SUBJECTS: u32 = 6;
+
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(90, 90, 90),
+];
+
+fn plot_err(file: &Path, e: impl std::fmt::Display) -> ExperimentError {
+    ExperimentError::Sim(cwa_sim::SimError::Plot {
+        path: file.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// The `x_m`, `y_m` columns of a trace CSV (every `step`-th row).
+pub fn read_xy(file: &Path, step: usize) -> Result<Vec<(f64, f64)>, ExperimentError> {
+    let text = cwa_sim::files::read_text(file)?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    let cols: Vec<&str> = header.split(',').collect();
+    let find = |name: &str| {
+        cols.iter()
+            .position(|c| *c == name)
+            .ok_or_else(|| ExperimentError::Data {
+                file: file.display().to_string(),
+                line: 1,
+                message: format!("no {name} column"),
+            })
+    };
+    let (ix, iy) = (find("x_m")?, find("y_m")?);
+    let mut out = Vec::new();
+    for (i, line) in lines.enumerate() {
+        if i % step.max(1) != 0 {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let get = |k: usize| -> Result<f64, ExperimentError> {
+            f.get(k)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| ExperimentError::Data {
+                    file: file.display().to_string(),
+                    line: i + 2,
+                    message: format!("column {} is not a finite number", k + 1),
+                })
+        };
+        out.push((get(ix)?, get(iy)?));
+    }
+    Ok(out)
+}
+
+fn outcome_colour(o: Outcome) -> RGBColor {
+    match o {
+        Outcome::Success => RGBColor(30, 150, 60),
+        Outcome::TargetUnreached => RGBColor(240, 140, 0),
+        Outcome::Collision => RGBColor(210, 30, 30),
+    }
+}
+
+fn bounds(scene: &SceneFile) -> ((f64, f64), (f64, f64)) {
+    let pts = scene
+        .path
+        .iter()
+        .chain(scene.obstacles.iter().flatten())
+        .map(|p| (p[0], p[1]));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        return ((0.0, 1.0), (0.0, 1.0));
+    }
+    let m = 0.5;
+    ((x0 - m, x1 + m), (y0 - m, y1 + m))
+}
+
+fn trajectory_grid(
+    dir: &Path,
+    a: &Analysis,
+    scene: &SceneFile,
+    condition: &str,
+) -> Result<Option<String>, ExperimentError> {
+    let mut cells = Vec::new();
+    for t in a
+        .trials
+        .iter()
+        .filter(|t| t.condition == condition && t.subject <= GRID_SUBJECTS)
+    {
+        let trace = dir
+            .join("trials")
+            .join(format!("s{:03}-{condition}-t{:02}.csv", t.subject, t.trial));
+        if !trace.exists() {
+            return Ok(None);
+        }
+        cells.push((t.subject, t.trial, t.outcome, read_xy(&trace, 5)?));
+    }
+    if cells.is_empty() {
+        return Ok(None);
+    }
+    let subjects = cells.iter().map(|c| c.0).max().unwrap_or(1) as usize;
+    let trials = cells.iter().map(|c| c.1).max().unwrap_or(1) as usize;
+    let ((x0, x1), (y0, y1)) = bounds(scene);
+    let cell_w = 260u32;
+    let cell_h = ((f64::from(cell_w) * (y1 - y0) / (x1 - x0)).round() as u32).clamp(60, 400) + 24;
+    let (w, h) = (cell_w * trials as u32, cell_h * subjects as u32 + 40);
+    let name = format!("trajectories-{condition}.png");
+    let file = dir.join(&name);
+    let tmp = temp_beside(&file);
+    cwa_sim::plot::register_fonts();
+    {
+        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(&file, e))?;
+        let (title, body) = root.split_vertically(40);
+        title
+            .draw_text(
+                &format!(
+                    "{condition}: every trial (rows: subjects, columns: trials); green success, orange target unreached, red collision"
+                ),
+                &("sans-serif", 16).into_text_style(&title),
+                (10, 12),
+            )
+            .map_err(|e| plot_err(&file, e))?;
+        let areas = body.split_evenly((subjects, trials));
+        for (subject, trial, outcome, xy) in &cells {
+            let idx = (*subject as usize - 1) * trials + (*trial as usize - 1);
+            let Some(area) = areas.get(idx) else { continue };
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("subject {subject}, trial {trial}"),
+                    ("sans-serif", 12),
+                )
+                .margin(4)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|e| plot_err(&file, e))?;
+            for o in &scene.obstacles {
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        o.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                        RGBColor(205, 150, 100).filled(),
+                    )))
+                    .map_err(|e| plot_err(&file, e))?;
+            }
+            for (_, from, to) in &scene.lines {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(from[0], from[1]), (to[0], to[1])],
+                        RGBColor(230, 180, 0).stroke_width(2),
+                    ))
+                    .map_err(|e| plot_err(&file, e))?;
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    scene.path.iter().map(|p| (p[0], p[1])),
+                    RGBColor(160, 160, 160).stroke_width(1),
+                ))
+                .map_err(|e| plot_err(&file, e))?;
+            chart
+                .draw_series(LineSeries::new(
+                    xy.iter().copied(),
+                    outcome_colour(*outcome).stroke_width(2),
+                ))
+                .map_err(|e| plot_err(&file, e))?;
+            area.draw(&Rectangle::new(
+                [
+                    (0, 0),
+                    (
+                        area.dim_in_pixel().0 as i32 - 1,
+                        area.dim_in_pixel().1 as i32 - 1,
+                    ),
+                ],
+                RGBColor(220, 220, 220),
+            ))
+            .map_err(|e| plot_err(&file, e))?;
+        }
+        root.present().map_err(|e| plot_err(&file, e))?;
+    }
+    commit_temp(&tmp, &file)?;
+    Ok(Some(name))
+}
+
+/// The `q`-quantile of sorted values (linear between order statistics,
+/// MATLAB's `prctile` convention: the `i`-th of `n` is at `(i − 0.5)/n`).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let n = sorted.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let pos = q * n as f64 - 0.5;
+    if pos <= 0.0 {
+        return sorted[0];
+    }
+    let i = pos.floor() as usize;
+    if i + 1 >= n {
+        return sorted[n - 1];
+    }
+    let w = pos - i as f64;
+    sorted[i] * (1.0 - w) + sorted[i + 1] * w
+}
+
+/// The points of a normal-probability plot: `(x_(i), Φ⁻¹((i − 0.5)/n))`.
+pub fn normal_probability_points(values: &[f64]) -> Vec<(f64, f64)> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let Ok(z) = Normal::new(0.0, 1.0) else {
+        return Vec::new();
+    };
+    v.iter()
+        .enumerate()
+        .map(|(i, x)| (*x, z.inverse_cdf((i as f64 + 0.5) / n as f64)))
+        .collect()
+}
+
+fn normplot(dir: &Path, a: &Analysis, metric: &str) -> Result<Option<String>, ExperimentError> {
+    let series: Vec<(String, Vec<(f64, f64)>)> = a
+        .conditions
+        .iter()
+        .map(|c| (c.clone(), normal_probability_points(&a.values(metric, c))))
+        .filter(|(_, p)| p.len() >= 2)
+        .collect();
+    if series.is_empty() {
+        return Ok(None);
+    }
+    let all = series.iter().flat_map(|(_, p)| p.iter());
+    let (mut x0, mut x1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, z) in all {
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        z0 = z0.min(*z);
+        z1 = z1.max(*z);
+    }
+    let mx = 0.05 * (x1 - x0).max(0.05);
+    let name = format!("normplot-{metric}.png");
+    let file = dir.join(&name);
+    let tmp = temp_beside(&file);
+    cwa_sim::plot::register_fonts();
+    {
+        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(&file, e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Normal probability plot of {metric}"),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d((x0 - mx)..(x1 + mx), (z0 - 0.3)..(z1 + 0.3))
+            .map_err(|e| plot_err(&file, e))?;
+        let z = Normal::new(0.0, 1.0).map_err(|e| plot_err(&file, e))?;
+        chart
+            .configure_mesh()
+            .x_desc(metric)
+            .y_desc("probability")
+            .y_label_formatter(&|v| format!("{:.3}", z.cdf(*v)))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| plot_err(&file, e))?;
+        for (i, (c, pts)) in series.iter().enumerate() {
+            let col = COLOURS[i % COLOURS.len()];
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|&(x, y)| Cross::new((x, y), 5, col.stroke_width(2))),
+                )
+                .map_err(|e| plot_err(&file, e))?
+                .label(c.as_str())
+                .legend(move |(x, y)| Cross::new((x + 10, y), 5, col.stroke_width(2)));
+            let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+            let (q1, q3) = (quantile(&xs, 0.25), quantile(&xs, 0.75));
+            let (z1q, z3q) = (z.inverse_cdf(0.25), z.inverse_cdf(0.75));
+            if q3 > q1 {
+                // Clipped here: plotters clamps points outside the chart,
+                // which would bend the line.
+                let slope = (z3q - z1q) / (q3 - q1);
+                let (zlo, zhi) = (z0 - 0.3, z1 + 0.3);
+                let (xlo, xhi) = (x0 - mx, x1 + mx);
+                let x_at = |zz: f64| (q1 + (zz - z1q) / slope).clamp(xlo, xhi);
+                let line = [x_at(zlo), x_at(zhi)].map(|x| (x, z1q + slope * (x - q1)));
+                chart
+                    .draw_series(LineSeries::new(line, col.stroke_width(1)))
+                    .map_err(|e| plot_err(&file, e))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| plot_err(&file, e))?;
+        root.present().map_err(|e| plot_err(&file, e))?;
+    }
+    commit_temp(&tmp, &file)?;
+    Ok(Some(name))
+}
+
+fn joystick_move(dir: &Path, a: &Analysis) -> Result<Option<String>, ExperimentError> {
+    let trials_max = a.trials.iter().map(|t| t.trial).max().unwrap_or(1);
+    let name = "joystick-move.png".to_string();
+    let file = dir.join(&name);
+    let tmp = temp_beside(&file);
+    cwa_sim::plot::register_fonts();
+    {
+        let root = BitMapBackend::new(&tmp, (1000, 900)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(&file, e))?;
+        let panels = root.split_evenly((2, 1));
+        let nc = a.conditions.len().max(1) as f64;
+        for (panel, (metric, title)) in panels.iter().zip([
+            (
+                "parallel_move",
+                "Parallel joystick move per trial (Fig. 3.30)",
+            ),
+            ("normal_move", "Normal joystick move per trial (Fig. 3.31)"),
+        ]) {
+            let ymax = a
+                .trials
+                .iter()
+                .filter_map(|t| t.value(metric))
+                .fold(0.0, f64::max)
+                .max(1e-6)
+                * 1.08;
+            let mut chart = ChartBuilder::on(panel)
+                .caption(title, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(36)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0.5..(f64::from(trials_max) + 0.5), 0.0..ymax)
+                .map_err(|e| plot_err(&file, e))?;
+            chart
+                .configure_mesh()
+                .x_desc("trial")
+                .x_labels(trials_max as usize + 2)
+                .x_label_formatter(&|v| {
+                    if (v - v.round()).abs() < 1e-6 && *v >= 1.0 {
+                        format!("{v:.0}")
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_desc(format!("{metric} (N)"))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|e| plot_err(&file, e))?;
+            for (i, c) in a.conditions.iter().enumerate() {
+                let col = COLOURS[i % COLOURS.len()];
+                let offset = (i as f64 - 0.5 * (nc - 1.0)) * 0.08;
+                let pts: Vec<(f64, f64)> = a
+                    .trials
+                    .iter()
+                    .filter(|t| &t.condition == c)
+                    .filter_map(|t| Some((f64::from(t.trial) + offset, t.value(metric)?)))
+                    .collect();
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .map(|&p| Circle::new(p, 3, col.mix(0.5).filled())),
+                    )
+                    .map_err(|e| plot_err(&file, e))?;
+                let means: Vec<(f64, f64)> = (1..=trials_max)
+                    .filter_map(|k| {
+                        let v: Vec<f64> = a
+                            .trials
+                            .iter()
+                            .filter(|t| &t.condition == c && t.trial == k)
+                            .filter_map(|t| t.value(metric))
+                            .collect();
+                        (!v.is_empty()).then(|| {
+                            (
+                                f64::from(k) + offset,
+                                v.iter().sum::<f64>() / v.len() as f64,
+                            )
+                        })
+                    })
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(means, col.stroke_width(2)))
+                    .map_err(|e| plot_err(&file, e))?
+                    .label(format!("{c} (mean)"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|e| plot_err(&file, e))?;
+        }
+        root.present().map_err(|e| plot_err(&file, e))?;
+    }
+    commit_temp(&tmp, &file)?;
+    Ok(Some(name))
+}
+
+/// Draws every figure of the module docs into `dir` and returns their
+/// names. Trajectory grids need the traces (`trials/`); a run made with
+/// `--no-traces` has none, and the report says so.
+pub fn draw_all(
+    dir: &Path,
+    a: &Analysis,
+    scene: &SceneFile,
+) -> Result<Vec<String>, ExperimentError> {
+    let mut out = Vec::new();
+    for c in &a.conditions {
+        if let Some(n) = trajectory_grid(dir, a, scene, c)? {
+            out.push(n);
+        }
+    }
+    if let Some(n) = normplot(dir, a, "min_distance_m")? {
+        out.push(n);
+    }
+    if let Some(n) = joystick_move(dir, a)? {
+        out.push(n);
+    }
+    Ok(out)
+}

@@ -1,0 +1,32 @@
+//! The CWA's user studies as runnable protocols (sections 3.8, 5.5 and
+//! 6.2 of the thesis).
+//!
+//! - [`protocol`]: a study's protocol file (scenario, conditions, trials,
+//!   order, end rule, target, measured obstacle);
+//! - [`population`] and [`virtual_driver`]: seeded virtual subjects that
+//!   pilot a protocol in silico: a model for piloting, not a claim about
+//!   people;
+//! - [`metrics`]: the trial metrics, defined precisely, computed from a
+//!   trace row by row;
+//! - [`trial`] and [`run`]: one trial on the shared control cycle, and all
+//!   of them in parallel with byte-identical files whatever the threads;
+//! - [`analyze`]: `stats.csv`, `ttests.csv` (MATLAB's `ttest2`,
+//!   `cwa_study::stats`), the figures and `report.md`;
+//! - [`sweep`]: a parameter study (β) over the virtual drivers.
+#![warn(missing_docs)]
+
+pub mod analyze;
+mod error;
+pub mod figures;
+pub mod metrics;
+pub mod population;
+pub mod protocol;
+pub mod report;
+pub mod run;
+pub mod seeds;
+pub mod sweep;
+pub mod trial;
+pub mod virtual_driver;
+
+pub use error::ExperimentError;
+pub use protocol::Protocol;

@@ -1,0 +1,175 @@
+//! One simulated trial: the protocol's scenario in the trial's condition,
+//! a virtual driver on the stick, the metrics measured as it runs.
+
+use crate::error::ExperimentError;
+use crate::metrics::{Monitor, MonitorSpec, TrialMetrics};
+use crate::population::SubjectParams;
+use crate::protocol::{PlannedTrial, Protocol};
+use crate::seeds::trial_seed;
+use crate::virtual_driver::{Setting, VirtualDriver};
+use cwa_sim::{run_driven, Scenario, SimError, TraceRow, TraceSink, TRACE_HEADER};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
+
+/// A trial's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialResult {
+    /// Which trial.
+    pub planned: PlannedTrial,
+    /// Its seed.
+    pub seed: u64,
+    /// Its metrics.
+    pub metrics: TrialMetrics,
+    /// The control cycles it ran.
+    pub cycles: u64,
+}
+
+/// Measures every row, and keeps the trace's CSV text if asked.
+struct TrialSink<'a> {
+    monitor: Monitor<'a>,
+    csv: Option<String>,
+}
+
+impl TraceSink for TrialSink<'_> {
+    fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
+        self.monitor.push(row);
+        if let Some(out) = self.csv.as_mut() {
+            row.write_csv(out);
+        }
+        Ok(())
+    }
+    fn done(&self) -> bool {
+        self.monitor.done()
+    }
+}
+
+/// The parts of a trial that do not change between its trials: the
+/// scenario of each condition, shared.
+#[derive(Debug, Clone)]
+pub struct TrialBench {
+    scenarios: Vec<Scenario>,
+    worlds: Vec<Arc<cwa_world::World>>,
+    paths: Vec<Arc<cwa_path::GuidePath>>,
+    obstacle: Option<usize>,
+}
+
+impl TrialBench {
+    /// Prepares `protocol`'s conditions (each with its mode), with the
+    /// controller parameters replaced by `params` if given (a sweep).
+    pub fn new(
+        protocol: &Protocol,
+        params: Option<cwa_control::EpcParams>,
+    ) -> Result<Self, ExperimentError> {
+        let mut scenarios = Vec::new();
+        for i in 0..protocol.conditions().len() {
+            let mut s = protocol.scenario_for(i);
+            if let Some(p) = params {
+                s = s.with_params(p)?;
+            }
+            scenarios.push(s);
+        }
+        let worlds = scenarios
+            .iter()
+            .map(|s| Arc::new(s.world().clone()))
+            .collect();
+        let paths = scenarios
+            .iter()
+            .map(|s| Arc::new(s.path().clone()))
+            .collect();
+        let obstacle = protocol
+            .file
+            .measure
+            .obstacle
+            .as_deref()
+            .and_then(|n| protocol.scenario.world().obstacle_index(n));
+        Ok(Self {
+            scenarios,
+            worlds,
+            paths,
+            obstacle,
+        })
+    }
+
+    /// The scenario of condition `i`.
+    pub fn scenario(&self, i: usize) -> Option<&Scenario> {
+        self.scenarios.get(i)
+    }
+}
+
+/// Runs one planned trial of `protocol` for a subject with `subject`
+/// parameters, in a run seeded `seed`. With `keep_trace`, the trace's CSV
+/// text (header and one row per cycle, the format of `cwa sim`) is
+/// returned too.
+pub fn run_trial(
+    protocol: &Protocol,
+    bench: &TrialBench,
+    subject: &SubjectParams,
+    planned: &PlannedTrial,
+    seed: u64,
+    keep_trace: bool,
+) -> Result<(TrialResult, Option<String>), ExperimentError> {
+    let c = planned.condition;
+    let (Some(scenario), Some(world), Some(path), Some(condition)) = (
+        bench.scenarios.get(c),
+        bench.worlds.get(c),
+        bench.paths.get(c),
+        protocol.conditions().get(c),
+    ) else {
+        return Err(ExperimentError::Parameter {
+            name: "condition".into(),
+            message: format!("no condition {c} in the protocol"),
+        });
+    };
+    let tseed = trial_seed(seed, planned.subject, c, planned.trial);
+    let mut rng = ChaCha8Rng::seed_from_u64(tseed);
+    let errors = subject.trial_errors(&mut rng);
+    let setting = Setting {
+        path: path.clone(),
+        world: world.clone(),
+        footprint: scenario.footprint(),
+        obstacle: bench.obstacle,
+        params: scenario.params(),
+        limits: scenario.limits(),
+        mode: scenario.mode(),
+        start: scenario.start(),
+        dt_s: scenario.sim().dt_s,
+    };
+    let mut driver = VirtualDriver::new(
+        *subject,
+        errors,
+        condition,
+        protocol.file.intent,
+        setting,
+        planned.trial,
+        tseed ^ 0x6D6F_746F_725F_6E6F,
+    );
+    let spec = MonitorSpec {
+        world,
+        footprint: scenario.footprint(),
+        target: &protocol.target,
+        obstacle: bench.obstacle,
+        band_m: protocol.file.measure.oscillation_band_m,
+        dt_s: scenario.sim().dt_s,
+        end: protocol.file.end,
+    };
+    let mut sink = TrialSink {
+        monitor: Monitor::new(spec),
+        csv: keep_trace.then(|| {
+            let mut s = String::with_capacity(scenario.steps() as usize * 260 + 400);
+            s.push_str(TRACE_HEADER);
+            s.push('\n');
+            s
+        }),
+    };
+    run_driven(scenario, &mut driver, &mut sink)?;
+    Ok((
+        TrialResult {
+            planned: planned.clone(),
+            seed: tseed,
+            metrics: sink.monitor.metrics(),
+            cycles: sink.monitor.rows(),
+        },
+        sink.csv,
+    ))
+}

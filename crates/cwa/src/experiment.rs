@@ -1,0 +1,196 @@
+//! `cwa experiment run|analyze|serve|sweep`: the user studies (see the
+//! `cwa-experiment` crate).
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use cwa_experiment::run::{plan, run_into, RunOptions};
+use cwa_experiment::Protocol;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::PathBuf;
+
+/// `cwa experiment …`.
+#[derive(Subcommand)]
+pub enum ExperimentCommand {
+    /// Run a protocol's trials with virtual drivers, in parallel on all cores, and write
+    /// DIR/trials.csv, DIR/trials/*.csv (each trial's trace), DIR/manifest.json and
+    /// DIR/scene.json. The same seed gives byte-identical files whatever --jobs.
+    Run(RunArgs),
+    /// Analyse a run's directory: DIR/stats.csv (metric,condition,n,mean,sd,min,max),
+    /// DIR/ttests.csv (metric,condition_a,condition_b,tail,variance,t,df,p; MATLAB's ttest2),
+    /// the figures (trajectory grids, normal-probability plot of the shortest distance,
+    /// joystick move per trial) and DIR/report.md, which embeds them.
+    Analyze {
+        /// The run's directory (the --out of `cwa experiment run`).
+        dir: PathBuf,
+    },
+    /// A parameter study: run the protocol's virtual drivers for each value (same subjects
+    /// and seeds) and write DIR/sweep.csv and DIR/sweep.png: travel time, joystick effort,
+    /// clearance and collisions against the parameter, per condition.
+    Sweep(SweepArgs),
+}
+
+/// `cwa experiment sweep`.
+#[derive(Args)]
+pub struct SweepArgs {
+    /// The protocol file.
+    pub protocol: PathBuf,
+    /// The parameter: beta (elastic.beta) or p (gains.p).
+    #[arg(long, default_value = "beta")]
+    pub param: String,
+    /// The values, comma-separated (e.g. 0,0.1,0.25,0.5).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub values: Vec<f64>,
+    /// Virtual subjects per value.
+    #[arg(long, default_value_t = 6)]
+    pub subjects: u32,
+    /// The run's seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "out/sweep")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+/// `cwa experiment run`.
+#[derive(Args)]
+pub struct RunArgs {
+    /// The protocol file (examples/protocols/*.toml).
+    pub protocol: PathBuf,
+    /// Virtual subjects.
+    #[arg(long, default_value_t = 6)]
+    pub subjects: u32,
+    /// The run's seed: every subject's and trial's seed derives from it.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "out/experiment")]
+    pub out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Do not write the per-trial traces (trials.csv, manifest and scene only).
+    #[arg(long)]
+    pub no_traces: bool,
+}
+
+pub(crate) fn pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(j) = jobs {
+        anyhow::ensure!((1..=256).contains(&j), "--jobs: must be 1–256, got {j}");
+        b = b.num_threads(j);
+    }
+    b.build().context("starting the worker threads")
+}
+
+pub(crate) fn progress_bar(total: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(
+        "{prefix} [{bar:40}] {pos}/{len} trials, {elapsed} (eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+fn run(a: &RunArgs) -> Result<()> {
+    let protocol = Protocol::load(&a.protocol)?;
+    let opts = RunOptions {
+        subjects: a.subjects,
+        seed: a.seed,
+        params: None,
+    };
+    let total = plan(&protocol, a.subjects).len() as u64;
+    let bar = progress_bar(total, &protocol.file.name);
+    let started = std::time::Instant::now();
+    let out = pool(a.jobs)?.install(|| {
+        run_into(
+            &a.out,
+            &protocol,
+            &a.protocol.display().to_string(),
+            &opts,
+            !a.no_traces,
+            &|| bar.inc(1),
+        )
+    })?;
+    bar.finish_and_clear();
+    say!(
+        "{}: {} trials of {} subjects in {:.2} s",
+        protocol.file.name,
+        out.trials.len(),
+        a.subjects,
+        started.elapsed().as_secs_f64()
+    );
+    say!("  trials:   {}", a.out.join("trials.csv").display());
+    if !a.no_traces {
+        say!("  traces:   {}", a.out.join("trials").display());
+    }
+    say!("  manifest: {}", a.out.join("manifest.json").display());
+    Ok(())
+}
+
+fn analyze(dir: &std::path::Path) -> Result<()> {
+    let w = cwa_experiment::analyze::analyze_dir(dir)?;
+    say!(
+        "{} trials in {} conditions ({})",
+        w.analysis.trials.len(),
+        w.analysis.conditions.len(),
+        w.analysis.conditions.join(", ")
+    );
+    say!("  stats:   {}", dir.join("stats.csv").display());
+    say!("  t-tests: {}", dir.join("ttests.csv").display());
+    for f in &w.figures {
+        say!("  figure:  {}", dir.join(f).display());
+    }
+    say!("  report:  {}", dir.join("report.md").display());
+    Ok(())
+}
+
+fn sweep(a: &SweepArgs) -> Result<()> {
+    use cwa_experiment::sweep::{draw_sweep, sweep, sweep_csv, SweepParam};
+    let protocol = Protocol::load(&a.protocol)?;
+    let param = SweepParam::parse(&a.param)?;
+    let total = plan(&protocol, a.subjects).len() as u64 * a.values.len() as u64;
+    let bar = progress_bar(total, &format!("{} sweep", param.name()));
+    let points = pool(a.jobs)?.install(|| {
+        sweep(&protocol, param, &a.values, a.subjects, a.seed, &|| {
+            bar.inc(1)
+        })
+    })?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
+    cwa_sim::files::write_atomic(
+        &a.out.join("sweep.csv"),
+        sweep_csv(param, &points).as_bytes(),
+    )?;
+    let png = draw_sweep(&a.out, param, &points)?;
+    say!("| {} | condition | travel time (s) | joystick move (N) | shortest distance (m) | collisions | target unreached |", param.name());
+    say!("|---|---|---|---|---|---|---|");
+    for p in &points {
+        say!(
+            "| {} | {} | {:.2} | {:.1} | {:.3} | {:.0}% | {:.0}% |",
+            p.value,
+            p.condition,
+            p.travel_time_s,
+            p.joystick_move,
+            p.min_distance_m,
+            100.0 * p.collision_rate,
+            100.0 * p.target_unreached_rate
+        );
+    }
+    say!("  table: {}", a.out.join("sweep.csv").display());
+    say!("  plot:  {}", a.out.join(png).display());
+    Ok(())
+}
+
+/// Runs an `experiment` subcommand.
+pub fn experiment(what: &ExperimentCommand) -> Result<()> {
+    match what {
+        ExperimentCommand::Run(a) => run(a),
+        ExperimentCommand::Analyze { dir } => analyze(dir),
+        ExperimentCommand::Sweep(a) => sweep(a),
+    }
+}
