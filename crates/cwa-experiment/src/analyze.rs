@@ -52,6 +52,46 @@ pub struct TrialRow {
 }
 
 impl TrialRow {
+    /// The row of one simulated or filed trial.
+    pub fn from_result(protocol: &crate::Protocol, r: &crate::trial::TrialResult) -> Self {
+        let m = &r.metrics;
+        Self {
+            protocol: protocol.file.name.clone(),
+            condition: protocol
+                .conditions()
+                .get(r.planned.condition)
+                .map_or("?".into(), |c| c.name.clone()),
+            subject: r.planned.subject,
+            trial: r.planned.trial,
+            seed: r.seed,
+            values: [
+                m.travel_time_s,
+                m.parallel_move,
+                m.normal_move,
+                m.min_distance_m,
+                f64::from(u8::from(m.collided)),
+                f64::from(u8::from(m.target_unreached)),
+                f64::from(m.oscillations),
+                m.danger_time_s,
+            ],
+            outcome: m.outcome,
+        }
+    }
+
+    /// Its `trials.csv` line (with the newline; numbers in Rust's shortest
+    /// round-trip form, flags and counts as integers).
+    pub fn write_csv(&self, out: &mut String) {
+        let _ = write!(
+            out,
+            "{},{},{},{},{}",
+            self.protocol, self.condition, self.subject, self.trial, self.seed
+        );
+        for v in self.values {
+            let _ = write!(out, ",{v}");
+        }
+        let _ = writeln!(out, ",{}", self.outcome.as_str());
+    }
+
     /// The value of `metric` (a [`METRICS`] name).
     pub fn value(&self, metric: &str) -> Option<f64> {
         METRICS
@@ -130,6 +170,17 @@ pub fn parse_trials(text: &str, file: &str) -> Result<Vec<TrialRow>, ExperimentE
         return Err(bad(0, "no trials".into()));
     }
     Ok(out)
+}
+
+/// The text of `trials.csv`: the header, then `rows` in order.
+pub fn trials_csv_of(rows: &[TrialRow]) -> String {
+    let mut out = String::with_capacity(rows.len() * 120 + 200);
+    out.push_str(TRIALS_HEADER);
+    out.push('\n');
+    for r in rows {
+        r.write_csv(&mut out);
+    }
+    out
 }
 
 /// One line of `stats.csv`.

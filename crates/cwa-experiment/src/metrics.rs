@@ -1,7 +1,9 @@
 //! The trial metrics (sections 3.8.5 and 5.5), computed row by row from a
 //! trial's trace, and the end rule that stops a trial.
 //!
-//! Over the rows `k = 0 … K` of a trial (the trace's rows, one per cycle
+//! A trial starts at its first row (a virtual driver), or at the first row
+//! whose stick is off neutral (a person, `cwa experiment serve`). Over the
+//! rows `k = 0 … K` of a trial (the trace's rows, one per cycle
 //! of length `dt`, stick `(f_x, f_y)` in the controller's units, N):
 //!
 //! - **travel time** `travel_time_s`: `t_m − t_0`, where `t_m` is the last
@@ -41,6 +43,7 @@ use cwa_path::Vec2;
 use cwa_sim::TraceRow;
 use cwa_world::{Footprint, World};
 use serde::Serialize;
+use std::sync::Arc;
 
 /// Faster than this counts as moving, m/s.
 pub const MOVING_MPS: f64 = 1e-3;
@@ -104,13 +107,13 @@ pub struct TrialMetrics {
 /// What the monitor measures against: the world, the footprint, the
 /// target, the measured obstacle and the end rule.
 #[derive(Debug, Clone)]
-pub struct MonitorSpec<'a> {
+pub struct MonitorSpec {
     /// The world of the trial.
-    pub world: &'a World,
+    pub world: Arc<World>,
     /// The chair's footprint.
     pub footprint: Footprint,
     /// The target.
-    pub target: &'a Target,
+    pub target: Target,
     /// Index of the measured obstacle in the world (`None`: nearest).
     pub obstacle: Option<usize>,
     /// Oscillation band, m.
@@ -119,12 +122,17 @@ pub struct MonitorSpec<'a> {
     pub dt_s: f64,
     /// What ends the trial.
     pub end: EndRule,
+    /// The trial starts at the first row with a stick off neutral (a
+    /// person's trial, `cwa experiment serve`: the session runs before they
+    /// touch the stick); earlier rows are not measured. `false`: it starts
+    /// at the first row (a virtual driver's trial).
+    pub start_on_stick: bool,
 }
 
 /// Computes the metrics row by row and says when the end rule is met.
 #[derive(Debug, Clone)]
-pub struct Monitor<'a> {
-    spec: MonitorSpec<'a>,
+pub struct Monitor {
+    spec: MonitorSpec,
     t0_s: Option<f64>,
     last_fx: f64,
     last_fy: f64,
@@ -153,9 +161,9 @@ fn segments_cross(p0: Vec2, p1: Vec2, q0: Vec2, q1: Vec2) -> bool {
     d1 * d2 <= 0.0 && d3 * d4 <= 0.0
 }
 
-impl<'a> Monitor<'a> {
+impl Monitor {
     /// A monitor before the first row.
-    pub fn new(spec: MonitorSpec<'a>) -> Self {
+    pub fn new(spec: MonitorSpec) -> Self {
         Self {
             spec,
             t0_s: None,
@@ -185,6 +193,12 @@ impl<'a> Monitor<'a> {
         if self.done {
             return;
         }
+        if self.spec.start_on_stick
+            && self.t0_s.is_none()
+            && !(row.fx.is_finite() && row.fy.is_finite() && (row.fx != 0.0 || row.fy != 0.0))
+        {
+            return;
+        }
         self.rows += 1;
         let t0 = *self.t0_s.get_or_insert(row.t_s);
         let s = &self.spec;
@@ -206,7 +220,7 @@ impl<'a> Monitor<'a> {
         self.min_d = self.min_d.min(d.max(0.0));
         let hit = row.collided;
         self.collided |= hit;
-        let reached_now = match s.target {
+        let reached_now = match &s.target {
             Target::CrossLine(line) => s
                 .world
                 .front_to_line(&s.footprint, position, row.heading_rad, line)
@@ -259,6 +273,11 @@ impl<'a> Monitor<'a> {
             self.done = true;
             self.end_t_s = Some(row.t_s);
         }
+    }
+
+    /// Whether the trial has started (see [`MonitorSpec::start_on_stick`]).
+    pub fn started(&self) -> bool {
+        self.t0_s.is_some()
     }
 
     /// The rows taken (up to the end rule's).

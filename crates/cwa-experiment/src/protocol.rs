@@ -214,6 +214,17 @@ pub struct ProtocolFile {
     pub driver: Population,
 }
 
+/// A scenario's text and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioSource {
+    /// The TOML text.
+    pub text: String,
+    /// Its label in messages (the file name).
+    pub label: String,
+    /// The folder its relative files are resolved in.
+    pub dir: Option<PathBuf>,
+}
+
 /// One trial of the plan.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PlannedTrial {
@@ -236,6 +247,8 @@ pub struct Protocol {
     pub source: PathBuf,
     /// The scenario, its duration set to `end.max_duration_s`.
     pub scenario: Scenario,
+    /// The scenario's text, as read.
+    pub scenario_source: ScenarioSource,
     /// The target.
     pub target: Target,
 }
@@ -271,16 +284,22 @@ impl Protocol {
     /// resolves the scenario.
     pub fn parse(text: &str, label: &str, base_dir: &Path) -> Result<Self, ExperimentError> {
         Self::parse_with(text, label, &|name: &str| {
-            Scenario::load(&base_dir.join(name))
+            let file = base_dir.join(name);
+            let text = cwa_sim::files::read_text(&file)?;
+            Ok(ScenarioSource {
+                text,
+                label: file.display().to_string(),
+                dir: file.parent().map(Path::to_path_buf),
+            })
         })
     }
 
-    /// Parses protocol text with `scenario` giving the scenario the file
-    /// names (a built-in protocol brings its own).
+    /// Parses protocol text with `scenario` giving the text of the scenario
+    /// the file names (a built-in protocol brings its own).
     pub fn parse_with(
         text: &str,
         label: &str,
-        scenario: &dyn Fn(&str) -> Result<Scenario, cwa_sim::SimError>,
+        scenario: &dyn Fn(&str) -> Result<ScenarioSource, cwa_sim::SimError>,
     ) -> Result<Self, ExperimentError> {
         let file: ProtocolFile = toml::from_str(text).map_err(|e| {
             let key = e
@@ -341,7 +360,9 @@ impl Protocol {
             ));
         }
         file.driver.validate(f)?;
-        let scenario = scenario(&file.scenario)
+        let source =
+            scenario(&file.scenario).map_err(|e| protocol_err(f, "scenario", e.to_string()))?;
+        let scenario = Scenario::parse(&source.text, &source.label, source.dir.as_deref())
             .map_err(|e| protocol_err(f, "scenario", e.to_string()))?
             .with_duration(e.max_duration_s)
             .map_err(|e| protocol_err(f, "end.max_duration_s", e.to_string()))?
@@ -397,6 +418,7 @@ impl Protocol {
             source: PathBuf::from(label),
             file,
             scenario,
+            scenario_source: source,
             target,
         })
     }
@@ -428,6 +450,30 @@ impl Protocol {
             }
         }
         out
+    }
+
+    /// The scenario's TOML text for one condition: the file's text with
+    /// `[controller] mode` set to the condition's mode, if it names one
+    /// (comments are not kept). What a live session of the condition
+    /// serves and records.
+    pub fn scenario_text_for(&self, condition: usize) -> Result<String, ExperimentError> {
+        let src = &self.scenario_source;
+        let Some(mode) = self.file.conditions.get(condition).and_then(|c| c.mode) else {
+            return Ok(src.text.clone());
+        };
+        let bad = |m: String| protocol_err(&src.label, "controller.mode", m);
+        let mut t: toml::Table = src
+            .text
+            .parse()
+            .map_err(|e: toml::de::Error| bad(e.to_string()))?;
+        let c = t
+            .entry("controller")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let Some(c) = c.as_table_mut() else {
+            return Err(bad("[controller] is not a table".into()));
+        };
+        c.insert("mode".into(), toml::Value::String(mode.as_str().into()));
+        toml::to_string(&t).map_err(|e| bad(e.to_string()))
     }
 
     /// The scenario for one condition: its mode (if it names one).

@@ -2,6 +2,7 @@
 //! (rayon), and the files of a run: `trials.csv`, `trials/*.csv`,
 //! `manifest.json`, `scene.json`.
 
+use crate::analyze::{trials_csv_of, TrialRow};
 use crate::error::{io_err, ExperimentError};
 use crate::population::SubjectParams;
 use crate::protocol::{PlannedTrial, Protocol};
@@ -11,7 +12,6 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// The header of `trials.csv`.
@@ -115,35 +115,11 @@ pub fn run_protocol(
 /// The text of `trials.csv` (header, then one row per trial in plan
 /// order; numbers in Rust's shortest round-trip form).
 pub fn trials_csv(protocol: &Protocol, trials: &[TrialResult]) -> String {
-    let mut out = String::with_capacity(trials.len() * 120 + 200);
-    out.push_str(TRIALS_HEADER);
-    out.push('\n');
-    for r in trials {
-        let m = &r.metrics;
-        let c = protocol
-            .conditions()
-            .get(r.planned.condition)
-            .map_or("?", |c| c.name.as_str());
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            protocol.file.name,
-            c,
-            r.planned.subject,
-            r.planned.trial,
-            r.seed,
-            m.travel_time_s,
-            m.parallel_move,
-            m.normal_move,
-            m.min_distance_m,
-            u8::from(m.collided),
-            u8::from(m.target_unreached),
-            m.oscillations,
-            m.danger_time_s,
-            m.outcome.as_str()
-        );
-    }
-    out
+    let rows: Vec<TrialRow> = trials
+        .iter()
+        .map(|r| TrialRow::from_result(protocol, r))
+        .collect();
+    trials_csv_of(&rows)
 }
 
 #[derive(Serialize)]

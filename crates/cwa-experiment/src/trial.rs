@@ -26,12 +26,12 @@ pub struct TrialResult {
 }
 
 /// Measures every row, and keeps the trace's CSV text if asked.
-struct TrialSink<'a> {
-    monitor: Monitor<'a>,
+struct TrialSink {
+    monitor: Monitor,
     csv: Option<String>,
 }
 
-impl TraceSink for TrialSink<'_> {
+impl TraceSink for TrialSink {
     fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
         self.monitor.push(row);
         if let Some(out) = self.csv.as_mut() {
@@ -97,6 +97,49 @@ impl TrialBench {
     }
 }
 
+/// The monitor of `protocol`'s trials at cycle length `dt_s`
+/// (`start_on_stick`: see [`MonitorSpec::start_on_stick`]).
+pub fn monitor_spec(protocol: &Protocol, dt_s: f64, start_on_stick: bool) -> MonitorSpec {
+    let world = protocol.scenario.world();
+    MonitorSpec {
+        world: Arc::new(world.clone()),
+        footprint: protocol.scenario.footprint(),
+        target: protocol.target.clone(),
+        obstacle: protocol
+            .file
+            .measure
+            .obstacle
+            .as_deref()
+            .and_then(|n| world.obstacle_index(n)),
+        band_m: protocol.file.measure.oscillation_band_m,
+        dt_s,
+        end: protocol.file.end,
+        start_on_stick,
+    }
+}
+
+/// Measures a live session of `protocol` from its recording (`cwa
+/// experiment serve`): the recorded inputs are replayed through the cycle
+/// ([`cwa_sim::recording::replay_rows`]) and every row measured, the trial
+/// starting at the first stick off neutral. Returns the metrics, the
+/// cycles measured, the trace's CSV text and the replay's outcome (a
+/// replay that differs from the recording is reported, not hidden).
+pub fn measure_recording(
+    protocol: &Protocol,
+    recording: &std::path::Path,
+    rate_hz: f64,
+) -> Result<(TrialMetrics, u64, String, cwa_sim::recording::ReplayOutcome), ExperimentError> {
+    let mut csv = String::from(TRACE_HEADER);
+    csv.push('\n');
+    let mut sink = TrialSink {
+        monitor: Monitor::new(monitor_spec(protocol, 1.0 / rate_hz, true)),
+        csv: Some(csv),
+    };
+    let outcome = cwa_sim::recording::replay_rows(recording, &mut sink)?;
+    let csv = sink.csv.take().unwrap_or_default();
+    Ok((sink.monitor.metrics(), sink.monitor.rows(), csv, outcome))
+}
+
 /// Runs one planned trial of `protocol` for a subject with `subject`
 /// parameters, in a run seeded `seed`. With `keep_trace`, the trace's CSV
 /// text (header and one row per cycle, the format of `cwa sim`) is
@@ -144,17 +187,8 @@ pub fn run_trial(
         planned.trial,
         tseed ^ 0x6D6F_746F_725F_6E6F,
     );
-    let spec = MonitorSpec {
-        world,
-        footprint: scenario.footprint(),
-        target: &protocol.target,
-        obstacle: bench.obstacle,
-        band_m: protocol.file.measure.oscillation_band_m,
-        dt_s: scenario.sim().dt_s,
-        end: protocol.file.end,
-    };
     let mut sink = TrialSink {
-        monitor: Monitor::new(spec),
+        monitor: Monitor::new(monitor_spec(protocol, scenario.sim().dt_s, false)),
         csv: keep_trace.then(|| {
             let mut s = String::with_capacity(scenario.steps() as usize * 260 + 400);
             s.push_str(TRACE_HEADER);

@@ -30,7 +30,7 @@ pub use driver::{Driver, Observation};
 pub use error::SimError;
 pub use output::{simulate_into, Outputs};
 pub use run::{
-    run, run_driven, run_streaming, NullSink, RunResult, StreamOutcome, TraceSink,
+    run, run_driven, run_streaming, GroundTruth, NullSink, RunResult, StreamOutcome, TraceSink,
     MAX_IN_MEMORY_STEPS,
 };
 pub use scenario::{load_path_file, save_path_file, Expectations, Scenario};

@@ -309,6 +309,17 @@ pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
     Ok(run_replay(&loaded, file, &mut crate::run::NullSink)?.0)
 }
 
+/// [`replay`], handing each replayed cycle's trace row to `sink` (as
+/// [`crate::run_streaming`] does): the rows of a live session, from its
+/// recording.
+pub fn replay_rows(
+    file: &Path,
+    sink: &mut dyn crate::run::TraceSink,
+) -> Result<ReplayOutcome, SimError> {
+    let loaded = load(file)?;
+    Ok(run_replay(&loaded, file, sink)?.0)
+}
+
 /// [`replay`], and when the replay is bit-identical, the session's `cwa
 /// sim` outputs (`trace.csv`, `summary.json`, `trajectory.png`) written
 /// into `dir` as [`crate::simulate_into`] writes them. When a command

@@ -72,14 +72,17 @@ pub(crate) fn summary_for(scenario: &Scenario, dt_s: f64) -> SummaryBuilder {
 
 /// The simulated world's ground truth beside a cycle: clearance,
 /// collision and distance to the target line, measured and never fed back.
-pub(crate) struct GroundTruth<'a> {
+/// It makes the trace row of a cycle from the pose it used, the stick and
+/// its report (the simulator, a replay, a live session's watcher).
+pub struct GroundTruth<'a> {
     world: &'a cwa_world::World,
     footprint: cwa_world::Footprint,
     target: Option<&'a str>,
 }
 
 impl<'a> GroundTruth<'a> {
-    pub(crate) fn of(scenario: &'a Scenario) -> Self {
+    /// The ground truth of `scenario`'s world, footprint and target line.
+    pub fn of(scenario: &'a Scenario) -> Self {
         Self {
             world: scenario.world(),
             footprint: scenario.footprint(),
@@ -89,7 +92,7 @@ impl<'a> GroundTruth<'a> {
 
     /// The trace row of one cycle at `t_s`, from the pose it used, the
     /// stick it was given and its report.
-    pub(crate) fn row(
+    pub fn row(
         &self,
         t_s: f64,
         pose: cwa_control::Pose2,

@@ -389,7 +389,7 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
         bail!("--frames must be in [100, 1000000], got {frames}");
     }
     if !matches!(what, "loop" | "latency" | "all") {
-        bail!("cwa bench {what}: expected loop, latency or all");
+        bail!("cwa bench {what}: expected loop, latency, all or experiment");
     }
     // Probed on a thread of its own: threads and processes inherit the
     // policy, and only the loops may have it.

@@ -27,6 +27,10 @@ pub enum ExperimentCommand {
     /// and seeds) and write DIR/sweep.csv and DIR/sweep.png: travel time, joystick effort,
     /// clearance and collisions against the parameter, per condition.
     Sweep(SweepArgs),
+    /// A person drives the protocol's trials through `cwa serve` (a joystick on the link, or
+    /// the GUI): each trial is a recorded session, measured from its replay and filed in
+    /// DIR/trials.csv (trace in DIR/trials/, recording in DIR/sessions/).
+    Serve(crate::experiment_serve::ServeArgs),
 }
 
 /// `cwa experiment sweep`.
@@ -192,5 +196,6 @@ pub fn experiment(what: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Run(a) => run(a),
         ExperimentCommand::Analyze { dir } => analyze(dir),
         ExperimentCommand::Sweep(a) => sweep(a),
+        ExperimentCommand::Serve(a) => crate::experiment_serve::serve_experiment(a),
     }
 }

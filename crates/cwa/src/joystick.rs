@@ -9,20 +9,29 @@ use cwa_link::input::{InputKind, StickSource};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-pub fn joystick(connect: &str, input: &str, rate_hz: f64) -> Result<()> {
+/// Between two connections of `--reconnect`, s.
+const RECONNECT_PAUSE_S: f64 = 0.5;
+
+pub fn joystick(connect: &str, input: &str, rate_hz: f64, reconnect: bool) -> Result<()> {
     if !(rate_hz.is_finite() && (50.0..=1000.0).contains(&rate_hz)) {
         bail!("--rate-hz must be in [50, 1000], got {rate_hz}");
     }
     // The terminal's mode is restored when `_terminal` drops, on every
     // way out of this function.
     let mut _terminal = None;
-    let mut source: Box<dyn StickSource> = match InputKind::parse(input)? {
+    let kind = InputKind::parse(input)?;
+    let script = match &kind {
         InputKind::Script(file) => {
-            let text = cwa_sim::files::read_text(std::path::Path::new(&file))?;
-            Box::new(ScriptSource::new(
-                Script::parse(&text, &file).map_err(anyhow::Error::msg)?,
-            ))
+            let text = cwa_sim::files::read_text(std::path::Path::new(file))?;
+            Some(Script::parse(&text, file).map_err(anyhow::Error::msg)?)
         }
+        _ => None,
+    };
+    let mut source: Box<dyn StickSource> = match kind {
+        InputKind::Script(_) => match &script {
+            Some(s) => Box::new(ScriptSource::new(s.clone())),
+            None => bail!("no script"),
+        },
         InputKind::Evdev(device) => {
             let stick = EvdevStick::open(device.as_deref().map(std::path::Path::new), rate_hz)?;
             if let Some(why) = &stick.no_force {
@@ -45,14 +54,40 @@ pub fn joystick(connect: &str, input: &str, rate_hz: f64) -> Result<()> {
     let ended = rt.block_on(async {
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
-        let driving = drive(connect, source.as_mut(), stop.clone(), last.clone());
-        tokio::pin!(driving);
-        let r = tokio::select! {
-            r = &mut driving => r,
-            _ = term.recv() => { stop.store(true, Ordering::Relaxed); driving.await }
-            _ = int.recv() => { stop.store(true, Ordering::Relaxed); driving.await }
-        };
-        Ok::<_, anyhow::Error>(r)
+        loop {
+            let r = {
+                let driving = drive(connect, source.as_mut(), stop.clone(), last.clone());
+                tokio::pin!(driving);
+                tokio::select! {
+                    r = &mut driving => r,
+                    _ = term.recv() => { stop.store(true, Ordering::Relaxed); driving.await }
+                    _ = int.recv() => { stop.store(true, Ordering::Relaxed); driving.await }
+                }
+            };
+            // With --reconnect a closed or refused connection (the server
+            // between two sessions, e.g. `cwa experiment serve`) is tried
+            // again; a script starts over.
+            let again = reconnect
+                && !stop.load(Ordering::Relaxed)
+                && matches!(r, Ok(Ended::Closed) | Err(_));
+            if !again {
+                break Ok::<_, anyhow::Error>(r);
+            }
+            if let Err(why) = &r {
+                eprintln!("joystick: {why}; trying again");
+            } else {
+                eprintln!("joystick: the server closed the connection; trying again");
+            }
+            if let Some(s) = &script {
+                source = Box::new(ScriptSource::new(s.clone()));
+            }
+            tokio::select! {
+                _ = tokio::time::sleep(std::time::Duration::from_secs_f64(RECONNECT_PAUSE_S)) => {}
+                // Stopped while waiting: the chair is not driven.
+                _ = term.recv() => break Ok(Ok(Ended::Done)),
+                _ = int.recv() => break Ok(Ok(Ended::Done)),
+            }
+        }
     })?;
     drop(_terminal);
     let replies = last.lock().map(|l| l.replies).unwrap_or(0);

@@ -18,7 +18,9 @@ macro_rules! say {
 }
 
 mod bench;
+mod bench_experiment;
 mod experiment;
+mod experiment_serve;
 mod help;
 mod joystick;
 mod path_cmd;
@@ -62,9 +64,12 @@ enum Command {
     /// bare loop (idle, then both cores loaded), and the link's latency
     /// over loopback beside a bare TCP echo.
     Bench {
-        /// `loop`, `latency` or `all`.
+        /// `loop`, `latency`, `all` (loop and latency) or `experiment` (user-study trials).
         #[arg(default_value = "all")]
         what: String,
+        /// Trials of the experiment benchmark.
+        #[arg(long, default_value_t = 1000)]
+        trials: u32,
         /// Length of each loop round, s.
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
@@ -99,6 +104,11 @@ enum Command {
         /// gives its own).
         #[arg(long, default_value_t = 50.0)]
         rate_hz: f64,
+        /// When the server closes the link or cannot be reached, connect again every 0.5 s
+        /// until Ctrl-C (a script starts over): for `cwa experiment serve`, whose trials are
+        /// sessions of their own.
+        #[arg(long)]
+        reconnect: bool,
     },
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
     #[command(after_help = help::scenario())]
@@ -310,11 +320,13 @@ fn main_result() -> Result<()> {
         Some(Command::Serve(o)) => serve::serve(&o),
         Some(Command::Bench {
             what,
+            trials,
             seconds,
             frames,
         }) => match what.as_str() {
             // The load processes of the loop benchmark.
             "burn" => bench::burn(seconds),
+            "experiment" => bench_experiment::bench_experiment(trials),
             _ => bench::bench(&what, seconds, frames),
         },
         Some(Command::Replay { file, out }) => {
@@ -355,7 +367,8 @@ fn main_result() -> Result<()> {
             connect,
             input,
             rate_hz,
-        }) => joystick::joystick(&connect, &input, rate_hz),
+            reconnect,
+        }) => joystick::joystick(&connect, &input, rate_hz, reconnect),
         Some(Command::Experiment { what }) => experiment::experiment(&what),
         Some(Command::Stats {
             what: StatsCommand::Ttest2(o),

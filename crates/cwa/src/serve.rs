@@ -51,6 +51,38 @@ impl ServeOptions {
     }
 }
 
+/// How a session ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SessionEnd {
+    /// SIGINT or SIGTERM.
+    Signal,
+    /// `--duration-s` ran out.
+    Deadline,
+    /// The session's watcher said so (an experiment's end rule).
+    Watcher,
+}
+
+/// Watches every recorded cycle (before it goes to the recorder); returns
+/// `true` when the session should end.
+pub type Watcher = Box<dyn FnMut(&cwa_runtime::live::Record) -> bool + Send>;
+
+/// One session: the scenario's text, where it came from, and what the
+/// session adds to `cwa serve`'s options.
+pub struct Session {
+    /// The scenario's TOML text.
+    pub text: String,
+    /// Its label in messages.
+    pub label: String,
+    /// The folder its relative files are resolved in.
+    pub dir: Option<PathBuf>,
+    /// The path's name in the GUI.
+    pub path_name: String,
+    /// Start with the force feedback off.
+    pub feedback_off: bool,
+    /// Ends the session when it returns true.
+    pub watcher: Option<Watcher>,
+}
+
 pub fn serve(o: &ServeOptions) -> Result<()> {
     let (text, dir) = match &o.scenario {
         Some(f) => (
@@ -65,6 +97,37 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         .map_or("the built-in lab scenario".to_string(), |f| {
             f.display().to_string()
         });
+    let path_name = o
+        .scenario
+        .as_ref()
+        .and_then(|f| f.file_stem())
+        .map_or("lab".to_string(), |n| n.to_string_lossy().into_owned());
+    run_session(
+        o,
+        Session {
+            text,
+            label,
+            dir,
+            path_name,
+            feedback_off: false,
+            watcher: None,
+        },
+    )
+    .map(|_| ())
+}
+
+/// Runs one `cwa serve` session (see [`serve`]) until a signal, the
+/// deadline or the session's watcher ends it; the chair is brought to rest
+/// and the recording closed first.
+pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
+    let Session {
+        text,
+        label,
+        dir,
+        path_name,
+        feedback_off,
+        mut watcher,
+    } = session;
     let sc = Scenario::parse(&text, &label, dir.as_deref())?;
     let record_dir = o.record.clone().unwrap_or_else(|| {
         cwa_sim::recording::default_session_dir(std::path::Path::new("out/sessions"))
@@ -86,6 +149,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         }
     }
     let shared = Arc::new(Shared::default());
+    shared.feedback_off.store(feedback_off, Ordering::Relaxed);
     let (requests_tx, requests_rx) = std::sync::mpsc::channel();
     let lp = sim_loop(
         &sc,
@@ -99,6 +163,28 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         Some(rec_tx),
     )
     .map_err(anyhow::Error::msg)?;
+    let watched = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let rec_rx = match watcher.take() {
+        None => rec_rx,
+        Some(mut w) => {
+            // The watcher sees each record on its way to the recorder.
+            let (tx, rx) = std::sync::mpsc::sync_channel(1 << 14);
+            let flag = watched.clone();
+            std::thread::Builder::new()
+                .name("cwa-watcher".into())
+                .spawn(move || {
+                    for r in rec_rx {
+                        if !flag.load(Ordering::Relaxed) && w(&r) {
+                            flag.store(true, Ordering::Relaxed);
+                        }
+                        if tx.send(r).is_err() {
+                            break;
+                        }
+                    }
+                })?;
+            rx
+        }
+    };
     let recorder = {
         let file = record_file.clone();
         std::thread::Builder::new()
@@ -148,11 +234,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
         let scene = cwa_web::Scene {
             name: sc.name().to_string(),
-            path_name: o
-                .scenario
-                .as_ref()
-                .and_then(|f| f.file_stem())
-                .map_or("lab".to_string(), |n| n.to_string_lossy().into_owned()),
+            path_name,
             path: Arc::new(sc.path().clone()),
             world: sc.world().clone(),
             footprint: sc.footprint(),
@@ -176,11 +258,17 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
         let deadline = o.duration_s.map(|d| tokio::time::Instant::now() + Duration::from_secs_f64(d));
         let mut tick = tokio::time::interval(Duration::from_secs(1));
-        loop {
+        let mut watch = tokio::time::interval(Duration::from_millis(20));
+        let end = loop {
             tokio::select! {
-                _ = term.recv() => break,
-                _ = int.recv() => break,
-                _ = async { match deadline { Some(d) => tokio::time::sleep_until(d).await, None => std::future::pending().await } } => break,
+                _ = term.recv() => break SessionEnd::Signal,
+                _ = int.recv() => break SessionEnd::Signal,
+                _ = async { match deadline { Some(d) => tokio::time::sleep_until(d).await, None => std::future::pending().await } } => break SessionEnd::Deadline,
+                _ = watch.tick() => {
+                    if watched.load(Ordering::Relaxed) {
+                        break SessionEnd::Watcher;
+                    }
+                }
                 _ = tick.tick() => {
                     if let Some((a, _)) = shared.state.read_retry() {
                         let s = LiveState::from_array(&a);
@@ -193,7 +281,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
                     }
                 }
             }
-        }
+        };
         shared.stop.store(true, Ordering::Relaxed);
         let outcome = tokio::task::spawn_blocking(move || worker.join())
             .await?
@@ -212,6 +300,6 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             outcome.stats.max_us(),
             outcome.stats.overruns()
         );
-        Ok(())
+        Ok(end)
     })
 }
