@@ -412,3 +412,79 @@ pub fn analyze_dir(dir: &Path) -> Result<Written, ExperimentError> {
     cwa_sim::files::write_atomic(&dir.join("report.md"), report.as_bytes())?;
     Ok(Written { analysis, figures })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(condition: &str, subject: u32, trial: u32, d: f64, outcome: Outcome) -> TrialRow {
+        TrialRow {
+            protocol: "p".into(),
+            condition: condition.into(),
+            subject,
+            trial,
+            seed: 7,
+            values: [10.0 + d, 1.5, 0.25, d, 0.0, 0.0, 2.0, 0.5],
+            outcome,
+        }
+    }
+
+    #[test]
+    fn trials_csv_round_trips_and_bad_lines_are_named() {
+        let rows = vec![
+            row("A", 1, 1, 0.125, Outcome::Success),
+            row("B", 1, 1, 0.0, Outcome::Collision),
+        ];
+        let text = trials_csv_of(&rows);
+        assert!(
+            text.contains("p,A,1,1,7,10.125,1.5,0.25,0.125,0,0,2,0.5,success\n"),
+            "{text}"
+        );
+        assert_eq!(parse_trials(&text, "t.csv").unwrap(), rows);
+        let bad = text.replace("0.125,0,0", "x,0,0");
+        let e = parse_trials(&bad, "t.csv").unwrap_err().to_string();
+        assert!(e.starts_with("t.csv:2: min_distance_m"), "{e}");
+        let e = parse_trials("a,b\n", "t.csv").unwrap_err().to_string();
+        assert!(e.contains("t.csv:1"), "{e}");
+        let e = parse_trials(&text.replace("success", "win"), "t.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("outcome"), "{e}");
+    }
+
+    #[test]
+    fn stats_are_mean_sample_sd_min_max_by_hand() {
+        // A: d = 1, 2, 4 → mean 7/3, SD √(((−4/3)² + (−1/3)² + (5/3)²)/2) = √(7/3).
+        let rows = vec![
+            row("A", 1, 1, 1.0, Outcome::Success),
+            row("A", 1, 2, 2.0, Outcome::Success),
+            row("A", 2, 1, 4.0, Outcome::Success),
+            row("B", 1, 1, 3.0, Outcome::Success),
+            row("B", 2, 1, 3.0, Outcome::Success),
+        ];
+        let a = analyse(rows, &["B".into(), "A".into()]);
+        assert_eq!(a.conditions, ["B", "A"]);
+        let s = a.stat("min_distance_m", "A").unwrap();
+        assert_eq!(s.n, 3);
+        assert!((s.mean - 7.0 / 3.0).abs() < 1e-12);
+        assert!((s.sd.unwrap() - (7.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert_eq!((s.min, s.max), (1.0, 4.0));
+        // B is constant in every metric and A is constant in all but two:
+        // those t-tests are undefined and their cells empty.
+        let csv = ttests_csv(&a);
+        assert!(csv.contains("parallel_move,B,A,both,equal,,,\n"), "{csv}");
+        let t = a
+            .ttest("min_distance_m", "B", "A", Tail::Both, VarType::Equal)
+            .unwrap();
+        let r = t.result.as_ref().unwrap();
+        // Pooled: s_p² = (0 + 2·7/3)/3, t = (3 − 7/3)/√(s_p²(1/2 + 1/3)).
+        let sp2: f64 = 2.0 * 7.0 / 3.0 / 3.0;
+        let t_hand = (3.0 - 7.0 / 3.0) / (sp2 * (0.5 + 1.0 / 3.0)).sqrt();
+        assert!((r.t - t_hand).abs() < 1e-12 && r.df == 3.0);
+        let stats = stats_csv(&a);
+        assert!(
+            stats.starts_with("metric,condition,n,mean,sd,min,max\ntravel_time_s,B,2,13,0,13,13\n"),
+            "{stats}"
+        );
+    }
+}

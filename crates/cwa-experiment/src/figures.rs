@@ -451,3 +451,23 @@ pub fn draw_all(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_probability_points_are_the_blom_free_matlab_positions() {
+        // n = 2: p = 0.25, 0.75 → z = ∓0.6744897501960817 (the quartiles of
+        // N(0, 1), a table value).
+        let p = normal_probability_points(&[3.0, 1.0]);
+        assert_eq!(p.len(), 2);
+        assert_eq!((p[0].0, p[1].0), (1.0, 3.0), "sorted");
+        assert!((p[0].1 + 0.6744897501960817).abs() < 1e-9, "{p:?}");
+        assert!((p[1].1 - 0.6744897501960817).abs() < 1e-9);
+        // n = 3: the middle one at p = 0.5, z = 0.
+        let p = normal_probability_points(&[2.0, 1.0, 5.0]);
+        assert!(p[1].1.abs() < 1e-12);
+        assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0], 0.5), 2.5);
+    }
+}

@@ -317,3 +317,274 @@ impl Monitor {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocol::Reach;
+    use cwa_control::{Mode, Status};
+    use cwa_world::{LineSpec, ObstacleSpec};
+
+    /// A row at `t` with the chair at `(x, y)` heading +x, speed `v`,
+    /// stick `(fx, fy)`, lateral error `e`.
+    fn row(t: f64, x: f64, y: f64, v: f64, fx: f64, fy: f64, e: f64) -> TraceRow {
+        TraceRow {
+            t_s: t,
+            x_m: x,
+            y_m: y,
+            heading_rad: 0.0,
+            v_mps: v,
+            omega_radps: 0.0,
+            left_mps: v,
+            right_mps: v,
+            velocity_ratio: 1.0,
+            wheel_limited: false,
+            s_d_m: x,
+            lateral_error_m: e,
+            error_norm_m: e.abs(),
+            lambda: 0.0,
+            fx,
+            fy,
+            mode: Mode::Elastic,
+            singular: false,
+            saturated: false,
+            limited: false,
+            delta_theta_rad: 0.0,
+            curvature_per_m: 0.0,
+            status: Status::Ok,
+            reset: false,
+            min_clearance_m: f64::NAN,
+            collided: false,
+            f_ob_in_chair: [0.0, 0.0],
+            f_fb_in_chair: [0.0, 0.0],
+            front_to_target_m: f64::NAN,
+            singular_case: 0,
+            danger: false,
+        }
+    }
+
+    fn world() -> Arc<World> {
+        let obstacles: Vec<ObstacleSpec> = toml::from_str::<toml::Table>(
+            r#"o = [{ name = "bin", shape = "circle", x_m = 5.0, y_m = 1.0, radius_m = 0.25 }]"#,
+        )
+        .ok()
+        .and_then(|t| t.get("o").cloned())
+        .and_then(|v| v.try_into().ok())
+        .unwrap();
+        let lines = vec![
+            LineSpec {
+                name: "line".into(),
+                from: [3.0, -1.0],
+                to: [3.0, 1.0],
+            },
+            LineSpec {
+                name: "door".into(),
+                from: [6.0, -0.4],
+                to: [6.0, 0.4],
+            },
+        ];
+        Arc::new(World::new(&obstacles, &lines).unwrap())
+    }
+
+    fn spec(target: Target, end: EndRule) -> MonitorSpec {
+        MonitorSpec {
+            world: world(),
+            footprint: Footprint::default(),
+            target,
+            obstacle: Some(0),
+            band_m: 0.05,
+            dt_s: 0.1,
+            end,
+            start_on_stick: false,
+        }
+    }
+
+    const LONG: EndRule = EndRule {
+        max_duration_s: 100.0,
+        on_collision: true,
+        at_rest_s: None,
+        on_target: false,
+    };
+
+    #[test]
+    fn joystick_move_is_the_accumulated_variation_from_neutral() {
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
+        // fx: 0 → 2 → 5 → 5 → 1: |2| + |3| + 0 + |4| = 9; fy: 0 → −1 → 1 → 1 → 0: 1 + 2 + 0 + 1 = 4.
+        for (k, (fx, fy)) in [(2.0, -1.0), (5.0, 1.0), (5.0, 1.0), (1.0, 0.0)]
+            .into_iter()
+            .enumerate()
+        {
+            m.push(&row(0.1 * k as f64, 0.0, 0.0, 0.5, fx, fy, 0.0));
+        }
+        let r = m.metrics();
+        assert!((r.parallel_move - 9.0).abs() < 1e-12, "{}", r.parallel_move);
+        assert!((r.normal_move - 4.0).abs() < 1e-12, "{}", r.normal_move);
+    }
+
+    #[test]
+    fn shortest_distance_is_footprint_to_the_measured_obstacle() {
+        // The footprint (1.1 × 0.65 m about the VCP) at (5, 0) heading +x:
+        // its left side is at y = 0.325; the bin's edge at y = 1 − 0.25.
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
+        m.push(&row(0.0, 0.0, 0.0, 0.5, 5.0, 0.0, 0.0));
+        m.push(&row(0.1, 5.0, 0.0, 0.5, 5.0, 0.0, 0.0));
+        m.push(&row(0.2, 9.0, 0.0, 0.5, 5.0, 0.0, 0.0));
+        let d = m.metrics().min_distance_m;
+        assert!((d - (0.75 - 0.325)).abs() < 1e-9, "{d}");
+    }
+
+    #[test]
+    fn oscillations_count_side_changes_beyond_the_band() {
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
+        // Inside the band (±0.05) nothing counts; right (−), back inside,
+        // right again (same side: no count), left (count), right (count).
+        let e = [
+            0.0, 0.03, -0.04, -0.2, -0.01, -0.3, 0.02, 0.1, 0.0, -0.06, 0.0,
+        ];
+        for (k, e) in e.into_iter().enumerate() {
+            m.push(&row(0.1 * k as f64, 0.0, 0.0, 0.5, 5.0, 0.0, e));
+        }
+        assert_eq!(m.metrics().oscillations, 3);
+    }
+
+    #[test]
+    fn the_front_border_crossing_the_line_is_the_target() {
+        // The front border is 0.55 m ahead of the VCP; the line at x = 3.
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
+        m.push(&row(0.0, 2.4, 0.0, 0.5, 5.0, 0.0, 0.0));
+        assert!(m.metrics().target_unreached, "front at 2.95 m");
+        m.push(&row(0.1, 2.46, 0.0, 0.5, 5.0, 0.0, 0.0));
+        let r = m.metrics();
+        assert!(
+            !r.target_unreached && r.outcome == Outcome::Success,
+            "front at 3.01 m"
+        );
+    }
+
+    #[test]
+    fn passing_between_the_door_posts_is_the_target_and_beside_them_is_not() {
+        let mut m = Monitor::new(spec(Target::PassLine("door".into()), LONG));
+        m.push(&row(0.0, 5.9, 0.6, 0.5, 5.0, 0.0, 0.0));
+        m.push(&row(0.1, 6.1, 0.6, 0.5, 5.0, 0.0, 0.0));
+        assert!(
+            m.metrics().target_unreached,
+            "crossed x = 6 at y = 0.6, beside the door"
+        );
+        m.push(&row(0.2, 6.1, 0.0, 0.5, 5.0, 0.0, 0.0));
+        m.push(&row(0.3, 5.9, 0.0, 0.5, 5.0, 0.0, 0.0));
+        assert!(
+            !m.metrics().target_unreached,
+            "crossed at y = 0 (either way)"
+        );
+    }
+
+    #[test]
+    fn a_collision_is_the_outcome_and_ends_the_trial() {
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
+        m.push(&row(0.0, 2.0, 0.0, 0.5, 5.0, 0.0, 0.0));
+        // The front (VCP + 0.55 m) crosses the line at x = 3 as it hits.
+        let mut hit = row(0.1, 2.5, 0.0, 0.5, 5.0, 0.0, 0.0);
+        hit.collided = true;
+        m.push(&hit);
+        assert!(m.done());
+        m.push(&row(0.2, 9.0, 0.0, 0.5, 9.0, 0.0, 0.0));
+        let r = m.metrics();
+        assert_eq!(r.outcome, Outcome::Collision);
+        assert!(r.collided && !r.target_unreached);
+        assert_eq!(m.rows(), 2, "rows after the end are not measured");
+        assert!((r.parallel_move - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn at_rest_ends_the_trial_and_travel_time_is_the_last_motion() {
+        let end = EndRule {
+            at_rest_s: Some(0.5),
+            ..LONG
+        };
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), end));
+        // Standing before moving does not count; moving 0.1–1.0 s; at rest
+        // from 1.1 s: the rule fires at 1.6 s (0.5 s at rest).
+        let mut k = 0;
+        let mut t = || {
+            k += 1;
+            0.1 * (k - 1) as f64
+        };
+        m.push(&row(t(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+        for _ in 0..10 {
+            m.push(&row(t(), 0.0, 0.0, 0.4, 5.0, 0.0, 0.0));
+        }
+        while !m.done() {
+            let tt = t();
+            assert!(tt < 2.0, "the at-rest rule did not fire");
+            m.push(&row(tt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+        }
+        assert!(
+            (m.end_t_s().unwrap() - 1.6).abs() < 1e-9,
+            "{:?}",
+            m.end_t_s()
+        );
+        assert!((m.metrics().travel_time_s - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn reaching_the_point_ends_the_trial_when_asked() {
+        let end = EndRule {
+            on_target: true,
+            ..LONG
+        };
+        let target = Target::Reach(Reach {
+            x_m: 2.0,
+            y_m: 0.0,
+            radius_m: 0.5,
+        });
+        let mut m = Monitor::new(spec(target, end));
+        for k in 0..30 {
+            m.push(&row(
+                0.1 * k as f64,
+                0.1 * k as f64,
+                0.0,
+                1.0,
+                5.0,
+                0.0,
+                0.0,
+            ));
+        }
+        // x = 1.5 at k = 15.
+        assert!(m.done() && !m.metrics().target_unreached);
+        assert!((m.metrics().travel_time_s - 1.5).abs() < 1e-9);
+        assert_eq!(m.rows(), 16);
+    }
+
+    #[test]
+    fn danger_time_and_the_duration_limit() {
+        let end = EndRule {
+            max_duration_s: 1.0,
+            ..LONG
+        };
+        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), end));
+        for k in 0..20 {
+            let mut r = row(0.1 * k as f64, 0.0, 0.0, 0.5, 5.0, 0.0, 0.0);
+            r.danger = k % 2 == 0;
+            m.push(&r);
+        }
+        // Rows 0..=10 (t ≤ 1.0 s) are taken; 6 of them are in danger.
+        assert_eq!(m.rows(), 11);
+        assert!((m.metrics().danger_time_s - 0.6).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_persons_trial_starts_with_the_first_touch_of_the_stick() {
+        let mut s = spec(Target::CrossLine("line".into()), LONG);
+        s.start_on_stick = true;
+        let mut m = Monitor::new(s);
+        for k in 0..5 {
+            m.push(&row(0.1 * k as f64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0));
+        }
+        assert!(!m.started() && m.rows() == 0);
+        m.push(&row(0.5, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0));
+        m.push(&row(0.6, 0.0, 0.0, 0.3, 2.0, 0.0, 0.0));
+        m.push(&row(0.7, 0.0, 0.0, 0.3, 2.0, 0.0, 0.0));
+        assert!(m.started() && m.rows() == 3);
+        assert!((m.metrics().travel_time_s - 0.2).abs() < 1e-9, "from 0.5 s");
+    }
+}

@@ -209,3 +209,43 @@ pub struct TrialErrors {
     /// (SD 0.15): the subject's calibration of the Elastic Mode's spring.
     pub calibration_scale: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn draws_stay_in_range_and_repeat_with_the_seed() {
+        let pop = Population::default();
+        pop.validate("default").unwrap();
+        let mut a = ChaCha8Rng::seed_from_u64(5);
+        let mut b = ChaCha8Rng::seed_from_u64(5);
+        let mut rts = Vec::new();
+        for _ in 0..2000 {
+            let s = pop.draw(&mut a);
+            assert_eq!(s, pop.draw(&mut b));
+            assert!((0.1..=0.6).contains(&s.reaction_time_s));
+            assert!((0.3..=1.0).contains(&s.preferred_speed));
+            rts.push(s.reaction_time_s);
+        }
+        // The clipped normal's mean is the mean (symmetric, barely clipped).
+        let m = rts.iter().sum::<f64>() / rts.len() as f64;
+        assert!((m - 0.25).abs() < 0.005, "{m}");
+    }
+
+    #[test]
+    fn no_spread_gives_the_mean_and_bad_spreads_are_named() {
+        let mut pop = Population {
+            compliance: Spread::new(0.7, 0.0, 0.0, 2.0),
+            ..Population::default()
+        };
+        let mut r = ChaCha8Rng::seed_from_u64(1);
+        assert_eq!(pop.draw(&mut r).compliance, 0.7);
+        pop.lookahead_m = Spread::new(1.0, -0.1, 0.5, 2.0);
+        let e = pop.validate("f").unwrap_err().to_string();
+        assert!(e.contains("driver.lookahead_m"), "{e}");
+        pop.lookahead_m = Spread::new(f64::NAN, 0.1, 0.5, 2.0);
+        assert!(pop.validate("f").is_err());
+    }
+}

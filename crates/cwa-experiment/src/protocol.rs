@@ -484,3 +484,133 @@ impl Protocol {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn protocols_dir() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/protocols")
+    }
+
+    const GOOD: &str = r#"
+name = "t"
+scenario = "../scenarios/07_wall_approach.toml"
+intent = "stop-at-line"
+trials_per_condition = 2
+[[conditions]]
+name = "A"
+vision = true
+force_feedback = false
+[[conditions]]
+name = "B"
+vision = false
+force_feedback = true
+mode = "elastic"
+[end]
+max_duration_s = 30.0
+[measure]
+obstacle = "wall"
+[target]
+cross_line = "target"
+"#;
+
+    fn parse(text: &str) -> Result<Protocol, ExperimentError> {
+        Protocol::parse(text, "test.toml", &protocols_dir())
+    }
+
+    fn key_of(e: ExperimentError) -> String {
+        match e {
+            ExperimentError::Protocol { key, .. } => key,
+            other => panic!("not a protocol error: {other}"),
+        }
+    }
+
+    #[test]
+    fn the_example_protocols_load() {
+        for (f, n) in [
+            ("lab-task.toml", 3),
+            ("case1-wall.toml", 4),
+            ("case2-obstacle.toml", 4),
+        ] {
+            let p = Protocol::load(&protocols_dir().join(f)).unwrap();
+            assert_eq!(p.conditions().len(), n, "{f}");
+            assert_eq!(
+                p.file.trials_per_condition, 5,
+                "{f}: 5 trials, as in the thesis"
+            );
+            assert_eq!(p.plan_for(1).len(), 5 * n);
+        }
+    }
+
+    #[test]
+    fn bad_protocols_are_refused_naming_the_key() {
+        let cases = [
+            (GOOD.replace("trials_per_condition = 2", "trials_per_condition = 0"), "trials_per_condition"),
+            (GOOD.replace("name = \"B\"", "name = \"A\""), "conditions[1].name"),
+            (GOOD.replace("name = \"B\"", "name = \"B C\""), "conditions[1].name"),
+            (GOOD.replace("max_duration_s = 30.0", "max_duration_s = -1.0"), "end.max_duration_s"),
+            (GOOD.replace("obstacle = \"wall\"", "obstacle = \"sofa\""), "measure.obstacle"),
+            (GOOD.replace("cross_line = \"target\"", "cross_line = \"nowhere\""), "target"),
+            (
+                GOOD.replace("cross_line = \"target\"", "cross_line = \"target\"\npass_line = \"target\""),
+                "target",
+            ),
+            (GOOD.replace("07_wall_approach", "no_such_file"), "scenario"),
+            (
+                format!("{GOOD}\n[driver]\nreaction_time_s = {{ mean = 0.3, sd = 0.1, min = 0.5, max = 0.2 }}\n"),
+                "driver.reaction_time_s",
+            ),
+        ];
+        for (text, key) in cases {
+            assert_eq!(key_of(parse(&text).unwrap_err()), key);
+        }
+        // An unknown key is a parse error naming where it is.
+        let e = parse(&GOOD.replace("intent =", "intnet =")).unwrap_err();
+        assert!(e.to_string().contains("intnet"), "{e}");
+    }
+
+    #[test]
+    fn plans_are_blocked_or_rotated() {
+        let p = parse(GOOD).unwrap();
+        let order = |s: u32, p: &Protocol| -> Vec<(usize, u32)> {
+            p.plan_for(s)
+                .iter()
+                .map(|t| (t.condition, t.trial))
+                .collect()
+        };
+        assert_eq!(order(2, &p), [(0, 1), (0, 2), (1, 1), (1, 2)]);
+        let r = parse(&GOOD.replace(
+            "trials_per_condition = 2",
+            "trials_per_condition = 2\norder = \"rotated\"",
+        ))
+        .unwrap();
+        assert_eq!(order(1, &r), [(0, 1), (0, 2), (1, 1), (1, 2)]);
+        assert_eq!(order(2, &r), [(1, 1), (1, 2), (0, 1), (0, 2)]);
+        let seq: Vec<u32> = r.plan_for(2).iter().map(|t| t.sequence).collect();
+        assert_eq!(seq, [1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn a_conditions_mode_reaches_its_scenario_and_its_served_text() {
+        let p = parse(GOOD).unwrap();
+        assert_eq!(
+            p.scenario_for(0).mode(),
+            Mode::Constrained,
+            "the scenario's own"
+        );
+        assert_eq!(p.scenario_for(1).mode(), Mode::Elastic);
+        let text = p.scenario_text_for(1).unwrap();
+        let back = Scenario::parse(&text, "served", p.scenario_source.dir.as_deref()).unwrap();
+        assert_eq!(back.mode(), Mode::Elastic);
+        assert_eq!(
+            back.world().obstacles().len(),
+            p.scenario.world().obstacles().len()
+        );
+        assert_eq!(p.scenario_text_for(0).unwrap(), p.scenario_source.text);
+        assert!(
+            (p.scenario.sim().duration_s - 30.0).abs() < 1e-12,
+            "max_duration_s"
+        );
+    }
+}

@@ -471,3 +471,202 @@ impl Driver for VirtualDriver {
         StickInput::new(self.hand[0], self.hand[1])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::population::Population;
+    use crate::protocol::Protocol;
+    use cwa_runtime::CycleReport;
+    use proptest::prelude::*;
+
+    fn protocol(name: &str) -> Protocol {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/protocols");
+        Protocol::load(&dir.join(name)).unwrap()
+    }
+
+    fn driver(p: &Protocol, condition: usize, subject: SubjectParams) -> VirtualDriver {
+        let sc = p.scenario_for(condition);
+        let world = Arc::new(sc.world().clone());
+        let obstacle = p
+            .file
+            .measure
+            .obstacle
+            .as_deref()
+            .and_then(|n| world.obstacle_index(n));
+        let setting = Setting {
+            path: Arc::new(sc.path().clone()),
+            world,
+            footprint: sc.footprint(),
+            obstacle,
+            params: sc.params(),
+            limits: sc.limits(),
+            mode: sc.mode(),
+            start: sc.start(),
+            dt_s: 0.01,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let errors = subject.trial_errors(&mut rng);
+        VirtualDriver::new(
+            subject,
+            errors,
+            &p.conditions()[condition],
+            p.file.intent,
+            setting,
+            1,
+            9,
+        )
+    }
+
+    fn mean_subject() -> SubjectParams {
+        let mut pop = Population::default();
+        macro_rules! fix { ($($f:ident),*) => { $( pop.$f.sd = 0.0; )* } }
+        fix!(
+            reaction_time_s,
+            motor_noise,
+            motor_noise_tau_s,
+            learning,
+            preferred_speed,
+            blind_speed_factor,
+            compliance,
+            vision_sd_m,
+            memory_sd_m,
+            odometry_sd,
+            braking_sd,
+            stop_force_n,
+            stop_gap_m,
+            clearance_aim_m,
+            avoid_lead_m,
+            ff_reaction,
+            lateral_gain_per_m,
+            lookahead_m,
+            caution_per_rad
+        );
+        pop.draw(&mut ChaCha8Rng::seed_from_u64(0))
+    }
+
+    #[test]
+    fn the_hand_moves_a_reaction_time_after_the_intent() {
+        let p = protocol("lab-task.toml");
+        let mut s = mean_subject();
+        s.motor_noise = 0.0;
+        let mut d = driver(&p, 1, s); // CM: push forward from the start.
+        let delay = (s.reaction_time_s / 0.01).round() as usize;
+        let pose = p.scenario.start();
+        for k in 0..delay {
+            let st = d.stick(&Observation {
+                t_s: 0.01 * k as f64,
+                pose,
+                last: None,
+            });
+            assert_eq!((st.fx, st.fy), (0.0, 0.0), "cycle {k}: still neutral");
+        }
+        let first = d.stick(&Observation {
+            t_s: 0.01 * delay as f64,
+            pose,
+            last: None,
+        });
+        let aim = s.preferred_speed * 10.0;
+        // One step of the hand's first-order lag towards the aim.
+        let gain = 1.0 - (-0.01 / HAND_TAU_S).exp();
+        assert!((first.fx - gain * aim).abs() < 1e-12, "{first:?}");
+        let mut last = first.fx;
+        for k in 1..200 {
+            last = d
+                .stick(&Observation {
+                    t_s: 0.01 * (delay + k) as f64,
+                    pose,
+                    last: None,
+                })
+                .fx;
+        }
+        assert!(
+            (last - aim).abs() < 1e-3,
+            "settles at the aim: {last} vs {aim}"
+        );
+    }
+
+    #[test]
+    fn the_felt_force_moves_the_hand_only_with_force_feedback() {
+        let p = protocol("case1-wall.toml");
+        let mut s = mean_subject();
+        s.motor_noise = 0.0;
+        let push = |condition: usize| {
+            let mut d = driver(&p, condition, s);
+            let mut rep: Option<CycleReport> = None;
+            let mut fx = 0.0;
+            for k in 0..300 {
+                let st = d.stick(&Observation {
+                    t_s: 0.01 * k as f64,
+                    pose: p.scenario.start(),
+                    last: rep.as_ref(),
+                });
+                fx = st.fx;
+                // A report with a backward feedback force of 1 N.
+                let mut r = cwa_runtime::Cycle::new(
+                    cwa_control::Controller::new(
+                        Arc::new(p.scenario.path().clone()),
+                        p.scenario.params(),
+                        p.scenario.limits(),
+                        p.scenario.mode(),
+                        p.scenario.start(),
+                    )
+                    .unwrap(),
+                    p.scenario.sensors(),
+                    p.scenario.obstacle_force(),
+                )
+                .unwrap()
+                .step(&cwa_runtime::CycleInput {
+                    pose: p.scenario.start(),
+                    stick: st,
+                    dt_s: 0.01,
+                    echoes: None,
+                });
+                r.f_fb_in_chair = [-0.2, 0.0];
+                rep = Some(r);
+            }
+            fx
+        };
+        // Ty3 (vision, no force) and Ty4 (vision and force): the hand yields
+        // compliance · 0.2 N in Ty4 only.
+        let (no_ff, ff) = (push(2), push(3));
+        assert!(
+            (no_ff - ff - s.compliance * 0.2).abs() < 1e-6,
+            "{no_ff} {ff}"
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn the_stick_is_finite_and_within_full_scale_for_any_observation(
+            x in -50.0f64..50.0, y in -50.0f64..50.0, h in -10.0f64..10.0,
+            v in -5.0f64..5.0, w in -5.0f64..5.0, f in prop::array::uniform2(-1e3f64..1e3),
+            nan in 0usize..6, condition in 0usize..4, case in 0usize..3,
+        ) {
+            let (name, n) = [("lab-task.toml", 3), ("case1-wall.toml", 4), ("case2-obstacle.toml", 4)][case];
+            let p = protocol(name);
+            let mut d = driver(&p, condition % n, mean_subject());
+            let mut vals = [x, y, h, v, w, f[0]];
+            if nan < 6 { vals[nan] = f64::NAN; }
+            let base = cwa_runtime::Cycle::new(
+                cwa_control::Controller::new(
+                    Arc::new(p.scenario.path().clone()), p.scenario.params(), p.scenario.limits(),
+                    p.scenario.mode(), p.scenario.start()).unwrap(),
+                p.scenario.sensors(), p.scenario.obstacle_force()).unwrap()
+                .step(&cwa_runtime::CycleInput { pose: p.scenario.start(), stick: StickInput::new(1.0, 0.0), dt_s: 0.01, echoes: None });
+            let mut rep = base;
+            rep.step.command.v_mps = vals[3];
+            rep.step.command.omega_radps = vals[4];
+            rep.f_fb_in_chair = [vals[5], f[1]];
+            for k in 0..60 {
+                let st = d.stick(&Observation {
+                    t_s: 0.01 * k as f64,
+                    pose: Pose2::new(vals[0], vals[1], vals[2]),
+                    last: Some(&rep),
+                });
+                prop_assert!(st.fx.is_finite() && st.fy.is_finite());
+                prop_assert!(st.fx.abs() <= 10.0 && st.fy.abs() <= 10.0);
+            }
+        }
+    }
+}

@@ -955,3 +955,282 @@ fn issue_12_stats_ttest2_prints_t_df_p_and_h() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("bad.txt:3"), "{err}");
 }
+
+#[test]
+fn issue_12_experiment_run_analyze_and_sweep() {
+    let dir = temp_dir("experiment");
+    let protocol = repo().join("examples/protocols/case2-obstacle.toml");
+    let run = |out: &Path, jobs: &str| {
+        let o = cwa()
+            .args(["experiment", "run"])
+            .arg(&protocol)
+            .args(["--subjects", "1", "--seed", "9", "--jobs", jobs, "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let text = run(&dir.join("a"), "1");
+    assert!(
+        text.contains("case2-obstacle: 20 trials of 1 subjects"),
+        "{text}"
+    );
+    run(&dir.join("b"), "2");
+    for f in [
+        "trials.csv",
+        "manifest.json",
+        "scene.json",
+        "trials/s001-Ty3-t05.csv",
+    ] {
+        assert_eq!(
+            std::fs::read(dir.join("a").join(f)).unwrap(),
+            std::fs::read(dir.join("b").join(f)).unwrap(),
+            "{f} differs with --jobs"
+        );
+    }
+    let trials = std::fs::read_to_string(dir.join("a/trials.csv")).unwrap();
+    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome\n"));
+    assert_eq!(trials.lines().count(), 21);
+    let o = cwa()
+        .args(["experiment", "analyze"])
+        .arg(dir.join("a"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.contains("report.md"), "{text}");
+    for f in [
+        "stats.csv",
+        "ttests.csv",
+        "report.md",
+        "trajectories-Ty1.png",
+        "normplot-min_distance_m.png",
+        "joystick-move.png",
+    ] {
+        assert!(dir.join("a").join(f).is_file(), "{f}");
+    }
+    let o = cwa()
+        .args(["experiment", "sweep"])
+        .arg(&protocol)
+        .args([
+            "--param",
+            "beta",
+            "--values",
+            "0,0.25",
+            "--subjects",
+            "1",
+            "--out",
+        ])
+        .arg(dir.join("sweep"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && text.contains("| 0 | Ty1 |"), "{text}");
+    let csv = std::fs::read_to_string(dir.join("sweep/sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 4);
+    assert!(dir.join("sweep/sweep.png").is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn issue_12_experiment_errors_name_what_and_where() {
+    let dir = temp_dir("experiment-errors");
+    let protocol = repo().join("examples/protocols/case1-wall.toml");
+    let fails = |args: &[&str], needle: &str| {
+        let o = cwa().args(args).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(needle), "{args:?}: {e}");
+    };
+    let p = protocol.display().to_string();
+    let out = dir.display().to_string();
+    fails(
+        &["experiment", "run", &p, "--subjects", "0", "--out", &out],
+        "--subjects",
+    );
+    fails(
+        &["experiment", "run", "no-such.toml", "--out", &out],
+        "no-such.toml",
+    );
+    fails(
+        &["experiment", "run", &p, "--jobs", "0", "--out", &out],
+        "--jobs",
+    );
+    fails(
+        &[
+            "experiment",
+            "sweep",
+            &p,
+            "--param",
+            "gamma",
+            "--values",
+            "1",
+        ],
+        "gamma",
+    );
+    fails(&["experiment", "analyze", &out], "trials.csv");
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(&protocol)
+            .unwrap()
+            .replace(
+                "../scenarios/",
+                &format!("{}/examples/scenarios/", repo().display()),
+            )
+            .replace("obstacle = \"wall\"", "obstacle = \"sofa\""),
+    )
+    .unwrap();
+    fails(
+        &[
+            "experiment",
+            "run",
+            &bad.display().to_string(),
+            "--out",
+            &out,
+        ],
+        "measure.obstacle",
+    );
+    let o = cwa().args(["experiment", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "lab-task.toml",
+        "[[conditions]]",
+        "not a claim about people",
+        "trials.csv",
+    ] {
+        assert!(help.contains(needle), "help lacks {needle}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn issue_12_bench_experiment_prints_its_rounds() {
+    let o = cwa()
+        .args(["bench", "experiment", "--trials", "20"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.contains("| every trial 60 s | 1 | 20 | 120000 |"),
+        "{text}"
+    );
+    assert!(
+        text.contains("as written (end rules)") && text.contains("speed-up on"),
+        "{text}"
+    );
+}
+
+#[test]
+fn issue_12_experiment_serve_files_a_persons_trials() {
+    use std::io::{BufRead, BufReader};
+    let dir = temp_dir("experiment-serve");
+    let protocol = dir.join("p.toml");
+    std::fs::write(
+        &protocol,
+        std::fs::read_to_string(repo().join("examples/protocols/case1-wall.toml"))
+            .unwrap()
+            .replace(
+                "../scenarios/",
+                &format!("{}/examples/scenarios/", repo().display()),
+            )
+            .replace("trials_per_condition = 5", "trials_per_condition = 1"),
+    )
+    .unwrap();
+    let port = |_| {
+        std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port()
+    };
+    let (link, http) = (
+        format!("127.0.0.1:{}", port(0)),
+        format!("127.0.0.1:{}", port(1)),
+    );
+    let out = dir.join("study");
+    let mut serve = cwa()
+        .args(["experiment", "serve"])
+        .arg(&protocol)
+        .args([
+            "--subject",
+            "4",
+            "--trials",
+            "2",
+            "--pause-s",
+            "0.2",
+            "--link",
+            &link,
+            "--http",
+            &http,
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(serve.stdout.take().unwrap()).lines();
+    let mut said = Vec::new();
+    for l in lines.by_ref() {
+        let l = l.unwrap();
+        let ready = l.starts_with("link listening on");
+        said.push(l);
+        if ready {
+            break;
+        }
+    }
+    assert!(
+        said.iter().any(|l| l.contains("close your eyes")),
+        "{said:?}"
+    );
+    // The person: forward from 0.5 s, let go at 9.5 s (the chair stops
+    // short of the wall, across the line), again for the second trial.
+    let script = dir.join("stick.toml");
+    std::fs::write(&script, "rate_hz = 50\nduration_s = 40\nat_end = \"neutral\"\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.5, fx = 8, fy = 0 }, { t_s = 9.5, fx = 0, fy = 0 }]\n").unwrap();
+    let mut js = cwa()
+        .args(["joystick", "--reconnect", "--connect", &link, "--input"])
+        .arg(format!("script:{}", script.display()))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    for l in lines {
+        said.push(l.unwrap());
+    }
+    let status = serve.wait().unwrap();
+    let _ = std::process::Command::new("kill")
+        .args(["-INT", &js.id().to_string()])
+        .status();
+    let _ = js.wait();
+    assert!(status.success(), "{said:#?}");
+    assert!(
+        said.iter().any(|l| l.starts_with("all 2 trials filed")),
+        "{said:#?}"
+    );
+    let trials = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    let rows: Vec<&str> = trials.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{trials}");
+    assert!(
+        rows[0].starts_with("case1-wall,Ty1,4,1,0,")
+            && rows[1].starts_with("case1-wall,Ty2,4,1,0,"),
+        "{trials}"
+    );
+    assert!(rows.iter().all(|r| r.ends_with(",success")), "{trials}");
+    for f in [
+        "trials/s004-Ty1-t01.csv",
+        "trials/s004-Ty2-t01.csv",
+        "sessions/s004-Ty1-t01/session.mcap",
+        "manifest.json",
+        "scene.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let o = cwa()
+        .args(["experiment", "analyze"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -1,0 +1,190 @@
+//! Issue 12: the files of a run are byte-identical whatever the threads,
+//! and `analyze` writes statistics that agree with an independent
+//! computation from `trials.csv`.
+
+use cwa_experiment::analyze::analyze_dir;
+use cwa_experiment::run::{run_into, RunOptions};
+use cwa_experiment::sweep::{sweep, SweepParam};
+use cwa_experiment::Protocol;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn protocol(name: &str) -> Protocol {
+    Protocol::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/protocols")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cwa-exp-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for sub in [dir.to_path_buf(), dir.join("trials")] {
+        for e in std::fs::read_dir(&sub).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().display().to_string(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+fn run_with(p: &Protocol, dir: &Path, threads: usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let opts = RunOptions {
+        subjects: 2,
+        seed: 42,
+        params: None,
+    };
+    pool.install(|| run_into(dir, p, "case2-obstacle.toml", &opts, true, &|| {}))
+        .unwrap();
+}
+
+#[test]
+fn issue_12_the_same_seed_gives_the_same_bytes_whatever_the_threads() {
+    let p = protocol("case2-obstacle.toml");
+    let (a, b) = (temp("jobs1"), temp("jobs2"));
+    run_with(&p, &a, 1);
+    run_with(&p, &b, 2);
+    let (fa, fb) = (files(&a), files(&b));
+    assert_eq!(
+        fa.len(),
+        3 + 40,
+        "trials.csv, manifest.json, scene.json and 40 traces"
+    );
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
+    for (k, v) in &fa {
+        assert!(v == &fb[k], "{k} differs between 1 and 2 threads");
+    }
+    // Another seed gives other trials.
+    let c = temp("seed");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let opts = RunOptions {
+        subjects: 2,
+        seed: 43,
+        params: None,
+    };
+    pool.install(|| run_into(&c, &p, "case2-obstacle.toml", &opts, false, &|| {}))
+        .unwrap();
+    assert_ne!(
+        fa["trials.csv"],
+        std::fs::read(c.join("trials.csv")).unwrap()
+    );
+    let manifest: serde_json::Value = serde_json::from_slice(&fa["manifest.json"]).unwrap();
+    assert_eq!(manifest["seed"], 42);
+    assert_eq!(manifest["driver_parameters"].as_array().unwrap().len(), 2);
+    assert!(manifest["program"].as_str().unwrap().starts_with("cwa "));
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn issue_12_analyze_agrees_with_a_computation_from_trials_csv() {
+    let p = protocol("case1-wall.toml");
+    let dir = temp("analyze");
+    let opts = RunOptions {
+        subjects: 3,
+        seed: 5,
+        params: None,
+    };
+    run_into(&dir, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();
+    let written = analyze_dir(&dir).unwrap();
+    // Independently: the min_distance_m column (index 8) per condition.
+    let text = std::fs::read_to_string(dir.join("trials.csv")).unwrap();
+    let mut by: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        by.entry(f[1].to_string())
+            .or_default()
+            .push(f[8].parse().unwrap());
+    }
+    let stats = std::fs::read_to_string(dir.join("stats.csv")).unwrap();
+    for (c, v) in &by {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let line = stats
+            .lines()
+            .find(|l| l.starts_with(&format!("min_distance_m,{c},")))
+            .unwrap();
+        let f: Vec<f64> = line
+            .split(',')
+            .skip(2)
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(f[0], n);
+        assert!(
+            (f[1] - mean).abs() < 1e-12 && (f[2] - sd).abs() < 1e-12,
+            "{line}"
+        );
+    }
+    let ttests = std::fs::read_to_string(dir.join("ttests.csv")).unwrap();
+    assert!(ttests.starts_with("metric,condition_a,condition_b,tail,variance,t,df,p\n"));
+    // 8 metrics × 6 pairs × 3 tails × 2 variances.
+    assert_eq!(ttests.lines().count(), 1 + 8 * 6 * 6);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for needle in [
+        "| Ty1 |",
+        "Shortest distance, m (Tables 5.1, 5.2)",
+        "vartest2",
+        "![trajectories-Ty1.png](trajectories-Ty1.png)",
+        "![normplot-min_distance_m.png](normplot-min_distance_m.png)",
+        "![joystick-move.png](joystick-move.png)",
+        "not a claim about people",
+    ] {
+        assert!(report.contains(needle), "report.md lacks {needle:?}");
+    }
+    for f in &written.figures {
+        let bytes = std::fs::read(dir.join(f)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 5000, "{f}");
+    }
+    assert_eq!(written.figures.len(), 4 + 2);
+    // A damaged trials.csv is refused with its line.
+    std::fs::write(dir.join("trials.csv"), text.replacen(",success", ",won", 1)).unwrap();
+    let e = analyze_dir(&dir).unwrap_err().to_string();
+    assert!(e.contains("trials.csv:") && e.contains("outcome"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn issue_12_a_beta_sweep_shows_the_elastic_mode_needs_beta_to_pass_the_bin() {
+    // With β = 0 the Elastic Mode cannot leave the path (l_max = 0,
+    // eq. 3.24), and the path runs past the bin too close: every trial
+    // collides. With the chair's β the drivers can move aside.
+    let p = protocol("case2-obstacle.toml");
+    let beta = p.scenario.params().elastic.beta;
+    let points = sweep(&p, SweepParam::Beta, &[0.0, beta], 2, 1, &|| {}).unwrap();
+    let rate = |v: f64, c: &str| {
+        points
+            .iter()
+            .find(|q| q.value == v && q.condition == c)
+            .unwrap()
+            .collision_rate
+    };
+    for c in ["Ty1", "Ty2", "Ty3", "Ty4"] {
+        assert_eq!(rate(0.0, c), 1.0, "{c} at β = 0");
+        assert!(rate(beta, c) < 1.0, "{c} at β = {beta}");
+    }
+    let e = sweep(&p, SweepParam::Beta, &[-1.0], 1, 1, &|| {})
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("beta = -1"), "{e}");
+}
