@@ -7,8 +7,10 @@
 //! the unicycle exactly ([`unicycle::integrate`]) at a fixed `dt_s`,
 //! handing each [`TraceRow`] to a sink; [`simulate_into`] streams them to
 //! `trace.csv` with `summary.json` and `trajectory.png`, in bounded memory;
-//! [`run`] keeps a short run in memory. Runs are deterministic: the same
-//! scenario gives a bit-identical trace.
+//! [`run`] keeps a short run in memory; [`run_driven`] puts a closed-loop
+//! [`Driver`] on the stick instead of the script (the virtual drivers of
+//! `cwa-experiment`). Runs are deterministic: the same scenario gives a
+//! bit-identical trace.
 #![warn(missing_docs)]
 
 pub mod driver;

@@ -159,9 +159,12 @@ impl World {
     }
 
     /// Signed distance from the footprint's front border to the named line
-    /// (section 5.5.2): positive while the front is short of the line (on the
-    /// side of the VCP), negative once it has crossed. `None` for an
-    /// unknown line.
+    /// (section 5.5.2), along the chair's heading: positive while the line
+    /// is still ahead of the front border, negative once the front has
+    /// crossed it (and stays so as the whole chair passes). With `n` the
+    /// line's unit normal turned to face the heading `h` (`n·h ≥ 0`), it is
+    /// `min(n·(a − c_l), n·(a − c_r))` for a point `a` of the line and the
+    /// front corners `c_l`, `c_r`. `None` for an unknown line.
     pub fn front_to_line(
         &self,
         footprint: &Footprint,
@@ -170,12 +173,13 @@ impl World {
         line: &str,
     ) -> Option<f64> {
         let (a, b) = self.line(line)?;
-        let n = cwa_path::rot90((b - a).normalize());
-        let side = |p: Vec2| (p - a).dot(&n);
-        let vcp_side = side(position_in_world).signum();
-        let vcp_side = if vcp_side == 0.0 { 1.0 } else { vcp_side };
+        let mut n = cwa_path::rot90((b - a).normalize());
+        let h = Vec2::new(heading_rad.cos(), heading_rad.sin());
+        if n.dot(&h) < 0.0 {
+            n = -n;
+        }
         let (fl, fr) = footprint.front_corners(position_in_world, heading_rad);
-        Some((side(fl) * vcp_side).min(side(fr) * vcp_side))
+        Some((a - fl).dot(&n).min((a - fr).dot(&n)))
     }
 
     /// A pose helper for parry2d.

@@ -193,7 +193,17 @@ fn front_border_to_a_target_line() {
     let crossed = world
         .front_to_line(&fp, Vec2::new(2.6, 0.0), 0.0, "target")
         .unwrap();
-    assert!(crossed < 0.0);
+    assert!((crossed + 0.15).abs() < 1e-12, "{crossed}");
+    // The whole chair past the line: still crossed, by the full distance.
+    let past = world
+        .front_to_line(&fp, Vec2::new(4.0, 0.0), 0.0, "target")
+        .unwrap();
+    assert!((past + 1.55).abs() < 1e-12, "{past}");
+    // Facing back towards the line from beyond it: the line is ahead again.
+    let back = world
+        .front_to_line(&fp, Vec2::new(5.0, 0.0), std::f64::consts::PI, "target")
+        .unwrap();
+    assert!((back - (2.0 - 0.55)).abs() < 1e-9, "{back}");
     assert!(world
         .front_to_line(&fp, Vec2::zeros(), 0.0, "nope")
         .is_none());

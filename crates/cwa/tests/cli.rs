@@ -798,7 +798,9 @@ fn issue_10_bench_prints_each_figure_beside_its_floor() {
     );
     let o = cwa().args(["bench", "sideways"]).output().unwrap();
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("expected loop, latency or all"));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("expected loop, latency, all or experiment")
+    );
 }
 
 /// Issue 11: `cwa path from-trace` makes a path file of a driven trail,
