@@ -20,6 +20,7 @@ use crate::error::ExperimentError;
 use crate::metrics::Outcome;
 use crate::run::SceneFile;
 use cwa_sim::files::{commit_temp, temp_beside};
+use cwa_sim::plot::COLOURS;
 use plotters::prelude::*;
 use statrs::distribution::{ContinuousCDF, Normal};
 use std::path::Path;
@@ -27,20 +28,8 @@ use std::path::Path;
 /// The most subjects a trajectory grid shows.
 pub const GRID_SUBJECTS: u32 = 6;
 
-const COLOURS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(90, 90, 90),
-];
-
 fn plot_err(file: &Path, e: impl std::fmt::Display) -> ExperimentError {
-    ExperimentError::Sim(cwa_sim::SimError::Plot {
-        path: file.display().to_string(),
-        message: e.to_string(),
-    })
+    ExperimentError::Sim(cwa_sim::plot::plot_err(file, e))
 }
 
 /// The `x_m`, `y_m` columns of a trace CSV (every `step`-th row).

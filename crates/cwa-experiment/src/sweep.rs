@@ -216,7 +216,7 @@ pub fn draw_sweep(
                 .draw()
                 .map_err(|e| perr(&e))?;
             for (i, c) in conditions.iter().enumerate() {
-                let col = Palette99::pick(i).to_rgba();
+                let col = cwa_sim::plot::COLOURS[i % cwa_sim::plot::COLOURS.len()];
                 let s: Vec<(f64, f64)> = points
                     .iter()
                     .filter(|p| p.condition == *c)

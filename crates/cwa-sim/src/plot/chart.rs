@@ -1,7 +1,7 @@
 //! Line charts: the comparisons' figures, `cwa tune h2 --sweep`,
 //! `cwa plot obstacle-force`.
 
-use super::{equal_aspect_bounds, register_fonts};
+use super::{equal_aspect_bounds, register_fonts, COLOURS};
 use crate::error::SimError;
 use crate::files::{commit_temp, temp_beside};
 use plotters::prelude::*;
@@ -23,17 +23,6 @@ pub struct Figure {
     /// Equal axis scales (a map of the floor), e.g. for trajectories.
     pub equal_aspect: bool,
 }
-
-const COLOURS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(90, 90, 90),
-];
 
 fn err(file: &Path, e: impl std::fmt::Display) -> SimError {
     SimError::Plot {

@@ -30,7 +30,21 @@ pub fn register_fonts() {
     });
 }
 
-pub(crate) fn plot_err(file: &Path, e: impl std::fmt::Display) -> SimError {
+/// The series colours of every chart, in order (a colour-blind-safe
+/// tab10 subset).
+pub const COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(90, 90, 90),
+];
+
+/// A plotting failure of `file`, as a [`SimError::Plot`].
+pub fn plot_err(file: &Path, e: impl std::fmt::Display) -> SimError {
     SimError::Plot {
         path: file.display().to_string(),
         message: e.to_string(),
