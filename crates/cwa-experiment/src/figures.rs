@@ -305,13 +305,7 @@ fn normplot(dir: &Path, a: &Analysis, metric: &str) -> Result<Option<String>, Ex
                     .map_err(|e| plot_err(&file, e))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(|e| plot_err(&file, e))?;
+        cwa_sim::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerRight, &file)?;
         root.present().map_err(|e| plot_err(&file, e))?;
     }
     commit_temp(&tmp, &file)?;
@@ -404,13 +398,7 @@ fn joystick_move(dir: &Path, a: &Analysis) -> Result<Option<String>, ExperimentE
                         PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
                     });
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|e| plot_err(&file, e))?;
+            cwa_sim::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight, &file)?;
         }
         root.present().map_err(|e| plot_err(&file, e))?;
     }

@@ -234,12 +234,7 @@ pub fn draw_sweep(
                     .draw_series(s.iter().map(|&p| Circle::new(p, 3, col.filled())))
                     .map_err(|e| perr(&e))?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| perr(&e))?;
+            cwa_sim::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight, &file)?;
         }
         root.present().map_err(|e| perr(&e))?;
     }

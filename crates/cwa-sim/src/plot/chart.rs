@@ -99,13 +99,7 @@ pub fn draw(file: &Path, fig: &Figure) -> Result<(), SimError> {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| err(file, e))?;
+        super::draw_legend(&mut chart, SeriesLabelPosition::UpperRight, file)?;
         root.present().map_err(|e| err(file, e))?;
     }
     commit_temp(&tmp, file)

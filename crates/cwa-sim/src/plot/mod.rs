@@ -43,6 +43,22 @@ pub const COLOURS: [RGBColor; 8] = [
     RGBColor(90, 90, 90),
 ];
 
+/// Draws the legend of `chart`'s labelled series in every figure's style
+/// (white, black border) at `position`.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    file: &Path,
+) -> Result<(), SimError> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(|e| plot_err(file, e))
+}
+
 /// A plotting failure of `file`, as a [`SimError::Plot`].
 pub fn plot_err(file: &Path, e: impl std::fmt::Display) -> SimError {
     SimError::Plot {
