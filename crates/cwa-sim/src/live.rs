@@ -72,6 +72,22 @@ impl Sensors for SimSensors {
     }
 }
 
+/// The one control cycle of a scenario: its path, parameters, limits,
+/// mode, start, geometry, ring and obstacle force (what every live loop
+/// of it runs).
+pub fn cycle_for(sc: &crate::Scenario) -> Result<cwa_runtime::Cycle, String> {
+    let controller = cwa_control::Controller::new(
+        std::sync::Arc::new(sc.path().clone()),
+        sc.params(),
+        sc.limits(),
+        sc.mode(),
+        sc.start(),
+    )
+    .and_then(|c| c.with_geometry(sc.geometry()))
+    .map_err(|e| e.to_string())?;
+    cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force()).map_err(|e| e.to_string())
+}
+
 /// The live loop of a scenario on the simulated chair and ring, as `cwa
 /// serve` runs it: the scenario's path, start, chair, controller, world,
 /// sensors and obstacle force (its `[input]` and `[sim]` are not used).
@@ -90,17 +106,7 @@ pub fn sim_loop(
             sc.sensors().count
         ));
     }
-    let controller = cwa_control::Controller::new(
-        std::sync::Arc::new(sc.path().clone()),
-        sc.params(),
-        sc.limits(),
-        sc.mode(),
-        sc.start(),
-    )
-    .and_then(|c| c.with_geometry(sc.geometry()))
-    .map_err(|e| e.to_string())?;
-    let cycle = cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force())
-        .map_err(|e| e.to_string())?;
+    let cycle = cycle_for(sc)?;
     let sensors = SimSensors::new(sc.sensors(), sc.world().clone()).map_err(|e| e.to_string())?;
     cwa_runtime::live::LiveLoop::new(
         cycle,

@@ -17,7 +17,8 @@ use crate::error::SimError;
 use crate::files::commit_temp;
 use crate::live::{SimBase, SimSensors};
 use crate::Scenario;
-use cwa_control::{Mode, StickInput};
+use cwa_control::{Mode, Pose2, StickInput};
+use cwa_world::Echo;
 use cwa_runtime::live::{Base, Record, Sensors};
 use cwa_runtime::{Cycle, CycleInput};
 use serde_json::json;
@@ -37,6 +38,10 @@ pub struct SessionInfo {
     pub rate_hz: f64,
     /// The staleness limit, ms.
     pub stale_ms: f64,
+    /// The base and sensors were outside the program (a robot, `cwa
+    /// ros2`): the replay takes each cycle's recorded pose and sonar
+    /// instead of simulating the chair and ring.
+    pub external_base: bool,
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
@@ -107,6 +112,10 @@ pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Res
         }
         meta.insert("rate_hz".to_string(), info.rate_hz.to_string());
         meta.insert("stale_ms".to_string(), info.stale_ms.to_string());
+        meta.insert(
+            "base".to_string(),
+            if info.external_base { "external" } else { "simulated" }.to_string(),
+        );
         meta.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
         w.write_metadata(&mcap::records::Metadata {
             name: "cwa-session".into(),
@@ -192,6 +201,10 @@ struct Cyc {
     soft_stop: bool,
     mode: Option<Mode>,
     command: Option<(f64, f64)>,
+    /// The recorded pose (used for an external base).
+    pose: Option<Pose2>,
+    /// The recorded sonar ranges, `None` for no echo (external base).
+    sonar: Vec<Echo>,
 }
 
 fn field<'a>(
@@ -217,6 +230,7 @@ struct Loaded {
     scenario: Scenario,
     rate_hz: f64,
     cycles: BTreeMap<u64, Cyc>,
+    external_base: bool,
 }
 
 fn bad_file(file: &Path) -> impl Fn(String) -> SimError + '_ {
@@ -256,6 +270,7 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
     if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
         return Err(bad(format!("rate_hz {rate_hz} out of range")));
     }
+    let external_base = info.get("base").is_some_and(|b| b == "external");
     // The per-cycle inputs and commands.
     let mut cycles: BTreeMap<u64, Cyc> = BTreeMap::new();
     for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
@@ -270,6 +285,8 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
             soft_stop: true,
             mode: None,
             command: None,
+            pose: None,
+            sonar: Vec::new(),
         });
         match msg.channel.topic.as_str() {
             "/stick" => {
@@ -283,6 +300,26 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
             "/state" => {
                 let m = field(&v, "mode", file)?.as_str().unwrap_or("");
                 c.mode = Some(m.parse().map_err(|_| bad(format!("unknown mode {m:?}")))?);
+                if external_base {
+                    let p = field(&v, "pose", file)?;
+                    c.pose = Some(Pose2::new(
+                        num(field(p, "x_m", file)?, file)?,
+                        num(field(p, "y_m", file)?, file)?,
+                        num(field(p, "heading_rad", file)?, file)?,
+                    ));
+                }
+            }
+            "/sonar" if external_base => {
+                let r = field(&v, "ranges_m", file)?
+                    .as_array()
+                    .ok_or_else(|| bad("ranges_m is not a list".into()))?;
+                c.sonar = r
+                    .iter()
+                    .map(|x| match x {
+                        serde_json::Value::Null => Ok(Echo::NoEcho),
+                        x => num(x, file).map(Echo::Range),
+                    })
+                    .collect::<Result<_, _>>()?;
             }
             "/command" => {
                 c.command = Some((
@@ -297,6 +334,7 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
         scenario,
         rate_hz,
         cycles,
+        external_base,
     })
 }
 
@@ -388,9 +426,18 @@ fn run_replay(
             }
         }
         cycle.set_soft_stop(c.soft_stop);
-        let pose = base.odometry().map_err(&bad)?;
         let t = *k as f64 * dt;
-        let echoes = sensors.read(t, pose);
+        // An external base's pose and sonar are the recorded ones; the
+        // simulated chair and ring are re-run otherwise.
+        let (pose, echoes) = if loaded.external_base {
+            let pose = c
+                .pose
+                .ok_or_else(|| bad(format!("cycle {k} has no pose: truncated or damaged")))?;
+            (pose, (!c.sonar.is_empty()).then_some(c.sonar.as_slice()))
+        } else {
+            let pose = base.odometry().map_err(&bad)?;
+            (pose, sensors.read(t, pose))
+        };
         let r = cycle.step(&CycleInput {
             pose,
             stick: c.applied,

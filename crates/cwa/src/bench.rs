@@ -95,6 +95,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         scenario_dir: None,
         rate_hz,
         stale_ms: 100.0,
+        external_base: false,
     };
     let file = dir.join(format!("bench-{rate_hz:.0}hz.mcap"));
     let recorder = std::thread::spawn(move || cwa_sim::recording::record(&file, &info, rec_rx));

@@ -209,6 +209,9 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
                 path_name: protocol.file.name.clone(),
                 feedback_off,
                 watcher: Some(watcher),
+                make_loop: None,
+                link: true,
+                external_base: false,
             },
         )?;
         let recording = session_dir.join("session.mcap");

@@ -206,3 +206,32 @@ FILES
 "
     .to_string()
 }
+
+/// `cwa ros2 --help`: topics, types, frames and the settings.
+pub fn ros2() -> String {
+    "TOPICS (names in the scenario's [ros2.topics], or --set ros2.topics.NAME=...)
+  publishes   cmd_vel         geometry_msgs/Twist (TwistStamped with ros2.twist_stamped = true),
+                              linear.x m/s, angular.z rad/s, base_link
+              guide_path      nav_msgs/Path, odom, a pose every 5 cm (1 Hz)
+              desired_pose    geometry_msgs/PoseStamped, odom: the desired point R_d, along the path
+              lateral_error   geometry_msgs/Vector3Stamped, odom: l = R - R_d, m
+              feedback_force  geometry_msgs/Vector3Stamped, base_link: F_FB, N (x forward, y left)
+              /diagnostics    diagnostic_msgs/DiagnosticArray: safety, mode, speeds, ignored messages
+  subscribes  odom            nav_msgs/Odometry (pose in odom; stale after timeouts.odom_ms)
+              joy             sensor_msgs/Joy: axis 1 forward, axis 0 sideways (left +), button 0
+                              the deadman; an axis at ±1 is a full stick (stale after timeouts.joy_ms)
+              sonar/range_NN  sensor_msgs/Range, one per sensor (or scan: sensor_msgs/LaserScan)
+              set_guide_path  nav_msgs/Path in odom: validated, replaces the guide path at rest
+
+SAFETY
+  Stale joy or odom, or a released deadman, ramps cmd_vel to zero; the switch-on inhibit applies to
+  joy; a message with a non-finite value is ignored and counted in /diagnostics; a bad path is
+  refused and the old one kept.
+
+DDS
+  ros2.domain_id (0), ros2.loopback_only (true: 127.0.0.1 only), ros2.distro (jazzy | humble:
+  sensor_msgs/Range without variance), ros2.qos.{reliable, sensors_reliable, depth}.
+  See the README's ROS 2 section for running beside ROS 2 Humble or Jazzy and Nav2.
+"
+    .to_string()
+}

@@ -25,6 +25,7 @@ mod help;
 mod joystick;
 mod path_cmd;
 mod plot_force;
+mod ros2_cmd;
 mod serve;
 mod stats_cmd;
 mod tune;
@@ -145,6 +146,15 @@ enum Command {
         #[command(subcommand)]
         what: experiment::ExperimentCommand,
     },
+    /// The controller as a ROS 2 node: the live loop with ROS 2 as its base, sensors and stick
+    /// (cmd_vel, odom, joy, sonar Range or LaserScan; guide path, desired pose, lateral error,
+    /// feedback force, diagnostics). Serves /state and records session.mcap as `cwa serve`.
+    #[command(after_help = help::ros2())]
+    Ros2(ros2_cmd::Ros2Args),
+    /// The simulator standing in for the robot on ROS 2: follows cmd_vel, publishes odom and
+    /// the sonar, and with --joy-script a scripted sensor_msgs/Joy.
+    #[command(name = "ros2-sim")]
+    Ros2Sim(ros2_cmd::Ros2SimArgs),
     /// Statistics of the user studies, with MATLAB's semantics.
     Stats {
         #[command(subcommand)]
@@ -370,6 +380,8 @@ fn main_result() -> Result<()> {
             reconnect,
         }) => joystick::joystick(&connect, &input, rate_hz, reconnect),
         Some(Command::Experiment { what }) => experiment::experiment(&what),
+        Some(Command::Ros2(a)) => ros2_cmd::ros2(&a),
+        Some(Command::Ros2Sim(a)) => ros2_cmd::ros2_sim(&a),
         Some(Command::Stats {
             what: StatsCommand::Ttest2(o),
         }) => stats_cmd::ttest(&o),

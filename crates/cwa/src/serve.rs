@@ -66,6 +66,28 @@ pub enum SessionEnd {
 /// `true` when the session should end.
 pub type Watcher = Box<dyn FnMut(&cwa_runtime::live::Record) -> bool + Send>;
 
+/// What a session's own loop is built from (see [`Session::make_loop`]).
+pub struct LoopParts {
+    /// The session's scenario.
+    pub scenario: Scenario,
+    /// The loop's rate and staleness limit.
+    pub config: LiveConfig,
+    /// The slots the loop shares.
+    pub shared: Arc<Shared>,
+    /// The loop's requests.
+    pub requests_rx: std::sync::mpsc::Receiver<cwa_runtime::live::Request>,
+    /// A sender of requests (the GUI has another).
+    pub requests_tx: std::sync::mpsc::Sender<cwa_runtime::live::Request>,
+    /// The recorder's channel.
+    pub records: std::sync::mpsc::SyncSender<cwa_runtime::live::Record>,
+}
+
+/// A loop ready to run on the control thread; returns its outcome.
+pub type Worker = Box<dyn FnOnce() -> cwa_runtime::live::LoopOutcome + Send>;
+
+/// Builds a session's loop from its parts.
+pub type LoopFactory = Box<dyn FnOnce(LoopParts) -> Result<Worker>>;
+
 /// One session: the scenario's text, where it came from, and what the
 /// session adds to `cwa serve`'s options.
 pub struct Session {
@@ -81,6 +103,12 @@ pub struct Session {
     pub feedback_off: bool,
     /// Ends the session when it returns true.
     pub watcher: Option<Watcher>,
+    /// The loop (default: the simulated chair and ring, [`sim_loop`]).
+    pub make_loop: Option<LoopFactory>,
+    /// Serve the joystick link (`cwa serve`; not with ROS 2's `joy`).
+    pub link: bool,
+    /// The base is outside the program (recorded as such for the replay).
+    pub external_base: bool,
 }
 
 pub fn serve(o: &ServeOptions) -> Result<()> {
@@ -111,6 +139,9 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             path_name,
             feedback_off: false,
             watcher: None,
+            make_loop: None,
+            link: true,
+            external_base: false,
         },
     )
     .map(|_| ())
@@ -127,6 +158,9 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         path_name,
         feedback_off,
         mut watcher,
+        make_loop,
+        link,
+        external_base,
     } = session;
     let sc = Scenario::parse(&text, &label, dir.as_deref())?;
     let record_dir = o.record.clone().unwrap_or_else(|| {
@@ -139,6 +173,7 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         scenario_dir: dir.map(|d| std::fs::canonicalize(&d).unwrap_or(d)),
         rate_hz: o.rate_hz,
         stale_ms: o.stale_ms,
+        external_base,
     };
     for w in sc.warnings() {
         eprintln!("{w}");
@@ -151,18 +186,26 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
     let shared = Arc::new(Shared::default());
     shared.feedback_off.store(feedback_off, Ordering::Relaxed);
     let (requests_tx, requests_rx) = std::sync::mpsc::channel();
-    let lp = sim_loop(
-        &sc,
-        LiveConfig {
-            rate_hz: o.rate_hz,
-            stale_ms: o.stale_ms,
-            max_cycles: None,
-        },
-        shared.clone(),
-        requests_rx,
-        Some(rec_tx),
-    )
-    .map_err(anyhow::Error::msg)?;
+    let config = LiveConfig {
+        rate_hz: o.rate_hz,
+        stale_ms: o.stale_ms,
+        max_cycles: None,
+    };
+    let worker: Worker = match make_loop {
+        Some(make) => make(LoopParts {
+            scenario: sc.clone(),
+            config,
+            shared: shared.clone(),
+            requests_rx,
+            requests_tx: requests_tx.clone(),
+            records: rec_tx,
+        })?,
+        None => {
+            let lp = sim_loop(&sc, config, shared.clone(), requests_rx, Some(rec_tx))
+                .map_err(anyhow::Error::msg)?;
+            Box::new(move || lp.run())
+        }
+    };
     let watched = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let rec_rx = match watcher.take() {
         None => rec_rx,
@@ -196,16 +239,22 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         .enable_time()
         .build()?;
     let p = sc.params();
-    let config = ServerConfig {
+    let server_config = ServerConfig {
         rate_hz: o.rate_hz,
         stale_ms: o.stale_ms,
         fx_max: p.stick.fx_max,
         fy_max: p.stick.fy_max,
     };
     rt.block_on(async {
-        let listener = tokio::net::TcpListener::bind(&o.link)
-            .await
-            .with_context(|| format!("--link {}", o.link))?;
+        let listener = if link {
+            Some(
+                tokio::net::TcpListener::bind(&o.link)
+                    .await
+                    .with_context(|| format!("--link {}", o.link))?,
+            )
+        } else {
+            None
+        };
         let http = tokio::net::TcpListener::bind(&o.http)
             .await
             .with_context(|| format!("--http {}", o.http))?;
@@ -215,7 +264,7 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
                 if let Err(why) = try_realtime(50) {
                     eprintln!("warning: no real-time priority for the control loop (SCHED_FIFO: {why}); running at normal priority");
                 }
-                lp.run()
+                worker()
             })?;
         // Announce the ports once the loop has published its first state,
         // so that the first /state a client reads is a real one.
@@ -226,12 +275,14 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
             }
             tokio::time::sleep(Duration::from_millis(1)).await;
         }
-        say!("link listening on {}", listener.local_addr()?);
+        if let Some(l) = &listener {
+            say!("link listening on {}", l.local_addr()?);
+        }
         let http_addr = http.local_addr()?;
         say!("http listening on http://{http_addr}");
         say!("GUI: open http://{http_addr} in a browser (Ctrl-C stops the chair and exits)");
         let driver = Arc::new(Driver::default());
-        let server = tokio::spawn(link_serve(listener, shared.clone(), driver.clone(), config));
+        let server = listener.map(|l| tokio::spawn(link_serve(l, shared.clone(), driver.clone(), server_config)));
         let scene = cwa_web::Scene {
             name: sc.name().to_string(),
             path_name,
@@ -248,7 +299,7 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
             cwa_web::WebState::new(
                 shared.clone(),
                 driver.clone(),
-                config,
+                server_config,
                 requests_tx,
                 scene,
                 o.paths.clone(),
@@ -286,7 +337,9 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         let outcome = tokio::task::spawn_blocking(move || worker.join())
             .await?
             .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
-        let _ = server.await;
+        if let Some(server) = server {
+            let _ = server.await;
+        }
         let _ = web.await;
         let recorded = tokio::task::spawn_blocking(move || recorder.join())
             .await?

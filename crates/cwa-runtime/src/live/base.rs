@@ -21,6 +21,14 @@ pub trait Base {
     fn reset_pose(&mut self, _pose: Pose2) -> Result<(), String> {
         Err("this base cannot set its pose".into())
     }
+
+    /// Whether the base's own inputs are stale (a robot's odometry that
+    /// has stopped arriving, `cwa ros2`): while they are, the loop brings
+    /// the chair to rest at the deceleration limit, as for a stale stick
+    /// (safety `stale`). Default: never.
+    fn stale(&mut self) -> bool {
+        false
+    }
 }
 
 /// The sonar ring: the latest reading of each sensor.

@@ -548,6 +548,13 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                 last_seq = (a[0] != 0.0 && a[5] >= 1.0).then(|| (a[5] - 1.0) as u64);
             }
             let mut decision = self.supervisor.decide(now, last_input);
+            if self.base.stale() {
+                decision.stick = StickInput::default();
+                decision.soft_stop = true;
+                if decision.safety == Safety::Ok {
+                    decision.safety = Safety::Stale;
+                }
+            }
             if stop_asked {
                 decision.stick = StickInput::default();
                 decision.soft_stop = true;

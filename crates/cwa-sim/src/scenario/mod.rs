@@ -93,6 +93,7 @@ pub struct Scenario {
     sensors: RingParams,
     obstacle_force: ForceCurveParams,
     expect: Option<Expectations>,
+    ros2: Option<toml::Table>,
 }
 
 fn world_err(file: &str, e: WorldError) -> SimError {
@@ -215,6 +216,7 @@ impl Scenario {
             sensors: raw.sensors,
             obstacle_force: raw.obstacle_force,
             expect: raw.expect,
+            ros2: raw.ros2,
         };
         sc.with_keyframes_labelled(raw.input.keyframes, raw.input.interpolation, f)
             .and_then(|s| s.with_disturbance_labelled(raw.disturbance, f))
@@ -259,6 +261,7 @@ impl Scenario {
             sensors: RingParams::default(),
             obstacle_force: ForceCurveParams::default(),
             expect: None,
+            ros2: None,
         })
     }
 
@@ -291,6 +294,11 @@ impl Scenario {
         let label = self.name.clone();
         sim_ok(&label, &self.sim)?;
         Ok(self)
+    }
+
+    /// The `[ros2]` table as written (`cwa ros2` validates it).
+    pub fn ros2_table(&self) -> Option<&toml::Table> {
+        self.ros2.as_ref()
     }
 
     /// Sets the control mode.

@@ -225,4 +225,8 @@ pub struct ScenarioFile {
     pub obstacle_force: ForceCurveParams,
     #[serde(default)]
     pub expect: Option<Expectations>,
+    /// `[ros2]`: the ROS 2 node's settings (`cwa ros2`, validated there;
+    /// the simulator does not read them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ros2: Option<toml::Table>,
 }

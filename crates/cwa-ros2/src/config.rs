@@ -1,0 +1,369 @@
+//! The node's settings: the scenario's `[ros2]` table (and `--set
+//! ros2.KEY=VALUE` on the command line). Every field has a default; an
+//! unknown key is an error naming it; [`Ros2Config::validate`] names the
+//! field at fault.
+//!
+//! ```toml
+//! [ros2]
+//! domain_id = 0
+//! distro = "jazzy"            # jazzy (Iron and later) | humble: sensor_msgs/Range's layout
+//! loopback_only = true        # DDS on 127.0.0.1 only (multicast and locators)
+//! node_name = "cwa"
+//! namespace = "/"
+//! twist_stamped = false       # cmd_vel as TwistStamped
+//! sonar = "ranges"            # ranges (one Range topic a sensor) | scan (LaserScan) | none
+//!
+//! [ros2.topics]
+//! cmd_vel = "cmd_vel"
+//! odom = "odom"
+//! joy = "joy"
+//! range_prefix = "sonar/range_"   # + 00 … 23
+//! scan = "scan"
+//! guide_path = "guide_path"       # published, nav_msgs/Path
+//! set_guide_path = "set_guide_path" # subscribed, nav_msgs/Path
+//! desired_pose = "desired_pose"   # geometry_msgs/PoseStamped
+//! lateral_error = "lateral_error" # geometry_msgs/Vector3Stamped
+//! feedback_force = "feedback_force" # geometry_msgs/Vector3Stamped
+//! diagnostics = "/diagnostics"    # diagnostic_msgs/DiagnosticArray
+//!
+//! [ros2.frames]
+//! odom = "odom"
+//! base = "base_link"
+//!
+//! [ros2.joy]                  # teleop_twist_joy's defaults
+//! axis_forward = 1
+//! axis_sideways = 0           # positive to the left
+//! deadman_button = 0          # -1: none
+//! scale_forward = 1.0         # an axis at ±scale is a full stick
+//! scale_sideways = 1.0
+//!
+//! [ros2.timeouts]
+//! joy_ms = 250                # stale joy ramps cmd_vel to zero
+//! odom_ms = 200               # stale odom ramps cmd_vel to zero
+//! sonar_ms = 500              # stale sonar reads as no echo (reported)
+//!
+//! [ros2.rates]
+//! state_hz = 20               # desired pose, lateral error, feedback, diagnostics
+//! path_hz = 1                 # the guide path
+//!
+//! [ros2.qos]
+//! reliable = true             # commands, paths, state (false: best effort)
+//! sensors_reliable = false    # odom, joy, sonar (best effort, as sensor drivers publish)
+//! depth = 10
+//! ```
+
+use crate::error::Ros2Error;
+use serde::{Deserialize, Serialize};
+
+/// `sensor_msgs/Range`'s layout on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Distro {
+    /// Iron, Jazzy and later: with `variance`.
+    #[default]
+    Jazzy,
+    /// Humble: without `variance`.
+    Humble,
+}
+
+/// Where the obstacle force's echoes come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SonarSource {
+    /// One `sensor_msgs/Range` topic per sensor of the ring.
+    #[default]
+    Ranges,
+    /// One `sensor_msgs/LaserScan`, binned into the ring's sectors.
+    Scan,
+    /// No obstacle force.
+    None,
+}
+
+macro_rules! section {
+    ($(#[$doc:meta])* $name:ident { $( $(#[$fdoc:meta])* $field:ident : $ty:ty = $default:expr, )* }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct $name {
+            $( $(#[$fdoc])* pub $field: $ty, )*
+        }
+        impl Default for $name {
+            fn default() -> Self {
+                Self { $( $field: $default, )* }
+            }
+        }
+    };
+}
+
+section! {
+    /// `[ros2.topics]`: topic names (relative names resolve in the namespace).
+    Topics {
+        /// Published: the command, `geometry_msgs/Twist` (or `TwistStamped`).
+        cmd_vel: String = "cmd_vel".into(),
+        /// Subscribed: `nav_msgs/Odometry`.
+        odom: String = "odom".into(),
+        /// Subscribed: `sensor_msgs/Joy`.
+        joy: String = "joy".into(),
+        /// Subscribed: `sensor_msgs/Range`, sensor `i` on `PREFIX` + two digits.
+        range_prefix: String = "sonar/range_".into(),
+        /// Subscribed: `sensor_msgs/LaserScan`.
+        scan: String = "scan".into(),
+        /// Published: the guide path, `nav_msgs/Path`.
+        guide_path: String = "guide_path".into(),
+        /// Subscribed: a `nav_msgs/Path` that replaces the guide path.
+        set_guide_path: String = "set_guide_path".into(),
+        /// Published: the desired point, `geometry_msgs/PoseStamped`.
+        desired_pose: String = "desired_pose".into(),
+        /// Published: the error vector `l = R − R_d`, `geometry_msgs/Vector3Stamped`.
+        lateral_error: String = "lateral_error".into(),
+        /// Published: the feedback force, `geometry_msgs/Vector3Stamped`.
+        feedback_force: String = "feedback_force".into(),
+        /// Published: `diagnostic_msgs/DiagnosticArray`.
+        diagnostics: String = "/diagnostics".into(),
+    }
+}
+
+section! {
+    /// `[ros2.frames]` (REP 105).
+    Frames {
+        /// The world-fixed frame of odometry and the path.
+        odom: String = "odom".into(),
+        /// The chair's body frame.
+        base: String = "base_link".into(),
+    }
+}
+
+section! {
+    /// `[ros2.joy]`: the stick from `sensor_msgs/Joy`.
+    JoyMapping {
+        /// The axis of the forward stick.
+        axis_forward: usize = 1,
+        /// The axis of the sideways stick, positive to the left.
+        axis_sideways: usize = 0,
+        /// The deadman button (−1: none); released, the stick reads neutral.
+        deadman_button: i64 = 0,
+        /// The forward axis value that is a full stick.
+        scale_forward: f64 = 1.0,
+        /// The sideways axis value that is a full stick.
+        scale_sideways: f64 = 1.0,
+    }
+}
+
+section! {
+    /// `[ros2.timeouts]`, ms.
+    Timeouts {
+        /// A `joy` older than this is stale: the chair ramps to rest.
+        joy_ms: f64 = 250.0,
+        /// An `odom` older than this is stale: the chair ramps to rest.
+        odom_ms: f64 = 200.0,
+        /// A sensor's `Range` (or the scan) older than this reads as no echo.
+        sonar_ms: f64 = 500.0,
+    }
+}
+
+section! {
+    /// `[ros2.rates]`, Hz.
+    Rates {
+        /// Desired pose, lateral error, feedback force and diagnostics.
+        state_hz: f64 = 20.0,
+        /// The guide path.
+        path_hz: f64 = 1.0,
+    }
+}
+
+section! {
+    /// `[ros2.qos]`.
+    Qos {
+        /// Commands, paths and state reliable (else best effort).
+        reliable: bool = true,
+        /// Odometry, joy and sonar reliable (else best effort, as most
+        /// drivers publish them).
+        sensors_reliable: bool = false,
+        /// History depth, 1–1000.
+        depth: i32 = 10,
+    }
+}
+
+section! {
+    /// `[ros2]`.
+    Ros2Config {
+        /// The DDS domain, 0–232.
+        domain_id: u16 = 0,
+        /// `sensor_msgs/Range`'s layout.
+        distro: Distro = Distro::Jazzy,
+        /// Restrict DDS to 127.0.0.1 (multicast and advertised locators).
+        loopback_only: bool = true,
+        /// The node's name.
+        node_name: String = "cwa".into(),
+        /// The node's namespace, absolute.
+        namespace: String = "/".into(),
+        /// `cmd_vel` as `geometry_msgs/TwistStamped`.
+        twist_stamped: bool = false,
+        /// The echoes' source.
+        sonar: SonarSource = SonarSource::Ranges,
+        /// Topic names.
+        topics: Topics = Topics::default(),
+        /// Frame names.
+        frames: Frames = Frames::default(),
+        /// The joystick mapping.
+        joy: JoyMapping = JoyMapping::default(),
+        /// Staleness limits.
+        timeouts: Timeouts = Timeouts::default(),
+        /// Publishing rates.
+        rates: Rates = Rates::default(),
+        /// Quality of service.
+        qos: Qos = Qos::default(),
+    }
+}
+
+fn bad(field: &str, message: impl Into<String>) -> Ros2Error {
+    Ros2Error::Config {
+        field: format!("ros2.{field}"),
+        message: message.into(),
+    }
+}
+
+/// A ROS 2 name part: letters, digits, `_` and `/`, not starting with a
+/// digit, no `//`, not ending in `/` (unless it is `/`).
+fn check_name(field: &str, name: &str) -> Result<(), Ros2Error> {
+    let ok = !name.is_empty()
+        && name.len() <= 200
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/')
+        && !name.contains("//")
+        && !name.trim_start_matches('/').starts_with(|c: char| c.is_ascii_digit())
+        && (name == "/" || !name.ends_with('/') || field == "topics.range_prefix");
+    if ok {
+        Ok(())
+    } else {
+        Err(bad(field, format!("'{name}' is not a valid ROS 2 name")))
+    }
+}
+
+impl Ros2Config {
+    /// The `[ros2]` table of a scenario (`None`: every default).
+    pub fn from_table(table: Option<&toml::Table>) -> Result<Self, Ros2Error> {
+        let c: Self = match table {
+            None => Self::default(),
+            Some(t) => t.clone().try_into().map_err(|e: toml::de::Error| Ros2Error::Config {
+                field: "ros2".into(),
+                message: e.message().to_string(),
+            })?,
+        };
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<(), Ros2Error> {
+        if self.domain_id > 232 {
+            return Err(bad("domain_id", format!("must be 0–232, got {}", self.domain_id)));
+        }
+        check_name("node_name", &self.node_name)?;
+        if self.node_name.contains('/') {
+            return Err(bad("node_name", "must not contain '/'"));
+        }
+        if !self.namespace.starts_with('/') {
+            return Err(bad("namespace", "must be absolute (start with '/')"));
+        }
+        check_name("namespace", &self.namespace)?;
+        let t = &self.topics;
+        for (f, v) in [
+            ("cmd_vel", &t.cmd_vel),
+            ("odom", &t.odom),
+            ("joy", &t.joy),
+            ("range_prefix", &t.range_prefix),
+            ("scan", &t.scan),
+            ("guide_path", &t.guide_path),
+            ("set_guide_path", &t.set_guide_path),
+            ("desired_pose", &t.desired_pose),
+            ("lateral_error", &t.lateral_error),
+            ("feedback_force", &t.feedback_force),
+            ("diagnostics", &t.diagnostics),
+        ] {
+            check_name(&format!("topics.{f}"), v)?;
+        }
+        for (f, v) in [("frames.odom", &self.frames.odom), ("frames.base", &self.frames.base)] {
+            if v.is_empty() || v.len() > 100 || v.chars().any(|c| c.is_whitespace()) {
+                return Err(bad(f, format!("'{v}' is not a frame name")));
+            }
+        }
+        let j = &self.joy;
+        if j.axis_forward > 63 || j.axis_sideways > 63 || j.axis_forward == j.axis_sideways {
+            return Err(bad(
+                "joy.axis_forward",
+                format!(
+                    "the axes must be two different indices in 0–63, got {} and {}",
+                    j.axis_forward, j.axis_sideways
+                ),
+            ));
+        }
+        if !(-1..=127).contains(&j.deadman_button) {
+            return Err(bad("joy.deadman_button", "must be −1 (none) or 0–127"));
+        }
+        for (f, v) in [("joy.scale_forward", j.scale_forward), ("joy.scale_sideways", j.scale_sideways)] {
+            if !(v.is_finite() && v.abs() >= 0.01 && v.abs() <= 100.0) {
+                return Err(bad(f, format!("must be finite with 0.01 ≤ |scale| ≤ 100, got {v}")));
+            }
+        }
+        let o = &self.timeouts;
+        for (f, v) in [
+            ("timeouts.joy_ms", o.joy_ms),
+            ("timeouts.odom_ms", o.odom_ms),
+            ("timeouts.sonar_ms", o.sonar_ms),
+        ] {
+            if !(v.is_finite() && (10.0..=10_000.0).contains(&v)) {
+                return Err(bad(f, format!("must be in [10, 10000] ms, got {v}")));
+            }
+        }
+        for (f, v, hi) in [
+            ("rates.state_hz", self.rates.state_hz, 200.0),
+            ("rates.path_hz", self.rates.path_hz, 50.0),
+        ] {
+            if !(v.is_finite() && v >= 0.1 && v <= hi) {
+                return Err(bad(f, format!("must be in [0.1, {hi}] Hz, got {v}")));
+            }
+        }
+        if !(1..=1000).contains(&self.qos.depth) {
+            return Err(bad("qos.depth", format!("must be 1–1000, got {}", self.qos.depth)));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_follow_teleop_twist_joy_and_rep_105() {
+        let c = Ros2Config::from_table(None).unwrap();
+        assert_eq!((c.joy.axis_forward, c.joy.axis_sideways, c.joy.deadman_button), (1, 0, 0));
+        assert_eq!((c.frames.odom.as_str(), c.frames.base.as_str()), ("odom", "base_link"));
+        assert_eq!(c.topics.cmd_vel, "cmd_vel");
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let cases = [
+            ("[topics]\ncmd_vel = \"a b\"", "ros2.topics.cmd_vel"),
+            ("[joy]\naxis_forward = 0", "ros2.joy.axis_forward"),
+            ("[timeouts]\nodom_ms = 0.0", "ros2.timeouts.odom_ms"),
+            ("[qos]\ndepth = 0", "ros2.qos.depth"),
+            ("namespace = \"chair\"", "ros2.namespace"),
+            ("domain_id = 300", "ros2.domain_id"),
+            ("[joy]\nscale_forward = nan", "ros2.joy.scale_forward"),
+        ];
+        for (text, field) in cases {
+            let t: toml::Table = text.parse().unwrap();
+            match Ros2Config::from_table(Some(&t)) {
+                Err(Ros2Error::Config { field: f, .. }) => assert_eq!(f, field, "{text}"),
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+        let t: toml::Table = "[topics]\ncmdvel = \"x\"".parse().unwrap();
+        let e = Ros2Config::from_table(Some(&t)).unwrap_err().to_string();
+        assert!(e.contains("cmdvel"), "{e}");
+    }
+}

@@ -1,0 +1,22 @@
+//! Errors of the ROS 2 layer.
+
+use thiserror::Error;
+
+/// What went wrong.
+#[derive(Debug, Error)]
+pub enum Ros2Error {
+    /// A setting out of range: names the field (`ros2.topics.cmd_vel`).
+    #[error("{field}: {message}")]
+    Config {
+        /// The field.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// DDS or ROS 2 could not start (participant, node, topic).
+    #[error("ROS 2: {0}")]
+    Dds(String),
+    /// A scenario or file problem.
+    #[error(transparent)]
+    Sim(#[from] cwa_sim::SimError),
+}

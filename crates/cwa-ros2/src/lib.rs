@@ -1,0 +1,27 @@
+//! The Elastic Path Controller as a ROS 2 node, over the pure-Rust
+//! `ros2-client` (RustDDS): no ROS installation is needed, and any ROS 2
+//! system (Humble, Jazzy) on the same DDS domain talks to it.
+//!
+//! - [`msgs`]: the standard messages, field for field as their IDL;
+//! - [`config`]: the node's settings (the scenario's `[ros2]` table);
+//! - [`convert`]: messages to the controller's inputs and back, pure;
+//! - [`node`]: the live loop's ROS 2 [`Base`](cwa_runtime::live::Base),
+//!   [`Sensors`](cwa_runtime::live::Sensors) and stick: `cwa ros2`;
+//! - [`sim`]: the simulator standing in for the robot: `cwa ros2-sim`.
+//!
+//! DDS discovery multicasts on every interface by default; with
+//! `loopback_only` (the default) the participant uses 127.0.0.1 only, and
+//! the tests run every participant inside a network namespace that holds
+//! nothing but loopback.
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod convert;
+mod dds;
+mod error;
+pub mod msgs;
+pub mod node;
+pub mod sim;
+
+pub use config::Ros2Config;
+pub use error::Ros2Error;

@@ -1,0 +1,550 @@
+//! `cwa ros2`: the live loop with ROS 2 as its base, sensors and stick.
+//!
+//! A thread of its own (`cwa-ros2`) holds the DDS node. It takes every
+//! message as it arrives and hands the loop what it needs through
+//! lock-free slots: the pose from `odom`, the echoes from the `Range`
+//! topics (or a `LaserScan`), the stick from `joy` (into the same input
+//! slot the joystick link writes, so the safety rules are the same:
+//! staleness, neutral, the switch-on inhibit). It publishes each command
+//! on `cmd_vel` as the loop makes it, and at its rates the guide path, the
+//! desired point, the error vector, the feedback force and the
+//! diagnostics. The loop itself allocates nothing and never waits on DDS.
+//!
+//! Safety: a stale `joy` (older than `timeouts.joy_ms`, the loop's
+//! staleness limit) or a released deadman brings the chair to rest at the
+//! deceleration limit; so does a stale `odom` (older than
+//! `timeouts.odom_ms`, or none yet: [`RosBase::stale`]). A message with a
+//! non-finite value, a missing axis or a foreign frame is ignored, counted
+//! in the diagnostics and reported on stderr. A `Path` on
+//! `set_guide_path` is validated ([`crate::convert::path_from_msg`]): a bad
+//! one is refused and reported and the old path kept; a good one replaces
+//! the guide path as soon as the chair is at rest (a restart from the
+//! current pose, as the GUI's).
+
+use crate::config::{Distro, Ros2Config, SonarSource};
+use crate::convert::{
+    echo_from_range, echoes_from_scan, path_from_msg, path_msg, pose_from_odometry, pose_msg,
+    stick_from_joy, twist, vector_msg,
+};
+use crate::dds::{publish, take, types, Publisher, RosNode, Subscription};
+use crate::error::Ros2Error;
+use crate::msgs::diagnostic::{level, DiagnosticArray, DiagnosticStatus, KeyValue};
+use crate::msgs::geometry::{PoseStamped, Twist, TwistStamped, Vector3Stamped};
+use crate::msgs::nav::{Odometry, Path};
+use crate::msgs::sensor::{Joy, LaserScan, Range, RangeHumble};
+use crate::msgs::Header;
+use cwa_control::{Command, Pose2, WheelSpeeds};
+use cwa_path::GuidePath;
+use cwa_runtime::live::{
+    monotonic_ns, write_stick, Base, LiveState, Request, Sensors, Shared, Slot,
+    MAX_RECORDED_SENSORS,
+};
+use cwa_world::Echo;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, SyncSender};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The odometry slot: `[x, y, heading, received_ns]`.
+type OdomSlot = Slot<4>;
+/// The sonar slot: `[count, r_0 … r_63 (NaN: none), t_0 … t_63 (ns)]`.
+type SonarSlot = Slot<{ 1 + 2 * MAX_RECORDED_SENSORS }>;
+
+/// What the ROS thread counts (reported in the diagnostics).
+#[derive(Debug, Default)]
+pub struct Counters {
+    /// `odom` messages refused.
+    pub odom_refused: AtomicU64,
+    /// `joy` messages refused.
+    pub joy_refused: AtomicU64,
+    /// `Range`/`LaserScan` messages refused.
+    pub sonar_refused: AtomicU64,
+    /// `set_guide_path` messages refused.
+    pub path_refused: AtomicU64,
+    /// Paths that replaced the guide path.
+    pub paths_applied: AtomicU64,
+    /// Messages that did not deserialise.
+    pub undecodable: AtomicU64,
+    /// Writes that failed.
+    pub publish_failures: AtomicU64,
+    /// Commands the ROS thread could not take in time.
+    pub commands_dropped: AtomicU64,
+}
+
+/// What the ROS thread and the loop's base and sensors share.
+#[derive(Debug, Default)]
+pub struct RosShared {
+    odom: OdomSlot,
+    sonar: SonarSlot,
+    /// The counters.
+    pub counters: Counters,
+}
+
+/// The loop's base: odometry from `odom`, commands to `cmd_vel`.
+pub struct RosBase {
+    shared: Arc<RosShared>,
+    start: Pose2,
+    odom_timeout_ns: u64,
+    commands: SyncSender<Command>,
+    last: Option<(Pose2, u64)>,
+}
+
+impl Base for RosBase {
+    fn apply(&mut self, command: Command, _wheels: WheelSpeeds, _dt_s: f64) -> Result<(), String> {
+        if self.commands.try_send(command).is_err() {
+            self.shared
+                .counters
+                .commands_dropped
+                .fetch_add(1, Ordering::Relaxed);
+        }
+        Ok(())
+    }
+
+    /// The latest `odom` pose; before the first, the scenario's start
+    /// (the chair is then held at rest: [`RosBase::stale`]).
+    fn odometry(&mut self) -> Result<Pose2, String> {
+        if let Some((a, _)) = self.shared.odom.read() {
+            self.last = Some((Pose2::new(a[0], a[1], a[2]), a[3] as u64));
+        }
+        Ok(self.last.map_or(self.start, |l| l.0))
+    }
+
+    /// A restart starts from the robot's own odometry: nothing to set.
+    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn stale(&mut self) -> bool {
+        match self.last {
+            None => true,
+            Some((_, t)) => monotonic_ns().saturating_sub(t) > self.odom_timeout_ns,
+        }
+    }
+}
+
+/// The loop's sensors: the ring's echoes from the `Range` topics (or the
+/// scan); a sensor not heard for `timeouts.sonar_ms` reads no echo.
+pub struct RosSensors {
+    shared: Arc<RosShared>,
+    source: SonarSource,
+    timeout_ns: u64,
+    readings: Vec<Echo>,
+}
+
+impl Sensors for RosSensors {
+    fn read(&mut self, _t_s: f64, _pose: Pose2) -> Option<&[Echo]> {
+        if self.source == SonarSource::None {
+            return None;
+        }
+        let now = monotonic_ns();
+        let a = self.shared.sonar.read().map(|(a, _)| a);
+        for (i, e) in self.readings.iter_mut().enumerate() {
+            *e = match a {
+                Some(a) if i < a[0] as usize => {
+                    let (r, t) = (a[1 + i], a[1 + MAX_RECORDED_SENSORS + i] as u64);
+                    if r.is_finite() && now.saturating_sub(t) <= self.timeout_ns {
+                        Echo::Range(r)
+                    } else {
+                        Echo::NoEcho
+                    }
+                }
+                _ => Echo::NoEcho,
+            };
+        }
+        Some(&self.readings)
+    }
+}
+
+/// The running ROS side: join it after the loop has stopped.
+pub struct NodeHandle {
+    thread: std::thread::JoinHandle<()>,
+    /// The counters.
+    pub shared: Arc<RosShared>,
+}
+
+impl NodeHandle {
+    /// Waits for the ROS thread (it ends once the loop has dropped its
+    /// base, after a last zero command).
+    pub fn join(self) {
+        let _ = self.thread.join();
+    }
+}
+
+/// What the node is given.
+pub struct NodeSetup {
+    /// The settings.
+    pub config: Ros2Config,
+    /// The guide path at the start.
+    pub path: Arc<GuidePath>,
+    /// The pose before the first `odom`.
+    pub start: Pose2,
+    /// The ring's sensors (for the `Range` topics and the scan's sectors).
+    pub ring: cwa_world::RingParams,
+    /// The stick's full scale.
+    pub fx_max: f64,
+    /// The stick's full scale sideways.
+    pub fy_max: f64,
+    /// The loop's slots.
+    pub shared: Arc<Shared>,
+    /// The loop's requests (path replacement).
+    pub requests: Sender<Request>,
+}
+
+/// Starts the ROS side: the node, its subscriptions and publishers (an
+/// error here, before the loop runs, names what could not be made), and
+/// returns the loop's base and sensors.
+pub fn start(setup: NodeSetup) -> Result<(RosBase, RosSensors, NodeHandle), Ros2Error> {
+    let c = &setup.config;
+    if setup.ring.count > MAX_RECORDED_SENSORS {
+        return Err(Ros2Error::Config {
+            field: "sensors.count".into(),
+            message: format!("at most {MAX_RECORDED_SENSORS} sensors"),
+        });
+    }
+    let rs = Arc::new(RosShared::default());
+    let (cmd_tx, cmd_rx) = std::sync::mpsc::sync_channel::<Command>(16);
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), Ros2Error>>();
+    let base = RosBase {
+        shared: rs.clone(),
+        start: setup.start,
+        odom_timeout_ns: (c.timeouts.odom_ms * 1e6) as u64,
+        commands: cmd_tx,
+        last: None,
+    };
+    let sensors = RosSensors {
+        shared: rs.clone(),
+        source: c.sonar,
+        timeout_ns: (c.timeouts.sonar_ms * 1e6) as u64,
+        readings: vec![Echo::NoEcho; setup.ring.count],
+    };
+    let rs2 = rs.clone();
+    let thread = std::thread::Builder::new()
+        .name("cwa-ros2".into())
+        .spawn(move || match Io::new(&setup) {
+            Err(e) => {
+                let _ = ready_tx.send(Err(e));
+            }
+            Ok(io) => {
+                let _ = ready_tx.send(Ok(()));
+                io.run(setup, rs2, cmd_rx);
+            }
+        })
+        .map_err(|e| Ros2Error::Dds(format!("the ROS thread: {e}")))?;
+    match ready_rx.recv_timeout(Duration::from_secs(20)) {
+        Ok(Ok(())) => Ok((base, sensors, NodeHandle { thread, shared: rs })),
+        Ok(Err(e)) => Err(e),
+        Err(_) => Err(Ros2Error::Dds("the node did not start within 20 s".into())),
+    }
+}
+
+enum CmdPub {
+    Plain(Publisher<Twist>),
+    Stamped(Publisher<TwistStamped>),
+}
+
+enum RangeSubs {
+    Jazzy(Vec<Subscription<Range>>),
+    Humble(Vec<Subscription<RangeHumble>>),
+}
+
+/// The node's publishers and subscriptions.
+struct Io {
+    _node: RosNode,
+    cmd: CmdPub,
+    guide_path: Publisher<Path>,
+    desired: Publisher<PoseStamped>,
+    lateral: Publisher<Vector3Stamped>,
+    feedback: Publisher<Vector3Stamped>,
+    diagnostics: Publisher<DiagnosticArray>,
+    odom: Subscription<Odometry>,
+    joy: Subscription<Joy>,
+    ranges: RangeSubs,
+    scan: Option<Subscription<LaserScan>>,
+    set_path: Subscription<Path>,
+}
+
+impl Io {
+    fn new(s: &NodeSetup) -> Result<Self, Ros2Error> {
+        let c = &s.config;
+        let t = &c.topics;
+        let mut node = RosNode::new(c, &c.node_name)?;
+        let (rel, srel) = (c.qos.reliable, c.qos.sensors_reliable);
+        let cmd = if c.twist_stamped {
+            CmdPub::Stamped(node.publisher(&t.cmd_vel, types::TWIST_STAMPED, rel)?)
+        } else {
+            CmdPub::Plain(node.publisher(&t.cmd_vel, types::TWIST, rel)?)
+        };
+        let names: Vec<String> = (0..s.ring.count)
+            .map(|i| format!("{}{i:02}", t.range_prefix))
+            .collect();
+        let ranges = match (c.sonar, c.distro) {
+            (SonarSource::Ranges, Distro::Jazzy) => RangeSubs::Jazzy(
+                names
+                    .iter()
+                    .map(|n| node.subscription(n, types::RANGE, srel))
+                    .collect::<Result<_, _>>()?,
+            ),
+            (SonarSource::Ranges, Distro::Humble) => RangeSubs::Humble(
+                names
+                    .iter()
+                    .map(|n| node.subscription(n, types::RANGE, srel))
+                    .collect::<Result<_, _>>()?,
+            ),
+            _ => RangeSubs::Jazzy(Vec::new()),
+        };
+        Ok(Self {
+            cmd,
+            guide_path: node.publisher(&t.guide_path, types::PATH, rel)?,
+            desired: node.publisher(&t.desired_pose, types::POSE_STAMPED, rel)?,
+            lateral: node.publisher(&t.lateral_error, types::VECTOR3_STAMPED, rel)?,
+            feedback: node.publisher(&t.feedback_force, types::VECTOR3_STAMPED, rel)?,
+            diagnostics: node.publisher(&t.diagnostics, types::DIAGNOSTIC_ARRAY, rel)?,
+            odom: node.subscription(&t.odom, types::ODOMETRY, srel)?,
+            joy: node.subscription(&t.joy, types::JOY, srel)?,
+            ranges,
+            scan: match c.sonar {
+                SonarSource::Scan => Some(node.subscription(&t.scan, types::LASER_SCAN, srel)?),
+                _ => None,
+            },
+            set_path: node.subscription(&t.set_guide_path, types::PATH, rel)?,
+            _node: node,
+        })
+    }
+
+    fn publish_command(&self, c: Command, base_frame: &str, failures: &AtomicU64) {
+        match &self.cmd {
+            CmdPub::Plain(p) => publish(p, twist(c), failures),
+            CmdPub::Stamped(p) => publish(
+                p,
+                TwistStamped {
+                    header: Header::now(base_frame),
+                    twist: twist(c),
+                },
+                failures,
+            ),
+        }
+    }
+
+    fn run(self, s: NodeSetup, rs: Arc<RosShared>, commands: Receiver<Command>) {
+        let c = &s.config;
+        let k = &rs.counters;
+        let mut log = Reporter::default();
+        let mut path = s.path.clone();
+        let mut pending: Option<(Arc<GuidePath>, u64, u64)> = None;
+        let mut path_note = String::from("the scenario's");
+        let mut sonar = [f64::NAN; 1 + 2 * MAX_RECORDED_SENSORS];
+        sonar[0] = s.ring.count as f64;
+        let mut scan_buf = Vec::new();
+        let mut last_pose = s.start;
+        let state_every = Duration::from_secs_f64(1.0 / c.rates.state_hz);
+        let path_every = Duration::from_secs_f64(1.0 / c.rates.path_hz);
+        let (mut next_state, mut next_path) = (std::time::Instant::now(), std::time::Instant::now());
+        loop {
+            // Commands first: published as the loop makes them.
+            match commands.recv_timeout(Duration::from_millis(1)) {
+                Ok(cmd) => {
+                    self.publish_command(cmd, &c.frames.base, &k.publish_failures);
+                    while let Ok(cmd) = commands.try_recv() {
+                        self.publish_command(cmd, &c.frames.base, &k.publish_failures);
+                    }
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => {
+                    // The loop has ended: a last zero command.
+                    self.publish_command(Command::default(), &c.frames.base, &k.publish_failures);
+                    return;
+                }
+            }
+            while let Some(m) = take(&self.odom, &k.undecodable) {
+                match pose_from_odometry(&m, &c.frames.odom) {
+                    Ok(p) => {
+                        last_pose = p;
+                        rs.odom.write(&[p.x_m, p.y_m, p.heading_rad, monotonic_ns() as f64]);
+                    }
+                    Err(e) => log.refused("odom", &e.to_string(), &k.odom_refused),
+                }
+            }
+            while let Some(m) = take(&self.joy, &k.undecodable) {
+                match stick_from_joy(&m, &c.joy, s.fx_max, s.fy_max) {
+                    Ok(st) => write_stick(&s.shared.input, st, monotonic_ns(), 1),
+                    Err(e) => log.refused("joy", &e.to_string(), &k.joy_refused),
+                }
+            }
+            let mut sonar_changed = false;
+            let mut on_range = |i: usize, m: Range, log: &mut Reporter| match echo_from_range(&m) {
+                Ok(e) => {
+                    sonar[1 + i] = e.range_m().unwrap_or(f64::NAN);
+                    sonar[1 + MAX_RECORDED_SENSORS + i] = monotonic_ns() as f64;
+                    sonar_changed = true;
+                }
+                Err(e) => log.refused("sonar", &e.to_string(), &k.sonar_refused),
+            };
+            match &self.ranges {
+                RangeSubs::Jazzy(subs) => {
+                    for (i, sub) in subs.iter().enumerate() {
+                        while let Some(m) = take(sub, &k.undecodable) {
+                            on_range(i, m, &mut log);
+                        }
+                    }
+                }
+                RangeSubs::Humble(subs) => {
+                    for (i, sub) in subs.iter().enumerate() {
+                        while let Some(m) = take(sub, &k.undecodable) {
+                            on_range(i, m.into(), &mut log);
+                        }
+                    }
+                }
+            }
+            if let Some(sub) = &self.scan {
+                while let Some(m) = take(sub, &k.undecodable) {
+                    match echoes_from_scan(&m, &s.ring, &mut scan_buf) {
+                        Ok(()) => {
+                            let now = monotonic_ns() as f64;
+                            for (i, e) in scan_buf.iter().enumerate() {
+                                sonar[1 + i] = e.range_m().unwrap_or(f64::NAN);
+                                sonar[1 + MAX_RECORDED_SENSORS + i] = now;
+                            }
+                            sonar_changed = true;
+                        }
+                        Err(e) => log.refused("scan", &e.to_string(), &k.sonar_refused),
+                    }
+                }
+            }
+            if sonar_changed {
+                rs.sonar.write(&sonar);
+            }
+            while let Some(m) = take(&self.set_path, &k.undecodable) {
+                match path_from_msg(&m, &c.frames.odom) {
+                    Ok(p) => {
+                        let restarts = s.shared.restarts.load(Ordering::Relaxed);
+                        eprintln!(
+                            "ros2: a new guide path ({} poses, {:.2} m): it replaces the old one once the chair is at rest",
+                            m.poses.len(),
+                            p.length_m()
+                        );
+                        pending = Some((Arc::new(p), restarts, 0));
+                        path_note = "a new path is waiting for the chair to stop".into();
+                    }
+                    Err(e) => {
+                        path_note = format!("the last path was refused: {e}");
+                        log.refused("set_guide_path", &e.to_string(), &k.path_refused);
+                    }
+                }
+            }
+            // A waiting path: asked for every 100 ms until the loop applies it.
+            if let Some((p, restarts, asked)) = pending.as_mut() {
+                if s.shared.restarts.load(Ordering::Relaxed) > *restarts {
+                    path = p.clone();
+                    pending = None;
+                    k.paths_applied.fetch_add(1, Ordering::Relaxed);
+                    path_note = "replaced from set_guide_path".into();
+                    next_path = std::time::Instant::now();
+                } else {
+                    let now = monotonic_ns();
+                    if now.saturating_sub(*asked) > 100_000_000 {
+                        *asked = now;
+                        let _ = s.requests.send(Request::Restart {
+                            path: Some(p.clone()),
+                            pose: last_pose,
+                        });
+                    }
+                }
+            }
+            let now = std::time::Instant::now();
+            if now >= next_path {
+                next_path = now + path_every;
+                publish(&self.guide_path, path_msg(&path, &c.frames.odom, 0.05), &k.publish_failures);
+            }
+            if now >= next_state {
+                next_state = now + state_every;
+                if let Some((a, _)) = s.shared.state.read_retry() {
+                    let st = LiveState::from_array(&a);
+                    self.publish_state(c, &st, &path, &rs, &path_note);
+                }
+            }
+        }
+    }
+
+    fn publish_state(&self, c: &Ros2Config, st: &LiveState, path: &GuidePath, rs: &RosShared, path_note: &str) {
+        let k = &rs.counters;
+        let f = &k.publish_failures;
+        let s_d = st.s_d_m.clamp(0.0, path.length_m());
+        let d = path.position(s_d);
+        let t = path.tangent(s_d);
+        publish(
+            &self.desired,
+            PoseStamped {
+                header: Header::now(&c.frames.odom),
+                pose: pose_msg(d.x, d.y, t.y.atan2(t.x)),
+            },
+            f,
+        );
+        publish(
+            &self.lateral,
+            vector_msg(&c.frames.odom, st.pose.x_m - d.x, st.pose.y_m - d.y),
+            f,
+        );
+        publish(
+            &self.feedback,
+            vector_msg(&c.frames.base, st.feedback[0], st.feedback[1]),
+            f,
+        );
+        let lvl = match st.safety {
+            cwa_runtime::Safety::Ok => level::OK,
+            cwa_runtime::Safety::Fault => level::ERROR,
+            _ => level::WARN,
+        };
+        let kv = |key: &str, value: String| KeyValue {
+            key: key.into(),
+            value,
+        };
+        let n = |a: &AtomicU64| a.load(Ordering::Relaxed).to_string();
+        publish(
+            &self.diagnostics,
+            DiagnosticArray {
+                header: Header::now(&c.frames.base),
+                status: vec![DiagnosticStatus {
+                    level: lvl,
+                    name: format!("{}: elastic path controller", c.node_name),
+                    message: format!("{} in {} mode", st.safety.as_str(), st.mode.as_str()),
+                    hardware_id: "cwa".into(),
+                    values: vec![
+                        kv("safety", st.safety.as_str().into()),
+                        kv("mode", st.mode.as_str().into()),
+                        kv("v_mps", format!("{:.4}", st.command.v_mps)),
+                        kv("omega_radps", format!("{:.4}", st.command.omega_radps)),
+                        kv("lateral_error_m", format!("{:.4}", st.lateral_error_m)),
+                        kv("s_d_m", format!("{:.4}", st.s_d_m)),
+                        kv("stick_age_ms", format!("{:.1}", st.age_ms)),
+                        kv("loop_rate_hz", format!("{:.1}", st.rate_hz)),
+                        kv("loop_overruns", st.overruns.to_string()),
+                        kv("guide_path", path_note.to_string()),
+                        kv("odom_refused", n(&k.odom_refused)),
+                        kv("joy_refused", n(&k.joy_refused)),
+                        kv("sonar_refused", n(&k.sonar_refused)),
+                        kv("path_refused", n(&k.path_refused)),
+                        kv("paths_applied", n(&k.paths_applied)),
+                        kv("undecodable", n(&k.undecodable)),
+                        kv("publish_failures", n(&k.publish_failures)),
+                        kv("commands_dropped", n(&k.commands_dropped)),
+                    ],
+                }],
+            },
+            f,
+        );
+    }
+}
+
+/// Reports refused messages on stderr: the first five of a topic, then
+/// every hundredth.
+#[derive(Default)]
+struct Reporter;
+
+impl Reporter {
+    fn refused(&mut self, topic: &str, why: &str, count: &AtomicU64) {
+        let n = count.fetch_add(1, Ordering::Relaxed) + 1;
+        if n <= 5 || n % 100 == 0 {
+            eprintln!("ros2: {topic}: message ignored ({why}); {n} so far");
+        }
+    }
+}
