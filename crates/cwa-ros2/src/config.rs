@@ -232,7 +232,9 @@ fn check_name(field: &str, name: &str) -> Result<(), Ros2Error> {
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '/')
         && !name.contains("//")
-        && !name.trim_start_matches('/').starts_with(|c: char| c.is_ascii_digit())
+        && !name
+            .trim_start_matches('/')
+            .starts_with(|c: char| c.is_ascii_digit())
         && (name == "/" || !name.ends_with('/') || field == "topics.range_prefix");
     if ok {
         Ok(())
@@ -246,10 +248,13 @@ impl Ros2Config {
     pub fn from_table(table: Option<&toml::Table>) -> Result<Self, Ros2Error> {
         let c: Self = match table {
             None => Self::default(),
-            Some(t) => t.clone().try_into().map_err(|e: toml::de::Error| Ros2Error::Config {
-                field: "ros2".into(),
-                message: e.message().to_string(),
-            })?,
+            Some(t) => t
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| Ros2Error::Config {
+                    field: "ros2".into(),
+                    message: e.message().to_string(),
+                })?,
         };
         c.validate()?;
         Ok(c)
@@ -258,7 +263,10 @@ impl Ros2Config {
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), Ros2Error> {
         if self.domain_id > 232 {
-            return Err(bad("domain_id", format!("must be 0–232, got {}", self.domain_id)));
+            return Err(bad(
+                "domain_id",
+                format!("must be 0–232, got {}", self.domain_id),
+            ));
         }
         check_name("node_name", &self.node_name)?;
         if self.node_name.contains('/') {
@@ -284,7 +292,10 @@ impl Ros2Config {
         ] {
             check_name(&format!("topics.{f}"), v)?;
         }
-        for (f, v) in [("frames.odom", &self.frames.odom), ("frames.base", &self.frames.base)] {
+        for (f, v) in [
+            ("frames.odom", &self.frames.odom),
+            ("frames.base", &self.frames.base),
+        ] {
             if v.is_empty() || v.len() > 100 || v.chars().any(|c| c.is_whitespace()) {
                 return Err(bad(f, format!("'{v}' is not a frame name")));
             }
@@ -302,9 +313,15 @@ impl Ros2Config {
         if !(-1..=127).contains(&j.deadman_button) {
             return Err(bad("joy.deadman_button", "must be −1 (none) or 0–127"));
         }
-        for (f, v) in [("joy.scale_forward", j.scale_forward), ("joy.scale_sideways", j.scale_sideways)] {
+        for (f, v) in [
+            ("joy.scale_forward", j.scale_forward),
+            ("joy.scale_sideways", j.scale_sideways),
+        ] {
             if !(v.is_finite() && v.abs() >= 0.01 && v.abs() <= 100.0) {
-                return Err(bad(f, format!("must be finite with 0.01 ≤ |scale| ≤ 100, got {v}")));
+                return Err(bad(
+                    f,
+                    format!("must be finite with 0.01 ≤ |scale| ≤ 100, got {v}"),
+                ));
             }
         }
         let o = &self.timeouts;
@@ -326,7 +343,10 @@ impl Ros2Config {
             }
         }
         if !(1..=1000).contains(&self.qos.depth) {
-            return Err(bad("qos.depth", format!("must be 1–1000, got {}", self.qos.depth)));
+            return Err(bad(
+                "qos.depth",
+                format!("must be 1–1000, got {}", self.qos.depth),
+            ));
         }
         Ok(())
     }
@@ -339,8 +359,18 @@ mod tests {
     #[test]
     fn defaults_follow_teleop_twist_joy_and_rep_105() {
         let c = Ros2Config::from_table(None).unwrap();
-        assert_eq!((c.joy.axis_forward, c.joy.axis_sideways, c.joy.deadman_button), (1, 0, 0));
-        assert_eq!((c.frames.odom.as_str(), c.frames.base.as_str()), ("odom", "base_link"));
+        assert_eq!(
+            (
+                c.joy.axis_forward,
+                c.joy.axis_sideways,
+                c.joy.deadman_button
+            ),
+            (1, 0, 0)
+        );
+        assert_eq!(
+            (c.frames.odom.as_str(), c.frames.base.as_str()),
+            ("odom", "base_link")
+        );
         assert_eq!(c.topics.cmd_vel, "cmd_vel");
     }
 

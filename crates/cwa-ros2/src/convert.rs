@@ -46,7 +46,10 @@ fn frame_ok(field: &str, got: &str, want: &str) -> Result<(), Reject> {
     if got.is_empty() || got.trim_start_matches('/') == want.trim_start_matches('/') {
         Ok(())
     } else {
-        Err(reject(field, format!("frame '{got}', expected '{want}' (no transforms are applied)")))
+        Err(reject(
+            field,
+            format!("frame '{got}', expected '{want}' (no transforms are applied)"),
+        ))
     }
 }
 
@@ -67,7 +70,10 @@ pub fn pose_from_odometry(m: &Odometry, odom_frame: &str) -> Result<Pose2, Rejec
         + p.orientation.w.powi(2))
     .sqrt();
     if !(0.5..=1.5).contains(&n) {
-        return Err(reject("pose.pose.orientation", format!("|q| = {n} is not a rotation")));
+        return Err(reject(
+            "pose.pose.orientation",
+            format!("|q| = {n} is not a rotation"),
+        ));
     }
     Ok(Pose2::new(x, y, p.orientation.yaw_rad()))
 }
@@ -78,20 +84,30 @@ pub fn pose_from_odometry(m: &Odometry, odom_frame: &str) -> Result<Pose2, Rejec
 /// `f_y = fy_max · clamp(axes[axis_sideways] / scale_sideways, −1, 1)`
 /// (positive to the left); the deadman released, neutral. A missing axis,
 /// a missing deadman button or a non-finite axis is refused.
-pub fn stick_from_joy(m: &Joy, map: &JoyMapping, fx_max: f64, fy_max: f64) -> Result<StickInput, Reject> {
+pub fn stick_from_joy(
+    m: &Joy,
+    map: &JoyMapping,
+    fx_max: f64,
+    fy_max: f64,
+) -> Result<StickInput, Reject> {
     let axis = |i: usize| -> Result<f64, Reject> {
         let field = format!("axes[{i}]");
-        let v = *m
-            .axes
-            .get(i)
-            .ok_or_else(|| reject(&field, format!("missing: the message has {} axes", m.axes.len())))?;
+        let v = *m.axes.get(i).ok_or_else(|| {
+            reject(
+                &field,
+                format!("missing: the message has {} axes", m.axes.len()),
+            )
+        })?;
         finite(&field, f64::from(v))
     };
     let (fwd, side) = (axis(map.axis_forward)?, axis(map.axis_sideways)?);
     if map.deadman_button >= 0 {
         let b = map.deadman_button as usize;
         let held = *m.buttons.get(b).ok_or_else(|| {
-            reject(format!("buttons[{b}]"), format!("missing: the message has {} buttons", m.buttons.len()))
+            reject(
+                format!("buttons[{b}]"),
+                format!("missing: the message has {} buttons", m.buttons.len()),
+            )
         })?;
         if held == 0 {
             return Ok(StickInput::new(0.0, 0.0));
@@ -131,7 +147,11 @@ pub fn echo_from_range(m: &Range) -> Result<Echo, Reject> {
 /// within `θ_i ± w/2`, less `r_m` (its distance from the sensor rather
 /// than the centre), or no echo. Rays outside `[range_min, range_max]` or
 /// not finite are skipped; a scan with a non-finite angle is refused.
-pub fn echoes_from_scan(m: &LaserScan, ring: &RingParams, out: &mut Vec<Echo>) -> Result<(), Reject> {
+pub fn echoes_from_scan(
+    m: &LaserScan,
+    ring: &RingParams,
+    out: &mut Vec<Echo>,
+) -> Result<(), Reject> {
     let (a0, da) = (f64::from(m.angle_min), f64::from(m.angle_increment));
     finite("angle_min", a0)?;
     finite("angle_increment", da)?;
@@ -146,7 +166,8 @@ pub fn echoes_from_scan(m: &LaserScan, ring: &RingParams, out: &mut Vec<Echo>) -
         let a = a0 + da * k as f64;
         for (i, e) in out.iter_mut().enumerate() {
             let th = (i as f64 * ring.spacing_deg).to_radians();
-            let d = (a - th + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let d = (a - th + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
             if d.abs() <= half {
                 let from_sensor = (r - ring.mount_radius_m).max(0.0);
                 *e = match *e {
@@ -167,11 +188,18 @@ pub fn echoes_from_scan(m: &LaserScan, ring: &RingParams, out: &mut Vec<Echo>) -
 pub fn path_from_msg(m: &Path, odom_frame: &str) -> Result<GuidePath, Reject> {
     frame_ok("header.frame_id", &m.header.frame_id, odom_frame)?;
     if m.poses.len() < 2 || m.poses.len() > 10_000 {
-        return Err(reject("poses", format!("needs 2–10000 poses, got {}", m.poses.len())));
+        return Err(reject(
+            "poses",
+            format!("needs 2–10000 poses, got {}", m.poses.len()),
+        ));
     }
     let mut pts = Vec::with_capacity(m.poses.len());
     for (i, p) in m.poses.iter().enumerate() {
-        frame_ok(&format!("poses[{i}].header.frame_id"), &p.header.frame_id, odom_frame)?;
+        frame_ok(
+            &format!("poses[{i}].header.frame_id"),
+            &p.header.frame_id,
+            odom_frame,
+        )?;
         let x = finite(&format!("poses[{i}].pose.position.x"), p.pose.position.x)?;
         let y = finite(&format!("poses[{i}].pose.position.y"), p.pose.position.y)?;
         pts.push([x, y]);
@@ -208,7 +236,11 @@ pub fn command_from_twist(t: &Twist) -> Result<Command, Reject> {
 /// A pose as `geometry_msgs/Pose` (z = 0).
 pub fn pose_msg(x_m: f64, y_m: f64, heading_rad: f64) -> Pose {
     Pose {
-        position: Point { x: x_m, y: y_m, z: 0.0 },
+        position: Point {
+            x: x_m,
+            y: y_m,
+            z: 0.0,
+        },
         orientation: Quaternion::from_yaw(heading_rad),
     }
 }
@@ -299,15 +331,24 @@ mod tests {
         assert!((p.heading_rad - 2.5).abs() < 1e-12, "{}", p.heading_rad);
         assert!(pose_from_odometry(&odom(1.5, 2.5, ""), "odom").is_ok());
         assert_eq!(
-            pose_from_odometry(&odom(f64::NAN, 0.0, "odom"), "odom").unwrap_err().field,
+            pose_from_odometry(&odom(f64::NAN, 0.0, "odom"), "odom")
+                .unwrap_err()
+                .field,
             "pose.pose.position.x"
         );
         assert_eq!(
-            pose_from_odometry(&odom(0.0, 0.0, "map"), "odom").unwrap_err().field,
+            pose_from_odometry(&odom(0.0, 0.0, "map"), "odom")
+                .unwrap_err()
+                .field,
             "header.frame_id"
         );
         let mut zero = odom(0.0, 0.0, "odom");
-        zero.pose.pose.orientation = Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 };
+        zero.pose.pose.orientation = Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
         assert!(pose_from_odometry(&zero, "odom").is_err());
     }
 
@@ -322,7 +363,10 @@ mod tests {
         assert_eq!(echo_from_range(&r(1.25)).unwrap(), Echo::Range(1.25));
         assert_eq!(echo_from_range(&r(f32::INFINITY)).unwrap(), Echo::NoEcho);
         assert_eq!(echo_from_range(&r(4.0)).unwrap(), Echo::NoEcho);
-        assert_eq!(echo_from_range(&r(f32::NEG_INFINITY)).unwrap(), Echo::Range(f64::from(0.02f32)));
+        assert_eq!(
+            echo_from_range(&r(f32::NEG_INFINITY)).unwrap(),
+            Echo::Range(f64::from(0.02f32))
+        );
         assert!(echo_from_range(&r(f32::NAN)).is_err());
     }
 
@@ -368,9 +412,14 @@ mod tests {
         };
         let p = path_from_msg(&ps(&[(0.0, 0.0), (5.0, 0.0), (10.0, 1.0)]), "odom").unwrap();
         assert!(p.length_m() > 9.0);
-        assert_eq!(path_from_msg(&ps(&[(0.0, 0.0)]), "odom").unwrap_err().field, "poses");
         assert_eq!(
-            path_from_msg(&ps(&[(0.0, 0.0), (f64::NAN, 1.0)]), "odom").unwrap_err().field,
+            path_from_msg(&ps(&[(0.0, 0.0)]), "odom").unwrap_err().field,
+            "poses"
+        );
+        assert_eq!(
+            path_from_msg(&ps(&[(0.0, 0.0), (f64::NAN, 1.0)]), "odom")
+                .unwrap_err()
+                .field,
             "poses[1].pose.position.x"
         );
         assert!(path_from_msg(&ps(&[(0.0, 0.0), (0.0, 0.0), (0.0, 0.0)]), "odom").is_err());

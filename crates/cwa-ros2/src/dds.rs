@@ -35,7 +35,8 @@ impl RosNode {
             b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
         let dp = b.build().map_err(|e| dds("the DDS participant", e))?;
-        let context = Context::from_domain_participant(dp).map_err(|e| dds("the ROS 2 context", e))?;
+        let context =
+            Context::from_domain_participant(dp).map_err(|e| dds("the ROS 2 context", e))?;
         let node_name =
             NodeName::new(&c.namespace, name).map_err(|e| dds(format!("node name {name}"), e))?;
         let mut node = context
@@ -121,7 +122,11 @@ impl RosNode {
 
 /// Publishes, counting failures rather than stopping (a DDS write fails
 /// only when its queue is full).
-pub(crate) fn publish<M: Serialize>(p: &Publisher<M>, m: M, failures: &std::sync::atomic::AtomicU64) {
+pub(crate) fn publish<M: Serialize>(
+    p: &Publisher<M>,
+    m: M,
+    failures: &std::sync::atomic::AtomicU64,
+) {
     if p.publish(m).is_err() {
         failures.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     }

@@ -328,7 +328,6 @@ impl Io {
     fn run(self, s: NodeSetup, rs: Arc<RosShared>, commands: Receiver<Command>) {
         let c = &s.config;
         let k = &rs.counters;
-        let mut log = Reporter::default();
         let mut path = s.path.clone();
         let mut pending: Option<(Arc<GuidePath>, u64, u64)> = None;
         let mut path_note = String::from("the scenario's");
@@ -338,7 +337,8 @@ impl Io {
         let mut last_pose = s.start;
         let state_every = Duration::from_secs_f64(1.0 / c.rates.state_hz);
         let path_every = Duration::from_secs_f64(1.0 / c.rates.path_hz);
-        let (mut next_state, mut next_path) = (std::time::Instant::now(), std::time::Instant::now());
+        let (mut next_state, mut next_path) =
+            (std::time::Instant::now(), std::time::Instant::now());
         loop {
             // Commands first: published as the loop makes them.
             match commands.recv_timeout(Duration::from_millis(1)) {
@@ -359,38 +359,39 @@ impl Io {
                 match pose_from_odometry(&m, &c.frames.odom) {
                     Ok(p) => {
                         last_pose = p;
-                        rs.odom.write(&[p.x_m, p.y_m, p.heading_rad, monotonic_ns() as f64]);
+                        rs.odom
+                            .write(&[p.x_m, p.y_m, p.heading_rad, monotonic_ns() as f64]);
                     }
-                    Err(e) => log.refused("odom", &e.to_string(), &k.odom_refused),
+                    Err(e) => refused("odom", &e.to_string(), &k.odom_refused),
                 }
             }
             while let Some(m) = take(&self.joy, &k.undecodable) {
                 match stick_from_joy(&m, &c.joy, s.fx_max, s.fy_max) {
                     Ok(st) => write_stick(&s.shared.input, st, monotonic_ns(), 1),
-                    Err(e) => log.refused("joy", &e.to_string(), &k.joy_refused),
+                    Err(e) => refused("joy", &e.to_string(), &k.joy_refused),
                 }
             }
             let mut sonar_changed = false;
-            let mut on_range = |i: usize, m: Range, log: &mut Reporter| match echo_from_range(&m) {
+            let mut on_range = |i: usize, m: Range| match echo_from_range(&m) {
                 Ok(e) => {
                     sonar[1 + i] = e.range_m().unwrap_or(f64::NAN);
                     sonar[1 + MAX_RECORDED_SENSORS + i] = monotonic_ns() as f64;
                     sonar_changed = true;
                 }
-                Err(e) => log.refused("sonar", &e.to_string(), &k.sonar_refused),
+                Err(e) => refused("sonar", &e.to_string(), &k.sonar_refused),
             };
             match &self.ranges {
                 RangeSubs::Jazzy(subs) => {
                     for (i, sub) in subs.iter().enumerate() {
                         while let Some(m) = take(sub, &k.undecodable) {
-                            on_range(i, m, &mut log);
+                            on_range(i, m);
                         }
                     }
                 }
                 RangeSubs::Humble(subs) => {
                     for (i, sub) in subs.iter().enumerate() {
                         while let Some(m) = take(sub, &k.undecodable) {
-                            on_range(i, m.into(), &mut log);
+                            on_range(i, m.into());
                         }
                     }
                 }
@@ -406,7 +407,7 @@ impl Io {
                             }
                             sonar_changed = true;
                         }
-                        Err(e) => log.refused("scan", &e.to_string(), &k.sonar_refused),
+                        Err(e) => refused("scan", &e.to_string(), &k.sonar_refused),
                     }
                 }
             }
@@ -427,7 +428,7 @@ impl Io {
                     }
                     Err(e) => {
                         path_note = format!("the last path was refused: {e}");
-                        log.refused("set_guide_path", &e.to_string(), &k.path_refused);
+                        refused("set_guide_path", &e.to_string(), &k.path_refused);
                     }
                 }
             }
@@ -453,7 +454,11 @@ impl Io {
             let now = std::time::Instant::now();
             if now >= next_path {
                 next_path = now + path_every;
-                publish(&self.guide_path, path_msg(&path, &c.frames.odom, 0.05), &k.publish_failures);
+                publish(
+                    &self.guide_path,
+                    path_msg(&path, &c.frames.odom, 0.05),
+                    &k.publish_failures,
+                );
             }
             if now >= next_state {
                 next_state = now + state_every;
@@ -465,7 +470,14 @@ impl Io {
         }
     }
 
-    fn publish_state(&self, c: &Ros2Config, st: &LiveState, path: &GuidePath, rs: &RosShared, path_note: &str) {
+    fn publish_state(
+        &self,
+        c: &Ros2Config,
+        st: &LiveState,
+        path: &GuidePath,
+        rs: &RosShared,
+        path_note: &str,
+    ) {
         let k = &rs.counters;
         let f = &k.publish_failures;
         let s_d = st.s_d_m.clamp(0.0, path.length_m());
@@ -535,16 +547,11 @@ impl Io {
     }
 }
 
-/// Reports refused messages on stderr: the first five of a topic, then
+/// Reports a refused message on stderr: the first five of a topic, then
 /// every hundredth.
-#[derive(Default)]
-struct Reporter;
-
-impl Reporter {
-    fn refused(&mut self, topic: &str, why: &str, count: &AtomicU64) {
-        let n = count.fetch_add(1, Ordering::Relaxed) + 1;
-        if n <= 5 || n % 100 == 0 {
-            eprintln!("ros2: {topic}: message ignored ({why}); {n} so far");
-        }
+fn refused(topic: &str, why: &str, count: &AtomicU64) {
+    let n = count.fetch_add(1, Ordering::Relaxed) + 1;
+    if n <= 5 || n % 100 == 0 {
+        eprintln!("ros2: {topic}: message ignored ({why}); {n} so far");
     }
 }

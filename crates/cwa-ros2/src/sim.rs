@@ -16,7 +16,9 @@ use crate::config::{Distro, Ros2Config, SonarSource};
 use crate::convert::{command_from_twist, pose_msg};
 use crate::dds::{publish, take, types, Publisher, RosNode, Subscription};
 use crate::error::Ros2Error;
-use crate::msgs::geometry::{PoseWithCovariance, Twist, TwistStamped, TwistWithCovariance, Vector3};
+use crate::msgs::geometry::{
+    PoseWithCovariance, Twist, TwistStamped, TwistWithCovariance, Vector3,
+};
 use crate::msgs::nav::Odometry;
 use crate::msgs::sensor::{Joy, LaserScan, Range, RangeHumble};
 use crate::msgs::Header;
@@ -48,6 +50,10 @@ pub struct SimSetup {
     pub duration_s: Option<f64>,
     /// Set to stop.
     pub stop: Arc<AtomicBool>,
+    /// Paths to publish on `set_guide_path` at given times, `(t_s,
+    /// positions)`, sent as they are (not validated here: for trying a
+    /// node's path handling, as a planner would send them).
+    pub paths: Vec<(f64, Vec<[f64; 2]>)>,
 }
 
 /// What a run did.
@@ -71,7 +77,7 @@ enum CmdSub {
 enum RangePubs {
     Jazzy(Vec<Publisher<Range>>),
     Humble(Vec<Publisher<RangeHumble>>),
-    Scan(Publisher<LaserScan>),
+    Scan(Box<Publisher<LaserScan>>),
     None,
 }
 
@@ -93,6 +99,12 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         CmdSub::Plain(node.subscription(&t.cmd_vel, types::TWIST, rel)?)
     };
     let odom_pub: Publisher<Odometry> = node.publisher(&t.odom, types::ODOMETRY, srel)?;
+    let path_pub: Option<Publisher<crate::msgs::nav::Path>> = if s.paths.is_empty() {
+        None
+    } else {
+        Some(node.publisher(&t.set_guide_path, types::PATH, rel)?)
+    };
+    let mut paths_sent = 0usize;
     let joy_pub: Option<Publisher<Joy>> = match &s.joy_script {
         Some(_) => Some(node.publisher(&t.joy, types::JOY, srel)?),
         None => None,
@@ -105,7 +117,11 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         .collect();
     let ranges = match (c.sonar, c.distro, world.is_empty()) {
         (_, _, true) | (SonarSource::None, _, _) => RangePubs::None,
-        (SonarSource::Scan, _, _) => RangePubs::Scan(node.publisher(&t.scan, types::LASER_SCAN, srel)?),
+        (SonarSource::Scan, _, _) => RangePubs::Scan(Box::new(node.publisher(
+            &t.scan,
+            types::LASER_SCAN,
+            srel,
+        )?)),
         (SonarSource::Ranges, Distro::Jazzy, _) => RangePubs::Jazzy(
             names
                 .iter()
@@ -119,11 +135,10 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
                 .collect::<Result<_, _>>()?,
         ),
     };
-    let mut ring = UltrasonicRing::new(ring_params)
-        .map_err(|e| Ros2Error::Config {
-            field: "sensors".into(),
-            message: e.to_string(),
-        })?;
+    let mut ring = UltrasonicRing::new(ring_params).map_err(|e| Ros2Error::Config {
+        field: "sensors".into(),
+        message: e.to_string(),
+    })?;
     let p = sc.params();
     let failures = AtomicU64::new(0);
     let bad = AtomicU64::new(0);
@@ -138,10 +153,9 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     };
     let started = Instant::now();
     let odom_every = (1.0 / (s.odom_hz * SIM_DT_S)).round().max(1.0) as u64;
-    let joy_every = s
-        .joy_script
-        .as_ref()
-        .map_or(1, |j| (1.0 / (j.rate_hz * SIM_DT_S)).round().max(1.0) as u64);
+    let joy_every = s.joy_script.as_ref().map_or(1, |j| {
+        (1.0 / (j.rate_hz * SIM_DT_S)).round().max(1.0) as u64
+    });
     loop {
         let k = out.steps;
         let t_s = k as f64 * SIM_DT_S;
@@ -189,8 +203,16 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
                     },
                     twist: TwistWithCovariance {
                         twist: Twist {
-                            linear: Vector3 { x: applied.v_mps, y: 0.0, z: 0.0 },
-                            angular: Vector3 { x: 0.0, y: 0.0, z: applied.omega_radps },
+                            linear: Vector3 {
+                                x: applied.v_mps,
+                                y: 0.0,
+                                z: 0.0,
+                            },
+                            angular: Vector3 {
+                                x: 0.0,
+                                y: 0.0,
+                                z: applied.omega_radps,
+                            },
                         },
                         ..TwistWithCovariance::default()
                     },
@@ -235,6 +257,27 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
                 }
             }
         }
+        if let Some(pp) = &path_pub {
+            while let Some((at, pts)) = s.paths.get(paths_sent) {
+                if *at > t_s {
+                    break;
+                }
+                let header = Header::now(&c.frames.odom);
+                let poses = pts
+                    .iter()
+                    .map(|p| crate::msgs::geometry::PoseStamped {
+                        header: header.clone(),
+                        pose: pose_msg(p[0], p[1], 0.0),
+                    })
+                    .collect();
+                publish(pp, crate::msgs::nav::Path { header, poses }, &failures);
+                eprintln!(
+                    "ros2-sim: published a path of {} poses at {t_s:.2} s",
+                    pts.len()
+                );
+                paths_sent += 1;
+            }
+        }
         pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
         out.steps += 1;
         out.pose = pose;
@@ -263,7 +306,9 @@ fn publish_ring(
             field_of_view: rp.beam_width_deg.to_radians() as f32,
             min_range: rp.min_range_m as f32,
             max_range: rp.max_range_m as f32,
-            range: ring.readings()[i].range_m().map_or(f32::INFINITY, |r| r as f32),
+            range: ring.readings()[i]
+                .range_m()
+                .map_or(f32::INFINITY, |r| r as f32),
             variance: 0.0,
         }
     };

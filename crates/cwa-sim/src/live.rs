@@ -85,7 +85,8 @@ pub fn cycle_for(sc: &crate::Scenario) -> Result<cwa_runtime::Cycle, String> {
     )
     .and_then(|c| c.with_geometry(sc.geometry()))
     .map_err(|e| e.to_string())?;
-    cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force()).map_err(|e| e.to_string())
+    cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force())
+        .map_err(|e| e.to_string())
 }
 
 /// The live loop of a scenario on the simulated chair and ring, as `cwa

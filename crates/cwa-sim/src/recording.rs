@@ -18,9 +18,9 @@ use crate::files::commit_temp;
 use crate::live::{SimBase, SimSensors};
 use crate::Scenario;
 use cwa_control::{Mode, Pose2, StickInput};
-use cwa_world::Echo;
 use cwa_runtime::live::{Base, Record, Sensors};
 use cwa_runtime::{Cycle, CycleInput};
+use cwa_world::Echo;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -59,7 +59,7 @@ fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> SimError + '_ {
 }
 
 /// The channels, with their JSON schemas.
-const CHANNELS: [(&str, &str); 7] = [
+const CHANNELS: [(&str, &str); 8] = [
     (
         "/stick",
         r#"{"type":"object","properties":{"cycle":{"type":"integer"},"received":{"type":"object","properties":{"fx":{"type":"number"},"fy":{"type":"number"}}},"applied":{"type":"object","properties":{"fx":{"type":"number"},"fy":{"type":"number"}}},"soft_stop":{"type":"boolean"},"safety":{"type":"string"}}}"#,
@@ -88,6 +88,10 @@ const CHANNELS: [(&str, &str); 7] = [
         "/loop",
         r#"{"type":"object","properties":{"cycle":{"type":"integer"},"period_us":{"type":"number"}}}"#,
     ),
+    (
+        "/restart",
+        r#"{"type":"object","properties":{"cycle":{"type":"integer"},"pose":{"type":"object"},"control_points":{"type":["array","null"]}}}"#,
+    ),
 ];
 
 /// Records every [`Record`] from `records` into `file` until the sender
@@ -114,7 +118,12 @@ pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Res
         meta.insert("stale_ms".to_string(), info.stale_ms.to_string());
         meta.insert(
             "base".to_string(),
-            if info.external_base { "external" } else { "simulated" }.to_string(),
+            if info.external_base {
+                "external"
+            } else {
+                "simulated"
+            }
+            .to_string(),
         );
         meta.insert("version".to_string(), env!("CARGO_PKG_VERSION").to_string());
         w.write_metadata(&mcap::records::Metadata {
@@ -144,7 +153,10 @@ pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Res
                 json!({"cycle": r.cycle, "ranges_m": r.sonar.as_slice().iter().map(|v| v.is_finite().then_some(*v)).collect::<Vec<_>>()}),
                 json!({"cycle": r.cycle, "period_us": r.period_us}),
             ];
-            for (i, m) in msgs.iter().enumerate() {
+            let restart = r.restart.as_ref().map(|x| {
+                json!({"cycle": r.cycle, "pose": {"x_m": x.pose.x_m, "y_m": x.pose.y_m, "heading_rad": x.pose.heading_rad}, "control_points": x.path.as_ref().map(|p| p.control_points().iter().map(|c| [c.x, c.y]).collect::<Vec<_>>())})
+            });
+            for (i, m) in msgs.iter().chain(restart.iter()).enumerate() {
                 let data = serde_json::to_vec(m).map_err(|e| SimError::Io {
                     path: file.display().to_string(),
                     source: std::io::Error::other(e),
@@ -205,6 +217,9 @@ struct Cyc {
     pose: Option<Pose2>,
     /// The recorded sonar ranges, `None` for no echo (external base).
     sonar: Vec<Echo>,
+    /// A restart before this cycle: the pose and the new path's control
+    /// points, if any.
+    restart: Option<(Pose2, Option<Vec<[f64; 2]>>)>,
 }
 
 fn field<'a>(
@@ -287,6 +302,7 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
             command: None,
             pose: None,
             sonar: Vec::new(),
+            restart: None,
         });
         match msg.channel.topic.as_str() {
             "/stick" => {
@@ -308,6 +324,29 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
                         num(field(p, "heading_rad", file)?, file)?,
                     ));
                 }
+            }
+            "/restart" => {
+                let p = field(&v, "pose", file)?;
+                let pose = Pose2::new(
+                    num(field(p, "x_m", file)?, file)?,
+                    num(field(p, "y_m", file)?, file)?,
+                    num(field(p, "heading_rad", file)?, file)?,
+                );
+                let points = match field(&v, "control_points", file)? {
+                    serde_json::Value::Null => None,
+                    serde_json::Value::Array(a) => Some(
+                        a.iter()
+                            .map(|q| {
+                                let q = q.as_array().filter(|q| q.len() == 2).ok_or_else(|| {
+                                    bad("a restart's control point is not [x, y]".into())
+                                })?;
+                                Ok([num(&q[0], file)?, num(&q[1], file)?])
+                            })
+                            .collect::<Result<Vec<_>, SimError>>()?,
+                    ),
+                    _ => return Err(bad("control_points is not a list".into())),
+                };
+                c.restart = Some((pose, points));
             }
             "/sonar" if external_base => {
                 let r = field(&v, "ranges_m", file)?
@@ -424,6 +463,22 @@ fn run_replay(
             if m != cycle.controller().mode() {
                 cycle.set_mode(m);
             }
+        }
+        // A restart recorded before this cycle: the same one.
+        if let Some((pose, points)) = &c.restart {
+            let path = match points {
+                Some(p) => Some(std::sync::Arc::new(
+                    cwa_path::GuidePath::from_xy(p)
+                        .map_err(|e| bad(format!("cycle {k}: the restart's path: {e}")))?,
+                )),
+                None => None,
+            };
+            if !loaded.external_base {
+                base.reset_pose(*pose).map_err(&bad)?;
+            }
+            cycle
+                .restart(path, *pose)
+                .map_err(|e| bad(format!("cycle {k}: the restart: {e}")))?;
         }
         cycle.set_soft_stop(c.soft_stop);
         let t = *k as f64 * dt;

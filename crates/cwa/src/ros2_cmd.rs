@@ -53,6 +53,11 @@ pub struct Ros2SimArgs {
     /// Odometry messages a second.
     #[arg(long, default_value_t = 50.0)]
     pub odom_hz: f64,
+    /// Publish a nav_msgs/Path on set_guide_path at a time, as `T=X,Y;X,Y;...` (seconds, then
+    /// the poses' positions in odom, m), as a planner would; sent as given, so a node's
+    /// refusal of a bad path can be tried (repeatable).
+    #[arg(long = "publish-path", value_name = "T=X,Y;X,Y;...")]
+    pub publish_path: Vec<String>,
     /// Stop after this many seconds.
     #[arg(long)]
     pub duration_s: Option<f64>,
@@ -91,28 +96,38 @@ pub fn apply_sets(text: &str, label: &str, sets: &[String]) -> Result<String> {
     Ok(toml::to_string(&t)?)
 }
 
-fn scenario_text(file: &Option<PathBuf>, sets: &[String]) -> Result<(String, String, Option<PathBuf>)> {
+fn scenario_text(
+    file: &Option<PathBuf>,
+    sets: &[String],
+) -> Result<(String, String, Option<PathBuf>)> {
     let (text, dir, label) = match file {
         Some(f) => (
             cwa_sim::files::read_text(f)?,
             f.parent().map(|d| d.to_path_buf()),
             f.display().to_string(),
         ),
-        None => (LAB.to_string(), None, "the built-in lab scenario".to_string()),
+        None => (
+            LAB.to_string(),
+            None,
+            "the built-in lab scenario".to_string(),
+        ),
     };
     Ok((apply_sets(&text, &label, sets)?, label, dir))
 }
 
 fn signals(stop: Arc<AtomicBool>) -> Result<()> {
-    let rt = tokio::runtime::Builder::new_current_thread().enable_io().build()?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_io()
+        .build()?;
     std::thread::Builder::new()
         .name("cwa-signals".into())
         .spawn(move || {
             rt.block_on(async {
                 use tokio::signal::unix::{signal, SignalKind};
-                if let (Ok(mut term), Ok(mut int)) =
-                    (signal(SignalKind::terminate()), signal(SignalKind::interrupt()))
-                {
+                if let (Ok(mut term), Ok(mut int)) = (
+                    signal(SignalKind::terminate()),
+                    signal(SignalKind::interrupt()),
+                ) {
                     tokio::select! {
                         _ = term.recv() => {}
                         _ = int.recv() => {}
@@ -143,7 +158,11 @@ pub fn ros2(a: &Ros2Args) -> Result<()> {
         "ros2: node /{} on domain {}{}: cmd_vel {}, odom {}, joy {}, sonar {:?}",
         config.node_name,
         config.domain_id,
-        if config.loopback_only { " (loopback only)" } else { "" },
+        if config.loopback_only {
+            " (loopback only)"
+        } else {
+            ""
+        },
         config.topics.cmd_vel,
         config.topics.odom,
         config.topics.joy,
@@ -210,13 +229,39 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<()> {
         Some(f) => {
             let text = cwa_sim::files::read_text(f)?;
             let label = f.display().to_string();
-            Some(cwa_link::input::script::Script::parse(&text, &label).map_err(anyhow::Error::msg)?)
+            Some(
+                cwa_link::input::script::Script::parse(&text, &label)
+                    .map_err(anyhow::Error::msg)?,
+            )
         }
         None => None,
     };
+    let mut paths = Vec::new();
+    for spec in &a.publish_path {
+        let bad = || anyhow::anyhow!("--publish-path {spec:?}: expected T=X,Y;X,Y;... (numbers)");
+        let (t, pts) = spec.split_once('=').ok_or_else(bad)?;
+        let t: f64 = t.trim().parse().map_err(|_| bad())?;
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(bad());
+        }
+        let mut v = Vec::new();
+        for p in pts.split(';').filter(|p| !p.trim().is_empty()) {
+            let (x, y) = p.split_once(',').ok_or_else(bad)?;
+            // Any number, NaN included: the node is to refuse a bad path.
+            v.push([
+                x.trim().parse().map_err(|_| bad())?,
+                y.trim().parse().map_err(|_| bad())?,
+            ]);
+        }
+        paths.push((t, v));
+    }
+    paths.sort_by(|a, b| a.0.total_cmp(&b.0));
     let stop = Arc::new(AtomicBool::new(false));
     signals(stop.clone())?;
-    eprintln!("ros2-sim: node /{}_sim on domain {}", config.node_name, config.domain_id);
+    eprintln!(
+        "ros2-sim: node /{}_sim on domain {}",
+        config.node_name, config.domain_id
+    );
     let out = run_sim(SimSetup {
         config,
         scenario: sc,
@@ -224,6 +269,7 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<()> {
         odom_hz: a.odom_hz,
         duration_s: a.duration_s,
         stop,
+        paths,
     })?;
     say!(
         "ros2-sim: {} steps, {} cmd_vel followed, {} refused, final pose ({:.3}, {:.3}) m, {:.1}°",

@@ -65,7 +65,9 @@ impl Quaternion {
 
     /// All four components finite.
     pub fn is_finite(&self) -> bool {
-        [self.x, self.y, self.z, self.w].iter().all(|v| v.is_finite())
+        [self.x, self.y, self.z, self.w]
+            .iter()
+            .all(|v| v.is_finite())
     }
 }
 

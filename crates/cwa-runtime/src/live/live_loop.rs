@@ -120,8 +120,18 @@ impl SonarRanges {
     }
 }
 
+/// A restart the loop applied before a cycle (see [`Request::Restart`]):
+/// recorded, so that a replay restarts at the same cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Restarted {
+    /// The new guide path, if the restart brought one.
+    pub path: Option<Arc<cwa_path::GuidePath>>,
+    /// The pose it restarted from.
+    pub pose: Pose2,
+}
+
 /// One cycle as recorded: what was applied and what came of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Record {
     /// Cycle number from 0.
     pub cycle: u64,
@@ -143,6 +153,8 @@ pub struct Record {
     pub period_us: f64,
     /// The sonar readings the cycle used.
     pub sonar: SonarRanges,
+    /// A restart applied just before this cycle.
+    pub restart: Option<Restarted>,
 }
 
 /// The state slot's width (see [`LiveState::to_array`]).
@@ -519,6 +531,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             }
             let stop_asked = self.shared.stop.load(Ordering::Relaxed)
                 || self.config.max_cycles.is_some_and(|m| k >= m);
+            let mut restarted = None;
             while let Ok(r) = self.requests.try_recv() {
                 let _ = match r {
                     Request::Mode(m) => {
@@ -530,9 +543,10 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                     Request::Restart { path, pose } => {
                         if self.cycle.controller().speed_mps() == 0.0
                             && self.base.reset_pose(pose).is_ok()
-                            && self.cycle.restart(path, pose).is_ok()
+                            && self.cycle.restart(path.clone(), pose).is_ok()
                         {
                             self.shared.restarts.fetch_add(1, Ordering::Relaxed);
+                            restarted = Some(Restarted { path, pose });
                         }
                         Ok(())
                     }
@@ -640,6 +654,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                         count: 0,
                         ranges_m: [f64::NAN; MAX_RECORDED_SENSORS],
                     }),
+                    restart: restarted,
                 };
                 if let Err(TrySendError::Full(_)) = tx.try_send(rec) {
                     self.dropped_records += 1;

@@ -10,8 +10,8 @@ mod stats;
 pub use base::{Base, NoSensors, Sensors};
 pub use live_loop::{
     bare_loop, clear_stick, monotonic_ns, pin_to_cpu, try_realtime, write_stick, write_stick_frame,
-    InputSlot, LiveConfig, LiveLoop, LiveState, LoopOutcome, Record, Request, Shared, SonarRanges,
-    MAX_RECORDED_SENSORS, SONAR_LEN, STATE_LEN,
+    InputSlot, LiveConfig, LiveLoop, LiveState, LoopOutcome, Record, Request, Restarted, Shared,
+    SonarRanges, MAX_RECORDED_SENSORS, SONAR_LEN, STATE_LEN,
 };
 pub use slot::Slot;
 pub use stats::PeriodStats;

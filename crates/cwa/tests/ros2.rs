@@ -1,0 +1,318 @@
+//! Issue 13: `cwa ros2` beside `cwa ros2-sim`, and beside Cyclone DDS
+//! playing the robot, each test inside a network namespace of its own that
+//! holds nothing but loopback (`unshare -n`, as root), so no DDS traffic
+//! can leave the machine. Without `unshare` (not root) the tests say so and
+//! pass, unless `CWA_REQUIRE_ROS2=1` (as `.ci/run` sets): then they fail.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn cwa() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_cwa"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cwa-ros2-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Whether a private network namespace can be made here.
+fn namespaces() -> bool {
+    let ok = Command::new("unshare")
+        .args(["-n", "true"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        assert!(
+            std::env::var("CWA_REQUIRE_ROS2").is_err(),
+            "CWA_REQUIRE_ROS2 is set but `unshare -n` fails (root is needed)"
+        );
+        eprintln!("skipped: `unshare -n` is not available (root is needed); DDS is never run outside a private namespace");
+    }
+    ok
+}
+
+/// Runs `script` in a new network namespace with only `lo`, up, with
+/// multicast (the DDS discovery), in `dir`.
+fn in_netns(dir: &Path, script: &str) -> std::process::Output {
+    let setup = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && \
+                 test \"$(ip -o link | wc -l)\" = 1 || { echo 'the namespace holds more than lo' >&2; exit 97; }; ";
+    Command::new("timeout")
+        .args(["120", "unshare", "-n", "sh", "-c"])
+        .arg(format!("{setup}{script}"))
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+struct Row {
+    t: f64,
+    x: f64,
+    y: f64,
+    v: f64,
+    fx: f64,
+    fy: f64,
+    lateral: f64,
+}
+
+/// The replayed trace of a recorded session (`cwa replay --out`), which
+/// must be bit-identical.
+fn replayed(dir: &Path, rec: &str) -> Vec<Row> {
+    let out = dir.join(format!("{rec}-replayed"));
+    let o = Command::new(cwa())
+        .arg("replay")
+        .arg(dir.join(rec).join("session.mcap"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("bit-identical"),
+        "{text}"
+    );
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (t, x, y, v, fx, fy, l) = (
+        col("t_s"),
+        col("x_m"),
+        col("y_m"),
+        col("v_mps"),
+        col("fx"),
+        col("fy"),
+        col("lateral_error_m"),
+    );
+    lines
+        .map(|line| {
+            let f: Vec<f64> = line
+                .split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect();
+            Row {
+                t: f[t],
+                x: f[x],
+                y: f[y],
+                v: f[v],
+                fx: f[fx],
+                fy: f[fy],
+                lateral: f[l],
+            }
+        })
+        .collect()
+}
+
+fn sh(p: &Path) -> String {
+    format!("'{}'", p.display())
+}
+
+#[test]
+fn issue_13_two_processes_follow_deviate_return_and_stop() {
+    if !namespaces() {
+        return;
+    }
+    let dir = temp_dir("follow");
+    // Forward from 1 s, pushed right 5–8 s, let go, and the Joy stops at 14 s.
+    std::fs::write(
+        dir.join("joy.toml"),
+        "rate_hz = 50\nduration_s = 14.0\nat_end = \"silent\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n  { t_s = 5.0, fx = 6.0, fy = -8.0 },\n  { t_s = 8.0, fx = 6.0, fy = 0.0 },\n]\n",
+    )
+    .unwrap();
+    let b = sh(&cwa());
+    let o = in_netns(
+        &dir,
+        &format!(
+            "{b} ros2-sim --joy-script joy.toml --duration-s 19 > sim.out 2> sim.err & \
+             {b} ros2 --duration-s 18 --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
+        ),
+    );
+    let err = std::fs::read_to_string(dir.join("node.err")).unwrap_or_default();
+    assert!(
+        o.status.success(),
+        "{}\n{err}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let sim = std::fs::read_to_string(dir.join("sim.out")).unwrap();
+    assert!(sim.contains("0 refused"), "{sim}");
+    let rows = replayed(&dir, "rec");
+    assert!(rows.len() > 1500, "{} cycles", rows.len());
+    // It follows the path while pushed straight forward.
+    let straight: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.fx > 0.0 && r.fy == 0.0 && r.v > 0.3)
+        .collect();
+    assert!(!straight.is_empty());
+    let first_push = rows
+        .iter()
+        .position(|r| r.fy < 0.0)
+        .expect("the sideways push arrived");
+    assert!(
+        rows[..first_push].iter().all(|r| r.lateral.abs() < 0.02),
+        "on the path before the push"
+    );
+    // It deviates on the sideways stick (right: negative)...
+    let push_end = first_push + rows[first_push..].iter().position(|r| r.fy == 0.0).unwrap();
+    let deepest = rows[first_push..push_end]
+        .iter()
+        .map(|r| r.lateral)
+        .fold(0.0, f64::min);
+    assert!(deepest < -0.5, "deviated {deepest} m");
+    // ...and returns when let go.
+    let returned = rows[push_end..]
+        .iter()
+        .find(|r| r.lateral.abs() < 0.05)
+        .expect("returned");
+    assert!(returned.t - rows[push_end].t < 8.0);
+    assert!(returned.x > rows[push_end].x);
+    // The Joy stops: stale after 250 ms, then the ramp at 0.5 m/s² from
+    // 0.6 m/s (1.2 s): at rest well within 2 s of the last stick.
+    let last = rows.iter().rposition(|r| r.fx != 0.0).unwrap();
+    let t_last = rows[last].t;
+    let rest = rows[last..]
+        .iter()
+        .find(|r| r.v == 0.0)
+        .expect("it stopped");
+    assert!(
+        rest.t - t_last <= 0.25 + 1.2 + 0.3,
+        "at rest {:.2} s after the last stick",
+        rest.t - t_last
+    );
+    assert!(rows.last().unwrap().v == 0.0 && rows.last().unwrap().y.is_finite());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn issue_13_a_path_replaces_the_guide_path_and_a_bad_one_is_refused() {
+    if !namespaces() {
+        return;
+    }
+    let dir = temp_dir("path");
+    // Forward 1–4 s, at rest 4–7 s (the new path applies), forward again.
+    std::fs::write(
+        dir.join("joy.toml"),
+        "rate_hz = 50\nduration_s = 30.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n  { t_s = 4.0, fx = 0.0, fy = 0.0 },\n  { t_s = 7.0, fx = 6.0, fy = 0.0 },\n]\n",
+    )
+    .unwrap();
+    let b = sh(&cwa());
+    let o = in_netns(
+        &dir,
+        &format!(
+            "{b} ros2-sim --joy-script joy.toml --duration-s 14 --publish-path '2=5,5' \
+             --publish-path '3=0,0;nan,1;4,0' --publish-path '4.5=0,0;3,0;6,1.5;9,1.5' > sim.out 2> sim.err & \
+             {b} ros2 --duration-s 13 --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
+        ),
+    );
+    let err = std::fs::read_to_string(dir.join("node.err")).unwrap_or_default();
+    assert!(
+        o.status.success(),
+        "{}\n{err}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        err.contains("set_guide_path: message ignored (poses: needs 2–10000 poses, got 1)"),
+        "{err}"
+    );
+    assert!(
+        err.contains(
+            "set_guide_path: message ignored (poses[1].pose.position.x: NaN is not finite)"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("a new guide path (4 poses"), "{err}");
+    // The recording holds the restart: the replay is bit-identical, and
+    // the chair ends on the new path (y → 1.5 m), not the old one (y = 0).
+    let rows = replayed(&dir, "rec");
+    let end = rows.last().unwrap();
+    assert!(end.y > 0.5 && end.x > 3.0, "({}, {})", end.x, end.y);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn issue_13_cyclone_dds_plays_the_robot() {
+    if !namespaces() {
+        return;
+    }
+    let has = Command::new("python3")
+        .args(["-c", "import cyclonedds.domain"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has {
+        assert!(
+            std::env::var("CWA_REQUIRE_ROS2").is_err(),
+            "CWA_REQUIRE_ROS2 is set but Python's cyclonedds is missing (pip install cyclonedds)"
+        );
+        eprintln!("skipped: Python's cyclonedds is not installed");
+        return;
+    }
+    let dir = temp_dir("cyclone");
+    std::fs::write(
+        dir.join("cyclone.xml"),
+        "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>\n",
+    )
+    .unwrap();
+    let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cwa-ros2/tests/cyclone_robot.py");
+    let b = sh(&cwa());
+    let o = in_netns(
+        &dir,
+        &format!(
+            "CYCLONEDDS_URI=file://{}/cyclone.xml python3 {} 10 7 > robot.json 2> robot.err & \
+             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s",
+            dir.display(),
+            sh(&robot)
+        ),
+    );
+    let err = std::fs::read_to_string(dir.join("robot.err")).unwrap_or_default();
+    assert!(
+        o.status.success(),
+        "{}\n{err}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json = std::fs::read_to_string(dir.join("robot.json")).unwrap();
+    let v: Vec<f64> = [
+        "\"cmd_vel\": ",
+        "\"max_v\": ",
+        "\"x\": ",
+        "\"last_v\": ",
+        "\"zero_after_stop_s\": ",
+    ]
+    .iter()
+    .map(|k| {
+        let i = json.find(k).unwrap() + k.len();
+        json[i..]
+            .split([',', '}'])
+            .next()
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap()
+    })
+    .collect();
+    // Cyclone read cwa's Twist and drove with it: the Joy's forward 0.5 is
+    // half of v_max = 1 m/s.
+    assert!(v[0] > 100.0, "{json}");
+    assert!((v[1] - 0.5).abs() < 1e-9, "{json}");
+    assert!(v[2] > 2.0, "{json}");
+    // The odometry stopped at 7 s: stale after 200 ms, then the ramp from
+    // 0.5 m/s at 0.5 m/s² (1 s): cmd_vel at zero within 1.5 s, and held.
+    assert_eq!(v[3], 0.0, "{json}");
+    assert!(v[4] <= 0.2 + 1.0 + 0.3, "{json}");
+    // The NaN odometry and NaN joy of 3 s were ignored and reported.
+    let node = std::fs::read_to_string(dir.join("node.err")).unwrap();
+    assert!(
+        node.contains(
+            "ros2: odom: message ignored (pose.pose.position.x: NaN is not finite); 1 so far"
+        ),
+        "{node}"
+    );
+    assert!(
+        node.contains("ros2: joy: message ignored (axes[0]: NaN is not finite); 1 so far"),
+        "{node}"
+    );
+    // cwa's side: the same session replays bit for bit from its recording.
+    let rows = replayed(&dir, "rec");
+    assert!(rows.iter().any(|r| (r.v - 0.5).abs() < 1e-9));
+    let _ = std::fs::remove_dir_all(dir);
+}
