@@ -397,3 +397,18 @@ mod tests {
         assert!(e.contains("cmdvel"), "{e}");
     }
 }
+
+#[cfg(test)]
+mod example {
+    use super::*;
+
+    #[test]
+    fn the_example_scenario_shows_every_default() {
+        let file =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ros2/lab.toml");
+        let sc = cwa_sim::Scenario::load(&file).unwrap();
+        let c = Ros2Config::from_table(sc.ros2_table()).unwrap();
+        assert_eq!(c, Ros2Config::default(), "the example lists the defaults");
+        assert!(sc.ros2_table().is_some());
+    }
+}

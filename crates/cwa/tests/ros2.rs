@@ -55,6 +55,8 @@ struct Row {
     fx: f64,
     fy: f64,
     lateral: f64,
+    /// |F_ob|, N.
+    fob: f64,
 }
 
 /// The replayed trace of a recorded session (`cwa replay --out`), which
@@ -77,6 +79,7 @@ fn replayed(dir: &Path, rec: &str) -> Vec<Row> {
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (ox, oy) = (col("f_ob_x"), col("f_ob_y"));
     let (t, x, y, v, fx, fy, l) = (
         col("t_s"),
         col("x_m"),
@@ -100,6 +103,7 @@ fn replayed(dir: &Path, rec: &str) -> Vec<Row> {
                 fx: f[fx],
                 fy: f[fy],
                 lateral: f[l],
+                fob: f[ox].hypot(f[oy]),
             }
         })
         .collect()
@@ -314,5 +318,63 @@ fn issue_13_cyclone_dds_plays_the_robot() {
     // cwa's side: the same session replays bit for bit from its recording.
     let rows = replayed(&dir, "rec");
     assert!(rows.iter().any(|r| (r.v - 0.5).abs() < 1e-9));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn issue_13_the_switch_on_inhibit_applies_to_joy_with_twist_stamped_and_a_scan() {
+    if !namespaces() {
+        return;
+    }
+    let dir = temp_dir("inhibit");
+    // The stick is pushed from the first Joy: the chair must not move until
+    // it has been at neutral (3–4 s). Both ends use TwistStamped and the
+    // sonar as one LaserScan.
+    std::fs::write(
+        dir.join("joy.toml"),
+        "rate_hz = 50\nduration_s = 9.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 6.0, fy = 0.0 },\n  { t_s = 3.0, fx = 0.0, fy = 0.0 },\n  { t_s = 4.0, fx = 6.0, fy = 0.0 },\n]\n",
+    )
+    .unwrap();
+    let b = sh(&cwa());
+    let sets = "--set ros2.twist_stamped=true --set 'ros2.sonar=\"scan\"'";
+    let o = in_netns(
+        &dir,
+        &format!(
+            "{b} ros2-sim {sets} --joy-script joy.toml --duration-s 10 > sim.out 2> sim.err & \
+             {b} ros2 {sets} --duration-s 9 --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
+        ),
+    );
+    let err = std::fs::read_to_string(dir.join("node.err")).unwrap_or_default();
+    assert!(
+        o.status.success(),
+        "{}\n{err}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let sim = std::fs::read_to_string(dir.join("sim.out")).unwrap();
+    assert!(
+        !sim.contains(" 0 cmd_vel followed"),
+        "TwistStamped reached the sim: {sim}"
+    );
+    let rows = replayed(&dir, "rec");
+    let neutral = rows
+        .iter()
+        .position(|r| r.fx == 0.0 && r.t > 0.5)
+        .unwrap_or(rows.len());
+    assert!(
+        rows[..neutral].iter().all(|r| r.v == 0.0),
+        "the chair moved before the stick was at neutral"
+    );
+    assert!(
+        rows[neutral..].iter().any(|r| r.v > 0.3),
+        "it drives after the neutral"
+    );
+    // The bin of the lab scenario (1.5 m ahead at x ≈ 2.5 m) is seen
+    // through the scan: an obstacle force on the way to it, none at the
+    // start.
+    assert_eq!(rows[0].fob, 0.0);
+    assert!(
+        rows.iter().any(|r| r.fob > 0.1),
+        "no obstacle force from the scan"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
