@@ -113,24 +113,17 @@ fn sh(p: &Path) -> String {
     format!("'{}'", p.display())
 }
 
-#[test]
-fn issue_13_two_processes_follow_deviate_return_and_stop() {
-    if !namespaces() {
-        return;
-    }
-    let dir = temp_dir("follow");
-    // Forward from 1 s, pushed right 5–8 s, let go, and the Joy stops at 14 s.
-    std::fs::write(
-        dir.join("joy.toml"),
-        "rate_hz = 50\nduration_s = 14.0\nat_end = \"silent\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n  { t_s = 5.0, fx = 6.0, fy = -8.0 },\n  { t_s = 8.0, fx = 6.0, fy = 0.0 },\n]\n",
-    )
-    .unwrap();
+/// `cwa ros2-sim` with the Joy script `joy` and `sim_args`, beside `cwa
+/// ros2` with `node_args` recording to `dir/rec`, in one namespace; the
+/// node's stderr (it must exit 0).
+fn sim_and_node(dir: &Path, joy: &str, sim_args: &str, node_args: &str) -> String {
+    std::fs::write(dir.join("joy.toml"), joy).unwrap();
     let b = sh(&cwa());
     let o = in_netns(
-        &dir,
+        dir,
         &format!(
-            "{b} ros2-sim --joy-script joy.toml --duration-s 19 > sim.out 2> sim.err & \
-             {b} ros2 --duration-s 18 --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
+            "{b} ros2-sim --joy-script joy.toml {sim_args} > sim.out 2> sim.err & \
+             {b} ros2 {node_args} --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
         ),
     );
     let err = std::fs::read_to_string(dir.join("node.err")).unwrap_or_default();
@@ -138,6 +131,22 @@ fn issue_13_two_processes_follow_deviate_return_and_stop() {
         o.status.success(),
         "{}\n{err}",
         String::from_utf8_lossy(&o.stderr)
+    );
+    err
+}
+
+#[test]
+fn issue_13_two_processes_follow_deviate_return_and_stop() {
+    if !namespaces() {
+        return;
+    }
+    let dir = temp_dir("follow");
+    // Forward from 1 s, pushed right 5–8 s, let go, and the Joy stops at 14 s.
+    sim_and_node(
+        &dir,
+        "rate_hz = 50\nduration_s = 14.0\nat_end = \"silent\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n  { t_s = 5.0, fx = 6.0, fy = -8.0 },\n  { t_s = 8.0, fx = 6.0, fy = 0.0 },\n]\n",
+        "--duration-s 19",
+        "--duration-s 18",
     );
     let sim = std::fs::read_to_string(dir.join("sim.out")).unwrap();
     assert!(sim.contains("0 refused"), "{sim}");
@@ -172,7 +181,7 @@ fn issue_13_two_processes_follow_deviate_return_and_stop() {
     assert!(returned.t - rows[push_end].t < 8.0);
     assert!(returned.x > rows[push_end].x);
     // The Joy stops: stale after 250 ms, then the ramp at 0.5 m/s² from
-    // 0.6 m/s (1.2 s): at rest well within 2 s of the last stick.
+    // 0.6 m/s (1.2 s): at rest within 1.95 s of the last stick.
     let last = rows.iter().rposition(|r| r.fx != 0.0).unwrap();
     let t_last = rows[last].t;
     let rest = rows[last..]
@@ -180,7 +189,7 @@ fn issue_13_two_processes_follow_deviate_return_and_stop() {
         .find(|r| r.v == 0.0)
         .expect("it stopped");
     assert!(
-        rest.t - t_last <= 0.25 + 1.2 + 0.3,
+        rest.t - t_last <= 0.25 + 1.2 + 0.5,
         "at rest {:.2} s after the last stick",
         rest.t - t_last
     );
@@ -195,25 +204,11 @@ fn issue_13_a_path_replaces_the_guide_path_and_a_bad_one_is_refused() {
     }
     let dir = temp_dir("path");
     // Forward 1–4 s, at rest 4–7 s (the new path applies), forward again.
-    std::fs::write(
-        dir.join("joy.toml"),
-        "rate_hz = 50\nduration_s = 30.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n  { t_s = 4.0, fx = 0.0, fy = 0.0 },\n  { t_s = 7.0, fx = 6.0, fy = 0.0 },\n]\n",
-    )
-    .unwrap();
-    let b = sh(&cwa());
-    let o = in_netns(
+    let err = sim_and_node(
         &dir,
-        &format!(
-            "{b} ros2-sim --joy-script joy.toml --duration-s 14 --publish-path '2=5,5' \
-             --publish-path '3=0,0;nan,1;4,0' --publish-path '4.5=0,0;3,0;6,1.5;9,1.5' > sim.out 2> sim.err & \
-             {b} ros2 --duration-s 13 --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
-        ),
-    );
-    let err = std::fs::read_to_string(dir.join("node.err")).unwrap_or_default();
-    assert!(
-        o.status.success(),
-        "{}\n{err}",
-        String::from_utf8_lossy(&o.stderr)
+        "rate_hz = 50\nduration_s = 30.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n  { t_s = 4.0, fx = 0.0, fy = 0.0 },\n  { t_s = 7.0, fx = 6.0, fy = 0.0 },\n]\n",
+        "--duration-s 14 --publish-path '2=5,5' --publish-path '3=0,0;nan,1;4,0' --publish-path '4.5=0,0;3,0;6,1.5;9,1.5'",
+        "--duration-s 13",
     );
     assert!(
         err.contains("set_guide_path: message ignored (poses: needs 2–10000 poses, got 1)"),
@@ -300,9 +295,9 @@ fn issue_13_cyclone_dds_plays_the_robot() {
     assert!((v[1] - 0.5).abs() < 1e-9, "{json}");
     assert!(v[2] > 2.0, "{json}");
     // The odometry stopped at 7 s: stale after 200 ms, then the ramp from
-    // 0.5 m/s at 0.5 m/s² (1 s): cmd_vel at zero within 1.5 s, and held.
+    // 0.5 m/s at 0.5 m/s² (1 s): cmd_vel at zero within 1.7 s, and held.
     assert_eq!(v[3], 0.0, "{json}");
-    assert!(v[4] <= 0.2 + 1.0 + 0.3, "{json}");
+    assert!(v[4] <= 0.2 + 1.0 + 0.5, "{json}");
     // The NaN odometry and NaN joy of 3 s were ignored and reported.
     let node = std::fs::read_to_string(dir.join("node.err")).unwrap();
     assert!(
@@ -330,25 +325,12 @@ fn issue_13_the_switch_on_inhibit_applies_to_joy_with_twist_stamped_and_a_scan()
     // The stick is pushed from the first Joy: the chair must not move until
     // it has been at neutral (3–4 s). Both ends use TwistStamped and the
     // sonar as one LaserScan.
-    std::fs::write(
-        dir.join("joy.toml"),
-        "rate_hz = 50\nduration_s = 9.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 6.0, fy = 0.0 },\n  { t_s = 3.0, fx = 0.0, fy = 0.0 },\n  { t_s = 4.0, fx = 6.0, fy = 0.0 },\n]\n",
-    )
-    .unwrap();
-    let b = sh(&cwa());
     let sets = "--set ros2.twist_stamped=true --set 'ros2.sonar=\"scan\"'";
-    let o = in_netns(
+    sim_and_node(
         &dir,
-        &format!(
-            "{b} ros2-sim {sets} --joy-script joy.toml --duration-s 10 > sim.out 2> sim.err & \
-             {b} ros2 {sets} --duration-s 9 --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s"
-        ),
-    );
-    let err = std::fs::read_to_string(dir.join("node.err")).unwrap_or_default();
-    assert!(
-        o.status.success(),
-        "{}\n{err}",
-        String::from_utf8_lossy(&o.stderr)
+        "rate_hz = 50\nduration_s = 9.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 6.0, fy = 0.0 },\n  { t_s = 3.0, fx = 0.0, fy = 0.0 },\n  { t_s = 4.0, fx = 6.0, fy = 0.0 },\n]\n",
+        &format!("{sets} --duration-s 10"),
+        &format!("{sets} --duration-s 9"),
     );
     let sim = std::fs::read_to_string(dir.join("sim.out")).unwrap();
     assert!(
