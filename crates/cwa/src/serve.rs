@@ -282,6 +282,11 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         say!("http listening on http://{http_addr}");
         say!("GUI: open http://{http_addr} in a browser (Ctrl-C stops the chair and exits)");
         let driver = Arc::new(Driver::default());
+        if !link {
+            // No link (ROS 2's joy drives): the driver's seat is held, as
+            // the address 0.0.0.0:0, so the page can watch but not drive.
+            let _ = driver.claim(std::net::SocketAddr::from(([0, 0, 0, 0], 0)));
+        }
         let server = listener.map(|l| tokio::spawn(link_serve(l, shared.clone(), driver.clone(), server_config)));
         let scene = cwa_web::Scene {
             name: sc.name().to_string(),

@@ -258,7 +258,8 @@ fn issue_13_cyclone_dds_plays_the_robot() {
         &dir,
         &format!(
             "CYCLONEDDS_URI=file://{}/cyclone.xml python3 {} 10 7 > robot.json 2> robot.err & \
-             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --record rec --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s",
+             (sleep 5; python3 -c 'import urllib.request as u; print(u.urlopen(\"http://127.0.0.1:8080/state\").read().decode())' > state.json) & \
+             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --record rec --http 127.0.0.1:8080 > node.out 2> node.err; s=$?; wait; exit $s",
             dir.display(),
             sh(&robot)
         ),
@@ -310,6 +311,11 @@ fn issue_13_cyclone_dds_plays_the_robot() {
         node.contains("ros2: joy: message ignored (axes[0]: NaN is not finite); 1 so far"),
         "{node}"
     );
+    // /state (the namespace is private: a fixed port is safe) shows the
+    // chair driven by the joy topic; the GUI can watch, not drive.
+    let state = std::fs::read_to_string(dir.join("state.json")).unwrap();
+    assert!(state.contains("\"client\":\"0.0.0.0:0\""), "{state}");
+    assert!(state.contains("\"safety\":\"ok\""), "{state}");
     // cwa's side: the same session replays bit for bit from its recording.
     let rows = replayed(&dir, "rec");
     assert!(rows.iter().any(|r| (r.v - 0.5).abs() < 1e-9));
