@@ -1236,3 +1236,43 @@ fn issue_12_experiment_serve_files_a_persons_trials() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn issue_13_ros2_settings_are_checked_before_any_dds_starts() {
+    // Every case fails validation before a participant exists, so no DDS
+    // traffic is sent (these run outside a network namespace).
+    let fails = |args: &[&str], needle: &str| {
+        let o = cwa().args(args).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(needle), "{args:?}: {e}");
+        assert!(!e.contains("node /"), "{args:?}: a node was started: {e}");
+    };
+    fails(&["ros2", "--set", "ros2.qos.depth=0"], "ros2.qos.depth");
+    fails(
+        &["ros2", "--set", "ros2.topics.cmd_vel=\"bad name\""],
+        "ros2.topics.cmd_vel",
+    );
+    fails(
+        &["ros2", "--set", "ros2.joy.axis_forward=0"],
+        "ros2.joy.axis_forward",
+    );
+    fails(&["ros2", "--set", "ros2.nonsense=1"], "nonsense");
+    fails(&["ros2", "--set", "novalue"], "expected KEY=VALUE");
+    fails(
+        &["ros2", "--set", "controller.gains.p=-1"],
+        "controller.gains.p",
+    );
+    fails(&["ros2-sim", "--publish-path", "x=1,2"], "--publish-path");
+    fails(&["ros2-sim", "--duration-s=-1"], "--duration-s");
+    let o = cwa().args(["ros2", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "geometry_msgs/Twist",
+        "nav_msgs/Odometry",
+        "sensor_msgs/Joy",
+        "deadman",
+        "ros2.loopback_only",
+    ] {
+        assert!(help.contains(needle), "ros2 --help lacks {needle}");
+    }
+}
