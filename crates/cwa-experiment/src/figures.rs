@@ -4,8 +4,9 @@
 //! - `trajectories-COND.png`: a grid of every trial's trajectory in one
 //!   condition, one row per subject and one column per trial (Figs. 5.17,
 //!   5.21), drawn over the guide path (grey), the obstacles (brown) and the
-//!   lines (yellow); green for success, orange for target unreached, red
-//!   for a collision. The first [`GRID_SUBJECTS`] subjects are drawn.
+//!   lines (yellow), the chair's footprint at its last pose; green for
+//!   success, orange for target unreached, red for a collision. The first
+//!   [`GRID_SUBJECTS`] subjects are drawn.
 //! - `normplot-min_distance_m.png`: the normal-probability plot of the
 //!   shortest distance per condition (Figs. 5.18, 5.22), as MATLAB's
 //!   `normplot`: the `i`-th smallest of `n` values against the standard
@@ -32,8 +33,9 @@ fn plot_err(file: &Path, e: impl std::fmt::Display) -> ExperimentError {
     ExperimentError::Sim(cwa_sim::plot::plot_err(file, e))
 }
 
-/// The `x_m`, `y_m` columns of a trace CSV (every `step`-th row).
-pub fn read_xy(file: &Path, step: usize) -> Result<Vec<(f64, f64)>, ExperimentError> {
+/// The `x_m`, `y_m` columns of a trace CSV (every `step`-th row, and the
+/// last), and the last row's `heading_rad`.
+pub fn read_xy(file: &Path, step: usize) -> Result<(Vec<(f64, f64)>, f64), ExperimentError> {
     let text = cwa_sim::files::read_text(file)?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
@@ -47,10 +49,13 @@ pub fn read_xy(file: &Path, step: usize) -> Result<Vec<(f64, f64)>, ExperimentEr
                 message: format!("no {name} column"),
             })
     };
-    let (ix, iy) = (find("x_m")?, find("y_m")?);
+    let (ix, iy, ih) = (find("x_m")?, find("y_m")?, find("heading_rad")?);
     let mut out = Vec::new();
-    for (i, line) in lines.enumerate() {
-        if i % step.max(1) != 0 {
+    let mut heading = 0.0;
+    let rows: Vec<&str> = lines.collect();
+    let n = rows.len();
+    for (i, line) in rows.into_iter().enumerate() {
+        if i % step.max(1) != 0 && i + 1 != n {
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
@@ -65,8 +70,23 @@ pub fn read_xy(file: &Path, step: usize) -> Result<Vec<(f64, f64)>, ExperimentEr
                 })
         };
         out.push((get(ix)?, get(iy)?));
+        heading = get(ih)?;
     }
-    Ok(out)
+    Ok((out, heading))
+}
+
+/// The corners of a `[length, width, offset]` footprint at `(x, y, ψ)`,
+/// closed.
+fn footprint_outline(f: [f64; 3], x: f64, y: f64, heading: f64) -> Vec<(f64, f64)> {
+    let (c, s) = (heading.cos(), heading.sin());
+    let (hl, hw) = (0.5 * f[0], 0.5 * f[1]);
+    [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw), (hl, hw)]
+        .iter()
+        .map(|&(a, b)| {
+            let a = a + f[2];
+            (x + c * a - s * b, y + s * a + c * b)
+        })
+        .collect()
 }
 
 fn outcome_colour(o: Outcome) -> RGBColor {
@@ -144,7 +164,7 @@ fn trajectory_grid(
             )
             .map_err(|e| plot_err(&file, e))?;
         let areas = body.split_evenly((subjects, trials));
-        for (subject, trial, outcome, xy) in &cells {
+        for (subject, trial, outcome, (xy, heading)) in &cells {
             let idx = (*subject as usize - 1) * trials + (*trial as usize - 1);
             let Some(area) = areas.get(idx) else { continue };
             let mut chart = ChartBuilder::on(area)
@@ -183,6 +203,14 @@ fn trajectory_grid(
                     outcome_colour(*outcome).stroke_width(2),
                 ))
                 .map_err(|e| plot_err(&file, e))?;
+            if let (Some(f), Some(&(x, y))) = (scene.footprint, xy.last()) {
+                chart
+                    .draw_series(LineSeries::new(
+                        footprint_outline(f, x, y, *heading),
+                        outcome_colour(*outcome).stroke_width(1),
+                    ))
+                    .map_err(|e| plot_err(&file, e))?;
+            }
             area.draw(&Rectangle::new(
                 [
                     (0, 0),
@@ -432,6 +460,23 @@ pub fn draw_all(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_footprint_outline_turns_with_the_chair() {
+        // 1.1 × 0.65 m, no offset, at (2, 1) facing +y: the front corners
+        // at y = 1.55, x = 2 ∓ 0.325.
+        let o = footprint_outline([1.1, 0.65, 0.0], 2.0, 1.0, std::f64::consts::FRAC_PI_2);
+        assert_eq!(o.len(), 5);
+        assert!(
+            (o[0].0 - 1.675).abs() < 1e-12 && (o[0].1 - 1.55).abs() < 1e-12,
+            "{o:?}"
+        );
+        assert!(
+            (o[3].0 - 2.325).abs() < 1e-12 && (o[3].1 - 1.55).abs() < 1e-12,
+            "{o:?}"
+        );
+        assert_eq!(o[0], o[4]);
+    }
 
     #[test]
     fn normal_probability_points_are_the_blom_free_matlab_positions() {

@@ -179,6 +179,10 @@ pub struct SceneFile {
     pub conditions: Vec<String>,
     /// Trials per condition per subject.
     pub trials_per_condition: u32,
+    /// The chair's footprint `[length_m, width_m, offset_m]` (drawn at
+    /// each trial's last pose).
+    #[serde(default)]
+    pub footprint: Option<[f64; 3]>,
 }
 
 /// The scene of `protocol`.
@@ -205,6 +209,10 @@ pub fn scene(protocol: &Protocol) -> SceneFile {
             .map(|c| c.name.clone())
             .collect(),
         trials_per_condition: protocol.file.trials_per_condition,
+        footprint: {
+            let f = sc.footprint();
+            Some([f.length_m, f.width_m, f.offset_m])
+        },
     }
 }
 
