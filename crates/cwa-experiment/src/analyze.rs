@@ -4,7 +4,8 @@
 //! - `stats.csv`: `metric,condition,n,mean,sd,min,max` for each metric
 //!   (named by its `trials.csv` column; `collided` and `target_unreached`
 //!   as 0/1, so their mean is the rate) and condition; `sd` is the sample
-//!   SD with `n − 1` (MATLAB's `std`), empty for `n = 1`.
+//!   SD with `n − 1` (MATLAB's `std`, [`Summary::of`]), empty for `n = 1`
+//!   or a value that is not finite.
 //! - `ttests.csv`: `metric,condition_a,condition_b,tail,variance,t,df,p`:
 //!   MATLAB's `ttest2(a, b)` ([`cwa_study::stats::ttest2`]) for every
 //!   metric and every pair of conditions `a` before `b` in the protocol's
@@ -194,7 +195,7 @@ pub struct StatLine {
     pub n: usize,
     /// Mean.
     pub mean: f64,
-    /// Sample SD (`n − 1`); `None` for one trial.
+    /// Sample SD (`n − 1`); `None` for one trial or a non-finite value.
     pub sd: Option<f64>,
     /// Smallest.
     pub min: f64,
@@ -284,30 +285,31 @@ pub fn analyse(trials: Vec<TrialRow>, order: &[String]) -> Analysis {
         ttests: Vec::new(),
     };
     for metric in METRICS {
+        // Each condition's sample summary (MATLAB's mean and std), made
+        // once for its stats line and every t-test it enters.
+        let mut summaries = Vec::with_capacity(a.conditions.len());
         for c in &a.conditions {
             let v = a.values(metric, c);
-            let n = v.len();
-            let mean = v.iter().sum::<f64>() / n as f64;
-            let sd = (n > 1).then(|| {
-                (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64).sqrt()
-            });
+            let summary = Summary::of(&v, "the sample");
             a.stats.push(StatLine {
                 metric,
                 condition: c.clone(),
-                n,
-                mean,
-                sd,
+                n: v.len(),
+                mean: summary
+                    .as_ref()
+                    .map_or_else(|_| v.iter().sum::<f64>() / v.len() as f64, |s| s.mean),
+                sd: summary.as_ref().ok().map(|s| s.sd),
                 min: v.iter().copied().fold(f64::INFINITY, f64::min),
                 max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             });
+            summaries.push(summary);
         }
         for (i, ca) in a.conditions.iter().enumerate() {
-            for cb in &a.conditions[i + 1..] {
-                let sa = Summary::of(&a.values(metric, ca), "a");
-                let sb = Summary::of(&a.values(metric, cb), "b");
+            for (j, cb) in a.conditions.iter().enumerate().skip(i + 1) {
+                let (sa, sb) = (&summaries[i], &summaries[j]);
                 for tail in [Tail::Both, Tail::Left, Tail::Right] {
                     for variance in [VarType::Equal, VarType::Unequal] {
-                        let result = match (&sa, &sb) {
+                        let result = match (sa, sb) {
                             (Ok(x), Ok(y)) => ttest2(*x, *y, tail, variance, 0.05),
                             (Err(e), _) | (_, Err(e)) => Err(e.clone()),
                         };

@@ -45,12 +45,13 @@ impl TraceSink for TrialSink {
 }
 
 /// The parts of a trial that do not change between its trials: the
-/// scenario of each condition, shared.
+/// scenario of each condition (its mode and parameters), and the world,
+/// path and measured obstacle all conditions share, built once.
 #[derive(Debug, Clone)]
 pub struct TrialBench {
     scenarios: Vec<Scenario>,
-    worlds: Vec<Arc<cwa_world::World>>,
-    paths: Vec<Arc<cwa_path::GuidePath>>,
+    world: Arc<cwa_world::World>,
+    path: Arc<cwa_path::GuidePath>,
     obstacle: Option<usize>,
 }
 
@@ -69,25 +70,12 @@ impl TrialBench {
             }
             scenarios.push(s);
         }
-        let worlds = scenarios
-            .iter()
-            .map(|s| Arc::new(s.world().clone()))
-            .collect();
-        let paths = scenarios
-            .iter()
-            .map(|s| Arc::new(s.path().clone()))
-            .collect();
-        let obstacle = protocol
-            .file
-            .measure
-            .obstacle
-            .as_deref()
-            .and_then(|n| protocol.scenario.world().obstacle_index(n));
+        let world = protocol.scenario.world();
         Ok(Self {
             scenarios,
-            worlds,
-            paths,
-            obstacle,
+            obstacle: measured_obstacle(protocol, world),
+            world: Arc::new(world.clone()),
+            path: Arc::new(protocol.scenario.path().clone()),
         })
     }
 
@@ -97,20 +85,30 @@ impl TrialBench {
     }
 }
 
-/// The monitor of `protocol`'s trials at cycle length `dt_s`
-/// (`start_on_stick`: see [`MonitorSpec::start_on_stick`]).
-pub fn monitor_spec(protocol: &Protocol, dt_s: f64, start_on_stick: bool) -> MonitorSpec {
-    let world = protocol.scenario.world();
+/// The index of the protocol's measured obstacle in `world`.
+fn measured_obstacle(protocol: &Protocol, world: &cwa_world::World) -> Option<usize> {
+    protocol
+        .file
+        .measure
+        .obstacle
+        .as_deref()
+        .and_then(|n| world.obstacle_index(n))
+}
+
+/// The monitor of `protocol`'s trials in `world` (the protocol's, shared)
+/// at cycle length `dt_s` (`start_on_stick`: see
+/// [`MonitorSpec::start_on_stick`]).
+pub fn monitor_spec(
+    protocol: &Protocol,
+    world: Arc<cwa_world::World>,
+    dt_s: f64,
+    start_on_stick: bool,
+) -> MonitorSpec {
     MonitorSpec {
-        world: Arc::new(world.clone()),
+        obstacle: measured_obstacle(protocol, &world),
+        world,
         footprint: protocol.scenario.footprint(),
         target: protocol.target.clone(),
-        obstacle: protocol
-            .file
-            .measure
-            .obstacle
-            .as_deref()
-            .and_then(|n| world.obstacle_index(n)),
         band_m: protocol.file.measure.oscillation_band_m,
         dt_s,
         end: protocol.file.end,
@@ -118,21 +116,22 @@ pub fn monitor_spec(protocol: &Protocol, dt_s: f64, start_on_stick: bool) -> Mon
     }
 }
 
-/// Measures a live session of `protocol` from its recording (`cwa
-/// experiment serve`): the recorded inputs are replayed through the cycle
+/// Measures a live session of `protocol` (in its `world`) from its
+/// recording (`cwa experiment serve`): the recorded inputs are replayed through the cycle
 /// ([`cwa_sim::recording::replay_rows`]) and every row measured, the trial
 /// starting at the first stick off neutral. Returns the metrics, the
 /// cycles measured, the trace's CSV text and the replay's outcome (a
 /// replay that differs from the recording is reported, not hidden).
 pub fn measure_recording(
     protocol: &Protocol,
+    world: Arc<cwa_world::World>,
     recording: &std::path::Path,
     rate_hz: f64,
 ) -> Result<(TrialMetrics, u64, String, cwa_sim::recording::ReplayOutcome), ExperimentError> {
     let mut csv = String::from(TRACE_HEADER);
     csv.push('\n');
     let mut sink = TrialSink {
-        monitor: Monitor::new(monitor_spec(protocol, 1.0 / rate_hz, true)),
+        monitor: Monitor::new(monitor_spec(protocol, world, 1.0 / rate_hz, true)),
         csv: Some(csv),
     };
     let outcome = cwa_sim::recording::replay_rows(recording, &mut sink)?;
@@ -153,12 +152,8 @@ pub fn run_trial(
     keep_trace: bool,
 ) -> Result<(TrialResult, Option<String>), ExperimentError> {
     let c = planned.condition;
-    let (Some(scenario), Some(world), Some(path), Some(condition)) = (
-        bench.scenarios.get(c),
-        bench.worlds.get(c),
-        bench.paths.get(c),
-        protocol.conditions().get(c),
-    ) else {
+    let (Some(scenario), Some(condition)) = (bench.scenarios.get(c), protocol.conditions().get(c))
+    else {
         return Err(ExperimentError::Parameter {
             name: "condition".into(),
             message: format!("no condition {c} in the protocol"),
@@ -168,8 +163,8 @@ pub fn run_trial(
     let mut rng = ChaCha8Rng::seed_from_u64(tseed);
     let errors = subject.trial_errors(&mut rng);
     let setting = Setting {
-        path: path.clone(),
-        world: world.clone(),
+        path: bench.path.clone(),
+        world: bench.world.clone(),
         footprint: scenario.footprint(),
         obstacle: bench.obstacle,
         params: scenario.params(),
@@ -188,7 +183,12 @@ pub fn run_trial(
         tseed ^ 0x6D6F_746F_725F_6E6F,
     );
     let mut sink = TrialSink {
-        monitor: Monitor::new(monitor_spec(protocol, scenario.sim().dt_s, false)),
+        monitor: Monitor::new(monitor_spec(
+            protocol,
+            bench.world.clone(),
+            scenario.sim().dt_s,
+            false,
+        )),
         csv: keep_trace.then(|| {
             let mut s = String::with_capacity(scenario.steps() as usize * 260 + 400);
             s.push_str(TRACE_HEADER);

@@ -184,6 +184,9 @@ pub struct NodeSetup {
     pub fx_max: f64,
     /// The stick's full scale sideways.
     pub fy_max: f64,
+    /// The driver's session the joy topic writes under (its claim of the
+    /// driver's seat).
+    pub session: u64,
     /// The loop's slots.
     pub shared: Arc<Shared>,
     /// The loop's requests (path replacement).
@@ -367,7 +370,7 @@ impl Io {
             }
             while let Some(m) = take(&self.joy, &k.undecodable) {
                 match stick_from_joy(&m, &c.joy, s.fx_max, s.fy_max) {
-                    Ok(st) => write_stick(&s.shared.input, st, monotonic_ns(), 1),
+                    Ok(st) => write_stick(&s.shared.input, st, monotonic_ns(), s.session),
                     Err(e) => refused("joy", &e.to_string(), &k.joy_refused),
                 }
             }

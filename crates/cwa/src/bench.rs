@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
+use crate::serve::LAB;
 
 /// Keeps a core busy for `seconds` (the load of `cwa bench loop`).
 pub fn burn(seconds: f64) -> Result<()> {

@@ -12,7 +12,6 @@ use cwa_experiment::Protocol;
 use std::time::Instant;
 
 const PROTOCOL: &str = include_str!("../../../examples/protocols/case2-obstacle.toml");
-const SCENARIO: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
 
 fn protocol() -> Result<Protocol> {
     Ok(Protocol::parse_with(
@@ -20,7 +19,7 @@ fn protocol() -> Result<Protocol> {
         "examples/protocols/case2-obstacle.toml",
         &|_| {
             Ok(ScenarioSource {
-                text: SCENARIO.to_string(),
+                text: crate::serve::LAB.to_string(),
                 label: "examples/scenarios/08_obstacle_before_doorway.toml".into(),
                 dir: None,
             })
@@ -35,9 +34,7 @@ struct Round {
 }
 
 fn round(p: &Protocol, subjects: u32, threads: usize) -> Result<Round> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?;
+    let pool = crate::experiment::pool(Some(threads))?;
     let opts = RunOptions {
         subjects,
         seed: 1,

@@ -120,10 +120,6 @@ fn write_filed(dir: &Path, protocol: &Protocol, rows: &mut [TrialRow]) -> Result
         &dir.join("manifest.json"),
         serde_json::to_string_pretty(&manifest)?.as_bytes(),
     )?;
-    cwa_sim::files::write_atomic(
-        &dir.join("scene.json"),
-        serde_json::to_string_pretty(&scene(protocol))?.as_bytes(),
-    )?;
     Ok(())
 }
 
@@ -161,6 +157,12 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
         .filter(|r| r.subject != a.subject || r.protocol != protocol.file.name)
         .collect();
     let total = plan.len();
+    let world = std::sync::Arc::new(protocol.scenario.world().clone());
+    // The scene does not change between trials: written once.
+    cwa_sim::files::write_atomic(
+        &a.out.join("scene.json"),
+        serde_json::to_string_pretty(&scene(&protocol))?.as_bytes(),
+    )?;
     for (k, t) in plan.iter().enumerate() {
         let name = trace_file_name(&protocol, t);
         let stem = name.trim_end_matches(".csv").to_string();
@@ -178,7 +180,12 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
             &protocol.scenario_source.label,
             protocol.scenario_source.dir.as_deref(),
         )?;
-        let mut monitor = Monitor::new(monitor_spec(&protocol, 1.0 / a.rate_hz, true));
+        let mut monitor = Monitor::new(monitor_spec(
+            &protocol,
+            world.clone(),
+            1.0 / a.rate_hz,
+            true,
+        ));
         let timeout = a.start_timeout_s;
         let watcher = Box::new(move |r: &cwa_runtime::live::Record| {
             let row = GroundTruth::of(&scenario).row(r.t_s, r.pose, r.applied, &r.report);
@@ -224,7 +231,8 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
             );
             return Ok(());
         }
-        let (metrics, cycles, csv, outcome) = measure_recording(&protocol, &recording, a.rate_hz)?;
+        let (metrics, cycles, csv, outcome) =
+            measure_recording(&protocol, world.clone(), &recording, a.rate_hz)?;
         if cycles == 0 {
             bail!(
                 "trial {}: nobody touched the stick within {timeout} s; {} trials filed, the recording is {}",

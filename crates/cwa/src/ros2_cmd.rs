@@ -12,8 +12,6 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
-
 /// `cwa ros2`.
 #[derive(Args)]
 pub struct Ros2Args {
@@ -107,7 +105,7 @@ fn scenario_text(
             f.display().to_string(),
         ),
         None => (
-            LAB.to_string(),
+            crate::serve::LAB.to_string(),
             None,
             "the built-in lab scenario".to_string(),
         ),
@@ -171,7 +169,14 @@ pub fn ros2(a: &Ros2Args) -> Result<()> {
     let make = Box::new(move |parts: LoopParts| -> Result<Worker> {
         let sc = &parts.scenario;
         let p = sc.params();
+        // The joy topic drives: it holds the driver's seat (shown as
+        // 0.0.0.0:0), so the GUI can watch but not drive alongside it.
+        let session = parts
+            .driver
+            .claim(std::net::SocketAddr::from(([0, 0, 0, 0], 0)))
+            .map_err(|other| anyhow::anyhow!("{other} already drives"))?;
         let (base, sensors, handle) = start(NodeSetup {
+            session,
             config,
             path: Arc::new(sc.path().clone()),
             start: sc.start(),

@@ -13,7 +13,8 @@ use std::time::Duration;
 
 /// The built-in lab scenario: a path through a 0.8 m doorway with a bin
 /// beside it (section 5.5.3).
-const LAB: &str = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
+pub(crate) const LAB: &str =
+    include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
 
 /// Options of `cwa serve` (its command-line flags).
 #[derive(clap::Parser)]
@@ -80,6 +81,9 @@ pub struct LoopParts {
     pub requests_tx: std::sync::mpsc::Sender<cwa_runtime::live::Request>,
     /// The recorder's channel.
     pub records: std::sync::mpsc::SyncSender<cwa_runtime::live::Record>,
+    /// Who drives: a stick source other than the link claims the seat
+    /// here, as a link client does, so that no second one interleaves.
+    pub driver: Arc<Driver>,
 }
 
 /// A loop ready to run on the control thread; returns its outcome.
@@ -191,6 +195,7 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         stale_ms: o.stale_ms,
         max_cycles: None,
     };
+    let driver = Arc::new(Driver::default());
     let worker: Worker = match make_loop {
         Some(make) => make(LoopParts {
             scenario: sc.clone(),
@@ -199,6 +204,7 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
             requests_rx,
             requests_tx: requests_tx.clone(),
             records: rec_tx,
+            driver: driver.clone(),
         })?,
         None => {
             let lp = sim_loop(&sc, config, shared.clone(), requests_rx, Some(rec_tx))
@@ -281,12 +287,6 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         let http_addr = http.local_addr()?;
         say!("http listening on http://{http_addr}");
         say!("GUI: open http://{http_addr} in a browser (Ctrl-C stops the chair and exits)");
-        let driver = Arc::new(Driver::default());
-        if !link {
-            // No link (ROS 2's joy drives): the driver's seat is held, as
-            // the address 0.0.0.0:0, so the page can watch but not drive.
-            let _ = driver.claim(std::net::SocketAddr::from(([0, 0, 0, 0], 0)));
-        }
         let server = listener.map(|l| tokio::spawn(link_serve(l, shared.clone(), driver.clone(), server_config)));
         let scene = cwa_web::Scene {
             name: sc.name().to_string(),

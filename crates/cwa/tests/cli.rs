@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod support;
+
 fn cwa() -> Command {
     Command::new(env!("CARGO_BIN_EXE_cwa"))
 }
@@ -1279,38 +1281,11 @@ fn issue_13_ros2_settings_are_checked_before_any_dds_starts() {
 
 #[test]
 fn issue_13_a_session_with_a_gui_reset_replays_bit_for_bit() {
-    use std::io::{BufRead, BufReader, Read, Write};
+    use std::io::{Read, Write};
     // The loop records the restarts it applies, so the replay restarts at
     // the same cycle (before, a reset made the replay differ).
     let dir = temp_dir("reset-replay");
-    let rec = dir.join("sess");
-    let mut child = cwa()
-        .args([
-            "serve",
-            "--link",
-            "127.0.0.1:0",
-            "--http",
-            "127.0.0.1:0",
-            "--duration-s",
-            "3",
-            "--record",
-        ])
-        .arg(&rec)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
-    let mut http = String::new();
-    for _ in 0..3 {
-        let mut line = String::new();
-        out.read_line(&mut line).unwrap();
-        if let Some(a) = line.trim().strip_prefix("http listening on http://") {
-            http = a.to_string();
-            break;
-        }
-    }
-    assert!(!http.is_empty());
+    let (server, http) = support::serve_for(&dir, 3.0);
     std::thread::sleep(std::time::Duration::from_millis(500));
     let body = r#"{"x_m": 1.0, "y_m": 0.5, "heading_rad": 0.25}"#;
     let mut s = std::net::TcpStream::connect(&http).unwrap();
@@ -1323,22 +1298,9 @@ fn issue_13_a_session_with_a_gui_reset_replays_bit_for_bit() {
     let mut reply = String::new();
     s.read_to_string(&mut reply).unwrap();
     assert!(reply.starts_with("HTTP/1.1 200"), "{reply}");
-    assert!(child.wait().unwrap().success());
-    let outd = dir.join("replayed");
-    let o = cwa()
-        .arg("replay")
-        .arg(rec.join("session.mcap"))
-        .arg("--out")
-        .arg(&outd)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("bit-identical"),
-        "{text}"
-    );
+    assert!(server.finish().success());
+    let trace = support::replayed_trace(&dir.join("rec/session.mcap"), &dir.join("replayed"));
     // The replayed chair stands at the reset pose at the end.
-    let trace = std::fs::read_to_string(outd.join("trace.csv")).unwrap();
     let last: Vec<&str> = trace.lines().last().unwrap().split(',').collect();
     assert_eq!(
         (last[1], last[2], last[3]),

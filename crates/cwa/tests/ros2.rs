@@ -7,6 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod support;
+
 fn cwa() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_cwa"))
 }
@@ -62,20 +64,10 @@ struct Row {
 /// The replayed trace of a recorded session (`cwa replay --out`), which
 /// must be bit-identical.
 fn replayed(dir: &Path, rec: &str) -> Vec<Row> {
-    let out = dir.join(format!("{rec}-replayed"));
-    let o = Command::new(cwa())
-        .arg("replay")
-        .arg(dir.join(rec).join("session.mcap"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("bit-identical"),
-        "{text}"
+    let csv = support::replayed_trace(
+        &dir.join(rec).join("session.mcap"),
+        &dir.join(format!("{rec}-replayed")),
     );
-    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |n: &str| head.iter().position(|h| *h == n).unwrap();

@@ -1,5 +1,6 @@
-//! What the browser test and the GUI benchmark share: a `cwa serve` on
-//! random loopback ports, chromedriver, and a headless Chromium session.
+//! What the browser test, the GUI benchmark and the CLI and ROS 2 tests
+//! share: a `cwa serve` on random loopback ports, the replay of a recorded
+//! session, chromedriver, and a headless Chromium session.
 #![allow(dead_code)]
 
 use fantoccini::{Client, ClientBuilder};
@@ -25,6 +26,10 @@ pub struct Proc(pub Child);
 
 impl Drop for Proc {
     fn drop(&mut self) {
+        // Already waited for (see `Proc::finish`): nothing to stop.
+        if let Ok(Some(_)) = self.0.try_wait() {
+            return;
+        }
         let _ = Command::new("kill")
             .args(["-TERM", &self.0.id().to_string()])
             .status();
@@ -54,8 +59,21 @@ impl Drop for ProfileGuard {
     }
 }
 
+impl Proc {
+    /// Waits for the process to end by itself: its exit status.
+    pub fn finish(mut self) -> std::process::ExitStatus {
+        self.0.wait().unwrap()
+    }
+}
+
 /// `cwa serve` on random loopback ports: (process, http address).
 pub fn serve(dir: &Path) -> (Proc, String) {
+    serve_for(dir, 300.0)
+}
+
+/// `cwa serve` on random loopback ports for `seconds`, its paths in
+/// `dir/paths` and its recording in `dir/rec`: (process, http address).
+pub fn serve_for(dir: &Path, seconds: f64) -> (Proc, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
         .args([
             "serve",
@@ -64,7 +82,7 @@ pub fn serve(dir: &Path) -> (Proc, String) {
             "--http",
             "127.0.0.1:0",
             "--duration-s",
-            "300",
+            &seconds.to_string(),
             "--paths",
         ])
         .arg(dir.join("paths"))
@@ -89,6 +107,24 @@ pub fn serve(dir: &Path) -> (Proc, String) {
         let _ = out.read_to_string(&mut sink);
     });
     (Proc(child), http.expect("the http address"))
+}
+
+/// `cwa replay RECORDING --out OUT`, which must say bit-identical: the
+/// replayed `trace.csv`.
+pub fn replayed_trace(recording: &Path, out: &Path) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_cwa"))
+        .arg("replay")
+        .arg(recording)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("bit-identical"),
+        "{text}"
+    );
+    std::fs::read_to_string(out.join("trace.csv")).unwrap()
 }
 
 pub fn chromedriver(dir: &Path) -> Option<(Proc, u16)> {
