@@ -1,6 +1,7 @@
-//! The joystick computer's side: connect, hand-shake, and send the stick
-//! at the server's rate (50 Hz or more) from an input back end, reading the
-//! feedback force back.
+//! The joystick computer's side: connect (plain on loopback, or TLS
+//! trusting one pinned certificate), hand-shake with the run's token, and
+//! send the stick at the server's rate (50 Hz or more) from an input back
+//! end, reading the feedback force back.
 
 use crate::framing::Framer;
 use crate::input::{Sample, StickScale, StickSource};
@@ -8,8 +9,19 @@ use crate::protocol::{decode_server, encode, ClientMsg, Role, ServerMsg, PROTOCO
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::net::TcpStream;
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWriteExt};
+
+/// Where and how to connect.
+#[derive(Clone)]
+pub struct Target {
+    /// `HOST:PORT`.
+    pub addr: String,
+    /// The run's token, sent in `hello`.
+    pub token: cwa_net::Token,
+    /// TLS trusting one pinned certificate; `None` for plain TCP on
+    /// loopback.
+    pub tls: Option<cwa_net::ClientTls>,
+}
 
 /// How a joystick session ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,8 +51,8 @@ pub struct LastFeedback {
     pub replies: u64,
 }
 
-async fn read_line(
-    stream: &mut TcpStream,
+async fn read_line<R: AsyncRead + Unpin>(
+    stream: &mut R,
     framer: &mut Framer,
 ) -> std::io::Result<Option<Vec<u8>>> {
     let mut buf = [0u8; 4096];
@@ -61,34 +73,44 @@ async fn read_line(
     Ok(out)
 }
 
-/// Drives the server at `addr` from `source` until it disconnects, fails,
-/// or `stop` is set. `TCP_NODELAY` is set; the stick is sent at the
+/// Writes one message and flushes it (a TLS stream holds bytes until
+/// flushed).
+async fn put<W: tokio::io::AsyncWrite + Unpin>(wr: &mut W, msg: &ClientMsg) -> std::io::Result<()> {
+    wr.write_all(encode(msg).as_bytes()).await?;
+    wr.flush().await
+}
+
+/// Drives the server at `target` from `source` until it disconnects,
+/// fails, or `stop` is set. `TCP_NODELAY` and keepalive are set; over TLS
+/// only the pinned certificate is accepted; the stick is sent at the
 /// source's rate on absolute deadlines; the feedback is kept in `last` and
 /// handed to the source. A failing source sends neutral, then closes: the
 /// chair stops.
 pub async fn drive(
-    addr: &str,
+    target: &Target,
     source: &mut dyn StickSource,
     stop: Arc<AtomicBool>,
     last: Arc<Mutex<LastFeedback>>,
 ) -> Result<Ended, String> {
-    let mut stream = TcpStream::connect(addr)
+    let addr = &target.addr;
+    let mut stream = cwa_net::connect(addr, target.tls.as_ref())
         .await
         .map_err(|e| format!("connect {addr}: {e}"))?;
-    stream.set_nodelay(true).map_err(|e| e.to_string())?;
     let hello = ClientMsg::Hello {
         version: PROTOCOL_VERSION,
         role: Role::Drive,
+        token: Some(target.token.expose().to_string()),
         client: Some(format!("cwa-joystick {}", env!("CARGO_PKG_VERSION"))),
     };
     stream
         .write_all(encode(&hello).as_bytes())
         .await
-        .map_err(|e| e.to_string())?;
+        .and(stream.flush().await)
+        .map_err(|e| format!("{addr}: {e}"))?;
     let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
     let first = read_line(&mut stream, &mut framer)
         .await
-        .map_err(|e| e.to_string())?
+        .map_err(|e| format!("{addr}: {e}"))?
         .ok_or("the server closed the connection during the handshake")?;
     let scale = match decode_server(&first).map_err(|e| e.to_string())? {
         ServerMsg::Welcome { fx_max, fy_max, .. } => StickScale { fx_max, fy_max },
@@ -96,9 +118,9 @@ pub async fn drive(
         ServerMsg::Error { reason } => return Ok(Ended::ServerError(reason)),
         other => return Err(format!("unexpected handshake reply {other:?}")),
     };
-    let (mut rd, mut wr) = stream.into_split();
+    let (mut rd, mut wr) = tokio::io::split(stream);
     if let Err(e) = source.welcome(scale) {
-        let _ = wr.write_all(encode(&ClientMsg::Bye).as_bytes()).await;
+        let _ = put(&mut wr, &ClientMsg::Bye).await;
         return Ok(Ended::InputFault(e.0));
     }
     // Replies, read as they come.
@@ -143,7 +165,7 @@ pub async fn drive(
     let mut felt = 0u64;
     loop {
         if stop.load(Ordering::Relaxed) {
-            let _ = wr.write_all(encode(&ClientMsg::Bye).as_bytes()).await;
+            let _ = put(&mut wr, &ClientMsg::Bye).await;
             reader.abort();
             return Ok(Ended::Done);
         }
@@ -163,7 +185,7 @@ pub async fn drive(
             Ok(Sample::Stick(fx, fy)) => Some((fx, fy)),
             Ok(Sample::Silent) => None,
             Ok(Sample::Disconnect) => {
-                let _ = wr.write_all(encode(&ClientMsg::Bye).as_bytes()).await;
+                let _ = put(&mut wr, &ClientMsg::Bye).await;
                 reader.abort();
                 return Ok(Ended::Done);
             }
@@ -173,8 +195,8 @@ pub async fn drive(
                     fx: 0.0,
                     fy: 0.0,
                 };
-                let _ = wr.write_all(encode(&neutral).as_bytes()).await;
-                let _ = wr.write_all(encode(&ClientMsg::Bye).as_bytes()).await;
+                let _ = put(&mut wr, &neutral).await;
+                let _ = put(&mut wr, &ClientMsg::Bye).await;
                 reader.abort();
                 return Ok(Ended::InputFault(e.0));
             }
@@ -182,7 +204,7 @@ pub async fn drive(
         if let Some((fx, fy)) = value {
             let frame = ClientMsg::Stick { seq, fx, fy };
             seq += 1;
-            if wr.write_all(encode(&frame).as_bytes()).await.is_err() {
+            if put(&mut wr, &frame).await.is_err() {
                 return Ok(Ended::Closed);
             }
         }

@@ -1,14 +1,17 @@
 //! The link between the controller computer and the joystick computer
 //! (section 5.3.3, Figs. 5.2–5.7), as specified in `docs/PROTOCOL.md`.
 //!
-//! Newline-delimited JSON over TCP (`TCP_NODELAY` on both ends): a version
-//! handshake, then stick frames from the client at 50 Hz or more, each
-//! answered by the feedback force and a short state. The messages
-//! ([`protocol`]), a bounded line framer ([`framing`]) and the validation
-//! of every frame are pure; [`server`] (one driver at a time, feeding the
-//! live loop's lock-free input slot) and [`client`] (the joystick side) run on
-//! tokio; [`input`] holds the joystick's back ends (evdev force-feedback
-//! joystick, terminal keyboard, script).
+//! Newline-delimited JSON over TCP (`TCP_NODELAY` and keepalive on both
+//! ends; TLS with a pinned certificate for remote clients): a handshake
+//! carrying the version and the run's token, then stick frames from the
+//! client at 50 Hz or more, each answered by the feedback force and a
+//! short state. The messages ([`protocol`]), a bounded line framer
+//! ([`framing`]) and each client's [`session`] (token, one driver at a
+//! time, the seat released when the driver falls silent) are pure but for
+//! the loop's lock-free slots; [`server`] (admission caps and deadlines)
+//! and [`client`] (the joystick side) run on tokio; [`input`] holds the
+//! joystick's back ends (evdev force-feedback joystick, terminal keyboard,
+//! script).
 #![warn(missing_docs)]
 
 pub mod client;
@@ -16,6 +19,7 @@ pub mod framing;
 pub mod input;
 pub mod protocol;
 pub mod server;
+pub mod session;
 
 pub use framing::{Framer, FramingError};
 pub use protocol::{

@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol's version; a client of another version is refused.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// Version 2 added the run's token to `hello` (required on TCP) and
+/// `seat_release_ms` to `welcome`.
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// The largest frame, bytes (newline excluded). A larger one is an error
 /// and a disconnect.
@@ -30,12 +32,17 @@ pub enum Role {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ClientMsg {
-    /// The first message: version and role.
+    /// The first message: version, role and the run's token.
     Hello {
         /// Must be [`PROTOCOL_VERSION`].
         version: u32,
         /// Drive or watch.
         role: Role,
+        /// The run's secret (`cwa serve` prints it, or reads it from
+        /// `--token-file`). Required over TCP; over the `/link` WebSocket
+        /// the HTTP request already showed it, and it may be left out.
+        #[serde(default)]
+        token: Option<String>,
         /// A free name for logs (at most 64 printable characters).
         #[serde(default)]
         client: Option<String>,
@@ -77,6 +84,9 @@ pub enum ServerMsg {
         fx_max: f64,
         /// Full sideways stick.
         fy_max: f64,
+        /// A driver that sends no stick for this long loses the driver's
+        /// seat (and, over TCP, the connection), ms.
+        seat_release_ms: f64,
     },
     /// The handshake refused, with the reason; the server then closes.
     Refused {
@@ -187,6 +197,12 @@ pub fn decode_client(line: &[u8], fx_max: f64, fy_max: f64) -> Result<ClientMsg,
                 "client: at most 64 printable characters".into(),
             ));
         }
+        ClientMsg::Hello { token: Some(t), .. } if t.len() > cwa_net::token::MAX_TOKEN_CHARS => {
+            return Err(LinkError::Malformed(format!(
+                "token: at most {} characters",
+                cwa_net::token::MAX_TOKEN_CHARS
+            )));
+        }
         _ => {}
     }
     Ok(msg)
@@ -222,7 +238,7 @@ mod tests {
             m
         );
         let h = decode_client(
-            br#"{"type":"hello","version":1,"role":"drive"}"#,
+            br#"{"type":"hello","version":2,"role":"drive","token":"t"}"#,
             10.0,
             10.0,
         )
@@ -230,8 +246,9 @@ mod tests {
         assert_eq!(
             h,
             ClientMsg::Hello {
-                version: 1,
+                version: 2,
                 role: Role::Drive,
+                token: Some("t".into()),
                 client: None
             }
         );
@@ -267,9 +284,15 @@ mod tests {
             Err(LinkError::Oversized(_))
         ));
         let name = format!(
-            r#"{{"type":"hello","version":1,"role":"watch","client":"{}"}}"#,
+            r#"{{"type":"hello","version":2,"role":"watch","client":"{}"}}"#,
             "a".repeat(65)
         );
         assert!(decode_client(name.as_bytes(), 10.0, 10.0).is_err());
+        let token = format!(
+            r#"{{"type":"hello","version":2,"role":"watch","token":"{}"}}"#,
+            "a".repeat(257)
+        );
+        let e = decode_client(token.as_bytes(), 10.0, 10.0).unwrap_err();
+        assert!(e.to_string().contains("token"), "{e}");
     }
 }

@@ -11,7 +11,9 @@
 //! * **Neutral**: a stick back at neutral sets the target to 0 on the same
 //!   cycle (the controller's own law: `v ∝ F_x`).
 //! * **Switch-on inhibit** (ISO 7176-14 §8.3): a driver whose first frames
-//!   are deflected gets no motion until neutral has been seen.
+//!   are deflected gets no motion until neutral has been seen. The inhibit
+//!   is armed again after any stale gap: a driver whose link stalled with
+//!   the stick held, and who resumes deflected, is held until neutral.
 //! * **Fault**: a cycle that ended in an emergency stop latches the fault
 //!   state until a neutral stick is seen again.
 
@@ -127,6 +129,8 @@ impl Supervisor {
         let age_ns = now_ns.saturating_sub(f.received_ns);
         let age_ms = Some(age_ns as f64 / 1e6);
         if age_ns > self.stale_ns {
+            // Motion resumes only through neutral after the gap.
+            self.neutral_seen = false;
             return hold(Safety::Stale, age_ms);
         }
         let neutral = self.is_neutral(f.stick);
@@ -196,6 +200,29 @@ mod tests {
             s.decide(5_000_000, frame(6.0, 5, 2)).safety,
             Safety::Inhibited
         );
+    }
+
+    #[test]
+    fn a_stale_gap_arms_the_inhibit_again() {
+        let mut s = Supervisor::new(100.0, 0.05);
+        assert_eq!(s.decide(1_000_000, frame(0.0, 1, 1)).safety, Safety::Ok);
+        assert_eq!(s.decide(2_000_000, frame(6.0, 2, 1)).safety, Safety::Ok);
+        // Silent for 1.5 s with the stick held: stale.
+        assert_eq!(
+            s.decide(1_500_000_000, frame(6.0, 2, 1)).safety,
+            Safety::Stale
+        );
+        // Resumed, still deflected: held until neutral.
+        let d = s.decide(1_510_000_000, frame(6.0, 1_505, 1));
+        assert_eq!(
+            (d.safety, d.stick),
+            (Safety::Inhibited, StickInput::default())
+        );
+        assert_eq!(
+            s.decide(1_520_000_000, frame(0.0, 1_515, 1)).safety,
+            Safety::Ok
+        );
+        assert_eq!(s.decide(1_530_000_000, frame(6.0, 1_525, 1)).stick.fx, 6.0);
     }
 
     #[test]

@@ -255,12 +255,15 @@ fn bad_file(file: &Path) -> impl Fn(String) -> SimError + '_ {
     }
 }
 
-/// Reads `file`; a damaged or truncated file, or one that is not a CWA
-/// recording, is an error naming it.
-fn load(file: &Path) -> Result<Loaded, SimError> {
+/// Reads `file` and checks every record of it before anything else reads
+/// it (the message reader of the mcap crate trusts record lengths that a
+/// damaged or crafted file gets wrong): its bytes and its `cwa-session`
+/// metadata. A damaged or truncated file, or one that is not a CWA
+/// recording, is an error naming it. Every reader of recordings starts
+/// here.
+fn open_recording(file: &Path) -> Result<(Vec<u8>, BTreeMap<String, String>), SimError> {
     let bytes = std::fs::read(file).map_err(io_err(file))?;
     let bad = bad_file(file);
-    // The session's metadata.
     let mut info = None;
     for rec in mcap::read::LinearReader::new(&bytes).map_err(mcap_err(file))? {
         if let mcap::records::Record::Metadata(m) = rec.map_err(mcap_err(file))? {
@@ -270,6 +273,14 @@ fn load(file: &Path) -> Result<Loaded, SimError> {
         }
     }
     let info = info.ok_or_else(|| bad("no cwa-session metadata: not a CWA recording".into()))?;
+    Ok((bytes, info))
+}
+
+/// Reads `file` ([`open_recording`]) into the session's scenario and
+/// cycles.
+fn load(file: &Path) -> Result<Loaded, SimError> {
+    let (bytes, info) = open_recording(file)?;
+    let bad = bad_file(file);
     let get = |k: &str| {
         info.get(k)
             .cloned()
@@ -538,7 +549,7 @@ fn run_replay(
 /// for walk-through programming (`cwa path from-trace`). A damaged file is
 /// an error naming it.
 pub fn recorded_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {
-    let bytes = std::fs::read(file).map_err(io_err(file))?;
+    let (bytes, _) = open_recording(file)?;
     let bad = bad_file(file);
     let mut poses: BTreeMap<u64, [f64; 2]> = BTreeMap::new();
     for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {

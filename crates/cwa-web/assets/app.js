@@ -25,14 +25,25 @@
   };
   window.cwa = app;
 
+  // Opened with ?token=…: the server has set the page's cookie; the token
+  // leaves the address bar (and the history) at once.
+  if (new URLSearchParams(location.search).has('token')) {
+    history.replaceState(null, '', location.pathname);
+  }
+
+  // Every change is sent as JSON (the server refuses anything else); the
+  // page's cookie carries the run's token.
   const api = async (method, url, body) => {
+    const changes = method !== 'GET';
     const r = await fetch(url, {
       method,
-      headers: body === undefined ? {} : { 'content-type': 'application/json' },
-      body: body === undefined ? undefined : JSON.stringify(body),
+      credentials: 'same-origin',
+      headers: changes ? { 'content-type': 'application/json' } : {},
+      body: changes ? JSON.stringify(body === undefined ? {} : body) : undefined,
     });
     let data = null;
     try { data = await r.json(); } catch (_) { data = { error: 'HTTP ' + r.status }; }
+    if (r.status === 401) showNoToken();
     if (!r.ok) {
       const e = new Error((data && data.error) || ('HTTP ' + r.status));
       e.index = data && data.index;
@@ -40,6 +51,16 @@
     }
     return data;
   };
+
+  // Without the run's token (the page opened without ?token=…), nothing
+  // but the page itself loads: say what to do.
+  function showNoToken() {
+    app.noToken = true;
+    $('safety').textContent = 'no token';
+    $('safety').className = 'badge fault';
+    $('drive-state').textContent = 'This page has not got the run\'s token: open the address that cwa serve printed (http://…/?token=…).';
+    $('drive-state').className = 'drive-state fault';
+  }
 
   // ---------------------------------------------------------------- scene
   async function loadScene() {
@@ -136,6 +157,7 @@
     const b = $('safety');
     b.textContent = st.safety + (st.danger ? ' · DANGER' : '');
     b.className = 'badge ' + st.safety;
+    showDriveState(st);
     $('mode-now').textContent = 'mode ' + st.mode;
     $('speed').textContent = 'v ' + st.v_mps.toFixed(2) + ' m/s · l ' + st.lateral_error_m.toFixed(3) + ' m';
     $('loop').textContent = 'loop ' + st.loop.rate_hz.toFixed(0) + ' Hz · p99 ' + st.loop.period_p99_us.toFixed(0) + ' µs · ' + st.loop.overruns + ' overruns';
@@ -153,14 +175,43 @@
     $('feedback').checked = st.feedback_on;
   }
 
+  // What the safety state means for the person at the stick, and what to
+  // do about it, next to the stick.
+  const DRIVE_STATE = {
+    inhibited: 'Let the stick return to the centre: the chair moves only after the stick has been at neutral (switch-on inhibit).',
+    stale: 'The stick\'s input is late or lost: the chair stops. Hold the stick again, or check the joystick\'s connection.',
+    'no-client': 'Nobody drives: the chair is held at rest. Touch the stick to drive.',
+    fault: 'Fault: the chair made an emergency stop. Let the stick return to the centre to clear it.',
+  };
+
+  function showDriveState(st) {
+    if (app.noToken) return;
+    const el = $('drive-state');
+    let text = '', kind = st.safety;
+    if (st.client && !app.driving) {
+      text = 'Watching: ' + st.client + ' drives. The stick here drives once they leave.';
+      kind = 'watching';
+    } else if (st.safety !== 'ok') {
+      text = DRIVE_STATE[st.safety] || st.safety;
+    }
+    el.textContent = text;
+    el.className = 'drive-state ' + kind;
+  }
+
   // ---------------------------------------------------------------- the link
-  const link = { ws: null, seq: 0, welcome: null, fx: 0, fy: 0, feedback: [0, 0] };
+  // `neutralSeq`: a gesture that starts from neutral (a finger on the knob,
+  // the first arrow key) sends neutral until the loop has applied it, so
+  // that the switch-on inhibit sees the neutral the person started from
+  // however fast the drag follows.
+  const link = { ws: null, seq: 0, welcome: null, fx: 0, fy: 0, feedback: [0, 0], applied: null, neutralSeq: null, neutralSince: 0 };
 
   function connectLink() {
     const ws = new WebSocket(wsUrl('/link'));
     link.ws = ws;
     ws.onopen = () => {
-      ws.send(JSON.stringify({ type: 'hello', version: 1, role: 'drive-if-free', client: 'cwa-gui' }));
+      // The page's cookie showed the token at the upgrade; the hello of
+      // protocol version 2 may leave it out.
+      ws.send(JSON.stringify({ type: 'hello', version: 2, role: 'drive-if-free', client: 'cwa-gui' }));
     };
     ws.onmessage = (ev) => {
       const m = JSON.parse(ev.data);
@@ -168,6 +219,7 @@
       else if (m.type === 'feedback') {
         app.driving = m.driving;
         link.feedback = [m.ffx, m.ffy];
+        link.applied = m.driving ? m.applied_seq : null;
       } else if (m.type === 'error' || m.type === 'refused') {
         $('drive-hint').textContent = 'link: ' + m.reason;
       }
@@ -208,18 +260,39 @@
     return [input.pad[0] * fxMax, input.pad[1] * fyMax];
   }
 
+  // One stick frame: the current stick, or neutral while a gesture's
+  // starting neutral has not reached the loop (at most 0.3 s).
+  function sendFrame() {
+    if (!link.ws || link.ws.readyState !== 1 || !link.welcome || !app.engaged) return;
+    let [fx, fy] = currentStick();
+    if (link.neutralSeq !== null) {
+      const applied = link.applied !== null && link.applied >= link.neutralSeq;
+      if (applied || performance.now() - link.neutralSince > 300) link.neutralSeq = null;
+      else { fx = 0; fy = 0; }
+    }
+    link.fx = fx;
+    link.fy = fy;
+    const seq = link.seq++;
+    link.ws.send(JSON.stringify({ type: 'stick', seq, fx, fy }));
+    return seq;
+  }
+
   // Frames at 50 Hz once the user has touched an input; a page that has
   // not only watches. (A hidden tab's timers slow down: the server then
   // finds the input stale and stops the chair.)
-  setInterval(() => {
-    if (!link.ws || link.ws.readyState !== 1 || !link.welcome || !app.engaged) return;
-    const [fx, fy] = currentStick();
-    link.fx = fx;
-    link.fy = fy;
-    link.ws.send(JSON.stringify({ type: 'stick', seq: link.seq++, fx, fy }));
-  }, 20);
+  setInterval(sendFrame, 20);
 
-  function engage() { app.engaged = true; }
+  // A gesture begins: frames flow from now on; `fromNeutral` says the
+  // stick was at neutral when it began (then neutral goes first). The
+  // first frame leaves at once, not on the next tick.
+  function engage(fromNeutral) {
+    app.engaged = true;
+    if (fromNeutral) {
+      link.neutralSeq = link.seq;
+      link.neutralSince = performance.now();
+    }
+    sendFrame();
+  }
 
   function setupStick() {
     const el = $('stick');
@@ -229,11 +302,16 @@
       knob.style.left = (r - 27 + dx * (r - 27)) + 'px';
       knob.style.top = (r - 27 + dy * (r - 27)) + 'px';
     };
+    // A finger put down on the knob grabs it where it lands: the stick is
+    // at neutral there (the dead zone round the knob), and the drag moves
+    // it from there. Put down on the ring, it is deflected at once (and
+    // the switch-on inhibit holds the chair until it comes back).
+    let grab = [0, 0];
     const read = (ev) => {
       const rect = el.getBoundingClientRect();
       const r = rect.width / 2;
-      let dx = (ev.clientX - rect.left - r) / (r - 27);
-      let dy = (ev.clientY - rect.top - r) / (r - 27);
+      let dx = (ev.clientX - rect.left - r - grab[0]) / (r - 27);
+      let dy = (ev.clientY - rect.top - r - grab[1]) / (r - 27);
       const n = Math.hypot(dx, dy);
       if (n > 1) { dx /= n; dy /= n; }
       place(dx, dy);
@@ -244,10 +322,15 @@
       input.pointer = [-dy, -dx];
     };
     el.addEventListener('pointerdown', (ev) => {
-      engage();
+      const rect = el.getBoundingClientRect();
+      const r = rect.width / 2;
+      const at = [ev.clientX - rect.left - r, ev.clientY - rect.top - r];
+      const onKnob = Math.hypot(at[0], at[1]) <= 27;
+      grab = onKnob ? at : [0, 0];
       el.setPointerCapture(ev.pointerId);
       el.classList.add('engaged');
       read(ev);
+      engage(onKnob);
       ev.preventDefault();
     });
     el.addEventListener('pointermove', (ev) => { if (input.pointer) read(ev); });
@@ -266,8 +349,9 @@
     window.addEventListener('keydown', (ev) => {
       if (ev.target && (ev.target.tagName === 'INPUT' || ev.target.tagName === 'TEXTAREA')) return;
       if (arrows.indexOf(ev.key) >= 0) {
-        engage();
+        const fromNeutral = input.keys.size === 0 && !input.pointer;
         input.keys.add(ev.key);
+        if (!ev.repeat) engage(fromNeutral);
         ev.preventDefault();
       } else if (ev.key === ' ') {
         input.keys.clear();
@@ -290,8 +374,8 @@
     if (!pad) { input.pad = [0, 0]; return; }
     const dz = (v) => (Math.abs(v) < 0.1 ? 0 : v);
     const x = dz(pad.axes[0] || 0), y = dz(pad.axes[1] || 0);
-    if (x !== 0 || y !== 0) engage();
     input.pad = [-y, -x];
+    if ((x !== 0 || y !== 0) && !app.engaged) engage(false);
   }
 
   // ---------------------------------------------------------------- controls
@@ -458,11 +542,20 @@
     return [v.cx + (px * dpr - display.width / 2) / (v.scale * dpr), v.cy - (py * dpr - display.height / 2) / (v.scale * dpr)];
   };
 
+  // "fit": the whole scene in view: the path, the obstacles and lines, and
+  // the chair with its security region, where it stands now and where it
+  // starts.
   function fitView() {
     const sc = app.scene;
     if (!sc) return;
     let xs = sc.path.samples.map((p) => p[0]), ys = sc.path.samples.map((p) => p[1]);
     for (const o of sc.obstacles) for (const p of o) { xs.push(p[0]); ys.push(p[1]); }
+    for (const l of sc.lines) { xs.push(l.a[0], l.b[0]); ys.push(l.a[1], l.b[1]); }
+    const poses = [[sc.start.x_m, sc.start.y_m]];
+    if (app.st && app.st.pose.x_m !== null) poses.push([app.st.pose.x_m, app.st.pose.y_m]);
+    const f = sc.footprint;
+    const reach = Math.max(sc.security_radius_m, Math.hypot(Math.abs(f.offset_m) + f.length_m / 2, f.width_m / 2));
+    for (const [x, y] of poses) { xs.push(x - reach, x + reach); ys.push(y - reach, y + reach); }
     const x0 = Math.min(...xs), x1 = Math.max(...xs), y0 = Math.min(...ys), y1 = Math.max(...ys);
     app.view.cx = (x0 + x1) / 2;
     app.view.cy = (y0 + y1) / 2;
@@ -538,6 +631,27 @@
     if (app.trail.length > 1) { polyline(app.trail); ctx.stroke(); }
     if (st && st.pose.x_m !== null) drawChair(st, sc, dpr);
     if (app.edit) drawEdit(dpr);
+    drawScaleBar(dpr);
+  }
+
+  // A scale bar in metres, bottom right: 1, 2 or 5 × 10^k m, about 120 px.
+  function drawScaleBar(dpr) {
+    const want = 120 / app.view.scale;
+    const p = Math.pow(10, Math.floor(Math.log10(want)));
+    const m = [5, 2, 1].map((k) => k * p).find((v) => v <= want) || p;
+    const px = m * app.view.scale * dpr;
+    const x1 = display.width - 14 * dpr, x0 = x1 - px, y = display.height - 16 * dpr;
+    ctx.strokeStyle = '#111827';
+    ctx.lineWidth = 2 * dpr;
+    ctx.beginPath();
+    ctx.moveTo(x0, y - 5 * dpr); ctx.lineTo(x0, y); ctx.lineTo(x1, y); ctx.lineTo(x1, y - 5 * dpr);
+    ctx.stroke();
+    ctx.fillStyle = '#111827';
+    ctx.font = (12 * dpr) + 'px system-ui, sans-serif';
+    ctx.textAlign = 'center';
+    ctx.fillText((m >= 1 ? m.toFixed(0) : m.toPrecision(1)) + ' m', (x0 + x1) / 2, y - 6 * dpr);
+    ctx.textAlign = 'start';
+    app.scaleBar = { metres: m, pixels: px / dpr };
   }
 
   function drawChair(st, sc, dpr) {

@@ -10,6 +10,8 @@ pub const INDEX_HTML: &str = include_str!("../assets/index.html");
 pub const APP_JS: &str = include_str!("../assets/app.js");
 /// Its style.
 pub const STYLE_CSS: &str = include_str!("../assets/style.css");
+/// Its icon (32 × 32 PNG: the stick seen from above).
+pub const FAVICON_PNG: &[u8] = include_bytes!("../assets/favicon.png");
 
 /// `GET /`.
 pub async fn index() -> impl IntoResponse {
@@ -32,5 +34,17 @@ pub async fn style_css() -> impl IntoResponse {
     (
         [(header::CONTENT_TYPE, "text/css; charset=utf-8")],
         STYLE_CSS,
+    )
+}
+
+/// `GET /favicon.ico` (a PNG, which browsers take at that name), so that
+/// loading the page logs no missing resource.
+pub async fn favicon() -> impl IntoResponse {
+    (
+        [
+            (header::CONTENT_TYPE, "image/png"),
+            (header::CACHE_CONTROL, "max-age=86400"),
+        ],
+        FAVICON_PNG,
     )
 }

@@ -1,5 +1,5 @@
-//! The live system's HTTP side: the GUI (issue 11) and the state for
-//! others (issue 10), on axum.
+//! The live system's HTTP side: the GUI and the state for others, on axum
+//! behind hyper, with every request checked before it does anything.
 //!
 //! - `GET /` and its assets: the GUI, a page with no build step and no CDN
 //!   (its files are compiled into the binary, [`assets`]);
@@ -11,7 +11,17 @@
 //! - `GET /scene`: the path, the world, the footprint and the ring to draw
 //!   ([`scene`]);
 //! - `/api/…`: mode, `β`, force feedback, the initial pose ([`api`]), the
-//!   path files ([`paths`]) and walk-through programming ([`wtp`]).
+//!   path files ([`paths`], on disk in [`library`]) and walk-through
+//!   programming ([`wtp`]).
+//!
+//! Trust ([`guard`], docs/SECURITY.md): every request must name this
+//! server as its `Host`; WebSocket upgrades and changes must come from its
+//! own origin, changes as JSON; everything but the page's static files
+//! needs the run's token (a bearer header, or the cookie the page gets
+//! when opened with `?token=`). Load ([`server`]): connections, watchers
+//! and heavy jobs are capped, headers and handshakes have deadlines, a
+//! client that does not read is dropped, heavy work runs off the async
+//! threads ([`heavy`]).
 //!
 //! The state is read from the loop's lock-free slots and requests go to
 //! the loop by a channel it drains between two cycles: nothing here can
@@ -20,10 +30,15 @@
 
 pub mod api;
 pub mod assets;
+pub mod guard;
+pub mod heavy;
+pub mod library;
 pub mod link_ws;
 pub mod paths;
 pub mod scene;
+pub mod server;
 pub mod state;
+pub mod ws;
 pub mod wtp;
 
 use axum::http::StatusCode;
@@ -31,16 +46,60 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use cwa_link::server::{Driver, ServerConfig};
+use cwa_net::{HostRule, Token};
 use cwa_runtime::live::{Request, Shared};
 use serde_json::json;
-use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 pub use scene::Scene;
+pub use server::serve;
 pub use state::state_json;
+
+/// The web side's caps and deadlines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WebLimits {
+    /// Open `/ws` streams at most, and `/link` pages at most
+    /// (`--max-watchers`, each).
+    pub max_watchers: usize,
+    /// Open HTTP connections at most; more are answered 503 at once.
+    pub max_connections: usize,
+    /// A request's headers (and a TLS handshake) must arrive within this.
+    pub header_within: Duration,
+    /// A WebSocket message that cannot be sent for this long (a client
+    /// that does not read) drops the client.
+    pub send_within: Duration,
+    /// WebSocket clients are pinged this often …
+    pub ping_every: Duration,
+    /// … and dropped after this many pings unanswered.
+    pub missed_pongs: u32,
+    /// A `/link` page must say hello within this of its upgrade.
+    pub hello_within: Duration,
+}
+
+impl Default for WebLimits {
+    fn default() -> Self {
+        Self {
+            max_watchers: 16,
+            max_connections: 4096,
+            header_within: Duration::from_secs(5),
+            send_within: Duration::from_secs(2),
+            ping_every: Duration::from_secs(1),
+            missed_pongs: 3,
+            hello_within: Duration::from_secs(2),
+        }
+    }
+}
+
+/// Who may use the web side, and how it is reached.
+#[derive(Debug, Clone)]
+pub struct WebTrust {
+    /// The run's token.
+    pub token: Arc<Token>,
+    /// The server's own hosts and origin.
+    pub hosts: HostRule,
+}
 
 /// What the handlers share.
 #[derive(Clone)]
@@ -56,14 +115,26 @@ pub struct WebState {
     /// What is being driven: path, world, chair, parameters.
     pub scene: Arc<Mutex<Scene>>,
     /// The folder of path files (`--paths`).
-    pub paths_dir: PathBuf,
+    pub paths: Arc<library::PathLibrary>,
     /// The walk-through recording, if one runs.
     pub wtp: Arc<Mutex<wtp::Recording>>,
+    /// Who may come in.
+    pub trust: Arc<WebTrust>,
+    /// Caps and deadlines.
+    pub limits: WebLimits,
+    /// `/ws` streams open.
+    pub watchers: Arc<cwa_net::gate::Cap>,
+    /// `/link` pages open.
+    pub pages: Arc<cwa_net::gate::Cap>,
+    /// Heavy jobs running, one per client at a time.
+    pub heavy: Arc<heavy::HeavyJobs>,
 }
 
 impl WebState {
     /// The state for `shared`, `driver` and `scene`; requests go to
-    /// `requests`, path files live in `paths_dir`.
+    /// `requests`, path files live in `paths_dir`; `trust` and `limits`
+    /// say who may come in and how much.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         shared: Arc<Shared>,
         driver: Arc<Driver>,
@@ -71,6 +142,8 @@ impl WebState {
         requests: std::sync::mpsc::Sender<Request>,
         scene: Scene,
         paths_dir: PathBuf,
+        trust: WebTrust,
+        limits: WebLimits,
     ) -> Self {
         Self {
             shared,
@@ -78,8 +151,13 @@ impl WebState {
             link,
             requests,
             scene: Arc::new(Mutex::new(scene)),
-            paths_dir,
+            paths: Arc::new(library::PathLibrary::new(paths_dir)),
             wtp: Arc::new(Mutex::new(wtp::Recording::default())),
+            trust: Arc::new(trust),
+            limits,
+            watchers: cwa_net::gate::Cap::new(limits.max_watchers),
+            pages: cwa_net::gate::Cap::new(limits.max_watchers),
+            heavy: Arc::new(heavy::HeavyJobs::default()),
         }
     }
 
@@ -105,12 +183,14 @@ pub fn error(status: StatusCode, message: impl Into<String>, index: Option<usize
         .into_response()
 }
 
-/// The router.
+/// The router, with the trust checks of [`guard`] in front of every
+/// route.
 pub fn router(st: WebState) -> Router {
     Router::new()
         .route("/", get(assets::index))
         .route("/app.js", get(assets::app_js))
         .route("/style.css", get(assets::style_css))
+        .route("/favicon.ico", get(assets::favicon))
         .route("/state", get(state::get_state))
         .route("/ws", get(state::ws))
         .route("/link", get(link_ws::link))
@@ -125,20 +205,9 @@ pub fn router(st: WebState) -> Router {
         .route("/api/paths/{name}/select", post(paths::select))
         .route("/api/wtp/start", post(wtp::start))
         .route("/api/wtp/stop", post(wtp::stop))
+        .layer(axum::middleware::from_fn_with_state(
+            st.clone(),
+            guard::guard,
+        ))
         .with_state(st)
-}
-
-/// Serves the router on `listener` until the loop's stop flag is set.
-pub async fn serve(listener: tokio::net::TcpListener, st: WebState) -> std::io::Result<()> {
-    let stop = st.shared.clone();
-    axum::serve(
-        listener,
-        router(st).into_make_service_with_connect_info::<SocketAddr>(),
-    )
-    .with_graceful_shutdown(async move {
-        while !stop.stop.load(Ordering::Relaxed) {
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    })
-    .await
 }

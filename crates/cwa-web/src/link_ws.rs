@@ -1,75 +1,147 @@
 //! The link over a WebSocket (`/link`): the GUI's page is one more link
 //! client, through the same [`Session`] as a TCP joystick, so the same
 //! rules hold (one driver, stale input stops the chair, switch-on
-//! inhibit, bad frames close the connection).
+//! inhibit, the seat released after stale input, bad frames answered with
+//! an `error` and closed). The HTTP request already showed the token (the
+//! page's cookie), so its `hello` may leave it out. At most
+//! `max_watchers` pages at a time; the hello within 2 s; pinged every
+//! second.
 
+use crate::ws::{send_text, Pinger, Tx};
 use crate::WebState;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{ConnectInfo, State};
-use axum::response::IntoResponse;
-use cwa_link::server::{Outcome, Session};
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
+use cwa_link::server::{Auth, Outcome, Session};
 use cwa_link::{ServerMsg, MAX_FRAME_BYTES};
+use cwa_runtime::live::monotonic_ns;
+use futures_util::StreamExt;
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-/// `GET /link`.
+/// The largest WebSocket message read whole (64 KiB); a larger one is
+/// answered with an `error` and closed, as any frame over
+/// [`MAX_FRAME_BYTES`] is.
+pub const MAX_WS_MESSAGE: usize = 64 * 1024;
+
+/// `GET /link`; 503 when `max_watchers` pages are connected.
 pub async fn link(
     State(st): State<WebState>,
     ConnectInfo(addr): ConnectInfo<SocketAddr>,
     up: WebSocketUpgrade,
-) -> impl IntoResponse {
-    up.max_message_size(64 * 1024)
-        .on_upgrade(move |socket| session(socket, addr, st))
+) -> Response {
+    let Some(place) = st.pages.try_take() else {
+        return crate::error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("server full: {} pages hold the link", st.pages.max()),
+            None,
+        );
+    };
+    up.max_message_size(MAX_WS_MESSAGE)
+        .max_frame_size(MAX_WS_MESSAGE)
+        .on_upgrade(move |socket| async move {
+            session(socket, addr, st).await;
+            drop(place);
+        })
+        .into_response()
 }
 
-async fn send(socket: &mut WebSocket, msg: &ServerMsg) -> bool {
+async fn send(tx: &mut Tx, msg: &ServerMsg, st: &WebState) -> bool {
     match serde_json::to_string(msg) {
-        Ok(t) => socket.send(Message::Text(t.into())).await.is_ok(),
+        Ok(t) => send_text(tx, t, &st.limits).await,
         Err(_) => false,
     }
 }
 
-async fn session(mut socket: WebSocket, addr: SocketAddr, st: WebState) {
-    let mut s = Session::new(addr);
+async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
+    let mut s = Session::new(addr, Auth::Checked(st.trust.token.clone()));
+    let (mut tx, mut rx) = socket.split();
+    let mut ping = tokio::time::interval(st.limits.ping_every);
+    let mut pinger = Pinger::default();
+    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    let hello_by = tokio::time::Instant::now() + st.limits.hello_within;
     loop {
-        if st.shared.stop.load(Ordering::Relaxed) {
-            break;
-        }
-        let msg = match tokio::time::timeout(Duration::from_secs(5), socket.recv()).await {
-            Err(_) if !s.welcomed() => {
-                let reason = "no hello within 5 s".to_string();
-                send(&mut socket, &ServerMsg::Refused { reason }).await;
+        let welcomed = s.welcomed();
+        let msg = tokio::select! {
+            _ = tokio::time::sleep_until(hello_by), if !welcomed => {
+                let reason = format!("no hello within {:.0} s", st.limits.hello_within.as_secs_f64());
+                send(&mut tx, &ServerMsg::Refused { reason }, &st).await;
                 break;
             }
-            Err(_) => continue,
-            Ok(None) | Ok(Some(Err(_))) => break,
-            Ok(Some(Ok(m))) => m,
+            _ = ping.tick() => {
+                if !pinger.ping(&mut tx, &st.limits).await {
+                    break;
+                }
+                continue;
+            }
+            _ = tick.tick() => {
+                if st.shared.stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                if let Some(Outcome::Close(m)) = s.tick(monotonic_ns(), &st.shared, &st.driver, &st.link) {
+                    if let Some(m) = m {
+                        send(&mut tx, &m, &st).await;
+                    }
+                    break;
+                }
+                continue;
+            }
+            m = rx.next() => m,
         };
         let text = match msg {
-            Message::Text(t) => t,
-            Message::Close(_) => break,
-            Message::Binary(_) => {
-                let reason = "the link takes text frames of JSON".to_string();
-                send(&mut socket, &ServerMsg::Error { reason }).await;
+            None | Some(Ok(Message::Close(_))) => break,
+            Some(Err(e)) => {
+                // A message past the size bound ends here: say why.
+                let too_big = e
+                    .into_inner()
+                    .downcast_ref::<tungstenite::Error>()
+                    .is_some_and(|t| matches!(t, tungstenite::Error::Capacity(_)));
+                if too_big {
+                    let reason = format!(
+                        "frame larger than {MAX_FRAME_BYTES} bytes (this one passed {MAX_WS_MESSAGE})"
+                    );
+                    send(&mut tx, &ServerMsg::Error { reason }, &st).await;
+                    // The rest of the big message is still unread: closing
+                    // at once would reset the connection and lose the
+                    // reply. Say goodbye, and give it time to arrive.
+                    let _ = crate::ws::send_within(
+                        &mut tx,
+                        Message::Close(None),
+                        st.limits.send_within,
+                    )
+                    .await;
+                    tokio::time::sleep(Duration::from_millis(300)).await;
+                }
                 break;
             }
-            _ => continue,
+            Some(Ok(Message::Text(t))) => t,
+            Some(Ok(Message::Binary(_))) => {
+                let reason = "the link takes text frames of JSON".to_string();
+                send(&mut tx, &ServerMsg::Error { reason }, &st).await;
+                break;
+            }
+            Some(Ok(Message::Pong(_))) => {
+                pinger.pong();
+                continue;
+            }
+            Some(Ok(_)) => continue,
         };
         if text.len() > MAX_FRAME_BYTES {
             let reason = format!("frame larger than {MAX_FRAME_BYTES} bytes");
-            send(&mut socket, &ServerMsg::Error { reason }).await;
+            send(&mut tx, &ServerMsg::Error { reason }, &st).await;
             break;
         }
         match s.on_frame(text.as_bytes(), &st.shared, &st.driver, &st.link) {
             Outcome::Reply(m) => {
-                if !send(&mut socket, &m).await {
+                if !send(&mut tx, &m, &st).await {
                     break;
                 }
             }
             Outcome::Close(m) => {
                 if let Some(m) = m {
-                    send(&mut socket, &m).await;
+                    send(&mut tx, &m, &st).await;
                 }
                 break;
             }

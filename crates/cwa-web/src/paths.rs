@@ -1,51 +1,43 @@
 //! The motion-guidance and edit zones: the folder of path files
-//! (`--paths DIR`), a live preview of an edited path, saving (atomic, the
-//! previous version kept as `NAME.toml.bak`), and choosing the path to
-//! follow.
+//! ([`crate::library`]), a live preview of an edited path, saving
+//! (atomic, the previous version kept as `NAME.toml.bak`), and choosing
+//! the path to follow. Each request's file and geometry work runs as a
+//! heavy job ([`crate::heavy`]).
 
+use crate::library::{check_name, LibraryError};
 use crate::{error, WebState};
-use axum::extract::{Path as UrlPath, State};
+use axum::extract::{ConnectInfo, Path as UrlPath, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use cwa_path::{GuidePath, PathFile, PathFormat, Vec2};
 use serde::Deserialize;
 use serde_json::json;
-use std::path::PathBuf;
+use std::net::SocketAddr;
 use std::sync::Arc;
 
-/// A path's name: 1–64 of `A–Z a–z 0–9 _ -`, starting with a letter or
-/// digit (it becomes `NAME.toml` in the folder).
-pub fn check_name(name: &str) -> Result<(), String> {
-    let ok = !name.is_empty()
-        && name.len() <= 64
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        && name
-            .chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphanumeric());
-    if ok {
-        Ok(())
-    } else {
-        Err(format!(
-            "name {name:?}: use 1 to 64 letters, digits, '_' or '-', starting with a letter or digit"
-        ))
-    }
-}
+/// The most control points a request may carry.
+pub const MAX_POINTS: usize = 10_000;
 
-fn file_of(st: &WebState, name: &str) -> PathBuf {
-    st.paths_dir.join(format!("{name}.toml"))
+fn library_error(e: LibraryError) -> Response {
+    let status = match e {
+        LibraryError::BadName(_) => StatusCode::UNPROCESSABLE_ENTITY,
+        LibraryError::NotFound(_) => StatusCode::NOT_FOUND,
+        LibraryError::Invalid { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+        LibraryError::Quota(_) => StatusCode::INSUFFICIENT_STORAGE,
+        LibraryError::Symlink(_) | LibraryError::NotAFile(_) => StatusCode::FORBIDDEN,
+        LibraryError::Io(_) => StatusCode::INTERNAL_SERVER_ERROR,
+    };
+    error(status, e.to_string(), None)
 }
 
 /// The control points of a request, with the path they make, or the error
 /// naming the point at fault.
 fn build(points: &[[f64; 2]]) -> Result<GuidePath, Response> {
-    if points.len() > 10_000 {
+    if points.len() > MAX_POINTS {
         return Err(error(
             StatusCode::UNPROCESSABLE_ENTITY,
-            "at most 10 000 control points",
+            format!("at most {MAX_POINTS} control points"),
             None,
         ));
     }
@@ -68,60 +60,40 @@ pub struct PointsBody {
 }
 
 /// `GET /api/paths`: the names of the path files, and the path followed.
-pub async fn list(State(st): State<WebState>) -> Response {
-    let mut names = Vec::new();
-    if let Ok(dir) = std::fs::read_dir(&st.paths_dir) {
-        for e in dir.flatten() {
-            let p = e.path();
-            let is_path = p
-                .extension()
-                .and_then(|x| x.to_str())
-                .and_then(PathFormat::from_extension)
-                .is_some();
-            if let (true, Some(stem)) = (is_path, p.file_stem().and_then(|s| s.to_str())) {
-                if check_name(stem).is_ok() {
-                    names.push(stem.to_string());
-                }
-            }
-        }
-    }
-    names.sort();
-    names.dedup();
+pub async fn list(
+    State(st): State<WebState>,
+    ConnectInfo(addr): ConnectInfo<SocketAddr>,
+) -> Response {
+    let lib = st.paths.clone();
+    let names = match st
+        .heavy
+        .run(addr.ip(), move || lib.list().map_err(library_error))
+        .await
+    {
+        Ok(n) => n,
+        Err(r) => return r,
+    };
     let current = st
         .scene
         .lock()
         .map(|s| s.path_name.clone())
         .unwrap_or_default();
-    Json(json!({ "paths": names, "current": current, "dir": st.paths_dir.display().to_string() }))
-        .into_response()
-}
-
-fn read_path(st: &WebState, name: &str) -> Result<PathFile, Response> {
-    check_name(name).map_err(|e| error(StatusCode::BAD_REQUEST, e, None))?;
-    for (ext, format) in [("toml", PathFormat::Toml), ("json", PathFormat::Json)] {
-        let f = st.paths_dir.join(format!("{name}.{ext}"));
-        if f.exists() {
-            let text = cwa_sim::files::read_text(&f)
-                .map_err(|e| error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string(), None))?;
-            return PathFile::parse(&text, format).map_err(|e| {
-                error(
-                    StatusCode::UNPROCESSABLE_ENTITY,
-                    format!("{}: {e}", f.display()),
-                    None,
-                )
-            });
-        }
-    }
-    Err(error(
-        StatusCode::NOT_FOUND,
-        format!("no path {name:?} in {}", st.paths_dir.display()),
-        None,
-    ))
+    Json(json!({ "paths": names, "current": current })).into_response()
 }
 
 /// `GET /api/paths/{name}`.
-pub async fn get_path(State(st): State<WebState>, UrlPath(name): UrlPath<String>) -> Response {
-    match read_path(&st, &name) {
+pub async fn get_path(
+    State(st): State<WebState>,
+    ConnectInfo(addr): ConnectInfo<SocketAddr>,
+    UrlPath(name): UrlPath<String>,
+) -> Response {
+    let lib = st.paths.clone();
+    let n = name.clone();
+    match st
+        .heavy
+        .run(addr.ip(), move || lib.read(&n).map_err(library_error))
+        .await
+    {
         Ok(f) => Json(json!({ "name": name, "control_points": f.control_points })).into_response(),
         Err(r) => r,
     }
@@ -129,13 +101,20 @@ pub async fn get_path(State(st): State<WebState>, UrlPath(name): UrlPath<String>
 
 /// `POST /api/paths/preview`: the curve of these control points, sampled
 /// every 5 cm, or why they make no path (with the point at fault).
-pub async fn preview(Json(b): Json<PointsBody>) -> Response {
-    match build(&b.control_points) {
-        Ok(path) => Json(json!({
+pub async fn preview(
+    State(st): State<WebState>,
+    ConnectInfo(addr): ConnectInfo<SocketAddr>,
+    Json(b): Json<PointsBody>,
+) -> Response {
+    let job = move || {
+        let path = build(&b.control_points)?;
+        Ok(json!({
             "samples": crate::scene::path_samples(&path, 0.05),
             "length_m": path.length_m(),
         }))
-        .into_response(),
+    };
+    match st.heavy.run(addr.ip(), job).await {
+        Ok(v) => Json(v).into_response(),
         Err(r) => r,
     }
 }
@@ -144,45 +123,43 @@ pub async fn preview(Json(b): Json<PointsBody>) -> Response {
 /// an older version is kept as `NAME.toml.bak`.
 pub async fn save(
     State(st): State<WebState>,
+    ConnectInfo(addr): ConnectInfo<SocketAddr>,
     UrlPath(name): UrlPath<String>,
     Json(b): Json<PointsBody>,
 ) -> Response {
     if let Err(e) = check_name(&name) {
-        return error(StatusCode::UNPROCESSABLE_ENTITY, e, None);
+        return library_error(e);
     }
-    let path = match build(&b.control_points) {
-        Ok(p) => p,
-        Err(r) => return r,
+    let lib = st.paths.clone();
+    let n = name.clone();
+    let count = b.control_points.len();
+    let job = move || {
+        let path = build(&b.control_points)?;
+        let text = PathFile::from_path(&path, Some(n.clone()))
+            .to_text(PathFormat::Toml)
+            .map_err(|e| error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string(), None))?;
+        lib.save(&n, &text).map_err(library_error)
     };
-    let text = match PathFile::from_path(&path, Some(name.clone())).to_text(PathFormat::Toml) {
-        Ok(t) => t,
-        Err(e) => return error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string(), None),
-    };
-    let file = file_of(&st, &name);
-    let written = (|| -> Result<(), String> {
-        std::fs::create_dir_all(&st.paths_dir)
-            .map_err(|e| format!("{}: {e}", st.paths_dir.display()))?;
-        if file.exists() {
-            let old = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-            let bak = st.paths_dir.join(format!("{name}.toml.bak"));
-            cwa_sim::files::write_atomic(&bak, &old).map_err(|e| e.to_string())?;
-        }
-        cwa_sim::files::write_atomic(&file, text.as_bytes()).map_err(|e| e.to_string())
-    })();
-    match written {
-        Ok(()) => Json(json!({ "saved": file.display().to_string(), "control_points": b.control_points.len() })).into_response(),
-        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, e, None),
+    match st.heavy.run(addr.ip(), job).await {
+        Ok(()) => Json(json!({ "saved": name, "control_points": count })).into_response(),
+        Err(r) => r,
     }
 }
 
 /// `POST /api/paths/{name}/select`: follow this path from where the chair
 /// stands (at rest only).
-pub async fn select(State(st): State<WebState>, UrlPath(name): UrlPath<String>) -> Response {
-    let file = match read_path(&st, &name) {
-        Ok(f) => f,
-        Err(r) => return r,
+pub async fn select(
+    State(st): State<WebState>,
+    ConnectInfo(addr): ConnectInfo<SocketAddr>,
+    UrlPath(name): UrlPath<String>,
+) -> Response {
+    let lib = st.paths.clone();
+    let n = name.clone();
+    let job = move || {
+        let file = lib.read(&n).map_err(library_error)?;
+        build(&file.control_points)
     };
-    let path = match build(&file.control_points) {
+    let path = match st.heavy.run(addr.ip(), job).await {
         Ok(p) => Arc::new(p),
         Err(r) => return r,
     };

@@ -1,11 +1,18 @@
 //! `GET /state` and the `/ws` stream: the loop's latest state as JSON.
+//!
+//! The stream takes at most `max_watchers` clients (more get 503 before the
+//! upgrade); each is pinged every second and dropped after three pings
+//! unanswered, or when a message cannot be sent within 2 s.
 
+use crate::ws::{send_text, Pinger};
 use crate::WebState;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::State;
-use axum::response::IntoResponse;
+use axum::http::StatusCode;
+use axum::response::{IntoResponse, Response};
 use axum::Json;
 use cwa_runtime::live::LiveState;
+use futures_util::StreamExt;
 use serde_json::{json, Value};
 use std::sync::atomic::Ordering;
 use std::time::Duration;
@@ -18,7 +25,7 @@ pub fn wall_ms() -> f64 {
         .map_or(0.0, |d| d.as_secs_f64() * 1e3)
 }
 
-/// The state as `/state` and `/ws` send it: the fields of issue 10, and
+/// The state as `/state` and `/ws` send it: the live loop's fields, and
 /// `sonar_m` (each sensor's range, `null` for no echo), `feedback_on` and
 /// `server_ms` (when it was read, wall clock).
 pub fn state_json(
@@ -85,21 +92,51 @@ pub async fn get_state(State(st): State<WebState>) -> Json<Value> {
     Json(current(&st))
 }
 
-/// `GET /ws`: the state every 25 ms (40 Hz).
-pub async fn ws(State(st): State<WebState>, up: WebSocketUpgrade) -> impl IntoResponse {
-    up.on_upgrade(move |socket| stream(socket, st))
+/// `GET /ws`: the state every 25 ms (40 Hz); 503 when `max_watchers`
+/// streams are open.
+pub async fn ws(State(st): State<WebState>, up: WebSocketUpgrade) -> Response {
+    let Some(place) = st.watchers.try_take() else {
+        return crate::error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!("server full: {} state streams are open", st.watchers.max()),
+            None,
+        );
+    };
+    up.max_message_size(4096)
+        .on_upgrade(move |socket| async move {
+            stream(socket, st).await;
+            drop(place);
+        })
+        .into_response()
 }
 
-async fn stream(mut socket: WebSocket, st: WebState) {
+async fn stream(socket: WebSocket, st: WebState) {
+    let limits = st.limits;
+    let (mut tx, mut rx) = socket.split();
     let mut tick = tokio::time::interval(Duration::from_millis(25));
+    let mut ping = tokio::time::interval(limits.ping_every);
+    let mut pinger = Pinger::default();
     loop {
-        tick.tick().await;
-        if st.shared.stop.load(Ordering::Relaxed) {
-            break;
-        }
-        let text = current(&st).to_string();
-        if socket.send(Message::Text(text.into())).await.is_err() {
-            break;
+        tokio::select! {
+            _ = tick.tick() => {
+                if st.shared.stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                if !send_text(&mut tx, current(&st).to_string(), &limits).await {
+                    break;
+                }
+            }
+            _ = ping.tick() => {
+                if !pinger.ping(&mut tx, &limits).await {
+                    break;
+                }
+            }
+            m = rx.next() => match m {
+                Some(Ok(Message::Pong(_))) => pinger.pong(),
+                Some(Ok(Message::Close(_))) | Some(Err(_)) | None => break,
+                // The stream takes no messages; anything else is ignored.
+                Some(Ok(_)) => {}
+            },
         }
     }
 }

@@ -9,7 +9,7 @@
 //! deviation, the deviation, and the path on from its end.
 
 use crate::{error, WebState};
-use axum::extract::State;
+use axum::extract::{ConnectInfo, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -23,6 +23,10 @@ use std::time::Duration;
 
 /// The most trail points one recording keeps (at 1 cm spacing, 1 km).
 pub const MAX_TRAIL: usize = 100_000;
+
+/// The most control points a fit may ask for: its dense least-squares
+/// system grows with their square.
+pub const MAX_FIT_POINTS: usize = 2_000;
 
 /// The walk-through recording's state.
 #[derive(Debug, Default)]
@@ -109,9 +113,27 @@ pub struct StopBody {
 
 /// `POST /api/wtp/stop`: ends the recording and returns its control points
 /// (for the editor; nothing is saved until the editor saves).
-pub async fn stop(State(st): State<WebState>, body: Option<Json<StopBody>>) -> Response {
+pub async fn stop(
+    State(st): State<WebState>,
+    ConnectInfo(addr): ConnectInfo<std::net::SocketAddr>,
+    body: Option<Json<StopBody>>,
+) -> Response {
     let b = body.map(|Json(b)| b).unwrap_or_default();
     let every_m = b.every_m.unwrap_or(0.5);
+    if let Some(n) = b.fit.filter(|n| *n > MAX_FIT_POINTS) {
+        return error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            format!("fit: at most {MAX_FIT_POINTS} control points, got {n}"),
+            None,
+        );
+    }
+    if st.heavy.busy(addr.ip()) {
+        return error(
+            StatusCode::TOO_MANY_REQUESTS,
+            "one heavy request at a time: wait for the last one's answer",
+            None,
+        );
+    }
     let active = match st.wtp.lock() {
         Ok(mut rec) => rec.active.take(),
         Err(_) => {
@@ -136,9 +158,9 @@ pub async fn stop(State(st): State<WebState>, body: Option<Json<StopBody>>) -> R
         );
     }
     let renewed = a.mode == Mode::Elastic;
-    let points = if renewed {
-        let path = match st.scene.lock() {
-            Ok(sc) => sc.path.clone(),
+    let path = if renewed {
+        match st.scene.lock() {
+            Ok(sc) => Some(sc.path.clone()),
             Err(_) => {
                 return error(
                     StatusCode::INTERNAL_SERVER_ERROR,
@@ -146,25 +168,35 @@ pub async fn stop(State(st): State<WebState>, body: Option<Json<StopBody>>) -> R
                     None,
                 )
             }
-        };
-        renew(&path, &a.trail, every_m)
-    } else if let Some(n) = b.fit {
-        fit_polyline(
-            &a.trail,
-            &FitOptions {
-                control_points: n,
-                smoothing: b.smooth.unwrap_or(0.0),
-            },
-        )
-        .map(|f| f.path.control_points().to_vec())
+        }
     } else {
-        thin_by_distance(&a.trail, every_m)
+        None
+    };
+    let (fit, smooth, trail) = (b.fit, b.smooth.unwrap_or(0.0), a.trail);
+    let recorded = trail.len();
+    let job = move || {
+        Ok(match (&path, fit) {
+            (Some(path), _) => renew(path, &trail, every_m),
+            (None, Some(n)) => fit_polyline(
+                &trail,
+                &FitOptions {
+                    control_points: n,
+                    smoothing: smooth,
+                },
+            )
+            .map(|f| f.path.control_points().to_vec()),
+            (None, None) => thin_by_distance(&trail, every_m),
+        })
+    };
+    let points = match st.heavy.run(addr.ip(), job).await {
+        Ok(p) => p,
+        Err(r) => return r,
     };
     match points {
         Ok(p) => Json(json!({
             "control_points": p.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>(),
             "renewed": renewed,
-            "recorded_points": a.trail.len(),
+            "recorded_points": recorded,
             "mode": a.mode.as_str(),
         }))
         .into_response(),

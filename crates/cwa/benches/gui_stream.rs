@@ -42,10 +42,11 @@ async fn main() {
         eprintln!("gui_stream: chromium and chromedriver are needed (apt-get install chromium chromium-driver)");
         std::process::exit(2);
     };
-    let (_server, addr) = support::serve(&dir);
+    let served = support::serve(&dir);
+    let (addr, token) = (served.http.clone(), served.token.clone());
     let _browser_processes = support::ProfileGuard(dir.join("profile"));
     let c = support::browser(port, &dir.join("profile")).await;
-    c.goto(&format!("http://{addr}/")).await.unwrap();
+    c.goto(&format!("http://{addr}/?token={token}")).await.unwrap();
     let t = Instant::now();
     while c
         .execute("return window.cwaReady === true && !!window.cwa.st", vec![])
@@ -63,11 +64,7 @@ async fn main() {
     // The floor: a Rust client on the same stream, on its own thread.
     let floor_addr = addr.clone();
     let floor = std::thread::spawn(move || {
-        let (mut ws, _) = tungstenite::client::client(
-            format!("ws://{floor_addr}/ws"),
-            std::net::TcpStream::connect(&floor_addr).unwrap(),
-        )
-        .unwrap();
+        let mut ws = support::websocket(&floor_addr, &token, "/ws");
         let (mut n, mut lags) = (0usize, Vec::new());
         let t = Instant::now();
         while t.elapsed().as_secs_f64() < seconds {

@@ -256,7 +256,10 @@ fn latency(frames: usize) -> Result<Latency> {
         stale_ms: 100.0,
         fx_max: p.stick.fx_max,
         fy_max: p.stick.fy_max,
+        seat_release_s: 3.0,
     };
+    let token = Arc::new(cwa_net::Token::generate()?);
+    let admission = cwa_link::server::Admission::new(token.clone(), cwa_net::Gate::new(4));
     let std_listener = TcpListener::bind("127.0.0.1:0")?;
     std_listener.set_nonblocking(true)?;
     let link_addr = std_listener.local_addr()?;
@@ -269,7 +272,7 @@ fn latency(frames: usize) -> Result<Latency> {
                 .build()?;
             rt.block_on(async move {
                 let l = tokio::net::TcpListener::from_std(std_listener)?;
-                link_serve(l, shared, Arc::new(Driver::default()), config).await;
+                link_serve(l, shared, Arc::new(Driver::default()), config, admission).await;
                 Ok(())
             })
         })
@@ -294,7 +297,11 @@ fn latency(frames: usize) -> Result<Latency> {
         let (mut echo_w, mut echo_r) = connect(echo_addr)?;
         let mut line = String::new();
         link.write_all(
-            b"{\"type\":\"hello\",\"version\":1,\"role\":\"drive\",\"client\":\"cwa bench\"}\n",
+            format!(
+                "{{\"type\":\"hello\",\"version\":2,\"role\":\"drive\",\"token\":\"{}\",\"client\":\"cwa bench\"}}\n",
+                token.expose()
+            )
+            .as_bytes(),
         )?;
         read_reply(&mut link_r, &mut line, "the hello")?;
         if !line.contains("\"welcome\"") {
@@ -390,7 +397,7 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
         bail!("--frames must be in [100, 1000000], got {frames}");
     }
     if !matches!(what, "loop" | "latency" | "all") {
-        bail!("cwa bench {what}: expected loop, latency, all or experiment");
+        bail!("cwa bench {what}: expected loop, latency, all, experiment or flood");
     }
     // Probed on a thread of its own: threads and processes inherit the
     // policy, and only the loops may have it.

@@ -53,6 +53,10 @@ pub struct ServeArgs {
     /// Input older than this stops the chair, ms.
     #[arg(long, default_value_t = 100.0)]
     pub stale_ms: f64,
+    /// Who may connect (one token for every trial of the run, so that
+    /// `cwa joystick --reconnect` follows them).
+    #[command(flatten)]
+    pub net: crate::trust::NetArgs,
 }
 
 fn instructions(p: &Protocol, condition: usize) -> String {
@@ -126,6 +130,7 @@ fn write_filed(dir: &Path, protocol: &Protocol, rows: &mut [TrialRow]) -> Result
 /// Runs the subject's trials (see the module docs).
 pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
     let protocol = Protocol::load(&a.protocol)?;
+    let trust = crate::trust::Trust::resolve(&a.net, &[])?;
     if !(1..=cwa_experiment::run::MAX_SUBJECTS).contains(&a.subject) {
         bail!(
             "--subject must be 1–{}, got {}",
@@ -201,6 +206,7 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
             stale_ms: a.stale_ms,
             duration_s: None,
             record: Some(session_dir.clone()),
+            net: a.net.clone(),
         };
         let feedback_off = protocol
             .conditions()
@@ -220,6 +226,7 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
                 link: true,
                 external_base: false,
             },
+            &trust,
         )?;
         let recording = session_dir.join("session.mcap");
         if end == SessionEnd::Signal {

@@ -1,7 +1,7 @@
 //! `cwa joystick`: the joystick computer's client.
 
-use anyhow::{bail, Result};
-use cwa_link::client::{drive, Ended, LastFeedback};
+use anyhow::{bail, Context, Result};
+use cwa_link::client::{drive, Ended, LastFeedback, Target};
 use cwa_link::input::evdev_device::EvdevStick;
 use cwa_link::input::script::{Script, ScriptSource};
 use cwa_link::input::terminal::{KeyboardSource, RawTerminal};
@@ -12,10 +12,67 @@ use std::sync::{Arc, Mutex};
 /// Between two connections of `--reconnect`, s.
 const RECONNECT_PAUSE_S: f64 = 0.5;
 
-pub fn joystick(connect: &str, input: &str, rate_hz: f64, reconnect: bool) -> Result<()> {
+/// `cwa joystick`'s flags.
+#[derive(clap::Args)]
+pub struct JoystickArgs {
+    /// The server's link address.
+    #[arg(long, default_value = "127.0.0.1:7420")]
+    pub connect: String,
+    /// The input back end: evdev (the first joystick under /dev/input),
+    /// evdev:DEVICE, keyboard (the terminal's arrow keys) or script:FILE.
+    #[arg(long)]
+    pub input: String,
+    /// Frames a second for evdev and keyboard, in [50, 1000] (a script
+    /// gives its own).
+    #[arg(long, default_value_t = 50.0)]
+    pub rate_hz: f64,
+    /// When the server closes the link or cannot be reached, connect again every 0.5 s
+    /// until Ctrl-C (a script starts over): for `cwa experiment serve`, whose trials are
+    /// sessions of their own.
+    #[arg(long)]
+    pub reconnect: bool,
+    /// The run's token from this file (mode 0600 or stricter), as `cwa serve --token-file`
+    /// wrote it. Without it, the token is taken from the environment variable CWA_TOKEN
+    /// (never from an argument: `ps` shows arguments to every user).
+    #[arg(long)]
+    pub token_file: Option<std::path::PathBuf>,
+    /// Connect over TLS (a `cwa serve --remote`); needs --pin.
+    #[arg(long, requires = "pin")]
+    pub tls: bool,
+    /// The server's certificate fingerprint, `sha256:HEX` as `cwa serve` prints it: any other
+    /// certificate is refused.
+    #[arg(long, requires = "tls")]
+    pub pin: Option<String>,
+}
+
+/// The token: from `--token-file`, else `CWA_TOKEN`.
+fn token(a: &JoystickArgs) -> Result<cwa_net::Token> {
+    match &a.token_file {
+        Some(f) => Ok(cwa_net::Token::read_file(f).context("--token-file")?),
+        None => match std::env::var("CWA_TOKEN") {
+            Ok(t) => Ok(cwa_net::Token::parse(&t, "CWA_TOKEN")?),
+            Err(_) => bail!(
+                "no token: give --token-file FILE, or set CWA_TOKEN to the token `cwa serve` printed (open …/?token=TOKEN)"
+            ),
+        },
+    }
+}
+
+pub fn joystick(a: &JoystickArgs) -> Result<()> {
+    let (connect, input, rate_hz, reconnect) =
+        (&a.connect, a.input.as_str(), a.rate_hz, a.reconnect);
     if !(rate_hz.is_finite() && (50.0..=1000.0).contains(&rate_hz)) {
         bail!("--rate-hz must be in [50, 1000], got {rate_hz}");
     }
+    let tls = match &a.pin {
+        Some(p) => Some(cwa_net::ClientTls::pinned_for_addr(
+            cwa_net::Fingerprint::parse(p)?,
+            connect,
+            &[],
+        )?),
+        None => None,
+    };
+
     // The terminal's mode is restored when `_terminal` drops, on every
     // way out of this function.
     let mut _terminal = None;
@@ -45,6 +102,12 @@ pub fn joystick(connect: &str, input: &str, rate_hz: f64, reconnect: bool) -> Re
             Box::new(KeyboardSource::start(rate_hz)?)
         }
     };
+    // The token last: a missing device or terminal is named first.
+    let target = Target {
+        addr: connect.clone(),
+        token: token(a)?,
+        tls,
+    };
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_io()
         .enable_time()
@@ -56,7 +119,7 @@ pub fn joystick(connect: &str, input: &str, rate_hz: f64, reconnect: bool) -> Re
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
         loop {
             let r = {
-                let driving = drive(connect, source.as_mut(), stop.clone(), last.clone());
+                let driving = drive(&target, source.as_mut(), stop.clone(), last.clone());
                 tokio::pin!(driving);
                 tokio::select! {
                     r = &mut driving => r,

@@ -19,6 +19,7 @@ macro_rules! say {
 
 mod bench;
 mod bench_experiment;
+mod bench_flood;
 mod experiment;
 mod experiment_serve;
 mod help;
@@ -28,6 +29,7 @@ mod plot_force;
 mod ros2_cmd;
 mod serve;
 mod stats_cmd;
+mod trust;
 mod tune;
 
 fn stdout_line(args: std::fmt::Arguments) {
@@ -65,15 +67,16 @@ enum Command {
     /// bare loop (idle, then both cores loaded), and the link's latency
     /// over loopback beside a bare TCP echo.
     Bench {
-        /// `loop`, `latency`, `all` (loop and latency) or `experiment` (user-study trials).
+        /// `loop`, `latency`, `all` (loop and latency), `experiment` (user-study trials) or
+        /// `flood` (the driver's round trip while strangers flood `cwa serve`).
         #[arg(default_value = "all")]
         what: String,
         /// Trials of the experiment benchmark.
         #[arg(long, default_value_t = 1000)]
         trials: u32,
-        /// Length of each loop round, s.
-        #[arg(long, default_value_t = 60.0)]
-        seconds: f64,
+        /// Length of each loop round (default 60 s), or of each flood phase (default 15 s), s.
+        #[arg(long)]
+        seconds: Option<f64>,
         /// Frames of each kind in the latency run.
         #[arg(long, default_value_t = 10_000)]
         frames: usize,
@@ -93,24 +96,7 @@ enum Command {
     #[command(
         after_help = "--input evdev[:DEVICE]  a Linux force-feedback joystick (default: the first under /dev/input with\n                      ABS_X, ABS_Y and FF_CONSTANT). Axes by note 12: full deflection is the full stick.\n                      One FF_CONSTANT effect plays the feedback force. A missing device is named.\n--input keyboard      the terminal's arrow keys: up/down forward/back, left/right sideways, 1-9/0 level\n                      10-100 % (default 50 %), space neutral, q quit. A held key repeats; 0.6 s after\n                      the last repeat the axis returns to neutral.\n--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason. A failing input sends neutral and closes."
     )]
-    Joystick {
-        /// The server's link address.
-        #[arg(long, default_value = "127.0.0.1:7420")]
-        connect: String,
-        /// The input back end: evdev (the first joystick under /dev/input),
-        /// evdev:DEVICE, keyboard (the terminal's arrow keys) or script:FILE.
-        #[arg(long)]
-        input: String,
-        /// Frames a second for evdev and keyboard, in [50, 1000] (a script
-        /// gives its own).
-        #[arg(long, default_value_t = 50.0)]
-        rate_hz: f64,
-        /// When the server closes the link or cannot be reached, connect again every 0.5 s
-        /// until Ctrl-C (a script starts over): for `cwa experiment serve`, whose trials are
-        /// sessions of their own.
-        #[arg(long)]
-        reconnect: bool,
-    },
+    Joystick(joystick::JoystickArgs),
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
     #[command(after_help = help::scenario())]
     Sim {
@@ -335,9 +321,10 @@ fn main_result() -> Result<()> {
             frames,
         }) => match what.as_str() {
             // The load processes of the loop benchmark.
-            "burn" => bench::burn(seconds),
+            "burn" => bench::burn(seconds.unwrap_or(60.0)),
             "experiment" => bench_experiment::bench_experiment(trials),
-            _ => bench::bench(&what, seconds, frames),
+            "flood" => bench_flood::bench_flood(seconds.unwrap_or(15.0)),
+            _ => bench::bench(&what, seconds.unwrap_or(60.0), frames),
         },
         Some(Command::Replay { file, out }) => {
             let (outcome, written) = match &out {
@@ -373,12 +360,7 @@ fn main_result() -> Result<()> {
                 }
             }
         }
-        Some(Command::Joystick {
-            connect,
-            input,
-            rate_hz,
-            reconnect,
-        }) => joystick::joystick(&connect, &input, rate_hz, reconnect),
+        Some(Command::Joystick(a)) => joystick::joystick(&a),
         Some(Command::Experiment { what }) => experiment::experiment(&what),
         Some(Command::Ros2(a)) => ros2_cmd::ros2(&a),
         Some(Command::Ros2Sim(a)) => ros2_cmd::ros2_sim(&a),

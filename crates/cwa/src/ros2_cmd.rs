@@ -34,6 +34,9 @@ pub struct Ros2Args {
     /// The folder of the session's recording (default out/sessions/<UTC timestamp>/).
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Who may open the GUI and /state (docs/SECURITY.md).
+    #[command(flatten)]
+    pub net: crate::trust::NetArgs,
 }
 
 /// `cwa ros2-sim`.
@@ -151,7 +154,9 @@ pub fn ros2(a: &Ros2Args) -> Result<()> {
         stale_ms: config.timeouts.joy_ms,
         duration_s: a.duration_s,
         record: a.record.clone(),
+        net: a.net.clone(),
     };
+    let trust = crate::trust::Trust::resolve(&a.net, &crate::serve::bound_names(&o))?;
     eprintln!(
         "ros2: node /{} on domain {}{}: cmd_vel {}, odom {}, joy {}, sonar {:?}",
         config.node_name,
@@ -216,6 +221,7 @@ pub fn ros2(a: &Ros2Args) -> Result<()> {
             link: false,
             external_base: true,
         },
+        &trust,
     )
     .map(|_| ())
 }

@@ -1,8 +1,9 @@
 //! `cwa serve`: the controller in real time on the simulated chair, with
 //! the link server for a joystick computer.
 
+use crate::trust::{NetArgs, Trust};
 use anyhow::{bail, Context, Result};
-use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
+use cwa_link::server::{serve as link_serve, Admission, Driver, ServerConfig};
 use cwa_runtime::live::{try_realtime, LiveConfig, LiveState, Shared};
 use cwa_sim::live::sim_loop;
 use cwa_sim::Scenario;
@@ -43,6 +44,9 @@ pub struct ServeOptions {
     /// The folder of the session's recording, session.mcap (default out/sessions/<UTC timestamp>/).
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Who may connect, and how many (docs/SECURITY.md).
+    #[command(flatten)]
+    pub net: NetArgs,
 }
 
 impl ServeOptions {
@@ -115,7 +119,21 @@ pub struct Session {
     pub external_base: bool,
 }
 
+/// The names a self-signed certificate is made for: the hosts of the
+/// addresses the servers bind.
+pub fn bound_names(o: &ServeOptions) -> Vec<String> {
+    [&o.link, &o.http]
+        .iter()
+        .filter_map(|a| {
+            a.rsplit_once(':')
+                .map(|(h, _)| h.trim_matches(['[', ']']).to_string())
+        })
+        .filter(|h| !h.is_empty() && h != "0.0.0.0" && h != "::")
+        .collect()
+}
+
 pub fn serve(o: &ServeOptions) -> Result<()> {
+    let trust = Trust::resolve(&o.net, &bound_names(o))?;
     let (text, dir) = match &o.scenario {
         Some(f) => (
             cwa_sim::files::read_text(f)?,
@@ -147,6 +165,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
             link: true,
             external_base: false,
         },
+        &trust,
     )
     .map(|_| ())
 }
@@ -154,7 +173,7 @@ pub fn serve(o: &ServeOptions) -> Result<()> {
 /// Runs one `cwa serve` session (see [`serve`]) until a signal, the
 /// deadline or the session's watcher ends it; the chair is brought to rest
 /// and the recording closed first.
-pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
+pub fn run_session(o: &ServeOptions, session: Session, trust: &Trust) -> Result<SessionEnd> {
     let Session {
         text,
         label,
@@ -166,6 +185,20 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         link,
         external_base,
     } = session;
+    // The loopback rule first: nothing starts, and nothing is recorded,
+    // when an address is refused.
+    let nofile = match cwa_net::raise_nofile_limit() {
+        Ok(n) => Some(n),
+        Err(why) => {
+            eprintln!("warning: the open-files limit could not be raised ({why})");
+            None
+        }
+    };
+    let remote = trust.tls.is_some();
+    let link_addr = link
+        .then(|| cwa_net::resolve_bind("--link", &o.link, remote))
+        .transpose()?;
+    let http_addr = cwa_net::resolve_bind("--http", &o.http, remote)?;
     let sc = Scenario::parse(&text, &label, dir.as_deref())?;
     let record_dir = o.record.clone().unwrap_or_else(|| {
         cwa_sim::recording::default_session_dir(std::path::Path::new("out/sessions"))
@@ -250,18 +283,19 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         stale_ms: o.stale_ms,
         fx_max: p.stick.fx_max,
         fy_max: p.stick.fy_max,
+        seat_release_s: trust.args.seat_release_s,
     };
+    let admission = trust.link_admission()?;
+    let acceptor = trust.web_acceptor()?;
+    let web_limits = trust.web_limits(nofile);
     rt.block_on(async {
-        let listener = if link {
-            Some(
-                tokio::net::TcpListener::bind(&o.link)
-                    .await
-                    .with_context(|| format!("--link {}", o.link))?,
-            )
-        } else {
-            None
+        let listener = match link_addr {
+            Some(a) => Some(
+                std::net::TcpListener::bind(a).with_context(|| format!("--link {}", o.link))?,
+            ),
+            None => None,
         };
-        let http = tokio::net::TcpListener::bind(&o.http)
+        let http = tokio::net::TcpListener::bind(http_addr)
             .await
             .with_context(|| format!("--http {}", o.http))?;
         let worker = std::thread::Builder::new()
@@ -281,13 +315,29 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
             }
             tokio::time::sleep(Duration::from_millis(1)).await;
         }
-        if let Some(l) = &listener {
-            say!("link listening on {}", l.local_addr()?);
-        }
+        let link_thread = match listener {
+            Some(l) => {
+                say!("link listening on {}", l.local_addr()?);
+                Some(spawn_link(l, shared.clone(), driver.clone(), server_config, admission)?)
+            }
+            None => None,
+        };
         let http_addr = http.local_addr()?;
-        say!("http listening on http://{http_addr}");
-        say!("GUI: open http://{http_addr} in a browser (Ctrl-C stops the chair and exits)");
-        let server = listener.map(|l| tokio::spawn(link_serve(l, shared.clone(), driver.clone(), server_config)));
+        let scheme = if remote { "https" } else { "http" };
+        say!("http listening on {scheme}://{http_addr}");
+        if let Some(id) = &trust.tls {
+            say!("tls fingerprint {}", id.fingerprint());
+        }
+        let page = if http_addr.ip().is_unspecified() {
+            std::net::SocketAddr::new([127, 0, 0, 1].into(), http_addr.port())
+        } else {
+            http_addr
+        };
+        say!("open {scheme}://{page}/?token={}", trust.token.expose());
+        eprintln!(
+            "GUI: open the address above in a browser; the joystick takes the token from CWA_TOKEN or --token-file (token {}). Ctrl-C stops the chair and exits.",
+            trust.token_source
+        );
         let scene = cwa_web::Scene {
             name: sc.name().to_string(),
             path_name,
@@ -299,6 +349,10 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
             start: sc.start(),
             params: sc.params(),
         };
+        let web_trust = cwa_web::WebTrust {
+            token: trust.token.clone(),
+            hosts: cwa_net::HostRule::new(http_addr, remote, &trust.args.allow_host),
+        };
         let web = tokio::spawn(cwa_web::serve(
             http,
             cwa_web::WebState::new(
@@ -308,7 +362,10 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
                 requests_tx,
                 scene,
                 o.paths.clone(),
+                web_trust,
+                web_limits,
             ),
+            acceptor,
         ));
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())?;
         let mut int = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::interrupt())?;
@@ -342,8 +399,8 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         let outcome = tokio::task::spawn_blocking(move || worker.join())
             .await?
             .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
-        if let Some(server) = server {
-            let _ = server.await;
+        if let Some(t) = link_thread {
+            let _ = tokio::task::spawn_blocking(move || t.join()).await;
         }
         let _ = web.await;
         let recorded = tokio::task::spawn_blocking(move || recorder.join())
@@ -360,4 +417,34 @@ pub fn run_session(o: &ServeOptions, session: Session) -> Result<SessionEnd> {
         );
         Ok(end)
     })
+}
+
+/// The link server on a thread and runtime of its own, apart from HTTP and
+/// the WebSockets, so that their load cannot delay the driver's frames.
+/// It ends with the loop's stop flag.
+fn spawn_link(
+    listener: std::net::TcpListener,
+    shared: Arc<Shared>,
+    driver: Arc<Driver>,
+    config: ServerConfig,
+    admission: Admission,
+) -> Result<std::thread::JoinHandle<()>> {
+    listener.set_nonblocking(true)?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_io()
+        .enable_time()
+        .build()?;
+    Ok(std::thread::Builder::new()
+        .name("cwa-link".into())
+        .spawn(move || {
+            // At normal priority: measured with `cwa bench flood`, a
+            // SCHED_FIFO or a reniced link thread answered the driver no
+            // faster during a flood, and SCHED_FIFO slower before it.
+            rt.block_on(async move {
+                match tokio::net::TcpListener::from_std(listener) {
+                    Ok(l) => link_serve(l, shared, driver, config, admission).await,
+                    Err(e) => eprintln!("error: the link server could not start: {e}"),
+                }
+            })
+        })?)
 }

@@ -164,7 +164,7 @@ fn demo_writes_its_outputs_and_says_where() {
 /// the reason, when the default ports are taken on this machine.
 #[test]
 fn issue_11_no_subcommand_serves_the_gui() {
-    use std::io::{BufRead, BufReader, Read, Write};
+    use std::io::{BufRead, BufReader};
     for port in [7420, 8080] {
         if std::net::TcpListener::bind(("127.0.0.1", port)).is_err() {
             eprintln!("skipped: port {port} is in use here");
@@ -183,14 +183,26 @@ fn issue_11_no_subcommand_serves_the_gui() {
     for _ in 0..3 {
         out.read_line(&mut lines).unwrap();
     }
-    assert!(lines.contains("GUI: open http://127.0.0.1:8080"), "{lines}");
-    let mut s = std::net::TcpStream::connect("127.0.0.1:8080").unwrap();
-    write!(s, "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").unwrap();
-    let mut page = String::new();
-    s.read_to_string(&mut page).unwrap();
+    // The address to open, with the run's token, as Jupyter prints it.
+    let open = lines
+        .lines()
+        .find_map(|l| l.strip_prefix("open http://127.0.0.1:8080/?token="))
+        .unwrap_or_else(|| panic!("no open line: {lines}"));
+    assert!(open.len() >= 32, "{open}");
+    let page = support::request(
+        "127.0.0.1:8080",
+        "GET",
+        &format!("/?token={open}"),
+        &[],
+        None,
+    );
     assert!(
-        page.starts_with("HTTP/1.1 200") && page.contains("id=\"display\""),
-        "{page}"
+        page.status == 200 && page.body.contains("id=\"display\""),
+        "{page:?}"
+    );
+    assert!(
+        page.headers.contains("set-cookie: cwa_token_8080="),
+        "{page:?}"
     );
     std::process::Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
@@ -482,47 +494,11 @@ fn issue_9_a_closed_pipe_is_no_panic() {
 /// `--duration-s` ends it with exit 0.
 #[test]
 fn issue_10_serve_state_ws_and_a_refused_joystick() {
-    use std::io::{BufRead, BufReader, Read, Write};
-    let mut child = cwa()
-        .args([
-            "serve",
-            "--link",
-            "127.0.0.1:0",
-            "--http",
-            "127.0.0.1:0",
-            "--duration-s",
-            "6",
-        ])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
-    let (mut link, mut http) = (String::new(), String::new());
-    out.read_line(&mut link).unwrap();
-    out.read_line(&mut http).unwrap();
-    let link = link
-        .trim()
-        .strip_prefix("link listening on ")
-        .unwrap()
-        .to_string();
-    let http = http
-        .trim()
-        .strip_prefix("http listening on http://")
-        .unwrap()
-        .to_string();
-    // GET /state.
-    let mut s = std::net::TcpStream::connect(&http).unwrap();
-    write!(
-        s,
-        "GET /state HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
-    let mut resp = String::new();
-    s.read_to_string(&mut resp).unwrap();
-    assert!(resp.starts_with("HTTP/1.1 200"), "{resp}");
-    let body = &resp[resp.find("\r\n\r\n").unwrap() + 4..];
-    let v: serde_json::Value = serde_json::from_str(body).unwrap();
+    let dir = temp_dir("serve-js");
+    let served = support::serve_for(&dir, 6.0);
+    let (link, http, token) = (&served.link, &served.http, &served.token);
+    // GET /state, with the token.
+    let v = support::state(http, token);
     for key in [
         "t_s",
         "cycle",
@@ -549,11 +525,7 @@ fn issue_10_serve_state_ws_and_a_refused_joystick() {
     );
     assert!(v["loop"]["rate_hz"].as_f64() == Some(100.0));
     // /ws: count messages over one second.
-    let (mut ws, _) = tungstenite::client::client(
-        format!("ws://{http}/ws"),
-        std::net::TcpStream::connect(&http).unwrap(),
-    )
-    .unwrap();
+    let mut ws = support::websocket(http, token, "/ws");
     let t0 = std::time::Instant::now();
     let mut n = 0;
     while t0.elapsed().as_secs_f64() < 1.0 {
@@ -566,18 +538,19 @@ fn issue_10_serve_state_ws_and_a_refused_joystick() {
     }
     assert!(n >= 30, "{n} messages in 1 s");
     // A second driver is refused, with the reason, and exits non-zero.
-    let dir = temp_dir("serve-js");
     let script = dir.join("s.toml");
     std::fs::write(&script, "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n").unwrap();
     let first = cwa()
-        .args(["joystick", "--connect", &link, "--input"])
+        .args(["joystick", "--connect", link, "--input"])
         .arg(format!("script:{}", script.display()))
+        .env("CWA_TOKEN", token)
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(500));
     let second = cwa()
-        .args(["joystick", "--connect", &link, "--input"])
+        .args(["joystick", "--connect", link, "--input"])
         .arg(format!("script:{}", script.display()))
+        .env("CWA_TOKEN", token)
         .output()
         .unwrap();
     assert!(!second.status.success());
@@ -588,7 +561,7 @@ fn issue_10_serve_state_ws_and_a_refused_joystick() {
     );
     let first = first.wait_with_output().unwrap();
     assert!(first.status.success());
-    let status = child.wait().unwrap();
+    let status = served.proc.finish();
     assert!(status.success(), "--duration-s ends with exit 0");
 }
 
@@ -597,38 +570,16 @@ fn issue_10_serve_state_ws_and_a_refused_joystick() {
 /// cycle, a truncated file is refused with an error, never a panic.
 #[test]
 fn issue_10_a_recorded_session_replays_bit_for_bit() {
-    use std::io::{BufRead, BufReader};
     let dir = temp_dir("record");
-    let rec = dir.join("sess");
-    let mut child = cwa()
-        .args([
-            "serve",
-            "--link",
-            "127.0.0.1:0",
-            "--http",
-            "127.0.0.1:0",
-            "--duration-s",
-            "3",
-            "--record",
-        ])
-        .arg(&rec)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
-    let mut link = String::new();
-    out.read_line(&mut link).unwrap();
-    let link = link
-        .trim()
-        .strip_prefix("link listening on ")
-        .unwrap()
-        .to_string();
+    let served = support::serve_for(&dir, 3.0);
+    let rec = dir.join("rec");
+    let link = served.link.clone();
     let script = dir.join("s.toml");
     std::fs::write(&script, "rate_hz = 50\nduration_s = 2\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 8, fy = 4 }]\nat_end = \"disconnect\"\n").unwrap();
     let js = cwa()
         .args(["joystick", "--connect", &link, "--input"])
         .arg(format!("script:{}", script.display()))
+        .env("CWA_TOKEN", &served.token)
         .output()
         .unwrap();
     assert!(
@@ -636,7 +587,7 @@ fn issue_10_a_recorded_session_replays_bit_for_bit() {
         "{}",
         String::from_utf8_lossy(&js.stderr)
     );
-    assert!(child.wait().unwrap().success());
+    assert!(served.proc.finish().success());
     let file = rec.join("session.mcap");
     let o = cwa().arg("replay").arg(&file).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
@@ -800,9 +751,8 @@ fn issue_10_bench_prints_each_figure_beside_its_floor() {
     );
     let o = cwa().args(["bench", "sideways"]).output().unwrap();
     assert!(!o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("expected loop, latency, all or experiment")
-    );
+    assert!(String::from_utf8_lossy(&o.stderr)
+        .contains("expected loop, latency, all, experiment or flood"));
 }
 
 /// Issue 11: `cwa path from-trace` makes a path file of a driven trail,
@@ -1176,14 +1126,16 @@ fn issue_12_experiment_serve_files_a_persons_trials() {
         .unwrap();
     let mut lines = BufReader::new(serve.stdout.take().unwrap()).lines();
     let mut said = Vec::new();
+    let mut token = None;
     for l in lines.by_ref() {
         let l = l.unwrap();
-        let ready = l.starts_with("link listening on");
+        token = l.split_once("/?token=").map(|(_, t)| t.to_string());
         said.push(l);
-        if ready {
+        if token.is_some() {
             break;
         }
     }
+    let token = token.expect("the open line with the token");
     assert!(
         said.iter().any(|l| l.contains("close your eyes")),
         "{said:?}"
@@ -1195,6 +1147,7 @@ fn issue_12_experiment_serve_files_a_persons_trials() {
     let mut js = cwa()
         .args(["joystick", "--reconnect", "--connect", &link, "--input"])
         .arg(format!("script:{}", script.display()))
+        .env("CWA_TOKEN", &token)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -1281,23 +1234,19 @@ fn issue_13_ros2_settings_are_checked_before_any_dds_starts() {
 
 #[test]
 fn issue_13_a_session_with_a_gui_reset_replays_bit_for_bit() {
-    use std::io::{Read, Write};
     // The loop records the restarts it applies, so the replay restarts at
     // the same cycle (before, a reset made the replay differ).
     let dir = temp_dir("reset-replay");
-    let (server, http) = support::serve_for(&dir, 3.0);
+    let support::Served {
+        proc: server,
+        http,
+        token,
+        ..
+    } = support::serve_for(&dir, 3.0);
     std::thread::sleep(std::time::Duration::from_millis(500));
     let body = r#"{"x_m": 1.0, "y_m": 0.5, "heading_rad": 0.25}"#;
-    let mut s = std::net::TcpStream::connect(&http).unwrap();
-    write!(
-        s,
-        "POST /api/reset HTTP/1.1\r\nHost: {http}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    )
-    .unwrap();
-    let mut reply = String::new();
-    s.read_to_string(&mut reply).unwrap();
-    assert!(reply.starts_with("HTTP/1.1 200"), "{reply}");
+    let reply = support::authed(&http, &token, "POST", "/api/reset", Some(body));
+    assert_eq!(reply.status, 200, "{reply:?}");
     assert!(server.finish().success());
     let trace = support::replayed_trace(&dir.join("rec/session.mcap"), &dir.join("replayed"));
     // The replayed chair stands at the reset pose at the end.

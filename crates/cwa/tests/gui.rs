@@ -11,7 +11,6 @@ mod support;
 use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
 use fantoccini::{Client, Locator};
 use serde_json::{json, Value};
-use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -28,20 +27,13 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
+/// The run's token of the test's server.
+static TOKEN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+
 fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Value) {
-    let mut s = std::net::TcpStream::connect(addr).unwrap();
-    let body = body.map(|b| b.to_string()).unwrap_or_default();
-    write!(
-        s,
-        "{method} {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{body}",
-        body.len()
-    )
-    .unwrap();
-    let mut resp = String::new();
-    s.read_to_string(&mut resp).unwrap();
-    let code = resp[9..12].parse().unwrap();
-    let text = &resp[resp.find("\r\n\r\n").unwrap() + 4..];
-    (code, serde_json::from_str(text).unwrap_or(Value::Null))
+    let body = body.map(|b| b.to_string());
+    let r = support::authed(addr, TOKEN.get().unwrap(), method, path, body.as_deref());
+    (r.status, r.json())
 }
 
 fn state(addr: &str) -> Value {
@@ -119,6 +111,44 @@ async fn push_stick(c: &Client, dx: f64, dy: f64) {
             y: dy,
         });
     c.perform_actions(actions).await.unwrap();
+}
+
+/// A finger put down at `at` pixels from the stick's centre and dragged
+/// by `by` over `ms` milliseconds at once, with no pause: one motion.
+async fn touch_and_drag(c: &Client, at: (f64, f64), by: (f64, f64), ms: u64) {
+    js(
+        c,
+        "document.getElementById('stick').scrollIntoView({ block: 'center' }); return true",
+    )
+    .await;
+    let stick = c.find(Locator::Css("#stick")).await.unwrap();
+    let actions = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveToElement {
+            element: stick,
+            duration: None,
+            x: at.0,
+            y: at.1,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::MoveBy {
+            duration: Some(Duration::from_millis(ms)),
+            x: by.0,
+            y: by.1,
+        });
+    c.perform_actions(actions).await.unwrap();
+}
+
+async fn drive_state(c: &Client) -> String {
+    js(
+        c,
+        "return document.getElementById('drive-state').textContent",
+    )
+    .await
+    .as_str()
+    .unwrap_or("")
+    .to_string()
 }
 
 async fn release_stick(c: &Client) {
@@ -209,10 +239,29 @@ async fn issue_11_the_gui_in_a_real_browser() {
         eprintln!("skipped: {why}");
         return;
     };
-    let (_server, addr) = serve(&dir);
+    let served = serve(&dir);
+    let addr = served.http.clone();
+    TOKEN.set(served.token.clone()).unwrap();
     let _browser_processes = support::ProfileGuard(dir.join("profile"));
     let c = browser(port, &dir.join("profile")).await;
-    let page = format!("http://{addr}/");
+
+    step(t0, "without the token");
+    // Opened without the token, the page loads but nothing else does, and
+    // it says what to do.
+    c.goto(&format!("http://{addr}/")).await.unwrap();
+    wait_js(
+        &c,
+        "return document.getElementById('drive-state').textContent.indexOf('open the address that cwa serve printed') >= 0",
+        10.0,
+        "the page says it lacks the token",
+    )
+    .await;
+    assert!(state(&addr)["client"].is_null(), "the page did not connect");
+    let _ = support::browser_log(&c).await;
+
+    // The address cwa serve printed: the token sets the page's cookie, and
+    // leaves the address bar.
+    let page = format!("http://{addr}/?token={}", served.token);
     c.goto(&page).await.unwrap();
 
     step(t0, "load");
@@ -226,6 +275,18 @@ async fn issue_11_the_gui_in_a_real_browser() {
     .await;
     let errors = js(&c, "return window.cwaErrors").await;
     assert_eq!(errors, json!([]), "console errors on load");
+    // Chromium's own log: no error of any kind (a missing favicon is one).
+    let log = support::browser_log(&c).await;
+    let severe: Vec<&Value> = log.iter().filter(|e| e["level"] == "SEVERE").collect();
+    assert!(
+        severe.is_empty(),
+        "Chromium logged errors on load: {severe:?}"
+    );
+    assert_eq!(
+        js(&c, "return location.href").await,
+        json!(format!("http://{addr}/")),
+        "the token left the address bar"
+    );
     shot(&c, "01-loaded-1280x800.png").await;
     c.set_window_size(800, 1280).await.unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;
@@ -273,6 +334,80 @@ async fn issue_11_the_gui_in_a_real_browser() {
         "stick released → stopped in {:.0} ms",
         released.elapsed().as_secs_f64() * 1e3
     );
+
+    step(t0, "touch and drag in one motion");
+    // As people do: the finger lands on the knob (off its centre) and
+    // drags at once. The page sends the neutral it landed on first, so the
+    // switch-on inhibit lets the drag drive. A fresh page: a new link
+    // session, whose first frames the inhibit watches.
+    c.goto(&page).await.unwrap();
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st && !!document.querySelector('#drive-state')",
+        10.0,
+        "a fresh page (a new link session)",
+    )
+    .await;
+    touch_and_drag(&c, (9.0, 7.0), (0.0, -55.0), 200).await;
+    let moving = wait_state(&addr, 3.0, "a touch-and-drag drives", |s| v(s) > 0.2);
+    assert_eq!(moving["safety"], "ok", "{moving}");
+    release_stick(&c).await;
+    wait_state(&addr, 4.0, "released again", |s| v(s) == 0.0);
+
+    step(t0, "a touch on the ring");
+    // Put down on the ring (outside the knob), the stick is deflected at
+    // once: the inhibit holds the chair, and the page says what to do.
+    c.goto(&page).await.unwrap();
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st && !!document.querySelector('#drive-state')",
+        10.0,
+        "a fresh page (a new link session)",
+    )
+    .await;
+    touch_and_drag(&c, (0.0, -60.0), (0.0, -2.0), 50).await;
+    wait_state(&addr, 2.0, "inhibited", |s| s["safety"] == "inhibited");
+    let t = Instant::now();
+    while !drive_state(&c)
+        .await
+        .contains("Let the stick return to the centre")
+    {
+        assert!(
+            t.elapsed().as_secs() < 3,
+            "no advice: {:?}",
+            drive_state(&c).await
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(v(&state(&addr)), 0.0, "held while inhibited");
+    shot(&c, "02b-inhibited.png").await;
+    release_stick(&c).await;
+
+    step(t0, "fit");
+    // "fit" shows the whole scene: the chair with its security region too;
+    // a scale bar in metres is drawn.
+    click(&c, "#fit").await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let inside = js(
+        &c,
+        "const a = window.cwa, p = a.st.pose, r = a.scene.security_radius_m, v = a.view;\n\
+         const d = document.getElementById('display');\n\
+         const sx = (x) => d.clientWidth / 2 + (x - v.cx) * v.scale, sy = (y) => d.clientHeight / 2 - (y - v.cy) * v.scale;\n\
+         return sx(p.x_m - r) >= 0 && sx(p.x_m + r) <= d.clientWidth && sy(p.y_m + r) >= 0 && sy(p.y_m - r) <= d.clientHeight;",
+    )
+    .await;
+    assert_eq!(
+        inside,
+        json!(true),
+        "the security region is in view after fit"
+    );
+    let bar = js(&c, "return window.cwa.scaleBar").await;
+    assert!(
+        bar["metres"].as_f64().unwrap() > 0.0 && bar["pixels"].as_f64().unwrap() > 30.0,
+        "{bar}"
+    );
+    shot(&c, "02c-fit.png").await;
+    click(&c, "#follow").await;
 
     step(t0, "close the page");
     // Closing the page stops the chair within the stale time (then the

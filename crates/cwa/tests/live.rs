@@ -2,7 +2,7 @@
 //! on a random loopback port round the real-time loop and the simulated
 //! chair, and a client speaking the protocol over TCP.
 
-use cwa_link::server::{serve, Driver, ServerConfig};
+use cwa_link::server::{serve, Admission, Driver, ServerConfig};
 use cwa_runtime::live::{LiveConfig, LiveState, Shared};
 use cwa_sim::live::sim_loop;
 use cwa_sim::Scenario;
@@ -17,6 +17,9 @@ const CORRIDOR: &str = "name = \"corridor\"\n[path]\ncontrol_points = [[0.0, 0.0
 
 const RATE_HZ: f64 = 100.0;
 const STALE_MS: f64 = 100.0;
+
+/// The run's token of every test server here.
+const TOKEN: &str = "test-token-0123456789abcdef0123456789";
 
 struct Server {
     addr: String,
@@ -47,7 +50,12 @@ impl Server {
             stale_ms: STALE_MS,
             fx_max: p.stick.fx_max,
             fy_max: p.stick.fy_max,
+            seat_release_s: 3.0,
         };
+        let admission = Admission::new(
+            Arc::new(cwa_net::Token::parse(TOKEN, "test").unwrap()),
+            cwa_net::Gate::new(8),
+        );
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let sh = shared.clone();
         let stopper = std::thread::spawn(move || {
@@ -61,7 +69,7 @@ impl Server {
                 addr_tx
                     .send(listener.local_addr().unwrap().to_string())
                     .unwrap();
-                serve(listener, sh, Arc::new(Driver::default()), config).await;
+                serve(listener, sh, Arc::new(Driver::default()), config, admission).await;
             });
             worker.join().unwrap();
         });
@@ -121,7 +129,7 @@ impl Client {
             seq: 0,
         };
         c.send(&format!(
-            "{{\"type\":\"hello\",\"version\":1,\"role\":\"{role}\"}}"
+            "{{\"type\":\"hello\",\"version\":2,\"role\":\"{role}\",\"token\":\"{TOKEN}\"}}"
         ));
         let reply = c.line();
         (c, reply)

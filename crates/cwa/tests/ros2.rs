@@ -245,13 +245,26 @@ fn issue_13_cyclone_dds_plays_the_robot() {
     )
     .unwrap();
     let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cwa-ros2/tests/cyclone_robot.py");
+    // /state needs the run's token: a token file the test writes, 0600.
+    let token = "ros2-test-token-0123456789abcdef0123";
+    {
+        use std::io::Write;
+        use std::os::unix::fs::OpenOptionsExt;
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(0o600)
+            .open(dir.join("token"))
+            .unwrap();
+        writeln!(f, "{token}").unwrap();
+    }
     let b = sh(&cwa());
     let o = in_netns(
         &dir,
         &format!(
             "CYCLONEDDS_URI=file://{}/cyclone.xml python3 {} 10 7 > robot.json 2> robot.err & \
-             (sleep 5; python3 -c 'import urllib.request as u; print(u.urlopen(\"http://127.0.0.1:8080/state\").read().decode())' > state.json) & \
-             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --record rec --http 127.0.0.1:8080 > node.out 2> node.err; s=$?; wait; exit $s",
+             (sleep 5; python3 -c 'import urllib.request as u; print(u.urlopen(u.Request(\"http://127.0.0.1:8080/state\", headers={{\"Authorization\": \"Bearer {token}\"}})).read().decode())' > state.json) & \
+             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --record rec --http 127.0.0.1:8080 --token-file token > node.out 2> node.err; s=$?; wait; exit $s",
             dir.display(),
             sh(&robot)
         ),

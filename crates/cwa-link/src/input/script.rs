@@ -1,6 +1,6 @@
 //! `--input script:FILE`: a scripted stick, keyframes held until the next.
 
-use super::{InputError, Sample, StickSource};
+use super::{InputError, Sample, StickScale, StickSource};
 use serde::Deserialize;
 
 /// What a script does when its `duration_s` is over.
@@ -86,6 +86,23 @@ impl Script {
         Ok(s)
     }
 
+    /// Checks every keyframe against the controller's full stick (the
+    /// welcome's `fx_max`, `fy_max`): a script that would send a frame the
+    /// server refuses is refused before it drives.
+    pub fn check_scale(&self, scale: StickScale, label: &str) -> Result<(), String> {
+        for (i, k) in self.keyframes.iter().enumerate() {
+            for (name, v, max) in [("fx", k.fx, scale.fx_max), ("fy", k.fy, scale.fy_max)] {
+                if v.abs() > max * (1.0 + 1e-9) {
+                    return Err(format!(
+                        "{label}: keyframes[{i}].{name} = {v} is beyond the controller's full \
+                         stick ±{max}; nothing was sent"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The stick at `t_s` (neutral before the first keyframe).
     pub fn at(&self, t_s: f64) -> (f64, f64) {
         let i = self.keyframes.partition_point(|k| k.t_s <= t_s);
@@ -101,6 +118,12 @@ impl Script {
 impl StickSource for ScriptSource {
     fn rate_hz(&self) -> f64 {
         self.script.rate_hz
+    }
+
+    fn welcome(&mut self, scale: StickScale) -> Result<(), InputError> {
+        self.script
+            .check_scale(scale, "the script")
+            .map_err(InputError)
     }
 
     fn sample(&mut self, t_s: f64) -> Result<Sample, InputError> {
@@ -151,6 +174,30 @@ mod tests {
         assert_eq!(src.sample(2.0).unwrap(), Sample::Stick(6.0, -2.0));
         // Past duration_s, "hold" keeps the last value.
         assert_eq!(src.sample(9.0).unwrap(), Sample::Stick(6.0, -2.0));
+        // Beyond the welcome's full stick: refused before driving.
+        let s = Script::parse(
+            "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 1, fx = 11, fy = 0 }]\nat_end = \"hold\"\n",
+            "s.toml",
+        )
+        .unwrap();
+        let scale = StickScale {
+            fx_max: 10.0,
+            fy_max: 10.0,
+        };
+        let e = ScriptSource::new(s.clone()).welcome(scale).unwrap_err().0;
+        assert!(
+            e.contains("keyframes[1].fx = 11") && e.contains("±10"),
+            "{e}"
+        );
+        assert!(s
+            .check_scale(
+                StickScale {
+                    fx_max: 11.0,
+                    fy_max: 1.0
+                },
+                "s"
+            )
+            .is_ok());
         for (bad, key) in [
             ("rate_hz = 10\nduration_s = 3\nkeyframes = []\nat_end = \"hold\"\n", "rate_hz"),
             ("rate_hz = 50\nduration_s = nan\nkeyframes = []\nat_end = \"hold\"\n", "duration_s"),

@@ -3,6 +3,8 @@
 //! session, chromedriver, and a headless Chromium session.
 #![allow(dead_code)]
 
+pub mod proxy;
+
 use fantoccini::{Client, ClientBuilder};
 use serde_json::json;
 use std::io::{BufRead, BufReader, Read};
@@ -66,14 +68,33 @@ impl Proc {
     }
 }
 
-/// `cwa serve` on random loopback ports: (process, http address).
-pub fn serve(dir: &Path) -> (Proc, String) {
+/// A running `cwa serve` and what it announced.
+pub struct Served {
+    /// The process (stopped when dropped).
+    pub proc: Proc,
+    /// The HTTP address, `HOST:PORT`.
+    pub http: String,
+    /// The link's address, `HOST:PORT`.
+    pub link: String,
+    /// The run's token, from the `open …/?token=` line.
+    pub token: String,
+    /// Every stdout line up to the `open` line.
+    pub said: Vec<String>,
+}
+
+/// `cwa serve` on random loopback ports for 300 s (see [`serve_with`]).
+pub fn serve(dir: &Path) -> Served {
     serve_for(dir, 300.0)
 }
 
 /// `cwa serve` on random loopback ports for `seconds`, its paths in
-/// `dir/paths` and its recording in `dir/rec`: (process, http address).
-pub fn serve_for(dir: &Path, seconds: f64) -> (Proc, String) {
+/// `dir/paths` and its recording in `dir/rec`.
+pub fn serve_for(dir: &Path, seconds: f64) -> Served {
+    serve_with(dir, seconds, &[])
+}
+
+/// [`serve_for`] with more flags; waits for the `open …` line.
+pub fn serve_with(dir: &Path, seconds: f64, extra: &[&str]) -> Served {
     let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
         .args([
             "serve",
@@ -88,25 +109,135 @@ pub fn serve_for(dir: &Path, seconds: f64) -> (Proc, String) {
         .arg(dir.join("paths"))
         .arg("--record")
         .arg(dir.join("rec"))
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
     let mut out = BufReader::new(child.stdout.take().unwrap());
-    let mut http = None;
-    for _ in 0..2 {
+    let (mut http, mut link, mut token) = (None, None, None);
+    let mut said = Vec::new();
+    while token.is_none() {
         let mut line = String::new();
-        out.read_line(&mut line).unwrap();
-        if let Some(a) = line.trim().strip_prefix("http listening on http://") {
+        if out.read_line(&mut line).unwrap() == 0 {
+            panic!("cwa serve ended before its open line: {said:?}");
+        }
+        let l = line.trim().to_string();
+        if let Some(a) = l.strip_prefix("link listening on ") {
+            link = Some(a.to_string());
+        }
+        if let Some(a) = l
+            .strip_prefix("http listening on http://")
+            .or_else(|| l.strip_prefix("http listening on https://"))
+        {
             http = Some(a.to_string());
         }
+        if let Some((_, t)) = l
+            .strip_prefix("open ")
+            .and_then(|u| u.split_once("/?token="))
+        {
+            token = Some(t.to_string());
+        }
+        said.push(l);
     }
     // Keep reading stdout so the server never blocks on a full pipe.
     std::thread::spawn(move || {
         let mut sink = String::new();
         let _ = out.read_to_string(&mut sink);
     });
-    (Proc(child), http.expect("the http address"))
+    Served {
+        proc: Proc(child),
+        http: http.expect("the http address"),
+        link: link.unwrap_or_default(),
+        token: token.unwrap(),
+        said,
+    }
+}
+
+/// An HTTP reply.
+#[derive(Debug, Clone)]
+pub struct Reply {
+    /// The status code.
+    pub status: u16,
+    /// The header block, lowercased names.
+    pub headers: String,
+    /// The body.
+    pub body: String,
+}
+
+impl Reply {
+    /// The body as JSON (`Null` if it is not).
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::from_str(&self.body).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// One HTTP/1.1 request to `addr` (`Host: addr` unless `headers` names
+/// another), closed after the reply.
+pub fn request(
+    addr: &str,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: Option<&str>,
+) -> Reply {
+    use std::io::Write;
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut head = format!("{method} {path} HTTP/1.1\r\nConnection: close\r\n");
+    if !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host")) {
+        head.push_str(&format!("Host: {addr}\r\n"));
+    }
+    for (k, v) in headers {
+        head.push_str(&format!("{k}: {v}\r\n"));
+    }
+    let body = body.unwrap_or("");
+    head.push_str(&format!("Content-Length: {}\r\n\r\n", body.len()));
+    s.write_all(head.as_bytes()).unwrap();
+    s.write_all(body.as_bytes()).unwrap();
+    let mut resp = Vec::new();
+    let _ = s.read_to_end(&mut resp);
+    let resp = String::from_utf8_lossy(&resp).into_owned();
+    let status = resp.get(9..12).and_then(|c| c.parse().ok()).unwrap_or(0);
+    let (h, b) = resp.split_once("\r\n\r\n").unwrap_or((&resp, ""));
+    Reply {
+        status,
+        headers: h.to_ascii_lowercase(),
+        body: b.to_string(),
+    }
+}
+
+/// A request with the run's token (`Authorization: Bearer`) and, with a
+/// body, `Content-Type: application/json`.
+pub fn authed(addr: &str, token: &str, method: &str, path: &str, body: Option<&str>) -> Reply {
+    let bearer = format!("Bearer {token}");
+    let mut h = vec![("Authorization", bearer.as_str())];
+    if method != "GET" {
+        h.push(("Content-Type", "application/json"));
+    }
+    request(addr, method, path, &h, body)
+}
+
+/// `GET /state` with the token, as JSON.
+pub fn state(addr: &str, token: &str) -> serde_json::Value {
+    authed(addr, token, "GET", "/state", None).json()
+}
+
+/// A WebSocket to `path` of `addr` with the token's bearer header and
+/// this server's own origin.
+pub fn websocket(
+    addr: &str,
+    token: &str,
+    path: &str,
+) -> tungstenite::WebSocket<std::net::TcpStream> {
+    use tungstenite::client::IntoClientRequest;
+    let mut req = format!("ws://{addr}{path}").into_client_request().unwrap();
+    let h = req.headers_mut();
+    h.insert("Authorization", format!("Bearer {token}").parse().unwrap());
+    h.insert("Origin", format!("http://{addr}").parse().unwrap());
+    let (ws, _) = tungstenite::client::client(req, std::net::TcpStream::connect(addr).unwrap())
+        .expect("the WebSocket upgrade");
+    ws
 }
 
 /// `cwa replay RECORDING --out OUT`, which must say bit-identical: the
@@ -172,9 +303,42 @@ pub async fn browser(port: u16, profile: &Path) -> Client {
             ],
         }),
     );
+    // Chromium's own console log, resource errors included.
+    caps.insert("goog:loggingPrefs".into(), json!({ "browser": "ALL" }));
     ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
         .capabilities(caps)
         .connect(&format!("http://127.0.0.1:{port}"))
         .await
         .expect("a WebDriver session in headless Chromium")
+}
+
+/// chromedriver's log of the browser's console (`POST /se/log`).
+#[derive(Debug)]
+struct BrowserLog;
+
+impl fantoccini::wd::WebDriverCompatibleCommand for BrowserLog {
+    fn endpoint(
+        &self,
+        base_url: &url::Url,
+        session_id: Option<&str>,
+    ) -> Result<url::Url, url::ParseError> {
+        base_url.join(&format!("session/{}/se/log", session_id.unwrap_or("")))
+    }
+
+    fn method_and_body(&self, _request_url: &url::Url) -> (http::Method, Option<String>) {
+        (
+            http::Method::POST,
+            Some(r#"{"type":"browser"}"#.to_string()),
+        )
+    }
+}
+
+/// The entries of Chromium's console log since the last call (level,
+/// message, source), as chromedriver keeps them.
+pub async fn browser_log(c: &Client) -> Vec<serde_json::Value> {
+    match c.issue_cmd(BrowserLog).await {
+        Ok(serde_json::Value::Array(a)) => a,
+        Ok(other) => panic!("unexpected browser log {other}"),
+        Err(e) => panic!("chromedriver's browser log: {e}"),
+    }
 }

@@ -1,0 +1,63 @@
+//! What the CWA's servers trust, and how they keep a flood from the
+//! driver: shared by the link server (`cwa-link`), the web server
+//! (`cwa-web`) and the joystick client.
+//!
+//! - [`token`]: the run's secret, made fresh or read from a private file,
+//!   compared in constant time;
+//! - [`bind`]: the loopback rule (nothing listens beyond loopback unless
+//!   `--remote`, which turns TLS on);
+//! - [`tls`]: the server's certificate (PEM files, or self-signed and kept
+//!   so its fingerprint stays the same) and the client that trusts one
+//!   pinned certificate;
+//! - [`host`]: the same-host and same-origin rule against DNS rebinding and
+//!   foreign pages;
+//! - [`gate`]: admission caps that evict silent strangers first;
+//! - [`limits`]: open-file limits, accept back-off, TCP keepalive;
+//! - [`stream`]: plain and TLS connections as one stream type.
+//!
+//! The threat model is in `docs/SECURITY.md`.
+#![warn(missing_docs)]
+
+pub mod bind;
+pub mod gate;
+pub mod host;
+pub mod limits;
+pub mod stream;
+pub mod tls;
+pub mod token;
+
+pub use bind::resolve_bind;
+pub use gate::{Cap, CapGuard, Full, Gate, Pass};
+pub use host::HostRule;
+pub use limits::{raise_nofile_limit, tune_stream, AcceptBackoff};
+pub use stream::{connect, Acceptor, ClientConn, Conn, ServerConn};
+pub use tls::{pinned_client_config, server_name, ClientTls, Fingerprint, TlsIdentity};
+pub use token::Token;
+
+use thiserror::Error;
+
+/// Why a trust setting was refused.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum NetError {
+    /// A token that is too short or holds other characters.
+    #[error("{0}")]
+    BadToken(String),
+    /// A secret's file that others may read, or not ours.
+    #[error("{0}")]
+    NotPrivate(String),
+    /// A bind address refused by the loopback rule, or unresolvable.
+    #[error("{0}")]
+    Bind(String),
+    /// A certificate, key or TLS setting.
+    #[error("TLS: {0}")]
+    Tls(String),
+    /// A pin that is not `sha256:` and 64 hex digits.
+    #[error("--pin {0}")]
+    BadPin(String),
+    /// A file could not be read or written.
+    #[error("{0}")]
+    Io(String),
+    /// The operating system's random generator failed.
+    #[error("the operating system's random generator failed")]
+    Random,
+}

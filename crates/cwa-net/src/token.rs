@@ -1,0 +1,220 @@
+//! The run's secret: a random token every client must show.
+//!
+//! A fresh token has 256 bits from the operating system's generator,
+//! written as 64 lowercase hex digits (URL-safe). A token read from a file
+//! (`--token-file`) must be at least 32 characters of `A–Z a–z 0–9 - _ . ~`
+//! (at least 128 bits as hex, more as base64url), in a file that only its
+//! owner can read or write (mode 0600 or stricter). Tokens are compared in
+//! constant time.
+
+use crate::NetError;
+use std::io::Write;
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+use std::path::Path;
+use subtle::ConstantTimeEq;
+
+/// The fewest characters a token may have (128 bits as hex digits).
+pub const MIN_TOKEN_CHARS: usize = 32;
+
+/// The most characters a token may have.
+pub const MAX_TOKEN_CHARS: usize = 256;
+
+/// A run's secret. Its `Debug` form hides the value.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Token(String);
+
+impl std::fmt::Debug for Token {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Token(<{} characters>)", self.0.len())
+    }
+}
+
+impl Token {
+    /// A fresh token: 32 random bytes from the operating system, as 64
+    /// lowercase hex digits.
+    pub fn generate() -> Result<Self, NetError> {
+        use ring::rand::SecureRandom;
+        let mut bytes = [0u8; 32];
+        ring::rand::SystemRandom::new()
+            .fill(&mut bytes)
+            .map_err(|_| NetError::Random)?;
+        Ok(Self(hex(&bytes)))
+    }
+
+    /// Checks `text` as a token: 32 to 256 URL-safe characters
+    /// (`A–Z a–z 0–9 - _ . ~`); `what` names where it came from.
+    pub fn parse(text: &str, what: &str) -> Result<Self, NetError> {
+        let t = text.trim();
+        let n = t.chars().count();
+        if !(MIN_TOKEN_CHARS..=MAX_TOKEN_CHARS).contains(&n) {
+            return Err(NetError::BadToken(format!(
+                "{what}: a token has {MIN_TOKEN_CHARS} to {MAX_TOKEN_CHARS} characters, this one {n}"
+            )));
+        }
+        if let Some(c) = t
+            .chars()
+            .find(|c| !(c.is_ascii_alphanumeric() || "-_.~".contains(*c)))
+        {
+            return Err(NetError::BadToken(format!(
+                "{what}: a token holds only A-Z a-z 0-9 - _ . ~ (found {c:?})"
+            )));
+        }
+        Ok(Self(t.to_string()))
+    }
+
+    /// Reads the token of `file`, refusing a file that its group or
+    /// others may read or write (mode 0600 or stricter is required), a
+    /// symbolic link, or a file that is not the current user's.
+    pub fn read_file(file: &Path) -> Result<Self, NetError> {
+        let what = file.display().to_string();
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(file)
+            .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
+        let meta = f
+            .metadata()
+            .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
+        check_private(&meta, &what)?;
+        let mut text = String::new();
+        use std::io::Read;
+        f.take(MAX_TOKEN_CHARS as u64 + 2)
+            .read_to_string(&mut text)
+            .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
+        Self::parse(&text, &what)
+    }
+
+    /// The token of `file`; when there is no such file, a fresh token is
+    /// written to it first (created with mode 0600, never over an existing
+    /// file), so that a joystick on the same machine can read it.
+    pub fn read_or_create(file: &Path) -> Result<(Self, bool), NetError> {
+        match std::fs::symlink_metadata(file) {
+            Ok(_) => Ok((Self::read_file(file)?, false)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let t = Self::generate()?;
+                let what = file.display().to_string();
+                let mut f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .mode(0o600)
+                    .custom_flags(libc::O_NOFOLLOW)
+                    .open(file)
+                    .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
+                f.write_all(format!("{}\n", t.0).as_bytes())
+                    .and_then(|()| f.sync_all())
+                    .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
+                Ok((t, true))
+            }
+            Err(e) => Err(NetError::Io(format!("{}: {e}", file.display()))),
+        }
+    }
+
+    /// The token's text (to print in the page's address, once).
+    pub fn expose(&self) -> &str {
+        &self.0
+    }
+
+    /// Whether `candidate` is this token, in time independent of where
+    /// the two differ (a different length is refused at once: the length
+    /// is no secret).
+    pub fn matches(&self, candidate: &str) -> bool {
+        let (a, b) = (self.0.as_bytes(), candidate.as_bytes());
+        a.len() == b.len() && bool::from(a.ct_eq(b))
+    }
+}
+
+/// Refuses a file that is not the current user's, or that its group or
+/// others may read or write.
+pub(crate) fn check_private(meta: &std::fs::Metadata, what: &str) -> Result<(), NetError> {
+    let mode = meta.mode() & 0o777;
+    if mode & 0o077 != 0 {
+        return Err(NetError::NotPrivate(format!(
+            "{what}: mode {mode:04o} lets others read it; make it 0600 (chmod 600 {what})"
+        )));
+    }
+    // SAFETY: geteuid has no preconditions.
+    let me = unsafe { libc::geteuid() };
+    if meta.uid() != me {
+        return Err(NetError::NotPrivate(format!(
+            "{what}: owned by user {}, not by this process's user {me}",
+            meta.uid()
+        )));
+    }
+    Ok(())
+}
+
+/// Lowercase hex digits of `bytes`.
+pub fn hex(bytes: &[u8]) -> String {
+    const DIGITS: &[u8; 16] = b"0123456789abcdef";
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for b in bytes {
+        s.push(DIGITS[usize::from(b >> 4)] as char);
+        s.push(DIGITS[usize::from(b & 15)] as char);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::PermissionsExt;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("cwa-net-token-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn fresh_tokens_are_long_url_safe_and_different() {
+        let a = Token::generate().unwrap();
+        let b = Token::generate().unwrap();
+        assert_eq!(a.expose().len(), 64);
+        assert!(a.expose().chars().all(|c| c.is_ascii_hexdigit()));
+        assert_ne!(a, b);
+        assert!(a.matches(a.expose()));
+        assert!(!a.matches(b.expose()));
+        assert!(!a.matches(""));
+        assert!(!a.matches(&a.expose()[..63]));
+        assert!(!format!("{a:?}").contains(a.expose()), "Debug hides it");
+    }
+
+    #[test]
+    fn short_or_odd_tokens_are_refused_with_the_reason() {
+        let e = Token::parse("abc", "t").unwrap_err().to_string();
+        assert!(e.contains("32 to 256") && e.contains("3"), "{e}");
+        let e = Token::parse(&format!("{}/", "a".repeat(40)), "t")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'/'"), "{e}");
+        assert!(Token::parse(&format!(" {}\n", "a".repeat(40)), "t").is_ok());
+    }
+
+    #[test]
+    fn token_files_must_be_private() {
+        let d = temp("files");
+        let f = d.join("token");
+        std::fs::write(&f, "a".repeat(40)).unwrap();
+        std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o644)).unwrap();
+        let e = Token::read_file(&f).unwrap_err().to_string();
+        assert!(e.contains("0644") && e.contains("chmod 600"), "{e}");
+        std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o600)).unwrap();
+        assert_eq!(Token::read_file(&f).unwrap().expose(), "a".repeat(40));
+        std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o400)).unwrap();
+        assert!(Token::read_file(&f).is_ok(), "0400 is stricter");
+        // A symbolic link is not followed.
+        let link = d.join("link");
+        std::os::unix::fs::symlink(&f, &link).unwrap();
+        assert!(Token::read_file(&link).is_err());
+        // Created when missing, 0600, and read back the same.
+        let g = d.join("new");
+        let (t, created) = Token::read_or_create(&g).unwrap();
+        assert!(created);
+        let mode = std::fs::metadata(&g).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
+        let (again, created) = Token::read_or_create(&g).unwrap();
+        assert!(!created && again == t);
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -1,0 +1,398 @@
+//! `cwa bench flood`: the driver's round trip while strangers flood the
+//! server, beside the same figure before the flood, in one run.
+//!
+//! A real `cwa serve` (this binary, on the built-in lab scenario) runs as a
+//! child process. A scripted driver holds the link at 50 Hz over loopback
+//! TCP and times each frame's reply; a watcher polls `GET /state` with the
+//! token every 100 ms on a fresh connection. After a quiet phase, the flood
+//! starts from loopback and lasts as long:
+//!
+//! - 1 500 WebSocket upgrades of `/ws` (half without the token) that stay
+//!   open and never read;
+//! - 1 000 TCP link connections that stay idle (each comes back 2.2 s after
+//!   it was opened, as the server drops silent strangers);
+//! - 200 HTTP clients that send their headers one byte a second (each comes
+//!   back when cut).
+//!
+//! Reported: the driver's round trip p50/p99/max before and during, the
+//! replies that said `stale`, `/state` latency, and serve's CPU. Goal: p99
+//! during ≤ 3 × p99 before (or ≤ 5 ms), no stale reply, `/state` p99 ≤
+//! 100 ms.
+
+use anyhow::{bail, Context, Result};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The phases: 0 before, 1 during the flood, 2 over.
+const BEFORE: u8 = 0;
+const DURING: u8 = 1;
+const OVER: u8 = 2;
+
+struct Announced {
+    link: String,
+    http: String,
+    token: String,
+}
+
+fn read_announcements(out: &mut impl BufRead) -> Result<Announced> {
+    let (mut link, mut http, mut token) = (None, None, None);
+    while token.is_none() {
+        let mut l = String::new();
+        if out.read_line(&mut l)? == 0 {
+            bail!("cwa serve ended before it announced its addresses");
+        }
+        let l = l.trim();
+        if let Some(a) = l.strip_prefix("link listening on ") {
+            link = Some(a.to_string());
+        }
+        if let Some(a) = l.strip_prefix("http listening on http://") {
+            http = Some(a.to_string());
+        }
+        if let Some((_, t)) = l.split_once("/?token=") {
+            token = Some(t.to_string());
+        }
+    }
+    Ok(Announced {
+        link: link.context("no link address")?,
+        http: http.context("no http address")?,
+        token: token.context("no token")?,
+    })
+}
+
+/// Seconds of CPU (user + system) of process `pid`.
+fn cpu_s(pid: u32) -> f64 {
+    let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+        return f64::NAN;
+    };
+    let Some((_, rest)) = stat.rsplit_once(')') else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // SAFETY: sysconf has no preconditions.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
+    match (
+        f.get(11).and_then(|v| v.parse::<f64>().ok()),
+        f.get(12).and_then(|v| v.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(s)) => (u + s) / hz,
+        _ => f64::NAN,
+    }
+}
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// The driver: 50 Hz stick frames, each reply timed, by phase.
+fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); 2]> {
+    // The joystick computer is a machine of its own: here, a thread with a
+    // larger share of the cores than the flood's (when allowed).
+    let _ = cwa_net::limits::set_thread_nice(-10);
+    let s = TcpStream::connect(&a.link)?;
+    s.set_nodelay(true)?;
+    s.set_read_timeout(Some(Duration::from_secs(5)))?;
+    let mut r = BufReader::new(s.try_clone()?);
+    let mut w = s;
+    writeln!(
+        w,
+        "{{\"type\":\"hello\",\"version\":2,\"role\":\"drive\",\"token\":\"{}\",\"client\":\"cwa bench flood\"}}",
+        a.token
+    )?;
+    let mut line = String::new();
+    r.read_line(&mut line)?;
+    if !line.contains("\"welcome\"") {
+        bail!("the bench's driver was not welcomed: {line}");
+    }
+    let mut out: [(Vec<f64>, u64); 2] = [(Vec::new(), 0), (Vec::new(), 0)];
+    let start = Instant::now();
+    let mut seq = 0u64;
+    loop {
+        let p = phase.load(Ordering::Relaxed);
+        if p == OVER {
+            break;
+        }
+        // Neutral for the first second (the switch-on inhibit), then a
+        // slow push forward.
+        let fx = if start.elapsed().as_secs_f64() < 1.0 {
+            0.0
+        } else {
+            0.5
+        };
+        let t0 = Instant::now();
+        writeln!(
+            w,
+            "{{\"type\":\"stick\",\"seq\":{seq},\"fx\":{fx},\"fy\":0.0}}"
+        )?;
+        line.clear();
+        if r.read_line(&mut line)? == 0 {
+            bail!("the server closed the driver's link");
+        }
+        let rtt_ms = t0.elapsed().as_secs_f64() * 1e3;
+        if start.elapsed().as_secs_f64() > 1.5 {
+            let slot = &mut out[usize::from(p.min(DURING))];
+            slot.0.push(rtt_ms);
+            if line.contains("\"safety\":\"stale\"") {
+                slot.1 += 1;
+            }
+        }
+        seq += 1;
+        let next = start + Duration::from_millis(20 * seq);
+        if let Some(d) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(d);
+        }
+    }
+    Ok(out)
+}
+
+/// `GET /state` with the token on a fresh connection every 100 ms: each
+/// latency (ms), by phase; a failure counts as its time-out.
+fn watch_state(a: &Announced, phase: &AtomicU8) -> [Vec<f64>; 2] {
+    let mut out = [Vec::new(), Vec::new()];
+    while phase.load(Ordering::Relaxed) != OVER {
+        let p = usize::from(phase.load(Ordering::Relaxed).min(DURING));
+        let t0 = Instant::now();
+        let ok = (|| -> std::io::Result<bool> {
+            let mut s = TcpStream::connect(&a.http)?;
+            s.set_read_timeout(Some(Duration::from_secs(5)))?;
+            write!(
+                s,
+                "GET /state HTTP/1.1\r\nHost: {}\r\nAuthorization: Bearer {}\r\nConnection: close\r\n\r\n",
+                a.http, a.token
+            )?;
+            let mut reply = Vec::new();
+            s.read_to_end(&mut reply)?;
+            Ok(reply.starts_with(b"HTTP/1.1 200") && reply.windows(7).any(|w| w == b"\"cycle\""))
+        })()
+        .unwrap_or(false);
+        out[p].push(if ok {
+            t0.elapsed().as_secs_f64() * 1e3
+        } else {
+            5000.0
+        });
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    out
+}
+
+/// The flood, on a runtime of its own, until `stop`.
+async fn flood(
+    http: String,
+    link: String,
+    token: String,
+    stop: Arc<AtomicBool>,
+    opened: Arc<Mutex<[u64; 3]>>,
+) {
+    use tokio::io::AsyncWriteExt;
+    use tokio::net::TcpStream;
+    let mut tasks = Vec::new();
+    for i in 0..1500 {
+        let (http, token, stop, opened) =
+            (http.clone(), token.clone(), stop.clone(), opened.clone());
+        tasks.push(tokio::spawn(async move {
+            let Ok(mut s) = TcpStream::connect(&http).await else { return };
+            let auth = if i % 2 == 0 { format!("Authorization: Bearer {token}\r\n") } else { String::new() };
+            let req = format!(
+                "GET /ws HTTP/1.1\r\nHost: {http}\r\nOrigin: http://{http}\r\n{auth}Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n"
+            );
+            if s.write_all(req.as_bytes()).await.is_ok() {
+                if let Ok(mut o) = opened.lock() {
+                    o[0] += 1;
+                }
+            }
+            // Never read; hold it until the end.
+            while !stop.load(Ordering::Relaxed) {
+                tokio::time::sleep(Duration::from_millis(200)).await;
+            }
+            drop(s);
+        }));
+    }
+    for _ in 0..1000 {
+        let (link, stop, opened) = (link.clone(), stop.clone(), opened.clone());
+        tasks.push(tokio::spawn(async move {
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(s) = TcpStream::connect(&link).await {
+                    if let Ok(mut o) = opened.lock() {
+                        o[1] += 1;
+                    }
+                    tokio::time::sleep(Duration::from_millis(2200)).await;
+                    drop(s);
+                } else {
+                    tokio::time::sleep(Duration::from_millis(200)).await;
+                }
+            }
+        }));
+    }
+    for _ in 0..200 {
+        let (http, stop, opened) = (http.clone(), stop.clone(), opened.clone());
+        tasks.push(tokio::spawn(async move {
+            let head = format!("GET /state HTTP/1.1\r\nHost: {http}\r\nX-Slow: ");
+            while !stop.load(Ordering::Relaxed) {
+                let Ok(mut s) = TcpStream::connect(&http).await else {
+                    tokio::time::sleep(Duration::from_millis(200)).await;
+                    continue;
+                };
+                if let Ok(mut o) = opened.lock() {
+                    o[2] += 1;
+                }
+                for &b in head.as_bytes().iter().chain(std::iter::repeat(&b'a')) {
+                    if stop.load(Ordering::Relaxed) || s.write_all(&[b]).await.is_err() {
+                        break;
+                    }
+                    tokio::time::sleep(Duration::from_secs(1)).await;
+                }
+            }
+        }));
+    }
+    for t in tasks {
+        let _ = t.await;
+    }
+}
+
+/// Runs the benchmark: `seconds` before the flood, `seconds` during.
+pub fn bench_flood(seconds: f64) -> Result<()> {
+    if !(seconds.is_finite() && (2.0..=600.0).contains(&seconds)) {
+        bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
+    }
+    let files = cwa_net::raise_nofile_limit().map_err(anyhow::Error::msg)?;
+    if files < 6000 {
+        bail!("the flood needs 6000 open files; the limit here is {files} (ulimit -Hn)");
+    }
+    let dir = std::env::temp_dir().join(format!("cwa-bench-flood-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut child = Command::new(std::env::current_exe()?)
+        .args([
+            "serve",
+            "--link",
+            "127.0.0.1:0",
+            "--http",
+            "127.0.0.1:0",
+            "--duration-s",
+        ])
+        .arg(format!("{}", 2.0 * seconds + 30.0))
+        .arg("--record")
+        .arg(dir.join("rec"))
+        .arg("--paths")
+        .arg(dir.join("paths"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()?;
+    let pid = child.id();
+    let result = (|| -> Result<()> {
+        let mut out = BufReader::new(child.stdout.take().context("serve's stdout")?);
+        let a = Arc::new(read_announcements(&mut out)?);
+        std::thread::spawn(move || {
+            let mut sink = String::new();
+            let _ = out.read_to_string(&mut sink);
+        });
+        let phase = Arc::new(AtomicU8::new(BEFORE));
+        let driver = {
+            let (a, phase) = (a.clone(), phase.clone());
+            std::thread::spawn(move || drive(&a, &phase))
+        };
+        let watcher = {
+            let (a, phase) = (a.clone(), phase.clone());
+            std::thread::spawn(move || watch_state(&a, &phase))
+        };
+        let cpu0 = (cpu_s(pid), Instant::now());
+        std::thread::sleep(Duration::from_secs_f64(seconds));
+        let cpu1 = (cpu_s(pid), Instant::now());
+        phase.store(DURING, Ordering::Relaxed);
+        let stop = Arc::new(AtomicBool::new(false));
+        let opened = Arc::new(Mutex::new([0u64; 3]));
+        let flooder = {
+            let (http, link, token) = (a.http.clone(), a.link.clone(), a.token.clone());
+            let (stop, opened) = (stop.clone(), opened.clone());
+            std::thread::spawn(move || -> Result<()> {
+                let rt = tokio::runtime::Builder::new_current_thread()
+                    .enable_all()
+                    .build()?;
+                rt.block_on(flood(http, link, token, stop, opened));
+                Ok(())
+            })
+        };
+        std::thread::sleep(Duration::from_secs_f64(seconds));
+        let cpu2 = (cpu_s(pid), Instant::now());
+        phase.store(OVER, Ordering::Relaxed);
+        stop.store(true, Ordering::Relaxed);
+        let rtt = driver
+            .join()
+            .map_err(|_| anyhow::anyhow!("the driver panicked"))??;
+        let mut states = watcher
+            .join()
+            .map_err(|_| anyhow::anyhow!("the watcher panicked"))?;
+        flooder
+            .join()
+            .map_err(|_| anyhow::anyhow!("the flood panicked"))??;
+        let opened = *opened.lock().map_err(|_| anyhow::anyhow!("poisoned"))?;
+        let cpu = |(c0, t0): (f64, Instant), (c1, t1): (f64, Instant)| {
+            100.0 * (c1 - c0) / (t1 - t0).as_secs_f64()
+        };
+        let [(mut before, stale_before), (mut during, stale_during)] = rtt;
+        let (b50, b99, bmax) = (
+            quantile(&mut before, 0.5),
+            quantile(&mut before, 0.99),
+            quantile(&mut before, 1.0),
+        );
+        let (d50, d99, dmax) = (
+            quantile(&mut during, 0.5),
+            quantile(&mut during, 0.99),
+            quantile(&mut during, 1.0),
+        );
+        let (s_b99, s_d99) = (
+            quantile(&mut states[0], 0.99),
+            quantile(&mut states[1], 0.99),
+        );
+        let (s_b50, s_d50) = (quantile(&mut states[0], 0.5), quantile(&mut states[1], 0.5));
+        say!("flood from loopback: {seconds} s quiet, then {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients");
+        say!(
+            "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP",
+            opened[0],
+            opened[1],
+            opened[2]
+        );
+        say!("| figure | before | during | goal |");
+        say!("|---|---|---|---|");
+        say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | |");
+        say!(
+            "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | ≤ 3 × before ({:.3}) or ≤ 5: {} |",
+            3.0 * b99,
+            if d99 <= 3.0 * b99 || d99 <= 5.0 { "met" } else { "NOT met" }
+        );
+        say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | |");
+        say!("| frames timed | {} | {} | |", before.len(), during.len());
+        say!(
+            "| replies saying stale | {stale_before} | {stale_during} | 0: {} |",
+            if stale_before + stale_during == 0 {
+                "met"
+            } else {
+                "NOT met"
+            }
+        );
+        say!("| GET /state p50 (ms) | {s_b50:.2} | {s_d50:.2} | |");
+        say!(
+            "| GET /state p99 (ms) | {s_b99:.2} | {s_d99:.2} | ≤ 100: {} |",
+            if s_d99 <= 100.0 { "met" } else { "NOT met" }
+        );
+        say!(
+            "| serve's CPU (% of one core) | {:.0} | {:.0} | |",
+            cpu(cpu0, cpu1),
+            cpu(cpu1, cpu2)
+        );
+        say!("| p99 during / before | | {:.2} | ≤ 3 |", d99 / b99);
+        Ok(())
+    })();
+    let _ = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status();
+    let _ = child.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
