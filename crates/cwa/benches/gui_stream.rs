@@ -46,7 +46,9 @@ async fn main() {
     let (addr, token) = (served.http.clone(), served.token.clone());
     let _browser_processes = support::ProfileGuard(dir.join("profile"));
     let c = support::browser(port, &dir.join("profile")).await;
-    c.goto(&format!("http://{addr}/?token={token}")).await.unwrap();
+    c.goto(&format!("http://{addr}/?token={token}"))
+        .await
+        .unwrap();
     let t = Instant::now();
     while c
         .execute("return window.cwaReady === true && !!window.cwa.st", vec![])

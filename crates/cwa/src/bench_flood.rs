@@ -14,10 +14,14 @@
 //! - 200 HTTP clients that send their headers one byte a second (each comes
 //!   back when cut).
 //!
-//! Reported: the driver's round trip p50/p99/max before and during, the
+//! A third phase as long: two clients with the token loop
+//! `POST /api/paths/preview` of 10 000 control points (the heaviest request
+//! a client may make), each as fast as it is answered.
+//!
+//! Reported: the driver's round trip p50/p99/max in each phase, the
 //! replies that said `stale`, `/state` latency, and serve's CPU. Goal: p99
-//! during ≤ 3 × p99 before (or ≤ 5 ms), no stale reply, `/state` p99 ≤
-//! 100 ms.
+//! during the flood ≤ 3 × p99 before (or ≤ 5 ms), no stale reply, `/state`
+//! p99 ≤ 100 ms.
 
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, BufReader, Read, Write};
@@ -27,10 +31,14 @@ use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// The phases: 0 before, 1 during the flood, 2 over.
+/// The phases: before, during the flood, during the heavy requests, over.
 const BEFORE: u8 = 0;
 const DURING: u8 = 1;
-const OVER: u8 = 2;
+const HEAVY: u8 = 2;
+const OVER: u8 = 3;
+
+/// Timed phases.
+const PHASES: usize = 3;
 
 struct Announced {
     link: String,
@@ -92,7 +100,7 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 /// The driver: 50 Hz stick frames, each reply timed, by phase.
-fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); 2]> {
+fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
     // The joystick computer is a machine of its own: here, a thread with a
     // larger share of the cores than the flood's (when allowed).
     let _ = cwa_net::limits::set_thread_nice(-10);
@@ -111,7 +119,7 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); 2]> {
     if !line.contains("\"welcome\"") {
         bail!("the bench's driver was not welcomed: {line}");
     }
-    let mut out: [(Vec<f64>, u64); 2] = [(Vec::new(), 0), (Vec::new(), 0)];
+    let mut out: [(Vec<f64>, u64); PHASES] = Default::default();
     let start = Instant::now();
     let mut seq = 0u64;
     loop {
@@ -137,7 +145,7 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); 2]> {
         }
         let rtt_ms = t0.elapsed().as_secs_f64() * 1e3;
         if start.elapsed().as_secs_f64() > 1.5 {
-            let slot = &mut out[usize::from(p.min(DURING))];
+            let slot = &mut out[usize::from(p)];
             slot.0.push(rtt_ms);
             if line.contains("\"safety\":\"stale\"") {
                 slot.1 += 1;
@@ -154,10 +162,14 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); 2]> {
 
 /// `GET /state` with the token on a fresh connection every 100 ms: each
 /// latency (ms), by phase; a failure counts as its time-out.
-fn watch_state(a: &Announced, phase: &AtomicU8) -> [Vec<f64>; 2] {
-    let mut out = [Vec::new(), Vec::new()];
-    while phase.load(Ordering::Relaxed) != OVER {
-        let p = usize::from(phase.load(Ordering::Relaxed).min(DURING));
+fn watch_state(a: &Announced, phase: &AtomicU8) -> [Vec<f64>; PHASES] {
+    let mut out: [Vec<f64>; PHASES] = Default::default();
+    loop {
+        let p = phase.load(Ordering::Relaxed);
+        if p == OVER {
+            break;
+        }
+        let p = usize::from(p);
         let t0 = Instant::now();
         let ok = (|| -> std::io::Result<bool> {
             let mut s = TcpStream::connect(&a.http)?;
@@ -256,7 +268,44 @@ async fn flood(
     }
 }
 
-/// Runs the benchmark: `seconds` before the flood, `seconds` during.
+/// Loops `POST /api/paths/preview` of 10 000 control points with the
+/// token until the phase is over: the requests answered.
+fn heavy_client(a: &Announced, phase: &AtomicU8) -> u64 {
+    let points: Vec<String> = (0..10_000)
+        .map(|i| {
+            let x = i as f64 * 0.5;
+            format!("[{x}, {:.3}]", (x * 0.05).sin())
+        })
+        .collect();
+    let body = format!("{{\"control_points\": [{}]}}", points.join(", "));
+    let mut answered = 0;
+    while phase.load(Ordering::Relaxed) == HEAVY {
+        let ok = (|| -> std::io::Result<bool> {
+            let mut s = TcpStream::connect(&a.http)?;
+            s.set_read_timeout(Some(Duration::from_secs(30)))?;
+            write!(
+                s,
+                "POST /api/paths/preview HTTP/1.1\r\nHost: {}\r\nAuthorization: Bearer {}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+                a.http,
+                a.token,
+                body.len()
+            )?;
+            let mut reply = Vec::new();
+            s.read_to_end(&mut reply)?;
+            Ok(reply.starts_with(b"HTTP/1.1 200"))
+        })()
+        .unwrap_or(false);
+        if ok {
+            answered += 1;
+        } else {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+    answered
+}
+
+/// Runs the benchmark: `seconds` before the flood, `seconds` during, and
+/// `seconds` of heavy requests.
 pub fn bench_flood(seconds: f64) -> Result<()> {
     if !(seconds.is_finite() && (2.0..=600.0).contains(&seconds)) {
         bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
@@ -276,7 +325,7 @@ pub fn bench_flood(seconds: f64) -> Result<()> {
             "127.0.0.1:0",
             "--duration-s",
         ])
-        .arg(format!("{}", 2.0 * seconds + 30.0))
+        .arg(format!("{}", 3.0 * seconds + 30.0))
         .arg("--record")
         .arg(dir.join("rec"))
         .arg("--paths")
@@ -320,73 +369,82 @@ pub fn bench_flood(seconds: f64) -> Result<()> {
         };
         std::thread::sleep(Duration::from_secs_f64(seconds));
         let cpu2 = (cpu_s(pid), Instant::now());
-        phase.store(OVER, Ordering::Relaxed);
         stop.store(true, Ordering::Relaxed);
+        flooder
+            .join()
+            .map_err(|_| anyhow::anyhow!("the flood panicked"))??;
+        phase.store(HEAVY, Ordering::Relaxed);
+        let heavy: Vec<_> = (0..2)
+            .map(|_| {
+                let (a, phase) = (a.clone(), phase.clone());
+                std::thread::spawn(move || heavy_client(&a, &phase))
+            })
+            .collect();
+        std::thread::sleep(Duration::from_secs_f64(seconds));
+        let cpu3 = (cpu_s(pid), Instant::now());
+        phase.store(OVER, Ordering::Relaxed);
+        let previews: u64 = heavy.into_iter().map(|h| h.join().unwrap_or(0)).sum();
         let rtt = driver
             .join()
             .map_err(|_| anyhow::anyhow!("the driver panicked"))??;
         let mut states = watcher
             .join()
             .map_err(|_| anyhow::anyhow!("the watcher panicked"))?;
-        flooder
-            .join()
-            .map_err(|_| anyhow::anyhow!("the flood panicked"))??;
         let opened = *opened.lock().map_err(|_| anyhow::anyhow!("poisoned"))?;
         let cpu = |(c0, t0): (f64, Instant), (c1, t1): (f64, Instant)| {
             100.0 * (c1 - c0) / (t1 - t0).as_secs_f64()
         };
-        let [(mut before, stale_before), (mut during, stale_during)] = rtt;
-        let (b50, b99, bmax) = (
-            quantile(&mut before, 0.5),
-            quantile(&mut before, 0.99),
-            quantile(&mut before, 1.0),
-        );
-        let (d50, d99, dmax) = (
-            quantile(&mut during, 0.5),
-            quantile(&mut during, 0.99),
-            quantile(&mut during, 1.0),
-        );
-        let (s_b99, s_d99) = (
-            quantile(&mut states[0], 0.99),
-            quantile(&mut states[1], 0.99),
-        );
-        let (s_b50, s_d50) = (quantile(&mut states[0], 0.5), quantile(&mut states[1], 0.5));
-        say!("flood from loopback: {seconds} s quiet, then {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients");
+        let [(mut before, stale_before), (mut during, stale_during), (mut heavy_rtt, stale_heavy)] =
+            rtt;
+        let q = |v: &mut Vec<f64>| (quantile(v, 0.5), quantile(v, 0.99), quantile(v, 1.0));
+        let (b50, b99, bmax) = q(&mut before);
+        let (d50, d99, dmax) = q(&mut during);
+        let (h50, h99, hmax) = q(&mut heavy_rtt);
+        let (s_b50, s_b99, _) = q(&mut states[0]);
+        let (s_d50, s_d99, _) = q(&mut states[1]);
+        let (s_h50, s_h99, _) = q(&mut states[2]);
+        let stale = stale_before + stale_during + stale_heavy;
+        let met = |ok: bool| if ok { "met" } else { "NOT met" };
+        say!("flood from loopback: {seconds} s quiet; {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients; {seconds} s of 2 clients looping 10 000-point previews");
         say!(
-            "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP",
-            opened[0],
-            opened[1],
-            opened[2]
+            "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP; previews answered: {previews}",
+            opened[0], opened[1], opened[2]
         );
-        say!("| figure | before | during | goal |");
-        say!("|---|---|---|---|");
-        say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | |");
+        say!("| figure | before | flood | heavy previews | goal |");
+        say!("|---|---|---|---|---|");
+        say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | {h50:.3} | |");
         say!(
-            "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | ≤ 3 × before ({:.3}) or ≤ 5: {} |",
+            "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {h99:.3} | flood ≤ 3 × before ({:.3}) or ≤ 5: {} |",
             3.0 * b99,
-            if d99 <= 3.0 * b99 || d99 <= 5.0 { "met" } else { "NOT met" }
+            met(d99 <= 3.0 * b99 || d99 <= 5.0)
         );
-        say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | |");
-        say!("| frames timed | {} | {} | |", before.len(), during.len());
+        say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | {hmax:.3} | |");
         say!(
-            "| replies saying stale | {stale_before} | {stale_during} | 0: {} |",
-            if stale_before + stale_during == 0 {
-                "met"
-            } else {
-                "NOT met"
-            }
-        );
-        say!("| GET /state p50 (ms) | {s_b50:.2} | {s_d50:.2} | |");
-        say!(
-            "| GET /state p99 (ms) | {s_b99:.2} | {s_d99:.2} | ≤ 100: {} |",
-            if s_d99 <= 100.0 { "met" } else { "NOT met" }
+            "| frames timed | {} | {} | {} | |",
+            before.len(),
+            during.len(),
+            heavy_rtt.len()
         );
         say!(
-            "| serve's CPU (% of one core) | {:.0} | {:.0} | |",
+            "| replies saying stale | {stale_before} | {stale_during} | {stale_heavy} | 0: {} |",
+            met(stale == 0)
+        );
+        say!("| GET /state p50 (ms) | {s_b50:.2} | {s_d50:.2} | {s_h50:.2} | |");
+        say!(
+            "| GET /state p99 (ms) | {s_b99:.2} | {s_d99:.2} | {s_h99:.2} | ≤ 100: {} |",
+            met(s_d99 <= 100.0 && s_h99 <= 100.0)
+        );
+        say!(
+            "| serve's CPU (% of one core) | {:.0} | {:.0} | {:.0} | |",
             cpu(cpu0, cpu1),
-            cpu(cpu1, cpu2)
+            cpu(cpu1, cpu2),
+            cpu(cpu2, cpu3)
         );
-        say!("| p99 during / before | | {:.2} | ≤ 3 |", d99 / b99);
+        say!(
+            "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | flood ≤ 3 |",
+            d99 / b99,
+            h99 / b99
+        );
         Ok(())
     })();
     let _ = Command::new("kill")

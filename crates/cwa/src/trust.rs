@@ -68,8 +68,8 @@ impl NetArgs {
                 self.seat_release_s
             );
         }
-        if !self.remote && (self.tls_cert.is_some() || !self.allow_host.is_empty()) {
-            bail!("--tls-cert and --allow-host are for --remote");
+        if !self.remote && self.tls_cert.is_some() {
+            bail!("--tls-cert is for --remote (plain TCP is used only on loopback)");
         }
         Ok(())
     }

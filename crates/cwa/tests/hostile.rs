@@ -1174,3 +1174,39 @@ fn base64_decode(s: &str) -> Vec<u8> {
     }
     out
 }
+
+#[test]
+fn a_websocket_client_that_never_answers_pings_is_dropped() {
+    let (srv, _d) = serve("pings", &[]);
+    // Reads everything, answers nothing (no pong): dropped after three
+    // pings a second apart.
+    let mut s = TcpStream::connect(&srv.http).unwrap();
+    write!(
+        s,
+        "GET /ws HTTP/1.1\r\nHost: {}\r\nAuthorization: Bearer {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n",
+        srv.http, srv.token
+    )
+    .unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
+    let t0 = Instant::now();
+    let mut buf = [0u8; 65536];
+    let mut pings = 0;
+    while let Ok(n) = s.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        // A server ping is the two bytes 0x89 0x00 (no payload).
+        pings += buf[..n].windows(2).filter(|w| w == &[0x89, 0x00]).count();
+        assert!(t0.elapsed().as_secs() < 15, "still open after 15 s");
+    }
+    let dropped = t0.elapsed().as_secs_f64();
+    assert!((2.5..6.0).contains(&dropped), "dropped after {dropped} s");
+    assert!(pings >= 3, "{pings} pings seen");
+    // A client that answers (tungstenite does) stays.
+    let mut ws = support::websocket(&srv.http, &srv.token, "/ws");
+    let t0 = Instant::now();
+    while t0.elapsed().as_secs_f64() < 6.0 {
+        let m = ws.read().expect("an answering client stays connected");
+        let _ = m;
+    }
+}
