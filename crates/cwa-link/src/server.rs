@@ -86,6 +86,9 @@ pub async fn serve(
                 tokio::spawn(refuse_full(stream, full.max, plain));
             }
         }
+        // A burst of connections (a flood) is taken one at a time between
+        // the sessions' frames, never as one long run ahead of them.
+        tokio::task::yield_now().await;
     }
 }
 

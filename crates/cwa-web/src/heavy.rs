@@ -1,7 +1,9 @@
 //! Heavy requests (a path's preview, a walk-through's fit, the path
-//! files) run off the async threads, on tokio's blocking pool, and at most
-//! one at a time per client (per IP address): a client looping them cannot
-//! hold the threads that carry the state stream and the page's link.
+//! files) run off the async threads, on tokio's blocking pool, at a lower
+//! priority (niceness 10) and at most one at a time per client (per IP
+//! address): a client looping them cannot hold the threads that carry the
+//! state stream and the page's link, nor take the cores from the driver's
+//! frames.
 
 use crate::error;
 use axum::http::StatusCode;
@@ -9,6 +11,10 @@ use axum::response::Response;
 use std::collections::HashSet;
 use std::net::IpAddr;
 use std::sync::Mutex;
+
+/// The niceness of the threads that run heavy jobs (0 is normal, 19 the
+/// lowest share of the cores).
+pub const HEAVY_NICE: i32 = 10;
 
 /// The clients with a heavy job running.
 #[derive(Debug, Default)]
@@ -47,7 +53,13 @@ impl HeavyJobs {
             }
             Running(self, ip)
         };
-        match tokio::task::spawn_blocking(job).await {
+        let niced = move || {
+            // Raising one's niceness needs no privilege; a failure only
+            // leaves the job at normal priority.
+            let _ = cwa_net::limits::set_thread_nice(HEAVY_NICE);
+            job()
+        };
+        match tokio::task::spawn_blocking(niced).await {
             Ok(r) => r,
             Err(_) => Err(error(
                 StatusCode::INTERNAL_SERVER_ERROR,

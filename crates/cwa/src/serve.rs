@@ -430,9 +430,12 @@ fn spawn_link(
     admission: Admission,
 ) -> Result<std::thread::JoinHandle<()>> {
     listener.set_nonblocking(true)?;
+    // The I/O driver is polled every 8 task polls (not 61): a session's
+    // frame is read soon even while a flood keeps many tasks ready.
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_io()
         .enable_time()
+        .event_interval(8)
         .build()?;
     Ok(std::thread::Builder::new()
         .name("cwa-link".into())
