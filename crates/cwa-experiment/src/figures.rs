@@ -148,7 +148,7 @@ fn trajectory_grid(
     let (w, h) = (cell_w * trials as u32, cell_h * subjects as u32 + 40);
     let name = format!("trajectories-{condition}.png");
     let file = dir.join(&name);
-    let tmp = temp_beside(&file);
+    let tmp = temp_beside(&file)?;
     cwa_sim::plot::register_fonts();
     {
         let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
@@ -283,7 +283,7 @@ fn normplot(dir: &Path, a: &Analysis, metric: &str) -> Result<Option<String>, Ex
     let mx = 0.05 * (x1 - x0).max(0.05);
     let name = format!("normplot-{metric}.png");
     let file = dir.join(&name);
-    let tmp = temp_beside(&file);
+    let tmp = temp_beside(&file)?;
     cwa_sim::plot::register_fonts();
     {
         let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
@@ -344,7 +344,7 @@ fn joystick_move(dir: &Path, a: &Analysis) -> Result<Option<String>, ExperimentE
     let trials_max = a.trials.iter().map(|t| t.trial).max().unwrap_or(1);
     let name = "joystick-move.png".to_string();
     let file = dir.join(&name);
-    let tmp = temp_beside(&file);
+    let tmp = temp_beside(&file)?;
     cwa_sim::plot::register_fonts();
     {
         let root = BitMapBackend::new(&tmp, (1000, 900)).into_drawing_area();

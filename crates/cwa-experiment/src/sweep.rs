@@ -161,7 +161,7 @@ pub fn draw_sweep(
 ) -> Result<String, ExperimentError> {
     let name = "sweep.png".to_string();
     let file = dir.join(&name);
-    let tmp = cwa_sim::files::temp_beside(&file);
+    let tmp = cwa_sim::files::temp_beside(&file)?;
     let perr = |e: &dyn std::fmt::Display| {
         ExperimentError::Sim(cwa_sim::SimError::Plot {
             path: file.display().to_string(),

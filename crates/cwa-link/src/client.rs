@@ -4,12 +4,16 @@
 //! end, reading the feedback force back.
 
 use crate::framing::Framer;
+use crate::handshake::{Answer, ClientHandshake};
 use crate::input::{Sample, StickScale, StickSource};
-use crate::protocol::{decode_server, encode, ClientMsg, Role, ServerMsg, PROTOCOL_VERSION};
+use crate::protocol::{decode_server, encode, ClientMsg, Role, ServerMsg};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWriteExt};
+
+/// The handshake, from the connection to the welcome, at most.
+pub const HANDSHAKE_WITHIN: Duration = Duration::from_secs(5);
 
 /// Where and how to connect.
 #[derive(Clone)]
@@ -73,6 +77,19 @@ async fn read_line<R: AsyncRead + Unpin>(
     Ok(out)
 }
 
+/// Reads the server's next message during the handshake.
+async fn read_reply<R: AsyncRead + Unpin>(
+    stream: &mut R,
+    framer: &mut Framer,
+    addr: &str,
+) -> Result<ServerMsg, String> {
+    let line = read_line(stream, framer)
+        .await
+        .map_err(|e| format!("{addr}: {e}"))?
+        .ok_or("the server closed the connection during the handshake")?;
+    decode_server(&line).map_err(|e| e.to_string())
+}
+
 /// Writes one message and flushes it (a TLS stream holds bytes until
 /// flushed).
 async fn put<W: tokio::io::AsyncWrite + Unpin>(wr: &mut W, msg: &ClientMsg) -> std::io::Result<()> {
@@ -96,23 +113,41 @@ pub async fn drive(
     let mut stream = cwa_net::connect(addr, target.tls.as_ref())
         .await
         .map_err(|e| format!("connect {addr}: {e}"))?;
-    let hello = ClientMsg::Hello {
-        version: PROTOCOL_VERSION,
-        role: Role::Drive,
-        token: Some(target.token.expose().to_string()),
-        client: Some(format!("cwa-joystick {}", env!("CARGO_PKG_VERSION"))),
-    };
-    stream
-        .write_all(encode(&hello).as_bytes())
-        .await
-        .and(stream.flush().await)
-        .map_err(|e| format!("{addr}: {e}"))?;
+    let (hs, hello) = ClientHandshake::start(
+        Role::Drive,
+        Some(format!("cwa-joystick {}", env!("CARGO_PKG_VERSION"))),
+    )?;
     let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
-    let first = read_line(&mut stream, &mut framer)
-        .await
-        .map_err(|e| format!("{addr}: {e}"))?
-        .ok_or("the server closed the connection during the handshake")?;
-    let scale = match decode_server(&first).map_err(|e| e.to_string())? {
+    // The whole handshake within a deadline: a server that accepts and
+    // says nothing does not hold the joystick.
+    let handshake = async {
+        put(&mut stream, &hello)
+            .await
+            .map_err(|e| format!("{addr}: {e}"))?;
+        let first = read_reply(&mut stream, &mut framer, addr).await?;
+        let auth = match hs.answer(&target.token, &first)? {
+            Answer::Auth(a) => a,
+            Answer::Refused(r) => return Ok(Err(Ended::Refused(r))),
+            Answer::Error(r) => return Ok(Err(Ended::ServerError(r))),
+        };
+        put(&mut stream, &auth)
+            .await
+            .map_err(|e| format!("{addr}: {e}"))?;
+        Ok::<_, String>(Ok(read_reply(&mut stream, &mut framer, addr).await?))
+    };
+    let welcome = match tokio::time::timeout(HANDSHAKE_WITHIN, handshake).await {
+        Err(_) => {
+            return Err(format!(
+                "{addr}: no welcome within {} s (is it `cwa serve`?)",
+                HANDSHAKE_WITHIN.as_secs()
+            ))
+        }
+        Ok(r) => match r? {
+            Ok(m) => m,
+            Err(ended) => return Ok(ended),
+        },
+    };
+    let scale = match welcome {
         ServerMsg::Welcome { fx_max, fy_max, .. } => StickScale { fx_max, fy_max },
         ServerMsg::Refused { reason } => return Ok(Ended::Refused(reason)),
         ServerMsg::Error { reason } => return Ok(Ended::ServerError(reason)),

@@ -16,6 +16,7 @@
 
 pub mod client;
 pub mod framing;
+pub mod handshake;
 pub mod input;
 pub mod protocol;
 pub mod server;

@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol's version; a client of another version is refused.
-/// Version 2 added the run's token to `hello` (required on TCP) and
-/// `seat_release_ms` to `welcome`.
+/// Version 2 added the proof of the run's token (over TCP: `hello` with a
+/// nonce, the server's `challenge`, the client's `auth`), `release`, and
+/// `seat_release_ms` in `welcome`.
 pub const PROTOCOL_VERSION: u32 = 2;
 
 /// The largest frame, bytes (newline excluded). A larger one is an error
@@ -32,20 +33,28 @@ pub enum Role {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ClientMsg {
-    /// The first message: version, role and the run's token.
+    /// The first message: version, role and the client's nonce.
     Hello {
         /// Must be [`PROTOCOL_VERSION`].
         version: u32,
         /// Drive or watch.
         role: Role,
-        /// The run's secret (`cwa serve` prints it, or reads it from
-        /// `--token-file`). Required over TCP; over the `/link` WebSocket
-        /// the HTTP request already showed it, and it may be left out.
+        /// A fresh nonce (32 hex digits) for the server's proof of the
+        /// run's token. Required over TCP; over the `/link` WebSocket the
+        /// upgrade request already showed the token, and there is no
+        /// challenge.
         #[serde(default)]
-        token: Option<String>,
+        nonce: Option<String>,
         /// A free name for logs (at most 64 printable characters).
         #[serde(default)]
         client: Option<String>,
+    },
+    /// The answer to the server's `challenge`: the client's proof of the
+    /// run's token (`cwa_net::Token::proof`).
+    Auth {
+        /// `HMAC-SHA256(token, "cwa link v2 client\n" + server nonce + "\n"
+        /// + client nonce)`, 64 hex digits.
+        proof: String,
     },
     /// The stick, in the controller's units (`|fx| ≤ fx_max`, `|fy| ≤
     /// fy_max` of the welcome), x forward, y left; at 50 Hz or more.
@@ -62,6 +71,13 @@ pub enum ClientMsg {
         /// Sequence number.
         seq: u64,
     },
+    /// The driver gives the seat back and stays connected, watching (the
+    /// page does so after a while at neutral, so that a joystick may
+    /// drive); answered like a ping.
+    Release {
+        /// Sequence number.
+        seq: u64,
+    },
     /// Orderly close.
     Bye,
 }
@@ -70,6 +86,17 @@ pub enum ClientMsg {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ServerMsg {
+    /// Over TCP, the answer to `hello`: the server's nonce and its proof
+    /// of the run's token. The client checks it before it answers with
+    /// `auth`, so that nothing of use reaches a program squatting the
+    /// server's port.
+    Challenge {
+        /// A fresh nonce, 32 hex digits.
+        nonce: String,
+        /// `HMAC-SHA256(token, "cwa link v2 server\n" + client nonce +
+        /// "\n" + server nonce)`, 64 hex digits.
+        proof: String,
+    },
     /// The handshake's answer: the role granted and the stick's scale.
     Welcome {
         /// [`PROTOCOL_VERSION`].
@@ -192,20 +219,32 @@ pub fn decode_client(line: &[u8], fx_max: f64, fy_max: f64) -> Result<ClientMsg,
         }
         ClientMsg::Hello {
             client: Some(name), ..
-        } if name.chars().count() > 64 || name.chars().any(|c| c.is_control()) => {
+        } if name.chars().count() > 64 || name.chars().any(not_printable) => {
             return Err(LinkError::Malformed(
                 "client: at most 64 printable characters".into(),
             ));
         }
-        ClientMsg::Hello { token: Some(t), .. } if t.len() > cwa_net::token::MAX_TOKEN_CHARS => {
-            return Err(LinkError::Malformed(format!(
-                "token: at most {} characters",
-                cwa_net::token::MAX_TOKEN_CHARS
-            )));
+        ClientMsg::Hello { nonce: Some(n), .. } if !cwa_net::token::is_nonce(n) => {
+            return Err(LinkError::Malformed("nonce: 32 to 128 hex digits".into()));
+        }
+        ClientMsg::Auth { proof } if !is_proof(proof) => {
+            return Err(LinkError::Malformed("proof: 64 hex digits".into()));
         }
         _ => {}
     }
     Ok(msg)
+}
+
+/// Whether `s` is a proof as `cwa_net::Token::proof` writes it.
+fn is_proof(s: &str) -> bool {
+    s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit())
+}
+
+/// Control and format characters (direction overrides such as U+202E
+/// among them) are not printable in a name.
+fn not_printable(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2060}'..='\u{206f}' | '\u{feff}')
 }
 
 /// Decodes a server frame (for clients).
@@ -237,18 +276,14 @@ mod tests {
             decode_client(line.trim_end().as_bytes(), 10.0, 10.0).unwrap(),
             m
         );
-        let h = decode_client(
-            br#"{"type":"hello","version":2,"role":"drive","token":"t"}"#,
-            10.0,
-            10.0,
-        )
-        .unwrap();
+        let n = "0123456789abcdef0123456789abcdef";
+        let line = format!(r#"{{"type":"hello","version":2,"role":"drive","nonce":"{n}"}}"#);
         assert_eq!(
-            h,
+            decode_client(line.as_bytes(), 10.0, 10.0).unwrap(),
             ClientMsg::Hello {
                 version: 2,
                 role: Role::Drive,
-                token: Some("t".into()),
+                nonce: Some(n.into()),
                 client: None
             }
         );
@@ -288,11 +323,17 @@ mod tests {
             "a".repeat(65)
         );
         assert!(decode_client(name.as_bytes(), 10.0, 10.0).is_err());
-        let token = format!(
-            r#"{{"type":"hello","version":2,"role":"watch","token":"{}"}}"#,
-            "a".repeat(257)
-        );
-        let e = decode_client(token.as_bytes(), 10.0, 10.0).unwrap_err();
-        assert!(e.to_string().contains("token"), "{e}");
+        for bad in [
+            r#"{"type":"hello","version":2,"role":"watch","nonce":"xyz"}"#.to_string(),
+            format!(
+                r#"{{"type":"hello","version":2,"role":"watch","nonce":"{}"}}"#,
+                "a".repeat(130)
+            ),
+            r#"{"type":"auth","proof":"00"}"#.to_string(),
+            r#"{"type":"hello","version":2,"role":"watch","client":"a\u202eb"}"#.to_string(),
+            r#"{"type":"hello","version":2,"role":"watch","token":"x"}"#.to_string(),
+        ] {
+            assert!(decode_client(bad.as_bytes(), 10.0, 10.0).is_err(), "{bad}");
+        }
     }
 }

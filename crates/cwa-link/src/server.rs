@@ -7,16 +7,20 @@
 
 use crate::framing::Framer;
 use crate::protocol::{encode, ServerMsg};
-pub use crate::session::{feedback, Auth, Driver, Outcome, ServerConfig, Session};
+pub use crate::session::{feedback, Auth, Driver, Outcome, ServerConfig, Session, HELLO_WITHIN};
 use cwa_net::{AcceptBackoff, Acceptor, Gate, Pass, ServerConn, Token};
 use cwa_runtime::live::{monotonic_ns, Shared};
 use std::net::SocketAddr;
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::io::{AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
+
 use tokio::time::Instant;
+
+/// Connections that may be saying hello at once; a new one pushes out the
+/// oldest.
+pub const PENDING_PLACES: usize = 128;
 
 /// Who may connect, and the deadlines that keep strangers from holding a
 /// place.
@@ -24,7 +28,8 @@ use tokio::time::Instant;
 pub struct Admission {
     /// The run's token, required in every `hello`.
     pub token: Arc<Token>,
-    /// The link's places (`--max-link-clients`).
+    /// The link's places (`--max-link-clients` welcomed, and
+    /// [`PENDING_PLACES`] still saying hello).
     pub gate: Arc<Gate>,
     /// Plain TCP (loopback) or TLS (`--remote`).
     pub acceptor: Acceptor,
@@ -43,7 +48,7 @@ impl Admission {
             token,
             gate,
             acceptor: Acceptor::plain(),
-            hello_within: Duration::from_secs(2),
+            hello_within: HELLO_WITHIN,
             write_within: Duration::from_secs(2),
         }
     }
@@ -59,20 +64,9 @@ pub async fn serve(
     admission: Admission,
 ) {
     let mut backoff = AcceptBackoff::default();
-    loop {
-        let accepted = tokio::time::timeout(Duration::from_millis(100), listener.accept()).await;
-        if shared.stop.load(Ordering::Relaxed) {
-            break;
-        }
-        let (stream, addr) = match accepted {
-            Err(_) => continue,
-            Ok(Err(_)) => {
-                tokio::time::sleep(backoff.failed()).await;
-                continue;
-            }
-            Ok(Ok(s)) => s,
-        };
-        backoff.succeeded();
+    while let Some((stream, addr)) =
+        cwa_net::next_connection(&listener, &mut backoff, &shared.stop).await
+    {
         match admission.gate.admit() {
             Ok(pass) => {
                 let (shared, driver, admission) =
@@ -81,29 +75,19 @@ pub async fn serve(
                     let _ = client(stream, addr, pass, shared, driver, config, admission).await;
                 });
             }
-            Err(full) => {
-                let plain = !admission.acceptor.is_tls();
-                tokio::spawn(refuse_full(stream, full.max, plain));
+            // Every place is held by a welcomed client: refused at once,
+            // before any work (no TLS handshake: a TLS client is only
+            // closed).
+            Err(full) if !admission.acceptor.is_tls() => {
+                let reason = format!("server full: {} link clients are connected", full.max);
+                let line = encode(&ServerMsg::Refused { reason });
+                tokio::spawn(async move { cwa_net::refuse(stream, line.as_bytes()).await });
             }
+            Err(_) => drop(stream),
         }
         // A burst of connections (a flood) is taken one at a time between
         // the sessions' frames, never as one long run ahead of them.
         tokio::task::yield_now().await;
-    }
-}
-
-/// The refusal of a connection when every place is held by a welcomed
-/// client: at once, before any work (no TLS handshake: a TLS client is
-/// only closed).
-async fn refuse_full(mut stream: TcpStream, max: usize, plain: bool) {
-    if plain {
-        let reason = format!("server full: {max} link clients are connected");
-        let line = encode(&ServerMsg::Refused { reason });
-        let _ = tokio::time::timeout(
-            Duration::from_millis(500),
-            stream.write_all(line.as_bytes()),
-        )
-        .await;
     }
 }
 
@@ -128,7 +112,7 @@ async fn send<S: AsyncWrite + Unpin>(
 }
 
 /// How often a session checks its driver's silence.
-const TICK: Duration = Duration::from_millis(250);
+pub const TICK: Duration = Duration::from_millis(250);
 
 /// One TCP client: admitted, handshaken within the deadline, then lines
 /// in through its [`Session`], replies out.
@@ -143,11 +127,15 @@ async fn client(
 ) -> std::io::Result<()> {
     let hello_by = Instant::now() + admission.hello_within;
     cwa_net::tune_stream(&stream)?;
-    let mut conn: ServerConn =
-        match tokio::time::timeout_at(hello_by, admission.acceptor.accept(stream)).await {
+    // The TLS handshake is the stranger's work too: within the deadline,
+    // and given up as soon as the connection is pushed out.
+    let mut conn: ServerConn = tokio::select! {
+        _ = pass.evicted() => return Ok(()),
+        c = tokio::time::timeout_at(hello_by, admission.acceptor.accept(stream)) => match c {
             Ok(Ok(c)) => c,
             _ => return Ok(()),
-        };
+        },
+    };
     let mut session = Session::new(addr, Auth::Token(admission.token.clone()));
     let result = run(
         &mut conn,

@@ -1,14 +1,15 @@
-//! Admission: at most `max` clients of a server at a time.
+//! Admission: at most `max` welcomed clients of a server at a time, and at
+//! most `pending_max` connections that have not yet shown the token.
 //!
-//! A connection is let in as *pending* (it has not yet shown the token)
-//! and becomes *welcomed* once it has. Welcomed clients are never pushed
-//! out. When the server is full and a new connection comes, the oldest
-//! pending one is evicted to make room: strangers who connect and say
-//! nothing only push each other out, and a client that shows its token
-//! at once (within a round trip) gets in. When every place is held by a
-//! welcomed client, the newcomer is refused at once.
+//! A connection is let in as *pending* and becomes *welcomed* once it has
+//! shown the token. Welcomed clients are never pushed out. When the
+//! pending places are full and a new connection comes, the oldest pending
+//! one is evicted to make room: strangers who connect and say nothing only
+//! push each other out, and a client that shows its token within the time
+//! the flood takes to fill the pending places gets in. When every welcomed
+//! place is held, the newcomer is refused at once.
 
-use std::collections::VecDeque;
+use std::collections::{HashSet, VecDeque};
 use std::sync::{Arc, Mutex};
 use tokio::sync::Notify;
 
@@ -16,6 +17,7 @@ use tokio::sync::Notify;
 #[derive(Debug)]
 pub struct Gate {
     max: usize,
+    pending_max: usize,
     inner: Mutex<Inner>,
 }
 
@@ -23,7 +25,7 @@ pub struct Gate {
 struct Inner {
     next_id: u64,
     pending: VecDeque<(u64, Arc<Notify>)>,
-    welcomed: usize,
+    welcomed: HashSet<u64>,
 }
 
 /// The gate is full of welcomed clients.
@@ -38,15 +40,31 @@ pub struct Full {
 pub struct Pass {
     gate: Arc<Gate>,
     id: u64,
-    welcomed: bool,
     evicted: Arc<Notify>,
 }
 
+/// A handle on a [`Pass`] that can welcome it from elsewhere (the HTTP
+/// guard, when a request on the connection shows the token).
+#[derive(Debug, Clone)]
+pub struct Ticket {
+    gate: Arc<Gate>,
+    id: u64,
+}
+
+impl Ticket {
+    /// Welcomes the pass (see [`Pass::welcome`]).
+    pub fn welcome(&self) -> bool {
+        self.gate.welcome_id(self.id)
+    }
+}
+
 impl Gate {
-    /// A gate of `max` places (at least 1).
-    pub fn new(max: usize) -> Arc<Self> {
+    /// A gate of `max` welcomed places and `pending_max` pending ones
+    /// (each at least 1).
+    pub fn new(max: usize, pending_max: usize) -> Arc<Self> {
         Arc::new(Self {
             max: max.max(1),
+            pending_max: pending_max.max(1),
             inner: Mutex::new(Inner::default()),
         })
     }
@@ -60,20 +78,41 @@ impl Gate {
     pub fn held(&self) -> (usize, usize) {
         self.inner
             .lock()
-            .map(|g| (g.pending.len(), g.welcomed))
+            .map(|g| (g.pending.len(), g.welcomed.len()))
             .unwrap_or((0, 0))
     }
 
+    fn welcome_id(&self, id: u64) -> bool {
+        let Ok(mut g) = self.inner.lock() else {
+            return false;
+        };
+        if g.welcomed.contains(&id) {
+            return true;
+        }
+        if g.welcomed.len() >= self.max {
+            return false;
+        }
+        let Some(i) = g.pending.iter().position(|(p, _)| *p == id) else {
+            return false;
+        };
+        g.pending.remove(i);
+        g.welcomed.insert(id);
+        true
+    }
+
     /// Lets a new connection in as pending, evicting the oldest pending
-    /// one if the gate is full; refused when every place is welcomed.
+    /// one if the pending places are full; refused when every welcomed
+    /// place is held.
     pub fn admit(self: &Arc<Self>) -> Result<Pass, Full> {
         let Ok(mut g) = self.inner.lock() else {
             return Err(Full { max: self.max });
         };
-        if g.pending.len() + g.welcomed >= self.max {
-            match g.pending.pop_front() {
-                Some((_, oldest)) => oldest.notify_one(),
-                None => return Err(Full { max: self.max }),
+        if g.welcomed.len() >= self.max {
+            return Err(Full { max: self.max });
+        }
+        if g.pending.len() >= self.pending_max {
+            if let Some((_, oldest)) = g.pending.pop_front() {
+                oldest.notify_one();
             }
         }
         g.next_id += 1;
@@ -83,7 +122,6 @@ impl Gate {
         Ok(Pass {
             gate: self.clone(),
             id,
-            welcomed: false,
             evicted,
         })
     }
@@ -91,29 +129,23 @@ impl Gate {
 
 impl Pass {
     /// The connection showed its token: it keeps its place until it
-    /// ends. Returns false if it had been evicted meanwhile.
+    /// ends. Returns false if it had been evicted meanwhile, or if every
+    /// welcomed place was taken in the meantime.
     pub fn welcome(&mut self) -> bool {
-        if self.welcomed {
-            return true;
+        self.gate.welcome_id(self.id)
+    }
+
+    /// A handle that can welcome this pass from elsewhere.
+    pub fn ticket(&self) -> Ticket {
+        Ticket {
+            gate: self.gate.clone(),
+            id: self.id,
         }
-        let Ok(mut g) = self.gate.inner.lock() else {
-            return false;
-        };
-        let Some(i) = g.pending.iter().position(|(id, _)| *id == self.id) else {
-            return false;
-        };
-        g.pending.remove(i);
-        g.welcomed += 1;
-        self.welcomed = true;
-        true
     }
 
     /// Completes when this pending connection has been evicted (never,
-    /// once welcomed).
+    /// once welcomed: a welcomed pass is never evicted).
     pub async fn evicted(&self) {
-        if self.welcomed {
-            std::future::pending::<()>().await;
-        }
         self.evicted.notified().await;
     }
 }
@@ -121,10 +153,10 @@ impl Pass {
 impl Drop for Pass {
     fn drop(&mut self) {
         if let Ok(mut g) = self.gate.inner.lock() {
-            if self.welcomed {
-                g.welcomed = g.welcomed.saturating_sub(1);
-            } else if let Some(i) = g.pending.iter().position(|(id, _)| *id == self.id) {
-                g.pending.remove(i);
+            if !g.welcomed.remove(&self.id) {
+                if let Some(i) = g.pending.iter().position(|(id, _)| *id == self.id) {
+                    g.pending.remove(i);
+                }
             }
         }
     }
@@ -199,26 +231,34 @@ mod tests {
 
     #[tokio::test(flavor = "current_thread")]
     async fn strangers_push_each_other_out_and_welcomed_clients_stay() {
-        let gate = Gate::new(2);
+        let gate = Gate::new(2, 1);
         let mut a = gate.admit().unwrap();
         assert!(a.welcome());
         let b = gate.admit().unwrap();
-        // Full: the oldest pending (b) is evicted for c.
+        // The one pending place is full: the oldest pending (b) is
+        // evicted for c.
         let c = gate.admit().unwrap();
         tokio::time::timeout(std::time::Duration::from_millis(100), b.evicted())
             .await
             .expect("b was evicted");
         let mut b = b;
         assert!(!b.welcome(), "an evicted connection is not welcomed");
+        // A ticket welcomes from elsewhere.
+        let t = c.ticket();
         assert_eq!(gate.held(), (1, 1));
-        let mut c = c;
-        assert!(c.welcome());
-        // Every place welcomed: refused.
+        assert!(t.welcome());
+        assert!(t.welcome(), "welcoming twice is welcoming once");
+        // Every welcomed place held: refused at once.
         assert_eq!(gate.admit().unwrap_err(), Full { max: 2 });
         drop(a);
         assert_eq!(gate.held(), (0, 1));
-        assert!(gate.admit().is_ok());
+        let _d = gate.admit().unwrap();
         drop(b);
-        assert_eq!(gate.held(), (0, 1), "the evicted pass gives back nothing");
+        assert_eq!(gate.held(), (1, 1), "the evicted pass gives back nothing");
+        // Welcomed places are counted at the welcome too.
+        let one = Gate::new(1, 2);
+        let (mut p, mut q) = (one.admit().unwrap(), one.admit().unwrap());
+        assert!(p.welcome());
+        assert!(!q.welcome(), "the one welcomed place was taken meanwhile");
     }
 }

@@ -30,7 +30,8 @@ impl HostRule {
             names.push(ip_name(bound.ip()));
         }
         for e in extra {
-            let e = e.trim().trim_end_matches('.').to_ascii_lowercase();
+            let e = e.trim();
+            let e = e.strip_suffix('.').unwrap_or(e).to_ascii_lowercase();
             if !e.is_empty() {
                 names.push(e);
             }
@@ -71,7 +72,8 @@ impl HostRule {
         if port != self.port {
             return false;
         }
-        let name = name.trim_end_matches('.').to_ascii_lowercase();
+        // One trailing dot (a fully qualified name) is the same name.
+        let name = name.strip_suffix('.').unwrap_or(name).to_ascii_lowercase();
         if self.names.contains(&name) {
             return true;
         }
@@ -106,16 +108,24 @@ fn split_host(host: &str) -> Option<(&str, Option<u16>)> {
         let end = host.find(']')?;
         let (name, rest) = host.split_at(end + 1);
         return match rest.strip_prefix(':') {
-            Some(p) => Some((name, Some(p.parse().ok()?))),
+            Some(p) => Some((name, Some(port(p)?))),
             None if rest.is_empty() => Some((name, None)),
             None => None,
         };
     }
     match host.split_once(':') {
-        Some((name, p)) if !name.is_empty() => Some((name, Some(p.parse().ok()?))),
+        Some((name, p)) if !name.is_empty() => Some((name, Some(port(p)?))),
         Some(_) => None,
         None => Some((host, None)),
     }
+}
+
+/// A port: 1 to 5 decimal digits (no sign, no spaces).
+fn port(p: &str) -> Option<u16> {
+    if p.is_empty() || p.len() > 5 || !p.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    p.parse().ok()
 }
 
 fn ip_name(ip: IpAddr) -> String {
@@ -156,6 +166,9 @@ mod tests {
             "192.168.1.5:8080",
             ":8080",
             "[::1]x",
+            "localhost..:8080",
+            "127.0.0.1:+8080",
+            "127.0.0.1: 8080",
         ] {
             assert!(!r.allows_host(bad), "{bad}");
         }

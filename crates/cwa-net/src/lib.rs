@@ -13,11 +13,14 @@
 //!   foreign pages;
 //! - [`gate`]: admission caps that evict silent strangers first;
 //! - [`limits`]: open-file limits, accept back-off, TCP keepalive;
-//! - [`stream`]: plain and TLS connections as one stream type.
+//! - [`stream`]: plain and TLS connections as one stream type;
+//! - [`accept`]: taking connections with back-off, and refusing them at
+//!   once with a last word that reaches the client.
 //!
 //! The threat model is in `docs/SECURITY.md`.
 #![warn(missing_docs)]
 
+pub mod accept;
 pub mod bind;
 pub mod gate;
 pub mod host;
@@ -26,13 +29,14 @@ pub mod stream;
 pub mod tls;
 pub mod token;
 
+pub use accept::{next_connection, refuse};
 pub use bind::resolve_bind;
-pub use gate::{Cap, CapGuard, Full, Gate, Pass};
+pub use gate::{Cap, CapGuard, Full, Gate, Pass, Ticket};
 pub use host::HostRule;
 pub use limits::{raise_nofile_limit, tune_stream, AcceptBackoff};
 pub use stream::{connect, Acceptor, ClientConn, Conn, ServerConn};
 pub use tls::{pinned_client_config, server_name, ClientTls, Fingerprint, TlsIdentity};
-pub use token::Token;
+pub use token::{nonce, Side, Token};
 
 use thiserror::Error;
 

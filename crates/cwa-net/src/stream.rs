@@ -103,17 +103,30 @@ impl Acceptor {
     }
 }
 
+/// How long a connection (and its TLS handshake) may take.
+pub const CONNECT_WITHIN: std::time::Duration = std::time::Duration::from_secs(5);
+
 /// Connects to `addr` (keepalive and `TCP_NODELAY` on), plainly or, with
 /// `tls`, through a TLS handshake that accepts only the pinned
-/// certificate.
+/// certificate; all within [`CONNECT_WITHIN`].
 pub async fn connect(addr: &str, tls: Option<&crate::ClientTls>) -> std::io::Result<ClientConn> {
-    let tcp = TcpStream::connect(addr).await?;
-    crate::limits::tune_stream(&tcp)?;
-    match tls {
-        None => Ok(Conn::Plain(tcp)),
-        Some(t) => {
-            let c = tokio_rustls::TlsConnector::from(t.config.clone());
-            Ok(Conn::Tls(Box::new(c.connect(t.name.clone(), tcp).await?)))
+    let go = async {
+        let tcp = TcpStream::connect(addr).await?;
+        crate::limits::tune_stream(&tcp)?;
+        match tls {
+            None => Ok(Conn::Plain(tcp)),
+            Some(t) => {
+                let c = tokio_rustls::TlsConnector::from(t.config.clone());
+                Ok(Conn::Tls(Box::new(c.connect(t.name.clone(), tcp).await?)))
+            }
         }
-    }
+    };
+    tokio::time::timeout(CONNECT_WITHIN, go)
+        .await
+        .unwrap_or_else(|_| {
+            Err(std::io::Error::new(
+                std::io::ErrorKind::TimedOut,
+                format!("no connection within {} s", CONNECT_WITHIN.as_secs()),
+            ))
+        })
 }

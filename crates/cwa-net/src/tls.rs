@@ -116,10 +116,24 @@ impl TlsIdentity {
     pub fn self_signed_in(dir: &Path, names: &[String]) -> Result<(Self, bool), NetError> {
         let (cert, key) = kept_files(dir);
         if cert.exists() || key.exists() {
+            // A kept identity is trusted only in a folder that only we can
+            // change: else someone could swap the certificate.
+            let meta = std::fs::symlink_metadata(dir)
+                .map_err(|e| NetError::Io(format!("{}: {e}", dir.display())))?;
+            if !meta.is_dir() {
+                return Err(NetError::NotPrivate(format!(
+                    "{}: not a folder (a link?)",
+                    dir.display()
+                )));
+            }
+            check_unwritable_by_others(&meta, &dir.display().to_string())?;
             return Ok((Self::load(&cert, &key)?, false));
         }
+        if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .map_err(|e| NetError::Io(format!("{}: {e}", parent.display())))?;
+        }
         std::fs::DirBuilder::new()
-            .recursive(true)
             .mode(0o700)
             .create(dir)
             .map_err(|e| NetError::Io(format!("{}: {e}", dir.display())))?;
@@ -147,6 +161,22 @@ impl TlsIdentity {
         c.alpn_protocols = alpn.iter().map(|p| p.to_vec()).collect();
         Ok(Arc::new(c))
     }
+}
+
+/// Refuses a folder that is not the current user's, or that its group or
+/// others may write into.
+fn check_unwritable_by_others(meta: &std::fs::Metadata, what: &str) -> Result<(), NetError> {
+    use std::os::unix::fs::MetadataExt;
+    let mode = meta.mode() & 0o777;
+    // SAFETY: geteuid has no preconditions.
+    let me = unsafe { libc::geteuid() };
+    if meta.uid() != me || mode & 0o022 != 0 {
+        return Err(NetError::NotPrivate(format!(
+            "{what}: mode {mode:04o}, owner {}: the certificate's folder must be this user's and writable by it alone (chmod 700 {what})",
+            meta.uid()
+        )));
+    }
+    Ok(())
 }
 
 /// Writes `bytes` to a new file `file` with `mode` (never over an

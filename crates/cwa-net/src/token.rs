@@ -6,6 +6,11 @@
 //! (at least 128 bits as hex, more as base64url), in a file that only its
 //! owner can read or write (mode 0600 or stricter). Tokens are compared in
 //! constant time.
+//!
+//! Over the link the token itself never travels: each side proves that it
+//! knows it with an HMAC-SHA256 over two fresh nonces ([`Token::proof`]),
+//! the server first, so that a program squatting the server's port learns
+//! nothing from a joystick that connects to it.
 
 use crate::NetError;
 use std::io::Write;
@@ -121,6 +126,72 @@ impl Token {
         let (a, b) = (self.0.as_bytes(), candidate.as_bytes());
         a.len() == b.len() && bool::from(a.ct_eq(b))
     }
+
+    fn tag_message(side: Side, first: &str, second: &str) -> String {
+        let label = match side {
+            Side::Server => "server",
+            Side::Client => "client",
+        };
+        format!("cwa link v2 {label}\n{first}\n{second}")
+    }
+
+    /// The proof that `side` knows the token:
+    /// `HMAC-SHA256(token, "cwa link v2 SIDE\nFIRST\nSECOND")` as 64 hex
+    /// digits. The server proves over (the client's nonce, its own); the
+    /// client over (the server's nonce, its own). The labels keep one
+    /// side's proof from serving as the other's.
+    pub fn proof(&self, side: Side, first: &str, second: &str) -> String {
+        let key = ring::hmac::Key::new(ring::hmac::HMAC_SHA256, self.0.as_bytes());
+        hex(ring::hmac::sign(&key, Self::tag_message(side, first, second).as_bytes()).as_ref())
+    }
+
+    /// Whether `proof` (hex) is `side`'s proof over `first` and `second`,
+    /// checked in constant time.
+    pub fn check_proof(&self, side: Side, first: &str, second: &str, proof: &str) -> bool {
+        let Some(tag) = unhex(proof) else {
+            return false;
+        };
+        let key = ring::hmac::Key::new(ring::hmac::HMAC_SHA256, self.0.as_bytes());
+        ring::hmac::verify(
+            &key,
+            Self::tag_message(side, first, second).as_bytes(),
+            &tag,
+        )
+        .is_ok()
+    }
+}
+
+/// Which end of the link proves it knows the token.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// `cwa serve` (proves first).
+    Server,
+    /// The joystick.
+    Client,
+}
+
+/// A fresh nonce: 16 random bytes as 32 hex digits.
+pub fn nonce() -> Result<String, NetError> {
+    use ring::rand::SecureRandom;
+    let mut bytes = [0u8; 16];
+    ring::rand::SystemRandom::new()
+        .fill(&mut bytes)
+        .map_err(|_| NetError::Random)?;
+    Ok(hex(&bytes))
+}
+
+/// Whether `s` is a nonce as [`nonce`] makes them (16 to 64 hex digits).
+pub fn is_nonce(s: &str) -> bool {
+    (32..=128).contains(&s.len()) && s.len() % 2 == 0 && s.bytes().all(|b| b.is_ascii_hexdigit())
+}
+
+fn unhex(s: &str) -> Option<Vec<u8>> {
+    if s.len() % 2 != 0 || s.len() > 256 {
+        return None;
+    }
+    (0..s.len() / 2)
+        .map(|i| u8::from_str_radix(s.get(2 * i..2 * i + 2)?, 16).ok())
+        .collect()
 }
 
 /// Refuses a file that is not the current user's, or that its group or
@@ -178,6 +249,30 @@ mod tests {
         assert!(!a.matches(""));
         assert!(!a.matches(&a.expose()[..63]));
         assert!(!format!("{a:?}").contains(a.expose()), "Debug hides it");
+    }
+
+    #[test]
+    fn proofs_show_the_token_without_giving_it() {
+        let t = Token::parse(&"t".repeat(40), "t").unwrap();
+        let other = Token::parse(&"u".repeat(40), "t").unwrap();
+        let (c, s) = (nonce().unwrap(), nonce().unwrap());
+        assert!(is_nonce(&c) && c != s);
+        let p = t.proof(Side::Server, &c, &s);
+        assert_eq!(p.len(), 64);
+        assert!(!p.contains(t.expose()));
+        assert!(t.check_proof(Side::Server, &c, &s, &p));
+        // Another token, another side, swapped nonces, a damaged proof.
+        assert!(!other.check_proof(Side::Server, &c, &s, &p));
+        assert!(!t.check_proof(Side::Client, &c, &s, &p));
+        assert!(!t.check_proof(Side::Server, &s, &c, &p));
+        assert!(!t.check_proof(Side::Server, &c, &s, &p[..63]));
+        assert!(!t.check_proof(Side::Server, &c, &s, "zz"));
+        // HMAC-SHA256 as RFC 4231's test case 2 gives it.
+        let key = ring::hmac::Key::new(ring::hmac::HMAC_SHA256, b"Jefe");
+        assert_eq!(
+            hex(ring::hmac::sign(&key, b"what do ya want for nothing?").as_ref()),
+            "5bdcc146bf60754e6a042426089575c75a003f089d2739839dec58b964ec3843"
+        );
     }
 
     #[test]

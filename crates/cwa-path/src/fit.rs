@@ -41,6 +41,10 @@ pub struct Fit {
     pub max_error_m: f64,
 }
 
+/// The most control points a fit may have: its dense least-squares system
+/// takes memory and time that grow with their square and cube.
+pub const MAX_CONTROL_POINTS: usize = 2_000;
+
 /// Fits a clamped B-spline with `options.control_points` control points to
 /// the recorded `points` (metres).
 ///
@@ -76,6 +80,11 @@ pub fn fit_polyline(points: &[Vec2], options: &FitOptions) -> Result<Fit, PathEr
     if n < 2 || n > m {
         return Err(PathError::Fit(format!(
             "control_points must be between 2 and the {m} distinct recorded points, got {n}"
+        )));
+    }
+    if n > MAX_CONTROL_POINTS {
+        return Err(PathError::Fit(format!(
+            "control_points: at most {MAX_CONTROL_POINTS} (the fit's dense system grows with their square), got {n}"
         )));
     }
     // Chord-length parameters.

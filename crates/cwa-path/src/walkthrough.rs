@@ -9,6 +9,10 @@
 
 use crate::{GuidePath, PathError, Vec2};
 
+/// The most control points walk-through programming makes (thinned or
+/// sampled along the path).
+pub const MAX_POINTS: usize = 100_000;
+
 /// The points of `trail` at least `every_m` apart, walking along it: the
 /// first point, then each point whose distance from the last kept one is
 /// `≥ every_m`, and the last point (replacing the last kept one if that is
@@ -71,6 +75,15 @@ pub fn renew(path: &GuidePath, deviation: &[Vec2], every_m: f64) -> Result<Vec<V
         std::mem::swap(&mut s_a, &mut s_b);
         dev.reverse();
     }
+    // The path's parts are sampled every `every_m`: bounded, so that a
+    // tiny spacing on a long path is refused rather than filling memory.
+    let samples = (path.length_m() / every_m).ceil();
+    if samples > MAX_POINTS as f64 {
+        return Err(PathError::Fit(format!(
+            "every_m = {every_m} m would make {samples:.0} points along the {:.1} m path; at most {MAX_POINTS}",
+            path.length_m()
+        )));
+    }
     let along = |from: f64, to: f64| -> Vec<Vec2> {
         let n = ((to - from) / every_m).floor().max(0.0) as usize;
         (0..n)
@@ -98,6 +111,19 @@ pub fn renew(path: &GuidePath, deviation: &[Vec2], every_m: f64) -> Result<Vec<V
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_tiny_spacing_on_a_long_path_is_refused_not_an_allocation() {
+        let path = GuidePath::from_xy(&[[0.0, 0.0], [50.0, 0.0], [100.0, 0.0]]).unwrap();
+        let dev = [
+            Vec2::new(40.0, 0.5),
+            Vec2::new(50.0, 1.0),
+            Vec2::new(60.0, 0.5),
+        ];
+        let e = renew(&path, &dev, 1e-10).unwrap_err().to_string();
+        assert!(e.contains("at most 100000"), "{e}");
+        assert!(renew(&path, &dev, 0.5).is_ok());
+    }
+
     use super::*;
 
     #[test]

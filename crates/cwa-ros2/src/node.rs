@@ -36,8 +36,7 @@ use crate::msgs::Header;
 use cwa_control::{Command, Pose2, WheelSpeeds};
 use cwa_path::GuidePath;
 use cwa_runtime::live::{
-    monotonic_ns, write_stick, Base, LiveState, Request, Sensors, Shared, Slot,
-    MAX_RECORDED_SENSORS,
+    monotonic_ns, Base, LiveState, Request, Sensors, Shared, Slot, MAX_RECORDED_SENSORS,
 };
 use cwa_world::Echo;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -187,6 +186,8 @@ pub struct NodeSetup {
     /// The driver's session the joy topic writes under (its claim of the
     /// driver's seat).
     pub session: u64,
+    /// The seat, through which the joy topic writes the loop's input slot.
+    pub driver: Arc<cwa_link::server::Driver>,
     /// The loop's slots.
     pub shared: Arc<Shared>,
     /// The loop's requests (path replacement).
@@ -370,7 +371,9 @@ impl Io {
             }
             while let Some(m) = take(&self.joy, &k.undecodable) {
                 match stick_from_joy(&m, &c.joy, s.fx_max, s.fy_max) {
-                    Ok(st) => write_stick(&s.shared.input, st, monotonic_ns(), s.session),
+                    Ok(st) => {
+                        s.driver.write(s.session, &s.shared, st, None);
+                    }
                     Err(e) => refused("joy", &e.to_string(), &k.joy_refused),
                 }
             }

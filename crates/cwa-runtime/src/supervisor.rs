@@ -12,13 +12,27 @@
 //!   cycle (the controller's own law: `v ∝ F_x`).
 //! * **Switch-on inhibit** (ISO 7176-14 §8.3): a driver whose first frames
 //!   are deflected gets no motion until neutral has been seen. The inhibit
-//!   is armed again after any stale gap: a driver whose link stalled with
-//!   the stick held, and who resumes deflected, is held until neutral.
+//!   is armed again after any stale gap (the driver's input, or the base's
+//!   odometry): a driver whose link stalled with the stick held, and who
+//!   resumes deflected, is held until neutral. Neutral is seen when the
+//!   latest frame is neutral, or when a neutral frame arrived since the last
+//!   cycle ([`StickFrame::neutrals`] counts them): a touch that lands at
+//!   neutral and drags at once, faster than a cycle, passes neutral.
 //! * **Fault**: a cycle that ended in an emergency stop latches the fault
 //!   state until a neutral stick is seen again.
 
 use cwa_control::StickInput;
 use serde::{Deserialize, Serialize};
+
+/// The neutral zone, stick units: a stick with both axes within it is at
+/// neutral (the link counts neutral frames with the same test).
+pub const NEUTRAL_TOLERANCE: f64 = 0.05;
+
+/// Whether `s` is at neutral: `|fx| ≤ 0.05` and `|fy| ≤ 0.05`
+/// ([`NEUTRAL_TOLERANCE`]).
+pub fn is_neutral(s: StickInput) -> bool {
+    s.fx.abs() <= NEUTRAL_TOLERANCE && s.fy.abs() <= NEUTRAL_TOLERANCE
+}
 
 /// The safety state, as `/state` and the link report it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -59,6 +73,9 @@ pub struct StickFrame {
     pub received_ns: u64,
     /// The driver's session number (a new number is a new driver).
     pub session: u64,
+    /// Neutral frames the driver has sent in this session so far (0 where
+    /// the writer does not count them).
+    pub neutrals: u64,
 }
 
 /// What the supervisor decided for one cycle.
@@ -78,28 +95,29 @@ pub struct Decision {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Supervisor {
     stale_ns: u64,
-    neutral_tolerance: f64,
     session: Option<u64>,
     neutral_seen: bool,
     fault: bool,
+    last_neutrals: u64,
 }
 
 impl Supervisor {
-    /// A supervisor with a staleness limit of `stale_ms` (> 0) and a
-    /// neutral zone of `neutral_tolerance` stick units (≥ 0).
-    pub fn new(stale_ms: f64, neutral_tolerance: f64) -> Self {
+    /// A supervisor with a staleness limit of `stale_ms` (> 0) and the
+    /// neutral zone [`NEUTRAL_TOLERANCE`].
+    pub fn new(stale_ms: f64) -> Self {
         Self {
             stale_ns: (stale_ms.max(1.0) * 1e6) as u64,
-            neutral_tolerance: neutral_tolerance.max(0.0),
             session: None,
             neutral_seen: false,
             fault: false,
+            last_neutrals: 0,
         }
     }
 
-    /// Whether a stick is at neutral (both axes within the tolerance).
-    pub fn is_neutral(&self, s: StickInput) -> bool {
-        s.fx.abs() <= self.neutral_tolerance && s.fy.abs() <= self.neutral_tolerance
+    /// Arms the switch-on inhibit again (the base's odometry went stale:
+    /// the chair moves on only through neutral).
+    pub fn rearm(&mut self) {
+        self.neutral_seen = false;
     }
 
     /// Records that the last cycle was an emergency stop (a fault).
@@ -119,13 +137,17 @@ impl Supervisor {
         let Some(f) = frame else {
             self.session = None;
             self.neutral_seen = false;
+            self.last_neutrals = 0;
             return hold(Safety::NoClient, None);
         };
         if self.session != Some(f.session) {
             // A new driver: the switch-on inhibit starts again.
             self.session = Some(f.session);
             self.neutral_seen = false;
+            self.last_neutrals = 0;
         }
+        let neutral_arrived = f.neutrals > self.last_neutrals;
+        self.last_neutrals = f.neutrals;
         let age_ns = now_ns.saturating_sub(f.received_ns);
         let age_ms = Some(age_ns as f64 / 1e6);
         if age_ns > self.stale_ns {
@@ -133,7 +155,7 @@ impl Supervisor {
             self.neutral_seen = false;
             return hold(Safety::Stale, age_ms);
         }
-        let neutral = self.is_neutral(f.stick);
+        let neutral = neutral_arrived || is_neutral(f.stick);
         if neutral {
             self.neutral_seen = true;
             self.fault = false;
@@ -162,12 +184,13 @@ mod tests {
             stick: StickInput::new(fx, 0.0),
             received_ns: t_ms * 1_000_000,
             session,
+            neutrals: 0,
         })
     }
 
     #[test]
     fn no_client_and_stale_input_hold_the_chair() {
-        let mut s = Supervisor::new(100.0, 0.05);
+        let mut s = Supervisor::new(100.0);
         let d = s.decide(0, None);
         assert_eq!((d.safety, d.soft_stop), (Safety::NoClient, true));
         assert_eq!(s.decide(10_000_000, frame(0.0, 5, 1)).safety, Safety::Ok);
@@ -183,7 +206,7 @@ mod tests {
 
     #[test]
     fn switch_on_is_inhibited_until_neutral_and_again_for_a_new_driver() {
-        let mut s = Supervisor::new(100.0, 0.05);
+        let mut s = Supervisor::new(100.0);
         assert_eq!(
             s.decide(1_000_000, frame(6.0, 1, 1)).safety,
             Safety::Inhibited
@@ -204,7 +227,7 @@ mod tests {
 
     #[test]
     fn a_stale_gap_arms_the_inhibit_again() {
-        let mut s = Supervisor::new(100.0, 0.05);
+        let mut s = Supervisor::new(100.0);
         assert_eq!(s.decide(1_000_000, frame(0.0, 1, 1)).safety, Safety::Ok);
         assert_eq!(s.decide(2_000_000, frame(6.0, 2, 1)).safety, Safety::Ok);
         // Silent for 1.5 s with the stick held: stale.
@@ -226,8 +249,39 @@ mod tests {
     }
 
     #[test]
+    fn a_neutral_frame_between_two_cycles_counts() {
+        let mut s = Supervisor::new(100.0);
+        let f = |fx: f64, t_ms: u64, neutrals: u64| {
+            Some(StickFrame {
+                stick: StickInput::new(fx, 0.0),
+                received_ns: t_ms * 1_000_000,
+                session: 1,
+                neutrals,
+            })
+        };
+        // The first cycle sees a deflected frame, no neutral before it.
+        assert_eq!(s.decide(10_000_000, f(6.0, 9, 0)).safety, Safety::Inhibited);
+        // A neutral frame came and went between two cycles (the touch
+        // landed at neutral, the drag followed within a period).
+        assert_eq!(s.decide(20_000_000, f(6.0, 19, 1)).safety, Safety::Ok);
+        // After a stale gap, an old count does not clear the inhibit.
+        assert_eq!(s.decide(300_000_000, f(6.0, 19, 1)).safety, Safety::Stale);
+        assert_eq!(
+            s.decide(310_000_000, f(6.0, 305, 1)).safety,
+            Safety::Inhibited
+        );
+        assert_eq!(s.decide(320_000_000, f(6.0, 315, 2)).safety, Safety::Ok);
+        // The base's odometry went stale: inhibited again until neutral.
+        s.rearm();
+        assert_eq!(
+            s.decide(330_000_000, f(6.0, 325, 2)).safety,
+            Safety::Inhibited
+        );
+    }
+
+    #[test]
     fn a_fault_latches_until_neutral() {
-        let mut s = Supervisor::new(100.0, 0.05);
+        let mut s = Supervisor::new(100.0);
         s.decide(1_000_000, frame(0.0, 1, 1));
         s.report_fault();
         assert_eq!(s.decide(2_000_000, frame(6.0, 2, 1)).safety, Safety::Fault);

@@ -4,36 +4,57 @@ use crate::error::SimError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// A temporary name beside `file` (same directory, so `rename` is atomic).
-pub fn temp_beside(file: &Path) -> PathBuf {
+/// A new, empty temporary file beside `file` (same directory, so `rename`
+/// is atomic): made with `O_EXCL` under a random name (`.NAME.tmp-XXXXXXXX`,
+/// the extension kept last, as some writers pick the format from it) and
+/// mode 0600, so that nothing planted at a predictable name is written
+/// through. Its handle and its path; the caller fills it and commits it
+/// ([`commit_temp`]) or removes it.
+pub fn temp_file_beside(file: &Path) -> Result<(std::fs::File, PathBuf), SimError> {
+    let io = |source| SimError::Io {
+        path: file.display().to_string(),
+        source,
+    };
+    let dir = file
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let name = file
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = format!(".{name}.tmp-{}", std::process::id());
-    // Keep the extension last: some writers pick the format from it.
     let ext = file
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    file.with_file_name(format!("{tmp}{ext}"))
+    tempfile::Builder::new()
+        .prefix(&format!(".{name}.tmp-"))
+        .suffix(&ext)
+        .rand_bytes(8)
+        .tempfile_in(dir)
+        .map_err(io)?
+        .keep()
+        .map_err(|e| io(e.error))
 }
 
-/// Writes `bytes` to `file` atomically: a temporary file beside it,
-/// flushed and synced, then renamed over `file` ([`commit_temp`]).
+/// [`temp_file_beside`], for writers that open the file by its name.
+pub fn temp_beside(file: &Path) -> Result<PathBuf, SimError> {
+    temp_file_beside(file).map(|(_, p)| p)
+}
+
+/// Writes `bytes` to `file` atomically: a temporary file beside it
+/// ([`temp_file_beside`]), flushed and synced, then renamed over `file`
+/// ([`commit_temp`]).
 pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SimError> {
-    let tmp = temp_beside(file);
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)
-    })();
-    if let Err(source) = written {
+    let (mut f, tmp) = temp_file_beside(file)?;
+    if let Err(source) = f.write_all(bytes) {
         let _ = std::fs::remove_file(&tmp);
         return Err(SimError::Io {
             path: file.display().to_string(),
             source,
         });
     }
+    drop(f);
     commit_temp(&tmp, file)
 }
 

@@ -101,8 +101,7 @@ pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Res
     if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
-    let tmp = crate::files::temp_beside(file);
-    let out = std::fs::File::create(&tmp).map_err(io_err(&tmp))?;
+    let (out, tmp) = crate::files::temp_file_beside(file)?;
     let result = (|| {
         let mut w = mcap::Writer::with_options(
             BufWriter::new(out),

@@ -25,20 +25,30 @@
   };
   window.cwa = app;
 
-  // Opened with ?token=…: the server has set the page's cookie; the token
-  // leaves the address bar (and the history) at once.
-  if (new URLSearchParams(location.search).has('token')) {
-    history.replaceState(null, '', location.pathname);
-  }
+  // The run's token: from the address `cwa serve` printed (?token=…), kept
+  // in this tab's session storage (this origin's only, port included: a
+  // cookie would go to every program listening on this host), and dropped
+  // from the address bar and the history at once.
+  const TOKEN_KEY = 'cwa-token';
+  const token = (() => {
+    const given = new URLSearchParams(location.search).get('token');
+    if (given !== null) {
+      sessionStorage.setItem(TOKEN_KEY, given);
+      history.replaceState(null, '', location.pathname);
+      return given;
+    }
+    return sessionStorage.getItem(TOKEN_KEY) || '';
+  })();
 
-  // Every change is sent as JSON (the server refuses anything else); the
-  // page's cookie carries the run's token.
+  // Every request shows the token; every change is sent as JSON (the
+  // server refuses anything else).
   const api = async (method, url, body) => {
     const changes = method !== 'GET';
+    const headers = { authorization: 'Bearer ' + token };
+    if (changes) headers['content-type'] = 'application/json';
     const r = await fetch(url, {
       method,
-      credentials: 'same-origin',
-      headers: changes ? { 'content-type': 'application/json' } : {},
+      headers,
       body: changes ? JSON.stringify(body === undefined ? {} : body) : undefined,
     });
     let data = null;
@@ -58,7 +68,9 @@
     app.noToken = true;
     $('safety').textContent = 'no token';
     $('safety').className = 'badge fault';
-    $('drive-state').textContent = 'This page has not got the run\'s token: open the address that cwa serve printed (http://…/?token=…).';
+    $('drive-state').textContent = token
+      ? 'This page\'s token is not this server\'s: open the address that cwa serve printed (http://…/?token=…).'
+      : 'This page has not got the run\'s token: open the address that cwa serve printed (http://…/?token=…).';
     $('drive-state').className = 'drive-state fault';
   }
 
@@ -112,8 +124,13 @@
   }
 
   // ---------------------------------------------------------------- state stream
+  // A WebSocket shows the token as its subprotocol (a browser cannot set
+  // the header); the server echoes it when it accepts.
+  const openSocket = (path) => new WebSocket(wsUrl(path), ['cwa.token.' + token]);
+
   function connectState() {
-    const ws = new WebSocket(wsUrl('/ws'));
+    if (app.noToken) return;
+    const ws = openSocket('/ws');
     ws.onmessage = (ev) => {
       const st = JSON.parse(ev.data);
       if (st.error) return;
@@ -199,18 +216,22 @@
   }
 
   // ---------------------------------------------------------------- the link
-  // `neutralSeq`: a gesture that starts from neutral (a finger on the knob,
-  // the first arrow key) sends neutral until the loop has applied it, so
-  // that the switch-on inhibit sees the neutral the person started from
-  // however fast the drag follows.
-  const link = { ws: null, seq: 0, welcome: null, fx: 0, fy: 0, feedback: [0, 0], applied: null, neutralSeq: null, neutralSince: 0 };
+  // The page sends what its inputs show, nothing else: the server counts
+  // the neutral frames, so a touch that lands at neutral and drags at once
+  // passes the switch-on inhibit however fast the drag follows.
+  const link = { ws: null, seq: 0, welcome: null, fx: 0, fy: 0, feedback: [0, 0] };
+
+  // After this long at neutral with no input held, the page gives the
+  // driver's seat back (a joystick may then drive) and stops sending.
+  const IDLE_RELEASE_MS = 2000;
 
   function connectLink() {
-    const ws = new WebSocket(wsUrl('/link'));
+    if (app.noToken) return;
+    const ws = openSocket('/link');
     link.ws = ws;
     ws.onopen = () => {
-      // The page's cookie showed the token at the upgrade; the hello of
-      // protocol version 2 may leave it out.
+      // The upgrade showed the token; the hello over the WebSocket may
+      // leave it out.
       ws.send(JSON.stringify({ type: 'hello', version: 2, role: 'drive-if-free', client: 'cwa-gui' }));
     };
     ws.onmessage = (ev) => {
@@ -219,7 +240,6 @@
       else if (m.type === 'feedback') {
         app.driving = m.driving;
         link.feedback = [m.ffx, m.ffy];
-        link.applied = m.driving ? m.applied_seq : null;
       } else if (m.type === 'error' || m.type === 'refused') {
         $('drive-hint').textContent = 'link: ' + m.reason;
       }
@@ -245,36 +265,52 @@
   // The stick from the three inputs: the on-screen stick while it is
   // held, else the arrow keys, else a gamepad. Full deflection is the
   // controller's full stick (note 12's axes: up is forward, left is +y).
-  const input = { pointer: null, keys: new Set(), pad: [0, 0], level: 0.5 };
+  // An input takes over from a higher one only from neutral: when the
+  // finger lets go while a key or the gamepad is deflected, that input is
+  // muted until it has come back to neutral (`armed`), so the chair stops
+  // rather than jump to it.
+  const input = { pointer: null, keys: new Set(), pad: [0, 0], level: 0.5, keysArmed: true, padArmed: true };
 
   function currentStick() {
     const w = link.welcome;
     const fxMax = w ? w.fx_max : 1, fyMax = w ? w.fy_max : 1;
-    if (input.pointer) return [input.pointer[0] * fxMax, input.pointer[1] * fyMax];
+    if (input.pointer) {
+      input.keysArmed = input.keysArmed && input.keys.size === 0;
+      input.padArmed = false;
+      return [input.pointer[0] * fxMax, input.pointer[1] * fyMax];
+    }
+    if (input.keys.size === 0) input.keysArmed = true;
     if (input.keys.size) {
+      input.padArmed = false;
+      if (!input.keysArmed) return [0, 0];
       const k = input.keys;
       const fwd = (k.has('ArrowUp') ? 1 : 0) - (k.has('ArrowDown') ? 1 : 0);
       const left = (k.has('ArrowLeft') ? 1 : 0) - (k.has('ArrowRight') ? 1 : 0);
       return [fwd * input.level * fxMax, left * input.level * fyMax];
     }
+    if (input.pad[0] === 0 && input.pad[1] === 0) input.padArmed = true;
+    if (!input.padArmed) return [0, 0];
     return [input.pad[0] * fxMax, input.pad[1] * fyMax];
   }
 
-  // One stick frame: the current stick, or neutral while a gesture's
-  // starting neutral has not reached the loop (at most 0.3 s).
+  // One stick frame, the inputs as they are. After IDLE_RELEASE_MS at
+  // neutral with nothing held, the seat is given back and frames stop.
   function sendFrame() {
     if (!link.ws || link.ws.readyState !== 1 || !link.welcome || !app.engaged) return;
-    let [fx, fy] = currentStick();
-    if (link.neutralSeq !== null) {
-      const applied = link.applied !== null && link.applied >= link.neutralSeq;
-      if (applied || performance.now() - link.neutralSince > 300) link.neutralSeq = null;
-      else { fx = 0; fy = 0; }
+    const [fx, fy] = currentStick();
+    const now = performance.now();
+    const idle = fx === 0 && fy === 0 && !input.pointer && input.keys.size === 0;
+    if (!idle) app.neutralSince = 0;
+    else if (!app.neutralSince) app.neutralSince = now;
+    else if (now - app.neutralSince > IDLE_RELEASE_MS) {
+      app.engaged = false;
+      app.neutralSince = 0;
+      link.ws.send(JSON.stringify({ type: 'release', seq: link.seq++ }));
+      return;
     }
     link.fx = fx;
     link.fy = fy;
-    const seq = link.seq++;
-    link.ws.send(JSON.stringify({ type: 'stick', seq, fx, fy }));
-    return seq;
+    link.ws.send(JSON.stringify({ type: 'stick', seq: link.seq++, fx, fy }));
   }
 
   // Frames at 50 Hz once the user has touched an input; a page that has
@@ -282,15 +318,10 @@
   // finds the input stale and stops the chair.)
   setInterval(sendFrame, 20);
 
-  // A gesture begins: frames flow from now on; `fromNeutral` says the
-  // stick was at neutral when it began (then neutral goes first). The
-  // first frame leaves at once, not on the next tick.
-  function engage(fromNeutral) {
+  // A gesture begins: frames flow from now on, the first one at once (not
+  // on the next tick).
+  function engage() {
     app.engaged = true;
-    if (fromNeutral) {
-      link.neutralSeq = link.seq;
-      link.neutralSince = performance.now();
-    }
     sendFrame();
   }
 
@@ -330,7 +361,7 @@
       el.setPointerCapture(ev.pointerId);
       el.classList.add('engaged');
       read(ev);
-      engage(onKnob);
+      engage();
       ev.preventDefault();
     });
     el.addEventListener('pointermove', (ev) => { if (input.pointer) read(ev); });
@@ -349,9 +380,11 @@
     window.addEventListener('keydown', (ev) => {
       if (ev.target && (ev.target.tagName === 'INPUT' || ev.target.tagName === 'TEXTAREA')) return;
       if (arrows.indexOf(ev.key) >= 0) {
-        const fromNeutral = input.keys.size === 0 && !input.pointer;
+        // The frame before the press shows the inputs as they were (at
+        // neutral, unless another input is deflected), then the press.
+        if (!ev.repeat && input.keys.size === 0 && !input.pointer) engage();
         input.keys.add(ev.key);
-        if (!ev.repeat) engage(fromNeutral);
+        if (!ev.repeat) engage();
         ev.preventDefault();
       } else if (ev.key === ' ') {
         input.keys.clear();
@@ -375,7 +408,7 @@
     const dz = (v) => (Math.abs(v) < 0.1 ? 0 : v);
     const x = dz(pad.axes[0] || 0), y = dz(pad.axes[1] || 0);
     input.pad = [-y, -x];
-    if ((x !== 0 || y !== 0) && !app.engaged) engage(false);
+    if ((x !== 0 || y !== 0) && !app.engaged) engage();
   }
 
   // ---------------------------------------------------------------- controls
@@ -917,6 +950,7 @@
     setupKeys();
     setupControls();
     setupDisplayPointer();
+    if (!token) { showNoToken(); return; }
     await loadScene();
     await loadPaths();
     connectState();
@@ -924,5 +958,6 @@
     requestAnimationFrame(frame);
     window.cwaReady = true;
   }
-  start().catch(showPageError);
+  // A refused token is said on the page (showNoToken), not an error.
+  start().catch((e) => { if (!app.noToken) showPageError(e); });
 })();

@@ -9,10 +9,14 @@
 //!    browser cannot drive or change the chair. No CORS headers are ever
 //!    sent.
 //! 3. **Token**: everything but the page's static files needs the run's
-//!    token, as `Authorization: Bearer TOKEN` or as the cookie the page
-//!    gets when opened at `/?token=TOKEN` (HttpOnly, SameSite=Strict,
-//!    Secure over TLS; named after the port, so two servers on one machine
-//!    keep theirs apart). Else 401, and nothing changes.
+//!    token, as `Authorization: Bearer TOKEN`, or, on a WebSocket upgrade
+//!    (where a browser cannot set that header), as the subprotocol
+//!    `cwa.token.TOKEN` that the server echoes. Else 401, and nothing
+//!    changes. No cookie is ever set or read: a browser sends a host's
+//!    cookies to every port of it, so any other program listening on
+//!    127.0.0.1 would receive the token. The page opened at
+//!    `/?token=TOKEN` keeps the token in its tab's session storage (scoped
+//!    to this origin, port included) and drops it from the address bar.
 //! 4. **JSON**: a change must be sent as `application/json`; else 415 (a
 //!    cross-site form or `text/plain` request can carry none).
 
@@ -27,17 +31,22 @@ use serde_json::json;
 /// The page's static files: served without the token.
 pub const STATIC_PATHS: [&str; 4] = ["/", "/app.js", "/style.css", "/favicon.ico"];
 
-/// The cookie's name for the server on `port`.
-pub fn cookie_name(port: u16) -> String {
-    format!("cwa_token_{port}")
+/// The prefix of the WebSocket subprotocol that carries the token.
+pub const TOKEN_PROTOCOL: &str = "cwa.token.";
+
+/// The subprotocol a WebSocket upgrade offers to show `token` (the
+/// server echoes it when it accepts the upgrade).
+pub fn token_protocol(token: &cwa_net::Token) -> String {
+    format!("{TOKEN_PROTOCOL}{}", token.expose())
 }
 
 fn refuse(status: StatusCode, message: String) -> Response {
     (status, Json(json!({ "error": message }))).into_response()
 }
 
-/// The token a request shows: its bearer header, else its cookie.
-fn shown_token<'a>(headers: &'a HeaderMap, cookie: &str) -> Option<&'a str> {
+/// The token a request shows: its bearer header, else (a WebSocket
+/// upgrade) its `cwa.token.` subprotocol.
+fn shown_token(headers: &HeaderMap) -> Option<&str> {
     if let Some(v) = headers
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
@@ -45,22 +54,27 @@ fn shown_token<'a>(headers: &'a HeaderMap, cookie: &str) -> Option<&'a str> {
         return v.strip_prefix("Bearer ").map(str::trim);
     }
     headers
-        .get_all(header::COOKIE)
+        .get_all(header::SEC_WEBSOCKET_PROTOCOL)
         .iter()
         .filter_map(|v| v.to_str().ok())
-        .flat_map(|v| v.split(';'))
-        .filter_map(|kv| kv.trim().split_once('='))
-        .find(|(k, _)| *k == cookie)
-        .map(|(_, v)| v)
+        .flat_map(|v| v.split(','))
+        .find_map(|p| p.trim().strip_prefix(TOKEN_PROTOCOL))
 }
 
-/// The `token` parameter of a query string, if any.
-fn query_token(query: Option<&str>) -> Option<&str> {
-    query?
-        .split('&')
-        .filter_map(|kv| kv.split_once('='))
-        .find(|(k, _)| *k == "token")
-        .map(|(_, v)| v)
+/// Hardening every reply carries: no framing by other sites (no
+/// clickjacking), no type sniffing, no referrer (the page's address may
+/// hold the token), nothing cached.
+fn harden(resp: &mut Response) {
+    let h = resp.headers_mut();
+    for (k, v) in [
+        (header::X_FRAME_OPTIONS, "DENY"),
+        (header::CONTENT_SECURITY_POLICY, "frame-ancestors 'none'"),
+        (header::X_CONTENT_TYPE_OPTIONS, "nosniff"),
+        (header::REFERRER_POLICY, "no-referrer"),
+        (header::CACHE_CONTROL, "no-store"),
+    ] {
+        h.insert(k, HeaderValue::from_static(v));
+    }
 }
 
 fn is_websocket(headers: &HeaderMap) -> bool {
@@ -72,6 +86,12 @@ fn is_websocket(headers: &HeaderMap) -> bool {
 
 /// The middleware (see the module's docs).
 pub async fn guard(State(st): State<WebState>, req: Request, next: Next) -> Response {
+    let mut resp = check(st, req, next).await;
+    harden(&mut resp);
+    resp
+}
+
+async fn check(st: WebState, req: Request, next: Next) -> Response {
     let hosts = &st.trust.hosts;
     let headers = req.headers();
     let host = headers
@@ -101,41 +121,16 @@ pub async fn guard(State(st): State<WebState>, req: Request, next: Next) -> Resp
             }
         }
     }
-    let cookie = cookie_name(hosts.port());
-    let path = req.uri().path();
-    if STATIC_PATHS.contains(&path) {
-        // Opening the page with ?token= hands it the cookie.
-        let given = (path == "/")
-            .then(|| query_token(req.uri().query()))
-            .flatten()
-            .map(str::to_string);
-        let Some(t) = given else {
-            return next.run(req).await;
-        };
-        if !st.trust.token.matches(&t) {
-            return (
-                StatusCode::UNAUTHORIZED,
-                [(header::CONTENT_TYPE, "text/html; charset=utf-8")],
-                "<!doctype html><title>CWA: wrong token</title><p>This address's token is not \
-                 this server's. Open the address that <code>cwa serve</code> printed \
-                 (<code>open …/?token=…</code>).</p>",
-            )
-                .into_response();
-        }
-        let secure = if hosts.scheme() == "https" {
-            "; Secure"
-        } else {
-            ""
-        };
-        let mut resp = next.run(req).await;
-        let value = format!("{cookie}={t}; Path=/; HttpOnly; SameSite=Strict{secure}");
-        if let Ok(v) = HeaderValue::from_str(&value) {
-            resp.headers_mut().append(header::SET_COOKIE, v);
-        }
-        return resp;
+    if STATIC_PATHS.contains(&req.uri().path()) {
+        return next.run(req).await;
     }
-    let authorised = shown_token(headers, &cookie).is_some_and(|t| st.trust.token.matches(t));
-    if !authorised {
+    let authorised = shown_token(headers).is_some_and(|t| st.trust.token.matches(t));
+    if authorised {
+        // The connection has shown the token: it keeps its place.
+        if let Some(t) = req.extensions().get::<cwa_net::Ticket>() {
+            t.welcome();
+        }
+    } else {
         return refuse(
             StatusCode::UNAUTHORIZED,
             "this needs the run's token: open the address `cwa serve` printed (…/?token=…), or \
@@ -167,23 +162,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn tokens_are_found_in_the_header_the_cookie_and_the_query() {
+    fn tokens_are_found_in_the_bearer_header_and_the_subprotocol_only() {
         let mut h = HeaderMap::new();
         h.insert(
             header::COOKIE,
-            HeaderValue::from_static("a=1; cwa_token_8080=abc; b=2"),
+            HeaderValue::from_static("cwa_token_8080=abc"),
         );
-        assert_eq!(shown_token(&h, "cwa_token_8080"), Some("abc"));
-        assert_eq!(shown_token(&h, "cwa_token_8081"), None);
+        assert_eq!(shown_token(&h), None, "cookies are never read");
+        h.insert(
+            header::SEC_WEBSOCKET_PROTOCOL,
+            HeaderValue::from_static("chat, cwa.token.xyz"),
+        );
+        assert_eq!(shown_token(&h), Some("xyz"));
         h.insert(
             header::AUTHORIZATION,
-            HeaderValue::from_static("Bearer xyz"),
+            HeaderValue::from_static("Bearer abc"),
         );
-        assert_eq!(shown_token(&h, "cwa_token_8080"), Some("xyz"));
-        h.insert(header::AUTHORIZATION, HeaderValue::from_static("Basic xyz"));
-        assert_eq!(shown_token(&h, "cwa_token_8080"), None);
-        assert_eq!(query_token(Some("a=1&token=t0k")), Some("t0k"));
-        assert_eq!(query_token(Some("tokens=1")), None);
-        assert_eq!(query_token(None), None);
+        assert_eq!(shown_token(&h), Some("abc"));
+        h.insert(header::AUTHORIZATION, HeaderValue::from_static("Basic abc"));
+        assert_eq!(shown_token(&h), None);
     }
 }

@@ -17,8 +17,8 @@
 //! Trust ([`guard`], docs/SECURITY.md): every request must name this
 //! server as its `Host`; WebSocket upgrades and changes must come from its
 //! own origin, changes as JSON; everything but the page's static files
-//! needs the run's token (a bearer header, or the cookie the page gets
-//! when opened with `?token=`). Load ([`server`]): connections, watchers
+//! needs the run's token (a bearer header, or on a WebSocket upgrade the
+//! subprotocol `cwa.token.TOKEN`; never a cookie). Load ([`server`]): connections, watchers
 //! and heavy jobs are capped, headers and handshakes have deadlines, a
 //! client that does not read is dropped, heavy work runs off the async
 //! threads ([`heavy`]).
@@ -87,7 +87,7 @@ impl Default for WebLimits {
             send_within: Duration::from_secs(2),
             ping_every: Duration::from_secs(1),
             missed_pongs: 3,
-            hello_within: Duration::from_secs(2),
+            hello_within: cwa_link::server::HELLO_WITHIN,
         }
     }
 }

@@ -89,9 +89,14 @@ fn io(what: &str, e: &std::io::Error) -> LibraryError {
     LibraryError::Io(format!("{what}: {}", e.kind()))
 }
 
-/// 1-based line and column of byte `offset` in `text`.
+/// 1-based line and column of byte `offset` in `text` (an offset inside
+/// a character counts from that character's start).
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    let mut at = offset.min(text.len());
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    let before = &text[..at];
     let line = before.matches('\n').count() + 1;
     let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
     (line, column)
@@ -265,8 +270,14 @@ impl PathLibrary {
         let file = format!("{name}.toml");
         let bak = format!("{file}.bak");
         for f in [&file, &bak] {
-            if std::fs::symlink_metadata(dir.join(f)).is_ok_and(|m| !m.is_file()) {
-                return Err(LibraryError::Symlink(f.clone()));
+            match std::fs::symlink_metadata(dir.join(f)) {
+                Ok(m) if m.file_type().is_symlink() => {
+                    return Err(LibraryError::Symlink(f.clone()))
+                }
+                Ok(m) if !m.is_file() => {
+                    return Err(LibraryError::NotAFile(format!("{f} is not a regular file")))
+                }
+                _ => {}
             }
         }
         let old = self.read_bytes(dir, &file)?;
@@ -412,6 +423,13 @@ mod tests {
             LibraryError::Invalid { line: 2, .. }
         ));
         let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn positions_inside_a_character_do_not_panic() {
+        assert_eq!(line_col("é\nx", 1), (1, 1));
+        assert_eq!(line_col("ab\ncd", 4), (2, 2));
+        assert_eq!(line_col("ab", 99), (1, 3));
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //! client, through the same [`Session`] as a TCP joystick, so the same
 //! rules hold (one driver, stale input stops the chair, switch-on
 //! inhibit, the seat released after stale input, bad frames answered with
-//! an `error` and closed). The HTTP request already showed the token (the
-//! page's cookie), so its `hello` may leave it out. At most
+//! an `error` and closed). The upgrade request already showed the token
+//! (the page offers it as the subprotocol `cwa.token.TOKEN`), so its
+//! `hello` may leave it out. At most
 //! `max_watchers` pages at a time; the hello within 2 s; pinged every
 //! second.
 
@@ -21,10 +22,13 @@ use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-/// The largest WebSocket message read whole (64 KiB); a larger one is
-/// answered with an `error` and closed, as any frame over
-/// [`MAX_FRAME_BYTES`] is.
-pub const MAX_WS_MESSAGE: usize = 64 * 1024;
+/// The largest WebSocket message read whole (1 MiB): a message over
+/// [`MAX_FRAME_BYTES`] but within this is read to its end and answered
+/// with an `error`, then the close; a larger one is cut where the bound
+/// is passed, answered the same way, and the connection closed a moment
+/// later (closing at once, with its rest unread, would reset the
+/// connection and lose the answer).
+pub const MAX_WS_MESSAGE: usize = 1024 * 1024;
 
 /// `GET /link`; 503 when `max_watchers` pages are connected.
 pub async fn link(
@@ -39,7 +43,8 @@ pub async fn link(
             None,
         );
     };
-    up.max_message_size(MAX_WS_MESSAGE)
+    up.protocols([crate::guard::token_protocol(&st.trust.token)])
+        .max_message_size(MAX_WS_MESSAGE)
         .max_frame_size(MAX_WS_MESSAGE)
         .on_upgrade(move |socket| async move {
             session(socket, addr, st).await;
@@ -56,11 +61,11 @@ async fn send(tx: &mut Tx, msg: &ServerMsg, st: &WebState) -> bool {
 }
 
 async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
-    let mut s = Session::new(addr, Auth::Checked(st.trust.token.clone()));
+    let mut s = Session::new(addr, Auth::Checked);
     let (mut tx, mut rx) = socket.split();
     let mut ping = tokio::time::interval(st.limits.ping_every);
     let mut pinger = Pinger::default();
-    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    let mut tick = tokio::time::interval(cwa_link::server::TICK);
     let hello_by = tokio::time::Instant::now() + st.limits.hello_within;
     loop {
         let welcomed = s.welcomed();
@@ -112,7 +117,7 @@ async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
                         st.limits.send_within,
                     )
                     .await;
-                    tokio::time::sleep(Duration::from_millis(300)).await;
+                    tokio::time::sleep(Duration::from_millis(1000)).await;
                 }
                 break;
             }

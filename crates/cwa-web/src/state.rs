@@ -102,7 +102,8 @@ pub async fn ws(State(st): State<WebState>, up: WebSocketUpgrade) -> Response {
             None,
         );
     };
-    up.max_message_size(4096)
+    up.protocols([crate::guard::token_protocol(&st.trust.token)])
+        .max_message_size(4096)
         .on_upgrade(move |socket| async move {
             stream(socket, st).await;
             drop(place);

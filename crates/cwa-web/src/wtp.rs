@@ -24,9 +24,8 @@ use std::time::Duration;
 /// The most trail points one recording keeps (at 1 cm spacing, 1 km).
 pub const MAX_TRAIL: usize = 100_000;
 
-/// The most control points a fit may ask for: its dense least-squares
-/// system grows with their square.
-pub const MAX_FIT_POINTS: usize = 2_000;
+/// The most control points a fit may ask for (the fit's own bound).
+pub const MAX_FIT_POINTS: usize = cwa_path::fit::MAX_CONTROL_POINTS;
 
 /// The walk-through recording's state.
 #[derive(Debug, Default)]
@@ -134,8 +133,10 @@ pub async fn stop(
             None,
         );
     }
+    // A copy of the recording: it ends only once the job has run, so that a
+    // refused request loses nothing.
     let active = match st.wtp.lock() {
-        Ok(mut rec) => rec.active.take(),
+        Ok(rec) => rec.active.as_ref().map(|a| (a.id, a.mode, a.trail.clone())),
         Err(_) => {
             return error(
                 StatusCode::INTERNAL_SERVER_ERROR,
@@ -144,20 +145,28 @@ pub async fn stop(
             )
         }
     };
-    let Some(a) = active else {
+    let Some((id, mode, trail)) = active else {
         return error(StatusCode::CONFLICT, "no walk-through recording runs", None);
     };
-    if a.trail.len() < 2 {
+    let end = |st: &WebState| {
+        if let Ok(mut rec) = st.wtp.lock() {
+            if rec.active.as_ref().is_some_and(|a| a.id == id) {
+                rec.active = None;
+            }
+        }
+    };
+    if trail.len() < 2 {
+        end(&st);
         return error(
             StatusCode::UNPROCESSABLE_ENTITY,
             format!(
                 "the recording has {} point: drive the chair while recording",
-                a.trail.len()
+                trail.len()
             ),
             None,
         );
     }
-    let renewed = a.mode == Mode::Elastic;
+    let renewed = mode == Mode::Elastic;
     let path = if renewed {
         match st.scene.lock() {
             Ok(sc) => Some(sc.path.clone()),
@@ -172,7 +181,7 @@ pub async fn stop(
     } else {
         None
     };
-    let (fit, smooth, trail) = (b.fit, b.smooth.unwrap_or(0.0), a.trail);
+    let (fit, smooth) = (b.fit, b.smooth.unwrap_or(0.0));
     let recorded = trail.len();
     let job = move || {
         Ok(match (&path, fit) {
@@ -190,14 +199,16 @@ pub async fn stop(
     };
     let points = match st.heavy.run(addr.ip(), job).await {
         Ok(p) => p,
+        // Not run (refused, or no thread): the recording goes on.
         Err(r) => return r,
     };
+    end(&st);
     match points {
         Ok(p) => Json(json!({
             "control_points": p.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>(),
             "renewed": renewed,
             "recorded_points": recorded,
-            "mode": a.mode.as_str(),
+            "mode": mode.as_str(),
         }))
         .into_response(),
         Err(e) => error(StatusCode::UNPROCESSABLE_ENTITY, e.to_string(), None),

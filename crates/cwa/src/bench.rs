@@ -259,7 +259,10 @@ fn latency(frames: usize) -> Result<Latency> {
         seat_release_s: 3.0,
     };
     let token = Arc::new(cwa_net::Token::generate()?);
-    let admission = cwa_link::server::Admission::new(token.clone(), cwa_net::Gate::new(4));
+    let admission = cwa_link::server::Admission::new(
+        token.clone(),
+        cwa_net::Gate::new(4, cwa_link::server::PENDING_PLACES),
+    );
     let std_listener = TcpListener::bind("127.0.0.1:0")?;
     std_listener.set_nonblocking(true)?;
     let link_addr = std_listener.local_addr()?;
@@ -296,16 +299,20 @@ fn latency(frames: usize) -> Result<Latency> {
         let (mut link, mut link_r) = connect(link_addr)?;
         let (mut echo_w, mut echo_r) = connect(echo_addr)?;
         let mut line = String::new();
-        link.write_all(
-            format!(
-                "{{\"type\":\"hello\",\"version\":2,\"role\":\"drive\",\"token\":\"{}\",\"client\":\"cwa bench\"}}\n",
-                token.expose()
-            )
-            .as_bytes(),
-        )?;
-        read_reply(&mut link_r, &mut line, "the hello")?;
-        if !line.contains("\"welcome\"") {
-            bail!("the server did not welcome the bench client: {line}");
+        let welcome = cwa_link::handshake::blocking_handshake(
+            &token,
+            cwa_link::Role::Drive,
+            Some("cwa bench".into()),
+            |l| link.write_all(l.as_bytes()),
+            || {
+                read_reply(&mut link_r, &mut line, "the handshake")
+                    .map_err(std::io::Error::other)?;
+                Ok(line.clone())
+            },
+        )
+        .map_err(anyhow::Error::msg)?;
+        if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
+            bail!("the server did not welcome the bench client: {welcome:?}");
         }
         let (mut e_rtt, mut l_rtt, mut s2c) = (Vec::new(), Vec::new(), Vec::new());
         let mut seq = 0u64;

@@ -109,15 +109,22 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
     s.set_read_timeout(Some(Duration::from_secs(5)))?;
     let mut r = BufReader::new(s.try_clone()?);
     let mut w = s;
-    writeln!(
-        w,
-        "{{\"type\":\"hello\",\"version\":2,\"role\":\"drive\",\"token\":\"{}\",\"client\":\"cwa bench flood\"}}",
-        a.token
-    )?;
+    let token = cwa_net::Token::parse(&a.token, "the announced token")?;
     let mut line = String::new();
-    r.read_line(&mut line)?;
-    if !line.contains("\"welcome\"") {
-        bail!("the bench's driver was not welcomed: {line}");
+    let welcome = cwa_link::handshake::blocking_handshake(
+        &token,
+        cwa_link::Role::Drive,
+        Some("cwa bench flood".into()),
+        |l| w.write_all(l.as_bytes()),
+        || {
+            let mut l = String::new();
+            r.read_line(&mut l)?;
+            Ok(l)
+        },
+    )
+    .map_err(anyhow::Error::msg)?;
+    if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
+        bail!("the bench's driver was not welcomed: {welcome:?}");
     }
     let mut out: [(Vec<f64>, u64); PHASES] = Default::default();
     let start = Instant::now();

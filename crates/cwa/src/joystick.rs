@@ -45,6 +45,17 @@ pub struct JoystickArgs {
     pub pin: Option<String>,
 }
 
+/// Whether `addr` (`HOST:PORT`) names this machine: `localhost` or a
+/// loopback address (no name is looked up).
+fn is_loopback(addr: &str) -> bool {
+    let host = addr.rsplit_once(':').map_or(addr, |(h, _)| h);
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    host.eq_ignore_ascii_case("localhost")
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
 /// The token: from `--token-file`, else `CWA_TOKEN`.
 fn token(a: &JoystickArgs) -> Result<cwa_net::Token> {
     match &a.token_file {
@@ -63,6 +74,11 @@ pub fn joystick(a: &JoystickArgs) -> Result<()> {
         (&a.connect, a.input.as_str(), a.rate_hz, a.reconnect);
     if !(rate_hz.is_finite() && (50.0..=1000.0).contains(&rate_hz)) {
         bail!("--rate-hz must be in [50, 1000], got {rate_hz}");
+    }
+    if a.pin.is_none() && !is_loopback(connect) {
+        bail!(
+            "--connect {connect}: the link would leave this machine in the clear; a remote `cwa serve --remote` speaks TLS: add --tls --pin sha256:HEX (docs/SECURITY.md)"
+        );
     }
     let tls = match &a.pin {
         Some(p) => Some(cwa_net::ClientTls::pinned_for_addr(

@@ -182,6 +182,7 @@ pub fn ros2(a: &Ros2Args) -> Result<()> {
             .map_err(|other| anyhow::anyhow!("{other} already drives"))?;
         let (base, sensors, handle) = start(NodeSetup {
             session,
+            driver: parts.driver.clone(),
             config,
             path: Arc::new(sc.path().clone()),
             start: sc.start(),

@@ -353,8 +353,23 @@ pub fn run_session(o: &ServeOptions, session: Session, trust: &Trust) -> Result<
             token: trust.token.clone(),
             hosts: cwa_net::HostRule::new(http_addr, remote, &trust.args.allow_host),
         };
+        // Served on [::1] too when on 127.0.0.1: a browser may take
+        // `localhost` to [::1], where another program could otherwise
+        // listen on the same port and be handed the page's token.
+        let mut listeners = vec![http];
+        if http_addr.ip() == std::net::IpAddr::from([127, 0, 0, 1]) {
+            match tokio::net::TcpListener::bind(("::1", http_addr.port())).await {
+                Ok(v6) => listeners.push(v6),
+                Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => eprintln!(
+                    "warning: [::1]:{} is held by another program: open the printed 127.0.0.1 address, not localhost",
+                    http_addr.port()
+                ),
+                // No IPv6 loopback here: nothing can listen there either.
+                Err(_) => {}
+            }
+        }
         let web = tokio::spawn(cwa_web::serve(
-            http,
+            listeners,
             cwa_web::WebState::new(
                 shared.clone(),
                 driver.clone(),

@@ -32,8 +32,8 @@ pub struct NetArgs {
     /// it); repeatable. 127.0.0.1, localhost, [::1] and the bound address always are.
     #[arg(long = "allow-host", value_name = "NAME")]
     pub allow_host: Vec<String>,
-    /// Link clients at most (TCP joysticks, welcomed or still saying hello); more are
-    /// refused ("server full"), silent strangers pushed out first.
+    /// Link clients at most (TCP joysticks that have shown the token); more are refused
+    /// ("server full"). Up to 128 more may be saying hello, the oldest pushed out by a newcomer.
     #[arg(long, default_value_t = 4)]
     pub max_link_clients: usize,
     /// State streams (/ws) at most, and GUI pages on /link at most; more get HTTP 503.
@@ -141,7 +141,7 @@ impl Trust {
     pub fn link_admission(&self) -> Result<cwa_link::server::Admission> {
         let mut a = cwa_link::server::Admission::new(
             self.token.clone(),
-            cwa_net::Gate::new(self.args.max_link_clients),
+            cwa_net::Gate::new(self.args.max_link_clients, cwa_link::server::PENDING_PLACES),
         );
         if let Some(id) = &self.tls {
             a.acceptor = cwa_net::Acceptor::tls(id.server_config(&[])?);

@@ -172,13 +172,15 @@ fn issue_11_no_subcommand_serves_the_gui() {
         }
     }
     let dir = temp_dir("main-job");
-    let mut child = cwa()
+    let child = cwa()
         .current_dir(&dir)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
+    // Stopped even when an assertion fails.
+    let mut child = support::Proc(child);
+    let mut out = BufReader::new(child.0.stdout.take().unwrap());
     let mut lines = String::new();
     for _ in 0..3 {
         out.read_line(&mut lines).unwrap();
@@ -200,16 +202,15 @@ fn issue_11_no_subcommand_serves_the_gui() {
         page.status == 200 && page.body.contains("id=\"display\""),
         "{page:?}"
     );
-    assert!(
-        page.headers.contains("set-cookie: cwa_token_8080="),
-        "{page:?}"
-    );
+    assert!(!page.headers.contains("set-cookie"), "no cookie: {page:?}");
+    let state = support::state("127.0.0.1:8080", open);
+    assert!(state["cycle"].is_u64(), "{state}");
     std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
+        .args(["-TERM", &child.0.id().to_string()])
         .status()
         .unwrap();
     assert!(
-        child.wait().unwrap().success(),
+        child.finish().success(),
         "SIGTERM ends the main job with exit 0"
     );
     assert!(

@@ -89,14 +89,27 @@ impl Link {
             seq: 0,
         }
     }
-    fn hello(addr: &str, token: Option<&str>, version: u32) -> (Self, String) {
+    /// The whole handshake as `role` with `token`: the server's last word.
+    fn shake(addr: &str, token: &str, role: &str) -> (Self, String) {
         let mut c = Self::connect(addr);
-        let t = token.map_or(String::new(), |t| format!(",\"token\":\"{t}\""));
-        c.send(&format!(
-            "{{\"type\":\"hello\",\"version\":{version},\"role\":\"drive\"{t}}}"
-        ));
-        let l = c.line();
-        (c, l)
+        let role: cwa_link::Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
+        let token = cwa_net::Token::parse(token, "test").unwrap();
+        let last = cwa_link::handshake::blocking_handshake(
+            &token,
+            role,
+            None,
+            |l| c.w.write_all(l.as_bytes()),
+            || {
+                let mut l = String::new();
+                c.r.read_line(&mut l)?;
+                Ok(l)
+            },
+        );
+        let said = match last {
+            Ok(m) => cwa_link::encode(&m),
+            Err(e) => format!("handshake failed: {e}"),
+        };
+        (c, said)
     }
     fn send(&mut self, l: &str) {
         let _ = self.w.write_all(l.as_bytes());
@@ -303,11 +316,11 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
             401,
             "{path}"
         );
-        let cookie = format!("cwa_token_1={}", srv.token);
+        let cookie = format!("cwa_token_1={0}; cwa_token={0}", srv.token);
         assert_eq!(
             request(&srv.http, "GET", path, &[("Cookie", &cookie)], None).status,
             401,
-            "another port's cookie, {path}"
+            "a cookie is never a way in, {path}"
         );
     }
     for path in ["/", "/app.js", "/style.css", "/favicon.ico"] {
@@ -317,11 +330,9 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
             "{path}"
         );
     }
-    // The page's address with a wrong token sets no cookie.
-    let r = request(&srv.http, "GET", "/?token=guess", &[], None);
-    assert_eq!(r.status, 401);
-    assert!(!r.headers.contains("set-cookie"), "{r:?}");
-    // With the right one: the cookie, and it opens the API.
+    // The page's address sets no cookie (a browser would send it to
+    // every program listening on this host): the page keeps the token in
+    // its tab. Every reply forbids framing by other sites.
     let r = request(
         &srv.http,
         "GET",
@@ -329,23 +340,45 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
         &[],
         None,
     );
-    let port = srv.http.rsplit_once(':').unwrap().1;
-    let set = r
-        .headers
-        .lines()
-        .find(|l| l.starts_with("set-cookie:"))
-        .expect("a cookie")
-        .to_string();
+    assert_eq!(r.status, 200);
+    assert!(!r.headers.contains("set-cookie"), "{r:?}");
     assert!(
-        set.contains(&format!("cwa_token_{port}="))
-            && set.contains("httponly")
-            && set.contains("samesite=strict"),
-        "{set}"
+        r.headers.contains("x-frame-options: deny")
+            && r.headers.contains("frame-ancestors 'none'")
+            && r.headers.contains("referrer-policy: no-referrer"),
+        "{r:?}"
     );
-    let cookie = format!("cwa_token_{port}={}", srv.token);
+    // A WebSocket shows the token as its subprotocol, which is echoed.
+    let own = format!("http://{}", srv.http);
+    let proto = format!("cwa.token.{}", srv.token);
+    let mut s = TcpStream::connect(&srv.http).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    write!(
+        s,
+        "GET /ws HTTP/1.1\r\nHost: {}\r\nOrigin: {own}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Protocol: {proto}\r\n\r\n",
+        srv.http
+    )
+    .unwrap();
+    let mut head = String::new();
+    let mut r = BufReader::new(s);
+    while r.read_line(&mut head).unwrap() > 2 && !head.ends_with("\r\n\r\n") {}
+    let head = head.to_ascii_lowercase();
+    assert!(
+        head.starts_with("http/1.1 101")
+            && head.contains(&format!(
+                "sec-websocket-protocol: {}",
+                proto.to_ascii_lowercase()
+            )),
+        "{head}"
+    );
+    let wrong = format!("cwa.token.{}", "0".repeat(64));
     assert_eq!(
-        request(&srv.http, "GET", "/state", &[("Cookie", &cookie)], None).status,
-        200
+        upgrade(
+            &srv.http,
+            "/ws",
+            &[("Origin", &own), ("Sec-WebSocket-Protocol", &wrong)]
+        ),
+        401
     );
     // /api/paths shows names only.
     let r = authed(&srv.http, &srv.token, "GET", "/api/paths", None);
@@ -353,18 +386,40 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
 }
 
 #[test]
-fn the_link_wants_the_token_in_its_hello() {
-    let (srv, _d) = serve("link-token", &[]);
+fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
+    let (srv, dir) = serve("link-token", &[]);
     let before = state(&srv.http, &srv.token);
-    let (mut c, reply) = Link::hello(&srv.link, None, 2);
+    // A hello without a nonce (no proof can be made): refused.
+    let mut c = Link::connect(&srv.link);
+    c.send(r#"{"type":"hello","version":2,"role":"drive"}"#);
+    let reply = c.line();
     assert!(
         reply.contains("\"refused\"") && reply.contains("bad token"),
         "{reply}"
     );
     assert_eq!(c.line(), "", "closed after the refusal");
-    let (_c, reply) = Link::hello(&srv.link, Some(&"f".repeat(64)), 2);
-    assert!(reply.contains("bad token"), "{reply}");
-    let (_c, reply) = Link::hello(&srv.link, Some(&srv.token), 1);
+    // Another token: the server's proof does not check out, and the
+    // client sends nothing more; a forged answer is refused.
+    let (_c, said) = Link::shake(&srv.link, &"f".repeat(64), "drive");
+    assert!(said.contains("does not know the run's token"), "{said}");
+    let mut c = Link::connect(&srv.link);
+    c.send(
+        r#"{"type":"hello","version":2,"role":"drive","nonce":"0123456789abcdef0123456789abcdef"}"#,
+    );
+    assert!(c.line().contains("\"challenge\""));
+    c.send(&format!(
+        r#"{{"type":"auth","proof":"{}"}}"#,
+        "0".repeat(64)
+    ));
+    let reply = c.line();
+    assert!(
+        reply.contains("\"refused\"") && reply.contains("bad token"),
+        "{reply}"
+    );
+    // Version 1, whose hello had no proof: refused, saying so.
+    let mut c = Link::connect(&srv.link);
+    c.send(r#"{"type":"hello","version":1,"role":"drive"}"#);
+    let reply = c.line();
     assert!(
         reply.contains("version 1 is not supported") && reply.contains("speaks 2"),
         "{reply}"
@@ -374,8 +429,48 @@ fn the_link_wants_the_token_in_its_hello() {
     let r = c.stick(10.0, 0.0);
     assert!(r.contains("\"error\""), "{r}");
     unmoved(&srv, &before);
-    // The token: welcomed, and it drives.
-    let (mut c, reply) = Link::hello(&srv.link, Some(&srv.token), 2);
+    // A program squatting a port the joystick connects to: it answers
+    // with a challenge of its own making. The joystick refuses it, and
+    // what the squatter got holds nothing of the token.
+    let squat = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let squat_addr = squat.local_addr().unwrap().to_string();
+    let squatter = std::thread::spawn(move || {
+        let (s, _) = squat.accept().unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let mut r = BufReader::new(s.try_clone().unwrap());
+        let mut w = s;
+        let mut got = String::new();
+        r.read_line(&mut got).unwrap();
+        let fake = format!(
+            r#"{{"type":"challenge","nonce":"{}","proof":"{}"}}"#,
+            "1".repeat(32),
+            "2".repeat(64)
+        );
+        writeln!(w, "{fake}").unwrap();
+        let mut rest = Vec::new();
+        let _ = r.read_to_end(&mut rest);
+        got + &String::from_utf8_lossy(&rest)
+    });
+    let script = dir.join("squat.toml");
+    std::fs::write(&script, "rate_hz = 50\nduration_s = 1\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n").unwrap();
+    let o = cwa()
+        .args(["joystick", "--connect", &squat_addr, "--input"])
+        .arg(format!("script:{}", script.display()))
+        .env("CWA_TOKEN", &srv.token)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("does not know the run's token"),
+        "{err}"
+    );
+    let got = squatter.join().unwrap();
+    assert!(
+        got.contains("\"hello\"") && !got.contains(&srv.token) && !got.contains("auth"),
+        "{got}"
+    );
+    // With the token: welcomed, and it drives.
+    let (mut c, reply) = Link::shake(&srv.link, &srv.token, "drive");
     assert!(
         reply.contains("\"welcome\"") && reply.contains("seat_release_ms"),
         "{reply}"
@@ -453,14 +548,10 @@ fn caps_refuse_the_excess_at_once() {
         101
     );
     // Link: two welcomed clients hold both places; a third is refused.
-    let (_a, r) = Link::hello(&srv.link, Some(&srv.token), 2);
+    let (_a, r) = Link::shake(&srv.link, &srv.token, "drive");
     assert!(r.contains("welcome"), "{r}");
-    let mut w = Link::connect(&srv.link);
-    w.send(&format!(
-        "{{\"type\":\"hello\",\"version\":2,\"role\":\"watch\",\"token\":\"{}\"}}",
-        srv.token
-    ));
-    assert!(w.line().contains("welcome"));
+    let (w, r) = Link::shake(&srv.link, &srv.token, "watch");
+    assert!(r.contains("welcome"), "{r}");
     let mut third = Link::connect(&srv.link);
     let r = third.line();
     assert!(
@@ -474,14 +565,42 @@ fn caps_refuse_the_excess_at_once() {
     let silent: Vec<TcpStream> = (0..10)
         .map(|_| TcpStream::connect(&srv.link).unwrap())
         .collect();
-    let mut b = Link::connect(&srv.link);
-    b.send(&format!(
-        "{{\"type\":\"hello\",\"version\":2,\"role\":\"watch\",\"token\":\"{}\"}}",
-        srv.token
-    ));
-    let r = b.line();
+    let (b, r) = Link::shake(&srv.link, &srv.token, "watch");
     assert!(r.contains("welcome"), "{r}");
-    drop(silent);
+    drop((silent, b));
+    std::thread::sleep(Duration::from_millis(300));
+    // While a stranger opens silent connections as fast as it can, a
+    // client with the token still gets in, every time.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flood = {
+        let (link, stop) = (srv.link.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let mut held = std::collections::VecDeque::new();
+            let mut n = 0u64;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                if let Ok(s) = TcpStream::connect(&link) {
+                    held.push_back(s);
+                    n += 1;
+                }
+                if held.len() > 300 {
+                    held.pop_front();
+                }
+            }
+            n
+        })
+    };
+    std::thread::sleep(Duration::from_millis(200));
+    for _ in 0..5 {
+        let (c, r) = Link::shake(&srv.link, &srv.token, "watch");
+        assert!(r.contains("welcome"), "pushed out by the flood: {r}");
+        // Gone before the next (two places in all).
+        drop(c);
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let n = flood.join().unwrap();
+    eprintln!("{n} silent connections opened meanwhile");
+    assert!(n > 100, "the flood did not run: {n}");
 }
 
 #[test]
@@ -614,7 +733,7 @@ fn a_watcher_that_never_reads_is_dropped() {
 #[test]
 fn a_stale_gap_arms_the_inhibit_again() {
     let (srv, _d) = serve("inhibit", &[]);
-    let (mut c, r) = Link::hello(&srv.link, Some(&srv.token), 2);
+    let (mut c, r) = Link::shake(&srv.link, &srv.token, "drive");
     assert!(r.contains("welcome"));
     c.hold(0.0, 0.0, 0.1);
     c.hold(6.0, 0.0, 1.0);
@@ -875,7 +994,7 @@ fn running_out_of_descriptors_is_backed_off_not_spun() {
     drop(flood);
     // Once they are gone, a driver connects and is welcomed.
     std::thread::sleep(Duration::from_millis(2500));
-    let (_c, r) = Link::hello(&link, Some(&token), 2);
+    let (_c, r) = Link::shake(&link, &token, "drive");
     assert!(r.contains("welcome"), "{r}");
     drop(out);
 }
@@ -1209,4 +1328,80 @@ fn a_websocket_client_that_never_answers_pings_is_dropped() {
         let m = ws.read().expect("an answering client stays connected");
         let _ = m;
     }
+}
+
+#[test]
+fn sizes_that_would_fill_memory_are_refused() {
+    let (srv, dir) = serve("sizes", &[]);
+    // A walk-through renewal at a spacing of 1e-10 m: refused, the server up.
+    let (mut c, _) = Link::shake(&srv.link, &srv.token, "drive");
+    c.hold(0.0, 0.0, 0.1);
+    for every in ["1e-10", "1e-300"] {
+        let r = authed(&srv.http, &srv.token, "POST", "/api/wtp/start", Some("{}"));
+        assert_eq!(r.status, 200, "{r:?}");
+        c.hold(4.0, 8.0, 1.0);
+        c.hold(0.0, 0.0, 0.3);
+        let body = format!(r#"{{"every_m": {every}}}"#);
+        let r = authed(&srv.http, &srv.token, "POST", "/api/wtp/stop", Some(&body));
+        assert_eq!(r.status, 422, "{every}: {r:?}");
+        assert!(r.body.contains("at most"), "{r:?}");
+    }
+    assert!(
+        state(&srv.http, &srv.token)["cycle"].as_u64().unwrap() > 0,
+        "the server is up"
+    );
+    // The command line's fit is bounded as the GUI's is.
+    let csv = dir.join("trail.csv");
+    let mut text = String::from("t_s,x_m,y_m\n");
+    for i in 0..3000 {
+        text.push_str(&format!(
+            "{},{},{}\n",
+            i as f64 * 0.01,
+            i as f64 * 0.01,
+            0.0
+        ));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let o = cwa()
+        .args(["path", "from-trace"])
+        .arg(&csv)
+        .args(["--fit", "2500", "--out"])
+        .arg(dir.join("o.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("at most 2000"), "{err}");
+}
+
+#[test]
+fn the_page_is_served_on_both_loopbacks_and_the_joystick_stays_home() {
+    let (srv, _d) = serve("loopbacks", &[]);
+    let port = srv.http.rsplit_once(':').unwrap().1.to_string();
+    // [::1] is served too (where IPv6 loopback exists), so that no other
+    // program can take `localhost`'s port there.
+    let v6 = format!("[::1]:{port}");
+    if std::net::TcpStream::connect(&v6).is_ok() {
+        let r = authed(&v6, &srv.token, "GET", "/state", None);
+        assert_eq!(r.status, 200, "{r:?}");
+    } else {
+        assert!(
+            std::net::TcpListener::bind(&v6).is_err(),
+            "[::1]:{port} is free: the server should hold it"
+        );
+    }
+    // A plain joystick to another machine is refused before it connects.
+    let o = cwa()
+        .args([
+            "joystick",
+            "--connect",
+            "192.0.2.1:7420",
+            "--input",
+            "keyboard",
+        ])
+        .env("CWA_TOKEN", &srv.token)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("--tls --pin"), "{err}");
 }

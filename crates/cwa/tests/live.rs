@@ -54,7 +54,7 @@ impl Server {
         };
         let admission = Admission::new(
             Arc::new(cwa_net::Token::parse(TOKEN, "test").unwrap()),
-            cwa_net::Gate::new(8),
+            cwa_net::Gate::new(8, 8),
         );
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let sh = shared.clone();
@@ -128,10 +128,21 @@ impl Client {
             w: s,
             seq: 0,
         };
-        c.send(&format!(
-            "{{\"type\":\"hello\",\"version\":2,\"role\":\"{role}\",\"token\":\"{TOKEN}\"}}"
-        ));
-        let reply = c.line();
+        let role: cwa_link::Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
+        let token = cwa_net::Token::parse(TOKEN, "test").unwrap();
+        let last = cwa_link::handshake::blocking_handshake(
+            &token,
+            role,
+            None,
+            |l| c.w.write_all(l.as_bytes()),
+            || {
+                let mut l = String::new();
+                c.r.read_line(&mut l)?;
+                Ok(l)
+            },
+        )
+        .unwrap();
+        let reply = cwa_link::encode(&last);
         (c, reply)
     }
     fn send(&mut self, line: &str) {
@@ -206,13 +217,23 @@ fn issue_10_neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
     let before = srv.state();
     assert!(before.command.v_mps > 0.5);
     let _ = c.stick(0.0, 0.0);
-    // The next cycles slow down at once (target 0), one a·dt a cycle.
-    let s = srv.wait(1.0, |s| s.cycle >= before.cycle + 3);
+    let neutral = c.seq;
+    // The first cycle computed from the neutral frame (the state names the
+    // frame it read) already slows down (target 0, one a·dt a cycle); the
+    // next cycles go on slowing.
+    let s = srv.wait(1.0, |s| s.frame_seq.is_some_and(|q| q >= neutral));
     assert!(
-        s.command.v_mps < before.command.v_mps - 0.01,
+        s.command.v_mps < before.command.v_mps,
         "{} vs {}",
         s.command.v_mps,
         before.command.v_mps
+    );
+    let later = srv.wait(1.0, |t| t.cycle >= s.cycle + 3);
+    assert!(
+        later.command.v_mps < s.command.v_mps - 0.01,
+        "{} vs {}",
+        later.command.v_mps,
+        s.command.v_mps
     );
     c.hold(6.0, 0.0, 1.0);
     assert!(srv.state().command.v_mps > 0.3);

@@ -19,41 +19,45 @@ use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
 
 /// The input slot's layout: `[present, fx, fy, received_ns, session,
-/// seq + 1]` (0 in the last place: the frame had no sequence number).
-pub type InputSlot = Slot<6>;
+/// seq + 1, neutrals]` (0 in the sixth place: the frame had no sequence
+/// number; the last, the session's neutral frames so far). The slot has
+/// one writer at a time: the link's seat (`cwa_link::session::Driver`)
+/// writes under its lock.
+pub type InputSlot = Slot<7>;
 
-/// Writes the driver's stick into the input slot (the link's side).
+/// Writes the driver's stick into the input slot (a single writer's
+/// side: tests, benchmarks).
 pub fn write_stick(slot: &InputSlot, stick: StickInput, received_ns: u64, session: u64) {
-    write_input(slot, stick, received_ns, session, 0.0);
+    write_stick_frame(slot, stick, received_ns, session, None, 0);
 }
 
-fn write_input(slot: &InputSlot, stick: StickInput, received_ns: u64, session: u64, seq1: f64) {
+/// Writes the driver's latest frame: its stick, when it arrived, the
+/// driver's session, the link's frame number `seq` (the loop's state then
+/// tells which frame its command was computed from,
+/// [`LiveState::frame_seq`]) and the count of neutral frames the session
+/// has sent ([`crate::supervisor::StickFrame::neutrals`]).
+pub fn write_stick_frame(
+    slot: &InputSlot,
+    stick: StickInput,
+    received_ns: u64,
+    session: u64,
+    seq: Option<u64>,
+    neutrals: u64,
+) {
     slot.write(&[
         1.0,
         stick.fx,
         stick.fy,
         received_ns as f64,
         session as f64,
-        seq1,
+        seq.map_or(0.0, |q| q as f64 + 1.0),
+        neutrals as f64,
     ]);
-}
-
-/// [`write_stick`] for the link's frame number `seq`: the loop's state
-/// then tells which frame its command was computed from
-/// ([`LiveState::frame_seq`]).
-pub fn write_stick_frame(
-    slot: &InputSlot,
-    stick: StickInput,
-    received_ns: u64,
-    session: u64,
-    seq: u64,
-) {
-    write_input(slot, stick, received_ns, session, (seq as f64) + 1.0);
 }
 
 /// Marks that nobody drives (the link's side, on disconnect).
 pub fn clear_stick(slot: &InputSlot) {
-    slot.write(&[0.0; 6]);
+    slot.write(&[0.0; 7]);
 }
 
 /// A request from outside, applied between two cycles. Passed by value
@@ -499,7 +503,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         }
         Ok(Self {
             cycle,
-            supervisor: Supervisor::new(config.stale_ms, 0.05),
+            supervisor: Supervisor::new(config.stale_ms),
             base,
             sensors,
             config,
@@ -558,11 +562,14 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
                     stick: StickInput::new(a[1], a[2]),
                     received_ns: a[3] as u64,
                     session: a[4] as u64,
+                    neutrals: a[6] as u64,
                 });
                 last_seq = (a[0] != 0.0 && a[5] >= 1.0).then(|| (a[5] - 1.0) as u64);
             }
             let mut decision = self.supervisor.decide(now, last_input);
             if self.base.stale() {
+                // Stale odometry is a stale gap too: on through neutral.
+                self.supervisor.rearm();
                 decision.stick = StickInput::default();
                 decision.soft_stop = true;
                 if decision.safety == Safety::Ok {

@@ -65,7 +65,7 @@ pub fn draw(file: &Path, fig: &Figure) -> Result<(), SimError> {
             (y0 - my, y1 + my),
         )
     };
-    let tmp = temp_beside(file);
+    let tmp = temp_beside(file)?;
     {
         let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(file, e))?;

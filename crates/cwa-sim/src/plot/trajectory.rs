@@ -49,7 +49,7 @@ pub fn plot_trajectory(
         w - 90,
         h - 100,
     );
-    let tmp = temp_beside(file);
+    let tmp = temp_beside(file)?;
     {
         let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(file, e))?;
