@@ -16,7 +16,7 @@ use tower::ServiceExt;
 /// until the loop's stop flag is set.
 ///
 /// Connections are admitted through a [`Gate`]: pending until a request on
-/// them shows the token (the guard welcomes them, [`Ticket`]), at most a
+/// them shows the token (the guard welcomes them, [`cwa_net::Ticket`]), at most a
 /// quarter of `max_connections` pending (the oldest pushed out: strangers
 /// with slow headers push out each other), at most `max_connections`
 /// welcomed (more are answered 503 at once).
