@@ -7,8 +7,8 @@
 use crate::protocol::{decode_client, ClientMsg, Role, ServerMsg, PROTOCOL_VERSION};
 use cwa_control::StickInput;
 use cwa_net::{Side, Token};
-use cwa_runtime::live::{clear_stick, monotonic_ns, write_stick_frame, LiveState, Shared};
-use cwa_runtime::supervisor::is_neutral;
+use cwa_runtime::live::{monotonic_ns, Shared};
+use cwa_runtime::supervisor::{is_neutral, StickFrame};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -82,8 +82,13 @@ impl Driver {
         if is_neutral(stick) {
             seat.neutrals += 1;
         }
-        write_stick_frame(&shared.input, stick, monotonic_ns(), id, seq, seat.neutrals);
-        true
+        shared.input.write(Some(StickFrame {
+            stick,
+            received_ns: monotonic_ns(),
+            session: id,
+            neutrals: seat.neutrals,
+            seq,
+        }))
     }
 
     /// Releases session `id`'s claim and clears the input slot (the chair
@@ -92,7 +97,7 @@ impl Driver {
         if let Ok(mut g) = self.current.lock() {
             if g.is_some_and(|s| s.id == id) {
                 *g = None;
-                clear_stick(&shared.input);
+                shared.input.write(None);
                 return true;
             }
         }
@@ -104,10 +109,7 @@ impl Driver {
 /// `driving` tells the client whether it is the driver. With the
 /// feedback switched off ([`Shared::feedback_off`]) the force is 0.
 pub fn feedback(shared: &Shared, seq: u64, driving: bool) -> ServerMsg {
-    let st = shared
-        .state
-        .read_retry()
-        .map(|(a, _)| LiveState::from_array(&a));
+    let st = shared.latest();
     let off = shared.feedback_off.load(Ordering::Relaxed);
     match st {
         Some(s) => ServerMsg::Feedback {
@@ -483,8 +485,12 @@ mod tests {
             &CONFIG
         )));
         assert_eq!(driver.address(), Some(addr(1)));
-        assert_eq!(shared.input.read().unwrap().0[5], 8.0, "seq 7 in the slot");
-        assert_eq!(shared.input.read().unwrap().0[6], 1.0, "one neutral frame");
+        let f = shared.input.read().unwrap().0.unwrap();
+        assert_eq!(
+            (f.seq, f.neutrals),
+            (Some(7), 1),
+            "seq 7 in the slot, one neutral frame"
+        );
         // A joystick asking to drive is refused; a second page only watches.
         let mut js = Session::new(addr(2), Auth::Token(t.clone()));
         assert!(matches!(
@@ -499,10 +505,14 @@ mod tests {
             &driver,
             &CONFIG
         )));
-        assert_eq!(shared.input.read().unwrap().0[5], 8.0, "not applied");
+        assert_eq!(
+            shared.input.read().unwrap().0.unwrap().seq,
+            Some(7),
+            "not applied"
+        );
         // The first page leaves: the slot is cleared, the other may drive.
         page.end(&shared, &driver);
-        assert_eq!(shared.input.read().unwrap().0[0], 0.0);
+        assert_eq!(shared.input.read().unwrap().0, None);
         assert!(driving(&other.on_frame(
             stick(51).as_bytes(),
             &shared,
@@ -630,11 +640,7 @@ mod tests {
             "{o:?}"
         );
         assert!(driver.address().is_none());
-        assert_eq!(
-            shared.input.read().unwrap().0[0],
-            0.0,
-            "the slot is cleared"
-        );
+        assert_eq!(shared.input.read().unwrap().0, None, "the slot is cleared");
         // A stale session's write is refused: one writer at a time.
         let id = driver.claim(addr(10)).unwrap();
         assert!(!driver.write(id + 1, &shared, StickInput::new(5.0, 0.0), None));

@@ -36,7 +36,8 @@ use crate::msgs::Header;
 use cwa_control::{Command, Pose2, WheelSpeeds};
 use cwa_path::GuidePath;
 use cwa_runtime::live::{
-    monotonic_ns, Base, LiveState, Request, Sensors, Shared, Slot, MAX_RECORDED_SENSORS,
+    monotonic_ns, Answer, Base, BaseError, Change, LiveState, Request, Sensors, Shared, Slot,
+    SonarRanges, MAX_RECORDED_SENSORS,
 };
 use cwa_world::Echo;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -44,10 +45,27 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, SyncSender};
 use std::sync::Arc;
 use std::time::Duration;
 
-/// The odometry slot: `[x, y, heading, received_ns]`.
-type OdomSlot = Slot<4>;
-/// The sonar slot: `[count, r_0 … r_63 (NaN: none), t_0 … t_63 (ns)]`.
-type SonarSlot = Slot<{ 1 + 2 * MAX_RECORDED_SENSORS }>;
+/// The odometry slot: the latest pose and when it came, ns on the
+/// monotonic clock (`None`: none yet).
+type OdomSlot = Slot<Option<(Pose2, u64)>>;
+
+/// The ring's latest ranges, each with when it came.
+#[derive(Debug, Clone, Copy)]
+struct StampedRanges {
+    /// The ranges (NaN: no echo).
+    ranges: SonarRanges,
+    /// When each came, ns on the monotonic clock (0: never).
+    received_ns: [u64; MAX_RECORDED_SENSORS],
+}
+
+impl Default for StampedRanges {
+    fn default() -> Self {
+        Self {
+            ranges: SonarRanges::default(),
+            received_ns: [0; MAX_RECORDED_SENSORS],
+        }
+    }
+}
 
 /// What the ROS thread counts (reported in the diagnostics).
 #[derive(Debug, Default)]
@@ -74,7 +92,7 @@ pub struct Counters {
 #[derive(Debug, Default)]
 pub struct RosShared {
     odom: OdomSlot,
-    sonar: SonarSlot,
+    sonar: Slot<StampedRanges>,
     /// The counters.
     pub counters: Counters,
 }
@@ -89,7 +107,12 @@ pub struct RosBase {
 }
 
 impl Base for RosBase {
-    fn apply(&mut self, command: Command, _wheels: WheelSpeeds, _dt_s: f64) -> Result<(), String> {
+    fn apply(
+        &mut self,
+        command: Command,
+        _wheels: WheelSpeeds,
+        _dt_s: f64,
+    ) -> Result<(), BaseError> {
         if self.commands.try_send(command).is_err() {
             self.shared
                 .counters
@@ -101,15 +124,15 @@ impl Base for RosBase {
 
     /// The latest `odom` pose; before the first, the scenario's start
     /// (the chair is then held at rest: [`RosBase::stale`]).
-    fn odometry(&mut self) -> Result<Pose2, String> {
-        if let Some((a, _)) = self.shared.odom.read() {
-            self.last = Some((Pose2::new(a[0], a[1], a[2]), a[3] as u64));
+    fn odometry(&mut self) -> Result<Pose2, BaseError> {
+        if let Some((Some(latest), _)) = self.shared.odom.try_read() {
+            self.last = Some(latest);
         }
         Ok(self.last.map_or(self.start, |l| l.0))
     }
 
     /// A restart starts from the robot's own odometry: nothing to set.
-    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), String> {
+    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), BaseError> {
         Ok(())
     }
 
@@ -127,6 +150,7 @@ pub struct RosSensors {
     shared: Arc<RosShared>,
     source: SonarSource,
     timeout_ns: u64,
+    latest: StampedRanges,
     readings: Vec<Echo>,
 }
 
@@ -136,18 +160,21 @@ impl Sensors for RosSensors {
             return None;
         }
         let now = monotonic_ns();
-        let a = self.shared.sonar.read().map(|(a, _)| a);
+        if let Some((latest, _)) = self.shared.sonar.try_read() {
+            self.latest = latest;
+        }
+        let a = &self.latest;
         for (i, e) in self.readings.iter_mut().enumerate() {
-            *e = match a {
-                Some(a) if i < a[0] as usize => {
-                    let (r, t) = (a[1 + i], a[1 + MAX_RECORDED_SENSORS + i] as u64);
-                    if r.is_finite() && now.saturating_sub(t) <= self.timeout_ns {
+            *e = match i < a.ranges.count {
+                true => {
+                    let (r, t) = (a.ranges.ranges_m[i], a.received_ns[i]);
+                    if r.is_finite() && t > 0 && now.saturating_sub(t) <= self.timeout_ns {
                         Echo::Range(r)
                     } else {
                         Echo::NoEcho
                     }
                 }
-                _ => Echo::NoEcho,
+                false => Echo::NoEcho,
             };
         }
         Some(&self.readings)
@@ -219,6 +246,7 @@ pub fn start(setup: NodeSetup) -> Result<(RosBase, RosSensors, NodeHandle), Ros2
         shared: rs.clone(),
         source: c.sonar,
         timeout_ns: (c.timeouts.sonar_ms * 1e6) as u64,
+        latest: StampedRanges::default(),
         readings: vec![Echo::NoEcho; setup.ring.count],
     };
     let rs2 = rs.clone();
@@ -333,10 +361,10 @@ impl Io {
         let c = &s.config;
         let k = &rs.counters;
         let mut path = s.path.clone();
-        let mut pending: Option<(Arc<GuidePath>, u64, u64)> = None;
+        let mut pending: Option<PendingPath> = None;
         let mut path_note = String::from("the scenario's");
-        let mut sonar = [f64::NAN; 1 + 2 * MAX_RECORDED_SENSORS];
-        sonar[0] = s.ring.count as f64;
+        let mut sonar = StampedRanges::default();
+        sonar.ranges.count = s.ring.count;
         let mut scan_buf = Vec::new();
         let mut last_pose = s.start;
         let state_every = Duration::from_secs_f64(1.0 / c.rates.state_hz);
@@ -363,8 +391,7 @@ impl Io {
                 match pose_from_odometry(&m, &c.frames.odom) {
                     Ok(p) => {
                         last_pose = p;
-                        rs.odom
-                            .write(&[p.x_m, p.y_m, p.heading_rad, monotonic_ns() as f64]);
+                        rs.odom.write(Some((p, monotonic_ns())));
                     }
                     Err(e) => refused("odom", &e.to_string(), &k.odom_refused),
                 }
@@ -380,8 +407,8 @@ impl Io {
             let mut sonar_changed = false;
             let mut on_range = |i: usize, m: Range| match echo_from_range(&m) {
                 Ok(e) => {
-                    sonar[1 + i] = e.range_m().unwrap_or(f64::NAN);
-                    sonar[1 + MAX_RECORDED_SENSORS + i] = monotonic_ns() as f64;
+                    sonar.ranges.ranges_m[i] = e.range_m().unwrap_or(f64::NAN);
+                    sonar.received_ns[i] = monotonic_ns();
                     sonar_changed = true;
                 }
                 Err(e) => refused("sonar", &e.to_string(), &k.sonar_refused),
@@ -406,10 +433,10 @@ impl Io {
                 while let Some(m) = take(sub, &k.undecodable) {
                     match echoes_from_scan(&m, &s.ring, &mut scan_buf) {
                         Ok(()) => {
-                            let now = monotonic_ns() as f64;
-                            for (i, e) in scan_buf.iter().enumerate() {
-                                sonar[1 + i] = e.range_m().unwrap_or(f64::NAN);
-                                sonar[1 + MAX_RECORDED_SENSORS + i] = now;
+                            let now = monotonic_ns();
+                            for (i, e) in scan_buf.iter().enumerate().take(MAX_RECORDED_SENSORS) {
+                                sonar.ranges.ranges_m[i] = e.range_m().unwrap_or(f64::NAN);
+                                sonar.received_ns[i] = now;
                             }
                             sonar_changed = true;
                         }
@@ -418,18 +445,21 @@ impl Io {
                 }
             }
             if sonar_changed {
-                rs.sonar.write(&sonar);
+                rs.sonar.write(sonar);
             }
             while let Some(m) = take(&self.set_path, &k.undecodable) {
                 match path_from_msg(&m, &c.frames.odom) {
                     Ok(p) => {
-                        let restarts = s.shared.restarts.load(Ordering::Relaxed);
                         eprintln!(
                             "ros2: a new guide path ({} poses, {:.2} m): it replaces the old one once the chair is at rest",
                             m.poses.len(),
                             p.length_m()
                         );
-                        pending = Some((Arc::new(p), restarts, 0));
+                        pending = Some(PendingPath {
+                            path: Arc::new(p),
+                            answer: None,
+                            asked_ns: 0,
+                        });
                         path_note = "a new path is waiting for the chair to stop".into();
                     }
                     Err(e) => {
@@ -438,23 +468,21 @@ impl Io {
                     }
                 }
             }
-            // A waiting path: asked for every 100 ms until the loop applies it.
-            if let Some((p, restarts, asked)) = pending.as_mut() {
-                if s.shared.restarts.load(Ordering::Relaxed) > *restarts {
-                    path = p.clone();
-                    pending = None;
-                    k.paths_applied.fetch_add(1, Ordering::Relaxed);
-                    path_note = "replaced from set_guide_path".into();
-                    next_path = std::time::Instant::now();
-                } else {
-                    let now = monotonic_ns();
-                    if now.saturating_sub(*asked) > 100_000_000 {
-                        *asked = now;
-                        let _ = s.requests.send(Request::Restart {
-                            path: Some(p.clone()),
-                            pose: last_pose,
-                        });
+            // A waiting path: asked for again 100 ms after each refusal
+            // (the chair still moving) until the loop applies it.
+            if let Some(p) = pending.as_mut() {
+                match p.poll(&s.requests, last_pose) {
+                    Some(Ok(())) => {
+                        path = p.path.clone();
+                        pending = None;
+                        k.paths_applied.fetch_add(1, Ordering::Relaxed);
+                        path_note = "replaced from set_guide_path".into();
+                        next_path = std::time::Instant::now();
                     }
+                    Some(Err(e)) => {
+                        path_note = format!("a new path is waiting: {e}");
+                    }
+                    None => {}
                 }
             }
             let now = std::time::Instant::now();
@@ -468,8 +496,7 @@ impl Io {
             }
             if now >= next_state {
                 next_state = now + state_every;
-                if let Some((a, _)) = s.shared.state.read_retry() {
-                    let st = LiveState::from_array(&a);
+                if let Some(st) = s.shared.latest() {
                     self.publish_state(c, &st, &path, &rs, &path_note);
                 }
             }
@@ -533,7 +560,10 @@ impl Io {
                         kv("omega_radps", format!("{:.4}", st.command.omega_radps)),
                         kv("lateral_error_m", format!("{:.4}", st.lateral_error_m)),
                         kv("s_d_m", format!("{:.4}", st.s_d_m)),
-                        kv("stick_age_ms", format!("{:.1}", st.age_ms)),
+                        kv(
+                            "stick_age_ms",
+                            st.age_ms.map_or("none".into(), |a| format!("{a:.1}")),
+                        ),
                         kv("loop_rate_hz", format!("{:.1}", st.rate_hz)),
                         kv("loop_overruns", st.overruns.to_string()),
                         kv("guide_path", path_note.to_string()),
@@ -550,6 +580,45 @@ impl Io {
             },
             f,
         );
+    }
+}
+
+/// A guide path from `set_guide_path` waiting for the loop to take it.
+struct PendingPath {
+    path: Arc<GuidePath>,
+    answer: Option<std::sync::mpsc::Receiver<Answer>>,
+    asked_ns: u64,
+}
+
+impl PendingPath {
+    /// Asks the loop (again, 100 ms after a refusal) to restart on the
+    /// path from `pose`; the loop's answer, once it has come.
+    fn poll(&mut self, requests: &Sender<Request>, pose: Pose2) -> Option<Answer> {
+        if let Some(rx) = &self.answer {
+            return match rx.try_recv() {
+                Ok(a) => {
+                    self.answer = None;
+                    Some(a)
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => None,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    self.answer = None;
+                    None
+                }
+            };
+        }
+        let now = monotonic_ns();
+        if now.saturating_sub(self.asked_ns) > 100_000_000 {
+            self.asked_ns = now;
+            let (r, rx) = Request::ask(Change::Restart {
+                path: Some(self.path.clone()),
+                pose,
+            });
+            if requests.send(r).is_ok() {
+                self.answer = Some(rx);
+            }
+        }
+        None
     }
 }
 

@@ -1,4 +1,6 @@
-//! The one control cycle of the Collaborative Wheelchair Assistant.
+//! The one control cycle of the Collaborative Wheelchair Assistant, and
+//! the one tick round it that every loop runs ([`Tick`]: the safety rules,
+//! then the cycle).
 //!
 //! [`Cycle::step`] takes the chair's pose, the stick and the sonar ring's
 //! readings, and returns the command (body velocity and wheel speeds), the
@@ -19,8 +21,10 @@ mod error;
 pub mod live;
 mod report;
 pub mod supervisor;
+pub mod tick;
 
 pub use cycle::{Cycle, CycleInput};
 pub use error::RuntimeError;
 pub use report::CycleReport;
 pub use supervisor::{Decision, Safety, StickFrame, Supervisor};
+pub use tick::{Tick, TickInput, Ticked};

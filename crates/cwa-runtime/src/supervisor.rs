@@ -65,7 +65,7 @@ impl Safety {
 }
 
 /// The latest stick frame of the driver.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StickFrame {
     /// The stick, controller units (already validated by the link).
     pub stick: StickInput,
@@ -76,6 +76,8 @@ pub struct StickFrame {
     /// Neutral frames the driver has sent in this session so far (0 where
     /// the writer does not count them).
     pub neutrals: u64,
+    /// The link's frame number (`None`: not a link frame).
+    pub seq: Option<u64>,
 }
 
 /// What the supervisor decided for one cycle.
@@ -111,6 +113,17 @@ impl Supervisor {
             neutral_seen: false,
             fault: false,
             last_neutrals: 0,
+        }
+    }
+
+    /// A supervisor for an offline run's one driver, `session`, whose stick
+    /// was at neutral before the run began (a scripted stick may start
+    /// deflected). Its frames are always fresh; every other rule holds.
+    pub fn ready_for(session: u64) -> Self {
+        Self {
+            session: Some(session),
+            neutral_seen: true,
+            ..Self::new(1e3)
         }
     }
 
@@ -185,6 +198,7 @@ mod tests {
             received_ns: t_ms * 1_000_000,
             session,
             neutrals: 0,
+            seq: None,
         })
     }
 
@@ -257,6 +271,7 @@ mod tests {
                 received_ns: t_ms * 1_000_000,
                 session: 1,
                 neutrals,
+                seq: None,
             })
         };
         // The first cycle sees a deflected frame, no neutral before it.

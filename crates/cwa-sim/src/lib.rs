@@ -19,6 +19,7 @@ pub mod files;
 pub mod input;
 pub mod live;
 mod output;
+pub mod plant;
 pub mod plot;
 pub mod recording;
 mod run;

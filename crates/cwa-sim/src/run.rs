@@ -3,18 +3,15 @@
 
 use crate::driver::{Driver, Observation};
 use crate::error::SimError;
+use crate::plant::{SimBase, SimSensors};
 use crate::scenario::Scenario;
 use crate::summary::{Summary, SummaryBuilder};
 use crate::trace::{SensorLog, Trace, TraceRow};
 use crate::trail::Trail;
-use crate::unicycle::integrate;
-use cwa_control::{Controller, Status};
-use cwa_runtime::{Cycle, CycleInput};
-use cwa_world::{Echo, UltrasonicRing};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
-use std::sync::Arc;
+use cwa_control::Status;
+use cwa_runtime::live::{Base, Sensors};
+use cwa_runtime::{Tick, TickInput};
+use cwa_world::Echo;
 
 /// Where a run's rows go as they are made: memory ([`run`]), a file
 /// (`cwa sim`, [`crate::simulate_into`]), or nowhere.
@@ -91,13 +88,15 @@ impl<'a> GroundTruth<'a> {
     }
 
     /// The trace row of one cycle at `t_s`, from the pose it used, the
-    /// stick it was given and its report.
+    /// stick it was given, its report, and whether the chair was stopped
+    /// by contact with an obstacle (a collision too).
     pub fn row(
         &self,
         t_s: f64,
         pose: cwa_control::Pose2,
         stick: cwa_control::StickInput,
         rep: &cwa_runtime::CycleReport,
+        contact: bool,
     ) -> TraceRow {
         let step = &rep.step;
         let position = pose.position_in_world();
@@ -138,7 +137,7 @@ impl<'a> GroundTruth<'a> {
             status: step.status,
             reset: step.reset,
             min_clearance_m: clearance.as_ref().map_or(f64::NAN, |c| c.min_m),
-            collided: clearance.as_ref().is_some_and(|c| c.collided),
+            collided: contact || clearance.as_ref().is_some_and(|c| c.collided),
             f_ob_in_chair: rep.f_ob_in_chair,
             f_fb_in_chair: rep.f_fb_in_chair,
             front_to_target_m: front,
@@ -220,7 +219,9 @@ pub fn run_streaming(
 /// Runs `scenario` with `driver` on the stick instead of its `[input]`
 /// script (the loop of [`run_streaming`]): before each cycle the driver
 /// observes the chair's pose and the previous cycle's report
-/// ([`Observation`]) and returns the stick. The run ends at the scenario's
+/// ([`Observation`]) and returns the stick; the one tick
+/// ([`cwa_runtime::Tick`], every safety rule, then the cycle) runs on the
+/// simulated plant ([`crate::plant`]). The run ends at the scenario's
 /// duration, at the end of the path (`[sim] stop_at_end`), or when
 /// [`TraceSink::done`] says so. Deterministic when the driver is.
 pub fn run_driven(
@@ -228,73 +229,48 @@ pub fn run_driven(
     driver: &mut dyn Driver,
     sink: &mut dyn TraceSink,
 ) -> Result<StreamOutcome, SimError> {
-    let label = scenario.name();
-    let fail = |key: &str, e: String| SimError::Scenario {
-        file: label.to_string(),
-        key: key.to_string(),
-        message: e,
-    };
     let dt = scenario.sim().dt_s;
-    let steps = scenario.steps();
-    let path = Arc::new(scenario.path().clone());
-    let params = scenario.params();
-    let controller = Controller::new(
-        path.clone(),
-        params,
-        scenario.limits(),
-        scenario.mode(),
-        scenario.start(),
-    )
-    .and_then(|c| c.with_geometry(scenario.geometry()))
-    .map_err(|e| fail(&e.field, e.message))?;
-    let mut cycle = Cycle::new(controller, scenario.sensors(), scenario.obstacle_force())
-        .map_err(|e| fail("controller", e.to_string()))?;
-    let world = scenario.world();
-    let with_world = !world.is_empty();
-    let mut ring = if with_world {
-        Some(UltrasonicRing::new(scenario.sensors()).map_err(|e| fail("sensors", e.to_string()))?)
-    } else {
-        None
-    };
-    let log_sensors = with_world && scenario.sim().sensors_csv;
-    let disturbance = scenario.disturbance();
-    let sigma = disturbance.curvature_sigma_per_m;
-    let mut rng = ChaCha8Rng::seed_from_u64(disturbance.seed);
-    let noise = Normal::new(0.0, sigma.max(0.0)).ok();
+    let mut tick = Tick::offline(crate::live::cycle_for(scenario)?, dt);
+    let mut base = SimBase::of(scenario);
+    let mut sensors = SimSensors::of(scenario)?;
+    let log_sensors = scenario.sim().sensors_csv;
     let mut last: Option<cwa_runtime::CycleReport> = None;
     let truth = GroundTruth::of(scenario);
     let mut summary = summary_for(scenario, dt);
     let mut trail = Trail::new(4000);
-    let mut pose = scenario.start();
-    for k in 0..steps {
+    let fault = |e: cwa_runtime::live::BaseError| SimError::Scenario {
+        file: scenario.name().to_string(),
+        key: "start".into(),
+        message: e.to_string(),
+    };
+    for k in 0..scenario.steps() {
         let t = k as f64 * dt;
+        let pose = base.odometry().map_err(fault)?;
         let stick = driver.stick(&Observation {
             t_s: t,
             pose,
             last: last.as_ref(),
         });
-        let position = pose.position_in_world();
-        let echoes = match ring.as_mut() {
-            Some(ring) => {
-                if ring.update(t, world, position, pose.heading_rad) && log_sensors {
-                    sink.sensors(t, ring.readings())?;
-                }
-                Some(ring.readings())
-            }
-            None => None,
-        };
-        let rep = cycle.step(&CycleInput {
-            pose,
-            stick,
-            dt_s: dt,
+        let _ = sensors.read(t, pose);
+        let echoes = sensors.readings();
+        if let (true, true, Some(e)) = (log_sensors, sensors.updated(), echoes) {
+            sink.sensors(t, e)?;
+        }
+        let (now_ns, frame) = tick.offline_frame(stick);
+        let out = tick.step(&TickInput {
+            now_ns,
+            frame: Some(frame),
+            pose: Some(pose),
+            base_stale: false,
             echoes,
+            stop_asked: false,
         });
-        let step = rep.step;
-        let row = truth.row(t, pose, stick, &rep);
+        let step = out.report.step;
+        let row = truth.row(t, pose, out.decision.stick, &out.report, base.contact());
         summary.push(&row);
         trail.push(pose.x_m, pose.y_m);
         sink.row(&row)?;
-        last = Some(rep);
+        last = Some(out.report);
         if sink.done() {
             break;
         }
@@ -304,13 +280,9 @@ pub fn run_driven(
         {
             break;
         }
-        let mut actual = step.command;
-        if sigma > 0.0 {
-            if let Some(n) = noise {
-                actual.omega_radps += n.sample(&mut rng) * step.command.v_mps.abs();
-            }
+        if base.apply(step.command, step.wheels, dt).is_err() {
+            tick.fault();
         }
-        pose = integrate(pose, actual, dt);
     }
     Ok(StreamOutcome {
         summary: summary.finish(),

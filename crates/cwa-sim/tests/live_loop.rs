@@ -3,7 +3,7 @@
 //! rest without a driver.
 
 use cwa_control::{Controller, Mode};
-use cwa_runtime::live::{write_stick, LiveConfig, LiveLoop, LiveState, Shared};
+use cwa_runtime::live::{write_stick, LiveConfig, LiveLoop, Shared};
 use cwa_runtime::Cycle;
 use cwa_sim::live::SimBase;
 use cwa_sim::Scenario;
@@ -152,8 +152,7 @@ fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     assert!(moved);
     // At the end the loop stopped the chair before returning.
     assert_eq!(records.last().unwrap().report.step.command.v_mps, 0.0);
-    let (state, _) = shared.state.read_retry().unwrap();
-    let st = LiveState::from_array(&state);
+    let st = shared.latest().unwrap();
     assert!(st.cycle + 1 >= out.cycles);
     assert!(out.stats.count() > 500);
 }
@@ -164,20 +163,23 @@ fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
 #[test]
 fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
     use cwa_control::{Command, Pose2, WheelSpeeds};
-    use cwa_runtime::live::{Base, NoSensors};
+    use cwa_runtime::live::{Base, BaseError, NoSensors};
     use cwa_runtime::Safety;
     struct Flaky {
         inner: SimBase,
         k: u64,
     }
     impl Base for Flaky {
-        fn apply(&mut self, c: Command, w: WheelSpeeds, dt: f64) -> Result<(), String> {
+        fn apply(&mut self, c: Command, w: WheelSpeeds, dt: f64) -> Result<(), BaseError> {
             self.inner.apply(c, w, dt)
         }
-        fn odometry(&mut self) -> Result<Pose2, String> {
+        fn odometry(&mut self) -> Result<Pose2, BaseError> {
             self.k += 1;
             if self.k > 300 {
-                Err("encoder lost".into())
+                Err(BaseError::Transport {
+                    what: "encoder",
+                    reason: "lost".into(),
+                })
             } else {
                 self.inner.odometry()
             }
@@ -185,7 +187,7 @@ fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
     }
     let (out, records) = drive_lab(
         Flaky {
-            inner: SimBase::new(Scenario::parse(LAB, "lab", None).unwrap().start()),
+            inner: SimBase::of(&Scenario::parse(LAB, "lab", None).unwrap()),
             k: 0,
         },
         NoSensors,
@@ -240,8 +242,8 @@ fn issue_10_sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
     }
     let mut echoes = vec![Echo::NoEcho; 24];
     echoes[3] = Echo::Range(1.25);
-    let start = Scenario::parse(LAB, "lab", None).unwrap().start();
-    let (_, records) = drive_lab(SimBase::new(start), Growing { k: 0, echoes }, 1500);
+    let sc = Scenario::parse(LAB, "lab", None).unwrap();
+    let (_, records) = drive_lab(SimBase::of(&sc), Growing { k: 0, echoes }, 1500);
     let r = &records[200];
     assert_eq!(r.sonar.count, 24);
     assert_eq!(r.sonar.as_slice()[3], 1.25);

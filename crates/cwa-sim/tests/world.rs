@@ -51,7 +51,14 @@ fn driving_into_the_wall_is_detected_with_its_time() {
     assert!(r.summary.collided);
     let t = r.summary.first_collision_t_s.unwrap();
     assert!(t > 12.0 && t < 14.5, "{t}");
-    assert!(r.summary.min_clearance_m.unwrap() <= 1e-9);
+    // The chair stops against the wall (it does not drive through it).
+    assert!(r.summary.min_clearance_m.unwrap() <= 1e-6);
+    let last = r.trace.rows.last().unwrap();
+    assert!(
+        (0.0..=1e-6).contains(&last.min_clearance_m),
+        "{}",
+        last.min_clearance_m
+    );
 }
 
 #[test]

@@ -8,11 +8,10 @@ use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use cwa_control::{Mode, Pose2};
-use cwa_runtime::live::{LiveState, Request};
+use cwa_runtime::live::{Change, LiveState};
 use serde::Deserialize;
 use serde_json::json;
 use std::sync::atomic::Ordering;
-use std::time::Duration;
 
 /// `{"mode": "free" | "constrained" | "elastic" | "auto"}`.
 #[derive(Debug, Deserialize)]
@@ -37,7 +36,7 @@ pub async fn set_mode(State(st): State<WebState>, Json(b): Json<ModeBody>) -> Re
             )
         }
     };
-    match st.request(Request::Mode(mode)) {
+    match st.ask(Change::Mode(mode)).await {
         Ok(()) => Json(json!({ "mode": mode.as_str() })).into_response(),
         Err(r) => r,
     }
@@ -51,29 +50,21 @@ pub struct BetaBody {
     pub beta: f64,
 }
 
-/// `POST /api/beta`: the parameters with this `β`, validated here and by
-/// the loop.
+/// `POST /api/beta`: the parameters in effect with this `β`, checked by
+/// the loop (a refusal comes back with its reason); the reply gives the
+/// steady offset at full push, `l_max = β F_ymax / P` (eq. 3.24).
 pub async fn set_beta(State(st): State<WebState>, Json(b): Json<BetaBody>) -> Response {
-    let params = {
-        let Ok(sc) = st.scene.lock() else {
-            return error(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                "the scene is unavailable",
-                None,
-            );
-        };
-        let mut p = sc.params;
-        p.elastic.beta = b.beta;
-        p
+    let Some(now) = latest(&st) else {
+        return error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "the loop has not started",
+            None,
+        );
     };
-    if let Err(e) = params.validate() {
-        return error(StatusCode::UNPROCESSABLE_ENTITY, e.to_string(), None);
-    }
-    if let Err(r) = st.request(Request::Params(params)) {
+    let mut params = now.params;
+    params.elastic.beta = b.beta;
+    if let Err(r) = st.ask(Change::Params(params)).await {
         return r;
-    }
-    if let Ok(mut sc) = st.scene.lock() {
-        sc.params = params;
     }
     Json(json!({ "beta": b.beta, "l_max_m": params.l_max_m() })).into_response()
 }
@@ -107,15 +98,11 @@ pub struct PoseBody {
 
 /// The latest state, if any.
 pub(crate) fn latest(st: &WebState) -> Option<LiveState> {
-    st.shared
-        .state
-        .read_retry()
-        .filter(|(_, v)| *v > 0)
-        .map(|(a, _)| LiveState::from_array(&a))
+    st.shared.latest()
 }
 
 /// Asks the loop to restart from `pose` (on `path`, if any) and waits for
-/// it to be applied (at most 1 s). Refused while the chair moves.
+/// the loop's answer. Refused while the chair moves.
 pub(crate) async fn restart(
     st: &WebState,
     path: Option<std::sync::Arc<cwa_path::GuidePath>>,
@@ -136,19 +123,7 @@ pub(crate) async fn restart(
             None,
         ));
     }
-    let before = st.shared.restarts.load(Ordering::Relaxed);
-    st.request(Request::Restart { path, pose })?;
-    for _ in 0..100 {
-        if st.shared.restarts.load(Ordering::Relaxed) > before {
-            return Ok(());
-        }
-        tokio::time::sleep(Duration::from_millis(10)).await;
-    }
-    Err(error(
-        StatusCode::CONFLICT,
-        "the loop did not take it: the chair was moving",
-        None,
-    ))
+    st.ask(Change::Restart { path, pose }).await
 }
 
 /// `POST /api/reset`: the chair at a new initial pose (at rest only).

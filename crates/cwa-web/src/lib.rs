@@ -38,6 +38,7 @@ pub mod paths;
 pub mod scene;
 pub mod server;
 pub mod state;
+pub mod state_view;
 pub mod ws;
 pub mod wtp;
 
@@ -47,7 +48,8 @@ use axum::routing::{get, post};
 use axum::{Json, Router};
 use cwa_link::server::{Driver, ServerConfig};
 use cwa_net::{HostRule, Token};
-use cwa_runtime::live::{Request, Shared};
+use cwa_runtime::live::{Change, Request, Shared};
+use cwa_runtime::RuntimeError;
 use serde_json::json;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -55,7 +57,7 @@ use std::time::Duration;
 
 pub use scene::Scene;
 pub use server::serve;
-pub use state::state_json;
+pub use state_view::{state_schema, StateView};
 
 /// The web side's caps and deadlines.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -161,15 +163,43 @@ impl WebState {
         }
     }
 
-    /// Sends a request to the loop.
-    fn request(&self, r: Request) -> Result<(), Response> {
-        self.requests.send(r).map_err(|_| {
+    /// Asks the loop for `change` and waits for its answer (the loop
+    /// answers between two cycles; at most 2 s). A refusal reaches the
+    /// caller with the loop's reason: 409 for a chair that moves, 422 for
+    /// a parameter out of range, 503 when the loop has stopped.
+    pub(crate) async fn ask(&self, change: Change) -> Result<(), Response> {
+        let stopped = || {
             error(
                 StatusCode::SERVICE_UNAVAILABLE,
                 "the control loop has stopped",
                 None,
             )
-        })
+        };
+        let (request, answer) = Request::ask(change);
+        self.requests.send(request).map_err(|_| stopped())?;
+        let deadline = tokio::time::Instant::now() + std::time::Duration::from_secs(2);
+        loop {
+            match answer.try_recv() {
+                Ok(Ok(())) => return Ok(()),
+                Ok(Err(e)) => {
+                    let status = match e {
+                        RuntimeError::Moving => StatusCode::CONFLICT,
+                        _ => StatusCode::UNPROCESSABLE_ENTITY,
+                    };
+                    return Err(error(status, e.to_string(), None));
+                }
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => return Err(stopped()),
+                Err(std::sync::mpsc::TryRecvError::Empty) => {}
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return Err(error(
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    "the control loop did not answer within 2 s",
+                    None,
+                ));
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(2)).await;
+        }
     }
 }
 

@@ -1,12 +1,13 @@
 //! `GET /scene`: what the page draws besides the state: the guide path
 //! (its control points and the curve sampled by arc length), the world's
 //! obstacles and lines, the chair's footprint, the sonar ring and the
-//! security circle, the start pose and the parameters shown.
+//! security circle, the start pose. (The parameters in effect come with
+//! the state: the loop holds them.)
 
 use crate::WebState;
 use axum::extract::State;
 use axum::Json;
-use cwa_control::{EpcParams, Pose2};
+use cwa_control::Pose2;
 use cwa_path::GuidePath;
 use cwa_world::{Footprint, RingParams, World};
 use serde_json::{json, Value};
@@ -31,8 +32,6 @@ pub struct Scene {
     pub r_s_m: f64,
     /// The start pose.
     pub start: Pose2,
-    /// The controller's parameters now.
-    pub params: EpcParams,
 }
 
 /// The curve sampled every `step_m` (and at its end): `[x, y, s]`.
@@ -86,9 +85,6 @@ pub fn scene_json(sc: &Scene) -> Value {
         },
         "security_radius_m": sc.r_s_m,
         "start": { "x_m": sc.start.x_m, "y_m": sc.start.y_m, "heading_rad": sc.start.heading_rad },
-        "beta": sc.params.elastic.beta,
-        "fy_max": sc.params.stick.fy_max,
-        "fx_max": sc.params.stick.fx_max,
     })
 }
 

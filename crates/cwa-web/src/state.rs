@@ -4,6 +4,7 @@
 //! upgrade); each is pinged every second and dropped after three pings
 //! unanswered, or when a message cannot be sent within 2 s.
 
+use crate::state_view::StateView;
 use crate::ws::{send_text, Pinger};
 use crate::WebState;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -11,7 +12,6 @@ use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use cwa_runtime::live::LiveState;
 use futures_util::StreamExt;
 use serde_json::{json, Value};
 use std::sync::atomic::Ordering;
@@ -25,65 +25,25 @@ pub fn wall_ms() -> f64 {
         .map_or(0.0, |d| d.as_secs_f64() * 1e3)
 }
 
-/// The state as `/state` and `/ws` send it: the live loop's fields, and
-/// `sonar_m` (each sensor's range, `null` for no echo), `feedback_on` and
-/// `server_ms` (when it was read, wall clock).
-pub fn state_json(
-    s: &LiveState,
-    client: Option<String>,
-    sonar: &[f64],
-    feedback_on: bool,
-) -> Value {
-    let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
-    json!({
-        "t_s": s.t_s,
-        "cycle": s.cycle,
-        "mode": s.mode.as_str(),
-        "pose": { "x_m": num(s.pose.x_m), "y_m": num(s.pose.y_m), "heading_rad": num(s.pose.heading_rad) },
-        "v_mps": s.command.v_mps,
-        "omega_radps": s.command.omega_radps,
-        "wheels": { "left_mps": s.wheels.0, "right_mps": s.wheels.1 },
-        "s_d_m": s.s_d_m,
-        "lateral_error_m": s.lateral_error_m,
-        "lambda": s.lambda,
-        "stick": { "fx": s.stick.fx, "fy": s.stick.fy, "age_ms": num(s.age_ms) },
-        "feedback": { "fx": s.feedback[0], "fy": s.feedback[1] },
-        "feedback_on": feedback_on,
-        "safety": s.safety.as_str(),
-        "danger": s.danger,
-        "client": client,
-        "sonar_m": sonar.iter().map(|&r| num(r)).collect::<Vec<_>>(),
-        "loop": {
-            "rate_hz": s.rate_hz,
-            "period_p50_us": s.period_us[0],
-            "period_p99_us": s.period_us[1],
-            "period_max_us": s.period_us[2],
-            "overruns": s.overruns,
-        },
-        "server_ms": wall_ms(),
-    })
+/// The latest state, or `None` before the loop's first cycle.
+pub fn view(st: &WebState) -> Option<StateView> {
+    let s = st.shared.latest()?;
+    let sonar = st.shared.sonar.read().map(|(a, _)| a).unwrap_or_default();
+    Some(StateView::of(
+        &s,
+        st.driver.address().map(|a| a.to_string()),
+        sonar.as_slice(),
+        !st.shared.feedback_off.load(Ordering::Relaxed),
+        wall_ms(),
+    ))
 }
 
-/// The latest state, or an error object while it is being written.
+/// The latest state as JSON, or an error object before the loop's first
+/// cycle.
 pub fn current(st: &WebState) -> Value {
-    let sonar = st.shared.sonar.read_retry().map(|(a, _)| a);
-    let ranges: &[f64] = match &sonar {
-        Some(a) => {
-            let n = (a[0] as usize).min(a.len() - 1);
-            &a[1..=n]
-        }
-        None => &[],
-    };
-    match st.shared.state.read_retry() {
-        Some((a, version)) if version > 0 => state_json(
-            &LiveState::from_array(&a),
-            st.driver.address().map(|a| a.to_string()),
-            ranges,
-            !st.shared.feedback_off.load(Ordering::Relaxed),
-        ),
-        _ => {
-            json!({ "error": "the state is being written or the loop has not started; try again" })
-        }
+    match view(st).map(serde_json::to_value) {
+        Some(Ok(v)) => v,
+        _ => json!({ "error": "the loop has not started; try again" }),
     }
 }
 

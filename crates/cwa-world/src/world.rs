@@ -145,6 +145,25 @@ impl World {
         )
     }
 
+    /// Whether `footprint` (VCP at `position_in_world`, heading
+    /// `heading_rad`) touches or overlaps an obstacle: some distance
+    /// within the contact tolerance (as [`World::clearance`]'s
+    /// `collided`). Allocates nothing (the simulated chair asks it every
+    /// step).
+    pub fn in_contact(
+        &self,
+        footprint: &Footprint,
+        position_in_world: Vec2,
+        heading_rad: f64,
+    ) -> bool {
+        let shape = footprint.shape();
+        let pose = footprint.pose_in_world(position_in_world, heading_rad);
+        self.obstacles.iter().any(|o| {
+            query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
+                .is_ok_and(|d| d.distance <= CONTACT_TOLERANCE_M)
+        })
+    }
+
     /// Distance along the ray from `origin` in unit direction `dir` to the
     /// first obstacle within `max_m`, or `None` (solid: an origin inside an
     /// obstacle reads 0).

@@ -359,8 +359,7 @@ fn latency(frames: usize) -> Result<Latency> {
                 // process with the loop and reads its state slot).
                 let wait_from = Instant::now();
                 let ready_ns = loop {
-                    if let Some((a, _)) = shared.state.read() {
-                        let st = cwa_runtime::live::LiveState::from_array(&a);
+                    if let Some(st) = shared.latest() {
                         if st.frame_seq.is_some_and(|q| q >= seq) {
                             break st.computed_ns;
                         }

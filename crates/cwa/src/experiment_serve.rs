@@ -193,7 +193,8 @@ pub fn serve_experiment(a: &ServeArgs) -> Result<()> {
         ));
         let timeout = a.start_timeout_s;
         let watcher = Box::new(move |r: &cwa_runtime::live::Record| {
-            let row = GroundTruth::of(&scenario).row(r.t_s, r.pose, r.applied, &r.report);
+            let row =
+                GroundTruth::of(&scenario).row(r.t_s, r.pose, r.applied, &r.report, r.contact);
             monitor.push(&row);
             monitor.done() || (!monitor.started() && r.t_s >= timeout)
         });

@@ -192,7 +192,7 @@ pub fn ros2(a: &Ros2Args) -> Result<()> {
             shared: parts.shared.clone(),
             requests: parts.requests_tx.clone(),
         })?;
-        let cycle = cwa_sim::live::cycle_for(sc).map_err(anyhow::Error::msg)?;
+        let cycle = cwa_sim::live::cycle_for(sc)?;
         let lp = cwa_runtime::live::LiveLoop::new(
             cycle,
             base,

@@ -4,7 +4,7 @@
 use crate::trust::{NetArgs, Trust};
 use anyhow::{bail, Context, Result};
 use cwa_link::server::{serve as link_serve, Admission, Driver, ServerConfig};
-use cwa_runtime::live::{try_realtime, LiveConfig, LiveState, Shared};
+use cwa_runtime::live::{try_realtime, LiveConfig, Shared};
 use cwa_sim::live::sim_loop;
 use cwa_sim::Scenario;
 use std::path::PathBuf;
@@ -347,7 +347,6 @@ pub fn run_session(o: &ServeOptions, session: Session, trust: &Trust) -> Result<
             ring: sc.sensors(),
             r_s_m: sc.obstacle_force().r_s_m,
             start: sc.start(),
-            params: sc.params(),
         };
         let web_trust = cwa_web::WebTrust {
             token: trust.token.clone(),
@@ -398,8 +397,7 @@ pub fn run_session(o: &ServeOptions, session: Session, trust: &Trust) -> Result<
                     }
                 }
                 _ = tick.tick() => {
-                    if let Some((a, _)) = shared.state.read_retry() {
-                        let s = LiveState::from_array(&a);
+                    if let Some(s) = shared.latest() {
                         eprintln!(
                             "loop {:.0} Hz (p99 {:.0} µs, {} overruns) | client {} | {} | {} | v {:+.2} m/s | l {:+.3} m",
                             s.rate_hz, s.period_us[1], s.overruns,

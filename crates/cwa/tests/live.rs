@@ -82,8 +82,7 @@ impl Server {
     }
 
     fn state(&self) -> LiveState {
-        let (a, _) = self.shared.state.read_retry().unwrap();
-        LiveState::from_array(&a)
+        self.shared.latest().unwrap()
     }
 
     /// Waits until `pred` holds of the state (at most `secs`).

@@ -4,22 +4,47 @@
 
 use cwa_control::{Command, Pose2, WheelSpeeds};
 use cwa_world::Echo;
+use thiserror::Error;
+
+/// Why a base refused.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum BaseError {
+    /// The base cannot be told a pose (a robot whose odometry is its own).
+    #[error("this base cannot set its pose")]
+    CannotSetPose,
+    /// A pose or command that is not finite.
+    #[error("the {0} is not finite")]
+    NotFinite(&'static str),
+    /// No odometry has come yet.
+    #[error("no odometry yet")]
+    NoOdometry,
+    /// The base's own transport failed (a robot's publisher).
+    #[error("the base's {what} failed: {reason}")]
+    Transport {
+        /// What failed.
+        what: &'static str,
+        /// The transport's reason.
+        reason: String,
+    },
+}
 
 /// The drive base: wheel speeds out, odometry in.
 pub trait Base {
-    /// Applies one cycle's command for `dt_s` seconds (a real base takes
-    /// the wheel speeds; a simulated one integrates the body command). An
-    /// error is a fault: the loop commands an emergency stop.
-    fn apply(&mut self, command: Command, wheels: WheelSpeeds, dt_s: f64) -> Result<(), String>;
+    /// Applies one cycle's command for `dt_s` seconds: a base drives its
+    /// wheels at `wheels` (the simulated one too, with their limits and
+    /// the track width); `command` is the same motion as a body velocity,
+    /// for bases that take one (ROS 2's `cmd_vel`). An error is a fault:
+    /// the loop commands an emergency stop.
+    fn apply(&mut self, command: Command, wheels: WheelSpeeds, dt_s: f64) -> Result<(), BaseError>;
 
     /// The chair's pose now (odometry), world frame. An error is a fault.
-    fn odometry(&mut self) -> Result<Pose2, String>;
+    fn odometry(&mut self) -> Result<Pose2, BaseError>;
 
     /// Declares the chair to be at `pose` (the GUI's initial pose, with the
     /// chair at rest): a real base resets its odometry there, a simulated
     /// one moves its chair. By default a base cannot, and says so.
-    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), String> {
-        Err("this base cannot set its pose".into())
+    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), BaseError> {
+        Err(BaseError::CannotSetPose)
     }
 
     /// Whether the base's own inputs are stale (a robot's odometry that
@@ -27,6 +52,13 @@ pub trait Base {
     /// the chair to rest at the deceleration limit, as for a stale stick
     /// (safety `stale`). Default: never.
     fn stale(&mut self) -> bool {
+        false
+    }
+
+    /// Whether the chair stands against an obstacle: its last step was
+    /// stopped by contact (a simulated base knows; a real one may not).
+    /// Default: never.
+    fn contact(&self) -> bool {
         false
     }
 }

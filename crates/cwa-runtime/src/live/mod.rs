@@ -1,17 +1,37 @@
-//! The live system's loop (issue 10): the one [`crate::Cycle`] in real time
-//! behind [`Base`] and [`Sensors`] traits, exchanging data with the network
-//! side through lock-free slots.
+//! The live system's loop: the one [`crate::Tick`] in real time behind
+//! [`Base`] and [`Sensors`] traits, exchanging data with the network side
+//! through lock-free slots of typed values.
 
 mod base;
+mod clock;
 mod live_loop;
+mod record;
+mod request;
 mod slot;
+mod state;
 mod stats;
 
-pub use base::{Base, NoSensors, Sensors};
-pub use live_loop::{
-    bare_loop, clear_stick, monotonic_ns, pin_to_cpu, try_realtime, write_stick, write_stick_frame,
-    InputSlot, LiveConfig, LiveLoop, LiveState, LoopOutcome, Record, Request, Restarted, Shared,
-    SonarRanges, MAX_RECORDED_SENSORS, SONAR_LEN, STATE_LEN,
-};
+pub use base::{Base, BaseError, NoSensors, Sensors};
+pub use clock::{bare_loop, monotonic_ns, pin_to_cpu, try_realtime};
+pub use live_loop::{InputSlot, LiveConfig, LiveLoop, LoopOutcome, Shared};
+pub use record::Record;
+pub use request::{Answer, Change, Request};
 pub use slot::Slot;
+pub use state::{LiveState, SonarRanges, MAX_RECORDED_SENSORS};
 pub use stats::PeriodStats;
+
+use crate::supervisor::StickFrame;
+use cwa_control::StickInput;
+
+/// Writes the driver's stick into the input slot, arrived at
+/// `received_ns` under `session` (a single writer's side: tests,
+/// benchmarks; the link writes through its seat).
+pub fn write_stick(slot: &InputSlot, stick: StickInput, received_ns: u64, session: u64) {
+    slot.write(Some(StickFrame {
+        stick,
+        received_ns,
+        session,
+        neutrals: 0,
+        seq: None,
+    }));
+}

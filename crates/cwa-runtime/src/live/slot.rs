@@ -1,64 +1,113 @@
-//! A slot of `N` numbers shared between one writer and any readers without
-//! a lock: a sequence lock on atomics. The writer never waits; a reader
-//! that meets a write in progress gets `None` (and keeps what it had), so
-//! the control loop never waits on the network, nor the network on it.
+//! A slot holding one value of a `Copy` type, shared between threads
+//! without ever making the control loop wait.
+//!
+//! A writer or a reader takes the slot's flag with one atomic
+//! compare-and-swap, copies the value in or out, and gives the flag back:
+//! nobody ever sleeps on it (no mutex, no futex, no wake-up), so giving
+//! the flag back is one atomic store. The control loop only *tries*: a
+//! write it cannot make (a reader is copying, for a few nanoseconds) is
+//! skipped until the next cycle, and a read it cannot make keeps the value
+//! it had. The network side, which may wait a little, tries a few times
+//! ([`Slot::write`], [`Slot::read`]).
 
-use std::sync::atomic::{fence, AtomicU64, Ordering};
+use std::cell::UnsafeCell;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-/// `N` `f64` values behind a sequence counter.
+/// One value of `T` behind a flag, with a version that grows by one a
+/// write (0: never written).
 #[derive(Debug)]
-pub struct Slot<const N: usize> {
-    seq: AtomicU64,
-    values: [AtomicU64; N],
+pub struct Slot<T: Copy> {
+    busy: AtomicBool,
+    version: AtomicU64,
+    value: UnsafeCell<T>,
 }
 
-impl<const N: usize> Default for Slot<N> {
+// SAFETY: the value is only touched by the one thread that holds `busy`
+// (taken with acquire, given back with release), so a `Copy` value that
+// may cross threads may be shared through the slot.
+unsafe impl<T: Copy + Send> Sync for Slot<T> {}
+
+impl<T: Copy + Default> Default for Slot<T> {
     fn default() -> Self {
-        Self {
-            seq: AtomicU64::new(0),
-            values: std::array::from_fn(|_| AtomicU64::new(0)),
-        }
+        Self::new(T::default())
     }
 }
 
-impl<const N: usize> Slot<N> {
-    /// Stores `values` (one writer at a time; the caller keeps it so).
-    pub fn write(&self, values: &[f64; N]) {
-        let s = self.seq.load(Ordering::Relaxed);
-        self.seq.store(s.wrapping_add(1), Ordering::Relaxed);
-        fence(Ordering::Release);
-        for (a, v) in self.values.iter().zip(values) {
-            a.store(v.to_bits(), Ordering::Relaxed);
+/// How many times the network side tries before it gives up.
+const TRIES: usize = 256;
+
+impl<T: Copy> Slot<T> {
+    /// A slot holding `value` (version 0).
+    pub fn new(value: T) -> Self {
+        Self {
+            busy: AtomicBool::new(false),
+            version: AtomicU64::new(0),
+            value: UnsafeCell::new(value),
         }
-        self.seq.store(s.wrapping_add(2), Ordering::Release);
     }
 
-    /// The values and their version (even, growing by 2 a write), or `None`
-    /// if a write was in progress. Never waits.
-    pub fn read(&self) -> Option<([f64; N], u64)> {
-        let s1 = self.seq.load(Ordering::Acquire);
-        if s1 % 2 == 1 {
+    fn take(&self) -> bool {
+        self.busy
+            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+            .is_ok()
+    }
+
+    fn give_back(&self) {
+        self.busy.store(false, Ordering::Release);
+    }
+
+    /// Stores `value` if the slot is free now (one try: the control
+    /// loop's side); whether it was stored.
+    pub fn try_write(&self, value: T) -> bool {
+        if !self.take() {
+            return false;
+        }
+        // SAFETY: `busy` is held: nobody else touches the value.
+        unsafe { *self.value.get() = value };
+        self.version.fetch_add(1, Ordering::Relaxed);
+        self.give_back();
+        true
+    }
+
+    /// The value and its version if the slot is free now (one try: the
+    /// control loop's side).
+    pub fn try_read(&self) -> Option<(T, u64)> {
+        if !self.take() {
             return None;
         }
-        let mut out = [0.0; N];
-        for (o, a) in out.iter_mut().zip(&self.values) {
-            *o = f64::from_bits(a.load(Ordering::Relaxed));
-        }
-        fence(Ordering::Acquire);
-        let s2 = self.seq.load(Ordering::Relaxed);
-        (s1 == s2).then_some((out, s1))
+        // SAFETY: `busy` is held: nobody else touches the value.
+        let v = unsafe { *self.value.get() };
+        let version = self.version.load(Ordering::Relaxed);
+        self.give_back();
+        Some((v, version))
     }
 
-    /// Like [`Self::read`], trying a few times before giving up (for the
-    /// network side, which may wait a little).
-    pub fn read_retry(&self) -> Option<([f64; N], u64)> {
-        (0..64).find_map(|_| {
-            let r = self.read();
+    /// Stores `value`, trying a few times (the network side); whether it
+    /// was stored (only a slot held for far longer than a copy refuses).
+    pub fn write(&self, value: T) -> bool {
+        (0..TRIES).any(|_| {
+            let ok = self.try_write(value);
+            if !ok {
+                std::hint::spin_loop();
+            }
+            ok
+        })
+    }
+
+    /// The value and its version, trying a few times (the network side).
+    pub fn read(&self) -> Option<(T, u64)> {
+        (0..TRIES).find_map(|_| {
+            let r = self.try_read();
             if r.is_none() {
                 std::hint::spin_loop();
             }
             r
         })
+    }
+
+    /// The version: how many writes so far.
+    pub fn version(&self) -> u64 {
+        self.version.load(Ordering::Relaxed)
     }
 }
 
@@ -67,27 +116,65 @@ mod tests {
     use super::*;
     use std::sync::Arc;
 
+    #[derive(Debug, Clone, Copy, PartialEq, Default)]
+    struct Four {
+        a: f64,
+        b: u64,
+        c: bool,
+        d: [f64; 5],
+    }
+
     #[test]
     fn readers_never_see_a_torn_write() {
-        let slot = Arc::new(Slot::<4>::default());
+        let slot = Arc::new(Slot::new(Four {
+            c: true,
+            ..Four::default()
+        }));
         let w = slot.clone();
         let writer = std::thread::spawn(move || {
+            let mut written = 0u64;
             for i in 0..200_000u64 {
                 let v = i as f64;
-                w.write(&[v, v, v, v]);
+                if w.try_write(Four {
+                    a: v,
+                    b: i,
+                    c: i % 2 == 0,
+                    d: [v; 5],
+                }) {
+                    written += 1;
+                }
             }
+            written
         });
         let mut seen = 0;
         while !writer.is_finished() {
             if let Some((v, _)) = slot.read() {
-                assert!(v.iter().all(|&x| x == v[0]), "torn: {v:?}");
+                assert!(
+                    v.d.iter().all(|&x| x == v.a) && v.b as f64 == v.a && v.c == (v.b % 2 == 0),
+                    "torn: {v:?}"
+                );
                 seen += 1;
             }
         }
-        writer.join().unwrap();
-        let (v, ver) = slot.read().unwrap();
-        assert_eq!(v, [199_999.0; 4]);
-        assert_eq!(ver, 400_000);
+        let written = writer.join().unwrap();
+        let (v, version) = slot.read().unwrap();
+        assert_eq!(version, written, "one version a write");
+        assert!(v.a <= 199_999.0);
         assert!(seen > 0);
+        assert!(
+            written > 100_000,
+            "the writer was rarely refused: {written}"
+        );
+    }
+
+    #[test]
+    fn a_held_slot_refuses_at_once_and_then_takes_the_value() {
+        let slot = Slot::new(1u32);
+        assert!(slot.take());
+        assert!(!slot.try_write(2));
+        assert!(slot.try_read().is_none());
+        slot.give_back();
+        assert!(slot.write(3));
+        assert_eq!(slot.read(), Some((3, 1)));
     }
 }

@@ -1,0 +1,113 @@
+//! What the loop publishes each cycle for the network side: the state, and
+//! the sonar's ranges. `Copy` values in lock-free slots (no arrays of
+//! numbers with positions to remember).
+
+use crate::supervisor::Safety;
+use cwa_control::{Command, EpcParams, Mode, Pose2, StickInput};
+use cwa_world::Echo;
+
+/// The most sonar readings a cycle records. A ring that reports more is a
+/// fault: the loop stops the chair rather than record part of it.
+pub const MAX_RECORDED_SENSORS: usize = 64;
+
+/// One cycle's sonar readings, by value (nothing allocated):
+/// `ranges_m[i]` for `i < count`, NaN where sensor `i` had no echo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SonarRanges {
+    /// Readings held (0: no sonar).
+    pub count: usize,
+    /// The ranges, m.
+    pub ranges_m: [f64; MAX_RECORDED_SENSORS],
+}
+
+impl Default for SonarRanges {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            ranges_m: [f64::NAN; MAX_RECORDED_SENSORS],
+        }
+    }
+}
+
+impl SonarRanges {
+    /// The readings of `echoes`; `None` if there are more than
+    /// [`MAX_RECORDED_SENSORS`].
+    pub fn of(echoes: Option<&[Echo]>) -> Option<Self> {
+        let e = echoes.unwrap_or(&[]);
+        if e.len() > MAX_RECORDED_SENSORS {
+            return None;
+        }
+        let mut ranges_m = [f64::NAN; MAX_RECORDED_SENSORS];
+        for (r, echo) in ranges_m.iter_mut().zip(e) {
+            *r = echo.range_m().unwrap_or(f64::NAN);
+        }
+        Some(Self {
+            count: e.len(),
+            ranges_m,
+        })
+    }
+
+    /// The readings held.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.ranges_m[..self.count]
+    }
+
+    /// The readings as echoes (NaN: no echo).
+    pub fn echoes(&self) -> impl Iterator<Item = Echo> + '_ {
+        self.as_slice().iter().map(|&r| {
+            if r.is_finite() {
+                Echo::Range(r)
+            } else {
+                Echo::NoEcho
+            }
+        })
+    }
+}
+
+/// The loop's state after a cycle, for `/state`, the link's replies and
+/// the GUI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveState {
+    /// Nominal time `cycle · dt`, s.
+    pub t_s: f64,
+    /// Cycle number from 0.
+    pub cycle: u64,
+    /// Mode.
+    pub mode: Mode,
+    /// Pose the cycle used, world frame (NaN when odometry failed).
+    pub pose: Pose2,
+    /// Command.
+    pub command: Command,
+    /// Wheel rim speeds, m/s: (left, right).
+    pub wheels: (f64, f64),
+    /// The desired point's arc length, m.
+    pub s_d_m: f64,
+    /// The desired point, world frame, m.
+    pub desired_in_world: [f64; 2],
+    /// Lateral error, m.
+    pub lateral_error_m: f64,
+    /// Elastic coefficient.
+    pub lambda: f64,
+    /// The stick applied.
+    pub stick: StickInput,
+    /// Age of the driver's last frame, ms (`None`: nobody drives).
+    pub age_ms: Option<f64>,
+    /// Feedback force, chair frame.
+    pub feedback: [f64; 2],
+    /// Safety state.
+    pub safety: Safety,
+    /// Danger state.
+    pub danger: bool,
+    /// The controller's parameters in effect.
+    pub params: EpcParams,
+    /// Loop rate, Hz.
+    pub rate_hz: f64,
+    /// Period p50, p99, max, µs.
+    pub period_us: [f64; 3],
+    /// Missed deadlines.
+    pub overruns: u64,
+    /// The link frame the cycle read (its `seq`), if it had one.
+    pub frame_seq: Option<u64>,
+    /// When the cycle's command was ready, ns on the monotonic clock.
+    pub computed_ns: u64,
+}

@@ -1,0 +1,160 @@
+//! Reading a recording back: every record checked before any message is
+//! trusted, then the typed channels gathered cycle by cycle.
+
+use super::channels::{ChangeData, ChangeMsg, CommandMsg, SonarMsg, StateMsg, TickMsg};
+use super::{bad_file, io_err, mcap_err, FORMAT};
+use crate::error::SimError;
+use crate::Scenario;
+use cwa_control::Pose2;
+use cwa_world::Echo;
+use serde::de::DeserializeOwned;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One recorded cycle's inputs and its command.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Cyc {
+    pub tick: Option<TickMsg>,
+    pub command: Option<CommandMsg>,
+    /// The recorded pose (used for an external base).
+    pub pose: Option<Pose2>,
+    /// The recorded sonar ranges (used for an external base).
+    pub sonar: Vec<Echo>,
+    pub change: Option<ChangeData>,
+}
+
+/// A recording read back: the session's scenario, rate and cycles.
+pub(crate) struct Loaded {
+    pub scenario: Scenario,
+    pub rate_hz: f64,
+    pub stale_ms: f64,
+    pub cycles: BTreeMap<u64, Cyc>,
+    pub external_base: bool,
+}
+
+/// Reads `file` and checks every record of it before anything else reads
+/// it (the message reader of the mcap crate trusts record lengths that a
+/// damaged or crafted file gets wrong): its bytes and its `cwa-session`
+/// metadata. A damaged or truncated file, or one that is not a CWA
+/// recording, is an error naming it. Every reader of recordings starts
+/// here.
+pub(crate) fn open_recording(file: &Path) -> Result<(Vec<u8>, BTreeMap<String, String>), SimError> {
+    let bytes = std::fs::read(file).map_err(io_err(file))?;
+    let bad = bad_file(file);
+    let mut info = None;
+    for rec in mcap::read::LinearReader::new(&bytes).map_err(mcap_err(file))? {
+        if let mcap::records::Record::Metadata(m) = rec.map_err(mcap_err(file))? {
+            if m.name == "cwa-session" {
+                info = Some(m.metadata);
+            }
+        }
+    }
+    let info = info.ok_or_else(|| bad("no cwa-session metadata: not a CWA recording".into()))?;
+    Ok((bytes, info))
+}
+
+fn decode<T: DeserializeOwned>(file: &Path, topic: &str, data: &[u8]) -> Result<T, SimError> {
+    serde_json::from_slice(data).map_err(|e| bad_file(file)(format!("a {topic} message: {e}")))
+}
+
+fn number(info: &BTreeMap<String, String>, key: &str, file: &Path) -> Result<f64, SimError> {
+    let bad = bad_file(file);
+    info.get(key)
+        .ok_or_else(|| bad(format!("cwa-session lacks {key}")))?
+        .parse()
+        .map_err(|_| bad(format!("cwa-session: {key} is not a number")))
+}
+
+/// Reads `file` ([`open_recording`]) into the session's scenario and
+/// cycles.
+pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
+    let (bytes, info) = open_recording(file)?;
+    let bad = bad_file(file);
+    if info.get("format").map(String::as_str) != Some(FORMAT) {
+        return Err(bad(format!(
+            "recorded in format {} by cwa {}; this cwa replays format {FORMAT} (the tick's inputs)",
+            info.get("format").map_or("1", String::as_str),
+            info.get("version").map_or("?", String::as_str)
+        )));
+    }
+    let toml = info
+        .get("scenario_toml")
+        .ok_or_else(|| bad("cwa-session lacks scenario_toml".into()))?;
+    let dir = info.get("scenario_dir").map(PathBuf::from);
+    let scenario = Scenario::parse(toml, "the recorded scenario", dir.as_deref())?;
+    let rate_hz = number(&info, "rate_hz", file)?;
+    if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
+        return Err(bad(format!("rate_hz {rate_hz} out of range")));
+    }
+    let stale_ms = number(&info, "stale_ms", file)?;
+    if !(stale_ms.is_finite() && stale_ms > 0.0 && stale_ms <= 10_000.0) {
+        return Err(bad(format!("stale_ms {stale_ms} out of range")));
+    }
+    let external_base = info.get("base").is_some_and(|b| b == "external");
+    let mut cycles: BTreeMap<u64, Cyc> = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+        let msg = msg.map_err(mcap_err(file))?;
+        let topic = msg.channel.topic.as_str();
+        let data = &msg.data;
+        match topic {
+            "/tick" => {
+                let m: TickMsg = decode(file, topic, data)?;
+                let k = m.cycle;
+                cycles.entry(k).or_default().tick = Some(m);
+            }
+            "/command" => {
+                let m: CommandMsg = decode(file, topic, data)?;
+                let k = m.cycle;
+                cycles.entry(k).or_default().command = Some(m);
+            }
+            "/state" if external_base => {
+                let m: StateMsg = decode(file, topic, data)?;
+                cycles.entry(m.cycle).or_default().pose = Some(m.pose.into());
+            }
+            "/sonar" if external_base => {
+                let m: SonarMsg = decode(file, topic, data)?;
+                cycles.entry(m.cycle).or_default().sonar = m
+                    .ranges_m
+                    .iter()
+                    .map(|r| r.map_or(Echo::NoEcho, Echo::Range))
+                    .collect();
+            }
+            "/change" => {
+                let m: ChangeMsg = decode(file, topic, data)?;
+                cycles.entry(m.cycle).or_default().change = Some(m.change);
+            }
+            _ => {}
+        }
+    }
+    Ok(Loaded {
+        scenario,
+        rate_hz,
+        stale_ms,
+        cycles,
+        external_base,
+    })
+}
+
+/// The chair's positions in a recording, cycle by cycle (from `/state`),
+/// for walk-through programming (`cwa path from-trace`). A damaged file is
+/// an error naming it.
+pub fn recorded_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {
+    let (bytes, _) = open_recording(file)?;
+    let mut poses: BTreeMap<u64, [f64; 2]> = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+        let msg = msg.map_err(mcap_err(file))?;
+        if msg.channel.topic != "/state" {
+            continue;
+        }
+        let m: StateMsg = decode(file, "/state", &msg.data)?;
+        if m.pose.x_m.is_finite() && m.pose.y_m.is_finite() {
+            poses.insert(m.cycle, [m.pose.x_m, m.pose.y_m]);
+        }
+    }
+    if poses.is_empty() {
+        return Err(bad_file(file)(
+            "the recording holds no /state message".into(),
+        ));
+    }
+    Ok(poses.into_values().collect())
+}
