@@ -169,7 +169,7 @@ impl Tick {
             self.supervisor.rearm();
             d.stick = StickInput::default();
             d.soft_stop = true;
-            if d.safety == Safety::Ok {
+            if d.safety != Safety::Fault {
                 d.safety = Safety::Stale;
             }
         }
@@ -208,3 +208,207 @@ impl Tick {
 
 /// The session number of an offline run's one driver.
 pub const OFFLINE_SESSION: u64 = 1;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::live::BaseError;
+    use cwa_control::{preset, Command, Controller, Mode, WheelSpeeds};
+    use cwa_world::{ForceCurveParams, RingParams};
+    use std::sync::Arc;
+
+    const DT: f64 = 0.01;
+    const MS: u64 = 1_000_000;
+
+    fn tick() -> Tick {
+        let pre = preset("chair").unwrap();
+        let path = Arc::new(cwa_path::builder::straight(50.0).unwrap());
+        let c = Controller::new(
+            path,
+            pre.epc,
+            pre.limits,
+            Mode::Elastic,
+            Pose2::new(0.0, 0.0, 0.0),
+        )
+        .unwrap();
+        let cycle = Cycle::new(c, RingParams::default(), ForceCurveParams::default()).unwrap();
+        Tick::new(cycle, 100.0, DT)
+    }
+
+    fn frame(fx: f64, at_ns: u64) -> Option<StickFrame> {
+        Some(StickFrame {
+            stick: StickInput::new(fx, 0.0),
+            received_ns: at_ns,
+            session: 7,
+            neutrals: 2,
+            seq: None,
+        })
+    }
+
+    /// Ticks `n` times at 10 ms with a fresh push `fx` from the pose the
+    /// chair would have on a straight line (x = Σ v dt).
+    fn drive(t: &mut Tick, x: &mut f64, fx: f64, n: usize, stale: bool) -> Ticked {
+        let mut last = None;
+        for _ in 0..n {
+            let now = (t.count() + 1) * 10 * MS;
+            let out = t.step(&TickInput {
+                now_ns: now,
+                frame: frame(fx, now),
+                pose: Some(Pose2::new(*x, 0.0, 0.0)),
+                base_stale: stale,
+                echoes: None,
+                stop_asked: false,
+            });
+            *x += out.report.step.command.v_mps * DT;
+            last = Some(out);
+        }
+        last.unwrap()
+    }
+
+    struct Fixed;
+    impl Base for Fixed {
+        fn apply(&mut self, _: Command, _: WheelSpeeds, _: f64) -> Result<(), BaseError> {
+            Ok(())
+        }
+        fn odometry(&mut self) -> Result<Pose2, BaseError> {
+            Ok(Pose2::default())
+        }
+        fn reset_pose(&mut self, _: Pose2) -> Result<(), BaseError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_neutral_then_a_push_drives_and_the_count_and_time_follow_the_ticks() {
+        let mut t = tick();
+        let mut x = 0.0;
+        let rest = drive(&mut t, &mut x, 0.0, 5, false);
+        assert_eq!(rest.safety, Safety::Ok);
+        let out = drive(&mut t, &mut x, 2.0, 200, false);
+        assert!(out.report.step.command.v_mps > 0.1);
+        assert_eq!(out.cycle, 204);
+        assert!((out.t_s - 2.04).abs() < 1e-12);
+        assert_eq!(t.count(), 205);
+    }
+
+    #[test]
+    fn stale_odometry_brings_the_chair_to_rest_and_then_wants_neutral() {
+        let mut t = tick();
+        let mut x = 0.0;
+        drive(&mut t, &mut x, 0.0, 5, false);
+        let moving = drive(&mut t, &mut x, 2.0, 200, false)
+            .report
+            .step
+            .command
+            .v_mps;
+        assert!(moving > 0.1);
+        let stale = drive(&mut t, &mut x, 2.0, 300, true);
+        assert_eq!(stale.safety, Safety::Stale);
+        assert_eq!(stale.report.step.command.v_mps, 0.0, "at rest");
+        assert!(stale.decision.soft_stop);
+        // Fresh again but still pushed: inhibited until neutral.
+        let after = drive(&mut t, &mut x, 2.0, 20, false);
+        assert_eq!(after.safety, Safety::Inhibited);
+        assert_eq!(after.report.step.command.v_mps, 0.0);
+        drive(&mut t, &mut x, 0.0, 2, false);
+        assert_eq!(drive(&mut t, &mut x, 2.0, 2, false).safety, Safety::Ok);
+    }
+
+    #[test]
+    fn an_ending_session_brings_the_chair_to_rest_at_the_deceleration_limit() {
+        let mut t = tick();
+        let mut x = 0.0;
+        drive(&mut t, &mut x, 0.0, 5, false);
+        let v0 = drive(&mut t, &mut x, 2.0, 200, false)
+            .report
+            .step
+            .command
+            .v_mps;
+        let mut speeds = vec![v0];
+        for _ in 0..300 {
+            let now = (t.count() + 1) * 10 * MS;
+            let out = t.step(&TickInput {
+                now_ns: now,
+                frame: frame(2.0, now),
+                pose: Some(Pose2::new(x, 0.0, 0.0)),
+                base_stale: false,
+                echoes: None,
+                stop_asked: true,
+            });
+            x += out.report.step.command.v_mps * DT;
+            speeds.push(out.report.step.command.v_mps);
+        }
+        assert_eq!(*speeds.last().unwrap(), 0.0);
+        // Gradual: never a jump to zero from speed.
+        assert!(speeds.windows(2).all(|w| w[0] - w[1] < 0.5 * v0));
+    }
+
+    #[test]
+    fn a_failed_odometry_read_is_an_emergency_stop_latched_until_neutral() {
+        let mut t = tick();
+        let mut x = 0.0;
+        drive(&mut t, &mut x, 0.0, 5, false);
+        drive(&mut t, &mut x, 2.0, 100, false);
+        let now = (t.count() + 1) * 10 * MS;
+        let lost = t.step(&TickInput {
+            now_ns: now,
+            frame: frame(2.0, now),
+            pose: None,
+            base_stale: false,
+            echoes: None,
+            stop_asked: false,
+        });
+        assert_eq!(lost.report.step.command, Command::STOP);
+        assert!(lost.pose.x_m.is_nan());
+        let next = drive(&mut t, &mut x, 2.0, 10, false);
+        assert_eq!(next.safety, Safety::Fault);
+        assert_eq!(next.report.step.command.v_mps, 0.0);
+        drive(&mut t, &mut x, 0.0, 2, false);
+        assert_eq!(drive(&mut t, &mut x, 2.0, 2, false).safety, Safety::Ok);
+    }
+
+    #[test]
+    fn a_restart_is_refused_while_the_chair_moves_and_taken_at_rest() {
+        let mut t = tick();
+        let mut x = 0.0;
+        drive(&mut t, &mut x, 0.0, 5, false);
+        drive(&mut t, &mut x, 2.0, 100, false);
+        let restart = Change::Restart {
+            path: None,
+            pose: Pose2::new(1.0, 0.5, 0.0),
+        };
+        assert_eq!(t.apply(&restart, &mut Fixed), Err(RuntimeError::Moving));
+        drive(&mut t, &mut x, 0.0, 400, false);
+        assert_eq!(t.apply(&restart, &mut Fixed), Ok(()));
+        // A parameter out of range is refused with the field's name.
+        // A parameter out of range is refused with the field's name, and
+        // the parameters in effect stay.
+        let before = t.cycle().controller().params().elastic.beta;
+        let mut p = *t.cycle().controller().params();
+        p.elastic.beta = -1.0;
+        let e = t.apply(&Change::Params(p), &mut Fixed).unwrap_err();
+        assert!(e.to_string().contains("beta"), "{e}");
+        assert_eq!(t.cycle().controller().params().elastic.beta, before);
+        assert!(before > 0.0);
+    }
+
+    #[test]
+    fn an_offline_tick_needs_no_neutral_first_and_its_frames_are_fresh() {
+        let mut t = tick();
+        let cycle = t.cycle().clone();
+        t = Tick::offline(cycle, DT);
+        for k in 0..100 {
+            let (now, f) = t.offline_frame(StickInput::new(2.0, 0.0));
+            assert_eq!(now, (k as f64 * DT * 1e9) as u64);
+            let out = t.step(&TickInput {
+                now_ns: now,
+                frame: Some(f),
+                pose: Some(Pose2::new(0.0, 0.0, 0.0)),
+                base_stale: false,
+                echoes: None,
+                stop_asked: false,
+            });
+            assert_eq!(out.safety, Safety::Ok);
+        }
+    }
+}

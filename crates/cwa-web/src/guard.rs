@@ -28,8 +28,18 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde_json::json;
 
-/// The page's static files: served without the token.
-pub const STATIC_PATHS: [&str; 4] = ["/", "/app.js", "/style.css", "/favicon.ico"];
+/// The page's static files: served without the token (and the page's
+/// modules, `/js/NAME.js`: [`is_static`]).
+pub const STATIC_PATHS: [&str; 3] = ["/", "/style.css", "/favicon.ico"];
+
+/// Whether `path` is one of the page's static files or modules (they hold
+/// nothing secret and are the same for everyone).
+pub fn is_static(path: &str) -> bool {
+    STATIC_PATHS.contains(&path)
+        || path
+            .strip_prefix("/js/")
+            .is_some_and(|f| crate::assets::MODULES.iter().any(|(name, _)| *name == f))
+}
 
 /// The prefix of the WebSocket subprotocol that carries the token.
 pub const TOKEN_PROTOCOL: &str = "cwa.token.";
@@ -121,7 +131,7 @@ async fn check(st: WebState, req: Request, next: Next) -> Response {
             }
         }
     }
-    if STATIC_PATHS.contains(&req.uri().path()) {
+    if is_static(req.uri().path()) {
         return next.run(req).await;
     }
     let authorised = shown_token(headers).is_some_and(|t| st.trust.token.matches(t));

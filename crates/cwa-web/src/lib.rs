@@ -218,7 +218,7 @@ pub fn error(status: StatusCode, message: impl Into<String>, index: Option<usize
 pub fn router(st: WebState) -> Router {
     Router::new()
         .route("/", get(assets::index))
-        .route("/app.js", get(assets::app_js))
+        .route("/js/{file}", get(assets::module))
         .route("/style.css", get(assets::style_css))
         .route("/favicon.ico", get(assets::favicon))
         .route("/state", get(state::get_state))

@@ -126,7 +126,7 @@ pub struct StateView {
     pub feedback: FeedbackView,
     /// Whether the joystick is sent the force.
     pub feedback_on: bool,
-    /// Safety state: `ok`, `inhibited`, `stale`, `no-driver`, `fault`.
+    /// Safety state: `ok`, `inhibited`, `stale`, `no-client`, `fault`.
     pub safety: &'static str,
     /// An obstacle is inside the security region.
     pub danger: bool,

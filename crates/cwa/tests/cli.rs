@@ -1260,3 +1260,57 @@ fn issue_13_a_session_with_a_gui_reset_replays_bit_for_bit() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn a_beta_the_loop_refuses_reaches_the_gui_with_its_reason_and_the_state_shows_the_one_in_effect() {
+    let dir = temp_dir("beta-answer");
+    let support::Served {
+        proc: server,
+        http,
+        token,
+        ..
+    } = support::serve_for(&dir, 6.0);
+    let before = support::state(&http, &token);
+    let beta0 = before["params"]["beta"].as_f64().unwrap();
+    let refused = support::authed(
+        &http,
+        &token,
+        "POST",
+        "/api/beta",
+        Some(r#"{"beta": -1.0}"#),
+    );
+    assert_eq!(refused.status, 422, "{refused:?}");
+    assert!(refused.body.contains("beta"), "{}", refused.body);
+    assert_eq!(
+        support::state(&http, &token)["params"]["beta"].as_f64(),
+        Some(beta0)
+    );
+    let taken = support::authed(
+        &http,
+        &token,
+        "POST",
+        "/api/beta",
+        Some(r#"{"beta": 0.25}"#),
+    );
+    assert_eq!(taken.status, 200, "{taken:?}");
+    let l_max = taken.json()["l_max_m"].as_f64().unwrap();
+    // The loop answered before its cycle's state went out: the next state
+    // has it.
+    let t0 = std::time::Instant::now();
+    let st = loop {
+        let st = support::state(&http, &token);
+        if st["params"]["beta"].as_f64() == Some(0.25) || t0.elapsed().as_secs() >= 1 {
+            break st;
+        }
+    };
+    assert_eq!(st["params"]["beta"].as_f64(), Some(0.25));
+    // l_max = β F_ymax / P, from the loop's parameters.
+    let fy_max = st["params"]["fy_max"].as_f64().unwrap();
+    assert!((st["params"]["l_max_m"].as_f64().unwrap() - l_max).abs() < 1e-12);
+    assert!(l_max > 0.0 && (l_max / (0.25 * fy_max)).is_finite());
+    // The scene holds no copy of the parameters.
+    let scene = support::authed(&http, &token, "GET", "/scene", None).json();
+    assert!(scene.get("beta").is_none(), "{scene}");
+    server.finish();
+    let _ = std::fs::remove_dir_all(dir);
+}

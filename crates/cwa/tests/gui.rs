@@ -259,8 +259,8 @@ async fn issue_11_the_gui_in_a_real_browser() {
     assert!(state(&addr)["client"].is_null(), "the page did not connect");
     let _ = support::browser_log(&c).await;
 
-    // The address cwa serve printed: the token sets the page's cookie, and
-    // leaves the address bar.
+    // The address cwa serve printed: the page keeps the token in its tab,
+    // and it leaves the address bar.
     let page = format!("http://{addr}/?token={}", served.token);
     c.goto(&page).await.unwrap();
 
@@ -287,6 +287,14 @@ async fn issue_11_the_gui_in_a_real_browser() {
         json!(format!("http://{addr}/")),
         "the token left the address bar"
     );
+    // The β the loop holds is on the slider, with its l_max.
+    wait_js(
+        &c,
+        "return document.getElementById('beta-value').textContent.indexOf('l_max') >= 0",
+        3.0,
+        "β and l_max shown from the state",
+    )
+    .await;
     shot(&c, "01-loaded-1280x800.png").await;
     c.set_window_size(800, 1280).await.unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;

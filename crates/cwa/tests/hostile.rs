@@ -323,8 +323,23 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
             "a cookie is never a way in, {path}"
         );
     }
-    for path in ["/", "/app.js", "/style.css", "/favicon.ico"] {
+    for path in [
+        "/",
+        "/js/main.js",
+        "/js/stream.js",
+        "/style.css",
+        "/favicon.ico",
+    ] {
         assert_eq!(
+            request(&srv.http, "GET", path, &[], None).status,
+            200,
+            "{path}"
+        );
+    }
+    // A name that is not one of the page's modules needs the token (and
+    // is no file of the disk either).
+    for path in ["/js/../state", "/js/nope.js", "/js/main.js/x", "/app.js"] {
+        assert_ne!(
             request(&srv.http, "GET", path, &[], None).status,
             200,
             "{path}"

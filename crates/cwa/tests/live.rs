@@ -323,3 +323,26 @@ fn issue_10_the_danger_state_shows_in_the_state() {
     assert!(seen, "no danger reported near the bin");
     assert!(srv.state().danger);
 }
+
+#[test]
+fn the_served_chair_stops_at_a_wall_it_is_driven_into() {
+    // The corridor with a wall across it at x = 4 m (its face at 3.9 m).
+    let walled = format!(
+        "{CORRIDOR}[world]\nobstacles = [{{ name = \"wall\", shape = \"rectangle\", x_m = 4.0, y_m = 0.0, length_m = 0.2, width_m = 4.0 }}]\n"
+    );
+    let f = Scenario::parse(&walled, "t", None).unwrap().footprint();
+    let srv = Server::start(&walled);
+    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    c.hold(0.0, 0.0, 0.1);
+    c.hold(10.0, 0.0, 6.0);
+    let s = srv.state();
+    let front = s.pose.x_m + f.offset_m + 0.5 * f.length_m;
+    assert!(
+        front <= 3.9 + 1e-6 && front > 3.8,
+        "the chair's front at {front} m, the wall's face at 3.9 m"
+    );
+    // Still pushed: it stays against the wall.
+    c.hold(10.0, 0.0, 1.0);
+    let later = srv.state();
+    assert!((later.pose.x_m - s.pose.x_m).abs() < 1e-6);
+}

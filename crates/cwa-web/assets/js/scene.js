@@ -1,0 +1,52 @@
+// What is driven: the scene (path, world, chair, ring) and the path files.
+
+import { $, app } from './common.js';
+import { api } from './api.js';
+
+/** Loads the scene and puts its start pose in the initialisation zone. */
+export async function loadScene() {
+  app.scene = await api('GET', '/scene');
+  const s = app.scene.start;
+  $('init-x').value = s.x_m.toFixed(2);
+  $('init-y').value = s.y_m.toFixed(2);
+  $('init-heading').value = (s.heading_rad * 180 / Math.PI).toFixed(0);
+}
+
+/** Lists the path files, the one driven marked. */
+export async function loadPaths() {
+  const list = $('path-list');
+  try {
+    const r = await api('GET', '/api/paths');
+    list.innerHTML = '';
+    const names = r.paths.slice();
+    if (names.indexOf(r.current) < 0) names.unshift(r.current);
+    for (const name of names) {
+      const li = document.createElement('li');
+      const b = document.createElement('button');
+      b.textContent = name;
+      b.dataset.path = name;
+      if (name === r.current) b.classList.add('current');
+      const isFile = r.paths.indexOf(name) >= 0;
+      // The scenario's own path (not a file) is shown, not chosen.
+      b.disabled = !isFile;
+      b.addEventListener('click', () => selectPath(name, isFile));
+      li.appendChild(b);
+      list.appendChild(li);
+    }
+    $('guide-error').textContent = '';
+  } catch (e) {
+    $('guide-error').textContent = e.message;
+  }
+}
+
+async function selectPath(name, isFile) {
+  if (!isFile) return;
+  try {
+    await api('POST', '/api/paths/' + encodeURIComponent(name) + '/select');
+    await loadScene();
+    app.trail = [];
+    await loadPaths();
+  } catch (e) {
+    $('guide-error').textContent = e.message;
+  }
+}
