@@ -1,7 +1,9 @@
 //! Fig. 4.6: the nearest-point reset of section 4.3.3 on a sharp bend.
 
+use crate::comparison::{Claim, Comparison, Figure, Setting, Table};
+use crate::error::CompareError;
+use crate::figures::{guide_xy, map_figure};
 use crate::metrics::{dense_nearest_distance, distance};
-use crate::report::{Claim, CompareError, Comparison, Figure, Setting, Table};
 use crate::runner::{f, guard_claim, nonlinear_preset, Run, RunAudit};
 use cwa_control::Pose2;
 use cwa_path::builder::PathBuilder;
@@ -9,10 +11,16 @@ use cwa_path::GuidePath;
 use cwa_sim::RunResult;
 use std::f64::consts::FRAC_PI_2;
 
+/// What one run on the bend shows of the reset.
 struct Stats {
+    /// Resets fired.
     resets: u64,
+    /// The largest `|α − 90°|`, degrees.
     worst_alpha_dev_deg: f64,
+    /// The largest gap at a reset between `|R − R_d|` and the nearest
+    /// distance by a dense search.
     reset_gap: f64,
+    /// The final lateral error.
     final_err: f64,
 }
 
@@ -40,6 +48,7 @@ fn alphas(path: &GuidePath, r: &RunResult, min_l: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The reset statistics of run `r` on `path` (α only where `‖l‖ ≥ min_l`).
 fn stats(path: &GuidePath, r: &RunResult, min_l: f64) -> Stats {
     let worst = alphas(path, r, min_l)
         .iter()
@@ -61,32 +70,73 @@ fn stats(path: &GuidePath, r: &RunResult, min_l: f64) -> Stats {
     }
 }
 
-/// Runs the comparison.
-pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
-    let name = nonlinear_preset(setting);
-    let (leg, radii, pushes, min_l, unit) = match setting {
-        Setting::Thesis => (15.0, [1.0, 2.0, 4.0], [7.0, 10.0], 0.25, "units"),
-        Setting::Chair => (6.0, [0.8, 1.5, 3.0], [7.0, 10.0], 0.04, "m"),
-    };
-    let (chosen_r, chosen_push) = (radii[1], pushes[0]);
-    let mk = |radius: f64| {
+/// The bends, pushes and preset the comparison runs.
+struct Setup {
+    /// The nonlinear preset.
+    name: &'static str,
+    /// The straight before the bend (the one after is twice as long).
+    leg: f64,
+    /// The bends' radii.
+    radii: [f64; 3],
+    /// The sideways pushes.
+    pushes: [f64; 2],
+    /// α is measured only where `‖l‖ ≥ min_l` (the law's `ts`).
+    min_l: f64,
+    /// The unit of distance.
+    unit: &'static str,
+    /// The bend radius of the claims and figures.
+    chosen_r: f64,
+    /// The push of the claims and figures.
+    chosen_push: f64,
+}
+
+impl Setup {
+    /// The setting's grid.
+    fn of(setting: Setting) -> Self {
+        let (leg, radii, pushes, min_l, unit) = match setting {
+            Setting::Thesis => (15.0, [1.0, 2.0, 4.0], [7.0, 10.0], 0.25, "units"),
+            Setting::Chair => (6.0, [0.8, 1.5, 3.0], [7.0, 10.0], 0.04, "m"),
+        };
+        Self {
+            name: nonlinear_preset(setting),
+            leg,
+            radii,
+            pushes,
+            min_l,
+            unit,
+            chosen_r: radii[1],
+            chosen_push: pushes[0],
+        }
+    }
+
+    /// A straight, a 90° left bend of `radius`, and a straight.
+    fn bend(&self, radius: f64) -> Result<GuidePath, cwa_path::PathError> {
         PathBuilder::new()
-            .straight(leg)
+            .straight(self.leg)
             .left_turn(radius, FRAC_PI_2)
-            .straight(2.0 * leg)
+            .straight(2.0 * self.leg)
             .build()
-    };
-    let mut audit: Vec<RunAudit> = Vec::new();
-    let mut scenario = |path: &GuidePath, push: f64, reset: bool, radius: f64| {
-        // Push to the right (outside the left bend) from 2 s until past the bend, then let go.
-        let t_off = 2.0 + leg + chosen_r * FRAC_PI_2;
+    }
+
+    /// One run on the bend `path`: pushed to the right (outside the left
+    /// bend) with `push` from 2 s until past the bend, then let go; with
+    /// or without the reset.
+    fn go(
+        &self,
+        path: &GuidePath,
+        push: f64,
+        reset: bool,
+        radius: f64,
+        audit: &mut Vec<RunAudit>,
+    ) -> Result<RunResult, CompareError> {
+        let t_off = 2.0 + self.leg + self.chosen_r * FRAC_PI_2;
         let mut r = Run::new(
             path,
             Pose2::new(0.0, 0.0, 0.0),
-            name,
+            self.name,
             10.0,
             0.0,
-            t_off + 2.0 * leg + 10.0,
+            t_off + 2.0 * self.leg + 10.0,
         );
         r.keys = vec![(0.0, 10.0, 0.0), (2.0, 10.0, -push), (t_off, 10.0, 0.0)];
         if !reset {
@@ -94,16 +144,42 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
         }
         r.go(
             &format!("bend r = {radius}, push {push}, reset {reset}"),
-            &mut audit,
+            audit,
         )
-    };
+    }
+}
+
+/// The chosen bend's path and runs (with and without the reset) and
+/// their statistics.
+struct Chosen {
+    /// The bend.
+    path: GuidePath,
+    /// The run with the reset.
+    with: RunResult,
+    /// The run without it.
+    without: RunResult,
+    /// Statistics of `with`.
+    sw: Stats,
+    /// Statistics of `without`.
+    so: Stats,
+}
+
+/// Runs every bend and push with and without the reset: the table's rows
+/// and the chosen bend's runs.
+fn grid(
+    setup: &Setup,
+    audit: &mut Vec<RunAudit>,
+) -> Result<(Vec<Vec<String>>, Option<Chosen>), CompareError> {
+    let min_l = setup.min_l;
     let mut rows = Vec::new();
     let mut chosen = None;
-    for &radius in &radii {
-        let Ok(path) = mk(radius) else { continue };
-        for &push in &pushes {
-            let with = scenario(&path, push, true, radius)?;
-            let without = scenario(&path, push, false, radius)?;
+    for &radius in &setup.radii {
+        let Ok(path) = setup.bend(radius) else {
+            continue;
+        };
+        for &push in &setup.pushes {
+            let with = setup.go(&path, push, true, radius, audit)?;
+            let without = setup.go(&path, push, false, radius, audit)?;
             let (sw, so) = (stats(&path, &with, min_l), stats(&path, &without, min_l));
             rows.push(vec![
                 f(radius, 1),
@@ -115,17 +191,24 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
                 f(so.worst_alpha_dev_deg, 1),
                 f(so.final_err, 3),
             ]);
-            if radius == chosen_r && push == chosen_push {
-                chosen = Some((path.clone(), with, without, sw, so));
+            if radius == setup.chosen_r && push == setup.chosen_push {
+                chosen = Some(Chosen {
+                    path: path.clone(),
+                    with,
+                    without,
+                    sw,
+                    so,
+                });
             }
         }
     }
-    let Some((path, with, without, sw, so)) = chosen else {
-        return Err(CompareError::Run(
-            "fig4-6: the chosen bend is not in the grid".into(),
-        ));
-    };
-    let claims = vec![
+    Ok((rows, chosen))
+}
+
+/// The reset's claims on the chosen bend (and the exit guard's).
+fn claims(setup: &Setup, c: &Chosen, audit: &[RunAudit]) -> Vec<Claim> {
+    let (sw, so, unit, chosen_push) = (&c.sw, &c.so, setup.unit, setup.chosen_push);
+    vec![
         Claim {
             text: "On the bend α leaves [80°, 100°] and the reset fires".into(),
             holds: sw.resets >= 1 && so.worst_alpha_dev_deg > 10.0,
@@ -146,13 +229,16 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
             holds: sw.final_err.abs() < 0.05 * (chosen_push * 0.1).max(0.2),
             evidence: format!("final lateral error {} {unit}", f(sw.final_err, 3)),
         },
-        guard_claim(&audit),
-    ];
-    let guide: Vec<(f64, f64)> = (0..=400)
-        .map(|i| path.position(path.length_m() * i as f64 / 400.0))
-        .map(|p| (p.x, p.y))
-        .collect();
-    let desired: Vec<(f64, f64)> = with
+        guard_claim(audit),
+    ]
+}
+
+/// The chosen bend's map (guide path, chair and desired point with the
+/// reset) and its α with and without the reset.
+fn figures(setting: Setting, setup: &Setup, c: &Chosen) -> Vec<Figure> {
+    let (path, unit) = (&c.path, setup.unit);
+    let desired: Vec<(f64, f64)> = c
+        .with
         .trace
         .rows
         .iter()
@@ -160,44 +246,83 @@ pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
         .map(|r| path.position(r.s_d_m))
         .map(|p| (p.x, p.y))
         .collect();
-    let chair: Vec<(f64, f64)> = with
+    let chair: Vec<(f64, f64)> = c
+        .with
         .trace
         .rows
         .iter()
         .step_by(5)
         .map(|r| (r.x_m, r.y_m))
         .collect();
+    vec![
+        map_figure(
+            format!("fig4-6-{}-paths.png", setting.as_str()),
+            format!(
+                "Chair and desired point with the reset ({})",
+                setting.as_str()
+            ),
+            unit,
+            vec![
+                ("guide path".into(), guide_xy(path, 400)),
+                ("chair".into(), chair),
+                ("desired point".into(), desired),
+            ],
+        ),
+        Figure {
+            file: format!("fig4-6-{}-alpha.png", setting.as_str()),
+            title: format!(
+                "Normal angle α with and without the reset ({})",
+                setting.as_str()
+            ),
+            x_label: format!("distance driven ({unit})"),
+            y_label: "α (degrees)".into(),
+            series: vec![
+                ("with reset".into(), alphas(path, &c.with, setup.min_l)),
+                (
+                    "without reset".into(),
+                    alphas(path, &c.without, setup.min_l),
+                ),
+            ],
+            equal_aspect: false,
+        },
+    ]
+}
+
+/// Runs the comparison.
+pub fn run(setting: Setting) -> Result<Comparison, CompareError> {
+    let setup = Setup::of(setting);
+    let Setup {
+        name,
+        leg,
+        radii,
+        pushes,
+        min_l,
+        unit,
+        chosen_r,
+        chosen_push,
+    } = setup;
+    let mut audit: Vec<RunAudit> = Vec::new();
+    let (rows, chosen) = grid(&setup, &mut audit)?;
+    let Some(chosen) = chosen else {
+        return Err(CompareError::NotInGrid {
+            comparison: "fig4-6",
+            what: "bend",
+        });
+    };
     Ok(Comparison {
         name: "fig4-6".into(),
         setting,
         title: "Fig. 4.6: nearest-point reset on a sharp bend".into(),
         reconstruction: format!(
-            "The thesis gives the threshold (80°) but not the path or push. Here a straight of {leg} {unit}, a 90° left bend of radius {chosen_r} {unit}, and a straight; the `{name}` preset (nonlinear EPC, desired point integrated from s_d'' as in Brent's planner); the chair is pushed to the right (outside the bend) with {chosen_push} from 2 s until past the bend, then released. The push stays below F_m (section 4.3.2: above it the chair breaks away for good), because Fig. 4.6 shows the chair coming back to the path's end E; the grid's push of 10 breaks away, comes back to the first straight heading against the path, and follows it backwards (the direction of travel decides the path direction, note 7). α is measured only where ‖l‖ ≥ ts = {min_l} {unit}, below which its direction is noise. Grid: bend radius {radii:?} {unit} × push {pushes:?}; each with and without the reset."
+            "The thesis gives the threshold (80°) but not the path or push. Here a straight of {leg} {unit}, a 90° left bend of radius {chosen_r} {unit}, and a straight; the `{name}` preset (nonlinear EPC, desired point integrated from s_d'' as in Brent's planner); the chair is pushed to the right (outside the bend) with {chosen_push} from 2 s until past the bend, then released. The push stays below F_m (section 4.3.2: above it the chair breaks away for good), because Fig. 4.6 shows the chair coming back to the path's end E; the grid's push of 10 breaks away, comes back to the first straight heading against the path, and follows it backwards (the direction of travel decides the path direction, thesis note 7). α is measured only where ‖l‖ ≥ ts = {min_l} {unit}, below which its direction is noise. Grid: bend radius {radii:?} {unit} × push {pushes:?}; each with and without the reset."
         ),
-        claims,
+        claims: claims(&setup, &chosen, &audit),
         tables: vec![Table {
             caption: "Grid: with reset (resets, max |α − 90°|, gap to the nearest point at resets, final error) | without reset (max |α − 90°|, final error)".into(),
             header: ["radius", "push", "resets", "max |α−90°|", "reset gap", "final l", "no reset: max |α−90°|", "no reset: final l"].map(String::from).to_vec(),
             rows,
         }],
-        figures: vec![
-            Figure {
-                file: format!("fig4-6-{}-paths.png", setting.as_str()),
-                title: format!("Chair and desired point with the reset ({})", setting.as_str()),
-                x_label: format!("x ({unit})"),
-                y_label: format!("y ({unit})"),
-                series: vec![("guide path".into(), guide), ("chair".into(), chair), ("desired point".into(), desired)],
-                equal_aspect: true,
-            },
-            Figure {
-                file: format!("fig4-6-{}-alpha.png", setting.as_str()),
-                title: format!("Normal angle α with and without the reset ({})", setting.as_str()),
-                x_label: format!("distance driven ({unit})"),
-                y_label: "α (degrees)".into(),
-                series: vec![("with reset".into(), alphas(&path, &with, min_l)), ("without reset".into(), alphas(&path, &without, min_l))],
-                equal_aspect: false,
-            },
-        ],
+        figures: figures(setting, &setup, &chosen),
         how: "The reset fires: at least one reset, and without it |α − 90°| exceeds 10°. The jump goes to the nearest point: at every reset, |R − R_d| equals the distance to the path found by a dense search of its own (1 cm samples and a golden-section refinement, using only the path's position function) to 1e-6. α closer to 90°: the largest |α − 90°| with the reset below the one without. The return: the final |l| below 5 % of the push's offset scale.".into(),
         audit,
     })

@@ -1,4 +1,4 @@
-//! The thesis's comparisons, reproduced on the simulator (issue 3).
+//! The thesis's comparisons, reproduced on the simulator.
 //!
 //! Each comparison runs the simulator over a small grid of parameters round
 //! a reconstruction of the thesis's figure (the thesis does not give every
@@ -21,26 +21,31 @@
 //!
 //! Every claim is decided by a measure that a wrong implementation would
 //! fail, stated in the report's "How each claim is decided"; every
-//! simulating comparison also checks the exit guard (issue 8): no guarded
+//! simulating comparison also checks the exit guard: no guarded
 //! run enters the singular region more than once per start or push
 //! reversal ([`runner::guard_claim`]).
 #![warn(missing_docs)]
 
+mod comparison;
 mod eq3_26;
+mod error;
 mod fig3_20;
 mod fig3_28;
 mod fig4_3;
 mod fig4_6;
 mod fig4_7;
+mod figures;
 mod h2_disturbance;
 mod metrics;
 mod report;
 pub mod runner;
 mod samson_vs_epc;
 
+pub use comparison::{Claim, Comparison, Figure, Setting, Table};
 pub use cwa_sim::plot::draw_figure;
 pub use eq3_26::anti_stiffness_offset;
-pub use report::{write_report, Claim, CompareError, Comparison, Figure, Setting, Table};
+pub use error::CompareError;
+pub use report::write_report;
 
 /// The names of the shipped comparisons, in report order.
 pub const COMPARISONS: [&str; 8] = [
@@ -111,21 +116,51 @@ fn both() -> Vec<Setting> {
 impl ComparisonFile {
     /// Parses a comparison file's text; `label` names it in errors.
     pub fn parse(text: &str, label: &str) -> Result<Self, CompareError> {
-        let f: Self = toml::from_str(text)
-            .map_err(|e| CompareError::Input(format!("{label}: {}", e.message())))?;
+        let f: Self = toml::from_str(text).map_err(|e| CompareError::FileSyntax {
+            file: label.to_string(),
+            message: e.message().to_string(),
+        })?;
         if f.comparison != "all" && !COMPARISONS.contains(&f.comparison.as_str()) {
-            return Err(CompareError::Input(format!(
-                "{label}: comparison: unknown {:?}; use one of {} or all",
-                f.comparison,
-                COMPARISONS.join(", ")
-            )));
+            return Err(CompareError::File {
+                file: label.to_string(),
+                key: "comparison",
+                message: format!(
+                    "unknown {:?}; use one of {} or all",
+                    f.comparison,
+                    COMPARISONS.join(", ")
+                ),
+            });
         }
         if f.settings.is_empty() {
-            return Err(CompareError::Input(format!(
-                "{label}: settings: give at least one of thesis, chair"
-            )));
+            return Err(CompareError::File {
+                file: label.to_string(),
+                key: "settings",
+                message: "give at least one of thesis, chair".to_string(),
+            });
         }
         Ok(f)
+    }
+
+    /// The comparison the command line asks for: `name` (`all` if none)
+    /// in `settings` (`thesis`, `chair`, or anything else for both).
+    pub fn of_flags(name: Option<&str>, settings: &str) -> Self {
+        Self {
+            comparison: name.unwrap_or("all").to_string(),
+            settings: match settings {
+                "thesis" => vec![Setting::Thesis],
+                "chair" => vec![Setting::Chair],
+                _ => both(),
+            },
+        }
+    }
+
+    /// The comparisons it names: every one of [`COMPARISONS`] for `all`.
+    pub fn names(&self) -> Vec<&str> {
+        if self.comparison == "all" {
+            COMPARISONS.to_vec()
+        } else {
+            vec![self.comparison.as_str()]
+        }
     }
 }
 
@@ -140,11 +175,32 @@ pub fn run(name: &str, setting: Setting) -> Result<Comparison, CompareError> {
         "fig4-6" => fig4_6::run(setting),
         "samson" => samson_vs_epc::run(setting),
         "h2-disturbance" => h2_disturbance::run(setting),
-        _ => Err(CompareError::Input(format!(
-            "unknown comparison {name:?}; use one of {} or all",
-            COMPARISONS.join(", ")
-        ))),
+        _ => Err(CompareError::UnknownComparison {
+            name: name.to_string(),
+        }),
     }
+}
+
+/// `cwa compare --help`'s after-text, from the comparisons' own list.
+pub fn help() -> String {
+    let mut s = String::from("COMPARISONS\n");
+    for (name, what) in DESCRIPTIONS {
+        s.push_str(&format!("  {name:<15} {what}\n"));
+    }
+    s.push_str(
+        "
+Each runs with the thesis's presets (setting \"thesis\") and with the chair presets
+and their physical limits (\"chair\"), over a small grid round the reconstruction.
+The report states which claims hold, with the numbers, and how each is decided.
+Every simulating comparison also checks that no run with the exit guard enters the
+singular region more than once per start or push reversal.
+
+COMPARISON FILE (TOML)
+  comparison = \"fig4-7\"          # or \"all\"
+  settings = [\"thesis\", \"chair\"]
+",
+    );
+    s
 }
 
 #[cfg(test)]

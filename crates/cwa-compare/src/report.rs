@@ -1,108 +1,18 @@
-//! Comparison results and the REPORT.md writer.
+//! The REPORT.md writer.
 
+use crate::comparison::{Comparison, Setting};
+use crate::error::CompareError;
 use cwa_sim::files::write_atomic;
-use serde::Deserialize;
 use std::fmt::Write;
 use std::path::Path;
-use thiserror::Error;
-
-/// Errors of the comparison layer.
-#[derive(Debug, Error)]
-pub enum CompareError {
-    /// A bad request (unknown name, bad comparison file).
-    #[error("{0}")]
-    Input(String),
-    /// Writing the report or a figure failed, or a scenario was refused.
-    #[error(transparent)]
-    Output(#[from] cwa_sim::SimError),
-    /// A run or a measure failed (named).
-    #[error("{0}")]
-    Run(String),
-}
-
-/// Which presets a comparison uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Setting {
-    /// The thesis's presets in its own units (`thesis-ch3`,
-    /// `thesis-nonlinear`), no physical limits.
-    Thesis,
-    /// The `chair` presets in SI units with the chair's physical limits.
-    Chair,
-}
-
-impl Setting {
-    /// `thesis` or `chair`.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Setting::Thesis => "thesis",
-            Setting::Chair => "chair",
-        }
-    }
-}
-
-/// One claim of the thesis, checked on numbers.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Claim {
-    /// The claim, in words.
-    pub text: String,
-    /// Whether it holds at the reconstruction.
-    pub holds: bool,
-    /// The numbers behind the verdict.
-    pub evidence: String,
-}
-
-/// A table of numbers (the grid).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    /// Caption.
-    pub caption: String,
-    /// Column headers.
-    pub header: Vec<String>,
-    /// Rows of cells.
-    pub rows: Vec<Vec<String>>,
-}
-
-pub use cwa_sim::plot::Figure;
-
-/// Everything one comparison found.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Comparison {
-    /// Its name (`fig3-28`, …).
-    pub name: String,
-    /// Setting.
-    pub setting: Setting,
-    /// Heading.
-    pub title: String,
-    /// How the thesis's unknown parameters were reconstructed, and why.
-    pub reconstruction: String,
-    /// How each claim is decided: what is measured, against what
-    /// independent computation, and the threshold.
-    pub how: String,
-    /// The claims, checked.
-    pub claims: Vec<Claim>,
-    /// The grid's numbers.
-    pub tables: Vec<Table>,
-    /// Figures.
-    pub figures: Vec<Figure>,
-    /// Every run's singular-region entries (the exit-guard claim).
-    pub audit: Vec<crate::runner::RunAudit>,
-}
-
-impl Comparison {
-    /// The claim whose text starts with `prefix` (for tests).
-    pub fn claim(&self, prefix: &str) -> Option<&Claim> {
-        self.claims.iter().find(|c| c.text.starts_with(prefix))
-    }
-}
 
 /// Writes every comparison's figures and one `REPORT.md` into `dir`.
 pub fn write_report(
     dir: &Path,
     comparisons: &[Comparison],
 ) -> Result<std::path::PathBuf, CompareError> {
-    std::fs::create_dir_all(dir).map_err(|source| cwa_sim::SimError::Io {
-        path: dir.display().to_string(),
+    std::fs::create_dir_all(dir).map_err(|source| CompareError::Io {
+        path: dir.to_path_buf(),
         source,
     })?;
     let mut md = String::new();
@@ -160,12 +70,20 @@ pub fn write_report(
             }
         }
         for f in &c.figures {
-            cwa_sim::plot::draw_figure(&dir.join(&f.file), f)?;
+            cwa_sim::plot::draw_figure(&dir.join(&f.file), f).map_err(|source| {
+                CompareError::Figure {
+                    file: f.file.clone(),
+                    source,
+                }
+            })?;
             let _ = writeln!(md, "\n![{}]({})", f.title, f.file);
         }
     }
     let path = dir.join("REPORT.md");
-    write_atomic(&path, md.as_bytes())?;
+    write_atomic(&path, md.as_bytes()).map_err(|source| CompareError::Report {
+        path: path.clone(),
+        source,
+    })?;
     Ok(path)
 }
 

@@ -1,26 +1,13 @@
 //! Building and running the comparison scenarios.
 
-use crate::report::{Claim, CompareError, Setting};
-use cwa_control::{BiasForm, DesiredPoint, Law, Mode, Pose2};
+use crate::comparison::{Claim, Setting};
+use crate::error::CompareError;
+use cwa_control::{BiasForm, DesiredPoint, Law, Mode, Pose2, Preset};
 use cwa_path::GuidePath;
 use cwa_sim::input::{Interpolation, Keyframe};
 use cwa_sim::{run, RunResult, Scenario};
 
-/// One run's singular-region entries, for the exit-guard claim (issue 8).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunAudit {
-    /// What the run was.
-    pub label: String,
-    /// Whether the exit guard was on.
-    pub guard: bool,
-    /// Entries into the singular region (`singular_entries`).
-    pub entries: u64,
-    /// Steps inside it.
-    pub singular_steps: u64,
-    /// The most entries the guard allows: one per start, plus one per
-    /// reversal of the push ([`push_reversals`]).
-    pub allowed: u64,
-}
+pub use crate::comparison::RunAudit;
 
 /// Reversals of the push in a keyframe list `(t_s, fx, fy)`: sign changes
 /// of `fx` and of `fy` (a release to 0 in between still counts as one).
@@ -42,7 +29,7 @@ pub fn push_reversals(keys: &[(f64, f64, f64)]) -> u64 {
     flips(&|k| k.1) + flips(&|k| k.2)
 }
 
-/// The claim every simulating comparison makes (issue 8, item 2): with the
+/// The claim every simulating comparison makes: with the
 /// exit guard, no run enters the singular region more than once per start
 /// or per push reversal. Lists the literal (guard off) runs beside it.
 pub fn guard_claim(audit: &[RunAudit]) -> Claim {
@@ -68,6 +55,11 @@ pub fn guard_claim(audit: &[RunAudit]) -> Claim {
             }
         ),
     }
+}
+
+/// Preset `name`, for comparison `comparison` (named in the error).
+pub fn load_preset(comparison: &'static str, name: &str) -> Result<Preset, CompareError> {
+    cwa_control::preset(name).map_err(|source| CompareError::Preset { comparison, source })
 }
 
 /// The linear preset of a setting.
@@ -149,15 +141,20 @@ impl<'a> Run<'a> {
 
     /// Runs it, and records its singular-region entries in `audit` under
     /// `label`. A desired-point override brings the bias that is exact for
-    /// it (note 9).
+    /// it (thesis note 9).
     pub fn go(&self, label: &str, audit: &mut Vec<RunAudit>) -> Result<RunResult, CompareError> {
+        let refused = |source| CompareError::Scenario {
+            run: label.to_string(),
+            source,
+        };
         let sc = Scenario::new(
             "comparison",
             self.path.clone(),
             self.start,
             self.preset,
             Mode::Elastic,
-        )?;
+        )
+        .map_err(refused)?;
         let mut params = sc.params();
         if let Some(l) = self.law {
             params.law = l;
@@ -199,12 +196,17 @@ impl<'a> Run<'a> {
             .and_then(|s| s.with_disturbance(disturbance))
             .and_then(|s| s.with_keyframes(frames, interp))
             .and_then(|s| s.with_duration(self.duration_s))
-            .map_err(|e| CompareError::Run(format!("{label}: {e}")))?
+            .map_err(refused)?
             .with_stop_at_end(self.stop_at_end);
         let guard = params.singular.guard && matches!(params.law, Law::Epc | Law::Nonlinear);
-        let result = run(&sc)?;
+        let result = run(&sc).map_err(|source| CompareError::Simulation {
+            run: label.to_string(),
+            source,
+        })?;
         if result.trace.rows.is_empty() {
-            return Err(CompareError::Run(format!("{label}: the run has no step")));
+            return Err(CompareError::EmptyRun {
+                run: label.to_string(),
+            });
         }
         if matches!(self.law.unwrap_or(Law::Epc), Law::Epc | Law::Nonlinear) {
             audit.push(RunAudit {

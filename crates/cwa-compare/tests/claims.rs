@@ -2,7 +2,9 @@
 //! Where the reconstruction does not bear a claim out, the test pins that
 //! the report says so (a change either way is then noticed).
 
-use cwa_compare::{run, write_report, Comparison, ComparisonFile, Setting, COMPARISONS};
+use cwa_compare::{
+    run, write_report, CompareError, Comparison, ComparisonFile, Setting, COMPARISONS,
+};
 
 fn holds(c: &Comparison, prefix: &str) -> bool {
     c.claim(prefix)
@@ -10,7 +12,7 @@ fn holds(c: &Comparison, prefix: &str) -> bool {
         .holds
 }
 
-/// The exit-guard claim (issue 8, item 2) holds in every comparison that
+/// The exit-guard claim holds in every comparison that
 /// simulates: no guarded run enters the singular region more than once per
 /// start or push reversal.
 fn guard_holds(c: &Comparison) {
@@ -168,15 +170,44 @@ fn comparison_files_and_names_are_checked() {
             .len(),
         2
     );
-    let e = ComparisonFile::parse("comparison = \"fig9\"\n", "c.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("c.toml") && e.contains("fig9"), "{e}");
-    assert!(ComparisonFile::parse("comparison = \"fig4-7\"\ncolour = 1\n", "c.toml").is_err());
+    let e = ComparisonFile::parse("comparison = \"fig9\"\n", "c.toml").unwrap_err();
     assert!(
-        ComparisonFile::parse("comparison = \"fig4-7\"\nsettings = [\"sim\"]\n", "c.toml").is_err()
+        matches!(&e, CompareError::File { file, key: "comparison", .. } if file == "c.toml"),
+        "{e:?}"
     );
-    assert!(run("nope", Setting::Thesis).is_err());
+    let e = e.to_string();
+    assert!(e.contains("c.toml") && e.contains("fig9"), "{e}");
+    let e = ComparisonFile::parse("comparison = \"all\"\nsettings = []\n", "c.toml").unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            CompareError::File {
+                key: "settings",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "c.toml: settings: give at least one of thesis, chair"
+    );
+    let e = ComparisonFile::parse("comparison = \"fig4-7\"\ncolour = 1\n", "c.toml").unwrap_err();
+    assert!(
+        matches!(&e, CompareError::FileSyntax { file, .. } if file == "c.toml"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("colour"), "{e}");
+    assert!(matches!(
+        ComparisonFile::parse("comparison = \"fig4-7\"\nsettings = [\"sim\"]\n", "c.toml"),
+        Err(CompareError::FileSyntax { .. })
+    ));
+    let e = run("nope", Setting::Thesis).unwrap_err();
+    assert!(
+        matches!(&e, CompareError::UnknownComparison { name } if name == "nope"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("\"nope\"") && e.to_string().contains("fig3-28"));
     assert_eq!(COMPARISONS.len(), 8);
 }
 

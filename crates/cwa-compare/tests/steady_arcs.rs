@@ -1,5 +1,5 @@
-//! Issue 8, item 4: the steady offset on a tight arc tells the two bias
-//! forms apart (eq. 3.26, note 9). The reference for the mismatched pairing
+//! The steady offset on a tight arc tells the two bias
+//! forms apart (eq. 3.26, thesis note 9). The reference for the mismatched pairing
 //! is the closed form [`cwa_compare::anti_stiffness_offset`], solved apart
 //! from the controller.
 
@@ -56,11 +56,11 @@ fn offset_at(path: &GuidePath, preset_name: &str, fy: f64, bias: Option<&str>, s
     row.lateral_error_m
 }
 
-/// Issue 8, item 4: on a 3 m arc, at 0.1 %, the projection bias gives
+/// On a 3 m arc, at 0.1 %, the projection bias gives
 /// exactly β|F_y|/P and the printed bias with the projected point gives the
 /// anti-stiffness offset of the closed form (0.58510 against 0.55000).
 #[test]
-fn issue_8_steady_offset_on_a_3m_arc_tells_the_bias_forms_apart() {
+fn steady_offset_on_a_3m_arc_tells_the_bias_forms_apart() {
     let r = 3.0;
     let path = left_turn(r, 1.5 * std::f64::consts::PI).unwrap(); // 14.1 m
     let p = preset("chair").unwrap().epc;
@@ -81,7 +81,7 @@ fn issue_8_steady_offset_on_a_3m_arc_tells_the_bias_forms_apart() {
         );
         assert!(((anti - want) / want).abs() > 0.02, "the forms differ here");
     }
-    // The numbers quoted in the docs and the issue.
+    // The numbers quoted in the docs.
     let f = cwa_control::dead_band(6.0, p.stick.deadband);
     let anti =
         anti_stiffness_offset(p.gains.p, p.elastic.beta, f, p.stick.fy_max, 1.0 / r).unwrap();

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 pub struct ChairLimits {
     /// Largest forward (and backward) speed `v_max`, m/s.
     pub v_max_mps: f64,
-    /// Largest turn rate `ω_max`, rad/s (section 3.3.1, note 5).
+    /// Largest turn rate `ω_max`, rad/s (section 3.3.1, thesis note 5).
     pub omega_max_radps: f64,
     /// Largest change of speed, m/s² (speeding up and slowing down).
     pub accel_max_mps2: f64,

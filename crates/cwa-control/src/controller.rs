@@ -17,7 +17,7 @@ use std::sync::Arc;
 /// guide path.
 ///
 /// It keeps only what a cycle needs from the last: the tracked desired point
-/// (note 9), the singular-region flag (hysteresis), the last commanded speed
+/// (thesis note 9), the singular-region flag (hysteresis), the last commanded speed
 /// (acceleration limit) and direction of travel. Time enters only as the
 /// `dt_s` handed to [`Controller::step`].
 #[derive(Debug, Clone)]
@@ -316,7 +316,7 @@ impl Controller {
     /// * Elastic Mode: [`epc::evaluate`] with `β`; Constrained Mode (3.3.2):
     ///   the same with `β = 0`; Auto Mode (3.2.3): the same with `β = 0` and
     ///   `v` the configured `auto_speed_mps` forward along the path.
-    ///   `ω = κ |v|` (travel curvature times speed, note 7).
+    ///   `ω = κ |v|` (travel curvature times speed, thesis note 7).
     /// * Singular region (3.6.5): the four cases of Fig. 3.22, see
     ///   [`crate::singularity::singular_motion`]: a turn towards the path's
     ///   forward tangent (≤ `ω_max`), on the spot for a forward push,

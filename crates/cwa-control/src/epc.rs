@@ -1,7 +1,7 @@
 //! The Elastic Path Controller's law (sections 3.5.2 and 3.6, eqs. 3.10–3.21),
 //! referenced to the desired tangent `T_d` (section 3.6.1).
 //!
-//! Everything is expressed in the *travel frame* (note 7): `T` is the
+//! Everything is expressed in the *travel frame* (thesis note 7): `T` is the
 //! direction the chair's reference point moves in (its heading, or the
 //! heading turned by π when backing), `T_d` the path tangent in that direction, and
 //! derivatives are taken with respect to the distance travelled, which
@@ -21,7 +21,7 @@ pub struct EpcGeometry {
     /// Unit travel tangent `T` (eq. 3.27).
     pub travel_tangent_in_world: Vec2,
     /// Unit vector of the chair's own left (`rot90` of its heading): where a
-    /// positive sideways stick value points (notes 8 and 11).
+    /// positive sideways stick value points (thesis notes 8 and 11).
     pub chair_left_in_world: Vec2,
     /// Desired point `R_d` (eq. 3.10), metres.
     pub desired_position_in_world: Vec2,
@@ -87,7 +87,7 @@ pub struct EpcOutput {
     pub guarded: bool,
 }
 
-/// The exit guard's bounds on the travel curvature (note 10,
+/// The exit guard's bounds on the travel curvature (thesis note 10,
 /// [`crate::SingularRegion::guard`]): `[κ_lo, κ_hi]` with
 /// `κ_hi = κ_d s_d' + k (sin θ_g − sin Δθ)/cos Δθ` and
 /// `κ_lo = κ_d s_d' − k (sin θ_g + sin Δθ)/cos Δθ`.
@@ -118,6 +118,7 @@ pub fn exit_guard_bounds(
 /// `x` clamped to `[lo, hi]`; bounds that are NaN or crossed leave `x` as
 /// it is (the controller's last guard then decides), where `f64::clamp`
 /// would panic.
+#[inline]
 fn clamp_nan_safe(x: f64, lo: f64, hi: f64) -> f64 {
     if lo <= hi {
         x.clamp(lo, hi)
@@ -141,14 +142,14 @@ pub fn control_matrix(t: Vec2, t_d: Vec2) -> Matrix2<f64> {
 ///
 /// Steps, with `N_d = rot90(T_d)`, `Δθ` the angle from `T_d` to `T`:
 /// 1. `l = R − R_d` (3.10); the desired point is the perpendicular
-///    projection (note 9), so `s_d' = cos Δθ / (1 − κ_d l·N_d)` (the
+///    projection (thesis note 9), so `s_d' = cos Δθ / (1 − κ_d l·N_d)` (the
 ///    denominator kept ≥ 0.05 near the path's centre of curvature) and
 ///    `l' = T − s_d' T_d` (3.11).
-/// 2. `F⊥ = β (I − T_d T_dᵀ) R F` (3.21) with `R F = F_y · left` (note 8: a
+/// 2. `F⊥ = β (I − T_d T_dᵀ) R F` (3.21) with `R F = F_y · left` (thesis note 8: a
 ///    push to the user's left moves the chair left, forward or backward;
 ///    `‖F⊥‖ = β|F_y|` when aligned).
 /// 3. `u = −(1 − λ)(P l + D l') + λ F⊥` (3.20), λ from (3.23); for the
-///    nonlinear EPC `u = −F_γ(l) − D l' + F⊥` (4.11–4.12, `+F⊥` per note 2),
+///    nonlinear EPC `u = −F_γ(l) − D l' + F⊥` (4.11–4.12, `+F⊥` per thesis note 2),
 ///    see [`nonlinear_restoring`]. Brent's original uses `F⊥ = β F_y M_r T`.
 /// 4. Limits (beyond the thesis, see [`EpcParams`]): the normal part `u_n`
 ///    is bounded by the lateral demand and the approach-angle barrier.
@@ -203,33 +204,111 @@ impl EpcLaw {
 }
 
 /// [`evaluate`] with the derived constants at hand (the controller's
-/// per-cycle call).
+/// per-cycle call). Allocates nothing; the steps are [`evaluate`]'s, each
+/// in a helper of its own.
 pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOutput {
     let params = &law.params;
-    let t = g.travel_tangent_in_world;
-    let t_d = g.desired_tangent_in_world;
-    let n_d = rot90(t_d);
+    let fr = TravelFrame::new(g.travel_tangent_in_world, g.desired_tangent_in_world);
     let kappa_d = g.desired_curvature_per_m;
-    let cos_dt = t.dot(&t_d);
-    let sin_dt = cross(t_d, t); // = T·N_d = l_n'
 
+    // Step 1: the error and its derivative (eqs. 3.10–3.11).
     let l = g.position_in_world - g.desired_position_in_world;
-    let l_n = l.dot(&n_d);
+    let l_n = l.dot(&fr.n_d);
     let s_d_prime = g
         .s_d_prime
-        .unwrap_or_else(|| cos_dt / (1.0 - kappa_d * l_n).max(0.05));
-    let l_prime = t - t_d * s_d_prime;
+        .unwrap_or_else(|| fr.cos_dt / (1.0 - kappa_d * l_n).max(0.05));
+    let l_prime = fr.t - fr.t_d * s_d_prime;
 
-    let normal_force = match params.law {
+    // Steps 2–4: the normal force, the control and its limits.
+    let normal_force = normal_force(params.law, &fr, g.chair_left_in_world, f_y, beta);
+    let (lambda, restoring_force, u_raw) = unlimited_control(law, l, l_prime, f_y, normal_force);
+    let (u, limited) = limit_normal_control(law, &fr, u_raw);
+
+    // Step 5: the bias and the curvature.
+    let b = bias(params.desired_point.bias, &fr, s_d_prime, kappa_d);
+    let (det_m, curvature, s_dd) = solve_control(&fr, u, b);
+
+    // Step 6: the exit guard.
+    let (curvature, s_dd, guarded) = exit_guard(law, &fr, kappa_d * s_d_prime, u, curvature, s_dd);
+    EpcOutput {
+        curvature_per_m: curvature,
+        s_d_second_per_m: s_dd,
+        s_d_prime,
+        lambda,
+        l_in_world: l,
+        l_prime_in_world: l_prime,
+        l_normal_m: l_n,
+        restoring_force,
+        normal_force,
+        u,
+        b,
+        det_m,
+        limited,
+        guarded,
+    }
+}
+
+/// The travel frame at one instant: `T`, `T_d`, `N_d = rot90(T_d)` and the
+/// angle `Δθ` from `T_d` to `T` by its cosine and sine.
+#[derive(Debug, Clone, Copy)]
+struct TravelFrame {
+    /// Unit travel tangent `T`.
+    t: Vec2,
+    /// Unit desired tangent `T_d`.
+    t_d: Vec2,
+    /// Desired normal `N_d = rot90(T_d)`.
+    n_d: Vec2,
+    /// `cos Δθ = T·T_d`.
+    cos_dt: f64,
+    /// `sin Δθ = T_d × T = T·N_d = l_n'`.
+    sin_dt: f64,
+}
+
+impl TravelFrame {
+    /// The frame of travel tangent `t` and desired tangent `t_d`.
+    #[inline]
+    fn new(t: Vec2, t_d: Vec2) -> Self {
+        Self {
+            t,
+            t_d,
+            n_d: rot90(t_d),
+            cos_dt: t.dot(&t_d),
+            sin_dt: cross(t_d, t), // = T·N_d = l_n'
+        }
+    }
+}
+
+/// Step 2: the normal force `F⊥`. Eq. 3.21: `F⊥ = β (I − T_d T_dᵀ) R F`,
+/// the stick force in the world (`R F = F_y · left`, thesis note 8) projected
+/// normal to `T_d`; Brent's original: always perpendicular to the chair,
+/// `F⊥ = β F_y M_r T`.
+#[inline]
+fn normal_force(law: Law, fr: &TravelFrame, chair_left: Vec2, f_y: f64, beta: f64) -> Vec2 {
+    match law {
         // Brent's original: always perpendicular to the chair (F⊥ = β F_y M_r T).
-        Law::Brent => rot90(t) * (beta * f_y),
+        Law::Brent => rot90(fr.t) * (beta * f_y),
         // Eq. 3.21: the stick force in the world, projected normal to T_d.
         _ => {
-            let force = g.chair_left_in_world * f_y;
-            (force - t_d * t_d.dot(&force)) * beta
+            let force = chair_left * f_y;
+            (force - fr.t_d * fr.t_d.dot(&force)) * beta
         }
-    };
-    let (lambda, restoring_force, u_raw) = match params.law {
+    }
+}
+
+/// Step 3: `(λ, F_γ, u)` before the limits. The EPC and Brent's original:
+/// `F_γ = P l + D l'`, `u = −(1 − λ) F_γ + λ F⊥` (eq. 3.20) with λ from
+/// eq. 3.23; the nonlinear EPC: `F_γ = F_γ(l) + D l'` (eqs. 4.11–4.12, see
+/// [`nonlinear_restoring`]), `u = F⊥ − F_γ` (thesis note 2), and no λ (0).
+#[inline]
+fn unlimited_control(
+    law: &EpcLaw,
+    l: Vec2,
+    l_prime: Vec2,
+    f_y: f64,
+    normal_force: Vec2,
+) -> (f64, Vec2, Vec2) {
+    let params = &law.params;
+    match params.law {
         Law::Nonlinear => {
             // Eqs. 4.11–4.12: no elastic coefficient.
             let f = nonlinear_restoring(
@@ -253,27 +332,48 @@ pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOu
             let f = l * params.gains.p + l_prime * params.gains.d;
             (lambda, f, -f * (1.0 - lambda) + normal_force * lambda)
         }
-    };
+    }
+}
 
-    // Physical limits on the normal part of u.
-    let u_t = u_raw.dot(&t_d);
-    let u_n_raw = u_raw.dot(&n_d);
+/// Step 4: physical limits on the normal part `u_n = u·N_d` of `u`, the
+/// tangential part `u_t = u·T_d` kept: the lateral-demand bound
+/// `|u_n| ≤ m`, then the approach-angle barrier
+/// `−k (sin θ_a + sin Δθ) ≤ u_n ≤ k (sin θ_a − sin Δθ)`. Returns
+/// `u = u_t T_d + u_n N_d` and whether a limit changed `u_n`.
+#[inline]
+fn limit_normal_control(law: &EpcLaw, fr: &TravelFrame, u_raw: Vec2) -> (Vec2, bool) {
+    let params = &law.params;
+    let u_t = u_raw.dot(&fr.t_d);
+    let u_n_raw = u_raw.dot(&fr.n_d);
     let mut u_n = u_n_raw;
     if let Some(m) = params.bounds.lateral_demand_max_per_m {
         u_n = clamp_nan_safe(u_n, -m, m);
     }
     if let Some(s) = law.sin_approach {
         let k = params.bounds.approach_gain_per_m;
-        u_n = clamp_nan_safe(u_n, -k * (s + sin_dt), k * (s - sin_dt));
+        u_n = clamp_nan_safe(u_n, -k * (s + fr.sin_dt), k * (s - fr.sin_dt));
     }
     let limited = u_n != u_n_raw;
-    let u = t_d * u_t + n_d * u_n;
+    (fr.t_d * u_t + fr.n_d * u_n, limited)
+}
 
-    let b = match params.desired_point.bias {
-        BiasForm::Thesis => -n_d * (s_d_prime * s_d_prime * kappa_d),
-        BiasForm::Projection => -n_d * (s_d_prime * kappa_d * cos_dt),
-    };
-    let m = control_matrix(t, t_d);
+/// Step 5a: the bias `b` (eq. 3.15, see [`BiasForm`]): the thesis's
+/// `b = −s_d'² κ_d N_d`, or the projection's `b = −s_d' κ_d cos Δθ N_d`.
+#[inline]
+fn bias(form: BiasForm, fr: &TravelFrame, s_d_prime: f64, kappa_d: f64) -> Vec2 {
+    match form {
+        BiasForm::Thesis => -fr.n_d * (s_d_prime * s_d_prime * kappa_d),
+        BiasForm::Projection => -fr.n_d * (s_d_prime * kappa_d * fr.cos_dt),
+    }
+}
+
+/// Step 5b: `(det M, κ, s_d'')` with `M` from [`control_matrix`] (eq. 3.15),
+/// `U = M⁻¹ (u − b)` (3.17), `kN = (I − TTᵀ) U` (3.14), `κ = kN·N` and
+/// `s_d'' = TᵀU` (3.13); a singular `M` gives `κ = s_d'' = 0`.
+#[inline]
+fn solve_control(fr: &TravelFrame, u: Vec2, b: Vec2) -> (f64, f64, f64) {
+    let t = fr.t;
+    let m = control_matrix(t, fr.t_d);
     let det_m = m.determinant();
     let (curvature, s_dd) = match m.try_inverse() {
         Some(m_inv) => {
@@ -283,13 +383,31 @@ pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOu
         }
         None => (0.0, 0.0),
     };
+    (det_m, curvature, s_dd)
+}
+
+/// Step 6: the exit guard (EPC and nonlinear EPC, when `singular_guard`).
+/// The curvature is clamped to [`exit_guard_bounds`]; when that changes
+/// it, `s_d''` is taken from the tangential part of eq. 3.15 with the
+/// bounded curvature, `s_d'' = κ (N·T_d) − u·T_d`. Returns `(κ, s_d'',
+/// guarded)`; `kappa_d_s_d_prime` is `κ_d s_d'`.
+#[inline]
+fn exit_guard(
+    law: &EpcLaw,
+    fr: &TravelFrame,
+    kappa_d_s_d_prime: f64,
+    u: Vec2,
+    curvature: f64,
+    s_dd: f64,
+) -> (f64, f64, bool) {
+    let params = &law.params;
     let (mut curvature, mut s_dd) = (curvature, s_dd);
     let mut guarded = false;
     if params.singular.guard && matches!(params.law, Law::Epc | Law::Nonlinear) {
         if let Some((lo, hi)) = exit_guard_bounds(
-            sin_dt,
-            cos_dt,
-            kappa_d * s_d_prime,
+            fr.sin_dt,
+            fr.cos_dt,
+            kappa_d_s_d_prime,
             law.sin_guard,
             params.bounds.approach_gain_per_m,
         ) {
@@ -299,27 +417,12 @@ pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOu
                 // Keep the desired point's law: the tangential part of
                 // M U + b = u (eq. 3.15) with the bounded curvature,
                 // kN·T_d − s_d'' = u·T_d, so l·T_d still obeys u_t.
-                s_dd = c * rot90(t).dot(&t_d) - u.dot(&t_d);
+                s_dd = c * rot90(fr.t).dot(&fr.t_d) - u.dot(&fr.t_d);
             }
             curvature = c;
         }
     }
-    EpcOutput {
-        curvature_per_m: curvature,
-        s_d_second_per_m: s_dd,
-        s_d_prime,
-        lambda,
-        l_in_world: l,
-        l_prime_in_world: l_prime,
-        l_normal_m: l_n,
-        restoring_force,
-        normal_force,
-        u,
-        b,
-        det_m,
-        limited,
-        guarded,
-    }
+    (curvature, s_dd, guarded)
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// Which bias `b` the control matrix equation (3.15) uses.
 ///
-/// Each form is exact for one kind of desired point (note 9), and the
+/// Each form is exact for one kind of desired point (thesis note 9), and the
 /// presets pair them so: [`DesiredPoint::Integrated`] with
 /// [`BiasForm::Thesis`], [`DesiredPoint::Projection`] with
 /// [`BiasForm::Projection`] ([`BiasForm::consistent_with`]).
@@ -28,14 +28,14 @@ pub enum BiasForm {
     /// integrated desired point (`s_d'' = TᵀU`, eq. 3.13).
     Thesis,
     /// `b = −s_d' κ_d cos Δθ N_d`: the same bias evaluated for a desired
-    /// point held at the perpendicular projection (note 9). The lateral error
+    /// point held at the perpendicular projection (thesis note 9). The lateral error
     /// then obeys `l_n'' = u_n` exactly on curved paths too, so the steady
     /// offset is `β|F_y|/P` on arcs.
     Projection,
 }
 
 impl BiasForm {
-    /// The bias that is exact for `desired_point` (note 9).
+    /// The bias that is exact for `desired_point` (thesis note 9).
     pub fn consistent_with(desired_point: DesiredPoint) -> BiasForm {
         match desired_point {
             DesiredPoint::Integrated => BiasForm::Thesis,
@@ -98,7 +98,7 @@ impl Law {
 #[serde(rename_all = "kebab-case")]
 pub enum DesiredPoint {
     /// The perpendicular projection of the chair on the path, tracked
-    /// locally every step (chapter 3's simulations, note 9).
+    /// locally every step (chapter 3's simulations, thesis note 9).
     Projection,
     /// Integrated: `s_d'' = TᵀU` (eq. 3.13) and `s_d'` are integrated over
     /// `ds = |v| dt` (Brent's planner, Fig. 3.9); it can drift from the

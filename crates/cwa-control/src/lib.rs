@@ -16,22 +16,22 @@
 //! | singular region, Fig. 3.22 (3.6.5, 3.29–3.30) | [`singularity`] |
 //! | Samson's controller (3.3–3.9), Brent's original (3.5.2) | [`samson`], [`Law::Brent`] |
 //! | nonlinear EPC (4.9–4.12), nearest-point reset (4.3.3) | [`epc::nonlinear_restoring`], [`DesiredPointParams::reset_angle_rad`] |
-//! | parameter sets (note 14), H2 gains (4.2) | [`presets`] |
+//! | parameter sets (thesis note 14), H2 gains (4.2) | [`presets`] |
 //!
-//! ## Readings taken (see `NOTES.md` of the specification)
+//! ## Readings taken (numbered notes of docs/THESIS-NOTES.md)
 //! * Derivatives are with respect to the distance travelled, `ds = |v| dt`;
 //!   the law works in the travel frame, so backing (Fig. 3.27) is stable
-//!   with the heading kept (note 7).
+//!   with the heading kept (thesis note 7).
 //! * The desired point is either the perpendicular projection of the chair
 //!   on the path, tracked locally (the `chair` preset), or integrated from
 //!   `s_d'' = TᵀU` (eq. 3.13, the thesis presets); each preset pairs it with
-//!   the bias of eq. 3.15 exact for it ([`BiasForm`], note 9).
-//! * Singular region (note 10): the four cases of Fig. 3.22
+//!   the bias of eq. 3.15 exact for it ([`BiasForm`], thesis note 9).
+//! * Singular region (thesis note 10): the four cases of Fig. 3.22
 //!   ([`singularity::singular_motion`]) inside, and an exit guard outside
 //!   ([`SingularRegion::guard`], [`epc::exit_guard_bounds`]) so the law
 //!   cannot steer straight back in.
 //! * A push to the user's left moves the chair to the user's left, forward
-//!   or backward, and `‖F⊥‖ = β|F_y|` when aligned (note 8).
+//!   or backward, and `‖F⊥‖ = β|F_y|` when aligned (thesis note 8).
 //!
 //! ## Physical limits, beyond the thesis
 //! The thesis's law asks for curvatures no chair can turn. Here the turn

@@ -50,12 +50,12 @@ pub struct Elastic {
     pub lambda_max: f64,
 }
 
-/// The singular region round `Δθ = ±90°` (section 3.6.5, note 10).
+/// The singular region round `Δθ = ±90°` (section 3.6.5, thesis note 10).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SingularRegion {
     /// Half-width of the region round ±90°, radians (file key
-    /// `half_width_deg`; note 10: 10°, the region `[80°, 100°]`).
+    /// `half_width_deg`; thesis note 10: 10°, the region `[80°, 100°]`).
     #[serde(rename = "half_width_deg", with = "degrees")]
     pub half_width_rad: f64,
     /// Hysteresis at the region's edge, radians (file key `hysteresis_deg`):
@@ -66,7 +66,7 @@ pub struct SingularRegion {
     /// by the push, never above `ω_max`; see
     /// [`crate::singularity::singular_motion`]).
     pub turn_radps: f64,
-    /// The exit guard (note 10): outside the region, the travel direction
+    /// The exit guard (thesis note 10): outside the region, the travel direction
     /// is kept within `θ_g = 90° − half_width − hysteresis` of the path, so
     /// the law cannot steer the chair back into the region it has just
     /// left. A barrier on the commanded curvature, exact for both desired
@@ -101,7 +101,7 @@ pub struct Bounds {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DesiredPointParams {
-    /// Projection or integration (note 9).
+    /// Projection or integration (thesis note 9).
     pub source: DesiredPoint,
     /// Form of the bias `b` in eq. (3.15); a file that sets `source` but
     /// not `bias` gets the bias exact for that source.
@@ -125,7 +125,7 @@ pub struct Nonlinear {
     pub f_m: f64,
     /// Threshold `T` (eq. 4.9), `0 < T < F_m`, 1/m.
     pub threshold: f64,
-    /// Decay rate `δ` of `e^{−δ‖l‖}` (note 3), 1/m.
+    /// Decay rate `δ` of `e^{−δ‖l‖}` (thesis note 3), 1/m.
     pub decay_per_m: f64,
     /// Small-error threshold `ts` (eqs. 4.11–4.12), metres.
     pub ts_m: f64,
@@ -183,7 +183,7 @@ impl EpcParams {
                 DesiredPoint::Integrated => "the integrated desired point with the projection bias is not the thesis's law: l'' = u no longer holds on curves",
             };
             w.push(format!(
-                "controller.desired_point.bias = {:?} with controller.desired_point.source = {:?}: {what}; note 9 pairs {:?} with {:?}",
+                "controller.desired_point.bias = {:?} with controller.desired_point.source = {:?}: {what}; thesis note 9 pairs {:?} with {:?}",
                 dp.bias.as_str(),
                 dp.source.as_str(),
                 BiasForm::consistent_with(dp.source).as_str(),

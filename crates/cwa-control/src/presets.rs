@@ -1,4 +1,4 @@
-//! Named parameter presets (note 14).
+//! Named parameter presets (thesis note 14).
 
 use crate::chair::ChairLimits;
 use crate::error::ParamError;
@@ -31,7 +31,7 @@ pub const PRESET_NAMES: [&str; 5] = [
 /// perturbation `ε` (section 4.2, eqs. 4.2–4.5): with `Q = diag(1 + ε², ε²)`
 /// and `R = ε²` the Riccati solution gives `p = √(q₁/r) = √(1 + 1/ε²)` and
 /// `d = √(q₂/r + 2p) = √(1 + 2p)`. ε = 0.01 gives `p = 100.005`, `d = 14.178`
-/// (note 6).
+/// (thesis note 6).
 pub fn h2_gains(epsilon: f64) -> (f64, f64) {
     let p = (1.0 + 1.0 / (epsilon * epsilon)).sqrt();
     (p, (1.0 + 2.0 * p).sqrt())
@@ -150,7 +150,7 @@ fn thesis_limits() -> ChairLimits {
 /// `P = 4I`, `β = 5`, `F_ymax = 10` (so `l_max = 12.5`, eq. 3.24),
 /// `D = 2√P = 4I` (critically damped restoring force, eq. 3.19; the text
 /// gives no D), no dead band, no approach limit. The thesis's own
-/// formulation (note 9): the desired point integrated from `s_d'' = TᵀU`
+/// formulation (thesis note 9): the desired point integrated from `s_d'' = TᵀU`
 /// (eq. 3.13) with the printed bias (eq. 3.15) that is exact for it, and
 /// the nearest-point reset of section 4.3.3 at α outside [80°, 100°]. The
 /// exit guard is on (`singular_guard = false` gives the literal law).
@@ -188,7 +188,7 @@ pub fn thesis_ch3() -> Preset {
                 reset_angle_rad: Some(80f64.to_radians()),
                 reset_every_n: None,
             },
-            // Section 4.3.4: F_m = 8, T = 1; δ = 1 (note 3); ts = T/P = 0.25
+            // Section 4.3.4: F_m = 8, T = 1; δ = 1 (thesis note 3); ts = T/P = 0.25
             // so the small-error stiffness equals the linear P = 4.
             nonlinear: Nonlinear {
                 f_m: 8.0,
@@ -215,7 +215,7 @@ pub fn thesis_h2() -> Preset {
 /// `β = 0.1`, so a full push (`F⊥ = 1.0 /m`) exceeds `F_m` and the chair can
 /// leave the path as far as the user wants (section 4.3.1); the desired
 /// point is integrated and reset at α < 80° (4.3.3), with the printed
-/// bias that is exact for it (note 9).
+/// bias that is exact for it (thesis note 9).
 pub fn chair_nonlinear() -> Preset {
     let mut p = chair();
     p.name = "chair-nonlinear";

@@ -1,5 +1,5 @@
 //! The singular region round `Δθ = ±90°` and its handling (section 3.6.5,
-//! Fig. 3.22, note 10).
+//! Fig. 3.22, thesis note 10).
 //!
 //! `det M = −cos Δθ` (eq. 3.29) vanishes when the chair is square to the
 //! path; Table 3.1 shows `|det M⁻¹|` exploding there. Inside the region

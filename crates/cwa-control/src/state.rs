@@ -43,7 +43,7 @@ impl Pose2 {
     }
 }
 
-/// The stick (or force sensor) reading in the chair frame (note 11):
+/// The stick (or force sensor) reading in the chair frame (thesis note 11):
 /// `fx` forward (speed axis), `fy` to the left (steering axis), in the
 /// controller's force units (full scale ±`fx_max`, ±`fy_max`; larger
 /// magnitudes are saturated).

@@ -16,12 +16,15 @@
 //!   trial against its number within its condition, with each condition's
 //!   mean per trial number (Figs. 3.30, 3.31).
 
-use crate::analyze::Analysis;
 use crate::error::ExperimentError;
 use crate::metrics::Outcome;
-use crate::run::SceneFile;
+use crate::run_files::{trace_name, TRACES_DIR};
+use crate::scene_file::SceneFile;
+use crate::stats::Analysis;
 use cwa_sim::files::{commit_temp, temp_beside};
 use cwa_sim::plot::COLOURS;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use statrs::distribution::{ContinuousCDF, Normal};
 use std::path::Path;
@@ -29,49 +32,56 @@ use std::path::Path;
 /// The most subjects a trajectory grid shows.
 pub const GRID_SUBJECTS: u32 = 6;
 
+/// A figure's drawing area, the whole image or a part of it.
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// A chart in metres on both axes.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A plotting failure of `file`.
 fn plot_err(file: &Path, e: impl std::fmt::Display) -> ExperimentError {
     ExperimentError::Sim(cwa_sim::plot::plot_err(file, e))
 }
 
-/// The `x_m`, `y_m` columns of a trace CSV (every `step`-th row, and the
-/// last), and the last row's `heading_rad`.
-pub fn read_xy(file: &Path, step: usize) -> Result<(Vec<(f64, f64)>, f64), ExperimentError> {
-    let text = cwa_sim::files::read_text(file)?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or("");
-    let cols: Vec<&str> = header.split(',').collect();
-    let find = |name: &str| {
-        cols.iter()
-            .position(|c| *c == name)
-            .ok_or_else(|| ExperimentError::Data {
-                file: file.display().to_string(),
-                line: 1,
-                message: format!("no {name} column"),
-            })
-    };
-    let (ix, iy, ih) = (find("x_m")?, find("y_m")?, find("heading_rad")?);
-    let mut out = Vec::new();
-    let mut heading = 0.0;
-    let rows: Vec<&str> = lines.collect();
-    let n = rows.len();
-    for (i, line) in rows.into_iter().enumerate() {
-        if i % step.max(1) != 0 && i + 1 != n {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        let get = |k: usize| -> Result<f64, ExperimentError> {
-            f.get(k)
-                .and_then(|v| v.parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| ExperimentError::Data {
-                    file: file.display().to_string(),
-                    line: i + 2,
-                    message: format!("column {} is not a finite number", k + 1),
-                })
-        };
-        out.push((get(ix)?, get(iy)?));
-        heading = get(ih)?;
+/// Draws a PNG of `size` px into `file`, atomically: `draw` paints on a
+/// white page, which is then written to a file beside `file` and renamed.
+fn draw_png(
+    file: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Area) -> Result<(), ExperimentError>,
+) -> Result<(), ExperimentError> {
+    let tmp = temp_beside(file)?;
+    cwa_sim::plot::register_fonts();
+    {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(file, e))?;
+        draw(&root)?;
+        root.present().map_err(|e| plot_err(file, e))?;
     }
+    commit_temp(&tmp, file)?;
+    Ok(())
+}
+
+/// The `x_m`, `y_m` columns of a trace CSV (every `step`-th row, and the
+/// last), and the last row's `heading_rad` (read by
+/// [`cwa_sim::trace_reader::read_trace`]).
+pub fn read_xy(file: &Path, step: usize) -> Result<(Vec<(f64, f64)>, f64), ExperimentError> {
+    let t = cwa_sim::trace_reader::read_trace(file)?;
+    let Some(&heading) = t.heading_rad.last().or(t.xy.is_empty().then_some(&0.0)) else {
+        return Err(ExperimentError::Data {
+            file: file.display().to_string(),
+            line: 1,
+            message: "no heading_rad column".into(),
+        });
+    };
+    let n = t.xy.len();
+    let out =
+        t.xy.iter()
+            .enumerate()
+            .filter(|(i, _)| i % step.max(1) == 0 || i + 1 == n)
+            .map(|(_, p)| (p[0], p[1]))
+            .collect();
     Ok((out, heading))
 }
 
@@ -89,6 +99,7 @@ fn footprint_outline(f: [f64; 3], x: f64, y: f64, heading: f64) -> Vec<(f64, f64
         .collect()
 }
 
+/// The colour of a trial's trajectory: green, orange or red.
 fn outcome_colour(o: Outcome) -> RGBColor {
     match o {
         Outcome::Success => RGBColor(30, 150, 60),
@@ -97,6 +108,8 @@ fn outcome_colour(o: Outcome) -> RGBColor {
     }
 }
 
+/// The box round the scene's path and obstacles, with a 0.5 m margin
+/// (the unit square for an empty scene).
 fn bounds(scene: &SceneFile) -> ((f64, f64), (f64, f64)) {
     let pts = scene
         .path
@@ -117,12 +130,28 @@ fn bounds(scene: &SceneFile) -> ((f64, f64), (f64, f64)) {
     ((x0 - m, x1 + m), (y0 - m, y1 + m))
 }
 
-fn trajectory_grid(
+/// One trial of a trajectory grid.
+struct GridCell {
+    /// The subject: the cell's row, from 1.
+    subject: u32,
+    /// The trial's number in its condition: the cell's column, from 1.
+    trial: u32,
+    /// What the trial came to (the trajectory's colour).
+    outcome: Outcome,
+    /// The trajectory, every fifth trace row and the last.
+    xy: Vec<(f64, f64)>,
+    /// The heading at the last row, rad (the footprint drawn there).
+    heading: f64,
+}
+
+/// The cells of `condition`'s grid, the first [`GRID_SUBJECTS`] subjects'
+/// trials read from their traces; `None` when there is none or a trace is
+/// missing (a run made with `--no-traces`).
+fn grid_cells(
     dir: &Path,
     a: &Analysis,
-    scene: &SceneFile,
     condition: &str,
-) -> Result<Option<String>, ExperimentError> {
+) -> Result<Option<Vec<GridCell>>, ExperimentError> {
     let mut cells = Vec::new();
     for t in a
         .trials
@@ -130,29 +159,72 @@ fn trajectory_grid(
         .filter(|t| t.condition == condition && t.subject <= GRID_SUBJECTS)
     {
         let trace = dir
-            .join("trials")
-            .join(format!("s{:03}-{condition}-t{:02}.csv", t.subject, t.trial));
+            .join(TRACES_DIR)
+            .join(trace_name(t.subject, condition, t.trial));
         if !trace.exists() {
             return Ok(None);
         }
-        cells.push((t.subject, t.trial, t.outcome, read_xy(&trace, 5)?));
+        let (xy, heading) = read_xy(&trace, 5)?;
+        cells.push(GridCell {
+            subject: t.subject,
+            trial: t.trial,
+            outcome: t.outcome,
+            xy,
+            heading,
+        });
     }
-    if cells.is_empty() {
+    Ok((!cells.is_empty()).then_some(cells))
+}
+
+/// The shape of a trajectory grid.
+struct GridLayout {
+    /// Rows: the most subjects of a cell.
+    subjects: usize,
+    /// Columns: the most trials of a cell.
+    trials: usize,
+    /// Every cell's `x` range, m.
+    x: (f64, f64),
+    /// Every cell's `y` range, m.
+    y: (f64, f64),
+    /// The image, px: cells 260 px wide, as tall as the scene's aspect
+    /// asks (60–400 px) and a caption, under a 40 px title.
+    size: (u32, u32),
+}
+
+impl GridLayout {
+    /// The layout of `cells` over `scene`.
+    fn of(cells: &[GridCell], scene: &SceneFile) -> Self {
+        let subjects = cells.iter().map(|c| c.subject).max().unwrap_or(1) as usize;
+        let trials = cells.iter().map(|c| c.trial).max().unwrap_or(1) as usize;
+        let ((x0, x1), (y0, y1)) = bounds(scene);
+        let cell_w = 260u32;
+        let cell_h =
+            ((f64::from(cell_w) * (y1 - y0) / (x1 - x0)).round() as u32).clamp(60, 400) + 24;
+        Self {
+            subjects,
+            trials,
+            x: (x0, x1),
+            y: (y0, y1),
+            size: (cell_w * trials as u32, cell_h * subjects as u32 + 40),
+        }
+    }
+}
+
+/// Draws `trajectories-COND.png` (see the module docs) and returns its
+/// name, or `None` without the traces.
+fn trajectory_grid(
+    dir: &Path,
+    a: &Analysis,
+    scene: &SceneFile,
+    condition: &str,
+) -> Result<Option<String>, ExperimentError> {
+    let Some(cells) = grid_cells(dir, a, condition)? else {
         return Ok(None);
-    }
-    let subjects = cells.iter().map(|c| c.0).max().unwrap_or(1) as usize;
-    let trials = cells.iter().map(|c| c.1).max().unwrap_or(1) as usize;
-    let ((x0, x1), (y0, y1)) = bounds(scene);
-    let cell_w = 260u32;
-    let cell_h = ((f64::from(cell_w) * (y1 - y0) / (x1 - x0)).round() as u32).clamp(60, 400) + 24;
-    let (w, h) = (cell_w * trials as u32, cell_h * subjects as u32 + 40);
+    };
+    let layout = GridLayout::of(&cells, scene);
     let name = format!("trajectories-{condition}.png");
     let file = dir.join(&name);
-    let tmp = temp_beside(&file)?;
-    cwa_sim::plot::register_fonts();
-    {
-        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(&file, e))?;
+    draw_png(&file, layout.size, |root| {
         let (title, body) = root.split_vertically(40);
         title
             .draw_text(
@@ -163,70 +235,84 @@ fn trajectory_grid(
                 (10, 12),
             )
             .map_err(|e| plot_err(&file, e))?;
-        let areas = body.split_evenly((subjects, trials));
-        for (subject, trial, outcome, (xy, heading)) in &cells {
-            let idx = (*subject as usize - 1) * trials + (*trial as usize - 1);
+        let areas = body.split_evenly((layout.subjects, layout.trials));
+        for cell in &cells {
+            let idx = (cell.subject as usize - 1) * layout.trials + (cell.trial as usize - 1);
             let Some(area) = areas.get(idx) else { continue };
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("subject {subject}, trial {trial}"),
-                    ("sans-serif", 12),
-                )
-                .margin(4)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| plot_err(&file, e))?;
-            for o in &scene.obstacles {
-                chart
-                    .draw_series(std::iter::once(Polygon::new(
-                        o.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
-                        RGBColor(205, 150, 100).filled(),
-                    )))
-                    .map_err(|e| plot_err(&file, e))?;
-            }
-            for (_, from, to) in &scene.lines {
-                chart
-                    .draw_series(LineSeries::new(
-                        [(from[0], from[1]), (to[0], to[1])],
-                        RGBColor(230, 180, 0).stroke_width(2),
-                    ))
-                    .map_err(|e| plot_err(&file, e))?;
-            }
-            chart
-                .draw_series(LineSeries::new(
-                    scene.path.iter().map(|p| (p[0], p[1])),
-                    RGBColor(160, 160, 160).stroke_width(1),
-                ))
-                .map_err(|e| plot_err(&file, e))?;
-            chart
-                .draw_series(LineSeries::new(
-                    xy.iter().copied(),
-                    outcome_colour(*outcome).stroke_width(2),
-                ))
-                .map_err(|e| plot_err(&file, e))?;
-            if let (Some(f), Some(&(x, y))) = (scene.footprint, xy.last()) {
-                chart
-                    .draw_series(LineSeries::new(
-                        footprint_outline(f, x, y, *heading),
-                        outcome_colour(*outcome).stroke_width(1),
-                    ))
-                    .map_err(|e| plot_err(&file, e))?;
-            }
-            area.draw(&Rectangle::new(
-                [
-                    (0, 0),
-                    (
-                        area.dim_in_pixel().0 as i32 - 1,
-                        area.dim_in_pixel().1 as i32 - 1,
-                    ),
-                ],
-                RGBColor(220, 220, 220),
-            ))
-            .map_err(|e| plot_err(&file, e))?;
+            draw_grid_cell(area, cell, scene, &layout, &file)?;
         }
-        root.present().map_err(|e| plot_err(&file, e))?;
-    }
-    commit_temp(&tmp, &file)?;
+        Ok(())
+    })?;
     Ok(Some(name))
+}
+
+/// One cell of a trajectory grid: the scene, the trial's trajectory in
+/// its outcome's colour, the footprint at its last pose and a grey frame.
+fn draw_grid_cell(
+    area: &Area,
+    cell: &GridCell,
+    scene: &SceneFile,
+    layout: &GridLayout,
+    file: &Path,
+) -> Result<(), ExperimentError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("subject {}, trial {}", cell.subject, cell.trial),
+            ("sans-serif", 12),
+        )
+        .margin(4)
+        .build_cartesian_2d(layout.x.0..layout.x.1, layout.y.0..layout.y.1)
+        .map_err(|e| plot_err(file, e))?;
+    draw_scene(&mut chart, scene, file)?;
+    let colour = outcome_colour(cell.outcome);
+    chart
+        .draw_series(LineSeries::new(
+            cell.xy.iter().copied(),
+            colour.stroke_width(2),
+        ))
+        .map_err(|e| plot_err(file, e))?;
+    if let (Some(f), Some(&(x, y))) = (scene.footprint, cell.xy.last()) {
+        chart
+            .draw_series(LineSeries::new(
+                footprint_outline(f, x, y, cell.heading),
+                colour.stroke_width(1),
+            ))
+            .map_err(|e| plot_err(file, e))?;
+    }
+    let (w, h) = area.dim_in_pixel();
+    area.draw(&Rectangle::new(
+        [(0, 0), (w as i32 - 1, h as i32 - 1)],
+        RGBColor(220, 220, 220),
+    ))
+    .map_err(|e| plot_err(file, e))
+}
+
+/// The scene under a trajectory: the obstacles (brown), the lines
+/// (yellow) and the guide path (grey).
+fn draw_scene(chart: &mut Chart, scene: &SceneFile, file: &Path) -> Result<(), ExperimentError> {
+    for o in &scene.obstacles {
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                o.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                RGBColor(205, 150, 100).filled(),
+            )))
+            .map_err(|e| plot_err(file, e))?;
+    }
+    for (_, from, to) in &scene.lines {
+        chart
+            .draw_series(LineSeries::new(
+                [(from[0], from[1]), (to[0], to[1])],
+                RGBColor(230, 180, 0).stroke_width(2),
+            ))
+            .map_err(|e| plot_err(file, e))?;
+    }
+    chart
+        .draw_series(LineSeries::new(
+            scene.path.iter().map(|p| (p[0], p[1])),
+            RGBColor(160, 160, 160).stroke_width(1),
+        ))
+        .map_err(|e| plot_err(file, e))?;
+    Ok(())
 }
 
 /// The `q`-quantile of sorted values (linear between order statistics,
@@ -262,6 +348,8 @@ pub fn normal_probability_points(values: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Draws `normplot-METRIC.png` (see the module docs) and returns its
+/// name, or `None` when no condition has two values.
 fn normplot(dir: &Path, a: &Analysis, metric: &str) -> Result<Option<String>, ExperimentError> {
     let series: Vec<(String, Vec<(f64, f64)>)> = a
         .conditions
@@ -283,12 +371,8 @@ fn normplot(dir: &Path, a: &Analysis, metric: &str) -> Result<Option<String>, Ex
     let mx = 0.05 * (x1 - x0).max(0.05);
     let name = format!("normplot-{metric}.png");
     let file = dir.join(&name);
-    let tmp = temp_beside(&file)?;
-    cwa_sim::plot::register_fonts();
-    {
-        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(&file, e))?;
-        let mut chart = ChartBuilder::on(&root)
+    draw_png(&file, (900, 600), |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("Normal probability plot of {metric}"),
                 ("sans-serif", 20),
@@ -334,21 +418,17 @@ fn normplot(dir: &Path, a: &Analysis, metric: &str) -> Result<Option<String>, Ex
             }
         }
         cwa_sim::plot::draw_legend(&mut chart, SeriesLabelPosition::LowerRight, &file)?;
-        root.present().map_err(|e| plot_err(&file, e))?;
-    }
-    commit_temp(&tmp, &file)?;
+        Ok(())
+    })?;
     Ok(Some(name))
 }
 
+/// Draws `joystick-move.png` (see the module docs) and returns its name.
 fn joystick_move(dir: &Path, a: &Analysis) -> Result<Option<String>, ExperimentError> {
     let trials_max = a.trials.iter().map(|t| t.trial).max().unwrap_or(1);
     let name = "joystick-move.png".to_string();
     let file = dir.join(&name);
-    let tmp = temp_beside(&file)?;
-    cwa_sim::plot::register_fonts();
-    {
-        let root = BitMapBackend::new(&tmp, (1000, 900)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_err(&file, e))?;
+    draw_png(&file, (1000, 900), |root| {
         let panels = root.split_evenly((2, 1));
         let nc = a.conditions.len().max(1) as f64;
         for (panel, (metric, title)) in panels.iter().zip([
@@ -428,9 +508,8 @@ fn joystick_move(dir: &Path, a: &Analysis) -> Result<Option<String>, ExperimentE
             }
             cwa_sim::plot::draw_legend(&mut chart, SeriesLabelPosition::UpperRight, &file)?;
         }
-        root.present().map_err(|e| plot_err(&file, e))?;
-    }
-    commit_temp(&tmp, &file)?;
+        Ok(())
+    })?;
     Ok(Some(name))
 }
 

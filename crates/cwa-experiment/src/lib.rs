@@ -10,22 +10,30 @@
 //!   trace row by row;
 //! - [`trial`] and [`run`]: one trial on the shared control cycle, and all
 //!   of them in parallel with byte-identical files whatever the threads;
-//! - [`analyze`]: `stats.csv`, `ttests.csv` (MATLAB's `ttest2`,
-//!   `cwa_study::stats`), the figures and `report.md`;
+//! - [`trials_table`], [`scene_file`] and [`run_files`]: `trials.csv`,
+//!   `scene.json` and the names of a run's files;
+//! - [`stats`]: `stats.csv`, `ttests.csv` (MATLAB's `ttest2`,
+//!   `cwa_study::stats`); [`figures`] and [`report`]: the figures and
+//!   `report.md`; [`analyze`]: all of them from a run's folder;
 //! - [`sweep`]: a parameter study (β) over the virtual drivers.
 #![warn(missing_docs)]
 
 pub mod analyze;
 mod error;
 pub mod figures;
+pub mod filing;
 pub mod metrics;
 pub mod population;
 pub mod protocol;
 pub mod report;
 pub mod run;
+pub mod run_files;
+pub mod scene_file;
 pub mod seeds;
+pub mod stats;
 pub mod sweep;
 pub mod trial;
+pub mod trials_table;
 pub mod virtual_driver;
 
 pub use error::ExperimentError;

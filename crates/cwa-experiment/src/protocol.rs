@@ -42,6 +42,7 @@ use crate::error::{protocol_err, ExperimentError};
 use crate::population::Population;
 use cwa_control::Mode;
 use cwa_sim::Scenario;
+use cwa_world::World;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -270,6 +271,142 @@ fn check_name(file: &str, key: &str, name: &str) -> Result<(), ExperimentError> 
     }
 }
 
+/// Reads the TOML of a protocol file; an error names the byte it is at.
+fn parse_file(text: &str, label: &str) -> Result<ProtocolFile, ExperimentError> {
+    toml::from_str(text).map_err(|e| {
+        let key = e
+            .span()
+            .map(|s| format!("at byte {}", s.start))
+            .unwrap_or_else(|| "(file)".into());
+        protocol_err(label, key, e.message().to_string())
+    })
+}
+
+/// 1–100 trials per condition and 1–12 conditions, each named once.
+fn check_trials_and_conditions(f: &str, file: &ProtocolFile) -> Result<(), ExperimentError> {
+    if !(1..=100).contains(&file.trials_per_condition) {
+        return Err(protocol_err(
+            f,
+            "trials_per_condition",
+            format!("must be 1–100, got {}", file.trials_per_condition),
+        ));
+    }
+    if file.conditions.is_empty() || file.conditions.len() > 12 {
+        return Err(protocol_err(
+            f,
+            "conditions",
+            format!("needs 1–12 conditions, got {}", file.conditions.len()),
+        ));
+    }
+    for (i, c) in file.conditions.iter().enumerate() {
+        check_name(f, &format!("conditions[{i}].name"), &c.name)?;
+        if file.conditions[..i].iter().any(|o| o.name == c.name) {
+            return Err(protocol_err(
+                f,
+                format!("conditions[{i}].name"),
+                format!("'{}' is listed twice", c.name),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `[end]`: a longest duration in (0, 3600] s and an at-rest time shorter
+/// than it.
+fn check_end(f: &str, e: &EndRule) -> Result<(), ExperimentError> {
+    if !(e.max_duration_s.is_finite() && e.max_duration_s > 0.0 && e.max_duration_s <= 3600.0) {
+        return Err(protocol_err(
+            f,
+            "end.max_duration_s",
+            format!("must be in (0, 3600] s, got {}", e.max_duration_s),
+        ));
+    }
+    if let Some(r) = e.at_rest_s {
+        if !(r.is_finite() && r > 0.0 && r < e.max_duration_s) {
+            return Err(protocol_err(
+                f,
+                "end.at_rest_s",
+                format!("must be in (0, max_duration_s), got {r}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The scenario the file names, read by `scenario` and parsed, its
+/// duration set to `end.max_duration_s` and not stopping at the path's end.
+fn load_scenario(
+    f: &str,
+    file: &ProtocolFile,
+    scenario: &dyn Fn(&str) -> Result<ScenarioSource, cwa_sim::SimError>,
+) -> Result<(ScenarioSource, Scenario), ExperimentError> {
+    let source =
+        scenario(&file.scenario).map_err(|e| protocol_err(f, "scenario", e.to_string()))?;
+    let parsed = Scenario::parse(&source.text, &source.label, source.dir.as_deref())
+        .map_err(|e| protocol_err(f, "scenario", e.to_string()))?
+        .with_duration(file.end.max_duration_s)
+        .map_err(|e| protocol_err(f, "end.max_duration_s", e.to_string()))?
+        .with_stop_at_end(false);
+    Ok((source, parsed))
+}
+
+/// The measured obstacle is one of the world's, and is given unless the
+/// drivers only follow the path.
+fn check_obstacle(f: &str, file: &ProtocolFile, world: &World) -> Result<(), ExperimentError> {
+    if let Some(o) = &file.measure.obstacle {
+        if !world.obstacles().iter().any(|ob| &ob.name == o) {
+            return Err(protocol_err(
+                f,
+                "measure.obstacle",
+                format!("the scenario has no obstacle named '{o}'"),
+            ));
+        }
+    } else if file.intent != Intent::FollowPath {
+        return Err(protocol_err(
+            f,
+            "measure.obstacle",
+            "this intent needs the obstacle it is about",
+        ));
+    }
+    Ok(())
+}
+
+/// The target of `[target]`: exactly one key, a line of the world or a
+/// finite point with a positive radius.
+fn target_of(f: &str, t: &TargetSection, world: &World) -> Result<Target, ExperimentError> {
+    let target = match (&t.cross_line, &t.pass_line, &t.reach) {
+        (Some(l), None, None) => Target::CrossLine(l.clone()),
+        (None, Some(l), None) => Target::PassLine(l.clone()),
+        (None, None, Some(r)) => {
+            if ![r.x_m, r.y_m, r.radius_m].iter().all(|v| v.is_finite()) || r.radius_m <= 0.0 {
+                return Err(protocol_err(
+                    f,
+                    "target.reach",
+                    "needs finite x_m, y_m and radius_m > 0",
+                ));
+            }
+            Target::Reach(*r)
+        }
+        _ => {
+            return Err(protocol_err(
+                f,
+                "target",
+                "needs exactly one of cross_line, pass_line, reach",
+            ))
+        }
+    };
+    if let Target::CrossLine(l) | Target::PassLine(l) = &target {
+        if world.line(l).is_none() {
+            return Err(protocol_err(
+                f,
+                "target",
+                format!("the scenario has no line named '{l}'"),
+            ));
+        }
+    }
+    Ok(target)
+}
+
 impl Protocol {
     /// Reads and validates a protocol file and the scenario it names.
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
@@ -301,56 +438,11 @@ impl Protocol {
         label: &str,
         scenario: &dyn Fn(&str) -> Result<ScenarioSource, cwa_sim::SimError>,
     ) -> Result<Self, ExperimentError> {
-        let file: ProtocolFile = toml::from_str(text).map_err(|e| {
-            let key = e
-                .span()
-                .map(|s| format!("at byte {}", s.start))
-                .unwrap_or_else(|| "(file)".into());
-            protocol_err(label, key, e.message().to_string())
-        })?;
+        let file = parse_file(text, label)?;
         let f = label;
         check_name(f, "name", &file.name)?;
-        if !(1..=100).contains(&file.trials_per_condition) {
-            return Err(protocol_err(
-                f,
-                "trials_per_condition",
-                format!("must be 1–100, got {}", file.trials_per_condition),
-            ));
-        }
-        if file.conditions.is_empty() || file.conditions.len() > 12 {
-            return Err(protocol_err(
-                f,
-                "conditions",
-                format!("needs 1–12 conditions, got {}", file.conditions.len()),
-            ));
-        }
-        for (i, c) in file.conditions.iter().enumerate() {
-            check_name(f, &format!("conditions[{i}].name"), &c.name)?;
-            if file.conditions[..i].iter().any(|o| o.name == c.name) {
-                return Err(protocol_err(
-                    f,
-                    format!("conditions[{i}].name"),
-                    format!("'{}' is listed twice", c.name),
-                ));
-            }
-        }
-        let e = &file.end;
-        if !(e.max_duration_s.is_finite() && e.max_duration_s > 0.0 && e.max_duration_s <= 3600.0) {
-            return Err(protocol_err(
-                f,
-                "end.max_duration_s",
-                format!("must be in (0, 3600] s, got {}", e.max_duration_s),
-            ));
-        }
-        if let Some(r) = e.at_rest_s {
-            if !(r.is_finite() && r > 0.0 && r < e.max_duration_s) {
-                return Err(protocol_err(
-                    f,
-                    "end.at_rest_s",
-                    format!("must be in (0, max_duration_s), got {r}"),
-                ));
-            }
-        }
+        check_trials_and_conditions(f, &file)?;
+        check_end(f, &file.end)?;
         let band = file.measure.oscillation_band_m;
         if !(band.is_finite() && band > 0.0 && band <= 2.0) {
             return Err(protocol_err(
@@ -360,60 +452,9 @@ impl Protocol {
             ));
         }
         file.driver.validate(f)?;
-        let source =
-            scenario(&file.scenario).map_err(|e| protocol_err(f, "scenario", e.to_string()))?;
-        let scenario = Scenario::parse(&source.text, &source.label, source.dir.as_deref())
-            .map_err(|e| protocol_err(f, "scenario", e.to_string()))?
-            .with_duration(e.max_duration_s)
-            .map_err(|e| protocol_err(f, "end.max_duration_s", e.to_string()))?
-            .with_stop_at_end(false);
-        let world = scenario.world();
-        if let Some(o) = &file.measure.obstacle {
-            if !world.obstacles().iter().any(|ob| &ob.name == o) {
-                return Err(protocol_err(
-                    f,
-                    "measure.obstacle",
-                    format!("the scenario has no obstacle named '{o}'"),
-                ));
-            }
-        } else if file.intent != Intent::FollowPath {
-            return Err(protocol_err(
-                f,
-                "measure.obstacle",
-                "this intent needs the obstacle it is about",
-            ));
-        }
-        let t = &file.target;
-        let target = match (&t.cross_line, &t.pass_line, &t.reach) {
-            (Some(l), None, None) => Target::CrossLine(l.clone()),
-            (None, Some(l), None) => Target::PassLine(l.clone()),
-            (None, None, Some(r)) => {
-                if ![r.x_m, r.y_m, r.radius_m].iter().all(|v| v.is_finite()) || r.radius_m <= 0.0 {
-                    return Err(protocol_err(
-                        f,
-                        "target.reach",
-                        "needs finite x_m, y_m and radius_m > 0",
-                    ));
-                }
-                Target::Reach(*r)
-            }
-            _ => {
-                return Err(protocol_err(
-                    f,
-                    "target",
-                    "needs exactly one of cross_line, pass_line, reach",
-                ))
-            }
-        };
-        if let Target::CrossLine(l) | Target::PassLine(l) = &target {
-            if world.line(l).is_none() {
-                return Err(protocol_err(
-                    f,
-                    "target",
-                    format!("the scenario has no line named '{l}'"),
-                ));
-            }
-        }
+        let (source, scenario) = load_scenario(f, &file, scenario)?;
+        check_obstacle(f, &file, scenario.world())?;
+        let target = target_of(f, &file.target, scenario.world())?;
         Ok(Self {
             source: PathBuf::from(label),
             file,

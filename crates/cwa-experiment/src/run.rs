@@ -2,20 +2,21 @@
 //! (rayon), and the files of a run: `trials.csv`, `trials/*.csv`,
 //! `manifest.json`, `scene.json`.
 
-use crate::analyze::{trials_csv_of, TrialRow};
 use crate::error::{io_err, ExperimentError};
-use crate::population::SubjectParams;
-use crate::protocol::{PlannedTrial, Protocol};
+use crate::population::{Population, SubjectParams};
+use crate::protocol::{PlannedTrial, Protocol, ProtocolFile};
+use crate::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_DIR, TRIALS_CSV};
 use crate::seeds::subject_seed;
 use crate::trial::{run_trial, TrialBench, TrialResult};
+use crate::trials_table::{trials_csv_of, TrialRow};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 
-/// The header of `trials.csv`.
-pub const TRIALS_HEADER: &str = "protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome";
+pub use crate::scene_file::{scene, SceneFile};
+pub use crate::trials_table::TRIALS_HEADER;
 
 /// The most subjects a run takes.
 pub const MAX_SUBJECTS: u32 = 10_000;
@@ -62,7 +63,7 @@ pub fn trace_file_name(protocol: &Protocol, t: &PlannedTrial) -> String {
         .conditions()
         .get(t.condition)
         .map_or("?", |c| c.name.as_str());
-    format!("s{:03}-{c}-t{:02}.csv", t.subject, t.trial)
+    trace_name(t.subject, c, t.trial)
 }
 
 fn check(opts: &RunOptions) -> Result<(), ExperimentError> {
@@ -126,12 +127,12 @@ pub fn trials_csv(protocol: &Protocol, trials: &[TrialResult]) -> String {
 struct Manifest<'a> {
     program: String,
     protocol_file: String,
-    protocol: &'a crate::protocol::ProtocolFile,
+    protocol: &'a ProtocolFile,
     seed: u64,
     subjects: u32,
     trials: usize,
     subject_seeds: Vec<u64>,
-    driver_population: &'a crate::population::Population,
+    driver_population: &'a Population,
     driver_parameters: &'a [SubjectParams],
     controller: Option<cwa_control::EpcParams>,
 }
@@ -165,57 +166,6 @@ pub fn manifest_json(
     })
 }
 
-/// The scene the analysis draws: the guide path (sampled every 5 cm), the
-/// obstacles' outlines and the world's lines.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
-pub struct SceneFile {
-    /// Path points `[x, y]`, m.
-    pub path: Vec<[f64; 2]>,
-    /// Obstacle outlines, closed point lists, m.
-    pub obstacles: Vec<Vec<[f64; 2]>>,
-    /// Named lines `(name, from, to)`.
-    pub lines: Vec<(String, [f64; 2], [f64; 2])>,
-    /// The conditions in the protocol's order.
-    pub conditions: Vec<String>,
-    /// Trials per condition per subject.
-    pub trials_per_condition: u32,
-    /// The chair's footprint `[length_m, width_m, offset_m]` (drawn at
-    /// each trial's last pose).
-    #[serde(default)]
-    pub footprint: Option<[f64; 3]>,
-}
-
-/// The scene of `protocol`.
-pub fn scene(protocol: &Protocol) -> SceneFile {
-    let sc = &protocol.scenario;
-    let path = sc.path();
-    let n = ((path.length_m() / 0.05).ceil() as usize).clamp(2, 20_000);
-    SceneFile {
-        path: (0..=n)
-            .map(|i| {
-                let p = path.position(path.length_m() * i as f64 / n as f64);
-                [p.x, p.y]
-            })
-            .collect(),
-        obstacles: sc.world().outlines().to_vec(),
-        lines: sc
-            .world()
-            .lines()
-            .map(|(n, a, b)| (n.to_string(), [a.x, a.y], [b.x, b.y]))
-            .collect(),
-        conditions: protocol
-            .conditions()
-            .iter()
-            .map(|c| c.name.clone())
-            .collect(),
-        trials_per_condition: protocol.file.trials_per_condition,
-        footprint: {
-            let f = sc.footprint();
-            Some([f.length_m, f.width_m, f.offset_m])
-        },
-    }
-}
-
 /// Runs `protocol` and writes the run's files into `dir` (created if
 /// missing): each trace into `dir/trials/` as its trial ends, then
 /// `scene.json`, `manifest.json` and last `trials.csv`, each atomically.
@@ -229,7 +179,7 @@ pub fn run_into(
 ) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let trace_dir = dir.join("trials");
+    let trace_dir = dir.join(TRACES_DIR);
     let out = run_protocol(
         protocol,
         opts,
@@ -241,11 +191,11 @@ pub fn run_into(
             name: "scene".into(),
             message: e.to_string(),
         })?;
-    cwa_sim::files::write_atomic(&dir.join("scene.json"), scene.as_bytes())?;
+    cwa_sim::files::write_atomic(&dir.join(SCENE_JSON), scene.as_bytes())?;
     let manifest = manifest_json(protocol, protocol_file, opts, &out)?;
-    cwa_sim::files::write_atomic(&dir.join("manifest.json"), manifest.as_bytes())?;
+    cwa_sim::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
     cwa_sim::files::write_atomic(
-        &dir.join("trials.csv"),
+        &dir.join(TRIALS_CSV),
         trials_csv(protocol, &out.trials).as_bytes(),
     )?;
     Ok(out)

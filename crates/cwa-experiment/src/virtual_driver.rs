@@ -2,8 +2,7 @@
 //! piloting a protocol in silico. **It is a model for piloting, not a claim
 //! about people**: its parameters are plausible magnitudes, not fitted to
 //! the thesis's subjects, and the thesis's findings are only as present in
-//! its trials as its assumptions put them there (see the README's
-//! "Statistics of the studies").
+//! its trials as its assumptions put them there (see docs/STUDIES.md).
 //!
 //! Every cycle the driver:
 //! 1. **perceives** (every `PERCEPTION_PERIOD_S` = 50 ms): its pose and

@@ -5,12 +5,13 @@
 
 use crate::framing::Framer;
 use crate::handshake::{Answer, ClientHandshake};
-use crate::input::{Sample, StickScale, StickSource};
+use crate::input::{InputError, Sample, StickScale, StickSource};
 use crate::protocol::{decode_server, encode, ClientMsg, Role, ServerMsg};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tokio::io::{AsyncRead, AsyncReadExt, AsyncWriteExt};
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+use tokio::task::JoinHandle;
 
 /// The handshake, from the connection to the welcome, at most.
 pub const HANDSHAKE_WITHIN: Duration = Duration::from_secs(5);
@@ -92,7 +93,7 @@ async fn read_reply<R: AsyncRead + Unpin>(
 
 /// Writes one message and flushes it (a TLS stream holds bytes until
 /// flushed).
-async fn put<W: tokio::io::AsyncWrite + Unpin>(wr: &mut W, msg: &ClientMsg) -> std::io::Result<()> {
+async fn put<W: AsyncWrite + Unpin>(wr: &mut W, msg: &ClientMsg) -> std::io::Result<()> {
     wr.write_all(encode(msg).as_bytes()).await?;
     wr.flush().await
 }
@@ -113,29 +114,36 @@ pub async fn drive(
     let mut stream = cwa_net::connect(addr, target.tls.as_ref())
         .await
         .map_err(|e| format!("connect {addr}: {e}"))?;
+    let scale = match handshake(&mut stream, target).await? {
+        Ok(scale) => scale,
+        Err(ended) => return Ok(ended),
+    };
+    let (rd, mut wr) = tokio::io::split(stream);
+    if let Err(e) = source.welcome(scale) {
+        let _ = put(&mut wr, &ClientMsg::Bye).await;
+        return Ok(Ended::InputFault(e.0));
+    }
+    // Replies, read as they come.
+    let reader = tokio::spawn(read_replies(rd, last.clone()));
+    Ok(send_stick(&mut wr, reader, source, &stop, &last).await)
+}
+
+/// The handshake on `stream`, all within [`HANDSHAKE_WITHIN`] (a server
+/// that accepts and says nothing does not hold the joystick): the stick's
+/// full scale from the welcome, or how the server ended it (refused, an
+/// error).
+async fn handshake<S: AsyncRead + AsyncWrite + Unpin>(
+    stream: &mut S,
+    target: &Target,
+) -> Result<Result<StickScale, Ended>, String> {
+    let addr = &target.addr;
     let (hs, hello) = ClientHandshake::start(
         Role::Drive,
         Some(format!("cwa-joystick {}", env!("CARGO_PKG_VERSION"))),
     )?;
     let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
-    // The whole handshake within a deadline: a server that accepts and
-    // says nothing does not hold the joystick.
-    let handshake = async {
-        put(&mut stream, &hello)
-            .await
-            .map_err(|e| format!("{addr}: {e}"))?;
-        let first = read_reply(&mut stream, &mut framer, addr).await?;
-        let auth = match hs.answer(&target.token, &first)? {
-            Answer::Auth(a) => a,
-            Answer::Refused(r) => return Ok(Err(Ended::Refused(r))),
-            Answer::Error(r) => return Ok(Err(Ended::ServerError(r))),
-        };
-        put(&mut stream, &auth)
-            .await
-            .map_err(|e| format!("{addr}: {e}"))?;
-        Ok::<_, String>(Ok(read_reply(&mut stream, &mut framer, addr).await?))
-    };
-    let welcome = match tokio::time::timeout(HANDSHAKE_WITHIN, handshake).await {
+    let exchange = exchange(stream, &mut framer, &hs, &hello, target);
+    let welcome = match tokio::time::timeout(HANDSHAKE_WITHIN, exchange).await {
         Err(_) => {
             return Err(format!(
                 "{addr}: no welcome within {} s (is it `cwa serve`?)",
@@ -144,54 +152,98 @@ pub async fn drive(
         }
         Ok(r) => match r? {
             Ok(m) => m,
-            Err(ended) => return Ok(ended),
+            Err(ended) => return Ok(Err(ended)),
         },
     };
-    let scale = match welcome {
-        ServerMsg::Welcome { fx_max, fy_max, .. } => StickScale { fx_max, fy_max },
-        ServerMsg::Refused { reason } => return Ok(Ended::Refused(reason)),
-        ServerMsg::Error { reason } => return Ok(Ended::ServerError(reason)),
-        other => return Err(format!("unexpected handshake reply {other:?}")),
-    };
-    let (mut rd, mut wr) = tokio::io::split(stream);
-    if let Err(e) = source.welcome(scale) {
-        let _ = put(&mut wr, &ClientMsg::Bye).await;
-        return Ok(Ended::InputFault(e.0));
+    match welcome {
+        ServerMsg::Welcome { fx_max, fy_max, .. } => Ok(Ok(StickScale { fx_max, fy_max })),
+        ServerMsg::Refused { reason } => Ok(Err(Ended::Refused(reason))),
+        ServerMsg::Error { reason } => Ok(Err(Ended::ServerError(reason))),
+        other => Err(format!("unexpected handshake reply {other:?}")),
     }
-    // Replies, read as they come.
-    let reader = {
-        let last = last.clone();
-        tokio::spawn(async move {
-            let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
-            let mut buf = [0u8; 8192];
-            loop {
-                let n = match rd.read(&mut buf).await {
-                    Ok(0) | Err(_) => return Ended::Closed,
-                    Ok(n) => n,
-                };
-                let mut end = None;
-                let pushed = framer.push(&buf[..n], |f| match decode_server(f) {
-                    Ok(ServerMsg::Feedback {
-                        ffx, ffy, safety, ..
-                    }) => {
-                        if let Ok(mut l) = last.lock() {
-                            l.force = (ffx, ffy);
-                            l.safety = safety;
-                            l.replies += 1;
-                        }
-                    }
-                    Ok(ServerMsg::Error { reason }) => end = Some(Ended::ServerError(reason)),
-                    _ => {}
-                });
-                if pushed.is_err() {
-                    return Ended::Closed;
-                }
-                if let Some(e) = end {
-                    return e;
-                }
-            }
-        })
+}
+
+/// The handshake's messages: `hello`, the server's challenge, our proof
+/// (the run's token), and the server's last reply (the welcome, if all
+/// went well); or how the server ended it after `hello`.
+async fn exchange<S: AsyncRead + AsyncWrite + Unpin>(
+    stream: &mut S,
+    framer: &mut Framer,
+    hs: &ClientHandshake,
+    hello: &ClientMsg,
+    target: &Target,
+) -> Result<Result<ServerMsg, Ended>, String> {
+    let addr = &target.addr;
+    put(stream, hello)
+        .await
+        .map_err(|e| format!("{addr}: {e}"))?;
+    let first = read_reply(stream, framer, addr).await?;
+    let auth = match hs.answer(&target.token, &first)? {
+        Answer::Auth(a) => a,
+        Answer::Refused(r) => return Ok(Err(Ended::Refused(r))),
+        Answer::Error(r) => return Ok(Err(Ended::ServerError(r))),
     };
+    put(stream, &auth)
+        .await
+        .map_err(|e| format!("{addr}: {e}"))?;
+    Ok(Ok(read_reply(stream, framer, addr).await?))
+}
+
+/// Reads the server's replies as they come, keeping each feedback in
+/// `last`, until the connection closes (or a frame is too long) or the
+/// server reports an error.
+async fn read_replies<R: AsyncRead + Unpin>(mut rd: R, last: Arc<Mutex<LastFeedback>>) -> Ended {
+    let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
+    let mut buf = [0u8; 8192];
+    loop {
+        let n = match rd.read(&mut buf).await {
+            Ok(0) | Err(_) => return Ended::Closed,
+            Ok(n) => n,
+        };
+        let mut end = None;
+        let pushed = framer.push(&buf[..n], |f| {
+            if let Some(e) = on_reply(f, &last) {
+                end = Some(e);
+            }
+        });
+        if pushed.is_err() {
+            return Ended::Closed;
+        }
+        if let Some(e) = end {
+            return e;
+        }
+    }
+}
+
+/// One reply frame: a feedback is kept in `last` (and counted); an error
+/// ends the session; anything else is ignored.
+fn on_reply(frame: &[u8], last: &Mutex<LastFeedback>) -> Option<Ended> {
+    match decode_server(frame) {
+        Ok(ServerMsg::Feedback {
+            ffx, ffy, safety, ..
+        }) => {
+            if let Ok(mut l) = last.lock() {
+                l.force = (ffx, ffy);
+                l.safety = safety;
+                l.replies += 1;
+            }
+            None
+        }
+        Ok(ServerMsg::Error { reason }) => Some(Ended::ServerError(reason)),
+        _ => None,
+    }
+}
+
+/// Sends the stick from `source` at its rate, on absolute deadlines
+/// (frame `k` at `k / rate`), until `stop` is set, the source disconnects
+/// or fails (neutral first), the reader ends, or a write fails.
+async fn send_stick<W: AsyncWrite + Unpin>(
+    wr: &mut W,
+    reader: JoinHandle<Ended>,
+    source: &mut dyn StickSource,
+    stop: &AtomicBool,
+    last: &Mutex<LastFeedback>,
+) -> Ended {
     let rate_hz = source.rate_hz();
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let start = Instant::now();
@@ -200,29 +252,18 @@ pub async fn drive(
     let mut felt = 0u64;
     loop {
         if stop.load(Ordering::Relaxed) {
-            let _ = put(&mut wr, &ClientMsg::Bye).await;
-            reader.abort();
-            return Ok(Ended::Done);
+            bye(wr, &reader).await;
+            return Ended::Done;
         }
         if reader.is_finished() {
-            return Ok(reader.await.unwrap_or(Ended::Closed));
+            return reader.await.unwrap_or(Ended::Closed);
         }
-        let feedback = last.lock().map(|l| (l.replies, l.force)).ok();
-        let sample = match feedback {
-            Some((n, force)) if n != felt => {
-                felt = n;
-                source.feel(force)
-            }
-            _ => Ok(()),
-        }
-        .and_then(|()| source.sample(k as f64 / rate_hz));
-        let value = match sample {
+        let value = match next_sample(source, last, &mut felt, k as f64 / rate_hz) {
             Ok(Sample::Stick(fx, fy)) => Some((fx, fy)),
             Ok(Sample::Silent) => None,
             Ok(Sample::Disconnect) => {
-                let _ = put(&mut wr, &ClientMsg::Bye).await;
-                reader.abort();
-                return Ok(Ended::Done);
+                bye(wr, &reader).await;
+                return Ended::Done;
             }
             Err(e) => {
                 let neutral = ClientMsg::Stick {
@@ -230,21 +271,46 @@ pub async fn drive(
                     fx: 0.0,
                     fy: 0.0,
                 };
-                let _ = put(&mut wr, &neutral).await;
-                let _ = put(&mut wr, &ClientMsg::Bye).await;
-                reader.abort();
-                return Ok(Ended::InputFault(e.0));
+                let _ = put(wr, &neutral).await;
+                bye(wr, &reader).await;
+                return Ended::InputFault(e.0);
             }
         };
         if let Some((fx, fy)) = value {
             let frame = ClientMsg::Stick { seq, fx, fy };
             seq += 1;
-            if put(&mut wr, &frame).await.is_err() {
-                return Ok(Ended::Closed);
+            if put(wr, &frame).await.is_err() {
+                return Ended::Closed;
             }
         }
         k += 1;
         let next = start + period.mul_f64(k as f64);
         tokio::time::sleep_until(next.into()).await;
     }
+}
+
+/// The source's sample at `t_s`, after handing it the feedback force if a
+/// reply has come since the last one it felt (`felt`: the replies counted
+/// then).
+fn next_sample(
+    source: &mut dyn StickSource,
+    last: &Mutex<LastFeedback>,
+    felt: &mut u64,
+    t_s: f64,
+) -> Result<Sample, InputError> {
+    let feedback = last.lock().map(|l| (l.replies, l.force)).ok();
+    match feedback {
+        Some((n, force)) if n != *felt => {
+            *felt = n;
+            source.feel(force)
+        }
+        _ => Ok(()),
+    }
+    .and_then(|()| source.sample(t_s))
+}
+
+/// Says `bye` (ignoring a failed write) and stops the reader.
+async fn bye<W: AsyncWrite + Unpin>(wr: &mut W, reader: &JoinHandle<Ended>) {
+    let _ = put(wr, &ClientMsg::Bye).await;
+    reader.abort();
 }

@@ -132,7 +132,7 @@ pub enum ServerMsg {
         /// a frame it sent has reached the chair.
         #[serde(default)]
         applied_seq: Option<u64>,
-        /// Feedback force `F_FB`, chair frame, forward (±2.5, note 12).
+        /// Feedback force `F_FB`, chair frame, forward (±2.5, thesis note 12).
         ffx: f64,
         /// Feedback force, leftward.
         ffy: f64,

@@ -1,4 +1,4 @@
-//! Clamped B-splines with uniform interior knots (reading note 15).
+//! Clamped B-splines with uniform interior knots (reading thesis note 15).
 
 use crate::{PathError, Vec2};
 

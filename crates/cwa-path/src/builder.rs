@@ -121,7 +121,7 @@ pub fn right_turn(radius_m: f64, angle_rad: f64) -> Result<GuidePath, PathError>
 }
 
 /// A straight, a U-turn of `radius_m` to the left, and a straight back:
-/// the two legs run `2·radius_m` apart (note 9's hard case for tracking).
+/// the two legs run `2·radius_m` apart (thesis note 9's hard case for tracking).
 pub fn u_turn(leg_m: f64, radius_m: f64) -> Result<GuidePath, PathError> {
     PathBuilder::new()
         .straight(leg_m)

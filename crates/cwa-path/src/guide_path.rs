@@ -37,7 +37,7 @@ impl PathSample {
     }
 }
 
-/// A guide path: clamped B-spline (note 15) with an arc-length table.
+/// A guide path: clamped B-spline (thesis note 15) with an arc-length table.
 ///
 /// Construction validates the control points (≥ 2, finite, no consecutive
 /// repeats), the length (> 1 µm) and the absence of cusps (the speed `|C'(u)|`

@@ -1,7 +1,7 @@
 //! Guide paths for the Collaborative Wheelchair Assistant (CWA).
 //!
 //! A guide path is a clamped B-spline through user control points (thesis
-//! section 3.4, reading note 15), re-parameterised by arc length `s ∈ [0, L]`
+//! section 3.4, reading thesis note 15), re-parameterised by arc length `s ∈ [0, L]`
 //! in metres. Everything here is pure geometry: no I/O, no clock.
 //!
 //! * [`BSpline`]: the clamped B-spline of degree `min(3, n − 1)` with uniform
@@ -9,7 +9,7 @@
 //! * [`GuidePath`]: arc-length queries (position, unit tangent `T_d`, signed
 //!   curvature `κ_d`, `dκ_d/ds`), global nearest point and a
 //!   [`PathTracker`] for the per-step local projection whose cost does not grow
-//!   with the number of control points (note 9).
+//!   with the number of control points (thesis note 9).
 //! * [`fit`]: least-squares fit of a B-spline to a recorded polyline
 //!   (walk-through programming, section 3.4).
 //! * [`PathFile`]: the TOML/JSON path file format, parsed and validated.

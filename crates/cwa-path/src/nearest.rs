@@ -1,5 +1,5 @@
 //! Nearest point on the guide path: a global search for starts and resets,
-//! and a local tracker for every control step (reading note 9).
+//! and a local tracker for every control step (reading thesis note 9).
 
 use crate::{GuidePath, PathSample, Vec2};
 
@@ -127,7 +127,7 @@ impl GuidePath {
 /// more than `window_m` of arc. The cost per call is constant (no search over
 /// the control points), and because it follows the path continuously it does
 /// not jump to another branch of a U-turn or a loop that passes near itself
-/// (note 9). The result is the perpendicular projection `l ⟂ T_d` of
+/// (thesis note 9). The result is the perpendicular projection `l ⟂ T_d` of
 /// chapter 3 wherever that exists; past an end it stays at the end.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathTracker {

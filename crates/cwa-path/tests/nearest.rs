@@ -1,4 +1,4 @@
-//! Nearest point: global search, local tracking, U-turns and loops (note 9).
+//! Nearest point: global search, local tracking, U-turns and loops (thesis note 9).
 
 use cwa_path::builder::{straight, u_turn, PathBuilder};
 use cwa_path::{GuidePath, PathTracker, Vec2};
@@ -132,11 +132,11 @@ proptest! {
     }
 }
 
-/// Issue 9: the windowed search of a reset finds the nearest point of its
+/// The windowed search of a reset finds the nearest point of its
 /// window, checked against a dense search of that stretch of arc (1 mm
 /// samples, using only `position`), and never looks outside it.
 #[test]
-fn issue_9_the_windowed_search_finds_the_nearest_point_of_its_window() {
+fn the_windowed_search_finds_the_nearest_point_of_its_window() {
     let pts: Vec<Vec2> = (0..60)
         .map(|i| Vec2::new(i as f64, 2.0 * (i as f64 * 0.3).sin()))
         .collect();

@@ -357,148 +357,191 @@ impl Io {
         }
     }
 
+    /// The ROS thread's loop: each round publishes the loop's commands,
+    /// takes the messages that have come (odometry, stick, sonar, guide
+    /// paths), offers a waiting path to the loop, and publishes the guide
+    /// path and the state when due. Ends once the loop has ended.
     fn run(self, s: NodeSetup, rs: Arc<RosShared>, commands: Receiver<Command>) {
         let c = &s.config;
         let k = &rs.counters;
-        let mut path = s.path.clone();
-        let mut pending: Option<PendingPath> = None;
-        let mut path_note = String::from("the scenario's");
-        let mut sonar = StampedRanges::default();
-        sonar.ranges.count = s.ring.count;
-        let mut scan_buf = Vec::new();
-        let mut last_pose = s.start;
-        let state_every = Duration::from_secs_f64(1.0 / c.rates.state_hz);
-        let path_every = Duration::from_secs_f64(1.0 / c.rates.path_hz);
-        let (mut next_state, mut next_path) =
-            (std::time::Instant::now(), std::time::Instant::now());
+        let mut state = RunState::new(&s);
         loop {
             // Commands first: published as the loop makes them.
-            match commands.recv_timeout(Duration::from_millis(1)) {
-                Ok(cmd) => {
-                    self.publish_command(cmd, &c.frames.base, &k.publish_failures);
-                    while let Ok(cmd) = commands.try_recv() {
-                        self.publish_command(cmd, &c.frames.base, &k.publish_failures);
+            if !self.publish_commands(&commands, &c.frames.base, &k.publish_failures) {
+                return;
+            }
+            self.take_odom(c, &rs, &mut state.last_pose);
+            self.take_joy(&s, k);
+            let from_ranges = self.take_ranges(k, &mut state.sonar);
+            let from_scan = self.take_scan(&s.ring, k, &mut state.sonar, &mut state.scan_buf);
+            if from_ranges || from_scan {
+                rs.sonar.write(state.sonar);
+            }
+            self.take_paths(c, k, &mut state);
+            state.poll_pending(&s.requests, k);
+            self.publish_due(&s, &rs, &mut state);
+        }
+    }
+
+    /// Publishes the commands the loop has made, waiting up to 1 ms for
+    /// the first; `false` once the loop has ended (after a last zero
+    /// command).
+    fn publish_commands(
+        &self,
+        commands: &Receiver<Command>,
+        base_frame: &str,
+        failures: &AtomicU64,
+    ) -> bool {
+        match commands.recv_timeout(Duration::from_millis(1)) {
+            Ok(cmd) => {
+                self.publish_command(cmd, base_frame, failures);
+                while let Ok(cmd) = commands.try_recv() {
+                    self.publish_command(cmd, base_frame, failures);
+                }
+                true
+            }
+            Err(RecvTimeoutError::Timeout) => true,
+            Err(RecvTimeoutError::Disconnected) => {
+                // The loop has ended: a last zero command.
+                self.publish_command(Command::default(), base_frame, failures);
+                false
+            }
+        }
+    }
+
+    /// Takes the `odom` messages: each good pose goes to the loop's slot
+    /// (stamped) and into `last_pose`; a bad one is refused.
+    fn take_odom(&self, c: &Ros2Config, rs: &RosShared, last_pose: &mut Pose2) {
+        let k = &rs.counters;
+        while let Some(m) = take(&self.odom, &k.undecodable) {
+            match pose_from_odometry(&m, &c.frames.odom) {
+                Ok(p) => {
+                    *last_pose = p;
+                    rs.odom.write(Some((p, monotonic_ns())));
+                }
+                Err(e) => refused("odom", &e.to_string(), &k.odom_refused),
+            }
+        }
+    }
+
+    /// Takes the `joy` messages: each good stick goes to the loop's input
+    /// slot under the driver's session; a bad one is refused.
+    fn take_joy(&self, s: &NodeSetup, k: &Counters) {
+        while let Some(m) = take(&self.joy, &k.undecodable) {
+            match stick_from_joy(&m, &s.config.joy, s.fx_max, s.fy_max) {
+                Ok(st) => {
+                    s.driver.write(s.session, &s.shared, st, None);
+                }
+                Err(e) => refused("joy", &e.to_string(), &k.joy_refused),
+            }
+        }
+    }
+
+    /// Takes the `Range` messages into `sonar`, each sensor's range with
+    /// when it came; whether any did.
+    fn take_ranges(&self, k: &Counters, sonar: &mut StampedRanges) -> bool {
+        let mut sonar_changed = false;
+        let mut on_range = |i: usize, m: Range| match echo_from_range(&m) {
+            Ok(e) => {
+                sonar.ranges.ranges_m[i] = e.range_m().unwrap_or(f64::NAN);
+                sonar.received_ns[i] = monotonic_ns();
+                sonar_changed = true;
+            }
+            Err(e) => refused("sonar", &e.to_string(), &k.sonar_refused),
+        };
+        match &self.ranges {
+            RangeSubs::Jazzy(subs) => {
+                for (i, sub) in subs.iter().enumerate() {
+                    while let Some(m) = take(sub, &k.undecodable) {
+                        on_range(i, m);
                     }
                 }
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => {
-                    // The loop has ended: a last zero command.
-                    self.publish_command(Command::default(), &c.frames.base, &k.publish_failures);
-                    return;
-                }
             }
-            while let Some(m) = take(&self.odom, &k.undecodable) {
-                match pose_from_odometry(&m, &c.frames.odom) {
-                    Ok(p) => {
-                        last_pose = p;
-                        rs.odom.write(Some((p, monotonic_ns())));
+            RangeSubs::Humble(subs) => {
+                for (i, sub) in subs.iter().enumerate() {
+                    while let Some(m) = take(sub, &k.undecodable) {
+                        on_range(i, m.into());
                     }
-                    Err(e) => refused("odom", &e.to_string(), &k.odom_refused),
                 }
             }
-            while let Some(m) = take(&self.joy, &k.undecodable) {
-                match stick_from_joy(&m, &c.joy, s.fx_max, s.fy_max) {
-                    Ok(st) => {
-                        s.driver.write(s.session, &s.shared, st, None);
-                    }
-                    Err(e) => refused("joy", &e.to_string(), &k.joy_refused),
-                }
-            }
-            let mut sonar_changed = false;
-            let mut on_range = |i: usize, m: Range| match echo_from_range(&m) {
-                Ok(e) => {
-                    sonar.ranges.ranges_m[i] = e.range_m().unwrap_or(f64::NAN);
-                    sonar.received_ns[i] = monotonic_ns();
-                    sonar_changed = true;
-                }
-                Err(e) => refused("sonar", &e.to_string(), &k.sonar_refused),
-            };
-            match &self.ranges {
-                RangeSubs::Jazzy(subs) => {
-                    for (i, sub) in subs.iter().enumerate() {
-                        while let Some(m) = take(sub, &k.undecodable) {
-                            on_range(i, m);
+        }
+        sonar_changed
+    }
+
+    /// Takes the `LaserScan` messages (when the sonar is a scan) into
+    /// `sonar`, the ring's sectors read through `scan_buf`; whether any
+    /// did.
+    fn take_scan(
+        &self,
+        ring: &cwa_world::RingParams,
+        k: &Counters,
+        sonar: &mut StampedRanges,
+        scan_buf: &mut Vec<Echo>,
+    ) -> bool {
+        let mut sonar_changed = false;
+        if let Some(sub) = &self.scan {
+            while let Some(m) = take(sub, &k.undecodable) {
+                match echoes_from_scan(&m, ring, scan_buf) {
+                    Ok(()) => {
+                        let now = monotonic_ns();
+                        for (i, e) in scan_buf.iter().enumerate().take(MAX_RECORDED_SENSORS) {
+                            sonar.ranges.ranges_m[i] = e.range_m().unwrap_or(f64::NAN);
+                            sonar.received_ns[i] = now;
                         }
+                        sonar_changed = true;
                     }
-                }
-                RangeSubs::Humble(subs) => {
-                    for (i, sub) in subs.iter().enumerate() {
-                        while let Some(m) = take(sub, &k.undecodable) {
-                            on_range(i, m.into());
-                        }
-                    }
+                    Err(e) => refused("scan", &e.to_string(), &k.sonar_refused),
                 }
             }
-            if let Some(sub) = &self.scan {
-                while let Some(m) = take(sub, &k.undecodable) {
-                    match echoes_from_scan(&m, &s.ring, &mut scan_buf) {
-                        Ok(()) => {
-                            let now = monotonic_ns();
-                            for (i, e) in scan_buf.iter().enumerate().take(MAX_RECORDED_SENSORS) {
-                                sonar.ranges.ranges_m[i] = e.range_m().unwrap_or(f64::NAN);
-                                sonar.received_ns[i] = now;
-                            }
-                            sonar_changed = true;
-                        }
-                        Err(e) => refused("scan", &e.to_string(), &k.sonar_refused),
-                    }
+        }
+        sonar_changed
+    }
+
+    /// Takes the `set_guide_path` messages: a good path waits for the
+    /// chair to stop (replacing one already waiting); a bad one is refused
+    /// and the old path kept.
+    fn take_paths(&self, c: &Ros2Config, k: &Counters, state: &mut RunState) {
+        while let Some(m) = take(&self.set_path, &k.undecodable) {
+            match path_from_msg(&m, &c.frames.odom) {
+                Ok(p) => {
+                    eprintln!(
+                        "ros2: a new guide path ({} poses, {:.2} m): it replaces the old one once the chair is at rest",
+                        m.poses.len(),
+                        p.length_m()
+                    );
+                    state.pending = Some(PendingPath {
+                        path: Arc::new(p),
+                        answer: None,
+                        asked_ns: 0,
+                    });
+                    state.path_note = "a new path is waiting for the chair to stop".into();
+                }
+                Err(e) => {
+                    state.path_note = format!("the last path was refused: {e}");
+                    refused("set_guide_path", &e.to_string(), &k.path_refused);
                 }
             }
-            if sonar_changed {
-                rs.sonar.write(sonar);
-            }
-            while let Some(m) = take(&self.set_path, &k.undecodable) {
-                match path_from_msg(&m, &c.frames.odom) {
-                    Ok(p) => {
-                        eprintln!(
-                            "ros2: a new guide path ({} poses, {:.2} m): it replaces the old one once the chair is at rest",
-                            m.poses.len(),
-                            p.length_m()
-                        );
-                        pending = Some(PendingPath {
-                            path: Arc::new(p),
-                            answer: None,
-                            asked_ns: 0,
-                        });
-                        path_note = "a new path is waiting for the chair to stop".into();
-                    }
-                    Err(e) => {
-                        path_note = format!("the last path was refused: {e}");
-                        refused("set_guide_path", &e.to_string(), &k.path_refused);
-                    }
-                }
-            }
-            // A waiting path: asked for again 100 ms after each refusal
-            // (the chair still moving) until the loop applies it.
-            if let Some(p) = pending.as_mut() {
-                match p.poll(&s.requests, last_pose) {
-                    Some(Ok(())) => {
-                        path = p.path.clone();
-                        pending = None;
-                        k.paths_applied.fetch_add(1, Ordering::Relaxed);
-                        path_note = "replaced from set_guide_path".into();
-                        next_path = std::time::Instant::now();
-                    }
-                    Some(Err(e)) => {
-                        path_note = format!("a new path is waiting: {e}");
-                    }
-                    None => {}
-                }
-            }
-            let now = std::time::Instant::now();
-            if now >= next_path {
-                next_path = now + path_every;
-                publish(
-                    &self.guide_path,
-                    path_msg(&path, &c.frames.odom, 0.05),
-                    &k.publish_failures,
-                );
-            }
-            if now >= next_state {
-                next_state = now + state_every;
-                if let Some(st) = s.shared.latest() {
-                    self.publish_state(c, &st, &path, &rs, &path_note);
-                }
+        }
+    }
+
+    /// Publishes the guide path and the state when each is due (at
+    /// `rates.path_hz` and `rates.state_hz`).
+    fn publish_due(&self, s: &NodeSetup, rs: &RosShared, state: &mut RunState) {
+        let c = &s.config;
+        let k = &rs.counters;
+        let now = std::time::Instant::now();
+        if now >= state.next_path {
+            state.next_path = now + state.path_every;
+            publish(
+                &self.guide_path,
+                path_msg(&state.path, &c.frames.odom, 0.05),
+                &k.publish_failures,
+            );
+        }
+        if now >= state.next_state {
+            state.next_state = now + state.state_every;
+            if let Some(st) = s.shared.latest() {
+                self.publish_state(c, &st, &state.path, rs, &state.path_note);
             }
         }
     }
@@ -580,6 +623,76 @@ impl Io {
             },
             f,
         );
+    }
+}
+
+/// What the ROS thread keeps from one round of its loop to the next.
+struct RunState {
+    /// The guide path in effect.
+    path: Arc<GuidePath>,
+    /// A path from `set_guide_path` waiting for the chair to stop.
+    pending: Option<PendingPath>,
+    /// The guide path's story, for the diagnostics.
+    path_note: String,
+    /// The ring's latest ranges.
+    sonar: StampedRanges,
+    /// The scan's sectors, reused.
+    scan_buf: Vec<Echo>,
+    /// The latest `odom` pose (the scenario's start before the first).
+    last_pose: Pose2,
+    /// The state's period.
+    state_every: Duration,
+    /// The guide path's period.
+    path_every: Duration,
+    /// When the state is next due.
+    next_state: std::time::Instant,
+    /// When the guide path is next due.
+    next_path: std::time::Instant,
+}
+
+impl RunState {
+    /// The state at the start: the scenario's path and pose, no ranges,
+    /// both publications due at once.
+    fn new(s: &NodeSetup) -> Self {
+        let c = &s.config;
+        let mut sonar = StampedRanges::default();
+        sonar.ranges.count = s.ring.count;
+        let state_every = Duration::from_secs_f64(1.0 / c.rates.state_hz);
+        let path_every = Duration::from_secs_f64(1.0 / c.rates.path_hz);
+        let (next_state, next_path) = (std::time::Instant::now(), std::time::Instant::now());
+        Self {
+            path: s.path.clone(),
+            pending: None,
+            path_note: String::from("the scenario's"),
+            sonar,
+            scan_buf: Vec::new(),
+            last_pose: s.start,
+            state_every,
+            path_every,
+            next_state,
+            next_path,
+        }
+    }
+
+    /// A waiting path: asked for again 100 ms after each refusal (the
+    /// chair still moving) until the loop applies it; then it is the guide
+    /// path, published at once.
+    fn poll_pending(&mut self, requests: &Sender<Request>, k: &Counters) {
+        if let Some(p) = self.pending.as_mut() {
+            match p.poll(requests, self.last_pose) {
+                Some(Ok(())) => {
+                    self.path = p.path.clone();
+                    self.pending = None;
+                    k.paths_applied.fetch_add(1, Ordering::Relaxed);
+                    self.path_note = "replaced from set_guide_path".into();
+                    self.next_path = std::time::Instant::now();
+                }
+                Some(Err(e)) => {
+                    self.path_note = format!("a new path is waiting: {e}");
+                }
+                None => {}
+            }
+        }
     }
 }
 

@@ -22,7 +22,7 @@ use crate::msgs::geometry::{
 use crate::msgs::nav::Odometry;
 use crate::msgs::sensor::{Joy, LaserScan, Range, RangeHumble};
 use crate::msgs::Header;
-use cwa_control::{Command, Pose2};
+use cwa_control::{Command, EpcParams, Pose2};
 use cwa_link::input::script::{AtEnd, Script};
 use cwa_sim::Scenario;
 use cwa_world::UltrasonicRing;
@@ -81,41 +81,90 @@ enum RangePubs {
     None,
 }
 
-/// Runs the simulator (see the module docs).
-pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
-    let c = &s.config;
-    let t = &c.topics;
-    if !(s.odom_hz.is_finite() && (1.0..=100.0).contains(&s.odom_hz)) {
-        return Err(Ros2Error::Config {
-            field: "--odom-hz".into(),
-            message: format!("must be in [1, 100], got {}", s.odom_hz),
-        });
+/// The simulator's node, subscription and publishers (dropped in this
+/// order: the node last).
+struct SimIo {
+    /// The ring's `Range` topics, or the scan, or nothing.
+    ranges: RangePubs,
+    /// `joy`, with a joystick script.
+    joy: Option<Publisher<Joy>>,
+    /// `set_guide_path`, when there are paths to send.
+    path: Option<Publisher<crate::msgs::nav::Path>>,
+    /// `odom`.
+    odom: Publisher<Odometry>,
+    /// `cmd_vel`.
+    cmd: CmdSub,
+    /// The node.
+    _node: RosNode,
+}
+
+impl SimIo {
+    /// Makes the node `<node_name>_sim` with its `cmd_vel` subscription
+    /// and its publishers: `odom`; `set_guide_path` with paths to send;
+    /// `joy` with a script; and, unless the world is empty or there is no
+    /// sonar, the `sensors` ring's `Range` topics or the scan.
+    fn new(s: &SimSetup, sensors: usize, world_empty: bool) -> Result<Self, Ros2Error> {
+        let c = &s.config;
+        let t = &c.topics;
+        let mut node = RosNode::new(c, &format!("{}_sim", c.node_name))?;
+        let (rel, srel) = (c.qos.reliable, c.qos.sensors_reliable);
+        let cmd = if c.twist_stamped {
+            CmdSub::Stamped(node.subscription(&t.cmd_vel, types::TWIST_STAMPED, rel)?)
+        } else {
+            CmdSub::Plain(node.subscription(&t.cmd_vel, types::TWIST, rel)?)
+        };
+        let odom: Publisher<Odometry> = node.publisher(&t.odom, types::ODOMETRY, srel)?;
+        let path: Option<Publisher<crate::msgs::nav::Path>> = if s.paths.is_empty() {
+            None
+        } else {
+            Some(node.publisher(&t.set_guide_path, types::PATH, rel)?)
+        };
+        let joy: Option<Publisher<Joy>> = match &s.joy_script {
+            Some(_) => Some(node.publisher(&t.joy, types::JOY, srel)?),
+            None => None,
+        };
+        let ranges = ring_publishers(&mut node, c, sensors, world_empty)?;
+        Ok(Self {
+            ranges,
+            joy,
+            path,
+            odom,
+            cmd,
+            _node: node,
+        })
     }
-    let mut node = RosNode::new(c, &format!("{}_sim", c.node_name))?;
-    let (rel, srel) = (c.qos.reliable, c.qos.sensors_reliable);
-    let cmd = if c.twist_stamped {
-        CmdSub::Stamped(node.subscription(&t.cmd_vel, types::TWIST_STAMPED, rel)?)
-    } else {
-        CmdSub::Plain(node.subscription(&t.cmd_vel, types::TWIST, rel)?)
-    };
-    let odom_pub: Publisher<Odometry> = node.publisher(&t.odom, types::ODOMETRY, srel)?;
-    let path_pub: Option<Publisher<crate::msgs::nav::Path>> = if s.paths.is_empty() {
-        None
-    } else {
-        Some(node.publisher(&t.set_guide_path, types::PATH, rel)?)
-    };
-    let mut paths_sent = 0usize;
-    let joy_pub: Option<Publisher<Joy>> = match &s.joy_script {
-        Some(_) => Some(node.publisher(&t.joy, types::JOY, srel)?),
-        None => None,
-    };
-    let sc = &s.scenario;
-    let world = sc.world().clone();
-    let ring_params = sc.sensors();
-    let names: Vec<String> = (0..ring_params.count)
+
+    /// Takes the `cmd_vel` messages that have come into `latest`.
+    fn take_commands(&self, bad: &AtomicU64, latest: &mut LatestCommand, out: &mut SimOutcome) {
+        match &self.cmd {
+            CmdSub::Plain(sub) => {
+                while let Some(m) = take(sub, bad) {
+                    latest.take(&m, out);
+                }
+            }
+            CmdSub::Stamped(sub) => {
+                while let Some(m) = take(sub, bad) {
+                    latest.take(&m.twist, out);
+                }
+            }
+        }
+    }
+}
+
+/// The publishers of the ring of `sensors`: none for an empty world or no
+/// sonar, a `LaserScan`, or one `Range` topic a sensor (`<range_prefix>NN`)
+/// in the distro's layout.
+fn ring_publishers(
+    node: &mut RosNode,
+    c: &Ros2Config,
+    sensors: usize,
+    world_empty: bool,
+) -> Result<RangePubs, Ros2Error> {
+    let (t, srel) = (&c.topics, c.qos.sensors_reliable);
+    let names: Vec<String> = (0..sensors)
         .map(|i| format!("{}{i:02}", t.range_prefix))
         .collect();
-    let ranges = match (c.sonar, c.distro, world.is_empty()) {
+    Ok(match (c.sonar, c.distro, world_empty) {
         (_, _, true) | (SonarSource::None, _, _) => RangePubs::None,
         (SonarSource::Scan, _, _) => RangePubs::Scan(Box::new(node.publisher(
             &t.scan,
@@ -134,39 +183,27 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
                 .map(|n| node.publisher(n, types::RANGE, srel))
                 .collect::<Result<_, _>>()?,
         ),
-    };
-    let mut ring = UltrasonicRing::new(ring_params).map_err(|e| Ros2Error::Config {
-        field: "sensors".into(),
-        message: e.to_string(),
-    })?;
-    let p = sc.params();
-    let failures = AtomicU64::new(0);
-    let bad = AtomicU64::new(0);
-    let mut pose = sc.start();
-    let mut command = Command::default();
-    let mut command_at: Option<Instant> = None;
-    let mut out = SimOutcome {
-        steps: 0,
-        commands: 0,
-        commands_refused: 0,
-        pose,
-    };
-    let started = Instant::now();
-    let odom_every = (1.0 / (s.odom_hz * SIM_DT_S)).round().max(1.0) as u64;
-    let joy_every = s.joy_script.as_ref().map_or(1, |j| {
-        (1.0 / (j.rate_hz * SIM_DT_S)).round().max(1.0) as u64
-    });
-    loop {
-        let k = out.steps;
-        let t_s = k as f64 * SIM_DT_S;
-        if s.stop.load(Ordering::Relaxed) || s.duration_s.is_some_and(|d| t_s >= d) {
-            break;
-        }
-        // The latest cmd_vel.
-        let mut on = |tw: &Twist, out: &mut SimOutcome| match command_from_twist(tw) {
+    })
+}
+
+/// The latest `cmd_vel` followed and when it came.
+#[derive(Default)]
+struct LatestCommand {
+    /// The command.
+    command: Command,
+    /// When it came (`None`: none yet).
+    at: Option<Instant>,
+}
+
+impl LatestCommand {
+    /// Takes one `cmd_vel`: a good one is followed from now on, a
+    /// non-finite one refused (and reported, the first five); both counted
+    /// in `out`.
+    fn take(&mut self, tw: &Twist, out: &mut SimOutcome) {
+        match command_from_twist(tw) {
             Ok(cm) => {
-                command = cm;
-                command_at = Some(Instant::now());
+                self.command = cm;
+                self.at = Some(Instant::now());
                 out.commands += 1;
             }
             Err(e) => {
@@ -175,108 +212,93 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
                     eprintln!("ros2-sim: cmd_vel ignored ({e})");
                 }
             }
-        };
-        match &cmd {
-            CmdSub::Plain(sub) => {
-                while let Some(m) = take(sub, &bad) {
-                    on(&m, &mut out);
-                }
-            }
-            CmdSub::Stamped(sub) => {
-                while let Some(m) = take(sub, &bad) {
-                    on(&m.twist, &mut out);
-                }
-            }
         }
-        let fresh = command_at.is_some_and(|at| at.elapsed().as_secs_f64() <= CMD_TIMEOUT_S);
-        let applied = if fresh { command } else { Command::default() };
+    }
+
+    /// The command to apply: the latest, if it is at most
+    /// [`CMD_TIMEOUT_S`] old; else rest.
+    fn applied(&self) -> Command {
+        let fresh = self
+            .at
+            .is_some_and(|at| at.elapsed().as_secs_f64() <= CMD_TIMEOUT_S);
+        if fresh {
+            self.command
+        } else {
+            Command::default()
+        }
+    }
+}
+
+/// Refuses an odometry rate outside [1, 100] Hz.
+fn check_odom_hz(odom_hz: f64) -> Result<(), Ros2Error> {
+    if !(odom_hz.is_finite() && (1.0..=100.0).contains(&odom_hz)) {
+        return Err(Ros2Error::Config {
+            field: "--odom-hz".into(),
+            message: format!("must be in [1, 100], got {odom_hz}"),
+        });
+    }
+    Ok(())
+}
+
+/// Steps of [`SIM_DT_S`] between two messages at `hz` (at least 1).
+fn steps_between(hz: f64) -> u64 {
+    (1.0 / (hz * SIM_DT_S)).round().max(1.0) as u64
+}
+
+/// Runs the simulator (see the module docs).
+pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
+    let c = &s.config;
+    check_odom_hz(s.odom_hz)?;
+    let sc = &s.scenario;
+    let world = sc.world().clone();
+    let ring_params = sc.sensors();
+    let io = SimIo::new(&s, ring_params.count, world.is_empty())?;
+    let mut ring = UltrasonicRing::new(ring_params).map_err(|e| Ros2Error::Config {
+        field: "sensors".into(),
+        message: e.to_string(),
+    })?;
+    let p = sc.params();
+    let failures = AtomicU64::new(0);
+    let bad = AtomicU64::new(0);
+    let mut pose = sc.start();
+    let mut latest = LatestCommand::default();
+    let mut paths_sent = 0usize;
+    let mut out = SimOutcome {
+        steps: 0,
+        commands: 0,
+        commands_refused: 0,
+        pose,
+    };
+    let started = Instant::now();
+    let odom_every = steps_between(s.odom_hz);
+    let joy_every = s
+        .joy_script
+        .as_ref()
+        .map_or(1, |j| steps_between(j.rate_hz));
+    loop {
+        let k = out.steps;
+        let t_s = k as f64 * SIM_DT_S;
+        if s.stop.load(Ordering::Relaxed) || s.duration_s.is_some_and(|d| t_s >= d) {
+            break;
+        }
+        // The latest cmd_vel.
+        io.take_commands(&bad, &mut latest, &mut out);
+        let applied = latest.applied();
         if k % odom_every == 0 {
-            let header = Header::now(&c.frames.odom);
-            publish(
-                &odom_pub,
-                Odometry {
-                    header,
-                    child_frame_id: c.frames.base.clone(),
-                    pose: PoseWithCovariance {
-                        pose: pose_msg(pose.x_m, pose.y_m, pose.heading_rad),
-                        ..PoseWithCovariance::default()
-                    },
-                    twist: TwistWithCovariance {
-                        twist: Twist {
-                            linear: Vector3 {
-                                x: applied.v_mps,
-                                y: 0.0,
-                                z: 0.0,
-                            },
-                            angular: Vector3 {
-                                x: 0.0,
-                                y: 0.0,
-                                z: applied.omega_radps,
-                            },
-                        },
-                        ..TwistWithCovariance::default()
-                    },
-                },
-                &failures,
-            );
+            publish(&io.odom, odometry_msg(c, pose, applied), &failures);
         }
         if ring.update(t_s, &world, pose.position_in_world(), pose.heading_rad) {
-            publish_ring(&ranges, &ring, pose, &world, c, &failures);
+            publish_ring(&io.ranges, &ring, pose, &world, c, &failures);
         }
-        if let (Some(j), Some(jp)) = (&s.joy_script, &joy_pub) {
+        if let (Some(j), Some(jp)) = (&s.joy_script, &io.joy) {
             if k % joy_every == 0 {
-                let (fx, fy) = if t_s < j.duration_s {
-                    Some(j.at(t_s))
-                } else {
-                    match j.at_end {
-                        AtEnd::Neutral => Some((0.0, 0.0)),
-                        AtEnd::Hold => Some(j.at(j.duration_s)),
-                        AtEnd::Silent | AtEnd::Disconnect => None,
-                    }
-                }
-                .map_or((f64::NAN, f64::NAN), |v| v);
-                if fx.is_finite() {
-                    let map = &c.joy;
-                    let n = map.axis_forward.max(map.axis_sideways) + 1;
-                    let mut axes = vec![0.0f32; n];
-                    axes[map.axis_forward] = (fx / p.stick.fx_max * map.scale_forward) as f32;
-                    axes[map.axis_sideways] = (fy / p.stick.fy_max * map.scale_sideways) as f32;
-                    let mut buttons = vec![0i32; (map.deadman_button.max(0) + 1) as usize];
-                    if map.deadman_button >= 0 {
-                        buttons[map.deadman_button as usize] = 1;
-                    }
-                    publish(
-                        jp,
-                        Joy {
-                            header: Header::now(&c.frames.base),
-                            axes,
-                            buttons,
-                        },
-                        &failures,
-                    );
+                if let Some(joy) = scripted_joy(j, t_s, c, &p) {
+                    publish(jp, joy, &failures);
                 }
             }
         }
-        if let Some(pp) = &path_pub {
-            while let Some((at, pts)) = s.paths.get(paths_sent) {
-                if *at > t_s {
-                    break;
-                }
-                let header = Header::now(&c.frames.odom);
-                let poses = pts
-                    .iter()
-                    .map(|p| crate::msgs::geometry::PoseStamped {
-                        header: header.clone(),
-                        pose: pose_msg(p[0], p[1], 0.0),
-                    })
-                    .collect();
-                publish(pp, crate::msgs::nav::Path { header, poses }, &failures);
-                eprintln!(
-                    "ros2-sim: published a path of {} poses at {t_s:.2} s",
-                    pts.len()
-                );
-                paths_sent += 1;
-            }
+        if let Some(pp) = &io.path {
+            publish_due_paths(pp, &s.paths, &mut paths_sent, t_s, c, &failures);
         }
         pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
         out.steps += 1;
@@ -288,6 +310,105 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         }
     }
     Ok(out)
+}
+
+/// The `odom` message: `pose` in the odometry frame, the `applied`
+/// command as the twist in the body frame.
+fn odometry_msg(c: &Ros2Config, pose: Pose2, applied: Command) -> Odometry {
+    let header = Header::now(&c.frames.odom);
+    Odometry {
+        header,
+        child_frame_id: c.frames.base.clone(),
+        pose: PoseWithCovariance {
+            pose: pose_msg(pose.x_m, pose.y_m, pose.heading_rad),
+            ..PoseWithCovariance::default()
+        },
+        twist: TwistWithCovariance {
+            twist: Twist {
+                linear: Vector3 {
+                    x: applied.v_mps,
+                    y: 0.0,
+                    z: 0.0,
+                },
+                angular: Vector3 {
+                    x: 0.0,
+                    y: 0.0,
+                    z: applied.omega_radps,
+                },
+            },
+            ..TwistWithCovariance::default()
+        },
+    }
+}
+
+/// The script's stick at `t_s`, controller units; after its end as
+/// `at_end` says: neutral, the last value held, or NaN (no more `Joy`).
+fn script_stick(j: &Script, t_s: f64) -> (f64, f64) {
+    if t_s < j.duration_s {
+        Some(j.at(t_s))
+    } else {
+        match j.at_end {
+            AtEnd::Neutral => Some((0.0, 0.0)),
+            AtEnd::Hold => Some(j.at(j.duration_s)),
+            AtEnd::Silent | AtEnd::Disconnect => None,
+        }
+    }
+    .map_or((f64::NAN, f64::NAN), |v| v)
+}
+
+/// The `Joy` of the script at `t_s` (none once it has fallen silent): the
+/// forward and sideways sticks as fractions of the full stick of `p`
+/// times the mapping's scales, on the mapped axes, the deadman held.
+fn scripted_joy(j: &Script, t_s: f64, c: &Ros2Config, p: &EpcParams) -> Option<Joy> {
+    let (fx, fy) = script_stick(j, t_s);
+    if !fx.is_finite() {
+        return None;
+    }
+    let map = &c.joy;
+    let n = map.axis_forward.max(map.axis_sideways) + 1;
+    let mut axes = vec![0.0f32; n];
+    axes[map.axis_forward] = (fx / p.stick.fx_max * map.scale_forward) as f32;
+    axes[map.axis_sideways] = (fy / p.stick.fy_max * map.scale_sideways) as f32;
+    let mut buttons = vec![0i32; (map.deadman_button.max(0) + 1) as usize];
+    if map.deadman_button >= 0 {
+        buttons[map.deadman_button as usize] = 1;
+    }
+    Some(Joy {
+        header: Header::now(&c.frames.base),
+        axes,
+        buttons,
+    })
+}
+
+/// Publishes on `set_guide_path` the paths whose time has come by `t_s`
+/// (from `paths[*sent]` on), each a list of poses in the odometry frame.
+fn publish_due_paths(
+    pp: &Publisher<crate::msgs::nav::Path>,
+    paths: &[(f64, Vec<[f64; 2]>)],
+    sent: &mut usize,
+    t_s: f64,
+    c: &Ros2Config,
+    failures: &AtomicU64,
+) {
+    while let Some((at, pts)) = paths.get(*sent) {
+        if *at > t_s {
+            break;
+        }
+        let header = Header::now(&c.frames.odom);
+        let poses = pts
+            .iter()
+            .map(|p| crate::msgs::geometry::PoseStamped {
+                header: header.clone(),
+                pose: pose_msg(p[0], p[1], 0.0),
+            })
+            .collect();
+        publish(pp, crate::msgs::nav::Path { header, poses }, failures);
+        eprintln!(
+            "ros2-sim: published a path of {} poses at {t_s:.2} s",
+            pts.len()
+        );
+        *sent += 1;
+    }
 }
 
 fn publish_ring(

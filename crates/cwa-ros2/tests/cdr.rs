@@ -1,4 +1,4 @@
-//! Issue 13: the messages' CDR encodings against their IDL definitions
+//! The messages' CDR encodings against their IDL definitions
 //! (ros2/common_interfaces): field order, types, alignment, lengths. Each
 //! expected byte string is written out by hand from the `.msg` file (CDR
 //! little-endian, alignment from the payload's start, strings with their
@@ -40,7 +40,7 @@ fn header(sec: i32, nanosec: u32, frame: &str) -> Header {
 }
 
 #[test]
-fn issue_13_twist_is_six_doubles() {
+fn twist_is_six_doubles() {
     // geometry_msgs/Twist: Vector3 linear, Vector3 angular (float64 x, y, z).
     let t = Twist {
         linear: Vector3 {
@@ -58,7 +58,7 @@ fn issue_13_twist_is_six_doubles() {
 }
 
 #[test]
-fn issue_13_joy_header_string_and_sequences() {
+fn joy_header_string_and_sequences() {
     // std_msgs/Header {Time {int32 sec, uint32 nanosec}, string frame_id},
     // float32[] axes, int32[] buttons.
     let j = Joy {
@@ -77,7 +77,7 @@ fn issue_13_joy_header_string_and_sequences() {
 }
 
 #[test]
-fn issue_13_range_with_and_without_variance() {
+fn range_with_and_without_variance() {
     // sensor_msgs/Range: Header, uint8 radiation_type, float32
     // field_of_view, min_range, max_range, range (, float32 variance:
     // Iron and later).
@@ -104,7 +104,7 @@ fn issue_13_range_with_and_without_variance() {
 }
 
 #[test]
-fn issue_13_odometry_aligns_the_doubles_after_the_strings() {
+fn odometry_aligns_the_doubles_after_the_strings() {
     // nav_msgs/Odometry: Header, string child_frame_id,
     // PoseWithCovariance {Pose {Point, Quaternion}, float64[36]},
     // TwistWithCovariance {Twist, float64[36]}.
@@ -149,7 +149,7 @@ fn issue_13_odometry_aligns_the_doubles_after_the_strings() {
 }
 
 #[test]
-fn issue_13_path_and_diagnostics_sequences_of_structs() {
+fn path_and_diagnostics_sequences_of_structs() {
     // nav_msgs/Path: Header, PoseStamped[] poses.
     let p = Path {
         header: header(0, 0, ""),

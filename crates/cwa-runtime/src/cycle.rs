@@ -55,7 +55,7 @@ impl Cycle {
     ///    force on its curve (section 5.4.1) and the danger state (`d < r_s`,
     ///    Fig. 5.10);
     /// 3. the path-error force `F_pe = −p·l` in the chair frame and
-    ///    `F_FB = F_pe + F_ob`, saturated at `F_max = 2.5` (note 13).
+    ///    `F_FB = F_pe + F_ob`, saturated at `F_max = 2.5` (thesis note 13).
     ///
     /// Every number in the report is finite.
     pub fn step(&mut self, input: &CycleInput<'_>) -> CycleReport {

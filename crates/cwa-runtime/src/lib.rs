@@ -20,6 +20,7 @@ mod cycle;
 mod error;
 pub mod live;
 mod report;
+pub mod script;
 pub mod supervisor;
 pub mod tick;
 

@@ -17,9 +17,9 @@ pub struct CycleReport {
     pub danger: bool,
     /// Obstacle force `F_ob` in the chair frame (section 5.4.1), `[x, y]`.
     pub f_ob_in_chair: [f64; 2],
-    /// Path-error force `F_pe` in the chair frame (note 13), `[x, y]`.
+    /// Path-error force `F_pe` in the chair frame (thesis note 13), `[x, y]`.
     pub f_pe_in_chair: [f64; 2],
     /// Feedback force `F_FB = F_pe + F_ob`, saturated at `F_max`, chair
-    /// frame (note 13): felt on the stick, never fed to the chair.
+    /// frame (thesis note 13): felt on the stick, never fed to the chair.
     pub f_fb_in_chair: [f64; 2],
 }

@@ -2,7 +2,7 @@
 //!
 //! Pure: it takes the latest stick frame (with the time it arrived, on the
 //! loop's monotonic clock) and the time now, and decides the stick to apply
-//! and the safety state. The rules (issue 10):
+//! and the safety state. The rules:
 //!
 //! * **No client** or **stale input** (no valid frame for `stale_ms`, or the
 //!   link lost): the target speed is 0 — the chair slows at the

@@ -24,6 +24,17 @@ pub enum SimError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A data file (a trace) that does not parse: the file, its 1-based
+    /// line and what is wrong.
+    #[error("{file}:{line}: {message}")]
+    Data {
+        /// The file.
+        file: String,
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// Drawing a plot failed.
     #[error("plot {path}: {message}")]
     Plot {

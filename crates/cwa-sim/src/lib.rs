@@ -16,7 +16,10 @@
 pub mod driver;
 mod error;
 pub mod files;
-pub mod input;
+/// Scripted stick input: the runtime's keyframes (one type for every script).
+pub mod input {
+    pub use cwa_runtime::script::{value_at, Interpolation, Keyframe, StickScript};
+}
 pub mod live;
 mod output;
 pub mod plant;
@@ -26,6 +29,7 @@ mod run;
 pub mod scenario;
 mod summary;
 mod trace;
+pub mod trace_reader;
 mod trail;
 pub mod unicycle;
 

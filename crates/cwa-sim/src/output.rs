@@ -199,116 +199,178 @@ impl Expectations {
     /// all hold). A run with no step fails every expectation: there is
     /// nothing to check.
     pub fn failures(&self, s: &Summary) -> Vec<String> {
-        let mut f = Vec::new();
         if s.steps == 0 {
-            f.push("the run has no step: nothing to check".to_string());
-            return f;
+            return vec!["the run has no step: nothing to check".to_string()];
         }
-        if let Some(want) = self.reached_end {
-            if s.reached_end != want {
-                f.push(format!(
-                    "reached_end is {} (expected {want})",
-                    s.reached_end
-                ));
-            }
-        }
-        if let Some(b) = self.final_abs_lateral_error_m_below {
-            if s.final_lateral_error_m.abs() >= b {
-                f.push(format!(
-                    "|final_lateral_error_m| = {:.4} is not below {b}",
-                    s.final_lateral_error_m.abs()
-                ));
-            }
-        }
-        if let Some(b) = self.max_abs_lateral_error_m_below {
-            if s.max_abs_lateral_error_m >= b {
-                f.push(format!(
-                    "max_abs_lateral_error_m = {:.4} is not below {b}",
-                    s.max_abs_lateral_error_m
-                ));
-            }
-        }
-        if let Some(b) = self.max_abs_lateral_error_m_above {
-            if s.max_abs_lateral_error_m <= b {
-                f.push(format!(
-                    "max_abs_lateral_error_m = {:.4} is not above {b}",
-                    s.max_abs_lateral_error_m
-                ));
-            }
-        }
-        if let Some(n) = self.singular_steps_at_least {
-            if s.singular_steps < n {
-                f.push(format!(
-                    "singular_steps = {} is fewer than {n}",
-                    s.singular_steps
-                ));
-            }
-        }
-        if let Some(n) = self.singular_steps_at_most {
-            if s.singular_steps > n {
-                f.push(format!(
-                    "singular_steps = {} is more than {n}",
-                    s.singular_steps
-                ));
-            }
-        }
-        if let Some(n) = self.singular_entries_at_most {
-            if s.singular_entries > n {
-                f.push(format!(
-                    "singular_entries = {} is more than {n}",
-                    s.singular_entries
-                ));
-            }
-        }
-        if let Some(d) = self.danger {
-            if (s.danger_steps > 0) != d {
-                f.push(format!(
-                    "danger = {d} expected, but the chair was in danger for {} steps",
-                    s.danger_steps
-                ));
-            }
-        }
-        if let Some(b) = self.backward_distance_m_above {
-            if s.backward_distance_m <= b {
-                f.push(format!(
-                    "backward_distance_m = {:.3} is not above {b}",
-                    s.backward_distance_m
-                ));
-            }
-        }
-        if let Some([lo, hi]) = self.final_lateral_error_m_between {
-            if !(lo..=hi).contains(&s.final_lateral_error_m) {
-                f.push(format!(
-                    "final_lateral_error_m = {:.4} is not in [{lo}, {hi}]",
-                    s.final_lateral_error_m
-                ));
-            }
-        }
-        if let Some(want) = self.collided {
-            if s.collided != want {
-                f.push(format!(
-                    "collided is {} (expected {want}){}",
-                    s.collided,
-                    s.first_collision_t_s
-                        .map_or(String::new(), |t| format!(", first at {t:.2} s"))
-                ));
-            }
-        }
-        if let Some(b) = self.min_clearance_m_above {
-            match s.min_clearance_m {
-                Some(m) if m > b => {}
-                m => f.push(format!("min_clearance_m = {m:?} is not above {b}")),
-            }
-        }
-        if let Some(b) = self.final_front_to_target_m_below {
-            match s.final_front_to_target_m {
-                Some(d) if d < b => {}
-                d => f.push(format!("final_front_to_target_m = {d:?} is not below {b}")),
-            }
-        }
+        let mut f = Failures::default();
+        f.flag("reached_end", s.reached_end, self.reached_end, String::new);
+        f.below(
+            "|final_lateral_error_m|",
+            s.final_lateral_error_m.abs(),
+            self.final_abs_lateral_error_m_below,
+            4,
+        );
+        let max_lateral = s.max_abs_lateral_error_m;
+        f.below(
+            "max_abs_lateral_error_m",
+            max_lateral,
+            self.max_abs_lateral_error_m_below,
+            4,
+        );
+        f.above(
+            "max_abs_lateral_error_m",
+            max_lateral,
+            self.max_abs_lateral_error_m_above,
+            4,
+        );
+        f.at_least(
+            "singular_steps",
+            s.singular_steps,
+            self.singular_steps_at_least,
+        );
+        f.at_most(
+            "singular_steps",
+            s.singular_steps,
+            self.singular_steps_at_most,
+        );
+        f.at_most(
+            "singular_entries",
+            s.singular_entries,
+            self.singular_entries_at_most,
+        );
+        f.danger(s.danger_steps, self.danger);
+        f.above(
+            "backward_distance_m",
+            s.backward_distance_m,
+            self.backward_distance_m_above,
+            3,
+        );
+        f.within(
+            "final_lateral_error_m",
+            s.final_lateral_error_m,
+            self.final_lateral_error_m_between,
+        );
+        f.flag("collided", s.collided, self.collided, || {
+            s.first_collision_t_s
+                .map_or(String::new(), |t| format!(", first at {t:.2} s"))
+        });
+        f.some_above(
+            "min_clearance_m",
+            s.min_clearance_m,
+            self.min_clearance_m_above,
+        );
+        f.some_below(
+            "final_front_to_target_m",
+            s.final_front_to_target_m,
+            self.final_front_to_target_m_below,
+        );
         if s.invalid_steps > 0 {
-            f.push(format!("{} steps had invalid input", s.invalid_steps));
+            f.0.push(format!("{} steps had invalid input", s.invalid_steps));
         }
-        f
+        f.0
+    }
+}
+
+/// The sentences of the expectations a summary fails, in the order they
+/// are checked. Each check does nothing when its expectation is not set.
+#[derive(Debug, Default)]
+struct Failures(Vec<String>);
+
+impl Failures {
+    /// `name` is `value`, expected `want`; `detail` is appended to the
+    /// sentence.
+    fn flag(
+        &mut self,
+        name: &str,
+        value: bool,
+        want: Option<bool>,
+        detail: impl FnOnce() -> String,
+    ) {
+        if let Some(want) = want {
+            if value != want {
+                self.0
+                    .push(format!("{name} is {value} (expected {want}){}", detail()));
+            }
+        }
+    }
+
+    /// `value` (shown with `decimals`) must be below `bound`.
+    fn below(&mut self, name: &str, value: f64, bound: Option<f64>, decimals: usize) {
+        if let Some(b) = bound {
+            if value >= b {
+                self.0
+                    .push(format!("{name} = {value:.decimals$} is not below {b}"));
+            }
+        }
+    }
+
+    /// `value` (shown with `decimals`) must be above `bound`.
+    fn above(&mut self, name: &str, value: f64, bound: Option<f64>, decimals: usize) {
+        if let Some(b) = bound {
+            if value <= b {
+                self.0
+                    .push(format!("{name} = {value:.decimals$} is not above {b}"));
+            }
+        }
+    }
+
+    /// `value` (shown with 4 decimals) must be in `[lo, hi]`.
+    fn within(&mut self, name: &str, value: f64, range: Option<[f64; 2]>) {
+        if let Some([lo, hi]) = range {
+            if !(lo..=hi).contains(&value) {
+                self.0
+                    .push(format!("{name} = {value:.4} is not in [{lo}, {hi}]"));
+            }
+        }
+    }
+
+    /// Whether the chair was in danger (it was for `danger_steps` steps)
+    /// must be `want`.
+    fn danger(&mut self, danger_steps: u64, want: Option<bool>) {
+        if let Some(d) = want {
+            if (danger_steps > 0) != d {
+                self.0.push(format!(
+                    "danger = {d} expected, but the chair was in danger for {danger_steps} steps"
+                ));
+            }
+        }
+    }
+
+    /// The count `value` must be at least `bound`.
+    fn at_least(&mut self, name: &str, value: u64, bound: Option<u64>) {
+        if let Some(n) = bound {
+            if value < n {
+                self.0.push(format!("{name} = {value} is fewer than {n}"));
+            }
+        }
+    }
+
+    /// The count `value` must be at most `bound`.
+    fn at_most(&mut self, name: &str, value: u64, bound: Option<u64>) {
+        if let Some(n) = bound {
+            if value > n {
+                self.0.push(format!("{name} = {value} is more than {n}"));
+            }
+        }
+    }
+
+    /// `value` must be there and above `bound`.
+    fn some_above(&mut self, name: &str, value: Option<f64>, bound: Option<f64>) {
+        if let Some(b) = bound {
+            match value {
+                Some(m) if m > b => {}
+                m => self.0.push(format!("{name} = {m:?} is not above {b}")),
+            }
+        }
+    }
+
+    /// `value` must be there and below `bound`.
+    fn some_below(&mut self, name: &str, value: Option<f64>, bound: Option<f64>) {
+        if let Some(b) = bound {
+            match value {
+                Some(d) if d < b => {}
+                d => self.0.push(format!("{name} = {d:?} is not below {b}")),
+            }
+        }
     }
 }

@@ -202,7 +202,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, SimError> {
 /// bounded whatever the duration.
 ///
 /// At each step `t = k·dt` the stick script is read, the simulated ring
-/// updates at its rate, the runtime's [`Cycle`] computes the command and
+/// updates at its rate, the runtime's [`Cycle`](cwa_runtime::Cycle) computes the command and
 /// the forces from the current pose, and the unicycle is integrated
 /// exactly over `dt`, with the `[disturbance]` curvature added. The world's
 /// ground truth (clearance, collision, distance to the target line) is

@@ -64,7 +64,7 @@ pub struct TraceRow {
     pub collided: bool,
     /// Obstacle force in the chair frame (section 5.4.1).
     pub f_ob_in_chair: [f64; 2],
-    /// Feedback force `F_FB = F_pe + F_ob`, saturated, chair frame (note 13).
+    /// Feedback force `F_FB = F_pe + F_ob`, saturated, chair frame (thesis note 13).
     pub f_fb_in_chair: [f64; 2],
     /// Footprint front border to the target line, m (NaN: no line).
     pub front_to_target_m: f64,

@@ -1,4 +1,4 @@
-//! Backing along a curved path from an offset converges (Fig. 3.27, note 7).
+//! Backing along a curved path from an offset converges (Fig. 3.27, thesis note 7).
 
 mod common;
 use common::*;

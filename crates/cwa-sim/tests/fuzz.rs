@@ -1,4 +1,4 @@
-//! Issue 9: proptest-driven fuzzing of the scenario, path-file and
+//! Proptest-driven fuzzing of the scenario, path-file and
 //! preset-file parsers and of `Controller::step`.
 //!
 //! Each target takes a corpus (the example files), mutates it (bytes,
@@ -95,7 +95,7 @@ fn corpus(dir: &str, ext: &str) -> Vec<String> {
     v
 }
 
-/// Values that broke things before (issue 9) and their neighbours.
+/// Values that broke things before and their neighbours.
 const EXTREMES: [&str; 14] = [
     "1e308",
     "-1e308",

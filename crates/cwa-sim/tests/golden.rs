@@ -1,4 +1,4 @@
-//! Issue 9, item 6: golden summaries of the example scenarios, checked in
+//! Golden summaries of the example scenarios, checked in
 //! under `examples/scenarios/golden/`, compared with a tolerance, so that a
 //! change of behaviour shows in review. After an intended change, refresh
 //! them with `CWA_BLESS=1 cargo test -p cwa-sim --test golden` and review
@@ -40,7 +40,7 @@ fn close(a: &serde_json::Value, b: &serde_json::Value, key: &str, out: &mut Vec<
 }
 
 #[test]
-fn issue_9_example_summaries_match_their_golden_files() {
+fn example_summaries_match_their_golden_files() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios");
     let golden = root.join("golden");
     let bless = std::env::var_os("CWA_BLESS").is_some();

@@ -1,4 +1,4 @@
-//! Issue 10: the real-time loop allocates nothing per cycle (a counting allocator
+//! The real-time loop allocates nothing per cycle (a counting allocator
 //! on the loop's thread watches the whole run), keeps its rate, and holds the chair at
 //! rest without a driver.
 
@@ -100,7 +100,7 @@ fn drive_lab<B: cwa_runtime::live::Base, S: cwa_runtime::live::Sensors>(
 }
 
 #[test]
-fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
+fn the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     let sc = Scenario::parse(LAB, "lab", None).unwrap();
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
@@ -157,11 +157,11 @@ fn issue_10_the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     assert!(out.stats.count() > 500);
 }
 
-/// Issue 10: a failure inside the cycle (here the base's odometry) gives an
+/// A failure inside the cycle (here the base's odometry) gives an
 /// emergency stop — zero wheel speeds at once — named as such and reported
 /// as a fault.
 #[test]
-fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
+fn a_fault_in_the_cycle_is_an_emergency_stop() {
     use cwa_control::{Command, Pose2, WheelSpeeds};
     use cwa_runtime::live::{Base, BaseError, NoSensors};
     use cwa_runtime::Safety;
@@ -218,11 +218,11 @@ fn issue_10_a_fault_in_the_cycle_is_an_emergency_stop() {
         .all(|r| r.safety == Safety::Fault));
 }
 
-/// Issue 10: each cycle's sonar readings are in its record; a ring that
+/// Each cycle's sonar readings are in its record; a ring that
 /// reports more readings than a record holds is a fault, and the chair
 /// stops rather than record part of the ring.
 #[test]
-fn issue_10_sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
+fn sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
     use cwa_runtime::live::{Sensors, MAX_RECORDED_SENSORS};
     use cwa_runtime::Safety;
     use cwa_world::Echo;

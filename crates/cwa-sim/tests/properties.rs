@@ -134,13 +134,13 @@ fn stick_value() -> impl Strategy<Value = f64> {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
-    /// Issue 9: for every law and every preset, from random starts near a
+    /// For every law and every preset, from random starts near a
     /// random path, with random sticks (bad values included) in every mode:
     /// every command is finite, `|v| ≤ v_max`, `|ω| ≤ ω_max`, no wheel
     /// exceeds `wheel_max`, and the speed changes by at most `a_max · dt`
     /// a cycle unless the cycle is a named emergency stop.
     #[test]
-    fn issue_9_every_law_and_preset_keeps_the_limits(
+    fn every_law_and_preset_keeps_the_limits(
         path in smooth_path(30.0),
         preset_i in 0usize..5,
         law_i in 0usize..4,

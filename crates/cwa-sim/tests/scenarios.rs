@@ -26,7 +26,7 @@ fn every_example_scenario_meets_its_expectations() {
             .rows
             .iter()
             .all(|r| r.v_mps.is_finite() && r.omega_radps.is_finite()));
-        // Issue 8: with the exit guard, at most one entry into the singular
+        // With the exit guard, at most one entry into the singular
         // region per start and per reversal of the push.
         let allowed = 1
             + reversals(result.trace.rows.iter().map(|r| r.fx))

@@ -1,4 +1,4 @@
-//! Singular starts (section 3.6.5, Fig. 3.22, note 10): the chair turns on
+//! Singular starts (section 3.6.5, Fig. 3.22, thesis note 10): the chair turns on
 //! the spot, leaves the region and reaches the path.
 
 mod common;
@@ -86,11 +86,11 @@ fn no_push_no_motion_even_in_the_region() {
         .all(|row| row.v_mps == 0.0 && row.omega_radps == 0.0 && row.singular_case == 0));
 }
 
-/// Issue 8, item 2: the literal law steers straight back into the region
+/// The literal law steers straight back into the region
 /// it has just left; the exit guard stops that. Counted by
 /// `singular_entries`.
 #[test]
-fn issue_8_exit_guard_stops_the_chatter_of_the_literal_law() {
+fn exit_guard_stops_the_chatter_of_the_literal_law() {
     let path = cwa_path::builder::straight(120.0).unwrap();
     let mut literal_entries = Vec::new();
     for (off, deg) in [(3.0, 85.0), (5.0, 60.0), (5.0, 80.0), (-2.0, -85.0)] {
@@ -143,12 +143,12 @@ fn issue_8_exit_guard_stops_the_chatter_of_the_literal_law() {
     );
 }
 
-/// Issue 8, item 3: cases ② and ④ end to end. A backward push with the
+/// Cases ② and ④ end to end. A backward push with the
 /// chair square to the path: it backs while turning towards the path's
 /// forward tangent, leaves the region with its heading forward, then backs
-/// along the path (Fig. 3.22, note 7).
+/// along the path (Fig. 3.22, thesis note 7).
 #[test]
-fn issue_8_backward_cases_back_while_turning_then_back_along_the_path() {
+fn backward_cases_back_while_turning_then_back_along_the_path() {
     let path = cwa_path::builder::straight(30.0).unwrap();
     for (deg, case, fx, fy) in [
         (88.0, 2u8, -8.0, 0.0),
@@ -194,10 +194,10 @@ fn issue_8_backward_cases_back_while_turning_then_back_along_the_path() {
     }
 }
 
-/// Issue 8, item 3: cases ① and ③ turn on the spot towards the forward
+/// Cases ① and ③ turn on the spot towards the forward
 /// tangent, then drive forward.
 #[test]
-fn issue_8_forward_cases_turn_on_the_spot_then_drive_forward() {
+fn forward_cases_turn_on_the_spot_then_drive_forward() {
     let path = cwa_path::builder::straight(30.0).unwrap();
     for (deg, case) in [(88.0, 1u8), (-88.0, 3)] {
         let start = pose_on(&path, 5.0, 0.0, f64::to_radians(deg));

@@ -1,5 +1,5 @@
 //! Steady state of a sideways push: l_ss = β|F_y|/P, λ = 0.5 (eqs. 3.25–3.26,
-//! Fig. 3.19, note 8), on the side the user pushed, forward and backward.
+//! Fig. 3.19, thesis note 8), on the side the user pushed, forward and backward.
 
 mod common;
 use common::*;

@@ -164,12 +164,12 @@ fn bad_world_definitions_name_the_obstacle_and_key() {
     );
 }
 
-/// Issue 8, item 5: the security region (Fig. 5.10). A round obstacle
+/// The security region (Fig. 5.10). A round obstacle
 /// dead ahead on a straight path: the chair is first in danger when its
 /// VCP comes within r_s of the obstacle's surface, which a closed form
 /// gives (`x_c − ρ − r_s` at 1 m/s), to within one 10 Hz sensor update.
 #[test]
-fn issue_8_danger_starts_when_an_echo_enters_the_security_region() {
+fn danger_starts_when_an_echo_enters_the_security_region() {
     let text = r#"
 name = "danger"
 [path]
@@ -230,17 +230,17 @@ obstacles = [{ name = "post", shape = "circle", x_m = 5.0, y_m = 0.0, radius_m =
     );
 }
 
-/// Issue 8, item 5: one mapping from the device's units to the stick, so
+/// One mapping from the device's units to the stick, so
 /// full deflection of the force-feedback joystick is full speed.
 #[test]
-fn issue_8_full_device_deflection_gives_full_speed() {
+fn full_device_deflection_gives_full_speed() {
     use cwa_control::{preset, Controller, Mode, Pose2, StickInput};
     use cwa_world::feedback::stick_from_device;
     use std::sync::Arc;
     let path = Arc::new(cwa_path::builder::straight(50.0).unwrap());
     for name in cwa_control::PRESET_NAMES {
         let pre = preset(name).unwrap();
-        // Handle fully forward: Y = −1000 (note 12: Y down).
+        // Handle fully forward: Y = −1000 (thesis note 12: Y down).
         let f =
             stick_from_device(0.0, -1000.0, pre.epc.stick.fx_max, pre.epc.stick.fy_max).unwrap();
         for mode in [Mode::Free, Mode::Constrained, Mode::Elastic] {

@@ -16,7 +16,7 @@ use axum::Json;
 use cwa_control::Mode;
 use cwa_path::fit::{fit_polyline, FitOptions};
 use cwa_path::walkthrough::{renew, thin_by_distance};
-use cwa_path::Vec2;
+use cwa_path::{GuidePath, PathError, Vec2};
 use serde::Deserialize;
 use serde_json::json;
 use std::time::Duration;
@@ -119,44 +119,17 @@ pub async fn stop(
 ) -> Response {
     let b = body.map(|Json(b)| b).unwrap_or_default();
     let every_m = b.every_m.unwrap_or(0.5);
-    if let Some(n) = b.fit.filter(|n| *n > MAX_FIT_POINTS) {
-        return error(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            format!("fit: at most {MAX_FIT_POINTS} control points, got {n}"),
-            None,
-        );
-    }
-    if st.heavy.busy(addr.ip()) {
-        return error(
-            StatusCode::TOO_MANY_REQUESTS,
-            "one heavy request at a time: wait for the last one's answer",
-            None,
-        );
+    if let Err(r) = admit(&st, addr.ip(), b.fit) {
+        return r;
     }
     // A copy of the recording: it ends only once the job has run, so that a
     // refused request loses nothing.
-    let active = match st.wtp.lock() {
-        Ok(rec) => rec.active.as_ref().map(|a| (a.id, a.mode, a.trail.clone())),
-        Err(_) => {
-            return error(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                "the recording is unavailable",
-                None,
-            )
-        }
-    };
-    let Some((id, mode, trail)) = active else {
-        return error(StatusCode::CONFLICT, "no walk-through recording runs", None);
-    };
-    let end = |st: &WebState| {
-        if let Ok(mut rec) = st.wtp.lock() {
-            if rec.active.as_ref().is_some_and(|a| a.id == id) {
-                rec.active = None;
-            }
-        }
+    let (id, mode, trail) = match recording_copy(&st) {
+        Ok(a) => a,
+        Err(r) => return r,
     };
     if trail.len() < 2 {
-        end(&st);
+        end_recording(&st, id);
         return error(
             StatusCode::UNPROCESSABLE_ENTITY,
             format!(
@@ -184,25 +157,20 @@ pub async fn stop(
     let (fit, smooth) = (b.fit, b.smooth.unwrap_or(0.0));
     let recorded = trail.len();
     let job = move || {
-        Ok(match (&path, fit) {
-            (Some(path), _) => renew(path, &trail, every_m),
-            (None, Some(n)) => fit_polyline(
-                &trail,
-                &FitOptions {
-                    control_points: n,
-                    smoothing: smooth,
-                },
-            )
-            .map(|f| f.path.control_points().to_vec()),
-            (None, None) => thin_by_distance(&trail, every_m),
-        })
+        Ok(control_points(
+            path.as_deref(),
+            &trail,
+            every_m,
+            fit,
+            smooth,
+        ))
     };
     let points = match st.heavy.run(addr.ip(), job).await {
         Ok(p) => p,
         // Not run (refused, or no thread): the recording goes on.
         Err(r) => return r,
     };
-    end(&st);
+    end_recording(&st, id);
     match points {
         Ok(p) => Json(json!({
             "control_points": p.iter().map(|v| [v.x, v.y]).collect::<Vec<_>>(),
@@ -212,5 +180,76 @@ pub async fn stop(
         }))
         .into_response(),
         Err(e) => error(StatusCode::UNPROCESSABLE_ENTITY, e.to_string(), None),
+    }
+}
+
+/// Whether a stop request may go on: a fit of at most [`MAX_FIT_POINTS`]
+/// control points, and no other heavy request of the client running; the
+/// refusal otherwise.
+fn admit(st: &WebState, ip: std::net::IpAddr, fit: Option<usize>) -> Result<(), Response> {
+    if let Some(n) = fit.filter(|n| *n > MAX_FIT_POINTS) {
+        return Err(error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            format!("fit: at most {MAX_FIT_POINTS} control points, got {n}"),
+            None,
+        ));
+    }
+    if st.heavy.busy(ip) {
+        return Err(error(
+            StatusCode::TOO_MANY_REQUESTS,
+            "one heavy request at a time: wait for the last one's answer",
+            None,
+        ));
+    }
+    Ok(())
+}
+
+/// A copy of the running recording: its id, the mode it was started in
+/// and its trail; the refusal when none runs or the state is unavailable.
+fn recording_copy(st: &WebState) -> Result<(u64, Mode, Vec<Vec2>), Response> {
+    let active = match st.wtp.lock() {
+        Ok(rec) => rec.active.as_ref().map(|a| (a.id, a.mode, a.trail.clone())),
+        Err(_) => {
+            return Err(error(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "the recording is unavailable",
+                None,
+            ))
+        }
+    };
+    active.ok_or_else(|| error(StatusCode::CONFLICT, "no walk-through recording runs", None))
+}
+
+/// Ends recording `id`, if it is still the one running.
+fn end_recording(st: &WebState, id: u64) {
+    if let Ok(mut rec) = st.wtp.lock() {
+        if rec.active.as_ref().is_some_and(|a| a.id == id) {
+            rec.active = None;
+        }
+    }
+}
+
+/// The control points of a `trail`: with the `path` followed (Elastic
+/// Mode), the path renewed by the deviation; otherwise a least-squares fit
+/// of `fit` control points with smoothing `smooth`, or the trail thinned
+/// to one point every `every_m`.
+fn control_points(
+    path: Option<&GuidePath>,
+    trail: &[Vec2],
+    every_m: f64,
+    fit: Option<usize>,
+    smooth: f64,
+) -> Result<Vec<Vec2>, PathError> {
+    match (path, fit) {
+        (Some(path), _) => renew(path, trail, every_m),
+        (None, Some(n)) => fit_polyline(
+            trail,
+            &FitOptions {
+                control_points: n,
+                smoothing: smooth,
+            },
+        )
+        .map(|f| f.path.control_points().to_vec()),
+        (None, None) => thin_by_distance(trail, every_m),
     }
 }

@@ -1,5 +1,5 @@
-//! The feedback force on the force-feedback joystick (section 5.4, note 13)
-//! and the device's units (section 5.3.3, note 12).
+//! The feedback force on the force-feedback joystick (section 5.4, thesis note 13)
+//! and the device's units (section 5.3.3, thesis note 12).
 
 use crate::error::WorldError;
 use cwa_path::Vec2;
@@ -16,13 +16,13 @@ pub fn world_to_chair(v: Vec2, heading_rad: f64) -> Vec2 {
 }
 
 /// The path-error force `F_pe` in the chair frame: magnitude `p‖l‖`,
-/// pulling the stick back towards the guide path (`−p l`, note 13), with
+/// pulling the stick back towards the guide path (`−p l`, thesis note 13), with
 /// `l = R − R_d` in the world frame.
 pub fn path_error_force_in_chair(l_in_world: Vec2, heading_rad: f64, p: f64) -> Vec2 {
     world_to_chair(-l_in_world * p, heading_rad)
 }
 
-/// `F_FB = F_pe + F_ob`, its magnitude saturated at `f_max` (note 13). It is
+/// `F_FB = F_pe + F_ob`, its magnitude saturated at `f_max` (thesis note 13). It is
 /// only felt: the chair moves by the stick position alone.
 pub fn feedback_force(f_pe_in_chair: Vec2, f_ob_in_chair: Vec2, f_max: f64) -> Vec2 {
     let f = f_pe_in_chair + f_ob_in_chair;
@@ -37,13 +37,13 @@ pub fn feedback_force(f_pe_in_chair: Vec2, f_ob_in_chair: Vec2, f_max: f64) -> V
 }
 
 /// The stick reading in the controller's units from the device's reading
-/// (note 12): `X` to the right, `Y` down, each in ±1000;
+/// (thesis note 12): `X` to the right, `Y` down, each in ±1000;
 /// `F_x = −(Y/Y_max)·fx_max`, `F_y = −(X/X_max)·fy_max`.
 ///
 /// This is the one mapping from device units to the stick: every input that
 /// reads a device uses it, so the full deflection is the controller's full
 /// stick (`±fx_max`, `±fy_max`, the `[controller]` values) and gives full
-/// speed. Note 12 writes the same law with `F_max = 2.5`, the device's force
+/// speed. Thesis note 12 writes the same law with `F_max = 2.5`, the device's force
 /// scale; the stick is read in the controller's units instead, while the
 /// feedback force goes back in the device's ([`device_from_force`]).
 /// Out of range or non-finite is an error naming the axis (the caller stops
@@ -72,7 +72,7 @@ pub fn stick_from_device(x: f64, y: f64, fx_max: f64, fy_max: f64) -> Result<Vec
     ))
 }
 
-/// The device's units for a feedback force in the chair frame (note 12):
+/// The device's units for a feedback force in the chair frame (thesis note 12):
 /// `Y = −(Y_max/F_max)·FF_x`, `X = −(X_max/F_max)·FF_y`, clamped to ±1000.
 /// Returns `(X, Y)`.
 pub fn device_from_force(ff_in_chair: Vec2) -> (f64, f64) {
@@ -104,7 +104,7 @@ mod tests {
             stick_from_device(-500.0, 0.0, 10.0, 8.0).unwrap(),
             Vec2::new(0.0, 4.0)
         );
-        // With F_max as the scale it is note 12's law, and the feedback
+        // With F_max as the scale it is thesis note 12's law, and the feedback
         // mapping is its inverse.
         for &(x, y) in &[(123.0, -456.0), (-1000.0, 1000.0), (0.0, 0.0)] {
             let f = stick_from_device(x, y, F_MAX, F_MAX).unwrap();

@@ -1,7 +1,6 @@
 //! The chair's footprint: a rectangle about the vehicle centre point.
 
 use crate::error::{param, WorldError};
-use crate::world::World;
 use cwa_path::Vec2;
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::shape::Cuboid;
@@ -59,9 +58,12 @@ impl Footprint {
         Cuboid::new(Vector::new(0.5 * self.length_m, 0.5 * self.width_m))
     }
 
+    /// The rectangle's pose in the world for parry2d: its centre (the VCP
+    /// shifted forward by `offset_m`) and the heading.
     pub(crate) fn pose_in_world(&self, vcp: Vec2, heading_rad: f64) -> Pose {
         let h = Vec2::new(heading_rad.cos(), heading_rad.sin());
-        World::pose(vcp + h * self.offset_m, heading_rad)
+        let centre = vcp + h * self.offset_m;
+        Pose::new(Vector::new(centre.x, centre.y), heading_rad)
     }
 
     /// Front-left and front-right corners in the world, m.

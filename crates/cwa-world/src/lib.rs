@@ -1,4 +1,4 @@
-//! The world round the chair (thesis sections 5.3.2, 5.4, 5.5; notes 1, 12, 13).
+//! The world round the chair (thesis sections 5.3.2, 5.4, 5.5; thesis notes 1, 12, 13).
 //!
 //! Pure geometry and force laws, no I/O and no clock (the sensor ring's
 //! randomness comes from a seeded generator handed in):
@@ -11,9 +11,9 @@
 //! * [`UltrasonicRing`]: 24 sensors 15° apart round the VCP (Fig. 5.9);
 //! * [`in_danger`]: the security region of radius `r_s` (Fig. 5.10);
 //! * [`ForceCurve`], [`ForceCurveParams`]: the linear (eqs. 5.1–5.2),
-//!   hyperbola (5.4) and hybrid (5.5–5.7, as corrected in note 1) curves;
-//! * [`feedback`]: `F_FB = F_pe + F_ob` saturated at `F_max` (note 13) and the
-//!   force-feedback joystick's ±1000 units (note 12), mapped to the
+//!   hyperbola (5.4) and hybrid (5.5–5.7, as corrected in thesis note 1) curves;
+//! * [`feedback`]: `F_FB = F_pe + F_ob` saturated at `F_max` (thesis note 13) and the
+//!   force-feedback joystick's ±1000 units (thesis note 12), mapped to the
 //!   controller's full stick ([`feedback::stick_from_device`]).
 //!
 //! Frames: world (REP 103) and chair (x forward, y left).

@@ -179,20 +179,7 @@ impl ObstacleSpec {
         let (shape, pose) = match *self {
             ObstacleSpec::Circle {
                 x_m, y_m, radius_m, ..
-            } => {
-                finite(n, "x_m", x_m)?;
-                finite(n, "y_m", y_m)?;
-                if !(radius_m.is_finite() && radius_m > 0.0) {
-                    return Err(bad(
-                        n,
-                        format!("radius_m must be a finite number > 0, got {radius_m}"),
-                    ));
-                }
-                (
-                    SharedShape::new(Ball::new(radius_m)),
-                    Pose::translation(x_m, y_m),
-                )
-            }
+            } => circle(n, x_m, y_m, radius_m)?,
             ObstacleSpec::Rectangle {
                 x_m,
                 y_m,
@@ -200,81 +187,121 @@ impl ObstacleSpec {
                 width_m,
                 angle_deg,
                 ..
-            } => {
-                finite(n, "x_m", x_m)?;
-                finite(n, "y_m", y_m)?;
-                finite(n, "angle_deg", angle_deg)?;
-                for (what, v) in [("length_m", length_m), ("width_m", width_m)] {
-                    if !(v.is_finite() && v > 0.0) {
-                        return Err(bad(
-                            n,
-                            format!("{what} must be a finite number > 0, got {v}"),
-                        ));
-                    }
-                }
-                (
-                    SharedShape::new(Cuboid::new(Vector::new(0.5 * length_m, 0.5 * width_m))),
-                    Pose::new(Vector::new(x_m, y_m), angle_deg.to_radians()),
-                )
-            }
-            ObstacleSpec::Polygon { ref points, .. } => {
-                if points.len() < 3 {
-                    return Err(bad(
-                        n,
-                        format!("a polygon needs at least 3 points, got {}", points.len()),
-                    ));
-                }
-                for (i, p) in points.iter().enumerate() {
-                    if !(p[0].is_finite() && p[1].is_finite()) {
-                        return Err(bad(n, format!("point {i} is not finite")));
-                    }
-                }
-                let mut pts: Vec<Vector> = points.iter().map(|p| Vector::new(p[0], p[1])).collect();
-                // Signed area: orient counter-clockwise, reject degenerate.
-                let area: f64 = (0..pts.len())
-                    .map(|i| {
-                        let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
-                        a.x * b.y - b.x * a.y
-                    })
-                    .sum::<f64>()
-                    * 0.5;
-                if area.abs() < 1e-9 {
-                    return Err(bad(n, "the polygon is degenerate (zero area)"));
-                }
-                if area < 0.0 {
-                    pts.reverse();
-                }
-                // Convex exactly when every turn is to the left (or straight
-                // on, never back) *and* the turns add up to one full turn:
-                // a star such as a pentagram turns left at every vertex but
-                // twice round (4π).
-                let m = pts.len();
-                let mut turning = 0.0;
-                let mut convex = true;
-                for i in 0..m {
-                    let (a, b, c) = (pts[i], pts[(i + 1) % m], pts[(i + 2) % m]);
-                    let (e1, e2) = (b - a, c - b);
-                    let cross = e1.perp_dot(e2);
-                    let dot = e1.dot(e2);
-                    if cross < 0.0 || (cross == 0.0 && dot <= 0.0) {
-                        convex = false;
-                        break;
-                    }
-                    turning += cross.atan2(dot);
-                }
-                let convex =
-                    convex && (turning - std::f64::consts::TAU).abs() < std::f64::consts::PI;
-                if !convex {
-                    return Err(bad(
-                        n,
-                        "the polygon is not convex; split it into convex pieces",
-                    ));
-                }
-                let poly = ConvexPolygon::from_convex_polyline(pts)
-                    .ok_or_else(|| bad(n, "the polygon is degenerate"))?;
-                (SharedShape::new(poly), Pose::IDENTITY)
-            }
+            } => rectangle(n, x_m, y_m, length_m, width_m, angle_deg)?,
+            ObstacleSpec::Polygon { ref points, .. } => polygon(n, points)?,
         };
         Ok(Obstacle { name, shape, pose })
     }
+}
+
+/// A circle of `radius_m` centred on `(x_m, y_m)`; errors name obstacle `n`.
+fn circle(n: &str, x_m: f64, y_m: f64, radius_m: f64) -> Result<(SharedShape, Pose), WorldError> {
+    finite(n, "x_m", x_m)?;
+    finite(n, "y_m", y_m)?;
+    if !(radius_m.is_finite() && radius_m > 0.0) {
+        return Err(bad(
+            n,
+            format!("radius_m must be a finite number > 0, got {radius_m}"),
+        ));
+    }
+    Ok((
+        SharedShape::new(Ball::new(radius_m)),
+        Pose::translation(x_m, y_m),
+    ))
+}
+
+/// A rectangle `length_m × width_m` centred on `(x_m, y_m)`, turned by
+/// `angle_deg` counter-clockwise; errors name obstacle `n`.
+fn rectangle(
+    n: &str,
+    x_m: f64,
+    y_m: f64,
+    length_m: f64,
+    width_m: f64,
+    angle_deg: f64,
+) -> Result<(SharedShape, Pose), WorldError> {
+    finite(n, "x_m", x_m)?;
+    finite(n, "y_m", y_m)?;
+    finite(n, "angle_deg", angle_deg)?;
+    for (what, v) in [("length_m", length_m), ("width_m", width_m)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(
+                n,
+                format!("{what} must be a finite number > 0, got {v}"),
+            ));
+        }
+    }
+    Ok((
+        SharedShape::new(Cuboid::new(Vector::new(0.5 * length_m, 0.5 * width_m))),
+        Pose::new(Vector::new(x_m, y_m), angle_deg.to_radians()),
+    ))
+}
+
+/// A convex polygon of `points` (world frame, either orientation); errors
+/// name obstacle `n`.
+fn polygon(n: &str, points: &[[f64; 2]]) -> Result<(SharedShape, Pose), WorldError> {
+    if points.len() < 3 {
+        return Err(bad(
+            n,
+            format!("a polygon needs at least 3 points, got {}", points.len()),
+        ));
+    }
+    for (i, p) in points.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(bad(n, format!("point {i} is not finite")));
+        }
+    }
+    let pts = counter_clockwise(n, points)?;
+    if !is_convex(&pts) {
+        return Err(bad(
+            n,
+            "the polygon is not convex; split it into convex pieces",
+        ));
+    }
+    let poly = ConvexPolygon::from_convex_polyline(pts)
+        .ok_or_else(|| bad(n, "the polygon is degenerate"))?;
+    Ok((SharedShape::new(poly), Pose::IDENTITY))
+}
+
+/// The vertices turned counter-clockwise by the sign of the shoelace area
+/// `A = ½ Σ (x_i y_{i+1} − x_{i+1} y_i)`; a degenerate polygon (`|A| < 1e-9`)
+/// is refused, naming obstacle `n`.
+fn counter_clockwise(n: &str, points: &[[f64; 2]]) -> Result<Vec<Vector>, WorldError> {
+    let mut pts: Vec<Vector> = points.iter().map(|p| Vector::new(p[0], p[1])).collect();
+    // Signed area: orient counter-clockwise, reject degenerate.
+    let area: f64 = (0..pts.len())
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+            a.x * b.y - b.x * a.y
+        })
+        .sum::<f64>()
+        * 0.5;
+    if area.abs() < 1e-9 {
+        return Err(bad(n, "the polygon is degenerate (zero area)"));
+    }
+    if area < 0.0 {
+        pts.reverse();
+    }
+    Ok(pts)
+}
+
+/// Whether the counter-clockwise vertices `pts` make a convex polygon.
+///
+/// Convex exactly when every turn is to the left (or straight on, never
+/// back) *and* the turns add up to one full turn: a star such as a
+/// pentagram turns left at every vertex but twice round (4π).
+fn is_convex(pts: &[Vector]) -> bool {
+    let m = pts.len();
+    let mut turning = 0.0;
+    for i in 0..m {
+        let (a, b, c) = (pts[i], pts[(i + 1) % m], pts[(i + 2) % m]);
+        let (e1, e2) = (b - a, c - b);
+        let cross = e1.perp_dot(e2);
+        let dot = e1.dot(e2);
+        if cross < 0.0 || (cross == 0.0 && dot <= 0.0) {
+            return false;
+        }
+        turning += cross.atan2(dot);
+    }
+    (turning - std::f64::consts::TAU).abs() < std::f64::consts::PI
 }

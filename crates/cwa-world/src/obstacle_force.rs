@@ -13,7 +13,7 @@ pub enum ForceCurve {
     /// The shifted hyperbola with a maximum (eq. 5.4).
     Hyperbola,
     /// Hyperbola near the chair, a straight line further out (eqs. 5.5–5.7,
-    /// as corrected in note 1). The thesis's choice.
+    /// as corrected in thesis note 1). The thesis's choice.
     Hybrid,
 }
 
@@ -56,7 +56,7 @@ impl Default for ForceCurveParams {
     }
 }
 
-/// The hybrid curve's derived constants (note 1).
+/// The hybrid curve's derived constants (thesis note 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HybridDerived {
     /// `a = −k (H_max − L_w − C_r)²`.
@@ -68,7 +68,7 @@ pub struct HybridDerived {
 }
 
 impl ForceCurveParams {
-    /// The hybrid's `a`, `F₀`, `H_min` (note 1, correcting eqs. 5.5–5.7):
+    /// The hybrid's `a`, `F₀`, `H_min` (thesis note 1, correcting eqs. 5.5–5.7):
     /// value and slope continuity at `H_max` between `a/(d − L_w − C_r) + F₀`
     /// and `k(d − r_s)`, and `F(H_min) = F_max`.
     pub fn hybrid(&self) -> HybridDerived {
@@ -95,7 +95,7 @@ impl ForceCurveParams {
         ((self.a_linear - self.f_max) * self.r_s_m / self.a_linear).max(0.0)
     }
 
-    /// Rejects parameter sets that cannot make a valid curve (note 1:
+    /// Rejects parameter sets that cannot make a valid curve (thesis note 1:
     /// `L_w + C_r < H_min < H_max < r_s` and `F(H_max) < F_max`), naming the
     /// field.
     pub fn validate(&self) -> Result<(), WorldError> {
@@ -250,7 +250,7 @@ mod tests {
         let right = (f(h + e) - f(h)) / e;
         assert!(((left - right) / right).abs() < 1e-5, "{left} vs {right}");
         assert!(((right - p.k_per_m) / p.k_per_m).abs() < 1e-6);
-        // And the derived constants of note 1.
+        // And the derived constants of thesis note 1.
         let d = p.hybrid();
         let c = p.lw_m + p.cr_m;
         assert!((d.a - 2.0 * 0.35f64.powi(2)).abs() < 1e-12 && d.a > 0.0);

@@ -4,7 +4,7 @@ use crate::error::{param, WorldError};
 use crate::footprint::Footprint;
 use crate::obstacle::{LineSpec, Obstacle, ObstacleSpec};
 use cwa_path::Vec2;
-use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::math::Vector;
 use parry2d_f64::query::{self, Ray};
 
 /// Closer than this counts as touching (rounding of exact contact), m.
@@ -199,10 +199,5 @@ impl World {
         }
         let (fl, fr) = footprint.front_corners(position_in_world, heading_rad);
         Some((a - fl).dot(&n).min((a - fr).dot(&n)))
-    }
-
-    /// A pose helper for parry2d.
-    pub(crate) fn pose(position: Vec2, heading_rad: f64) -> Pose {
-        Pose::new(v(position), heading_rad)
     }
 }

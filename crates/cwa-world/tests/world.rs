@@ -253,11 +253,11 @@ fn bad_obstacles_are_named() {
     }
 }
 
-/// Issue 9: convexity is decided exactly: a pentagram turns left at every
+/// Convexity is decided exactly: a pentagram turns left at every
 /// vertex but twice round, and is refused; convex shapes in either
 /// orientation, with a collinear vertex, are accepted.
 #[test]
-fn issue_9_a_pentagram_is_not_convex() {
+fn a_pentagram_is_not_convex() {
     let star: Vec<[f64; 2]> = (0..5)
         .map(|k| {
             let a = std::f64::consts::FRAC_PI_2 + k as f64 * 4.0 * std::f64::consts::PI / 5.0;

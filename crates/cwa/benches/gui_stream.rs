@@ -1,4 +1,4 @@
-//! Issue 11's benchmark: the GUI's state-stream rate and display lag,
+//! The benchmark of the GUI's state-stream rate and display lag,
 //! measured in headless Chromium, beside a plain WebSocket client in Rust
 //! reading the same stream at the same time (the floor).
 //!

@@ -30,7 +30,7 @@ pub enum ExperimentCommand {
     /// A person drives the protocol's trials through `cwa serve` (a joystick on the link, or
     /// the GUI): each trial is a recorded session, measured from its replay and filed in
     /// DIR/trials.csv (trace in DIR/trials/, recording in DIR/sessions/).
-    Serve(crate::experiment_serve::ServeArgs),
+    Serve(cwa_session::study::StudyArgs),
 }
 
 /// `cwa experiment sweep`.
@@ -196,6 +196,6 @@ pub fn experiment(what: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Run(a) => run(a),
         ExperimentCommand::Analyze { dir } => analyze(dir),
         ExperimentCommand::Sweep(a) => sweep(a),
-        ExperimentCommand::Serve(a) => crate::experiment_serve::serve_experiment(a),
+        ExperimentCommand::Serve(a) => Ok(cwa_session::study::serve_experiment(a)?),
     }
 }

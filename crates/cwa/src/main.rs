@@ -17,19 +17,11 @@ macro_rules! say {
     };
 }
 
-mod bench;
-mod bench_experiment;
-mod bench_flood;
 mod experiment;
-mod experiment_serve;
 mod help;
-mod joystick;
 mod path_cmd;
 mod plot_force;
-mod ros2_cmd;
-mod serve;
 mod stats_cmd;
-mod trust;
 mod tune;
 
 fn stdout_line(args: std::fmt::Arguments) {
@@ -61,7 +53,7 @@ enum Command {
     #[command(
         after_help = "The scenario file is the one `cwa sim` reads: its path, start, chair, controller, world,\nsensors and obstacle force set up the session. Its [input] and [sim] tables are not used.\nWith no file, a built-in lab scenario is served: a path through a 0.8 m doorway with a bin\nbeside it (examples/scenarios/08_obstacle_before_doorway.toml).\n\nOn start, stdout shows `link listening on HOST:PORT`, `http listening on http://HOST:PORT` and\n`open http://HOST:PORT/?token=TOKEN` (port 0 picks a free port): open that address; the run's token is\nneeded for everything but the page itself (docs/SECURITY.md). GET /state returns the state as JSON\n(Authorization: Bearer TOKEN); /ws streams it. The joystick takes the token from CWA_TOKEN or\n--token-file. Nothing listens beyond loopback without --remote (TLS; prints `tls fingerprint sha256:HEX`). A status\nline a second goes to stderr. Safety: stale input (no valid frame for --stale-ms, or the link\nlost), a neutral stick, the switch-on inhibit, one driver at a time, bad frames: see\ndocs/PROTOCOL.md."
     )]
-    Serve(serve::ServeOptions),
+    Serve(cwa_session::ServeOptions),
     /// Measure the live system's timing, each figure beside its floor in
     /// the same run: the loop's period jitter at 100 Hz and 1 kHz beside a
     /// bare loop (idle, then both cores loaded), and the link's latency
@@ -94,11 +86,11 @@ enum Command {
     },
     /// The joystick computer's client: send the stick to `cwa serve` and read the feedback force.
     #[command(
-        after_help = "--input evdev[:DEVICE]  a Linux force-feedback joystick (default: the first under /dev/input with\n                      ABS_X, ABS_Y and FF_CONSTANT). Axes by note 12: full deflection is the full stick.\n                      One FF_CONSTANT effect plays the feedback force. A missing device is named.\n--input keyboard      the terminal's arrow keys: up/down forward/back, left/right sideways, 1-9/0 level\n                      10-100 % (default 50 %), space neutral, q quit. A held key repeats; 0.6 s after\n                      the last repeat the axis returns to neutral.\n--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason. A failing input sends neutral and closes.\nA script whose keyframes pass the server's full stick (the welcome's fx_max, fy_max) is refused before it drives.\n\nThe run's token: --token-file FILE (mode 0600), or the environment variable CWA_TOKEN (the token in the\n`open …/?token=TOKEN` line of `cwa serve`). A remote server (`cwa serve --remote`): --tls --pin sha256:HEX."
+        after_help = "--input evdev[:DEVICE]  a Linux force-feedback joystick (default: the first under /dev/input with\n                      ABS_X, ABS_Y and FF_CONSTANT). Axes by thesis note 12: full deflection is the full stick.\n                      One FF_CONSTANT effect plays the feedback force. A missing device is named.\n--input keyboard      the terminal's arrow keys: up/down forward/back, left/right sideways, 1-9/0 level\n                      10-100 % (default 50 %), space neutral, q quit. A held key repeats; 0.6 s after\n                      the last repeat the axis returns to neutral.\n--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason. A failing input sends neutral and closes.\nA script whose keyframes pass the server's full stick (the welcome's fx_max, fy_max) is refused before it drives.\n\nThe run's token: --token-file FILE (mode 0600), or the environment variable CWA_TOKEN (the token in the\n`open …/?token=TOKEN` line of `cwa serve`). A remote server (`cwa serve --remote`): --tls --pin sha256:HEX."
     )]
-    Joystick(joystick::JoystickArgs),
+    Joystick(cwa_session::joystick::JoystickArgs),
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
-    #[command(after_help = help::scenario())]
+    #[command(after_help = cwa_sim::scenario::help::help())]
     Sim {
         /// The scenario (TOML).
         scenario: PathBuf,
@@ -110,7 +102,7 @@ enum Command {
         check: bool,
     },
     /// Reproduce the thesis's comparison figures and write PNGs and REPORT.md.
-    #[command(after_help = help::compare())]
+    #[command(after_help = cwa_compare::help())]
     Compare {
         /// A comparison name (fig3-28, fig3-20, eq3-26, fig4-3, fig4-7, fig4-6, samson, h2-disturbance) or `all`.
         #[arg(required_unless_present = "file")]
@@ -135,12 +127,23 @@ enum Command {
     /// The controller as a ROS 2 node: the live loop with ROS 2 as its base, sensors and stick
     /// (cmd_vel, odom, joy, sonar Range or LaserScan; guide path, desired pose, lateral error,
     /// feedback force, diagnostics). Serves /state and records session.mcap as `cwa serve`.
-    #[command(after_help = help::ros2())]
-    Ros2(ros2_cmd::Ros2Args),
+    #[cfg(feature = "ros2")]
+    #[command(after_help = cwa_session::ros2::help())]
+    Ros2(cwa_session::ros2::Ros2Args),
     /// The simulator standing in for the robot on ROS 2: follows cmd_vel, publishes odom and
     /// the sonar, and with --joy-script a scripted sensor_msgs/Joy.
+    #[cfg(feature = "ros2")]
     #[command(name = "ros2-sim")]
-    Ros2Sim(ros2_cmd::Ros2SimArgs),
+    Ros2Sim(cwa_session::ros2::Ros2SimArgs),
+    /// The ROS 2 node and its simulator: this `cwa` was built without them (build with
+    /// `--features ros2`).
+    #[cfg(not(feature = "ros2"))]
+    #[command(name = "ros2", aliases = ["ros2-sim"], disable_help_flag = true)]
+    Ros2 {
+        /// Ignored.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true, hide = true)]
+        rest: Vec<String>,
+    },
     /// Statistics of the user studies, with MATLAB's semantics.
     Stats {
         #[command(subcommand)]
@@ -203,35 +206,7 @@ enum PathCommand {
 #[derive(Subcommand)]
 enum PlotCommand {
     /// The three obstacle-force curves (Figs. 5.11-5.13) with H_min, H_max and r_s marked.
-    ObstacleForce {
-        /// Security-region radius r_s, m.
-        #[arg(long, default_value_t = 1.5)]
-        r_s: f64,
-        /// Effective length of the chair L_w (VCP to its border), m.
-        #[arg(long, default_value_t = 0.55)]
-        lw: f64,
-        /// Clearance C_r, m.
-        #[arg(long, default_value_t = 0.1)]
-        cr: f64,
-        /// Largest force F_max.
-        #[arg(long, default_value_t = 2.5)]
-        fmax: f64,
-        /// Junction of hyperbola and line H_max, m.
-        #[arg(long, default_value_t = 1.0)]
-        hmax: f64,
-        /// Slope k (< 0) of the line, per metre.
-        #[arg(long, default_value_t = -2.0, allow_negative_numbers = true)]
-        k: f64,
-        /// a of the linear curve (its force at d = 0).
-        #[arg(long, default_value_t = 5.0)]
-        a: f64,
-        /// The PNG to write.
-        #[arg(long, default_value = "out/obstacle-force.png")]
-        out: PathBuf,
-        /// Also write the sampled curves (d_m,linear,hyperbola,hybrid) to this CSV.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-    },
+    ObstacleForce(plot_force::ForceArgs),
 }
 
 #[derive(Subcommand)]
@@ -240,35 +215,7 @@ enum TuneCommand {
     #[command(
         after_help = "The H2 problem is not scale-free: eps = 0.01 gives P ~ 100 per unit^2, far too stiff for a chair in metres.\n--for-chair picks eps from the chair's limits so that the return from l_ref asks for at most the chair's sharpest turn\n(p = (omega_max/v_max)/l_ref, eps = 1/sqrt(p^2 - 1)), and scales the gains for lambda = 0.5, the value near the path.\nThe disturbance demo is `cwa compare h2-disturbance`."
     )]
-    H2 {
-        /// The perturbation ε of eq. 4.3.
-        #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
-        epsilon: f64,
-        /// Pick ε from the chair's limits instead (see below).
-        #[arg(long)]
-        for_chair: bool,
-        /// --for-chair: largest speed, m/s.
-        #[arg(long, default_value_t = 1.0)]
-        v_max: f64,
-        /// --for-chair: largest turn rate, rad/s.
-        #[arg(long, default_value_t = 1.0)]
-        omega_max: f64,
-        /// --for-chair: the offset whose return may ask for the sharpest turn, m.
-        #[arg(long, default_value_t = 0.8)]
-        l_ref: f64,
-        /// --for-chair: the steady offset of a full push the written preset keeps (sets β), m.
-        #[arg(long, default_value_t = 1.0)]
-        l_max: f64,
-        /// Sweep ε from 0.1 to 0.001: a table and a PNG of gain against H2 norm.
-        #[arg(long, conflicts_with_all = ["write", "for_chair"])]
-        sweep: bool,
-        /// Write the gains as a controller preset file that `cwa sim` accepts.
-        #[arg(long)]
-        write: Option<PathBuf>,
-        /// Output directory of --sweep.
-        #[arg(long, default_value = "out/tune")]
-        out: PathBuf,
-    },
+    H2(tune::H2Options),
 }
 
 fn simulate(scenario: &Scenario, out: &Path, check: bool) -> Result<()> {
@@ -313,57 +260,33 @@ fn main_result() -> Result<()> {
             simulate(&sc, &out, check)
         }
         Some(Command::Demo { out }) => demo(&out),
-        Some(Command::Serve(o)) => serve::serve(&o),
+        Some(Command::Serve(o)) => Ok(cwa_session::serve(&o)?),
         Some(Command::Bench {
             what,
             trials,
             seconds,
             frames,
-        }) => match what.as_str() {
-            // The load processes of the loop benchmark.
-            "burn" => bench::burn(seconds.unwrap_or(60.0)),
-            "experiment" => bench_experiment::bench_experiment(trials),
-            "flood" => bench_flood::bench_flood(seconds.unwrap_or(15.0)),
-            _ => bench::bench(&what, seconds.unwrap_or(60.0), frames),
-        },
-        Some(Command::Replay { file, out }) => {
-            let (outcome, written) = match &out {
-                Some(dir) => cwa_sim::recording::replay_into(&file, dir)?,
-                None => (cwa_sim::recording::replay(&file)?, None),
-            };
-            match outcome {
-                cwa_sim::recording::ReplayOutcome::BitIdentical { cycles } => {
-                    say!("bit-identical ({cycles} cycles)");
-                    if let Some(o) = written {
-                        say!(
-                            "wrote {}, {} and {}",
-                            o.trace_csv.display(),
-                            o.summary_json.display(),
-                            o.trajectory_png.display()
-                        );
-                    }
-                    Ok(())
-                }
-                cwa_sim::recording::ReplayOutcome::Differs {
-                    cycle,
-                    recorded,
-                    replayed,
-                } => {
-                    say!(
-                        "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
-                        recorded.0, recorded.1, replayed.0, replayed.1
-                    );
-                    if out.is_some() {
-                        say!("no outputs written: the replay is not the session");
-                    }
-                    std::process::exit(1);
-                }
+        }) => {
+            match what.as_str() {
+                // The load processes of the loop benchmark.
+                "burn" => cwa_bench::live_timing::burn(seconds.unwrap_or(60.0))?,
+                "experiment" => cwa_bench::study_trials::bench_experiment(trials)?,
+                "flood" => cwa_bench::flood::bench_flood(seconds.unwrap_or(15.0))?,
+                _ => cwa_bench::live_timing::bench(&what, seconds.unwrap_or(60.0), frames)?,
             }
+            Ok(())
         }
-        Some(Command::Joystick(a)) => joystick::joystick(&a),
+        Some(Command::Replay { file, out }) => replay(&file, out.as_deref()),
+        Some(Command::Joystick(a)) => Ok(cwa_session::joystick::joystick(&a)?),
         Some(Command::Experiment { what }) => experiment::experiment(&what),
-        Some(Command::Ros2(a)) => ros2_cmd::ros2(&a),
-        Some(Command::Ros2Sim(a)) => ros2_cmd::ros2_sim(&a),
+        #[cfg(feature = "ros2")]
+        Some(Command::Ros2(a)) => Ok(cwa_session::ros2::ros2(&a)?),
+        #[cfg(feature = "ros2")]
+        Some(Command::Ros2Sim(a)) => Ok(cwa_session::ros2::ros2_sim(&a)?),
+        #[cfg(not(feature = "ros2"))]
+        Some(Command::Ros2 { .. }) => bail!(
+            "this cwa was built without ROS 2: build it with `cargo build --release --features ros2` (docs/ROS2.md)"
+        ),
         Some(Command::Stats {
             what: StatsCommand::Ttest2(o),
         }) => stats_cmd::ttest(&o),
@@ -378,55 +301,11 @@ fn main_result() -> Result<()> {
                 },
         }) => path_cmd::from_trace(&trace, every_m, fit, smooth, &out),
         Some(Command::Plot {
-            what:
-                PlotCommand::ObstacleForce {
-                    r_s,
-                    lw,
-                    cr,
-                    fmax,
-                    hmax,
-                    k,
-                    a,
-                    out,
-                    csv,
-                },
-        }) => {
-            let p = cwa_world::ForceCurveParams {
-                r_s_m: r_s,
-                lw_m: lw,
-                cr_m: cr,
-                f_max: fmax,
-                h_max_m: hmax,
-                k_per_m: k,
-                a_linear: a,
-                ..Default::default()
-            };
-            plot_force::obstacle_force(&p, &out, csv.as_ref())
-        }
+            what: PlotCommand::ObstacleForce(a),
+        }) => a.run(),
         Some(Command::Tune {
-            what:
-                TuneCommand::H2 {
-                    epsilon,
-                    for_chair,
-                    v_max,
-                    omega_max,
-                    l_ref,
-                    l_max,
-                    sweep,
-                    write,
-                    out,
-                },
-        }) => tune::h2(&tune::H2Options {
-            epsilon,
-            for_chair,
-            v_max_mps: v_max,
-            omega_max_radps: omega_max,
-            l_ref_m: l_ref,
-            l_max_m: l_max,
-            sweep,
-            write,
-            out,
-        }),
+            what: TuneCommand::H2(o),
+        }) => tune::h2(&o),
         Some(Command::Compare {
             name,
             file,
@@ -434,36 +313,22 @@ fn main_result() -> Result<()> {
             settings,
         }) => compare(name, file, &out, &settings),
         // The main job: the live system with its GUI on the simulated chair.
-        None => serve::serve(&serve::ServeOptions::defaults()),
+        None => Ok(cwa_session::serve(&cwa_session::ServeOptions::defaults())?),
     }
 }
 
 fn compare(name: Option<String>, file: Option<PathBuf>, out: &Path, settings: &str) -> Result<()> {
-    use cwa_compare::{ComparisonFile, Setting, COMPARISONS};
-    let (name, settings) = match file {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
-            let cf = ComparisonFile::parse(&text, &f.display().to_string())?;
-            (cf.comparison, cf.settings)
-        }
-        None => {
-            let s = match settings {
-                "thesis" => vec![Setting::Thesis],
-                "chair" => vec![Setting::Chair],
-                _ => vec![Setting::Thesis, Setting::Chair],
-            };
-            (name.unwrap_or_else(|| "all".into()), s)
-        }
+    let wanted = match file {
+        Some(f) => cwa_compare::ComparisonFile::parse(
+            &cwa_sim::files::read_text(&f)?,
+            &f.display().to_string(),
+        )?,
+        None => cwa_compare::ComparisonFile::of_flags(name.as_deref(), settings),
     };
-    let names: Vec<&str> = if name == "all" {
-        COMPARISONS.to_vec()
-    } else {
-        vec![name.as_str()]
-    };
+    let (names, settings) = (wanted.names(), &wanted.settings);
     let mut results = Vec::new();
     for n in &names {
-        for &s in &settings {
+        for &s in settings {
             let c = cwa_compare::run(n, s)?;
             let held = c.claims.iter().filter(|c| c.holds).count();
             say!(
@@ -480,6 +345,47 @@ fn compare(name: Option<String>, file: Option<PathBuf>, out: &Path, settings: &s
     let report = cwa_compare::write_report(out, &results)?;
     say!("report: {}", report.display());
     Ok(())
+}
+
+/// `cwa replay`: bit-identical or the first cycle that differs (an error,
+/// exit 1).
+fn replay(file: &Path, out: Option<&Path>) -> Result<()> {
+    use cwa_sim::recording::{replay, replay_into, ReplayOutcome};
+    let (outcome, written) = match out {
+        Some(dir) => replay_into(file, dir)?,
+        None => (replay(file)?, None),
+    };
+    match outcome {
+        ReplayOutcome::BitIdentical { cycles } => {
+            say!("bit-identical ({cycles} cycles)");
+            if let Some(o) = written {
+                say!(
+                    "wrote {}, {} and {}",
+                    o.trace_csv.display(),
+                    o.summary_json.display(),
+                    o.trajectory_png.display()
+                );
+            }
+            Ok(())
+        }
+        ReplayOutcome::Differs {
+            cycle,
+            recorded,
+            replayed,
+        } => {
+            say!(
+                "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
+                recorded.0, recorded.1, replayed.0, replayed.1
+            );
+            if out.is_some() {
+                say!("no outputs written: the replay is not the session");
+            }
+            bail!(
+                "the replay differs from {} at cycle {cycle}",
+                file.display()
+            )
+        }
+    }
 }
 
 fn demo(out: &Path) -> Result<()> {

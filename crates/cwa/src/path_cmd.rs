@@ -8,54 +8,11 @@ use cwa_path::walkthrough::thin_by_distance;
 use cwa_path::{GuidePath, PathFile, PathFormat, Vec2};
 use std::path::Path;
 
-/// The positions of a trace CSV (its `x_m` and `y_m` columns, found by the
-/// header) or of a recording (`.mcap`).
+/// The positions of a trace CSV or of a recording (`.mcap`), read by
+/// [`cwa_sim::trace_reader::read_trail`].
 pub fn read_trail(file: &Path) -> Result<Vec<Vec2>> {
-    if file
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
-    {
-        let t = cwa_sim::recording::recorded_trail(file)?;
-        return Ok(t.into_iter().map(|p| Vec2::new(p[0], p[1])).collect());
-    }
-    let text = cwa_sim::files::read_text(file)?;
-    let mut lines = text.lines().enumerate();
-    let (_, header) = lines
-        .next()
-        .with_context(|| format!("{}: empty file", file.display()))?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    let col = |name: &str| {
-        cols.iter().position(|c| *c == name).with_context(|| {
-            format!(
-                "{}: no {name} column in the header (a cwa sim trace.csv has one)",
-                file.display()
-            )
-        })
-    };
-    let (ix, iy) = (col("x_m")?, col("y_m")?);
-    let mut trail = Vec::new();
-    for (n, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        let get = |i: usize, name: &str| -> Result<f64> {
-            let v = f.get(i).map(|s| s.trim()).unwrap_or("");
-            let x: f64 = v.parse().with_context(|| {
-                format!(
-                    "{}:{}: {name} = {v:?} is not a number",
-                    file.display(),
-                    n + 1
-                )
-            })?;
-            if !x.is_finite() {
-                bail!("{}:{}: {name} is not finite", file.display(), n + 1);
-            }
-            Ok(x)
-        };
-        trail.push(Vec2::new(get(ix, "x_m")?, get(iy, "y_m")?));
-    }
-    Ok(trail)
+    let t = cwa_sim::trace_reader::read_trail(file)?;
+    Ok(t.into_iter().map(|p| Vec2::new(p[0], p[1])).collect())
 }
 
 /// Makes the control points of `trail`: thinned to one every `every_m`, or

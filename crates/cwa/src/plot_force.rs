@@ -6,6 +6,55 @@ use cwa_world::{ForceCurve, ForceCurveParams};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
+/// The flags of `cwa plot obstacle-force`.
+#[derive(clap::Args)]
+pub struct ForceArgs {
+    /// Security-region radius r_s, m.
+    #[arg(long, default_value_t = 1.5)]
+    pub r_s: f64,
+    /// Effective length of the chair L_w (VCP to its border), m.
+    #[arg(long, default_value_t = 0.55)]
+    pub lw: f64,
+    /// Clearance C_r, m.
+    #[arg(long, default_value_t = 0.1)]
+    pub cr: f64,
+    /// Largest force F_max.
+    #[arg(long, default_value_t = 2.5)]
+    pub fmax: f64,
+    /// Junction of hyperbola and line H_max, m.
+    #[arg(long, default_value_t = 1.0)]
+    pub hmax: f64,
+    /// Slope k (< 0) of the line, per metre.
+    #[arg(long, default_value_t = -2.0, allow_negative_numbers = true)]
+    pub k: f64,
+    /// a of the linear curve (its force at d = 0).
+    #[arg(long, default_value_t = 5.0)]
+    pub a: f64,
+    /// The PNG to write.
+    #[arg(long, default_value = "out/obstacle-force.png")]
+    pub out: PathBuf,
+    /// Also write the sampled curves (d_m,linear,hyperbola,hybrid) to this CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+}
+
+impl ForceArgs {
+    /// Draws the curves of these flags (see [`obstacle_force`]).
+    pub fn run(&self) -> Result<()> {
+        let p = ForceCurveParams {
+            r_s_m: self.r_s,
+            lw_m: self.lw,
+            cr_m: self.cr,
+            f_max: self.fmax,
+            h_max_m: self.hmax,
+            k_per_m: self.k,
+            a_linear: self.a,
+            ..Default::default()
+        };
+        obstacle_force(&p, &self.out, self.csv.as_ref())
+    }
+}
+
 /// Draws the three curves with `H_min`, `H_max` and `r_s` marked to `out`,
 /// writes the samples to `csv` if asked, and prints the derived constants.
 pub fn obstacle_force(p: &ForceCurveParams, out: &Path, csv: Option<&PathBuf>) -> Result<()> {
@@ -13,7 +62,7 @@ pub fn obstacle_force(p: &ForceCurveParams, out: &Path, csv: Option<&PathBuf>) -
     let h = p.hybrid();
     say!("obstacle-force curves: r_s = {} m, L_w = {} m, C_r = {} m, F_max = {}, H_max = {} m, k = {} /m, linear a = {}", p.r_s_m, p.lw_m, p.cr_m, p.f_max, p.h_max_m, p.k_per_m, p.a_linear);
     say!(
-        "hybrid (note 1): a = {:.6}, F0 = {:.6}, Hmin = {:.6} m",
+        "hybrid (thesis note 1): a = {:.6}, F0 = {:.6}, Hmin = {:.6} m",
         h.a,
         h.f0,
         h.h_min_m
@@ -47,7 +96,7 @@ pub fn obstacle_force(p: &ForceCurveParams, out: &Path, csv: Option<&PathBuf>) -
             ("linear (5.1-5.2)".into(), series(ForceCurve::Linear)),
             ("hyperbola (5.4)".into(), series(ForceCurve::Hyperbola)),
             (
-                "hybrid (5.5-5.7, note 1)".into(),
+                "hybrid (5.5-5.7, thesis note 1)".into(),
                 series(ForceCurve::Hybrid),
             ),
             mark("H_min", h.h_min_m),

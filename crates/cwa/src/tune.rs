@@ -8,16 +8,35 @@ use cwa_sim::scenario::{preset_file_text, ControllerSection};
 use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 
-/// Options of `cwa tune h2`.
+/// The flags of `cwa tune h2`.
+#[derive(clap::Args)]
 pub struct H2Options {
+    /// The perturbation ε of eq. 4.3.
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     pub epsilon: f64,
+    /// Pick ε from the chair's limits instead (see below).
+    #[arg(long)]
     pub for_chair: bool,
+    /// --for-chair: largest speed, m/s.
+    #[arg(long = "v-max", default_value_t = 1.0)]
     pub v_max_mps: f64,
+    /// --for-chair: largest turn rate, rad/s.
+    #[arg(long = "omega-max", default_value_t = 1.0)]
     pub omega_max_radps: f64,
+    /// --for-chair: the offset whose return may ask for the sharpest turn, m.
+    #[arg(long = "l-ref", default_value_t = 0.8)]
     pub l_ref_m: f64,
+    /// --for-chair: the steady offset of a full push the written preset keeps (sets β), m.
+    #[arg(long = "l-max", default_value_t = 1.0)]
     pub l_max_m: f64,
+    /// Sweep ε from 0.1 to 0.001: a table and a PNG of gain against H2 norm.
+    #[arg(long, conflicts_with_all = ["write", "for_chair"])]
     pub sweep: bool,
+    /// Write the gains as a controller preset file that `cwa sim` accepts.
+    #[arg(long)]
     pub write: Option<PathBuf>,
+    /// Output directory of --sweep.
+    #[arg(long, default_value = "out/tune")]
     pub out: PathBuf,
 }
 

@@ -158,12 +158,12 @@ fn demo_writes_its_outputs_and_says_where() {
     assert!(dir.join("out/demo/trace.csv").exists());
 }
 
-/// Issue 11: with no subcommand, `cwa` is the live system with its GUI on
+/// With no subcommand, `cwa` is the live system with its GUI on
 /// the simulated chair (the README's first command): it prints the GUI's
 /// address, serves the page, and stops cleanly on SIGTERM. Skipped, with
 /// the reason, when the default ports are taken on this machine.
 #[test]
-fn issue_11_no_subcommand_serves_the_gui() {
+fn no_subcommand_serves_the_gui() {
     use std::io::{BufRead, BufReader};
     for port in [7420, 8080] {
         if std::net::TcpListener::bind(("127.0.0.1", port)).is_err() {
@@ -393,7 +393,7 @@ fn sim_with_obstacles_writes_world_columns_summary_and_sensor_csv() {
     assert!(out.join("sensors.csv").exists());
 }
 
-/// Issue 8: the help lists every comparison and every preset, so that it
+/// The help lists every comparison and every preset, so that it
 /// cannot drift from the code.
 #[test]
 fn help_lists_every_comparison_and_preset() {
@@ -407,20 +407,27 @@ fn help_lists_every_comparison_and_preset() {
     for name in cwa_control::PRESET_NAMES {
         assert!(text.contains(name), "sim --help lacks {name}");
     }
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
-    for name in cwa_compare::COMPARISONS
-        .iter()
-        .chain(cwa_control::PRESET_NAMES.iter())
-    {
+    let page = |name: &str| {
+        std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../docs")
+                .join(name),
+        )
+        .unwrap()
+    };
+    let (comparisons, controller) = (page("COMPARISONS.md"), page("CONTROLLER.md"));
+    for name in cwa_compare::COMPARISONS {
         assert!(
-            readme.contains(&format!("`{name}`")) || readme.contains(name),
-            "README lacks {name}"
+            comparisons.contains(name),
+            "docs/COMPARISONS.md lacks {name}"
         );
+    }
+    for name in cwa_control::PRESET_NAMES {
+        assert!(controller.contains(name), "docs/CONTROLLER.md lacks {name}");
     }
 }
 
-/// Issue 8, item 1: a scenario that asks for the mismatched pairing runs,
+/// A scenario that asks for the mismatched pairing runs,
 /// with a warning on stderr naming both keys.
 #[test]
 fn a_mismatched_bias_gets_a_warning_on_stderr() {
@@ -448,10 +455,10 @@ fn a_mismatched_bias_gets_a_warning_on_stderr() {
     );
 }
 
-/// Issue 9: `cwa tune h2 --for-chair --l-max nan` wrote a preset with
+/// `cwa tune h2 --for-chair --l-max nan` wrote a preset with
 /// `beta = nan`; now it is refused and nothing is written.
 #[test]
-fn issue_9_tune_refuses_non_finite_options() {
+fn tune_refuses_non_finite_options() {
     let dir = temp_dir("tune-nan");
     let f = dir.join("p.toml");
     let o = cwa()
@@ -465,10 +472,10 @@ fn issue_9_tune_refuses_non_finite_options() {
     assert!(!f.exists());
 }
 
-/// Issue 9: a closed stdout (`cwa sim … | head -1`) ends the printing
+/// A closed stdout (`cwa sim … | head -1`) ends the printing
 /// quietly; the run still completes and writes its files.
 #[test]
-fn issue_9_a_closed_pipe_is_no_panic() {
+fn a_closed_pipe_is_no_panic() {
     let dir = temp_dir("pipe");
     let scenario = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -489,12 +496,12 @@ fn issue_9_a_closed_pipe_is_no_panic() {
     assert!(dir.join("o").join("summary.json").exists());
 }
 
-/// Issue 10: `cwa serve` on free loopback ports: it says where it listens,
+/// `cwa serve` on free loopback ports: it says where it listens,
 /// `GET /state` has the fields of the issue, `/ws` streams at 30 Hz or
 /// more, a refused joystick exits non-zero with the server's reason, and
 /// `--duration-s` ends it with exit 0.
 #[test]
-fn issue_10_serve_state_ws_and_a_refused_joystick() {
+fn serve_state_ws_and_a_refused_joystick() {
     let dir = temp_dir("serve-js");
     let served = support::serve_for(&dir, 6.0);
     let (link, http, token) = (&served.link, &served.http, &served.token);
@@ -566,11 +573,11 @@ fn issue_10_serve_state_ws_and_a_refused_joystick() {
     assert!(status.success(), "--duration-s ends with exit 0");
 }
 
-/// Issue 10: a served session is recorded, and `cwa replay` runs its inputs
+/// A served session is recorded, and `cwa replay` runs its inputs
 /// through the same cycle bit for bit; a changed command is found with its
 /// cycle, a truncated file is refused with an error, never a panic.
 #[test]
-fn issue_10_a_recorded_session_replays_bit_for_bit() {
+fn a_recorded_session_replays_bit_for_bit() {
     let dir = temp_dir("record");
     let served = support::serve_for(&dir, 3.0);
     let rec = dir.join("rec");
@@ -624,7 +631,7 @@ fn issue_10_a_recorded_session_replays_bit_for_bit() {
             .len()
             > 1000
     );
-    // Walk-through programming works on the recording too (issue 11).
+    // Walk-through programming works on the recording too.
     let o = cwa()
         .args(["path", "from-trace"])
         .arg(&file)
@@ -675,11 +682,11 @@ fn issue_10_a_recorded_session_replays_bit_for_bit() {
     );
 }
 
-/// Issue 10: the joystick's device back ends fail before connecting, with
+/// The joystick's device back ends fail before connecting, with
 /// a message that names what is missing: the evdev device's path, or the
 /// terminal the keyboard needs (tests run without one).
 #[test]
-fn issue_10_a_missing_joystick_or_terminal_is_named() {
+fn a_missing_joystick_or_terminal_is_named() {
     let o = cwa()
         .args([
             "joystick",
@@ -719,11 +726,11 @@ fn issue_10_a_missing_joystick_or_terminal_is_named() {
     );
 }
 
-/// Issue 10: `cwa bench` runs both benchmarks to the end and prints each
+/// `cwa bench` runs both benchmarks to the end and prints each
 /// figure beside its floor (the figures themselves are for the README, not
 /// checked here: these machines are noisy).
 #[test]
-fn issue_10_bench_prints_each_figure_beside_its_floor() {
+fn bench_prints_each_figure_beside_its_floor() {
     let o = cwa()
         .args(["bench", "all", "--seconds", "1", "--frames", "200"])
         .output()
@@ -756,12 +763,12 @@ fn issue_10_bench_prints_each_figure_beside_its_floor() {
         .contains("expected loop, latency, all, experiment or flood"));
 }
 
-/// Issue 11: `cwa path from-trace` makes a path file of a driven trail,
+/// `cwa path from-trace` makes a path file of a driven trail,
 /// from a `cwa sim` trace (thinned or fitted), that `cwa sim` accepts; the
 /// path follows the trail (checked against the trace's own points); a bad
 /// row is named by its line.
 #[test]
-fn issue_11_path_from_trace_makes_a_path_cwa_sim_accepts() {
+fn path_from_trace_makes_a_path_cwa_sim_accepts() {
     let dir = temp_dir("from-trace");
     let o = cwa()
         .arg("sim")
@@ -853,11 +860,11 @@ fn issue_11_path_from_trace_makes_a_path_cwa_sim_accepts() {
     assert!(!dir.join("x.toml").exists());
 }
 
-/// Issue 12 (in progress): `cwa stats ttest2`, MATLAB's ttest2, on raw
+/// `cwa stats ttest2`, MATLAB's ttest2, on raw
 /// samples from a list and from a file, and on summaries; the p-values are
 /// SciPy 1.17.1's (`scipy.stats.ttest_ind`, `ttest_ind_from_stats`).
 #[test]
-fn issue_12_stats_ttest2_prints_t_df_p_and_h() {
+fn stats_ttest2_prints_t_df_p_and_h() {
     let dir = temp_dir("ttest2");
     let file = dir.join("b.txt");
     std::fs::write(&file, "2\n4\n6\n\n8\n10\n12\n14\n").unwrap();
@@ -912,7 +919,7 @@ fn issue_12_stats_ttest2_prints_t_df_p_and_h() {
 }
 
 #[test]
-fn issue_12_experiment_run_analyze_and_sweep() {
+fn experiment_run_analyze_and_sweep() {
     let dir = temp_dir("experiment");
     let protocol = repo().join("examples/protocols/case2-obstacle.toml");
     let run = |out: &Path, jobs: &str| {
@@ -988,7 +995,7 @@ fn issue_12_experiment_run_analyze_and_sweep() {
 }
 
 #[test]
-fn issue_12_experiment_errors_name_what_and_where() {
+fn experiment_errors_name_what_and_where() {
     let dir = temp_dir("experiment-errors");
     let protocol = repo().join("examples/protocols/case1-wall.toml");
     let fails = |args: &[&str], needle: &str| {
@@ -1059,7 +1066,7 @@ fn issue_12_experiment_errors_name_what_and_where() {
 }
 
 #[test]
-fn issue_12_bench_experiment_prints_its_rounds() {
+fn bench_experiment_prints_its_rounds() {
     let o = cwa()
         .args(["bench", "experiment", "--trials", "20"])
         .output()
@@ -1077,7 +1084,7 @@ fn issue_12_bench_experiment_prints_its_rounds() {
 }
 
 #[test]
-fn issue_12_experiment_serve_files_a_persons_trials() {
+fn experiment_serve_files_a_persons_trials() {
     use std::io::{BufRead, BufReader};
     let dir = temp_dir("experiment-serve");
     let protocol = dir.join("p.toml");
@@ -1193,8 +1200,9 @@ fn issue_12_experiment_serve_files_a_persons_trials() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+#[cfg(feature = "ros2")]
 #[test]
-fn issue_13_ros2_settings_are_checked_before_any_dds_starts() {
+fn ros2_settings_are_checked_before_any_dds_starts() {
     // Every case fails validation before a participant exists, so no DDS
     // traffic is sent (these run outside a network namespace).
     let fails = |args: &[&str], needle: &str| {
@@ -1233,8 +1241,24 @@ fn issue_13_ros2_settings_are_checked_before_any_dds_starts() {
     }
 }
 
+/// The main job's build has no DDS stack: `cwa ros2` and `cwa ros2-sim`
+/// say how to get it, and nothing starts.
+#[cfg(not(feature = "ros2"))]
 #[test]
-fn issue_13_a_session_with_a_gui_reset_replays_bit_for_bit() {
+fn without_ros2_the_ros2_commands_say_how_to_build_them() {
+    for cmd in ["ros2", "ros2-sim"] {
+        let o = cwa()
+            .args([cmd, "--set", "ros2.qos.depth=0"])
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{cmd}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--features ros2"), "{cmd}: {err}");
+    }
+}
+
+#[test]
+fn a_session_with_a_gui_reset_replays_bit_for_bit() {
     // The loop records the restarts it applies, so the replay restarts at
     // the same cycle (before, a reset made the replay differ).
     let dir = temp_dir("reset-replay");

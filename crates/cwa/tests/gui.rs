@@ -1,4 +1,4 @@
-//! Issue 11: the GUI in a real browser: Debian's Chromium, headless, driven
+//! The GUI in a real browser: Debian's Chromium, headless, driven
 //! through chromedriver (WebDriver) against a real `cwa serve` on loopback.
 //!
 //! Without `chromium` and `chromedriver` on the machine the test says why
@@ -227,7 +227,7 @@ fn v(s: &Value) -> f64 {
 }
 
 #[tokio::test]
-async fn issue_11_the_gui_in_a_real_browser() {
+async fn the_gui_in_a_real_browser() {
     let t0 = Instant::now();
     let dir = temp_dir("browser");
     let Some((_driver, port)) = chromedriver(&dir) else {

@@ -1,4 +1,4 @@
-//! Issue 10: the live system's safety rules, end to end: a real link server
+//! The live system's safety rules, end to end: a real link server
 //! on a random loopback port round the real-time loop and the simulated
 //! chair, and a client speaking the protocol over TCP.
 
@@ -178,7 +178,7 @@ fn dist(a: &LiveState, b: &LiveState) -> f64 {
 }
 
 #[test]
-fn issue_10_stale_input_stops_the_chair_within_the_bound() {
+fn stale_input_stops_the_chair_within_the_bound() {
     let srv = Server::start(CORRIDOR);
     let (mut c, welcome) = Client::connect(&srv.addr, "drive");
     assert!(welcome.contains("\"type\":\"welcome\""), "{welcome}");
@@ -208,7 +208,7 @@ fn issue_10_stale_input_stops_the_chair_within_the_bound() {
 }
 
 #[test]
-fn issue_10_neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
+fn neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
     let srv = Server::start(CORRIDOR);
     let (mut c, _) = Client::connect(&srv.addr, "drive");
     c.hold(0.0, 0.0, 0.1);
@@ -243,7 +243,7 @@ fn issue_10_neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
 }
 
 #[test]
-fn issue_10_switch_on_is_inhibited_until_neutral() {
+fn switch_on_is_inhibited_until_neutral() {
     let srv = Server::start(CORRIDOR);
     let (mut c, _) = Client::connect(&srv.addr, "drive");
     c.hold(8.0, 0.0, 0.6);
@@ -258,7 +258,7 @@ fn issue_10_switch_on_is_inhibited_until_neutral() {
 }
 
 #[test]
-fn issue_10_one_driver_at_a_time_and_watchers_welcome() {
+fn one_driver_at_a_time_and_watchers_welcome() {
     let srv = Server::start(CORRIDOR);
     let (mut a, w) = Client::connect(&srv.addr, "drive");
     assert!(w.contains("welcome"));
@@ -278,7 +278,7 @@ fn issue_10_one_driver_at_a_time_and_watchers_welcome() {
 }
 
 #[test]
-fn issue_10_bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
+fn bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
     let srv = Server::start(CORRIDOR);
     let bad: Vec<Vec<u8>> = vec![
         b"this is not json".to_vec(),
@@ -308,7 +308,7 @@ fn issue_10_bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
 }
 
 #[test]
-fn issue_10_the_danger_state_shows_in_the_state() {
+fn the_danger_state_shows_in_the_state() {
     let lab = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
     let srv = Server::start(lab);
     let (mut c, _) = Client::connect(&srv.addr, "drive");

@@ -1,8 +1,9 @@
-//! Issue 13: `cwa ros2` beside `cwa ros2-sim`, and beside Cyclone DDS
+//! `cwa ros2` beside `cwa ros2-sim`, and beside Cyclone DDS
 //! playing the robot, each test inside a network namespace of its own that
 //! holds nothing but loopback (`unshare -n`, as root), so no DDS traffic
 //! can leave the machine. Without `unshare` (not root) the tests say so and
 //! pass, unless `CWA_REQUIRE_ROS2=1` (as `.ci/run` sets): then they fail.
+#![cfg(feature = "ros2")]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -128,7 +129,7 @@ fn sim_and_node(dir: &Path, joy: &str, sim_args: &str, node_args: &str) -> Strin
 }
 
 #[test]
-fn issue_13_two_processes_follow_deviate_return_and_stop() {
+fn two_processes_follow_deviate_return_and_stop() {
     if !namespaces() {
         return;
     }
@@ -190,7 +191,7 @@ fn issue_13_two_processes_follow_deviate_return_and_stop() {
 }
 
 #[test]
-fn issue_13_a_path_replaces_the_guide_path_and_a_bad_one_is_refused() {
+fn a_path_replaces_the_guide_path_and_a_bad_one_is_refused() {
     if !namespaces() {
         return;
     }
@@ -222,7 +223,7 @@ fn issue_13_a_path_replaces_the_guide_path_and_a_bad_one_is_refused() {
 }
 
 #[test]
-fn issue_13_cyclone_dds_plays_the_robot() {
+fn cyclone_dds_plays_the_robot() {
     if !namespaces() {
         return;
     }
@@ -328,7 +329,7 @@ fn issue_13_cyclone_dds_plays_the_robot() {
 }
 
 #[test]
-fn issue_13_the_switch_on_inhibit_applies_to_joy_with_twist_stamped_and_a_scan() {
+fn the_switch_on_inhibit_applies_to_joy_with_twist_stamped_and_a_scan() {
     if !namespaces() {
         return;
     }

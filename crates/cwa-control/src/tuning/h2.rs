@@ -35,7 +35,7 @@ pub struct EpcH2 {
 /// `R = D̃₂ᵀD̃₂ = ε² I`, `S = C̃₂ᵀD̃₂ = 0`. The CARE (4.4) gives `P̃`, eq. 4.5
 /// gives `F̃`. The H2 norms come from the observability Gramian `L`,
 /// `A_clᵀ L + L A_cl + CᵀC = 0`, `‖T‖₂ = √trace(Eᵀ L E)`.
-/// ε = 0.01 gives `P = 100.005`, `D = 14.178` (note 6).
+/// ε = 0.01 gives `P = 100.005`, `D = 14.178` (thesis note 6).
 pub fn epc_h2(epsilon: f64) -> Result<EpcH2, TuningError> {
     if !(epsilon.is_finite() && epsilon > 0.0 && epsilon <= 1e3) {
         return Err(TuningError::Parameter {

@@ -1,6 +1,6 @@
 //! `--input evdev[:DEVICE]`: a Linux force-feedback joystick read through
 //! evdev. The stick's `ABS_X`/`ABS_Y` are read at every frame (one
-//! `EVIOCGABS` query each, never blocking) and mapped by note 12 so that
+//! `EVIOCGABS` query each, never blocking) and mapped by thesis note 12 so that
 //! full deflection is the controller's full stick; one `FF_CONSTANT`
 //! effect is uploaded and its direction and level follow the feedback
 //! force the server sends back.
@@ -264,7 +264,7 @@ mod tests {
     /// Where `/dev/uinput` exists (and may be written), a virtual
     /// force-feedback joystick is created: its axes are set, read through
     /// [`EvdevStick`], and the effects the stick uploads are checked
-    /// against note 12's scaling worked by hand. Elsewhere the test says
+    /// against thesis note 12's scaling worked by hand. Elsewhere the test says
     /// why it is skipped.
     #[test]
     fn a_virtual_ff_joystick_reads_its_axes_and_receives_the_effects() {
@@ -343,7 +343,7 @@ mod tests {
                 fy_max: 8.0,
             })
             .unwrap();
-        // Note 12 by hand: F_x = −(−500/1000)·10 = 5, F_y = −(250/1000)·8 = −2.
+        // Thesis note 12 by hand: F_x = −(−500/1000)·10 = 5, F_y = −(250/1000)·8 = −2.
         match stick.sample(0.0).unwrap() {
             Sample::Stick(fx, fy) => assert!((fx - 5.0).abs() < 1e-9 && (fy + 2.0).abs() < 1e-9),
             other => panic!("{other:?}"),

@@ -1,6 +1,6 @@
 //! The evdev joystick's pure parts: a raw axis reading to the device's
 //! ±1000 units, and the feedback force to one `FF_CONSTANT` effect's
-//! direction and level (section 5.3.3, notes 12–13). No device here.
+//! direction and level (section 5.3.3, thesis notes 12–13). No device here.
 
 use cwa_path::Vec2;
 use cwa_world::feedback::{device_from_force, DEVICE_MAX};
@@ -31,7 +31,7 @@ impl AxisRange {
         Ok(())
     }
 
-    /// The reading `raw` in the device's units of note 12, `[−1000, 1000]`
+    /// The reading `raw` in the device's units of thesis note 12, `[−1000, 1000]`
     /// with 0 at the centre: `u = (2 (raw − min)/(max − min) − 1)·1000`,
     /// 0 within the dead band `|raw − c| ≤ flat` round the centre
     /// `c = (min + max)/2`, and clamped to ±1000 (drivers may overshoot
@@ -62,7 +62,7 @@ pub struct ConstantEffect {
 /// The effect that plays the feedback force `ff_in_chair` (x forward,
 /// y left, `|F| ≤ F_max = 2.5`) on the stick.
 ///
-/// The force goes to device units by note 12 (`Y = −(Y_max/F_max)·FF_x`,
+/// The force goes to device units by thesis note 12 (`Y = −(Y_max/F_max)·FF_x`,
 /// `X = −(X_max/F_max)·FF_y`, [`device_from_force`]), a vector `(X, Y)` with
 /// `X` right and `Y` down. The kernel plays a constant effect of direction
 /// `θ` as the force `level·(sin θ, −cos θ)` in those axes (`ff-memless`),
@@ -121,7 +121,7 @@ mod tests {
 
     /// The kernel's own reading of an effect (ff-memless: force
     /// `level·(sin θ, −cos θ)` in device axes) must give back the device
-    /// vector of note 12, computed here by hand.
+    /// vector of thesis note 12, computed here by hand.
     #[test]
     fn effects_point_where_note_12_says() {
         let play = |e: ConstantEffect| {
@@ -129,7 +129,7 @@ mod tests {
             let l = f64::from(e.level) / f64::from(i16::MAX) * 1000.0;
             (l * th.sin(), -l * th.cos())
         };
-        // (force in chair, expected device (X, Y), by note 12 by hand)
+        // (force in chair, expected device (X, Y), by thesis note 12 by hand)
         let cases = [
             ((2.5, 0.0), (0.0, -1000.0)), // forward: stick pushed up
             ((-1.25, 0.0), (0.0, 500.0)), // back: down

@@ -56,7 +56,7 @@ pub trait StickSource: Send {
     fn sample(&mut self, t_s: f64) -> Result<Sample, InputError>;
 
     /// The latest feedback force `F_FB` in the chair frame (x forward,
-    /// y left, `|F| ≤ 2.5`, note 13), to be played or shown. Must not
+    /// y left, `|F| ≤ 2.5`, thesis note 13), to be played or shown. Must not
     /// block.
     fn feel(&mut self, _ff_in_chair: (f64, f64)) -> Result<(), InputError> {
         Ok(())

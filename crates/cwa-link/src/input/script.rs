@@ -18,17 +18,8 @@ pub enum AtEnd {
     Disconnect,
 }
 
-/// One keyframe: from `t_s` on the stick reads `(fx, fy)`, controller units.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Key {
-    /// Time from the start, s.
-    pub t_s: f64,
-    /// Forward stick.
-    pub fx: f64,
-    /// Leftward stick.
-    pub fy: f64,
-}
+pub use cwa_runtime::script::Keyframe as Key;
+use cwa_runtime::script::{check_keyframes, value_at, Interpolation};
 
 /// A scripted stick (`--input script:FILE`).
 ///
@@ -67,22 +58,9 @@ impl Script {
                 s.duration_s
             ));
         }
-        let mut last = f64::NEG_INFINITY;
-        for (i, k) in s.keyframes.iter().enumerate() {
-            for (name, v) in [("t_s", k.t_s), ("fx", k.fx), ("fy", k.fy)] {
-                if !v.is_finite() || v.abs() > 1e6 {
-                    return Err(format!(
-                        "{label}: keyframes[{i}].{name}: must be a finite number, got {v}"
-                    ));
-                }
-            }
-            if k.t_s < 0.0 || k.t_s <= last {
-                return Err(format!(
-                    "{label}: keyframes[{i}].t_s: times must be ≥ 0 and increase strictly"
-                ));
-            }
-            last = k.t_s;
-        }
+        // Stick values up to 1e6 here; the welcome's full stick is checked
+        // before the script drives (`check_scale`).
+        check_keyframes(&s.keyframes, 86_400.0, 1e6).map_err(|e| format!("{label}: {e}"))?;
         Ok(s)
     }
 
@@ -105,13 +83,8 @@ impl Script {
 
     /// The stick at `t_s` (neutral before the first keyframe).
     pub fn at(&self, t_s: f64) -> (f64, f64) {
-        let i = self.keyframes.partition_point(|k| k.t_s <= t_s);
-        if i == 0 {
-            (0.0, 0.0)
-        } else {
-            let k = self.keyframes[i - 1];
-            (k.fx, k.fy)
-        }
+        let v = value_at(&self.keyframes, Interpolation::Hold, t_s);
+        (v.fx, v.fy)
     }
 }
 

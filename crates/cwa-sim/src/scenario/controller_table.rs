@@ -24,7 +24,7 @@ fn merge(into: &mut toml::Table, overrides: &toml::Table) {
 
 /// `base` with the `[controller]` overrides of file `label` applied. A file
 /// that sets `desired_point.source` but not `desired_point.bias` gets the
-/// bias exact for that source (note 9). Errors name the key
+/// bias exact for that source (thesis note 9). Errors name the key
 /// (`controller.gains.p`, `controller.colour`). The result is validated.
 pub fn apply_overrides(
     base: &EpcParams,

@@ -145,22 +145,13 @@ pub fn check_keyframes(f: &str, keys: &[Keyframe]) -> Result<(), SimError> {
             format!("at most {MAX_KEYFRAMES}"),
         ));
     }
-    let mut last_t = f64::NEG_INFINITY;
-    for (i, k) in keys.iter().enumerate() {
-        let key = |name: &str| format!("input.keyframes[{i}].{name}");
-        bounded(f, &key("t_s"), k.t_s, 0.0, MAX_DURATION_S, "s")?;
-        bounded(f, &key("fx"), k.fx, -MAX_STICK, MAX_STICK, "")?;
-        bounded(f, &key("fy"), k.fy, -MAX_STICK, MAX_STICK, "")?;
-        if k.t_s <= last_t {
-            return Err(err(
-                f,
-                key("t_s"),
-                format!("times must increase strictly; {} follows {last_t}", k.t_s),
-            ));
-        }
-        last_t = k.t_s;
-    }
-    Ok(())
+    cwa_runtime::script::check_keyframes(keys, MAX_DURATION_S, MAX_STICK).map_err(|e| {
+        err(
+            f,
+            format!("input.keyframes[{}].{}", e.index, e.field),
+            e.message,
+        )
+    })
 }
 
 /// `[world]`: counts, coordinates and sizes.

@@ -49,6 +49,7 @@
 //! validate again.
 
 pub mod controller_table;
+pub mod help;
 pub mod limits;
 mod path_io;
 mod preset_file;

@@ -32,7 +32,7 @@ fn defaults_and_overrides() {
 }
 
 #[test]
-fn issue_8_the_bias_follows_the_desired_point_and_a_mismatch_warns() {
+fn the_bias_follows_the_desired_point_and_a_mismatch_warns() {
     let s = parse(GOOD).unwrap();
     assert!(s.warnings().is_empty());
     let t = format!("{GOOD}[controller]\ndesired_point = {{ source = \"integrated\" }}\n");

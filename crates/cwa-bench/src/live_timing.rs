@@ -15,7 +15,7 @@
 //!   computed from it (the loop's state names the frame and the time, on
 //!   the same monotonic clock).
 
-use anyhow::{bail, Context, Result};
+use crate::{Context, Result};
 use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
 use cwa_runtime::live::{
     bare_loop, pin_to_cpu, try_realtime, write_stick, LiveConfig, PeriodStats, Shared,
@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::serve::LAB;
+use cwa_session::LAB;
 
 /// Keeps a core busy for `seconds` (the load of `cwa bench loop`).
 pub fn burn(seconds: f64) -> Result<()> {
@@ -89,7 +89,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         req_rx,
         Some(rec_tx),
     )
-    .map_err(anyhow::Error::msg)?;
+    .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
     let info = cwa_sim::recording::SessionInfo {
         scenario_toml: LAB.to_string(),
         scenario_dir: None,
@@ -123,12 +123,12 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
     });
     let out = worker
         .join()
-        .map_err(|_| anyhow::anyhow!("the control loop panicked"))?;
+        .map_err(|_| crate::BenchError::Failed("the control loop panicked".into()))?;
     done.store(true, Ordering::Relaxed);
     let _ = feeder.join();
     recorder
         .join()
-        .map_err(|_| anyhow::anyhow!("the recorder panicked"))??;
+        .map_err(|_| crate::BenchError::Failed("the recorder panicked".into()))??;
     Ok(out.stats)
 }
 
@@ -174,7 +174,7 @@ fn loop_round(
     let live = live_round(rate_hz, cycles, dir, cpu);
     let bare = bare
         .join()
-        .map_err(|_| anyhow::anyhow!("the bare loop panicked"));
+        .map_err(|_| crate::BenchError::Failed("the bare loop panicked".into()));
     for mut b in burners {
         let _ = b.kill();
         let _ = b.wait();
@@ -228,6 +228,60 @@ struct Latency {
     frames: usize,
 }
 
+/// The link server on its own tokio thread, on a free loopback port, with
+/// a fresh token; it ends with the loop's stop flag.
+type LinkServer = (
+    std::net::SocketAddr,
+    Arc<cwa_net::Token>,
+    std::thread::JoinHandle<Result<()>>,
+);
+
+fn start_link_server(shared: &Arc<Shared>, config: ServerConfig) -> Result<LinkServer> {
+    let token = Arc::new(cwa_net::Token::generate()?);
+    let admission = cwa_link::server::Admission::new(
+        token.clone(),
+        cwa_net::Gate::new(4, cwa_link::server::PENDING_PLACES),
+    );
+    let std_listener = TcpListener::bind("127.0.0.1:0")?;
+    std_listener.set_nonblocking(true)?;
+    let link_addr = std_listener.local_addr()?;
+    let shared = shared.clone();
+    let server = std::thread::spawn(move || -> Result<()> {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_io()
+            .enable_time()
+            .build()?;
+        rt.block_on(async move {
+            let l = tokio::net::TcpListener::from_std(std_listener)?;
+            link_serve(l, shared, Arc::new(Driver::default()), config, admission).await;
+            Ok(())
+        })
+    });
+    Ok((link_addr, token, server))
+}
+
+/// The bare echo: lines back as they come, TCP_NODELAY, for one client.
+fn start_echo() -> Result<(
+    std::net::SocketAddr,
+    std::thread::JoinHandle<std::io::Result<()>>,
+)> {
+    let echo_listener = TcpListener::bind("127.0.0.1:0")?;
+    let echo_addr = echo_listener.local_addr()?;
+    let echo = std::thread::spawn(move || -> std::io::Result<()> {
+        let (s, _) = echo_listener.accept()?;
+        s.set_nodelay(true)?;
+        let mut w = s.try_clone()?;
+        let mut r = BufReader::new(s);
+        let mut line = String::new();
+        while r.read_line(&mut line)? > 0 {
+            w.write_all(line.as_bytes())?;
+            line.clear();
+        }
+        Ok(())
+    });
+    Ok((echo_addr, echo))
+}
+
 fn latency(frames: usize) -> Result<Latency> {
     let sc = lab()?;
     let p = sc.params();
@@ -245,12 +299,11 @@ fn latency(frames: usize) -> Result<Latency> {
         req_rx,
         None,
     )
-    .map_err(anyhow::Error::msg)?;
+    .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
     let worker = std::thread::spawn(move || {
         let _ = try_realtime(50);
         lp.run()
     });
-    // The link server on its own tokio thread.
     let config = ServerConfig {
         rate_hz,
         stale_ms: 100.0,
@@ -258,140 +311,136 @@ fn latency(frames: usize) -> Result<Latency> {
         fy_max: p.stick.fy_max,
         seat_release_s: 3.0,
     };
-    let token = Arc::new(cwa_net::Token::generate()?);
-    let admission = cwa_link::server::Admission::new(
-        token.clone(),
-        cwa_net::Gate::new(4, cwa_link::server::PENDING_PLACES),
-    );
-    let std_listener = TcpListener::bind("127.0.0.1:0")?;
-    std_listener.set_nonblocking(true)?;
-    let link_addr = std_listener.local_addr()?;
-    let server = {
-        let shared = shared.clone();
-        std::thread::spawn(move || -> Result<()> {
-            let rt = tokio::runtime::Builder::new_current_thread()
-                .enable_io()
-                .enable_time()
-                .build()?;
-            rt.block_on(async move {
-                let l = tokio::net::TcpListener::from_std(std_listener)?;
-                link_serve(l, shared, Arc::new(Driver::default()), config, admission).await;
-                Ok(())
-            })
-        })
-    };
-    // The bare echo: lines back as they come, TCP_NODELAY.
-    let echo_listener = TcpListener::bind("127.0.0.1:0")?;
-    let echo_addr = echo_listener.local_addr()?;
-    let echo = std::thread::spawn(move || -> std::io::Result<()> {
-        let (s, _) = echo_listener.accept()?;
-        s.set_nodelay(true)?;
-        let mut w = s.try_clone()?;
-        let mut r = BufReader::new(s);
-        let mut line = String::new();
-        while r.read_line(&mut line)? > 0 {
-            w.write_all(line.as_bytes())?;
-            line.clear();
-        }
-        Ok(())
-    });
-    let result = (|| -> Result<Latency> {
-        let (mut link, mut link_r) = connect(link_addr)?;
-        let (mut echo_w, mut echo_r) = connect(echo_addr)?;
-        let mut line = String::new();
-        let welcome = cwa_link::handshake::blocking_handshake(
-            &token,
-            cwa_link::Role::Drive,
-            Some("cwa bench".into()),
-            |l| link.write_all(l.as_bytes()),
-            || {
-                read_reply(&mut link_r, &mut line, "the handshake")
-                    .map_err(std::io::Error::other)?;
-                Ok(line.clone())
-            },
-        )
-        .map_err(anyhow::Error::msg)?;
-        if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
-            bail!("the server did not welcome the bench client: {welcome:?}");
-        }
-        let (mut e_rtt, mut l_rtt, mut s2c) = (Vec::new(), Vec::new(), Vec::new());
-        let mut seq = 0u64;
-        // Each frame (link and echo alike) leaves after a pseudo-random
-        // pause, at a random phase of the loop's period, as a joystick's
-        // frames do: otherwise ping-pong locks onto the cycle and every
-        // frame waits a whole period.
-        let mut phase = 0x2545_f491_4f6c_dd1du64;
-        let block = 500;
-        while l_rtt.len() < frames {
-            let n = block.min(frames - l_rtt.len());
-            for _ in 0..n {
-                let frame = format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":0.0,\"fy\":0.0}}\n");
-                // The same pause as before a link frame: both paths start cold.
-                std::thread::sleep(Duration::from_nanos(next_phase(&mut phase)));
-                let t0 = Instant::now();
-                echo_w.write_all(frame.as_bytes())?;
-                read_reply(&mut echo_r, &mut line, "an echo")?;
-                e_rtt.push(t0.elapsed().as_secs_f64() * 1e6);
-            }
-            for _ in 0..n {
-                // Neutral first (switch-on inhibit), then a forward push.
-                let fx = if seq < 200 { 0.0 } else { 2.0 };
-                std::thread::sleep(Duration::from_nanos(next_phase(&mut phase)));
-                let frame =
-                    format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":{fx:.1},\"fy\":0.0}}\n");
-                let t0 = Instant::now();
-                let sent_ns = cwa_runtime::live::monotonic_ns();
-                link.write_all(frame.as_bytes())?;
-                loop {
-                    read_reply(&mut link_r, &mut line, "a stick frame")?;
-                    match cwa_link::decode_server(line.trim_end().as_bytes())? {
-                        cwa_link::ServerMsg::Feedback { seq: s, .. } if s == seq => break,
-                        cwa_link::ServerMsg::Error { reason } => {
-                            bail!("the server refused frame {seq}: {reason}")
-                        }
-                        _ => {}
-                    }
-                }
-                l_rtt.push(t0.elapsed().as_secs_f64() * 1e6);
-                // Stick to command, one way: from the frame's write to the
-                // end of the first cycle that computed its command from
-                // it, both on the monotonic clock (the bench shares the
-                // process with the loop and reads its state slot).
-                let wait_from = Instant::now();
-                let ready_ns = loop {
-                    if let Some(st) = shared.latest() {
-                        if st.frame_seq.is_some_and(|q| q >= seq) {
-                            break st.computed_ns;
-                        }
-                    }
-                    if wait_from.elapsed() > Duration::from_secs(2) {
-                        bail!("frame {seq} did not reach a cycle within 2 s");
-                    }
-                    std::hint::spin_loop();
-                };
-                s2c.push(ready_ns.saturating_sub(sent_ns) as f64 / 1e3);
-                seq += 1;
-            }
-        }
-        let _ = link.write_all(b"{\"type\":\"bye\"}\n");
-        let stalls = e_rtt
-            .iter()
-            .chain(&l_rtt)
-            .filter(|&&us| us > 20_000.0)
-            .count();
-        Ok(Latency {
-            echo: quantiles(e_rtt),
-            link: quantiles(l_rtt),
-            to_command: quantiles(s2c),
-            stalls,
-            frames,
-        })
-    })();
+    let (link_addr, token, server) = start_link_server(&shared, config)?;
+    let (echo_addr, echo) = start_echo()?;
+    let result = measure_latency(link_addr, echo_addr, &token, &shared, frames);
     shared.stop.store(true, Ordering::Relaxed);
     let _ = worker.join();
     let _ = server.join();
     let _ = echo.join();
     result
+}
+
+/// A connected driver of the link and its line buffer.
+struct LinkClient {
+    w: TcpStream,
+    r: BufReader<TcpStream>,
+    line: String,
+}
+
+impl LinkClient {
+    /// Connects to the link and shows the token (the handshake).
+    fn connect(addr: std::net::SocketAddr, token: &cwa_net::Token) -> Result<Self> {
+        let (mut w, mut r) = connect(addr)?;
+        let mut line = String::new();
+        let welcome = cwa_link::handshake::blocking_handshake(
+            token,
+            cwa_link::Role::Drive,
+            Some("cwa bench".into()),
+            |l| w.write_all(l.as_bytes()),
+            || {
+                read_reply(&mut r, &mut line, "the handshake").map_err(std::io::Error::other)?;
+                Ok(line.clone())
+            },
+        )
+        .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+        if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
+            bail!("the server did not welcome the bench client: {welcome:?}");
+        }
+        Ok(Self { w, r, line })
+    }
+
+    /// Sends stick frame `seq` and waits for its feedback reply.
+    fn round_trip(&mut self, seq: u64, frame: &str) -> Result<()> {
+        self.w.write_all(frame.as_bytes())?;
+        loop {
+            read_reply(&mut self.r, &mut self.line, "a stick frame")?;
+            match cwa_link::decode_server(self.line.trim_end().as_bytes())? {
+                cwa_link::ServerMsg::Feedback { seq: s, .. } if s == seq => return Ok(()),
+                cwa_link::ServerMsg::Error { reason } => {
+                    bail!("the server refused frame {seq}: {reason}")
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// Stick to command, one way: the end of the first cycle that computed
+/// its command from frame `seq` (the bench shares the process with the
+/// loop and reads its state slot), on the monotonic clock, ns.
+fn computed_ns(shared: &Shared, seq: u64) -> Result<u64> {
+    let wait_from = Instant::now();
+    loop {
+        if let Some(st) = shared.latest() {
+            if st.frame_seq.is_some_and(|q| q >= seq) {
+                return Ok(st.computed_ns);
+            }
+        }
+        if wait_from.elapsed() > Duration::from_secs(2) {
+            bail!("frame {seq} did not reach a cycle within 2 s");
+        }
+        std::hint::spin_loop();
+    }
+}
+
+/// The latency run: blocks of echo round trips and link round trips in
+/// turn, each frame after a pseudo-random pause.
+fn measure_latency(
+    link_addr: std::net::SocketAddr,
+    echo_addr: std::net::SocketAddr,
+    token: &cwa_net::Token,
+    shared: &Shared,
+    frames: usize,
+) -> Result<Latency> {
+    let mut link = LinkClient::connect(link_addr, token)?;
+    let (mut echo_w, mut echo_r) = connect(echo_addr)?;
+    let mut line = String::new();
+    let (mut e_rtt, mut l_rtt, mut s2c) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seq = 0u64;
+    // Each frame (link and echo alike) leaves after a pseudo-random
+    // pause, at a random phase of the loop's period, as a joystick's
+    // frames do: otherwise ping-pong locks onto the cycle and every frame
+    // waits a whole period.
+    let mut phase = 0x2545_f491_4f6c_dd1du64;
+    let block = 500;
+    while l_rtt.len() < frames {
+        let n = block.min(frames - l_rtt.len());
+        for _ in 0..n {
+            let frame = format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":0.0,\"fy\":0.0}}\n");
+            // The same pause as before a link frame: both paths start cold.
+            std::thread::sleep(Duration::from_nanos(next_phase(&mut phase)));
+            let t0 = Instant::now();
+            echo_w.write_all(frame.as_bytes())?;
+            read_reply(&mut echo_r, &mut line, "an echo")?;
+            e_rtt.push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+        for _ in 0..n {
+            // Neutral first (switch-on inhibit), then a forward push.
+            let fx = if seq < 200 { 0.0 } else { 2.0 };
+            std::thread::sleep(Duration::from_nanos(next_phase(&mut phase)));
+            let frame = format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":{fx:.1},\"fy\":0.0}}\n");
+            let t0 = Instant::now();
+            let sent_ns = cwa_runtime::live::monotonic_ns();
+            link.round_trip(seq, &frame)?;
+            l_rtt.push(t0.elapsed().as_secs_f64() * 1e6);
+            s2c.push(computed_ns(shared, seq)?.saturating_sub(sent_ns) as f64 / 1e3);
+            seq += 1;
+        }
+    }
+    let _ = link.w.write_all(b"{\"type\":\"bye\"}\n");
+    let stalls = e_rtt
+        .iter()
+        .chain(&l_rtt)
+        .filter(|&&us| us > 20_000.0)
+        .count();
+    Ok(Latency {
+        echo: quantiles(e_rtt),
+        link: quantiles(l_rtt),
+        to_command: quantiles(s2c),
+        stalls,
+        frames,
+    })
 }
 
 /// Runs `what` (`loop`, `latency` or `all`) and prints the figures.
@@ -409,7 +458,7 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
     // policy, and only the loops may have it.
     let probe = std::thread::spawn(|| try_realtime(50))
         .join()
-        .map_err(|_| anyhow::anyhow!("the priority probe panicked"))?;
+        .map_err(|_| crate::BenchError::Failed("the priority probe panicked".into()))?;
     match probe {
         Ok(()) => say!("real-time priority (SCHED_FIFO 50): yes"),
         Err(why) => {

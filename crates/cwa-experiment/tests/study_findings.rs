@@ -1,4 +1,4 @@
-//! Issue 12: in silico, the direction of the thesis's findings, with the
+//! In silico, the direction of the thesis's findings, with the
 //! virtual drivers (20 subjects, seed 1). These check the model and the
 //! pipeline, not people: the model's assumptions put the findings there
 //! (see the `virtual_driver` docs and the README).
@@ -83,17 +83,17 @@ fn ty2_beats_ty1(name: &str) {
 }
 
 #[test]
-fn issue_12_case1_force_feedback_alone_beats_neither() {
+fn case1_force_feedback_alone_beats_neither() {
     ty2_beats_ty1("case1-wall.toml");
 }
 
 #[test]
-fn issue_12_case2_force_feedback_alone_beats_neither() {
+fn case2_force_feedback_alone_beats_neither() {
     ty2_beats_ty1("case2-obstacle.toml");
 }
 
 #[test]
-fn issue_12_lab_task_cm_and_em_are_faster_than_fm() {
+fn lab_task_cm_and_em_are_faster_than_fm() {
     let (p, out) = run("lab-task.toml", 10);
     let t = |c| values(&p, &out, c, |m| m.travel_time_s);
     let fm = Summary::of(&t("FM"), "FM").unwrap();

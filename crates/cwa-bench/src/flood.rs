@@ -23,7 +23,7 @@
 //! during the flood ≤ 3 × p99 before (or ≤ 5 ms), no stale reply, `/state`
 //! p99 ≤ 100 ms.
 
-use anyhow::{bail, Context, Result};
+use crate::{Context, Result};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::process::{Command, Stdio};
@@ -122,7 +122,7 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
             Ok(l)
         },
     )
-    .map_err(anyhow::Error::msg)?;
+    .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
     if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
         bail!("the bench's driver was not welcomed: {welcome:?}");
     }
@@ -313,17 +313,10 @@ fn heavy_client(a: &Announced, phase: &AtomicU8) -> u64 {
 
 /// Runs the benchmark: `seconds` before the flood, `seconds` during, and
 /// `seconds` of heavy requests.
-pub fn bench_flood(seconds: f64) -> Result<()> {
-    if !(seconds.is_finite() && (2.0..=600.0).contains(&seconds)) {
-        bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
-    }
-    let files = cwa_net::raise_nofile_limit().map_err(anyhow::Error::msg)?;
-    if files < 6000 {
-        bail!("the flood needs 6000 open files; the limit here is {files} (ulimit -Hn)");
-    }
-    let dir = std::env::temp_dir().join(format!("cwa-bench-flood-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let mut child = Command::new(std::env::current_exe()?)
+/// A real `cwa serve` on free loopback ports, recording into `dir`, that
+/// stops by itself after the bench's phases.
+fn spawn_serve(dir: &std::path::Path, seconds: f64) -> Result<std::process::Child> {
+    Ok(Command::new(std::env::current_exe()?)
         .args([
             "serve",
             "--link",
@@ -339,125 +332,172 @@ pub fn bench_flood(seconds: f64) -> Result<()> {
         .arg(dir.join("paths"))
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
-        .spawn()?;
+        .spawn()?)
+}
+
+/// What the three phases measured.
+struct Measured {
+    /// The driver's round trips (ms) and stale replies, per phase.
+    rtt: [(Vec<f64>, u64); PHASES],
+    /// `GET /state` latencies (ms), per phase.
+    states: [Vec<f64>; PHASES],
+    /// serve's CPU, % of one core, in the quiet, flood and heavy phases.
+    cpu: [f64; 3],
+    /// Connections the flood opened: upgrades, link, slow HTTP.
+    opened: [u64; 3],
+    /// Previews answered in the heavy phase.
+    previews: u64,
+}
+
+/// Runs `cwa bench flood` (see the module docs) and prints its table.
+pub fn bench_flood(seconds: f64) -> Result<()> {
+    if !(seconds.is_finite() && (2.0..=600.0).contains(&seconds)) {
+        bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
+    }
+    let files =
+        cwa_net::raise_nofile_limit().map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+    if files < 6000 {
+        bail!("the flood needs 6000 open files; the limit here is {files} (ulimit -Hn)");
+    }
+    let dir = std::env::temp_dir().join(format!("cwa-bench-flood-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut child = spawn_serve(&dir, seconds)?;
     let pid = child.id();
-    let result = (|| -> Result<()> {
-        let mut out = BufReader::new(child.stdout.take().context("serve's stdout")?);
-        let a = Arc::new(read_announcements(&mut out)?);
-        std::thread::spawn(move || {
-            let mut sink = String::new();
-            let _ = out.read_to_string(&mut sink);
-        });
-        let phase = Arc::new(AtomicU8::new(BEFORE));
-        let driver = {
-            let (a, phase) = (a.clone(), phase.clone());
-            std::thread::spawn(move || drive(&a, &phase))
-        };
-        let watcher = {
-            let (a, phase) = (a.clone(), phase.clone());
-            std::thread::spawn(move || watch_state(&a, &phase))
-        };
-        let cpu0 = (cpu_s(pid), Instant::now());
-        std::thread::sleep(Duration::from_secs_f64(seconds));
-        let cpu1 = (cpu_s(pid), Instant::now());
-        phase.store(DURING, Ordering::Relaxed);
-        let stop = Arc::new(AtomicBool::new(false));
-        let opened = Arc::new(Mutex::new([0u64; 3]));
-        let flooder = {
-            let (http, link, token) = (a.http.clone(), a.link.clone(), a.token.clone());
-            let (stop, opened) = (stop.clone(), opened.clone());
-            std::thread::spawn(move || -> Result<()> {
-                let rt = tokio::runtime::Builder::new_current_thread()
-                    .enable_all()
-                    .build()?;
-                rt.block_on(flood(http, link, token, stop, opened));
-                Ok(())
-            })
-        };
-        std::thread::sleep(Duration::from_secs_f64(seconds));
-        let cpu2 = (cpu_s(pid), Instant::now());
-        stop.store(true, Ordering::Relaxed);
-        flooder
-            .join()
-            .map_err(|_| anyhow::anyhow!("the flood panicked"))??;
-        phase.store(HEAVY, Ordering::Relaxed);
-        let heavy: Vec<_> = (0..2)
-            .map(|_| {
-                let (a, phase) = (a.clone(), phase.clone());
-                std::thread::spawn(move || heavy_client(&a, &phase))
-            })
-            .collect();
-        std::thread::sleep(Duration::from_secs_f64(seconds));
-        let cpu3 = (cpu_s(pid), Instant::now());
-        phase.store(OVER, Ordering::Relaxed);
-        let previews: u64 = heavy.into_iter().map(|h| h.join().unwrap_or(0)).sum();
-        let rtt = driver
-            .join()
-            .map_err(|_| anyhow::anyhow!("the driver panicked"))??;
-        let mut states = watcher
-            .join()
-            .map_err(|_| anyhow::anyhow!("the watcher panicked"))?;
-        let opened = *opened.lock().map_err(|_| anyhow::anyhow!("poisoned"))?;
-        let cpu = |(c0, t0): (f64, Instant), (c1, t1): (f64, Instant)| {
-            100.0 * (c1 - c0) / (t1 - t0).as_secs_f64()
-        };
-        let [(mut before, stale_before), (mut during, stale_during), (mut heavy_rtt, stale_heavy)] =
-            rtt;
-        let q = |v: &mut Vec<f64>| (quantile(v, 0.5), quantile(v, 0.99), quantile(v, 1.0));
-        let (b50, b99, bmax) = q(&mut before);
-        let (d50, d99, dmax) = q(&mut during);
-        let (h50, h99, hmax) = q(&mut heavy_rtt);
-        let (s_b50, s_b99, _) = q(&mut states[0]);
-        let (s_d50, s_d99, _) = q(&mut states[1]);
-        let (s_h50, s_h99, _) = q(&mut states[2]);
-        let stale = stale_before + stale_during + stale_heavy;
-        let met = |ok: bool| if ok { "met" } else { "NOT met" };
-        say!("flood from loopback: {seconds} s quiet; {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients; {seconds} s of 2 clients looping 10 000-point previews");
-        say!(
-            "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP; previews answered: {previews}",
-            opened[0], opened[1], opened[2]
-        );
-        say!("| figure | before | flood | heavy previews | goal |");
-        say!("|---|---|---|---|---|");
-        say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | {h50:.3} | |");
-        say!(
-            "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {h99:.3} | flood ≤ 3 × before ({:.3}) or ≤ 5: {} |",
-            3.0 * b99,
-            met(d99 <= 3.0 * b99 || d99 <= 5.0)
-        );
-        say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | {hmax:.3} | |");
-        say!(
-            "| frames timed | {} | {} | {} | |",
-            before.len(),
-            during.len(),
-            heavy_rtt.len()
-        );
-        say!(
-            "| replies saying stale | {stale_before} | {stale_during} | {stale_heavy} | 0: {} |",
-            met(stale == 0)
-        );
-        say!("| GET /state p50 (ms) | {s_b50:.2} | {s_d50:.2} | {s_h50:.2} | |");
-        say!(
-            "| GET /state p99 (ms) | {s_b99:.2} | {s_d99:.2} | {s_h99:.2} | ≤ 100: {} |",
-            met(s_d99 <= 100.0 && s_h99 <= 100.0)
-        );
-        say!(
-            "| serve's CPU (% of one core) | {:.0} | {:.0} | {:.0} | |",
-            cpu(cpu0, cpu1),
-            cpu(cpu1, cpu2),
-            cpu(cpu2, cpu3)
-        );
-        say!(
-            "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | flood ≤ 3 |",
-            d99 / b99,
-            h99 / b99
-        );
-        Ok(())
-    })();
+    let result = match child.stdout.take().context("serve's stdout") {
+        Ok(out) => phases(out, pid, seconds).map(|m| report(&m, seconds)),
+        Err(e) => Err(e),
+    };
     let _ = Command::new("kill")
         .args(["-TERM", &pid.to_string()])
         .status();
     let _ = child.wait();
     let _ = std::fs::remove_dir_all(&dir);
     result
+}
+
+/// The quiet phase, the flood and the heavy previews, `seconds` each,
+/// with the driver and the `/state` watcher throughout.
+fn phases(out: std::process::ChildStdout, pid: u32, seconds: f64) -> Result<Measured> {
+    let mut out = BufReader::new(out);
+    let a = Arc::new(read_announcements(&mut out)?);
+    std::thread::spawn(move || {
+        let mut sink = String::new();
+        let _ = out.read_to_string(&mut sink);
+    });
+    let phase = Arc::new(AtomicU8::new(BEFORE));
+    let driver = {
+        let (a, phase) = (a.clone(), phase.clone());
+        std::thread::spawn(move || drive(&a, &phase))
+    };
+    let watcher = {
+        let (a, phase) = (a.clone(), phase.clone());
+        std::thread::spawn(move || watch_state(&a, &phase))
+    };
+    let cpu0 = (cpu_s(pid), Instant::now());
+    std::thread::sleep(Duration::from_secs_f64(seconds));
+    let cpu1 = (cpu_s(pid), Instant::now());
+    phase.store(DURING, Ordering::Relaxed);
+    let stop = Arc::new(AtomicBool::new(false));
+    let opened = Arc::new(Mutex::new([0u64; 3]));
+    let flooder = {
+        let (http, link, token) = (a.http.clone(), a.link.clone(), a.token.clone());
+        let (stop, opened) = (stop.clone(), opened.clone());
+        std::thread::spawn(move || -> Result<()> {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            rt.block_on(flood(http, link, token, stop, opened));
+            Ok(())
+        })
+    };
+    std::thread::sleep(Duration::from_secs_f64(seconds));
+    let cpu2 = (cpu_s(pid), Instant::now());
+    stop.store(true, Ordering::Relaxed);
+    let panicked = |what: &str| crate::BenchError::Failed(format!("the {what} panicked"));
+    flooder.join().map_err(|_| panicked("flood"))??;
+    phase.store(HEAVY, Ordering::Relaxed);
+    let heavy: Vec<_> = (0..2)
+        .map(|_| {
+            let (a, phase) = (a.clone(), phase.clone());
+            std::thread::spawn(move || heavy_client(&a, &phase))
+        })
+        .collect();
+    std::thread::sleep(Duration::from_secs_f64(seconds));
+    let cpu3 = (cpu_s(pid), Instant::now());
+    phase.store(OVER, Ordering::Relaxed);
+    let previews: u64 = heavy.into_iter().map(|h| h.join().unwrap_or(0)).sum();
+    let rtt = driver.join().map_err(|_| panicked("driver"))??;
+    let states = watcher.join().map_err(|_| panicked("watcher"))?;
+    let opened = *opened.lock().map_err(|_| panicked("flood's counter"))?;
+    let cpu = |(c0, t0): (f64, Instant), (c1, t1): (f64, Instant)| {
+        100.0 * (c1 - c0) / (t1 - t0).as_secs_f64()
+    };
+    Ok(Measured {
+        rtt,
+        states,
+        cpu: [cpu(cpu0, cpu1), cpu(cpu1, cpu2), cpu(cpu2, cpu3)],
+        opened,
+        previews,
+    })
+}
+
+/// Prints the flood's table, each figure beside its goal.
+fn report(m: &Measured, seconds: f64) {
+    let [(before, stale_before), (during, stale_during), (heavy_rtt, stale_heavy)] = &m.rtt;
+    let q = |v: &[f64]| {
+        let mut v = v.to_vec();
+        (
+            quantile(&mut v, 0.5),
+            quantile(&mut v, 0.99),
+            quantile(&mut v, 1.0),
+        )
+    };
+    let (b50, b99, bmax) = q(before);
+    let (d50, d99, dmax) = q(during);
+    let (h50, h99, hmax) = q(heavy_rtt);
+    let (s_b50, s_b99, _) = q(&m.states[0]);
+    let (s_d50, s_d99, _) = q(&m.states[1]);
+    let (s_h50, s_h99, _) = q(&m.states[2]);
+    let stale = stale_before + stale_during + stale_heavy;
+    let met = |ok: bool| if ok { "met" } else { "NOT met" };
+    say!("flood from loopback: {seconds} s quiet; {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients; {seconds} s of 2 clients looping 10 000-point previews");
+    say!(
+        "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP; previews answered: {}",
+        m.opened[0], m.opened[1], m.opened[2], m.previews
+    );
+    say!("| figure | before | flood | heavy previews | goal |");
+    say!("|---|---|---|---|---|");
+    say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | {h50:.3} | |");
+    say!(
+        "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {h99:.3} | flood ≤ 3 × before ({:.3}) or ≤ 5: {} |",
+        3.0 * b99,
+        met(d99 <= 3.0 * b99 || d99 <= 5.0)
+    );
+    say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | {hmax:.3} | |");
+    say!(
+        "| frames timed | {} | {} | {} | |",
+        before.len(),
+        during.len(),
+        heavy_rtt.len()
+    );
+    say!(
+        "| replies saying stale | {stale_before} | {stale_during} | {stale_heavy} | 0: {} |",
+        met(stale == 0)
+    );
+    say!("| GET /state p50 (ms) | {s_b50:.2} | {s_d50:.2} | {s_h50:.2} | |");
+    say!(
+        "| GET /state p99 (ms) | {s_b99:.2} | {s_d99:.2} | {s_h99:.2} | ≤ 100: {} |",
+        met(s_d99 <= 100.0 && s_h99 <= 100.0)
+    );
+    say!(
+        "| serve's CPU (% of one core) | {:.0} | {:.0} | {:.0} | |",
+        m.cpu[0],
+        m.cpu[1],
+        m.cpu[2]
+    );
+    say!(
+        "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | flood ≤ 3 |",
+        d99 / b99,
+        h99 / b99
+    );
 }

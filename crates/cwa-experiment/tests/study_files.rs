@@ -1,4 +1,4 @@
-//! Issue 12: the files of a run are byte-identical whatever the threads,
+//! The files of a run are byte-identical whatever the threads,
 //! and `analyze` writes statistics that agree with an independent
 //! computation from `trials.csv`.
 
@@ -55,7 +55,7 @@ fn run_with(p: &Protocol, dir: &Path, threads: usize) {
 }
 
 #[test]
-fn issue_12_the_same_seed_gives_the_same_bytes_whatever_the_threads() {
+fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
     let p = protocol("case2-obstacle.toml");
     let (a, b) = (temp("jobs1"), temp("jobs2"));
     run_with(&p, &a, 1);
@@ -97,7 +97,7 @@ fn issue_12_the_same_seed_gives_the_same_bytes_whatever_the_threads() {
 }
 
 #[test]
-fn issue_12_analyze_agrees_with_a_computation_from_trials_csv() {
+fn analyze_agrees_with_a_computation_from_trials_csv() {
     let p = protocol("case1-wall.toml");
     let dir = temp("analyze");
     let opts = RunOptions {
@@ -165,7 +165,7 @@ fn issue_12_analyze_agrees_with_a_computation_from_trials_csv() {
 }
 
 #[test]
-fn issue_12_a_beta_sweep_shows_the_elastic_mode_needs_beta_to_pass_the_bin() {
+fn a_beta_sweep_shows_the_elastic_mode_needs_beta_to_pass_the_bin() {
     // With β = 0 the Elastic Mode cannot leave the path (l_max = 0,
     // eq. 3.24), and the path runs past the bin too close: every trial
     // collides. With the chair's β the drivers can move aside.

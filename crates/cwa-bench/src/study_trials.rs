@@ -5,7 +5,7 @@
 //! all cores and on one, then the protocol as written (trials end when
 //! its end rule says).
 
-use anyhow::{ensure, Result};
+use crate::{Context, Result};
 use cwa_experiment::protocol::ScenarioSource;
 use cwa_experiment::run::{run_protocol, RunOptions};
 use cwa_experiment::Protocol;
@@ -19,7 +19,7 @@ fn protocol() -> Result<Protocol> {
         "examples/protocols/case2-obstacle.toml",
         &|_| {
             Ok(ScenarioSource {
-                text: crate::serve::LAB.to_string(),
+                text: cwa_session::LAB.to_string(),
                 label: "examples/scenarios/08_obstacle_before_doorway.toml".into(),
                 dir: None,
             })
@@ -34,7 +34,10 @@ struct Round {
 }
 
 fn round(p: &Protocol, subjects: u32, threads: usize) -> Result<Round> {
-    let pool = crate::experiment::pool(Some(threads))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")?;
     let opts = RunOptions {
         subjects,
         seed: 1,
@@ -53,10 +56,9 @@ fn round(p: &Protocol, subjects: u32, threads: usize) -> Result<Round> {
 /// Runs the rounds of the module docs for `trials` trials (rounded up to
 /// whole subjects of 20 trials) and prints a table.
 pub fn bench_experiment(trials: u32) -> Result<()> {
-    ensure!(
-        (20..=100_000).contains(&trials),
-        "--trials must be in [20, 100000], got {trials}"
-    );
+    if !(20..=100_000).contains(&trials) {
+        bail!("--trials must be in [20, 100000], got {trials}");
+    }
     let written = protocol()?;
     let per_subject = written.plan_for(1).len() as u32;
     let subjects = trials.div_ceil(per_subject);

@@ -1,4 +1,4 @@
-//! Issue 9, item 5: inputs that crashed, hung, exhausted memory or were
+//! Inputs that crashed, hung, exhausted memory or were
 //! accepted but wrong. Each is refused with its key, or now right.
 
 use cwa_sim::{run, run_streaming, NullSink, Scenario};
@@ -37,7 +37,7 @@ fn error_of(text: &str) -> String {
 }
 
 #[test]
-fn issue_9_huge_coordinates_are_refused_by_key() {
+fn huge_coordinates_are_refused_by_key() {
     let cases = [
         (
             BASE.replace("[8.0, 2.0]", "[1e308, -1e308]"),
@@ -68,14 +68,14 @@ fn issue_9_huge_coordinates_are_refused_by_key() {
 }
 
 #[test]
-fn issue_9_a_path_that_doubles_back_is_refused_as_a_cusp() {
+fn a_path_that_doubles_back_is_refused_as_a_cusp() {
     // Collinear, doubling back: the cusp lies between any sampling grid.
     let e = error_of(&BASE.replace("[8.0, 2.0]", "[1.3, 0.0]"));
     assert!(e.contains("cusp"), "{e}");
 }
 
 #[test]
-fn issue_9_rates_and_counts_are_bounded() {
+fn rates_and_counts_are_bounded() {
     let e = error_of(&format!(
         "{BASE}[sim]\nduration_s = 3600.0\ndt_s = 0.00018\n"
     ));
@@ -91,7 +91,7 @@ fn issue_9_rates_and_counts_are_bounded() {
 }
 
 #[test]
-fn issue_9_accepted_but_wrong_is_now_refused_or_right() {
+fn accepted_but_wrong_is_now_refused_or_right() {
     // [x, y, z]: z was dropped.
     let e = error_of(&BASE.replace("[8.0, 2.0]", "[8.0, 2.0, 5.0]"));
     assert!(
@@ -112,7 +112,7 @@ fn issue_9_accepted_but_wrong_is_now_refused_or_right() {
 }
 
 #[test]
-fn issue_9_reached_end_needs_the_chair_there() {
+fn reached_end_needs_the_chair_there() {
     // Far beyond the end of the path, never moving: the desired point sits
     // at the end, the lateral error reads 0, but the chair is not there.
     let text = BASE
@@ -133,7 +133,7 @@ fn issue_9_reached_end_needs_the_chair_there() {
 }
 
 #[test]
-fn issue_9_input_files_of_any_size_are_refused_before_reading() {
+fn input_files_of_any_size_are_refused_before_reading() {
     let e = Scenario::load(std::path::Path::new("/dev/zero"))
         .unwrap_err()
         .to_string();
@@ -152,7 +152,7 @@ fn issue_9_input_files_of_any_size_are_refused_before_reading() {
 }
 
 #[test]
-fn issue_9_outputs_never_mix_two_runs_and_stray_staging_is_removed() {
+fn outputs_never_mix_two_runs_and_stray_staging_is_removed() {
     let dir = std::env::temp_dir().join(format!("cwa-mix-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join(".cwa-staging-424242")).unwrap();
@@ -175,7 +175,7 @@ fn issue_9_outputs_never_mix_two_runs_and_stray_staging_is_removed() {
 /// A day at 100 Hz (8.64 million steps), streamed: the heap stays far
 /// below what holding the trace would take (≈ 2 GB).
 #[test]
-fn issue_9_a_24_hour_run_at_100_hz_runs_in_bounded_memory() {
+fn a_24_hour_run_at_100_hz_runs_in_bounded_memory() {
     let text = "name = \"day\"\n[path]\ncontrol_points = [[0.0, 0.0], [50.0, 0.0], [100.0, 0.0]]\n[start]\nx_m = 50.0\ny_m = 0.2\n[input]\nkeyframes = [{ t_s = 0.0, fx = 0.0, fy = 0.0 }]\n[sim]\nduration_s = 86400.0\ndt_s = 0.01\n";
     let sc = Scenario::parse(text, "day", None).unwrap();
     assert_eq!(sc.steps(), 8_640_000);

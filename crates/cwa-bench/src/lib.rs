@@ -1,0 +1,120 @@
+//! The CWA's benchmarks, run by `cwa bench`: each figure is measured
+//! beside its floor or reference in the same run, because these machines
+//! are shared and noisy and only side-by-side ratios mean anything.
+//!
+//! * [`live_timing`]: the control loop's period jitter at 100 Hz and
+//!   1 kHz beside a bare loop (idle, then both cores loaded), and the
+//!   link's round trip beside a bare TCP echo (`cwa bench loop|latency|all`);
+//! * [`flood`]: the driver's round trip while strangers flood a real
+//!   `cwa serve` (`cwa bench flood`);
+//! * [`study_trials`]: the virtual study's trials a second
+//!   (`cwa bench experiment`).
+//!
+//! Results are printed as Markdown tables on stdout. The benchmarks that
+//! start processes (the loop's load `cwa bench burn`, the flood's
+//! `cwa serve`) start the running program again: call them from the `cwa`
+//! binary.
+#![warn(missing_docs)]
+
+/// Prints one line of the results on stdout.
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::say(format_args!($($t)*))
+    };
+}
+
+/// Ends the benchmark with [`BenchError::Failed`].
+macro_rules! bail {
+    ($($t:tt)*) => {
+        return Err($crate::BenchError::Failed(format!($($t)*)))
+    };
+}
+
+pub mod flood;
+pub mod live_timing;
+pub mod study_trials;
+
+use thiserror::Error;
+
+/// Why a benchmark could not run or measure.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    /// A command-line value out of range: names the flag.
+    #[error("{flag} {message}")]
+    Flag {
+        /// The flag, e.g. `--seconds`.
+        flag: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// An operating-system call failed while doing `what`.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done.
+        what: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A session, scenario or study part refused to start.
+    #[error(transparent)]
+    Session(#[from] cwa_session::SessionError),
+    /// The simulation layer (scenario, recording).
+    #[error(transparent)]
+    Sim(#[from] cwa_sim::SimError),
+    /// The live loop.
+    #[error(transparent)]
+    Runtime(#[from] cwa_runtime::RuntimeError),
+    /// A trust setting (the token).
+    #[error(transparent)]
+    Net(#[from] cwa_net::NetError),
+    /// A link frame that does not decode.
+    #[error(transparent)]
+    Link(#[from] cwa_link::LinkError),
+    /// The virtual study.
+    #[error(transparent)]
+    Experiment(#[from] cwa_experiment::ExperimentError),
+    /// A step of the measurement failed; the message says which and why.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<std::io::Error> for BenchError {
+    fn from(source: std::io::Error) -> Self {
+        BenchError::Io {
+            what: "I/O".into(),
+            source,
+        }
+    }
+}
+
+/// A benchmark's result.
+pub type Result<T> = std::result::Result<T, BenchError>;
+
+/// Names the step that failed, on a `Result` or an `Option`.
+pub(crate) trait Context<T> {
+    /// Fails as [`BenchError::Failed`]: `what` and the cause.
+    fn context(self, what: &str) -> Result<T>;
+    /// As [`Context::context`], the text made only on failure.
+    fn with_context(self, what: impl FnOnce() -> String) -> Result<T>
+    where
+        Self: Sized,
+    {
+        self.context(&what())
+    }
+}
+
+impl<T, E: std::fmt::Display> Context<T> for std::result::Result<T, E> {
+    fn context(self, what: &str) -> Result<T> {
+        self.map_err(|e| BenchError::Failed(format!("{what}: {e}")))
+    }
+}
+
+impl<T> Context<T> for Option<T> {
+    fn context(self, what: &str) -> Result<T> {
+        self.ok_or_else(|| BenchError::Failed(what.to_string()))
+    }
+}
+/// Prints one line of the results on stdout (see [`cwa_session::say`]).
+pub(crate) fn say(args: std::fmt::Arguments) {
+    cwa_session::say(args)
+}

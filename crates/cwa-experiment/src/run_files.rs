@@ -1,0 +1,42 @@
+//! The names of the files in a run's folder, shared by the run
+//! ([`crate::run`]), the filing of a person's trials ([`crate::filing`])
+//! and the analysis ([`crate::analyze`]).
+
+/// The table of every trial ([`crate::trials_table`]).
+pub const TRIALS_CSV: &str = "trials.csv";
+
+/// What was run ([`crate::run::manifest_json`],
+/// [`crate::filing::PeopleManifest`]).
+pub const MANIFEST_JSON: &str = "manifest.json";
+
+/// What the figures draw ([`crate::scene_file::SceneFile`]).
+pub const SCENE_JSON: &str = "scene.json";
+
+/// The statistics per metric and condition ([`crate::stats::stats_csv`]).
+pub const STATS_CSV: &str = "stats.csv";
+
+/// The t-tests ([`crate::stats::ttests_csv`]).
+pub const TTESTS_CSV: &str = "ttests.csv";
+
+/// The report ([`crate::report::report_md`]).
+pub const REPORT_MD: &str = "report.md";
+
+/// The folder of the trials' traces.
+pub const TRACES_DIR: &str = "trials";
+
+/// The file name of a trial's trace inside [`TRACES_DIR`]: subject, the
+/// condition's name and the trial's number within its condition.
+pub fn trace_name(subject: u32, condition: &str, trial: u32) -> String {
+    format!("s{subject:03}-{condition}-t{trial:02}.csv")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_names_are_padded() {
+        assert_eq!(trace_name(7, "Ty1", 3), "s007-Ty1-t03.csv");
+        assert_eq!(trace_name(1234, "A", 100), "s1234-A-t100.csv");
+    }
+}

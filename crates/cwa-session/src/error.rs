@@ -1,0 +1,75 @@
+//! Errors of a session: each names the flag, file or part that failed.
+
+use thiserror::Error;
+
+/// Why a session could not start, or how it failed.
+#[derive(Debug, Error)]
+pub enum SessionError {
+    /// A command-line value out of range: names the flag.
+    #[error("{flag} {message}")]
+    Flag {
+        /// The flag, e.g. `--duration-s`.
+        flag: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Binding, reading or writing failed.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done, e.g. `--http 127.0.0.1:8080`.
+        what: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The scenario, a file or the recording (the simulation layer).
+    #[error(transparent)]
+    Sim(#[from] cwa_sim::SimError),
+    /// The control loop refused its parts.
+    #[error(transparent)]
+    Runtime(#[from] cwa_runtime::RuntimeError),
+    /// A trust setting (token, TLS, bind address).
+    #[error(transparent)]
+    Net(#[from] cwa_net::NetError),
+    /// A study's protocol or its trials.
+    #[error(transparent)]
+    Experiment(#[from] cwa_experiment::ExperimentError),
+    /// The ROS 2 node.
+    #[cfg(feature = "ros2")]
+    #[error(transparent)]
+    Ros2(#[from] cwa_ros2::Ros2Error),
+    /// A part of the session stopped the wrong way: the control loop did
+    /// not start, or a thread panicked.
+    #[error("{0}")]
+    Failed(&'static str),
+    /// The joystick's link ended badly: refused, a server error, closed,
+    /// or its input failed.
+    #[error("{message}")]
+    Link {
+        /// What the server said or what happened.
+        message: String,
+    },
+    /// A trial of a study that cannot be filed.
+    #[error("trial {trial}: {message}")]
+    Trial {
+        /// Its place in the subject's plan, from 1.
+        trial: usize,
+        /// What happened, and where its recording is.
+        message: String,
+    },
+}
+
+impl SessionError {
+    /// A flag's value out of range.
+    pub fn flag(flag: &str, message: impl Into<String>) -> Self {
+        Self::Flag {
+            flag: flag.to_string(),
+            message: message.into(),
+        }
+    }
+
+    /// An I/O failure while doing `what`.
+    pub fn io(what: impl Into<String>) -> impl FnOnce(std::io::Error) -> Self {
+        let what = what.into();
+        move |source| Self::Io { what, source }
+    }
+}
