@@ -39,7 +39,14 @@ pub struct SimBase {
     obstacles: Option<(Arc<World>, Footprint)>,
     disturbance: Option<Disturbance>,
     contact: bool,
+    /// Whether the footprint at `pose` is in an obstacle (`None`: not yet
+    /// known), so that a step asks the world once, for the new pose.
+    pose_collides: Option<bool>,
 }
+
+/// Bisection steps of a step that ends in an obstacle: the chair ends
+/// within 2⁻²⁰ of the step from the obstacle (10 nm for a 1 cm step).
+const CONTACT_BISECTIONS: u32 = 20;
 
 impl SimBase {
     /// The base of `scenario`: its start, track width, wheel limit, world,
@@ -61,15 +68,16 @@ impl SimBase {
             obstacles: (!world.is_empty()).then(|| (Arc::new(world.clone()), scenario.footprint())),
             disturbance,
             contact: false,
+            pose_collides: None,
         }
     }
 
     /// The pose part of the way through a step that ends in an obstacle:
     /// the largest clear fraction of the step, by bisection (to a
-    /// billionth of the step; the chair ends against the obstacle).
+    /// millionth of the step; the chair ends against the obstacle).
     fn up_to_contact(&self, command: Command, dt_s: f64) -> Pose2 {
         let (mut clear, mut blocked) = (0.0, 1.0);
-        for _ in 0..30 {
+        for _ in 0..CONTACT_BISECTIONS {
             let mid = 0.5 * (clear + blocked);
             if self.collides(integrate(self.pose, command, mid * dt_s)) {
                 blocked = mid;
@@ -116,12 +124,24 @@ impl Base for SimBase {
             v_mps: v,
             omega_radps: omega,
         };
-        self.contact = self.obstacles.is_some() && !self.collides(self.pose) && self.collides(next);
-        self.pose = if self.contact {
-            self.up_to_contact(command, dt_s)
-        } else {
-            next
+        if self.obstacles.is_none() {
+            self.pose = next;
+            return Ok(());
+        }
+        let here = match self.pose_collides {
+            Some(c) => c,
+            None => self.collides(self.pose),
         };
+        let there = self.collides(next);
+        self.contact = !here && there;
+        if self.contact {
+            // The pose a clear fraction of the step: not in the obstacle.
+            self.pose = self.up_to_contact(command, dt_s);
+            self.pose_collides = Some(false);
+        } else {
+            self.pose = next;
+            self.pose_collides = Some(there);
+        }
         Ok(())
     }
 
@@ -135,6 +155,7 @@ impl Base for SimBase {
         }
         self.pose = pose;
         self.contact = false;
+        self.pose_collides = None;
         Ok(())
     }
 
