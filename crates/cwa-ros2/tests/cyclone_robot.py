@@ -1,4 +1,4 @@
-"""Issue 13: Cyclone DDS plays the robot for `cwa ros2`, as a real ROS 2
+"""Cyclone DDS plays the robot for `cwa ros2`, as a real ROS 2
 system would (any RMW speaks this DDS): the ROS 2 type names
 (`geometry_msgs::msg::dds_::Twist_`, ...) and topic prefix (`rt/`).
 

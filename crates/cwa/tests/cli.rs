@@ -497,9 +497,9 @@ fn a_closed_pipe_is_no_panic() {
 }
 
 /// `cwa serve` on free loopback ports: it says where it listens,
-/// `GET /state` has the fields of the issue, `/ws` streams at 30 Hz or
-/// more, a refused joystick exits non-zero with the server's reason, and
-/// `--duration-s` ends it with exit 0.
+/// `GET /state` has the state's fields (pose, command, error, safety,
+/// loop), `/ws` streams at 30 Hz or more, a refused joystick exits non-zero
+/// with the server's reason, and `--duration-s` ends it with exit 0.
 #[test]
 fn serve_state_ws_and_a_refused_joystick() {
     let dir = temp_dir("serve-js");
