@@ -68,12 +68,17 @@ fn draw_png(
 /// [`cwa_sim::trace_reader::read_trace`]).
 pub fn read_xy(file: &Path, step: usize) -> Result<(Vec<(f64, f64)>, f64), ExperimentError> {
     let t = cwa_sim::trace_reader::read_trace(file)?;
-    let Some(&heading) = t.heading_rad.last().or(t.xy.is_empty().then_some(&0.0)) else {
-        return Err(ExperimentError::Data {
-            file: file.display().to_string(),
-            line: 1,
-            message: "no heading_rad column".into(),
-        });
+    // An empty trace draws nothing; rows without headings cannot be drawn.
+    let heading = match (t.heading_rad.last(), t.xy.is_empty()) {
+        (Some(&h), _) => h,
+        (None, true) => 0.0,
+        (None, false) => {
+            return Err(ExperimentError::Data {
+                file: file.display().to_string(),
+                line: 1,
+                message: "no heading_rad column".into(),
+            })
+        }
     };
     let n = t.xy.len();
     let out =

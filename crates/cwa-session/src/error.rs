@@ -37,6 +37,19 @@ pub enum SessionError {
     #[cfg(feature = "ros2")]
     #[error(transparent)]
     Ros2(#[from] cwa_ros2::Ros2Error),
+    /// The joystick's input back end (`--input`): a device, the terminal
+    /// or a script that cannot be used.
+    #[error("{message}")]
+    Input {
+        /// What is wrong, naming the device or file.
+        message: String,
+    },
+    /// Another client holds the driver's seat.
+    #[error("{by} already drives")]
+    SeatTaken {
+        /// The address of the one who drives.
+        by: std::net::SocketAddr,
+    },
     /// A part of the session stopped the wrong way: the control loop did
     /// not start, or a thread panicked.
     #[error("{0}")]

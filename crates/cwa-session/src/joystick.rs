@@ -86,13 +86,13 @@ struct Input {
 /// Opens `--input`: a missing device or terminal, or a bad script, is
 /// named before anything connects.
 fn open_input(input: &str, rate_hz: f64) -> Result<Input, SessionError> {
-    let input_err = |e: cwa_link::input::InputError| SessionError::flag("--input", e.to_string());
+    let input_err = |e: cwa_link::input::InputError| SessionError::Input { message: e.0 };
     let kind = InputKind::parse(input).map_err(input_err)?;
     Ok(match kind {
         InputKind::Script(file) => {
             let text = cwa_sim::files::read_text(std::path::Path::new(&file))?;
             let script =
-                Script::parse(&text, &file).map_err(|e| SessionError::flag("--input", e))?;
+                Script::parse(&text, &file).map_err(|message| SessionError::Input { message })?;
             Input {
                 source: Box::new(ScriptSource::new(script.clone())),
                 script: Some(script),

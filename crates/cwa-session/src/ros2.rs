@@ -119,7 +119,7 @@ fn node_loop(parts: LoopParts, config: Ros2Config) -> Result<Worker, SessionErro
     let session = parts
         .driver
         .claim(std::net::SocketAddr::from(([0, 0, 0, 0], 0)))
-        .map_err(|_| SessionError::Failed("another client already drives"))?;
+        .map_err(|by| SessionError::SeatTaken { by })?;
     let (base, sensors, handle) = start(NodeSetup {
         session,
         driver: parts.driver.clone(),

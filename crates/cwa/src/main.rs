@@ -13,7 +13,7 @@ use std::process::ExitCode;
 /// printing quietly instead of a panic.
 macro_rules! say {
     ($($t:tt)*) => {
-        $crate::stdout_line(format_args!($($t)*))
+        cwa_session::say(format_args!($($t)*))
     };
 }
 
@@ -23,13 +23,6 @@ mod path_cmd;
 mod plot_force;
 mod stats_cmd;
 mod tune;
-
-fn stdout_line(args: std::fmt::Arguments) {
-    use std::io::Write;
-    let mut o = std::io::stdout().lock();
-    // A closed pipe or stdout is no error of the run: nothing more to say.
-    let _ = o.write_fmt(args).and_then(|()| o.write_all(b"\n"));
-}
 
 const DEMO: &str = include_str!("../../../examples/scenarios/01_follow_from_offset.toml");
 
@@ -402,11 +395,28 @@ fn demo(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The error and its causes, each cause said once: the libraries' errors
+/// often name their cause in their own text already (`FILE: No such
+/// file`), and anyhow's `{:#}` would repeat it.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
 fn main() -> ExitCode {
     match main_result() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             ExitCode::FAILURE
         }
     }
