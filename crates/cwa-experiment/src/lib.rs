@@ -3,9 +3,10 @@
 //!
 //! - [`protocol`]: a study's protocol file (scenario, conditions, trials,
 //!   order, end rule, target, measured obstacle);
-//! - [`population`] and [`virtual_driver`]: seeded virtual subjects that
-//!   pilot a protocol in silico: a model for piloting, not a claim about
-//!   people;
+//! - [`population`], [`percept`], [`policy`] and [`virtual_driver`]:
+//!   seeded virtual subjects that pilot a protocol in silico (the
+//!   condition makes the percept, one policy acts on it): a model for
+//!   piloting, not a claim about people;
 //! - [`metrics`]: the trial metrics, defined precisely, computed from a
 //!   trace row by row;
 //! - [`trial`] and [`run`]: one trial on the shared control cycle, and all
@@ -23,6 +24,8 @@ mod error;
 pub mod figures;
 pub mod filing;
 pub mod metrics;
+pub mod percept;
+pub mod policy;
 pub mod population;
 pub mod protocol;
 pub mod report;

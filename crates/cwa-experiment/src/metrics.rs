@@ -20,19 +20,31 @@
 //!   obstacle (`[measure] obstacle`; the nearest obstacle if none is named).
 //!   In a head-on approach to a wall (Case 1) this is the distance from the
 //!   front border to the wall (Table 5.1); round a bin (Case 2), from the
-//!   footprint to the bin (Table 5.2). 0 on contact;
+//!   footprint to the bin (Table 5.2). It is the footprint's distance
+//!   whether or not it touches (the simulated chair stops at the touching
+//!   pose, so a contact gives a distance near 0, never a negative one);
+//!   the contact is its own column;
 //! - **collided**: the footprint touched or overlapped any obstacle at some
 //!   row (the trace's `collided` column, the simulator's ground truth);
-//! - **target unreached**: the target was never reached: the front border
-//!   never crossed the line (`cross_line`, Case 1), the VCP never passed
-//!   between the line's end points (`pass_line`, the doorway of Case 2), or
-//!   never came within the radius of the point (`reach`);
-//! - **oscillations** (Table 5.3): the number of times the chair settles on
-//!   a side of the path, counted with hysteresis: with the band `h`
-//!   (`[measure] oscillation_band_m`, default 0.05 m), the side becomes
-//!   +1 when the lateral error `e > h`, −1 when `e < −h`, and each change
-//!   of side (the first included) is one oscillation. One detour round an
-//!   obstacle counts 1; an overshoot across the path on the way back, 2;
+//! - **contact**: it touched the measured obstacle: a collided row with
+//!   the footprint within [`CONTACT_M`] of it;
+//! - **target unreached**: no collision, and the target was never reached:
+//!   the front border never crossed the line (`cross_line`, Case 1), the
+//!   VCP never passed between the line's end points (`pass_line`, the
+//!   doorway of Case 2), or never came within the radius of the point
+//!   (`reach`). A trial is exactly one of collided, target unreached and
+//!   success, in every table;
+//! - **oscillations** (Table 5.3): the number of reversals of the lateral
+//!   error's direction of motion, each counted once the error `e` has come
+//!   back by more than the band `h` (`[measure] oscillation_band_m`,
+//!   default 0.05 m) from its last extreme: with `e_ext` the running
+//!   extreme and `dir` the direction (+1 rising, −1 falling, 0 before the
+//!   first move beyond `h` from the start), a rising `dir` reverses when
+//!   `e < e_ext − h`, a falling one when `e > e_ext + h`. Each turning
+//!   point of the path the chair drives (a swing to a side and back) counts
+//!   one: one smooth detour round an obstacle, back to the path, counts 1;
+//!   with an overshoot across the path on the way back, 2;
+//!   a wobble smaller than `h` counts nothing;
 //! - **danger time** `danger_time_s`: `dt ·` the number of rows in the
 //!   danger state (an echo inside the security region, Fig. 5.10);
 //! - **outcome**: `collision` if collided, else `target-unreached` if the
@@ -47,6 +59,10 @@ use std::sync::Arc;
 
 /// Faster than this counts as moving, m/s.
 pub const MOVING_MPS: f64 = 1e-3;
+
+/// A collided row with the footprint this near the measured obstacle is a
+/// contact with it, m.
+pub const CONTACT_M: f64 = 5e-3;
 
 /// A trial's outcome.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -94,9 +110,11 @@ pub struct TrialMetrics {
     pub min_distance_m: f64,
     /// Any contact.
     pub collided: bool,
-    /// Target never reached.
+    /// Contact with the measured obstacle.
+    pub contact: bool,
+    /// No collision, and the target never reached.
     pub target_unreached: bool,
-    /// Side changes beyond the band.
+    /// Reversals of the lateral error beyond the band.
     pub oscillations: u32,
     /// s.
     pub danger_time_s: f64,
@@ -141,8 +159,10 @@ pub struct Monitor {
     normal: f64,
     min_d: f64,
     collided: bool,
+    contact: bool,
     reached: bool,
-    side: i8,
+    swing: Option<(f64, i8)>,
+    e_start: Option<f64>,
     oscillations: u32,
     danger_rows: u64,
     moved: bool,
@@ -174,8 +194,10 @@ impl Monitor {
             normal: 0.0,
             min_d: f64::INFINITY,
             collided: false,
+            contact: false,
             reached: false,
-            side: 0,
+            swing: None,
+            e_start: None,
             oscillations: 0,
             danger_rows: 0,
             moved: false,
@@ -217,9 +239,12 @@ impl Monitor {
             None if row.min_clearance_m.is_finite() => row.min_clearance_m,
             None => f64::INFINITY,
         };
-        self.min_d = self.min_d.min(d.max(0.0));
+        if d.is_finite() {
+            self.min_d = self.min_d.min(d);
+        }
         let hit = row.collided;
         self.collided |= hit;
+        self.contact |= hit && d <= CONTACT_M;
         let reached_now = match &s.target {
             Target::CrossLine(line) => s
                 .world
@@ -235,17 +260,7 @@ impl Monitor {
         self.last_position = Some(position);
         let e = row.lateral_error_m;
         if e.is_finite() {
-            let side = if e > s.band_m {
-                1
-            } else if e < -s.band_m {
-                -1
-            } else {
-                self.side
-            };
-            if side != self.side && side != 0 {
-                self.oscillations += 1;
-            }
-            self.side = side;
+            self.swing(e);
         }
         if row.danger {
             self.danger_rows += 1;
@@ -258,12 +273,12 @@ impl Monitor {
         } else if self.moved && self.rest_since_s.is_none() {
             self.rest_since_s = Some(row.t_s);
         }
-        let end = s.end;
+        let (end, dt) = (self.spec.end, self.spec.dt_s);
         let elapsed = row.t_s - t0;
-        let mut done = elapsed + 0.5 * s.dt_s >= end.max_duration_s;
+        let mut done = elapsed + 0.5 * dt >= end.max_duration_s;
         done |= end.on_collision && hit;
         if let (Some(rest), Some(since)) = (end.at_rest_s, self.rest_since_s) {
-            done |= row.t_s - since + 0.5 * s.dt_s >= rest;
+            done |= row.t_s - since + 0.5 * dt >= rest;
         }
         if end.on_target && reached_now {
             done = true;
@@ -272,6 +287,28 @@ impl Monitor {
         if done {
             self.done = true;
             self.end_t_s = Some(row.t_s);
+        }
+    }
+
+    /// Counts a reversal of the lateral error `e` beyond the band (see the
+    /// module docs).
+    fn swing(&mut self, e: f64) {
+        let h = self.spec.band_m;
+        let e0 = *self.e_start.get_or_insert(e);
+        match self.swing {
+            None => {
+                if (e - e0).abs() > h {
+                    self.swing = Some((e, if e > e0 { 1 } else { -1 }));
+                }
+            }
+            Some((ext, dir)) => {
+                if dir > 0 && e > ext || dir < 0 && e < ext {
+                    self.swing = Some((e, dir));
+                } else if dir > 0 && e < ext - h || dir < 0 && e > ext + h {
+                    self.oscillations += 1;
+                    self.swing = Some((e, -dir));
+                }
+            }
         }
     }
 
@@ -310,7 +347,8 @@ impl Monitor {
             normal_move: self.normal,
             min_distance_m: self.min_d,
             collided: self.collided,
-            target_unreached: !self.reached,
+            contact: self.contact,
+            target_unreached: !self.reached && !self.collided,
             oscillations: self.oscillations,
             danger_time_s: self.danger_rows as f64 * self.spec.dt_s,
             outcome,
@@ -434,17 +472,22 @@ mod tests {
     }
 
     #[test]
-    fn oscillations_count_side_changes_beyond_the_band() {
-        let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
-        // Inside the band (±0.05) nothing counts; right (−), back inside,
-        // right again (same side: no count), left (count), right (count).
-        let e = [
-            0.0, 0.03, -0.04, -0.2, -0.01, -0.3, 0.02, 0.1, 0.0, -0.06, 0.0,
-        ];
-        for (k, e) in e.into_iter().enumerate() {
-            m.push(&row(0.1 * k as f64, 0.0, 0.0, 0.5, 5.0, 0.0, e));
-        }
-        assert_eq!(m.metrics().oscillations, 3);
+    fn oscillations_count_reversals_beyond_the_band() {
+        let count = |e: &[f64]| {
+            let mut m = Monitor::new(spec(Target::CrossLine("line".into()), LONG));
+            for (k, e) in e.iter().enumerate() {
+                m.push(&row(0.1 * k as f64, 0.0, 0.0, 0.5, 5.0, 0.0, *e));
+            }
+            m.metrics().oscillations
+        };
+        // A wobble inside the band (±0.05 about the start) counts nothing.
+        assert_eq!(count(&[0.0, 0.03, -0.04, 0.02, 0.0]), 0);
+        // One smooth detour to the right and back: one turning point.
+        assert_eq!(count(&[0.0, -0.2, -0.5, -0.6, -0.4, -0.1, 0.0]), 1);
+        // Back across the path to +0.1 and onto it again: one more.
+        assert_eq!(count(&[0.0, -0.5, -0.6, -0.2, 0.1, 0.04, 0.0]), 2);
+        // A reversal smaller than the band does not count.
+        assert_eq!(count(&[0.0, -0.3, -0.27, -0.4, -0.1]), 1);
     }
 
     #[test]
@@ -491,6 +534,7 @@ mod tests {
         let r = m.metrics();
         assert_eq!(r.outcome, Outcome::Collision);
         assert!(r.collided && !r.target_unreached);
+        assert!(!r.contact, "the hit row is 0.75 − 0.325 m from the bin");
         assert_eq!(m.rows(), 2, "rows after the end are not measured");
         assert!((r.parallel_move - 5.0).abs() < 1e-12);
     }

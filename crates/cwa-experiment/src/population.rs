@@ -9,9 +9,8 @@
 //! people.
 
 use crate::error::{protocol_err, ExperimentError};
-use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// `clamp(N(mean, sd²), min, max)`; `sd = 0` gives `mean` for everyone.
@@ -54,13 +53,13 @@ impl Spread {
         Ok(())
     }
 
-    /// One draw.
+    /// One draw, `clamp(mean + sd·z, min, max)` with `z ~ N(0, 1)`. The
+    /// normal number is drawn even when `sd = 0`, so that every subject
+    /// draws the same count of random numbers whatever the overrides: fixing
+    /// one parameter changes no other parameter of any subject.
     pub fn draw(&self, rng: &mut ChaCha8Rng) -> f64 {
-        let x = match Normal::new(self.mean, self.sd) {
-            Ok(n) if self.sd > 0.0 => n.sample(rng),
-            _ => self.mean,
-        };
-        x.clamp(self.min, self.max)
+        let z: f64 = StandardNormal.sample(rng);
+        (self.mean + self.sd * z).clamp(self.min, self.max)
     }
 }
 
@@ -103,7 +102,8 @@ macro_rules! population {
 }
 
 population! {
-    /// Delay from a cue to the hand's response, s.
+    /// Delay from what the subject perceives to the hand's response, s:
+    /// the policy acts on the percept of `reaction_time_s` ago.
     reaction_time_s = (0.25, 0.05, 0.1, 0.6),
     /// Motor noise on each stick axis: the standard deviation of an
     /// Ornstein–Uhlenbeck process (time constant `motor_noise_tau_s`), as a
@@ -116,28 +116,33 @@ population! {
     learning = (0.08, 0.04, 0.0, 0.4),
     /// Preferred forward stick, as a fraction of full stick.
     preferred_speed = (0.6, 0.1, 0.3, 1.0),
-    /// Without vision the subject drives slower: the preferred speed is
-    /// scaled by this.
-    blind_speed_factor = (0.7, 0.1, 0.4, 1.0),
-    /// How far the feedback force moves the hand when it is felt, stick
-    /// units (N) per N of force: the hand yields to the force.
+    /// How much the subject discounts what it does for its uncertainty
+    /// about where it is: its speed and its steering corrections are
+    /// scaled by `1 / (1 + σ_pos / uncertainty_scale_m)` for the SD
+    /// `σ_pos` of its own position estimate, m.
+    uncertainty_scale_m = (2.0, 0.5, 0.3, 6.0),
+    /// How far the felt force moves the hand, stick units (N) per N of
+    /// force: the hand yields to the force on the stick.
     compliance = (0.5, 0.2, 0.0, 2.0),
     /// Error of seen positions (obstacle, own position against it), m:
     /// a per-trial bias drawn with this SD.
     vision_sd_m = (0.05, 0.02, 0.0, 0.3),
-    /// Error of a remembered obstacle position (told before the trial, not
-    /// seen), m: a per-trial bias drawn with this SD along and across the path.
+    /// Error of a remembered obstacle position (told before the trial), m:
+    /// a per-trial bias drawn with this SD along and across the path.
     memory_sd_m = (0.35, 0.1, 0.0, 1.5),
-    /// Relative error of the sense of one's own motion without vision
-    /// (dead reckoning of distance and turn): a per-trial scale error with
-    /// this SD.
+    /// Relative error of the sense of one's own motion (dead reckoning of
+    /// distance and turn): a per-trial scale error with this SD.
     odometry_sd = (0.15, 0.05, 0.0, 0.5),
     /// Relative error of the subject's sense of the chair's braking
     /// distance: a per-trial scale error with this SD.
     braking_sd = (0.2, 0.05, 0.0, 0.6),
-    /// Case 1: the feedback force, N, at which a subject who feels it
-    /// takes the wall to be near and lets go.
-    stop_force_n = (0.7, 0.25, 0.2, 2.4),
+    /// Relative error of force perception (Weber fraction): a per-trial
+    /// scale error of the felt force with this SD, and the SD the subject
+    /// gives its reading of a distance from a force.
+    force_weber = (0.15, 0.05, 0.02, 0.5),
+    /// The subject's caution: the number of SDs of its own uncertainty it
+    /// keeps in hand when stopping short of a wall or passing an obstacle.
+    caution_sd = (0.5, 0.3, 0.0, 2.0),
     /// Case 1: the gap, m, between the front border and the wall the
     /// subject aims to stop at.
     stop_gap_m = (0.2, 0.07, 0.02, 0.6),
@@ -147,33 +152,33 @@ population! {
     /// Case 2: how far ahead of the obstacle, m, the subject begins to
     /// move aside.
     avoid_lead_m = (2.5, 0.5, 1.0, 5.0),
-    /// With force feedback, the sideways push per N of felt force beyond
-    /// the restoring force the subject expects for its own offset
-    /// (`−P·ê`): the reaction to an obstacle felt on the stick, stick units
-    /// per N.
+    /// The sideways push per N of felt force that the subject's model of
+    /// the spring does not explain (an obstacle felt on the stick), stick
+    /// units per N.
     ff_reaction = (1.5, 0.4, 0.0, 4.0),
-    /// Sideways correction per metre of lateral error, stick units per m.
+    /// Sideways correction per metre of perceived lateral error, stick
+    /// units per m.
     lateral_gain_per_m = (25.0, 6.0, 5.0, 60.0),
-    /// Free Mode: look-ahead distance of the subject's steering, m.
+    /// Damping of the sideways correction: the push against the perceived
+    /// lateral rate is `lateral_gain_per_m · lateral_damping_s · ė`, s.
+    lateral_damping_s = (0.3, 0.1, 0.0, 1.2),
+    /// Look-ahead distance of the subject's steering towards the route, m.
     lookahead_m = (0.9, 0.15, 0.5, 2.0),
-    /// Free Mode: how much the subject slows for a heading error; the
-    /// speed is scaled by `max(0.3, 1 − caution·|α|)` for the angle `α`
-    /// to the look-ahead point, rad.
+    /// How much the subject slows for a heading error; the speed is scaled
+    /// by `max(0.3, 1 − caution·|α|)` for the angle `α` to the look-ahead
+    /// point, per rad.
     caution_per_rad = (1.2, 0.3, 0.0, 3.0),
 }
 
 impl SubjectParams {
     /// The per-trial errors of this subject's perception, drawn from `rng`:
-    /// biases of seen and remembered positions, odometry and braking scale
-    /// errors.
+    /// biases of seen and remembered positions, odometry, braking, spring
+    /// calibration and force scale errors.
     pub fn trial_errors(&self, rng: &mut ChaCha8Rng) -> TrialErrors {
+        // Every error is drawn whatever its SD (see [`Spread::draw`]).
         let mut n = |sd: f64| -> f64 {
-            if sd > 0.0 {
-                let z: f64 = rng.sample(rand_distr::StandardNormal);
-                z * sd
-            } else {
-                0.0
-            }
+            let z: f64 = StandardNormal.sample(rng);
+            z * sd
         };
         TrialErrors {
             vision_along_m: n(self.vision_sd_m),
@@ -184,6 +189,7 @@ impl SubjectParams {
             turn_scale: 1.0 + n(self.odometry_sd).clamp(-0.6, 0.6),
             braking_scale: 1.0 + n(self.braking_sd).clamp(-0.6, 0.6),
             calibration_scale: 1.0 + n(0.15).clamp(-0.5, 0.5),
+            force_scale: 1.0 + n(self.force_weber).clamp(-0.6, 0.6),
         }
     }
 }
@@ -208,6 +214,8 @@ pub struct TrialErrors {
     /// Estimated sideways push needed for an offset over the true one
     /// (SD 0.15): the subject's calibration of the Elastic Mode's spring.
     pub calibration_scale: f64,
+    /// Felt force over the force on the stick (SD `force_weber`).
+    pub force_scale: f64,
 }
 
 #[cfg(test)]
@@ -232,6 +240,34 @@ mod tests {
         // The clipped normal's mean is the mean (symmetric, barely clipped).
         let m = rts.iter().sum::<f64>() / rts.len() as f64;
         assert!((m - 0.25).abs() < 0.005, "{m}");
+    }
+
+    #[test]
+    fn fixing_one_parameter_changes_no_other_parameter_of_any_subject() {
+        let free = Population::default();
+        let fixed = Population {
+            compliance: Spread::new(0.7, 0.0, 0.0, 2.0),
+            ..Population::default()
+        };
+        let (mut a, mut b) = (ChaCha8Rng::seed_from_u64(9), ChaCha8Rng::seed_from_u64(9));
+        for _ in 0..50 {
+            let (x, mut y) = (free.draw(&mut a), fixed.draw(&mut b));
+            assert_eq!(y.compliance, 0.7);
+            y.compliance = x.compliance;
+            assert_eq!(x, y, "only the fixed parameter differs");
+            // The trial errors too draw every number whatever their SDs.
+            let mut z = x;
+            z.memory_sd_m = 0.0;
+            let (ex, ez) = (
+                x.trial_errors(&mut a.clone()),
+                z.trial_errors(&mut a.clone()),
+            );
+            assert_eq!(ez.memory_along_m, 0.0);
+            assert_eq!(
+                (ex.odometry_scale, ex.force_scale),
+                (ez.odometry_scale, ez.force_scale)
+            );
+        }
     }
 
     #[test]

@@ -7,8 +7,9 @@
 //! description = "Section 5.5.2: perpendicular approach to a wall"
 //! scenario = "../scenarios/07_wall_approach.toml"  # relative to this file
 //! intent = "stop-at-line"        # follow-path | stop-at-line | pass-obstacle
+//! subjects = 6                   # the default of `--subjects`
 //! trials_per_condition = 5
-//! order = "blocked"              # blocked | rotated
+//! order = "blocked"              # blocked | rotated | rounds
 //!
 //! [[conditions]]
 //! name = "Ty1"
@@ -90,6 +91,10 @@ pub enum Order {
     /// starts with the first condition, subject 2 with the second, …): a
     /// simple counterbalancing.
     Rotated,
+    /// Interleaved rounds: one trial of each condition in the order listed,
+    /// then the next round (FM, CM, EM, FM, CM, EM, … for the lab task's
+    /// "FM, CM and EM for 5 times", section 3.8).
+    Rounds,
 }
 
 fn yes() -> bool {
@@ -182,6 +187,10 @@ fn default_trials() -> u32 {
     5
 }
 
+fn default_subjects() -> u32 {
+    6
+}
+
 /// A protocol file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -195,6 +204,10 @@ pub struct ProtocolFile {
     pub scenario: String,
     /// The drivers' intent.
     pub intent: Intent,
+    /// Subjects of a run unless `--subjects` says otherwise (1–10 000;
+    /// default 6, as in Cases 1 and 2 of the thesis).
+    #[serde(default = "default_subjects")]
+    pub subjects: u32,
     /// Trials per condition per subject (1–100).
     #[serde(default = "default_trials")]
     pub trials_per_condition: u32,
@@ -282,8 +295,15 @@ fn parse_file(text: &str, label: &str) -> Result<ProtocolFile, ExperimentError> 
     })
 }
 
-/// 1–100 trials per condition and 1–12 conditions, each named once.
+/// 1–10 000 subjects, 1–100 trials per condition and 1–12 conditions, each named once.
 fn check_trials_and_conditions(f: &str, file: &ProtocolFile) -> Result<(), ExperimentError> {
+    if !(1..=10_000).contains(&file.subjects) {
+        return Err(protocol_err(
+            f,
+            "subjects",
+            format!("must be 1–10000, got {}", file.subjects),
+        ));
+    }
     if !(1..=100).contains(&file.trials_per_condition) {
         return Err(protocol_err(
             f,
@@ -473,24 +493,29 @@ impl Protocol {
     pub fn plan_for(&self, subject: u32) -> Vec<PlannedTrial> {
         let n = self.file.conditions.len();
         let shift = match self.file.order {
-            Order::Blocked => 0,
+            Order::Blocked | Order::Rounds => 0,
             Order::Rotated => (subject.saturating_sub(1) as usize) % n,
         };
-        let mut out = Vec::with_capacity(n * self.file.trials_per_condition as usize);
-        let mut sequence = 0;
-        for k in 0..n {
-            let condition = (k + shift) % n;
-            for trial in 1..=self.file.trials_per_condition {
-                sequence += 1;
-                out.push(PlannedTrial {
-                    condition,
-                    subject,
-                    trial,
-                    sequence,
-                });
-            }
-        }
-        out
+        let trials = self.file.trials_per_condition;
+        let pairs: Vec<(usize, u32)> = if self.file.order == Order::Rounds {
+            (1..=trials)
+                .flat_map(|trial| (0..n).map(move |k| (k, trial)))
+                .collect()
+        } else {
+            (0..n)
+                .flat_map(|k| (1..=trials).map(move |trial| ((k + shift) % n, trial)))
+                .collect()
+        };
+        pairs
+            .into_iter()
+            .zip(1..)
+            .map(|((condition, trial), sequence)| PlannedTrial {
+                condition,
+                subject,
+                trial,
+                sequence,
+            })
+            .collect()
     }
 
     /// The scenario's TOML text for one condition: the file's text with
@@ -588,6 +613,7 @@ cross_line = "target"
     fn bad_protocols_are_refused_naming_the_key() {
         let cases = [
             (GOOD.replace("trials_per_condition = 2", "trials_per_condition = 0"), "trials_per_condition"),
+            (GOOD.replace("trials_per_condition = 2", "trials_per_condition = 2\nsubjects = 0"), "subjects"),
             (GOOD.replace("name = \"B\"", "name = \"A\""), "conditions[1].name"),
             (GOOD.replace("name = \"B\"", "name = \"B C\""), "conditions[1].name"),
             (GOOD.replace("max_duration_s = 30.0", "max_duration_s = -1.0"), "end.max_duration_s"),
@@ -612,7 +638,7 @@ cross_line = "target"
     }
 
     #[test]
-    fn plans_are_blocked_or_rotated() {
+    fn plans_are_blocked_rotated_or_in_rounds() {
         let p = parse(GOOD).unwrap();
         let order = |s: u32, p: &Protocol| -> Vec<(usize, u32)> {
             p.plan_for(s)
@@ -630,6 +656,14 @@ cross_line = "target"
         assert_eq!(order(2, &r), [(1, 1), (1, 2), (0, 1), (0, 2)]);
         let seq: Vec<u32> = r.plan_for(2).iter().map(|t| t.sequence).collect();
         assert_eq!(seq, [1, 2, 3, 4]);
+        let rounds = parse(&GOOD.replace(
+            "trials_per_condition = 2",
+            "trials_per_condition = 2\norder = \"rounds\"",
+        ))
+        .unwrap();
+        // Round 1 of every condition, then round 2, for every subject.
+        assert_eq!(order(1, &rounds), [(0, 1), (1, 1), (0, 2), (1, 2)]);
+        assert_eq!(order(3, &rounds), [(0, 1), (1, 1), (0, 2), (1, 2)]);
     }
 
     #[test]

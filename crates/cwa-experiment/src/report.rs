@@ -55,6 +55,7 @@ fn title_of(metric: &str) -> &'static str {
         "normal_move" => "Normal joystick move, N (3.8.5, Fig. 3.31)",
         "min_distance_m" => "Shortest distance, m (Tables 5.1, 5.2)",
         "collided" => "Collision rate (0/1 per trial)",
+        "contact" => "Contact with the measured obstacle (0/1 per trial)",
         "target_unreached" => "Target-unreached rate (0/1 per trial)",
         "oscillations" => "Number of oscillations (Table 5.3)",
         "danger_time_s" => "Time in the danger state, s",

@@ -121,8 +121,10 @@ pub fn sweep(
                 travel_time_s: mean(&|m| m.travel_time_s),
                 joystick_move: mean(&|m| m.parallel_move + m.normal_move),
                 min_distance_m: mean(&|m| m.min_distance_m),
-                collision_rate: mean(&|m| f64::from(u8::from(m.outcome == Outcome::Collision))),
-                target_unreached_rate: mean(&|m| f64::from(u8::from(m.target_unreached))),
+                collision_rate: mean(&|m| f64::from(u8::from(m.collided))),
+                target_unreached_rate: mean(&|m| {
+                    f64::from(u8::from(m.outcome == Outcome::TargetUnreached))
+                }),
             });
         }
     }

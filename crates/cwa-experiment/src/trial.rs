@@ -170,6 +170,7 @@ pub fn run_trial(
         params: scenario.params(),
         limits: scenario.limits(),
         mode: scenario.mode(),
+        force_curve: scenario.obstacle_force(),
         start: scenario.start(),
         dt_s: scenario.sim().dt_s,
     };

@@ -10,15 +10,16 @@ use crate::trial::TrialResult;
 use std::fmt::Write as _;
 
 /// The header of `trials.csv`.
-pub const TRIALS_HEADER: &str = "protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome";
+pub const TRIALS_HEADER: &str = "protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,outcome";
 
 /// The metrics of `trials.csv` that are analysed, in column order.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 9] = [
     "travel_time_s",
     "parallel_move",
     "normal_move",
     "min_distance_m",
     "collided",
+    "contact",
     "target_unreached",
     "oscillations",
     "danger_time_s",
@@ -38,7 +39,7 @@ pub struct TrialRow {
     /// The trial's seed.
     pub seed: u64,
     /// The metrics in [`METRICS`] order.
-    pub values: [f64; 8],
+    pub values: [f64; 9],
     /// The outcome.
     pub outcome: Outcome,
 }
@@ -62,6 +63,7 @@ impl TrialRow {
                 m.normal_move,
                 m.min_distance_m,
                 f64::from(u8::from(m.collided)),
+                f64::from(u8::from(m.contact)),
                 f64::from(u8::from(m.target_unreached)),
                 f64::from(m.oscillations),
                 m.danger_time_s,
@@ -118,14 +120,14 @@ pub fn parse_trials(text: &str, file: &str) -> Result<Vec<TrialRow>, ExperimentE
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 14 {
-            return Err(bad(n, format!("expected 14 columns, got {}", f.len())));
+        if f.len() != 15 {
+            return Err(bad(n, format!("expected 15 columns, got {}", f.len())));
         }
         let int = |k: usize, what: &str| -> Result<u64, ExperimentError> {
             f[k].parse::<u64>()
                 .map_err(|_| bad(n, format!("{what}: {:?} is not a whole number", f[k])))
         };
-        let mut values = [0.0; 8];
+        let mut values = [0.0; 9];
         for (j, name) in METRICS.iter().enumerate() {
             let v: f64 = f[5 + j]
                 .parse()
@@ -135,12 +137,12 @@ pub fn parse_trials(text: &str, file: &str) -> Result<Vec<TrialRow>, ExperimentE
             }
             values[j] = v;
         }
-        let outcome = Outcome::parse(f[13]).ok_or_else(|| {
+        let outcome = Outcome::parse(f[14]).ok_or_else(|| {
             bad(
                 n,
                 format!(
                     "outcome: {:?} is not success, target-unreached or collision",
-                    f[13]
+                    f[14]
                 ),
             )
         })?;
@@ -193,7 +195,7 @@ pub(crate) mod tests {
             subject,
             trial,
             seed: 7,
-            values: [10.0 + d, 1.5, 0.25, d, 0.0, 0.0, 2.0, 0.5],
+            values: [10.0 + d, 1.5, 0.25, d, 0.0, 0.0, 0.0, 2.0, 0.5],
             outcome,
         }
     }
@@ -206,11 +208,11 @@ pub(crate) mod tests {
         ];
         let text = trials_csv_of(&rows);
         assert!(
-            text.contains("p,A,1,1,7,10.125,1.5,0.25,0.125,0,0,2,0.5,success\n"),
+            text.contains("p,A,1,1,7,10.125,1.5,0.25,0.125,0,0,0,2,0.5,success\n"),
             "{text}"
         );
         assert_eq!(parse_trials(&text, "t.csv").unwrap(), rows);
-        let bad = text.replace("0.125,0,0", "x,0,0");
+        let bad = text.replace("0.125,0,0,0", "x,0,0,0");
         let e = parse_trials(&bad, "t.csv").unwrap_err().to_string();
         assert!(e.starts_with("t.csv:2: min_distance_m"), "{e}");
         let e = parse_trials("a,b\n", "t.csv").unwrap_err().to_string();

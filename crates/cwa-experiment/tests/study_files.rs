@@ -138,8 +138,8 @@ fn analyze_agrees_with_a_computation_from_trials_csv() {
     }
     let ttests = std::fs::read_to_string(dir.join("ttests.csv")).unwrap();
     assert!(ttests.starts_with("metric,condition_a,condition_b,tail,variance,t,df,p\n"));
-    // 8 metrics × 6 pairs × 3 tails × 2 variances.
-    assert_eq!(ttests.lines().count(), 1 + 8 * 6 * 6);
+    // 9 metrics × 6 pairs × 3 tails × 2 variances.
+    assert_eq!(ttests.lines().count(), 1 + 9 * 6 * 6);
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     for needle in [
         "| Ty1 |",

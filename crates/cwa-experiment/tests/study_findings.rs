@@ -1,12 +1,10 @@
-//! In silico, the direction of the thesis's findings, with the
-//! virtual drivers (20 subjects, seed 1). These check the model and the
-//! pipeline, not people: the model's assumptions put the findings there
-//! (see the `virtual_driver` docs and the README).
+//! Properties of the virtual drivers' trials that follow from the model's
+//! construction (not the thesis's findings: whether those hold is what
+//! `cwa experiment analyze --against-thesis` reports).
 
 use cwa_experiment::metrics::Outcome;
 use cwa_experiment::run::{run_protocol, RunOptions, RunOutput};
 use cwa_experiment::Protocol;
-use cwa_study::stats::{ttest2, Summary, Tail, VarType};
 use std::path::Path;
 
 fn run(name: &str, subjects: u32) -> (Protocol, RunOutput) {
@@ -54,59 +52,35 @@ fn sd(v: &[f64]) -> f64 {
     (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
 }
 
-fn ty2_beats_ty1(name: &str) {
-    let (p, out) = run(name, 20);
-    let collisions = |c| {
-        values(&p, &out, c, |m| {
-            f64::from(u8::from(m.outcome == Outcome::Collision))
-        })
+#[test]
+fn seeing_the_wall_narrows_where_the_chair_stops() {
+    // A property of the model, not a finding of the thesis: a seen gap
+    // (SD vision_sd_m ≈ 5 cm) is far more precise than a remembered one
+    // (memory_sd_m ≈ 35 cm) less dead reckoning, so with vision the
+    // shortest distance to the wall varies less, with or without force.
+    let (p, out) = run("case1-wall.toml", 10);
+    for (blind, seeing) in [("Ty1", "Ty3"), ("Ty2", "Ty4")] {
+        let b = sd(&values(&p, &out, blind, |m| m.min_distance_m));
+        let s = sd(&values(&p, &out, seeing, |m| m.min_distance_m));
+        assert!(s < 0.5 * b, "{seeing} SD {s:.3} vs {blind} SD {b:.3}");
+    }
+}
+
+#[test]
+fn a_trial_is_exactly_one_of_collided_unreached_and_success() {
+    let (_, out) = run("case2-obstacle.toml", 4);
+    for t in &out.trials {
+        let m = t.metrics;
+        let n = [
+            m.collided,
+            m.target_unreached,
+            m.outcome == Outcome::Success,
+        ]
         .iter()
-        .sum::<f64>()
-    };
-    let d1 = values(&p, &out, "Ty1", |m| m.min_distance_m);
-    let d2 = values(&p, &out, "Ty2", |m| m.min_distance_m);
-    assert_eq!((d1.len(), d2.len()), (100, 100));
-    let (c1, c2) = (collisions("Ty1"), collisions("Ty2"));
-    eprintln!(
-        "{name}: collisions Ty1 {c1}, Ty2 {c2}; SD of the shortest distance Ty1 {:.4}, Ty2 {:.4}",
-        sd(&d1),
-        sd(&d2)
-    );
-    assert!(
-        c2 < c1,
-        "{name}: Ty2 should collide less than Ty1 ({c2} vs {c1})"
-    );
-    assert!(
-        sd(&d2) < sd(&d1),
-        "{name}: the SD of the shortest distance should be smaller in Ty2"
-    );
-}
-
-#[test]
-fn case1_force_feedback_alone_beats_neither() {
-    ty2_beats_ty1("case1-wall.toml");
-}
-
-#[test]
-fn case2_force_feedback_alone_beats_neither() {
-    ty2_beats_ty1("case2-obstacle.toml");
-}
-
-#[test]
-fn lab_task_cm_and_em_are_faster_than_fm() {
-    let (p, out) = run("lab-task.toml", 10);
-    let t = |c| values(&p, &out, c, |m| m.travel_time_s);
-    let fm = Summary::of(&t("FM"), "FM").unwrap();
-    for c in ["CM", "EM"] {
-        let s = Summary::of(&t(c), "guided").unwrap();
-        let test = ttest2(s, fm, Tail::Left, VarType::Equal, 0.05).unwrap();
-        eprintln!(
-            "lab task: {c} {:.2} s vs FM {:.2} s, p = {:.2e}",
-            s.mean, fm.mean, test.p
-        );
-        assert!(
-            s.mean < fm.mean && test.h == 1,
-            "{c} should be faster than FM"
-        );
+        .filter(|x| **x)
+        .count();
+        assert_eq!(n, 1, "{m:?}");
+        assert_eq!(m.collided, m.outcome == Outcome::Collision);
+        assert!(m.contact <= m.collided, "a contact is a collision");
     }
 }

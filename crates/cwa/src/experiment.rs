@@ -44,9 +44,9 @@ pub struct SweepArgs {
     /// The values, comma-separated (e.g. 0,0.1,0.25,0.5).
     #[arg(long, value_delimiter = ',', required = true)]
     pub values: Vec<f64>,
-    /// Virtual subjects per value.
-    #[arg(long, default_value_t = 6)]
-    pub subjects: u32,
+    /// Virtual subjects per value (default: the protocol's `subjects`).
+    #[arg(long)]
+    pub subjects: Option<u32>,
     /// The run's seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -63,9 +63,9 @@ pub struct SweepArgs {
 pub struct RunArgs {
     /// The protocol file (examples/protocols/*.toml).
     pub protocol: PathBuf,
-    /// Virtual subjects.
-    #[arg(long, default_value_t = 6)]
-    pub subjects: u32,
+    /// Virtual subjects (default: the protocol's `subjects`).
+    #[arg(long)]
+    pub subjects: Option<u32>,
     /// The run's seed: every subject's and trial's seed derives from it.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -102,12 +102,13 @@ pub(crate) fn progress_bar(total: u64, what: &str) -> ProgressBar {
 
 fn run(a: &RunArgs) -> Result<()> {
     let protocol = Protocol::load(&a.protocol)?;
+    let subjects = a.subjects.unwrap_or(protocol.file.subjects);
     let opts = RunOptions {
-        subjects: a.subjects,
+        subjects,
         seed: a.seed,
         params: None,
     };
-    let total = plan(&protocol, a.subjects).len() as u64;
+    let total = plan(&protocol, subjects).len() as u64;
     let bar = progress_bar(total, &protocol.file.name);
     let started = std::time::Instant::now();
     let out = pool(a.jobs)?.install(|| {
@@ -125,7 +126,7 @@ fn run(a: &RunArgs) -> Result<()> {
         "{}: {} trials of {} subjects in {:.2} s",
         protocol.file.name,
         out.trials.len(),
-        a.subjects,
+        subjects,
         started.elapsed().as_secs_f64()
     );
     say!("  trials:   {}", a.out.join("trials.csv").display());
@@ -157,10 +158,11 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     use cwa_experiment::sweep::{draw_sweep, sweep, sweep_csv, SweepParam};
     let protocol = Protocol::load(&a.protocol)?;
     let param = SweepParam::parse(&a.param)?;
-    let total = plan(&protocol, a.subjects).len() as u64 * a.values.len() as u64;
+    let subjects = a.subjects.unwrap_or(protocol.file.subjects);
+    let total = plan(&protocol, subjects).len() as u64 * a.values.len() as u64;
     let bar = progress_bar(total, &format!("{} sweep", param.name()));
     let points = pool(a.jobs)?.install(|| {
-        sweep(&protocol, param, &a.values, a.subjects, a.seed, &|| {
+        sweep(&protocol, param, &a.values, subjects, a.seed, &|| {
             bar.inc(1)
         })
     })?;

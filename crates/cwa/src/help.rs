@@ -27,15 +27,16 @@ pub fn experiment() -> String {
   The scenario's [input] is not used: the driver drives.
 
 VIRTUAL DRIVERS
-  A seeded model of a user for piloting a study: reaction time, motor noise, preferred
-  speed, an intent, and perception by condition (vision: seen positions with a small bias;
-  force feedback: the feedback force felt and yielded to; neither: a remembered obstacle and
-  dead reckoning, with errors). Each subject draws its own parameters. A model for piloting,
+  A seeded model of a user for piloting a study. The condition makes only what the driver
+  perceives (vision: seen positions with a small bias; without: dead reckoning and a remembered
+  scene; force feedback: the stick's force at the hand); one policy, blind to the condition,
+  closes the loop on that percept with a reaction delay, gains and motor noise. Each subject
+  draws its own parameters (or takes fitted ones, --population). A model for piloting,
   not a claim about people (see the cwa-experiment crate docs).
 
 FILES
   run:     DIR/trials.csv (protocol,condition,subject,trial,seed,travel_time_s,parallel_move,
-           normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,
+           normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,
            outcome), DIR/trials/sNNN-COND-tNN.csv (traces), DIR/manifest.json, DIR/scene.json
   analyze: DIR/stats.csv, DIR/ttests.csv, DIR/*.png, DIR/report.md
 "

@@ -952,7 +952,7 @@ fn experiment_run_analyze_and_sweep() {
         );
     }
     let trials = std::fs::read_to_string(dir.join("a/trials.csv")).unwrap();
-    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome\n"));
+    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,outcome\n"));
     assert_eq!(trials.lines().count(), 21);
     let o = cwa()
         .args(["experiment", "analyze"])
