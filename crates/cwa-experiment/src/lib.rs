@@ -16,18 +16,22 @@
 //! - [`stats`]: `stats.csv`, `ttests.csv` (MATLAB's `ttest2`,
 //!   `cwa_study::stats`); [`figures`] and [`report`]: the figures and
 //!   `report.md`; [`analyze`]: all of them from a run's folder;
-//! - [`sweep`]: a parameter study (β) over the virtual drivers.
+//! - [`sweep`]: a parameter study (β) over the virtual drivers;
+//! - [`fit`]: drivers identified from recorded trials (least squares on
+//!   the stick), for `run --population`.
 #![warn(missing_docs)]
 
 pub mod analyze;
 mod error;
 pub mod figures;
 pub mod filing;
+pub mod fit;
 pub mod metrics;
 pub mod percept;
 pub mod policy;
 pub mod population;
 pub mod protocol;
+pub mod recordings;
 pub mod report;
 pub mod run;
 pub mod run_files;

@@ -110,6 +110,29 @@ pub struct Percept {
     pub clearance_m: f64,
 }
 
+/// What the chair did in the last cycle, as the senses take it: its
+/// commanded speed and turn rate and the force on the stick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Forward speed, m/s.
+    pub v_mps: f64,
+    /// Turn rate, rad/s.
+    pub omega_radps: f64,
+    /// The feedback force on the stick, chair frame, N.
+    pub f_fb_in_chair: [f64; 2],
+}
+
+impl Motion {
+    /// The motion of the simulator's last cycle (none before the first).
+    pub fn of(obs: &Observation<'_>) -> Option<Self> {
+        obs.last.map(|r| Self {
+            v_mps: r.step.command.v_mps,
+            omega_radps: r.step.command.omega_radps,
+            f_fb_in_chair: r.f_fb_in_chair,
+        })
+    }
+}
+
 /// The true geometry of the task's obstacle in path coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathObstacle {
@@ -216,12 +239,12 @@ impl Senses {
         }
     }
 
-    /// Takes one cycle's observation (every cycle): dead reckoning and the
-    /// stick's force lag advance.
-    pub fn feel(&mut self, obs: &Observation<'_>) {
-        let Some(last) = obs.last else { return };
-        let v = finite_or(last.step.command.v_mps, 0.0);
-        let w = finite_or(last.step.command.omega_radps, 0.0);
+    /// Takes one cycle's motion (every cycle; `None` before the first):
+    /// dead reckoning and the stick's force lag advance.
+    pub fn feel(&mut self, motion: Option<Motion>) {
+        let Some(last) = motion else { return };
+        let v = finite_or(last.v_mps, 0.0);
+        let w = finite_or(last.omega_radps, 0.0);
         let dt = self.dt_s;
         let e = &self.errors;
         let p = &mut self.dead_reckoned;
@@ -251,17 +274,16 @@ impl Senses {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The percept at `obs` (call [`Senses::feel`] first for this cycle).
-    pub fn perceive(&self, obs: &Observation<'_>) -> Percept {
+    /// The percept at time `t_s` with the chair truly at `pose`, the last
+    /// cycle's `motion` (call [`Senses::feel`] first for this cycle).
+    pub fn perceive(&self, t_s: f64, pose: Pose2, motion: Option<Motion>) -> Percept {
         let truth = Pose2::new(
-            finite_or(obs.pose.x_m, 0.0),
-            finite_or(obs.pose.y_m, 0.0),
-            finite_or(obs.pose.heading_rad, 0.0),
+            finite_or(pose.x_m, 0.0),
+            finite_or(pose.y_m, 0.0),
+            finite_or(pose.heading_rad, 0.0),
         );
         let e = &self.errors;
-        let speed = obs
-            .last
-            .map_or(0.0, |r| finite_or(r.step.command.v_mps, 0.0));
+        let speed = motion.map_or(0.0, |m| finite_or(m.v_mps, 0.0));
         let (pose_est, pose_sd_m) = if self.vision {
             (truth, self.vision_sd_m)
         } else {
@@ -297,7 +319,7 @@ impl Senses {
             _ => (Cue::NONE, None),
         };
         Percept {
-            t_s: obs.t_s,
+            t_s,
             pose_est,
             pose_sd_m,
             speed_mps: speed,

@@ -93,6 +93,11 @@ macro_rules! population {
                 Ok(())
             }
 
+            /// The subject with every parameter at its mean.
+            pub fn means(&self) -> SubjectParams {
+                SubjectParams { $( $name: self.$name.mean, )* }
+            }
+
             /// Draws one subject, field by field in declaration order.
             pub fn draw(&self, rng: &mut ChaCha8Rng) -> SubjectParams {
                 SubjectParams { $( $name: self.$name.draw(rng), )* }

@@ -83,6 +83,23 @@ impl TrialBench {
     pub fn scenario(&self, i: usize) -> Option<&Scenario> {
         self.scenarios.get(i)
     }
+
+    /// What the driver of condition `i`'s trials is told and drives in.
+    pub fn setting(&self, i: usize) -> Option<Setting> {
+        let scenario = self.scenarios.get(i)?;
+        Some(Setting {
+            path: self.path.clone(),
+            world: self.world.clone(),
+            footprint: scenario.footprint(),
+            obstacle: self.obstacle,
+            params: scenario.params(),
+            limits: scenario.limits(),
+            mode: scenario.mode(),
+            force_curve: scenario.obstacle_force(),
+            start: scenario.start(),
+            dt_s: scenario.sim().dt_s,
+        })
+    }
 }
 
 /// The index of the protocol's measured obstacle in `world`.
@@ -162,17 +179,11 @@ pub fn run_trial(
     let tseed = trial_seed(seed, planned.subject, c, planned.trial);
     let mut rng = ChaCha8Rng::seed_from_u64(tseed);
     let errors = subject.trial_errors(&mut rng);
-    let setting = Setting {
-        path: bench.path.clone(),
-        world: bench.world.clone(),
-        footprint: scenario.footprint(),
-        obstacle: bench.obstacle,
-        params: scenario.params(),
-        limits: scenario.limits(),
-        mode: scenario.mode(),
-        force_curve: scenario.obstacle_force(),
-        start: scenario.start(),
-        dt_s: scenario.sim().dt_s,
+    let Some(setting) = bench.setting(c) else {
+        return Err(ExperimentError::Parameter {
+            name: "condition".into(),
+            message: format!("no condition {c} in the protocol"),
+        });
     };
     let mut driver = VirtualDriver::new(
         *subject,

@@ -20,7 +20,7 @@
 //!    to full stick. An intent of exactly `[0, 0]` lets go: the stick reads
 //!    neutral.
 
-use crate::percept::{Cue, ObstacleCue, PathObstacle, Percept, Senses};
+use crate::percept::{Cue, Motion, ObstacleCue, PathObstacle, Percept, Senses};
 use crate::policy::{policy, Knowledge, PolicyState};
 use crate::population::{SubjectParams, TrialErrors};
 use crate::protocol::{Condition, Intent};
@@ -291,10 +291,11 @@ impl VirtualDriver {
 
 impl Driver for VirtualDriver {
     fn stick(&mut self, obs: &Observation<'_>) -> StickInput {
-        self.senses.feel(obs);
+        let motion = Motion::of(obs);
+        self.senses.feel(motion);
         let percept = (obs.t_s + 1e-12 >= self.next_perception_s).then(|| {
             self.next_perception_s = obs.t_s + PERCEPTION_PERIOD_S;
-            self.senses.perceive(obs)
+            self.senses.perceive(obs.t_s, obs.pose, motion)
         });
         let force_now = self.senses.force_now();
         self.mind.act(obs.t_s, percept, force_now)

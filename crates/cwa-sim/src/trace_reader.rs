@@ -71,6 +71,45 @@ pub fn read_trace(file: &Path) -> Result<TracePoses, SimError> {
     Ok(out)
 }
 
+/// Reads the columns `names` of a trace CSV by its header: one row of
+/// values (in `names`' order) per non-empty line. Errors name the file,
+/// the line and the column: a missing column, a value that is not a
+/// number (NaN is read as NaN: a trace writes NaN where a value is
+/// undefined, e.g. `min_clearance_m` in an empty world).
+pub fn read_columns(file: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, SimError> {
+    let text = crate::files::read_text(file)?;
+    let mut lines = text.lines().enumerate();
+    let Some((_, header)) = lines.next() else {
+        return Err(data(file, 1, "empty file".into()));
+    };
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let idx = names
+        .iter()
+        .map(|n| {
+            cols.iter()
+                .position(|c| c == n)
+                .ok_or_else(|| data(file, 1, format!("no {n} column in the header")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut out = Vec::new();
+    for (n, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let row = idx
+            .iter()
+            .map(|&i| {
+                let v = f.get(i).map_or("", |s| s.trim());
+                v.parse::<f64>()
+                    .map_err(|_| data(file, n + 1, format!("{} = {v:?} is not a number", cols[i])))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        out.push(row);
+    }
+    Ok(out)
+}
+
 /// The trail of a trace CSV or of a recording (`.mcap`, by its
 /// extension): the positions `[x, y]`, m, world frame.
 pub fn read_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {

@@ -1,0 +1,553 @@
+//! Identifying a driver from its recorded trials (`cwa experiment fit`):
+//! the parameters of the virtual driver's model ([`crate::policy`],
+//! [`crate::virtual_driver`]) that best explain the sticks a subject gave.
+//!
+//! **Method: least squares on the stick, by open-loop replay.** Each
+//! recorded trial is replayed through the condition's senses
+//! ([`crate::percept::Senses`], with no perception biases: the trial's
+//! biases are unknown) to the percepts the subject could have had, cycle by
+//! cycle from the recorded pose, speed and stick force; a noise-free mind
+//! with candidate parameters `θ` acts on them, and `θ̂` minimises
+//! `SSE(θ) = Σ_trials Σ_k ‖stick_k − stick̂_k(θ)‖²` (N², both axes). That
+//! is maximum likelihood if the residual is white Gaussian; it is not
+//! (the motor noise is an Ornstein–Uhlenbeck process through the hand's
+//! lag), which the uncertainties allow for (below).
+//!
+//! Fitted: `reaction_time_s` (a profile: for each delay from 0.10 to 0.60 s
+//! by 0.05 s the others are searched, then round the best ±0.04 s by
+//! 0.01 s; the SSE is piecewise constant in the delay, at the cycle's
+//! resolution), and `preferred_speed`, `lateral_gain_per_m`,
+//! `lateral_damping_s`, `compliance`, `clearance_aim_m`, `avoid_lead_m`,
+//! `lookahead_m`, `caution_per_rad` (a bounded coordinate pattern search
+//! within the population's ranges, steps halved to 1/128 of the first);
+//! then `motor_noise` from the residual: its RMS `r` (N) over full stick,
+//! times `√((τ_n + τ_h)/τ_n)` (an OU process of time constant `τ_n`
+//! through the hand's first-order lag `τ_h` keeps `τ_n/(τ_n + τ_h)` of its
+//! variance). Every other parameter keeps its population mean (`prior`).
+//!
+//! Uncertainties: for each continuous parameter the curvature of the SSE,
+//! `c = (SSE(θ+h) − 2 SSE(θ) + SSE(θ−h))/h²`, gives
+//! `SE = √(2 σ̂²/c · n/n_eff)` with `σ̂² = SSE/(n − p)` and the effective
+//! sample count `n_eff = n (1 − ρ)/(1 + ρ)` for the residual's lag-one
+//! autocorrelation `ρ`. A parameter the data cannot inform (compliance
+//! without force on the stick: `c = 0`) has no SE and keeps its prior.
+//!
+//! A person's replay starts [`LEAD_S`] before the stick first leaves
+//! neutral (the session runs before they touch it; their go is their own).
+
+use crate::error::ExperimentError;
+use crate::percept::{Motion, Percept, Senses};
+use crate::policy::Knowledge;
+use crate::population::{Population, SubjectParams, TrialErrors};
+use crate::protocol::Protocol;
+use crate::trial::TrialBench;
+use crate::virtual_driver::{Mind, HAND_TAU_S, PERCEPTION_PERIOD_S};
+use cwa_control::Pose2;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// How long before the first touch of the stick a person's replay starts, s.
+pub const LEAD_S: f64 = 0.6;
+
+/// The parameters the fit estimates, in the order of [`FittedSubject::se`].
+pub const FITTED: [&str; 10] = [
+    "reaction_time_s",
+    "preferred_speed",
+    "lateral_gain_per_m",
+    "lateral_damping_s",
+    "compliance",
+    "clearance_aim_m",
+    "avoid_lead_m",
+    "lookahead_m",
+    "caution_per_rad",
+    "motor_noise",
+];
+
+/// One row of a recorded trial: what the fit reads of a trace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// The chair's pose.
+    pub pose: Pose2,
+    /// The commanded speed and turn rate and the stick's force this cycle.
+    pub motion: Motion,
+    /// The stick given, N.
+    pub stick: [f64; 2],
+}
+
+/// The columns of a trace the fit reads, in [`FitRow`]'s order.
+pub const FIT_COLUMNS: [&str; 10] = [
+    "t_s",
+    "x_m",
+    "y_m",
+    "heading_rad",
+    "v_mps",
+    "omega_radps",
+    "f_fb_x",
+    "f_fb_y",
+    "fx",
+    "fy",
+];
+
+impl FitRow {
+    /// The row of a trace row.
+    pub fn of(r: &cwa_sim::TraceRow) -> Self {
+        Self {
+            t_s: r.t_s,
+            pose: Pose2::new(r.x_m, r.y_m, r.heading_rad),
+            motion: Motion {
+                v_mps: r.v_mps,
+                omega_radps: r.omega_radps,
+                f_fb_in_chair: r.f_fb_in_chair,
+            },
+            stick: [r.fx, r.fy],
+        }
+    }
+
+    /// The row of values read in [`FIT_COLUMNS`] order.
+    pub fn of_columns(v: &[f64]) -> Option<Self> {
+        let [t, x, y, h, vv, w, fbx, fby, fx, fy] = v.try_into().ok()?;
+        Some(Self {
+            t_s: t,
+            pose: Pose2::new(x, y, h),
+            motion: Motion {
+                v_mps: vv,
+                omega_radps: w,
+                f_fb_in_chair: [fbx, fby],
+            },
+            stick: [fx, fy],
+        })
+    }
+}
+
+/// A recorded trial: whose, in which condition, and its rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedTrial {
+    /// The subject, from 1.
+    pub subject: u32,
+    /// The condition's index in the protocol.
+    pub condition: usize,
+    /// The trial's number in its condition, from 1.
+    pub trial: u32,
+    /// The rows, in time order.
+    pub rows: Vec<FitRow>,
+}
+
+/// One subject's fitted parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FittedSubject {
+    /// The subject's number in the recordings.
+    pub subject: u32,
+    /// Trials fitted.
+    pub trials: usize,
+    /// Rows fitted.
+    pub rows: usize,
+    /// RMS of the stick residual, N.
+    pub rms_residual_n: f64,
+    /// Every parameter: the fitted ones estimated, the rest the prior's.
+    pub params: SubjectParams,
+    /// Standard errors of the fitted parameters ([`FITTED`]); absent for a
+    /// parameter the data do not inform.
+    pub se: BTreeMap<String, f64>,
+}
+
+/// `population.toml`: fitted subjects (`cwa experiment run --population`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PopulationFile {
+    /// The protocol the recordings were of.
+    pub protocol: String,
+    /// How the parameters were estimated.
+    pub method: String,
+    /// The subjects, in the order they run.
+    pub subject: Vec<FittedSubject>,
+}
+
+impl PopulationFile {
+    /// Reads and checks `population.toml` text: at least one subject, every
+    /// parameter finite. Errors name `file` and the subject.
+    pub fn parse(text: &str, file: &str) -> Result<Self, ExperimentError> {
+        let p: Self = toml::from_str(text).map_err(|e| ExperimentError::Parameter {
+            name: file.to_string(),
+            message: e.to_string(),
+        })?;
+        if p.subject.is_empty() {
+            return Err(ExperimentError::Parameter {
+                name: file.to_string(),
+                message: "no [[subject]]".into(),
+            });
+        }
+        for s in &p.subject {
+            let v = serde_json::to_value(s.params).map_err(|e| ExperimentError::Parameter {
+                name: file.to_string(),
+                message: e.to_string(),
+            })?;
+            let finite = v
+                .as_object()
+                .is_some_and(|o| o.values().all(|x| x.as_f64().is_some_and(f64::is_finite)));
+            if !finite {
+                return Err(ExperimentError::Parameter {
+                    name: format!("{file}: subject {}", s.subject),
+                    message: "every parameter must be a finite number".into(),
+                });
+            }
+        }
+        Ok(p)
+    }
+
+    /// The subjects' parameters, in order.
+    pub fn params(&self) -> Vec<SubjectParams> {
+        self.subject.iter().map(|s| s.params).collect()
+    }
+}
+
+/// A trial made ready for the fit: its percepts (they do not depend on
+/// the fitted parameters) and the recorded sticks.
+struct Prepared {
+    knowledge: Knowledge,
+    s0_m: f64,
+    trial: u32,
+    dt_s: f64,
+    t_s: Vec<f64>,
+    percepts: Vec<Option<Percept>>,
+    force_now: Vec<[f64; 2]>,
+    sticks: Vec<[f64; 2]>,
+}
+
+fn neutral_errors() -> TrialErrors {
+    TrialErrors {
+        vision_along_m: 0.0,
+        vision_across_m: 0.0,
+        memory_along_m: 0.0,
+        memory_across_m: 0.0,
+        odometry_scale: 1.0,
+        turn_scale: 1.0,
+        braking_scale: 1.0,
+        calibration_scale: 1.0,
+        force_scale: 1.0,
+    }
+}
+
+fn prepare(
+    protocol: &Protocol,
+    bench: &TrialBench,
+    t: &RecordedTrial,
+    prior: &SubjectParams,
+) -> Result<Prepared, ExperimentError> {
+    let (Some(setting), Some(condition)) = (
+        bench.setting(t.condition),
+        protocol.conditions().get(t.condition),
+    ) else {
+        return Err(ExperimentError::Parameter {
+            name: "condition".into(),
+            message: format!("no condition {} in the protocol", t.condition),
+        });
+    };
+    let first_touch = t
+        .rows
+        .iter()
+        .find(|r| r.stick != [0.0, 0.0])
+        .map_or(0.0, |r| r.t_s);
+    let t_start = t
+        .rows
+        .first()
+        .map_or(0.0, |r| r.t_s)
+        .max(first_touch - LEAD_S);
+    let rows: Vec<&FitRow> = t.rows.iter().filter(|r| r.t_s >= t_start).collect();
+    let start = rows.first().map_or(setting.start, |r| r.pose);
+    let errors = neutral_errors();
+    let mut senses = Senses::new(
+        condition,
+        prior,
+        errors,
+        setting.world.clone(),
+        setting.path.clone(),
+        setting.footprint,
+        setting.obstacle,
+        start,
+        setting.dt_s,
+    );
+    let (mut percepts, mut force_now, mut sticks, mut times) = (vec![], vec![], vec![], vec![]);
+    let mut next = t_start;
+    let mut last: Option<Motion> = None;
+    for r in rows {
+        let t_rel = r.t_s - t_start;
+        senses.feel(last);
+        let p = (r.t_s + 1e-12 >= next).then(|| {
+            next = r.t_s + PERCEPTION_PERIOD_S;
+            let mut p = senses.perceive(t_rel, r.pose, last);
+            p.t_s = t_rel;
+            p
+        });
+        percepts.push(p);
+        force_now.push(senses.force_now());
+        let clean = |v: f64| if v.is_finite() { v } else { 0.0 };
+        sticks.push([clean(r.stick[0]), clean(r.stick[1])]);
+        times.push(t_rel);
+        last = Some(r.motion);
+    }
+    let s0_m = setting.path.nearest_global(start.position_in_world()).s_m;
+    Ok(Prepared {
+        knowledge: setting.knowledge(protocol.file.intent, prior, &errors),
+        s0_m,
+        trial: t.trial,
+        dt_s: setting.dt_s,
+        t_s: times,
+        percepts,
+        force_now,
+        sticks,
+    })
+}
+
+/// The residuals of `trials` for parameters `s` (noise-free), both axes
+/// interleaved.
+fn residuals(trials: &[Prepared], s: &SubjectParams) -> Vec<f64> {
+    let mut quiet = *s;
+    quiet.motor_noise = 0.0;
+    let mut out = Vec::new();
+    for t in trials {
+        let mut mind = Mind::new(t.knowledge.clone(), quiet, t.trial, t.dt_s, 0);
+        mind.start_at(t.s0_m);
+        for k in 0..t.t_s.len() {
+            let st = mind.act(t.t_s[k], t.percepts[k], t.force_now[k]);
+            out.push(t.sticks[k][0] - st.fx);
+            out.push(t.sticks[k][1] - st.fy);
+        }
+    }
+    out
+}
+
+fn sse(trials: &[Prepared], s: &SubjectParams) -> f64 {
+    residuals(trials, s).iter().map(|r| r * r).sum()
+}
+
+/// The continuous fitted parameters: get, set, first step, range.
+type Knob = (
+    fn(&SubjectParams) -> f64,
+    fn(&mut SubjectParams, f64),
+    f64,
+    (f64, f64),
+);
+
+fn knobs(pop: &Population) -> [Knob; 8] {
+    [
+        (
+            |s| s.preferred_speed,
+            |s, v| s.preferred_speed = v,
+            0.08,
+            (pop.preferred_speed.min, pop.preferred_speed.max),
+        ),
+        (
+            |s| s.lateral_gain_per_m,
+            |s, v| s.lateral_gain_per_m = v,
+            8.0,
+            (pop.lateral_gain_per_m.min, pop.lateral_gain_per_m.max),
+        ),
+        (
+            |s| s.lateral_damping_s,
+            |s, v| s.lateral_damping_s = v,
+            0.15,
+            (pop.lateral_damping_s.min, pop.lateral_damping_s.max),
+        ),
+        (
+            |s| s.compliance,
+            |s, v| s.compliance = v,
+            0.3,
+            (pop.compliance.min, pop.compliance.max),
+        ),
+        (
+            |s| s.clearance_aim_m,
+            |s, v| s.clearance_aim_m = v,
+            0.1,
+            (pop.clearance_aim_m.min, pop.clearance_aim_m.max),
+        ),
+        (
+            |s| s.avoid_lead_m,
+            |s, v| s.avoid_lead_m = v,
+            0.5,
+            (pop.avoid_lead_m.min, pop.avoid_lead_m.max),
+        ),
+        (
+            |s| s.lookahead_m,
+            |s, v| s.lookahead_m = v,
+            0.2,
+            (pop.lookahead_m.min, pop.lookahead_m.max),
+        ),
+        (
+            |s| s.caution_per_rad,
+            |s, v| s.caution_per_rad = v,
+            0.4,
+            (pop.caution_per_rad.min, pop.caution_per_rad.max),
+        ),
+    ]
+}
+
+fn grid_delay(trials: &[Prepared], s: &mut SubjectParams, from: f64, to: f64, step: f64) {
+    let mut best = (f64::INFINITY, s.reaction_time_s);
+    let n = ((to - from) / step).round() as usize;
+    for i in 0..=n {
+        let mut c = *s;
+        c.reaction_time_s = from + step * i as f64;
+        let e = sse(trials, &c);
+        if e < best.0 {
+            best = (e, c.reaction_time_s);
+        }
+    }
+    s.reaction_time_s = best.1;
+}
+
+fn pattern_search(trials: &[Prepared], s: &mut SubjectParams, knobs: &[Knob; 8], halvings: u32) {
+    let mut steps: Vec<f64> = knobs.iter().map(|k| k.2).collect();
+    let mut best = sse(trials, s);
+    for _ in 0..halvings {
+        let mut improved = true;
+        while improved {
+            improved = false;
+            for (i, (get, set, _, (lo, hi))) in knobs.iter().enumerate() {
+                for dir in [1.0, -1.0] {
+                    let mut c = *s;
+                    set(&mut c, (get(s) + dir * steps[i]).clamp(*lo, *hi));
+                    let e = sse(trials, &c);
+                    if e < best - 1e-9 {
+                        best = e;
+                        *s = c;
+                        improved = true;
+                    }
+                }
+            }
+        }
+        steps.iter_mut().for_each(|h| *h *= 0.5);
+    }
+}
+
+/// Fits one subject's `trials` of `protocol` (see the module docs),
+/// starting from `prior` (the population's means); `population` gives the
+/// ranges the estimates stay within.
+pub fn fit_subject(
+    protocol: &Protocol,
+    bench: &TrialBench,
+    subject: u32,
+    trials: &[RecordedTrial],
+    prior: &SubjectParams,
+    population: &Population,
+) -> Result<FittedSubject, ExperimentError> {
+    let prepared = trials
+        .iter()
+        .map(|t| prepare(protocol, bench, t, prior))
+        .collect::<Result<Vec<_>, _>>()?;
+    let rows: usize = prepared.iter().map(|t| t.t_s.len()).sum();
+    if rows < 100 {
+        return Err(ExperimentError::Parameter {
+            name: format!("subject {subject}"),
+            message: format!("{rows} recorded rows: too few to fit (at least 100)"),
+        });
+    }
+    let knobs = knobs(population);
+    // A coarse profile over the delay (the other parameters searched at
+    // each), then a fine one round the best.
+    let mut best: Option<(f64, SubjectParams)> = None;
+    for i in 0..=10 {
+        let mut c = *prior;
+        c.reaction_time_s = 0.10 + 0.05 * f64::from(i);
+        pattern_search(&prepared, &mut c, &knobs, 4);
+        let e = sse(&prepared, &c);
+        if best.is_none_or(|(b, _)| e < b) {
+            best = Some((e, c));
+        }
+    }
+    let mut s = best.map_or(*prior, |b| b.1);
+    let t0 = s.reaction_time_s;
+    grid_delay(&prepared, &mut s, (t0 - 0.04).max(0.05), t0 + 0.04, 0.01);
+    pattern_search(&prepared, &mut s, &knobs, 7);
+
+    let res = residuals(&prepared, &s);
+    let n = res.len() as f64;
+    let best: f64 = res.iter().map(|r| r * r).sum();
+    let rms = (best / n).sqrt();
+    let rho = {
+        let num: f64 = res.windows(3).map(|w| w[0] * w[2]).sum();
+        (num / best.max(1e-12)).clamp(0.0, 0.99)
+    };
+    let inflate = (1.0 + rho) / (1.0 - rho);
+    let sigma2 = best / (n - FITTED.len() as f64).max(1.0);
+    let se_of = |c: f64| (c > 1e-9).then(|| (2.0 * sigma2 / c * inflate).sqrt());
+    let mut se = BTreeMap::new();
+    let fitted = s;
+    let curvature = |set: &dyn Fn(&mut SubjectParams, f64), x: f64, h: f64| {
+        let (mut a, mut b) = (fitted, fitted);
+        set(&mut a, x + h);
+        set(&mut b, x - h);
+        (sse(&prepared, &a) - 2.0 * best + sse(&prepared, &b)) / (h * h)
+    };
+    if let Some(e) = se_of(curvature(&|p, v| p.reaction_time_s = v, t0, 0.02)) {
+        se.insert(FITTED[0].to_string(), e);
+    }
+    for (i, (get, set, step, _)) in knobs.iter().enumerate() {
+        let h = step / 16.0;
+        if let Some(e) = se_of(curvature(set, get(&fitted), h)) {
+            se.insert(FITTED[i + 1].to_string(), e);
+        } else if i == 3 {
+            s.compliance = prior.compliance;
+        }
+    }
+    let stick = bench.setting(0).map_or(10.0, |st| {
+        st.params.stick.fx_max.max(st.params.stick.fy_max)
+    });
+    let tau_n = s.motor_noise_tau_s.max(1e-3);
+    s.motor_noise = rms / stick * ((tau_n + HAND_TAU_S) / tau_n).sqrt();
+    se.insert(
+        FITTED[5].to_string(),
+        s.motor_noise / (2.0 * n / inflate).sqrt(),
+    );
+    s.reaction_time_s = s.reaction_time_s.max(0.0);
+    Ok(FittedSubject {
+        subject,
+        trials: trials.len(),
+        rows,
+        rms_residual_n: rms,
+        params: s,
+        se,
+    })
+}
+
+/// Fits every subject of `trials` (grouped by subject, in order) with the
+/// protocol's population's means as the prior.
+pub fn fit_all(
+    protocol: &Protocol,
+    trials: &[RecordedTrial],
+) -> Result<PopulationFile, ExperimentError> {
+    let bench = TrialBench::new(protocol, None)?;
+    let pop = protocol.file.driver;
+    let prior = pop.means();
+    let mut by: BTreeMap<u32, Vec<RecordedTrial>> = BTreeMap::new();
+    for t in trials {
+        by.entry(t.subject).or_default().push(t.clone());
+    }
+    let subject = by
+        .iter()
+        .map(|(s, ts)| fit_subject(protocol, &bench, *s, ts, &prior, &pop))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(PopulationFile {
+        protocol: protocol.file.name.clone(),
+        method: "least squares on the stick by open-loop replay (cwa experiment fit)".into(),
+        subject,
+    })
+}
+
+/// The RMS stick residual, N, of `trials` replayed with parameters `s`
+/// (noise-free): how well a parameter set explains recorded trials.
+pub fn rms_residual(
+    protocol: &Protocol,
+    bench: &TrialBench,
+    trials: &[RecordedTrial],
+    s: &SubjectParams,
+) -> Result<f64, ExperimentError> {
+    let prepared = trials
+        .iter()
+        .map(|t| prepare(protocol, bench, t, s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let r = residuals(&prepared, s);
+    Ok((r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt())
+}

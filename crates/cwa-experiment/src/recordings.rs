@@ -1,0 +1,215 @@
+//! The recorded trials a fit reads ([`crate::fit`]): a study's folder
+//! (`cwa experiment serve`'s `sessions/sNNN-COND-tNN/session.mcap`, or
+//! the traces `trials/sNNN-COND-tNN.csv`), single recordings or traces,
+//! and virtual subjects' trials run in memory.
+
+use crate::error::ExperimentError;
+use crate::fit::{FitRow, RecordedTrial, FIT_COLUMNS};
+use crate::metrics::Monitor;
+use crate::population::SubjectParams;
+use crate::protocol::{PlannedTrial, Protocol};
+use crate::seeds::trial_seed;
+use crate::trial::{monitor_spec, TrialBench};
+use crate::virtual_driver::VirtualDriver;
+use cwa_sim::{SimError, TraceRow, TraceSink};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::{Path, PathBuf};
+
+/// The subject, condition name and trial of a name `sNNN-COND-tNN`
+/// (with any extension).
+pub fn parse_trial_name(name: &str) -> Option<(u32, String, u32)> {
+    let stem = name.split('.').next()?;
+    let rest = stem.strip_prefix('s')?;
+    let (subject, rest) = rest.split_once('-')?;
+    let (condition, trial) = rest.rsplit_once("-t")?;
+    Some((
+        subject.parse().ok()?,
+        condition.to_string(),
+        trial.parse().ok()?,
+    ))
+}
+
+struct Rows(Vec<FitRow>);
+
+impl TraceSink for Rows {
+    fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
+        self.0.push(FitRow::of(row));
+        Ok(())
+    }
+}
+
+fn trial_of(
+    protocol: &Protocol,
+    file: &Path,
+    name: &str,
+    rows: Vec<FitRow>,
+) -> Result<RecordedTrial, ExperimentError> {
+    let bad = |m: String| ExperimentError::Parameter {
+        name: file.display().to_string(),
+        message: m,
+    };
+    let (subject, condition, trial) = parse_trial_name(name)
+        .ok_or_else(|| bad(format!("{name:?} is not named sNNN-CONDITION-tNN")))?;
+    let c = protocol
+        .conditions()
+        .iter()
+        .position(|k| k.name == condition)
+        .ok_or_else(|| {
+            bad(format!(
+                "condition {condition:?} is not one of the protocol's"
+            ))
+        })?;
+    Ok(RecordedTrial {
+        subject,
+        condition: c,
+        trial,
+        rows,
+    })
+}
+
+/// One recorded trial from `file`: a `session.mcap` (replayed through the
+/// tick; named by its folder) or a trace CSV (named by itself).
+pub fn load_trial(protocol: &Protocol, file: &Path) -> Result<RecordedTrial, ExperimentError> {
+    let is_mcap = file.extension().is_some_and(|e| e == "mcap");
+    let name = if is_mcap {
+        file.parent().and_then(|d| d.file_name())
+    } else {
+        file.file_name()
+    }
+    .map(|n| n.to_string_lossy().to_string())
+    .unwrap_or_default();
+    let rows = if is_mcap {
+        let mut sink = Rows(Vec::new());
+        cwa_sim::recording::replay_rows(file, &mut sink)?;
+        sink.0
+    } else {
+        cwa_sim::trace_reader::read_columns(file, &FIT_COLUMNS)?
+            .iter()
+            .filter_map(|v| FitRow::of_columns(v))
+            .collect()
+    };
+    trial_of(protocol, file, &name, rows)
+}
+
+/// Every recorded trial under `paths`: a study folder gives its
+/// `sessions/*/session.mcap` (or, without sessions, its `trials/*.csv`);
+/// a file is one trial. In name order.
+pub fn load_recordings(
+    protocol: &Protocol,
+    paths: &[PathBuf],
+) -> Result<Vec<RecordedTrial>, ExperimentError> {
+    let mut files = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let list = |d: &Path, pick: &dyn Fn(&Path) -> Option<PathBuf>| -> Vec<PathBuf> {
+                let mut v: Vec<PathBuf> = std::fs::read_dir(d)
+                    .map(|r| r.filter_map(|e| pick(&e.ok()?.path())).collect())
+                    .unwrap_or_default();
+                v.sort();
+                v
+            };
+            let sessions = list(&p.join("sessions"), &|d| {
+                let f = d.join("session.mcap");
+                f.is_file().then_some(f)
+            });
+            let found = if sessions.is_empty() {
+                list(&p.join("trials"), &|f| {
+                    (f.extension().is_some_and(|e| e == "csv")).then(|| f.to_path_buf())
+                })
+            } else {
+                sessions
+            };
+            if found.is_empty() {
+                return Err(ExperimentError::Parameter {
+                    name: p.display().to_string(),
+                    message: "no sessions/*/session.mcap and no trials/*.csv in this folder".into(),
+                });
+            }
+            files.extend(found);
+        } else {
+            files.push(p.clone());
+        }
+    }
+    files
+        .iter()
+        .map(|f| load_trial(protocol, f))
+        .collect::<Result<Vec<_>, _>>()
+}
+
+/// Runs `planned` (a trial of `protocol`) with a virtual subject of
+/// parameters `subject` in a run seeded `seed`, in memory, and returns it
+/// as a recorded trial (its rows up to the end rule).
+pub fn virtual_trial(
+    protocol: &Protocol,
+    bench: &TrialBench,
+    subject: &SubjectParams,
+    planned: &PlannedTrial,
+    seed: u64,
+) -> Result<RecordedTrial, ExperimentError> {
+    let c = planned.condition;
+    let (Some(scenario), Some(setting), Some(condition)) = (
+        bench.scenario(c),
+        bench.setting(c),
+        protocol.conditions().get(c),
+    ) else {
+        return Err(ExperimentError::Parameter {
+            name: "condition".into(),
+            message: format!("no condition {c} in the protocol"),
+        });
+    };
+    let tseed = trial_seed(seed, planned.subject, c, planned.trial);
+    let errors = subject.trial_errors(&mut ChaCha8Rng::seed_from_u64(tseed));
+    let world = setting.world.clone();
+    let dt = setting.dt_s;
+    let mut driver = VirtualDriver::new(
+        *subject,
+        errors,
+        condition,
+        protocol.file.intent,
+        setting,
+        planned.trial,
+        tseed ^ 0x6D6F_746F_725F_6E6F,
+    );
+    struct Sink(Monitor, Vec<FitRow>);
+    impl TraceSink for Sink {
+        fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
+            self.0.push(row);
+            self.1.push(FitRow::of(row));
+            Ok(())
+        }
+        fn done(&self) -> bool {
+            self.0.done()
+        }
+    }
+    let mut sink = Sink(
+        Monitor::new(monitor_spec(protocol, world, dt, false)),
+        Vec::new(),
+    );
+    cwa_sim::run_driven(scenario, &mut driver, &mut sink)?;
+    Ok(RecordedTrial {
+        subject: planned.subject,
+        condition: c,
+        trial: planned.trial,
+        rows: sink.1,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trial_names_give_subject_condition_and_trial() {
+        assert_eq!(
+            parse_trial_name("s007-Ty1-t03.csv"),
+            Some((7, "Ty1".into(), 3))
+        );
+        assert_eq!(
+            parse_trial_name("s012-my-cond-t10"),
+            Some((12, "my-cond".into(), 10))
+        );
+        assert_eq!(parse_trial_name("trace.csv"), None);
+        assert_eq!(parse_trial_name("s1-A-tx.csv"), None);
+    }
+}
