@@ -4,6 +4,7 @@ use crate::chair::{ChairGeometry, ChairLimits};
 use crate::elastic::dead_band;
 use crate::epc::{self, EpcGeometry, EpcLaw};
 use crate::error::ParamError;
+use crate::held_push::HeldPush;
 use crate::law::{DesiredPoint, Law};
 use crate::mode::Mode;
 use crate::params::EpcParams;
@@ -39,6 +40,9 @@ pub struct Controller {
     dt_s: f64,
     tracker: PathTracker,
     singular: SingularityGuard,
+    /// A sideways push that chose a case of Fig. 3.22, held in the world
+    /// (thesis note 22).
+    held_push: Option<HeldPush>,
     v_mps: f64,
     direction: f64,
     /// Integrated desired point: `s_d'` in the travel frame.
@@ -137,6 +141,7 @@ impl Controller {
             dt_s: 0.01,
             tracker,
             singular: SingularityGuard::default(),
+            held_push: None,
             v_mps: 0.0,
             direction: 1.0,
             s_d_prime: 1.0,
@@ -323,6 +328,10 @@ impl Controller {
     ///   backing for a backward one; a chair that enters moving first slows
     ///   at the deceleration limit. Outside it the exit guard
     ///   ([`crate::SingularRegion::guard`]) keeps the law from steering back in.
+    ///   A sideways push (`F_x = 0`) that chose the case is held in the world
+    ///   while the stick holds it ([`HeldPush`], thesis note 22): in ② and ④
+    ///   the turn and the backing go on past the region's edge until the
+    ///   heading is `−F_i`; then the law runs with `F_i` in the chair's frame.
     /// * Speed ramps at most `accel_max · dt` per cycle, towards a target
     ///   capped by the supervisor's speed limit (0 during a soft stop); in
     ///   the guided modes it is also capped by `√(2 a · remaining)` so the
@@ -374,9 +383,11 @@ impl Controller {
         report.singular = false;
 
         if self.mode == Mode::Free {
+            self.held_push = None;
             return self.free_mode(report, fx, fy, dt_s);
         }
-        let (v_target, beta, fy_used) = self.guided_target(fx, fy, heading, t);
+        let (mut v_target, mut beta, mut fy_used) = self.guided_target(fx, fy, heading, t);
+        self.held_push = self.held_push.filter(|h| h.holds(fx, fy_used));
         // The singular region (3.6.5) belongs to the new EPC and its
         // nonlinear form; Brent's original and Samson's law run without it.
         let handles_singularity = matches!(p.law, Law::Epc | Law::Nonlinear);
@@ -385,7 +396,37 @@ impl Controller {
                 .singular
                 .update_cos(cos_heading.abs(), self.law.cos_enter, self.law.cos_leave)
         {
-            return self.singular_region(report, delta_heading, v_target, fy_used, dt_s);
+            let r = self.singular_region(report, delta_heading, v_target, fy_used, dt_s);
+            if fx == 0.0 && self.held_push.is_none() {
+                self.held_push = r
+                    .singular_case
+                    .and_then(|c| HeldPush::latch(c, heading, fy_used));
+            }
+            return r;
+        }
+        if let Some(held) = self.held_push.filter(|_| handles_singularity) {
+            let strength = (fy_used.abs() / (p.stick.fy_max - p.stick.deadband)).min(1.0);
+            if !held.aligned {
+                let rate = strength * p.singular.turn_radps.min(self.limits.omega_max_radps);
+                match held.alignment_turn_radps(heading, rate, dt_s) {
+                    Some(omega) => {
+                        return self.turn_to_held_push(report, held, strength, omega, dt_s)
+                    }
+                    None => {
+                        self.held_push = Some(HeldPush {
+                            aligned: true,
+                            ..held
+                        })
+                    }
+                }
+            }
+            let (fwd, left) = held.in_chair_frame(strength, heading);
+            (v_target, beta, fy_used) = self.guided_target(
+                fwd * p.stick.fx_max,
+                left * (p.stick.fy_max - p.stick.deadband),
+                heading,
+                t,
+            );
         }
         self.guided(
             report, position, heading, desired, v_target, beta, fy_used, dt_s,
@@ -498,6 +539,34 @@ impl Controller {
         report.command = Command {
             v_mps: v,
             omega_radps: m.omega_radps,
+        };
+        self.finish(report)
+    }
+
+    /// Out of the singular region in case ② or ④ chosen by a held sideways
+    /// push (thesis note 22): the region's motion carried on until the
+    /// heading is `−F_i`: turning at `omega_radps` (from
+    /// [`HeldPush::alignment_turn_radps`]) while backing at
+    /// `v = −m · v_max · |cos Δθ|`, as inside the region.
+    fn turn_to_held_push(
+        &mut self,
+        mut report: StepReport,
+        held: HeldPush,
+        strength: f64,
+        omega_radps: f64,
+        dt_s: f64,
+    ) -> StepReport {
+        report.singular_case = Some(held.case);
+        self.along = 0.0;
+        let v_target = -strength * self.limits.v_max_mps * report.delta_theta_rad.cos().abs();
+        let v = self.ramp(self.supervised(v_target), dt_s);
+        self.v_mps = v;
+        if v != 0.0 {
+            self.direction = v.signum();
+        }
+        report.command = Command {
+            v_mps: v,
+            omega_radps,
         };
         self.finish(report)
     }

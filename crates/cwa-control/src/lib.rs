@@ -13,7 +13,7 @@
 //! | `l`, `l'`, `M`, `b`, `U = M⁻¹(u − b)` (3.10–3.17) | [`epc::evaluate`], [`epc::control_matrix`] |
 //! | EPC law (3.20), normal force (3.21) | [`epc::evaluate`] |
 //! | dead band (3.22), elastic coefficient λ (3.23), `l_max` (3.24) | [`dead_band`], [`elastic_coefficient`], [`EpcParams::l_max_m`] |
-//! | singular region, Fig. 3.22 (3.6.5, 3.29–3.30) | [`singularity`] |
+//! | singular region, Fig. 3.22 (3.6.5, 3.29–3.30) | [`singularity`], [`held_push`] |
 //! | Samson's controller (3.3–3.9), Brent's original (3.5.2) | [`samson`], [`Law::Brent`] |
 //! | nonlinear EPC (4.9–4.12), nearest-point reset (4.3.3) | [`epc::nonlinear_restoring`], [`DesiredPointParams::reset_angle_rad`] |
 //! | parameter sets (thesis note 14), H2 gains (4.2) | [`presets`] |
@@ -29,7 +29,10 @@
 //! * Singular region (thesis note 10): the four cases of Fig. 3.22
 //!   ([`singularity::singular_motion`]) inside, and an exit guard outside
 //!   ([`SingularRegion::guard`], [`epc::exit_guard_bounds`]) so the law
-//!   cannot steer straight back in.
+//!   cannot steer straight back in. A sideways push that chose the case
+//!   with `F_x = 0` is the figure's `F_i`, held in the world: in ② and ④ the
+//!   chair turns on until aligned to `−F_i`, then follows it
+//!   ([`held_push`], thesis note 22).
 //! * A push to the user's left moves the chair to the user's left, forward
 //!   or backward, and `‖F⊥‖ = β|F_y|` when aligned (thesis note 8).
 //!
@@ -50,6 +53,7 @@ mod controller;
 pub mod elastic;
 pub mod epc;
 mod error;
+pub mod held_push;
 mod law;
 mod mode;
 mod params;

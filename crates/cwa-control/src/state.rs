@@ -161,7 +161,9 @@ pub struct StepReport {
     /// In the singular region (turning on the spot).
     pub singular: bool,
     /// The case of Fig. 3.22 the chair is in, inside the singular region
-    /// (`None` outside it, or with no push).
+    /// and, in cases ② and ④ chosen by a held sideways push, while it turns
+    /// on to `−F_i` after leaving it (thesis note 22); `None` otherwise, or
+    /// with no push.
     pub singular_case: Option<SingularCase>,
     /// The turn rate was saturated at `ω_max`.
     pub saturated: bool,

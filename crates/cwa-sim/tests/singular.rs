@@ -211,3 +211,73 @@ fn forward_cases_turn_on_the_spot_then_drive_forward() {
         assert_eq!(r.summary.backward_distance_m, 0.0);
     }
 }
+
+/// Case ② as Fig. 3.22 draws it, and its mirror ④: the chair stands across
+/// the path and the only push is sideways (`F_x = 0`), held. The push at the
+/// start, `F` to the chair's left (right for ④), is backward along the
+/// path; the chair backs while it turns until its heading is `−F`, the
+/// start heading turned a quarter turn towards the path's forward tangent
+/// (`θ₀ − 90°` for a push to the left, `θ₀ + 90°` to the right), then backs
+/// on along the path.
+#[test]
+fn a_held_sideways_push_turns_the_chair_to_minus_f_then_backs_it_along_the_path() {
+    let path = cwa_path::builder::straight(30.0).unwrap(); // along +x
+    for (deg, fy, case) in [(88.0f64, 8.0f64, 2u8), (-88.0, -8.0, 4), (90.0, 8.0, 2)] {
+        let what = format!("Δθ₀ = {deg}°, fy {fy}");
+        let start = pose_on(&path, 15.0, 0.0, deg.to_radians());
+        let r = run_keys(&path, start, "chair", &[(0.0, 0.0, fy)], 15.0);
+        let rows = &r.trace.rows;
+        // −F from the geometry: a quarter turn from the start heading,
+        // clockwise for a push to the left.
+        let want = (deg - fy.signum() * 90.0).to_radians();
+        let err = |row: &cwa_sim::TraceRow| {
+            let e = row.heading_rad - want;
+            e.sin().atan2(e.cos()).abs()
+        };
+        let aligned = rows
+            .iter()
+            .position(|row| err(row) < 0.5f64.to_radians())
+            .unwrap_or_else(|| panic!("{what}: never aligned to −F"));
+        for row in &rows[..aligned] {
+            assert_eq!(row.singular_case, case, "{what} at {} s", row.t_s);
+            assert!(row.v_mps <= 0.0, "{what}: never forward while turning");
+        }
+        let t_aligned = rows[aligned].t_s;
+        assert!(t_aligned < 5.0, "{what}: aligned at {t_aligned} s");
+        // Then it moves on: backward along the path (−x), at least 2 m in
+        // the 4 s after the alignment, and the usual law brings it back onto
+        // the path it left while backing round, heading forward (within the
+        // small steady offset of the push's normal part, `−F` being 2° off
+        // the tangent for a start at 88°).
+        let later = rows.iter().find(|row| row.t_s >= t_aligned + 4.0).unwrap();
+        let moved = rows[aligned].x_m - later.x_m;
+        assert!(moved > 2.0, "{what}: moved {moved} m back along the path");
+        let last = rows.last().unwrap();
+        assert!(
+            last.lateral_error_m.abs() < 0.05 && last.heading_rad.abs() < 2f64.to_radians(),
+            "{what}: ends on the path, l = {} m, heading {}°",
+            last.lateral_error_m,
+            last.heading_rad.to_degrees()
+        );
+        assert_eq!(r.summary.singular_entries, 1, "{what}");
+    }
+}
+
+/// Case ③ with `F_x = 0`: pointing right of the path, a push to the chair's
+/// left is forward along the path (`f_t = −F_y sin Δθ > 0`). Held in the
+/// world, it drives the chair forward once it has turned out of the region.
+#[test]
+fn a_held_sideways_push_forward_along_the_path_drives_the_chair_forward() {
+    let path = cwa_path::builder::straight(30.0).unwrap();
+    let start = pose_on(&path, 5.0, 0.0, f64::to_radians(-88.0));
+    let r = run_keys(&path, start, "chair", &[(0.0, 0.0, 8.0)], 15.0);
+    let rows = &r.trace.rows;
+    let leave = rows.iter().position(|r| !r.singular).unwrap();
+    assert!(rows[..leave]
+        .iter()
+        .all(|r| r.singular_case == 3 && r.v_mps == 0.0));
+    let last = rows.last().unwrap();
+    assert!(last.x_m > 10.0, "drives forward, x = {} m", last.x_m);
+    assert_eq!(r.summary.backward_distance_m, 0.0);
+    assert_eq!(r.summary.singular_entries, 1);
+}
