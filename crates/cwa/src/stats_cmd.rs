@@ -51,16 +51,16 @@ fn summary(arg: &str, flag: &str, which: &'static str) -> Result<Summary> {
 #[derive(clap::Args)]
 pub struct TTestOptions {
     /// Sample a: comma-separated values, or a file of one value a line.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub a: Option<String>,
     /// Sample b, as --a.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub b: Option<String>,
     /// Sample a as MEAN,SD,N (SD with n − 1).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub summary_a: Option<String>,
     /// Sample b as MEAN,SD,N.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub summary_b: Option<String>,
     /// both | left (mean a < mean b) | right (mean a > mean b).
     #[arg(long, default_value = "both")]
@@ -69,7 +69,7 @@ pub struct TTestOptions {
     #[arg(long, default_value = "equal")]
     pub vartype: String,
     /// Significance level.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub alpha: f64,
     /// Print {"t", "df", "p", "h"} as JSON.
     #[arg(long)]
