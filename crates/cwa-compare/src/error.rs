@@ -7,6 +7,15 @@ use thiserror::Error;
 /// the run, the file or key) and carries its cause.
 #[derive(Debug, Error)]
 pub enum CompareError {
+    /// Claims that do not hold, when every claim must (`cwa compare
+    /// --strict`, [`crate::all_hold`]).
+    #[error("{} of {total} claims do not hold: {}", failing.len(), failing.join("; "))]
+    ClaimsDoNotHold {
+        /// Each claim that does not hold, as `NAME (SETTING): TEXT`.
+        failing: Vec<String>,
+        /// How many claims were checked.
+        total: usize,
+    },
     /// A comparison asked for by a name that is not one of
     /// [`crate::COMPARISONS`].
     #[error(
@@ -25,6 +34,12 @@ pub enum CompareError {
         file: String,
         /// What the TOML reader found wrong.
         message: String,
+    },
+    /// A comparison file that could not be read.
+    #[error("reading the comparison file: {source}")]
+    ReadFile {
+        /// Why reading it failed (names the file).
+        source: cwa_sim::SimError,
     },
     /// A comparison file whose key has a value that is not allowed.
     #[error("{file}: {key}: {message}")]

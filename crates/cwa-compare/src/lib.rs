@@ -40,12 +40,14 @@ mod metrics;
 mod report;
 pub mod runner;
 mod samson_vs_epc;
+mod verdict;
 
 pub use comparison::{Claim, Comparison, Figure, Setting, Table};
 pub use cwa_sim::plot::draw_figure;
 pub use eq3_26::anti_stiffness_offset;
 pub use error::CompareError;
 pub use report::write_report;
+pub use verdict::{all_hold, failing_claims, summary_lines};
 
 /// The names of the shipped comparisons, in report order.
 pub const COMPARISONS: [&str; 8] = [
@@ -154,6 +156,23 @@ impl ComparisonFile {
         }
     }
 
+    /// What `cwa compare` asks for: the comparison file at `file` when one
+    /// is given (read and [`Self::parse`]d), else [`Self::of_flags`].
+    pub fn of_args(
+        name: Option<&str>,
+        file: Option<&std::path::Path>,
+        settings: &str,
+    ) -> Result<Self, CompareError> {
+        match file {
+            Some(f) => Self::parse(
+                &cwa_sim::files::read_text(f)
+                    .map_err(|source| CompareError::ReadFile { source })?,
+                &f.display().to_string(),
+            ),
+            None => Ok(Self::of_flags(name, settings)),
+        }
+    }
+
     /// The comparisons it names: every one of [`COMPARISONS`] for `all`.
     pub fn names(&self) -> Vec<&str> {
         if self.comparison == "all" {
@@ -194,6 +213,8 @@ and their physical limits (\"chair\"), over a small grid round the reconstructio
 The report states which claims hold, with the numbers, and how each is decided.
 Every simulating comparison also checks that no run with the exit guard enters the
 singular region more than once per start or push reversal.
+With --strict the command exits 1 after the report, naming each claim that does
+not hold; without it, it exits 0 either way.
 
 COMPARISON FILE (TOML)
   comparison = \"fig4-7\"          # or \"all\"

@@ -109,6 +109,9 @@ enum Command {
         /// Which settings: thesis, chair or both.
         #[arg(long, default_value = "both", value_parser = ["thesis", "chair", "both"])]
         settings: String,
+        /// After the report, exit 1 naming each claim that does not hold.
+        #[arg(long)]
+        strict: bool,
     },
     /// The user studies (sections 3.8, 5.5): protocols run by virtual drivers or people,
     /// their metrics, statistics, figures and reports.
@@ -304,39 +307,35 @@ fn main_result() -> Result<()> {
             file,
             out,
             settings,
-        }) => compare(name, file, &out, &settings),
+            strict,
+        }) => compare(name.as_deref(), file.as_deref(), &settings, &out, strict),
         // The main job: the live system with its GUI on the simulated chair.
         None => Ok(cwa_session::serve(&cwa_session::ServeOptions::defaults())?),
     }
 }
 
-fn compare(name: Option<String>, file: Option<PathBuf>, out: &Path, settings: &str) -> Result<()> {
-    let wanted = match file {
-        Some(f) => cwa_compare::ComparisonFile::parse(
-            &cwa_sim::files::read_text(&f)?,
-            &f.display().to_string(),
-        )?,
-        None => cwa_compare::ComparisonFile::of_flags(name.as_deref(), settings),
-    };
+fn compare(
+    name: Option<&str>,
+    file: Option<&Path>,
+    set: &str,
+    out: &Path,
+    strict: bool,
+) -> Result<()> {
+    let wanted = cwa_compare::ComparisonFile::of_args(name, file, set)?;
     let (names, settings) = (wanted.names(), &wanted.settings);
     let mut results = Vec::new();
     for n in &names {
         for &s in settings {
             let c = cwa_compare::run(n, s)?;
-            let held = c.claims.iter().filter(|c| c.holds).count();
-            say!(
-                "{n} ({}): {held} of {} claims hold",
-                s.as_str(),
-                c.claims.len()
-            );
-            for cl in c.claims.iter().filter(|c| !c.holds) {
-                say!("  does not hold: {} ({})", cl.text, cl.evidence);
-            }
+            say!("{}", cwa_compare::summary_lines(&c).join("\n"));
             results.push(c);
         }
     }
     let report = cwa_compare::write_report(out, &results)?;
     say!("report: {}", report.display());
+    if strict {
+        cwa_compare::all_hold(&results)?;
+    }
     Ok(())
 }
 
