@@ -15,13 +15,20 @@
 //! - [`stats`]: `stats.csv`, `ttests.csv` (MATLAB's `ttest2`,
 //!   `cwa_study::stats`); [`figures`] and [`report`]: the figures and
 //!   `report.md`; [`analyze`]: all of them from a run's folder;
-//! - [`sweep`]: a parameter study (β) over the virtual drivers.
+//! - [`sweep`]: a parameter study (β) over the virtual drivers;
+//! - [`thesis_data`], [`findings`], [`finding_stat`], [`bootstrap`] and
+//!   [`against_thesis`]: the thesis's numbers (Tables 5.1–5.4, section
+//!   3.8), its findings, and a run measured against them (`thesis.md`).
 #![warn(missing_docs)]
 
+pub mod against_thesis;
 pub mod analyze;
+pub mod bootstrap;
 mod error;
 pub mod figures;
 pub mod filing;
+pub mod finding_stat;
+pub mod findings;
 pub mod metrics;
 pub mod population;
 pub mod protocol;
@@ -32,6 +39,7 @@ pub mod scene_file;
 pub mod seeds;
 pub mod stats;
 pub mod sweep;
+pub mod thesis_data;
 pub mod trial;
 pub mod trials_table;
 pub mod virtual_driver;

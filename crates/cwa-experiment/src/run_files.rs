@@ -21,6 +21,13 @@ pub const TTESTS_CSV: &str = "ttests.csv";
 /// The report ([`crate::report::report_md`]).
 pub const REPORT_MD: &str = "report.md";
 
+/// The run beside the thesis's findings
+/// ([`crate::against_thesis::thesis_md`]).
+pub const THESIS_MD: &str = "thesis.md";
+
+/// The same, one row a finding ([`crate::against_thesis::thesis_csv`]).
+pub const THESIS_CSV: &str = "thesis.csv";
+
 /// The folder of the trials' traces.
 pub const TRACES_DIR: &str = "trials";
 

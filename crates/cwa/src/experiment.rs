@@ -22,6 +22,9 @@ pub enum ExperimentCommand {
     Analyze {
         /// The run's directory (the --out of `cwa experiment run`).
         dir: PathBuf,
+        /// Also DIR/thesis.md, DIR/thesis.csv: the thesis's findings beside the run's (STUDIES.md).
+        #[arg(long = "against-thesis")]
+        thesis: bool,
     },
     /// A parameter study: run the protocol's virtual drivers for each value (same subjects
     /// and seeds) and write DIR/sweep.csv and DIR/sweep.png: travel time, joystick effort,
@@ -136,20 +139,17 @@ fn run(a: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-fn analyze(dir: &std::path::Path) -> Result<()> {
-    let w = cwa_experiment::analyze::analyze_dir(dir)?;
+fn analyze(dir: &std::path::Path, against_thesis: bool) -> Result<()> {
+    let w = cwa_experiment::analyze::analyze_dir_with(dir, against_thesis)?;
     say!(
         "{} trials in {} conditions ({})",
         w.analysis.trials.len(),
         w.analysis.conditions.len(),
         w.analysis.conditions.join(", ")
     );
-    say!("  stats:   {}", dir.join("stats.csv").display());
-    say!("  t-tests: {}", dir.join("ttests.csv").display());
-    for f in &w.figures {
-        say!("  figure:  {}", dir.join(f).display());
+    for (what, f, note) in w.files() {
+        say!("  {what:<8} {}{note}", dir.join(f).display());
     }
-    say!("  report:  {}", dir.join("report.md").display());
     Ok(())
 }
 
@@ -194,7 +194,7 @@ fn sweep(a: &SweepArgs) -> Result<()> {
 pub fn experiment(what: &ExperimentCommand) -> Result<()> {
     match what {
         ExperimentCommand::Run(a) => run(a),
-        ExperimentCommand::Analyze { dir } => analyze(dir),
+        ExperimentCommand::Analyze { dir, thesis } => analyze(dir, *thesis),
         ExperimentCommand::Sweep(a) => sweep(a),
         ExperimentCommand::Serve(a) => Ok(cwa_session::study::serve_experiment(a)?),
     }
