@@ -995,6 +995,45 @@ fn experiment_run_analyze_and_sweep() {
 }
 
 #[test]
+fn experiment_analyze_against_thesis_writes_the_findings_table() {
+    let dir = temp_dir("against-thesis");
+    let o = cwa()
+        .args(["experiment", "run"])
+        .arg(repo().join("examples/protocols/case1-wall.toml"))
+        .args(["--subjects", "2", "--no-traces", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = cwa()
+        .args(["experiment", "analyze"])
+        .arg(&dir)
+        .arg("--against-thesis")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("findings hold)"),
+        "{text}"
+    );
+    let md = std::fs::read_to_string(dir.join("thesis.md")).unwrap();
+    assert!(
+        md.contains("| verdict |") && md.contains("| case1-sd-ty2-ty1 |"),
+        "{md}"
+    );
+    let rows = md.lines().filter(|l| l.starts_with("| case1-")).count();
+    let judged = md
+        .lines()
+        .filter(|l| l.ends_with("| **holds** |") || l.ends_with("| **does not hold** |"))
+        .count();
+    assert!(rows == 6 && judged == rows, "{md}");
+    assert!(md.contains(" of 6 findings hold."), "{md}");
+    let csv = std::fs::read_to_string(dir.join("thesis.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 6, "{csv}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn experiment_errors_name_what_and_where() {
     let dir = temp_dir("experiment-errors");
     let protocol = repo().join("examples/protocols/case1-wall.toml");
