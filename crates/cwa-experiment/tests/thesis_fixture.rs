@@ -157,6 +157,7 @@ fn the_thesis_sd_claims_by_its_own_f_test() {
         let dist = FisherSnedecor::new(29.0, 29.0).unwrap();
         let p_hand = 2.0 * dist.cdf(f).min(dist.sf(f));
         let p = vartest2(a, b, Tail::Both, 0.05).unwrap().p;
+        eprintln!("Table {table}: SD Ty2 vs Ty4, two-tailed F-test p = {p}");
         assert!((p - p_hand).abs() < 1e-12, "Table {table}: {p} vs {p_hand}");
         if let Some(r) = p_ref {
             assert!((p - r).abs() < 1e-9, "Table {table}: {p} vs SciPy {r}");
