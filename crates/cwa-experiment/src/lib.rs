@@ -16,7 +16,8 @@
 //!   `cwa_study::stats`); [`figures`] and [`report`]: the figures and
 //!   `report.md`; [`analyze`]: all of them from a run's folder;
 //! - [`sweep`]: a parameter study (β) over the virtual drivers;
-//! - [`thesis_data`], [`findings`], [`finding_stat`], [`bootstrap`] and
+//! - [`thesis_data`], [`findings`] (listed in `finding_list`),
+//!   [`finding_stat`], [`bootstrap`] and
 //!   [`against_thesis`]: the thesis's numbers (Tables 5.1–5.4, section
 //!   3.8), its findings, and a run measured against them (`thesis.md`).
 #![warn(missing_docs)]
@@ -27,6 +28,7 @@ pub mod bootstrap;
 mod error;
 pub mod figures;
 pub mod filing;
+mod finding_list;
 pub mod finding_stat;
 pub mod findings;
 pub mod metrics;
