@@ -18,7 +18,8 @@
 
 use crate::error::ExperimentError;
 use crate::metrics::Outcome;
-use crate::run_files::{trace_name, TRACES_DIR};
+use crate::trial_traces::TrialTraces;
+use cwa_sim::trace_reader::TracePoses;
 use crate::scene_file::SceneFile;
 use crate::stats::Analysis;
 use cwa_sim::files::{commit_temp, temp_beside};
@@ -68,13 +69,23 @@ fn draw_png(
 /// [`cwa_sim::trace_reader::read_trace`]).
 pub fn read_xy(file: &Path, step: usize) -> Result<(Vec<(f64, f64)>, f64), ExperimentError> {
     let t = cwa_sim::trace_reader::read_trace(file)?;
+    thin_poses(&t, step, &file.display().to_string())
+}
+
+/// Every `step`-th position of `t` (and the last) and its last heading;
+/// `what` names the trace in the error of rows without headings.
+fn thin_poses(
+    t: &TracePoses,
+    step: usize,
+    what: &str,
+) -> Result<(Vec<(f64, f64)>, f64), ExperimentError> {
     // An empty trace draws nothing; rows without headings cannot be drawn.
     let heading = match (t.heading_rad.last(), t.xy.is_empty()) {
         (Some(&h), _) => h,
         (None, true) => 0.0,
         (None, false) => {
             return Err(ExperimentError::Data {
-                file: file.display().to_string(),
+                file: what.to_string(),
                 line: 1,
                 message: "no heading_rad column".into(),
             })
@@ -153,7 +164,7 @@ struct GridCell {
 /// trials read from their traces; `None` when there is none or a trace is
 /// missing (a run made with `--no-traces`).
 fn grid_cells(
-    dir: &Path,
+    traces: &TrialTraces,
     a: &Analysis,
     condition: &str,
 ) -> Result<Option<Vec<GridCell>>, ExperimentError> {
@@ -163,13 +174,11 @@ fn grid_cells(
         .iter()
         .filter(|t| t.condition == condition && t.subject <= GRID_SUBJECTS)
     {
-        let trace = dir
-            .join(TRACES_DIR)
-            .join(trace_name(t.subject, condition, t.trial));
-        if !trace.exists() {
+        let Some(poses) = traces.poses(t.subject, condition, t.trial)? else {
             return Ok(None);
-        }
-        let (xy, heading) = read_xy(&trace, 5)?;
+        };
+        let what = format!("the trace of subject {} {condition} trial {}", t.subject, t.trial);
+        let (xy, heading) = thin_poses(&poses, 5, &what)?;
         cells.push(GridCell {
             subject: t.subject,
             trial: t.trial,
@@ -219,11 +228,12 @@ impl GridLayout {
 /// name, or `None` without the traces.
 fn trajectory_grid(
     dir: &Path,
+    traces: &TrialTraces,
     a: &Analysis,
     scene: &SceneFile,
     condition: &str,
 ) -> Result<Option<String>, ExperimentError> {
-    let Some(cells) = grid_cells(dir, a, condition)? else {
+    let Some(cells) = grid_cells(traces, a, condition)? else {
         return Ok(None);
     };
     let layout = GridLayout::of(&cells, scene);
@@ -519,16 +529,18 @@ fn joystick_move(dir: &Path, a: &Analysis) -> Result<Option<String>, ExperimentE
 }
 
 /// Draws every figure of the module docs into `dir` and returns their
-/// names. Trajectory grids need the traces (`trials/`); a run made with
-/// `--no-traces` has none, and the report says so.
+/// names. Trajectory grids need the traces (`traces.parquet`, else
+/// `trials/*.csv`: [`TrialTraces`]); a run made with `--no-traces` has
+/// none, and the report says so.
 pub fn draw_all(
     dir: &Path,
     a: &Analysis,
     scene: &SceneFile,
 ) -> Result<Vec<String>, ExperimentError> {
     let mut out = Vec::new();
+    let traces = TrialTraces::open(dir)?;
     for c in &a.conditions {
-        if let Some(n) = trajectory_grid(dir, a, scene, c)? {
+        if let Some(n) = trajectory_grid(dir, &traces, a, scene, c)? {
             out.push(n);
         }
     }

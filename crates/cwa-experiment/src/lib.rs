@@ -15,6 +15,8 @@
 //! - [`stats`]: `stats.csv`, `ttests.csv` (MATLAB's `ttest2`,
 //!   `cwa_study::stats`); [`figures`] and [`report`]: the figures and
 //!   `report.md`; [`analyze`]: all of them from a run's folder;
+//! - [`traces_file`]: `traces.parquet`, every trial's trace, one row group
+//!   per trial;
 //! - [`sweep`]: a parameter study (β) over the virtual drivers.
 #![warn(missing_docs)]
 
@@ -32,7 +34,9 @@ pub mod scene_file;
 pub mod seeds;
 pub mod stats;
 pub mod sweep;
+pub mod traces_file;
 pub mod trial;
+pub mod trial_traces;
 pub mod trials_table;
 pub mod virtual_driver;
 

@@ -1,11 +1,12 @@
 //! Running a protocol's trials for N virtual subjects in parallel
-//! (rayon), and the files of a run: `trials.csv`, `trials/*.csv`,
+//! (rayon), and the files of a run: `trials.csv`, `traces.parquet`,
 //! `manifest.json`, `scene.json`.
 
 use crate::error::{io_err, ExperimentError};
 use crate::population::{Population, SubjectParams};
 use crate::protocol::{PlannedTrial, Protocol, ProtocolFile};
-use crate::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_DIR, TRIALS_CSV};
+use crate::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
+use crate::traces_file::{encode_trial, TracesWriter, TrialKey};
 use crate::seeds::subject_seed;
 use crate::trial::{run_trial, TrialBench, TrialResult};
 use crate::trials_table::{trials_csv_of, TrialRow};
@@ -76,41 +77,69 @@ fn check(opts: &RunOptions) -> Result<(), ExperimentError> {
     Ok(())
 }
 
-/// Runs every trial on the current rayon pool. `trace_dir`: where each
-/// trial's trace is written (atomically, one file per trial), or `None`.
+/// Trials run at a time per thread of the pool: a chunk of
+/// `CHUNK_PER_THREAD × threads` trials runs in parallel, then its traces
+/// are appended in plan order, so memory stays bounded by the chunk.
+pub const CHUNK_PER_THREAD: usize = 4;
+
+/// Runs every trial on the current rayon pool. `traces`: the
+/// `traces.parquet` file to write every trial's trace into
+/// ([`crate::traces_file`], one row group per trial in plan order), or
+/// `None`. Trials run in chunks of [`CHUNK_PER_THREAD`] × threads;
 /// `progress` is called once per finished trial, from any thread. The
-/// results are in plan order whatever the number of threads, and each
-/// trial depends only on its own seed.
+/// results (and the file's bytes) are in plan order whatever the number
+/// of threads, and each trial depends only on its own seed.
 pub fn run_protocol(
     protocol: &Protocol,
     opts: &RunOptions,
-    trace_dir: Option<&Path>,
+    traces: Option<&Path>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     let bench = TrialBench::new(protocol, opts.params)?;
     let subjects = draw_subjects(protocol, opts.subjects, opts.seed);
     let plan = plan(protocol, opts.subjects);
-    if let Some(dir) = trace_dir {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    }
-    let trials = plan
-        .par_iter()
-        .map(|t| {
-            let subject = &subjects[(t.subject - 1) as usize];
-            let (result, csv) =
-                run_trial(protocol, &bench, subject, t, opts.seed, trace_dir.is_some())?;
-            if let (Some(dir), Some(csv)) = (trace_dir, csv) {
-                cwa_sim::files::write_atomic(
-                    &dir.join(trace_file_name(protocol, t)),
-                    csv.as_bytes(),
-                )?;
+    let mut writer = traces.map(TracesWriter::create).transpose()?;
+    let chunk = CHUNK_PER_THREAD * rayon::current_num_threads().max(1);
+    let mut trials = Vec::with_capacity(plan.len());
+    for part in plan.chunks(chunk) {
+        let done = part
+            .par_iter()
+            .map(|t| {
+                let subject = &subjects[(t.subject - 1) as usize];
+                let (result, cols) =
+                    run_trial(protocol, &bench, subject, t, opts.seed, writer.is_some())?;
+                let encoded = match cols {
+                    Some(c) => Some(encode_trial(&trial_key(protocol, t), &c)?),
+                    None => None,
+                };
+                progress();
+                Ok((result, encoded))
+            })
+            .collect::<Result<Vec<_>, ExperimentError>>()?;
+        for (result, encoded) in done {
+            if let (Some(w), Some(e)) = (writer.as_mut(), encoded) {
+                w.append_encoded(e)?;
             }
-            progress();
-            Ok(result)
-        })
-        .collect::<Result<Vec<_>, ExperimentError>>()?;
+            trials.push(result);
+        }
+    }
+    if let Some(w) = writer {
+        w.finish()?;
+    }
     Ok(RunOutput { trials, subjects })
+}
+
+/// The key of a planned trial's row group in `traces.parquet`.
+pub fn trial_key(protocol: &Protocol, t: &PlannedTrial) -> TrialKey {
+    TrialKey {
+        subject: t.subject,
+        condition: protocol
+            .conditions()
+            .get(t.condition)
+            .map_or("?".into(), |c| c.name.clone()),
+        trial: t.trial,
+    }
 }
 
 /// The text of `trials.csv` (header, then one row per trial in plan
@@ -167,8 +196,9 @@ pub fn manifest_json(
 }
 
 /// Runs `protocol` and writes the run's files into `dir` (created if
-/// missing): each trace into `dir/trials/` as its trial ends, then
-/// `scene.json`, `manifest.json` and last `trials.csv`, each atomically.
+/// missing): the traces into `dir/traces.parquet` (written as the trials
+/// end, under a temporary name, renamed when complete), then `scene.json`,
+/// `manifest.json` and last `trials.csv`, each atomically.
 pub fn run_into(
     dir: &Path,
     protocol: &Protocol,
@@ -179,13 +209,15 @@ pub fn run_into(
 ) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let trace_dir = dir.join(TRACES_DIR);
-    let out = run_protocol(
-        protocol,
-        opts,
-        traces.then_some(trace_dir.as_path()),
-        progress,
-    )?;
+    let traces_path = dir.join(TRACES_PARQUET);
+    let partial = dir.join(format!("{TRACES_PARQUET}.partial"));
+    let out = run_protocol(protocol, opts, traces.then_some(partial.as_path()), progress)?;
+    if traces {
+        std::fs::rename(&partial, &traces_path).map_err(io_err(&traces_path))?;
+    } else if traces_path.exists() {
+        // A stale file of an earlier run would be taken for this run's.
+        std::fs::remove_file(&traces_path).map_err(io_err(&traces_path))?;
+    }
     let scene =
         serde_json::to_string_pretty(&scene(protocol)).map_err(|e| ExperimentError::Parameter {
             name: "scene".into(),

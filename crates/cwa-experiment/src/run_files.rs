@@ -21,7 +21,12 @@ pub const TTESTS_CSV: &str = "ttests.csv";
 /// The report ([`crate::report::report_md`]).
 pub const REPORT_MD: &str = "report.md";
 
-/// The folder of the trials' traces.
+/// Every trial's trace of a virtual run ([`crate::traces_file`]).
+pub const TRACES_PARQUET: &str = "traces.parquet";
+
+/// The folder of the per-trial trace CSVs of a person's trials
+/// ([`crate::filing`]; read by the analysis when a run has no
+/// [`TRACES_PARQUET`]).
 pub const TRACES_DIR: &str = "trials";
 
 /// The file name of a trial's trace inside [`TRACES_DIR`]: subject, the

@@ -6,6 +6,7 @@ use crate::metrics::{Monitor, MonitorSpec, TrialMetrics};
 use crate::population::SubjectParams;
 use crate::protocol::{PlannedTrial, Protocol};
 use crate::seeds::trial_seed;
+use crate::traces_file::TraceColumns;
 use crate::virtual_driver::{Setting, VirtualDriver};
 use cwa_sim::{run_driven, Scenario, SimError, TraceRow, TraceSink, TRACE_HEADER};
 use rand::SeedableRng;
@@ -25,10 +26,12 @@ pub struct TrialResult {
     pub cycles: u64,
 }
 
-/// Measures every row, and keeps the trace's CSV text if asked.
+/// Measures every row, and keeps the trace (as CSV text or column by
+/// column) if asked.
 struct TrialSink {
     monitor: Monitor,
     csv: Option<String>,
+    columns: Option<TraceColumns>,
 }
 
 impl TraceSink for TrialSink {
@@ -36,6 +39,9 @@ impl TraceSink for TrialSink {
         self.monitor.push(row);
         if let Some(out) = self.csv.as_mut() {
             row.write_csv(out);
+        }
+        if let Some(cols) = self.columns.as_mut() {
+            cols.push(row);
         }
         Ok(())
     }
@@ -133,6 +139,7 @@ pub fn measure_recording(
     let mut sink = TrialSink {
         monitor: Monitor::new(monitor_spec(protocol, world, 1.0 / rate_hz, true)),
         csv: Some(csv),
+        columns: None,
     };
     let outcome = cwa_sim::recording::replay_rows(recording, &mut sink)?;
     let csv = sink.csv.take().unwrap_or_default();
@@ -140,8 +147,8 @@ pub fn measure_recording(
 }
 
 /// Runs one planned trial of `protocol` for a subject with `subject`
-/// parameters, in a run seeded `seed`. With `keep_trace`, the trace's CSV
-/// text (header and one row per cycle, the format of `cwa sim`) is
+/// parameters, in a run seeded `seed`. With `keep_trace`, the trace (one
+/// row per cycle, column by column, for [`crate::traces_file`]) is
 /// returned too.
 pub fn run_trial(
     protocol: &Protocol,
@@ -150,7 +157,7 @@ pub fn run_trial(
     planned: &PlannedTrial,
     seed: u64,
     keep_trace: bool,
-) -> Result<(TrialResult, Option<String>), ExperimentError> {
+) -> Result<(TrialResult, Option<TraceColumns>), ExperimentError> {
     let c = planned.condition;
     let (Some(scenario), Some(condition)) = (bench.scenarios.get(c), protocol.conditions().get(c))
     else {
@@ -189,12 +196,8 @@ pub fn run_trial(
             scenario.sim().dt_s,
             false,
         )),
-        csv: keep_trace.then(|| {
-            let mut s = String::with_capacity(scenario.steps() as usize * 260 + 400);
-            s.push_str(TRACE_HEADER);
-            s.push('\n');
-            s
-        }),
+        csv: None,
+        columns: keep_trace.then(|| TraceColumns::with_capacity(scenario.steps() as usize)),
     };
     run_driven(scenario, &mut driver, &mut sink)?;
     Ok((
@@ -204,6 +207,6 @@ pub fn run_trial(
             metrics: sink.monitor.metrics(),
             cycles: sink.monitor.rows(),
         },
-        sink.csv,
+        sink.columns,
     ))
 }

@@ -10,7 +10,7 @@ use crate::trial::TrialResult;
 use std::fmt::Write as _;
 
 /// The header of `trials.csv`.
-pub const TRIALS_HEADER: &str = "protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome";
+pub const TRIALS_HEADER: &str = "protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome,cycles";
 
 /// The metrics of `trials.csv` that are analysed, in column order.
 pub const METRICS: [&str; 8] = [
@@ -41,6 +41,8 @@ pub struct TrialRow {
     pub values: [f64; 8],
     /// The outcome.
     pub outcome: Outcome,
+    /// The control cycles measured (the trial's rows in its trace).
+    pub cycles: u64,
 }
 
 impl TrialRow {
@@ -67,6 +69,7 @@ impl TrialRow {
                 m.danger_time_s,
             ],
             outcome: m.outcome,
+            cycles: r.cycles,
         }
     }
 
@@ -81,7 +84,7 @@ impl TrialRow {
         for v in self.values {
             let _ = write!(out, ",{v}");
         }
-        let _ = writeln!(out, ",{}", self.outcome.as_str());
+        let _ = writeln!(out, ",{},{}", self.outcome.as_str(), self.cycles);
     }
 
     /// The value of `metric` (a [`METRICS`] name).
@@ -118,8 +121,8 @@ pub fn parse_trials(text: &str, file: &str) -> Result<Vec<TrialRow>, ExperimentE
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 14 {
-            return Err(bad(n, format!("expected 14 columns, got {}", f.len())));
+        if f.len() != 15 {
+            return Err(bad(n, format!("expected 15 columns, got {}", f.len())));
         }
         let int = |k: usize, what: &str| -> Result<u64, ExperimentError> {
             f[k].parse::<u64>()
@@ -156,6 +159,7 @@ pub fn parse_trials(text: &str, file: &str) -> Result<Vec<TrialRow>, ExperimentE
             seed: int(4, "seed")?,
             values,
             outcome,
+            cycles: int(14, "cycles")?,
         });
     }
     if out.is_empty() {
@@ -195,6 +199,7 @@ pub(crate) mod tests {
             seed: 7,
             values: [10.0 + d, 1.5, 0.25, d, 0.0, 0.0, 2.0, 0.5],
             outcome,
+            cycles: 1000,
         }
     }
 
@@ -206,7 +211,7 @@ pub(crate) mod tests {
         ];
         let text = trials_csv_of(&rows);
         assert!(
-            text.contains("p,A,1,1,7,10.125,1.5,0.25,0.125,0,0,2,0.5,success\n"),
+            text.contains("p,A,1,1,7,10.125,1.5,0.25,0.125,0,0,2,0.5,success,1000\n"),
             "{text}"
         );
         assert_eq!(parse_trials(&text, "t.csv").unwrap(), rows);

@@ -27,7 +27,10 @@ fn temp(name: &str) -> PathBuf {
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
     for sub in [dir.to_path_buf(), dir.join("trials")] {
-        for e in std::fs::read_dir(&sub).unwrap() {
+        let Ok(entries) = std::fs::read_dir(&sub) else {
+            continue;
+        };
+        for e in entries {
             let p = e.unwrap().path();
             if p.is_file() {
                 out.insert(
@@ -62,9 +65,14 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
     run_with(&p, &b, 2);
     let (fa, fb) = (files(&a), files(&b));
     assert_eq!(
-        fa.len(),
-        3 + 40,
-        "trials.csv, manifest.json, scene.json and 40 traces"
+        fa.keys().collect::<Vec<_>>(),
+        [
+            "manifest.json",
+            "scene.json",
+            "traces.parquet",
+            "trials.csv"
+        ],
+        "one file of traces, no per-trial CSVs"
     );
     assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
     for (k, v) in &fa {
@@ -187,4 +195,61 @@ fn a_beta_sweep_shows_the_elastic_mode_needs_beta_to_pass_the_bin() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("beta = -1"), "{e}");
+}
+
+#[test]
+fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
+    use cwa_experiment::traces_file::{ColumnValues, TracesReader, TracesWriter};
+    // Case 1: the wall is the only obstacle, so the trace's clearance to
+    // the world is the distance to the measured obstacle.
+    let p = protocol("case1-wall.toml");
+    let dir = temp("parquet");
+    let opts = RunOptions {
+        subjects: 1,
+        seed: 9,
+        params: None,
+    };
+    let out = run_into(&dir, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();
+    let file = dir.join("traces.parquet");
+    let r = TracesReader::open(&file).unwrap();
+    assert_eq!(r.row_groups(), out.trials.len());
+    for (i, t) in out.trials.iter().enumerate() {
+        let (key, cols) = r.trial(i).unwrap();
+        assert_eq!(
+            (key.subject, key.trial),
+            (t.planned.subject, t.planned.trial),
+            "row group {i} in plan order"
+        );
+        assert_eq!(
+            key.condition,
+            p.conditions()[t.planned.condition].name,
+            "row group {i}"
+        );
+        let col = |name: &str| match &cols.iter().find(|(n, _)| n == name).unwrap().1 {
+            ColumnValues::F64(v) => v.clone(),
+            other => panic!("{name}: {other:?}"),
+        };
+        let clearance = col("min_clearance_m");
+        assert_eq!(clearance.len() as u64, t.cycles, "rows of row group {i}");
+        let min = clearance.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(
+            (min - t.metrics.min_distance_m).abs() < 1e-9,
+            "row group {i}: min clearance {min} vs min_distance_m {}",
+            t.metrics.min_distance_m
+        );
+        let time = col("t_s");
+        assert!(time.windows(2).all(|w| w[1] > w[0]), "t_s rises");
+    }
+    // Rewritten from its row groups, the file has the same bytes.
+    let copy = dir.join("copy.parquet");
+    let mut w = TracesWriter::create(&copy).unwrap();
+    for i in 0..r.row_groups() {
+        w.append_row_group(&r.row_group(i)).unwrap();
+    }
+    w.finish().unwrap();
+    assert!(
+        std::fs::read(&copy).unwrap() == std::fs::read(&file).unwrap(),
+        "the rewritten file differs"
+    );
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -943,7 +943,7 @@ fn experiment_run_analyze_and_sweep() {
         "trials.csv",
         "manifest.json",
         "scene.json",
-        "trials/s001-Ty3-t05.csv",
+        "traces.parquet",
     ] {
         assert_eq!(
             std::fs::read(dir.join("a").join(f)).unwrap(),
@@ -952,7 +952,7 @@ fn experiment_run_analyze_and_sweep() {
         );
     }
     let trials = std::fs::read_to_string(dir.join("a/trials.csv")).unwrap();
-    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome\n"));
+    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,target_unreached,oscillations,danger_time_s,outcome,cycles\n"));
     assert_eq!(trials.lines().count(), 21);
     let o = cwa()
         .args(["experiment", "analyze"])
@@ -1181,7 +1181,7 @@ fn experiment_serve_files_a_persons_trials() {
             && rows[1].starts_with("case1-wall,Ty2,4,1,0,"),
         "{trials}"
     );
-    assert!(rows.iter().all(|r| r.ends_with(",success")), "{trials}");
+    assert!(rows.iter().all(|r| r.contains(",success,")), "{trials}");
     for f in [
         "trials/s004-Ty1-t01.csv",
         "trials/s004-Ty2-t01.csv",
