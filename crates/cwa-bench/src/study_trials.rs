@@ -98,5 +98,54 @@ pub fn bench_experiment(trials: u32) -> Result<()> {
             all.trials
         );
     }
+    files_rounds(&written, subjects)
+}
+
+/// The bytes of the files directly in `dir`.
+fn bytes_in(dir: &std::path::Path) -> Result<u64> {
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).context("listing the run's folder")? {
+        let m = e.context("listing the run's folder")?.metadata()?;
+        if m.is_file() {
+            n += m.len();
+        }
+    }
+    Ok(n)
+}
+
+/// The default `cwa experiment run` (its files written: `traces.parquet`,
+/// `trials.csv`, `manifest.json`, `scene.json`) beside `--no-traces`, on
+/// every core, into a temporary folder removed afterwards.
+fn files_rounds(p: &Protocol, subjects: u32) -> Result<()> {
+    let opts = RunOptions {
+        subjects,
+        seed: 1,
+        params: None,
+    };
+    say!(
+        "
+`cwa experiment run` with its files, as written (end rules), every core"
+    );
+    say!("| run | trials | cycles | wall (s) | on disk (bytes) | cycles/s |");
+    say!("|---|---|---|---|---|---|");
+    for (name, traces) in [
+        ("with traces (traces.parquet)", true),
+        ("--no-traces", false),
+    ] {
+        let dir = std::env::temp_dir().join(format!("cwa-bench-experiment-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let started = Instant::now();
+        let out =
+            cwa_experiment::run::run_into(&dir, p, "case2-obstacle.toml", &opts, traces, &|| {})?;
+        let wall_s = started.elapsed().as_secs_f64();
+        let bytes = bytes_in(&dir)?;
+        let _ = std::fs::remove_dir_all(&dir);
+        let cycles: u64 = out.trials.iter().map(|t| t.cycles).sum();
+        say!(
+            "| {name} | {} | {cycles} | {wall_s:.2} | {bytes} | {:.0} |",
+            out.trials.len(),
+            cycles as f64 / wall_s
+        );
+    }
     Ok(())
 }

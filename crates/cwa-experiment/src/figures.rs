@@ -18,12 +18,12 @@
 
 use crate::error::ExperimentError;
 use crate::metrics::Outcome;
-use crate::trial_traces::TrialTraces;
-use cwa_sim::trace_reader::TracePoses;
 use crate::scene_file::SceneFile;
 use crate::stats::Analysis;
+use crate::trial_traces::TrialTraces;
 use cwa_sim::files::{commit_temp, temp_beside};
 use cwa_sim::plot::COLOURS;
+use cwa_sim::trace_reader::TracePoses;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -177,7 +177,10 @@ fn grid_cells(
         let Some(poses) = traces.poses(t.subject, condition, t.trial)? else {
             return Ok(None);
         };
-        let what = format!("the trace of subject {} {condition} trial {}", t.subject, t.trial);
+        let what = format!(
+            "the trace of subject {} {condition} trial {}",
+            t.subject, t.trial
+        );
         let (xy, heading) = thin_poses(&poses, 5, &what)?;
         cells.push(GridCell {
             subject: t.subject,

@@ -6,8 +6,8 @@ use crate::error::{io_err, ExperimentError};
 use crate::population::{Population, SubjectParams};
 use crate::protocol::{PlannedTrial, Protocol, ProtocolFile};
 use crate::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
-use crate::traces_file::{encode_trial, TracesWriter, TrialKey};
 use crate::seeds::subject_seed;
+use crate::traces_file::{encode_trial, TracesWriter, TrialKey};
 use crate::trial::{run_trial, TrialBench, TrialResult};
 use crate::trials_table::{trials_csv_of, TrialRow};
 use rand::SeedableRng;
@@ -211,7 +211,12 @@ pub fn run_into(
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let traces_path = dir.join(TRACES_PARQUET);
     let partial = dir.join(format!("{TRACES_PARQUET}.partial"));
-    let out = run_protocol(protocol, opts, traces.then_some(partial.as_path()), progress)?;
+    let out = run_protocol(
+        protocol,
+        opts,
+        traces.then_some(partial.as_path()),
+        progress,
+    )?;
     if traces {
         std::fs::rename(&partial, &traces_path).map_err(io_err(&traces_path))?;
     } else if traces_path.exists() {

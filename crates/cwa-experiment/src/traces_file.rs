@@ -23,7 +23,7 @@
 use crate::error::ExperimentError;
 use bytes::Bytes;
 use cwa_sim::TraceRow;
-use parquet::basic::{Compression, ZstdLevel};
+use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::column::writer::ColumnCloseResult;
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int32Type};
 use parquet::file::metadata::{ColumnChunkMetaData, ParquetMetaData};
@@ -31,7 +31,7 @@ use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersi
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::parser::parse_message_type;
-use parquet::schema::types::Type;
+use parquet::schema::types::{ColumnPath, Type};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -256,19 +256,29 @@ fn schema() -> Result<Arc<Type>, ExperimentError> {
 }
 
 /// The writer's settings: zstd level 1, no page statistics (chunk
-/// statistics only: a row group can be spliced as it is), plain encodings
-/// with dictionaries for the strings and flags, one row group per trial.
+/// statistics only: a row group can be spliced as it is), the DOUBLE
+/// columns BYTE_STREAM_SPLIT without a dictionary (lossless; zstd finds
+/// the slowly changing sign, exponent and high mantissa bytes of a smooth
+/// trace), dictionaries for the key, strings and small integers, one row
+/// group per trial.
 fn properties() -> Result<Arc<WriterProperties>, ExperimentError> {
     let level = ZstdLevel::try_new(1).map_err(|e| perr(Path::new("traces.parquet"), e))?;
-    Ok(Arc::new(
-        WriterProperties::builder()
-            .set_writer_version(WriterVersion::PARQUET_1_0)
-            .set_compression(Compression::ZSTD(level))
-            .set_statistics_enabled(EnabledStatistics::Chunk)
-            .set_max_row_group_row_count(Some(usize::MAX))
-            .set_created_by(format!("cwa {}", env!("CARGO_PKG_VERSION")))
-            .build(),
-    ))
+    let schema = schema()?;
+    let mut b = WriterProperties::builder()
+        .set_writer_version(WriterVersion::PARQUET_1_0)
+        .set_compression(Compression::ZSTD(level))
+        .set_statistics_enabled(EnabledStatistics::Chunk)
+        .set_max_row_group_row_count(Some(usize::MAX))
+        .set_created_by(format!("cwa {}", env!("CARGO_PKG_VERSION")));
+    for f in schema.get_fields() {
+        if f.get_physical_type() == parquet::basic::Type::DOUBLE {
+            let c = ColumnPath::from(f.name());
+            b = b
+                .set_column_dictionary_enabled(c.clone(), false)
+                .set_column_encoding(c, Encoding::BYTE_STREAM_SPLIT);
+        }
+    }
+    Ok(Arc::new(b.build()))
 }
 
 /// Encodes one trial (its key and its rows) as a one-row-group Parquet
@@ -296,26 +306,26 @@ pub fn encode_trial(key: &TrialKey, cols: &TraceColumns) -> Result<Bytes, Experi
                 .typed::<Int32Type>()
                 .write_batch(&vec![trial; n], None, None),
             _ => match SOURCES.get(i - 3) {
-                Some(Source::F(k)) => col
-                    .typed::<DoubleType>()
-                    .write_batch(&cols.f64s[*k], None, None),
-                Some(Source::B(k)) => col
-                    .typed::<BoolType>()
-                    .write_batch(&cols.bools[*k], None, None),
+                Some(Source::F(k)) => {
+                    col.typed::<DoubleType>()
+                        .write_batch(&cols.f64s[*k], None, None)
+                }
+                Some(Source::B(k)) => {
+                    col.typed::<BoolType>()
+                        .write_batch(&cols.bools[*k], None, None)
+                }
                 Some(Source::Case) => {
                     col.typed::<Int32Type>()
                         .write_batch(&cols.singular_case, None, None)
                 }
-                Some(Source::Mode) => col.typed::<ByteArrayType>().write_batch(
-                    &strings(&cols.modes),
-                    None,
-                    None,
-                ),
-                Some(Source::Status) => col.typed::<ByteArrayType>().write_batch(
-                    &strings(&cols.statuses),
-                    None,
-                    None,
-                ),
+                Some(Source::Mode) => {
+                    col.typed::<ByteArrayType>()
+                        .write_batch(&strings(&cols.modes), None, None)
+                }
+                Some(Source::Status) => {
+                    col.typed::<ByteArrayType>()
+                        .write_batch(&strings(&cols.statuses), None, None)
+                }
                 None => Ok(0),
             },
         }
@@ -363,9 +373,12 @@ impl TracesWriter {
     /// Creates (truncates) the file at `path`.
     pub fn create(path: &Path) -> Result<Self, ExperimentError> {
         let f = File::create(path).map_err(crate::error::io_err(path))?;
-        let inner =
-            SerializedFileWriter::new(std::io::BufWriter::with_capacity(1 << 20, f), schema()?, properties()?)
-                .map_err(|e| perr(path, e))?;
+        let inner = SerializedFileWriter::new(
+            std::io::BufWriter::with_capacity(1 << 20, f),
+            schema()?,
+            properties()?,
+        )
+        .map_err(|e| perr(path, e))?;
         Ok(Self {
             path: path.to_path_buf(),
             inner,
@@ -482,7 +495,10 @@ impl TracesReader {
 
     /// Row group `i`'s key and columns by name (schema order; the key's
     /// columns included). Errors name the file and the row group.
-    pub fn trial(&self, i: usize) -> Result<(TrialKey, Vec<(String, ColumnValues)>), ExperimentError> {
+    pub fn trial(
+        &self,
+        i: usize,
+    ) -> Result<(TrialKey, Vec<(String, ColumnValues)>), ExperimentError> {
         use parquet::column::reader::ColumnReader;
         let path = &self.path;
         let e = |x: parquet::errors::ParquetError| perr(path, format!("row group {i}: {x}"));
@@ -517,15 +533,22 @@ impl TracesReader {
                             .collect(),
                     )
                 }
-                _ => return Err(perr(path, format!("row group {i}: column {name}: unexpected type"))),
+                _ => {
+                    return Err(perr(
+                        path,
+                        format!("row group {i}: column {name}: unexpected type"),
+                    ))
+                }
             };
             out.push((name, values));
         }
         let int = |name: &str| -> Option<u32> {
-            out.iter().find(|(n, _)| n == name).and_then(|(_, v)| match v {
-                ColumnValues::I32(v) => v.first().and_then(|x| u32::try_from(*x).ok()),
-                _ => None,
-            })
+            out.iter()
+                .find(|(n, _)| n == name)
+                .and_then(|(_, v)| match v {
+                    ColumnValues::I32(v) => v.first().and_then(|x| u32::try_from(*x).ok()),
+                    _ => None,
+                })
         };
         let condition = out
             .iter()
@@ -534,9 +557,13 @@ impl TracesReader {
                 ColumnValues::Str(v) => v.first().cloned(),
                 _ => None,
             });
-        let (Some(subject), Some(trial), Some(condition)) = (int("subject"), int("trial"), condition)
+        let (Some(subject), Some(trial), Some(condition)) =
+            (int("subject"), int("trial"), condition)
         else {
-            return Err(perr(path, format!("row group {i}: no subject, condition or trial")));
+            return Err(perr(
+                path,
+                format!("row group {i}: no subject, condition or trial"),
+            ));
         };
         Ok((
             TrialKey {
@@ -549,16 +576,24 @@ impl TracesReader {
     }
 
     /// The `x_m`, `y_m` columns and the headings of row group `i`.
-    pub fn poses(&self, i: usize) -> Result<(TrialKey, cwa_sim::trace_reader::TracePoses), ExperimentError> {
+    pub fn poses(
+        &self,
+        i: usize,
+    ) -> Result<(TrialKey, cwa_sim::trace_reader::TracePoses), ExperimentError> {
         let (key, cols) = self.trial(i)?;
         let f = |name: &str| {
-            cols.iter().find(|(n, _)| n == name).and_then(|(_, v)| match v {
-                ColumnValues::F64(v) => Some(v.clone()),
-                _ => None,
-            })
+            cols.iter()
+                .find(|(n, _)| n == name)
+                .and_then(|(_, v)| match v {
+                    ColumnValues::F64(v) => Some(v.clone()),
+                    _ => None,
+                })
         };
         let (Some(x), Some(y), Some(h)) = (f("x_m"), f("y_m"), f("heading_rad")) else {
-            return Err(perr(&self.path, format!("row group {i}: no x_m, y_m or heading_rad")));
+            return Err(perr(
+                &self.path,
+                format!("row group {i}: no x_m, y_m or heading_rad"),
+            ));
         };
         Ok((
             key,
