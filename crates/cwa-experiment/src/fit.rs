@@ -551,3 +551,42 @@ pub fn rms_residual(
     let r = residuals(&prepared, s);
     Ok((r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt())
 }
+
+/// `cwa experiment fit`: loads the recorded trials under `paths`
+/// ([`crate::recordings::load_recordings`]), fits every subject and writes
+/// `out` (`population.toml`, atomically). Returns what was written.
+pub fn fit_into(
+    protocol: &Protocol,
+    paths: &[std::path::PathBuf],
+    out: &std::path::Path,
+) -> Result<PopulationFile, ExperimentError> {
+    let trials = crate::recordings::load_recordings(protocol, paths)?;
+    let fitted = fit_all(protocol, &trials)?;
+    let text = toml::to_string(&fitted).map_err(|e| ExperimentError::Parameter {
+        name: out.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let head = format!(
+        "# Drivers fitted by cwa {} from {} recorded trials of {}: {}.\n# Run them: cwa experiment run PROTOCOL --population {}\n",
+        env!("CARGO_PKG_VERSION"),
+        trials.len(),
+        protocol.file.name,
+        fitted.method,
+        out.display()
+    );
+    cwa_sim::files::write_atomic(out, format!("{head}{text}").as_bytes())?;
+    Ok(fitted)
+}
+
+/// Gives `protocol` the subjects of the population file `file`
+/// (`cwa experiment run --population`); returns how many.
+pub fn use_population(
+    protocol: &mut Protocol,
+    file: &std::path::Path,
+) -> Result<u32, ExperimentError> {
+    let text = cwa_sim::files::read_text(file)?;
+    let p = PopulationFile::parse(&text, &file.display().to_string())?;
+    let n = u32::try_from(p.subject.len()).unwrap_or(u32::MAX);
+    protocol.fitted = Some(p.params());
+    Ok(n)
+}

@@ -265,6 +265,9 @@ pub struct Protocol {
     pub scenario_source: ScenarioSource,
     /// The target.
     pub target: Target,
+    /// Fitted subjects (`--population`, [`crate::fit::PopulationFile`]):
+    /// subject `k` of a run takes the `k`-th instead of a draw.
+    pub fitted: Option<Vec<crate::population::SubjectParams>>,
 }
 
 fn check_name(file: &str, key: &str, name: &str) -> Result<(), ExperimentError> {
@@ -481,6 +484,7 @@ impl Protocol {
             scenario,
             scenario_source: source,
             target,
+            fitted: None,
         })
     }
 

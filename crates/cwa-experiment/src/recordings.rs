@@ -92,16 +92,65 @@ pub fn load_trial(protocol: &Protocol, file: &Path) -> Result<RecordedTrial, Exp
     trial_of(protocol, file, &name, rows)
 }
 
+/// Every trial of a `traces.parquet` (a virtual run's traces), in file
+/// order.
+pub fn load_parquet(
+    protocol: &Protocol,
+    file: &Path,
+) -> Result<Vec<RecordedTrial>, ExperimentError> {
+    use crate::traces_file::{ColumnValues, TracesReader};
+    let reader = TracesReader::open(file)?;
+    let mut out = Vec::new();
+    for i in 0..reader.row_groups() {
+        let (key, columns) = reader.trial(i)?;
+        let col = |name: &str| -> Result<&Vec<f64>, ExperimentError> {
+            columns
+                .iter()
+                .find_map(|(n, v)| match v {
+                    ColumnValues::F64(x) if n == name => Some(x),
+                    _ => None,
+                })
+                .ok_or_else(|| ExperimentError::Parameter {
+                    name: file.display().to_string(),
+                    message: format!("row group {i}: no {name} column of numbers"),
+                })
+        };
+        let cols = FIT_COLUMNS
+            .iter()
+            .map(|n| col(n))
+            .collect::<Result<Vec<_>, _>>()?;
+        let rows = (0..cols[0].len())
+            .filter_map(|k| {
+                let v: Vec<f64> = cols
+                    .iter()
+                    .map(|c| c.get(k).copied().unwrap_or(f64::NAN))
+                    .collect();
+                FitRow::of_columns(&v)
+            })
+            .collect();
+        let name = crate::run_files::trace_name(key.subject, &key.condition, key.trial);
+        out.push(trial_of(protocol, file, &name, rows)?);
+    }
+    Ok(out)
+}
+
 /// Every recorded trial under `paths`: a study folder gives its
-/// `sessions/*/session.mcap` (or, without sessions, its `trials/*.csv`);
-/// a file is one trial. In name order.
+/// `sessions/*/session.mcap` (or, without sessions, its
+/// `traces.parquet` or its `trials/*.csv`); a file is one trial, or every
+/// trial of a `.parquet`. In name order.
 pub fn load_recordings(
     protocol: &Protocol,
     paths: &[PathBuf],
 ) -> Result<Vec<RecordedTrial>, ExperimentError> {
     let mut files = Vec::new();
+    let mut out = Vec::new();
     for p in paths {
-        if p.is_dir() {
+        let parquet = p.join(crate::run_files::TRACES_PARQUET);
+        if p.extension().is_some_and(|e| e == "parquet") {
+            out.extend(load_parquet(protocol, p)?);
+        } else if p.is_dir() && !p.join("sessions").is_dir() && parquet.is_file() {
+            out.extend(load_parquet(protocol, &parquet)?);
+        } else if p.is_dir() {
             let list = |d: &Path, pick: &dyn Fn(&Path) -> Option<PathBuf>| -> Vec<PathBuf> {
                 let mut v: Vec<PathBuf> = std::fs::read_dir(d)
                     .map(|r| r.filter_map(|e| pick(&e.ok()?.path())).collect())
@@ -131,10 +180,10 @@ pub fn load_recordings(
             files.push(p.clone());
         }
     }
-    files
-        .iter()
-        .map(|f| load_trial(protocol, f))
-        .collect::<Result<Vec<_>, _>>()
+    for f in &files {
+        out.push(load_trial(protocol, f)?);
+    }
+    Ok(out)
 }
 
 /// Runs `planned` (a trial of `protocol`) with a virtual subject of

@@ -28,7 +28,12 @@ pub const THESIS_MD: &str = "thesis.md";
 /// The same, one row a finding ([`crate::against_thesis::thesis_csv`]).
 pub const THESIS_CSV: &str = "thesis.csv";
 
-/// The folder of the trials' traces.
+/// Every trial's trace of a virtual run ([`crate::traces_file`]).
+pub const TRACES_PARQUET: &str = "traces.parquet";
+
+/// The folder of the per-trial trace CSVs of a person's trials
+/// ([`crate::filing`]; read by the analysis when a run has no
+/// [`TRACES_PARQUET`]).
 pub const TRACES_DIR: &str = "trials";
 
 /// The file name of a trial's trace inside [`TRACES_DIR`]: subject, the

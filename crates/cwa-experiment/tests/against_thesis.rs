@@ -16,8 +16,9 @@ fn trial(condition: &str, subject: u32, trial: u32, oscillations: f64, d_m: f64)
         subject,
         trial,
         seed: 1,
-        values: [30.0, 2.0, 1.0, d_m, 0.0, 0.0, oscillations, 0.0],
+        values: [30.0, 2.0, 1.0, d_m, 0.0, 0.0, 0.0, oscillations, 0.0],
         outcome: Outcome::Success,
+        cycles: 3000,
     }
 }
 

@@ -34,6 +34,20 @@ pub enum ExperimentCommand {
     /// the GUI): each trial is a recorded session, measured from its replay and filed in
     /// DIR/trials.csv (trace in DIR/trials/, recording in DIR/sessions/).
     Serve(cwa_session::study::StudyArgs),
+    /// Identify drivers from recorded trials (a study folder of `experiment serve` or `run`,
+    /// session.mcap files, traces): least squares on the stick (the cwa-experiment crate's
+    /// fit module); writes --out (population.toml) for `experiment run --population`.
+    Fit {
+        /// Study folders, session.mcap files, trace CSVs or traces.parquet files.
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        /// The protocol the trials were of.
+        #[arg(long)]
+        protocol: PathBuf,
+        /// Where to write the fitted population.
+        #[arg(long, default_value = "population.toml")]
+        out: PathBuf,
+    },
 }
 
 /// `cwa experiment sweep`.
@@ -81,6 +95,9 @@ pub struct RunArgs {
     /// Do not write the per-trial traces (trials.csv, manifest and scene only).
     #[arg(long)]
     pub no_traces: bool,
+    /// Run the fitted subjects of this file (`experiment fit`) instead of drawing them.
+    #[arg(long)]
+    pub population: Option<PathBuf>,
 }
 
 pub(crate) fn pool(jobs: Option<usize>) -> Result<rayon::ThreadPool> {
@@ -104,8 +121,12 @@ pub(crate) fn progress_bar(total: u64, what: &str) -> ProgressBar {
 }
 
 fn run(a: &RunArgs) -> Result<()> {
-    let protocol = Protocol::load(&a.protocol)?;
-    let subjects = a.subjects.unwrap_or(protocol.file.subjects);
+    let mut protocol = Protocol::load(&a.protocol)?;
+    let fitted = match &a.population {
+        Some(f) => Some(cwa_experiment::fit::use_population(&mut protocol, f)?),
+        None => None,
+    };
+    let subjects = a.subjects.or(fitted).unwrap_or(protocol.file.subjects);
     let opts = RunOptions {
         subjects,
         seed: a.seed,
@@ -198,6 +219,16 @@ pub fn experiment(what: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Run(a) => run(a),
         ExperimentCommand::Analyze { dir, thesis } => analyze(dir, *thesis),
         ExperimentCommand::Sweep(a) => sweep(a),
+        ExperimentCommand::Fit {
+            recordings,
+            protocol,
+            out,
+        } => {
+            let p = Protocol::load(protocol)?;
+            let f = cwa_experiment::fit::fit_into(&p, recordings, out)?;
+            say!("{} subjects fitted: {}", f.subject.len(), out.display());
+            Ok(())
+        }
         ExperimentCommand::Serve(a) => Ok(cwa_session::study::serve_experiment(a)?),
     }
 }

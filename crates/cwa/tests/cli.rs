@@ -1092,7 +1092,7 @@ fn experiment_run_analyze_and_sweep() {
         "trials.csv",
         "manifest.json",
         "scene.json",
-        "trials/s001-Ty3-t05.csv",
+        "traces.parquet",
     ] {
         assert_eq!(
             std::fs::read(dir.join("a").join(f)).unwrap(),
@@ -1101,7 +1101,7 @@ fn experiment_run_analyze_and_sweep() {
         );
     }
     let trials = std::fs::read_to_string(dir.join("a/trials.csv")).unwrap();
-    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,outcome\n"));
+    assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,outcome,cycles\n"));
     assert_eq!(trials.lines().count(), 21);
     let o = cwa()
         .args(["experiment", "analyze"])
@@ -1369,7 +1369,7 @@ fn experiment_serve_files_a_persons_trials() {
             && rows[1].starts_with("case1-wall,Ty2,4,1,0,"),
         "{trials}"
     );
-    assert!(rows.iter().all(|r| r.ends_with(",success")), "{trials}");
+    assert!(rows.iter().all(|r| r.contains(",success,")), "{trials}");
     for f in [
         "trials/s004-Ty1-t01.csv",
         "trials/s004-Ty2-t01.csv",
@@ -1525,4 +1525,106 @@ fn a_beta_the_loop_refuses_reaches_the_gui_with_its_reason_and_the_state_shows_t
     assert!(scene.get("beta").is_none(), "{scene}");
     server.finish();
     let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
+    let dir = temp_dir("fit");
+    // One subject, one trial of Case 2 in Ty4: a small study to fit.
+    let case2 = repo().join("examples/protocols/case2-obstacle.toml");
+    let text = std::fs::read_to_string(&case2).unwrap();
+    let scenario = repo().join("examples/scenarios/08_obstacle_before_doorway.toml");
+    let text = text
+        .replace(
+            "\"../scenarios/08_obstacle_before_doorway.toml\"",
+            &format!("{:?}", scenario.display().to_string()),
+        )
+        .replace("trials_per_condition = 5", "trials_per_condition = 1")
+        .replace("subjects = 6 ", "subjects = 1 ");
+    // Only its last condition (Ty4, vision and force feedback).
+    let parts: Vec<&str> = text.split("[[conditions]]").collect();
+    let text = format!("{}[[conditions]]{}", parts[0], parts[parts.len() - 1]);
+    let small = dir.join("small.toml");
+    std::fs::write(&small, text).unwrap();
+    let ok = |args: &[&std::ffi::OsStr]| {
+        let o = cwa().args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let (run, pop) = (dir.join("run"), dir.join("population.toml"));
+    ok(&[
+        "experiment".as_ref(),
+        "run".as_ref(),
+        small.as_ref(),
+        "--seed".as_ref(),
+        "3".as_ref(),
+        "--out".as_ref(),
+        run.as_ref(),
+    ]);
+    let said = ok(&[
+        "experiment".as_ref(),
+        "fit".as_ref(),
+        run.as_ref(),
+        "--protocol".as_ref(),
+        small.as_ref(),
+        "--out".as_ref(),
+        pop.as_ref(),
+    ]);
+    assert!(said.contains("1 subjects fitted"), "{said}");
+    let fitted = std::fs::read_to_string(&pop).unwrap();
+    assert!(
+        fitted.contains("[[subject]]") && fitted.contains("reaction_time_s"),
+        "{fitted}"
+    );
+    // The fitted subject's parameters are near the drawn ones (manifest).
+    let manifest = std::fs::read_to_string(run.join("manifest.json")).unwrap();
+    let m: serde_json::Value = serde_json::from_str(&manifest).unwrap();
+    let drawn = m["driver_parameters"][0]["preferred_speed"]
+        .as_f64()
+        .unwrap();
+    let f: toml::Table = toml::from_str(&fitted).unwrap();
+    let est = f["subject"][0]["params"]["preferred_speed"]
+        .as_float()
+        .unwrap();
+    assert!((est - drawn).abs() < 0.1, "{est} vs {drawn}");
+    // Run the fitted population: its manifest carries the fitted values.
+    let again = dir.join("again");
+    ok(&[
+        "experiment".as_ref(),
+        "run".as_ref(),
+        small.as_ref(),
+        "--population".as_ref(),
+        pop.as_ref(),
+        "--no-traces".as_ref(),
+        "--out".as_ref(),
+        again.as_ref(),
+    ]);
+    let m2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(again.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        m2["driver_parameters"][0]["preferred_speed"].as_f64(),
+        Some(est)
+    );
+    // A bad population file is refused, naming it.
+    std::fs::write(
+        dir.join("bad.toml"),
+        "protocol = \"x\"\nmethod = \"y\"\nsubject = []\n",
+    )
+    .unwrap();
+    let o = cwa()
+        .args(["experiment", "run"])
+        .arg(&small)
+        .arg("--population")
+        .arg(dir.join("bad.toml"))
+        .args(["--no-traces", "--out"])
+        .arg(dir.join("bad"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("bad.toml") && e.contains("no [[subject]]"),
+        "{e}"
+    );
 }
