@@ -42,6 +42,7 @@ fn round(p: &Protocol, subjects: u32, threads: usize) -> Result<Round> {
         subjects,
         seed: 1,
         params: None,
+        trace_every: cwa_experiment::run::TRACE_EVERY,
     };
     let started = Instant::now();
     let out = pool.install(|| run_protocol(p, &opts, None, &|| {}))?;
@@ -121,6 +122,7 @@ fn files_rounds(p: &Protocol, subjects: u32) -> Result<()> {
         subjects,
         seed: 1,
         params: None,
+        trace_every: cwa_experiment::run::TRACE_EVERY,
     };
     say!(
         "

@@ -18,6 +18,8 @@
 //!   `report.md`; [`analyze`]: all of them from a run's folder;
 //! - [`traces_file`]: `traces.parquet`, every trial's trace, one row group
 //!   per trial;
+//! - [`merge`]: the parts of a sharded run (`--shard K/N`) joined into
+//!   one run's files, byte for byte;
 //! - [`sweep`]: a parameter study (β) over the virtual drivers;
 //! - [`fit`] and [`recordings`]: drivers identified from recorded trials
 //!   (least squares on the stick), for `run --population`;
@@ -37,6 +39,7 @@ mod finding_list;
 pub mod finding_stat;
 pub mod findings;
 pub mod fit;
+pub mod merge;
 pub mod metrics;
 pub mod percept;
 pub mod policy;

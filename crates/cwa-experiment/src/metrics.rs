@@ -232,6 +232,16 @@ impl Monitor {
         self.last_fx = fx;
         self.last_fy = fy;
         let d = match s.obstacle {
+            // The exact distance only when it could be a new minimum or a
+            // contact (its lower bound says otherwise cheaply).
+            Some(i)
+                if !row.collided
+                    && s.world
+                        .distance_lower_bound(&s.footprint, position, row.heading_rad, i)
+                        .is_some_and(|lb| lb >= self.min_d) =>
+            {
+                f64::INFINITY
+            }
             Some(i) => s
                 .world
                 .distance_to(&s.footprint, position, row.heading_rad, i)

@@ -262,16 +262,9 @@ impl Senses {
     }
 
     fn clearance(&self, pose: Pose2) -> f64 {
-        (0..self.world.obstacles().len())
-            .filter_map(|i| {
-                self.world.distance_to(
-                    &self.footprint,
-                    pose.position_in_world(),
-                    pose.heading_rad,
-                    i,
-                )
-            })
-            .fold(f64::INFINITY, f64::min)
+        self.world
+            .clearance(&self.footprint, pose.position_in_world(), pose.heading_rad)
+            .min_m
     }
 
     /// The percept at time `t_s` with the chair truly at `pose`, the last

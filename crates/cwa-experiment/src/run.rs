@@ -31,7 +31,16 @@ pub struct RunOptions {
     pub seed: u64,
     /// Replace the controller parameters (a sweep).
     pub params: Option<cwa_control::EpcParams>,
+    /// `traces.parquet` keeps every `trace_every`-th cycle of a trial (and
+    /// its last), from its first; 1 keeps them all.
+    pub trace_every: u32,
 }
+
+/// The default of [`RunOptions::trace_every`]: every 10th cycle, 10 Hz at
+/// the studies' 100 Hz (the sonar's rate; the driver perceives at 20 Hz),
+/// so that 1 000 trials of Case 2 keep their traces in about 50 MB (every
+/// cycle: about 420 MB).
+pub const TRACE_EVERY: u32 = 10;
 
 /// A finished run.
 #[derive(Debug, Clone)]
@@ -73,6 +82,12 @@ pub fn trace_file_name(protocol: &Protocol, t: &PlannedTrial) -> String {
 }
 
 fn check(opts: &RunOptions) -> Result<(), ExperimentError> {
+    if !(1..=10_000).contains(&opts.trace_every) {
+        return Err(ExperimentError::Parameter {
+            name: "--trace-every".into(),
+            message: format!("must be 1–10000 cycles, got {}", opts.trace_every),
+        });
+    }
     if !(1..=MAX_SUBJECTS).contains(&opts.subjects) {
         return Err(ExperimentError::Parameter {
             name: "--subjects".into(),
@@ -100,10 +115,63 @@ pub fn run_protocol(
     traces: Option<&Path>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ExperimentError> {
+    run_part(protocol, opts, Shard::WHOLE, traces, progress)
+}
+
+/// One of `n` disjoint parts of a run (`--shard k/n`): the `k`-th
+/// contiguous block of the plan, `[⌊(k−1)·T/n⌋, ⌊k·T/n⌋)` of its `T`
+/// trials. Every trial keeps its own seed, so the parts together are the
+/// whole run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// Which part, from 1.
+    pub k: u32,
+    /// Of how many.
+    pub n: u32,
+}
+
+impl Shard {
+    /// The whole run.
+    pub const WHOLE: Shard = Shard { k: 1, n: 1 };
+
+    /// Parses `K/N` (1 ≤ K ≤ N ≤ 10 000).
+    pub fn parse(text: &str) -> Result<Self, ExperimentError> {
+        let bad = || ExperimentError::Parameter {
+            name: "--shard".into(),
+            message: format!("must be K/N with 1 ≤ K ≤ N ≤ 10000, got {text:?}"),
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (u32, u32) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if !(1..=n).contains(&k) || n > 10_000 {
+            return Err(bad());
+        }
+        Ok(Self { k, n })
+    }
+
+    /// The plan indices of this part among `total` trials.
+    pub fn range(self, total: usize) -> std::ops::Range<usize> {
+        let part = |i: u32| (i as usize * total) / self.n.max(1) as usize;
+        part(self.k - 1)..part(self.k)
+    }
+}
+
+/// Runs part `shard` of the run (see [`run_protocol`]; the subjects are
+/// drawn for the whole run, so a part's trials are the whole run's).
+pub fn run_part(
+    protocol: &Protocol,
+    opts: &RunOptions,
+    shard: Shard,
+    traces: Option<&Path>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     let bench = TrialBench::new(protocol, opts.params)?;
     let subjects = draw_subjects(protocol, opts.subjects, opts.seed);
-    let plan = plan(protocol, opts.subjects);
+    let whole = plan(protocol, opts.subjects);
+    let plan = &whole[shard.range(whole.len())];
     let mut writer = traces.map(TracesWriter::create).transpose()?;
     let chunk = CHUNK_PER_THREAD * rayon::current_num_threads().max(1);
     let mut trials = Vec::with_capacity(plan.len());
@@ -112,8 +180,14 @@ pub fn run_protocol(
             .par_iter()
             .map(|t| {
                 let subject = &subjects[(t.subject - 1) as usize];
-                let (result, cols) =
-                    run_trial(protocol, &bench, subject, t, opts.seed, writer.is_some())?;
+                let (result, cols) = run_trial(
+                    protocol,
+                    &bench,
+                    subject,
+                    t,
+                    opts.seed,
+                    writer.is_some().then_some(opts.trace_every),
+                )?;
                 let encoded = match cols {
                     Some(c) => Some(encode_trial(&trial_key(protocol, t), &c)?),
                     None => None,
@@ -169,6 +243,7 @@ struct Manifest<'a> {
     driver_population: &'a Population,
     driver_parameters: &'a [SubjectParams],
     controller: Option<cwa_control::EpcParams>,
+    trace_every: u32,
 }
 
 /// The text of `manifest.json`: the program and version, the protocol
@@ -180,19 +255,42 @@ pub fn manifest_json(
     opts: &RunOptions,
     out: &RunOutput,
 ) -> Result<String, ExperimentError> {
+    manifest_of(
+        protocol,
+        protocol_file,
+        opts,
+        out.trials.len(),
+        &out.subjects,
+    )
+}
+
+/// The manifest of a run of `trials` trials in all (a part's manifest is
+/// its whole run's: the part itself is named in `shard.json`).
+fn manifest_of(
+    protocol: &Protocol,
+    protocol_file: &str,
+    opts: &RunOptions,
+    trials: usize,
+    subjects: &[SubjectParams],
+) -> Result<String, ExperimentError> {
+    let out = RunOutput {
+        trials: Vec::new(),
+        subjects: subjects.to_vec(),
+    };
     let m = Manifest {
         program: format!("cwa {}", env!("CARGO_PKG_VERSION")),
         protocol_file: protocol_file.to_string(),
         protocol: &protocol.file,
         seed: opts.seed,
         subjects: opts.subjects,
-        trials: out.trials.len(),
+        trials,
         subject_seeds: (1..=opts.subjects)
             .map(|s| subject_seed(opts.seed, s))
             .collect(),
         driver_population: &protocol.file.driver,
         driver_parameters: &out.subjects,
         controller: opts.params,
+        trace_every: opts.trace_every,
     };
     serde_json::to_string_pretty(&m).map_err(|e| ExperimentError::Parameter {
         name: "manifest".into(),
@@ -212,13 +310,38 @@ pub fn run_into(
     traces: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ExperimentError> {
+    run_part_into(
+        dir,
+        protocol,
+        protocol_file,
+        opts,
+        Shard::WHOLE,
+        traces,
+        progress,
+    )
+}
+
+/// [`run_into`] for part `shard` of the run: its trials' rows in
+/// `trials.csv` and row groups in `traces.parquet`, the whole run's
+/// `manifest.json` and `scene.json`, and (for a part of more than one)
+/// `shard.json` naming the part (`cwa experiment merge` joins the parts).
+pub fn run_part_into(
+    dir: &Path,
+    protocol: &Protocol,
+    protocol_file: &str,
+    opts: &RunOptions,
+    shard: Shard,
+    traces: bool,
+    progress: &(dyn Fn() + Sync),
+) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let traces_path = dir.join(TRACES_PARQUET);
     let partial = dir.join(format!("{TRACES_PARQUET}.partial"));
-    let out = run_protocol(
+    let out = run_part(
         protocol,
         opts,
+        shard,
         traces.then_some(partial.as_path()),
         progress,
     )?;
@@ -234,8 +357,18 @@ pub fn run_into(
             message: e.to_string(),
         })?;
     cwa_sim::files::write_atomic(&dir.join(SCENE_JSON), scene.as_bytes())?;
-    let manifest = manifest_json(protocol, protocol_file, opts, &out)?;
+    let total = plan(protocol, opts.subjects).len();
+    let manifest = manifest_of(protocol, protocol_file, opts, total, &out.subjects)?;
     cwa_sim::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
+    let shard_file = dir.join(crate::merge::SHARD_JSON);
+    if shard == Shard::WHOLE {
+        if shard_file.exists() {
+            std::fs::remove_file(&shard_file).map_err(io_err(&shard_file))?;
+        }
+    } else {
+        let text = crate::merge::shard_json(shard, out.trials.len(), traces);
+        cwa_sim::files::write_atomic(&shard_file, text.as_bytes())?;
+    }
     cwa_sim::files::write_atomic(
         &dir.join(TRIALS_CSV),
         trials_csv(protocol, &out.trials).as_bytes(),

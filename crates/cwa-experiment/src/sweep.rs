@@ -100,6 +100,7 @@ pub fn sweep(
                 subjects,
                 seed,
                 params: Some(params),
+                trace_every: crate::run::TRACE_EVERY,
             },
             None,
             progress,

@@ -32,6 +32,8 @@ struct TrialSink {
     monitor: Monitor,
     csv: Option<String>,
     columns: Option<TraceColumns>,
+    every: u64,
+    seen: u64,
 }
 
 impl TraceSink for TrialSink {
@@ -41,8 +43,11 @@ impl TraceSink for TrialSink {
             row.write_csv(out);
         }
         if let Some(cols) = self.columns.as_mut() {
-            cols.push(row);
+            if self.seen % self.every == 0 || self.monitor.done() {
+                cols.push(row);
+            }
         }
+        self.seen += 1;
         Ok(())
     }
     fn done(&self) -> bool {
@@ -157,6 +162,8 @@ pub fn measure_recording(
         monitor: Monitor::new(monitor_spec(protocol, world, 1.0 / rate_hz, true)),
         csv: Some(csv),
         columns: None,
+        every: 1,
+        seen: 0,
     };
     let outcome = cwa_sim::recording::replay_rows(recording, &mut sink)?;
     let csv = sink.csv.take().unwrap_or_default();
@@ -164,16 +171,16 @@ pub fn measure_recording(
 }
 
 /// Runs one planned trial of `protocol` for a subject with `subject`
-/// parameters, in a run seeded `seed`. With `keep_trace`, the trace (one
-/// row per cycle, column by column, for [`crate::traces_file`]) is
-/// returned too.
+/// parameters, in a run seeded `seed`. With `trace_every = Some(k)`, the
+/// trace (every `k`-th cycle's row from the first, and the last, column by
+/// column, for [`crate::traces_file`]) is returned too.
 pub fn run_trial(
     protocol: &Protocol,
     bench: &TrialBench,
     subject: &SubjectParams,
     planned: &PlannedTrial,
     seed: u64,
-    keep_trace: bool,
+    trace_every: Option<u32>,
 ) -> Result<(TrialResult, Option<TraceColumns>), ExperimentError> {
     let c = planned.condition;
     let (Some(scenario), Some(condition)) = (bench.scenarios.get(c), protocol.conditions().get(c))
@@ -209,7 +216,9 @@ pub fn run_trial(
             false,
         )),
         csv: None,
-        columns: keep_trace.then(|| TraceColumns::with_capacity(scenario.steps() as usize)),
+        columns: trace_every.map(|_| TraceColumns::with_capacity(scenario.steps() as usize)),
+        every: u64::from(trace_every.unwrap_or(1).max(1)),
+        seen: 0,
     };
     run_driven(scenario, &mut driver, &mut sink)?;
     Ok((

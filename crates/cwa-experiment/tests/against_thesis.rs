@@ -66,7 +66,7 @@ fn fewer_oscillations_with_both_feedbacks_holds_and_more_does_not() {
     let good = run(3.0, 1.0, 0.1, 0.1);
     let v = verdict("case2-osc-ty4-ty2", &good);
     let m = v.model.as_ref().unwrap();
-    let plain = mean(&good, "Ty4", 6) - mean(&good, "Ty2", 6);
+    let plain = mean(&good, "Ty4", 7) - mean(&good, "Ty2", 7);
     assert!((m.statistic - plain).abs() < 1e-12 && plain == -2.0);
     assert!(m.ci.lo <= plain && plain <= m.ci.hi, "{:?}", m.ci);
     assert!(m.p.unwrap() < 1e-6 && v.holds());
@@ -74,7 +74,7 @@ fn fewer_oscillations_with_both_feedbacks_holds_and_more_does_not() {
     let bad = run(1.0, 3.0, 0.1, 0.1);
     let v = verdict("case2-osc-ty4-ty2", &bad);
     let m = v.model.as_ref().unwrap();
-    let plain = mean(&bad, "Ty4", 6) - mean(&bad, "Ty2", 6);
+    let plain = mean(&bad, "Ty4", 7) - mean(&bad, "Ty2", 7);
     assert!(m.ci.lo <= plain && plain <= m.ci.hi && plain == 2.0);
     assert!(m.p.unwrap() > 0.99 && !v.holds());
 }

@@ -227,7 +227,7 @@ fn a_fitted_driver_predicts_its_held_out_condition() {
                 .map(|k| {
                     let t = planned(n, held_out, k);
                     let (r, _) =
-                        cwa_experiment::trial::run_trial(&p, &bench, params, &t, seed, false)
+                        cwa_experiment::trial::run_trial(&p, &bench, params, &t, seed, None)
                             .unwrap();
                     (r.metrics.travel_time_s, r.metrics.min_distance_m)
                 })

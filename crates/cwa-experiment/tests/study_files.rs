@@ -52,6 +52,7 @@ fn run_with(p: &Protocol, dir: &Path, threads: usize) {
         subjects: 2,
         seed: 42,
         params: None,
+        trace_every: cwa_experiment::run::TRACE_EVERY,
     };
     pool.install(|| run_into(dir, p, "case2-obstacle.toml", &opts, true, &|| {}))
         .unwrap();
@@ -88,6 +89,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
         subjects: 2,
         seed: 43,
         params: None,
+        trace_every: cwa_experiment::run::TRACE_EVERY,
     };
     pool.install(|| run_into(&c, &p, "case2-obstacle.toml", &opts, false, &|| {}))
         .unwrap();
@@ -112,6 +114,7 @@ fn analyze_agrees_with_a_computation_from_trials_csv() {
         subjects: 3,
         seed: 5,
         params: None,
+        trace_every: cwa_experiment::run::TRACE_EVERY,
     };
     run_into(&dir, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();
     let written = analyze_dir(&dir).unwrap();
@@ -204,10 +207,12 @@ fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
     // the world is the distance to the measured obstacle.
     let p = protocol("case1-wall.toml");
     let dir = temp("parquet");
+    // Every cycle kept (the default keeps every 5th: checked below).
     let opts = RunOptions {
         subjects: 1,
         seed: 9,
         params: None,
+        trace_every: 1,
     };
     let out = run_into(&dir, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();
     let file = dir.join("traces.parquet");
@@ -251,5 +256,101 @@ fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
         std::fs::read(&copy).unwrap() == std::fs::read(&file).unwrap(),
         "the rewritten file differs"
     );
+    // The default keeps cycles 0, k, 2k, … and the last: the same trials
+    // and metrics, a k-th of the rows.
+    let k = u64::from(cwa_experiment::run::TRACE_EVERY);
+    let thin = dir.join("thin");
+    let opts5 = RunOptions {
+        trace_every: cwa_experiment::run::TRACE_EVERY,
+        ..opts
+    };
+    let out5 = run_into(&thin, &p, "case1-wall.toml", &opts5, true, &|| {}).unwrap();
+    let r5 = TracesReader::open(&thin.join("traces.parquet")).unwrap();
+    for (i, (a, b)) in out.trials.iter().zip(&out5.trials).enumerate() {
+        assert_eq!(a.metrics, b.metrics, "trial {i}: the same metrics");
+        let (_, cols) = r5.trial(i).unwrap();
+        let t = match &cols.iter().find(|(n, _)| n == "t_s").unwrap().1 {
+            ColumnValues::F64(v) => v.clone(),
+            other => panic!("t_s: {other:?}"),
+        };
+        let n = a.cycles;
+        let expect = (n - 1) / k + 1 + u64::from((n - 1) % k != 0);
+        assert_eq!(t.len() as u64, expect, "trial {i}: rows of {n} cycles");
+        assert!((t[1] - t[0] - 0.01 * k as f64).abs() < 1e-9, "every k-th");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn merged_parts_are_byte_identical_to_one_run_and_other_runs_are_refused() {
+    use cwa_experiment::merge::merge_parts;
+    use cwa_experiment::run::{run_part_into, Shard};
+    let p = protocol("case1-wall.toml");
+    let dir = temp("shards");
+    let opts = RunOptions {
+        subjects: 2,
+        seed: 11,
+        params: None,
+        trace_every: cwa_experiment::run::TRACE_EVERY,
+    };
+    let whole = dir.join("whole");
+    run_into(&whole, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();
+    // Three parts of 40 trials (13, 13, 14), given out of order.
+    let parts: Vec<PathBuf> = (1..=3)
+        .map(|k| {
+            let d = dir.join(format!("part{k}"));
+            run_part_into(
+                &d,
+                &p,
+                "case1-wall.toml",
+                &opts,
+                Shard { k, n: 3 },
+                true,
+                &|| {},
+            )
+            .unwrap();
+            d
+        })
+        .collect();
+    let merged = dir.join("merged");
+    let given = [parts[2].clone(), parts[0].clone(), parts[1].clone()];
+    assert_eq!(merge_parts(&merged, &given).unwrap(), 40);
+    let (a, b) = (files(&whole), files(&merged));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the same files"
+    );
+    for (name, bytes) in &a {
+        assert!(b[name] == *bytes, "{name} differs");
+    }
+    // A part of another seed, a missing part, a part given twice.
+    let other = dir.join("other");
+    let o = RunOptions { seed: 12, ..opts };
+    run_part_into(
+        &other,
+        &p,
+        "case1-wall.toml",
+        &o,
+        Shard { k: 3, n: 3 },
+        true,
+        &|| {},
+    )
+    .unwrap();
+    let e = merge_parts(&dir.join("x"), &[parts[0].clone(), parts[1].clone(), other])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another run") && e.contains("seed"), "{e}");
+    let e = merge_parts(&dir.join("y"), &parts[..2])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("2 parts given of 3"), "{e}");
+    let e = merge_parts(
+        &dir.join("z"),
+        &[parts[0].clone(), parts[0].clone(), parts[1].clone()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("missing or given twice"), "{e}");
     let _ = std::fs::remove_dir_all(dir);
 }

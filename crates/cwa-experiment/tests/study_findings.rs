@@ -20,6 +20,7 @@ fn run(name: &str, subjects: u32) -> (Protocol, RunOutput) {
             subjects,
             seed: 1,
             params: None,
+            trace_every: cwa_experiment::run::TRACE_EVERY,
         },
         None,
         &|| {},

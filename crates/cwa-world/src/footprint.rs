@@ -66,6 +66,16 @@ impl Footprint {
         Pose::new(Vector::new(centre.x, centre.y), heading_rad)
     }
 
+    /// The bounding circle of the footprint in the world: its centre (the
+    /// VCP moved `offset_m` along the heading) and half its diagonal, m.
+    pub fn bounding_circle(&self, vcp: Vec2, heading_rad: f64) -> (Vec2, f64) {
+        let h = Vec2::new(heading_rad.cos(), heading_rad.sin());
+        (
+            vcp + h * self.offset_m,
+            0.5 * self.length_m.hypot(self.width_m) * (1.0 + 1e-9) + 1e-9,
+        )
+    }
+
     /// Front-left and front-right corners in the world, m.
     pub fn front_corners(&self, vcp: Vec2, heading_rad: f64) -> (Vec2, Vec2) {
         let h = Vec2::new(heading_rad.cos(), heading_rad.sin());

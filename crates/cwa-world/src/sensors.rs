@@ -135,6 +135,9 @@ pub struct UltrasonicRing {
     noise: Option<Normal<f64>>,
     readings: Vec<Echo>,
     next_update_s: f64,
+    /// Per sensor, its direction in the chair frame, then each ray's
+    /// (unit vectors, computed once: a scan only turns them by the heading).
+    beams: Vec<(Vec2, Vec<Vec2>)>,
 }
 
 /// The nearest of `readings` (one per sensor of a ring laid out by
@@ -166,12 +169,31 @@ impl UltrasonicRing {
         let noise = (params.noise_sigma_m > 0.0)
             .then(|| Normal::new(0.0, params.noise_sigma_m).ok())
             .flatten();
+        let half = 0.5 * params.beam_width_deg.to_radians();
+        let unit = |a: f64| Vec2::new(a.cos(), a.sin());
+        let beams = (0..params.count)
+            .map(|i| {
+                let a = (i as f64 * params.spacing_deg).to_radians();
+                let rays = (0..params.rays_per_beam)
+                    .map(|k| {
+                        let off = if params.rays_per_beam == 1 {
+                            0.0
+                        } else {
+                            -half + 2.0 * half * k as f64 / (params.rays_per_beam - 1) as f64
+                        };
+                        unit(a + off)
+                    })
+                    .collect();
+                (unit(a), rays)
+            })
+            .collect();
         Ok(Self {
             params,
             rng: ChaCha8Rng::seed_from_u64(params.seed),
             noise,
             readings: vec![Echo::NoEcho; params.count],
             next_update_s: 0.0,
+            beams,
         })
     }
 
@@ -214,18 +236,14 @@ impl UltrasonicRing {
     /// hit gives [`Echo::NoEcho`].
     pub fn scan(&mut self, world: &World, vcp_in_world: Vec2, heading_rad: f64) -> &[Echo] {
         let p = self.params;
-        let half = 0.5 * p.beam_width_deg.to_radians();
+        let (sh, ch) = heading_rad.sin_cos();
+        let turn = |u: &Vec2| Vec2::new(ch * u.x - sh * u.y, sh * u.x + ch * u.y);
         for i in 0..p.count {
-            let a = heading_rad + self.sensor_angle_rad(i);
-            let mount = vcp_in_world + Vec2::new(a.cos(), a.sin()) * p.mount_radius_m;
+            let (axis, rays) = &self.beams[i];
+            let mount = vcp_in_world + turn(axis) * p.mount_radius_m;
             let mut best: Option<f64> = None;
-            for k in 0..p.rays_per_beam {
-                let off = if p.rays_per_beam == 1 {
-                    0.0
-                } else {
-                    -half + 2.0 * half * k as f64 / (p.rays_per_beam - 1) as f64
-                };
-                let dir = Vec2::new((a + off).cos(), (a + off).sin());
+            for ray in rays {
+                let dir = turn(ray);
                 if let Some(t) = world.ray_cast(mount, dir, p.max_range_m) {
                     best = Some(best.map_or(t, |b: f64| b.min(t)));
                 }

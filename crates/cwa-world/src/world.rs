@@ -18,8 +18,8 @@ pub struct Clearance {
     pub min_m: f64,
     /// The footprint touches (within [`CONTACT_TOLERANCE_M`]) or overlaps an obstacle.
     pub collided: bool,
-    /// The nearest obstacle's name.
-    pub nearest: Option<String>,
+    /// The nearest obstacle's index in [`World::obstacles`].
+    pub nearest: Option<usize>,
 }
 
 /// Obstacles and lines.
@@ -27,7 +27,27 @@ pub struct Clearance {
 pub struct World {
     obstacles: Vec<Obstacle>,
     outlines: Vec<Vec<[f64; 2]>>,
+    /// Each obstacle's bounding circle (centre, radius), for culling.
+    bounds: Vec<(Vec2, f64)>,
     lines: Vec<(String, Vec2, Vec2)>,
+}
+
+/// The bounding circle of an outline: its box's centre and the farthest
+/// vertex from it (a polygon's vertices; a circle's outline has its
+/// vertices on the circle), widened by 1 µm for rounding.
+fn bounding_circle(outline: &[[f64; 2]]) -> (Vec2, f64) {
+    let (mut lo, mut hi) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
+    for p in outline {
+        let q = Vec2::new(p[0], p[1]);
+        lo = lo.inf(&q);
+        hi = hi.sup(&q);
+    }
+    let c = 0.5 * (lo + hi);
+    let r = outline
+        .iter()
+        .map(|p| (Vec2::new(p[0], p[1]) - c).norm())
+        .fold(0.0, f64::max);
+    (c, r * (1.0 + 1e-9) + 1e-6)
 }
 
 fn specs_outlines(specs: &[ObstacleSpec]) -> Vec<Vec<[f64; 2]>> {
@@ -59,11 +79,29 @@ impl World {
             ls.push((l.name.clone(), a, b));
         }
         let outlines = specs_outlines(obstacles_specs);
+        let bounds = outlines.iter().map(|o| bounding_circle(o)).collect();
         Ok(Self {
             obstacles,
             outlines,
+            bounds,
             lines: ls,
         })
+    }
+
+    /// A lower bound, m, of the distance from `footprint` (VCP at
+    /// `position_in_world`, heading `heading_rad`) to obstacle `index`: the
+    /// gap between their bounding circles, `|c_f − c_o| − r_f − r_o`
+    /// (≤ [`World::distance_to`]; `None` for no such obstacle).
+    pub fn distance_lower_bound(
+        &self,
+        footprint: &Footprint,
+        position_in_world: Vec2,
+        heading_rad: f64,
+        index: usize,
+    ) -> Option<f64> {
+        let (c, r) = self.bounds.get(index)?;
+        let (fc, fr) = footprint.bounding_circle(position_in_world, heading_rad);
+        Some((fc - c).norm() - fr - r)
     }
 
     /// Whether there is nothing in it.
@@ -106,7 +144,12 @@ impl World {
             collided: false,
             nearest: None,
         };
-        for o in &self.obstacles {
+        let (fc, fr) = footprint.bounding_circle(position_in_world, heading_rad);
+        for (i, (o, (c, r))) in self.obstacles.iter().zip(&self.bounds).enumerate() {
+            // A lower bound that cannot beat the best so far: skip.
+            if (fc - c).norm() - fr - r >= best.min_m {
+                continue;
+            }
             let d = query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
                 .map(|d| d.distance)
                 .unwrap_or(f64::INFINITY);
@@ -114,7 +157,7 @@ impl World {
                 best = Clearance {
                     min_m: d,
                     collided: d <= CONTACT_TOLERANCE_M,
-                    nearest: Some(o.name.clone()),
+                    nearest: Some(i),
                 };
             }
         }
@@ -158,9 +201,11 @@ impl World {
     ) -> bool {
         let shape = footprint.shape();
         let pose = footprint.pose_in_world(position_in_world, heading_rad);
-        self.obstacles.iter().any(|o| {
-            query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
-                .is_ok_and(|d| d.distance <= CONTACT_TOLERANCE_M)
+        let (fc, fr) = footprint.bounding_circle(position_in_world, heading_rad);
+        self.obstacles.iter().zip(&self.bounds).any(|(o, (c, r))| {
+            (fc - c).norm() - fr - r <= CONTACT_TOLERANCE_M
+                && query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
+                    .is_ok_and(|d| d.distance <= CONTACT_TOLERANCE_M)
         })
     }
 
@@ -169,12 +214,23 @@ impl World {
     /// obstacle reads 0).
     pub fn ray_cast(&self, origin: Vec2, dir: Vec2, max_m: f64) -> Option<f64> {
         let ray = Ray::new(v(origin), v(dir));
-        self.obstacles
-            .iter()
-            .filter_map(|o| o.shape.cast_ray(&o.pose, &ray, max_m, true))
-            .fold(None, |acc: Option<f64>, t| {
-                Some(acc.map_or(t, |a| a.min(t)))
-            })
+        let mut best: Option<f64> = None;
+        for (o, (c, r)) in self.obstacles.iter().zip(&self.bounds) {
+            // Cull by the bounding circle: beside the ray, behind its
+            // origin, beyond its reach or the best hit (an origin inside
+            // the circle is never culled).
+            let w = c - origin;
+            let along = w.dot(&dir);
+            let inside = w.norm_squared() <= r * r;
+            let reach = best.unwrap_or(max_m);
+            if !inside && (along + r < 0.0 || along - r > reach || w.perp(&dir).abs() > *r) {
+                continue;
+            }
+            if let Some(t) = o.shape.cast_ray(&o.pose, &ray, max_m, true) {
+                best = Some(best.map_or(t, |b| b.min(t)));
+            }
+        }
+        best
     }
 
     /// Signed distance from the footprint's front border to the named line

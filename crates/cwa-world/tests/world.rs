@@ -139,7 +139,12 @@ fn collision_on_hand_made_poses() {
     );
     let overlapping = world.clearance(&fp, Vec2::new(1.6, 0.0), 0.0);
     assert!(overlapping.collided && overlapping.min_m == 0.0);
-    assert_eq!(overlapping.nearest.as_deref(), Some("wall"));
+    assert_eq!(
+        overlapping
+            .nearest
+            .map(|i| world.obstacles()[i].name.as_str()),
+        Some("wall")
+    );
     // Rotated 90°: the width now faces the wall.
     let turned = world.clearance(&fp, Vec2::new(1.5, 0.0), std::f64::consts::FRAC_PI_2);
     assert!(!turned.collided && (turned.min_m - 0.1).abs() < 1e-9);
@@ -167,7 +172,10 @@ fn collision_on_hand_made_poses() {
     )
     .unwrap();
     let c = w.clearance(&fp, Vec2::zeros(), 0.0);
-    assert_eq!(c.nearest.as_deref(), Some("box"));
+    assert_eq!(
+        c.nearest.map(|i| w.obstacles()[i].name.as_str()),
+        Some("box")
+    );
     assert!(
         (c.min_m - (3.0 - 0.5f64.sqrt() - 0.5)).abs() < 1e-9,
         "{c:?}"

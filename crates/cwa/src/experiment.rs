@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use cwa_experiment::run::{plan, run_into, RunOptions};
+use cwa_experiment::run::{plan, RunOptions};
 use cwa_experiment::Protocol;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
@@ -46,6 +46,16 @@ pub enum ExperimentCommand {
         protocol: PathBuf,
         /// Where to write the fitted population.
         #[arg(long, default_value = "population.toml")]
+        out: PathBuf,
+    },
+    /// Join the parts of a sharded run (`run --shard K/N`) into the files one run writes
+    /// (byte-identical); refuses parts of different runs (protocol, seed, subjects, version).
+    Merge {
+        /// The parts' folders.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Where to write the run.
+        #[arg(long)]
         out: PathBuf,
     },
 }
@@ -95,6 +105,13 @@ pub struct RunArgs {
     /// Do not write the per-trial traces (trials.csv, manifest and scene only).
     #[arg(long)]
     pub no_traces: bool,
+    /// Run only part K of N of the plan (e.g. 3/8, a batch array job); join the parts with
+    /// `experiment merge`. Same seeds: the parts together are the whole run.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Keep every K-th cycle of each trial in traces.parquet (and its last); 1 keeps all.
+    #[arg(long, default_value_t = cwa_experiment::run::TRACE_EVERY)]
+    pub trace_every: u32,
     /// Run the fitted subjects of this file (`experiment fit`) instead of drawing them.
     #[arg(long)]
     pub population: Option<PathBuf>,
@@ -131,16 +148,22 @@ fn run(a: &RunArgs) -> Result<()> {
         subjects,
         seed: a.seed,
         params: None,
+        trace_every: a.trace_every,
     };
-    let total = plan(&protocol, subjects).len() as u64;
+    let shard = match &a.shard {
+        Some(t) => cwa_experiment::run::Shard::parse(t)?,
+        None => cwa_experiment::run::Shard::WHOLE,
+    };
+    let total = shard.range(plan(&protocol, subjects).len()).len() as u64;
     let bar = progress_bar(total, &protocol.file.name);
     let started = std::time::Instant::now();
     let out = pool(a.jobs)?.install(|| {
-        run_into(
+        cwa_experiment::run::run_part_into(
             &a.out,
             &protocol,
             &a.protocol.display().to_string(),
             &opts,
+            shard,
             !a.no_traces,
             &|| bar.inc(1),
         )
@@ -219,6 +242,15 @@ pub fn experiment(what: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Run(a) => run(a),
         ExperimentCommand::Analyze { dir, thesis } => analyze(dir, *thesis),
         ExperimentCommand::Sweep(a) => sweep(a),
+        ExperimentCommand::Merge { parts, out } => {
+            let n = cwa_experiment::merge::merge_parts(out, parts)?;
+            say!(
+                "{n} trials of {} parts merged into {}",
+                parts.len(),
+                out.display()
+            );
+            Ok(())
+        }
         ExperimentCommand::Fit {
             recordings,
             protocol,

@@ -1,0 +1,191 @@
+//! Joining the parts of a sharded run (`cwa experiment run --shard K/N`,
+//! then `cwa experiment merge --out DIR PART…`) into the files one run
+//! writes, byte for byte.
+//!
+//! A part's folder holds its trials' rows of `trials.csv` and row groups of
+//! `traces.parquet` (a contiguous block of the plan,
+//! [`crate::run::Shard::range`]), the whole run's `manifest.json` and
+//! `scene.json`, and `shard.json` (`{"k": K, "n": N, "trials": …,
+//! "traces": …}`). The merge checks that the parts are of one run (their
+//! manifests, which hold the program's version, the protocol, the seed,
+//! the subjects and their parameters, are the same bytes; the scenes too),
+//! that each of `1…N` is there once and that all or none have traces; then
+//! writes `trials.csv` (the header once, the parts' rows in order),
+//! `traces.parquet` (the parts' row groups in order, byte for byte),
+//! `manifest.json` and `scene.json`, each atomically.
+
+use crate::error::{io_err, ExperimentError};
+use crate::run::Shard;
+use crate::run_files::{MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
+use crate::traces_file::{TracesReader, TracesWriter};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The file naming a part of a sharded run.
+pub const SHARD_JSON: &str = "shard.json";
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShardFile {
+    k: u32,
+    n: u32,
+    trials: usize,
+    traces: bool,
+}
+
+/// The text of `shard.json` for part `shard` of `trials` trials.
+pub fn shard_json(shard: Shard, trials: usize, traces: bool) -> String {
+    serde_json::to_string_pretty(&ShardFile {
+        k: shard.k,
+        n: shard.n,
+        trials,
+        traces,
+    })
+    .unwrap_or_default()
+}
+
+fn bad(dir: &Path, message: String) -> ExperimentError {
+    ExperimentError::Parameter {
+        name: dir.display().to_string(),
+        message,
+    }
+}
+
+/// The first top-level key whose value differs between two manifests.
+fn first_difference(a: &str, b: &str) -> String {
+    let parse = |t: &str| serde_json::from_str::<serde_json::Value>(t).ok();
+    match (parse(a), parse(b)) {
+        (Some(serde_json::Value::Object(x)), Some(serde_json::Value::Object(y))) => x
+            .iter()
+            .find(|(k, v)| y.get(*k) != Some(v))
+            .map_or("its layout".into(), |(k, _)| k.clone()),
+        _ => "it is not JSON".into(),
+    }
+}
+
+/// Joins the parts in `parts` (folders, any order) into `out` (see the
+/// module docs). Returns the trials merged.
+pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentError> {
+    if parts.is_empty() {
+        return Err(bad(out, "no parts to merge".into()));
+    }
+    let mut found = Vec::new();
+    for dir in parts {
+        let text = cwa_sim::files::read_text(&dir.join(SHARD_JSON))
+            .map_err(|e| bad(dir, format!("not a part of a sharded run ({e})")))?;
+        let s: ShardFile =
+            serde_json::from_str(&text).map_err(|e| bad(dir, format!("{SHARD_JSON}: {e}")))?;
+        let manifest = cwa_sim::files::read_text(&dir.join(MANIFEST_JSON))?;
+        let scene = cwa_sim::files::read_text(&dir.join(SCENE_JSON))?;
+        found.push((s, dir, manifest, scene));
+    }
+    found.sort_by_key(|f| f.0.k);
+    let n = found[0].0.n;
+    let (first_manifest, first_scene) = (found[0].2.clone(), found[0].3.clone());
+    let traces = found[0].0.traces;
+    for (i, (s, dir, manifest, scene)) in found.iter().enumerate() {
+        if s.n != n {
+            return Err(bad(
+                dir,
+                format!("is a part of {} parts, the first of {n}", s.n),
+            ));
+        }
+        if s.k as usize != i + 1 {
+            return Err(bad(
+                dir,
+                format!("parts of {n}: part {} is missing or given twice", i + 1),
+            ));
+        }
+        if *manifest != first_manifest {
+            return Err(bad(
+                dir,
+                format!(
+                    "is a part of another run: its manifest.json differs from {}'s in {:?} (protocol, seed, subjects or version)",
+                    found[0].1.display(),
+                    first_difference(&first_manifest, manifest)
+                ),
+            ));
+        }
+        if *scene != first_scene {
+            return Err(bad(
+                dir,
+                "its scene.json differs from the first part's".into(),
+            ));
+        }
+        if s.traces != traces {
+            return Err(bad(
+                dir,
+                "some parts have traces.parquet and some not".into(),
+            ));
+        }
+    }
+    if found.len() as u32 != n {
+        return Err(bad(out, format!("{} parts given of {n}", found.len())));
+    }
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let mut csv = String::new();
+    let mut trials = 0;
+    for (s, dir, _, _) in &found {
+        let text = cwa_sim::files::read_text(&dir.join(TRIALS_CSV))?;
+        let mut lines = text.split_inclusive('\n');
+        let header = lines.next().unwrap_or_default();
+        if csv.is_empty() {
+            csv.push_str(header);
+        }
+        let rows: Vec<&str> = lines.collect();
+        if rows.len() != s.trials {
+            return Err(bad(
+                dir,
+                format!(
+                    "trials.csv has {} rows, shard.json says {}",
+                    rows.len(),
+                    s.trials
+                ),
+            ));
+        }
+        trials += rows.len();
+        rows.iter().for_each(|r| csv.push_str(r));
+    }
+    if traces {
+        let target = out.join(TRACES_PARQUET);
+        let partial = out.join(format!("{TRACES_PARQUET}.partial"));
+        let mut w = TracesWriter::create(&partial)?;
+        for (_, dir, _, _) in &found {
+            let r = TracesReader::open(&dir.join(TRACES_PARQUET))?;
+            for i in 0..r.row_groups() {
+                w.append_row_group(&r.row_group(i))?;
+            }
+        }
+        w.finish()?;
+        std::fs::rename(&partial, &target).map_err(io_err(&target))?;
+    }
+    cwa_sim::files::write_atomic(&out.join(SCENE_JSON), first_scene.as_bytes())?;
+    cwa_sim::files::write_atomic(&out.join(MANIFEST_JSON), first_manifest.as_bytes())?;
+    cwa_sim::files::write_atomic(&out.join(TRIALS_CSV), csv.as_bytes())?;
+    Ok(trials)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_split_the_plan_into_contiguous_disjoint_blocks() {
+        for total in [0usize, 1, 7, 20, 101] {
+            for n in 1..=9u32 {
+                let mut next = 0;
+                for k in 1..=n {
+                    let r = Shard { k, n }.range(total);
+                    assert_eq!(r.start, next, "{k}/{n} of {total}");
+                    next = r.end;
+                }
+                assert_eq!(next, total, "n = {n}");
+            }
+        }
+        assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
+        for bad in ["0/3", "4/3", "3", "a/b", "1/0", "1/10001"] {
+            let e = Shard::parse(bad).unwrap_err().to_string();
+            assert!(e.contains("--shard"), "{bad}: {e}");
+        }
+    }
+}
