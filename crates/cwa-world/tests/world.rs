@@ -297,3 +297,60 @@ fn a_pentagram_is_not_convex() {
     let spike = vec![[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]];
     assert!(World::new(&[poly(spike)], &[]).is_err());
 }
+
+proptest! {
+    /// The culled queries (bounding circles) give what asking every
+    /// obstacle exactly gives: clearance, contact and the first ray hit.
+    #[test]
+    fn culled_queries_agree_with_asking_every_obstacle(
+        obs in prop::collection::vec((-4.0f64..4.0, -4.0f64..4.0, 0.05f64..1.5, 0.05f64..1.5, -3.2f64..3.2, any::<bool>()), 1..6),
+        x in -4.0f64..4.0, y in -4.0f64..4.0, h in -3.2f64..3.2, a in -3.2f64..3.2,
+    ) {
+        let specs: Vec<ObstacleSpec> = obs
+            .iter()
+            .enumerate()
+            .map(|(i, &(ox, oy, l, w, ang, round))| {
+                if round {
+                    circle(&format!("o{i}"), ox, oy, 0.5 * l)
+                } else {
+                    ObstacleSpec::Rectangle {
+                        name: Some(format!("o{i}")),
+                        x_m: ox,
+                        y_m: oy,
+                        length_m: l,
+                        width_m: w,
+                        angle_deg: ang.to_degrees(),
+                    }
+                }
+            })
+            .collect();
+        let world = World::new(&specs, &[]).unwrap();
+        let fp = Footprint::default();
+        let p = Vec2::new(x, y);
+        let exact: Vec<f64> = (0..specs.len())
+            .map(|i| world.distance_to(&fp, p, h, i).unwrap())
+            .collect();
+        let min = exact.iter().copied().fold(f64::INFINITY, f64::min);
+        let c = world.clearance(&fp, p, h);
+        prop_assert_eq!(c.min_m, min);
+        prop_assert_eq!(world.in_contact(&fp, p, h), min <= cwa_world::CONTACT_TOLERANCE_M);
+        for (i, d) in exact.iter().enumerate() {
+            let lb = world.distance_lower_bound(&fp, p, h, i).unwrap();
+            prop_assert!(lb <= *d + 1e-12, "obstacle {}: bound {} above {}", i, lb, d);
+        }
+        let dir = Vec2::new(a.cos(), a.sin());
+        let ray = parry2d_f64::query::Ray::new(
+            parry2d_f64::math::Vector::new(x, y),
+            parry2d_f64::math::Vector::new(dir.x, dir.y),
+        );
+        let want = world
+            .obstacles()
+            .iter()
+            .filter_map(|o| {
+                use parry2d_f64::query::RayCast;
+                o.shape.cast_ray(&o.pose, &ray, 6.0, true)
+            })
+            .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))));
+        prop_assert_eq!(world.ray_cast(p, dir, 6.0), want);
+    }
+}
