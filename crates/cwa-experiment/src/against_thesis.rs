@@ -23,8 +23,9 @@
 
 use crate::bootstrap::{subject_bootstrap, Interval, BOOTSTRAP_SEED, RESAMPLES};
 use crate::error::ExperimentError;
+use crate::finding_list::findings_of;
 use crate::finding_stat::{statistic, test_p};
-use crate::findings::{findings_of, Comparison, Finding};
+use crate::findings::{Comparison, Finding};
 use crate::thesis_data::ThesisData;
 use crate::trials_table::TrialRow;
 use std::fmt::Write as _;

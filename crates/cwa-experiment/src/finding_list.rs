@@ -139,20 +139,13 @@ const TY2: &[&str] = &["Ty2"];
 const TY3: &[&str] = &["Ty3"];
 const TY4: &[&str] = &["Ty4"];
 
-/// The lab task's findings (section 3.8.6, Figs. 3.30–3.31).
+/// The lab task's findings (section 3.8.6, Figs. 3.30–3.31): travel
+/// time here, then [`lab_task_moves`].
 fn lab_task(l: &Lookup) -> Result<Vec<Finding>, ExperimentError> {
     use Comparison::*;
     let s = "section 3.8.6";
-    let (p, t, n) = ("parallel_move", "travel_time_s", "normal_move");
-    let fig30 = "section 3.8.6, Fig. 3.30";
-    let fig31 = "section 3.8.6, Fig. 3.31";
-    let trend = |fig: &str| ThesisValue {
-        statistic: None,
-        text: format!("decreasing in {fig}"),
-    };
-    let lab = &l.0.lab_task;
-    let all = lab.subjects * lab.rounds * lab.order.len() as u32;
-    Ok(vec![
+    let t = "travel_time_s";
+    let mut out = vec![
         finding(
             "lab-time-cm-fm",
             "Travel time is shorter in CM than in FM",
@@ -186,6 +179,19 @@ fn lab_task(l: &Lookup) -> Result<Vec<Finding>, ExperimentError> {
             MeanNotDifferent,
             l.lab_time("CM", "EM", "3.8-time-cm-em")?,
         ),
+    ];
+    out.extend(lab_task_moves(l)?);
+    Ok(out)
+}
+
+/// The lab task's findings on joystick move between modes (section
+/// 3.8.6, Figs. 3.30–3.31), then [`lab_task_trends`].
+fn lab_task_moves(l: &Lookup) -> Result<Vec<Finding>, ExperimentError> {
+    use Comparison::*;
+    let (p, n) = ("parallel_move", "normal_move");
+    let fig30 = "section 3.8.6, Fig. 3.30";
+    let fig31 = "section 3.8.6, Fig. 3.31";
+    let mut out = vec![
         finding(
             "lab-parallel-em-fm",
             "Parallel joystick move is smaller in EM than in FM",
@@ -252,6 +258,25 @@ fn lab_task(l: &Lookup) -> Result<Vec<Finding>, ExperimentError> {
             MeanNotDifferent,
             l.lab_p("Fig. 3.31", "3.8-normal-cm-em")?,
         ),
+    ];
+    out.extend(lab_task_trends(l)?);
+    Ok(out)
+}
+
+/// The lab task's findings on practice and collisions (section 3.8.6,
+/// Figs. 3.30–3.31).
+fn lab_task_trends(l: &Lookup) -> Result<Vec<Finding>, ExperimentError> {
+    use Comparison::*;
+    let (p, n) = ("parallel_move", "normal_move");
+    let fig30 = "section 3.8.6, Fig. 3.30";
+    let fig31 = "section 3.8.6, Fig. 3.31";
+    let trend = |fig: &str| ThesisValue {
+        statistic: None,
+        text: format!("decreasing in {fig}"),
+    };
+    let lab = &l.0.lab_task;
+    let all = lab.subjects * lab.rounds * lab.order.len() as u32;
+    Ok(vec![
         finding(
             "lab-parallel-trend",
             "Parallel joystick move decreases with the trial number (all modes)",
@@ -463,4 +488,19 @@ pub(crate) fn all(data: &ThesisData) -> Result<Vec<Finding>, ExperimentError> {
     all.extend(case1(&l)?);
     all.extend(case2(&l)?);
     Ok(all)
+}
+
+/// Every finding of the thesis's user studies, built from `data`: the lab
+/// task's, then Case 1's, then Case 2's. Errors name a fixture entry a
+/// finding needs and does not find.
+pub fn findings(data: &ThesisData) -> Result<Vec<Finding>, ExperimentError> {
+    all(data)
+}
+
+/// The findings of `protocol` (by its name).
+pub fn findings_of(data: &ThesisData, protocol: &str) -> Result<Vec<Finding>, ExperimentError> {
+    Ok(findings(data)?
+        .into_iter()
+        .filter(|f| f.protocol == protocol)
+        .collect())
 }

@@ -3,11 +3,8 @@
 //! the conditions compared, the kind of comparison ([`Comparison`]) and the
 //! thesis's own value of the compared statistic (from
 //! [`crate::thesis_data`]); the list itself is in
-//! `finding_list`. [`crate::against_thesis`] measures each in a
+//! [`crate::finding_list`]. [`crate::against_thesis`] measures each in a
 //! run.
-
-use crate::error::ExperimentError;
-use crate::thesis_data::ThesisData;
 
 /// The lab task's protocol name (section 3.8).
 pub const LAB_TASK: &str = "lab-task";
@@ -100,19 +97,4 @@ pub struct Finding {
     pub comparison: Comparison,
     /// The thesis's value.
     pub thesis: ThesisValue,
-}
-
-/// Every finding of the thesis's user studies, built from `data`: the lab
-/// task's, then Case 1's, then Case 2's. Errors name a fixture entry a
-/// finding needs and does not find.
-pub fn findings(data: &ThesisData) -> Result<Vec<Finding>, ExperimentError> {
-    crate::finding_list::all(data)
-}
-
-/// The findings of `protocol` (by its name).
-pub fn findings_of(data: &ThesisData, protocol: &str) -> Result<Vec<Finding>, ExperimentError> {
-    Ok(findings(data)?
-        .into_iter()
-        .filter(|f| f.protocol == protocol)
-        .collect())
 }

@@ -40,9 +40,9 @@ use crate::percept::{Motion, Percept, Senses};
 use crate::policy::Knowledge;
 use crate::population::{Population, SubjectParams, TrialErrors};
 use crate::protocol::Protocol;
+pub use crate::recordings::{FitRow, RecordedTrial, FIT_COLUMNS};
 use crate::trial::TrialBench;
 use crate::virtual_driver::{Mind, HAND_TAU_S, PERCEPTION_PERIOD_S};
-use cwa_control::Pose2;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -62,77 +62,6 @@ pub const FITTED: [&str; 10] = [
     "caution_per_rad",
     "motor_noise",
 ];
-
-/// One row of a recorded trial: what the fit reads of a trace.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FitRow {
-    /// Time, s.
-    pub t_s: f64,
-    /// The chair's pose.
-    pub pose: Pose2,
-    /// The commanded speed and turn rate and the stick's force this cycle.
-    pub motion: Motion,
-    /// The stick given, N.
-    pub stick: [f64; 2],
-}
-
-/// The columns of a trace the fit reads, in [`FitRow`]'s order.
-pub const FIT_COLUMNS: [&str; 10] = [
-    "t_s",
-    "x_m",
-    "y_m",
-    "heading_rad",
-    "v_mps",
-    "omega_radps",
-    "f_fb_x",
-    "f_fb_y",
-    "fx",
-    "fy",
-];
-
-impl FitRow {
-    /// The row of a trace row.
-    pub fn of(r: &cwa_sim::TraceRow) -> Self {
-        Self {
-            t_s: r.t_s,
-            pose: Pose2::new(r.x_m, r.y_m, r.heading_rad),
-            motion: Motion {
-                v_mps: r.v_mps,
-                omega_radps: r.omega_radps,
-                f_fb_in_chair: r.f_fb_in_chair,
-            },
-            stick: [r.fx, r.fy],
-        }
-    }
-
-    /// The row of values read in [`FIT_COLUMNS`] order.
-    pub fn of_columns(v: &[f64]) -> Option<Self> {
-        let [t, x, y, h, vv, w, fbx, fby, fx, fy] = v.try_into().ok()?;
-        Some(Self {
-            t_s: t,
-            pose: Pose2::new(x, y, h),
-            motion: Motion {
-                v_mps: vv,
-                omega_radps: w,
-                f_fb_in_chair: [fbx, fby],
-            },
-            stick: [fx, fy],
-        })
-    }
-}
-
-/// A recorded trial: whose, in which condition, and its rows.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecordedTrial {
-    /// The subject, from 1.
-    pub subject: u32,
-    /// The condition's index in the protocol.
-    pub condition: usize,
-    /// The trial's number in its condition, from 1.
-    pub trial: u32,
-    /// The rows, in time order.
-    pub rows: Vec<FitRow>,
-}
 
 /// One subject's fitted parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -256,6 +185,22 @@ fn prepare(
         .map_or(0.0, |r| r.t_s)
         .max(first_touch - LEAD_S);
     let rows: Vec<&FitRow> = t.rows.iter().filter(|r| r.t_s >= t_start).collect();
+    // The replay steps the senses and the hand one cycle a row: the rows
+    // must be every cycle (a thinned trace, `--trace-every K > 1`, is not).
+    if let Some(w) = rows
+        .windows(2)
+        .find(|w| (w[1].t_s - w[0].t_s - setting.dt_s).abs() > 0.25 * setting.dt_s)
+    {
+        return Err(ExperimentError::Parameter {
+            name: format!("subject {} {} trial {}", t.subject, condition.name, t.trial),
+            message: format!(
+                "rows {:.3} s apart at t = {:.3} s, the cycle is {} s: the fit needs every cycle (a run's traces with --trace-every 1, or a recorded session)",
+                w[1].t_s - w[0].t_s,
+                w[0].t_s,
+                setting.dt_s
+            ),
+        });
+    }
     let start = rows.first().map_or(setting.start, |r| r.pose);
     let errors = neutral_errors();
     let mut senses = Senses::new(
@@ -450,7 +395,10 @@ pub fn fit_subject(
     let mut best: Option<(f64, SubjectParams)> = None;
     for i in 0..=10 {
         let mut c = *prior;
-        c.reaction_time_s = 0.10 + 0.05 * f64::from(i);
+        c.reaction_time_s = (0.10 + 0.05 * f64::from(i)).clamp(
+            population.reaction_time_s.min,
+            population.reaction_time_s.max,
+        );
         pattern_search(&prepared, &mut c, &knobs, 4);
         let e = sse(&prepared, &c);
         if best.is_none_or(|(b, _)| e < b) {
@@ -459,7 +407,17 @@ pub fn fit_subject(
     }
     let mut s = best.map_or(*prior, |b| b.1);
     let t0 = s.reaction_time_s;
-    grid_delay(&prepared, &mut s, (t0 - 0.04).max(0.05), t0 + 0.04, 0.01);
+    let (lo, hi) = (
+        population.reaction_time_s.min,
+        population.reaction_time_s.max,
+    );
+    grid_delay(
+        &prepared,
+        &mut s,
+        (t0 - 0.04).max(lo),
+        (t0 + 0.04).min(hi),
+        0.01,
+    );
     pattern_search(&prepared, &mut s, &knobs, 7);
 
     let res = residuals(&prepared, &s);
@@ -481,7 +439,11 @@ pub fn fit_subject(
         set(&mut b, x - h);
         (sse(&prepared, &a) - 2.0 * best + sse(&prepared, &b)) / (h * h)
     };
-    if let Some(e) = se_of(curvature(&|p, v| p.reaction_time_s = v, t0, 0.02)) {
+    if let Some(e) = se_of(curvature(
+        &|p, v| p.reaction_time_s = v,
+        fitted.reaction_time_s,
+        0.02,
+    )) {
         se.insert(FITTED[0].to_string(), e);
     }
     for (i, (get, set, step, _)) in knobs.iter().enumerate() {
@@ -496,9 +458,10 @@ pub fn fit_subject(
         st.params.stick.fx_max.max(st.params.stick.fy_max)
     });
     let tau_n = s.motor_noise_tau_s.max(1e-3);
-    s.motor_noise = rms / stick * ((tau_n + HAND_TAU_S) / tau_n).sqrt();
+    s.motor_noise = (rms / stick * ((tau_n + HAND_TAU_S) / tau_n).sqrt())
+        .clamp(population.motor_noise.min, population.motor_noise.max);
     se.insert(
-        FITTED[5].to_string(),
+        FITTED[9].to_string(),
         s.motor_noise / (2.0 * n / inflate).sqrt(),
     );
     s.reaction_time_s = s.reaction_time_s.max(0.0);
@@ -586,6 +549,16 @@ pub fn use_population(
 ) -> Result<u32, ExperimentError> {
     let text = cwa_sim::files::read_text(file)?;
     let p = PopulationFile::parse(&text, &file.display().to_string())?;
+    for f in &p.subject {
+        protocol
+            .file
+            .driver
+            .check(&f.params)
+            .map_err(|m| ExperimentError::Parameter {
+                name: format!("{}: subject {}", file.display(), f.subject),
+                message: format!("{m} (the protocol's [driver] range)"),
+            })?;
+    }
     let n = u32::try_from(p.subject.len()).unwrap_or(u32::MAX);
     protocol.fitted = Some(p.params());
     Ok(n)

@@ -18,12 +18,12 @@
 //!   `report.md`; [`analyze`]: all of them from a run's folder;
 //! - [`traces_file`]: `traces.parquet`, every trial's trace, one row group
 //!   per trial;
-//! - [`merge`]: the parts of a sharded run (`--shard K/N`) joined into
-//!   one run's files, byte for byte;
+//! - [`shard`] and [`merge`]: a run's parts (`--shard K/N`) and their
+//!   joining into one run's files, byte for byte;
 //! - [`sweep`]: a parameter study (β) over the virtual drivers;
 //! - [`fit`] and [`recordings`]: drivers identified from recorded trials
 //!   (least squares on the stick), for `run --population`;
-//! - [`thesis_data`], [`findings`] (listed in `finding_list`),
+//! - [`thesis_data`], [`findings`] (listed in [`finding_list`]),
 //!   [`finding_stat`], [`bootstrap`] and
 //!   [`against_thesis`]: the thesis's numbers (Tables 5.1–5.4, section
 //!   3.8), its findings, and a run measured against them (`thesis.md`).
@@ -35,7 +35,7 @@ pub mod bootstrap;
 mod error;
 pub mod figures;
 pub mod filing;
-mod finding_list;
+pub mod finding_list;
 pub mod finding_stat;
 pub mod findings;
 pub mod fit;
@@ -51,6 +51,7 @@ pub mod run;
 pub mod run_files;
 pub mod scene_file;
 pub mod seeds;
+pub mod shard;
 pub mod stats;
 pub mod sweep;
 pub mod thesis_data;

@@ -4,7 +4,7 @@
 //!
 //! A part's folder holds its trials' rows of `trials.csv` and row groups of
 //! `traces.parquet` (a contiguous block of the plan,
-//! [`crate::run::Shard::range`]), the whole run's `manifest.json` and
+//! [`crate::shard::Shard::range`]), the whole run's `manifest.json` and
 //! `scene.json`, and `shard.json` (`{"k": K, "n": N, "trials": …,
 //! "traces": …}`). The merge checks that the parts are of one run (their
 //! manifests, which hold the program's version, the protocol, the seed,
@@ -15,34 +15,10 @@
 //! `manifest.json` and `scene.json`, each atomically.
 
 use crate::error::{io_err, ExperimentError};
-use crate::run::Shard;
 use crate::run_files::{MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
+use crate::shard::{ShardFile, SHARD_JSON};
 use crate::traces_file::{TracesReader, TracesWriter};
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// The file naming a part of a sharded run.
-pub const SHARD_JSON: &str = "shard.json";
-
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ShardFile {
-    k: u32,
-    n: u32,
-    trials: usize,
-    traces: bool,
-}
-
-/// The text of `shard.json` for part `shard` of `trials` trials.
-pub fn shard_json(shard: Shard, trials: usize, traces: bool) -> String {
-    serde_json::to_string_pretty(&ShardFile {
-        k: shard.k,
-        n: shard.n,
-        trials,
-        traces,
-    })
-    .unwrap_or_default()
-}
 
 fn bad(dir: &Path, message: String) -> ExperimentError {
     ExperimentError::Parameter {
@@ -61,6 +37,13 @@ fn first_difference(a: &str, b: &str) -> String {
             .map_or("its layout".into(), |(k, _)| k.clone()),
         _ => "it is not JSON".into(),
     }
+}
+
+fn remove_stale(f: &Path) -> Result<(), ExperimentError> {
+    if f.exists() {
+        std::fs::remove_file(f).map_err(io_err(f))?;
+    }
+    Ok(())
 }
 
 /// Joins the parts in `parts` (folders, any order) into `out` (see the
@@ -127,12 +110,18 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
     let mut trials = 0;
     for (s, dir, _, _) in &found {
         let text = cwa_sim::files::read_text(&dir.join(TRIALS_CSV))?;
-        let mut lines = text.split_inclusive('\n');
+        let mut lines = text.lines();
         let header = lines.next().unwrap_or_default();
         if csv.is_empty() {
             csv.push_str(header);
+            csv.push('\n');
+        } else if !csv.starts_with(&format!("{header}\n")) {
+            return Err(bad(
+                dir,
+                "its trials.csv header differs from the first part's".into(),
+            ));
         }
-        let rows: Vec<&str> = lines.collect();
+        let rows: Vec<&str> = lines.filter(|l| !l.trim().is_empty()).collect();
         if rows.len() != s.trials {
             return Err(bad(
                 dir,
@@ -144,48 +133,40 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
             ));
         }
         trials += rows.len();
-        rows.iter().for_each(|r| csv.push_str(r));
+        for r in rows {
+            csv.push_str(r);
+            csv.push('\n');
+        }
     }
     if traces {
         let target = out.join(TRACES_PARQUET);
         let partial = out.join(format!("{TRACES_PARQUET}.partial"));
         let mut w = TracesWriter::create(&partial)?;
-        for (_, dir, _, _) in &found {
+        for (s, dir, _, _) in &found {
             let r = TracesReader::open(&dir.join(TRACES_PARQUET))?;
+            if r.row_groups() != s.trials {
+                return Err(bad(
+                    dir,
+                    format!(
+                        "traces.parquet has {} trials, shard.json says {}",
+                        r.row_groups(),
+                        s.trials
+                    ),
+                ));
+            }
             for i in 0..r.row_groups() {
                 w.append_row_group(&r.row_group(i))?;
             }
         }
         w.finish()?;
         std::fs::rename(&partial, &target).map_err(io_err(&target))?;
+    } else {
+        remove_stale(&out.join(TRACES_PARQUET))?;
     }
+    // The merged folder is a whole run, not a part.
+    remove_stale(&out.join(SHARD_JSON))?;
     cwa_sim::files::write_atomic(&out.join(SCENE_JSON), first_scene.as_bytes())?;
     cwa_sim::files::write_atomic(&out.join(MANIFEST_JSON), first_manifest.as_bytes())?;
     cwa_sim::files::write_atomic(&out.join(TRIALS_CSV), csv.as_bytes())?;
     Ok(trials)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shards_split_the_plan_into_contiguous_disjoint_blocks() {
-        for total in [0usize, 1, 7, 20, 101] {
-            for n in 1..=9u32 {
-                let mut next = 0;
-                for k in 1..=n {
-                    let r = Shard { k, n }.range(total);
-                    assert_eq!(r.start, next, "{k}/{n} of {total}");
-                    next = r.end;
-                }
-                assert_eq!(next, total, "n = {n}");
-            }
-        }
-        assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
-        for bad in ["0/3", "4/3", "3", "a/b", "1/0", "1/10001"] {
-            let e = Shard::parse(bad).unwrap_err().to_string();
-            assert!(e.contains("--shard"), "{bad}: {e}");
-        }
-    }
 }

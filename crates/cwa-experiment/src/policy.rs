@@ -29,8 +29,9 @@
 //!   `avoid_lead_m` before it until it is behind the chair, the wanted
 //!   offset `e* = e_o ∓ (r_o + w/2 + clearance_aim_m + caution_sd·σ_e)` on
 //!   the side away from it, pushed with the subject's calibration of the
-//!   spring, `calibration · P e*/β` (eq. 3.24 inverted), besides the
-//!   correction;
+//!   spring, `calibration · P e*/β + sign(e*) · dead band` (eq. 3.24
+//!   inverted; `e*` never crosses the path: 0 when the obstacle is already
+//!   clear), besides the correction;
 //! - **the force it does not expect** (every intent): the subject keeps a
 //!   model `F̂_y = ĝ ê` of the sideways force that comes with its own
 //!   offset (recursive least squares with forgetting 0.98 per percept,

@@ -93,6 +93,21 @@ macro_rules! population {
                 Ok(())
             }
 
+            /// Checks that every parameter of `s` lies in this population's
+            /// `[min, max]`; the error names the field.
+            pub fn check(&self, s: &SubjectParams) -> Result<(), String> {
+                $(
+                    let v = s.$name;
+                    if !(v.is_finite() && (self.$name.min..=self.$name.max).contains(&v)) {
+                        return Err(format!(
+                            "{} = {v} is outside {}–{}",
+                            stringify!($name), self.$name.min, self.$name.max
+                        ));
+                    }
+                )*
+                Ok(())
+            }
+
             /// The subject with every parameter at its mean.
             pub fn means(&self) -> SubjectParams {
                 SubjectParams { $( $name: self.$name.mean, )* }
@@ -117,7 +132,8 @@ population! {
     /// Correlation time of the motor noise, s.
     motor_noise_tau_s = (0.4, 0.1, 0.1, 1.5),
     /// Drop of the motor noise per trial already driven (practice):
-    /// the noise of trial `k` (1-based) is scaled by `exp(−learning·(k − 1))`.
+    /// the noise of the subject's `k`-th trial (1-based, over all
+    /// conditions, in the order driven) is scaled by `exp(−learning·(k − 1))`.
     learning = (0.08, 0.04, 0.0, 0.4),
     /// Preferred forward stick, as a fraction of full stick.
     preferred_speed = (0.6, 0.1, 0.3, 1.0),
@@ -273,6 +289,18 @@ mod tests {
                 (ez.odometry_scale, ez.force_scale)
             );
         }
+    }
+
+    #[test]
+    fn a_subject_outside_the_ranges_is_refused_naming_the_field() {
+        let pop = Population::default();
+        let mut s = pop.means();
+        assert_eq!(pop.check(&s), Ok(()));
+        s.uncertainty_scale_m = 0.0;
+        let e = pop.check(&s).unwrap_err();
+        assert!(e.starts_with("uncertainty_scale_m = 0 is outside 0.3"), "{e}");
+        s.uncertainty_scale_m = f64::NAN;
+        assert!(pop.check(&s).is_err());
     }
 
     #[test]

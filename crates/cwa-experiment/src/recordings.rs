@@ -4,17 +4,89 @@
 //! and virtual subjects' trials run in memory.
 
 use crate::error::ExperimentError;
-use crate::fit::{FitRow, RecordedTrial, FIT_COLUMNS};
 use crate::metrics::Monitor;
+use crate::percept::Motion;
 use crate::population::SubjectParams;
 use crate::protocol::{PlannedTrial, Protocol};
 use crate::seeds::trial_seed;
 use crate::trial::{monitor_spec, TrialBench};
 use crate::virtual_driver::VirtualDriver;
+use cwa_control::Pose2;
 use cwa_sim::{SimError, TraceRow, TraceSink};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
+
+/// One row of a recorded trial: what the fit reads of a trace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// The chair's pose.
+    pub pose: Pose2,
+    /// The commanded speed and turn rate and the stick's force this cycle.
+    pub motion: Motion,
+    /// The stick given, N.
+    pub stick: [f64; 2],
+}
+
+/// The columns of a trace the fit reads, in [`FitRow`]'s order.
+pub const FIT_COLUMNS: [&str; 10] = [
+    "t_s",
+    "x_m",
+    "y_m",
+    "heading_rad",
+    "v_mps",
+    "omega_radps",
+    "f_fb_x",
+    "f_fb_y",
+    "fx",
+    "fy",
+];
+
+impl FitRow {
+    /// The row of a trace row.
+    pub fn of(r: &cwa_sim::TraceRow) -> Self {
+        Self {
+            t_s: r.t_s,
+            pose: Pose2::new(r.x_m, r.y_m, r.heading_rad),
+            motion: Motion {
+                v_mps: r.v_mps,
+                omega_radps: r.omega_radps,
+                f_fb_in_chair: r.f_fb_in_chair,
+            },
+            stick: [r.fx, r.fy],
+        }
+    }
+
+    /// The row of values read in [`FIT_COLUMNS`] order.
+    pub fn of_columns(v: &[f64]) -> Option<Self> {
+        let [t, x, y, h, vv, w, fbx, fby, fx, fy] = v.try_into().ok()?;
+        Some(Self {
+            t_s: t,
+            pose: Pose2::new(x, y, h),
+            motion: Motion {
+                v_mps: vv,
+                omega_radps: w,
+                f_fb_in_chair: [fbx, fby],
+            },
+            stick: [fx, fy],
+        })
+    }
+}
+
+/// A recorded trial: whose, in which condition, and its rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedTrial {
+    /// The subject, from 1.
+    pub subject: u32,
+    /// The condition's index in the protocol.
+    pub condition: usize,
+    /// The trial's number in its condition, from 1.
+    pub trial: u32,
+    /// The rows, in time order.
+    pub rows: Vec<FitRow>,
+}
 
 /// The subject, condition name and trial of a name `sNNN-COND-tNN`
 /// (with any extension).
@@ -217,7 +289,7 @@ pub fn virtual_trial(
         condition,
         protocol.file.intent,
         setting,
-        planned.trial,
+        planned.sequence,
         tseed ^ 0x6D6F_746F_725F_6E6F,
     );
     struct Sink(Monitor, Vec<FitRow>);

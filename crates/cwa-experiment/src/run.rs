@@ -7,6 +7,7 @@ use crate::population::{Population, SubjectParams};
 use crate::protocol::{PlannedTrial, Protocol, ProtocolFile};
 use crate::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
 use crate::seeds::subject_seed;
+pub use crate::shard::Shard;
 use crate::traces_file::{encode_trial, TracesWriter, TrialKey};
 use crate::trial::{run_trial, TrialBench, TrialResult};
 use crate::trials_table::{trials_csv_of, TrialRow};
@@ -116,46 +117,6 @@ pub fn run_protocol(
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ExperimentError> {
     run_part(protocol, opts, Shard::WHOLE, traces, progress)
-}
-
-/// One of `n` disjoint parts of a run (`--shard k/n`): the `k`-th
-/// contiguous block of the plan, `[⌊(k−1)·T/n⌋, ⌊k·T/n⌋)` of its `T`
-/// trials. Every trial keeps its own seed, so the parts together are the
-/// whole run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    /// Which part, from 1.
-    pub k: u32,
-    /// Of how many.
-    pub n: u32,
-}
-
-impl Shard {
-    /// The whole run.
-    pub const WHOLE: Shard = Shard { k: 1, n: 1 };
-
-    /// Parses `K/N` (1 ≤ K ≤ N ≤ 10 000).
-    pub fn parse(text: &str) -> Result<Self, ExperimentError> {
-        let bad = || ExperimentError::Parameter {
-            name: "--shard".into(),
-            message: format!("must be K/N with 1 ≤ K ≤ N ≤ 10000, got {text:?}"),
-        };
-        let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let (k, n): (u32, u32) = (
-            k.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
-        if !(1..=n).contains(&k) || n > 10_000 {
-            return Err(bad());
-        }
-        Ok(Self { k, n })
-    }
-
-    /// The plan indices of this part among `total` trials.
-    pub fn range(self, total: usize) -> std::ops::Range<usize> {
-        let part = |i: u32| (i as usize * total) / self.n.max(1) as usize;
-        part(self.k - 1)..part(self.k)
-    }
 }
 
 /// Runs part `shard` of the run (see [`run_protocol`]; the subjects are
@@ -360,13 +321,13 @@ pub fn run_part_into(
     let total = plan(protocol, opts.subjects).len();
     let manifest = manifest_of(protocol, protocol_file, opts, total, &out.subjects)?;
     cwa_sim::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
-    let shard_file = dir.join(crate::merge::SHARD_JSON);
+    let shard_file = dir.join(crate::shard::SHARD_JSON);
     if shard == Shard::WHOLE {
         if shard_file.exists() {
             std::fs::remove_file(&shard_file).map_err(io_err(&shard_file))?;
         }
     } else {
-        let text = crate::merge::shard_json(shard, out.trials.len(), traces);
+        let text = crate::shard::shard_json(shard, out.trials.len(), traces);
         cwa_sim::files::write_atomic(&shard_file, text.as_bytes())?;
     }
     cwa_sim::files::write_atomic(

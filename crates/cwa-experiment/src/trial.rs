@@ -205,7 +205,7 @@ pub fn run_trial(
         condition,
         protocol.file.intent,
         setting,
-        planned.trial,
+        planned.sequence,
         tseed ^ 0x6D6F_746F_725F_6E6F,
     );
     let mut sink = TrialSink {

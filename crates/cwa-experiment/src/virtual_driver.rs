@@ -14,7 +14,8 @@
 //!    delay line), and the policy decides the intended stick; every cycle
 //!    the hand aims at that intent plus motor noise (an Ornstein–Uhlenbeck
 //!    process per axis, SD `motor_noise · full stick`, time constant
-//!    `motor_noise_tau_s`, scaled by `exp(−learning·(trial − 1))`) plus the
+//!    `motor_noise_tau_s`, scaled by `exp(−learning·(k − 1))` in the
+//!    subject's `k`-th trial of the session) plus the
 //!    hand's yield `compliance · F` to the force it feels now; the stick
 //!    follows that aim through the hand's lag [`HAND_TAU_S`] and is clipped
 //!    to full stick. An intent of exactly `[0, 0]` lets go: the stick reads
@@ -70,8 +71,8 @@ pub struct Setting {
 impl Setting {
     /// What the subject is told before the trial: the route, the obstacle's
     /// place and the start's gap to it with the memory errors of `errors`
-    /// (SD `memory_sd_m`), and its own models' errors. The same in every
-    /// condition.
+    /// (SD `memory_sd_m` along the path, half that across it), and its own
+    /// models' errors. The same in every condition.
     pub fn knowledge(
         &self,
         intent: Intent,
@@ -141,7 +142,8 @@ pub struct Mind {
 
 impl Mind {
     /// The mind of a subject with parameters `subject` who knows
-    /// `knowledge`, in its trial numbered `trial` (from 1; practice lowers
+    /// `knowledge`, in the `trial`-th trial it drives (from 1, counted over
+    /// all conditions; practice lowers
     /// the motor noise), cycles `dt_s` long, its motor noise seeded `seed`.
     pub fn new(
         knowledge: Knowledge,
@@ -247,7 +249,8 @@ pub struct VirtualDriver {
 impl VirtualDriver {
     /// A driver with `subject`'s parameters and this trial's `errors`, in
     /// `condition` (which only makes its senses), with `intent`, for the
-    /// trial numbered `trial` (from 1), its motor noise seeded by `seed`.
+    /// `trial`-th trial the subject drives (from 1, over all conditions),
+    /// its motor noise seeded by `seed`.
     pub fn new(
         subject: SubjectParams,
         errors: TrialErrors,

@@ -3,7 +3,8 @@
 //! against the plain statistic computed here.
 
 use cwa_experiment::against_thesis::{judge, thesis_csv, thesis_md, Verdict};
-use cwa_experiment::findings::{findings_of, Finding};
+use cwa_experiment::finding_list::findings_of;
+use cwa_experiment::findings::Finding;
 use cwa_experiment::metrics::Outcome;
 use cwa_experiment::thesis_data::ThesisData;
 use cwa_experiment::trials_table::TrialRow;

@@ -3,7 +3,8 @@
 //! against their ranges, the counts against the design, and the SD claims
 //! of sections 5.5.2–5.5.3 by the F-test.
 
-use cwa_experiment::findings::{findings, Comparison};
+use cwa_experiment::finding_list::findings;
+use cwa_experiment::findings::Comparison;
 use cwa_experiment::thesis_data::{ThesisData, THESIS_TOML};
 use cwa_study::stats::{ttest2, Summary, Tail, VarType};
 use cwa_study::vartest::vartest2;

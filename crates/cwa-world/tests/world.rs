@@ -346,10 +346,7 @@ proptest! {
         let want = world
             .obstacles()
             .iter()
-            .filter_map(|o| {
-                use parry2d_f64::query::RayCast;
-                o.shape.cast_ray(&o.pose, &ray, 6.0, true)
-            })
+            .filter_map(|o| o.shape.cast_ray(&o.pose, &ray, 6.0, true))
             .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))));
         prop_assert_eq!(world.ray_cast(p, dir, 6.0), want);
     }

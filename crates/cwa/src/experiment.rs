@@ -1,4 +1,4 @@
-//! `cwa experiment run|analyze|serve|sweep`: the user studies (see the
+//! `cwa experiment run|analyze|sweep|serve|fit|merge`: the user studies (see the
 //! `cwa-experiment` crate).
 
 use anyhow::{Context, Result};
@@ -12,7 +12,7 @@ use std::path::PathBuf;
 #[derive(Subcommand)]
 pub enum ExperimentCommand {
     /// Run a protocol's trials with virtual drivers, in parallel on all cores, and write
-    /// DIR/trials.csv, DIR/trials/*.csv (each trial's trace), DIR/manifest.json and
+    /// DIR/trials.csv, DIR/traces.parquet (every trial's trace), DIR/manifest.json and
     /// DIR/scene.json. The same seed gives byte-identical files whatever --jobs.
     Run(RunArgs),
     /// Analyse a run's directory: DIR/stats.csv (metric,condition,n,mean,sd,min,max),
@@ -102,7 +102,7 @@ pub struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Do not write the per-trial traces (trials.csv, manifest and scene only).
+    /// Do not write the traces (trials.csv, manifest and scene only).
     #[arg(long)]
     pub no_traces: bool,
     /// Run only part K of N of the plan (e.g. 3/8, a batch array job); join the parts with
@@ -178,7 +178,7 @@ fn run(a: &RunArgs) -> Result<()> {
     );
     say!("  trials:   {}", a.out.join("trials.csv").display());
     if !a.no_traces {
-        say!("  traces:   {}", a.out.join("trials").display());
+        say!("  traces:   {}", a.out.join("traces.parquet").display());
     }
     say!("  manifest: {}", a.out.join("manifest.json").display());
     Ok(())

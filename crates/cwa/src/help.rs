@@ -37,7 +37,9 @@ VIRTUAL DRIVERS
 FILES
   run:     DIR/trials.csv (protocol,condition,subject,trial,seed,travel_time_s,parallel_move,
            normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,
-           outcome), DIR/trials/sNNN-COND-tNN.csv (traces), DIR/manifest.json, DIR/scene.json
+           outcome,cycles), DIR/traces.parquet (every 10th cycle; --trace-every), DIR/manifest.json,
+           DIR/scene.json; with --shard K/N also DIR/shard.json (merge joins the parts)
+  fit:     population.toml ([[subject]] params and se), for run --population
   analyze: DIR/stats.csv, DIR/ttests.csv, DIR/*.png, DIR/report.md
 "
     .to_string()

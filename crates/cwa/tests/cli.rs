@@ -1552,12 +1552,42 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let (run, pop) = (dir.join("run"), dir.join("population.toml"));
+    // The default traces are thinned (10 Hz): the fit refuses them, naming
+    // the trial and saying what it needs.
+    let thin = dir.join("thin");
     ok(&[
         "experiment".as_ref(),
         "run".as_ref(),
         small.as_ref(),
         "--seed".as_ref(),
         "3".as_ref(),
+        "--out".as_ref(),
+        thin.as_ref(),
+    ]);
+    let o = cwa()
+        .args(["experiment", "fit"])
+        .arg(&thin)
+        .arg("--protocol")
+        .arg(&small)
+        .arg("--out")
+        .arg(dir.join("no.toml"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("Ty4 trial 1") && e.contains("--trace-every 1"),
+        "{e}"
+    );
+    assert!(!dir.join("no.toml").exists());
+    ok(&[
+        "experiment".as_ref(),
+        "run".as_ref(),
+        small.as_ref(),
+        "--seed".as_ref(),
+        "3".as_ref(),
+        "--trace-every".as_ref(),
+        "1".as_ref(),
         "--out".as_ref(),
         run.as_ref(),
     ]);

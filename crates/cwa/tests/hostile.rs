@@ -867,8 +867,14 @@ fn an_oversized_websocket_frame_gets_an_error_before_the_close() {
         r#"{"type":"hello","version":2,"role":"drive-if-free"}"#.into(),
     ))
     .unwrap();
-    let welcome = ws.read().unwrap();
-    assert!(welcome.to_text().unwrap().contains("welcome"), "{welcome}");
+    // The first text message (a ping may come first on a loaded machine).
+    let welcome = loop {
+        match ws.read().unwrap() {
+            tungstenite::Message::Text(t) => break t,
+            _ => continue,
+        }
+    };
+    assert!(welcome.contains("welcome"), "{welcome}");
     let big = format!(
         "{{\"type\":\"stick\",\"seq\":1,\"fx\":0,\"fy\":0,\"pad\":\"{}\"}}",
         "x".repeat(70 * 1024)
