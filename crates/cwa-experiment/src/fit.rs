@@ -71,6 +71,10 @@ pub struct FittedSubject {
     pub subject: u32,
     /// Trials fitted.
     pub trials: usize,
+    /// Trials left out: those of conditions without vision (see
+    /// [`fit_all`]).
+    #[serde(default)]
+    pub left_out_blind: usize,
     /// Rows fitted.
     pub rows: usize,
     /// RMS of the stick residual, N.
@@ -472,11 +476,18 @@ pub fn fit_subject(
         rms_residual_n: rms,
         params: s,
         se,
+        left_out_blind: 0,
     })
 }
 
 /// Fits every subject of `trials` (grouped by subject, in order) with the
-/// protocol's population's means as the prior.
+/// protocol's population's means as the prior. Trials of conditions
+/// without vision are left out (and counted): the replay gives the senses
+/// no perception errors, and a blind trial's dead-reckoning errors grow
+/// with the distance driven, so its replayed percepts are not the
+/// subject's (with a blind driver's true parameters the replay's residual
+/// was 3.6 N RMS against 0.3–0.4 N with vision). A subject with no trial
+/// with vision is refused.
 pub fn fit_all(
     protocol: &Protocol,
     trials: &[RecordedTrial],
@@ -484,14 +495,33 @@ pub fn fit_all(
     let bench = TrialBench::new(protocol, None)?;
     let pop = protocol.file.driver;
     let prior = pop.means();
-    let mut by: BTreeMap<u32, Vec<RecordedTrial>> = BTreeMap::new();
+    let mut by: BTreeMap<u32, (Vec<RecordedTrial>, usize)> = BTreeMap::new();
     for t in trials {
-        by.entry(t.subject).or_default().push(t.clone());
+        let e = by.entry(t.subject).or_default();
+        let seeing = protocol
+            .conditions()
+            .get(t.condition)
+            .is_some_and(|c| c.vision);
+        if seeing {
+            e.0.push(t.clone());
+        } else {
+            e.1 += 1;
+        }
     }
-    let subject = by
-        .iter()
-        .map(|(s, ts)| fit_subject(protocol, &bench, *s, ts, &prior, &pop))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut subject = Vec::new();
+    for (s, (ts, blind)) in &by {
+        if ts.is_empty() {
+            return Err(ExperimentError::Parameter {
+                name: format!("subject {s}"),
+                message: format!(
+                    "{blind} recorded trials, none in a condition with vision: the fit replays what the subject saw (a blind trial's dead-reckoning errors are unknown)"
+                ),
+            });
+        }
+        let mut f = fit_subject(protocol, &bench, *s, ts, &prior, &pop)?;
+        f.left_out_blind = *blind;
+        subject.push(f);
+    }
     Ok(PopulationFile {
         protocol: protocol.file.name.clone(),
         method: "least squares on the stick by open-loop replay (cwa experiment fit)".into(),

@@ -298,7 +298,10 @@ mod tests {
         assert_eq!(pop.check(&s), Ok(()));
         s.uncertainty_scale_m = 0.0;
         let e = pop.check(&s).unwrap_err();
-        assert!(e.starts_with("uncertainty_scale_m = 0 is outside 0.3"), "{e}");
+        assert!(
+            e.starts_with("uncertainty_scale_m = 0 is outside 0.3"),
+            "{e}"
+        );
         s.uncertainty_scale_m = f64::NAN;
         assert!(pop.check(&s).is_err());
     }

@@ -8,13 +8,9 @@ use crate::metrics::Monitor;
 use crate::percept::Motion;
 use crate::population::SubjectParams;
 use crate::protocol::{PlannedTrial, Protocol};
-use crate::seeds::trial_seed;
-use crate::trial::{monitor_spec, TrialBench};
-use crate::virtual_driver::VirtualDriver;
+use crate::trial::{monitor_spec, trial_driver, TrialBench};
 use cwa_control::Pose2;
 use cwa_sim::{SimError, TraceRow, TraceSink};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
 
 /// One row of a recorded trial: what the fit reads of a trace.
@@ -268,30 +264,9 @@ pub fn virtual_trial(
     planned: &PlannedTrial,
     seed: u64,
 ) -> Result<RecordedTrial, ExperimentError> {
-    let c = planned.condition;
-    let (Some(scenario), Some(setting), Some(condition)) = (
-        bench.scenario(c),
-        bench.setting(c),
-        protocol.conditions().get(c),
-    ) else {
-        return Err(ExperimentError::Parameter {
-            name: "condition".into(),
-            message: format!("no condition {c} in the protocol"),
-        });
-    };
-    let tseed = trial_seed(seed, planned.subject, c, planned.trial);
-    let errors = subject.trial_errors(&mut ChaCha8Rng::seed_from_u64(tseed));
-    let world = setting.world.clone();
-    let dt = setting.dt_s;
-    let mut driver = VirtualDriver::new(
-        *subject,
-        errors,
-        condition,
-        protocol.file.intent,
-        setting,
-        planned.sequence,
-        tseed ^ 0x6D6F_746F_725F_6E6F,
-    );
+    let (scenario, _, mut driver) = trial_driver(protocol, bench, subject, planned, seed)?;
+    let world = bench.world();
+    let dt = scenario.sim().dt_s;
     struct Sink(Monitor, Vec<FitRow>);
     impl TraceSink for Sink {
         fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
@@ -310,7 +285,7 @@ pub fn virtual_trial(
     cwa_sim::run_driven(scenario, &mut driver, &mut sink)?;
     Ok(RecordedTrial {
         subject: planned.subject,
-        condition: c,
+        condition: planned.condition,
         trial: planned.trial,
         rows: sink.1,
     })

@@ -95,6 +95,11 @@ impl TrialBench {
         self.scenarios.get(i)
     }
 
+    /// The world all conditions share.
+    pub fn world(&self) -> std::sync::Arc<cwa_world::World> {
+        self.world.clone()
+    }
+
     /// What the driver of condition `i`'s trials is told and drives in.
     pub fn setting(&self, i: usize) -> Option<Setting> {
         let scenario = self.scenarios.get(i)?;
@@ -170,6 +175,42 @@ pub fn measure_recording(
     Ok((sink.monitor.metrics(), sink.monitor.rows(), csv, outcome))
 }
 
+/// The scenario, seed and virtual driver of `planned` (a trial of
+/// `protocol`) for a subject with `subject` parameters in a run seeded
+/// `seed`: the trial's perception errors drawn from its own seed, its
+/// motor noise from another derived from it.
+pub fn trial_driver<'b>(
+    protocol: &Protocol,
+    bench: &'b TrialBench,
+    subject: &SubjectParams,
+    planned: &PlannedTrial,
+    seed: u64,
+) -> Result<(&'b Scenario, u64, VirtualDriver), ExperimentError> {
+    let c = planned.condition;
+    let (Some(scenario), Some(setting), Some(condition)) = (
+        bench.scenarios.get(c),
+        bench.setting(c),
+        protocol.conditions().get(c),
+    ) else {
+        return Err(ExperimentError::Parameter {
+            name: "condition".into(),
+            message: format!("no condition {c} in the protocol"),
+        });
+    };
+    let tseed = trial_seed(seed, planned.subject, c, planned.trial);
+    let errors = subject.trial_errors(&mut ChaCha8Rng::seed_from_u64(tseed));
+    let driver = VirtualDriver::new(
+        *subject,
+        errors,
+        condition,
+        protocol.file.intent,
+        setting,
+        planned.sequence,
+        tseed ^ 0x6D6F_746F_725F_6E6F,
+    );
+    Ok((scenario, tseed, driver))
+}
+
 /// Runs one planned trial of `protocol` for a subject with `subject`
 /// parameters, in a run seeded `seed`. With `trace_every = Some(k)`, the
 /// trace (every `k`-th cycle's row from the first, and the last, column by
@@ -182,32 +223,7 @@ pub fn run_trial(
     seed: u64,
     trace_every: Option<u32>,
 ) -> Result<(TrialResult, Option<TraceColumns>), ExperimentError> {
-    let c = planned.condition;
-    let (Some(scenario), Some(condition)) = (bench.scenarios.get(c), protocol.conditions().get(c))
-    else {
-        return Err(ExperimentError::Parameter {
-            name: "condition".into(),
-            message: format!("no condition {c} in the protocol"),
-        });
-    };
-    let tseed = trial_seed(seed, planned.subject, c, planned.trial);
-    let mut rng = ChaCha8Rng::seed_from_u64(tseed);
-    let errors = subject.trial_errors(&mut rng);
-    let Some(setting) = bench.setting(c) else {
-        return Err(ExperimentError::Parameter {
-            name: "condition".into(),
-            message: format!("no condition {c} in the protocol"),
-        });
-    };
-    let mut driver = VirtualDriver::new(
-        *subject,
-        errors,
-        condition,
-        protocol.file.intent,
-        setting,
-        planned.sequence,
-        tseed ^ 0x6D6F_746F_725F_6E6F,
-    );
+    let (scenario, tseed, mut driver) = trial_driver(protocol, bench, subject, planned, seed)?;
     let mut sink = TrialSink {
         monitor: Monitor::new(monitor_spec(
             protocol,

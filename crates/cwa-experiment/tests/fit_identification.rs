@@ -140,11 +140,12 @@ fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Pa
 fn the_fit_recovers_known_drivers_from_live_recordings() {
     let p = protocol("case2-obstacle.toml");
     let bench = TrialBench::new(&p, None).unwrap();
-    // Subjects drawn with a seed the fitter was not written against, in the
-    // condition with both senses (force on the stick informs compliance).
-    let subjects = draw_subjects(&p, 2, 4242);
+    // Subjects drawn with a seed the fitter was not written against, in a
+    // condition it was not written on (Ty3: vision, no force on the stick,
+    // so compliance is not informed and must be said so).
+    let subjects = draw_subjects(&p, 2, 6161);
     let dir = temp("live");
-    let c = 3;
+    let c = 2;
     let handles: Vec<_> = subjects
         .iter()
         .enumerate()
@@ -188,7 +189,10 @@ fn the_fit_recovers_known_drivers_from_live_recordings() {
             (e.lateral_gain_per_m - s.lateral_gain_per_m).abs() <= 0.35 * s.lateral_gain_per_m,
             "lateral gain"
         );
-        assert!((e.compliance - s.compliance).abs() <= 0.35, "compliance");
+        assert!(
+            !fit.se.contains_key("compliance") && e.compliance == p.file.driver.compliance.mean,
+            "no force on the stick: compliance not informed, the prior kept"
+        );
         // The residual also holds what the model cannot explain (the live
         // link's timing, the trial's unknown perception biases): the noise
         // is over-estimated, by up to 2× plus 0.01.
@@ -206,20 +210,20 @@ fn a_fitted_driver_predicts_its_held_out_condition() {
     let p = protocol("case2-obstacle.toml");
     let bench = TrialBench::new(&p, None).unwrap();
     let prior = p.file.driver.means();
-    let subjects = draw_subjects(&p, 2, 9191);
+    let subjects = draw_subjects(&p, 2, 7373);
     let planned = |subject: u32, condition: usize, trial: u32| PlannedTrial {
         condition,
         subject,
         trial,
         sequence: trial,
     };
-    let (held_out, fitted_on) = (3usize, [2usize]);
+    let (held_out, fitted_on) = (2usize, [3usize]);
     for (i, s) in subjects.iter().enumerate() {
         let n = i as u32 + 1;
         let own: Vec<RecordedTrial> = fitted_on
             .iter()
             .flat_map(|&c| (1..=2).map(move |k| (c, k)))
-            .map(|(c, k)| virtual_trial(&p, &bench, s, &planned(n, c, k), 31).unwrap())
+            .map(|(c, k)| virtual_trial(&p, &bench, s, &planned(n, c, k), 47).unwrap())
             .collect();
         let fit = fit_subject(&p, &bench, n, &own, &prior, &p.file.driver).unwrap();
         let metrics = |params: &SubjectParams, seed: u64| {
@@ -233,7 +237,7 @@ fn a_fitted_driver_predicts_its_held_out_condition() {
                 })
                 .collect::<Vec<_>>()
         };
-        let truth = metrics(s, 31);
+        let truth = metrics(s, 47);
         let predicted = metrics(&fit.params, 5);
         let (tt, tp): (Vec<f64>, Vec<f64>) = (
             truth.iter().map(|x| x.0).collect(),
