@@ -42,7 +42,7 @@ use crate::population::{Population, SubjectParams, TrialErrors};
 use crate::protocol::Protocol;
 pub use crate::recordings::{FitRow, RecordedTrial, FIT_COLUMNS};
 use crate::trial::TrialBench;
-use crate::virtual_driver::{Mind, HAND_TAU_S, PERCEPTION_PERIOD_S};
+use crate::virtual_driver::{Mind, HAND_TAU_S};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -149,20 +149,6 @@ struct Prepared {
     sticks: Vec<[f64; 2]>,
 }
 
-fn neutral_errors() -> TrialErrors {
-    TrialErrors {
-        vision_along_m: 0.0,
-        vision_across_m: 0.0,
-        memory_along_m: 0.0,
-        memory_across_m: 0.0,
-        odometry_scale: 1.0,
-        turn_scale: 1.0,
-        braking_scale: 1.0,
-        calibration_scale: 1.0,
-        force_scale: 1.0,
-    }
-}
-
 fn prepare(
     protocol: &Protocol,
     bench: &TrialBench,
@@ -206,7 +192,7 @@ fn prepare(
         });
     }
     let start = rows.first().map_or(setting.start, |r| r.pose);
-    let errors = neutral_errors();
+    let errors = TrialErrors::NONE;
     let mut senses = Senses::new(
         condition,
         prior,
@@ -219,18 +205,10 @@ fn prepare(
         setting.dt_s,
     );
     let (mut percepts, mut force_now, mut sticks, mut times) = (vec![], vec![], vec![], vec![]);
-    let mut next = t_start;
     let mut last: Option<Motion> = None;
     for r in rows {
         let t_rel = r.t_s - t_start;
-        senses.feel(last);
-        let p = (r.t_s + 1e-12 >= next).then(|| {
-            next = r.t_s + PERCEPTION_PERIOD_S;
-            let mut p = senses.perceive(t_rel, r.pose, last);
-            p.t_s = t_rel;
-            p
-        });
-        percepts.push(p);
+        percepts.push(senses.step(t_rel, r.pose, last));
         force_now.push(senses.force_now());
         let clean = |v: f64| if v.is_finite() { v } else { 0.0 };
         sticks.push([clean(r.stick[0]), clean(r.stick[1])]);
@@ -280,56 +258,28 @@ type Knob = (
     (f64, f64),
 );
 
+/// A knob of `pop`'s field `$f`, its first step `$step`.
+macro_rules! knob {
+    ($pop:ident, $f:ident, $step:expr) => {
+        (
+            |s: &SubjectParams| s.$f,
+            |s: &mut SubjectParams, v| s.$f = v,
+            $step,
+            ($pop.$f.min, $pop.$f.max),
+        )
+    };
+}
+
 fn knobs(pop: &Population) -> [Knob; 8] {
     [
-        (
-            |s| s.preferred_speed,
-            |s, v| s.preferred_speed = v,
-            0.08,
-            (pop.preferred_speed.min, pop.preferred_speed.max),
-        ),
-        (
-            |s| s.lateral_gain_per_m,
-            |s, v| s.lateral_gain_per_m = v,
-            8.0,
-            (pop.lateral_gain_per_m.min, pop.lateral_gain_per_m.max),
-        ),
-        (
-            |s| s.lateral_damping_s,
-            |s, v| s.lateral_damping_s = v,
-            0.15,
-            (pop.lateral_damping_s.min, pop.lateral_damping_s.max),
-        ),
-        (
-            |s| s.compliance,
-            |s, v| s.compliance = v,
-            0.3,
-            (pop.compliance.min, pop.compliance.max),
-        ),
-        (
-            |s| s.clearance_aim_m,
-            |s, v| s.clearance_aim_m = v,
-            0.1,
-            (pop.clearance_aim_m.min, pop.clearance_aim_m.max),
-        ),
-        (
-            |s| s.avoid_lead_m,
-            |s, v| s.avoid_lead_m = v,
-            0.5,
-            (pop.avoid_lead_m.min, pop.avoid_lead_m.max),
-        ),
-        (
-            |s| s.lookahead_m,
-            |s, v| s.lookahead_m = v,
-            0.2,
-            (pop.lookahead_m.min, pop.lookahead_m.max),
-        ),
-        (
-            |s| s.caution_per_rad,
-            |s, v| s.caution_per_rad = v,
-            0.4,
-            (pop.caution_per_rad.min, pop.caution_per_rad.max),
-        ),
+        knob!(pop, preferred_speed, 0.08),
+        knob!(pop, lateral_gain_per_m, 8.0),
+        knob!(pop, lateral_damping_s, 0.15),
+        knob!(pop, compliance, 0.3),
+        knob!(pop, clearance_aim_m, 0.1),
+        knob!(pop, avoid_lead_m, 0.5),
+        knob!(pop, lookahead_m, 0.2),
+        knob!(pop, caution_per_rad, 0.4),
     ]
 }
 

@@ -5,6 +5,9 @@
 //!
 //! Every condition gives the same kinds of cue; a condition without a sense
 //! gives that cue with an infinite SD (no information) or a zero force:
+//! Every cycle they follow the chair; every [`PERCEPTION_PERIOD_S`] they
+//! make a percept ([`Senses::step`]).
+//!
 //! - *own motion* (every condition): the felt speed, and the distance
 //!   travelled by dead reckoning (the chair's motion integrated with the
 //!   trial's scale errors `odometry_scale`, `turn_scale`);
@@ -21,11 +24,14 @@
 
 use crate::population::{SubjectParams, TrialErrors};
 use crate::protocol::Condition;
-use cwa_control::Pose2;
+use cwa_control::{wrap_angle, Pose2};
 use cwa_path::{GuidePath, Vec2};
 use cwa_sim::Observation;
 use cwa_world::{Footprint, World};
 use std::sync::Arc;
+
+/// How often the driver perceives, s.
+pub const PERCEPTION_PERIOD_S: f64 = 0.05;
 
 /// Time constant of the force-feedback stick's motor: the force at the
 /// hand follows the commanded `F_FB` through this first-order lag, s.
@@ -185,15 +191,7 @@ pub struct Senses {
     odometer_m: f64,
     force: [f64; 2],
     force_gain: f64,
-}
-
-fn wrap(a: f64) -> f64 {
-    let r = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    if r.is_finite() {
-        r
-    } else {
-        0.0
-    }
+    next_perception_s: f64,
 }
 
 fn finite_or(v: f64, or: f64) -> f64 {
@@ -236,6 +234,7 @@ impl Senses {
             odometer_m: 0.0,
             force: [0.0, 0.0],
             force_gain: 1.0 - (-dt_s / STICK_FORCE_TAU_S).exp(),
+            next_perception_s: f64::NEG_INFINITY,
         }
     }
 
@@ -251,7 +250,7 @@ impl Senses {
         let th = p.heading_rad + 0.5 * e.turn_scale * w * dt;
         p.x_m += e.odometry_scale * v * dt * th.cos();
         p.y_m += e.odometry_scale * v * dt * th.sin();
-        p.heading_rad = wrap(p.heading_rad + e.turn_scale * w * dt);
+        p.heading_rad = wrap_angle(p.heading_rad + e.turn_scale * w * dt);
         self.odometer_m += e.odometry_scale * v.abs() * dt;
         if self.force_feedback {
             for i in 0..2 {
@@ -265,6 +264,18 @@ impl Senses {
         self.world
             .clearance(&self.footprint, pose.position_in_world(), pose.heading_rad)
             .min_m
+    }
+
+    /// One cycle at time `t_s`, the chair truly at `pose` after the last
+    /// cycle's `motion`: [`Senses::feel`], and a [`Senses::perceive`] every
+    /// [`PERCEPTION_PERIOD_S`] (from the first cycle).
+    pub fn step(&mut self, t_s: f64, pose: Pose2, motion: Option<Motion>) -> Option<Percept> {
+        self.feel(motion);
+        if t_s + 1e-12 < self.next_perception_s {
+            return None;
+        }
+        self.next_perception_s = t_s + PERCEPTION_PERIOD_S;
+        Some(self.perceive(t_s, pose, motion))
     }
 
     /// The percept at time `t_s` with the chair truly at `pose`, the last

@@ -3,7 +3,7 @@
 //! among its arguments (it only shapes the [`Percept`], see
 //! [`crate::percept`]).
 //!
-//! Every decision (each percept, [`crate::virtual_driver::PERCEPTION_PERIOD_S`]
+//! Every decision (each percept, [`crate::percept::PERCEPTION_PERIOD_S`]
 //! apart, acted on `reaction_time_s` after it was perceived) is a closed
 //! loop on perceived quantities, so wobble and overshoot come from the
 //! delay and the gains:
@@ -50,7 +50,7 @@
 use crate::percept::{Cue, ObstacleCue, Percept};
 use crate::population::SubjectParams;
 use crate::protocol::Intent;
-use cwa_control::{ChairLimits, EpcParams};
+use cwa_control::{wrap_angle, ChairLimits, EpcParams};
 use cwa_path::GuidePath;
 use cwa_world::{Footprint, ForceCurveParams};
 use std::sync::Arc;
@@ -129,10 +129,6 @@ impl PolicyState {
     pub fn stopped(&self) -> bool {
         self.stopped
     }
-}
-
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 /// The gap, m, at which `curve` gives the felt force `f` (its inverse by
@@ -236,7 +232,7 @@ pub fn policy(k: &Knowledge, s: &SubjectParams, p: &Percept, m: &mut PolicyState
         .position((near.s_m + lookahead).min(k.path.length_m()))
         + near.normal_in_world() * e_aim;
     let to = look - pos;
-    let alpha = wrap(to.y.atan2(to.x) - p.pose_est.heading_rad);
+    let alpha = wrap_angle(to.y.atan2(to.x) - p.pose_est.heading_rad);
     let l = to.norm().max(0.3);
     forward *= (1.0 - s.caution_per_rad * alpha.abs()).max(0.3);
     forward *= (p.clearance_m / CAUTION_CLEARANCE_M).clamp(CAUTION_FLOOR, 1.0);

@@ -239,6 +239,22 @@ pub struct TrialErrors {
     pub force_scale: f64,
 }
 
+impl TrialErrors {
+    /// No error: biases 0, scales 1 (what a replay assumes when the trial's
+    /// errors are unknown, [`crate::fit`]).
+    pub const NONE: TrialErrors = TrialErrors {
+        vision_along_m: 0.0,
+        vision_across_m: 0.0,
+        memory_along_m: 0.0,
+        memory_across_m: 0.0,
+        odometry_scale: 1.0,
+        turn_scale: 1.0,
+        braking_scale: 1.0,
+        calibration_scale: 1.0,
+        force_scale: 1.0,
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

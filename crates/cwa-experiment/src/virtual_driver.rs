@@ -35,8 +35,7 @@ use rand_distr::{Distribution, StandardNormal};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-/// How often the driver perceives, s.
-pub const PERCEPTION_PERIOD_S: f64 = 0.05;
+pub use crate::percept::PERCEPTION_PERIOD_S;
 
 /// Time constant of the hand and stick, s: the stick follows what the hand
 /// aims at through a first-order lag (it cannot jump).
@@ -243,7 +242,6 @@ impl Mind {
 pub struct VirtualDriver {
     senses: Senses,
     mind: Mind,
-    next_perception_s: f64,
 }
 
 impl VirtualDriver {
@@ -279,11 +277,14 @@ impl VirtualDriver {
             setting.start,
             setting.dt_s,
         );
-        Self {
-            senses,
-            mind,
-            next_perception_s: 0.0,
-        }
+        Self { senses, mind }
+    }
+
+    /// One cycle at time `t_s`, the chair at `pose` after the last cycle's
+    /// `motion`: the senses step, the mind acts. Returns the stick.
+    pub fn drive(&mut self, t_s: f64, pose: Pose2, motion: Option<Motion>) -> StickInput {
+        let percept = self.senses.step(t_s, pose, motion);
+        self.mind.act(t_s, percept, self.senses.force_now())
     }
 
     /// The mind (for checking that it acts on percepts alone).
@@ -294,14 +295,7 @@ impl VirtualDriver {
 
 impl Driver for VirtualDriver {
     fn stick(&mut self, obs: &Observation<'_>) -> StickInput {
-        let motion = Motion::of(obs);
-        self.senses.feel(motion);
-        let percept = (obs.t_s + 1e-12 >= self.next_perception_s).then(|| {
-            self.next_perception_s = obs.t_s + PERCEPTION_PERIOD_S;
-            self.senses.perceive(obs.t_s, obs.pose, motion)
-        });
-        let force_now = self.senses.force_now();
-        self.mind.act(obs.t_s, percept, force_now)
+        self.drive(obs.t_s, obs.pose, Motion::of(obs))
     }
 }
 

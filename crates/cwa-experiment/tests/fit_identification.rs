@@ -10,13 +10,13 @@
 //!     and shortest distance against the subject's own trials there.
 
 use cwa_experiment::fit::{fit_subject, RecordedTrial};
-use cwa_experiment::percept::{Motion, Senses};
+use cwa_experiment::percept::Motion;
 use cwa_experiment::population::SubjectParams;
 use cwa_experiment::protocol::PlannedTrial;
 use cwa_experiment::recordings::{load_trial, virtual_trial};
 use cwa_experiment::run::draw_subjects;
 use cwa_experiment::trial::TrialBench;
-use cwa_experiment::virtual_driver::{Mind, PERCEPTION_PERIOD_S};
+use cwa_experiment::virtual_driver::VirtualDriver;
 use cwa_experiment::Protocol;
 use cwa_runtime::live::{monotonic_ns, write_stick, LiveConfig, Shared};
 use rand::SeedableRng;
@@ -80,31 +80,20 @@ fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Pa
     let bench = TrialBench::new(p, None).unwrap();
     let setting = bench.setting(c).unwrap();
     let errors = s.trial_errors(&mut ChaCha8Rng::seed_from_u64(77 + u64::from(subject)));
-    let mut senses = Senses::new(
-        &p.conditions()[c],
-        &s,
-        errors,
-        setting.world.clone(),
-        setting.path.clone(),
-        setting.footprint,
-        setting.obstacle,
-        setting.start,
-        setting.dt_s,
-    );
-    let mut mind = Mind::new(
-        setting.knowledge(p.file.intent, &s, &errors),
+    let mut driver = VirtualDriver::new(
         s,
+        errors,
+        &p.conditions()[c],
+        p.file.intent,
+        setting.clone(),
         1,
-        0.01,
         u64::from(subject),
     );
-    mind.start_at(0.0);
     let done = Arc::new(AtomicBool::new(false));
     let feeder = {
         let (shared, done) = (shared.clone(), done.clone());
         std::thread::spawn(move || {
             let start = Instant::now();
-            let mut next_percept = 0.0;
             while !done.load(Ordering::Relaxed) && start.elapsed().as_secs_f64() < seconds + 5.0 {
                 let state = shared.latest();
                 let t = start.elapsed().as_secs_f64();
@@ -118,12 +107,7 @@ fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Pa
                         }),
                     )
                 });
-                senses.feel(motion);
-                let percept = (t >= next_percept).then(|| {
-                    next_percept = t + PERCEPTION_PERIOD_S;
-                    senses.perceive(t, pose, motion)
-                });
-                let stick = mind.act(t, percept, senses.force_now());
+                let stick = driver.drive(t, pose, motion);
                 write_stick(&shared.input, stick, monotonic_ns(), 1);
                 std::thread::sleep(Duration::from_millis(10));
             }
