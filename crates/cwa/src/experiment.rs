@@ -170,10 +170,14 @@ fn run(a: &RunArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     say!(
-        "{}: {} trials of {} subjects in {:.2} s",
+        "{}: {} trials of {} subjects{} in {:.2} s",
         protocol.file.name,
         out.trials.len(),
         subjects,
+        a.shard.as_ref().map_or(String::new(), |_| format!(
+            " (part {}/{})",
+            shard.k, shard.n
+        )),
         started.elapsed().as_secs_f64()
     );
     say!("  trials:   {}", a.out.join("trials.csv").display());
