@@ -39,6 +39,31 @@ fn first_difference(a: &str, b: &str) -> String {
     }
 }
 
+/// Writes the parts' row groups, in order, into `partial`.
+fn join_traces(
+    partial: &Path,
+    found: &[(ShardFile, &PathBuf, String, String)],
+) -> Result<(), ExperimentError> {
+    let mut w = TracesWriter::create(partial)?;
+    for (s, dir, _, _) in found {
+        let r = TracesReader::open(&dir.join(TRACES_PARQUET))?;
+        if r.row_groups() != s.trials {
+            return Err(bad(
+                dir,
+                format!(
+                    "traces.parquet has {} trials, shard.json says {}",
+                    r.row_groups(),
+                    s.trials
+                ),
+            ));
+        }
+        for i in 0..r.row_groups() {
+            w.append_row_group(&r.row_group(i))?;
+        }
+    }
+    w.finish()
+}
+
 fn remove_stale(f: &Path) -> Result<(), ExperimentError> {
     if f.exists() {
         std::fs::remove_file(f).map_err(io_err(f))?;
@@ -105,7 +130,6 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
     if found.len() as u32 != n {
         return Err(bad(out, format!("{} parts given of {n}", found.len())));
     }
-    std::fs::create_dir_all(out).map_err(io_err(out))?;
     let mut csv = String::new();
     let mut trials = 0;
     for (s, dir, _, _) in &found {
@@ -138,27 +162,14 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
             csv.push('\n');
         }
     }
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
     if traces {
         let target = out.join(TRACES_PARQUET);
         let partial = out.join(format!("{TRACES_PARQUET}.partial"));
-        let mut w = TracesWriter::create(&partial)?;
-        for (s, dir, _, _) in &found {
-            let r = TracesReader::open(&dir.join(TRACES_PARQUET))?;
-            if r.row_groups() != s.trials {
-                return Err(bad(
-                    dir,
-                    format!(
-                        "traces.parquet has {} trials, shard.json says {}",
-                        r.row_groups(),
-                        s.trials
-                    ),
-                ));
-            }
-            for i in 0..r.row_groups() {
-                w.append_row_group(&r.row_group(i))?;
-            }
-        }
-        w.finish()?;
+        // A part that fails half-way leaves nothing behind.
+        join_traces(&partial, &found).inspect_err(|_| {
+            let _ = std::fs::remove_file(&partial);
+        })?;
         std::fs::rename(&partial, &target).map_err(io_err(&target))?;
     } else {
         remove_stale(&out.join(TRACES_PARQUET))?;

@@ -352,5 +352,13 @@ fn merged_parts_are_byte_identical_to_one_run_and_other_runs_are_refused() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("missing or given twice"), "{e}");
+    // A part whose traces are not Parquet: refused, naming it, and no
+    // half-written file is left.
+    std::fs::write(parts[1].join("traces.parquet"), b"not parquet").unwrap();
+    let bad_out = dir.join("w");
+    let e = merge_parts(&bad_out, &parts).unwrap_err().to_string();
+    assert!(e.contains("part2") && e.contains("traces.parquet"), "{e}");
+    assert!(!bad_out.join("traces.parquet.partial").exists());
+    assert!(!bad_out.join("traces.parquet").exists());
     let _ = std::fs::remove_dir_all(dir);
 }
