@@ -358,6 +358,28 @@ async fn wait_first_state(
     Ok(())
 }
 
+/// The listener on `[::1]` at `http_addr`'s port when `http_addr` is on
+/// 127.0.0.1: a browser may take `localhost` to [::1], where another
+/// program could otherwise listen on the same port and be handed the
+/// page's token. `None` where IPv6 loopback does not exist (nothing can
+/// listen there either) or, with a warning, where the port is held.
+async fn ipv6_loopback_twin(http_addr: std::net::SocketAddr) -> Option<tokio::net::TcpListener> {
+    if http_addr.ip() != std::net::IpAddr::from([127, 0, 0, 1]) {
+        return None;
+    }
+    match tokio::net::TcpListener::bind(("::1", http_addr.port())).await {
+        Ok(v6) => Some(v6),
+        Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => {
+            eprintln!(
+                "warning: [::1]:{} is held by another program: open the printed 127.0.0.1 address, not localhost",
+                http_addr.port()
+            );
+            None
+        }
+        Err(_) => None,
+    }
+}
+
 /// Starts the web server (on [::1] too when on 127.0.0.1) and prints its
 /// address and the page's.
 async fn serve_web(
@@ -372,6 +394,10 @@ async fn serve_web(
     let http_addr = http
         .local_addr()
         .map_err(SessionError::io("the HTTP address"))?;
+    // Both loopbacks are held before any address is printed, so that
+    // whoever reads the page's address finds both listening.
+    let mut listeners = vec![http];
+    listeners.extend(ipv6_loopback_twin(http_addr).await);
     let scheme = if remote { "https" } else { "http" };
     say(format_args!("http listening on {scheme}://{http_addr}"));
     if let Some(id) = &trust.tls {
@@ -405,21 +431,6 @@ async fn serve_web(
         token: trust.token.clone(),
         hosts: cwa_net::HostRule::new(http_addr, remote, &trust.args.allow_host),
     };
-    // Served on [::1] too when on 127.0.0.1: a browser may take
-    // `localhost` to [::1], where another program could otherwise listen
-    // on the same port and be handed the page's token.
-    let mut listeners = vec![http];
-    if http_addr.ip() == std::net::IpAddr::from([127, 0, 0, 1]) {
-        match tokio::net::TcpListener::bind(("::1", http_addr.port())).await {
-            Ok(v6) => listeners.push(v6),
-            Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => eprintln!(
-                "warning: [::1]:{} is held by another program: open the printed 127.0.0.1 address, not localhost",
-                http_addr.port()
-            ),
-            // No IPv6 loopback here: nothing can listen there either.
-            Err(_) => {}
-        }
-    }
     let state = cwa_web::WebState::new(
         parts.shared.clone(),
         parts.driver.clone(),
