@@ -40,6 +40,7 @@ const AFTER_CONTROLLER: &str = r#"  [input]                      # stick keyfram
   # stop_at_end = true         # end the run once stopped at the path's end
 
   [world]                      # optional: obstacles and lines (section 5.5)
+  # map = "../maps/ward.yaml"  # a ROS map_server map: its occupied cells are obstacles
   obstacles = [
     { name = "bin", shape = "circle", x_m = 4.0, y_m = 0.45, radius_m = 0.3 },
     { name = "wall", shape = "rectangle", x_m = 8.0, y_m = 0.0, length_m = 0.2, width_m = 3.0, angle_deg = 0.0 },

@@ -51,11 +51,13 @@
 pub mod controller_table;
 pub mod help;
 pub mod limits;
+mod map_world;
 mod path_io;
 mod preset_file;
 mod schema;
 mod toml_error;
 
+pub use map_world::MAX_MAP_RECTANGLES;
 pub use path_io::{load_path_file, save_path_file};
 pub use preset_file::{load_preset_file, preset_file_text};
 pub use schema::{
@@ -68,9 +70,11 @@ use crate::files::read_text;
 use crate::input::{Interpolation, Keyframe, StickScript};
 use controller_table::apply_overrides;
 use cwa_control::{preset, ChairGeometry, ChairLimits, EpcParams, Mode, ParamError, Pose2};
+use cwa_map::LoadedMap;
 use cwa_path::GuidePath;
 use cwa_world::{Footprint, ForceCurveParams, RingParams, World, WorldError};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml_error::{err, parse_toml};
 
 /// A validated, ready-to-run scenario.
@@ -89,6 +93,7 @@ pub struct Scenario {
     sim: SimSection,
     disturbance: DisturbanceSection,
     world: World,
+    map: Option<Arc<LoadedMap>>,
     target_line: Option<String>,
     footprint: Footprint,
     sensors: RingParams,
@@ -179,9 +184,19 @@ impl Scenario {
         let params = apply_overrides(&pre.epc, &raw.controller.overrides, f)?;
         let (limits, geometry) = chair(f, pre.limits, &raw.chair)?;
         raw.sim_ok(f)?;
-        let world =
-            World::new(&raw.world.obstacles, &raw.world.lines).map_err(|e| world_err(f, e))?;
         limits::check_world(f, &raw.world)?;
+        let (map, world) = match &raw.world.map {
+            None => (
+                None,
+                World::new(&raw.world.obstacles, &raw.world.lines).map_err(|e| world_err(f, e))?,
+            ),
+            Some(file) => {
+                let (map, mut cells) = map_world::map_obstacles(f, base_dir, file)?;
+                cells.extend(raw.world.obstacles.iter().cloned());
+                let w = World::new(&cells, &raw.world.lines).map_err(|e| world_err(f, e))?;
+                (Some(map), w)
+            }
+        };
         if let Some(t) = &raw.world.target_line {
             if world.line(t).is_none() {
                 return Err(err(
@@ -212,6 +227,7 @@ impl Scenario {
             sim: raw.sim,
             disturbance: raw.disturbance,
             world,
+            map,
             target_line: raw.world.target_line.clone(),
             footprint: raw.footprint,
             sensors: raw.sensors,
@@ -257,6 +273,7 @@ impl Scenario {
             sim: SimSection::default(),
             disturbance: DisturbanceSection::default(),
             world: World::default(),
+            map: None,
             target_line: None,
             footprint: Footprint::default(),
             sensors: RingParams::default(),
@@ -405,6 +422,10 @@ impl Scenario {
     /// Obstacles and lines.
     pub fn world(&self) -> &World {
         &self.world
+    }
+    /// The map the world was made from (`[world] map`), if any.
+    pub fn map(&self) -> Option<&Arc<LoadedMap>> {
+        self.map.as_ref()
     }
     /// The named target line, if any.
     pub fn target_line(&self) -> Option<&str> {

@@ -146,6 +146,11 @@ impl Default for SimSection {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSection {
+    /// A ROS `map_server` map (its YAML file, relative to the scenario):
+    /// its occupied cells become obstacles, its `map` frame the world's
+    /// frame.
+    #[serde(default)]
+    pub map: Option<String>,
     /// The obstacles.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
