@@ -19,6 +19,7 @@ pub mod config;
 pub mod convert;
 mod dds;
 mod error;
+pub mod map_convert;
 pub mod msgs;
 pub mod node;
 pub mod sim;

@@ -1,0 +1,131 @@
+//! `nav_msgs/OccupancyGrid` ↔ [`cwa_map::OccupancyGrid`].
+
+use crate::convert::Reject;
+use crate::msgs::geometry::{Point, Pose, Quaternion};
+use crate::msgs::nav::{MapMetaData, OccupancyGrid as GridMsg};
+use crate::msgs::{Header, Time};
+use cwa_map::{MapOrigin, OccupancyGrid};
+
+fn reject(field: &str, message: impl Into<String>) -> Reject {
+    Reject {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// The grid of a `/map` message in `map_frame`: the origin's position and
+/// yaw (a rotation about z only: `|q_x|, |q_y| ≤ 10⁻⁶` after
+/// normalising), the resolution, the size and the data, checked by
+/// [`OccupancyGrid::new`]. A foreign frame, a tilted origin, a non-finite
+/// number or a size that does not match the data is refused, naming the
+/// field.
+pub fn grid_from_msg(m: &GridMsg, map_frame: &str) -> Result<OccupancyGrid, Reject> {
+    let got = m.header.frame_id.trim_start_matches('/');
+    if got != map_frame.trim_start_matches('/') {
+        return Err(reject(
+            "header.frame_id",
+            format!("frame '{got}', expected the path's frame '{map_frame}'"),
+        ));
+    }
+    let o = &m.info.origin;
+    let q = &o.orientation;
+    let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+    if !(o.position.x.is_finite() && o.position.y.is_finite() && n.is_finite() && n > 0.5) {
+        return Err(reject("info.origin", "not a finite pose"));
+    }
+    if (q.x / n).abs() > 1e-6 || (q.y / n).abs() > 1e-6 {
+        return Err(reject("info.origin.orientation", "tilted out of the plane"));
+    }
+    let origin = MapOrigin {
+        x_m: o.position.x,
+        y_m: o.position.y,
+        yaw_rad: q.yaw_rad(),
+    };
+    OccupancyGrid::new(
+        m.info.width as usize,
+        m.info.height as usize,
+        f64::from(m.info.resolution),
+        origin,
+        m.data.clone(),
+    )
+    .map_err(|e| reject("info", e.to_string()))
+}
+
+/// A `/map` message of `grid` in `map_frame`, stamped `stamp`.
+pub fn grid_msg(grid: &OccupancyGrid, map_frame: &str, stamp: Time) -> GridMsg {
+    let o = grid.origin();
+    GridMsg {
+        header: Header {
+            stamp,
+            frame_id: map_frame.to_string(),
+        },
+        info: MapMetaData {
+            map_load_time: stamp,
+            resolution: grid.resolution_m() as f32,
+            width: grid.width() as u32,
+            height: grid.height() as u32,
+            origin: Pose {
+                position: Point {
+                    x: o.x_m,
+                    y: o.y_m,
+                    z: 0.0,
+                },
+                orientation: Quaternion::from_yaw(o.yaw_rad),
+            },
+        },
+        data: grid.data().to_vec(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> OccupancyGrid {
+        let origin = MapOrigin {
+            x_m: -1.0,
+            y_m: 2.0,
+            yaw_rad: 0.3,
+        };
+        OccupancyGrid::new(3, 2, 0.05, origin, vec![0, 100, -1, 0, 0, 100]).unwrap()
+    }
+
+    #[test]
+    fn a_grid_goes_out_and_comes_back() {
+        let m = grid_msg(&grid(), "map", Time::default());
+        let back = grid_from_msg(&m, "map").unwrap();
+        assert_eq!(back.data(), grid().data());
+        assert_eq!((back.width(), back.height()), (3, 2));
+        // The resolution passes through f32.
+        assert!((back.resolution_m() - 0.05).abs() < 1e-8);
+        assert!((back.origin().yaw_rad - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_maps_are_refused_by_field() {
+        let good = grid_msg(&grid(), "map", Time::default());
+        let mut foreign = good.clone();
+        foreign.header.frame_id = "odom".into();
+        let mut short = good.clone();
+        short.data.pop();
+        let mut tilted = good.clone();
+        tilted.info.origin.orientation.x = 0.3;
+        let mut nan = good.clone();
+        nan.info.origin.position.x = f64::NAN;
+        let mut huge = good.clone();
+        huge.info.width = u32::MAX;
+        let mut odd = good.clone();
+        odd.data[0] = -7;
+        for (m, field) in [
+            (foreign, "header.frame_id"),
+            (short, "info"),
+            (tilted, "info.origin.orientation"),
+            (nan, "info.origin"),
+            (huge, "info"),
+            (odd, "info"),
+        ] {
+            let e = grid_from_msg(&m, "map").unwrap_err();
+            assert_eq!(e.field, field, "{e}");
+        }
+    }
+}
