@@ -25,10 +25,18 @@
 //! lateral_error = "lateral_error" # geometry_msgs/Vector3Stamped
 //! feedback_force = "feedback_force" # geometry_msgs/Vector3Stamped
 //! diagnostics = "/diagnostics"    # diagnostic_msgs/DiagnosticArray
+//! tf = "/tf"                      # subscribed (and published with tf.publish_odom_to_base)
+//! tf_static = "/tf_static"        # subscribed, latched
 //!
-//! [ros2.frames]
-//! odom = "odom"
-//! base = "base_link"
+//! [ros2.frames]                # REP 105: map → odom → base_link → sensor frames
+//! path = "map"                 # the guide path's frame; "odom": no TF needed
+//! odom = "odom"                # the odometry's frame
+//! base = "base_link"           # the chair's body frame
+//!
+//! [ros2.tf]
+//! stale_ms = 500              # a path → odom older than this ramps cmd_vel to zero
+//! window_s = 10               # how long /tf samples are kept
+//! publish_odom_to_base = false # true: publish odom → base_link from the odometry
 //!
 //! [ros2.joy]                  # teleop_twist_joy's defaults
 //! axis_forward = 1
@@ -120,16 +128,40 @@ section! {
         feedback_force: String = "feedback_force".into(),
         /// Published: `diagnostic_msgs/DiagnosticArray`.
         diagnostics: String = "/diagnostics".into(),
+        /// Subscribed (published with `tf.publish_odom_to_base`):
+        /// `tf2_msgs/TFMessage`, volatile.
+        tf: String = "/tf".into(),
+        /// Subscribed: `tf2_msgs/TFMessage`, latched (transient local).
+        tf_static: String = "/tf_static".into(),
     }
 }
 
 section! {
     /// `[ros2.frames]` (REP 105).
     Frames {
-        /// The world-fixed frame of odometry and the path.
+        /// The guide path's frame: the pose the controller uses is the
+        /// chair's in it (`path → odom` from TF composed with the
+        /// odometry). Equal to `odom`, no TF is needed.
+        path: String = "map".into(),
+        /// The odometry's frame (the pose of `nav_msgs/Odometry`).
         odom: String = "odom".into(),
         /// The chair's body frame.
         base: String = "base_link".into(),
+    }
+}
+
+section! {
+    /// `[ros2.tf]`: the transforms from `/tf` and `/tf_static`.
+    Tf {
+        /// A `path → odom` whose newest sample is older than this, ms, is a
+        /// stale sensor: the chair ramps to rest (10–10000).
+        stale_ms: f64 = 500.0,
+        /// How long `/tf` samples are kept behind each edge's newest, s
+        /// (0.5–120, and at least `stale_ms`).
+        window_s: f64 = 10.0,
+        /// Publish `odom → base_link` on `/tf` from each odometry message,
+        /// for bases that do not (default: nothing is published on `/tf`).
+        publish_odom_to_base: bool = false,
     }
 }
 
@@ -205,6 +237,8 @@ section! {
         topics: Topics = Topics::default(),
         /// Frame names.
         frames: Frames = Frames::default(),
+        /// The transform buffer.
+        tf: Tf = Tf::default(),
         /// The joystick mapping.
         joy: JoyMapping = JoyMapping::default(),
         /// Staleness limits.
@@ -289,16 +323,47 @@ impl Ros2Config {
             ("lateral_error", &t.lateral_error),
             ("feedback_force", &t.feedback_force),
             ("diagnostics", &t.diagnostics),
+            ("tf", &t.tf),
+            ("tf_static", &t.tf_static),
         ] {
             check_name(&format!("topics.{f}"), v)?;
         }
+        let fr = &self.frames;
         for (f, v) in [
-            ("frames.odom", &self.frames.odom),
-            ("frames.base", &self.frames.base),
+            ("frames.path", &fr.path),
+            ("frames.odom", &fr.odom),
+            ("frames.base", &fr.base),
         ] {
-            if v.is_empty() || v.len() > 100 || v.chars().any(|c| c.is_whitespace()) {
+            let bare = v.trim_start_matches('/');
+            if bare.is_empty() || v.len() > 100 || v.chars().any(|c| c.is_whitespace()) {
                 return Err(bad(f, format!("'{v}' is not a frame name")));
             }
+        }
+        let same = |a: &str, b: &str| a.trim_start_matches('/') == b.trim_start_matches('/');
+        if same(&fr.base, &fr.odom) || same(&fr.base, &fr.path) {
+            return Err(bad(
+                "frames.base",
+                format!("'{}' must differ from frames.odom and frames.path", fr.base),
+            ));
+        }
+        let tf = &self.tf;
+        if !(tf.stale_ms.is_finite() && (10.0..=10_000.0).contains(&tf.stale_ms)) {
+            return Err(bad(
+                "tf.stale_ms",
+                format!("must be in [10, 10000] ms, got {}", tf.stale_ms),
+            ));
+        }
+        if !(tf.window_s.is_finite()
+            && (0.5..=120.0).contains(&tf.window_s)
+            && tf.window_s * 1000.0 >= tf.stale_ms)
+        {
+            return Err(bad(
+                "tf.window_s",
+                format!(
+                    "must be in [0.5, 120] s and hold tf.stale_ms ({} ms), got {}",
+                    tf.stale_ms, tf.window_s
+                ),
+            ));
         }
         let j = &self.joy;
         if j.axis_forward > 63 || j.axis_sideways > 63 || j.axis_forward == j.axis_sideways {
@@ -372,6 +437,25 @@ mod tests {
             ("odom", "base_link")
         );
         assert_eq!(c.topics.cmd_vel, "cmd_vel");
+        assert_eq!(
+            (c.frames.path.as_str(), c.topics.tf.as_str(), c.topics.tf_static.as_str()),
+            ("map", "/tf", "/tf_static")
+        );
+        assert!(!c.tf.publish_odom_to_base, "nothing on /tf by default");
+    }
+
+    #[test]
+    fn the_path_may_be_in_odom_and_tf_settings_are_read() {
+        let t: toml::Table = "[frames]\npath = \"odom\"\n[tf]\nstale_ms = 250.0\nwindow_s = 2.0\npublish_odom_to_base = true"
+            .parse()
+            .unwrap();
+        let c = Ros2Config::from_table(Some(&t)).unwrap();
+        assert_eq!(c.frames.path, c.frames.odom);
+        assert_eq!((c.tf.stale_ms, c.tf.window_s), (250.0, 2.0));
+        assert!(c.tf.publish_odom_to_base);
+        let t: toml::Table = "[tf]\nstale = 1.0".parse().unwrap();
+        let e = Ros2Config::from_table(Some(&t)).unwrap_err().to_string();
+        assert!(e.contains("stale"), "{e}");
     }
 
     #[test]
@@ -384,6 +468,14 @@ mod tests {
             ("namespace = \"chair\"", "ros2.namespace"),
             ("domain_id = 300", "ros2.domain_id"),
             ("[joy]\nscale_forward = nan", "ros2.joy.scale_forward"),
+            ("[frames]\npath = \"\"", "ros2.frames.path"),
+            ("[frames]\npath = \"base_link\"", "ros2.frames.base"),
+            ("[frames]\nodom = \"/base_link\"", "ros2.frames.base"),
+            ("[tf]\nstale_ms = 5.0", "ros2.tf.stale_ms"),
+            ("[tf]\nstale_ms = inf", "ros2.tf.stale_ms"),
+            ("[tf]\nwindow_s = 0.1", "ros2.tf.window_s"),
+            ("[tf]\nwindow_s = 1.0\nstale_ms = 2000.0", "ros2.tf.window_s"),
+            ("[topics]\ntf = \"tf tf\"", "ros2.topics.tf"),
         ];
         for (text, field) in cases {
             let t: toml::Table = text.parse().unwrap();

@@ -4,7 +4,7 @@
 
 use crate::config::Ros2Config;
 use crate::error::Ros2Error;
-use ros2_client::qos::{History, WhenFull};
+use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -65,11 +65,35 @@ impl RosNode {
         }
     }
 
+    /// tf2's QoS: `/tf` reliable, volatile, keep last 100
+    /// (`DynamicListenerQoS`); `/tf_static` (`latched`) reliable, transient
+    /// local, keep last 1 (`StaticListenerQoS`: the broadcaster sends all
+    /// its static transforms in one message).
+    fn tf_qos(latched: bool) -> QosProfile {
+        let q = QosProfile::subscription_default().reliability_reliable(WhenFull::DEFAULT);
+        if latched {
+            q.history(History::KeepLast { depth: 1 })
+                .durability(Durability::TransientLocal)
+        } else {
+            q.history(History::KeepLast { depth: 100 })
+        }
+    }
+
     fn topic(
         &mut self,
         name: &str,
-        (package, ty): (&str, &str),
+        ty: (&str, &str),
         reliable: bool,
+    ) -> Result<(ros2_client::dds::rustdds::Topic, QosProfile), Ros2Error> {
+        let qos = self.qos(reliable);
+        self.topic_with(name, ty, qos)
+    }
+
+    fn topic_with(
+        &mut self,
+        name: &str,
+        (package, ty): (&str, &str),
+        qos: QosProfile,
     ) -> Result<(ros2_client::dds::rustdds::Topic, QosProfile), Ros2Error> {
         let (ns, base) = match name.strip_prefix('/') {
             Some(abs) => match abs.rsplit_once('/') {
@@ -85,7 +109,6 @@ impl RosNode {
             },
         };
         let n = Name::new(&ns, &base).map_err(|e| dds(format!("topic name {name}"), e))?;
-        let qos = self.qos(reliable);
         let t = self
             .node
             .create_topic(&n, MessageTypeName::new(package, ty), &qos)
@@ -114,6 +137,34 @@ impl RosNode {
         reliable: bool,
     ) -> Result<Subscription<M>, Ros2Error> {
         let (t, q) = self.topic(name, ty, reliable)?;
+        self.node
+            .create_subscription(&t, Some(q))
+            .map_err(|e| dds(format!("subscription {name}"), e))
+    }
+}
+
+impl RosNode {
+    /// A `tf2_msgs/TFMessage` publisher on `name` with tf2's QoS
+    /// (`latched`: `/tf_static`'s).
+    pub(crate) fn tf_publisher(
+        &mut self,
+        name: &str,
+        latched: bool,
+    ) -> Result<Publisher<crate::msgs::tf::TfMessage>, Ros2Error> {
+        let (t, q) = self.topic_with(name, types::TF_MESSAGE, Self::tf_qos(latched))?;
+        self.node
+            .create_publisher(&t, Some(q))
+            .map_err(|e| dds(format!("publisher {name}"), e))
+    }
+
+    /// A `tf2_msgs/TFMessage` subscription on `name` with tf2's QoS
+    /// (`latched`: `/tf_static`'s).
+    pub(crate) fn tf_subscription(
+        &mut self,
+        name: &str,
+        latched: bool,
+    ) -> Result<Subscription<crate::msgs::tf::TfMessage>, Ros2Error> {
+        let (t, q) = self.topic_with(name, types::TF_MESSAGE, Self::tf_qos(latched))?;
         self.node
             .create_subscription(&t, Some(q))
             .map_err(|e| dds(format!("subscription {name}"), e))
@@ -160,5 +211,6 @@ pub(crate) mod types {
     pub(crate) const JOY: (&str, &str) = ("sensor_msgs", "Joy");
     pub(crate) const RANGE: (&str, &str) = ("sensor_msgs", "Range");
     pub(crate) const LASER_SCAN: (&str, &str) = ("sensor_msgs", "LaserScan");
+    pub(crate) const TF_MESSAGE: (&str, &str) = ("tf2_msgs", "TFMessage");
     pub(crate) const DIAGNOSTIC_ARRAY: (&str, &str) = ("diagnostic_msgs", "DiagnosticArray");
 }

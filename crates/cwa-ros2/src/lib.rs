@@ -22,6 +22,7 @@ mod error;
 pub mod msgs;
 pub mod node;
 pub mod sim;
+pub mod tf_buffer;
 
 pub use config::Ros2Config;
 pub use error::Ros2Error;

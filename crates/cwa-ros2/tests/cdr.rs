@@ -192,3 +192,37 @@ fn path_and_diagnostics_sequences_of_structs() {
     want.extend([2, 0, 0, 0, b'v', 0]); // value
     assert_eq!(b, want);
 }
+
+#[test]
+fn tf_message_is_a_sequence_of_transform_stamped() {
+    // tf2_msgs/TFMessage: geometry_msgs/TransformStamped[] transforms;
+    // TransformStamped: Header, string child_frame_id, Transform
+    // {Vector3 translation, Quaternion rotation}.
+    use cwa_ros2::msgs::geometry::{Transform, TransformStamped};
+    use cwa_ros2::msgs::tf::TfMessage;
+    let m = TfMessage {
+        transforms: vec![TransformStamped {
+            header: header(3, 4, "map"),
+            child_frame_id: "odom".into(),
+            transform: Transform {
+                translation: Vector3 {
+                    x: 1.5,
+                    y: -2.0,
+                    z: 0.0,
+                },
+                rotation: Quaternion::from_yaw(0.0),
+            },
+        }],
+    };
+    let mut want = 1u32.to_le_bytes().to_vec();
+    want.extend(3i32.to_le_bytes());
+    want.extend(4u32.to_le_bytes());
+    want.extend(4u32.to_le_bytes());
+    want.extend(b"map\0");
+    // 16 bytes so far: the child frame's length, "odom\0" to 25, pad to 32.
+    want.extend(5u32.to_le_bytes());
+    want.extend(b"odom\0");
+    want.extend([0; 7]);
+    want.extend(f64s(&[1.5, -2.0, 0.0, 0.0, 0.0, 0.0, 1.0]));
+    assert_eq!(round_trip(&m), want);
+}

@@ -133,3 +133,24 @@ pub struct Vector3Stamped {
     /// The vector.
     pub vector: Vector3,
 }
+
+/// `geometry_msgs/Transform`: `Vector3 translation` (m), `Quaternion rotation`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    /// The child frame's origin in the parent, m.
+    pub translation: Vector3,
+    /// The child frame's orientation in the parent.
+    pub rotation: Quaternion,
+}
+
+/// `geometry_msgs/TransformStamped`: `std_msgs/Header header` (the parent
+/// frame), `string child_frame_id`, `Transform transform`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Stamp and the parent frame.
+    pub header: Header,
+    /// The child frame.
+    pub child_frame_id: String,
+    /// The child frame's pose in the parent.
+    pub transform: Transform,
+}

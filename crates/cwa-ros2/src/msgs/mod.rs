@@ -11,6 +11,7 @@ pub mod diagnostic;
 pub mod geometry;
 pub mod nav;
 pub mod sensor;
+pub mod tf;
 
 pub use cov36::Cov36;
 use serde::{Deserialize, Serialize};
