@@ -438,7 +438,11 @@ mod tests {
         );
         assert_eq!(c.topics.cmd_vel, "cmd_vel");
         assert_eq!(
-            (c.frames.path.as_str(), c.topics.tf.as_str(), c.topics.tf_static.as_str()),
+            (
+                c.frames.path.as_str(),
+                c.topics.tf.as_str(),
+                c.topics.tf_static.as_str()
+            ),
             ("map", "/tf", "/tf_static")
         );
         assert!(!c.tf.publish_odom_to_base, "nothing on /tf by default");
@@ -474,7 +478,10 @@ mod tests {
             ("[tf]\nstale_ms = 5.0", "ros2.tf.stale_ms"),
             ("[tf]\nstale_ms = inf", "ros2.tf.stale_ms"),
             ("[tf]\nwindow_s = 0.1", "ros2.tf.window_s"),
-            ("[tf]\nwindow_s = 1.0\nstale_ms = 2000.0", "ros2.tf.window_s"),
+            (
+                "[tf]\nwindow_s = 1.0\nstale_ms = 2000.0",
+                "ros2.tf.window_s",
+            ),
             ("[topics]\ntf = \"tf tf\"", "ros2.topics.tf"),
         ];
         for (text, field) in cases {

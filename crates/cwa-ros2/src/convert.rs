@@ -8,6 +8,7 @@ use crate::msgs::geometry::{Point, Pose, PoseStamped, Quaternion, Twist, Vector3
 use crate::msgs::nav::{Odometry, Path};
 use crate::msgs::sensor::{Joy, LaserScan, Range};
 use crate::msgs::Header;
+use crate::tf_buffer::Transform2;
 use cwa_control::{Command, Pose2, StickInput};
 use cwa_path::GuidePath;
 use cwa_world::{Echo, RingParams};
@@ -46,10 +47,7 @@ fn frame_ok(field: &str, got: &str, want: &str) -> Result<(), Reject> {
     if got.is_empty() || got.trim_start_matches('/') == want.trim_start_matches('/') {
         Ok(())
     } else {
-        Err(reject(
-            field,
-            format!("frame '{got}', expected '{want}' (no transforms are applied)"),
-        ))
+        Err(reject(field, format!("frame '{got}', expected '{want}'")))
     }
 }
 
@@ -147,9 +145,13 @@ pub fn echo_from_range(m: &Range) -> Result<Echo, Reject> {
 /// within `θ_i ± w/2`, less `r_m` (its distance from the sensor rather
 /// than the centre), or no echo. Rays outside `[range_min, range_max]` or
 /// not finite are skipped; a scan with a non-finite angle is refused.
+/// With `mount` (the scan frame's pose in the body frame, from TF), each
+/// ray's end `p = mount · (r cos a, r sin a)` is read at the angle
+/// `atan2(p_y, p_x)` and range `|p|` about the VCP instead.
 pub fn echoes_from_scan(
     m: &LaserScan,
     ring: &RingParams,
+    mount: Option<&Transform2>,
     out: &mut Vec<Echo>,
 ) -> Result<(), Reject> {
     let (a0, da) = (f64::from(m.angle_min), f64::from(m.angle_increment));
@@ -163,7 +165,14 @@ pub fn echoes_from_scan(
         if !(r.is_finite() && r >= f64::from(m.range_min) && r <= f64::from(m.range_max)) {
             continue;
         }
-        let a = a0 + da * k as f64;
+        let (a, r) = match mount {
+            None => (a0 + da * k as f64, r),
+            Some(t) => {
+                let a = a0 + da * k as f64;
+                let (px, py) = t.apply(r * a.cos(), r * a.sin());
+                (py.atan2(px), px.hypot(py))
+            }
+        };
         for (i, e) in out.iter_mut().enumerate() {
             let th = (i as f64 * ring.spacing_deg).to_radians();
             let d = (a - th + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
@@ -181,12 +190,12 @@ pub fn echoes_from_scan(
 }
 
 /// A guide path from `nav_msgs/Path`: its poses' positions as the cubic
-/// B-spline's control points (as a path file's are), in `odom_frame`. Fewer
+/// B-spline's control points (as a path file's are), in the path's frame `path_frame`. Fewer
 /// than 2 poses, a non-finite position, a pose in another frame, or a
 /// path the B-spline refuses (see [`GuidePath::from_xy`]) is refused,
 /// naming the pose.
-pub fn path_from_msg(m: &Path, odom_frame: &str) -> Result<GuidePath, Reject> {
-    frame_ok("header.frame_id", &m.header.frame_id, odom_frame)?;
+pub fn path_from_msg(m: &Path, path_frame: &str) -> Result<GuidePath, Reject> {
+    frame_ok("header.frame_id", &m.header.frame_id, path_frame)?;
     if m.poses.len() < 2 || m.poses.len() > 10_000 {
         return Err(reject(
             "poses",
@@ -198,7 +207,7 @@ pub fn path_from_msg(m: &Path, odom_frame: &str) -> Result<GuidePath, Reject> {
         frame_ok(
             &format!("poses[{i}].header.frame_id"),
             &p.header.frame_id,
-            odom_frame,
+            path_frame,
         )?;
         let x = finite(&format!("poses[{i}].pose.position.x"), p.pose.position.x)?;
         let y = finite(&format!("poses[{i}].pose.position.y"), p.pose.position.y)?;
@@ -386,13 +395,24 @@ mod tests {
             ..LaserScan::default()
         };
         let mut out = Vec::new();
-        echoes_from_scan(&scan, &ring, &mut out).unwrap();
+        echoes_from_scan(&scan, &ring, None, &mut out).unwrap();
         assert_eq!(out.len(), ring.count);
         let ahead = (0.9f32 as f64 - ring.mount_radius_m).max(0.0);
         assert_eq!(out[0], Echo::Range(ahead));
         let behind = ring.count / 2;
         assert_eq!(out[behind], Echo::Range(2.0 - ring.mount_radius_m));
         assert_eq!(out[1], Echo::Range(2.0 - ring.mount_radius_m), "15° left");
+        // The same scan from a frame turned 180° and 0.5 m behind the VCP:
+        // its 0.9 m ray now points back, ending 1.4 m behind the VCP.
+        let mount = Transform2::new(-0.5, 0.0, std::f64::consts::PI);
+        echoes_from_scan(&scan, &ring, Some(&mount), &mut out).unwrap();
+        let Echo::Range(r) = out[behind] else {
+            panic!("{:?}", out[behind]);
+        };
+        assert!(
+            (r - (0.5 + 0.9f32 as f64 - ring.mount_radius_m)).abs() < 1e-9,
+            "{r}"
+        );
     }
 
     #[test]

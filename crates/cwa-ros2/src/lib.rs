@@ -5,6 +5,9 @@
 //! - [`msgs`]: the standard messages, field for field as their IDL;
 //! - [`config`]: the node's settings (the scenario's `[ros2]` table);
 //! - [`convert`]: messages to the controller's inputs and back, pure;
+//! - [`tf_buffer`]: tf2's transform tree in the plane, pure and
+//!   clock-free; [`frames`]: the chair's pose in the path's frame from it
+//!   (REP 105: `map → odom → base_link`, docs/ROS2.md "Frames");
 //! - [`node`]: the live loop's ROS 2 [`Base`](cwa_runtime::live::Base),
 //!   [`Sensors`](cwa_runtime::live::Sensors) and stick: `cwa ros2`;
 //! - [`sim`]: the simulator standing in for the robot: `cwa ros2-sim`.
@@ -19,6 +22,7 @@ pub mod config;
 pub mod convert;
 mod dds;
 mod error;
+pub mod frames;
 pub mod msgs;
 pub mod node;
 pub mod sim;

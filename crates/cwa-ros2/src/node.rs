@@ -2,7 +2,9 @@
 //!
 //! A thread of its own (`cwa-ros2`) holds the DDS node. It takes every
 //! message as it arrives and hands the loop what it needs through
-//! lock-free slots: the pose from `odom`, the echoes from the `Range`
+//! lock-free slots: the chair's pose in the path's frame (`frames.path`:
+//! the odometry's `odom → base_link` composed with `path → odom` from
+//! `/tf` and `/tf_static`, [`crate::frames`]), the echoes from the `Range`
 //! topics (or a `LaserScan`), the stick from `joy` (into the same input
 //! slot the joystick link writes, so the safety rules are the same:
 //! staleness, neutral, the switch-on inhibit). It publishes each command
@@ -13,7 +15,9 @@
 //! Safety: a stale `joy` (older than `timeouts.joy_ms`, the loop's
 //! staleness limit) or a released deadman brings the chair to rest at the
 //! deceleration limit; so does a stale `odom` (older than
-//! `timeouts.odom_ms`, or none yet: [`RosBase::stale`]). A message with a
+//! `timeouts.odom_ms`, or none yet: [`RosBase::stale`]), and a stale or
+//! missing `path → odom` (its slowest `/tf` edge older than
+//! `tf.stale_ms`; the diagnostics' `tf` names it). A message with a
 //! non-finite value, a missing axis or a foreign frame is ignored, counted
 //! in the diagnostics and reported on stderr. A `Path` on
 //! `set_guide_path` is validated ([`crate::convert::path_from_msg`]): a bad
@@ -28,11 +32,15 @@ use crate::convert::{
 };
 use crate::dds::{publish, take, types, Publisher, RosNode, Subscription};
 use crate::error::Ros2Error;
+use crate::frames::{same_frame, ChairFrames, TfHealth};
 use crate::msgs::diagnostic::{level, DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry::{PoseStamped, Twist, TwistStamped, Vector3Stamped};
+use crate::msgs::geometry::{Transform, TransformStamped, Vector3};
 use crate::msgs::nav::{Odometry, Path};
 use crate::msgs::sensor::{Joy, LaserScan, Range, RangeHumble};
+use crate::msgs::tf::TfMessage;
 use crate::msgs::Header;
+use crate::tf_buffer::stamp_ns;
 use cwa_control::{Command, Pose2, WheelSpeeds};
 use cwa_path::GuidePath;
 use cwa_runtime::live::{
@@ -45,9 +53,20 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, SyncSender};
 use std::sync::Arc;
 use std::time::Duration;
 
-/// The odometry slot: the latest pose and when it came, ns on the
-/// monotonic clock (`None`: none yet).
-type OdomSlot = Slot<Option<(Pose2, u64)>>;
+/// The chair's latest pose in the path's frame.
+#[derive(Debug, Clone, Copy)]
+struct PoseFix {
+    /// The pose.
+    pose: Pose2,
+    /// When its odometry came, ns on the monotonic clock.
+    odom_ns: u64,
+    /// Until when its transform is fresh, ns on the monotonic clock
+    /// (`u64::MAX`: no `/tf` edge is involved).
+    tf_fresh_until_ns: u64,
+}
+
+/// The pose slot (`None`: none yet).
+type OdomSlot = Slot<Option<PoseFix>>;
 
 /// The ring's latest ranges, each with when it came.
 #[derive(Debug, Clone, Copy)]
@@ -72,6 +91,8 @@ impl Default for StampedRanges {
 pub struct Counters {
     /// `odom` messages refused.
     pub odom_refused: AtomicU64,
+    /// Transforms refused (`/tf`, `/tf_static`).
+    pub tf_refused: AtomicU64,
     /// `joy` messages refused.
     pub joy_refused: AtomicU64,
     /// `Range`/`LaserScan` messages refused.
@@ -103,7 +124,7 @@ pub struct RosBase {
     start: Pose2,
     odom_timeout_ns: u64,
     commands: SyncSender<Command>,
-    last: Option<(Pose2, u64)>,
+    last: Option<PoseFix>,
 }
 
 impl Base for RosBase {
@@ -122,13 +143,14 @@ impl Base for RosBase {
         Ok(())
     }
 
-    /// The latest `odom` pose; before the first, the scenario's start
-    /// (the chair is then held at rest: [`RosBase::stale`]).
+    /// The latest pose in the path's frame; before the first, the
+    /// scenario's start (the chair is then held at rest:
+    /// [`RosBase::stale`]).
     fn odometry(&mut self) -> Result<Pose2, BaseError> {
         if let Some((Some(latest), _)) = self.shared.odom.try_read() {
             self.last = Some(latest);
         }
-        Ok(self.last.map_or(self.start, |l| l.0))
+        Ok(self.last.map_or(self.start, |l| l.pose))
     }
 
     /// A restart starts from the robot's own odometry: nothing to set.
@@ -139,7 +161,10 @@ impl Base for RosBase {
     fn stale(&mut self) -> bool {
         match self.last {
             None => true,
-            Some((_, t)) => monotonic_ns().saturating_sub(t) > self.odom_timeout_ns,
+            Some(f) => {
+                let now = monotonic_ns();
+                now.saturating_sub(f.odom_ns) > self.odom_timeout_ns || now > f.tf_fresh_until_ns
+            }
         }
     }
 }
@@ -289,6 +314,10 @@ struct Io {
     feedback: Publisher<Vector3Stamped>,
     diagnostics: Publisher<DiagnosticArray>,
     odom: Subscription<Odometry>,
+    tf: Subscription<TfMessage>,
+    tf_static: Subscription<TfMessage>,
+    /// `/tf`, with `tf.publish_odom_to_base`.
+    tf_out: Option<Publisher<TfMessage>>,
     joy: Subscription<Joy>,
     ranges: RangeSubs,
     scan: Option<Subscription<LaserScan>>,
@@ -332,6 +361,12 @@ impl Io {
             feedback: node.publisher(&t.feedback_force, types::VECTOR3_STAMPED, rel)?,
             diagnostics: node.publisher(&t.diagnostics, types::DIAGNOSTIC_ARRAY, rel)?,
             odom: node.subscription(&t.odom, types::ODOMETRY, srel)?,
+            tf: node.tf_subscription(&t.tf, false)?,
+            tf_static: node.tf_subscription(&t.tf_static, true)?,
+            tf_out: match c.tf.publish_odom_to_base {
+                true => Some(node.tf_publisher(&t.tf, false)?),
+                false => None,
+            },
             joy: node.subscription(&t.joy, types::JOY, srel)?,
             ranges,
             scan: match c.sonar {
@@ -370,10 +405,11 @@ impl Io {
             if !self.publish_commands(&commands, &c.frames.base, &k.publish_failures) {
                 return;
             }
-            self.take_odom(c, &rs, &mut state.last_pose);
+            self.take_tf(k, &mut state.frames);
+            self.take_odom(c, &rs, &mut state);
             self.take_joy(&s, k);
             let from_ranges = self.take_ranges(k, &mut state.sonar);
-            let from_scan = self.take_scan(&s.ring, k, &mut state.sonar, &mut state.scan_buf);
+            let from_scan = self.take_scan(&s.ring, k, &mut state);
             if from_ranges || from_scan {
                 rs.sonar.write(state.sonar);
             }
@@ -409,15 +445,51 @@ impl Io {
         }
     }
 
-    /// Takes the `odom` messages: each good pose goes to the loop's slot
-    /// (stamped) and into `last_pose`; a bad one is refused.
-    fn take_odom(&self, c: &Ros2Config, rs: &RosShared, last_pose: &mut Pose2) {
+    /// Takes the `/tf` and `/tf_static` messages into the buffer; a
+    /// transform it refuses is reported.
+    fn take_tf(&self, k: &Counters, frames: &mut ChairFrames) {
+        for (sub, is_static, topic) in [
+            (&self.tf, false, "tf"),
+            (&self.tf_static, true, "tf_static"),
+        ] {
+            while let Some(m) = take(sub, &k.undecodable) {
+                for t in &m.transforms {
+                    if let Err(e) = frames.insert(t, is_static) {
+                        refused(topic, &e.to_string(), &k.tf_refused);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Takes the `odom` messages: each good pose, taken into the path's
+    /// frame, goes to the loop's slot (stamped, with how long its
+    /// transform stays fresh) and into `last_pose`; a bad one is refused;
+    /// one that cannot be taken into the path's frame is not written (the
+    /// chair goes stale) and the health says why. With
+    /// `tf.publish_odom_to_base`, each good one is published on `/tf`.
+    fn take_odom(&self, c: &Ros2Config, rs: &RosShared, state: &mut RunState) {
         let k = &rs.counters;
         while let Some(m) = take(&self.odom, &k.undecodable) {
             match pose_from_odometry(&m, &c.frames.odom) {
                 Ok(p) => {
-                    *last_pose = p;
-                    rs.odom.write(Some((p, monotonic_ns())));
+                    if let Some(out) = &self.tf_out {
+                        publish(out, odom_to_base(c, &m, p), &k.publish_failures);
+                    }
+                    let now = stamp_ns(&crate::msgs::Time::now());
+                    let (pose, health) =
+                        state.frames.pose_in_path(p, stamp_ns(&m.header.stamp), now);
+                    let fresh_for = health.usable_for_ns(state.frames.stale_ns);
+                    state.set_health(health, c);
+                    if let Ok(pose) = pose {
+                        let odom_ns = monotonic_ns();
+                        state.last_pose = pose;
+                        rs.odom.write(Some(PoseFix {
+                            pose,
+                            odom_ns,
+                            tf_fresh_until_ns: odom_ns.saturating_add(fresh_for),
+                        }));
+                    }
                 }
                 Err(e) => refused("odom", &e.to_string(), &k.odom_refused),
             }
@@ -471,17 +543,27 @@ impl Io {
     /// Takes the `LaserScan` messages (when the sonar is a scan) into
     /// `sonar`, the ring's sectors read through `scan_buf`; whether any
     /// did.
-    fn take_scan(
-        &self,
-        ring: &cwa_world::RingParams,
-        k: &Counters,
-        sonar: &mut StampedRanges,
-        scan_buf: &mut Vec<Echo>,
-    ) -> bool {
+    ///
+    /// A scan whose `frame_id` is neither empty nor `frames.base` is read
+    /// through TF (`base → frame_id`); one whose frame is not known yet is
+    /// refused.
+    fn take_scan(&self, ring: &cwa_world::RingParams, k: &Counters, state: &mut RunState) -> bool {
         let mut sonar_changed = false;
+        let (sonar, scan_buf) = (&mut state.sonar, &mut state.scan_buf);
         if let Some(sub) = &self.scan {
             while let Some(m) = take(sub, &k.undecodable) {
-                match echoes_from_scan(&m, ring, scan_buf) {
+                let frame = &m.header.frame_id;
+                let mount = match frame.is_empty() || same_frame(frame, &state.frames.base) {
+                    true => None,
+                    false => match state.frames.sensor_mount(frame) {
+                        Ok(t) => Some(t),
+                        Err(e) => {
+                            refused("scan", &e.to_string(), &k.sonar_refused);
+                            continue;
+                        }
+                    },
+                };
+                match echoes_from_scan(&m, ring, mount.as_ref(), scan_buf) {
                     Ok(()) => {
                         let now = monotonic_ns();
                         for (i, e) in scan_buf.iter().enumerate().take(MAX_RECORDED_SENSORS) {
@@ -502,7 +584,7 @@ impl Io {
     /// and the old path kept.
     fn take_paths(&self, c: &Ros2Config, k: &Counters, state: &mut RunState) {
         while let Some(m) = take(&self.set_path, &k.undecodable) {
-            match path_from_msg(&m, &c.frames.odom) {
+            match path_from_msg(&m, &c.frames.path) {
                 Ok(p) => {
                     eprintln!(
                         "ros2: a new guide path ({} poses, {:.2} m): it replaces the old one once the chair is at rest",
@@ -534,26 +616,22 @@ impl Io {
             state.next_path = now + state.path_every;
             publish(
                 &self.guide_path,
-                path_msg(&state.path, &c.frames.odom, 0.05),
+                path_msg(&state.path, &c.frames.path, 0.05),
                 &k.publish_failures,
             );
         }
         if now >= state.next_state {
             state.next_state = now + state.state_every;
+            let health = state.frames.health(stamp_ns(&crate::msgs::Time::now()));
+            state.set_health(health, c);
             if let Some(st) = s.shared.latest() {
-                self.publish_state(c, &st, &state.path, rs, &state.path_note);
+                self.publish_state(c, &st, state, rs);
             }
         }
     }
 
-    fn publish_state(
-        &self,
-        c: &Ros2Config,
-        st: &LiveState,
-        path: &GuidePath,
-        rs: &RosShared,
-        path_note: &str,
-    ) {
+    fn publish_state(&self, c: &Ros2Config, st: &LiveState, state: &RunState, rs: &RosShared) {
+        let (path, path_note) = (&state.path, &state.path_note);
         let k = &rs.counters;
         let f = &k.publish_failures;
         let s_d = st.s_d_m.clamp(0.0, path.length_m());
@@ -562,14 +640,14 @@ impl Io {
         publish(
             &self.desired,
             PoseStamped {
-                header: Header::now(&c.frames.odom),
+                header: Header::now(&c.frames.path),
                 pose: pose_msg(d.x, d.y, t.y.atan2(t.x)),
             },
             f,
         );
         publish(
             &self.lateral,
-            vector_msg(&c.frames.odom, st.pose.x_m - d.x, st.pose.y_m - d.y),
+            vector_msg(&c.frames.path, st.pose.x_m - d.x, st.pose.y_m - d.y),
             f,
         );
         publish(
@@ -578,10 +656,14 @@ impl Io {
             f,
         );
         let lvl = match st.safety {
-            cwa_runtime::Safety::Ok => level::OK,
             cwa_runtime::Safety::Fault => level::ERROR,
+            cwa_runtime::Safety::Ok if state.tf_health.usable() => level::OK,
             _ => level::WARN,
         };
+        let mut message = format!("{} in {} mode", st.safety.as_str(), st.mode.as_str());
+        if !state.tf_health.usable() {
+            message = format!("{message}; {}", state.tf_note);
+        }
         let kv = |key: &str, value: String| KeyValue {
             key: key.into(),
             value,
@@ -594,7 +676,7 @@ impl Io {
                 status: vec![DiagnosticStatus {
                     level: lvl,
                     name: format!("{}: elastic path controller", c.node_name),
-                    message: format!("{} in {} mode", st.safety.as_str(), st.mode.as_str()),
+                    message,
                     hardware_id: "cwa".into(),
                     values: vec![
                         kv("safety", st.safety.as_str().into()),
@@ -610,7 +692,9 @@ impl Io {
                         kv("loop_rate_hz", format!("{:.1}", st.rate_hz)),
                         kv("loop_overruns", st.overruns.to_string()),
                         kv("guide_path", path_note.to_string()),
+                        kv("tf", state.tf_note.clone()),
                         kv("odom_refused", n(&k.odom_refused)),
+                        kv("tf_refused", n(&k.tf_refused)),
                         kv("joy_refused", n(&k.joy_refused)),
                         kv("sonar_refused", n(&k.sonar_refused)),
                         kv("path_refused", n(&k.path_refused)),
@@ -638,8 +722,15 @@ struct RunState {
     sonar: StampedRanges,
     /// The scan's sectors, reused.
     scan_buf: Vec<Echo>,
-    /// The latest `odom` pose (the scenario's start before the first).
+    /// The latest pose in the path's frame (the scenario's start before
+    /// the first).
     last_pose: Pose2,
+    /// The transform buffer and the node's frames.
+    frames: ChairFrames,
+    /// How `path → odom` stands.
+    tf_health: TfHealth,
+    /// [`TfHealth::describe`] of it, for the diagnostics.
+    tf_note: String,
     /// The state's period.
     state_every: Duration,
     /// The guide path's period.
@@ -667,11 +758,30 @@ impl RunState {
             sonar,
             scan_buf: Vec::new(),
             last_pose: s.start,
+            frames: ChairFrames::new(c),
+            tf_health: TfHealth::NotNeeded,
+            tf_note: String::from("none yet"),
             state_every,
             path_every,
             next_state,
             next_path,
         }
+    }
+
+    /// Takes the health of `path → odom`: reported on stderr when it
+    /// becomes unusable (naming the transform) and when it recovers.
+    fn set_health(&mut self, h: TfHealth, c: &Ros2Config) {
+        let note = h.describe(&c.frames.path, &c.frames.odom);
+        let was = std::mem::discriminant(&self.tf_health);
+        if std::mem::discriminant(&h) != was {
+            if h.usable() {
+                eprintln!("ros2: tf: {note}");
+            } else {
+                eprintln!("ros2: tf: {note}: the chair is brought to rest");
+            }
+        }
+        self.tf_health = h;
+        self.tf_note = note;
     }
 
     /// A waiting path: asked for again 100 ms after each refusal (the
@@ -732,6 +842,32 @@ impl PendingPath {
             }
         }
         None
+    }
+}
+
+/// `odom → base_link` of an odometry message (its pose `p`, stamped as
+/// it), as a `/tf` message.
+fn odom_to_base(c: &Ros2Config, m: &Odometry, p: Pose2) -> TfMessage {
+    let child = match m.child_frame_id.is_empty() {
+        true => c.frames.base.clone(),
+        false => m.child_frame_id.clone(),
+    };
+    TfMessage {
+        transforms: vec![TransformStamped {
+            header: Header {
+                stamp: m.header.stamp,
+                frame_id: c.frames.odom.clone(),
+            },
+            child_frame_id: child,
+            transform: Transform {
+                translation: Vector3 {
+                    x: p.x_m,
+                    y: p.y_m,
+                    z: 0.0,
+                },
+                rotation: crate::msgs::geometry::Quaternion::from_yaw(p.heading_rad),
+            },
+        }],
     }
 }
 

@@ -11,6 +11,14 @@
 //! or `silent`/`disconnect`: no more `Joy`, which the node finds stale).
 //! A `cmd_vel` older than 0.5 s, or with a non-finite value, is not
 //! followed: the simulated base stops, as a real one would.
+//!
+//! Frames (REP 105): the simulated pose is the true one, in `map` (the
+//! world's frame). Without a [`Localiser`], the odometry is exact and,
+//! when `frames.path` is not `frames.odom`, an identity `map → odom` is
+//! latched on `/tf_static` (as `static_transform_publisher` stands in for
+//! a localiser). With one, the odometry drifts ([`Localiser`]) and `map →
+//! odom` on `/tf`, stamped as each odometry message, corrects it exactly:
+//! `T_map,odom = T_map,base(true) ∘ T_odom,base(odometry)⁻¹`.
 
 use crate::config::{Distro, Ros2Config, SonarSource};
 use crate::convert::{command_from_twist, pose_msg};
@@ -21,7 +29,9 @@ use crate::msgs::geometry::{
 };
 use crate::msgs::nav::Odometry;
 use crate::msgs::sensor::{Joy, LaserScan, Range, RangeHumble};
+use crate::msgs::tf::TfMessage;
 use crate::msgs::Header;
+use crate::tf_buffer::Transform2;
 use cwa_control::{Command, EpcParams, Pose2};
 use cwa_link::input::script::{AtEnd, Script};
 use cwa_sim::Scenario;
@@ -35,6 +45,62 @@ pub const SIM_DT_S: f64 = 0.01;
 
 /// A command older than this is not followed, s.
 pub const CMD_TIMEOUT_S: f64 = 0.5;
+
+/// The simulator playing a localiser: its odometry drifts, and `map →
+/// odom` on `/tf` corrects it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Localiser {
+    /// The odometry's heading error per metre driven, rad/m: `ω_odom = ω
+    /// + b·v` (a wheel-diameter mismatch).
+    pub heading_bias_rad_per_m: f64,
+    /// The odometry's distance scale error: `v_odom = (1 + e)·v`.
+    pub scale_error: f64,
+    /// Stop publishing `map → odom` after this time, s (a localiser that
+    /// dies; `None`: never).
+    pub stop_s: Option<f64>,
+}
+
+impl Default for Localiser {
+    /// 0.01 rad/m (0.57°/m) and +2 %: over 9 m driven straight, the
+    /// odometry is off by about `b·s²/2 + e·s` = 0.41 + 0.18 m.
+    fn default() -> Self {
+        Self {
+            heading_bias_rad_per_m: 0.01,
+            scale_error: 0.02,
+            stop_s: None,
+        }
+    }
+}
+
+impl Localiser {
+    /// Refuses a bias beyond ±0.2 rad/m, a scale error beyond ±0.2, or a
+    /// negative or non-finite stop time, naming the flag.
+    pub fn validate(&self) -> Result<(), Ros2Error> {
+        let bad = |field: &str, message: String| Ros2Error::Config {
+            field: field.into(),
+            message,
+        };
+        let (b, e) = (self.heading_bias_rad_per_m, self.scale_error);
+        if !(b.is_finite() && b.abs() <= 0.2) {
+            return Err(bad(
+                "--drift-heading-rad-per-m",
+                format!("must be within ±0.2, got {b}"),
+            ));
+        }
+        if !(e.is_finite() && e.abs() <= 0.2) {
+            return Err(bad(
+                "--drift-scale",
+                format!("must be within ±0.2, got {e}"),
+            ));
+        }
+        if let Some(t) = self.stop_s {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(bad("--localiser-stop-s", format!("must be ≥ 0, got {t}")));
+            }
+        }
+        Ok(())
+    }
+}
 
 /// What the simulator is given.
 pub struct SimSetup {
@@ -54,6 +120,8 @@ pub struct SimSetup {
     /// positions)`, sent as they are (not validated here: for trying a
     /// node's path handling, as a planner would send them).
     pub paths: Vec<(f64, Vec<[f64; 2]>)>,
+    /// Play a localiser over drifting odometry (`None`: exact odometry).
+    pub localiser: Option<Localiser>,
 }
 
 /// What a run did.
@@ -65,8 +133,17 @@ pub struct SimOutcome {
     pub commands: u64,
     /// `cmd_vel` messages refused (non-finite).
     pub commands_refused: u64,
-    /// The pose at the end.
+    /// The true pose at the end (in `map`).
     pub pose: Pose2,
+    /// The odometry's pose at the end (in `odom`; the true pose without a
+    /// localiser).
+    pub odom_pose: Pose2,
+    /// The largest distance between the odometry's position and the true
+    /// one over the run, m.
+    pub max_drift_m: f64,
+    /// The largest distance of the true position from the scenario's
+    /// guide path over the run (every 0.1 s), m.
+    pub max_off_path_m: f64,
 }
 
 enum CmdSub {
@@ -92,6 +169,11 @@ struct SimIo {
     path: Option<Publisher<crate::msgs::nav::Path>>,
     /// `odom`.
     odom: Publisher<Odometry>,
+    /// `/tf` (`map → odom`), with a localiser.
+    tf: Option<Publisher<TfMessage>>,
+    /// `/tf_static` (an identity `map → odom`), without one when the path
+    /// is not in `odom`.
+    tf_static: Option<Publisher<TfMessage>>,
     /// `cmd_vel`.
     cmd: CmdSub,
     /// The node.
@@ -124,11 +206,22 @@ impl SimIo {
             None => None,
         };
         let ranges = ring_publishers(&mut node, c, sensors, world_empty)?;
+        let needs_tf = !crate::frames::same_frame(&c.frames.path, &c.frames.odom);
+        let tf = match (s.localiser, needs_tf) {
+            (Some(_), true) => Some(node.tf_publisher(&t.tf, false)?),
+            _ => None,
+        };
+        let tf_static = match (s.localiser, needs_tf) {
+            (None, true) => Some(node.tf_publisher(&t.tf_static, true)?),
+            _ => None,
+        };
         Ok(Self {
             ranges,
             joy,
             path,
             odom,
+            tf,
+            tf_static,
             cmd,
             _node: node,
         })
@@ -263,12 +356,24 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     let mut pose = sc.start();
     let mut latest = LatestCommand::default();
     let mut paths_sent = 0usize;
+    if let Some(l) = &s.localiser {
+        l.validate()?;
+    }
+    let mut odom_pose = pose;
     let mut out = SimOutcome {
         steps: 0,
         commands: 0,
         commands_refused: 0,
         pose,
+        odom_pose,
+        max_drift_m: 0.0,
+        max_off_path_m: 0.0,
     };
+    if let Some(ts) = &io.tf_static {
+        let stamp = crate::msgs::Time::now();
+        publish(ts, map_to_odom(c, stamp, Transform2::IDENTITY), &failures);
+    }
+    let guide = sc.path();
     let started = Instant::now();
     let odom_every = steps_between(s.odom_hz);
     let joy_every = s
@@ -285,7 +390,24 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         io.take_commands(&bad, &mut latest, &mut out);
         let applied = latest.applied();
         if k % odom_every == 0 {
-            publish(&io.odom, odometry_msg(c, pose, applied), &failures);
+            let stamp = crate::msgs::Time::now();
+            publish(
+                &io.odom,
+                odometry_msg(c, stamp, odom_pose, applied),
+                &failures,
+            );
+            let live = s
+                .localiser
+                .is_some_and(|l| l.stop_s.is_none_or(|stop| t_s < stop));
+            if let (Some(tf), true) = (&io.tf, live) {
+                let correction = to_tf(pose).then(&to_tf(odom_pose).inverse());
+                publish(tf, map_to_odom(c, stamp, correction), &failures);
+            }
+        }
+        if k % 10 == 0 {
+            let at = pose.position_in_world();
+            let off = (guide.nearest_global(at).position_in_world - at).norm();
+            out.max_off_path_m = out.max_off_path_m.max(off);
         }
         if ring.update(t_s, &world, pose.position_in_world(), pose.heading_rad) {
             publish_ring(&io.ranges, &ring, pose, &world, c, &failures);
@@ -301,8 +423,15 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
             publish_due_paths(pp, &s.paths, &mut paths_sent, t_s, c, &failures);
         }
         pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
+        odom_pose = match &s.localiser {
+            None => pose,
+            Some(l) => cwa_sim::unicycle::integrate(odom_pose, l.distort(applied), SIM_DT_S),
+        };
         out.steps += 1;
         out.pose = pose;
+        out.odom_pose = odom_pose;
+        let drift = (odom_pose.x_m - pose.x_m).hypot(odom_pose.y_m - pose.y_m);
+        out.max_drift_m = out.max_drift_m.max(drift);
         // Absolute deadlines: step k + 1 at its time.
         let next = started + Duration::from_secs_f64((k + 1) as f64 * SIM_DT_S);
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
@@ -312,10 +441,55 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     Ok(out)
 }
 
-/// The `odom` message: `pose` in the odometry frame, the `applied`
-/// command as the twist in the body frame.
-fn odometry_msg(c: &Ros2Config, pose: Pose2, applied: Command) -> Odometry {
-    let header = Header::now(&c.frames.odom);
+impl Localiser {
+    /// The command as the drifting odometry sees it: `v_odom = (1 + e)·v`,
+    /// `ω_odom = ω + b·v`.
+    pub fn distort(&self, c: Command) -> Command {
+        Command {
+            v_mps: (1.0 + self.scale_error) * c.v_mps,
+            omega_radps: c.omega_radps + self.heading_bias_rad_per_m * c.v_mps,
+        }
+    }
+}
+
+/// A pose as the transform of its frame.
+fn to_tf(p: Pose2) -> Transform2 {
+    Transform2::new(p.x_m, p.y_m, p.heading_rad)
+}
+
+/// `frames.path → frames.odom` (`map → odom`) stamped `stamp`.
+fn map_to_odom(c: &Ros2Config, stamp: crate::msgs::Time, t: Transform2) -> TfMessage {
+    TfMessage {
+        transforms: vec![crate::msgs::geometry::TransformStamped {
+            header: Header {
+                stamp,
+                frame_id: c.frames.path.clone(),
+            },
+            child_frame_id: c.frames.odom.clone(),
+            transform: crate::msgs::geometry::Transform {
+                translation: Vector3 {
+                    x: t.x_m,
+                    y: t.y_m,
+                    z: 0.0,
+                },
+                rotation: crate::msgs::geometry::Quaternion::from_yaw(t.yaw_rad),
+            },
+        }],
+    }
+}
+
+/// The `odom` message stamped `stamp`: `pose` in the odometry frame, the
+/// `applied` command as the twist in the body frame.
+fn odometry_msg(
+    c: &Ros2Config,
+    stamp: crate::msgs::Time,
+    pose: Pose2,
+    applied: Command,
+) -> Odometry {
+    let header = Header {
+        stamp,
+        frame_id: c.frames.odom.clone(),
+    };
     Odometry {
         header,
         child_frame_id: c.frames.base.clone(),
@@ -381,7 +555,7 @@ fn scripted_joy(j: &Script, t_s: f64, c: &Ros2Config, p: &EpcParams) -> Option<J
 }
 
 /// Publishes on `set_guide_path` the paths whose time has come by `t_s`
-/// (from `paths[*sent]` on), each a list of poses in the odometry frame.
+/// (from `paths[*sent]` on), each a list of poses in the path's frame.
 fn publish_due_paths(
     pp: &Publisher<crate::msgs::nav::Path>,
     paths: &[(f64, Vec<[f64; 2]>)],
@@ -394,7 +568,7 @@ fn publish_due_paths(
         if *at > t_s {
             break;
         }
-        let header = Header::now(&c.frames.odom);
+        let header = Header::now(&c.frames.path);
         let poses = pts
             .iter()
             .map(|p| crate::msgs::geometry::PoseStamped {

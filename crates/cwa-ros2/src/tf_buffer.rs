@@ -179,7 +179,9 @@ pub enum TfError {
         from: String,
     },
     /// The time asked for is before the edge's oldest sample kept.
-    #[error("{parent} → {child}: {at_ns} ns is older than the oldest sample kept ({oldest_ns} ns)")]
+    #[error(
+        "{parent} → {child}: {at_ns} ns is older than the oldest sample kept ({oldest_ns} ns)"
+    )]
     TooOld {
         /// The parent frame.
         parent: String,
@@ -506,7 +508,9 @@ mod tests {
 
     fn close(a: Transform2, x: f64, y: f64, yaw: f64) {
         assert!(
-            (a.x_m - x).abs() < 1e-12 && (a.y_m - y).abs() < 1e-12 && (a.yaw_rad - yaw).abs() < 1e-12,
+            (a.x_m - x).abs() < 1e-12
+                && (a.y_m - y).abs() < 1e-12
+                && (a.yaw_rad - yaw).abs() < 1e-12,
             "{a:?} against ({x}, {y}, {yaw})"
         );
     }
@@ -539,13 +543,19 @@ mod tests {
         // Static only: valid at every time.
         let l = b.lookup("base_link", "sonar_00", At::Time(123)).unwrap();
         assert_eq!((l.stamp_ns, l.limiting), (Some(123), None));
-        assert_eq!(b.lookup("base_link", "sonar_00", At::Latest).unwrap().stamp_ns, None);
+        assert_eq!(
+            b.lookup("base_link", "sonar_00", At::Latest)
+                .unwrap()
+                .stamp_ns,
+            None
+        );
     }
 
     #[test]
     fn the_reverse_lookup_is_the_inverse() {
         let mut b = TfBuffer::new(10 * S);
-        b.insert(&tf("map", "odom", S, 2.0, -1.0, 0.7), false).unwrap();
+        b.insert(&tf("map", "odom", S, 2.0, -1.0, 0.7), false)
+            .unwrap();
         b.insert(&tf("odom", "base_link", S, 0.5, 3.0, -2.0), false)
             .unwrap();
         let ab = b.lookup("map", "base_link", At::Latest).unwrap().transform;
@@ -578,7 +588,9 @@ mod tests {
         b.insert(&tf("odom", "base_link", 2 * S, 9.0, 9.0, 0.0), false)
             .unwrap();
         close(
-            b.lookup("odom", "base_link", At::Time(2 * S)).unwrap().transform,
+            b.lookup("odom", "base_link", At::Time(2 * S))
+                .unwrap()
+                .transform,
             9.0,
             9.0,
             0.0,
@@ -633,7 +645,8 @@ mod tests {
     #[test]
     fn a_cycle_a_second_parent_and_bad_rotations_are_refused() {
         let mut b = TfBuffer::new(10 * S);
-        b.insert(&tf("map", "odom", S, 0.0, 0.0, 0.0), false).unwrap();
+        b.insert(&tf("map", "odom", S, 0.0, 0.0, 0.0), false)
+            .unwrap();
         b.insert(&tf("odom", "base_link", S, 0.0, 0.0, 0.0), false)
             .unwrap();
         assert!(matches!(
@@ -671,7 +684,10 @@ mod tests {
             })
         ));
         let m = tf("odom", "base_link", 2 * S, f64::INFINITY, 0.0, 0.0);
-        assert!(matches!(b.insert(&m, false), Err(TfError::NonFinite { .. })));
+        assert!(matches!(
+            b.insert(&m, false),
+            Err(TfError::NonFinite { .. })
+        ));
         // None of the refused went in: the tree answers as before.
         close(
             b.lookup("map", "base_link", At::Latest).unwrap().transform,

@@ -60,6 +60,20 @@ pub struct Ros2SimArgs {
     /// Stop after this many seconds.
     #[arg(long)]
     pub duration_s: Option<f64>,
+    /// Play a localiser: the odometry drifts (--drift-heading-rad-per-m, --drift-scale) and
+    /// map → odom on /tf corrects it exactly (the true pose is in map).
+    #[arg(long)]
+    pub localiser: bool,
+    /// With --localiser: the odometry's heading error per metre driven, rad/m.
+    #[arg(long, default_value_t = 0.01)]
+    pub drift_heading_rad_per_m: f64,
+    /// With --localiser: the odometry's distance scale error (0.02: 2 % long).
+    #[arg(long, default_value_t = 0.02)]
+    pub drift_scale: f64,
+    /// With --localiser: stop publishing map → odom after this many seconds (a localiser that
+    /// dies).
+    #[arg(long)]
+    pub localiser_stop_s: Option<f64>,
 }
 
 /// Runs `cwa ros2`: checks the `[ros2]` table before any DDS starts, then
@@ -217,6 +231,11 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
         duration_s: a.duration_s,
         stop,
         paths,
+        localiser: a.localiser.then_some(cwa_ros2::sim::Localiser {
+            heading_bias_rad_per_m: a.drift_heading_rad_per_m,
+            scale_error: a.drift_scale,
+            stop_s: a.localiser_stop_s,
+        }),
     })?;
     say(format_args!(
         "ros2-sim: {} steps, {} cmd_vel followed, {} refused, final pose ({:.3}, {:.3}) m, {:.1}°",
@@ -227,6 +246,14 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
         out.pose.y_m,
         out.pose.heading_rad.to_degrees()
     ));
+    say(format_args!(
+        "ros2-sim: odometry ({:.3}, {:.3}) m, {:.1}°; drift max {:.3} m; true pose off the scenario's path max {:.4} m",
+        out.odom_pose.x_m,
+        out.odom_pose.y_m,
+        out.odom_pose.heading_rad.to_degrees(),
+        out.max_drift_m,
+        out.max_off_path_m
+    ));
     Ok(())
 }
 
@@ -235,19 +262,25 @@ pub fn help() -> String {
     "TOPICS (names in the scenario's [ros2.topics], or --set ros2.topics.NAME=...)
   publishes   cmd_vel         geometry_msgs/Twist (TwistStamped with ros2.twist_stamped = true),
                               linear.x m/s, angular.z rad/s, base_link
-              guide_path      nav_msgs/Path, odom, a pose every 5 cm (1 Hz)
-              desired_pose    geometry_msgs/PoseStamped, odom: the desired point R_d, along the path
-              lateral_error   geometry_msgs/Vector3Stamped, odom: l = R - R_d, m
+              guide_path      nav_msgs/Path, frames.path (map), a pose every 5 cm (1 Hz)
+              desired_pose    geometry_msgs/PoseStamped, map: the desired point R_d, along the path
+              lateral_error   geometry_msgs/Vector3Stamped, map: l = R - R_d, m
               feedback_force  geometry_msgs/Vector3Stamped, base_link: F_FB, N (x forward, y left)
               /diagnostics    diagnostic_msgs/DiagnosticArray: safety, mode, speeds, ignored messages
   subscribes  odom            nav_msgs/Odometry (pose in odom; stale after timeouts.odom_ms)
+              /tf, /tf_static tf2_msgs/TFMessage: map -> odom (stale after tf.stale_ms), sensor frames
               joy             sensor_msgs/Joy: axis 1 forward, axis 0 sideways (left +), button 0
                               the deadman; an axis at ±1 is a full stick (stale after timeouts.joy_ms)
               sonar/range_NN  sensor_msgs/Range, one per sensor (or scan: sensor_msgs/LaserScan)
-              set_guide_path  nav_msgs/Path in odom: validated, replaces the guide path at rest
+              set_guide_path  nav_msgs/Path in map: validated, replaces the guide path at rest
+
+FRAMES (REP 105)
+  The controller's pose is the chair's in frames.path (map): map -> odom from TF composed with the
+  odometry's odom -> base_link. frames.path = odom: no TF needed. tf.publish_odom_to_base = true:
+  cwa publishes odom -> base_link on /tf (default: nothing).
 
 SAFETY
-  Stale joy or odom, or a released deadman, ramps cmd_vel to zero; the switch-on inhibit applies to
+  Stale joy, odom or map -> odom, or a released deadman, ramps cmd_vel to zero; the switch-on inhibit applies to
   joy; a message with a non-finite value is ignored and counted in /diagnostics; a bad path is
   refused and the old one kept.
 

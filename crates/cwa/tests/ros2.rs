@@ -265,7 +265,7 @@ fn cyclone_dds_plays_the_robot() {
         &format!(
             "CYCLONEDDS_URI=file://{}/cyclone.xml python3 {} 10 7 > robot.json 2> robot.err & \
              (sleep 5; python3 -c 'import urllib.request as u; print(u.urlopen(u.Request(\"http://127.0.0.1:8080/state\", headers={{\"Authorization\": \"Bearer {token}\"}})).read().decode())' > state.json) & \
-             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --record rec --http 127.0.0.1:8080 --token-file token > node.out 2> node.err; s=$?; wait; exit $s",
+             {b} ros2 --duration-s 10 --set 'ros2.sonar=\"none\"' --set 'ros2.frames.path=\"odom\"' --record rec --http 127.0.0.1:8080 --token-file token > node.out 2> node.err; s=$?; wait; exit $s",
             dir.display(),
             sh(&robot)
         ),
@@ -370,5 +370,109 @@ fn the_switch_on_inhibit_applies_to_joy_with_twist_stamped_and_a_scan() {
         rows.iter().any(|r| r.fob > 0.1),
         "no obstacle force from the scan"
     );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A figure of `ros2-sim`'s summary: the number after `key`.
+fn figure(out: &str, key: &str) -> f64 {
+    let i = out.find(key).unwrap_or_else(|| panic!("{key:?} in {out}")) + key.len();
+    out[i..]
+        .trim_start()
+        .split([' ', ','])
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|e| panic!("{key:?} in {out}: {e}"))
+}
+
+#[test]
+fn a_map_path_is_followed_while_the_odometry_drifts() {
+    if !namespaces() {
+        return;
+    }
+    let dir = temp_dir("drift");
+    // Forward from 1 s to 16 s (about 9 m), no sonar (the bin would push
+    // the chair off the path); the sim's odometry drifts 0.01 rad/m and
+    // 2 % long, and its map → odom on /tf corrects it.
+    let none = "--set 'ros2.sonar=\"none\"'";
+    sim_and_node(
+        &dir,
+        "rate_hz = 50\nduration_s = 16.0\nat_end = \"neutral\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n]\n",
+        &format!("{none} --localiser --duration-s 19"),
+        &format!("{none} --duration-s 18"),
+    );
+    let sim = std::fs::read_to_string(dir.join("sim.out")).unwrap();
+    eprintln!("{sim}");
+    let drift = figure(&sim, "drift max");
+    let off = figure(&sim, "off the scenario's path max");
+    assert!(drift >= 0.3, "the odometry drifted only {drift} m: {sim}");
+    // The TRUE pose (the simulator's, in map) stays on the path.
+    assert!(off < 0.03, "the true pose was {off} m off the path: {sim}");
+    let true_x = figure(&sim, "final pose (");
+    let odom_x = figure(&sim, "odometry (");
+    // The node's belief (recorded) is the true pose, not the odometry.
+    let rows = replayed(&dir, "rec");
+    let end = rows.last().unwrap();
+    assert!(end.x > 7.0, "drove {} m", end.x);
+    assert!(
+        (end.x - true_x).abs() < 0.05,
+        "node {} m, true {true_x} m",
+        end.x
+    );
+    assert!(
+        (odom_x - true_x).abs() > 0.1,
+        "odometry {odom_x} m, true {true_x} m"
+    );
+    assert!(
+        rows.iter().all(|r| r.lateral.abs() < 0.03),
+        "the node's lateral error stayed small"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_stale_map_to_odom_brings_the_chair_to_rest_and_is_named() {
+    if !namespaces() {
+        return;
+    }
+    let dir = temp_dir("stale-tf");
+    // The stick stays forward; the localiser dies at 6 s.
+    let none = "--set 'ros2.sonar=\"none\"'";
+    let err = sim_and_node(
+        &dir,
+        "rate_hz = 50\nduration_s = 12.0\nat_end = \"hold\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 1.0, fx = 6.0, fy = 0.0 },\n]\n",
+        &format!("{none} --localiser --localiser-stop-s 6 --duration-s 12"),
+        &format!("{none} --duration-s 11"),
+    );
+    assert!(
+        err.contains("ros2: tf: map → odom is stale: ")
+            && err.contains("(limit 500 ms): the chair is brought to rest"),
+        "{err}"
+    );
+    let rows = replayed(&dir, "rec");
+    let moving = rows.iter().position(|r| r.v > 0.5).expect("it drove");
+    let slowing = moving
+        + rows[moving..]
+            .windows(2)
+            .position(|w| w[1].v < w[0].v - 1e-9)
+            .expect("it slowed");
+    let rest = slowing
+        + rows[slowing..]
+            .iter()
+            .position(|r| r.v == 0.0)
+            .expect("it stopped");
+    // The ramp at 0.5 m/s² from 0.6 m/s: 1.2 s.
+    assert!(
+        rows[rest].t - rows[slowing].t <= 1.2 + 0.1,
+        "at rest {:.2} s after it began to slow",
+        rows[rest].t - rows[slowing].t
+    );
+    assert!(rows[rest..].iter().all(|r| r.v == 0.0), "held at rest");
+    eprintln!(
+        "at rest {:.2} s after it began to slow, t = {:.2} s",
+        rows[rest].t - rows[slowing].t,
+        rows[rest].t
+    );
+    assert!(rows.last().unwrap().t - rows[rest].t > 1.0);
     let _ = std::fs::remove_dir_all(dir);
 }
