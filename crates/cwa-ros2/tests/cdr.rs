@@ -219,10 +219,10 @@ fn tf_message_is_a_sequence_of_transform_stamped() {
     want.extend(4u32.to_le_bytes());
     want.extend(4u32.to_le_bytes());
     want.extend(b"map\0");
-    // 16 bytes so far: the child frame's length, "odom\0" to 25, pad to 32.
+    // 20 bytes so far: the child frame's length, "odom\0" to 29, pad to 32.
     want.extend(5u32.to_le_bytes());
     want.extend(b"odom\0");
-    want.extend([0; 7]);
+    want.extend([0; 3]);
     want.extend(f64s(&[1.5, -2.0, 0.0, 0.0, 0.0, 0.0, 1.0]));
     assert_eq!(round_trip(&m), want);
 }

@@ -3,8 +3,8 @@
 //! `builtin_interfaces/Time`): serde structs whose CDR encoding (the field
 //! order and types below) is the wire form every ROS 2 RMW uses. SI units
 //! and REP 103 axes: x forward, y left, z up, angles counter-clockwise;
-//! poses in the `odom` frame, velocities and forces in `base_link`
-//! (REP 105).
+//! poses in the `odom` frame (odometry) or the path's (`map`), velocities
+//! and forces in `base_link` (REP 105).
 
 mod cov36;
 pub mod diagnostic;
