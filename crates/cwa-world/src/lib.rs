@@ -19,6 +19,7 @@
 //! Frames: world (REP 103) and chair (x forward, y left).
 #![warn(missing_docs)]
 
+mod broad_phase;
 mod error;
 pub mod feedback;
 mod footprint;

@@ -138,6 +138,12 @@ pub struct UltrasonicRing {
     /// Per sensor, its direction in the chair frame, then each ray's
     /// (unit vectors, computed once: a scan only turns them by the heading).
     beams: Vec<(Vec2, Vec<Vec2>)>,
+    /// Scratch of a scan, kept to allocate nothing once grown: the
+    /// obstacles within the ring's reach, those in one beam, and one
+    /// beam's ray directions in the world.
+    near: Vec<u32>,
+    in_beam: Vec<u32>,
+    dirs: Vec<Vec2>,
 }
 
 /// The nearest of `readings` (one per sensor of a ring laid out by
@@ -194,6 +200,9 @@ impl UltrasonicRing {
             readings: vec![Echo::NoEcho; params.count],
             next_update_s: 0.0,
             beams,
+            near: Vec::new(),
+            in_beam: Vec::new(),
+            dirs: Vec::with_capacity(params.rays_per_beam),
         })
     }
 
@@ -234,18 +243,45 @@ impl UltrasonicRing {
     /// the sensor's mount point, the shortest hit within `max_range_m`,
     /// plus noise, clamped to `[min_range_m, max_range_m]`; a dropout or no
     /// hit gives [`Echo::NoEcho`].
+    ///
+    /// Through the broad phase: the obstacles whose box meets the square
+    /// of half side `mount_radius_m + max_range_m` about the VCP are
+    /// gathered once, each beam keeps those whose box meets the box of its
+    /// rays, and each ray asks only these, so the readings are those of
+    /// asking every obstacle ([`World::ray_cast`]) at a cost set by what is
+    /// within reach, not by the size of the world. Allocates nothing once
+    /// the scratch lists have grown.
     pub fn scan(&mut self, world: &World, vcp_in_world: Vec2, heading_rad: f64) -> &[Echo] {
         let p = self.params;
         let (sh, ch) = heading_rad.sin_cos();
         let turn = |u: &Vec2| Vec2::new(ch * u.x - sh * u.y, sh * u.x + ch * u.y);
+        let reach_m = (p.mount_radius_m + p.max_range_m) * (1.0 + 1e-9) + 1e-6;
+        world.obstacles_near(vcp_in_world, reach_m, &mut self.near);
         for i in 0..p.count {
             let (axis, rays) = &self.beams[i];
             let mount = vcp_in_world + turn(axis) * p.mount_radius_m;
+            self.dirs.clear();
+            self.dirs.extend(rays.iter().map(turn));
             let mut best: Option<f64> = None;
-            for ray in rays {
-                let dir = turn(ray);
-                if let Some(t) = world.ray_cast(mount, dir, p.max_range_m) {
-                    best = Some(best.map_or(t, |b: f64| b.min(t)));
+            if !self.near.is_empty() {
+                let (mut lo, mut hi) = (mount, mount);
+                for d in &self.dirs {
+                    let end = mount + d * p.max_range_m;
+                    lo = lo.inf(&end);
+                    hi = hi.sup(&end);
+                }
+                let (lo, hi) = (lo.add_scalar(-1e-6), hi.add_scalar(1e-6));
+                self.in_beam.clear();
+                self.in_beam.extend(self.near.iter().copied().filter(|&j| {
+                    world.obstacle_box(j as usize).is_some_and(|(a, b)| {
+                        a.x <= hi.x && lo.x <= b.x && a.y <= hi.y && lo.y <= b.y
+                    })
+                }));
+                for dir in &self.dirs {
+                    if let Some(t) = world.ray_cast_among(&self.in_beam, mount, *dir, p.max_range_m)
+                    {
+                        best = Some(best.map_or(t, |b: f64| b.min(t)));
+                    }
                 }
             }
             let dropped =

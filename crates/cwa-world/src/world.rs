@@ -1,5 +1,6 @@
 //! The world: obstacles and named lines; distance and ray queries.
 
+use crate::broad_phase::{Aabb2, BroadPhase};
 use crate::error::{param, WorldError};
 use crate::footprint::Footprint;
 use crate::obstacle::{LineSpec, Obstacle, ObstacleSpec};
@@ -29,6 +30,8 @@ pub struct World {
     outlines: Vec<Vec<[f64; 2]>>,
     /// Each obstacle's bounding circle (centre, radius), for culling.
     bounds: Vec<(Vec2, f64)>,
+    /// The obstacles' boxes in a tree (the broad phase, docs/WORLD.md).
+    broad: BroadPhase,
     lines: Vec<(String, Vec2, Vec2)>,
 }
 
@@ -80,10 +83,17 @@ impl World {
         }
         let outlines = specs_outlines(obstacles_specs);
         let bounds = outlines.iter().map(|o| bounding_circle(o)).collect();
+        let broad = BroadPhase::new(
+            obstacles
+                .iter()
+                .map(|o| Aabb2::of_shape(o.shape.as_ref(), &o.pose))
+                .collect(),
+        );
         Ok(Self {
             obstacles,
             outlines,
             bounds,
+            broad,
             lines: ls,
         })
     }
@@ -130,7 +140,11 @@ impl World {
     }
 
     /// Clearance of `footprint` with its VCP at `position_in_world`,
-    /// heading `heading_rad` (parry2d distance queries).
+    /// heading `heading_rad` (parry2d distance queries): the least distance
+    /// to any obstacle and the least index reaching it, exactly as asking
+    /// every obstacle in index order, but asking only those the broad phase
+    /// cannot rule out (their box nearer than the best so far). Allocates
+    /// nothing.
     pub fn clearance(
         &self,
         footprint: &Footprint,
@@ -139,29 +153,18 @@ impl World {
     ) -> Clearance {
         let shape = footprint.shape();
         let pose = footprint.pose_in_world(position_in_world, heading_rad);
-        let mut best = Clearance {
-            min_m: f64::INFINITY,
-            collided: false,
-            nearest: None,
-        };
-        let (fc, fr) = footprint.bounding_circle(position_in_world, heading_rad);
-        for (i, (o, (c, r))) in self.obstacles.iter().zip(&self.bounds).enumerate() {
-            // A lower bound that cannot beat the best so far: skip.
-            if (fc - c).norm() - fr - r >= best.min_m {
-                continue;
-            }
-            let d = query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
+        let query = Aabb2::of_shape(&shape, &pose);
+        let (min_m, nearest) = self.broad.nearest(&query, |i| {
+            let o = &self.obstacles[i];
+            query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
                 .map(|d| d.distance)
-                .unwrap_or(f64::INFINITY);
-            if d < best.min_m {
-                best = Clearance {
-                    min_m: d,
-                    collided: d <= CONTACT_TOLERANCE_M,
-                    nearest: Some(i),
-                };
-            }
+                .unwrap_or(f64::INFINITY)
+        });
+        Clearance {
+            min_m,
+            collided: nearest.is_some() && min_m <= CONTACT_TOLERANCE_M,
+            nearest,
         }
-        best
     }
 
     /// The index of the obstacle named `name` in [`World::obstacles`].
@@ -191,8 +194,9 @@ impl World {
     /// Whether `footprint` (VCP at `position_in_world`, heading
     /// `heading_rad`) touches or overlaps an obstacle: some distance
     /// within the contact tolerance (as [`World::clearance`]'s
-    /// `collided`). Allocates nothing (the simulated chair asks it every
-    /// step).
+    /// `collided`), asking only the obstacles whose box lies within the
+    /// tolerance of the footprint's. Allocates nothing (the simulated chair
+    /// asks it every step).
     pub fn in_contact(
         &self,
         footprint: &Footprint,
@@ -201,29 +205,49 @@ impl World {
     ) -> bool {
         let shape = footprint.shape();
         let pose = footprint.pose_in_world(position_in_world, heading_rad);
-        let (fc, fr) = footprint.bounding_circle(position_in_world, heading_rad);
-        self.obstacles.iter().zip(&self.bounds).any(|(o, (c, r))| {
-            (fc - c).norm() - fr - r <= CONTACT_TOLERANCE_M
-                && query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
-                    .is_ok_and(|d| d.distance <= CONTACT_TOLERANCE_M)
+        let query = Aabb2::of_shape(&shape, &pose);
+        self.broad.any_near(&query, CONTACT_TOLERANCE_M, |i| {
+            let o = &self.obstacles[i];
+            query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
+                .is_ok_and(|d| d.distance <= CONTACT_TOLERANCE_M)
         })
     }
 
     /// Distance along the ray from `origin` in unit direction `dir` to the
     /// first obstacle within `max_m`, or `None` (solid: an origin inside an
-    /// obstacle reads 0).
+    /// obstacle reads 0): the least parry2d ray hit over all obstacles,
+    /// asking only those whose box the ray enters before the best hit so
+    /// far. Allocates nothing.
     pub fn ray_cast(&self, origin: Vec2, dir: Vec2, max_m: f64) -> Option<f64> {
         let ray = Ray::new(v(origin), v(dir));
+        self.broad.ray(origin, dir, max_m, |i| {
+            let o = &self.obstacles[i];
+            o.shape.cast_ray(&o.pose, &ray, max_m, true)
+        })
+    }
+
+    /// [`World::ray_cast`] asking only the obstacles `candidates` (indices
+    /// into [`World::obstacles`]; unknown ones are ignored). The same as
+    /// `ray_cast` whenever `candidates` holds every obstacle whose box the
+    /// ray meets within `max_m` (the sensor ring gathers them once a scan).
+    pub fn ray_cast_among(
+        &self,
+        candidates: &[u32],
+        origin: Vec2,
+        dir: Vec2,
+        max_m: f64,
+    ) -> Option<f64> {
+        let ray = Ray::new(v(origin), v(dir));
         let mut best: Option<f64> = None;
-        for (o, (c, r)) in self.obstacles.iter().zip(&self.bounds) {
-            // Cull by the bounding circle: beside the ray, behind its
-            // origin, beyond its reach or the best hit (an origin inside
-            // the circle is never culled).
-            let w = c - origin;
-            let along = w.dot(&dir);
-            let inside = w.norm_squared() <= r * r;
+        for &i in candidates {
+            let (Some(o), Some(b)) = (
+                self.obstacles.get(i as usize),
+                self.broad.bounds_of(i as usize),
+            ) else {
+                continue;
+            };
             let reach = best.unwrap_or(max_m);
-            if !inside && (along + r < 0.0 || along - r > reach || w.perp(&dir).abs() > *r) {
+            if b.ray_entry(origin, dir, reach).is_none() {
                 continue;
             }
             if let Some(t) = o.shape.cast_ray(&o.pose, &ray, max_m, true) {
@@ -231,6 +255,29 @@ impl World {
             }
         }
         best
+    }
+
+    /// Replaces `out` with the obstacles (indices, ascending) whose
+    /// widened box meets the axis-aligned square of half side `half_m`
+    /// about `centre` (a superset of those within `half_m` of it).
+    /// Allocates only if `out` must grow.
+    pub fn obstacles_near(&self, centre: Vec2, half_m: f64, out: &mut Vec<u32>) {
+        self.broad.overlapping(&Aabb2::around(centre, half_m), out);
+    }
+
+    /// Obstacle `index`'s widened axis-aligned box `(lo, hi)`, m (`None`
+    /// for no such obstacle).
+    pub fn obstacle_box(&self, index: usize) -> Option<(Vec2, Vec2)> {
+        self.broad.bounds_of(index).map(|b| (b.lo, b.hi))
+    }
+
+    /// An upper bound of how many obstacles a disc of radius `radius_m`
+    /// anywhere can meet (the boxes on a grid of cells of side
+    /// `2·radius_m`, the fullest 2 × 2 block; boxes over more than 64
+    /// cells count everywhere). For bounding work, e.g. the obstacles a
+    /// sensor ring of reach `radius_m` can see; allocates.
+    pub fn most_obstacles_within(&self, radius_m: f64) -> usize {
+        self.broad.most_within(radius_m)
     }
 
     /// Signed distance from the footprint's front border to the named line
