@@ -257,6 +257,7 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         field: "sensors".into(),
         message: e.to_string(),
     })?;
+    ring.reserve_for(&world);
     let p = sc.params();
     let failures = AtomicU64::new(0);
     let bad = AtomicU64::new(0);

@@ -175,8 +175,11 @@ pub struct SimSensors {
 impl SimSensors {
     /// The ring `params` in `world`.
     pub fn new(params: RingParams, world: World) -> Result<Self, WorldError> {
+        let mut ring = UltrasonicRing::new(params)?;
+        // Scans allocate nothing in the loop.
+        ring.reserve_for(&world);
         Ok(Self {
-            ring: UltrasonicRing::new(params)?,
+            ring,
             world: Arc::new(world),
             updated: false,
         })

@@ -71,6 +71,15 @@ impl Aabb2 {
         }
     }
 
+    /// Whether the boxes come within `reach_m` of each other along both
+    /// axes (implied by a gap of at most `reach_m`; cheaper to ask).
+    pub fn within(&self, other: &Self, reach_m: f64) -> bool {
+        self.lo.x - reach_m <= other.hi.x
+            && other.lo.x <= self.hi.x + reach_m
+            && self.lo.y - reach_m <= other.hi.y
+            && other.lo.y <= self.hi.y + reach_m
+    }
+
     /// Whether the two closed boxes share a point.
     pub fn intersects(&self, other: &Self) -> bool {
         self.lo.x <= other.hi.x
@@ -335,8 +344,9 @@ impl BroadPhase {
         (best, best_i)
     }
 
-    /// Whether `within(i)` holds for some obstacle whose box lies within
-    /// `reach_m` of `query` (the others are not asked).
+    /// Whether `within(i)` holds for some obstacle whose box comes within
+    /// `reach_m` of `query` along both axes (the others, farther than
+    /// `reach_m`, are not asked).
     pub fn any_near(
         &self,
         query: &Aabb2,
@@ -344,25 +354,26 @@ impl BroadPhase {
         mut within: impl FnMut(usize) -> bool,
     ) -> bool {
         let mut stack = Stack::new();
-        if !self.nodes.is_empty() {
-            stack.push(0, 0.0);
+        match self.nodes.first() {
+            Some(root) if root.bounds.within(query, reach_m) => stack.push(0, 0.0),
+            _ => return false,
         }
         while let Some((n, _)) = stack.pop() {
             let node = self.nodes[n as usize];
-            if node.bounds.gap(query) > reach_m {
-                continue;
-            }
             if node.count > 0 {
                 let first = node.first as usize;
                 for &i in &self.items[first..first + node.count as usize] {
                     let i = i as usize;
-                    if self.boxes[i].gap(query) <= reach_m && within(i) {
+                    if self.boxes[i].within(query, reach_m) && within(i) {
                         return true;
                     }
                 }
-            } else {
-                stack.push(node.first + 1, 0.0);
-                stack.push(node.first, 0.0);
+                continue;
+            }
+            for c in [node.first + 1, node.first] {
+                if self.nodes[c as usize].bounds.within(query, reach_m) {
+                    stack.push(c, 0.0);
+                }
             }
         }
         false
@@ -396,13 +407,14 @@ impl BroadPhase {
         out.sort_unstable();
     }
 
-    /// An upper bound of how many obstacle boxes any one disc of radius
-    /// `radius_m` can meet: the boxes counted on a grid of cells of side
-    /// `2·radius_m` (a disc meets at most a 2 × 2 block of them), the
-    /// fullest block's count, plus every box spanning more than 64 cells
-    /// counted everywhere. Allocates (for validation, not for the hot path).
+    /// An upper bound of how many obstacle boxes any one square of half
+    /// side `radius_m` (so any disc of that radius) can meet: the boxes
+    /// counted on a grid of cells of side `radius_m` (the square meets at
+    /// most a 3 × 3 block of them), the fullest block's count, plus every
+    /// box spanning more than 64 cells counted everywhere. Allocates (for
+    /// validation, not for the hot path).
     pub fn most_within(&self, radius_m: f64) -> usize {
-        let side = 2.0 * radius_m.max(1e-3);
+        let side = radius_m.max(1e-3);
         let cell = |x: f64| (x / side).floor() as i64;
         let mut everywhere = 0usize;
         let mut counts: std::collections::HashMap<(i64, i64), usize> = Default::default();
@@ -419,12 +431,17 @@ impl BroadPhase {
             }
         }
         let at = |x: i64, y: i64| counts.get(&(x, y)).copied().unwrap_or(0);
+        let block = |x: i64, y: i64| -> usize {
+            (0..3)
+                .flat_map(|a| (0..3).map(move |b| (a, b)))
+                .map(|(a, b)| at(x + a, y + b))
+                .sum()
+        };
+        // Every block holding an occupied cell, by its lower corner.
         let fullest = counts
             .keys()
-            .flat_map(|&(x, y)| {
-                [(x - 1, y - 1), (x - 1, y), (x, y - 1), (x, y)]
-                    .map(|(a, b)| at(a, b) + at(a + 1, b) + at(a, b + 1) + at(a + 1, b + 1))
-            })
+            .flat_map(|&(x, y)| (0..3).flat_map(move |a| (0..3).map(move |b| (x - a, y - b))))
+            .map(|(x, y)| block(x, y))
             .max()
             .unwrap_or(0);
         (everywhere + fullest).min(self.boxes.len())

@@ -206,6 +206,15 @@ impl UltrasonicRing {
         })
     }
 
+    /// Reserves the scan's scratch lists for every obstacle of `world`, so
+    /// that no scan in it allocates (otherwise they grow on the first
+    /// scans, once).
+    pub fn reserve_for(&mut self, world: &World) {
+        let n = world.obstacles().len();
+        self.near.reserve(n.saturating_sub(self.near.len()));
+        self.in_beam.reserve(n.saturating_sub(self.in_beam.len()));
+    }
+
     /// The parameters.
     pub fn params(&self) -> &RingParams {
         &self.params
@@ -260,10 +269,10 @@ impl UltrasonicRing {
         for i in 0..p.count {
             let (axis, rays) = &self.beams[i];
             let mount = vcp_in_world + turn(axis) * p.mount_radius_m;
-            self.dirs.clear();
-            self.dirs.extend(rays.iter().map(turn));
             let mut best: Option<f64> = None;
             if !self.near.is_empty() {
+                self.dirs.clear();
+                self.dirs.extend(rays.iter().map(turn));
                 let (mut lo, mut hi) = (mount, mount);
                 for d in &self.dirs {
                     let end = mount + d * p.max_range_m;

@@ -271,11 +271,12 @@ impl World {
         self.broad.bounds_of(index).map(|b| (b.lo, b.hi))
     }
 
-    /// An upper bound of how many obstacles a disc of radius `radius_m`
-    /// anywhere can meet (the boxes on a grid of cells of side
-    /// `2·radius_m`, the fullest 2 × 2 block; boxes over more than 64
-    /// cells count everywhere). For bounding work, e.g. the obstacles a
-    /// sensor ring of reach `radius_m` can see; allocates.
+    /// An upper bound of how many obstacles (their widened boxes) a square
+    /// of half side `radius_m` anywhere can meet, so a disc of that radius
+    /// too: the boxes counted on a grid of cells of side `radius_m`, the
+    /// fullest 3 × 3 block, plus boxes over more than 64 cells counted
+    /// everywhere. For bounding work, e.g. the obstacles a sensor ring of
+    /// reach `radius_m` gathers ([`World::obstacles_near`]); allocates.
     pub fn most_obstacles_within(&self, radius_m: f64) -> usize {
         self.broad.most_within(radius_m)
     }

@@ -13,6 +13,7 @@
 //! | `sim.duration_s` | `(0, 86 400]` s, at most 10 000 000 steps |
 //! | keyframes | at most 1 000 000; `0 ≤ t_s ≤ 86 400`; `|fx|, |fy| ≤ 1 000 000` |
 //! | sensors | at most 360, at most 1 000 Hz, at most 64 rays a beam |
+//! | worst-case world work ([`check_work`]) | at most [`MAX_WORK_TESTS`] obstacle tests a run |
 //! | name | at most 200 characters, no control characters |
 
 use super::schema::{Expectations, SimSection, WorldSection};
@@ -20,7 +21,7 @@ use super::toml_error::err;
 use crate::error::SimError;
 use crate::input::Keyframe;
 use cwa_path::GuidePath;
-use cwa_world::{ObstacleSpec, RingParams};
+use cwa_world::{ObstacleSpec, RingParams, World};
 
 /// Largest `|x|`, `|y|` of any point, m.
 pub const MAX_COORDINATE_M: f64 = 10_000.0;
@@ -44,6 +45,9 @@ pub const MAX_KEYFRAMES: usize = 1_000_000;
 pub const MAX_STICK: f64 = 1e6;
 /// Most sensors, fastest update, most rays a beam.
 pub const MAX_SENSORS: (usize, f64, usize) = (360, 1000.0, 64);
+/// Most obstacle tests (box tests and shape queries, tens of ns each) a
+/// run may need at worst (see [`check_work`]): minutes of work.
+pub const MAX_WORK_TESTS: f64 = 1e10;
 /// Longest name, characters.
 pub const MAX_NAME_CHARS: usize = 200;
 
@@ -264,4 +268,61 @@ impl Expectations {
         }
         Ok(())
     }
+}
+
+/// The worst-case work of a run, in obstacle tests, with `k` the most
+/// obstacles any disc of the ring's reach (`mount_radius_m + max_range_m`)
+/// can meet ([`World::most_obstacles_within`], all of them at most): each
+/// of the `N = round(duration_s / dt_s)` steps asks clearance and contact
+/// (`2·(1 + k)`), and each of the `U = min(N, ⌊duration_s · update_hz⌋ + 1)`
+/// ring updates, for each of the `count` beams, filters the `k` gathered
+/// obstacles and casts `rays_per_beam` rays against at most `k` of them
+/// (a ray's own cost counted as one more test; no rays with nothing in
+/// reach):
+///
+/// `W = 2·N·(1 + k) + U · count · (1 + k + 2 · rays_per_beam · k)`.
+///
+/// A bound, not a forecast (the broad phase usually asks far fewer).
+pub fn work_tests(s: &SimSection, ring: &RingParams, world: &World) -> f64 {
+    let k = world.most_obstacles_within(reach_m(ring)) as f64;
+    let steps = (s.duration_s / s.dt_s).round();
+    let updates = steps.min((s.duration_s * ring.update_hz).floor() + 1.0);
+    2.0 * steps * (1.0 + k)
+        + updates * ring.count as f64 * (1.0 + k + 2.0 * ring.rays_per_beam as f64 * k)
+}
+
+/// The half side of the square about the VCP the ring gathers obstacles
+/// in (its reach, widened for rounding as the ring widens it), m.
+fn reach_m(ring: &RingParams) -> f64 {
+    (ring.mount_radius_m + ring.max_range_m) * (1.0 + 1e-9) + 1e-6
+}
+
+/// Refuses a run whose worst-case work ([`work_tests`]) exceeds
+/// [`MAX_WORK_TESTS`], naming the keys that bring it down.
+pub fn check_work(
+    f: &str,
+    s: &SimSection,
+    ring: &RingParams,
+    world: &World,
+) -> Result<(), SimError> {
+    let w = work_tests(s, ring, world);
+    if w <= MAX_WORK_TESTS {
+        return Ok(());
+    }
+    Err(err(
+        f,
+        "sim.duration_s",
+        format!(
+            "the run may need {w:.2e} obstacle tests at worst, more than {MAX_WORK_TESTS:.0e} \
+             ({} obstacles within the sensors' reach of {} m, {} sensors × {} rays at {} Hz \
+             for {} s); lower sim.duration_s, sensors.update_hz, sensors.rays_per_beam or \
+             sensors.count, or thin the obstacles",
+            world.most_obstacles_within(reach_m(ring)),
+            ring.mount_radius_m + ring.max_range_m,
+            ring.count,
+            ring.rays_per_beam,
+            ring.update_hz,
+            s.duration_s,
+        ),
+    ))
 }

@@ -194,6 +194,7 @@ impl Scenario {
         raw.footprint.validate().map_err(|e| world_err(f, e))?;
         raw.sensors.validate().map_err(|e| world_err(f, e))?;
         limits::check_sensors(f, &raw.sensors)?;
+        limits::check_work(f, &raw.sim, &raw.sensors, &world)?;
         raw.obstacle_force.validate().map_err(|e| world_err(f, e))?;
         if let Some(e) = &raw.expect {
             e.validate(f)?;
@@ -294,6 +295,7 @@ impl Scenario {
         self.sim.duration_s = duration_s;
         let label = self.name.clone();
         sim_ok(&label, &self.sim)?;
+        limits::check_work(&label, &self.sim, &self.sensors, &self.world)?;
         Ok(self)
     }
 
