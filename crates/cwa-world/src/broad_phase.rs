@@ -294,16 +294,17 @@ impl BroadPhase {
         best
     }
 
-    /// The least `distance(i)` over all obstacles and the least index
-    /// reaching it (as a scan in index order keeping the first strict
+    /// The least `distance(i, best)` over all obstacles and the least
+    /// index reaching it (as a scan in index order keeping the first strict
     /// minimum), `(+∞, None)` for none. Nodes and obstacles whose box lies
     /// farther from `query` than the best so far are skipped (equal is
-    /// still asked, for the index). `distance(i)` must be at least the gap
-    /// between `query` and obstacle `i`'s box.
+    /// still asked, for the index). `distance(i, best)` must be at least
+    /// the gap between `query` and obstacle `i`'s box, and may answer +∞
+    /// for an obstacle it can tell lies farther than `best`.
     pub fn nearest(
         &self,
         query: &Aabb2,
-        mut distance: impl FnMut(usize) -> f64,
+        mut distance: impl FnMut(usize, f64) -> f64,
     ) -> (f64, Option<usize>) {
         let (mut best, mut best_i) = (f64::INFINITY, None::<usize>);
         let Some(root) = self.nodes.first() else {
@@ -323,7 +324,7 @@ impl BroadPhase {
                     if self.boxes[i].gap(query) > best {
                         continue;
                     }
-                    let d = distance(i);
+                    let d = distance(i, best);
                     if d < best || (d == best && best_i.is_some_and(|b| i < b)) {
                         (best, best_i) = (d, Some(i));
                     }

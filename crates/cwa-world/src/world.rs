@@ -143,8 +143,8 @@ impl World {
     /// heading `heading_rad` (parry2d distance queries): the least distance
     /// to any obstacle and the least index reaching it, exactly as asking
     /// every obstacle in index order, but asking only those the broad phase
-    /// cannot rule out (their box nearer than the best so far). Allocates
-    /// nothing.
+    /// cannot rule out (their box and bounding circle no farther than the
+    /// best so far). Allocates nothing.
     pub fn clearance(
         &self,
         footprint: &Footprint,
@@ -154,8 +154,13 @@ impl World {
         let shape = footprint.shape();
         let pose = footprint.pose_in_world(position_in_world, heading_rad);
         let query = Aabb2::of_shape(&shape, &pose);
-        let (min_m, nearest) = self.broad.nearest(&query, |i| {
-            let o = &self.obstacles[i];
+        let (fc, fr) = footprint.bounding_circle(position_in_world, heading_rad);
+        let (min_m, nearest) = self.broad.nearest(&query, |i, best| {
+            let (o, (c, r)) = (&self.obstacles[i], self.bounds[i]);
+            // The bounding circles' gap beyond the best: it cannot win.
+            if (fc - c).norm() - fr - r > best {
+                return f64::INFINITY;
+            }
             query::distance(&pose, &shape, &o.pose, o.shape.as_ref())
                 .map(|d| d.distance)
                 .unwrap_or(f64::INFINITY)
