@@ -184,7 +184,6 @@ impl Scenario {
         let params = apply_overrides(&pre.epc, &raw.controller.overrides, f)?;
         let (limits, geometry) = chair(f, pre.limits, &raw.chair)?;
         raw.sim_ok(f)?;
-        limits::check_world(f, &raw.world)?;
         let (map, world) = match &raw.world.map {
             None => (
                 None,
@@ -197,6 +196,7 @@ impl Scenario {
                 (Some(map), w)
             }
         };
+        limits::check_world(f, &raw.world)?;
         if let Some(t) = &raw.world.target_line {
             if world.line(t).is_none() {
                 return Err(err(
