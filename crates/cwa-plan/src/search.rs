@@ -1,0 +1,212 @@
+//! The search: a hybrid A* over (x, y, heading) in the spirit of Nav2's
+//! Smac planner (Dolgov et al. 2010; Macenski et al. 2024).
+//!
+//! States are continuous poses, deduplicated by (cell, heading bin).
+//! Motion primitives, forward only: a left and a right arc of radius
+//! `ρ` turning by a whole number of heading bins, and a straight of the
+//! same length (at least a cell's diagonal), so that every child leaves
+//! its parent's cell. Cost: arc length, arcs 3 % dearer (fewer turns).
+//! Heuristic: the larger of the grid distance over the cells where the
+//! chair's inscribed disc plus the margin fits ([`GridHeuristic`]) and the
+//! Dubins length to the goal pose, both lower bounds of the cost to go.
+//! Analytic expansion: from time to time (more often nearer the goal) the
+//! Dubins curve to the goal is tried; if its footprint keeps the distance
+//! every 4 cm, the search ends with it.
+
+use crate::distance_field::DistanceField;
+use crate::dubins::{step, Dubins, Seg};
+use crate::grid_heuristic::GridHeuristic;
+use crate::pose::{wrap, PlanPose};
+use crate::probe::Probe;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Extra cost of an arc over a straight, a fraction of its length.
+const TURN_PENALTY: f64 = 0.03;
+/// Spacing of the checks along an analytic expansion, m.
+const ANALYTIC_STEP_M: f64 = 0.04;
+/// Spacing of the poses handed to the fit, m.
+pub(crate) const TRACE_STEP_M: f64 = 0.02;
+
+/// What the search is asked.
+pub(crate) struct Search<'a> {
+    pub(crate) field: &'a DistanceField,
+    pub(crate) heuristic: &'a GridHeuristic,
+    pub(crate) probe: &'a Probe,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) start: PlanPose,
+    pub(crate) goal: PlanPose,
+    pub(crate) radius_m: f64,
+    pub(crate) heading_bins: usize,
+    pub(crate) max_expansions: usize,
+}
+
+/// What it found.
+pub(crate) enum Found {
+    /// Poses every ≤ [`TRACE_STEP_M`] from the start to the goal (grid frame).
+    Path(Vec<PlanPose>, usize),
+    /// Every reachable state expanded.
+    NoWay(usize),
+    /// The budget ran out.
+    Budget(usize),
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    pose: PlanPose,
+    g: f64,
+    parent: u32,
+    prim: u8,
+}
+
+/// One motion primitive: kind and length in units of ρ.
+#[derive(Clone, Copy)]
+struct Prim {
+    seg: Seg,
+    len: f64,
+}
+
+impl Search<'_> {
+    fn state(&self, p: &PlanPose) -> Option<usize> {
+        let r = self.field.resolution_m();
+        let (fi, fj) = (p.x_m / r, p.y_m / r);
+        if !(fi >= 0.0 && fj >= 0.0 && fi < self.width as f64 && fj < self.height as f64) {
+            return None;
+        }
+        let n = self.heading_bins;
+        let bin = (p.yaw_rad.rem_euclid(std::f64::consts::TAU) / (std::f64::consts::TAU / n as f64)).round() as usize % n;
+        Some(((fj as usize) * self.width + fi as usize) * n + bin)
+    }
+
+    fn h(&self, p: &PlanPose) -> f64 {
+        let hg = self.heuristic.at([p.x_m, p.y_m]);
+        if !hg.is_finite() {
+            return f64::INFINITY;
+        }
+        hg.max(crate::dubins::dubins_length_m(p, &self.goal, self.radius_m))
+    }
+
+    fn prims(&self) -> [Prim; 3] {
+        let bin = std::f64::consts::TAU / self.heading_bins as f64;
+        let r = self.field.resolution_m();
+        // Arcs turn m bins, m the least that leaves the cell.
+        let m = ((r * std::f64::consts::SQRT_2) / (self.radius_m * bin)).ceil().max(1.0);
+        let arc = m * bin;
+        [
+            Prim { seg: Seg::S, len: arc },
+            Prim { seg: Seg::L, len: arc },
+            Prim { seg: Seg::R, len: arc },
+        ]
+    }
+
+    /// The Dubins curve from `p` to the goal, if its footprint keeps the
+    /// distance.
+    fn analytic(&self, p: &PlanPose) -> Option<Dubins> {
+        let d = Dubins::shortest(p, &self.goal, self.radius_m)?;
+        let len = d.length_m();
+        let n = (len / ANALYTIC_STEP_M).ceil().max(1.0) as usize;
+        (1..=n)
+            .all(|k| self.probe.clear(self.field, &d.at(len * k as f64 / n as f64)))
+            .then_some(d)
+    }
+
+    /// Runs the search.
+    pub(crate) fn run(&self) -> Found {
+        let prims = self.prims();
+        let n_states = self.width * self.height * self.heading_bins;
+        let mut best_g = vec![f32::INFINITY; n_states];
+        let mut closed = vec![false; n_states];
+        let mut nodes: Vec<Node> = Vec::new();
+        let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
+        let h0 = self.h(&self.start);
+        let Some(s0) = self.state(&self.start) else {
+            return Found::NoWay(0);
+        };
+        if !h0.is_finite() {
+            return Found::NoWay(0);
+        }
+        nodes.push(Node { pose: self.start, g: 0.0, parent: u32::MAX, prim: u8::MAX });
+        best_g[s0] = 0.0;
+        heap.push(Reverse((h0.to_bits(), 0)));
+        let mut expansions = 0usize;
+        let mut since_try = usize::MAX / 2;
+        while let Some(Reverse((_, idx))) = heap.pop() {
+            let node = nodes[idx as usize];
+            let Some(st) = self.state(&node.pose) else { continue };
+            if closed[st] {
+                continue;
+            }
+            closed[st] = true;
+            expansions += 1;
+            if expansions > self.max_expansions {
+                return Found::Budget(expansions - 1);
+            }
+            since_try += 1;
+            let near = (node.pose.x_m - self.goal.x_m).hypot(node.pose.y_m - self.goal.y_m);
+            if since_try as f64 >= near / 0.25 {
+                since_try = 0;
+                if let Some(d) = self.analytic(&node.pose) {
+                    return Found::Path(self.trace(&nodes, idx, &prims, &d), expansions);
+                }
+            }
+            for (k, pr) in prims.iter().enumerate() {
+                let mid = step(&node.pose, pr.seg, 0.5 * pr.len, self.radius_m);
+                let end = step(&node.pose, pr.seg, pr.len, self.radius_m);
+                let end = PlanPose { yaw_rad: wrap(end.yaw_rad), ..end };
+                let Some(cs) = self.state(&end) else { continue };
+                if closed[cs] {
+                    continue;
+                }
+                let cost = pr.len * self.radius_m * if pr.seg == Seg::S { 1.0 } else { 1.0 + TURN_PENALTY };
+                let g = node.g + cost;
+                if g as f32 >= best_g[cs] {
+                    continue;
+                }
+                if !(self.probe.clear(self.field, &mid) && self.probe.clear(self.field, &end)) {
+                    continue;
+                }
+                let hc = self.h(&end);
+                if !hc.is_finite() {
+                    continue;
+                }
+                best_g[cs] = g as f32;
+                let Ok(ci) = u32::try_from(nodes.len()) else {
+                    return Found::Budget(expansions);
+                };
+                nodes.push(Node { pose: end, g, parent: idx, prim: k as u8 });
+                heap.push(Reverse(((g + hc).to_bits(), ci)));
+            }
+        }
+        Found::NoWay(expansions)
+    }
+
+    /// The poses from the start to node `idx`, then along `tail`.
+    fn trace(&self, nodes: &[Node], idx: u32, prims: &[Prim; 3], tail: &Dubins) -> Vec<PlanPose> {
+        let mut chain = Vec::new();
+        let mut k = idx;
+        while k != u32::MAX {
+            chain.push(k);
+            k = nodes[k as usize].parent;
+        }
+        chain.reverse();
+        let mut out = vec![nodes[chain[0] as usize].pose];
+        let mut push_along = |len_m: f64, at: &dyn Fn(f64) -> PlanPose| {
+            let n = (len_m / TRACE_STEP_M).ceil().max(1.0) as usize;
+            for m in 1..=n {
+                out.push(at(len_m * m as f64 / n as f64));
+            }
+        };
+        for w in chain.windows(2) {
+            let from = nodes[w[0] as usize].pose;
+            let pr = prims[nodes[w[1] as usize].prim as usize];
+            let rho = self.radius_m;
+            push_along(pr.len * rho, &|s| step(&from, pr.seg, s / rho, rho));
+        }
+        let len = tail.length_m();
+        if len > 0.0 {
+            push_along(len, &|s| tail.at(s));
+        }
+        out
+    }
+}
