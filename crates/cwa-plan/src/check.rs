@@ -110,12 +110,20 @@ pub(crate) fn check_with_field(
     let mut sample = path.sample(0.0);
     for k in 0..=n {
         let s = length_m * k as f64 / n as f64;
-        sample = if k == 0 { sample } else { path.advance(&sample, s - sample.s_m) };
+        sample = if k == 0 {
+            sample
+        } else {
+            path.advance(&sample, s - sample.s_m)
+        };
         let p = sample.position_in_world;
         let t = sample.tangent_in_world;
         let kappa = sample.curvature_per_m.abs();
         // A non-finite curvature fails the check.
-        let kappa = if kappa.is_finite() { kappa } else { f64::INFINITY };
+        let kappa = if kappa.is_finite() {
+            kappa
+        } else {
+            f64::INFINITY
+        };
         if kappa > out.max_kappa_per_m {
             out.max_kappa_per_m = kappa;
             out.max_kappa_at = [p.x, p.y, s];

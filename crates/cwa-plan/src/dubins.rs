@@ -103,7 +103,8 @@ impl Dubins {
             };
             let e = c.at(c.length_m());
             let heading_err = crate::pose::wrap(e.yaw_rad - b.yaw_rad).abs();
-            if (e.x_m - b.x_m).hypot(e.y_m - b.y_m) > 1e-6 * radius_m.max(1.0) || heading_err > 1e-6 {
+            if (e.x_m - b.x_m).hypot(e.y_m - b.y_m) > 1e-6 * radius_m.max(1.0) || heading_err > 1e-6
+            {
                 return;
             }
             if best.as_ref().is_none_or(|o| c.length_m() < o.length_m()) {
@@ -114,27 +115,43 @@ impl Dubins {
         let p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb);
         if p2 >= 0.0 {
             let tmp = (cb - ca).atan2(d + sa - sb);
-            consider([(Seg::L, m2pi(tmp - al)), (Seg::S, p2.sqrt()), (Seg::L, m2pi(be - tmp))]);
+            consider([
+                (Seg::L, m2pi(tmp - al)),
+                (Seg::S, p2.sqrt()),
+                (Seg::L, m2pi(be - tmp)),
+            ]);
         }
         // RSR
         let p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa);
         if p2 >= 0.0 {
             let tmp = (ca - cb).atan2(d - sa + sb);
-            consider([(Seg::R, m2pi(al - tmp)), (Seg::S, p2.sqrt()), (Seg::R, m2pi(tmp - be))]);
+            consider([
+                (Seg::R, m2pi(al - tmp)),
+                (Seg::S, p2.sqrt()),
+                (Seg::R, m2pi(tmp - be)),
+            ]);
         }
         // LSR
         let p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb);
         if p2 >= 0.0 {
             let p = p2.sqrt();
             let tmp = (-ca - cb).atan2(d + sa + sb) - (-2.0f64).atan2(p);
-            consider([(Seg::L, m2pi(tmp - al)), (Seg::S, p), (Seg::R, m2pi(tmp - be))]);
+            consider([
+                (Seg::L, m2pi(tmp - al)),
+                (Seg::S, p),
+                (Seg::R, m2pi(tmp - be)),
+            ]);
         }
         // RSL
         let p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb);
         if p2 >= 0.0 {
             let p = p2.sqrt();
             let tmp = (ca + cb).atan2(d - sa - sb) - 2.0f64.atan2(p);
-            consider([(Seg::R, m2pi(al - tmp)), (Seg::S, p), (Seg::L, m2pi(be - tmp))]);
+            consider([
+                (Seg::R, m2pi(al - tmp)),
+                (Seg::S, p),
+                (Seg::L, m2pi(be - tmp)),
+            ]);
         }
         // RLR
         let c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0;
@@ -190,7 +207,12 @@ mod tests {
         assert!((dubins_length_m(&a, &b, 1.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
         // Mirrored in y, the same length; every path reaches its goal and
         // is no shorter than the straight line.
-        for (x, y, deg) in [(0.5, 0.3, 170.0), (-2.0, 1.0, 45.0), (4.0, -3.0, -100.0), (0.0, 0.0, 180.0)] {
+        for (x, y, deg) in [
+            (0.5, 0.3, 170.0),
+            (-2.0, 1.0, 45.0),
+            (4.0, -3.0, -100.0),
+            (0.0, 0.0, 180.0),
+        ] {
             let b = PlanPose::from_deg(x, y, deg);
             let m = PlanPose::from_deg(x, -y, -deg);
             let (l, lm) = (dubins_length_m(&a, &b, 1.0), dubins_length_m(&a, &m, 1.0));
@@ -201,5 +223,35 @@ mod tests {
             assert!((e.x_m - b.x_m).hypot(e.y_m - b.y_m) < 1e-6);
         }
         assert_eq!(dubins_length_m(&a, &b, 0.0), f64::INFINITY);
+    }
+}
+
+#[cfg(test)]
+mod coverage {
+    use super::*;
+
+    #[test]
+    fn every_word_is_found_for_a_spread_of_poses() {
+        let mut none = 0;
+        let mut words = std::collections::BTreeMap::new();
+        for i in 0..40 {
+            for k in 0..36 {
+                let b = PlanPose {
+                    x_m: (i as f64 * 0.37).sin() * 3.0,
+                    y_m: (i as f64 * 0.91).cos() * 3.0,
+                    yaw_rad: (k as f64 * 10.0).to_radians(),
+                };
+                let a = PlanPose::from_deg(0.0, 0.0, 0.0);
+                match Dubins::shortest(&a, &b, 1.0) {
+                    None => none += 1,
+                    Some(d) => {
+                        *words
+                            .entry(format!("{:?}", d.segs.map(|s| s.0)))
+                            .or_insert(0) += 1
+                    }
+                }
+            }
+        }
+        assert_eq!(none, 0, "{words:?}");
     }
 }

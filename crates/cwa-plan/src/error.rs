@@ -65,7 +65,9 @@ pub enum PlanError {
         kappa_max_per_m: f64,
     },
     /// The search's budget ran out before the goal was reached.
-    #[error("budget exhausted: {expansions} poses expanded (max_expansions) without reaching the goal")]
+    #[error(
+        "budget exhausted: {expansions} poses expanded (max_expansions) without reaching the goal"
+    )]
     BudgetExhausted {
         /// Poses expanded.
         expansions: usize,

@@ -66,7 +66,12 @@ impl Rect {
 /// nearest points include a vertex of one of them, so the distance is the
 /// least of the eight vertex-to-polygon distances.
 pub fn rect_square_distance_m(rect: &Rect, x0: f64, y0: f64, side: f64) -> f64 {
-    let sq = [[x0, y0], [x0 + side, y0], [x0 + side, y0 + side], [x0, y0 + side]];
+    let sq = [
+        [x0, y0],
+        [x0 + side, y0],
+        [x0 + side, y0 + side],
+        [x0, y0 + side],
+    ];
     let rc = rect.corners();
     if overlap(rect, &rc, x0, y0, side, &sq) {
         return 0.0;
@@ -83,12 +88,21 @@ pub fn rect_square_distance_m(rect: &Rect, x0: f64, y0: f64, side: f64) -> f64 {
     best
 }
 
-fn overlap(rect: &Rect, rc: &[[f64; 2]; 4], x0: f64, y0: f64, side: f64, sq: &[[f64; 2]; 4]) -> bool {
+fn overlap(
+    rect: &Rect,
+    rc: &[[f64; 2]; 4],
+    x0: f64,
+    y0: f64,
+    side: f64,
+    sq: &[[f64; 2]; 4],
+) -> bool {
     let [c, s] = rect.axis;
     let span = |pts: &[[f64; 2]; 4], n: [f64; 2]| {
         pts.iter()
             .map(|p| p[0] * n[0] + p[1] * n[1])
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
+                (lo.min(d), hi.max(d))
+            })
     };
     let (rx, ry) = (span(rc, [1.0, 0.0]), span(rc, [0.0, 1.0]));
     if rx.1 <= x0 || rx.0 >= x0 + side || ry.1 <= y0 || ry.0 >= y0 + side {
@@ -137,7 +151,12 @@ mod tests {
                     let a = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
                     for m in 0..=n {
                         let u = m as f64 / n as f64 * side;
-                        for b in [[x0 + u, y0], [x0 + u, y0 + side], [x0, y0 + u], [x0 + side, y0 + u]] {
+                        for b in [
+                            [x0 + u, y0],
+                            [x0 + u, y0 + side],
+                            [x0, y0 + u],
+                            [x0 + side, y0 + u],
+                        ] {
                             best = best.min((a[0] - b[0]).hypot(a[1] - b[1]));
                         }
                     }

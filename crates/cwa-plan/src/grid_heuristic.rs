@@ -51,7 +51,16 @@ impl GridHeuristic {
                 continue;
             }
             let (i, j) = ((k % w) as isize, (k / w) as isize);
-            for (di, dj) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+            for (di, dj) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
                 let (ni, nj) = (i + di, j + dj);
                 if ni < 0 || nj < 0 || ni >= w as isize || nj >= h as isize {
                     continue;

@@ -88,11 +88,41 @@ mod tests {
         let d = PlanParams::default();
         assert!(d.validate().is_ok());
         for (p, f) in [
-            (PlanParams { margin_m: -0.1, ..d }, "margin_m"),
-            (PlanParams { kappa_max_per_m: f64::NAN, ..d }, "kappa_max_per_m"),
-            (PlanParams { heading_bins: 3, ..d }, "heading_bins"),
-            (PlanParams { max_expansions: 0, ..d }, "max_expansions"),
-            (PlanParams { search_slack_m: 1.0, ..d }, "search_slack_m"),
+            (
+                PlanParams {
+                    margin_m: -0.1,
+                    ..d
+                },
+                "margin_m",
+            ),
+            (
+                PlanParams {
+                    kappa_max_per_m: f64::NAN,
+                    ..d
+                },
+                "kappa_max_per_m",
+            ),
+            (
+                PlanParams {
+                    heading_bins: 3,
+                    ..d
+                },
+                "heading_bins",
+            ),
+            (
+                PlanParams {
+                    max_expansions: 0,
+                    ..d
+                },
+                "max_expansions",
+            ),
+            (
+                PlanParams {
+                    search_slack_m: 1.0,
+                    ..d
+                },
+                "search_slack_m",
+            ),
         ] {
             let e = p.validate().unwrap_err().to_string();
             assert!(e.starts_with(f), "{f}: {e}");

@@ -12,17 +12,17 @@ use crate::search::{Found, Search};
 use cwa_map::OccupancyGrid;
 use cwa_path::fit::MAX_CONTROL_POINTS;
 use cwa_path::{BSpline, GuidePath, Vec2};
-use nalgebra::{DMatrix, DVector};
 use cwa_world::Footprint;
+use nalgebra::{DMatrix, DVector};
 
 /// The search's arcs bend at this fraction of `κ_max` (radius
-/// `1 / (0.85 κ_max)`): the fitted spline's curvature overshoots an
+/// `1 / (0.75 κ_max)`): the fitted spline's curvature overshoots an
 /// arc's where it meets a straight.
-pub const SEARCH_KAPPA_FRACTION: f64 = 0.85;
+pub const SEARCH_KAPPA_FRACTION: f64 = 0.75;
 
 /// Control-point spacings of the fits tried in turn, m: denser each time
 /// the check fails.
-pub const FIT_SPACINGS_M: [f64; 4] = [0.3, 0.2, 0.13, 0.08];
+pub const FIT_SPACINGS_M: [f64; 5] = [0.45, 0.3, 0.2, 0.13, 0.08];
 
 /// Length of the straight leads out of the start and into the goal, m.
 pub const LEAD_M: f64 = 0.2;
@@ -36,7 +36,11 @@ fn lead(field: &DistanceField, probe: &Probe, p: &PlanPose, len_m: f64) -> Vec<P
     let poses: Vec<PlanPose> = (1..=n)
         .map(|k| {
             let d = len_m * k as f64 / n as f64;
-            PlanPose { x_m: p.x_m + d * c, y_m: p.y_m + d * s, yaw_rad: p.yaw_rad }
+            PlanPose {
+                x_m: p.x_m + d * c,
+                y_m: p.y_m + d * s,
+                yaw_rad: p.yaw_rad,
+            }
         })
         .collect();
     if poses.iter().all(|q| probe.clear(field, q)) {
@@ -74,7 +78,7 @@ fn finite_pose(p: &PlanPose, f: &str) -> Result<(), PlanError> {
 ///
 /// Order: the parameters; the footprint's exact clearance at the start
 /// and the goal; the hybrid A* (module `search`) with the margin plus
-/// `search_slack_m`, arcs of radius `1 / (0.85 κ_max)`; a least-squares
+/// `search_slack_m`, arcs of radius `1 / (0.75 κ_max)`; a least-squares
 /// cubic B-spline through its poses with its end tangents the start's
 /// and goal's headings (`fit_with_headings`, on `cwa_path`'s basis); the check every 1 cm against
 /// the map's cells ([`crate::check_path`]); refits with denser control
@@ -87,7 +91,9 @@ pub fn plan(
     params: &PlanParams,
 ) -> Result<Planned, PlanError> {
     params.validate()?;
-    footprint.validate().map_err(|e| param("footprint", e.to_string()))?;
+    footprint
+        .validate()
+        .map_err(|e| param("footprint", e.to_string()))?;
     finite_pose(start, "from")?;
     finite_pose(goal, "to")?;
     let field = DistanceField::new(grid);
@@ -95,17 +101,33 @@ pub fn plan(
     let margin = params.margin_m;
     let c = footprint_clearance_m(grid, &field, footprint, &sg);
     if c <= 0.0 {
-        return Err(PlanError::StartOccupied { x_m: start.x_m, y_m: start.y_m });
+        return Err(PlanError::StartOccupied {
+            x_m: start.x_m,
+            y_m: start.y_m,
+        });
     }
     if c < margin {
-        return Err(PlanError::StartTooClose { x_m: start.x_m, y_m: start.y_m, clearance_m: c, margin_m: margin });
+        return Err(PlanError::StartTooClose {
+            x_m: start.x_m,
+            y_m: start.y_m,
+            clearance_m: c,
+            margin_m: margin,
+        });
     }
     let c = footprint_clearance_m(grid, &field, footprint, &gg);
     if c <= 0.0 {
-        return Err(PlanError::GoalOccupied { x_m: goal.x_m, y_m: goal.y_m });
+        return Err(PlanError::GoalOccupied {
+            x_m: goal.x_m,
+            y_m: goal.y_m,
+        });
     }
     if c < margin {
-        return Err(PlanError::GoalTooClose { x_m: goal.x_m, y_m: goal.y_m, clearance_m: c, margin_m: margin });
+        return Err(PlanError::GoalTooClose {
+            x_m: goal.x_m,
+            y_m: goal.y_m,
+            clearance_m: c,
+            margin_m: margin,
+        });
     }
     let r = grid.resolution_m();
     // The VCP's cell centre is within r/√2 of it, the rectangle's centre
@@ -114,17 +136,29 @@ pub fn plan(
         - footprint.offset_m.abs()
         - r * std::f64::consts::FRAC_1_SQRT_2)
         .max(0.0);
-    let heuristic = GridHeuristic::new(&field, grid.width(), grid.height(), [gg.x_m, gg.y_m], free_radius);
+    let heuristic = GridHeuristic::new(
+        &field,
+        grid.width(),
+        grid.height(),
+        [gg.x_m, gg.y_m],
+        free_radius,
+    );
     let probe = Probe::new(footprint, margin + params.search_slack_m);
     // Straight leads at both ends, where they are clear: a clamped
     // spline's curvature at an end follows the last three control points,
     // and overshoots an arc ending there.
     let rho = 1.0 / (SEARCH_KAPPA_FRACTION * params.kappa_max_per_m);
     let lead_out = lead(&field, &probe, &sg, LEAD_M);
-    let back = PlanPose { yaw_rad: gg.yaw_rad + std::f64::consts::PI, ..gg };
+    let back = PlanPose {
+        yaw_rad: gg.yaw_rad + std::f64::consts::PI,
+        ..gg
+    };
     let lead_in = lead(&field, &probe, &back, LEAD_M);
     let from = lead_out.last().copied().unwrap_or(sg);
-    let to = lead_in.last().map_or(gg, |p| PlanPose { yaw_rad: gg.yaw_rad, ..*p });
+    let to = lead_in.last().map_or(gg, |p| PlanPose {
+        yaw_rad: gg.yaw_rad,
+        ..*p
+    });
     let search = Search {
         field: &field,
         heuristic: &heuristic,
@@ -142,7 +176,10 @@ pub fn plan(
             let mut all = vec![sg];
             all.extend(lead_out.iter().copied());
             all.extend(p.into_iter().skip(1));
-            all.extend(lead_in.iter().rev().skip(1).map(|q| PlanPose { yaw_rad: gg.yaw_rad, ..*q }));
+            all.extend(lead_in.iter().rev().skip(1).map(|q| PlanPose {
+                yaw_rad: gg.yaw_rad,
+                ..*q
+            }));
             all.push(gg);
             (all, n)
         }
@@ -192,7 +229,12 @@ fn fit_and_check(
         };
         let check = check_with_field(grid, field, footprint, &path);
         if check.holds(params.margin_m, params.kappa_max_per_m) {
-            return Ok(Planned { path, check, expansions: 0, fits });
+            return Ok(Planned {
+                path,
+                check,
+                expansions: 0,
+                fits,
+            });
         }
         last = Some(check);
     }
@@ -229,7 +271,12 @@ fn fit_and_check(
 /// `Σ_k |C(t_k) − A_k|²` at chord-length parameters `t_k`, by the normal
 /// equations (Cholesky). `None` when the system is singular, `a` or `b`
 /// is not positive, or the path is degenerate.
-fn fit_with_headings(points: &[Vec2], n: usize, start: &PlanPose, goal: &PlanPose) -> Option<GuidePath> {
+fn fit_with_headings(
+    points: &[Vec2],
+    n: usize,
+    start: &PlanPose,
+    goal: &PlanPose,
+) -> Option<GuidePath> {
     let n = n.max(4);
     let m = points.len();
     if m < n {

@@ -33,7 +33,10 @@ impl Probe {
             let n = (len / SPACING_M).ceil().max(1.0) as usize;
             for k in 0..n {
                 let t = k as f64 / n as f64;
-                points.push([footprint.offset_m + p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1)]);
+                points.push([
+                    footprint.offset_m + p.0 + t * (q.0 - p.0),
+                    p.1 + t * (q.1 - p.1),
+                ]);
             }
         }
         Self {
@@ -58,7 +61,10 @@ impl Probe {
             return false;
         }
         self.points.iter().all(|p| {
-            let q = [pose.x_m + c * p[0] - s * p[1], pose.y_m + s * p[0] + c * p[1]];
+            let q = [
+                pose.x_m + c * p[0] - s * p[1],
+                pose.y_m + s * p[0] + c * p[1],
+            ];
             field.at(q) >= self.need_m
         })
     }

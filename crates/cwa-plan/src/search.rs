@@ -5,7 +5,9 @@
 //! Motion primitives, forward only: a left and a right arc of radius
 //! `ρ` turning by a whole number of heading bins, and a straight of the
 //! same length (at least a cell's diagonal), so that every child leaves
-//! its parent's cell. Cost: arc length, arcs 3 % dearer (fewer turns).
+//! its parent's cell. Cost: arc length, arcs 3 % dearer (fewer turns), an arc
+//! the other way straight after one 5 cm dearer (no wiggles for the fit
+//! to overshoot).
 //! Heuristic: the larger of the grid distance over the cells where the
 //! chair's inscribed disc plus the margin fits ([`GridHeuristic`]) and the
 //! Dubins length to the goal pose, both lower bounds of the cost to go.
@@ -23,6 +25,8 @@ use std::collections::BinaryHeap;
 
 /// Extra cost of an arc over a straight, a fraction of its length.
 const TURN_PENALTY: f64 = 0.03;
+/// Extra cost of turning the other way straight after an arc, m.
+const SWITCH_PENALTY_M: f64 = 0.05;
 /// Spacing of the checks along an analytic expansion, m.
 const ANALYTIC_STEP_M: f64 = 0.04;
 /// Spacing of the poses handed to the fit, m.
@@ -75,7 +79,9 @@ impl Search<'_> {
             return None;
         }
         let n = self.heading_bins;
-        let bin = (p.yaw_rad.rem_euclid(std::f64::consts::TAU) / (std::f64::consts::TAU / n as f64)).round() as usize % n;
+        let bin = (p.yaw_rad.rem_euclid(std::f64::consts::TAU) / (std::f64::consts::TAU / n as f64))
+            .round() as usize
+            % n;
         Some(((fj as usize) * self.width + fi as usize) * n + bin)
     }
 
@@ -91,12 +97,23 @@ impl Search<'_> {
         let bin = std::f64::consts::TAU / self.heading_bins as f64;
         let r = self.field.resolution_m();
         // Arcs turn m bins, m the least that leaves the cell.
-        let m = ((r * std::f64::consts::SQRT_2) / (self.radius_m * bin)).ceil().max(1.0);
+        let m = ((r * std::f64::consts::SQRT_2) / (self.radius_m * bin))
+            .ceil()
+            .max(1.0);
         let arc = m * bin;
         [
-            Prim { seg: Seg::S, len: arc },
-            Prim { seg: Seg::L, len: arc },
-            Prim { seg: Seg::R, len: arc },
+            Prim {
+                seg: Seg::S,
+                len: arc,
+            },
+            Prim {
+                seg: Seg::L,
+                len: arc,
+            },
+            Prim {
+                seg: Seg::R,
+                len: arc,
+            },
         ]
     }
 
@@ -107,7 +124,10 @@ impl Search<'_> {
         let len = d.length_m();
         let n = (len / ANALYTIC_STEP_M).ceil().max(1.0) as usize;
         (1..=n)
-            .all(|k| self.probe.clear(self.field, &d.at(len * k as f64 / n as f64)))
+            .all(|k| {
+                self.probe
+                    .clear(self.field, &d.at(len * k as f64 / n as f64))
+            })
             .then_some(d)
     }
 
@@ -126,14 +146,21 @@ impl Search<'_> {
         if !h0.is_finite() {
             return Found::NoWay(0);
         }
-        nodes.push(Node { pose: self.start, g: 0.0, parent: u32::MAX, prim: u8::MAX });
+        nodes.push(Node {
+            pose: self.start,
+            g: 0.0,
+            parent: u32::MAX,
+            prim: u8::MAX,
+        });
         best_g[s0] = 0.0;
         heap.push(Reverse((h0.to_bits(), 0)));
         let mut expansions = 0usize;
         let mut since_try = usize::MAX / 2;
         while let Some(Reverse((_, idx))) = heap.pop() {
             let node = nodes[idx as usize];
-            let Some(st) = self.state(&node.pose) else { continue };
+            let Some(st) = self.state(&node.pose) else {
+                continue;
+            };
             if closed[st] {
                 continue;
             }
@@ -153,12 +180,27 @@ impl Search<'_> {
             for (k, pr) in prims.iter().enumerate() {
                 let mid = step(&node.pose, pr.seg, 0.5 * pr.len, self.radius_m);
                 let end = step(&node.pose, pr.seg, pr.len, self.radius_m);
-                let end = PlanPose { yaw_rad: wrap(end.yaw_rad), ..end };
+                let end = PlanPose {
+                    yaw_rad: wrap(end.yaw_rad),
+                    ..end
+                };
                 let Some(cs) = self.state(&end) else { continue };
                 if closed[cs] {
                     continue;
                 }
-                let cost = pr.len * self.radius_m * if pr.seg == Seg::S { 1.0 } else { 1.0 + TURN_PENALTY };
+                let mut cost = pr.len
+                    * self.radius_m
+                    * if pr.seg == Seg::S {
+                        1.0
+                    } else {
+                        1.0 + TURN_PENALTY
+                    };
+                // A left arc straight after a right one (or back) is a wiggle.
+                let flip =
+                    (pr.seg == Seg::L && node.prim == 2) || (pr.seg == Seg::R && node.prim == 1);
+                if flip {
+                    cost += SWITCH_PENALTY_M;
+                }
                 let g = node.g + cost;
                 if g as f32 >= best_g[cs] {
                     continue;
@@ -174,7 +216,12 @@ impl Search<'_> {
                 let Ok(ci) = u32::try_from(nodes.len()) else {
                     return Found::Budget(expansions);
                 };
-                nodes.push(Node { pose: end, g, parent: idx, prim: k as u8 });
+                nodes.push(Node {
+                    pose: end,
+                    g,
+                    parent: idx,
+                    prim: k as u8,
+                });
                 heap.push(Reverse(((g + hc).to_bits(), ci)));
             }
         }

@@ -45,10 +45,15 @@ fn the_ward_path_passes_the_door_within_its_bounds() {
     let found = independent::check(&grid, path, fp.length_m, fp.width_m, fp.offset_m);
     eprintln!("independent: {found:?}");
     assert!(found.min_clearance_m >= params.margin_m - 1e-9, "{found:?}");
-    assert!(found.max_kappa_per_m <= params.kappa_max_per_m + 0.01, "{found:?}");
+    assert!(
+        found.max_kappa_per_m <= params.kappa_max_per_m + 0.01,
+        "{found:?}"
+    );
     // The ends are the poses asked, headings included.
     let (a, b) = (path.sample(0.0), path.sample(path.length_m()));
-    assert!((a.position_in_world.x - 1.5).abs() < 1e-9 && (b.position_in_world.y - 4.4).abs() < 1e-9);
+    assert!(
+        (a.position_in_world.x - 1.5).abs() < 1e-9 && (b.position_in_world.y - 4.4).abs() < 1e-9
+    );
     assert!(a.tangent_in_world.y.abs() < 1e-6 && b.tangent_in_world.y.abs() < 1e-6);
     // The planner's own figures agree with the independent ones.
     assert!((planned.check.min_clearance_m - found.min_clearance_m).abs() < 1e-3);

@@ -82,18 +82,31 @@ pub struct Found {
 /// Walks `path` every 1 cm: the footprint's distance to every blocked
 /// cell (occupied, unknown, outside) within 0.3 m of its box, and the
 /// Menger curvature of the positions 5 mm either side.
-pub fn check(grid: &OccupancyGrid, path: &GuidePath, length: f64, width: f64, offset: f64) -> Found {
+pub fn check(
+    grid: &OccupancyGrid,
+    path: &GuidePath,
+    length: f64,
+    width: f64,
+    offset: f64,
+) -> Found {
     assert_eq!(grid.origin().yaw_rad, 0.0, "the test maps are not rotated");
     let r = grid.resolution_m();
     let (ox, oy) = (grid.origin().x_m, grid.origin().y_m);
     let total = path.length_m();
     let n = (total / 0.01).ceil() as usize;
-    let mut out = Found { min_clearance_m: f64::INFINITY, max_kappa_per_m: 0.0, at_worst_clearance: [0.0; 2] };
+    let mut out = Found {
+        min_clearance_m: f64::INFINITY,
+        max_kappa_per_m: 0.0,
+        at_worst_clearance: [0.0; 2],
+    };
     for k in 0..=n {
         let s = total * k as f64 / n as f64;
         let h = 0.005;
         let p = path.position(s);
-        let (a, b) = (path.position((s - h).max(0.0)), path.position((s + h).min(total)));
+        let (a, b) = (
+            path.position((s - h).max(0.0)),
+            path.position((s + h).min(total)),
+        );
         let yaw = (b.y - a.y).atan2(b.x - a.x);
         if s > h && s + h < total {
             let (pa, pb, ab) = ((p - a).norm(), (b - p).norm(), (b - a).norm());
@@ -101,11 +114,21 @@ pub fn check(grid: &OccupancyGrid, path: &GuidePath, length: f64, width: f64, of
             out.max_kappa_per_m = out.max_kappa_per_m.max(2.0 * area2 / (pa * pb * ab));
         }
         let fp = footprint(p.x, p.y, yaw, length, width, offset);
-        let (lo_x, hi_x) = fp.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, q| (m.0.min(q[0]), m.1.max(q[0])));
-        let (lo_y, hi_y) = fp.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, q| (m.0.min(q[1]), m.1.max(q[1])));
+        let (lo_x, hi_x) = fp.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, q| {
+            (m.0.min(q[0]), m.1.max(q[0]))
+        });
+        let (lo_y, hi_y) = fp.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, q| {
+            (m.0.min(q[1]), m.1.max(q[1]))
+        });
         let w = 0.3;
-        let (i0, i1) = (((lo_x - w - ox) / r).floor() as i64, ((hi_x + w - ox) / r).floor() as i64);
-        let (j0, j1) = (((lo_y - w - oy) / r).floor() as i64, ((hi_y + w - oy) / r).floor() as i64);
+        let (i0, i1) = (
+            ((lo_x - w - ox) / r).floor() as i64,
+            ((hi_x + w - ox) / r).floor() as i64,
+        );
+        let (j0, j1) = (
+            ((lo_y - w - oy) / r).floor() as i64,
+            ((hi_y + w - oy) / r).floor() as i64,
+        );
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let free = i >= 0
