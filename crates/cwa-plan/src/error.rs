@@ -55,7 +55,7 @@ pub enum PlanError {
     },
     /// The search took every pose reachable from the start without
     /// reaching the goal.
-    #[error("no way through: every pose reachable from the start ({expansions} expanded) was searched, with the margin {margin_m:.3} m (and the search's slack) and curvature at most {kappa_max_per_m:.2} /m; none reaches the goal")]
+    #[error("no way through: with the margin {margin_m:.3} m (and the search's slack) and curvature at most {kappa_max_per_m:.2} /m, none of the {expansions} poses reachable from the start reaches the goal (0: no passage as wide as the chair and twice the margin joins them)")]
     NoWayThrough {
         /// Poses expanded.
         expansions: usize,

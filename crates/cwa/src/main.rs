@@ -20,6 +20,7 @@ macro_rules! say {
 mod experiment;
 mod help;
 mod path_cmd;
+mod plan_cmd;
 mod plot_force;
 mod stats_cmd;
 mod tune;
@@ -145,7 +146,7 @@ enum Command {
         #[command(subcommand)]
         what: StatsCommand,
     },
-    /// Guide-path files: walk-through programming from a trace or a recording.
+    /// Guide-path files: walk-through programming from a trace or a recording, or planned on a map.
     Path {
         #[command(subcommand)]
         what: PathCommand,
@@ -196,6 +197,34 @@ enum PathCommand {
         /// The path file to write (.toml or .json), atomically.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Plan a forward guide path on a map (ROS map_server YAML + PGM/PNG) from a pose to a pose:
+    /// hybrid A* over the chair's footprint, a cubic B-spline fitted, then checked every 1 cm
+    /// against the map's cells (curvature ≤ κ_max, footprint clearance ≥ margin). Prints the
+    /// length, the least clearance and the largest curvature; a refusal exits 1 with the
+    /// reason and writes nothing (docs/MAPS.md).
+    Plan {
+        /// The map's YAML file.
+        #[arg(long)]
+        map: PathBuf,
+        /// The start: X,Y,HEADING_DEG in the map frame (m, m, degrees).
+        #[arg(long, value_parser = plan_cmd::parse_pose, allow_hyphen_values = true)]
+        from: cwa_plan::PlanPose,
+        /// The goal: X,Y,HEADING_DEG (the heading is kept).
+        #[arg(long, value_parser = plan_cmd::parse_pose, allow_hyphen_values = true)]
+        to: cwa_plan::PlanPose,
+        /// The path file to write (.toml or .json), atomically.
+        #[arg(long)]
+        out: PathBuf,
+        /// Least distance from the footprint to any occupied or unknown cell, m (default 0.05).
+        #[arg(long)]
+        margin_m: Option<f64>,
+        /// Largest curvature, 1/m (default ω_max / v_max of the chair limits).
+        #[arg(long)]
+        kappa_max_per_m: Option<f64>,
+        /// A scenario file to take the footprint and the chair limits from.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
     },
 }
 
@@ -296,6 +325,26 @@ fn main_result() -> Result<()> {
                     out,
                 },
         }) => path_cmd::from_trace(&trace, every_m, fit, smooth, &out),
+        Some(Command::Path {
+            what:
+                PathCommand::Plan {
+                    map,
+                    from,
+                    to,
+                    out,
+                    margin_m,
+                    kappa_max_per_m,
+                    scenario,
+                },
+        }) => plan_cmd::plan_path(&plan_cmd::PlanArgs {
+            map: &map,
+            from,
+            to,
+            out: &out,
+            margin_m,
+            kappa_max_per_m,
+            scenario: scenario.as_deref(),
+        }),
         Some(Command::Plot {
             what: PlotCommand::ObstacleForce(a),
         }) => a.run(),

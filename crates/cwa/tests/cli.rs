@@ -1658,3 +1658,60 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
         "{e}"
     );
 }
+
+#[test]
+fn path_plan_writes_a_path_through_the_ward_door_and_a_refusal_writes_nothing() {
+    let dir = temp_dir("path-plan");
+    let map = repo().join("examples/maps/ward.yaml");
+    let out = dir.join("ward.toml");
+    let o = cwa()
+        .args(["path", "plan", "--map"])
+        .arg(&map)
+        .args(["--from", "1.5,1.2,0", "--to", "9.5,4.4,0", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for want in ["length", "min clearance", "max curvature"] {
+        assert!(stdout.contains(want), "{want}: {stdout}");
+    }
+    let text = std::fs::read_to_string(&out).unwrap();
+    let file = cwa_path::PathFile::parse(&text, cwa_path::PathFormat::Toml).unwrap();
+    let path = file.to_guide_path().unwrap();
+    let end = path.position(path.length_m());
+    assert!((end.x - 9.5).abs() < 1e-9 && (end.y - 4.4).abs() < 1e-9);
+
+    // A margin the 0.8 m door cannot keep, and a goal in the wall: exit 1,
+    // the reason on stderr, no file.
+    for (args, reason) in [
+        (
+            vec!["--to", "9.5,4.4,0", "--margin-m", "0.1"],
+            "no way through",
+        ),
+        (
+            vec!["--to", "6.0,2.575,0"],
+            "the goal (6.00, 2.58) is occupied",
+        ),
+    ] {
+        let bad = dir.join("refused.toml");
+        let o = cwa()
+            .args(["path", "plan", "--map"])
+            .arg(&map)
+            .args(["--from", "1.5,1.2,0"])
+            .args(&args)
+            .arg("--out")
+            .arg(&bad)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(reason), "{reason}: {stderr}");
+        assert!(!bad.exists(), "a refusal wrote {}", bad.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
