@@ -13,7 +13,7 @@ pub const CHECK_STEP_M: f64 = 0.01;
 
 /// How far beyond the footprint the clearance is measured, m: a
 /// clearance reported as this much is "at least this much".
-pub const CLEARANCE_WINDOW_M: f64 = 0.5;
+pub const CLEARANCE_WINDOW_M: f64 = 0.2;
 
 /// What the check found along a path.
 #[derive(Debug, Clone, Copy, PartialEq)]
