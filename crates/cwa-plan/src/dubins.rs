@@ -113,28 +113,28 @@ impl Dubins {
         };
         // LSL
         let p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb);
-        if p2 >= 0.0 {
+        if p2 >= -1e-9 {
             let tmp = (cb - ca).atan2(d + sa - sb);
             consider([
                 (Seg::L, m2pi(tmp - al)),
-                (Seg::S, p2.sqrt()),
+                (Seg::S, p2.max(0.0).sqrt()),
                 (Seg::L, m2pi(be - tmp)),
             ]);
         }
         // RSR
         let p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa);
-        if p2 >= 0.0 {
+        if p2 >= -1e-9 {
             let tmp = (ca - cb).atan2(d - sa + sb);
             consider([
                 (Seg::R, m2pi(al - tmp)),
-                (Seg::S, p2.sqrt()),
+                (Seg::S, p2.max(0.0).sqrt()),
                 (Seg::R, m2pi(tmp - be)),
             ]);
         }
         // LSR
         let p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb);
-        if p2 >= 0.0 {
-            let p = p2.sqrt();
+        if p2 >= -1e-9 {
+            let p = p2.max(0.0).sqrt();
             let tmp = (-ca - cb).atan2(d + sa + sb) - (-2.0f64).atan2(p);
             consider([
                 (Seg::L, m2pi(tmp - al)),
@@ -144,8 +144,8 @@ impl Dubins {
         }
         // RSL
         let p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb);
-        if p2 >= 0.0 {
-            let p = p2.sqrt();
+        if p2 >= -1e-9 {
+            let p = p2.max(0.0).sqrt();
             let tmp = (ca + cb).atan2(d - sa - sb) - 2.0f64.atan2(p);
             consider([
                 (Seg::R, m2pi(al - tmp)),
@@ -155,15 +155,15 @@ impl Dubins {
         }
         // RLR
         let c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0;
-        if c.abs() <= 1.0 {
-            let p = m2pi(TAU - c.acos());
+        if c.abs() <= 1.0 + 1e-9 {
+            let p = m2pi(TAU - c.clamp(-1.0, 1.0).acos());
             let t = m2pi(al - (ca - cb).atan2(d - sa + sb) + p / 2.0);
             consider([(Seg::R, t), (Seg::L, p), (Seg::R, m2pi(al - be - t + p))]);
         }
         // LRL
         let c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0;
-        if c.abs() <= 1.0 {
-            let p = m2pi(TAU - c.acos());
+        if c.abs() <= 1.0 + 1e-9 {
+            let p = m2pi(TAU - c.clamp(-1.0, 1.0).acos());
             let t = m2pi(-al - (ca - cb).atan2(d + sa - sb) + p / 2.0);
             consider([(Seg::L, t), (Seg::R, p), (Seg::L, m2pi(be - al - t + p))]);
         }

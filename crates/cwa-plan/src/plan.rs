@@ -289,7 +289,7 @@ fn fit_with_headings(
         t.push(prev + (points[k] - points[k - 1]).norm());
     }
     let total = t[m - 1];
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     t.iter_mut().for_each(|v| *v /= total);
