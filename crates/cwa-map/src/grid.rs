@@ -1,6 +1,7 @@
 //! The occupancy grid: cells in the map frame, as `nav_msgs/OccupancyGrid`.
 
 use crate::error::{field, MapError};
+use std::collections::HashMap;
 
 /// At or above this occupancy value (percent) a cell is occupied.
 pub const OCCUPIED_AT_LEAST: i8 = 65;
@@ -193,12 +194,19 @@ impl OccupancyGrid {
 
     /// The occupied cells as few rectangles: runs of a row, merged with the
     /// same run of the rows above. Every occupied cell lies in exactly one
-    /// rectangle and no free or unknown cell in any.
+    /// rectangle and no free or unknown cell in any. Linear in the cells.
     pub fn occupied_rectangles(&self) -> Vec<CellRect> {
+        self.occupied_rectangles_at_most(usize::MAX)
+            .unwrap_or_default()
+    }
+
+    /// [`OccupancyGrid::occupied_rectangles`], given up as soon as there
+    /// are more than `max`: `Err(max + 1)`.
+    pub fn occupied_rectangles_at_most(&self, max: usize) -> Result<Vec<CellRect>, usize> {
         // Open rectangles by their run (first column, one past the last):
         // the row they started on.
-        let mut open: Vec<(usize, usize, usize)> = Vec::new();
-        let mut next: Vec<(usize, usize, usize)> = Vec::new();
+        let mut open: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut next: HashMap<(usize, usize), usize> = HashMap::new();
         let mut out = Vec::new();
         for j in 0..=self.height {
             next.clear();
@@ -212,20 +220,27 @@ impl OccupancyGrid {
                 while i < self.width && self.cell(i, j) == Cell::Occupied {
                     i += 1;
                 }
-                let start = open
-                    .iter()
-                    .find(|r| r.0 == a && r.1 == i)
-                    .map_or(j, |r| r.2);
-                next.push((a, i, start));
+                let start = open.get(&(a, i)).copied().unwrap_or(j);
+                next.insert((a, i), start);
             }
-            for r in &open {
-                if !next.iter().any(|n| n.0 == r.0 && n.1 == r.1) {
-                    out.push(self.rect(r.0, r.1, r.2, j));
+            for (&(a, b), &start) in &open {
+                if !next.contains_key(&(a, b)) {
+                    if out.len() == max {
+                        return Err(max.saturating_add(1));
+                    }
+                    out.push(self.rect(a, b, start, j));
                 }
             }
             std::mem::swap(&mut open, &mut next);
         }
-        out
+        // The order of a row's closings follows the hash map: sort for a
+        // world that is the same on every run.
+        out.sort_by(|p, q| {
+            (p.centre_in_map[1], p.centre_in_map[0])
+                .partial_cmp(&(q.centre_in_map[1], q.centre_in_map[0]))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        Ok(out)
     }
 
     fn rect(&self, i0: usize, i1: usize, j0: usize, j1: usize) -> CellRect {

@@ -23,13 +23,24 @@ pub fn grid_from_image(
         path: image_name.into(),
         message: m,
     };
-    let mut reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| bad(e.to_string()))?;
+    let guess = || {
+        ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| bad(e.to_string()))
+    };
+    let mut reader = guess()?;
     match reader.format() {
         Some(ImageFormat::Pnm | ImageFormat::Png) => {}
         Some(f) => return Err(bad(format!("{f:?} images are not read: use PGM or PNG"))),
         None => return Err(bad("is neither a PGM nor a PNG image".into())),
+    }
+    // The size from the header first, so that a too large image is named
+    // as such.
+    let (w_px, h_px) = guess()?.into_dimensions().map_err(|e| bad(e.to_string()))?;
+    if w_px > MAX_SIDE_PX || h_px > MAX_SIDE_PX {
+        return Err(bad(format!(
+            "is {w_px} × {h_px} pixels, more than {MAX_SIDE_PX} a side"
+        )));
     }
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_SIDE_PX);

@@ -4,6 +4,7 @@ use crate::error::MapError;
 use crate::grid::OccupancyGrid;
 use crate::image_cells::grid_from_image;
 use crate::meta::MapMeta;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The largest map YAML read, bytes.
@@ -29,13 +30,27 @@ fn read_bounded(path: &Path, max: u64) -> Result<Vec<u8>, MapError> {
         path: path.display().to_string(),
         message: m,
     };
-    let len = std::fs::metadata(path)
-        .map_err(|e| bad(e.to_string()))?
-        .len();
-    if len > max {
-        return Err(bad(format!("{len} bytes is more than the {max} read")));
+    // A device, a FIFO or a directory is refused before it is opened: it
+    // could be read for ever or block for ever.
+    let meta = std::fs::metadata(path).map_err(|e| bad(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(bad("is not a regular file".into()));
     }
-    std::fs::read(path).map_err(|e| bad(e.to_string()))
+    if meta.len() > max {
+        return Err(bad(format!(
+            "{} bytes is more than the {max} read",
+            meta.len()
+        )));
+    }
+    // Read at most max + 1 bytes, in case the file grew meanwhile.
+    let mut out = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max + 1).read_to_end(&mut out))
+        .map_err(|e| bad(e.to_string()))?;
+    if out.len() as u64 > max {
+        return Err(bad(format!("is more than the {max} bytes read")));
+    }
+    Ok(out)
 }
 
 /// Reads a `map_server` map: the YAML at `yaml_path` and the image it

@@ -46,7 +46,7 @@ pub struct MapMeta {
     /// The pose of the image's lower-left corner in the map frame:
     /// `[x_m, y_m, yaw_rad]`.
     pub origin: [f64; 3],
-    #[serde(default = "no")]
+    #[serde(default = "no", deserialize_with = "flag")]
     negate: Flag,
     /// Occupancy probability `p` above which a cell is occupied (0…1,
     /// default 0.65 as `map_saver` writes).
@@ -60,6 +60,11 @@ pub struct MapMeta {
     /// How pixels become values.
     #[serde(default)]
     pub mode: MapMode,
+}
+
+/// `negate`, with a message that names it.
+fn flag<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Flag, D::Error> {
+    Flag::deserialize(d).map_err(|_| serde::de::Error::custom("negate: want 0, 1, true or false"))
 }
 
 fn no() -> Flag {
@@ -225,6 +230,10 @@ mod tests {
             (format!("{WARD}colour: red\n"), "colour"),
             (WARD.replace("image: ward.pgm\n", ""), "image"),
             (format!("{WARD}mode: fuzzy\n"), "fuzzy"),
+            (
+                WARD.replace("negate: 0", "negate: \"0\""),
+                "negate: want 0, 1",
+            ),
         ] {
             let e = MapMeta::from_yaml(&text, "ward.yaml")
                 .unwrap_err()

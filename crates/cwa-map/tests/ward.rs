@@ -54,3 +54,32 @@ fn a_missing_image_is_named_and_a_bad_yaml_too() {
     assert!(e.contains("m.yaml"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_image_that_is_not_a_regular_file_is_refused_before_it_is_read() {
+    let dir = std::env::temp_dir().join(format!("cwa-map-dev-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let y = dir.join("m.yaml");
+    // A device would be read for ever, a directory cannot be.
+    for image in ["/dev/zero", "."] {
+        std::fs::write(
+            &y,
+            format!("image: {image}\nresolution: 0.05\norigin: [0, 0, 0]\n"),
+        )
+        .unwrap();
+        let e = load_map(&y).unwrap_err().to_string();
+        assert!(e.contains("is not a regular file"), "{image}: {e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn rectangles_stop_at_the_limit_asked() {
+    let m = ward();
+    let all = m.grid.occupied_rectangles();
+    assert_eq!(
+        m.grid.occupied_rectangles_at_most(all.len()),
+        Ok(all.clone())
+    );
+    assert_eq!(m.grid.occupied_rectangles_at_most(3), Err(4));
+}

@@ -53,9 +53,12 @@ pub enum PlanError {
         /// The margin asked, m.
         margin_m: f64,
     },
-    /// The search took every pose reachable from the start without
-    /// reaching the goal.
-    #[error("no way through: with the margin {margin_m:.3} m (and the search's slack) and curvature at most {kappa_max_per_m:.2} /m, none of the {expansions} poses reachable from the start reaches the goal (0: no passage as wide as the chair and twice the margin joins them)")]
+    /// The search took every pose it can reach from the start without
+    /// reaching the goal. (The search is resolution-complete only: its
+    /// poses are deduplicated by cell and heading bin and its arcs have one
+    /// radius, so a way it misses may still exist; another curvature bound
+    /// or margin may find it.)
+    #[error("no way found: with the margin {margin_m:.3} m (and the search's slack) and curvature at most {kappa_max_per_m:.2} /m, none of the {expansions} poses the search reaches from the start (by cell and heading bin) reaches the goal (0: no passage as wide as the chair and twice the margin joins them)")]
     NoWayThrough {
         /// Poses expanded.
         expansions: usize,
@@ -63,6 +66,33 @@ pub enum PlanError {
         margin_m: f64,
         /// The curvature bound, 1/m.
         kappa_max_per_m: f64,
+    },
+    /// The map is too large to plan on (the planner's distance field and
+    /// heuristic take 16 bytes a cell).
+    #[error("the map's {cells} cells are more than the {max} planned on: crop the map round the start and goal")]
+    MapTooLarge {
+        /// The map's cells.
+        cells: usize,
+        /// The most planned on.
+        max: usize,
+    },
+    /// The start or goal lies outside the map.
+    #[error("the {which} ({x_m:.2}, {y_m:.2}) is outside the map")]
+    OutsideMap {
+        /// `start` or `goal`.
+        which: &'static str,
+        /// x, m.
+        x_m: f64,
+        /// y, m.
+        y_m: f64,
+    },
+    /// The goal is so near the start that there is nothing to plan.
+    #[error("the goal is {distance_m:.3} m from the start, nearer than {min_m:.2} m: there is no path to plan")]
+    GoalAtStart {
+        /// Start to goal, m.
+        distance_m: f64,
+        /// The least distance planned, m.
+        min_m: f64,
     },
     /// The search's budget ran out before the goal was reached.
     #[error(

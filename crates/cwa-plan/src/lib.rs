@@ -40,5 +40,5 @@ pub use dubins::dubins_length_m;
 pub use error::PlanError;
 pub use footprint_geometry::{rect_square_distance_m, Rect};
 pub use params::PlanParams;
-pub use plan::{plan, Planned};
+pub use plan::{plan, Planned, MAX_PLAN_CELLS, MIN_PLAN_M};
 pub use pose::PlanPose;

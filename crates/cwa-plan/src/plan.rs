@@ -50,6 +50,14 @@ fn lead(field: &DistanceField, probe: &Probe, p: &PlanPose, len_m: f64) -> Vec<P
     }
 }
 
+/// The most cells a map planned on may hold (2²⁴, e.g. 4096 × 4096: 200 m
+/// square at 5 cm); larger maps are refused before anything is allocated.
+pub const MAX_PLAN_CELLS: usize = 1 << 24;
+
+/// The least distance from start to goal planned, m (a guide path needs
+/// room for its straight leads and a turn).
+pub const MIN_PLAN_M: f64 = 0.5;
+
 /// A planned guide path and what was checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Planned {
@@ -96,6 +104,29 @@ pub fn plan(
         .map_err(|e| param("footprint", e.to_string()))?;
     finite_pose(start, "from")?;
     finite_pose(goal, "to")?;
+    let cells = grid.width() * grid.height();
+    if cells > MAX_PLAN_CELLS {
+        return Err(PlanError::MapTooLarge {
+            cells,
+            max: MAX_PLAN_CELLS,
+        });
+    }
+    for (which, p) in [("start", start), ("goal", goal)] {
+        if grid.cell_containing([p.x_m, p.y_m]).is_none() {
+            return Err(PlanError::OutsideMap {
+                which,
+                x_m: p.x_m,
+                y_m: p.y_m,
+            });
+        }
+    }
+    let apart = (goal.x_m - start.x_m).hypot(goal.y_m - start.y_m);
+    if apart < MIN_PLAN_M {
+        return Err(PlanError::GoalAtStart {
+            distance_m: apart,
+            min_m: MIN_PLAN_M,
+        });
+    }
     let field = DistanceField::new(grid);
     let (sg, gg) = (to_grid(grid, start), to_grid(grid, goal));
     let margin = params.margin_m;

@@ -21,7 +21,7 @@ use crate::grid_heuristic::GridHeuristic;
 use crate::pose::{wrap, PlanPose};
 use crate::probe::Probe;
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
 
 /// Extra cost of an arc over a straight, a fraction of its length.
 const TURN_PENALTY: f64 = 0.03;
@@ -134,9 +134,11 @@ impl Search<'_> {
     /// Runs the search.
     pub(crate) fn run(&self) -> Found {
         let prims = self.prims();
-        let n_states = self.width * self.height * self.heading_bins;
-        let mut best_g = vec![f32::INFINITY; n_states];
-        let mut closed = vec![false; n_states];
+        // The states met, by (cell, heading bin): the best cost so far and
+        // whether expanded. A map of those met, not an array of every
+        // state, so that memory follows the search (≤ 4 entries an
+        // expansion), not the map's size times the heading bins.
+        let mut met: HashMap<usize, (f32, bool)> = HashMap::new();
         let mut nodes: Vec<Node> = Vec::new();
         let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
         let h0 = self.h(&self.start);
@@ -152,7 +154,7 @@ impl Search<'_> {
             parent: u32::MAX,
             prim: u8::MAX,
         });
-        best_g[s0] = 0.0;
+        met.insert(s0, (0.0, false));
         heap.push(Reverse((h0.to_bits(), 0)));
         let mut expansions = 0usize;
         let mut since_try = usize::MAX / 2;
@@ -161,10 +163,11 @@ impl Search<'_> {
             let Some(st) = self.state(&node.pose) else {
                 continue;
             };
-            if closed[st] {
+            let e = met.entry(st).or_insert((f32::INFINITY, false));
+            if e.1 {
                 continue;
             }
-            closed[st] = true;
+            e.1 = true;
             expansions += 1;
             if expansions > self.max_expansions {
                 return Found::Budget(expansions - 1);
@@ -185,7 +188,8 @@ impl Search<'_> {
                     ..end
                 };
                 let Some(cs) = self.state(&end) else { continue };
-                if closed[cs] {
+                let (best_g, closed) = met.get(&cs).copied().unwrap_or((f32::INFINITY, false));
+                if closed {
                     continue;
                 }
                 let mut cost = pr.len
@@ -202,7 +206,7 @@ impl Search<'_> {
                     cost += SWITCH_PENALTY_M;
                 }
                 let g = node.g + cost;
-                if g as f32 >= best_g[cs] {
+                if g as f32 >= best_g {
                     continue;
                 }
                 if !(self.probe.clear(self.field, &mid) && self.probe.clear(self.field, &end)) {
@@ -212,7 +216,7 @@ impl Search<'_> {
                 if !hc.is_finite() {
                     continue;
                 }
-                best_g[cs] = g as f32;
+                met.insert(cs, (g as f32, false));
                 let Ok(ci) = u32::try_from(nodes.len()) else {
                     return Found::Budget(expansions);
                 };

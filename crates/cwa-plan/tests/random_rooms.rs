@@ -10,7 +10,7 @@
 //! door is the only narrow place and a door the disc passes with room to
 //! spare (the search's slack and half a cell: the search keeps the margin
 //! plus `search_slack_m`) is one the chair passes straight: there the
-//! planner must not refuse with "no way through". Between the two (a door
+//! planner must not refuse with "no way found". Between the two (a door
 //! within the slack of the bound) a refusal is allowed and counted.
 
 mod independent;
@@ -148,7 +148,7 @@ fn random_rooms_paths_meet_their_bounds_and_refusals_are_right() {
             }
             Err(PlanError::NoWayThrough { .. }) => {
                 no_way += 1;
-                assert!(!roomy, "map {map}: no way through refused a door of {width:.3} m the disc passes with room");
+                assert!(!roomy, "map {map}: no way found refused a door of {width:.3} m the disc passes with room");
                 if disc {
                     within_slack += 1;
                 }
@@ -157,7 +157,7 @@ fn random_rooms_paths_meet_their_bounds_and_refusals_are_right() {
         }
     }
     eprintln!(
-        "{planned} planned, {no_way} no way through ({within_slack} within the slack), {:?}",
+        "{planned} planned, {no_way} no way found ({within_slack} within the slack), {:?}",
         t.elapsed()
     );
     assert!(planned > 120, "{planned} planned");

@@ -58,3 +58,51 @@ fn the_ward_path_passes_the_door_within_its_bounds() {
     // The planner's own figures agree with the independent ones.
     assert!((planned.check.min_clearance_m - found.min_clearance_m).abs() < 1e-3);
 }
+
+#[test]
+fn requests_with_nothing_to_plan_are_refused_at_once_with_their_reason() {
+    let grid = ward();
+    let fp = Footprint::default();
+    let params = PlanParams::default();
+    let here = PlanPose::from_deg(1.5, 1.2, 0.0);
+    let cases = [
+        (here, PlanPose::from_deg(1.5, 1.2, 0.0), "from the start"),
+        (here, PlanPose::from_deg(1.51, 1.2, 0.0), "from the start"),
+        (
+            PlanPose::from_deg(1e18, 1.2, 0.0),
+            here,
+            "start (1000000000000000000.00, 1.20) is outside the map",
+        ),
+        (
+            here,
+            PlanPose::from_deg(-3.0, 1.2, 0.0),
+            "goal (-3.00, 1.20) is outside the map",
+        ),
+    ];
+    for (from, to, says) in cases {
+        // These reasons are given before any search is run.
+        let e = plan(&grid, &fp, &from, &to, &params)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(says), "{says}: {e}");
+    }
+    // A map larger than the planner takes is refused before its fields
+    // are allocated.
+    let side = 4097;
+    let origin = cwa_map::MapOrigin {
+        x_m: 0.0,
+        y_m: 0.0,
+        yaw_rad: 0.0,
+    };
+    let big = cwa_map::OccupancyGrid::new(side, side, 0.05, origin, vec![0; side * side]).unwrap();
+    let e = plan(
+        &big,
+        &fp,
+        &here,
+        &PlanPose::from_deg(9.0, 1.2, 0.0),
+        &params,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("crop the map"), "{e}");
+}

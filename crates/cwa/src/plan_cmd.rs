@@ -14,9 +14,11 @@ pub fn parse_pose(text: &str) -> Result<PlanPose, String> {
         .collect::<Result<_, _>>()
         .map_err(|e| format!("`{text}`: {e}; want X,Y,HEADING_DEG"))?;
     match v[..] {
-        [x, y, h] if v.iter().all(|a| a.is_finite()) => Ok(PlanPose::from_deg(x, y, h)),
+        [x, y, h] if v.iter().all(|a| a.is_finite()) && h.abs() <= 3600.0 => {
+            Ok(PlanPose::from_deg(x, y, h))
+        }
         _ => Err(format!(
-            "`{text}`: want three finite numbers X,Y,HEADING_DEG"
+            "`{text}`: want three finite numbers X,Y,HEADING_DEG (|HEADING_DEG| ≤ 3600)"
         )),
     }
 }

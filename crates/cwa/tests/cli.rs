@@ -1691,7 +1691,7 @@ fn path_plan_writes_a_path_through_the_ward_door_and_a_refusal_writes_nothing() 
     for (args, reason) in [
         (
             vec!["--to", "9.5,4.4,0", "--margin-m", "0.1"],
-            "no way through",
+            "no way found",
         ),
         (
             vec!["--to", "6.0,2.575,0"],

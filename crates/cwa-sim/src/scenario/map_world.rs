@@ -22,22 +22,24 @@ pub(crate) fn map_obstacles(
 ) -> Result<(Arc<LoadedMap>, Vec<ObstacleSpec>), SimError> {
     let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file));
     let map = load_map(&full).map_err(|e| err(f, "world.map", e.to_string()))?;
-    let rects = map.grid.occupied_rectangles();
-    if rects.len() > MAX_MAP_RECTANGLES {
-        return Err(err(
-            f,
-            "world.map",
-            format!(
-                "{}: its occupied cells make {} rectangles, more than {MAX_MAP_RECTANGLES}",
-                full.display(),
-                rects.len()
-            ),
-        ));
-    }
+    let rects = map
+        .grid
+        .occupied_rectangles_at_most(MAX_MAP_RECTANGLES)
+        .map_err(|_| {
+            err(
+                f,
+                "world.map",
+                format!(
+                    "{}: its occupied cells make more than {MAX_MAP_RECTANGLES} rectangles",
+                    full.display()
+                ),
+            )
+        })?;
     let mut out = Vec::with_capacity(rects.len());
     for (k, r) in rects.iter().enumerate() {
-        check_coordinate(f, "world.map", r.centre_in_map[0])?;
-        check_coordinate(f, "world.map", r.centre_in_map[1])?;
+        let key = format!("world.map (the centre of its occupied rectangle {k})");
+        check_coordinate(f, &key, r.centre_in_map[0])?;
+        check_coordinate(f, &key, r.centre_in_map[1])?;
         out.push(ObstacleSpec::Rectangle {
             name: Some(format!("map#{k}")),
             x_m: r.centre_in_map[0],
