@@ -27,6 +27,8 @@
 //! diagnostics = "/diagnostics"    # diagnostic_msgs/DiagnosticArray
 //! tf = "/tf"                      # subscribed (and published with tf.publish_odom_to_base)
 //! tf_static = "/tf_static"        # subscribed, latched
+//! map = "/map"                    # subscribed, nav_msgs/OccupancyGrid, latched (map_server's QoS)
+//! goal_pose = "/goal_pose"        # subscribed, geometry_msgs/PoseStamped (RViz's 2D Goal Pose)
 //!
 //! [ros2.frames]                # REP 105: map → odom → base_link → sensor frames
 //! path = "map"                 # the guide path's frame; "odom": no TF needed
@@ -53,6 +55,11 @@
 //! [ros2.rates]
 //! state_hz = 20               # desired pose, lateral error, feedback, diagnostics
 //! path_hz = 1                 # the guide path
+//!
+//! [ros2.plan]                # a goal on goal_pose is planned on the map (crate cwa-plan)
+//! margin_m = 0.05             # least distance from the footprint to an occupied or unknown cell
+//! # kappa_max_per_m = 1.0      # largest curvature, 1/m (default ω_max / v_max of the chair)
+//! max_expansions = 400000     # the search's budget (a refusal near it takes seconds)
 //!
 //! [ros2.qos]
 //! reliable = true             # commands, paths, state (false: best effort)
@@ -133,6 +140,13 @@ section! {
         tf: String = "/tf".into(),
         /// Subscribed: `tf2_msgs/TFMessage`, latched (transient local).
         tf_static: String = "/tf_static".into(),
+        /// Subscribed: `nav_msgs/OccupancyGrid` in the path's frame,
+        /// reliable, transient local, keep last 1 (as `map_server` and
+        /// SLAM publish it).
+        map: String = "/map".into(),
+        /// Subscribed: `geometry_msgs/PoseStamped` in the path's frame, a
+        /// goal planned to on the map (RViz's "2D Goal Pose").
+        goal_pose: String = "/goal_pose".into(),
     }
 }
 
@@ -204,6 +218,46 @@ section! {
 }
 
 section! {
+    /// `[ros2.plan]`: how a goal from `goal_pose` is planned on the map
+    /// ([`cwa_plan::PlanParams`]).
+    PlanSettings {
+        /// The least distance between the footprint and every occupied or
+        /// unknown cell (and the map's outside), m, 0…1.
+        margin_m: f64 = cwa_plan::PlanParams::default().margin_m,
+        /// The path's largest curvature, 1/m, 0.05…20 (`None`: `ω_max /
+        /// v_max` of the scenario's chair limits).
+        kappa_max_per_m: Option<f64> = None,
+        /// The search's budget: poses expanded before it refuses, 1…10⁸.
+        max_expansions: usize = cwa_plan::PlanParams::default().max_expansions,
+    }
+}
+
+impl PlanSettings {
+    /// The planner's parameters for a chair of turn-rate limit
+    /// `omega_max_radps` (rad/s) and speed limit `v_max_mps` (m/s): the
+    /// curvature bound, unless set, `κ_max = ω_max / v_max` (1/m;
+    /// [`cwa_plan::PlanParams::for_chair`]); checked, the error naming
+    /// `ros2.plan.FIELD`.
+    pub fn params(
+        &self,
+        omega_max_radps: f64,
+        v_max_mps: f64,
+    ) -> Result<cwa_plan::PlanParams, Ros2Error> {
+        let mut p = cwa_plan::PlanParams::for_chair(omega_max_radps, v_max_mps);
+        p.margin_m = self.margin_m;
+        p.max_expansions = self.max_expansions;
+        if let Some(k) = self.kappa_max_per_m {
+            p.kappa_max_per_m = k;
+        }
+        p.validate().map_err(|e| match e {
+            cwa_plan::PlanError::Param { field, message } => bad(&format!("plan.{field}"), message),
+            other => bad("plan", other.to_string()),
+        })?;
+        Ok(p)
+    }
+}
+
+section! {
     /// `[ros2.qos]`.
     Qos {
         /// Commands, paths and state reliable (else best effort).
@@ -245,6 +299,8 @@ section! {
         timeouts: Timeouts = Timeouts::default(),
         /// Publishing rates.
         rates: Rates = Rates::default(),
+        /// Planning goals on the map.
+        plan: PlanSettings = PlanSettings::default(),
         /// Quality of service.
         qos: Qos = Qos::default(),
     }
@@ -325,6 +381,8 @@ impl Ros2Config {
             ("diagnostics", &t.diagnostics),
             ("tf", &t.tf),
             ("tf_static", &t.tf_static),
+            ("map", &t.map),
+            ("goal_pose", &t.goal_pose),
         ] {
             check_name(&format!("topics.{f}"), v)?;
         }
@@ -407,6 +465,9 @@ impl Ros2Config {
                 return Err(bad(f, format!("must be in [0.1, {hi}] Hz, got {v}")));
             }
         }
+        // The curvature's own default stands in for the chair's limits
+        // here; the node checks again with them.
+        self.plan.params(1.0, 1.0)?;
         if !(1..=1000).contains(&self.qos.depth) {
             return Err(bad(
                 "qos.depth",
@@ -483,6 +544,11 @@ mod tests {
                 "ros2.tf.window_s",
             ),
             ("[topics]\ntf = \"tf tf\"", "ros2.topics.tf"),
+            ("[topics]\nmap = \"1map\"", "ros2.topics.map"),
+            ("[topics]\ngoal_pose = \"\"", "ros2.topics.goal_pose"),
+            ("[plan]\nmargin_m = -0.1", "ros2.plan.margin_m"),
+            ("[plan]\nkappa_max_per_m = 0.0", "ros2.plan.kappa_max_per_m"),
+            ("[plan]\nmax_expansions = 0", "ros2.plan.max_expansions"),
         ];
         for (text, field) in cases {
             let t: toml::Table = text.parse().unwrap();

@@ -171,6 +171,41 @@ impl RosNode {
     }
 }
 
+impl RosNode {
+    /// `map_server`'s QoS for `/map`: reliable, transient local, keep last
+    /// 1 (a late subscriber still gets the map).
+    fn latched_qos() -> QosProfile {
+        QosProfile::subscription_default()
+            .reliability_reliable(WhenFull::DEFAULT)
+            .history(History::KeepLast { depth: 1 })
+            .durability(Durability::TransientLocal)
+    }
+
+    /// A subscription to `ty` on `name` with `map_server`'s QoS.
+    pub(crate) fn latched_subscription<M: DeserializeOwned + 'static>(
+        &mut self,
+        name: &str,
+        ty: (&str, &str),
+    ) -> Result<Subscription<M>, Ros2Error> {
+        let (t, q) = self.topic_with(name, ty, Self::latched_qos())?;
+        self.node
+            .create_subscription(&t, Some(q))
+            .map_err(|e| dds(format!("subscription {name}"), e))
+    }
+
+    /// A publisher of `ty` on `name` with `map_server`'s QoS.
+    pub(crate) fn latched_publisher<M: Serialize>(
+        &mut self,
+        name: &str,
+        ty: (&str, &str),
+    ) -> Result<Publisher<M>, Ros2Error> {
+        let (t, q) = self.topic_with(name, ty, Self::latched_qos())?;
+        self.node
+            .create_publisher(&t, Some(q))
+            .map_err(|e| dds(format!("publisher {name}"), e))
+    }
+}
+
 /// Publishes, counting failures rather than stopping (a DDS write fails
 /// only when its queue is full).
 pub(crate) fn publish<M: Serialize>(
@@ -208,6 +243,7 @@ pub(crate) mod types {
     pub(crate) const VECTOR3_STAMPED: (&str, &str) = ("geometry_msgs", "Vector3Stamped");
     pub(crate) const ODOMETRY: (&str, &str) = ("nav_msgs", "Odometry");
     pub(crate) const PATH: (&str, &str) = ("nav_msgs", "Path");
+    pub(crate) const OCCUPANCY_GRID: (&str, &str) = ("nav_msgs", "OccupancyGrid");
     pub(crate) const JOY: (&str, &str) = ("sensor_msgs", "Joy");
     pub(crate) const RANGE: (&str, &str) = ("sensor_msgs", "Range");
     pub(crate) const LASER_SCAN: (&str, &str) = ("sensor_msgs", "LaserScan");

@@ -16,6 +16,9 @@ pub enum Ros2Error {
     /// DDS or ROS 2 could not start (participant, node, topic).
     #[error("ROS 2: {0}")]
     Dds(String),
+    /// The simulated base refused a step (a non-finite pose).
+    #[error("the simulated base: {0}")]
+    Base(String),
     /// A scenario or file problem.
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),

@@ -8,6 +8,9 @@
 //! - [`tf_buffer`]: tf2's transform tree in the plane, pure and
 //!   clock-free; [`frames`]: the chair's pose in the path's frame from it
 //!   (REP 105: `map → odom → base_link`, docs/ROS2.md "Frames");
+//! - [`map_convert`]: `/map` and `goal_pose` to the planner's grid and
+//!   pose; [`goal_planner`]: the planning thread (a goal planned on the
+//!   map from the chair's pose, docs/ROS2.md "Maps and goals");
 //! - [`node`]: the live loop's ROS 2 [`Base`](cwa_runtime::live::Base),
 //!   [`Sensors`](cwa_runtime::live::Sensors) and stick: `cwa ros2`;
 //! - [`sim`]: the simulator standing in for the robot: `cwa ros2-sim`.
@@ -23,6 +26,7 @@ pub mod convert;
 mod dds;
 mod error;
 pub mod frames;
+pub mod goal_planner;
 pub mod map_convert;
 pub mod msgs;
 pub mod node;

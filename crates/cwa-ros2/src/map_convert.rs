@@ -1,10 +1,14 @@
-//! `nav_msgs/OccupancyGrid` ↔ [`cwa_map::OccupancyGrid`].
+//! `nav_msgs/OccupancyGrid` ↔ [`cwa_map::OccupancyGrid`], and a goal
+//! (`geometry_msgs/PoseStamped`, RViz's "2D Goal Pose") as the planner's
+//! [`cwa_plan::PlanPose`].
 
 use crate::convert::Reject;
+use crate::msgs::geometry::PoseStamped;
 use crate::msgs::geometry::{Point, Pose, Quaternion};
 use crate::msgs::nav::{MapMetaData, OccupancyGrid as GridMsg};
 use crate::msgs::{Header, Time};
 use cwa_map::{MapOrigin, OccupancyGrid};
+use cwa_plan::PlanPose;
 
 fn reject(field: &str, message: impl Into<String>) -> Reject {
     Reject {
@@ -49,6 +53,40 @@ pub fn grid_from_msg(m: &GridMsg, map_frame: &str) -> Result<OccupancyGrid, Reje
         m.data.clone(),
     )
     .map_err(|e| reject("info", e.to_string()))
+}
+
+/// The goal of a `goal_pose` message in `map_frame`: its position and its
+/// yaw `ψ = atan2(2(w z + x y), 1 − 2(y² + z²))` (rad; the quaternion
+/// normalised, a rotation about z only: `|q_x|, |q_y| ≤ 10⁻³`, as RViz's
+/// tool makes it). A frame that is not `map_frame` (an empty one
+/// included: a goal names its frame), a non-finite number or a tilted
+/// orientation is refused, naming the field.
+pub fn goal_from_msg(m: &PoseStamped, map_frame: &str) -> Result<PlanPose, Reject> {
+    let got = m.header.frame_id.trim_start_matches('/');
+    if got != map_frame.trim_start_matches('/') {
+        return Err(reject(
+            "header.frame_id",
+            format!("frame '{got}', expected the path's frame '{map_frame}'"),
+        ));
+    }
+    let (p, q) = (&m.pose.position, &m.pose.orientation);
+    for (f, v) in [("pose.position.x", p.x), ("pose.position.y", p.y)] {
+        if !v.is_finite() {
+            return Err(reject(f, format!("{v} is not finite")));
+        }
+    }
+    let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+    if !(q.is_finite() && n > 0.5) {
+        return Err(reject("pose.orientation", "not a finite unit quaternion"));
+    }
+    if (q.x / n).abs() > 1e-3 || (q.y / n).abs() > 1e-3 {
+        return Err(reject("pose.orientation", "tilted out of the plane"));
+    }
+    Ok(PlanPose {
+        x_m: p.x,
+        y_m: p.y,
+        yaw_rad: q.yaw_rad(),
+    })
 }
 
 /// A `/map` message of `grid` in `map_frame`, stamped `stamp`.
@@ -99,6 +137,42 @@ mod tests {
         // The resolution passes through f32.
         assert!((back.resolution_m() - 0.05).abs() < 1e-8);
         assert!((back.origin().yaw_rad - 0.3).abs() < 1e-12);
+    }
+
+    fn goal(frame: &str, x: f64, yaw_deg: f64) -> PoseStamped {
+        PoseStamped {
+            header: Header {
+                stamp: Time::default(),
+                frame_id: frame.into(),
+            },
+            pose: crate::convert::pose_msg(x, 4.4, yaw_deg.to_radians()),
+        }
+    }
+
+    #[test]
+    fn a_goal_in_the_map_frame_is_read_with_its_yaw() {
+        let g = goal_from_msg(&goal("/map", 9.5, 90.0), "map").unwrap();
+        assert_eq!((g.x_m, g.y_m), (9.5, 4.4));
+        // The quaternion (0, 0, sin 45°, cos 45°) is 90°.
+        assert!((g.yaw_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_goals_are_refused_by_field() {
+        let mut tilted = goal("map", 1.0, 0.0);
+        tilted.pose.orientation.x = 0.2;
+        let mut zero = goal("map", 1.0, 0.0);
+        zero.pose.orientation.w = 0.0;
+        for (m, field) in [
+            (goal("odom", 1.0, 0.0), "header.frame_id"),
+            (goal("", 1.0, 0.0), "header.frame_id"),
+            (goal("map", f64::NAN, 0.0), "pose.position.x"),
+            (tilted, "pose.orientation"),
+            (zero, "pose.orientation"),
+        ] {
+            let e = goal_from_msg(&m, "map").unwrap_err();
+            assert_eq!(e.field, field, "{e}");
+        }
     }
 
     #[test]

@@ -24,6 +24,17 @@
 //! one is refused and reported and the old path kept; a good one replaces
 //! the guide path as soon as the chair is at rest (a restart from the
 //! current pose, as the GUI's).
+//!
+//! Maps and goals (docs/ROS2.md "Maps and goals"): a
+//! `nav_msgs/OccupancyGrid` on `map` (transient local, as `map_server`
+//! publishes it) in the path's frame becomes the planner's map (one in
+//! another frame is refused and the old map kept); a
+//! `geometry_msgs/PoseStamped` on `goal_pose` in the path's frame is
+//! planned to from the chair's pose on the planning thread
+//! ([`crate::goal_planner`]), and the planned path replaces the guide
+//! path as a `set_guide_path` one does (at rest). A refusal (no map, the
+//! goal occupied, no way through, …) is reported with its reason on
+//! stderr and in the diagnostics, and the guide path kept.
 
 use crate::config::{Distro, Ros2Config, SonarSource};
 use crate::convert::{
@@ -33,10 +44,12 @@ use crate::convert::{
 use crate::dds::{publish, take, types, Publisher, RosNode, Subscription};
 use crate::error::Ros2Error;
 use crate::frames::{same_frame, ChairFrames, TfHealth};
+use crate::goal_planner::{goal_text, GoalPlanner, PlanOutcome, PoseSource};
+use crate::map_convert::{goal_from_msg, grid_from_msg};
 use crate::msgs::diagnostic::{level, DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msgs::geometry::{PoseStamped, Twist, TwistStamped, Vector3Stamped};
 use crate::msgs::geometry::{Transform, TransformStamped, Vector3};
-use crate::msgs::nav::{Odometry, Path};
+use crate::msgs::nav::{OccupancyGrid as GridMsg, Odometry, Path};
 use crate::msgs::sensor::{Joy, LaserScan, Range, RangeHumble};
 use crate::msgs::tf::TfMessage;
 use crate::msgs::Header;
@@ -99,8 +112,17 @@ pub struct Counters {
     pub sonar_refused: AtomicU64,
     /// `set_guide_path` messages refused.
     pub path_refused: AtomicU64,
-    /// Paths that replaced the guide path.
+    /// Paths that replaced the guide path (from `set_guide_path` or
+    /// planned).
     pub paths_applied: AtomicU64,
+    /// Maps taken from `map`.
+    pub maps_taken: AtomicU64,
+    /// Maps refused (a foreign frame, a bad size, …).
+    pub maps_refused: AtomicU64,
+    /// Goals planned.
+    pub goals_planned: AtomicU64,
+    /// Goals refused (the message, or the plan).
+    pub goals_refused: AtomicU64,
     /// Messages that did not deserialise.
     pub undecodable: AtomicU64,
     /// Writes that failed.
@@ -244,6 +266,11 @@ pub struct NodeSetup {
     pub shared: Arc<Shared>,
     /// The loop's requests (path replacement).
     pub requests: Sender<Request>,
+    /// The chair's footprint, for planning goals.
+    pub footprint: cwa_world::Footprint,
+    /// The chair's limits: the planned path's curvature bound defaults to
+    /// `ω_max / v_max`.
+    pub limits: cwa_control::ChairLimits,
 }
 
 /// Starts the ROS side: the node, its subscriptions and publishers (an
@@ -274,6 +301,10 @@ pub fn start(setup: NodeSetup) -> Result<(RosBase, RosSensors, NodeHandle), Ros2
         latest: StampedRanges::default(),
         readings: vec![Echo::NoEcho; setup.ring.count],
     };
+    let params = c
+        .plan
+        .params(setup.limits.omega_max_radps, setup.limits.v_max_mps)?;
+    let planner = GoalPlanner::spawn(setup.footprint, params, pose_source(&rs, c))?;
     let rs2 = rs.clone();
     let thread = std::thread::Builder::new()
         .name("cwa-ros2".into())
@@ -283,7 +314,7 @@ pub fn start(setup: NodeSetup) -> Result<(RosBase, RosSensors, NodeHandle), Ros2
             }
             Ok(io) => {
                 let _ = ready_tx.send(Ok(()));
-                io.run(setup, rs2, cmd_rx);
+                io.run(setup, rs2, cmd_rx, planner);
             }
         })
         .map_err(|e| Ros2Error::Dds(format!("the ROS thread: {e}")))?;
@@ -292,6 +323,33 @@ pub fn start(setup: NodeSetup) -> Result<(RosBase, RosSensors, NodeHandle), Ros2
         Ok(Err(e)) => Err(e),
         Err(_) => Err(Ros2Error::Dds("the node did not start within 20 s".into())),
     }
+}
+
+/// The chair's pose in the path's frame for the planner: the latest, if
+/// its odometry is at most `timeouts.odom_ms` old and its `path → odom`
+/// fresh; else why not.
+fn pose_source(rs: &Arc<RosShared>, c: &Ros2Config) -> PoseSource {
+    let rs = rs.clone();
+    let odom_timeout_ns = (c.timeouts.odom_ms * 1e6) as u64;
+    let edge = format!("{} → {}", c.frames.path, c.frames.odom);
+    Box::new(move || match rs.odom.read() {
+        Some((Some(f), _)) => {
+            let now = monotonic_ns();
+            let age_ns = now.saturating_sub(f.odom_ns);
+            if age_ns > odom_timeout_ns {
+                Err(format!(
+                    "the odometry is {:.0} ms old",
+                    age_ns as f64 * 1e-6
+                ))
+            } else if now > f.tf_fresh_until_ns {
+                Err(format!("{edge} is stale"))
+            } else {
+                Ok(f.pose)
+            }
+        }
+        Some((None, _)) => Err("no odometry in the map yet".into()),
+        None => Err("the pose could not be read".into()),
+    })
 }
 
 enum CmdPub {
@@ -322,6 +380,8 @@ struct Io {
     ranges: RangeSubs,
     scan: Option<Subscription<LaserScan>>,
     set_path: Subscription<Path>,
+    map: Subscription<GridMsg>,
+    goal: Subscription<PoseStamped>,
 }
 
 impl Io {
@@ -374,6 +434,8 @@ impl Io {
                 _ => None,
             },
             set_path: node.subscription(&t.set_guide_path, types::PATH, rel)?,
+            map: node.latched_subscription(&t.map, types::OCCUPANCY_GRID)?,
+            goal: node.subscription(&t.goal_pose, types::POSE_STAMPED, rel)?,
             _node: node,
         })
     }
@@ -396,10 +458,16 @@ impl Io {
     /// takes the messages that have come (odometry, stick, sonar, guide
     /// paths), offers a waiting path to the loop, and publishes the guide
     /// path and the state when due. Ends once the loop has ended.
-    fn run(self, s: NodeSetup, rs: Arc<RosShared>, commands: Receiver<Command>) {
+    fn run(
+        self,
+        s: NodeSetup,
+        rs: Arc<RosShared>,
+        commands: Receiver<Command>,
+        planner: GoalPlanner,
+    ) {
         let c = &s.config;
         let k = &rs.counters;
-        let mut state = RunState::new(&s);
+        let mut state = RunState::new(&s, planner);
         loop {
             // Commands first: published as the loop makes them.
             if !self.publish_commands(&commands, &c.frames.base, &k.publish_failures) {
@@ -414,6 +482,9 @@ impl Io {
                 rs.sonar.write(state.sonar);
             }
             self.take_paths(c, k, &mut state);
+            self.take_map(c, k, &mut state);
+            self.take_goals(c, k, &mut state);
+            state.poll_plans(k);
             state.poll_pending(&s.requests, k);
             self.publish_due(&s, &rs, &mut state);
         }
@@ -595,12 +666,77 @@ impl Io {
                         path: Arc::new(p),
                         answer: None,
                         asked_ns: 0,
+                        source: "set_guide_path",
                     });
                     state.path_note = "a new path is waiting for the chair to stop".into();
                 }
                 Err(e) => {
                     state.path_note = format!("the last path was refused: {e}");
                     refused("set_guide_path", &e.to_string(), &k.path_refused);
+                }
+            }
+        }
+    }
+
+    /// Takes the `map` messages: one in the path's frame becomes the
+    /// planner's map; a refused one (a foreign frame, a size that does not
+    /// match its data, …) is reported and the old map kept.
+    fn take_map(&self, c: &Ros2Config, k: &Counters, state: &mut RunState) {
+        while let Some(m) = take(&self.map, &k.undecodable) {
+            match grid_from_msg(&m, &c.frames.path) {
+                Ok(g) => {
+                    let note = format!(
+                        "{} × {} cells of {:.3} m in '{}'",
+                        g.width(),
+                        g.height(),
+                        g.resolution_m(),
+                        c.frames.path
+                    );
+                    eprintln!("ros2: map: {note} taken for planning");
+                    state.planner.set_map(g);
+                    state.map_note = note;
+                    state.has_map = true;
+                    k.maps_taken.fetch_add(1, Ordering::Relaxed);
+                }
+                Err(e) => {
+                    let kept = match state.has_map {
+                        true => "the old map is kept",
+                        false => "there is still no map",
+                    };
+                    state.map_note = format!("the last map was refused ({e}); {kept}");
+                    refused("map", &format!("{e}; {kept}"), &k.maps_refused);
+                }
+            }
+        }
+    }
+
+    /// Takes the `goal_pose` messages: a goal in the path's frame goes to
+    /// the planning thread (replacing one still waiting); a bad one is
+    /// refused and the guide path kept.
+    fn take_goals(&self, c: &Ros2Config, k: &Counters, state: &mut RunState) {
+        while let Some(m) = take(&self.goal, &k.undecodable) {
+            match goal_from_msg(&m, &c.frames.path) {
+                Ok(g) => {
+                    let replaced = state.planner.ask(g);
+                    eprintln!(
+                        "ros2: goal_pose: planning {} from the chair's pose{}",
+                        goal_text(&g),
+                        if replaced {
+                            " (it replaces a goal not yet planned)"
+                        } else {
+                            ""
+                        }
+                    );
+                    state.plan_note = format!("planning {}", goal_text(&g));
+                }
+                Err(e) => {
+                    state.plan_note =
+                        format!("the last goal was refused ({e}); the guide path is kept");
+                    refused(
+                        "goal_pose",
+                        &format!("{e}; the guide path is kept"),
+                        &k.goals_refused,
+                    );
                 }
             }
         }
@@ -699,6 +835,12 @@ impl Io {
                         kv("sonar_refused", n(&k.sonar_refused)),
                         kv("path_refused", n(&k.path_refused)),
                         kv("paths_applied", n(&k.paths_applied)),
+                        kv("map", state.map_note.clone()),
+                        kv("plan", state.plan_note.clone()),
+                        kv("maps_taken", n(&k.maps_taken)),
+                        kv("maps_refused", n(&k.maps_refused)),
+                        kv("goals_planned", n(&k.goals_planned)),
+                        kv("goals_refused", n(&k.goals_refused)),
                         kv("undecodable", n(&k.undecodable)),
                         kv("publish_failures", n(&k.publish_failures)),
                         kv("commands_dropped", n(&k.commands_dropped)),
@@ -718,6 +860,15 @@ struct RunState {
     pending: Option<PendingPath>,
     /// The guide path's story, for the diagnostics.
     path_note: String,
+    /// The planning thread.
+    planner: GoalPlanner,
+    /// Whether a map has been taken.
+    has_map: bool,
+    /// The map's story, for the diagnostics.
+    map_note: String,
+    /// The last goal's story (its plan's figures or its refusal), for
+    /// the diagnostics.
+    plan_note: String,
     /// The ring's latest ranges.
     sonar: StampedRanges,
     /// The scan's sectors, reused.
@@ -744,7 +895,7 @@ struct RunState {
 impl RunState {
     /// The state at the start: the scenario's path and pose, no ranges,
     /// both publications due at once.
-    fn new(s: &NodeSetup) -> Self {
+    fn new(s: &NodeSetup, planner: GoalPlanner) -> Self {
         let c = &s.config;
         let mut sonar = StampedRanges::default();
         sonar.ranges.count = s.ring.count;
@@ -755,6 +906,10 @@ impl RunState {
             path: s.path.clone(),
             pending: None,
             path_note: String::from("the scenario's"),
+            planner,
+            has_map: false,
+            map_note: String::from("none yet"),
+            plan_note: String::from("no goal yet"),
             sonar,
             scan_buf: Vec::new(),
             last_pose: s.start,
@@ -784,6 +939,35 @@ impl RunState {
         self.tf_note = note;
     }
 
+    /// The planning thread's outcomes: a planned path waits for the chair
+    /// to stop (replacing any path waiting), a refusal keeps the guide
+    /// path; each reported on stderr and in the diagnostics.
+    fn poll_plans(&mut self, k: &Counters) {
+        while let Some(o) = self.planner.try_outcome() {
+            let d = o.describe();
+            match o {
+                PlanOutcome::Planned { planned, .. } => {
+                    eprintln!(
+                        "ros2: goal_pose: {d}; it replaces the guide path once the chair is at rest"
+                    );
+                    k.goals_planned.fetch_add(1, Ordering::Relaxed);
+                    self.pending = Some(PendingPath {
+                        path: Arc::new(planned.path),
+                        answer: None,
+                        asked_ns: 0,
+                        source: "goal_pose (planned)",
+                    });
+                    self.path_note = "a planned path is waiting for the chair to stop".into();
+                }
+                PlanOutcome::Refused { .. } => {
+                    eprintln!("ros2: goal_pose: {d}; the guide path is kept");
+                    k.goals_refused.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            self.plan_note = d;
+        }
+    }
+
     /// A waiting path: asked for again 100 ms after each refusal (the
     /// chair still moving) until the loop applies it; then it is the guide
     /// path, published at once.
@@ -792,9 +976,14 @@ impl RunState {
             match p.poll(requests, self.last_pose) {
                 Some(Ok(())) => {
                     self.path = p.path.clone();
+                    self.path_note = format!("replaced from {}", p.source);
+                    eprintln!(
+                        "ros2: the guide path is replaced from {} ({:.2} m), and published",
+                        p.source,
+                        p.path.length_m()
+                    );
                     self.pending = None;
                     k.paths_applied.fetch_add(1, Ordering::Relaxed);
-                    self.path_note = "replaced from set_guide_path".into();
                     self.next_path = std::time::Instant::now();
                 }
                 Some(Err(e)) => {
@@ -809,6 +998,8 @@ impl RunState {
 /// A guide path from `set_guide_path` waiting for the loop to take it.
 struct PendingPath {
     path: Arc<GuidePath>,
+    /// Where it came from, for the diagnostics.
+    source: &'static str,
     answer: Option<std::sync::mpsc::Receiver<Answer>>,
     asked_ns: u64,
 }

@@ -12,6 +12,14 @@
 //! A `cmd_vel` older than 0.5 s, or with a non-finite value, is not
 //! followed: the simulated base stops, as a real one would.
 //!
+//! The base is the simulator's own ([`cwa_sim::plant::SimBase`]): the
+//! command as the two wheels' rim speeds, each clamped to the wheel
+//! limit, and, in a world with obstacles (a scenario's `[world]`,
+//! obstacles or a `map`), the chair stops at contact. The footprint's
+//! clearance is measured every 0.1 s. With `publish_map`, the scenario's
+//! map is published once on `map`, latched (transient local), as
+//! `map_server` does.
+//!
 //! Frames (REP 105): the simulated pose is the true one, in `map` (the
 //! world's frame). Without a [`Localiser`], the odometry is exact and,
 //! when `frames.path` is not `frames.odom`, an identity `map → odom` is
@@ -34,6 +42,7 @@ use crate::msgs::Header;
 use crate::tf_buffer::Transform2;
 use cwa_control::{Command, EpcParams, Pose2};
 use cwa_link::input::script::{AtEnd, Script};
+use cwa_runtime::live::Base;
 use cwa_sim::Scenario;
 use cwa_world::UltrasonicRing;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -122,6 +131,8 @@ pub struct SimSetup {
     pub paths: Vec<(f64, Vec<[f64; 2]>)>,
     /// Play a localiser over drifting odometry (`None`: exact odometry).
     pub localiser: Option<Localiser>,
+    /// Publish the scenario's map on `map` (latched).
+    pub publish_map: bool,
 }
 
 /// What a run did.
@@ -144,6 +155,14 @@ pub struct SimOutcome {
     /// The largest distance of the true position from the scenario's
     /// guide path over the run (every 0.1 s), m.
     pub max_off_path_m: f64,
+    /// The footprint's least clearance to the world's obstacles over the
+    /// run (every 0.1 s), m (`None`: an empty world).
+    pub min_clearance_m: Option<f64>,
+    /// Steps the base stopped at contact with an obstacle.
+    pub contacts: u64,
+    /// Whether the footprint touched or overlapped an obstacle (a contact
+    /// or a clearance of 0).
+    pub collided: bool,
 }
 
 enum CmdSub {
@@ -174,6 +193,8 @@ struct SimIo {
     /// `/tf_static` (an identity `map → odom`), without one when the path
     /// is not in `odom`.
     tf_static: Option<Publisher<TfMessage>>,
+    /// `map` (latched), with `publish_map`.
+    map: Option<Publisher<crate::msgs::nav::OccupancyGrid>>,
     /// `cmd_vel`.
     cmd: CmdSub,
     /// The node.
@@ -215,6 +236,10 @@ impl SimIo {
             (None, true) => Some(node.tf_publisher(&t.tf_static, true)?),
             _ => None,
         };
+        let map = match s.publish_map {
+            true => Some(node.latched_publisher(&t.map, types::OCCUPANCY_GRID)?),
+            false => None,
+        };
         Ok(Self {
             ranges,
             joy,
@@ -222,6 +247,7 @@ impl SimIo {
             odom,
             tf,
             tf_static,
+            map,
             cmd,
             _node: node,
         })
@@ -344,6 +370,12 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     check_odom_hz(s.odom_hz)?;
     let sc = &s.scenario;
     let world = sc.world().clone();
+    if s.publish_map && sc.map().is_none() {
+        return Err(Ros2Error::Config {
+            field: "--publish-map".into(),
+            message: "the scenario's world has no map ([world] map)".into(),
+        });
+    }
     let ring_params = sc.sensors();
     let io = SimIo::new(&s, ring_params.count, world.is_empty())?;
     let mut ring = UltrasonicRing::new(ring_params).map_err(|e| Ros2Error::Config {
@@ -355,6 +387,8 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     let failures = AtomicU64::new(0);
     let bad = AtomicU64::new(0);
     let mut pose = sc.start();
+    let mut base = cwa_sim::plant::SimBase::of(sc);
+    let (geometry, footprint) = (sc.geometry(), sc.footprint());
     let mut latest = LatestCommand::default();
     let mut paths_sent = 0usize;
     if let Some(l) = &s.localiser {
@@ -369,7 +403,20 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         odom_pose,
         max_drift_m: 0.0,
         max_off_path_m: 0.0,
+        min_clearance_m: None,
+        contacts: 0,
+        collided: false,
     };
+    if let (Some(mp), Some(m)) = (&io.map, sc.map()) {
+        let msg = crate::map_convert::grid_msg(&m.grid, &c.frames.path, crate::msgs::Time::now());
+        publish(mp, msg, &failures);
+        eprintln!(
+            "ros2-sim: published the scenario's map ({} × {} cells) on {}",
+            m.grid.width(),
+            m.grid.height(),
+            c.topics.map
+        );
+    }
     if let Some(ts) = &io.tf_static {
         let stamp = crate::msgs::Time::now();
         publish(ts, map_to_odom(c, stamp, Transform2::IDENTITY), &failures);
@@ -409,6 +456,12 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
             let at = pose.position_in_world();
             let off = (guide.nearest_global(at).position_in_world - at).norm();
             out.max_off_path_m = out.max_off_path_m.max(off);
+            if !world.is_empty() {
+                let cl = world.clearance(&footprint, at, pose.heading_rad);
+                let least = out.min_clearance_m.map_or(cl.min_m, |m| m.min(cl.min_m));
+                out.min_clearance_m = Some(least);
+                out.collided |= cl.collided;
+            }
         }
         if ring.update(t_s, &world, pose.position_in_world(), pose.heading_rad) {
             publish_ring(&io.ranges, &ring, pose, &world, c, &failures);
@@ -423,7 +476,22 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         if let Some(pp) = &io.path {
             publish_due_paths(pp, &s.paths, &mut paths_sent, t_s, c, &failures);
         }
-        pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
+        let wheels = geometry.wheel_speeds(applied.v_mps, applied.omega_radps);
+        base.apply(applied, wheels, SIM_DT_S)
+            .map_err(|e| Ros2Error::Base(e.to_string()))?;
+        pose = base
+            .odometry()
+            .map_err(|e| Ros2Error::Base(e.to_string()))?;
+        if base.contact() {
+            out.contacts += 1;
+            out.collided = true;
+            if out.contacts == 1 {
+                eprintln!(
+                    "ros2-sim: contact with an obstacle at ({:.3}, {:.3}) m, t = {t_s:.2} s: the chair stops there",
+                    pose.x_m, pose.y_m
+                );
+            }
+        }
         odom_pose = match &s.localiser {
             None => pose,
             Some(l) => cwa_sim::unicycle::integrate(odom_pose, l.distort(applied), SIM_DT_S),

@@ -40,7 +40,9 @@ pub struct Ros2Args {
 #[allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 #[derive(clap::Args, Debug, Clone)]
 pub struct Ros2SimArgs {
-    /// The scenario: the world, start, chair and ring, and its [ros2] table.
+    /// The scenario: the world (its obstacles, or a ROS map with `[world] map`, e.g.
+    /// examples/scenarios/10_ward_map.toml: the chair stops at contact, the sonar sees the
+    /// walls), start, chair and ring, and its [ros2] table.
     pub scenario: Option<PathBuf>,
     /// Override any scenario key (as `cwa ros2 --set`).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -74,6 +76,10 @@ pub struct Ros2SimArgs {
     /// dies).
     #[arg(long)]
     pub localiser_stop_s: Option<f64>,
+    /// Publish the scenario's map (`[world] map`) once on the map topic, latched (transient
+    /// local), as map_server does.
+    #[arg(long)]
+    pub publish_map: bool,
 }
 
 /// Runs `cwa ros2`: checks the `[ros2]` table before any DDS starts, then
@@ -145,6 +151,8 @@ fn node_loop(parts: LoopParts, config: Ros2Config) -> Result<Worker, SessionErro
         fy_max: p.stick.fy_max,
         shared: parts.shared.clone(),
         requests: parts.requests_tx.clone(),
+        footprint: sc.footprint(),
+        limits: sc.limits(),
     })?;
     let cycle = cwa_sim::live::cycle_for(sc)?;
     let lp = cwa_runtime::live::LiveLoop::new(
@@ -236,6 +244,7 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
             scale_error: a.drift_scale,
             stop_s: a.localiser_stop_s,
         }),
+        publish_map: a.publish_map,
     })?;
     say(format_args!(
         "ros2-sim: {} steps, {} cmd_vel followed, {} refused, final pose ({:.3}, {:.3}) m, {:.1}°",
@@ -254,6 +263,13 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
         out.max_drift_m,
         out.max_off_path_m
     ));
+    match out.min_clearance_m {
+        Some(c) => say(format_args!(
+            "ros2-sim: world: min clearance {c:.3} m, collided {}, contact steps {}",
+            out.collided, out.contacts
+        )),
+        None => say(format_args!("ros2-sim: world: empty")),
+    }
     Ok(())
 }
 
@@ -273,6 +289,10 @@ pub fn help() -> String {
                               the deadman; an axis at ±1 is a full stick (stale after timeouts.joy_ms)
               sonar/range_NN  sensor_msgs/Range, one per sensor (or scan: sensor_msgs/LaserScan)
               set_guide_path  nav_msgs/Path in map: validated, replaces the guide path at rest
+              /map            nav_msgs/OccupancyGrid in map (transient local, as map_server): planned on
+              /goal_pose      geometry_msgs/PoseStamped in map (RViz's 2D Goal Pose): a path is planned
+                              from the chair's pose (ros2.plan.{margin_m, kappa_max_per_m,
+                              max_expansions}) and replaces the guide path at rest
 
 FRAMES (REP 105)
   The controller's pose is the chair's in frames.path (map): map -> odom from TF composed with the
@@ -282,7 +302,9 @@ FRAMES (REP 105)
 SAFETY
   Stale joy, odom or map -> odom, or a released deadman, ramps cmd_vel to zero; the switch-on inhibit applies to
   joy; a message with a non-finite value is ignored and counted in /diagnostics; a bad path is
-  refused and the old one kept.
+  refused and the old one kept; a map in another frame is refused and the old map kept; a goal
+  with no map, in an obstacle or with no way through is refused with its reason (stderr and
+  /diagnostics) and the guide path kept.
 
 DDS
   ros2.domain_id (0), ros2.loopback_only (true: 127.0.0.1 only), ros2.distro (jazzy | humble:
