@@ -476,3 +476,137 @@ fn a_stale_map_to_odom_brings_the_chair_to_rest_and_is_named() {
     assert!(rows.last().unwrap().t - rows[rest].t > 1.0);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Whether Python's `cyclonedds` is here (required under
+/// `CWA_REQUIRE_ROS2`).
+fn cyclone_python() -> bool {
+    let has = Command::new("python3")
+        .args(["-c", "import cyclonedds.domain"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has {
+        assert!(
+            std::env::var("CWA_REQUIRE_ROS2").is_err(),
+            "CWA_REQUIRE_ROS2 is set but Python's cyclonedds is missing (pip install cyclonedds)"
+        );
+        eprintln!("skipped: Python's cyclonedds is not installed");
+    }
+    has
+}
+
+/// The two numbers after `key` in `out`: `key` then `X, Y`.
+fn pair(out: &str, key: &str) -> (f64, f64) {
+    let i = out.find(key).unwrap_or_else(|| panic!("{key:?} in {out}")) + key.len();
+    let mut it = out[i..].split([',', ')']).map(|s| s.trim().parse::<f64>());
+    match (it.next(), it.next()) {
+        (Some(Ok(x)), Some(Ok(y))) => (x, y),
+        _ => panic!("{key:?} in {out}"),
+    }
+}
+
+#[test]
+fn a_goal_from_cyclone_is_planned_on_its_map_and_reached_while_the_odometry_drifts() {
+    if !namespaces() || !cyclone_python() {
+        return;
+    }
+    let dir = temp_dir("goal");
+    std::fs::write(
+        dir.join("cyclone.xml"),
+        "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>\n",
+    )
+    .unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let script = root.join("crates/cwa-ros2/tests/cyclone_map_goal.py");
+    // The node's own guide path runs along the corridor only: the chair
+    // reaches the bed only on a path planned on the map Cyclone sends.
+    std::fs::write(
+        dir.join("node.toml"),
+        "name = \"corridor\"\n[path]\ncontrol_points = [[1.5, 1.0], [2.0, 1.0], [2.5, 1.0], [3.0, 1.0]]\n\
+         [start]\nx_m = 1.5\ny_m = 1.0\nheading_deg = 0.0\n[controller]\npreset = \"chair\"\nmode = \"elastic\"\n",
+    )
+    .unwrap();
+    // At rest (neutral) while the goals are sent (3–8 s) and the path is
+    // planned, then the stick held forward.
+    std::fs::write(
+        dir.join("joy.toml"),
+        "rate_hz = 50\nduration_s = 12.0\nat_end = \"hold\"\nkeyframes = [\n  { t_s = 0.0, fx = 0.0, fy = 0.0 },\n  { t_s = 11.0, fx = 0.0, fy = 0.0 },\n  { t_s = 11.5, fx = 6.0, fy = 0.0 },\n]\n",
+    )
+    .unwrap();
+    let b = sh(&cwa());
+    let o = in_netns(
+        &dir,
+        &format!(
+            "CYCLONEDDS_URI=file://{d}/cyclone.xml python3 {py} {map} 30 9.5 4.4 0 > cyclone.json 2> cyclone.err & \
+             {b} ros2-sim {ward} --joy-script joy.toml --localiser --duration-s 52 > sim.out 2> sim.err & \
+             {b} ros2 node.toml --duration-s 51 --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s",
+            d = dir.display(),
+            py = sh(&script),
+            map = sh(&root.join("examples/maps/ward.yaml")),
+            ward = sh(&root.join("examples/scenarios/10_ward_map.toml")),
+        ),
+    );
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_default();
+    let (node, sim, cyc) = (read("node.err"), read("sim.out"), read("cyclone.json"));
+    assert!(
+        o.status.success(),
+        "{}\n{node}\n{}\n{}",
+        String::from_utf8_lossy(&o.stderr),
+        read("sim.err"),
+        read("cyclone.err")
+    );
+    eprintln!("{sim}");
+    // The refusals, each with its reason, and the guide path kept.
+    for says in [
+        "ros2: goal_pose: refused the goal (9.50, 4.40, 0°): no map yet",
+        "ros2: map: message ignored (header.frame_id: frame 'odom', expected the path's frame 'map'; there is still no map)",
+        "ros2: map: 240 × 160 cells of 0.050 m in 'map' taken for planning",
+        "ros2: map: message ignored (header.frame_id: frame 'odom', expected the path's frame 'map'; the old map is kept)",
+        "ros2: goal_pose: refused the goal (3.00, 2.55, 0°): the goal (3.00, 2.55) is occupied",
+        "ros2: goal_pose: planned the goal (9.50, 4.40, 0°) from (1.50, 1.00, 0°): length ",
+    ] {
+        assert!(node.contains(says), "{says:?} in\n{node}");
+    }
+    assert_eq!(
+        node.matches("the guide path is replaced from").count(),
+        1,
+        "{node}"
+    );
+    assert!(node.contains("the guide path is replaced from goal_pose (planned)"));
+    // The plan's figures, as printed.
+    let line = node
+        .lines()
+        .find(|l| l.contains("planned the goal"))
+        .unwrap();
+    let length = figure(line, "length");
+    let clearance = figure(line, "min clearance");
+    let ms = figure(line, "expansions,");
+    eprintln!("plan: {line}");
+    assert!(length > 9.0 && clearance >= 0.05, "{line}");
+    // ...and as diagnosed, read back by Cyclone.
+    for says in [
+        "\"plan\": \"planned the goal (9.50, 4.40, 0°)",
+        "\"goals_planned\": \"1\"",
+        "\"goals_refused\": \"2\"",
+        "\"maps_taken\": \"1\"",
+        "\"maps_refused\": \"2\"",
+        "\"paths_applied\": \"1\"",
+        "refused the goal (9.50, 4.40, 0°): no map yet",
+        "refused the goal (3.00, 2.55, 0°): the goal (3.00, 2.55) is occupied",
+    ] {
+        assert!(cyc.contains(says), "{says:?} in\n{cyc}");
+    }
+    // The TRUE pose (the simulator's, in map) at the goal; the odometry
+    // drifted; no contact with the ward.
+    let (x, y) = pair(&sim, "final pose (");
+    let (ox, oy) = pair(&sim, "odometry (");
+    let error_m = (x - 9.5).hypot(y - 4.4);
+    let drift_m = (ox - x).hypot(oy - y);
+    eprintln!("goal error {error_m:.3} m, odometry off by {drift_m:.3} m at the end, plan {ms} ms");
+    assert!(error_m <= 0.10, "{error_m} m from the goal: {sim}");
+    assert!(
+        drift_m >= 0.3,
+        "the odometry drifted only {drift_m} m: {sim}"
+    );
+    assert!(sim.contains("collided false, contact steps 0"), "{sim}");
+    let _ = std::fs::remove_dir_all(dir);
+}
