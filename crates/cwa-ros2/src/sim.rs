@@ -12,10 +12,12 @@
 //! A `cmd_vel` older than 0.5 s, or with a non-finite value, is not
 //! followed: the simulated base stops, as a real one would.
 //!
-//! The base is the simulator's own ([`cwa_sim::plant::SimBase`]): the
-//! command as the two wheels' rim speeds, each clamped to the wheel
-//! limit, and, in a world with obstacles (a scenario's `[world]`,
-//! obstacles or a `map`), the chair stops at contact. The footprint's
+//! With `contact_stop`, the base is the simulator's own
+//! ([`cwa_sim::plant::SimBase`]): the command as the two wheels' rim
+//! speeds, each clamped to the wheel limit, and, in a world with obstacles
+//! (a scenario's `[world]`, obstacles or a `map`), the chair stops at
+//! contact; without, the unicycle is integrated as commanded and passes
+//! through obstacles (a collision is still reported). The footprint's
 //! clearance is measured every 0.1 s. With `publish_map`, the scenario's
 //! map is published once on `map`, latched (transient local), as
 //! `map_server` does.
@@ -133,6 +135,8 @@ pub struct SimSetup {
     pub localiser: Option<Localiser>,
     /// Publish the scenario's map on `map` (latched).
     pub publish_map: bool,
+    /// Stop the chair at contact with an obstacle.
+    pub contact_stop: bool,
 }
 
 /// What a run did.
@@ -476,13 +480,17 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         if let Some(pp) = &io.path {
             publish_due_paths(pp, &s.paths, &mut paths_sent, t_s, c, &failures);
         }
-        let wheels = geometry.wheel_speeds(applied.v_mps, applied.omega_radps);
-        base.apply(applied, wheels, SIM_DT_S)
-            .map_err(|e| Ros2Error::Base(e.to_string()))?;
-        pose = base
-            .odometry()
-            .map_err(|e| Ros2Error::Base(e.to_string()))?;
-        if base.contact() {
+        if s.contact_stop {
+            let wheels = geometry.wheel_speeds(applied.v_mps, applied.omega_radps);
+            base.apply(applied, wheels, SIM_DT_S)
+                .map_err(|e| Ros2Error::Base(e.to_string()))?;
+            pose = base
+                .odometry()
+                .map_err(|e| Ros2Error::Base(e.to_string()))?;
+        } else {
+            pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
+        }
+        if s.contact_stop && base.contact() {
             out.contacts += 1;
             out.collided = true;
             if out.contacts == 1 {

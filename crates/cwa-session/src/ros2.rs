@@ -80,6 +80,11 @@ pub struct Ros2SimArgs {
     /// local), as map_server does.
     #[arg(long)]
     pub publish_map: bool,
+    /// Stop the chair at contact with an obstacle, as `cwa sim` does (the simulator's base:
+    /// wheel speeds clamped to the wheel limit); without it the chair passes through
+    /// obstacles, and the summary still reports the collision.
+    #[arg(long)]
+    pub contact_stop: bool,
 }
 
 /// Runs `cwa ros2`: checks the `[ros2]` table before any DDS starts, then
@@ -245,6 +250,7 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
             stop_s: a.localiser_stop_s,
         }),
         publish_map: a.publish_map,
+        contact_stop: a.contact_stop,
     })?;
     say(format_args!(
         "ros2-sim: {} steps, {} cmd_vel followed, {} refused, final pose ({:.3}, {:.3}) m, {:.1}°",

@@ -537,7 +537,7 @@ fn a_goal_from_cyclone_is_planned_on_its_map_and_reached_while_the_odometry_drif
         &dir,
         &format!(
             "CYCLONEDDS_URI=file://{d}/cyclone.xml python3 {py} {map} 30 9.5 4.4 0 > cyclone.json 2> cyclone.err & \
-             {b} ros2-sim {ward} --joy-script joy.toml --localiser --duration-s 52 > sim.out 2> sim.err & \
+             {b} ros2-sim {ward} --joy-script joy.toml --localiser --contact-stop --duration-s 52 > sim.out 2> sim.err & \
              {b} ros2 node.toml --duration-s 51 --http 127.0.0.1:0 > node.out 2> node.err; s=$?; wait; exit $s",
             d = dir.display(),
             py = sh(&script),
