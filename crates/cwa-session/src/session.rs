@@ -426,6 +426,11 @@ async fn serve_web(
         ring: sc.sensors(),
         r_s_m: sc.obstacle_force().r_s_m,
         start: sc.start(),
+        map: sc.map().map(|m| Arc::new(m.grid.clone())),
+        plan_params: cwa_plan::PlanParams::for_chair(
+            sc.limits().omega_max_radps,
+            sc.limits().v_max_mps,
+        ),
     };
     let web_trust = cwa_web::WebTrust {
         token: trust.token.clone(),

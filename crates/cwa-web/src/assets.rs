@@ -19,6 +19,7 @@ pub const MODULES: &[(&str, &str)] = &[
     ("display.js", include_str!("../assets/js/display.js")),
     ("pointer.js", include_str!("../assets/js/pointer.js")),
     ("editor.js", include_str!("../assets/js/editor.js")),
+    ("planner.js", include_str!("../assets/js/planner.js")),
     ("plots.js", include_str!("../assets/js/plots.js")),
     ("controls.js", include_str!("../assets/js/controls.js")),
 ];

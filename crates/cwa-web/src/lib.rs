@@ -9,10 +9,12 @@
 //!   page, one message a frame, under the same rules as a TCP joystick
 //!   ([`link_ws`]);
 //! - `GET /scene`: the path, the world, the footprint and the ring to draw
-//!   ([`scene`]);
+//!   ([`scene`]), and `GET /map.png`, the occupancy map under them
+//!   ([`map_image`]);
 //! - `/api/…`: mode, `β`, force feedback, the initial pose ([`api`]), the
 //!   path files ([`paths`], on disk in [`library`]) and walk-through
-//!   programming ([`wtp`]).
+//!   programming ([`wtp`]), and a path planned on the map to a goal
+//!   ([`plan_api`]).
 //!
 //! Trust ([`guard`], docs/SECURITY.md): every request must name this
 //! server as its `Host`; WebSocket upgrades and changes must come from its
@@ -34,7 +36,9 @@ pub mod guard;
 pub mod heavy;
 pub mod library;
 pub mod link_ws;
+pub mod map_image;
 pub mod paths;
+pub mod plan_api;
 pub mod scene;
 pub mod server;
 pub mod state;
@@ -130,6 +134,9 @@ pub struct WebState {
     pub pages: Arc<cwa_net::gate::Cap>,
     /// Heavy jobs running, one per client at a time.
     pub heavy: Arc<heavy::HeavyJobs>,
+    /// The scene's map as a PNG, encoded once at the start (or why it
+    /// could not be); `None` without a map.
+    pub map_png: Option<Result<axum::body::Bytes, String>>,
 }
 
 impl WebState {
@@ -147,6 +154,11 @@ impl WebState {
         trust: WebTrust,
         limits: WebLimits,
     ) -> Self {
+        let map_png = scene.map.as_deref().map(|g| {
+            map_image::encode_png(g)
+                .map(axum::body::Bytes::from)
+                .map_err(|e| e.to_string())
+        });
         Self {
             shared,
             driver,
@@ -160,6 +172,7 @@ impl WebState {
             watchers: cwa_net::gate::Cap::new(limits.max_watchers),
             pages: cwa_net::gate::Cap::new(limits.max_watchers),
             heavy: Arc::new(heavy::HeavyJobs::default()),
+            map_png,
         }
     }
 
@@ -225,6 +238,13 @@ pub fn router(st: WebState) -> Router {
         .route("/ws", get(state::ws))
         .route("/link", get(link_ws::link))
         .route("/scene", get(scene::get_scene))
+        .route("/map.png", get(map_image::get_map_png))
+        .route(
+            "/api/plan",
+            post(plan_api::plan).layer(axum::extract::DefaultBodyLimit::max(
+                plan_api::MAX_PLAN_BODY,
+            )),
+        )
         .route("/api/mode", post(api::set_mode))
         .route("/api/beta", post(api::set_beta))
         .route("/api/feedback", post(api::set_feedback))

@@ -1,13 +1,15 @@
 //! `GET /scene`: what the page draws besides the state: the guide path
 //! (its control points and the curve sampled by arc length), the world's
 //! obstacles and lines, the chair's footprint, the sonar ring and the
-//! security circle, the start pose. (The parameters in effect come with
-//! the state: the loop holds them.)
+//! security circle, the start pose, and where the occupancy map lies (its
+//! image is `GET /map.png`, [`crate::map_image`]). (The parameters in
+//! effect come with the state: the loop holds them.)
 
 use crate::WebState;
 use axum::extract::State;
 use axum::Json;
 use cwa_control::Pose2;
+use cwa_map::OccupancyGrid;
 use cwa_path::GuidePath;
 use cwa_world::{Footprint, RingParams, World};
 use serde_json::{json, Value};
@@ -32,6 +34,12 @@ pub struct Scene {
     pub r_s_m: f64,
     /// The start pose.
     pub start: Pose2,
+    /// The occupancy map the world was built from, if any (drawn under
+    /// everything, and planned on by `POST /api/plan`).
+    pub map: Option<Arc<OccupancyGrid>>,
+    /// How `POST /api/plan` plans (`PlanParams::for_chair` of the
+    /// scenario's limits).
+    pub plan_params: cwa_plan::PlanParams,
 }
 
 /// The curve sampled every `step_m` (and at its end): `[x, y, s]`.
@@ -85,6 +93,7 @@ pub fn scene_json(sc: &Scene) -> Value {
         },
         "security_radius_m": sc.r_s_m,
         "start": { "x_m": sc.start.x_m, "y_m": sc.start.y_m, "heading_rad": sc.start.heading_rad },
+        "map": sc.map.as_deref().map(crate::map_image::map_json),
     })
 }
 

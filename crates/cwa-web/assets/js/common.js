@@ -17,6 +17,9 @@ export const app = {
   lastDrawnPose: null,
   edit: null,          // { points: [[x, y]], samples, error, errorIndex, selected }
   placing: false,
+  mapImage: null,      // the map's image (GET /map.png), once loaded
+  planning: false,     // "plan to here" armed
+  plan: null,          // POST /api/plan's answer: { to, control_points, samples, length_m, … }
   driving: false,
   engaged: false,
   wtp: false,

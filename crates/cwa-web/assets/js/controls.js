@@ -1,10 +1,11 @@
 // The control zones: mode, β, force feedback, the initial pose, the view,
-// the editor's buttons and walk-through programming.
+// the editor's buttons, "plan to here" and walk-through programming.
 
 import { $, app, showPageError } from './common.js';
 import { api } from './api.js';
 import { fitView } from './display.js';
 import { deleteSelected, saveEdit, startEdit } from './editor.js';
+import { armPlan, clearPlan, savePlan } from './planner.js';
 
 export function setupControls() {
   for (const btn of document.querySelectorAll('[data-mode]')) {
@@ -33,6 +34,7 @@ export function setupControls() {
   });
   $('init-pick').addEventListener('click', () => {
     app.placing = !app.placing;
+    if (app.placing) armPlan(false);
     $('init-pick').classList.toggle('active', app.placing);
     $('map-hint').textContent = app.placing ? 'press at the chair\'s place, drag towards its heading' : '';
   });
@@ -46,6 +48,13 @@ export function setupControls() {
   $('edit-delete').addEventListener('click', deleteSelected);
   $('edit-cancel').addEventListener('click', () => { app.edit = null; $('edit-error').textContent = ''; });
   $('edit-save').addEventListener('click', saveEdit);
+  // Plan to here.
+  $('plan-pick').addEventListener('click', () => {
+    if (!app.planning) { app.placing = false; $('init-pick').classList.remove('active'); }
+    armPlan(!app.planning);
+  });
+  $('plan-save').addEventListener('click', savePlan);
+  $('plan-clear').addEventListener('click', clearPlan);
   // Walk-through programming.
   $('wtp-record').addEventListener('click', async () => {
     try {

@@ -1,4 +1,5 @@
-// The display zone: the map (grid, obstacles, lines, the guide path, the
+// The display zone: the map (the occupancy map's image under everything,
+// grid, obstacles, lines, the guide path, a planned path's preview, the
 // trail, the chair with its sonar rays and security circle, the desired
 // point and the error vector, the editor's points, a scale bar) and the
 // frame loop that redraws what changed.
@@ -55,6 +56,7 @@ export function drawDisplay() {
   ctx.clearRect(0, 0, display.width, display.height);
   if (!sc) return;
   if (app.view.follow && st && st.pose.x_m !== null) { app.view.cx = st.pose.x_m; app.view.cy = st.pose.y_m; }
+  if (sc.map && app.mapImage) drawMap(sc.map, app.mapImage, dpr);
   // Grid, 1 m.
   ctx.strokeStyle = '#eef0f3';
   ctx.lineWidth = 1;
@@ -71,8 +73,9 @@ export function drawDisplay() {
     }
     ctx.stroke();
   }
-  // Obstacles and lines.
-  ctx.fillStyle = '#9ca3af';
+  // Obstacles and lines; over a map, the obstacles (its occupied cells)
+  // are filled lightly so that the map's black shows through.
+  ctx.fillStyle = sc.map && app.mapImage ? 'rgba(156, 163, 175, 0.35)' : '#9ca3af';
   ctx.strokeStyle = '#4b5563';
   for (const o of sc.obstacles) { polyline(o, true); ctx.fill(); ctx.stroke(); }
   ctx.setLineDash([6 * dpr, 4 * dpr]);
@@ -90,6 +93,7 @@ export function drawDisplay() {
   ctx.stroke();
   ctx.fillStyle = '#2563eb';
   for (const p of sc.path.control_points) { const [x, y] = toScreen(p[0], p[1]); ctx.fillRect(x - 3 * dpr, y - 3 * dpr, 6 * dpr, 6 * dpr); }
+  if (app.plan) drawPlan(app.plan, dpr);
   // The driven trail.
   ctx.strokeStyle = '#16a34a';
   ctx.lineWidth = 2 * dpr;
@@ -97,6 +101,36 @@ export function drawDisplay() {
   if (st && st.pose.x_m !== null) drawChair(st, sc, dpr);
   if (app.edit) drawEdit(dpr);
   drawScaleBar(dpr);
+}
+
+// The map's image in world coordinates: pixel (u, v) of the image (top row
+// first, the grid's last row) is the grid point g = (r·u, r·(H − v)), at
+// o + R(yaw)·g in the world; that affine map composed with the view's.
+function drawMap(m, img, dpr) {
+  const k = app.view.scale * dpr, r = m.resolution_m, c = Math.cos(m.origin.yaw_rad), s = Math.sin(m.origin.yaw_rad);
+  const [ex, ey] = toScreen(m.origin.x_m - s * r * m.height, m.origin.y_m + c * r * m.height);
+  ctx.save();
+  ctx.imageSmoothingEnabled = false;
+  ctx.setTransform(k * c * r, -k * s * r, k * s * r, k * c * r, ex, ey);
+  ctx.drawImage(img, 0, 0);
+  ctx.restore();
+}
+
+// A planned path's preview: dashed, orange, with its goal and heading.
+function drawPlan(p, dpr) {
+  ctx.strokeStyle = '#ea580c';
+  ctx.lineWidth = 3 * dpr;
+  ctx.setLineDash([8 * dpr, 5 * dpr]);
+  if (p.samples && p.samples.length > 1) { polyline(p.samples); ctx.stroke(); }
+  ctx.setLineDash([]);
+  if (!p.to) return;
+  const h = p.to.heading_deg * Math.PI / 180;
+  const [gx, gy] = toScreen(p.to.x_m, p.to.y_m);
+  ctx.fillStyle = p.error ? '#dc2626' : '#ea580c';
+  ctx.beginPath(); ctx.arc(gx, gy, 5 * dpr, 0, 2 * Math.PI); ctx.fill();
+  ctx.lineWidth = 2 * dpr;
+  polyline([[p.to.x_m, p.to.y_m], [p.to.x_m + 0.4 * Math.cos(h), p.to.y_m + 0.4 * Math.sin(h)]]);
+  ctx.stroke();
 }
 
 // A scale bar in metres, bottom right: 1, 2 or 5 × 10^k m, about 120 px.
@@ -190,8 +224,8 @@ let drawn = { st: null, view: '', edit: 0, w: 0, h: 0 };
 // state arrives, so that a state is on the canvas without waiting for
 // the next frame (browsers without a display run frames irregularly).
 export function render() {
-  const viewKey = [app.view.cx, app.view.cy, app.view.scale, app.view.follow, app.placing].join(',');
-  const editKey = app.edit ? app.edit.version : -1;
+  const viewKey = [app.view.cx, app.view.cy, app.view.scale, app.view.follow, app.placing, !!app.mapImage].join(',');
+  const editKey = (app.edit ? app.edit.version : -1) + '/' + (app.plan ? app.plan.version : -1);
   const size = display.clientWidth * 10000 + display.clientHeight;
   if (app.st !== drawn.st || viewKey !== drawn.view || editKey !== drawn.edit || size !== drawn.w) {
     const t0 = performance.now();

@@ -11,6 +11,7 @@
 // display  the map, and redrawing what changed
 // pointer  the pointer on the map
 // editor   the guide-path editor
+// planner  "plan to here": a path planned on the map, previewed, saved
 // plots    force-feedback window and live plots
 // controls the control zones' buttons
 

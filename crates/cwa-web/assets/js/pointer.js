@@ -1,9 +1,10 @@
 // The pointer on the display: panning, zooming, placing the initial pose,
-// and editing the control points.
+// setting a goal to plan to, and editing the control points.
 
 import { $, app } from './common.js';
 import { toScreen, toWorld } from './display.js';
 import { changed, deleteSelected } from './editor.js';
+import { armPlan, planTo } from './planner.js';
 
 const display = $('display');
 
@@ -39,6 +40,7 @@ export function setupDisplayPointer() {
     const [px, py] = local(ev);
     const w = toWorld(px, py);
     if (app.placing) { drag = { kind: 'place', at: w }; return; }
+    if (app.planning) { drag = { kind: 'goal', at: w, heading: null }; return; }
     if (app.edit) {
       const i = hit(px, py);
       if (i !== null) { app.edit.selected = i; drag = { kind: 'point', i }; return; }
@@ -68,6 +70,10 @@ export function setupDisplayPointer() {
       const w = toWorld(px, py);
       const h = Math.atan2(w[1] - drag.at[1], w[0] - drag.at[0]);
       if (Math.hypot(w[0] - drag.at[0], w[1] - drag.at[1]) > 0.05) $('init-heading').value = (h * 180 / Math.PI).toFixed(0);
+    } else if (drag.kind === 'goal') {
+      // A drag of more than 5 cm sets the goal's heading.
+      const w = toWorld(px, py);
+      if (Math.hypot(w[0] - drag.at[0], w[1] - drag.at[1]) > 0.05) drag.heading = Math.atan2(w[1] - drag.at[1], w[0] - drag.at[0]) * 180 / Math.PI;
     }
   });
   display.addEventListener('pointerup', () => {
@@ -77,6 +83,10 @@ export function setupDisplayPointer() {
       app.placing = false;
       $('init-pick').classList.remove('active');
       $('map-hint').textContent = 'press Reset to place the chair there';
+    }
+    if (drag && drag.kind === 'goal') {
+      armPlan(false);
+      planTo(drag.at[0], drag.at[1], drag.heading);
     }
     drag = null;
   });

@@ -1,11 +1,14 @@
 // What is driven: the scene (path, world, chair, ring) and the path files.
 
 import { $, app } from './common.js';
-import { api } from './api.js';
+import { api, token } from './api.js';
 
 /** Loads the scene and puts its start pose in the initialisation zone. */
 export async function loadScene() {
   app.scene = await api('GET', '/scene');
+  $('plan-pick').disabled = !app.scene.map;
+  $('plan-hint').textContent = app.scene.map ? 'Press the button, then press at the goal on the map and drag towards its heading.' : 'The scenario has no map to plan on.';
+  if (app.scene.map && !app.mapImage) loadMapImage().catch((e) => { $('plan-error').textContent = 'the map image: ' + e.message; });
   const s = app.scene.start;
   $('init-x').value = s.x_m.toFixed(2);
   $('init-y').value = s.y_m.toFixed(2);
@@ -49,4 +52,12 @@ async function selectPath(name, isFile) {
   } catch (e) {
     $('guide-error').textContent = e.message;
   }
+}
+
+// The map's image, fetched with the token (an <img> could not show it) and
+// decoded once; drawn under everything (display.js).
+async function loadMapImage() {
+  const r = await fetch(app.scene.map.image, { headers: { authorization: 'Bearer ' + token } });
+  if (!r.ok) throw new Error('HTTP ' + r.status);
+  app.mapImage = await createImageBitmap(await r.blob());
 }
