@@ -650,5 +650,135 @@ async fn the_gui_in_a_real_browser() {
     let errors = js(&c, "return window.cwaErrors").await;
     assert_eq!(errors, json!([]), "console errors during the test");
     shot(&c, "07-taught-path-chosen.png").await;
+
+    step(t0, "the ward on its map");
+    // The same browser on a second server: the ward of
+    // examples/scenarios/10_ward_map.toml. The map's image lies under
+    // everything: after "fit", the canvas is dark on a wall and light in
+    // the room.
+    let ward_dir = temp_dir("ward");
+    let ward = support::serve_with(
+        &ward_dir,
+        120.0,
+        &[repo()
+            .join("examples/scenarios/10_ward_map.toml")
+            .to_str()
+            .unwrap()],
+    );
+    let wa = ward.http.clone();
+    c.goto(&format!("http://{wa}/?token={}", ward.token))
+        .await
+        .unwrap();
+    let t = Instant::now();
+    while js(&c, "return window.cwaReady === true && !!window.cwa.st && !!window.cwa.mapImage").await != json!(true) {
+        let why = js(&c, "return [window.cwaReady === true, !!(window.cwa && window.cwa.st), !!(window.cwa && window.cwa.mapImage), window.cwaErrors]").await;
+        assert!(t.elapsed().as_secs() < 15, "the ward's page with its map (ready, state, map, errors): {why}");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st && !!window.cwa.mapImage",
+        1.0,
+        "the ward's page with its map",
+    )
+    .await;
+    click(&c, "#fit").await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    // A world point's offset from the display's centre (CSS pixels), and
+    // the canvas's pixel there.
+    const AT: &str = "const a = window.cwa, v = a.view, d = document.getElementById('display');\n\
+         const off = (x, y) => [(x - v.cx) * v.scale, -(y - v.cy) * v.scale];\n\
+         const px = (x, y) => { const o = off(x, y), r = window.devicePixelRatio || 1;\n\
+           return Array.from(d.getContext('2d').getImageData(Math.round((d.clientWidth / 2 + o[0]) * r), Math.round((d.clientHeight / 2 + o[1]) * r), 1, 1).data); };\n";
+    // The wall between the corridor and the room, left of the door (the
+    // map's black under the obstacles' outlines; without the map, the
+    // obstacles' fill, 156 grey); the free floor of the room (without the
+    // map, the canvas is clear there).
+    let wall = js(&c, &format!("{AT} return px(3.0, 2.575);")).await;
+    let floor = js(&c, &format!("{AT} return px(7.0, 4.0);")).await;
+    let rgb = |p: &Value, k: usize| p[k].as_u64().unwrap();
+    eprintln!("canvas under a wall {wall}, on the floor {floor}");
+    assert!(
+        (0..3).all(|k| rgb(&wall, k) < 120) && rgb(&wall, 3) == 255,
+        "the wall is not dark: {wall}"
+    );
+    assert!(
+        (0..3).all(|k| rgb(&floor, k) > 200),
+        "the floor is not light: {floor}"
+    );
+    shot(&c, "08-ward-map.png").await;
+
+    step(t0, "plan to here");
+    // Armed, pressed beside the bed at (9.5, 4.4) and dragged east: the
+    // path planned from where the chair stands is previewed with its
+    // figures, saved to the library, and runs through the door.
+    click(&c, "#plan-pick").await;
+    let goal = js(&c, &format!("{AT} return off(9.5, 4.4);")).await;
+    let (gx, gy) = (goal[0].as_f64().unwrap(), goal[1].as_f64().unwrap());
+    drag_display(&c, (gx, gy), (gx + 40.0, gy)).await;
+    wait_js(
+        &c,
+        "return !!window.cwa.plan && !window.cwa.plan.pending && window.cwa.plan.samples.length > 10",
+        10.0,
+        "the planned path's preview",
+    )
+    .await;
+    let plan = js(&c, "return window.cwa.plan").await;
+    assert!(
+        plan["to"]["heading_deg"].as_f64().unwrap().abs() < 10.0,
+        "heading east: {}",
+        plan["to"]
+    );
+    let figures = c
+        .find(Locator::Css("#plan-figures"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(
+        figures.contains("length")
+            && figures.contains("least clearance")
+            && figures.contains("largest curvature"),
+        "{figures}"
+    );
+    shot(&c, "09-planned.png").await;
+    type_into(&c, "#plan-name", "gui-planned").await;
+    click(&c, "#plan-save").await;
+    wait_js(
+        &c,
+        "return !!document.querySelector('#path-list [data-path=\"gui-planned\"]')",
+        5.0,
+        "the planned path listed",
+    )
+    .await;
+    let authed =
+        |m: &str, p: &str, b: Option<&str>| support::authed(&wa, &ward.token, m, p, b).json();
+    let saved = authed("GET", "/api/paths/gui-planned", None);
+    let flat = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|p| p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+            .collect()
+    };
+    let (a, b) = (
+        flat(&saved["control_points"]),
+        flat(&plan["control_points"]),
+    );
+    assert!(
+        a.len() == b.len() && a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9),
+        "the library holds the previewed path: {saved} vs {}",
+        plan["control_points"]
+    );
+    let body = json!({ "control_points": saved["control_points"] }).to_string();
+    let curve = authed("POST", "/api/paths/preview", Some(&body));
+    let through_door = curve["samples"].as_array().unwrap().iter().any(|p| {
+        let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+        (5.6..=6.4).contains(&x) && (y - 2.575).abs() < 0.05
+    });
+    assert!(through_door, "the saved path misses the door: {curve}");
+    let errors = js(&c, "return window.cwaErrors").await;
+    assert_eq!(errors, json!([]), "console errors on the ward");
     c.close().await.unwrap();
 }

@@ -1654,7 +1654,10 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
         p99(&flooded),
         flooded[flooded.len() - 1]
     );
-    assert!(stale_quiet.is_empty(), "stale before the plans: {stale_quiet:?}");
+    assert!(
+        stale_quiet.is_empty(),
+        "stale before the plans: {stale_quiet:?}"
+    );
     assert!(stale.is_empty(), "stale under the plans: {stale:?}");
     assert_eq!(s["safety"], "ok", "{s}");
     let planned: u32 = answers

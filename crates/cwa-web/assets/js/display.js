@@ -74,10 +74,11 @@ export function drawDisplay() {
     ctx.stroke();
   }
   // Obstacles and lines; over a map, the obstacles (its occupied cells)
-  // are filled lightly so that the map's black shows through.
-  ctx.fillStyle = sc.map && app.mapImage ? 'rgba(156, 163, 175, 0.35)' : '#9ca3af';
+  // are outlined only: the map's image shows them black.
+  const filled = !(sc.map && app.mapImage);
+  ctx.fillStyle = '#9ca3af';
   ctx.strokeStyle = '#4b5563';
-  for (const o of sc.obstacles) { polyline(o, true); ctx.fill(); ctx.stroke(); }
+  for (const o of sc.obstacles) { polyline(o, true); if (filled) ctx.fill(); ctx.stroke(); }
   ctx.setLineDash([6 * dpr, 4 * dpr]);
   ctx.strokeStyle = '#7c3aed';
   for (const l of sc.lines) { polyline([l.a, l.b]); ctx.stroke(); }

@@ -59,5 +59,8 @@ async function selectPath(name, isFile) {
 async function loadMapImage() {
   const r = await fetch(app.scene.map.image, { headers: { authorization: 'Bearer ' + token } });
   if (!r.ok) throw new Error('HTTP ' + r.status);
-  app.mapImage = await createImageBitmap(await r.blob());
+  const url = URL.createObjectURL(await r.blob());
+  const img = new Image();
+  await new Promise((ok, fail) => { img.onload = ok; img.onerror = () => fail(new Error('not an image')); img.src = url; });
+  app.mapImage = img;
 }
