@@ -670,9 +670,18 @@ async fn the_gui_in_a_real_browser() {
         .await
         .unwrap();
     let t = Instant::now();
-    while js(&c, "return window.cwaReady === true && !!window.cwa.st && !!window.cwa.mapImage").await != json!(true) {
+    while js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st && !!window.cwa.mapImage",
+    )
+    .await
+        != json!(true)
+    {
         let why = js(&c, "return [window.cwaReady === true, !!(window.cwa && window.cwa.st), !!(window.cwa && window.cwa.mapImage), window.cwaErrors]").await;
-        assert!(t.elapsed().as_secs() < 15, "the ward's page with its map (ready, state, map, errors): {why}");
+        assert!(
+            t.elapsed().as_secs() < 15,
+            "the ward's page with its map (ready, state, map, errors): {why}"
+        );
         tokio::time::sleep(Duration::from_millis(200)).await;
     }
     wait_js(
