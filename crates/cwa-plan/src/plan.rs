@@ -98,68 +98,11 @@ pub fn plan(
     goal: &PlanPose,
     params: &PlanParams,
 ) -> Result<Planned, PlanError> {
-    params.validate()?;
-    footprint
-        .validate()
-        .map_err(|e| param("footprint", e.to_string()))?;
-    finite_pose(start, "from")?;
-    finite_pose(goal, "to")?;
-    let cells = grid.width() * grid.height();
-    if cells > MAX_PLAN_CELLS {
-        return Err(PlanError::MapTooLarge {
-            cells,
-            max: MAX_PLAN_CELLS,
-        });
-    }
-    for (which, p) in [("start", start), ("goal", goal)] {
-        if grid.cell_containing([p.x_m, p.y_m]).is_none() {
-            return Err(PlanError::OutsideMap {
-                which,
-                x_m: p.x_m,
-                y_m: p.y_m,
-            });
-        }
-    }
-    let apart = (goal.x_m - start.x_m).hypot(goal.y_m - start.y_m);
-    if apart < MIN_PLAN_M {
-        return Err(PlanError::GoalAtStart {
-            distance_m: apart,
-            min_m: MIN_PLAN_M,
-        });
-    }
+    check_request(grid, footprint, start, goal, params)?;
     let field = DistanceField::new(grid);
     let (sg, gg) = (to_grid(grid, start), to_grid(grid, goal));
     let margin = params.margin_m;
-    let c = footprint_clearance_m(grid, &field, footprint, &sg);
-    if c <= 0.0 {
-        return Err(PlanError::StartOccupied {
-            x_m: start.x_m,
-            y_m: start.y_m,
-        });
-    }
-    if c < margin {
-        return Err(PlanError::StartTooClose {
-            x_m: start.x_m,
-            y_m: start.y_m,
-            clearance_m: c,
-            margin_m: margin,
-        });
-    }
-    let c = footprint_clearance_m(grid, &field, footprint, &gg);
-    if c <= 0.0 {
-        return Err(PlanError::GoalOccupied {
-            x_m: goal.x_m,
-            y_m: goal.y_m,
-        });
-    }
-    if c < margin {
-        return Err(PlanError::GoalTooClose {
-            x_m: goal.x_m,
-            y_m: goal.y_m,
-            clearance_m: c,
-            margin_m: margin,
-        });
-    }
+    check_ends(grid, &field, footprint, (start, &sg), (goal, &gg), margin)?;
     let r = grid.resolution_m();
     // The VCP's cell centre is within r/√2 of it, the rectangle's centre
     // |offset| from it: the disc there is the inscribed one, shrunk so.
@@ -226,6 +169,91 @@ pub fn plan(
     let mut planned = fit_and_check(grid, &field, footprint, start, goal, &poses, params)?;
     planned.expansions = expansions;
     Ok(planned)
+}
+
+/// The request itself: the parameters, the footprint, finite poses on a
+/// map not too large, and a goal not at the start.
+fn check_request(
+    grid: &OccupancyGrid,
+    footprint: &Footprint,
+    start: &PlanPose,
+    goal: &PlanPose,
+    params: &PlanParams,
+) -> Result<(), PlanError> {
+    params.validate()?;
+    footprint
+        .validate()
+        .map_err(|e| param("footprint", e.to_string()))?;
+    finite_pose(start, "from")?;
+    finite_pose(goal, "to")?;
+    let cells = grid.width() * grid.height();
+    if cells > MAX_PLAN_CELLS {
+        return Err(PlanError::MapTooLarge {
+            cells,
+            max: MAX_PLAN_CELLS,
+        });
+    }
+    for (which, p) in [("start", start), ("goal", goal)] {
+        if grid.cell_containing([p.x_m, p.y_m]).is_none() {
+            return Err(PlanError::OutsideMap {
+                which,
+                x_m: p.x_m,
+                y_m: p.y_m,
+            });
+        }
+    }
+    let apart = (goal.x_m - start.x_m).hypot(goal.y_m - start.y_m);
+    if apart < MIN_PLAN_M {
+        return Err(PlanError::GoalAtStart {
+            distance_m: apart,
+            min_m: MIN_PLAN_M,
+        });
+    }
+    Ok(())
+}
+
+/// The footprint's exact clearance at the start and at the goal (each
+/// given as asked and in the grid's frame): not overlapping, and not
+/// nearer than the margin.
+fn check_ends(
+    grid: &OccupancyGrid,
+    field: &DistanceField,
+    footprint: &Footprint,
+    (start, sg): (&PlanPose, &PlanPose),
+    (goal, gg): (&PlanPose, &PlanPose),
+    margin: f64,
+) -> Result<(), PlanError> {
+    let c = footprint_clearance_m(grid, field, footprint, sg);
+    if c <= 0.0 {
+        return Err(PlanError::StartOccupied {
+            x_m: start.x_m,
+            y_m: start.y_m,
+        });
+    }
+    if c < margin {
+        return Err(PlanError::StartTooClose {
+            x_m: start.x_m,
+            y_m: start.y_m,
+            clearance_m: c,
+            margin_m: margin,
+        });
+    }
+    let c = footprint_clearance_m(grid, field, footprint, gg);
+    if c <= 0.0 {
+        return Err(PlanError::GoalOccupied {
+            x_m: goal.x_m,
+            y_m: goal.y_m,
+        });
+    }
+    if c < margin {
+        return Err(PlanError::GoalTooClose {
+            x_m: goal.x_m,
+            y_m: goal.y_m,
+            clearance_m: c,
+            margin_m: margin,
+        });
+    }
+    Ok(())
 }
 
 /// The fits in turn, each checked; the first that holds, or the refusal

@@ -110,6 +110,58 @@ fn world_err(file: &str, e: WorldError) -> SimError {
     }
 }
 
+/// The `[path]`: its control points or its file (relative to `base_dir`).
+fn path_of(f: &str, p: &PathSection, base_dir: Option<&Path>) -> Result<GuidePath, SimError> {
+    match (&p.control_points, &p.file) {
+        (Some(_), Some(_)) => Err(err(
+            f,
+            "path",
+            "give either control_points or file, not both",
+        )),
+        (None, None) => Err(err(f, "path", "give control_points or file")),
+        (Some(points), None) => {
+            limits::check_points(f, "path.control_points", points)?;
+            GuidePath::from_xy(points).map_err(|e| err(f, "path.control_points", e.to_string()))
+        }
+        (None, Some(file)) => {
+            let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file));
+            load_path_file(&full).map_err(|e| err(f, "path.file", e.to_string()))
+        }
+    }
+}
+
+/// The `[world]`: its map's occupied cells (if any) and its obstacles,
+/// built, then bounded, and its target line found.
+fn world_of(
+    f: &str,
+    w: &WorldSection,
+    base_dir: Option<&Path>,
+) -> Result<(Option<Arc<LoadedMap>>, World), SimError> {
+    let (map, world) = match &w.map {
+        None => (
+            None,
+            World::new(&w.obstacles, &w.lines).map_err(|e| world_err(f, e))?,
+        ),
+        Some(file) => {
+            let (map, mut cells) = map_world::map_obstacles(f, base_dir, file)?;
+            cells.extend(w.obstacles.iter().cloned());
+            let built = World::new(&cells, &w.lines).map_err(|e| world_err(f, e))?;
+            (Some(map), built)
+        }
+    };
+    limits::check_world(f, w)?;
+    if let Some(t) = &w.target_line {
+        if world.line(t).is_none() {
+            return Err(err(
+                f,
+                "world.target_line",
+                format!("no line named {t:?} in world.lines"),
+            ));
+        }
+    }
+    Ok((map, world))
+}
+
 fn from_param(file: &str, e: ParamError) -> SimError {
     err(file, e.field, e.message)
 }
@@ -139,26 +191,7 @@ impl Scenario {
     ) -> Result<Self, SimError> {
         let f = label;
         limits::check_name(f, &raw.name)?;
-        // Path.
-        let path = match (&raw.path.control_points, &raw.path.file) {
-            (Some(_), Some(_)) => {
-                return Err(err(
-                    f,
-                    "path",
-                    "give either control_points or file, not both",
-                ))
-            }
-            (None, None) => return Err(err(f, "path", "give control_points or file")),
-            (Some(points), None) => {
-                limits::check_points(f, "path.control_points", points)?;
-                GuidePath::from_xy(points)
-                    .map_err(|e| err(f, "path.control_points", e.to_string()))?
-            }
-            (None, Some(p)) => {
-                let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(p), |d| d.join(p));
-                load_path_file(&full).map_err(|e| err(f, "path.file", e.to_string()))?
-            }
-        };
+        let path = path_of(f, &raw.path, base_dir)?;
         limits::check_path(f, &path)?;
         // Start.
         limits::check_coordinate(f, "start.x_m", raw.start.x_m)?;
@@ -184,28 +217,7 @@ impl Scenario {
         let params = apply_overrides(&pre.epc, &raw.controller.overrides, f)?;
         let (limits, geometry) = chair(f, pre.limits, &raw.chair)?;
         raw.sim_ok(f)?;
-        let (map, world) = match &raw.world.map {
-            None => (
-                None,
-                World::new(&raw.world.obstacles, &raw.world.lines).map_err(|e| world_err(f, e))?,
-            ),
-            Some(file) => {
-                let (map, mut cells) = map_world::map_obstacles(f, base_dir, file)?;
-                cells.extend(raw.world.obstacles.iter().cloned());
-                let w = World::new(&cells, &raw.world.lines).map_err(|e| world_err(f, e))?;
-                (Some(map), w)
-            }
-        };
-        limits::check_world(f, &raw.world)?;
-        if let Some(t) = &raw.world.target_line {
-            if world.line(t).is_none() {
-                return Err(err(
-                    f,
-                    "world.target_line",
-                    format!("no line named {t:?} in world.lines"),
-                ));
-            }
-        }
+        let (map, world) = world_of(f, &raw.world, base_dir)?;
         raw.footprint.validate().map_err(|e| world_err(f, e))?;
         raw.sensors.validate().map_err(|e| world_err(f, e))?;
         limits::check_sensors(f, &raw.sensors)?;
