@@ -8,7 +8,7 @@
 //! replaces the waiting one (the driver changed their mind: only the
 //! latest is worth planning). Each goal ends in a [`PlanOutcome`]: a
 //! planned path with its figures, or a refusal with its reason (no map
-//! yet, the chair's pose unknown, the goal occupied, no way through, …).
+//! yet, the chair's pose unknown, the goal occupied, no way found, …).
 
 use crate::error::Ros2Error;
 use cwa_control::Pose2;

@@ -33,7 +33,7 @@
 //! planned to from the chair's pose on the planning thread
 //! ([`crate::goal_planner`]), and the planned path replaces the guide
 //! path as a `set_guide_path` one does (at rest). A refusal (no map, the
-//! goal occupied, no way through, …) is reported with its reason on
+//! goal occupied, no way found, …) is reported with its reason on
 //! stderr and in the diagnostics, and the guide path kept.
 
 use crate::config::{Distro, Ros2Config, SonarSource};

@@ -309,7 +309,7 @@ SAFETY
   Stale joy, odom or map -> odom, or a released deadman, ramps cmd_vel to zero; the switch-on inhibit applies to
   joy; a message with a non-finite value is ignored and counted in /diagnostics; a bad path is
   refused and the old one kept; a map in another frame is refused and the old map kept; a goal
-  with no map, in an obstacle or with no way through is refused with its reason (stderr and
+  with no map, in an obstacle or with no way found is refused with its reason (stderr and
   /diagnostics) and the guide path kept.
 
 DDS
