@@ -358,6 +358,25 @@ impl Ros2Config {
                 format!("must be 0–232, got {}", self.domain_id),
             ));
         }
+        self.validate_names()?;
+        self.validate_frames()?;
+        self.validate_tf()?;
+        self.validate_joy()?;
+        self.validate_rates()?;
+        // The curvature's own default stands in for the chair's limits
+        // here; the node checks again with them.
+        self.plan.params(1.0, 1.0)?;
+        if !(1..=1000).contains(&self.qos.depth) {
+            return Err(bad(
+                "qos.depth",
+                format!("must be 1–1000, got {}", self.qos.depth),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks the node name, the namespace and every topic name.
+    fn validate_names(&self) -> Result<(), Ros2Error> {
         check_name("node_name", &self.node_name)?;
         if self.node_name.contains('/') {
             return Err(bad("node_name", "must not contain '/'"));
@@ -386,6 +405,11 @@ impl Ros2Config {
         ] {
             check_name(&format!("topics.{f}"), v)?;
         }
+        Ok(())
+    }
+
+    /// Checks the frame names and that the base frame is its own.
+    fn validate_frames(&self) -> Result<(), Ros2Error> {
         let fr = &self.frames;
         for (f, v) in [
             ("frames.path", &fr.path),
@@ -404,6 +428,11 @@ impl Ros2Config {
                 format!("'{}' must differ from frames.odom and frames.path", fr.base),
             ));
         }
+        Ok(())
+    }
+
+    /// Checks the TF staleness and buffer window.
+    fn validate_tf(&self) -> Result<(), Ros2Error> {
         let tf = &self.tf;
         if !(tf.stale_ms.is_finite() && (10.0..=10_000.0).contains(&tf.stale_ms)) {
             return Err(bad(
@@ -423,6 +452,11 @@ impl Ros2Config {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// Checks the joystick axes, dead-man button and scales.
+    fn validate_joy(&self) -> Result<(), Ros2Error> {
         let j = &self.joy;
         if j.axis_forward > 63 || j.axis_sideways > 63 || j.axis_forward == j.axis_sideways {
             return Err(bad(
@@ -447,6 +481,11 @@ impl Ros2Config {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Checks the input timeouts and the publishing rates.
+    fn validate_rates(&self) -> Result<(), Ros2Error> {
         let o = &self.timeouts;
         for (f, v) in [
             ("timeouts.joy_ms", o.joy_ms),
@@ -464,15 +503,6 @@ impl Ros2Config {
             if !(v.is_finite() && v >= 0.1 && v <= hi) {
                 return Err(bad(f, format!("must be in [0.1, {hi}] Hz, got {v}")));
             }
-        }
-        // The curvature's own default stands in for the chair's limits
-        // here; the node checks again with them.
-        self.plan.params(1.0, 1.0)?;
-        if !(1..=1000).contains(&self.qos.depth) {
-            return Err(bad(
-                "qos.depth",
-                format!("must be 1–1000, got {}", self.qos.depth),
-            ));
         }
         Ok(())
     }

@@ -368,6 +368,128 @@ fn steps_between(hz: f64) -> u64 {
     (1.0 / (hz * SIM_DT_S)).round().max(1.0) as u64
 }
 
+impl SimOutcome {
+    /// Nothing done yet, the chair at `pose` and the odometry at
+    /// `odom_pose`.
+    fn at_start(pose: Pose2, odom_pose: Pose2) -> Self {
+        Self {
+            steps: 0,
+            commands: 0,
+            commands_refused: 0,
+            pose,
+            odom_pose,
+            max_drift_m: 0.0,
+            max_off_path_m: 0.0,
+            min_clearance_m: None,
+            contacts: 0,
+            collided: false,
+        }
+    }
+
+    /// Takes in the distance of `pose` from the guide path and, in a world
+    /// with obstacles, the footprint's clearance there.
+    fn measure(
+        &mut self,
+        guide: &cwa_path::GuidePath,
+        world: &cwa_world::World,
+        footprint: &cwa_world::Footprint,
+        pose: Pose2,
+    ) {
+        let at = pose.position_in_world();
+        let off = (guide.nearest_global(at).position_in_world - at).norm();
+        self.max_off_path_m = self.max_off_path_m.max(off);
+        if !world.is_empty() {
+            let cl = world.clearance(footprint, at, pose.heading_rad);
+            let least = self.min_clearance_m.map_or(cl.min_m, |m| m.min(cl.min_m));
+            self.min_clearance_m = Some(least);
+            self.collided |= cl.collided;
+        }
+    }
+
+    /// Counts a step stopped at contact at `pose`, time `t_s`, reporting
+    /// the first.
+    fn contact(&mut self, pose: Pose2, t_s: f64) {
+        self.contacts += 1;
+        self.collided = true;
+        if self.contacts == 1 {
+            eprintln!(
+                "ros2-sim: contact with an obstacle at ({:.3}, {:.3}) m, t = {t_s:.2} s: the chair stops there",
+                pose.x_m, pose.y_m
+            );
+        }
+    }
+
+    /// Ends a step with the chair at `pose` and the odometry at
+    /// `odom_pose`.
+    fn record_step(&mut self, pose: Pose2, odom_pose: Pose2) {
+        self.steps += 1;
+        self.pose = pose;
+        self.odom_pose = odom_pose;
+        let drift = (odom_pose.x_m - pose.x_m).hypot(odom_pose.y_m - pose.y_m);
+        self.max_drift_m = self.max_drift_m.max(drift);
+    }
+}
+
+/// Publishes, once at the start, the scenario's map (with `publish_map`)
+/// and the identity `map → odom` on `/tf_static` (without a localiser).
+fn publish_latched(io: &SimIo, sc: &Scenario, c: &Ros2Config, failures: &AtomicU64) {
+    if let (Some(mp), Some(m)) = (&io.map, sc.map()) {
+        let msg = crate::map_convert::grid_msg(&m.grid, &c.frames.path, crate::msgs::Time::now());
+        publish(mp, msg, failures);
+        eprintln!(
+            "ros2-sim: published the scenario's map ({} × {} cells) on {}",
+            m.grid.width(),
+            m.grid.height(),
+            c.topics.map
+        );
+    }
+    if let Some(ts) = &io.tf_static {
+        let stamp = crate::msgs::Time::now();
+        publish(ts, map_to_odom(c, stamp, Transform2::IDENTITY), failures);
+    }
+}
+
+/// Publishes the odometry at `odom_pose` moving as `applied` and, while
+/// the localiser lives (at `t_s`), the `map → odom` correcting it to the
+/// true `pose`, both stamped now.
+fn publish_odometry(
+    io: &SimIo,
+    s: &SimSetup,
+    t_s: f64,
+    pose: Pose2,
+    odom_pose: Pose2,
+    applied: Command,
+    failures: &AtomicU64,
+) {
+    let c = &s.config;
+    let stamp = crate::msgs::Time::now();
+    publish(
+        &io.odom,
+        odometry_msg(c, stamp, odom_pose, applied),
+        failures,
+    );
+    let live = s
+        .localiser
+        .is_some_and(|l| l.stop_s.is_none_or(|stop| t_s < stop));
+    if let (Some(tf), true) = (&io.tf, live) {
+        let correction = to_tf(pose).then(&to_tf(odom_pose).inverse());
+        publish(tf, map_to_odom(c, stamp, correction), failures);
+    }
+}
+
+/// Drives the simulator's base one step with `applied` (as the wheels'
+/// speeds of `geometry`) and returns its pose.
+fn step_base(
+    base: &mut cwa_sim::plant::SimBase,
+    geometry: cwa_control::ChairGeometry,
+    applied: Command,
+) -> Result<Pose2, Ros2Error> {
+    let wheels = geometry.wheel_speeds(applied.v_mps, applied.omega_radps);
+    base.apply(applied, wheels, SIM_DT_S)
+        .map_err(|e| Ros2Error::Base(e.to_string()))?;
+    base.odometry().map_err(|e| Ros2Error::Base(e.to_string()))
+}
+
 /// Runs the simulator (see the module docs).
 pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     let c = &s.config;
@@ -399,32 +521,8 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         l.validate()?;
     }
     let mut odom_pose = pose;
-    let mut out = SimOutcome {
-        steps: 0,
-        commands: 0,
-        commands_refused: 0,
-        pose,
-        odom_pose,
-        max_drift_m: 0.0,
-        max_off_path_m: 0.0,
-        min_clearance_m: None,
-        contacts: 0,
-        collided: false,
-    };
-    if let (Some(mp), Some(m)) = (&io.map, sc.map()) {
-        let msg = crate::map_convert::grid_msg(&m.grid, &c.frames.path, crate::msgs::Time::now());
-        publish(mp, msg, &failures);
-        eprintln!(
-            "ros2-sim: published the scenario's map ({} × {} cells) on {}",
-            m.grid.width(),
-            m.grid.height(),
-            c.topics.map
-        );
-    }
-    if let Some(ts) = &io.tf_static {
-        let stamp = crate::msgs::Time::now();
-        publish(ts, map_to_odom(c, stamp, Transform2::IDENTITY), &failures);
-    }
+    let mut out = SimOutcome::at_start(pose, odom_pose);
+    publish_latched(&io, sc, c, &failures);
     let guide = sc.path();
     let started = Instant::now();
     let odom_every = steps_between(s.odom_hz);
@@ -442,30 +540,10 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
         io.take_commands(&bad, &mut latest, &mut out);
         let applied = latest.applied();
         if k % odom_every == 0 {
-            let stamp = crate::msgs::Time::now();
-            publish(
-                &io.odom,
-                odometry_msg(c, stamp, odom_pose, applied),
-                &failures,
-            );
-            let live = s
-                .localiser
-                .is_some_and(|l| l.stop_s.is_none_or(|stop| t_s < stop));
-            if let (Some(tf), true) = (&io.tf, live) {
-                let correction = to_tf(pose).then(&to_tf(odom_pose).inverse());
-                publish(tf, map_to_odom(c, stamp, correction), &failures);
-            }
+            publish_odometry(&io, &s, t_s, pose, odom_pose, applied, &failures);
         }
         if k % 10 == 0 {
-            let at = pose.position_in_world();
-            let off = (guide.nearest_global(at).position_in_world - at).norm();
-            out.max_off_path_m = out.max_off_path_m.max(off);
-            if !world.is_empty() {
-                let cl = world.clearance(&footprint, at, pose.heading_rad);
-                let least = out.min_clearance_m.map_or(cl.min_m, |m| m.min(cl.min_m));
-                out.min_clearance_m = Some(least);
-                out.collided |= cl.collided;
-            }
+            out.measure(guide, &world, &footprint, pose);
         }
         if ring.update(t_s, &world, pose.position_in_world(), pose.heading_rad) {
             publish_ring(&io.ranges, &ring, pose, &world, c, &failures);
@@ -481,34 +559,18 @@ pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
             publish_due_paths(pp, &s.paths, &mut paths_sent, t_s, c, &failures);
         }
         if s.contact_stop {
-            let wheels = geometry.wheel_speeds(applied.v_mps, applied.omega_radps);
-            base.apply(applied, wheels, SIM_DT_S)
-                .map_err(|e| Ros2Error::Base(e.to_string()))?;
-            pose = base
-                .odometry()
-                .map_err(|e| Ros2Error::Base(e.to_string()))?;
+            pose = step_base(&mut base, geometry, applied)?;
         } else {
             pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
         }
         if s.contact_stop && base.contact() {
-            out.contacts += 1;
-            out.collided = true;
-            if out.contacts == 1 {
-                eprintln!(
-                    "ros2-sim: contact with an obstacle at ({:.3}, {:.3}) m, t = {t_s:.2} s: the chair stops there",
-                    pose.x_m, pose.y_m
-                );
-            }
+            out.contact(pose, t_s);
         }
         odom_pose = match &s.localiser {
             None => pose,
             Some(l) => cwa_sim::unicycle::integrate(odom_pose, l.distort(applied), SIM_DT_S),
         };
-        out.steps += 1;
-        out.pose = pose;
-        out.odom_pose = odom_pose;
-        let drift = (odom_pose.x_m - pose.x_m).hypot(odom_pose.y_m - pose.y_m);
-        out.max_drift_m = out.max_drift_m.max(drift);
+        out.record_step(pose, odom_pose);
         // Absolute deadlines: step k + 1 at its time.
         let next = started + Duration::from_secs_f64((k + 1) as f64 * SIM_DT_S);
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
