@@ -321,6 +321,86 @@ fn pattern_search(trials: &[Prepared], s: &mut SubjectParams, knobs: &[Knob; 8],
     }
 }
 
+/// The search from `prior` within `population`'s ranges: a coarse profile
+/// over the delay (the other parameters searched at each), then a fine one
+/// round the best.
+fn search(
+    prepared: &[Prepared],
+    prior: &SubjectParams,
+    population: &Population,
+    knobs: &[Knob; 8],
+) -> SubjectParams {
+    let mut best: Option<(f64, SubjectParams)> = None;
+    for i in 0..=10 {
+        let mut c = *prior;
+        c.reaction_time_s = (0.10 + 0.05 * f64::from(i)).clamp(
+            population.reaction_time_s.min,
+            population.reaction_time_s.max,
+        );
+        pattern_search(prepared, &mut c, knobs, 4);
+        let e = sse(prepared, &c);
+        if best.is_none_or(|(b, _)| e < b) {
+            best = Some((e, c));
+        }
+    }
+    let mut s = best.map_or(*prior, |b| b.1);
+    let t0 = s.reaction_time_s;
+    let (lo, hi) = (
+        population.reaction_time_s.min,
+        population.reaction_time_s.max,
+    );
+    grid_delay(
+        prepared,
+        &mut s,
+        (t0 - 0.04).max(lo),
+        (t0 + 0.04).min(hi),
+        0.01,
+    );
+    pattern_search(prepared, &mut s, knobs, 7);
+    s
+}
+
+/// The standard errors of the delay and the knobs at the fit `s` (sum of
+/// squares `best`, residual variance `sigma2`, inflated by `inflate` for
+/// correlated residuals), from the sum of squares' curvature: `se =
+/// √(2·σ²·inflate / c)`. A parameter without curvature has none; the
+/// compliance then falls back to `prior`'s.
+fn standard_errors(
+    prepared: &[Prepared],
+    knobs: &[Knob; 8],
+    s: &mut SubjectParams,
+    prior: &SubjectParams,
+    best: f64,
+    sigma2: f64,
+    inflate: f64,
+) -> BTreeMap<String, f64> {
+    let se_of = |c: f64| (c > 1e-9).then(|| (2.0 * sigma2 / c * inflate).sqrt());
+    let mut se = BTreeMap::new();
+    let fitted = *s;
+    let curvature = |set: &dyn Fn(&mut SubjectParams, f64), x: f64, h: f64| {
+        let (mut a, mut b) = (fitted, fitted);
+        set(&mut a, x + h);
+        set(&mut b, x - h);
+        (sse(prepared, &a) - 2.0 * best + sse(prepared, &b)) / (h * h)
+    };
+    if let Some(e) = se_of(curvature(
+        &|p, v| p.reaction_time_s = v,
+        fitted.reaction_time_s,
+        0.02,
+    )) {
+        se.insert(FITTED[0].to_string(), e);
+    }
+    for (i, (get, set, step, _)) in knobs.iter().enumerate() {
+        let h = step / 16.0;
+        if let Some(e) = se_of(curvature(set, get(&fitted), h)) {
+            se.insert(FITTED[i + 1].to_string(), e);
+        } else if i == 3 {
+            s.compliance = prior.compliance;
+        }
+    }
+    se
+}
+
 /// Fits one subject's `trials` of `protocol` (see the module docs),
 /// starting from `prior` (the population's means); `population` gives the
 /// ranges the estimates stay within.
@@ -344,35 +424,7 @@ pub fn fit_subject(
         });
     }
     let knobs = knobs(population);
-    // A coarse profile over the delay (the other parameters searched at
-    // each), then a fine one round the best.
-    let mut best: Option<(f64, SubjectParams)> = None;
-    for i in 0..=10 {
-        let mut c = *prior;
-        c.reaction_time_s = (0.10 + 0.05 * f64::from(i)).clamp(
-            population.reaction_time_s.min,
-            population.reaction_time_s.max,
-        );
-        pattern_search(&prepared, &mut c, &knobs, 4);
-        let e = sse(&prepared, &c);
-        if best.is_none_or(|(b, _)| e < b) {
-            best = Some((e, c));
-        }
-    }
-    let mut s = best.map_or(*prior, |b| b.1);
-    let t0 = s.reaction_time_s;
-    let (lo, hi) = (
-        population.reaction_time_s.min,
-        population.reaction_time_s.max,
-    );
-    grid_delay(
-        &prepared,
-        &mut s,
-        (t0 - 0.04).max(lo),
-        (t0 + 0.04).min(hi),
-        0.01,
-    );
-    pattern_search(&prepared, &mut s, &knobs, 7);
+    let mut s = search(&prepared, prior, population, &knobs);
 
     let res = residuals(&prepared, &s);
     let n = res.len() as f64;
@@ -384,30 +436,7 @@ pub fn fit_subject(
     };
     let inflate = (1.0 + rho) / (1.0 - rho);
     let sigma2 = best / (n - FITTED.len() as f64).max(1.0);
-    let se_of = |c: f64| (c > 1e-9).then(|| (2.0 * sigma2 / c * inflate).sqrt());
-    let mut se = BTreeMap::new();
-    let fitted = s;
-    let curvature = |set: &dyn Fn(&mut SubjectParams, f64), x: f64, h: f64| {
-        let (mut a, mut b) = (fitted, fitted);
-        set(&mut a, x + h);
-        set(&mut b, x - h);
-        (sse(&prepared, &a) - 2.0 * best + sse(&prepared, &b)) / (h * h)
-    };
-    if let Some(e) = se_of(curvature(
-        &|p, v| p.reaction_time_s = v,
-        fitted.reaction_time_s,
-        0.02,
-    )) {
-        se.insert(FITTED[0].to_string(), e);
-    }
-    for (i, (get, set, step, _)) in knobs.iter().enumerate() {
-        let h = step / 16.0;
-        if let Some(e) = se_of(curvature(set, get(&fitted), h)) {
-            se.insert(FITTED[i + 1].to_string(), e);
-        } else if i == 3 {
-            s.compliance = prior.compliance;
-        }
-    }
+    let mut se = standard_errors(&prepared, &knobs, &mut s, prior, best, sigma2, inflate);
     let stick = bench.setting(0).map_or(10.0, |st| {
         st.params.stick.fx_max.max(st.params.stick.fy_max)
     });

@@ -27,6 +27,10 @@ fn bad(dir: &Path, message: String) -> ExperimentError {
     }
 }
 
+/// A part as read: its `shard.json`, folder, `manifest.json` and
+/// `scene.json`.
+type Part<'a> = (ShardFile, &'a PathBuf, String, String);
+
 /// The first top-level key whose value differs between two manifests.
 fn first_difference(a: &str, b: &str) -> String {
     let parse = |t: &str| serde_json::from_str::<serde_json::Value>(t).ok();
@@ -40,10 +44,7 @@ fn first_difference(a: &str, b: &str) -> String {
 }
 
 /// Writes the parts' row groups, in order, into `partial`.
-fn join_traces(
-    partial: &Path,
-    found: &[(ShardFile, &PathBuf, String, String)],
-) -> Result<(), ExperimentError> {
+fn join_traces(partial: &Path, found: &[Part<'_>]) -> Result<(), ExperimentError> {
     let mut w = TracesWriter::create(partial)?;
     for (s, dir, _, _) in found {
         let r = TracesReader::open(&dir.join(TRACES_PARQUET))?;
@@ -77,6 +78,33 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
     if parts.is_empty() {
         return Err(bad(out, "no parts to merge".into()));
     }
+    let found = read_parts(parts)?;
+    check_parts(out, &found)?;
+    let traces = found[0].0.traces;
+    let (first_manifest, first_scene) = (&found[0].2, &found[0].3);
+    let (csv, trials) = join_trials(&found)?;
+    std::fs::create_dir_all(out).map_err(io_err(out))?;
+    if traces {
+        let target = out.join(TRACES_PARQUET);
+        let partial = out.join(format!("{TRACES_PARQUET}.partial"));
+        // A part that fails half-way leaves nothing behind.
+        join_traces(&partial, &found).inspect_err(|_| {
+            let _ = std::fs::remove_file(&partial);
+        })?;
+        std::fs::rename(&partial, &target).map_err(io_err(&target))?;
+    } else {
+        remove_stale(&out.join(TRACES_PARQUET))?;
+    }
+    // The merged folder is a whole run, not a part.
+    remove_stale(&out.join(SHARD_JSON))?;
+    cwa_sim::files::write_atomic(&out.join(SCENE_JSON), first_scene.as_bytes())?;
+    cwa_sim::files::write_atomic(&out.join(MANIFEST_JSON), first_manifest.as_bytes())?;
+    cwa_sim::files::write_atomic(&out.join(TRIALS_CSV), csv.as_bytes())?;
+    Ok(trials)
+}
+
+/// The parts read, in the order of their `k`.
+fn read_parts(parts: &[PathBuf]) -> Result<Vec<Part<'_>>, ExperimentError> {
     let mut found = Vec::new();
     for dir in parts {
         let text = cwa_sim::files::read_text(&dir.join(SHARD_JSON))
@@ -88,8 +116,14 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
         found.push((s, dir, manifest, scene));
     }
     found.sort_by_key(|f| f.0.k);
+    Ok(found)
+}
+
+/// Checks that the parts (sorted, at least one) are `1…N` of one run, each
+/// once, all or none with traces.
+fn check_parts(out: &Path, found: &[Part<'_>]) -> Result<(), ExperimentError> {
     let n = found[0].0.n;
-    let (first_manifest, first_scene) = (found[0].2.clone(), found[0].3.clone());
+    let (first_manifest, first_scene) = (&found[0].2, &found[0].3);
     let traces = found[0].0.traces;
     for (i, (s, dir, manifest, scene)) in found.iter().enumerate() {
         if s.n != n {
@@ -104,17 +138,17 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
                 format!("parts of {n}: part {} is missing or given twice", i + 1),
             ));
         }
-        if *manifest != first_manifest {
+        if manifest != first_manifest {
             return Err(bad(
                 dir,
                 format!(
                     "is a part of another run: its manifest.json differs from {}'s in {:?} (protocol, seed, subjects or version)",
                     found[0].1.display(),
-                    first_difference(&first_manifest, manifest)
+                    first_difference(first_manifest, manifest)
                 ),
             ));
         }
-        if *scene != first_scene {
+        if scene != first_scene {
             return Err(bad(
                 dir,
                 "its scene.json differs from the first part's".into(),
@@ -130,9 +164,15 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
     if found.len() as u32 != n {
         return Err(bad(out, format!("{} parts given of {n}", found.len())));
     }
+    Ok(())
+}
+
+/// The parts' `trials.csv` joined (the header once, the rows in order) and
+/// the rows in all.
+fn join_trials(found: &[Part<'_>]) -> Result<(String, usize), ExperimentError> {
     let mut csv = String::new();
     let mut trials = 0;
-    for (s, dir, _, _) in &found {
+    for (s, dir, _, _) in found {
         let text = cwa_sim::files::read_text(&dir.join(TRIALS_CSV))?;
         let mut lines = text.lines();
         let header = lines.next().unwrap_or_default();
@@ -162,22 +202,5 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
             csv.push('\n');
         }
     }
-    std::fs::create_dir_all(out).map_err(io_err(out))?;
-    if traces {
-        let target = out.join(TRACES_PARQUET);
-        let partial = out.join(format!("{TRACES_PARQUET}.partial"));
-        // A part that fails half-way leaves nothing behind.
-        join_traces(&partial, &found).inspect_err(|_| {
-            let _ = std::fs::remove_file(&partial);
-        })?;
-        std::fs::rename(&partial, &target).map_err(io_err(&target))?;
-    } else {
-        remove_stale(&out.join(TRACES_PARQUET))?;
-    }
-    // The merged folder is a whole run, not a part.
-    remove_stale(&out.join(SHARD_JSON))?;
-    cwa_sim::files::write_atomic(&out.join(SCENE_JSON), first_scene.as_bytes())?;
-    cwa_sim::files::write_atomic(&out.join(MANIFEST_JSON), first_manifest.as_bytes())?;
-    cwa_sim::files::write_atomic(&out.join(TRIALS_CSV), csv.as_bytes())?;
-    Ok(trials)
+    Ok((csv, trials))
 }
