@@ -181,27 +181,9 @@ impl ChairFrames {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::msgs::geometry::{Quaternion, Transform, Vector3};
-    use crate::msgs::{Header, Time};
+    use crate::tf_buffer::tests::tf;
 
     const MS: i64 = 1_000_000;
-
-    fn tf(parent: &str, child: &str, t_ns: i64, x: f64, y: f64, yaw: f64) -> TransformStamped {
-        TransformStamped {
-            header: Header {
-                stamp: Time {
-                    sec: (t_ns / 1_000_000_000) as i32,
-                    nanosec: (t_ns % 1_000_000_000) as u32,
-                },
-                frame_id: parent.into(),
-            },
-            child_frame_id: child.into(),
-            transform: Transform {
-                translation: Vector3 { x, y, z: 0.0 },
-                rotation: Quaternion::from_yaw(yaw),
-            },
-        }
-    }
 
     #[test]
     fn the_pose_in_map_composes_map_to_odom_with_the_odometry() {

@@ -484,12 +484,21 @@ impl TfBuffer {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::msgs::geometry::{Quaternion, Transform, Vector3};
     use crate::msgs::Header;
 
-    fn tf(parent: &str, child: &str, t_ns: i64, x: f64, y: f64, yaw: f64) -> TransformStamped {
+    /// A transform `parent → child` at `t_ns` (for the tests here and in
+    /// `frames`).
+    pub(crate) fn tf(
+        parent: &str,
+        child: &str,
+        t_ns: i64,
+        x: f64,
+        y: f64,
+        yaw: f64,
+    ) -> TransformStamped {
         TransformStamped {
             header: Header {
                 stamp: Time {

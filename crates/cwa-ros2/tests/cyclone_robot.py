@@ -17,87 +17,13 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass
 
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
-
-@dataclass
-class Time_(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-    sec: int32
-    nanosec: uint32
-
-
-@dataclass
-class Header_(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-    stamp: Time_
-    frame_id: str
-
-
-@dataclass
-class Vector3_(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
-    x: float64
-    y: float64
-    z: float64
-
-
-@dataclass
-class Point_(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64
-    y: float64
-    z: float64
-
-
-@dataclass
-class Quaternion_(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64
-    y: float64
-    z: float64
-    w: float64
-
-
-@dataclass
-class Pose_(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point_
-    orientation: Quaternion_
-
-
-@dataclass
-class PoseWithCovariance_(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
-    pose: Pose_
-    covariance: array[float64, 36]
-
-
-@dataclass
-class Twist_(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
-    linear: Vector3_
-    angular: Vector3_
-
-
-@dataclass
-class TwistWithCovariance_(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
-    twist: Twist_
-    covariance: array[float64, 36]
-
-
-@dataclass
-class Odometry_(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
-    header: Header_
-    child_frame_id: str
-    pose: PoseWithCovariance_
-    twist: TwistWithCovariance_
-
-
-@dataclass
-class Joy_(IdlStruct, typename="sensor_msgs::msg::dds_::Joy_"):
-    header: Header_
-    axes: sequence[float32]
-    buttons: sequence[int32]
+from ros_msgs import Time_, Header_, Vector3_, Point_, Quaternion_, Pose_, PoseWithCovariance_, Twist_, TwistWithCovariance_, Odometry_, Joy_
 
 
 def stamp():
