@@ -34,11 +34,11 @@ mod pose;
 mod probe;
 mod search;
 
-pub use check::{check_path, PathCheck};
+pub use check::{check_path, PathCheck, CHECK_STEP_M, CLEARANCE_WINDOW_M};
 pub use distance_field::DistanceField;
 pub use dubins::dubins_length_m;
 pub use error::PlanError;
 pub use footprint_geometry::{rect_square_distance_m, Rect};
 pub use params::PlanParams;
-pub use plan::{plan, Planned, MAX_PLAN_CELLS, MIN_PLAN_M};
+pub use plan::{plan, Planned, FIT_SPACINGS_M, MAX_PLAN_CELLS, MIN_PLAN_M};
 pub use pose::PlanPose;

@@ -20,6 +20,7 @@ use crate::dubins::{step, Dubins, Seg};
 use crate::grid_heuristic::GridHeuristic;
 use crate::pose::{wrap, PlanPose};
 use crate::probe::Probe;
+use foldhash::fast::FixedState;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
@@ -138,7 +139,12 @@ impl Search<'_> {
         // whether expanded. A map of those met, not an array of every
         // state, so that memory follows the search (≤ 4 entries an
         // expansion), not the map's size times the heading bins.
-        let mut met: HashMap<usize, (f32, bool)> = HashMap::new();
+        // (foldhash's fixed-seed hasher: several times faster than the
+        // standard one on these integer keys, and the same on every run.)
+        let mut met: HashMap<usize, (f32, bool), FixedState> = HashMap::with_capacity_and_hasher(
+            4 * self.max_expansions.min(1 << 16),
+            FixedState::default(),
+        );
         let mut nodes: Vec<Node> = Vec::new();
         let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
         let h0 = self.h(&self.start);
