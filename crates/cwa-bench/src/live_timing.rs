@@ -98,11 +98,13 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         external_base: false,
     };
     let file = dir.join(format!("bench-{rate_hz:.0}hz.mcap"));
-    let recorder = std::thread::spawn(move || cwa_sim::recording::record(&file, &info, rec_rx));
+    let recorder = named("bench-recorder", move || {
+        cwa_sim::recording::record(&file, &info, rec_rx)
+    })?;
     let done = Arc::new(AtomicBool::new(false));
     let feeder = {
         let (shared, done) = (shared.clone(), done.clone());
-        std::thread::spawn(move || {
+        named("bench-feeder", move || {
             let start = Instant::now();
             while !done.load(Ordering::Relaxed) {
                 let fx = if start.elapsed() < Duration::from_millis(300) {
@@ -114,13 +116,13 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
                 write_stick(&shared.input, cwa_control::StickInput::new(fx, 0.0), now, 1);
                 std::thread::sleep(Duration::from_millis(10));
             }
-        })
+        })?
     };
-    let worker = std::thread::spawn(move || {
+    let worker = named("bench-live-loop", move || {
         let _ = pin_to_cpu(cpu);
         let _ = try_realtime(50);
         lp.run()
-    });
+    })?;
     let out = worker
         .join()
         .map_err(|_| crate::BenchError::Failed("the control loop panicked".into()))?;
@@ -130,6 +132,18 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         .join()
         .map_err(|_| crate::BenchError::Failed("the recorder panicked".into()))??;
     Ok(out.stats)
+}
+
+/// Spawns `f` on a thread named `name`, so that a scheduler trace (`perf
+/// sched timehist`) tells the loops, the recorder and the feeder apart.
+fn named<T: Send + 'static>(
+    name: &str,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> Result<std::thread::JoinHandle<T>> {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .map_err(|e| crate::BenchError::Failed(format!("starting {name}: {e}")))
 }
 
 /// One round of the loop benchmark: the bare and the live loop at
@@ -163,14 +177,14 @@ fn loop_round(
     // Both loops on the same core: a VM's cores are disturbed unequally
     // (steal time), and side by side must mean the same disturbances.
     let cpu = std::thread::available_parallelism().map_or(0, |n| n.get() - 1);
-    let bare = std::thread::spawn(move || {
+    let bare = named("bench-bare-loop", move || {
         let _ = pin_to_cpu(cpu);
         let _ = try_realtime(50);
         // Half a period out of phase with the live loop, so that the two
         // never wake at the same instant and queue for the same timer.
         std::thread::sleep(Duration::from_secs_f64(0.5 / rate_hz));
         bare_loop(rate_hz, cycles, &never)
-    });
+    })?;
     let live = live_round(rate_hz, cycles, dir, cpu);
     let bare = bare
         .join()
