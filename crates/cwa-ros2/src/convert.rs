@@ -28,14 +28,14 @@ impl std::fmt::Display for Reject {
     }
 }
 
-fn reject(field: impl Into<String>, message: impl Into<String>) -> Reject {
+pub(crate) fn reject(field: impl Into<String>, message: impl Into<String>) -> Reject {
     Reject {
         field: field.into(),
         message: message.into(),
     }
 }
 
-fn finite(field: &str, v: f64) -> Result<f64, Reject> {
+pub(crate) fn finite(field: &str, v: f64) -> Result<f64, Reject> {
     if v.is_finite() {
         Ok(v)
     } else {

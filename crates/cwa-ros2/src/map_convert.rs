@@ -2,7 +2,7 @@
 //! (`geometry_msgs/PoseStamped`, RViz's "2D Goal Pose") as the planner's
 //! [`cwa_plan::PlanPose`].
 
-use crate::convert::Reject;
+use crate::convert::{finite, reject, Reject};
 use crate::msgs::geometry::PoseStamped;
 use crate::msgs::geometry::{Point, Pose, Quaternion};
 use crate::msgs::nav::{MapMetaData, OccupancyGrid as GridMsg};
@@ -10,11 +10,27 @@ use crate::msgs::{Header, Time};
 use cwa_map::{MapOrigin, OccupancyGrid};
 use cwa_plan::PlanPose;
 
-fn reject(field: &str, message: impl Into<String>) -> Reject {
-    Reject {
-        field: field.into(),
-        message: message.into(),
+/// The frame must be `want` itself (an empty one refused: a map or a
+/// goal names its frame).
+fn in_frame(got: &str, want: &str) -> Result<(), Reject> {
+    let got = got.trim_start_matches('/');
+    if got == want.trim_start_matches('/') {
+        Ok(())
+    } else {
+        Err(reject(
+            "header.frame_id",
+            format!("frame '{got}', expected the path's frame '{want}'"),
+        ))
     }
+}
+
+/// Refuses a rotation with more than `tilt_max` of x or y in its unit
+/// quaternion (`q` of norm `n`): not a turn about z alone.
+fn planar(field: &str, q: &Quaternion, n: f64, tilt_max: f64) -> Result<(), Reject> {
+    if (q.x / n).abs() > tilt_max || (q.y / n).abs() > tilt_max {
+        return Err(reject(field, "tilted out of the plane"));
+    }
+    Ok(())
 }
 
 /// The grid of a `/map` message in `map_frame`: the origin's position and
@@ -24,22 +40,14 @@ fn reject(field: &str, message: impl Into<String>) -> Reject {
 /// number or a size that does not match the data is refused, naming the
 /// field.
 pub fn grid_from_msg(m: &GridMsg, map_frame: &str) -> Result<OccupancyGrid, Reject> {
-    let got = m.header.frame_id.trim_start_matches('/');
-    if got != map_frame.trim_start_matches('/') {
-        return Err(reject(
-            "header.frame_id",
-            format!("frame '{got}', expected the path's frame '{map_frame}'"),
-        ));
-    }
+    in_frame(&m.header.frame_id, map_frame)?;
     let o = &m.info.origin;
     let q = &o.orientation;
     let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
     if !(o.position.x.is_finite() && o.position.y.is_finite() && n.is_finite() && n > 0.5) {
         return Err(reject("info.origin", "not a finite pose"));
     }
-    if (q.x / n).abs() > 1e-6 || (q.y / n).abs() > 1e-6 {
-        return Err(reject("info.origin.orientation", "tilted out of the plane"));
-    }
+    planar("info.origin.orientation", q, n, 1e-6)?;
     let origin = MapOrigin {
         x_m: o.position.x,
         y_m: o.position.y,
@@ -62,26 +70,15 @@ pub fn grid_from_msg(m: &GridMsg, map_frame: &str) -> Result<OccupancyGrid, Reje
 /// included: a goal names its frame), a non-finite number or a tilted
 /// orientation is refused, naming the field.
 pub fn goal_from_msg(m: &PoseStamped, map_frame: &str) -> Result<PlanPose, Reject> {
-    let got = m.header.frame_id.trim_start_matches('/');
-    if got != map_frame.trim_start_matches('/') {
-        return Err(reject(
-            "header.frame_id",
-            format!("frame '{got}', expected the path's frame '{map_frame}'"),
-        ));
-    }
+    in_frame(&m.header.frame_id, map_frame)?;
     let (p, q) = (&m.pose.position, &m.pose.orientation);
-    for (f, v) in [("pose.position.x", p.x), ("pose.position.y", p.y)] {
-        if !v.is_finite() {
-            return Err(reject(f, format!("{v} is not finite")));
-        }
-    }
+    finite("pose.position.x", p.x)?;
+    finite("pose.position.y", p.y)?;
     let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
     if !(q.is_finite() && n > 0.5) {
         return Err(reject("pose.orientation", "not a finite unit quaternion"));
     }
-    if (q.x / n).abs() > 1e-3 || (q.y / n).abs() > 1e-3 {
-        return Err(reject("pose.orientation", "tilted out of the plane"));
-    }
+    planar("pose.orientation", q, n, 1e-3)?;
     Ok(PlanPose {
         x_m: p.x,
         y_m: p.y,
