@@ -4,10 +4,23 @@
 //!
 //! - `loop`: the control loop's period jitter `|T_k − T|` (p50, p99, max)
 //!   at 100 Hz and 1 kHz, beside a bare loop of the same kind (same clock,
-//!   same absolute-deadline sleep, same priority, no work) running at the
-//!   same time on the same core, half a period apart; one rate at a time, idle, then with both cores loaded by
-//!   two other processes. The live loops drive the built-in lab scenario with its
-//!   sonar and record the session, as `cwa serve` does.
+//!   same absolute-deadline sleep, no work) running at the same time on the
+//!   same core with the same deadlines, one priority above the live loop
+//!   (so that it wakes first and the live loop's work never delays it);
+//!   one rate at a time, idle, then with both cores loaded by two other
+//!   processes. The live loops drive the built-in lab scenario with its
+//!   sonar and record the session, as `cwa serve` does, with the process's
+//!   memory locked. Beside the jitter, what the live loop's thread asked of
+//!   the kernel: page faults, and context switches beyond its one sleep a
+//!   period (each one a wait on something else).
+//!
+//!   Why the same deadlines: on these virtual machines the host stops a
+//!   virtual CPU now and then for up to a few milliseconds, at a fixed
+//!   phase of its own 100 ms accounting period. A loop whose deadlines
+//!   fall in such a stop wakes late every time; a loop half a period away
+//!   may never. With different phases the live/bare ratio swung from 0.3×
+//!   to 34× between runs on where the stops fell, not on the loop's work;
+//!   with the same deadlines both loops meet each stop.
 //! - `latency`: over loopback TCP, the link's round trip (a stick frame
 //!   out, its feedback reply back), beside a bare TCP echo of the same
 //!   bytes, in alternating blocks; and the stick-to-command time, one way,
@@ -18,7 +31,8 @@
 use crate::{Context, Result};
 use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
 use cwa_runtime::live::{
-    bare_loop, pin_to_cpu, try_realtime, write_stick, LiveConfig, PeriodStats, Shared,
+    bare_loop, lock_memory, pin_to_cpu, try_realtime, write_stick, LiveConfig, LoopOutcome,
+    PeriodStats, Shared, ThreadUsage,
 };
 use cwa_sim::live::sim_loop;
 use std::io::{BufRead, BufReader, Write};
@@ -71,13 +85,13 @@ fn lab() -> Result<cwa_sim::Scenario> {
 }
 
 /// A live loop on the lab scenario at `rate_hz`, recording into `dir`,
-/// with a driver that pushes forward after a neutral start. Returns the
-/// loop's period statistics.
-fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> Result<PeriodStats> {
+/// with a driver that pushes forward after a neutral start. Returns what
+/// the loop did.
+fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> Result<LoopOutcome> {
     let sc = lab()?;
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(1 << 14);
+    let (rec_tx, rec_rx) = cwa_runtime::live::queue(1 << 14);
     let lp = sim_loop(
         &sc,
         LiveConfig {
@@ -131,7 +145,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
     recorder
         .join()
         .map_err(|_| crate::BenchError::Failed("the recorder panicked".into()))??;
-    Ok(out.stats)
+    Ok(out)
 }
 
 /// Spawns `f` on a thread named `name`, so that a scheduler trace (`perf
@@ -155,7 +169,7 @@ fn loop_round(
     seconds: f64,
     loaded: bool,
     dir: &std::path::Path,
-) -> Result<(Jitter, Jitter)> {
+) -> Result<(Jitter, Jitter, LoopOutcome)> {
     let mut burners = Vec::new();
     if loaded {
         let exe = std::env::current_exe().context("the cwa binary")?;
@@ -172,20 +186,24 @@ fn loop_round(
         }
         std::thread::sleep(Duration::from_millis(500));
     }
-    let never = Arc::new(AtomicBool::new(false));
+    let live_done = Arc::new(AtomicBool::new(false));
     let cycles = (seconds * rate_hz).round() as u64;
     // Both loops on the same core: a VM's cores are disturbed unequally
     // (steal time), and side by side must mean the same disturbances.
     let cpu = std::thread::available_parallelism().map_or(0, |n| n.get() - 1);
-    let bare = named("bench-bare-loop", move || {
-        let _ = pin_to_cpu(cpu);
-        let _ = try_realtime(50);
-        // Half a period out of phase with the live loop, so that the two
-        // never wake at the same instant and queue for the same timer.
-        std::thread::sleep(Duration::from_secs_f64(0.5 / rate_hz));
-        bare_loop(rate_hz, cycles, &never)
-    })?;
+    let bare = {
+        let live_done = live_done.clone();
+        named("bench-bare-loop", move || {
+            let _ = pin_to_cpu(cpu);
+            let _ = try_realtime(51);
+            // The same deadlines as the live loop (whole multiples of the
+            // period), for as long as the live loop runs, its stop
+            // included (at most 10 s more).
+            bare_loop(rate_hz, cycles + (10.0 * rate_hz) as u64, &live_done)
+        })?
+    };
     let live = live_round(rate_hz, cycles, dir, cpu);
+    live_done.store(true, Ordering::Relaxed);
     let bare = bare
         .join()
         .map_err(|_| crate::BenchError::Failed("the bare loop panicked".into()));
@@ -193,7 +211,19 @@ fn loop_round(
         let _ = b.kill();
         let _ = b.wait();
     }
-    Ok((jitter(&bare?, rate_hz), jitter(&live?, rate_hz)))
+    let live = live?;
+    Ok((jitter(&bare?, rate_hz), jitter(&live.stats, rate_hz), live))
+}
+
+/// The live loop's kernel requests beyond its sleeps, for the table:
+/// `faults / extra voluntary switches / involuntary switches`.
+fn waits(u: &ThreadUsage, periods: u64) -> String {
+    format!(
+        "{} / {} / {}",
+        u.faults(),
+        u.voluntary_switches.saturating_sub(periods),
+        u.involuntary_switches
+    )
 }
 
 fn quantiles(mut v: Vec<f64>) -> (f64, f64, f64) {
@@ -474,9 +504,15 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
         .join()
         .map_err(|_| crate::BenchError::Failed("the priority probe panicked".into()))?;
     match probe {
-        Ok(()) => say!("real-time priority (SCHED_FIFO 50): yes"),
+        Ok(()) => say!("real-time priority (SCHED_FIFO 50, the bare loop 51): yes"),
         Err(why) => {
             say!("real-time priority (SCHED_FIFO): no ({why}); figures are at normal priority")
+        }
+    }
+    if what != "latency" {
+        match lock_memory() {
+            Ok(()) => say!("memory locked (mlockall): yes"),
+            Err(why) => say!("memory locked (mlockall): no ({why})"),
         }
     }
     if what != "latency" {
@@ -487,10 +523,10 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
                 "\nloop period jitter |T_k - T| over {seconds} s a rate, {} (µs; bare = same clock and sleep, no work)",
                 if loaded { "both cores loaded by 2 other processes" } else { "idle" }
             );
-            say!("| rate | loop | periods | p50 | p99 | max | overruns | p99 live/bare |");
-            say!("|---|---|---|---|---|---|---|---|");
+            say!("| rate | loop | periods | p50 | p99 | max | overruns | p99 live/bare (goal ≤ 1.25) | faults / waits / preemptions |");
+            say!("|---|---|---|---|---|---|---|---|---|");
             for rate in [100.0, 1000.0] {
-                let (b, l) = match loop_round(rate, seconds, loaded, &dir) {
+                let (b, l, out) = match loop_round(rate, seconds, loaded, &dir) {
                     Ok(r) => r,
                     Err(e) => {
                         let _ = std::fs::remove_dir_all(&dir);
@@ -498,13 +534,16 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
                     }
                 };
                 for (name, j) in [("bare", &b), ("live", &l)] {
-                    let ratio = if name == "live" {
-                        format!("{:.2}", l.p99.max(1.0) / b.p99.max(1.0))
+                    let (ratio, waited) = if name == "live" {
+                        (
+                            format!("{:.2}", l.p99.max(1.0) / b.p99.max(1.0)),
+                            waits(&out.usage, l.periods),
+                        )
                     } else {
-                        String::new()
+                        (String::new(), String::new())
                     };
                     say!(
-                        "| {rate:.0} Hz | {name} | {} | {:.0} | {:.0} | {:.0} | {} | {ratio} |",
+                        "| {rate:.0} Hz | {name} | {} | {:.0} | {:.0} | {:.0} | {} | {ratio} | {waited} |",
                         j.periods,
                         j.p50,
                         j.p99,

@@ -51,7 +51,7 @@ fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Pa
     let sc = cwa_sim::Scenario::parse(&text, "served", p.scenario_source.dir.as_deref()).unwrap();
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(1 << 16);
+    let (rec_tx, rec_rx) = cwa_runtime::live::queue(1 << 16);
     let seconds = p.file.end.max_duration_s.min(45.0);
     let lp = cwa_sim::live::sim_loop(
         &sc,

@@ -5,12 +5,15 @@
 
 use crate::{say, SessionError, Trust};
 use cwa_link::server::{serve as link_serve, Admission, Driver, ServerConfig};
-use cwa_runtime::live::{try_realtime, LiveConfig, LoopOutcome, Record, Request, Shared};
+use cwa_runtime::live::{
+    lock_memory, queue, try_realtime, LiveConfig, LoopOutcome, Record, RecordReceiver,
+    RecordSender, Request, Shared,
+};
 use cwa_sim::live::sim_loop;
 use cwa_sim::Scenario;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, Sender, SyncSender};
+use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -81,7 +84,7 @@ pub struct LoopParts {
     /// A sender of requests (the GUI has another).
     pub requests_tx: Sender<Request>,
     /// The recorder's channel.
-    pub records: SyncSender<Record>,
+    pub records: RecordSender,
     /// Who drives: a stick source other than the link claims the seat
     /// here, as a link client does, so that no second one interleaves.
     pub driver: Arc<Driver>,
@@ -254,7 +257,7 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
         stale_ms: o.stale_ms,
         external_base,
     };
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(RECORD_QUEUE);
+    let (rec_tx, rec_rx) = queue(RECORD_QUEUE);
     let shared = Arc::new(Shared::default());
     shared.feedback_off.store(feedback_off, Ordering::Relaxed);
     let (requests_tx, requests_rx) = std::sync::mpsc::channel();
@@ -301,15 +304,19 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
     Ok((parts, worker))
 }
 
+/// The records on their way to the recorder: straight from the loop's
+/// queue, or through the watcher.
+type Records = Box<dyn Iterator<Item = Record> + Send>;
+
 /// Puts the watcher (if any) between the loop and the recorder: it sees
 /// each record on its way and sets `watched` when it says so.
 fn watch_records(
-    rec_rx: Receiver<Record>,
+    rec_rx: RecordReceiver,
     watcher: Option<Watcher>,
     watched: Arc<AtomicBool>,
-) -> Result<Receiver<Record>, SessionError> {
+) -> Result<Records, SessionError> {
     let Some(mut w) = watcher else {
-        return Ok(rec_rx);
+        return Ok(Box::new(rec_rx));
     };
     let (tx, rx) = std::sync::mpsc::sync_channel(RECORD_QUEUE);
     std::thread::Builder::new()
@@ -325,12 +332,16 @@ fn watch_records(
             }
         })
         .map_err(SessionError::io("starting the watcher"))?;
-    Ok(rx)
+    Ok(Box::new(rx.into_iter()))
 }
 
 /// The control loop on a thread of its own, at real-time priority when
-/// the system grants it.
+/// the system grants it, with the process's memory locked (before the
+/// thread starts, so that its stack is locked too) when it may be.
 fn spawn_worker(worker: Worker) -> Result<JoinHandle<LoopOutcome>, SessionError> {
+    if let Err(why) = lock_memory() {
+        eprintln!("warning: the control loop's memory is not locked in RAM ({why}); a page fault may delay a cycle");
+    }
     std::thread::Builder::new()
         .name("cwa-control-loop".into())
         .spawn(move || {

@@ -35,7 +35,7 @@ pub fn sim_loop(
     config: cwa_runtime::live::LiveConfig,
     shared: std::sync::Arc<cwa_runtime::live::Shared>,
     requests: std::sync::mpsc::Receiver<cwa_runtime::live::Request>,
-    records: Option<std::sync::mpsc::SyncSender<cwa_runtime::live::Record>>,
+    records: Option<cwa_runtime::live::RecordSender>,
 ) -> Result<cwa_runtime::live::LiveLoop<SimBase, SimSensors>, SimError> {
     let max = cwa_runtime::live::MAX_RECORDED_SENSORS;
     if sc.sensors().count > max {

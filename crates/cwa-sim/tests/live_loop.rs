@@ -60,7 +60,7 @@ fn drive_lab<B: cwa_runtime::live::Base, S: cwa_runtime::live::Sensors>(
     let cycle = Cycle::new(controller, sc.sensors(), sc.obstacle_force()).unwrap();
     let shared = Arc::new(Shared::default());
     let (_tx, rx) = std::sync::mpsc::channel();
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
+    let (rec_tx, mut rec_rx) = cwa_runtime::live::queue(4096);
     let lp = LiveLoop::new(
         cycle,
         base,
@@ -104,7 +104,7 @@ fn the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
     let sc = Scenario::parse(LAB, "lab", None).unwrap();
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
-    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel(4096);
+    let (rec_tx, mut rec_rx) = cwa_runtime::live::queue(4096);
     let lp = cwa_sim::live::sim_loop(
         &sc,
         LiveConfig {

@@ -42,6 +42,11 @@ fn sleep_until(deadline_ns: u64) {
 /// Absolute deadlines `start + k·T` on the monotonic clock, and the period
 /// each wake-up ends: the one timing that the live loop and its floor
 /// [`bare_loop`] share.
+///
+/// `start` is the next whole multiple of `T` on the monotonic clock, so
+/// that two loops at one rate share their deadlines: side by side on one
+/// core they then meet the same disturbances (a stalled virtual CPU wakes
+/// both at once), and the one of higher priority runs first.
 pub(crate) struct Ticker {
     start_ns: u64,
     period_ns: u64,
@@ -50,11 +55,12 @@ pub(crate) struct Ticker {
 
 impl Ticker {
     pub(crate) fn new(rate_hz: f64) -> Self {
-        let start_ns = monotonic_ns();
+        let now_ns = monotonic_ns();
+        let period_ns = ((1e9 / rate_hz) as u64).max(1);
         Self {
-            start_ns,
-            period_ns: (1e9 / rate_hz) as u64,
-            last_ns: start_ns,
+            start_ns: now_ns.div_ceil(period_ns) * period_ns,
+            period_ns,
+            last_ns: now_ns,
         }
     }
 
@@ -101,6 +107,32 @@ pub fn try_realtime(priority: i32) -> Result<(), String> {
     };
     // SAFETY: sets the scheduling policy of this thread (pid 0).
     let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error().to_string())
+    }
+}
+
+/// Locks the process's memory, present and future, in RAM
+/// (`mlockall(MCL_CURRENT | MCL_FUTURE)`), so that the loop never waits
+/// for a page: its stack, its code, the slots and the queues. Returns the
+/// reason when it cannot: only where the lock cannot run out (root, or an
+/// unlimited `RLIMIT_MEMLOCK`) is it asked for, since with a finite limit a
+/// later allocation beyond it would fail.
+pub fn lock_memory() -> Result<(), String> {
+    // SAFETY: getrlimit writes into the struct we own.
+    let unlimited = unsafe {
+        let mut lim: libc::rlimit = std::mem::zeroed();
+        libc::getrlimit(libc::RLIMIT_MEMLOCK, &mut lim) == 0 && lim.rlim_cur == libc::RLIM_INFINITY
+    };
+    // SAFETY: geteuid has no preconditions.
+    let root = unsafe { libc::geteuid() } == 0;
+    if !(root || unlimited) {
+        return Err("RLIMIT_MEMLOCK is finite (`ulimit -l unlimited`, or run as root)".into());
+    }
+    // SAFETY: a plain system call on this process.
+    let r = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
     if r == 0 {
         Ok(())
     } else {

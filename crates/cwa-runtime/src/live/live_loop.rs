@@ -5,23 +5,26 @@
 //! it), read the driver's latest frame from the input slot (never
 //! waiting), read odometry and sonar, tick (every safety rule is the
 //! tick's), send the command to the base, publish the state and the sonar
-//! into their slots, and hand a record to the recorder without blocking.
+//! into their slots, and hand a record to the recorder's wait-free queue
+//! (never waking it).
 //! Nothing is allocated per cycle. The loop adds only the clock and the
 //! threads to what every other loop runs.
 
 use super::base::{Base, Sensors};
 use super::clock::{monotonic_ns, Ticker};
+use super::queue::RecordSender;
 use super::record::Record;
 use super::request::{Change, Request};
 use super::slot::Slot;
 use super::state::{LiveState, SonarRanges};
 use super::stats::PeriodStats;
+use super::usage::ThreadUsage;
 use crate::cycle::Cycle;
 use crate::error::RuntimeError;
 use crate::supervisor::StickFrame;
 use crate::tick::{Tick, TickInput, Ticked};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
+use std::sync::mpsc::Receiver;
 use std::sync::Arc;
 
 /// The input slot: the driver's latest frame (`None`: nobody drives). It
@@ -93,7 +96,7 @@ pub struct LiveLoop<B: Base, S: Sensors> {
     config: LiveConfig,
     shared: Arc<Shared>,
     requests: Receiver<Request>,
-    records: Option<SyncSender<Record>>,
+    records: Option<RecordSender>,
     stats: PeriodStats,
     dropped_records: u64,
     frame: Option<StickFrame>,
@@ -108,6 +111,10 @@ pub struct LoopOutcome {
     pub stats: PeriodStats,
     /// Records the recorder could not take in time (0 in a healthy run).
     pub dropped_records: u64,
+    /// What the loop's thread asked of the kernel from its first wake-up
+    /// to its last: one voluntary switch a period (the sleep) and no page
+    /// fault in a healthy run ([`ThreadUsage`]).
+    pub usage: ThreadUsage,
 }
 
 /// One cycle's inputs and timing, as the loop gathered them.
@@ -129,7 +136,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         config: LiveConfig,
         shared: Arc<Shared>,
         requests: Receiver<Request>,
-        records: Option<SyncSender<Record>>,
+        records: Option<RecordSender>,
     ) -> Result<Self, RuntimeError> {
         config.validate()?;
         Ok(Self {
@@ -248,7 +255,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
     /// `flags`: the pose read, the base stale, the base failed, contact.
     fn record(&mut self, out: &Ticked, g: &Gathered, frame: Option<StickFrame>, flags: [bool; 4]) {
         let [pose_read, base_stale, base_failed, contact] = flags;
-        let Some(tx) = &self.records else {
+        let Some(tx) = &mut self.records else {
             return;
         };
         let rec = Record {
@@ -270,7 +277,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             sonar: out.sonar.unwrap_or_default(),
             change: g.change.clone(),
         };
-        if let Err(TrySendError::Full(_)) = tx.try_send(rec) {
+        if !tx.try_send(rec) && !tx.is_abandoned() {
             self.dropped_records += 1;
         }
     }
@@ -286,10 +293,13 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         // The quantiles scan the histogram: once a second, not every cycle.
         let every = (self.config.rate_hz as u64).max(1);
         let mut quantiles = [0.0; 3];
+        let mut usage_from = ThreadUsage::default();
         loop {
             let (now_ns, period_us, overrun) = ticker.wait(k);
             if k > 0 {
                 self.stats.record(period_us, overrun);
+            } else {
+                usage_from = ThreadUsage::now();
             }
             if k % every == 0 {
                 quantiles = [
@@ -323,6 +333,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             cycles: k,
             stats: self.stats,
             dropped_records: self.dropped_records,
+            usage: ThreadUsage::now().since(&usage_from),
         }
     }
 }

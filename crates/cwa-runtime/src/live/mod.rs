@@ -1,24 +1,28 @@
 //! The live system's loop: the one [`crate::Tick`] in real time behind
 //! [`Base`] and [`Sensors`] traits, exchanging data with the network side
-//! through lock-free slots of typed values.
+//! through lock-free slots of typed values and a wait-free record queue.
 
 mod base;
 mod clock;
 mod live_loop;
+mod queue;
 mod record;
 mod request;
 mod slot;
 mod state;
 mod stats;
+mod usage;
 
 pub use base::{Base, BaseError, NoSensors, Sensors};
-pub use clock::{bare_loop, monotonic_ns, pin_to_cpu, try_realtime};
+pub use clock::{bare_loop, lock_memory, monotonic_ns, pin_to_cpu, try_realtime};
 pub use live_loop::{InputSlot, LiveConfig, LiveLoop, LoopOutcome, Shared};
+pub use queue::{queue, QueueReceiver, QueueSender, RecordReceiver, RecordSender, RECORDER_POLL};
 pub use record::Record;
 pub use request::{Answer, Change, Request};
 pub use slot::Slot;
 pub use state::{LiveState, SonarRanges, MAX_RECORDED_SENSORS};
 pub use stats::PeriodStats;
+pub use usage::ThreadUsage;
 
 use crate::supervisor::StickFrame;
 use cwa_control::StickInput;

@@ -29,7 +29,6 @@ use cwa_runtime::live::Record;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::Receiver;
 
 /// The recording format's version (2: the tick's inputs, typed channels).
 pub const FORMAT: &str = "2";
@@ -93,10 +92,14 @@ pub(crate) fn bad_file(file: &Path) -> impl Fn(String) -> SimError + '_ {
     }
 }
 
-/// Records every [`Record`] from `records` into `file` until the sender
-/// is dropped (the loop has stopped), then closes the file cleanly.
+/// Records every [`Record`] from `records` into `file` until they end
+/// (the loop has stopped and dropped its [`cwa_runtime::live::RecordSender`]), then closes the file cleanly.
 /// Returns the number of cycles recorded.
-pub fn record(file: &Path, info: &SessionInfo, records: Receiver<Record>) -> Result<u64, SimError> {
+pub fn record(
+    file: &Path,
+    info: &SessionInfo,
+    records: impl IntoIterator<Item = Record>,
+) -> Result<u64, SimError> {
     if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
@@ -118,7 +121,7 @@ fn write_all(
     file: &Path,
     info: &SessionInfo,
     out: BufWriter<std::fs::File>,
-    records: Receiver<Record>,
+    records: impl IntoIterator<Item = Record>,
 ) -> Result<u64, SimError> {
     let mut w = mcap::Writer::with_options(
         out,
