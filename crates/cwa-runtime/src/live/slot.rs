@@ -130,40 +130,52 @@ mod tests {
             c: true,
             ..Four::default()
         }));
-        let w = slot.clone();
+        let seen = Arc::new(AtomicU64::new(0));
+        let (w, seen_by_writer) = (slot.clone(), seen.clone());
+        // The writer goes on until the reader has read a thousand values
+        // (on a loaded machine the reader may not run at first), at most
+        // 10⁸ tries.
         let writer = std::thread::spawn(move || {
-            let mut written = 0u64;
-            for i in 0..200_000u64 {
-                let v = i as f64;
+            let (mut written, mut tries) = (0u64, 0u64);
+            while tries < 200_000
+                || (seen_by_writer.load(Ordering::Relaxed) < 1_000 && tries < 100_000_000)
+            {
+                let v = tries as f64;
                 if w.try_write(Four {
                     a: v,
-                    b: i,
-                    c: i % 2 == 0,
+                    b: tries,
+                    c: tries % 2 == 0,
                     d: [v; 5],
                 }) {
                     written += 1;
                 }
+                tries += 1;
             }
-            written
+            (written, tries)
         });
-        let mut seen = 0;
         while !writer.is_finished() {
             if let Some((v, _)) = slot.read() {
                 assert!(
                     v.d.iter().all(|&x| x == v.a) && v.b as f64 == v.a && v.c == (v.b % 2 == 0),
                     "torn: {v:?}"
                 );
-                seen += 1;
+                seen.fetch_add(1, Ordering::Relaxed);
+            }
+            // A pause between reads, as a network reader has: one that
+            // reads without pause can hold the flag nearly all the time
+            // (a test-and-set flag is not fair), which no reader here does.
+            for _ in 0..64 {
+                std::hint::spin_loop();
             }
         }
-        let written = writer.join().unwrap();
+        let (written, tries) = writer.join().unwrap();
         let (v, version) = slot.read().unwrap();
         assert_eq!(version, written, "one version a write");
-        assert!(v.a <= 199_999.0);
-        assert!(seen > 0);
+        assert!(v.a < tries as f64);
+        assert!(seen.load(Ordering::Relaxed) > 0);
         assert!(
-            written > 100_000,
-            "the writer was rarely refused: {written}"
+            written > tries / 2,
+            "the writer was refused often: {written} of {tries}"
         );
     }
 
