@@ -10,7 +10,7 @@
 //! `cargo bench -p cwa --bench gui_stream [-- SECONDS]` (default 20).
 //! Needs Debian's `chromium` and `chromium-driver`.
 
-#[path = "../tests/support/mod.rs"]
+#[path = "../tests/end_to_end/support/mod.rs"]
 mod support;
 
 use std::time::{Duration, Instant};

@@ -1,7 +1,6 @@
 //! Laws of the controller on random paths and random sticks (proptest).
 
-mod common;
-use common::*;
+use crate::common::*;
 use cwa_control::{preset, ChairLimits, Controller, EpcParams, Mode, Pose2, StickInput};
 use cwa_path::{GuidePath, Vec2};
 use cwa_sim::unicycle::integrate;

@@ -1,7 +1,7 @@
 //! Golden summaries of the example scenarios, checked in
 //! under `examples/scenarios/golden/`, compared with a tolerance, so that a
 //! change of behaviour shows in review. After an intended change, refresh
-//! them with `CWA_BLESS=1 cargo test -p cwa-sim --test golden` and review
+//! them with `CWA_BLESS=1 cargo test -p cwa-sim --test sim golden::` and review
 //! the diff.
 
 use cwa_sim::{run, Scenario};

@@ -1,5 +1,4 @@
 //! Helpers shared by the simulator's integration tests.
-#![allow(dead_code)]
 
 use cwa_control::{Mode, Pose2};
 use cwa_path::GuidePath;

@@ -1,8 +1,7 @@
 //! Singular starts (section 3.6.5, Fig. 3.22, thesis note 10): the chair turns on
 //! the spot, leaves the region and reaches the path.
 
-mod common;
-use common::*;
+use crate::common::*;
 use cwa_path::builder::PathBuilder;
 
 #[test]

@@ -1,8 +1,7 @@
 //! Steady state of a sideways push: l_ss = β|F_y|/P, λ = 0.5 (eqs. 3.25–3.26,
 //! Fig. 3.19, thesis note 8), on the side the user pushed, forward and backward.
 
-mod common;
-use common::*;
+use crate::common::*;
 use cwa_control::preset;
 use cwa_control::Mode;
 use cwa_path::builder::{left_turn, straight};

@@ -309,7 +309,7 @@ fn bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
 
 #[test]
 fn the_danger_state_shows_in_the_state() {
-    let lab = include_str!("../../../examples/scenarios/08_obstacle_before_doorway.toml");
+    let lab = include_str!("../../../../examples/scenarios/08_obstacle_before_doorway.toml");
     let srv = Server::start(lab);
     let (mut c, _) = Client::connect(&srv.addr, "drive");
     c.hold(0.0, 0.0, 0.1);

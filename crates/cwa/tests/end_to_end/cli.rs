@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-mod support;
+use crate::support;
 
 fn cwa() -> Command {
     Command::new(env!("CARGO_BIN_EXE_cwa"))

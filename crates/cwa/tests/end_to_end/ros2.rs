@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-mod support;
+use crate::support;
 
 fn cwa() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_cwa"))

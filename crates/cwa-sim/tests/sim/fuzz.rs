@@ -9,7 +9,7 @@
 //! fixed number of cases; for a long run, give the seconds per target:
 //!
 //! ```sh
-//! CWA_FUZZ_SECONDS=600 cargo test --release -p cwa-sim --test fuzz -- --nocapture --test-threads 2
+//! CWA_FUZZ_SECONDS=600 cargo test --release -p cwa-sim --test sim fuzz:: -- --nocapture --test-threads 2
 //! ```
 //!
 //! Each target prints how many cases it ran.

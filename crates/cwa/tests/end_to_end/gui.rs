@@ -6,7 +6,7 @@
 //! installing them), when it fails. Screenshots of each state go to
 //! `out/gui-test/` at the workspace root.
 
-mod support;
+use crate::support;
 
 use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
 use fantoccini::{Client, Locator};

@@ -4,7 +4,7 @@
 //! planting files and by crafting them. Each test asserts the refusal and
 //! that the chair did not move (or stopped, within its bound).
 
-mod support;
+use crate::support;
 
 use serde_json::Value;
 use std::io::{BufRead, BufReader, Read, Write};

@@ -1,7 +1,6 @@
 //! Backing along a curved path from an offset converges (Fig. 3.27, thesis note 7).
 
-mod common;
-use common::*;
+use crate::common::*;
 use cwa_path::builder::PathBuilder;
 
 #[test]
