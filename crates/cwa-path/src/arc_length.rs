@@ -117,6 +117,7 @@ impl ArcLengthTable {
 
 /// `∫_a^b |C'(u)| du` by 5-point Gauss–Legendre (exact enough inside one
 /// polynomial piece of a short cell).
+#[inline]
 pub(crate) fn integrate_speed(spline: &BSpline, a: f64, b: f64) -> f64 {
     if b == a {
         return 0.0;

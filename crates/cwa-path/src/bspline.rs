@@ -125,7 +125,7 @@ impl BSpline {
     }
 
     /// The span of `u` (clamped) and the local parameter `t ∈ [0, 1]`.
-    #[inline]
+    #[inline(always)]
     fn local(&self, u: f64) -> (&[Vec2; 4], f64, f64) {
         let u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) };
         let spans = self.poly.len();
@@ -137,8 +137,9 @@ impl BSpline {
     /// `C(u)` and its derivatives up to order `order` (≤ 3; higher orders
     /// are returned as zero), `u` clamped to `[0, 1]`: Horner's rule on the
     /// span's polynomial (the same values as de Boor's algorithm, to
-    /// rounding).
-    #[inline]
+    /// rounding). Always inlined: the callers pass `order` as a constant,
+    /// and each gets only the derivatives it asks for.
+    #[inline(always)]
     pub fn eval(&self, u: f64, order: usize) -> Derivs {
         let (a, t, n) = self.local(u);
         let c = a[0] + (a[1] + (a[2] + a[3] * t) * t) * t;

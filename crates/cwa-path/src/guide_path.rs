@@ -26,12 +26,14 @@ pub struct PathSample {
 
 impl PathSample {
     /// The unit normal `N_d = rot90(T_d)`, pointing to the path's left.
+    #[inline]
     pub fn normal_in_world(&self) -> Vec2 {
         crate::rot90(self.tangent_in_world)
     }
 
     /// Signed lateral offset of `point` from this path point along the left
     /// normal, metres (positive to the left of the path's forward direction).
+    #[inline]
     pub fn lateral_offset_m(&self, point: Vec2) -> f64 {
         (point - self.position_in_world).dot(&self.normal_in_world())
     }
@@ -121,9 +123,17 @@ impl GuidePath {
 
     /// The path at knot parameter `u ∈ [0, 1]`; O(1).
     pub fn sample_at_param(&self, u: f64) -> PathSample {
+        self.sample_and_derivs_at_param(u).0
+    }
+
+    /// [`GuidePath::sample_at_param`] and the curve's derivatives at the
+    /// (clamped) `u` it was computed from, `C`, `C'`, `C''`, `C'''`: the
+    /// values `GuidePath::derivs(u, 3)` gives, bit for bit, without a second
+    /// evaluation (the tracker's next step starts from them).
+    pub(crate) fn sample_and_derivs_at_param(&self, u: f64) -> (PathSample, Derivs) {
         let u = u.clamp(0.0, 1.0);
         let s = self.table.s_of_u(&self.spline, u);
-        self.sample_at_param_with_s(u, s)
+        self.sample_at_param_with_s_and_derivs(u, s)
     }
 
     /// The path `ds_m` metres of arc on from `from` (negative: back), in
@@ -152,10 +162,12 @@ impl GuidePath {
         self.sample_at_param(u)
     }
 
+    #[inline]
     pub(crate) fn derivs(&self, u: f64, order: usize) -> Derivs {
         self.spline.eval(u, order)
     }
 
+    #[inline]
     pub(crate) fn speed(&self, u: f64) -> f64 {
         self.spline.derivative(u, 1).norm()
     }
@@ -165,6 +177,13 @@ impl GuidePath {
     }
 
     fn sample_at_param_with_s(&self, u: f64, s_m: f64) -> PathSample {
+        self.sample_at_param_with_s_and_derivs(u, s_m).0
+    }
+
+    /// The sample at `u` with arc length `s_m`, and the derivatives it was
+    /// computed from.
+    #[inline]
+    fn sample_at_param_with_s_and_derivs(&self, u: f64, s_m: f64) -> (PathSample, Derivs) {
         let d = self.spline.eval(u, 3);
         let speed = d.d1.norm();
         let tangent = d.d1 / speed;
@@ -173,13 +192,14 @@ impl GuidePath {
         let s3 = speed * speed * speed;
         let curvature = c12 / s3;
         let dk_du = c13 / s3 - 3.0 * c12 * d.d1.dot(&d.d2) / (s3 * speed * speed);
-        PathSample {
+        let sample = PathSample {
             s_m,
             u,
             position_in_world: d.c,
             tangent_in_world: tangent,
             curvature_per_m: curvature,
             dcurvature_per_m2: dk_du / speed,
-        }
+        };
+        (sample, d)
     }
 }

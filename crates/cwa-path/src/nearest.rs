@@ -1,14 +1,34 @@
 //! Nearest point on the guide path: a global search for starts and resets,
 //! and a local tracker for every control step (reading thesis note 9).
 
+use crate::bspline::Derivs;
 use crate::{GuidePath, PathSample, Vec2};
 
 /// Newton iterations for the foot point `(C(u) − R)·C'(u) = 0` from `u0`,
 /// each step limited to about 0.5 m of arc, `u` kept in `[lo, hi]`.
 fn refine(path: &GuidePath, point: Vec2, u0: f64, lo: f64, hi: f64) -> f64 {
+    refine_from(path, point, u0, None, lo, hi)
+}
+
+/// [`refine`] with the curve's derivatives at a known parameter, `(u, C(u),
+/// C'(u), C''(u))`: the first iteration uses them instead of evaluating the
+/// curve again when it starts at exactly that `u` (the same bits, one
+/// evaluation fewer).
+fn refine_from(
+    path: &GuidePath,
+    point: Vec2,
+    u0: f64,
+    known: Option<(f64, Derivs)>,
+    lo: f64,
+    hi: f64,
+) -> f64 {
     let mut u = u0.clamp(lo, hi);
+    let mut known = known.filter(|(at, _)| at.to_bits() == u.to_bits());
     for _ in 0..8 {
-        let d = path.derivs(u, 2);
+        let d = match known.take() {
+            Some((_, d)) => d,
+            None => path.derivs(u, 2),
+        };
         let r = d.c - point;
         let g1 = r.dot(&d.d1);
         let speed2 = d.d1.norm_squared();
@@ -132,12 +152,21 @@ impl GuidePath {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathTracker {
     current: PathSample,
+    /// The curve's derivatives at `current.u` when [`PathTracker::track`]
+    /// computed them for the sample (the values a new evaluation there
+    /// gives, bit for bit): the next call's speed and first Newton step
+    /// start from them. `None` after [`PathTracker::new`] and
+    /// [`PathTracker::reset`].
+    derivs_at_current: Option<Derivs>,
 }
 
 impl PathTracker {
     /// Starts tracking at `start` (usually from [`GuidePath::nearest_global`]).
     pub fn new(start: PathSample) -> Self {
-        Self { current: start }
+        Self {
+            current: start,
+            derivs_at_current: None,
+        }
     }
 
     /// Starts at the global nearest point of `point`.
@@ -167,7 +196,10 @@ impl PathTracker {
             0.5
         };
         let u0 = self.current.u;
-        let speed = path.speed(u0).max(1e-12);
+        let known = self.derivs_at_current.map(|d| (u0, d));
+        let speed = known
+            .map_or_else(|| path.speed(u0), |(_, d)| d.d1.norm())
+            .max(1e-12);
         let hint = if hint_ds_m.is_finite() {
             hint_ds_m.clamp(-window, window)
         } else {
@@ -178,13 +210,16 @@ impl PathTracker {
         let du_w = window / speed;
         let lo = (u0 - du_w).max(0.0);
         let hi = (u0 + du_w).min(1.0);
-        let u = refine(path, point, start, lo, hi);
-        self.current = path.sample_at_param(u);
+        let u = refine_from(path, point, start, known, lo, hi);
+        let (sample, derivs) = path.sample_and_derivs_at_param(u);
+        self.current = sample;
+        self.derivs_at_current = Some(derivs);
         self.current
     }
 
     /// Replaces the desired point (a reset, section 4.3.3).
     pub fn reset(&mut self, sample: PathSample) {
         self.current = sample;
+        self.derivs_at_current = None;
     }
 }
