@@ -768,7 +768,9 @@ impl Controller {
     /// The per-wheel limit scales `v` and `ω` down together (curvature
     /// kept), but never slows the chair faster than the deceleration limit:
     /// where that would, `v` slows at the limit and `|ω|` is cut instead,
-    /// so that both wheels fit (`|v| + |ω| w/2 ≤ wheel_max`).
+    /// so that both wheels fit (`|v| + |ω| w/2 ≤ wheel_max`). Inlined: a
+    /// call would copy the report once more.
+    #[inline(always)]
     fn finish(&mut self, mut report: StepReport) -> StepReport {
         let c = report.command;
         if !(c.v_mps.is_finite() && c.omega_radps.is_finite() && report.lambda.is_finite()) {

@@ -205,7 +205,9 @@ impl EpcLaw {
 
 /// [`evaluate`] with the derived constants at hand (the controller's
 /// per-cycle call). Allocates nothing; the steps are [`evaluate`]'s, each
-/// in a helper of its own.
+/// in a helper of its own. Inlined, so that the geometry the controller
+/// has just built stays in registers.
+#[inline]
 pub fn evaluate_law(law: &EpcLaw, g: &EpcGeometry, f_y: f64, beta: f64) -> EpcOutput {
     let params = &law.params;
     let fr = TravelFrame::new(g.travel_tangent_in_world, g.desired_tangent_in_world);

@@ -13,7 +13,9 @@ fn refine(path: &GuidePath, point: Vec2, u0: f64, lo: f64, hi: f64) -> f64 {
 /// [`refine`] with the curve's derivatives at a known parameter, `(u, C(u),
 /// C'(u), C''(u))`: the first iteration uses them instead of evaluating the
 /// curve again when it starts at exactly that `u` (the same bits, one
-/// evaluation fewer).
+/// evaluation fewer). Inlined into the tracker, so that they stay in
+/// registers.
+#[inline]
 fn refine_from(
     path: &GuidePath,
     point: Vec2,
