@@ -225,3 +225,43 @@ impl PathTracker {
         self.derivs_at_current = None;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sample_and_its_derivatives_are_the_bits_of_separate_evaluations() {
+        let pts: Vec<Vec2> = (0..50)
+            .map(|i| Vec2::new(i as f64, ((i * 7919) % 13) as f64 * 0.3))
+            .collect();
+        let p = GuidePath::new(&pts).unwrap();
+        let us = (0..=5000).map(|i| i as f64 / 5000.0).chain([
+            -0.5,
+            -0.0,
+            1.5,
+            0.123_456_789,
+            1.0 - f64::EPSILON,
+        ]);
+        for u in us {
+            let (sample, d) = p.sample_and_derivs_at_param(u);
+            assert_eq!(sample, p.sample_at_param(u), "u {u}");
+            let want = p.derivs(u.clamp(0.0, 1.0), 3);
+            for (got, want) in [
+                (d.c, want.c),
+                (d.d1, want.d1),
+                (d.d2, want.d2),
+                (d.d3, want.d3),
+            ] {
+                assert_eq!(got.x.to_bits(), want.x.to_bits(), "u {u}");
+                assert_eq!(got.y.to_bits(), want.y.to_bits(), "u {u}");
+            }
+            // The tracker's speed: |C'| from the kept derivatives is the
+            // value the path's own speed query gives.
+            let at = u.clamp(0.0, 1.0);
+            assert_eq!(d.d1.norm().to_bits(), p.speed(at).to_bits(), "u {u}");
+            let second = p.derivs(at, 2);
+            assert_eq!((second.c, second.d1, second.d2), (d.c, d.d1, d.d2));
+        }
+    }
+}
