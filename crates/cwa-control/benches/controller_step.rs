@@ -4,7 +4,7 @@
 //! the whole-path search a reset used to call.
 //!
 //! Run: `cargo bench -p cwa-control --bench controller_step -- --quick`.
-//! Targets: median step ≤ 0.5 µs, a reset step ≤ 20 µs, both
+//! Targets: median step ≤ 0.3 µs, a reset step ≤ 20 µs, both
 //! independent of the path's size.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
