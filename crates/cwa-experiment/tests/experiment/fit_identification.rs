@@ -183,6 +183,7 @@ fn the_fit_recovers_known_drivers_from_live_recordings() {
         assert!(e.motor_noise <= 2.0 * s.motor_noise + 0.01, "motor noise");
         assert!(e.motor_noise >= 0.5 * s.motor_noise, "motor noise");
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn mean(v: &[f64]) -> f64 {
