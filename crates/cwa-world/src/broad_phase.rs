@@ -21,6 +21,7 @@
 //!
 //! [`World::new`]: crate::World::new
 
+use arrayvec::ArrayVec;
 use cwa_path::Vec2;
 use parry2d_f64::math::Pose;
 use parry2d_f64::shape::Shape;
@@ -146,29 +147,26 @@ pub struct BroadPhase {
     boxes: Vec<Aabb2>,
 }
 
-/// A fixed stack of (node, lower bound) for the walks.
+/// A fixed stack of (node, lower bound) for the walks, on the call's
+/// stack frame and never initialised ahead (a query in a small world costs
+/// no more than its few entries; a zeroed array of [`STACK_DEPTH`] entries
+/// was filled and copied on every query).
 struct Stack {
-    entries: [(u32, f64); STACK_DEPTH],
-    len: usize,
+    entries: ArrayVec<(u32, f64), STACK_DEPTH>,
 }
 
 impl Stack {
     fn new() -> Self {
         Self {
-            entries: [(0, 0.0); STACK_DEPTH],
-            len: 0,
+            entries: ArrayVec::new(),
         }
     }
     fn push(&mut self, node: u32, bound: f64) {
-        // The depth bound above keeps `len` below STACK_DEPTH.
-        if let Some(e) = self.entries.get_mut(self.len) {
-            *e = (node, bound);
-            self.len += 1;
-        }
+        // The depth bound above keeps the stack below STACK_DEPTH.
+        let _ = self.entries.try_push((node, bound));
     }
     fn pop(&mut self) -> Option<(u32, f64)> {
-        self.len = self.len.checked_sub(1)?;
-        Some(self.entries[self.len])
+        self.entries.pop()
     }
 }
 
