@@ -337,6 +337,14 @@ impl Monitor {
         self.end_t_s
     }
 
+    /// Whether [`Monitor::push`] reads the rows' `min_clearance_m`: only
+    /// with no measured obstacle (the distance measured is then the
+    /// clearance to the nearest; otherwise it asks the world for the one
+    /// obstacle's), and until the end rule fires.
+    pub fn needs_clearance(&self) -> bool {
+        self.spec.obstacle.is_none() && !self.done
+    }
+
     /// Whether the end rule has fired.
     pub fn done(&self) -> bool {
         self.done

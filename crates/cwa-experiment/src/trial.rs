@@ -8,7 +8,7 @@ use crate::protocol::{PlannedTrial, Protocol};
 use crate::seeds::trial_seed;
 use crate::traces_file::TraceColumns;
 use crate::virtual_driver::{Setting, VirtualDriver};
-use cwa_sim::{run_driven, Scenario, SimError, TraceRow, TraceSink, TRACE_HEADER};
+use cwa_sim::{run_driven, GroundTruth, Scenario, SimError, TraceRow, TraceSink, TRACE_HEADER};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
@@ -28,23 +28,49 @@ pub struct TrialResult {
 
 /// Measures every row, and keeps the trace (as CSV text or column by
 /// column) if asked.
-struct TrialSink {
+struct TrialSink<'a> {
     monitor: Monitor,
     csv: Option<String>,
-    columns: Option<TraceColumns>,
-    every: u64,
+    columns: Option<KeptRows<'a>>,
     seen: u64,
 }
 
-impl TraceSink for TrialSink {
+/// The rows a trial's trace keeps (every `every`-th from the first, and
+/// the last), with the ground truth that measures a kept row's clearance
+/// when the run did not (see [`TraceSink::wants_clearance`]).
+struct KeptRows<'a> {
+    columns: TraceColumns,
+    every: u64,
+    truth: GroundTruth<'a>,
+}
+
+impl KeptRows<'_> {
+    /// Keeps `row`, its `min_clearance_m` measured now if the run left it
+    /// out: the value the run would have written (the same query at the
+    /// same pose).
+    fn keep(&mut self, row: &TraceRow) {
+        if row.min_clearance_m.is_nan() {
+            let pose = cwa_control::Pose2::new(row.x_m, row.y_m, row.heading_rad);
+            let measured = TraceRow {
+                min_clearance_m: self.truth.min_clearance_m(pose),
+                ..row.clone()
+            };
+            self.columns.push(&measured);
+        } else {
+            self.columns.push(row);
+        }
+    }
+}
+
+impl TraceSink for TrialSink<'_> {
     fn row(&mut self, row: &TraceRow) -> Result<(), SimError> {
         self.monitor.push(row);
         if let Some(out) = self.csv.as_mut() {
             row.write_csv(out);
         }
-        if let Some(cols) = self.columns.as_mut() {
-            if self.seen % self.every == 0 || self.monitor.done() {
-                cols.push(row);
+        if let Some(kept) = self.columns.as_mut() {
+            if self.seen % kept.every == 0 || self.monitor.done() {
+                kept.keep(row);
             }
         }
         self.seen += 1;
@@ -52,6 +78,17 @@ impl TraceSink for TrialSink {
     }
     fn done(&self) -> bool {
         self.monitor.done()
+    }
+    /// Only for a row the monitor measures by it (no measured obstacle),
+    /// the CSV text, or one the trace keeps by its count (the last row's
+    /// is measured when kept, [`KeptRows::keep`]).
+    fn wants_clearance(&self) -> bool {
+        self.monitor.needs_clearance()
+            || self.csv.is_some()
+            || self
+                .columns
+                .as_ref()
+                .is_some_and(|k| self.seen % k.every == 0)
     }
 }
 
@@ -167,7 +204,6 @@ pub fn measure_recording(
         monitor: Monitor::new(monitor_spec(protocol, world, 1.0 / rate_hz, true)),
         csv: Some(csv),
         columns: None,
-        every: 1,
         seen: 0,
     };
     let outcome = cwa_sim::recording::replay_rows(recording, &mut sink)?;
@@ -232,8 +268,11 @@ pub fn run_trial(
             false,
         )),
         csv: None,
-        columns: trace_every.map(|_| TraceColumns::with_capacity(scenario.steps() as usize)),
-        every: u64::from(trace_every.unwrap_or(1).max(1)),
+        columns: trace_every.map(|every| KeptRows {
+            columns: TraceColumns::with_capacity(scenario.steps() as usize),
+            every: u64::from(every.max(1)),
+            truth: GroundTruth::of(scenario),
+        }),
         seen: 0,
     };
     run_driven(scenario, &mut driver, &mut sink)?;
@@ -244,6 +283,6 @@ pub fn run_trial(
             metrics: sink.monitor.metrics(),
             cycles: sink.monitor.rows(),
         },
-        sink.columns,
+        sink.columns.map(|k| k.columns),
     ))
 }

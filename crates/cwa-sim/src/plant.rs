@@ -88,6 +88,15 @@ impl SimBase {
         integrate(self.pose, command, clear * dt_s)
     }
 
+    /// Whether the footprint at the current pose touches or overlaps an
+    /// obstacle, as the last step asked the world ([`World::in_contact`]),
+    /// or, after a step stopped at contact ([`Base::contact`]), `false`
+    /// (the pose the bisection found clear). `None` before the first step,
+    /// after [`Base::reset_pose`], or with no obstacles: ask the world.
+    pub fn touching(&self) -> Option<bool> {
+        self.pose_collides
+    }
+
     fn collides(&self, pose: Pose2) -> bool {
         self.obstacles
             .as_ref()

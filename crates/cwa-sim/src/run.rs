@@ -27,6 +27,15 @@ pub trait TraceSink {
     fn done(&self) -> bool {
         false
     }
+    /// Whether the next row needs its `min_clearance_m`, the costliest
+    /// measure of the ground truth (a distance query per obstacle the
+    /// broad phase cannot rule out). Default: yes. A sink that says no gets
+    /// that row with `min_clearance_m` NaN (not measured) and its
+    /// `collided` still exact ([`GroundTruth::row_without_clearance`]); the run's
+    /// summary then has no clearance from that row. Asked before every row.
+    fn wants_clearance(&self) -> bool {
+        true
+    }
 }
 
 /// A sink that keeps nothing (for long runs measured by their summary).
@@ -89,7 +98,7 @@ impl<'a> GroundTruth<'a> {
 
     /// The trace row of one cycle at `t_s`, from the pose it used, the
     /// stick it was given, its report, and whether the chair was stopped
-    /// by contact with an obstacle (a collision too).
+    /// by contact with an obstacle (a collision too); every measure taken.
     pub fn row(
         &self,
         t_s: f64,
@@ -98,12 +107,70 @@ impl<'a> GroundTruth<'a> {
         rep: &cwa_runtime::CycleReport,
         contact: bool,
     ) -> TraceRow {
+        let (min_clearance_m, touching) = if self.world.is_empty() {
+            (f64::NAN, false)
+        } else {
+            let c =
+                self.world
+                    .clearance(&self.footprint, pose.position_in_world(), pose.heading_rad);
+            (c.min_m, c.collided)
+        };
+        self.row_with(t_s, pose, stick, rep, min_clearance_m, contact || touching)
+    }
+
+    /// [`GroundTruth::row`] without the clearance (`min_clearance_m` NaN,
+    /// not measured), its `collided` given: the caller's `contact ||`
+    /// [`GroundTruth::touching`] at `pose` (or the plant's answer to the
+    /// same question, [`SimBase::touching`]) is the clearance's truth value
+    /// (`min_m ≤` the contact tolerance for some obstacle: the same parry2d
+    /// distance, asked of every obstacle whose box lies within the
+    /// tolerance), at the cost of a box test for most poses.
+    ///
+    /// [`SimBase::touching`]: crate::plant::SimBase::touching
+    pub fn row_without_clearance(
+        &self,
+        t_s: f64,
+        pose: cwa_control::Pose2,
+        stick: cwa_control::StickInput,
+        rep: &cwa_runtime::CycleReport,
+        collided: bool,
+    ) -> TraceRow {
+        self.row_with(t_s, pose, stick, rep, f64::NAN, collided)
+    }
+
+    /// Whether the footprint at `pose` touches or overlaps an obstacle
+    /// ([`cwa_world::World::in_contact`]; `false` with no obstacles).
+    pub fn touching(&self, pose: cwa_control::Pose2) -> bool {
+        !self.world.is_empty()
+            && self
+                .world
+                .in_contact(&self.footprint, pose.position_in_world(), pose.heading_rad)
+    }
+
+    /// The shortest distance, m, from the footprint at `pose` to any
+    /// obstacle ([`cwa_world::World::clearance`]; NaN with no obstacles):
+    /// a row's `min_clearance_m`.
+    pub fn min_clearance_m(&self, pose: cwa_control::Pose2) -> f64 {
+        if self.world.is_empty() {
+            return f64::NAN;
+        }
+        self.world
+            .clearance(&self.footprint, pose.position_in_world(), pose.heading_rad)
+            .min_m
+    }
+
+    /// The row, its world measures given.
+    fn row_with(
+        &self,
+        t_s: f64,
+        pose: cwa_control::Pose2,
+        stick: cwa_control::StickInput,
+        rep: &cwa_runtime::CycleReport,
+        min_clearance_m: f64,
+        collided: bool,
+    ) -> TraceRow {
         let step = &rep.step;
         let position = pose.position_in_world();
-        let clearance = (!self.world.is_empty()).then(|| {
-            self.world
-                .clearance(&self.footprint, position, pose.heading_rad)
-        });
         let front = self
             .target
             .and_then(|name| {
@@ -136,8 +203,8 @@ impl<'a> GroundTruth<'a> {
             curvature_per_m: step.curvature_per_m,
             status: step.status,
             reset: step.reset,
-            min_clearance_m: clearance.as_ref().map_or(f64::NAN, |c| c.min_m),
-            collided: contact || clearance.as_ref().is_some_and(|c| c.collided),
+            min_clearance_m,
+            collided,
             f_ob_in_chair: rep.f_ob_in_chair,
             f_fb_in_chair: rep.f_fb_in_chair,
             front_to_target_m: front,
@@ -145,6 +212,26 @@ impl<'a> GroundTruth<'a> {
             danger: rep.danger,
         }
     }
+}
+
+/// The row of the cycle at `t_s` (pose `pose`, outcome `out`) of a run on
+/// `base`: measured in full if `clearance`, else without the clearance, its
+/// `collided` from the plant's last contact test of `pose` (asked once per
+/// step, [`SimBase::touching`]) or, when it has not asked, the world's.
+fn measured_row(
+    truth: &GroundTruth<'_>,
+    base: &SimBase,
+    t_s: f64,
+    pose: cwa_control::Pose2,
+    out: &cwa_runtime::Ticked,
+    clearance: bool,
+) -> TraceRow {
+    let (stick, contact) = (out.decision.stick, base.contact());
+    if clearance {
+        return truth.row(t_s, pose, stick, &out.report, contact);
+    }
+    let touching = base.touching().unwrap_or_else(|| truth.touching(pose));
+    truth.row_without_clearance(t_s, pose, stick, &out.report, contact || touching)
 }
 
 /// The most steps [`run`] keeps in memory; longer runs stream
@@ -266,7 +353,7 @@ pub fn run_driven(
             stop_asked: false,
         });
         let step = out.report.step;
-        let row = truth.row(t, pose, out.decision.stick, &out.report, base.contact());
+        let row = measured_row(&truth, &base, t, pose, &out, sink.wants_clearance());
         summary.push(&row);
         trail.push(pose.x_m, pose.y_m);
         sink.row(&row)?;
