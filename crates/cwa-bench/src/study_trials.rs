@@ -11,6 +11,10 @@ use cwa_experiment::run::{run_protocol, RunOptions};
 use cwa_experiment::Protocol;
 use std::time::Instant;
 
+/// The runner's goal on one core (one thread), cycles a second: 1.5 M, a
+/// cycle in 0.67 µs.
+const ONE_CORE_GOAL_CPS: f64 = 1.5e6;
+
 const PROTOCOL: &str = include_str!("../../../examples/protocols/case2-obstacle.toml");
 
 fn protocol() -> Result<Protocol> {
@@ -92,6 +96,19 @@ pub fn bench_experiment(trials: u32) -> Result<()> {
         rows.push(r);
     }
     if let [all, one, _] = rows.as_slice() {
+        let per_core = one.cycles as f64 / one.wall_s;
+        say!(
+            "one core: {:.2} M cycles/s ({:.3} µs a cycle) against the goal of {:.1} M ({:.3} µs): {}",
+            per_core / 1e6,
+            1e6 / per_core,
+            ONE_CORE_GOAL_CPS / 1e6,
+            1e6 / ONE_CORE_GOAL_CPS,
+            if per_core >= ONE_CORE_GOAL_CPS {
+                "met".to_string()
+            } else {
+                format!("{:.2}× short", ONE_CORE_GOAL_CPS / per_core)
+            }
+        );
         say!(
             "speed-up on {cores} threads over 1: {:.2}×; target: 1 000 trials of 60 s in ≤ 5 s: {:.2} s for {} trials",
             one.wall_s / all.wall_s,
