@@ -160,3 +160,31 @@ pub fn pin_to_cpu(cpu: usize) -> Result<(), String> {
         Err(std::io::Error::last_os_error().to_string())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_tickers_at_one_rate_share_their_deadlines() {
+        let a = Ticker::new(100.0);
+        // Started 3.3 ms later, off the period's phase.
+        std::thread::sleep(std::time::Duration::from_micros(3_300));
+        let b = Ticker::new(100.0);
+        assert_eq!(a.period_ns, 10_000_000);
+        assert_eq!(a.start_ns % a.period_ns, 0, "on a whole period");
+        assert_eq!(b.start_ns % b.period_ns, 0, "on a whole period");
+        assert!(a.start_ns >= a.last_ns && a.start_ns - a.last_ns < a.period_ns);
+        assert!(b.start_ns >= a.start_ns);
+    }
+
+    #[test]
+    fn a_loop_at_1_khz_never_wakes_before_its_deadline() {
+        let mut t = Ticker::new(1000.0);
+        let start = t.start_ns;
+        for k in 0..20 {
+            let (now, _, _) = t.wait(k);
+            assert!(now >= start + k * t.period_ns, "woke before deadline {k}");
+        }
+    }
+}
