@@ -69,6 +69,12 @@ def main():
             if nxt in pending:
                 te, late, interrupted, c = pending.pop(nxt)
                 wakeups[nxt].append((late / 1e3, (t - te) * 1e6, interrupted, f["prev_comm"], c, te))
+    if not wakeups:
+        sys.exit(
+            "loop_trace.py: no wake-up of " + ", ".join(NAMES) + " in the input; it wants "
+            "`perf script -F comm,tid,cpu,time,event,trace` of a trace recorded with the four "
+            "tracepoints above around `cwa bench loop`"
+        )
     for tid, rows in wakeups.items():
         print(
             f"{names.get(tid, '?')} tid {tid}: {len(rows)} wake-ups; timer late p50 "
