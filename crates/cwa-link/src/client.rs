@@ -4,9 +4,10 @@
 //! end, reading the feedback force back.
 
 use crate::framing::Framer;
-use crate::handshake::{Answer, ClientHandshake};
+use crate::handshake::{open_welcome, Answer, ClientHandshake};
 use crate::input::{InputError, Sample, StickScale, StickSource};
-use crate::protocol::{decode_server, encode, ClientMsg, Role, ServerMsg};
+use crate::protocol::{decode_server, encode, encode_json, ClientMsg, Role, ServerMsg};
+use crate::seal::{Channel, Opener, Sealer};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -43,6 +44,10 @@ pub enum Ended {
     /// The input back end failed (a device unplugged, a terminal lost):
     /// neutral was sent and the connection closed.
     InputFault(String),
+    /// A frame from the server failed its seal's check (changed on its
+    /// way, or not from the server of the handshake): the session was
+    /// ended, and the server stops the chair when the frames stop.
+    Tampered(String),
 }
 
 /// The latest feedback the server sent.
@@ -91,10 +96,22 @@ async fn read_reply<R: AsyncRead + Unpin>(
     decode_server(&line).map_err(|e| e.to_string())
 }
 
-/// Writes one message and flushes it (a TLS stream holds bytes until
-/// flushed).
+/// Writes one handshake message, unsealed, and flushes it (a TLS stream
+/// holds bytes until flushed).
 async fn put<W: AsyncWrite + Unpin>(wr: &mut W, msg: &ClientMsg) -> std::io::Result<()> {
     wr.write_all(encode(msg).as_bytes()).await?;
+    wr.flush().await
+}
+
+/// Writes one message sealed by `sealer`, and flushes it.
+async fn put_sealed<W: AsyncWrite + Unpin>(
+    wr: &mut W,
+    sealer: &mut Sealer,
+    msg: &ClientMsg,
+) -> std::io::Result<()> {
+    let mut line = sealer.seal(&encode_json(msg));
+    line.push('\n');
+    wr.write_all(line.as_bytes()).await?;
     wr.flush().await
 }
 
@@ -114,28 +131,45 @@ pub async fn drive(
     let mut stream = cwa_net::connect(addr, target.tls.as_ref())
         .await
         .map_err(|e| format!("connect {addr}: {e}"))?;
-    let scale = match handshake(&mut stream, target).await? {
-        Ok(scale) => scale,
+    let (scale, channel) = match handshake(&mut stream, target).await? {
+        Ok(welcomed) => welcomed,
         Err(ended) => return Ok(ended),
     };
+    let Channel { mut sealer, opener } = channel;
     let (rd, mut wr) = tokio::io::split(stream);
     if let Err(e) = source.welcome(scale) {
-        let _ = put(&mut wr, &ClientMsg::Bye).await;
+        let _ = put_sealed(&mut wr, &mut sealer, &ClientMsg::Bye).await;
         return Ok(Ended::InputFault(e.0));
     }
     // Replies, read as they come.
-    let reader = tokio::spawn(read_replies(rd, last.clone()));
-    Ok(send_stick(&mut wr, reader, source, &stop, &last).await)
+    let reader = tokio::spawn(read_replies(rd, opener, last.clone()));
+    let mut out = Out {
+        wr: &mut wr,
+        sealer,
+    };
+    Ok(send_stick(&mut out, reader, source, &stop, &last).await)
+}
+
+/// The writing half and the seal of what it sends.
+struct Out<'a, W> {
+    wr: &'a mut W,
+    sealer: Sealer,
+}
+
+impl<W: AsyncWrite + Unpin> Out<'_, W> {
+    async fn put(&mut self, msg: &ClientMsg) -> std::io::Result<()> {
+        put_sealed(self.wr, &mut self.sealer, msg).await
+    }
 }
 
 /// The handshake on `stream`, all within [`HANDSHAKE_WITHIN`] (a server
 /// that accepts and says nothing does not hold the joystick): the stick's
-/// full scale from the welcome, or how the server ended it (refused, an
-/// error).
+/// full scale from the welcome and the session's channel, or how the
+/// server ended it (refused, an error).
 async fn handshake<S: AsyncRead + AsyncWrite + Unpin>(
     stream: &mut S,
     target: &Target,
-) -> Result<Result<StickScale, Ended>, String> {
+) -> Result<Result<(StickScale, Channel), Ended>, String> {
     let addr = &target.addr;
     let (hs, hello) = ClientHandshake::start(
         Role::Drive,
@@ -143,7 +177,7 @@ async fn handshake<S: AsyncRead + AsyncWrite + Unpin>(
     )?;
     let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
     let exchange = exchange(stream, &mut framer, &hs, &hello, target);
-    let welcome = match tokio::time::timeout(HANDSHAKE_WITHIN, exchange).await {
+    let (welcome, channel) = match tokio::time::timeout(HANDSHAKE_WITHIN, exchange).await {
         Err(_) => {
             return Err(format!(
                 "{addr}: no welcome within {} s (is it `cwa serve`?)",
@@ -156,7 +190,9 @@ async fn handshake<S: AsyncRead + AsyncWrite + Unpin>(
         },
     };
     match welcome {
-        ServerMsg::Welcome { fx_max, fy_max, .. } => Ok(Ok(StickScale { fx_max, fy_max })),
+        ServerMsg::Welcome { fx_max, fy_max, .. } => {
+            Ok(Ok((StickScale { fx_max, fy_max }, channel)))
+        }
         ServerMsg::Refused { reason } => Ok(Err(Ended::Refused(reason))),
         ServerMsg::Error { reason } => Ok(Err(Ended::ServerError(reason))),
         other => Err(format!("unexpected handshake reply {other:?}")),
@@ -164,35 +200,47 @@ async fn handshake<S: AsyncRead + AsyncWrite + Unpin>(
 }
 
 /// The handshake's messages: `hello`, the server's challenge, our proof
-/// (the run's token), and the server's last reply (the welcome, if all
-/// went well); or how the server ended it after `hello`.
+/// (the run's token), and the server's last reply (the sealed welcome, if
+/// all went well) with the session's channel; or how the server ended it
+/// after `hello`.
 async fn exchange<S: AsyncRead + AsyncWrite + Unpin>(
     stream: &mut S,
     framer: &mut Framer,
     hs: &ClientHandshake,
     hello: &ClientMsg,
     target: &Target,
-) -> Result<Result<ServerMsg, Ended>, String> {
+) -> Result<Result<(ServerMsg, Channel), Ended>, String> {
     let addr = &target.addr;
     put(stream, hello)
         .await
         .map_err(|e| format!("{addr}: {e}"))?;
     let first = read_reply(stream, framer, addr).await?;
-    let auth = match hs.answer(&target.token, &first)? {
-        Answer::Auth(a) => a,
+    let (auth, mut channel) = match hs.answer(&target.token, &first)? {
+        Answer::Auth(a, c) => (a, *c),
         Answer::Refused(r) => return Ok(Err(Ended::Refused(r))),
         Answer::Error(r) => return Ok(Err(Ended::ServerError(r))),
     };
     put(stream, &auth)
         .await
         .map_err(|e| format!("{addr}: {e}"))?;
-    Ok(Ok(read_reply(stream, framer, addr).await?))
+    let line = read_line(stream, framer)
+        .await
+        .map_err(|e| format!("{addr}: {e}"))?
+        .ok_or("the server closed the connection during the handshake")?;
+    let last = open_welcome(&line, &mut channel, hs.role())?;
+    Ok(Ok((last, channel)))
 }
 
-/// Reads the server's replies as they come, keeping each feedback in
-/// `last`, until the connection closes (or a frame is too long) or the
-/// server reports an error.
-async fn read_replies<R: AsyncRead + Unpin>(mut rd: R, last: Arc<Mutex<LastFeedback>>) -> Ended {
+/// Reads the server's replies as they come, each opened through `opener`
+/// (a frame that fails its check ends the session: the server's words
+/// were changed on their way), keeping each feedback in `last`, until the
+/// connection closes (or a frame is too long) or the server reports an
+/// error.
+async fn read_replies<R: AsyncRead + Unpin>(
+    mut rd: R,
+    mut opener: Opener,
+    last: Arc<Mutex<LastFeedback>>,
+) -> Ended {
     let mut framer = Framer::new(crate::protocol::MAX_FRAME_BYTES);
     let mut buf = [0u8; 8192];
     loop {
@@ -202,9 +250,13 @@ async fn read_replies<R: AsyncRead + Unpin>(mut rd: R, last: Arc<Mutex<LastFeedb
         };
         let mut end = None;
         let pushed = framer.push(&buf[..n], |f| {
-            if let Some(e) = on_reply(f, &last) {
-                end = Some(e);
+            if end.is_some() {
+                return;
             }
+            end = match opener.open(f) {
+                Ok(json) => on_reply(json, &last),
+                Err(e) => Some(Ended::Tampered(e.to_string())),
+            };
         });
         if pushed.is_err() {
             return Ended::Closed;
@@ -238,7 +290,7 @@ fn on_reply(frame: &[u8], last: &Mutex<LastFeedback>) -> Option<Ended> {
 /// (frame `k` at `k / rate`), until `stop` is set, the source disconnects
 /// or fails (neutral first), the reader ends, or a write fails.
 async fn send_stick<W: AsyncWrite + Unpin>(
-    wr: &mut W,
+    wr: &mut Out<'_, W>,
     reader: JoinHandle<Ended>,
     source: &mut dyn StickSource,
     stop: &AtomicBool,
@@ -271,7 +323,7 @@ async fn send_stick<W: AsyncWrite + Unpin>(
                     fx: 0.0,
                     fy: 0.0,
                 };
-                let _ = put(wr, &neutral).await;
+                let _ = wr.put(&neutral).await;
                 bye(wr, &reader).await;
                 return Ended::InputFault(e.0);
             }
@@ -279,7 +331,7 @@ async fn send_stick<W: AsyncWrite + Unpin>(
         if let Some((fx, fy)) = value {
             let frame = ClientMsg::Stick { seq, fx, fy };
             seq += 1;
-            if put(wr, &frame).await.is_err() {
+            if wr.put(&frame).await.is_err() {
                 return Ended::Closed;
             }
         }
@@ -310,7 +362,7 @@ fn next_sample(
 }
 
 /// Says `bye` (ignoring a failed write) and stops the reader.
-async fn bye<W: AsyncWrite + Unpin>(wr: &mut W, reader: &JoinHandle<Ended>) {
-    let _ = put(wr, &ClientMsg::Bye).await;
+async fn bye<W: AsyncWrite + Unpin>(wr: &mut Out<'_, W>, reader: &JoinHandle<Ended>) {
+    let _ = wr.put(&ClientMsg::Bye).await;
     reader.abort();
 }

@@ -6,13 +6,15 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol's version; a client of another version is refused.
-/// Version 2 added the proof of the run's token (over TCP: `hello` with a
-/// nonce, the server's `challenge`, the client's `auth`), `release`, and
-/// `seat_release_ms` in `welcome`.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// Version 2 added the proof of the run's token (`hello` with a nonce, the
+/// server's `challenge`, the client's `auth`), `release`, and
+/// `seat_release_ms` in `welcome`. Version 3 seals every frame after the
+/// handshake, both ways, to the session ([`crate::seal`]), over TCP and
+/// over the `/link` WebSocket alike.
+pub const PROTOCOL_VERSION: u32 = 3;
 
-/// The largest frame, bytes (newline excluded). A larger one is an error
-/// and a disconnect.
+/// The largest frame, bytes (its seal included, the newline excluded). A
+/// larger one is an error and a disconnect.
 pub const MAX_FRAME_BYTES: usize = 4096;
 
 /// What a client asks to be.
@@ -40,9 +42,7 @@ pub enum ClientMsg {
         /// Drive or watch.
         role: Role,
         /// A fresh nonce (32 hex digits) for the server's proof of the
-        /// run's token. Required over TCP; over the `/link` WebSocket the
-        /// upgrade request already showed the token, and there is no
-        /// challenge.
+        /// run's token and the session's key. Required.
         #[serde(default)]
         nonce: Option<String>,
         /// A free name for logs (at most 64 printable characters).
@@ -52,7 +52,7 @@ pub enum ClientMsg {
     /// The answer to the server's `challenge`: the client's proof of the
     /// run's token (`cwa_net::Token::proof`).
     Auth {
-        /// `HMAC-SHA256(token, "cwa link v2 client\n" + server nonce + "\n"
+        /// `HMAC-SHA256(token, "cwa link v3 client\n" + server nonce + "\n"
         /// + client nonce)`, 64 hex digits.
         proof: String,
     },
@@ -93,7 +93,7 @@ pub enum ServerMsg {
     Challenge {
         /// A fresh nonce, 32 hex digits.
         nonce: String,
-        /// `HMAC-SHA256(token, "cwa link v2 server\n" + client nonce +
+        /// `HMAC-SHA256(token, "cwa link v3 server\n" + client nonce +
         /// "\n" + server nonce)`, 64 hex digits.
         proof: String,
     },
@@ -184,10 +184,16 @@ pub enum LinkError {
     Oversized(usize),
 }
 
-/// One message as a line (with its newline).
+/// One message as JSON, without a newline.
+pub fn encode_json<T: Serialize>(msg: &T) -> String {
+    serde_json::to_string(msg)
+        .unwrap_or_else(|e| format!("{{\"type\":\"error\",\"reason\":\"cannot encode: {e}\"}}"))
+}
+
+/// One message as a line (with its newline), unsealed: the handshake's
+/// messages.
 pub fn encode<T: Serialize>(msg: &T) -> String {
-    let mut s = serde_json::to_string(msg)
-        .unwrap_or_else(|e| format!("{{\"type\":\"error\",\"reason\":\"cannot encode: {e}\"}}"));
+    let mut s = encode_json(msg);
     s.push('\n');
     s
 }
@@ -277,11 +283,11 @@ mod tests {
             m
         );
         let n = "0123456789abcdef0123456789abcdef";
-        let line = format!(r#"{{"type":"hello","version":2,"role":"drive","nonce":"{n}"}}"#);
+        let line = format!(r#"{{"type":"hello","version":3,"role":"drive","nonce":"{n}"}}"#);
         assert_eq!(
             decode_client(line.as_bytes(), 10.0, 10.0).unwrap(),
             ClientMsg::Hello {
-                version: 2,
+                version: 3,
                 role: Role::Drive,
                 nonce: Some(n.into()),
                 client: None

@@ -7,7 +7,7 @@
 
 use crate::framing::Framer;
 use crate::protocol::{encode, ServerMsg};
-pub use crate::session::{feedback, Auth, Driver, Outcome, ServerConfig, Session, HELLO_WITHIN};
+pub use crate::session::{feedback, Driver, Outcome, ServerConfig, Session, HELLO_WITHIN};
 use cwa_net::{AcceptBackoff, Acceptor, Gate, Pass, ServerConn, Token};
 use cwa_runtime::live::{monotonic_ns, Shared};
 use std::net::SocketAddr;
@@ -91,12 +91,16 @@ pub async fn serve(
     }
 }
 
+/// Writes `msg` as `session` puts it on the wire (sealed once the session
+/// has its key), with its newline, within `within`.
 async fn send<S: AsyncWrite + Unpin>(
     stream: &mut S,
+    session: &mut Session,
     msg: &ServerMsg,
     within: Duration,
 ) -> std::io::Result<()> {
-    let line = encode(msg);
+    let mut line = session.wire(msg);
+    line.push('\n');
     match tokio::time::timeout(within, async {
         stream.write_all(line.as_bytes()).await?;
         stream.flush().await
@@ -136,7 +140,7 @@ async fn client(
             _ => return Ok(()),
         },
     };
-    let mut session = Session::new(addr, Auth::Token(admission.token.clone()));
+    let mut session = Session::new(addr, admission.token.clone());
     let result = run(
         &mut conn,
         &mut session,
@@ -175,12 +179,12 @@ async fn run(
             _ = pass.evicted(), if !welcomed => return Ok(()),
             _ = tokio::time::sleep_until(hello_by), if !welcomed => {
                 let reason = format!("no hello within {:.0} s", admission.hello_within.as_secs_f64());
-                return send(conn, &ServerMsg::Refused { reason }, within).await;
+                return send(conn, session, &ServerMsg::Refused { reason }, within).await;
             }
             _ = tick.tick() => {
                 if let Some(Outcome::Close(m)) = session.tick(monotonic_ns(), shared, driver, config) {
                     if let Some(m) = m {
-                        send(conn, &m, within).await?;
+                        send(conn, session, &m, within).await?;
                     }
                     return Ok(());
                 }
@@ -194,7 +198,7 @@ async fn run(
         frames.clear();
         if let Err(e) = framer.push(&buf[..n], |f| frames.push(f.to_vec())) {
             let reason = e.to_string();
-            return send(conn, &ServerMsg::Error { reason }, within).await;
+            return send(conn, session, &ServerMsg::Error { reason }, within).await;
         }
         for f in &frames {
             match session.on_frame(f, shared, driver, config) {
@@ -203,11 +207,11 @@ async fn run(
                         // Evicted while its hello was on the way.
                         return Ok(());
                     }
-                    send(conn, &m, within).await?
+                    send(conn, session, &m, within).await?
                 }
                 Outcome::Close(m) => {
                     if let Some(m) = m {
-                        send(conn, &m, within).await?;
+                        send(conn, session, &m, within).await?;
                     }
                     return Ok(());
                 }

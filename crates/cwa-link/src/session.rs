@@ -1,10 +1,12 @@
 //! One link client's session, whatever carries its frames (a TCP line, a
-//! WebSocket message): the handshake with the run's token, the driver's
-//! seat, every frame's checks, and the seat's release when the driver
-//! falls silent. Pure but for the loop's slots it writes and reads, which
-//! never wait.
+//! WebSocket message): the handshake with the run's token, the session's
+//! seal on every later frame, the driver's seat, every frame's checks,
+//! and the seat's release when the driver's input is no longer fresh.
+//! Pure but for the loop's slots it writes and reads, which never wait.
 
-use crate::protocol::{decode_client, ClientMsg, Role, ServerMsg, PROTOCOL_VERSION};
+use crate::duty::Duty;
+use crate::protocol::{decode_client, encode_json, ClientMsg, Role, ServerMsg, PROTOCOL_VERSION};
+use crate::seal::Channel;
 use cwa_control::StickInput;
 use cwa_net::{Side, Token};
 use cwa_runtime::live::{monotonic_ns, Shared};
@@ -24,7 +26,8 @@ pub struct ServerConfig {
     pub fx_max: f64,
     /// Full sideways stick.
     pub fy_max: f64,
-    /// A driver whose input has been stale this long loses the seat, s
+    /// A driver whose input has not been fresh (a duty of fresh frames,
+    /// [`crate::duty`]) for this long loses the seat, s
     /// (`--seat-release-s`, in (0, 600]).
     pub seat_release_s: f64,
 }
@@ -144,23 +147,10 @@ pub fn feedback(shared: &Shared, seq: u64, driving: bool) -> ServerMsg {
 /// What to do after a frame.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Send this reply and go on.
+    /// Send this reply (through [`Session::wire`]) and go on.
     Reply(ServerMsg),
-    /// Send this (if any), then close.
+    /// Send this (if any, through [`Session::wire`]), then close.
     Close(Option<ServerMsg>),
-}
-
-/// How a session's client proves it may connect.
-#[derive(Debug, Clone)]
-pub enum Auth {
-    /// By the challenge (the TCP link): the server proves it knows this
-    /// token over the client's nonce, then the client over the server's
-    /// (`docs/PROTOCOL.md`).
-    Token(Arc<Token>),
-    /// The transport has checked the token already (the `/link`
-    /// WebSocket, behind the HTTP server's check): the `hello` is welcomed
-    /// at once.
-    Checked,
 }
 
 /// From the connection to a welcomed `hello`, at most (TLS handshake
@@ -170,33 +160,43 @@ pub const HELLO_WITHIN: std::time::Duration = std::time::Duration::from_secs(2);
 /// The refusal of a `hello` without the run's token.
 pub const BAD_TOKEN: &str = "bad token";
 
+/// A challenge sent, awaiting the client's `auth`.
+#[derive(Debug)]
+struct Challenge {
+    role: Role,
+    client_nonce: String,
+    server_nonce: String,
+}
+
 /// One client's session (see the module's docs and `docs/PROTOCOL.md`).
 #[derive(Debug)]
 pub struct Session {
     addr: SocketAddr,
-    auth: Auth,
+    token: Arc<Token>,
     role: Option<Role>,
-    /// A challenge sent, awaiting the client's `auth`: (the role asked
-    /// for, the client's nonce, the server's).
-    challenge: Option<(Role, String, String)>,
+    challenge: Option<Challenge>,
+    /// The session's seal, from the welcome on (both ways).
+    channel: Option<Channel>,
     driving: Option<u64>,
-    /// When the last stick frame came, ns.
-    last_frame_ns: u64,
-    /// When the driver's input was last fresh (a frame within `stale_ms`
-    /// of the one before, or the claim), ns.
+    /// The driver's stick frames of the last second, for the duty.
+    duty: Duty,
+    /// When the driver's input was last fresh (by the duty), or the
+    /// claim, ns.
     last_fresh_ns: u64,
 }
 
 impl Session {
-    /// A session for the client at `addr`, before its hello.
-    pub fn new(addr: SocketAddr, auth: Auth) -> Self {
+    /// A session for the client at `addr`, before its hello; it must prove
+    /// that it knows `token` (over TCP and over the `/link` WebSocket alike).
+    pub fn new(addr: SocketAddr, token: Arc<Token>) -> Self {
         Self {
             addr,
-            auth,
+            token,
             role: None,
             challenge: None,
+            channel: None,
             driving: None,
-            last_frame_ns: 0,
+            duty: Duty::default(),
             last_fresh_ns: 0,
         }
     }
@@ -211,19 +211,29 @@ impl Session {
         self.driving.is_some()
     }
 
-    fn claim(&mut self, driver: &Driver) -> Result<(), SocketAddr> {
+    /// The reply `msg` as it goes on the wire (without a newline): sealed
+    /// once the session has its key (the welcome and everything after it),
+    /// plain before (the challenge, a refusal).
+    pub fn wire(&mut self, msg: &ServerMsg) -> String {
+        let json = encode_json(msg);
+        match &mut self.channel {
+            Some(c) => c.sealer.seal(&json),
+            None => json,
+        }
+    }
+
+    fn claim(&mut self, driver: &Driver, now_ns: u64) -> Result<(), SocketAddr> {
         let id = driver.claim(self.addr)?;
         self.driving = Some(id);
-        let now = monotonic_ns();
-        self.last_frame_ns = now;
-        self.last_fresh_ns = now;
+        self.duty = Duty::default();
+        self.last_fresh_ns = now_ns;
         Ok(())
     }
 
     /// Welcomes the client as `role` (claiming the seat for a driver).
     fn welcome(&mut self, role: Role, driver: &Driver, config: &ServerConfig) -> Outcome {
         if role == Role::Drive {
-            if let Err(other) = self.claim(driver) {
+            if let Err(other) = self.claim(driver, monotonic_ns()) {
                 let reason = format!(
                     "another client drives ({other}); connect with role \"watch\" to watch"
                 );
@@ -242,45 +252,59 @@ impl Session {
         })
     }
 
-    /// The answer to a `hello`: the challenge over TCP, the welcome over a
-    /// transport that has checked the token.
-    fn hello(
-        &mut self,
-        version: u32,
-        role: Role,
-        nonce: Option<String>,
-        driver: &Driver,
-        config: &ServerConfig,
-    ) -> Outcome {
+    /// The answer to a `hello`: the challenge.
+    fn hello(&mut self, version: u32, role: Role, nonce: Option<String>) -> Outcome {
         let refuse = |reason: String| Outcome::Close(Some(ServerMsg::Refused { reason }));
         if version != PROTOCOL_VERSION {
             return refuse(format!(
                 "protocol version {version} is not supported; this server speaks \
-                 {PROTOCOL_VERSION} (its handshake proves the run's token: see docs/PROTOCOL.md)"
+                 {PROTOCOL_VERSION}, which proves the run's token and seals every later frame \
+                 to the session (see docs/PROTOCOL.md): update the joystick's cwa"
             ));
         }
-        let token = match &self.auth {
-            Auth::Checked => return self.welcome(role, driver, config),
-            Auth::Token(t) => t.clone(),
-        };
         let Some(client_nonce) = nonce else {
             return refuse(format!(
-                "{BAD_TOKEN}: the hello carries no nonce (protocol version 2 proves the run's \
-                 token; see docs/PROTOCOL.md)"
+                "{BAD_TOKEN}: the hello carries no nonce (protocol version {PROTOCOL_VERSION} \
+                 proves the run's token; see docs/PROTOCOL.md)"
             ));
         };
         let Ok(server_nonce) = cwa_net::nonce() else {
             return refuse("the server could not make a nonce".into());
         };
-        let proof = token.proof(Side::Server, &client_nonce, &server_nonce);
-        self.challenge = Some((role, client_nonce, server_nonce.clone()));
+        let proof = self.token.proof(Side::Server, &client_nonce, &server_nonce);
+        self.challenge = Some(Challenge {
+            role,
+            client_nonce,
+            server_nonce: server_nonce.clone(),
+        });
         Outcome::Reply(ServerMsg::Challenge {
             nonce: server_nonce,
             proof,
         })
     }
 
-    /// Handles one frame (its bytes, without the newline).
+    /// The answer to `auth`: the welcome (sealed, the session's key made)
+    /// when its proof checks out.
+    fn auth(&mut self, proof: &str, driver: &Driver, config: &ServerConfig) -> Outcome {
+        let Some(c) = self.challenge.take() else {
+            return Outcome::Close(Some(ServerMsg::Error {
+                reason: "auth answers a challenge: say hello first".into(),
+            }));
+        };
+        let t = self.token.clone();
+        if !t.check_proof(Side::Client, &c.server_nonce, &c.client_nonce, proof) {
+            return Outcome::Close(Some(ServerMsg::Refused {
+                reason: BAD_TOKEN.into(),
+            }));
+        }
+        let outcome = self.welcome(c.role, driver, config);
+        if matches!(outcome, Outcome::Reply(_)) {
+            self.channel = Some(Channel::server(&t, &c.client_nonce, &c.server_nonce));
+        }
+        outcome
+    }
+
+    /// Handles one frame (its bytes, without the newline), arrived now.
     pub fn on_frame(
         &mut self,
         frame: &[u8],
@@ -288,7 +312,27 @@ impl Session {
         driver: &Driver,
         config: &ServerConfig,
     ) -> Outcome {
+        self.on_frame_at(monotonic_ns(), frame, shared, driver, config)
+    }
+
+    /// [`Session::on_frame`] for a frame that arrived at `now_ns` (the
+    /// loop's monotonic clock).
+    pub fn on_frame_at(
+        &mut self,
+        now_ns: u64,
+        frame: &[u8],
+        shared: &Shared,
+        driver: &Driver,
+        config: &ServerConfig,
+    ) -> Outcome {
         let error = |reason: String| Outcome::Close(Some(ServerMsg::Error { reason }));
+        let frame = match &mut self.channel {
+            Some(c) => match c.opener.open(frame) {
+                Ok(json) => json,
+                Err(e) => return error(e.to_string()),
+            },
+            None => frame,
+        };
         let msg = match decode_client(frame, config.fx_max, config.fy_max) {
             Ok(m) => m,
             Err(e) => return error(e.to_string()),
@@ -302,56 +346,15 @@ impl Session {
                     nonce,
                     ..
                 },
-            ) if self.challenge.is_none() => self.hello(version, role, nonce, driver, config),
-            (None, ClientMsg::Auth { proof }) => {
-                let (Some((role, client_nonce, server_nonce)), Auth::Token(token)) =
-                    (self.challenge.take(), &self.auth)
-                else {
-                    return error("auth answers a challenge: say hello first".into());
-                };
-                if !token.check_proof(Side::Client, &server_nonce, &client_nonce, &proof) {
-                    return Outcome::Close(Some(ServerMsg::Refused {
-                        reason: BAD_TOKEN.into(),
-                    }));
-                }
-                self.welcome(role, driver, config)
-            }
+            ) if self.challenge.is_none() => self.hello(version, role, nonce),
+            (None, ClientMsg::Auth { proof }) => self.auth(&proof, driver, config),
             (None, _) if self.challenge.is_some() => {
                 error("the answer to the challenge must be auth".into())
             }
             (None, _) => error("the first message must be hello".into()),
             (Some(role), ClientMsg::Stick { seq, fx, fy }) => {
-                if self.driving.is_none() {
-                    match role {
-                        Role::DriveIfFree => {
-                            if self.claim(driver).is_err() {
-                                // Someone else drives: not applied, and said so.
-                                return Outcome::Reply(feedback(shared, seq, false));
-                            }
-                        }
-                        Role::Drive => {
-                            return error(
-                                "this client no longer holds the driver's seat (released after \
-                                 stale input); connect again to drive"
-                                    .into(),
-                            )
-                        }
-                        Role::Watch => return error("a watcher cannot drive".into()),
-                    }
-                }
-                let Some(id) = self.driving else {
-                    return Outcome::Reply(feedback(shared, seq, false));
-                };
-                if !driver.write(id, shared, StickInput::new(fx, fy), Some(seq)) {
-                    self.driving = None;
-                    return Outcome::Reply(feedback(shared, seq, false));
-                }
-                let now = monotonic_ns();
-                if now.saturating_sub(self.last_frame_ns) as f64 <= config.stale_ms * 1e6 {
-                    self.last_fresh_ns = now;
-                }
-                self.last_frame_ns = now;
-                Outcome::Reply(feedback(shared, seq, true))
+                let stick = StickInput::new(fx, fy);
+                self.stick(now_ns, role, (seq, stick), shared, driver, config)
             }
             (Some(_), ClientMsg::Release { seq }) => {
                 if let Some(id) = self.driving.take() {
@@ -368,10 +371,58 @@ impl Session {
         }
     }
 
+    /// A stick frame of a welcomed client of `role`: applied if it holds
+    /// (or, as `drive-if-free`, may take) the seat; the duty counted.
+    fn stick(
+        &mut self,
+        now_ns: u64,
+        role: Role,
+        (seq, stick): (u64, StickInput),
+        shared: &Shared,
+        driver: &Driver,
+        config: &ServerConfig,
+    ) -> Outcome {
+        if self.driving.is_none() {
+            match role {
+                Role::DriveIfFree => {
+                    if self.claim(driver, now_ns).is_err() {
+                        // Someone else drives: not applied, and said so.
+                        return Outcome::Reply(feedback(shared, seq, false));
+                    }
+                }
+                Role::Drive => {
+                    return Outcome::Close(Some(ServerMsg::Error {
+                        reason: "this client no longer holds the driver's seat (released after \
+                                 its input was not fresh); connect again to drive"
+                            .into(),
+                    }))
+                }
+                Role::Watch => {
+                    return Outcome::Close(Some(ServerMsg::Error {
+                        reason: "a watcher cannot drive".into(),
+                    }))
+                }
+            }
+        }
+        let Some(id) = self.driving else {
+            return Outcome::Reply(feedback(shared, seq, false));
+        };
+        if !driver.write(id, shared, stick, Some(seq)) {
+            self.driving = None;
+            return Outcome::Reply(feedback(shared, seq, false));
+        }
+        self.duty.frame(now_ns, (config.stale_ms * 1e6) as u64);
+        if self.duty.fresh(now_ns) {
+            self.last_fresh_ns = now_ns;
+        }
+        Outcome::Reply(feedback(shared, seq, true))
+    }
+
     /// Called on the transport's timer (every few hundred ms): a driver
-    /// whose input has been stale for `seat_release_s` at `now_ns` (no two
-    /// frames within `stale_ms` of each other since then) loses the seat,
-    /// and the chair stops. A `drive` client is then told so and closed; a
+    /// whose input has not been fresh for `seat_release_s` at `now_ns`
+    /// (less than [`crate::duty::FRESH_DUTY`] of a second covered by
+    /// frames within `stale_ms`, all that time) loses the seat, and the
+    /// chair stops. A `drive` client is then told so and closed; a
     /// `drive-if-free` one (the page) stays, watching, and takes the seat
     /// again with its next stick if it is free.
     pub fn tick(
@@ -382,6 +433,9 @@ impl Session {
         config: &ServerConfig,
     ) -> Option<Outcome> {
         let id = self.driving?;
+        if self.duty.fresh(now_ns) {
+            self.last_fresh_ns = self.last_fresh_ns.max(now_ns);
+        }
         let stale_s = now_ns.saturating_sub(self.last_fresh_ns) as f64 / 1e9;
         if stale_s <= config.seat_release_s {
             return None;
@@ -392,7 +446,8 @@ impl Session {
             Some(Role::DriveIfFree) => None,
             _ => Some(Outcome::Close(Some(ServerMsg::Error {
                 reason: format!(
-                    "no stick frame for {:.1} s: the driver's seat is released",
+                    "the stick's frames have not come steadily for {:.1} s: the driver's seat \
+                     is released",
                     config.seat_release_s
                 ),
             }))),
@@ -411,7 +466,7 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::handshake::{Answer, ClientHandshake};
+    use crate::handshake::{open_welcome, Answer, ClientHandshake};
     use crate::protocol::encode;
 
     const CONFIG: ServerConfig = ServerConfig {
@@ -422,6 +477,8 @@ mod tests {
         seat_release_s: 3.0,
     };
 
+    const MS: u64 = 1_000_000;
+
     fn addr(port: u16) -> SocketAddr {
         SocketAddr::from(([127, 0, 0, 1], port))
     }
@@ -430,32 +487,74 @@ mod tests {
         matches!(o, Outcome::Reply(ServerMsg::Feedback { driving: true, .. }))
     }
 
+    fn closed_with_error(o: &Outcome) -> bool {
+        matches!(o, Outcome::Close(Some(ServerMsg::Error { .. })))
+    }
+
     fn token() -> Arc<Token> {
         Arc::new(Token::parse(&"k".repeat(40), "test").unwrap())
     }
 
-    /// The whole handshake of a client of `role` with the test token:
-    /// the outcome of its last step (the welcome, or the refusal).
-    fn shake(s: &mut Session, role: &str, shared: &Shared, driver: &Driver) -> Outcome {
-        let role: Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
-        let (hs, hello) = ClientHandshake::start(role, None).unwrap();
+    fn role(name: &str) -> Role {
+        serde_json::from_str(&format!("\"{name}\"")).unwrap()
+    }
+
+    /// A client's end: its channel after the welcome.
+    struct Client {
+        channel: Option<Channel>,
+    }
+
+    impl Client {
+        /// Sends `json` sealed to `s`.
+        fn send(
+            &mut self,
+            s: &mut Session,
+            json: &str,
+            shared: &Shared,
+            driver: &Driver,
+        ) -> Outcome {
+            let ch = self.channel.as_mut().expect("welcomed");
+            s.on_frame(ch.sealer.seal(json).as_bytes(), shared, driver, &CONFIG)
+        }
+    }
+
+    /// The whole handshake of a client of `role` with the test token: the
+    /// outcome of its last step (the welcome, or the refusal), and the
+    /// client's channel once welcomed (the welcome opened through it, as a
+    /// client reads it off the wire).
+    fn shake(s: &mut Session, name: &str, shared: &Shared, driver: &Driver) -> (Outcome, Client) {
+        let (hs, hello) = ClientHandshake::start(role(name), None).unwrap();
         let o = s.on_frame(
             encode(&hello).trim_end().as_bytes(),
             shared,
             driver,
             &CONFIG,
         );
-        match &o {
-            Outcome::Reply(m @ ServerMsg::Challenge { .. }) => {
-                match hs.answer(&token(), m).unwrap() {
-                    Answer::Auth(a) => {
-                        s.on_frame(encode(&a).trim_end().as_bytes(), shared, driver, &CONFIG)
-                    }
-                    other => panic!("{other:?}"),
-                }
-            }
-            _ => o,
-        }
+        let Outcome::Reply(m @ ServerMsg::Challenge { .. }) = &o else {
+            return (o, Client { channel: None });
+        };
+        let Answer::Auth(a, mut channel) = hs.answer(&token(), m).unwrap() else {
+            panic!("no auth")
+        };
+        let o = s.on_frame(encode(&a).trim_end().as_bytes(), shared, driver, &CONFIG);
+        let (Outcome::Reply(w) | Outcome::Close(Some(w))) = &o else {
+            panic!("{o:?}")
+        };
+        let on_wire = s.wire(w);
+        let opened = open_welcome(on_wire.as_bytes(), &mut channel, role(name)).unwrap();
+        assert_eq!(&opened, w, "the reply opens as it was sent");
+        let welcomed = matches!(opened, ServerMsg::Welcome { .. });
+        assert_eq!(
+            welcomed,
+            !on_wire.starts_with('{'),
+            "a welcome is sealed, a refusal not"
+        );
+        let channel = welcomed.then_some(*channel);
+        (o, Client { channel })
+    }
+
+    fn stick(seq: u64, fx: f64) -> String {
+        format!(r#"{{"type":"stick","seq":{seq},"fx":{fx},"fy":0}}"#)
     }
 
     /// The page's role: a watcher that becomes the driver with its first
@@ -464,25 +563,15 @@ mod tests {
     #[test]
     fn drive_if_free_claims_on_its_first_stick_and_yields_to_a_driver() {
         let (shared, driver) = (Shared::default(), Driver::default());
-        let stick = |seq: u64| format!(r#"{{"type":"stick","seq":{seq},"fx":0,"fy":0}}"#);
-        let t = token();
-        let mut page = Session::new(addr(1), Auth::Checked);
-        // Over the WebSocket the hello may leave the token out.
-        assert!(matches!(
-            page.on_frame(
-                br#"{"type":"hello","version":2,"role":"drive-if-free"}"#,
-                &shared,
-                &driver,
-                &CONFIG
-            ),
-            Outcome::Reply(ServerMsg::Welcome { .. })
-        ));
+        let mut page = Session::new(addr(1), token());
+        let (o, mut pc) = shake(&mut page, "drive-if-free", &shared, &driver);
+        assert!(matches!(o, Outcome::Reply(ServerMsg::Welcome { .. })));
         assert!(!page.driving() && driver.address().is_none());
-        assert!(driving(&page.on_frame(
-            stick(7).as_bytes(),
+        assert!(driving(&pc.send(
+            &mut page,
+            &stick(7, 0.0),
             &shared,
-            &driver,
-            &CONFIG
+            &driver
         )));
         assert_eq!(driver.address(), Some(addr(1)));
         let f = shared.input.read().unwrap().0.unwrap();
@@ -492,18 +581,18 @@ mod tests {
             "seq 7 in the slot, one neutral frame"
         );
         // A joystick asking to drive is refused; a second page only watches.
-        let mut js = Session::new(addr(2), Auth::Token(t.clone()));
+        let mut js = Session::new(addr(2), token());
         assert!(matches!(
-            shake(&mut js, "drive", &shared, &driver),
+            shake(&mut js, "drive", &shared, &driver).0,
             Outcome::Close(Some(ServerMsg::Refused { .. }))
         ));
-        let mut other = Session::new(addr(3), Auth::Checked);
-        shake(&mut other, "drive-if-free", &shared, &driver);
-        assert!(!driving(&other.on_frame(
-            stick(50).as_bytes(),
+        let mut other = Session::new(addr(3), token());
+        let (_, mut oc) = shake(&mut other, "drive-if-free", &shared, &driver);
+        assert!(!driving(&oc.send(
+            &mut other,
+            &stick(50, 0.0),
             &shared,
-            &driver,
-            &CONFIG
+            &driver
         )));
         assert_eq!(
             shared.input.read().unwrap().0.unwrap().seq,
@@ -513,19 +602,21 @@ mod tests {
         // The first page leaves: the slot is cleared, the other may drive.
         page.end(&shared, &driver);
         assert_eq!(shared.input.read().unwrap().0, None);
-        assert!(driving(&other.on_frame(
-            stick(51).as_bytes(),
+        assert!(driving(&oc.send(
+            &mut other,
+            &stick(51, 0.0),
             &shared,
-            &driver,
-            &CONFIG
+            &driver
         )));
         // A pure watcher that sends a stick is closed with an error.
-        let mut w = Session::new(addr(4), Auth::Token(t));
-        shake(&mut w, "watch", &shared, &driver);
-        assert!(matches!(
-            w.on_frame(stick(1).as_bytes(), &shared, &driver, &CONFIG),
-            Outcome::Close(Some(ServerMsg::Error { .. }))
-        ));
+        let mut w = Session::new(addr(4), token());
+        let (_, mut wc) = shake(&mut w, "watch", &shared, &driver);
+        assert!(closed_with_error(&wc.send(
+            &mut w,
+            &stick(1, 0.0),
+            &shared,
+            &driver
+        )));
     }
 
     #[test]
@@ -539,17 +630,27 @@ mod tests {
         };
         let t = token();
         // No nonce: refused.
-        let mut s = Session::new(addr(9), Auth::Token(t.clone()));
-        let r = refused(r#"{"type":"hello","version":2,"role":"drive"}"#, &mut s);
+        let mut s = Session::new(addr(9), t.clone());
+        let r = refused(r#"{"type":"hello","version":3,"role":"drive"}"#, &mut s);
         assert!(r.starts_with(BAD_TOKEN) && r.contains("nonce"), "{r}");
-        // Version 1: refused, saying so.
-        let mut s = Session::new(addr(9), Auth::Token(t.clone()));
-        let r = refused(r#"{"type":"hello","version":1,"role":"drive"}"#, &mut s);
-        assert!(r.contains("version 1") && r.contains("speaks 2"), "{r}");
+        // Versions 1 and 2: refused, saying why.
+        for v in [1, 2] {
+            let mut s = Session::new(addr(9), t.clone());
+            let hello = format!(
+                r#"{{"type":"hello","version":{v},"role":"drive","nonce":"{}"}}"#,
+                "ab".repeat(16)
+            );
+            let r = refused(&hello, &mut s);
+            assert!(
+                r.contains(&format!("version {v} is not supported")) && r.contains("speaks 3"),
+                "{r}"
+            );
+            assert!(r.contains("seals every later frame"), "{r}");
+        }
         // A client with another token: the server's proof does not check
         // out on its side, so it sends no auth; a forged auth is refused.
         let other = Arc::new(Token::parse(&"j".repeat(40), "test").unwrap());
-        let mut s = Session::new(addr(9), Auth::Token(t.clone()));
+        let mut s = Session::new(addr(9), t.clone());
         let (hs, hello) = ClientHandshake::start(Role::Drive, None).unwrap();
         let Outcome::Reply(challenge) = s.on_frame(
             encode(&hello).trim_end().as_bytes(),
@@ -559,9 +660,10 @@ mod tests {
         ) else {
             panic!("no challenge")
         };
+        let e = hs.answer(&other, &challenge).unwrap_err();
         assert!(
-            hs.answer(&other, &challenge).is_err(),
-            "a squatter's challenge is not answered"
+            e.contains("token"),
+            "a squatter's challenge is not answered: {e}"
         );
         let forged = format!(r#"{{"type":"auth","proof":"{}"}}"#, "0".repeat(64));
         assert_eq!(refused(&forged, &mut s), BAD_TOKEN);
@@ -573,65 +675,156 @@ mod tests {
         };
         assert!(hs.answer(&t, &fake).is_err());
         // Auth before hello, a stick before the welcome: errors.
-        let mut s = Session::new(addr(9), Auth::Token(t));
+        let mut s = Session::new(addr(9), t);
         let o = s.on_frame(forged.as_bytes(), &shared, &driver, &CONFIG);
-        assert!(
-            matches!(o, Outcome::Close(Some(ServerMsg::Error { .. }))),
-            "{o:?}"
-        );
+        assert!(closed_with_error(&o), "{o:?}");
         assert!(driver.address().is_none(), "nobody got the seat");
+    }
+
+    /// What a relay between the two ends could do after the handshake:
+    /// rewrite a frame, send one of its own (unsealed, or sealed with a
+    /// key of its own), play one again, reflect the server's. Each is an
+    /// error and a close, and moves nothing.
+    #[test]
+    fn frames_after_the_welcome_are_bound_to_the_session() {
+        let (shared, driver) = (Shared::default(), Driver::default());
+        let t = token();
+        let fresh = |role_name: &str| {
+            let mut s = Session::new(addr(20), t.clone());
+            let (_, c) = shake(&mut s, role_name, &shared, &driver);
+            (s, c)
+        };
+        let slot = || shared.input.read().unwrap().0.map(|f| (f.seq, f.stick.fx));
+        // The genuine frame drives.
+        let (mut s, mut c) = fresh("drive");
+        let ch = c.channel.as_mut().unwrap();
+        let good = ch.sealer.seal(&stick(1, 0.0));
+        assert!(driving(&s.on_frame(
+            good.as_bytes(),
+            &shared,
+            &driver,
+            &CONFIG
+        )));
+        assert_eq!(slot(), Some((Some(1), 0.0)));
+        // Played again: refused, and nothing new in the slot.
+        let o = s.on_frame(good.as_bytes(), &shared, &driver, &CONFIG);
+        assert!(closed_with_error(&o), "{o:?}");
+        let Outcome::Close(Some(m)) = &o else {
+            unreachable!()
+        };
+        let back = s.wire(m);
+        let err = ch
+            .opener
+            .open(back.as_bytes())
+            .expect("the error is sealed too");
+        assert!(
+            String::from_utf8_lossy(err).contains("out of order"),
+            "{back}"
+        );
+        s.end(&shared, &driver);
+        // Rewritten on its way (fx 0 → 6): refused.
+        let (mut s, mut c) = fresh("drive");
+        let sealed = c.channel.as_mut().unwrap().sealer.seal(&stick(2, 0.0));
+        let rewritten = sealed.replace("\"fx\":0", "\"fx\":6");
+        assert_ne!(rewritten, sealed);
+        let o = s.on_frame(rewritten.as_bytes(), &shared, &driver, &CONFIG);
+        assert!(closed_with_error(&o), "{o:?}");
+        assert!(driver.address().is_none() || slot().is_none_or(|(_, fx)| fx == 0.0));
+        s.end(&shared, &driver);
+        assert_eq!(slot(), None, "the chair stops");
+        // Unsealed, and sealed with another session's key: refused.
+        for make in [
+            Box::new(|_: &mut Client| stick(3, 6.0)) as Box<dyn Fn(&mut Client) -> String>,
+            Box::new(|_: &mut Client| {
+                let mut other = Channel::client(&t, "c", "s");
+                other.sealer.seal(&stick(3, 6.0))
+            }),
+        ] {
+            let (mut s, mut c) = fresh("drive");
+            let line = make(&mut c);
+            let o = s.on_frame(line.as_bytes(), &shared, &driver, &CONFIG);
+            assert!(closed_with_error(&o), "{line}: {o:?}");
+            assert_eq!(slot(), None, "{line}: not applied");
+            s.end(&shared, &driver);
+        }
+        // The server's own frame reflected back to it: refused.
+        let (mut s, _) = fresh("drive");
+        let reflected = s.wire(&feedback(&shared, 1, true));
+        let o = s.on_frame(reflected.as_bytes(), &shared, &driver, &CONFIG);
+        assert!(closed_with_error(&o), "{o:?}");
+        s.end(&shared, &driver);
     }
 
     #[test]
     fn a_trickle_of_frames_does_not_keep_the_seat() {
         let (shared, driver) = (Shared::default(), Driver::default());
-        let mut js = Session::new(addr(8), Auth::Token(token()));
-        shake(&mut js, "drive", &shared, &driver);
-        let stick = |js: &mut Session| {
-            js.on_frame(
-                br#"{"type":"stick","seq":1,"fx":0,"fy":0}"#,
-                &shared,
-                &driver,
-                &CONFIG,
-            )
-        };
-        // Frames 20 ms apart: fresh input.
-        stick(&mut js);
-        let fresh = js.last_fresh_ns;
-        assert!(fresh > 0);
-        // The last frame came 2.9 s ago (a trickle): this one is fresh to
-        // the loop for a moment, but the input was stale all along.
-        let gap = 2_900_000_000;
-        js.last_frame_ns -= gap;
-        js.last_fresh_ns -= gap;
-        let before = js.last_fresh_ns;
-        stick(&mut js);
-        assert_eq!(
-            js.last_fresh_ns, before,
-            "a lone frame after a gap is not fresh input"
-        );
-        let now = monotonic_ns();
-        let o = js.tick(now + 200_000_000, &shared, &driver, &CONFIG);
+        let mut js = Session::new(addr(8), token());
+        let (_, mut c) = shake(&mut js, "drive", &shared, &driver);
+        let start = monotonic_ns();
+        // Two frames 1 ms apart every 2.9 s, the tick every 250 ms.
+        let mut seq = 0;
+        let mut released_at = None;
+        for k in 0..6u64 {
+            for dt in [0, MS] {
+                let t = start + k * 2_900 * MS + dt;
+                let line = c.channel.as_mut().unwrap().sealer.seal(&stick(seq, 0.0));
+                seq += 1;
+                let o = js.on_frame_at(t, line.as_bytes(), &shared, &driver, &CONFIG);
+                if released_at.is_some() {
+                    assert!(closed_with_error(&o), "{o:?}");
+                }
+            }
+            for q in 1..12u64 {
+                let t = start + k * 2_900 * MS + q * 250 * MS;
+                if let Some(o) = js.tick(t, &shared, &driver, &CONFIG) {
+                    assert!(closed_with_error(&o), "{o:?}");
+                    released_at.get_or_insert(t - start);
+                }
+            }
+            if released_at.is_some() {
+                break;
+            }
+        }
+        let at = released_at.expect("the trickle lost the seat");
         assert!(
-            matches!(o, Some(Outcome::Close(Some(ServerMsg::Error { .. })))),
-            "{o:?}"
+            (3_000 * MS..=3_300 * MS).contains(&at),
+            "released {} ms after the claim",
+            at / MS
         );
         assert!(driver.address().is_none());
+        // A driver at 50 Hz keeps it for a minute.
+        let (shared, driver) = (Shared::default(), Driver::default());
+        let mut js = Session::new(addr(8), token());
+        let (_, mut c) = shake(&mut js, "drive", &shared, &driver);
+        let start = monotonic_ns();
+        for k in 0..3_000u64 {
+            let t = start + k * 20 * MS;
+            let line = c.channel.as_mut().unwrap().sealer.seal(&stick(k, 0.0));
+            assert!(driving(&js.on_frame_at(
+                t,
+                line.as_bytes(),
+                &shared,
+                &driver,
+                &CONFIG
+            )));
+            if k % 12 == 0 {
+                assert_eq!(
+                    js.tick(t + MS, &shared, &driver, &CONFIG),
+                    None,
+                    "frame {k}"
+                );
+            }
+        }
     }
 
     #[test]
     fn a_released_seat_is_given_back_and_the_slot_cleared() {
         let (shared, driver) = (Shared::default(), Driver::default());
-        let mut page = Session::new(addr(9), Auth::Checked);
-        shake(&mut page, "drive-if-free", &shared, &driver);
-        page.on_frame(
-            br#"{"type":"stick","seq":1,"fx":0,"fy":0}"#,
-            &shared,
-            &driver,
-            &CONFIG,
-        );
+        let mut page = Session::new(addr(9), token());
+        let (_, mut pc) = shake(&mut page, "drive-if-free", &shared, &driver);
+        pc.send(&mut page, &stick(1, 0.0), &shared, &driver);
         assert!(page.driving());
-        let o = page.on_frame(br#"{"type":"release","seq":2}"#, &shared, &driver, &CONFIG);
+        let o = pc.send(&mut page, r#"{"type":"release","seq":2}"#, &shared, &driver);
         assert!(
             matches!(
                 o,
@@ -650,39 +843,30 @@ mod tests {
     #[test]
     fn a_silent_driver_loses_the_seat() {
         let (shared, driver) = (Shared::default(), Driver::default());
-        let t = token();
-        let mut js = Session::new(addr(5), Auth::Token(t.clone()));
+        let mut js = Session::new(addr(5), token());
         shake(&mut js, "drive", &shared, &driver);
         let now = monotonic_ns();
-        assert_eq!(
-            js.tick(now + 2_900_000_000, &shared, &driver, &CONFIG),
-            None
-        );
+        assert_eq!(js.tick(now + 2_900 * MS, &shared, &driver, &CONFIG), None);
         assert!(driver.address().is_some());
-        let o = js.tick(now + 3_200_000_000, &shared, &driver, &CONFIG);
+        let o = js.tick(now + 3_200 * MS, &shared, &driver, &CONFIG);
         assert!(
             matches!(&o, Some(Outcome::Close(Some(ServerMsg::Error { reason }))) if reason.contains("seat is released")),
             "{o:?}"
         );
         assert!(driver.address().is_none());
         // Another may now drive.
-        let mut next = Session::new(addr(6), Auth::Token(t.clone()));
+        let mut next = Session::new(addr(6), token());
         assert!(matches!(
-            shake(&mut next, "drive", &shared, &driver),
+            shake(&mut next, "drive", &shared, &driver).0,
             Outcome::Reply(ServerMsg::Welcome { .. })
         ));
         // The page keeps its connection, watching.
         next.end(&shared, &driver);
-        let mut page = Session::new(addr(7), Auth::Checked);
-        shake(&mut page, "drive-if-free", &shared, &driver);
-        page.on_frame(
-            br#"{"type":"stick","seq":1,"fx":0,"fy":0}"#,
-            &shared,
-            &driver,
-            &CONFIG,
-        );
+        let mut page = Session::new(addr(7), token());
+        let (_, mut pc) = shake(&mut page, "drive-if-free", &shared, &driver);
+        pc.send(&mut page, &stick(1, 0.0), &shared, &driver);
         assert!(page.driving());
-        let later = monotonic_ns() + 4_000_000_000;
+        let later = monotonic_ns() + 4_000 * MS;
         assert_eq!(page.tick(later, &shared, &driver, &CONFIG), None);
         assert!(!page.driving() && driver.address().is_none());
     }

@@ -11,6 +11,8 @@
 //!   pinned certificate;
 //! - [`host`]: the same-host and same-origin rule against DNS rebinding and
 //!   foreign pages;
+//! - [`frame_mac`]: the session key that binds a link session's frames
+//!   to its handshake, and each frame's tag;
 //! - [`gate`]: admission caps that evict silent strangers first;
 //! - [`limits`]: open-file limits, accept back-off, TCP keepalive;
 //! - [`stream`]: plain and TLS connections as one stream type;
@@ -22,6 +24,7 @@
 
 pub mod accept;
 pub mod bind;
+pub mod frame_mac;
 pub mod gate;
 pub mod host;
 pub mod limits;
@@ -31,6 +34,7 @@ pub mod token;
 
 pub use accept::{next_connection, refuse};
 pub use bind::resolve_bind;
+pub use frame_mac::{Direction, SessionKey};
 pub use gate::{Cap, CapGuard, Full, Gate, Pass, Ticket};
 pub use host::HostRule;
 pub use limits::{raise_nofile_limit, tune_stream, AcceptBackoff};

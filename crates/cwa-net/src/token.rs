@@ -132,11 +132,21 @@ impl Token {
             Side::Server => "server",
             Side::Client => "client",
         };
-        format!("cwa link v2 {label}\n{first}\n{second}")
+        format!("cwa link v3 {label}\n{first}\n{second}")
+    }
+
+    /// The key of the link session whose handshake used `client_nonce` and
+    /// `server_nonce`: `HMAC-SHA256(token, "cwa link v3 session\n" +
+    /// client nonce + "\n" + server nonce)`. Every frame after the
+    /// handshake carries a tag made with it ([`crate::frame_mac`]).
+    pub fn session_key(&self, client_nonce: &str, server_nonce: &str) -> crate::SessionKey {
+        let key = ring::hmac::Key::new(ring::hmac::HMAC_SHA256, self.0.as_bytes());
+        let msg = format!("cwa link v3 session\n{client_nonce}\n{server_nonce}");
+        crate::SessionKey::from_bytes(ring::hmac::sign(&key, msg.as_bytes()).as_ref())
     }
 
     /// The proof that `side` knows the token:
-    /// `HMAC-SHA256(token, "cwa link v2 SIDE\nFIRST\nSECOND")` as 64 hex
+    /// `HMAC-SHA256(token, "cwa link v3 SIDE\nFIRST\nSECOND")` as 64 hex
     /// digits. The server proves over (the client's nonce, its own); the
     /// client over (the server's nonce, its own). The labels keep one
     /// side's proof from serving as the other's.

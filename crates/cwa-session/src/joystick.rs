@@ -237,5 +237,9 @@ pub fn joystick(a: &JoystickArgs) -> Result<(), SessionError> {
         Ended::InputFault(reason) => Err(link(format!(
             "the input failed: {reason}; neutral was sent and the link closed"
         ))),
+        Ended::Tampered(reason) => Err(link(format!(
+            "the link was tampered with: {reason}; the joystick closed it, and the chair stops \
+             when its frames stop"
+        ))),
     }
 }
