@@ -111,7 +111,7 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
     let mut w = s;
     let token = cwa_net::Token::parse(&a.token, "the announced token")?;
     let mut line = String::new();
-    let welcome = cwa_link::handshake::blocking_handshake(
+    let shaken = cwa_link::handshake::blocking_handshake(
         &token,
         cwa_link::Role::Drive,
         Some("cwa bench flood".into()),
@@ -123,9 +123,9 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
         },
     )
     .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
-    if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
-        bail!("the bench's driver was not welcomed: {welcome:?}");
-    }
+    let Some(mut channel) = shaken.channel else {
+        bail!("the bench's driver was not welcomed: {:?}", shaken.last);
+    };
     let mut out: [(Vec<f64>, u64); PHASES] = Default::default();
     let start = Instant::now();
     let mut seq = 0u64;
@@ -142,19 +142,22 @@ fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
             0.5
         };
         let t0 = Instant::now();
-        writeln!(
-            w,
-            "{{\"type\":\"stick\",\"seq\":{seq},\"fx\":{fx},\"fy\":0.0}}"
-        )?;
+        let frame = format!("{{\"type\":\"stick\",\"seq\":{seq},\"fx\":{fx},\"fy\":0.0}}");
+        writeln!(w, "{}", channel.sealer.seal(&frame))?;
         line.clear();
         if r.read_line(&mut line)? == 0 {
             bail!("the server closed the driver's link");
         }
         let rtt_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let reply = channel
+            .opener
+            .open(line.trim_end().as_bytes())
+            .map_err(|e| crate::BenchError::Failed(format!("the driver's reply: {e}")))?;
+        let stale = reply.windows(17).any(|x| x == b"\"safety\":\"stale\"");
         if start.elapsed().as_secs_f64() > 1.5 {
             let slot = &mut out[usize::from(p)];
             slot.0.push(rtt_ms);
-            if line.contains("\"safety\":\"stale\"") {
+            if stale {
                 slot.1 += 1;
             }
         }

@@ -370,6 +370,7 @@ struct LinkClient {
     w: TcpStream,
     r: BufReader<TcpStream>,
     line: String,
+    channel: cwa_link::Channel,
 }
 
 impl LinkClient {
@@ -377,7 +378,7 @@ impl LinkClient {
     fn connect(addr: std::net::SocketAddr, token: &cwa_net::Token) -> Result<Self> {
         let (mut w, mut r) = connect(addr)?;
         let mut line = String::new();
-        let welcome = cwa_link::handshake::blocking_handshake(
+        let shaken = cwa_link::handshake::blocking_handshake(
             token,
             cwa_link::Role::Drive,
             Some("cwa bench".into()),
@@ -388,18 +389,34 @@ impl LinkClient {
             },
         )
         .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
-        if !matches!(welcome, cwa_link::ServerMsg::Welcome { .. }) {
-            bail!("the server did not welcome the bench client: {welcome:?}");
-        }
-        Ok(Self { w, r, line })
+        let Some(channel) = shaken.channel else {
+            bail!(
+                "the server did not welcome the bench client: {:?}",
+                shaken.last
+            );
+        };
+        Ok(Self {
+            w,
+            r,
+            line,
+            channel,
+        })
     }
 
-    /// Sends stick frame `seq` and waits for its feedback reply.
+    /// Sends stick frame `seq` (the message `frame`, sealed: its seal's
+    /// cost is part of the round trip) and waits for its feedback reply.
     fn round_trip(&mut self, seq: u64, frame: &str) -> Result<()> {
-        self.w.write_all(frame.as_bytes())?;
+        let mut sealed = self.channel.sealer.seal(frame.trim_end());
+        sealed.push('\n');
+        self.w.write_all(sealed.as_bytes())?;
         loop {
             read_reply(&mut self.r, &mut self.line, "a stick frame")?;
-            match cwa_link::decode_server(self.line.trim_end().as_bytes())? {
+            let json = self
+                .channel
+                .opener
+                .open(self.line.trim_end().as_bytes())
+                .map_err(|e| crate::BenchError::Failed(format!("a reply: {e}")))?;
+            match cwa_link::decode_server(json)? {
                 cwa_link::ServerMsg::Feedback { seq: s, .. } if s == seq => return Ok(()),
                 cwa_link::ServerMsg::Error { reason } => {
                     bail!("the server refused frame {seq}: {reason}")
@@ -472,7 +489,8 @@ fn measure_latency(
             seq += 1;
         }
     }
-    let _ = link.w.write_all(b"{\"type\":\"bye\"}\n");
+    let bye = link.channel.sealer.seal("{\"type\":\"bye\"}");
+    let _ = link.w.write_all(format!("{bye}\n").as_bytes());
     let stalls = e_rtt
         .iter()
         .chain(&l_rtt)

@@ -2,9 +2,12 @@
 //! client, through the same [`Session`] as a TCP joystick, so the same
 //! rules hold (one driver, stale input stops the chair, switch-on
 //! inhibit, the seat released after stale input, bad frames answered with
-//! an `error` and closed). The upgrade request already showed the token
-//! (the page offers it as the subprotocol `cwa.token.TOKEN`), so its
-//! `hello` may leave it out. At most
+//! an `error` and closed). The upgrade request shows the token (the page
+//! offers it as the subprotocol `cwa.token.TOKEN`) and comes from the
+//! server's own origin; inside the WebSocket the page then makes the same
+//! handshake as a joystick (both ends prove the token over fresh nonces)
+//! and every later frame is sealed to the session, so that a relay between
+//! the page and the server cannot change a frame unnoticed. At most
 //! `max_watchers` pages at a time; the hello within 2 s; pinged every
 //! second.
 
@@ -14,7 +17,7 @@ use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{ConnectInfo, State};
 use axum::http::StatusCode;
 use axum::response::{IntoResponse, Response};
-use cwa_link::server::{Auth, Outcome, Session};
+use cwa_link::server::{Outcome, Session};
 use cwa_link::{ServerMsg, MAX_FRAME_BYTES};
 use cwa_runtime::live::monotonic_ns;
 use futures_util::StreamExt;
@@ -53,15 +56,14 @@ pub async fn link(
         .into_response()
 }
 
-async fn send(tx: &mut Tx, msg: &ServerMsg, st: &WebState) -> bool {
-    match serde_json::to_string(msg) {
-        Ok(t) => send_text(tx, t, &st.limits).await,
-        Err(_) => false,
-    }
+/// Sends `msg` as the session puts it on the wire (sealed once it has its
+/// key).
+async fn send(tx: &mut Tx, s: &mut Session, msg: &ServerMsg, st: &WebState) -> bool {
+    send_text(tx, s.wire(msg), &st.limits).await
 }
 
 async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
-    let mut s = Session::new(addr, Auth::Checked);
+    let mut s = Session::new(addr, st.trust.token.clone());
     let (mut tx, mut rx) = socket.split();
     let mut ping = tokio::time::interval(st.limits.ping_every);
     let mut pinger = Pinger::default();
@@ -72,7 +74,7 @@ async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
         let msg = tokio::select! {
             _ = tokio::time::sleep_until(hello_by), if !welcomed => {
                 let reason = format!("no hello within {:.0} s", st.limits.hello_within.as_secs_f64());
-                send(&mut tx, &ServerMsg::Refused { reason }, &st).await;
+                send(&mut tx, &mut s, &ServerMsg::Refused { reason }, &st).await;
                 break;
             }
             _ = ping.tick() => {
@@ -87,7 +89,7 @@ async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
                 }
                 if let Some(Outcome::Close(m)) = s.tick(monotonic_ns(), &st.shared, &st.driver, &st.link) {
                     if let Some(m) = m {
-                        send(&mut tx, &m, &st).await;
+                        send(&mut tx, &mut s, &m, &st).await;
                     }
                     break;
                 }
@@ -107,7 +109,7 @@ async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
                     let reason = format!(
                         "frame larger than {MAX_FRAME_BYTES} bytes (this one passed {MAX_WS_MESSAGE})"
                     );
-                    send(&mut tx, &ServerMsg::Error { reason }, &st).await;
+                    send(&mut tx, &mut s, &ServerMsg::Error { reason }, &st).await;
                     // The rest of the big message is still unread: closing
                     // at once would reset the connection and lose the
                     // reply. Say goodbye, and give it time to arrive.
@@ -124,7 +126,7 @@ async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
             Some(Ok(Message::Text(t))) => t,
             Some(Ok(Message::Binary(_))) => {
                 let reason = "the link takes text frames of JSON".to_string();
-                send(&mut tx, &ServerMsg::Error { reason }, &st).await;
+                send(&mut tx, &mut s, &ServerMsg::Error { reason }, &st).await;
                 break;
             }
             Some(Ok(Message::Pong(_))) => {
@@ -135,18 +137,18 @@ async fn session(socket: WebSocket, addr: SocketAddr, st: WebState) {
         };
         if text.len() > MAX_FRAME_BYTES {
             let reason = format!("frame larger than {MAX_FRAME_BYTES} bytes");
-            send(&mut tx, &ServerMsg::Error { reason }, &st).await;
+            send(&mut tx, &mut s, &ServerMsg::Error { reason }, &st).await;
             break;
         }
         match s.on_frame(text.as_bytes(), &st.shared, &st.driver, &st.link) {
             Outcome::Reply(m) => {
-                if !send(&mut tx, &m, &st).await {
+                if !send(&mut tx, &mut s, &m, &st).await {
                     break;
                 }
             }
             Outcome::Close(m) => {
                 if let Some(m) = m {
-                    send(&mut tx, &m, &st).await;
+                    send(&mut tx, &mut s, &m, &st).await;
                 }
                 break;
             }

@@ -1,43 +1,130 @@
 // The page as one more link client on /link (docs/PROTOCOL.md): the
-// link's rules hold for it unchanged. It sends what its inputs show,
+// link's rules hold for it unchanged. It makes the same handshake as a
+// joystick (both ends prove the run's token over fresh nonces) and seals
+// every later frame to the session, so that nothing between the page and
+// the server can change a frame unnoticed. It sends what its inputs show,
 // nothing else: the server counts the neutral frames, so a touch that
 // lands at neutral and drags at once passes the switch-on inhibit however
 // fast the drag follows.
 
 import { $, app } from './common.js';
-import { openSocket } from './api.js';
+import { openSocket, token } from './api.js';
 import { currentStick, nothingHeld } from './inputs.js';
 
 export const link = { ws: null, seq: 0, welcome: null, fx: 0, fy: 0, feedback: [0, 0] };
+
+const VERSION = 3;
+const enc = new TextEncoder();
+const hex = (buf) => Array.from(new Uint8Array(buf), (b) => b.toString(16).padStart(2, '0')).join('');
+const hmacKey = (raw) => crypto.subtle.importKey('raw', raw, { name: 'HMAC', hash: 'SHA-256' }, false, ['sign']);
+const tag = async (key, text) => hex(await crypto.subtle.sign('HMAC', key, enc.encode(text)));
 
 // After this long at neutral with no input held, the page gives the
 // driver's seat back (a joystick may then drive) and stops sending.
 const IDLE_RELEASE_MS = 2000;
 let neutralSince = 0;
 
+/**
+ * One link session over one WebSocket: the handshake, then the seal.
+ * Frames go out and come in strictly in order (each through a promise
+ * chain, since the browser's HMAC is asynchronous).
+ */
+class LinkSession {
+  constructor(ws) {
+    this.ws = ws;
+    this.nonce = hex(crypto.getRandomValues(new Uint8Array(16)));
+    this.key = null; // the session's key, after the challenge
+    this.out = 0; // the last frame number sent
+    this.last = 0; // the last frame number received
+    this.sending = Promise.resolve();
+    this.receiving = Promise.resolve();
+  }
+
+  async hello() {
+    this.tokenKey = await hmacKey(enc.encode(token));
+    this.ws.send(JSON.stringify({ type: 'hello', version: VERSION, role: 'drive-if-free', nonce: this.nonce, client: 'cwa-gui' }));
+  }
+
+  /** The server's challenge: its proof checked, ours sent, the key made. */
+  async challenge(m) {
+    const proof = await tag(this.tokenKey, 'cwa link v3 server\n' + this.nonce + '\n' + m.nonce);
+    if (proof !== m.proof) throw new Error('the server does not prove that it knows the run\'s token; nothing was sent to it');
+    const auth = await tag(this.tokenKey, 'cwa link v3 client\n' + m.nonce + '\n' + this.nonce);
+    const raw = await crypto.subtle.sign('HMAC', this.tokenKey, enc.encode('cwa link v3 session\n' + this.nonce + '\n' + m.nonce));
+    this.key = await hmacKey(raw);
+    this.ws.send(JSON.stringify({ type: 'auth', proof: auth }));
+  }
+
+  /** A frame from the server: the message, once its seal checks out. */
+  async open(text) {
+    if (!this.key || text.startsWith('{')) {
+      const m = JSON.parse(text);
+      if (m.type === 'challenge' && !this.key) await this.challenge(m);
+      else if (m.type !== 'refused' && m.type !== 'error') throw new Error('an unsealed ' + m.type + ' frame from the server');
+      return m;
+    }
+    const a = text.indexOf(' ');
+    const b = text.indexOf(' ', a + 1);
+    const n = Number(text.slice(0, a));
+    const json = text.slice(b + 1);
+    const want = await tag(this.key, 'cwa link v3 to-client\n' + n + '\n' + json);
+    if (a < 1 || b < 0 || !Number.isSafeInteger(n) || want !== text.slice(a + 1, b)) {
+      throw new Error('a frame from the server failed its check: it was changed on its way');
+    }
+    if (n <= this.last) throw new Error('a frame from the server came again or out of order');
+    this.last = n;
+    return JSON.parse(json);
+  }
+
+  /** Sends `msg` sealed, after every frame before it. */
+  send(msg) {
+    const json = JSON.stringify(msg);
+    this.sending = this.sending.then(async () => {
+      if (!this.key || this.ws.readyState !== 1) return;
+      const n = ++this.out;
+      const t = await tag(this.key, 'cwa link v3 to-server\n' + n + '\n' + json);
+      if (this.ws.readyState === 1) this.ws.send(n + ' ' + t + ' ' + json);
+    });
+    return this.sending;
+  }
+}
+
+let session = null;
+
+function onMessage(m) {
+  if (m.type === 'welcome') link.welcome = m;
+  else if (m.type === 'feedback') {
+    app.driving = m.driving;
+    link.feedback = [m.ffx, m.ffy];
+  } else if (m.type === 'error' || m.type === 'refused') {
+    $('drive-hint').textContent = 'link: ' + m.reason;
+  }
+}
+
 /** Opens the link (again a second after it closes). */
 export function connectLink() {
   if (app.noToken) return;
+  if (!window.crypto || !crypto.subtle) {
+    $('drive-hint').textContent = 'link: this browser offers no HMAC here (the page must be served by the printed address, on loopback or over https)';
+    return;
+  }
   const ws = openSocket('/link');
+  const s = new LinkSession(ws);
   link.ws = ws;
-  ws.onopen = () => {
-    // The upgrade showed the token; the hello over the WebSocket may
-    // leave it out.
-    ws.send(JSON.stringify({ type: 'hello', version: 2, role: 'drive-if-free', client: 'cwa-gui' }));
-  };
+  session = s;
+  ws.onopen = () => { s.hello(); };
   ws.onmessage = (ev) => {
-    const m = JSON.parse(ev.data);
-    if (m.type === 'welcome') link.welcome = m;
-    else if (m.type === 'feedback') {
-      app.driving = m.driving;
-      link.feedback = [m.ffx, m.ffy];
-    } else if (m.type === 'error' || m.type === 'refused') {
-      $('drive-hint').textContent = 'link: ' + m.reason;
-    }
+    s.receiving = s.receiving.then(() => s.open(ev.data)).then(onMessage).catch((e) => {
+      $('drive-hint').textContent = 'link: ' + e.message + '; connecting again';
+      ws.close();
+    });
   };
   ws.onclose = () => {
-    link.ws = null;
-    link.welcome = null;
+    if (link.ws === ws) {
+      link.ws = null;
+      link.welcome = null;
+      session = null;
+    }
     app.driving = false;
     setTimeout(connectLink, 1000);
   };
@@ -48,8 +135,9 @@ export function connectLink() {
 // driver's place and stops the chair.
 window.addEventListener('pagehide', () => {
   if (link.ws && link.ws.readyState === 1) {
-    link.ws.send(JSON.stringify({ type: 'bye' }));
-    link.ws.close();
+    const ws = link.ws;
+    if (session) session.send({ type: 'bye' }).finally(() => ws.close());
+    else ws.close();
   }
 });
 
@@ -58,7 +146,7 @@ window.addEventListener('pagehide', () => {
  * neutral with nothing held, the seat is given back and frames stop.
  */
 function sendFrame() {
-  if (!link.ws || link.ws.readyState !== 1 || !link.welcome || !app.engaged) return;
+  if (!link.ws || link.ws.readyState !== 1 || !link.welcome || !app.engaged || !session) return;
   const w = link.welcome;
   const [fx, fy] = currentStick(w.fx_max, w.fy_max);
   const now = performance.now();
@@ -68,12 +156,12 @@ function sendFrame() {
   else if (now - neutralSince > IDLE_RELEASE_MS) {
     app.engaged = false;
     neutralSince = 0;
-    link.ws.send(JSON.stringify({ type: 'release', seq: link.seq++ }));
+    session.send({ type: 'release', seq: link.seq++ });
     return;
   }
   link.fx = fx;
   link.fy = fy;
-  link.ws.send(JSON.stringify({ type: 'stick', seq: link.seq++, fx, fy }));
+  session.send({ type: 'stick', seq: link.seq++, fx, fy });
 }
 
 // Frames at 50 Hz once the user has touched an input; a page that has

@@ -12,6 +12,7 @@ use std::net::TcpStream;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
+use support::link::Link;
 use support::{authed, request, serve_with, state, Served};
 
 fn cwa() -> Command {
@@ -69,74 +70,6 @@ fn upgrade(addr: &str, path: &str, headers: &[(&str, &str)]) -> u16 {
     let mut line = String::new();
     BufReader::new(s).read_line(&mut line).unwrap();
     line.get(9..12).and_then(|c| c.parse().ok()).unwrap_or(0)
-}
-
-/// A link client speaking the protocol over TCP.
-struct Link {
-    w: TcpStream,
-    r: BufReader<TcpStream>,
-    seq: u64,
-}
-
-impl Link {
-    fn connect(addr: &str) -> Self {
-        let s = TcpStream::connect(addr).unwrap();
-        s.set_nodelay(true).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-        Self {
-            r: BufReader::new(s.try_clone().unwrap()),
-            w: s,
-            seq: 0,
-        }
-    }
-    /// The whole handshake as `role` with `token`: the server's last word.
-    fn shake(addr: &str, token: &str, role: &str) -> (Self, String) {
-        let mut c = Self::connect(addr);
-        let role: cwa_link::Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
-        let token = cwa_net::Token::parse(token, "test").unwrap();
-        let last = cwa_link::handshake::blocking_handshake(
-            &token,
-            role,
-            None,
-            |l| c.w.write_all(l.as_bytes()),
-            || {
-                let mut l = String::new();
-                c.r.read_line(&mut l)?;
-                Ok(l)
-            },
-        );
-        let said = match last {
-            Ok(m) => cwa_link::encode(&m),
-            Err(e) => format!("handshake failed: {e}"),
-        };
-        (c, said)
-    }
-    fn send(&mut self, l: &str) {
-        let _ = self.w.write_all(l.as_bytes());
-        let _ = self.w.write_all(b"\n");
-    }
-    fn line(&mut self) -> String {
-        let mut s = String::new();
-        let _ = self.r.read_line(&mut s);
-        s
-    }
-    fn stick(&mut self, fx: f64, fy: f64) -> String {
-        self.seq += 1;
-        let l = format!(
-            "{{\"type\":\"stick\",\"seq\":{},\"fx\":{fx},\"fy\":{fy}}}",
-            self.seq
-        );
-        self.send(&l);
-        self.line()
-    }
-    fn hold(&mut self, fx: f64, fy: f64, secs: f64) {
-        let t0 = Instant::now();
-        while t0.elapsed().as_secs_f64() < secs {
-            let r = self.stick(fx, fy);
-            assert!(r.contains("\"type\":\"feedback\""), "{r}");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
 }
 
 fn wait_state(srv: &Served, secs: f64, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
@@ -406,7 +339,7 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
     let before = state(&srv.http, &srv.token);
     // A hello without a nonce (no proof can be made): refused.
     let mut c = Link::connect(&srv.link);
-    c.send(r#"{"type":"hello","version":2,"role":"drive"}"#);
+    c.send(r#"{"type":"hello","version":3,"role":"drive"}"#);
     let reply = c.line();
     assert!(
         reply.contains("\"refused\"") && reply.contains("bad token"),
@@ -416,10 +349,13 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
     // Another token: the server's proof does not check out, and the
     // client sends nothing more; a forged answer is refused.
     let (_c, said) = Link::shake(&srv.link, &"f".repeat(64), "drive");
-    assert!(said.contains("does not know the run's token"), "{said}");
+    assert!(
+        said.contains("does not prove that it knows the run's token"),
+        "{said}"
+    );
     let mut c = Link::connect(&srv.link);
     c.send(
-        r#"{"type":"hello","version":2,"role":"drive","nonce":"0123456789abcdef0123456789abcdef"}"#,
+        r#"{"type":"hello","version":3,"role":"drive","nonce":"0123456789abcdef0123456789abcdef"}"#,
     );
     assert!(c.line().contains("\"challenge\""));
     c.send(&format!(
@@ -431,14 +367,19 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
         reply.contains("\"refused\"") && reply.contains("bad token"),
         "{reply}"
     );
-    // Version 1, whose hello had no proof: refused, saying so.
-    let mut c = Link::connect(&srv.link);
-    c.send(r#"{"type":"hello","version":1,"role":"drive"}"#);
-    let reply = c.line();
-    assert!(
-        reply.contains("version 1 is not supported") && reply.contains("speaks 2"),
-        "{reply}"
-    );
+    // Versions 1 (whose hello had no proof) and 2 (whose frames were not
+    // sealed): refused, saying so.
+    for v in [1, 2] {
+        let mut c = Link::connect(&srv.link);
+        c.send(&format!(
+            r#"{{"type":"hello","version":{v},"role":"drive","nonce":"0123456789abcdef0123456789abcdef"}}"#
+        ));
+        let reply = c.line();
+        assert!(
+            reply.contains(&format!("version {v} is not supported")) && reply.contains("speaks 3"),
+            "{reply}"
+        );
+    }
     // A stick without a hello: an error.
     let mut c = Link::connect(&srv.link);
     let r = c.stick(10.0, 0.0);
@@ -476,7 +417,7 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success() && err.contains("does not know the run's token"),
+        !o.status.success() && err.contains("does not prove that it knows the run's token"),
         "{err}"
     );
     let got = squatter.join().unwrap();
@@ -863,18 +804,11 @@ fn a_crafted_recording_is_refused_not_a_panic() {
 fn an_oversized_websocket_frame_gets_an_error_before_the_close() {
     let (srv, _d) = serve("big-frame", &[]);
     let mut ws = support::websocket(&srv.http, &srv.token, "/link");
-    ws.send(tungstenite::Message::Text(
-        r#"{"type":"hello","version":2,"role":"drive-if-free"}"#.into(),
-    ))
-    .unwrap();
-    // The first text message (a ping may come first on a loaded machine).
-    let welcome = loop {
-        match ws.read().unwrap() {
-            tungstenite::Message::Text(t) => break t,
-            _ => continue,
-        }
-    };
-    assert!(welcome.contains("welcome"), "{welcome}");
+    let (welcome, _) = support::link::ws_shake(&mut ws, &srv.token, "drive-if-free");
+    assert!(
+        matches!(welcome, cwa_link::ServerMsg::Welcome { .. }),
+        "{welcome:?}"
+    );
     let big = format!(
         "{{\"type\":\"stick\",\"seq\":1,\"fx\":0,\"fy\":0,\"pad\":\"{}\"}}",
         "x".repeat(70 * 1024)

@@ -2,12 +2,12 @@
 //! on a random loopback port round the real-time loop and the simulated
 //! chair, and a client speaking the protocol over TCP.
 
+use crate::support::link::Link;
 use cwa_link::server::{serve, Admission, Driver, ServerConfig};
 use cwa_runtime::live::{LiveConfig, LiveState, Shared};
 use cwa_sim::live::sim_loop;
 use cwa_sim::Scenario;
-use std::io::{BufRead, BufReader, Write};
-use std::net::TcpStream;
+use std::io::BufRead;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -111,66 +111,9 @@ impl Drop for Server {
     }
 }
 
-struct Client {
-    w: TcpStream,
-    r: BufReader<TcpStream>,
-    seq: u64,
-}
-
-impl Client {
-    fn connect(addr: &str, role: &str) -> (Self, String) {
-        let s = TcpStream::connect(addr).unwrap();
-        s.set_nodelay(true).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-        let mut c = Client {
-            r: BufReader::new(s.try_clone().unwrap()),
-            w: s,
-            seq: 0,
-        };
-        let role: cwa_link::Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
-        let token = cwa_net::Token::parse(TOKEN, "test").unwrap();
-        let last = cwa_link::handshake::blocking_handshake(
-            &token,
-            role,
-            None,
-            |l| c.w.write_all(l.as_bytes()),
-            || {
-                let mut l = String::new();
-                c.r.read_line(&mut l)?;
-                Ok(l)
-            },
-        )
-        .unwrap();
-        let reply = cwa_link::encode(&last);
-        (c, reply)
-    }
-    fn send(&mut self, line: &str) {
-        let _ = self.w.write_all(line.as_bytes());
-        let _ = self.w.write_all(b"\n");
-    }
-    fn line(&mut self) -> String {
-        let mut s = String::new();
-        let _ = self.r.read_line(&mut s);
-        s
-    }
-    fn stick(&mut self, fx: f64, fy: f64) -> String {
-        self.seq += 1;
-        let l = format!(
-            "{{\"type\":\"stick\",\"seq\":{},\"fx\":{fx},\"fy\":{fy}}}",
-            self.seq
-        );
-        self.send(&l);
-        self.line()
-    }
-    /// Sends the stick at 50 Hz for `secs`.
-    fn hold(&mut self, fx: f64, fy: f64, secs: f64) {
-        let t0 = Instant::now();
-        while t0.elapsed().as_secs_f64() < secs {
-            let r = self.stick(fx, fy);
-            assert!(r.contains("\"type\":\"feedback\""), "{r}");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
+/// A driver, watcher or page speaking the protocol with the test token.
+fn connect(addr: &str, role: &str) -> (Link, String) {
+    Link::shake(addr, TOKEN, role)
 }
 
 fn dist(a: &LiveState, b: &LiveState) -> f64 {
@@ -180,7 +123,7 @@ fn dist(a: &LiveState, b: &LiveState) -> f64 {
 #[test]
 fn stale_input_stops_the_chair_within_the_bound() {
     let srv = Server::start(CORRIDOR);
-    let (mut c, welcome) = Client::connect(&srv.addr, "drive");
+    let (mut c, welcome) = connect(&srv.addr, "drive");
     assert!(welcome.contains("\"type\":\"welcome\""), "{welcome}");
     c.hold(0.0, 0.0, 0.1);
     c.hold(10.0, 0.0, 2.5);
@@ -210,7 +153,7 @@ fn stale_input_stops_the_chair_within_the_bound() {
 #[test]
 fn neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
     let srv = Server::start(CORRIDOR);
-    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    let (mut c, _) = connect(&srv.addr, "drive");
     c.hold(0.0, 0.0, 0.1);
     c.hold(6.0, 0.0, 1.5);
     let before = srv.state();
@@ -245,7 +188,7 @@ fn neutral_stops_on_the_same_cycle_and_the_link_lost_stops_too() {
 #[test]
 fn switch_on_is_inhibited_until_neutral() {
     let srv = Server::start(CORRIDOR);
-    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    let (mut c, _) = connect(&srv.addr, "drive");
     c.hold(8.0, 0.0, 0.6);
     let s = srv.state();
     assert_eq!(s.safety.as_str(), "inhibited");
@@ -260,14 +203,14 @@ fn switch_on_is_inhibited_until_neutral() {
 #[test]
 fn one_driver_at_a_time_and_watchers_welcome() {
     let srv = Server::start(CORRIDOR);
-    let (mut a, w) = Client::connect(&srv.addr, "drive");
+    let (mut a, w) = connect(&srv.addr, "drive");
     assert!(w.contains("welcome"));
-    let (_b, refused) = Client::connect(&srv.addr, "drive");
+    let (_b, refused) = connect(&srv.addr, "drive");
     assert!(
         refused.contains("\"type\":\"refused\"") && refused.contains("another client drives"),
         "{refused}"
     );
-    let (mut watcher, w) = Client::connect(&srv.addr, "watch");
+    let (mut watcher, w) = connect(&srv.addr, "watch");
     assert!(w.contains("\"role\":\"watch\""), "{w}");
     watcher.send("{\"type\":\"ping\",\"seq\":1}");
     assert!(watcher.line().contains("\"type\":\"feedback\""));
@@ -288,11 +231,18 @@ fn bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
         vec![b'x'; 10 * 1024 * 1024],
     ];
     for frame in bad {
-        let (mut c, _) = Client::connect(&srv.addr, "drive");
+        let (mut c, _) = connect(&srv.addr, "drive");
         c.hold(0.0, 0.0, 0.1);
         c.hold(6.0, 0.0, 0.5);
-        let _ = c.w.write_all(&frame);
-        let _ = c.w.write_all(b"\n");
+        // Sealed as the session wants, so that the frame's own fault is
+        // what the server finds (the 10 MB one is refused at the bound).
+        let sealed = c
+            .channel
+            .as_mut()
+            .unwrap()
+            .sealer
+            .seal(&String::from_utf8_lossy(&frame));
+        c.send_raw(sealed.as_bytes());
         let reply = c.line();
         assert!(reply.contains("\"type\":\"error\""), "{reply}");
         // Disconnected: the next read sees the end.
@@ -303,7 +253,7 @@ fn bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
         let s = srv.wait(5.0, |s| s.command.v_mps == 0.0);
         assert_eq!(s.safety.as_str(), "no-client");
     }
-    let (_c, w) = Client::connect(&srv.addr, "drive");
+    let (_c, w) = connect(&srv.addr, "drive");
     assert!(w.contains("welcome"), "the server is still up: {w}");
 }
 
@@ -311,7 +261,7 @@ fn bad_frames_get_an_error_and_a_disconnect_and_the_server_stays_up() {
 fn the_danger_state_shows_in_the_state() {
     let lab = include_str!("../../../../examples/scenarios/08_obstacle_before_doorway.toml");
     let srv = Server::start(lab);
-    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    let (mut c, _) = connect(&srv.addr, "drive");
     c.hold(0.0, 0.0, 0.1);
     let t0 = Instant::now();
     let mut seen = false;
@@ -332,7 +282,7 @@ fn the_served_chair_stops_at_a_wall_it_is_driven_into() {
     );
     let f = Scenario::parse(&walled, "t", None).unwrap().footprint();
     let srv = Server::start(&walled);
-    let (mut c, _) = Client::connect(&srv.addr, "drive");
+    let (mut c, _) = connect(&srv.addr, "drive");
     c.hold(0.0, 0.0, 0.1);
     c.hold(10.0, 0.0, 6.0);
     let s = srv.state();

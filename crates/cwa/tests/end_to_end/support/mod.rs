@@ -3,6 +3,7 @@
 //! session, chromedriver, and a headless Chromium session.
 #![allow(dead_code)]
 
+pub mod link;
 pub mod proxy;
 
 use fantoccini::{Client, ClientBuilder};
