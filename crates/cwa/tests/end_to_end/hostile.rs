@@ -710,6 +710,41 @@ fn a_stale_gap_arms_the_inhibit_again() {
     );
 }
 
+/// The trickle of the finding: two frames 1 ms apart every 2.9 s, each
+/// pair fresh to the loop for a moment, the input stale the rest of the
+/// time. It kept the seat for 14.5 s; now the seat is released 3 s after
+/// the last fresh input, and another driver is welcomed.
+#[test]
+fn a_trickle_of_frame_pairs_does_not_keep_the_seat() {
+    let (srv, _d) = serve("trickle", &[]);
+    let (mut t, r) = Link::shake(&srv.link, &srv.token, "drive");
+    assert!(r.contains("welcome"), "{r}");
+    let start = Instant::now();
+    let mut released = None;
+    for _ in 0..6 {
+        for _ in 0..2 {
+            let r = t.stick(0.0, 0.0);
+            if !r.contains("\"feedback\"") {
+                released = Some((start.elapsed(), r));
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        if released.is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2900));
+    }
+    let (after, why) = released.expect("the trickle kept the seat");
+    assert!(why.contains("seat is released") || why.is_empty(), "{why}");
+    assert!(
+        after < Duration::from_secs(9),
+        "released only after {after:?}"
+    );
+    let (_d2, r) = Link::shake(&srv.link, &srv.token, "drive");
+    assert!(r.contains("welcome"), "another driver: {r}");
+}
+
 #[test]
 fn the_path_library_refuses_links_and_never_echoes_a_file() {
     let (srv, dir) = serve("library", &[]);
