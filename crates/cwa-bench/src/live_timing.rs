@@ -427,6 +427,10 @@ impl LinkClient {
     }
 }
 
+/// The goal for the link's round trip: its p99 at most this many times a
+/// bare TCP echo's, every frame sealed to its session (docs/BENCHMARKS.md).
+pub const LINK_RATIO_GOAL: f64 = 3.0;
+
 /// Stick to command, one way: the end of the first cycle that computed
 /// its command from frame `seq` (the bench shares the process with the
 /// loop and reads its state slot), on the monotonic clock, ns.
@@ -591,9 +595,10 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
         ] {
             say!("| {name} | {:.0} | {:.0} | {:.0} |", q.0, q.1, q.2);
         }
+        let ratio = l.link.1 / l.echo.1.max(1.0);
         say!(
-            "link p99 / echo p99 = {:.2}; round trips over 20 ms (Nagle stalls): {}",
-            l.link.1 / l.echo.1.max(1.0),
+            "link p99 / echo p99 = {ratio:.2} (goal ≤ {LINK_RATIO_GOAL}, every frame sealed: {}); round trips over 20 ms (Nagle stalls): {}",
+            if ratio <= LINK_RATIO_GOAL { "met" } else { "NOT met" },
             l.stalls
         );
     }
