@@ -2,22 +2,31 @@
 //! kept safe against whoever else can write into it:
 //!
 //! - names are 1–64 of `A–Z a–z 0–9 _ -` (no separators, no dots);
+//! - the folder is opened once, when the server starts (or when the first
+//!   save makes it), and every file is named relative to that descriptor
+//!   ([`cwa_folder::Folder`]): a folder renamed away and replaced by a
+//!   symbolic link afterwards still gets the saves, and nothing lands in
+//!   the link's target;
 //! - a symbolic link, as the folder or as a file, is refused, never
-//!   followed (files are opened with `O_NOFOLLOW`);
+//!   followed; so is a file with more than one name (a hard link, which
+//!   may be another name of a file outside the folder): it is neither
+//!   read, nor listed, nor copied into a backup, and a save over it is
+//!   refused with the file's name;
 //! - a save writes a temporary file with a random name created with
 //!   `O_EXCL` in the same folder, syncs it and renames it over the file
-//!   (the previous version kept as `NAME.toml.bak`, written the same way):
-//!   a planted file or link under a predictable name cannot be written
-//!   through;
+//!   (the previous version, a single-name regular file, kept as
+//!   `NAME.toml.bak`, written the same way): a planted file or link
+//!   under a predictable name cannot be written through;
 //! - an error never shows a file's content, nor the folder's absolute path
 //!   (clients see names only);
 //! - a quota: at most [`MAX_FILES`] files and [`MAX_BYTES`] bytes in the
 //!   folder, each file at most [`MAX_FILE_BYTES`].
 
+use cwa_folder::{Folder, FolderError};
 use cwa_path::{PathFile, PathFormat};
-use std::io::{Read, Write};
-use std::os::unix::fs::OpenOptionsExt;
+use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use thiserror::Error;
 
 /// Files the folder may hold.
@@ -27,6 +36,9 @@ pub const MAX_BYTES: u64 = 64 * 1024 * 1024;
 /// Bytes one path file may have (4 MiB: 10 000 control points take about
 /// 0.5 MB).
 pub const MAX_FILE_BYTES: u64 = 4 * 1024 * 1024;
+
+/// How errors name the folder (never by its absolute path).
+const LABEL: &str = "the path folder";
 
 /// Why a library request failed; every message names files by their names
 /// in the folder only.
@@ -43,6 +55,9 @@ pub enum LibraryError {
     /// A symbolic link where a file or the folder should be.
     #[error("{0} is a symbolic link: refused")]
     Symlink(String),
+    /// A file with more than one name (a hard link): the whole message.
+    #[error("{0}")]
+    Linked(String),
     /// Something that is not a regular file, or too large.
     #[error("{0}")]
     NotAFile(String),
@@ -64,6 +79,25 @@ pub enum LibraryError {
     Io(String),
 }
 
+impl From<FolderError> for LibraryError {
+    fn from(e: FolderError) -> Self {
+        match e {
+            FolderError::Symlink { what } => Self::Symlink(what),
+            FolderError::Linked { .. } => Self::Linked(e.to_string()),
+            FolderError::NotAFile { .. }
+            | FolderError::NotAFolder { .. }
+            | FolderError::TooLarge { .. }
+            | FolderError::BadName { .. } => Self::NotAFile(e.to_string()),
+            FolderError::NotFound { what } => Self::Io(format!(
+                "{what} is gone (removed since the server started?)"
+            )),
+            FolderError::Exists { .. } => Self::Io(e.to_string()),
+            // The kind only: the OS's message may hold a path.
+            FolderError::Io { what, source } => Self::Io(format!("{what}: {}", source.kind())),
+        }
+    }
+}
+
 /// Checks a path's name (see the module's docs).
 pub fn check_name(name: &str) -> Result<(), LibraryError> {
     let ok = !name.is_empty()
@@ -82,13 +116,6 @@ pub fn check_name(name: &str) -> Result<(), LibraryError> {
     }
 }
 
-fn io(what: &str, e: &std::io::Error) -> LibraryError {
-    if e.raw_os_error() == Some(libc::ELOOP) {
-        return LibraryError::Symlink(what.to_string());
-    }
-    LibraryError::Io(format!("{what}: {}", e.kind()))
-}
-
 /// 1-based line and column of byte `offset` in `text` (an offset inside
 /// a character counts from that character's start).
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -102,55 +129,93 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The folder as the library holds it.
+#[derive(Debug)]
+enum Held {
+    /// Open.
+    Open(Arc<Folder>),
+    /// Missing at the start: made by the first save.
+    Missing,
+    /// Refused at the start (a link, not a folder): every request says why.
+    Refused(LibraryError),
+}
+
 /// The library in one folder.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PathLibrary {
     dir: PathBuf,
+    held: Mutex<Held>,
+}
+
+/// Whether `meta` is a regular file with one name (not a link of either
+/// kind).
+fn single_file(meta: &std::fs::Metadata) -> bool {
+    meta.file_type().is_file() && meta.nlink() == 1
 }
 
 impl PathLibrary {
-    /// The library in `dir` (created on the first save).
+    /// The library in `dir`, opened now (made by the first save if it
+    /// does not exist yet; refused, on every request, if it is a link or
+    /// not a folder).
     pub fn new(dir: PathBuf) -> Self {
-        Self { dir }
+        let held = match Folder::open(&dir, LABEL) {
+            Ok(f) => Held::Open(Arc::new(f)),
+            Err(FolderError::NotFound { .. }) => Held::Missing,
+            Err(e) => Held::Refused(e.into()),
+        };
+        Self {
+            dir,
+            held: Mutex::new(held),
+        }
     }
 
-    /// The folder, refused if it is a symbolic link; `None` if it does not
-    /// exist yet.
-    fn folder(&self) -> Result<Option<&Path>, LibraryError> {
-        match std::fs::symlink_metadata(&self.dir) {
-            Ok(m) if m.file_type().is_symlink() => {
-                Err(LibraryError::Symlink("the path folder".into()))
+    /// The folder; `None` if it does not exist yet. With `make`, a missing
+    /// folder is made (and then held).
+    fn folder(&self, make: bool) -> Result<Option<Arc<Folder>>, LibraryError> {
+        let mut held = self
+            .held
+            .lock()
+            .map_err(|_| LibraryError::Io(format!("{LABEL}: an earlier request failed")))?;
+        match &*held {
+            Held::Open(f) => return Ok(Some(f.clone())),
+            Held::Refused(e) => return Err(e.clone()),
+            Held::Missing => {}
+        }
+        let opened = if make {
+            Folder::open_or_make(&self.dir, LABEL, 0o755)
+        } else {
+            Folder::open(&self.dir, LABEL)
+        };
+        match opened {
+            Ok(f) => {
+                let f = Arc::new(f);
+                *held = Held::Open(f.clone());
+                Ok(Some(f))
             }
-            Ok(m) if m.is_dir() => Ok(Some(&self.dir)),
-            Ok(_) => Err(LibraryError::NotAFile(
-                "the path folder is not a folder".into(),
-            )),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-            Err(e) => Err(io("the path folder", &e)),
+            Err(FolderError::NotFound { .. }) if !make => Ok(None),
+            Err(e) => Err(e.into()),
         }
     }
 
     /// The names of the path files (`NAME.toml` or `NAME.json` with a good
-    /// name; links and other entries left out), sorted.
+    /// name; links of either kind and other entries left out), sorted.
     pub fn list(&self) -> Result<Vec<String>, LibraryError> {
-        let Some(dir) = self.folder()? else {
+        let Some(dir) = self.folder(false)? else {
             return Ok(Vec::new());
         };
         let mut names = Vec::new();
-        for e in std::fs::read_dir(dir)
-            .map_err(|e| io("the path folder", &e))?
-            .flatten()
-        {
-            let regular = e.file_type().is_ok_and(|t| t.is_file());
-            let p = e.path();
+        for e in dir.entries()? {
+            let p = Path::new(&e.name);
             let is_path = p
                 .extension()
                 .and_then(|x| x.to_str())
                 .and_then(PathFormat::from_extension)
                 .is_some();
-            if let (true, true, Some(stem)) =
-                (regular, is_path, p.file_stem().and_then(|s| s.to_str()))
-            {
+            if let (true, true, Some(stem)) = (
+                single_file(&e.meta),
+                is_path,
+                p.file_stem().and_then(|s| s.to_str()),
+            ) {
                 if check_name(stem).is_ok() {
                     names.push(stem.to_string());
                 }
@@ -161,41 +226,10 @@ impl PathLibrary {
         Ok(names)
     }
 
-    /// Opens `file` (a name in the folder) for reading without following a
-    /// link, and reads it whole if it is a regular file within the bound.
-    fn read_bytes(&self, dir: &Path, file: &str) -> Result<Option<Vec<u8>>, LibraryError> {
-        let f = match std::fs::OpenOptions::new()
-            .read(true)
-            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-            .open(dir.join(file))
-        {
-            Ok(f) => f,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(io(file, &e)),
-        };
-        let meta = f.metadata().map_err(|e| io(file, &e))?;
-        if !meta.is_file() {
-            return Err(LibraryError::NotAFile(format!(
-                "{file} is not a regular file"
-            )));
-        }
-        if meta.len() > MAX_FILE_BYTES {
-            return Err(LibraryError::NotAFile(format!(
-                "{file} has {} bytes; a path file has at most {MAX_FILE_BYTES}",
-                meta.len()
-            )));
-        }
-        let mut bytes = Vec::new();
-        f.take(MAX_FILE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(|e| io(file, &e))?;
-        Ok(Some(bytes))
-    }
-
     /// Reads the path `name` (`NAME.toml`, else `NAME.json`).
     pub fn read(&self, name: &str) -> Result<PathFile, LibraryError> {
         check_name(name)?;
-        let Some(dir) = self.folder()? else {
+        let Some(dir) = self.folder(false)? else {
             return Err(LibraryError::NotFound(name.into()));
         };
         for format in [PathFormat::Toml, PathFormat::Json] {
@@ -204,55 +238,23 @@ impl PathLibrary {
                 PathFormat::Json => "json",
             };
             let file = format!("{name}.{ext}");
-            let Some(bytes) = self.read_bytes(dir, &file)? else {
+            let Some(bytes) = dir.read(&file, MAX_FILE_BYTES)? else {
                 continue;
             };
-            let text = String::from_utf8(bytes).map_err(|e| {
-                let (line, column) = line_col(
-                    &String::from_utf8_lossy(e.as_bytes()),
-                    e.utf8_error().valid_up_to(),
-                );
-                LibraryError::Invalid {
-                    file: file.clone(),
-                    line,
-                    column,
-                }
-            })?;
-            let invalid = |offset: usize| {
-                let (line, column) = line_col(&text, offset);
-                LibraryError::Invalid {
-                    file: file.clone(),
-                    line,
-                    column,
-                }
-            };
-            return match format {
-                PathFormat::Toml => toml::from_str::<PathFile>(&text)
-                    .map_err(|e| invalid(e.span().map_or(0, |s| s.start))),
-                PathFormat::Json => {
-                    serde_json::from_str::<PathFile>(&text).map_err(|e| LibraryError::Invalid {
-                        file: file.clone(),
-                        line: e.line(),
-                        column: e.column(),
-                    })
-                }
-            };
+            return parse(&file, format, bytes);
         }
         Err(LibraryError::NotFound(name.into()))
     }
 
     /// Files and bytes in the folder now, leaving out `except`.
-    fn usage(&self, dir: &Path, except: &[String]) -> Result<(usize, u64), LibraryError> {
+    fn usage(dir: &Folder, except: &[String]) -> Result<(usize, u64), LibraryError> {
         let (mut files, mut bytes) = (0usize, 0u64);
-        for e in std::fs::read_dir(dir)
-            .map_err(|e| io("the path folder", &e))?
-            .flatten()
-        {
-            if except.iter().any(|x| e.file_name() == x.as_str()) {
+        for e in dir.entries()? {
+            if except.contains(&e.name) {
                 continue;
             }
             files += 1;
-            bytes += e.metadata().map_or(0, |m| m.len());
+            bytes += e.meta.len();
         }
         Ok((files, bytes))
     }
@@ -261,27 +263,29 @@ impl PathLibrary {
     /// previous version, if any, is kept as `NAME.toml.bak`.
     pub fn save(&self, name: &str, text: &str) -> Result<(), LibraryError> {
         check_name(name)?;
-        if self.folder()?.is_none() {
-            std::fs::create_dir_all(&self.dir).map_err(|e| io("the path folder", &e))?;
-        }
-        let Some(dir) = self.folder()? else {
-            return Err(LibraryError::Io("the path folder could not be made".into()));
+        let Some(dir) = self.folder(true)? else {
+            return Err(LibraryError::Io(format!("{LABEL} could not be made")));
         };
         let file = format!("{name}.toml");
         let bak = format!("{file}.bak");
         for f in [&file, &bak] {
-            match std::fs::symlink_metadata(dir.join(f)) {
-                Ok(m) if m.file_type().is_symlink() => {
-                    return Err(LibraryError::Symlink(f.clone()))
+            match dir.entry(f)? {
+                Some(m) if m.file_type().is_symlink() => {
+                    return Err(LibraryError::Symlink(dir.what(f)))
                 }
-                Ok(m) if !m.is_file() => {
-                    return Err(LibraryError::NotAFile(format!("{f} is not a regular file")))
+                Some(m) if !m.is_file() => {
+                    return Err(LibraryError::NotAFile(format!(
+                        "{} is not a regular file",
+                        dir.what(f)
+                    )))
                 }
                 _ => {}
             }
         }
-        let old = self.read_bytes(dir, &file)?;
-        let (files, bytes) = self.usage(dir, &[file.clone(), bak.clone()])?;
+        // Read by descriptor: a link of either kind is refused here, so
+        // the backup only ever holds the folder's own file.
+        let old = dir.read(&file, MAX_FILE_BYTES)?;
+        let (files, bytes) = Self::usage(&dir, &[file.clone(), bak.clone()])?;
         let adding = text.len() as u64 + old.as_ref().map_or(0, |o| o.len() as u64);
         if text.len() as u64 > MAX_FILE_BYTES {
             return Err(LibraryError::Quota(format!(
@@ -296,27 +300,44 @@ impl PathLibrary {
             )));
         }
         if let Some(old) = old {
-            write_new_then_rename(dir, &bak, &old)?;
+            dir.write(&bak, &old, 0o644)?;
         }
-        write_new_then_rename(dir, &file, text.as_bytes())
+        dir.write(&file, text.as_bytes(), 0o644)?;
+        Ok(())
     }
 }
 
-/// Writes `bytes` to a fresh temporary file (random name, `O_EXCL`) in
-/// `dir`, syncs it, renames it to `file` and syncs the folder.
-fn write_new_then_rename(dir: &Path, file: &str, bytes: &[u8]) -> Result<(), LibraryError> {
-    let mut tmp = tempfile::Builder::new()
-        .prefix(&format!(".{file}."))
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| io(file, &e))?;
-    tmp.write_all(bytes)
-        .and_then(|()| tmp.as_file().sync_all())
-        .map_err(|e| io(file, &e))?;
-    tmp.persist(dir.join(file))
-        .map_err(|e| io(file, &e.error))?;
-    let _ = std::fs::File::open(dir).and_then(|d| d.sync_all());
-    Ok(())
+/// Parses the bytes of `file` as a path file of `format`; an error says
+/// where, never what the file holds.
+fn parse(file: &str, format: PathFormat, bytes: Vec<u8>) -> Result<PathFile, LibraryError> {
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let (line, column) = line_col(
+            &String::from_utf8_lossy(e.as_bytes()),
+            e.utf8_error().valid_up_to(),
+        );
+        LibraryError::Invalid {
+            file: file.to_string(),
+            line,
+            column,
+        }
+    })?;
+    match format {
+        PathFormat::Toml => toml::from_str::<PathFile>(&text).map_err(|e| {
+            let (line, column) = line_col(&text, e.span().map_or(0, |s| s.start));
+            LibraryError::Invalid {
+                file: file.to_string(),
+                line,
+                column,
+            }
+        }),
+        PathFormat::Json => {
+            serde_json::from_str::<PathFile>(&text).map_err(|e| LibraryError::Invalid {
+                file: file.to_string(),
+                line: e.line(),
+                column: e.column(),
+            })
+        }
+    }
 }
 
 #[cfg(test)]
@@ -349,7 +370,10 @@ mod tests {
         std::fs::write(&secret, "password = hunter2\n").unwrap();
         std::os::unix::fs::symlink(&secret, d.join("paths/leak.toml")).unwrap();
         let e = lib.read("leak").unwrap_err();
-        assert_eq!(e, LibraryError::Symlink("leak.toml".into()));
+        assert_eq!(
+            e,
+            LibraryError::Symlink("leak.toml in the path folder".into())
+        );
         assert!(!e.to_string().contains("hunter2"));
         assert!(!lib.list().unwrap().contains(&"leak".to_string()));
         // Saving over the link is refused, and the secret untouched.
@@ -369,6 +393,60 @@ mod tests {
             lib2.save("x", GOOD),
             Err(LibraryError::Symlink(_))
         ));
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn a_planted_hard_link_is_neither_read_nor_backed_up() {
+        let d = temp("hardlink");
+        let lib = PathLibrary::new(d.join("paths"));
+        lib.save("p1", GOOD).unwrap();
+        let secret = d.join("secret.toml");
+        let bytes = "control_points = [[0.0, 0.0], [9.0, 9.0]]\npassword = \"hunter2\"\n";
+        std::fs::write(&secret, bytes).unwrap();
+        // Planted under a new name, and over the name of a saved path.
+        std::fs::hard_link(&secret, d.join("paths/leak.toml")).unwrap();
+        std::fs::remove_file(d.join("paths/p1.toml")).unwrap();
+        std::fs::hard_link(&secret, d.join("paths/p1.toml")).unwrap();
+        for name in ["leak", "p1"] {
+            let e = lib.read(name).unwrap_err();
+            let text = e.to_string();
+            assert!(matches!(e, LibraryError::Linked(_)), "{text}");
+            assert!(
+                text.contains(&format!("{name}.toml in the path folder"))
+                    && text.contains("3 names"),
+                "{text}"
+            );
+            assert!(!text.contains("hunter2") && !text.contains(&d.display().to_string()));
+            let e = lib.save(name, GOOD).unwrap_err();
+            assert!(matches!(e, LibraryError::Linked(_)), "{e}");
+        }
+        assert_eq!(lib.list().unwrap(), Vec::<String>::new());
+        assert_eq!(std::fs::read_to_string(&secret).unwrap(), bytes);
+        assert!(!d.join("paths/leak.toml.bak").exists());
+        assert!(!d.join("paths/p1.toml.bak").exists());
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn a_folder_swapped_for_a_link_after_the_start_keeps_the_saves() {
+        let d = temp("swapped");
+        std::fs::create_dir_all(d.join("paths")).unwrap();
+        let lib = PathLibrary::new(d.join("paths"));
+        let elsewhere = d.join("elsewhere");
+        std::fs::create_dir_all(&elsewhere).unwrap();
+        std::fs::rename(d.join("paths"), d.join("moved")).unwrap();
+        std::os::unix::fs::symlink(&elsewhere, d.join("paths")).unwrap();
+        lib.save("p2", GOOD).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(d.join("moved/p2.toml")).unwrap(),
+            GOOD
+        );
+        assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+        assert_eq!(lib.list().unwrap(), vec!["p2".to_string()]);
+        // A server started now refuses the link.
+        let e = PathLibrary::new(d.join("paths")).list().unwrap_err();
+        assert!(matches!(e, LibraryError::Symlink(_)), "{e}");
         let _ = std::fs::remove_dir_all(d);
     }
 

@@ -25,7 +25,9 @@ fn library_error(e: LibraryError) -> Response {
         LibraryError::NotFound(_) => StatusCode::NOT_FOUND,
         LibraryError::Invalid { .. } => StatusCode::UNPROCESSABLE_ENTITY,
         LibraryError::Quota(_) => StatusCode::INSUFFICIENT_STORAGE,
-        LibraryError::Symlink(_) | LibraryError::NotAFile(_) => StatusCode::FORBIDDEN,
+        LibraryError::Symlink(_) | LibraryError::Linked(_) | LibraryError::NotAFile(_) => {
+            StatusCode::FORBIDDEN
+        }
         LibraryError::Io(_) => StatusCode::INTERNAL_SERVER_ERROR,
     };
     error(status, e.to_string(), None)
