@@ -107,16 +107,16 @@ impl Folder {
             Err(FolderError::NotFound { .. }) => {}
             other => return other,
         }
-        let (parent, name) = Self::parent_of(path, &label, true)?;
+        let (parent, name) = Self::parent_of(path, &format!("the folder holding {label}"), true)?;
         parent.make_folder(&name, label, mode)
     }
 
     /// The folder that holds `path` (opened, links followed; made first
-    /// with its parents when `make` is set) and `path`'s last component.
-    /// `label` names `path` in errors.
+    /// with its parents when `make` is set), named `parent_label` in
+    /// errors, and `path`'s last component.
     pub fn parent_of(
         path: &Path,
-        label: &str,
+        parent_label: &str,
         make: bool,
     ) -> Result<(Folder, String), FolderError> {
         let path = plain(path);
@@ -125,13 +125,13 @@ impl Folder {
             _ => None,
         }
         .ok_or_else(|| FolderError::BadName {
-            what: format!("{label} ({})", path.display()),
+            what: path.display().to_string(),
         })?;
         let parent = path
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or(Path::new("."));
-        let parent_label = format!("the folder holding {label}");
+        let parent_label = parent_label.to_string();
         if make {
             std::fs::create_dir_all(parent)
                 .map_err(|e| FolderError::io(parent_label.clone(), e))?;

@@ -25,6 +25,7 @@ pub mod bind;
 pub mod gate;
 pub mod host;
 pub mod limits;
+mod pem_files;
 pub mod stream;
 pub mod tls;
 pub mod token;

@@ -4,15 +4,15 @@
 //! run; and the client side, which trusts exactly one certificate, named
 //! by its SHA-256 fingerprint (pinning), whoever signed it.
 
-use crate::token::{check_private, hex};
+use crate::pem_files::{read_kept, read_named, CERT_FILE, KEY_FILE};
+use crate::token::{folder_error, hex};
 use crate::NetError;
+use cwa_folder::Folder;
 use rustls::client::danger::{HandshakeSignatureValid, ServerCertVerified, ServerCertVerifier};
 use rustls::pki_types::pem::PemObject;
 use rustls::pki_types::{CertificateDer, PrivateKeyDer, ServerName, UnixTime};
 use rustls::{DigitallySignedStruct, SignatureScheme};
-use std::io::Write;
-use std::os::unix::fs::{DirBuilderExt, OpenOptionsExt};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 /// The SHA-256 of a certificate's DER bytes, written `sha256:` and 64
@@ -76,29 +76,39 @@ pub struct TlsIdentity {
     fingerprint: Fingerprint,
 }
 
-/// The files of a self-signed identity kept in `dir`.
-fn kept_files(dir: &Path) -> (PathBuf, PathBuf) {
-    (dir.join("cert.pem"), dir.join("key.pem"))
-}
-
 impl TlsIdentity {
     /// Reads a PEM certificate chain (the server's first) and a PEM
     /// private key; the key's file must be private (mode 0600 or
-    /// stricter).
+    /// stricter) and have one name. Each file is opened once and checked
+    /// through that descriptor.
     pub fn load(cert: &Path, key: &Path) -> Result<Self, NetError> {
-        let certs: Vec<CertificateDer<'static>> = CertificateDer::pem_file_iter(cert)
-            .map_err(|e| NetError::Tls(format!("{}: {e}", cert.display())))?
+        let cert_pem = read_named(cert, false)?;
+        let key_pem = read_named(key, true)?;
+        Self::from_pem(
+            &cert_pem,
+            &cert.display().to_string(),
+            &key_pem,
+            &key.display().to_string(),
+        )
+    }
+
+    /// The identity of the PEM bytes `cert_pem` and `key_pem` (named
+    /// `cert_what` and `key_what` in errors).
+    fn from_pem(
+        cert_pem: &[u8],
+        cert_what: &str,
+        key_pem: &[u8],
+        key_what: &str,
+    ) -> Result<Self, NetError> {
+        let certs: Vec<CertificateDer<'static>> = CertificateDer::pem_slice_iter(cert_pem)
             .collect::<Result<_, _>>()
-            .map_err(|e| NetError::Tls(format!("{}: {e}", cert.display())))?;
-        let first = certs.first().ok_or_else(|| {
-            NetError::Tls(format!("{}: holds no PEM certificate", cert.display()))
-        })?;
+            .map_err(|e| NetError::Tls(format!("{cert_what}: {e}")))?;
+        let first = certs
+            .first()
+            .ok_or_else(|| NetError::Tls(format!("{cert_what}: holds no PEM certificate")))?;
         let fingerprint = Fingerprint::of(first.as_ref());
-        let meta =
-            std::fs::metadata(key).map_err(|e| NetError::Io(format!("{}: {e}", key.display())))?;
-        check_private(&meta, &key.display().to_string())?;
-        let key = PrivateKeyDer::from_pem_file(key)
-            .map_err(|e| NetError::Tls(format!("{}: {e}", key.display())))?;
+        let key = PrivateKeyDer::from_pem_slice(key_pem)
+            .map_err(|e| NetError::Tls(format!("{key_what}: {e}")))?;
         let id = Self {
             certs,
             key,
@@ -113,35 +123,44 @@ impl TlsIdentity {
     /// The self-signed identity kept in `dir` (`cert.pem`, `key.pem`),
     /// made there first when it is missing, for the names `names` (DNS
     /// names or IP addresses). Returns it and whether it was made now.
+    ///
+    /// The folder is opened once (a symbolic link refused) and must be
+    /// this user's and writable by it alone; the files are read and made
+    /// relative to it, each a regular file with one name, the key
+    /// private.
     pub fn self_signed_in(dir: &Path, names: &[String]) -> Result<(Self, bool), NetError> {
-        let (cert, key) = kept_files(dir);
-        if cert.exists() || key.exists() {
-            // A kept identity is trusted only in a folder that only we can
-            // change: else someone could swap the certificate.
-            let meta = std::fs::symlink_metadata(dir)
-                .map_err(|e| NetError::Io(format!("{}: {e}", dir.display())))?;
-            if !meta.is_dir() {
-                return Err(NetError::NotPrivate(format!(
-                    "{}: not a folder (a link?)",
-                    dir.display()
-                )));
-            }
-            check_unwritable_by_others(&meta, &dir.display().to_string())?;
-            return Ok((Self::load(&cert, &key)?, false));
+        let label = format!("the TLS folder {}", dir.display());
+        let folder = Folder::open_or_make(dir, label, 0o700).map_err(folder_error)?;
+        // A kept identity is trusted only in a folder that only we can
+        // change: else someone could swap the certificate.
+        let meta = folder.metadata().map_err(folder_error)?;
+        check_unwritable_by_others(&meta, &dir.display().to_string())?;
+        let kept = [CERT_FILE, KEY_FILE]
+            .iter()
+            .map(|f| folder.entry(f).map(|e| e.is_some()))
+            .collect::<Result<Vec<bool>, _>>()
+            .map_err(folder_error)?;
+        if kept.contains(&true) {
+            let cert = read_kept(&folder, CERT_FILE, false)?;
+            let key = read_kept(&folder, KEY_FILE, true)?;
+            let id = Self::from_pem(&cert, &folder.what(CERT_FILE), &key, &folder.what(KEY_FILE))?;
+            return Ok((id, false));
         }
-        if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)
-                .map_err(|e| NetError::Io(format!("{}: {e}", parent.display())))?;
-        }
-        std::fs::DirBuilder::new()
-            .mode(0o700)
-            .create(dir)
-            .map_err(|e| NetError::Io(format!("{}: {e}", dir.display())))?;
         let made = rcgen::generate_simple_self_signed(names.to_vec())
             .map_err(|e| NetError::Tls(format!("making a self-signed certificate: {e}")))?;
-        write_new(&key, made.key_pair.serialize_pem().as_bytes(), 0o600)?;
-        write_new(&cert, made.cert.pem().as_bytes(), 0o644)?;
-        Ok((Self::load(&cert, &key)?, true))
+        let key = made.key_pair.serialize_pem();
+        let cert = made.cert.pem();
+        folder
+            .write_new(KEY_FILE, key.as_bytes(), 0o600)
+            .and_then(|()| folder.write_new(CERT_FILE, cert.as_bytes(), 0o644))
+            .map_err(folder_error)?;
+        let id = Self::from_pem(
+            cert.as_bytes(),
+            &folder.what(CERT_FILE),
+            key.as_bytes(),
+            &folder.what(KEY_FILE),
+        )?;
+        Ok((id, true))
     }
 
     /// The certificate's fingerprint.
@@ -177,21 +196,6 @@ fn check_unwritable_by_others(meta: &std::fs::Metadata, what: &str) -> Result<()
         )));
     }
     Ok(())
-}
-
-/// Writes `bytes` to a new file `file` with `mode` (never over an
-/// existing one), synced.
-fn write_new(file: &Path, bytes: &[u8], mode: u32) -> Result<(), NetError> {
-    let mut f = std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .mode(mode)
-        .custom_flags(libc::O_NOFOLLOW)
-        .open(file)
-        .map_err(|e| NetError::Io(format!("{}: {e}", file.display())))?;
-    f.write_all(bytes)
-        .and_then(|()| f.sync_all())
-        .map_err(|e| NetError::Io(format!("{}: {e}", file.display())))
 }
 
 /// rustls's ring provider. rustls marks it deprecated because ring has no
@@ -364,6 +368,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("key.pem") && e.contains("0644"), "{e}");
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn a_kept_key_with_a_second_name_or_a_linked_folder_is_refused() {
+        let d = std::env::temp_dir().join(format!("cwa-net-tls-links-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        let tls = d.join("tls");
+        let names = vec!["localhost".to_string()];
+        let (a, _) = TlsIdentity::self_signed_in(&tls, &names).unwrap();
+        // The key with a second name outside the folder.
+        std::fs::hard_link(tls.join("key.pem"), d.join("key-copy.pem")).unwrap();
+        let e = TlsIdentity::self_signed_in(&tls, &names)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("key.pem in the TLS folder") && e.contains("2 names"),
+            "{e}"
+        );
+        let e = TlsIdentity::load(&tls.join("cert.pem"), &tls.join("key.pem"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("key.pem") && e.contains("2 names"), "{e}");
+        std::fs::remove_file(d.join("key-copy.pem")).unwrap();
+        let (b, made) = TlsIdentity::self_signed_in(&tls, &names).unwrap();
+        assert!(!made && a.fingerprint() == b.fingerprint());
+        // The folder a symbolic link: refused, nothing made in its target.
+        std::fs::rename(&tls, d.join("real")).unwrap();
+        std::os::unix::fs::symlink(d.join("real"), &tls).unwrap();
+        let e = TlsIdentity::self_signed_in(&tls, &names)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("symbolic link"), "{e}");
         let _ = std::fs::remove_dir_all(d);
     }
 }

@@ -13,8 +13,8 @@
 //! nothing from a joystick that connects to it.
 
 use crate::NetError;
-use std::io::Write;
-use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+use cwa_folder::{Folder, FolderError};
+use std::os::unix::fs::MetadataExt;
 use std::path::Path;
 use subtle::ConstantTimeEq;
 
@@ -69,17 +69,23 @@ impl Token {
 
     /// Reads the token of `file`, refusing a file that its group or
     /// others may read or write (mode 0600 or stricter is required), a
-    /// symbolic link, or a file that is not the current user's.
+    /// symbolic link, a file with more than one name (a hard link), or a
+    /// file that is not the current user's. The file is opened once, by
+    /// its folder's descriptor, and checked and read through that one
+    /// descriptor.
     pub fn read_file(file: &Path) -> Result<Self, NetError> {
+        let (folder, name) = token_folder(file)?;
+        Self::read_in(&folder, &name, file)
+    }
+
+    /// The token of `name` in `folder` (`file` as the person gave it, for
+    /// messages), as [`Token::read_file`] reads it.
+    fn read_in(folder: &Folder, name: &str, file: &Path) -> Result<Self, NetError> {
         let what = file.display().to_string();
-        let f = std::fs::OpenOptions::new()
-            .read(true)
-            .custom_flags(libc::O_NOFOLLOW)
-            .open(file)
-            .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
-        let meta = f
-            .metadata()
-            .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
+        let (f, meta) = folder
+            .open_file(name)
+            .map_err(folder_error)?
+            .ok_or_else(|| NetError::Io(format!("{what}: no such file")))?;
         check_private(&meta, &what)?;
         let mut text = String::new();
         use std::io::Read;
@@ -90,27 +96,24 @@ impl Token {
     }
 
     /// The token of `file`; when there is no such file, a fresh token is
-    /// written to it first (created with mode 0600, never over an existing
-    /// file), so that a joystick on the same machine can read it.
+    /// written to it first (atomically, with mode 0600, never over an
+    /// existing file), so that a joystick on the same machine can read it.
+    /// The file is read as [`Token::read_file`] reads it.
     pub fn read_or_create(file: &Path) -> Result<(Self, bool), NetError> {
-        match std::fs::symlink_metadata(file) {
-            Ok(_) => Ok((Self::read_file(file)?, false)),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+        let (folder, name) = token_folder(file)?;
+        match folder.entry(&name).map_err(folder_error)? {
+            Some(_) => Ok((Self::read_in(&folder, &name, file)?, false)),
+            None => {
                 let t = Self::generate()?;
-                let what = file.display().to_string();
-                let mut f = std::fs::OpenOptions::new()
-                    .write(true)
-                    .create_new(true)
-                    .mode(0o600)
-                    .custom_flags(libc::O_NOFOLLOW)
-                    .open(file)
-                    .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
-                f.write_all(format!("{}\n", t.0).as_bytes())
-                    .and_then(|()| f.sync_all())
-                    .map_err(|e| NetError::Io(format!("{what}: {e}")))?;
-                Ok((t, true))
+                match folder.write_new(&name, format!("{}\n", t.0).as_bytes(), 0o600) {
+                    Ok(()) => Ok((t, true)),
+                    // Made meanwhile by someone else: read it as any file.
+                    Err(FolderError::Exists { .. }) => {
+                        Ok((Self::read_in(&folder, &name, file)?, false))
+                    }
+                    Err(e) => Err(folder_error(e)),
+                }
             }
-            Err(e) => Err(NetError::Io(format!("{}: {e}", file.display()))),
         }
     }
 
@@ -192,6 +195,25 @@ fn unhex(s: &str) -> Option<Vec<u8>> {
     (0..s.len() / 2)
         .map(|i| u8::from_str_radix(s.get(2 * i..2 * i + 2)?, 16).ok())
         .collect()
+}
+
+/// The folder holding the token's `file`, opened, and the file's name in
+/// it.
+fn token_folder(file: &Path) -> Result<(Folder, String), NetError> {
+    let parent = match file.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(p) => p.display().to_string(),
+        None => "the current folder".to_string(),
+    };
+    Folder::parent_of(file, &parent, false).map_err(folder_error)
+}
+
+/// A folder's refusal as a trust error: a link of either kind, or a file
+/// that is not a regular one, is no place for a secret.
+pub(crate) fn folder_error(e: FolderError) -> NetError {
+    match e {
+        FolderError::Io { .. } | FolderError::NotFound { .. } => NetError::Io(e.to_string()),
+        _ => NetError::NotPrivate(e.to_string()),
+    }
 }
 
 /// Refuses a file that is not the current user's, or that its group or
@@ -310,6 +332,31 @@ mod tests {
         assert_eq!(mode, 0o600);
         let (again, created) = Token::read_or_create(&g).unwrap();
         assert!(!created && again == t);
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn a_token_file_with_a_second_name_is_refused() {
+        let d = temp("hardlink");
+        let f = d.join("token");
+        let (t, created) = Token::read_or_create(&f).unwrap();
+        assert!(created);
+        // Another name for the same file, elsewhere.
+        std::fs::hard_link(&f, d.join("copy")).unwrap();
+        for e in [
+            Token::read_file(&f).unwrap_err(),
+            Token::read_or_create(&f).unwrap_err(),
+        ] {
+            let text = e.to_string();
+            assert!(matches!(e, NetError::NotPrivate(_)), "{text}");
+            assert!(
+                text.contains("token in ") && text.contains("2 names"),
+                "{text}"
+            );
+            assert!(!text.contains(t.expose()), "{text}");
+        }
+        std::fs::remove_file(d.join("copy")).unwrap();
+        assert_eq!(Token::read_file(&f).unwrap(), t);
         let _ = std::fs::remove_dir_all(d);
     }
 }
