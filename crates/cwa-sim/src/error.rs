@@ -43,4 +43,8 @@ pub enum SimError {
         /// The cause.
         message: String,
     },
+    /// A folder or a file in it refused (a link, a second name) or not
+    /// written; the message names both.
+    #[error(transparent)]
+    Folder(#[from] cwa_folder::FolderError),
 }

@@ -1,7 +1,6 @@
 //! Atomic file output: nothing half-written is ever left under the final name.
 
 use crate::error::SimError;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// A new, empty temporary file beside `file` (same directory, so `rename`
@@ -42,20 +41,20 @@ pub fn temp_beside(file: &Path) -> Result<PathBuf, SimError> {
     temp_file_beside(file).map(|(_, p)| p)
 }
 
-/// Writes `bytes` to `file` atomically: a temporary file beside it
-/// ([`temp_file_beside`]), flushed and synced, then renamed over `file`
-/// ([`commit_temp`]).
+/// Writes `bytes` to `file` atomically: its folder is opened once and a
+/// fresh temporary file (`.NAME.tmp-XXXXXXXXXXXXXXXX`, `O_EXCL`, mode
+/// 0600) is made, filled, synced and renamed over `file` in that one
+/// descriptor ([`cwa_folder::Folder::write`]), so nothing planted at
+/// `file` or at a temporary name is written through, and the folder
+/// cannot be swapped between the two steps.
 pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SimError> {
-    let (mut f, tmp) = temp_file_beside(file)?;
-    if let Err(source) = f.write_all(bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(SimError::Io {
-            path: file.display().to_string(),
-            source,
-        });
-    }
-    drop(f);
-    commit_temp(&tmp, file)
+    let parent = file
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .map_or_else(|| ".".to_string(), |d| d.display().to_string());
+    let (folder, name) = cwa_folder::Folder::parent_of(file, &parent, false)?;
+    folder.write(&name, bytes, 0o600)?;
+    Ok(())
 }
 
 /// The one way every output reaches its name: the finished temporary file

@@ -24,7 +24,6 @@ pub use load::recorded_trail;
 pub use replay::{replay, replay_into, replay_rows, ReplayOutcome};
 
 use crate::error::SimError;
-use crate::files::commit_temp;
 use cwa_runtime::live::Record;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -95,32 +94,40 @@ pub(crate) fn bad_file(file: &Path) -> impl Fn(String) -> SimError + '_ {
 /// Records every [`Record`] from `records` into `file` until they end
 /// (the loop has stopped and dropped its [`cwa_runtime::live::RecordSender`]), then closes the file cleanly.
 /// Returns the number of cycles recorded.
+///
+/// The session's folder (`file`'s parent) is made if missing and opened
+/// once, before the first record (a symbolic link refused, see
+/// [`cwa_folder`]); the file is written under a fresh temporary name in
+/// that descriptor and renamed there when the records end, so a folder
+/// swapped for a link during the session never receives the recording.
 pub fn record(
     file: &Path,
     info: &SessionInfo,
     records: impl IntoIterator<Item = Record>,
 ) -> Result<u64, SimError> {
-    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    }
-    let (out, tmp) = crate::files::temp_file_beside(file)?;
-    let result = write_all(file, info, BufWriter::new(out), records);
-    match result {
-        Ok(n) => {
-            commit_temp(&tmp, file)?;
-            Ok(n)
-        }
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
+    let dir = file
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = file
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| bad_file(file)("not a file name".into()))?;
+    let folder = cwa_folder::Folder::open_or_make(
+        dir,
+        format!("the session folder {}", dir.display()),
+        0o755,
+    )?;
+    let tmp = folder.temp(name, 0o600)?;
+    let n = write_all(file, info, BufWriter::new(tmp.file()), records)?;
+    tmp.commit()?;
+    Ok(n)
 }
 
-fn write_all(
+fn write_all<W: std::io::Write + std::io::Seek>(
     file: &Path,
     info: &SessionInfo,
-    out: BufWriter<std::fs::File>,
+    out: BufWriter<W>,
     records: impl IntoIterator<Item = Record>,
 ) -> Result<u64, SimError> {
     let mut w = mcap::Writer::with_options(
@@ -190,4 +197,57 @@ pub fn default_session_dir(root: &Path) -> PathBuf {
         rem % 3600 / 60,
         rem % 60
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info() -> SessionInfo {
+        SessionInfo {
+            scenario_toml: String::new(),
+            scenario_dir: None,
+            rate_hz: 50.0,
+            stale_ms: 100.0,
+            external_base: false,
+        }
+    }
+
+    #[test]
+    fn a_session_folder_swapped_for_a_link_keeps_the_recording() {
+        let d = tempfile::tempdir().unwrap();
+        let session = d.path().join("sessions/20260101T000000Z");
+        let elsewhere = d.path().join("elsewhere");
+        std::fs::create_dir(&elsewhere).unwrap();
+        let file = session.join("session.mcap");
+        let (s, moved, e) = (session.clone(), d.path().join("moved"), elsewhere.clone());
+        // The swap happens while the session runs: after the folder was
+        // opened, before the recording is committed.
+        let mut swapped = false;
+        let records = std::iter::from_fn(move || {
+            if !swapped {
+                std::fs::rename(&s, &moved).unwrap();
+                std::os::unix::fs::symlink(&e, &s).unwrap();
+                swapped = true;
+            }
+            None
+        });
+        assert_eq!(record(&file, &info(), records).unwrap(), 0);
+        let kept = d.path().join("moved/session.mcap");
+        assert!(std::fs::metadata(&kept).unwrap().len() > 0);
+        assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+        assert_eq!(
+            std::fs::read_dir(d.path().join("moved")).unwrap().count(),
+            1
+        );
+        // A session folder that is a link at the start is refused.
+        let e = record(&file, &info(), std::iter::empty())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("symbolic link") && e.contains("session folder"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0);
+    }
 }
