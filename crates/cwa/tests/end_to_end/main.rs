@@ -1,9 +1,11 @@
 //! The `cwa` binary's end-to-end tests in one test binary (one link of
 //! the dependencies they share): the command line (`cli`), the GUI in a
-//! real browser (`gui`), attacks on every way in (`hostile`), the served
-//! chair (`live`) and the ROS 2 node (`ros2`). Each spawns `cwa` itself.
+//! real browser (`gui`), attacks on every way in (`hostile`), the files a
+//! session keeps against planted links (`files`), the served chair
+//! (`live`) and the ROS 2 node (`ros2`). Each spawns `cwa` itself.
 
 mod cli;
+mod files;
 mod gui;
 mod hostile;
 mod live;
