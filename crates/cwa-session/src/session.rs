@@ -250,6 +250,8 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
         cwa_sim::recording::default_session_dir(std::path::Path::new("out/sessions"))
     });
     let record_file = record_dir.join("session.mcap");
+    // Held from the start: a link here is refused before anyone connects.
+    let record_folder = cwa_sim::recording::session_folder(&record_dir)?;
     let info = cwa_sim::recording::SessionInfo {
         scenario_toml: text,
         scenario_dir: dir.map(|d| std::fs::canonicalize(&d).unwrap_or(d)),
@@ -288,7 +290,7 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
         let file = record_file.clone();
         std::thread::Builder::new()
             .name("cwa-recorder".into())
-            .spawn(move || cwa_sim::recording::record(&file, &info, rec_rx))
+            .spawn(move || cwa_sim::recording::record_in(&record_folder, &file, &info, rec_rx))
             .map_err(SessionError::io("starting the recorder"))?
     };
     let parts = Parts {

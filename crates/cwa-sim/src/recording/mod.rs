@@ -91,15 +91,21 @@ pub(crate) fn bad_file(file: &Path) -> impl Fn(String) -> SimError + '_ {
     }
 }
 
+/// The session's folder `dir`, made if missing and opened (a symbolic
+/// link refused, see [`cwa_folder`]), to record into with [`record_in`].
+/// Opened as the session starts, before anyone can connect.
+pub fn session_folder(dir: &Path) -> Result<cwa_folder::Folder, SimError> {
+    Ok(cwa_folder::Folder::open_or_make(
+        dir,
+        format!("the session folder {}", dir.display()),
+        0o755,
+    )?)
+}
+
 /// Records every [`Record`] from `records` into `file` until they end
 /// (the loop has stopped and dropped its [`cwa_runtime::live::RecordSender`]), then closes the file cleanly.
-/// Returns the number of cycles recorded.
-///
-/// The session's folder (`file`'s parent) is made if missing and opened
-/// once, before the first record (a symbolic link refused, see
-/// [`cwa_folder`]); the file is written under a fresh temporary name in
-/// that descriptor and renamed there when the records end, so a folder
-/// swapped for a link during the session never receives the recording.
+/// Returns the number of cycles recorded. `file`'s folder is opened
+/// first ([`session_folder`]); see [`record_in`].
 pub fn record(
     file: &Path,
     info: &SessionInfo,
@@ -109,15 +115,24 @@ pub fn record(
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    record_in(&session_folder(dir)?, file, info, records)
+}
+
+/// [`record`] into the folder `folder`, opened before: the file (named
+/// by `file`'s last component; `file` names it in errors) is written
+/// under a fresh temporary name in that descriptor and renamed there when
+/// the records end, so a folder swapped for a link during the session
+/// never receives the recording.
+pub fn record_in(
+    folder: &cwa_folder::Folder,
+    file: &Path,
+    info: &SessionInfo,
+    records: impl IntoIterator<Item = Record>,
+) -> Result<u64, SimError> {
     let name = file
         .file_name()
         .and_then(|n| n.to_str())
         .ok_or_else(|| bad_file(file)("not a file name".into()))?;
-    let folder = cwa_folder::Folder::open_or_make(
-        dir,
-        format!("the session folder {}", dir.display()),
-        0o755,
-    )?;
     let tmp = folder.temp(name, 0o600)?;
     let n = write_all(file, info, BufWriter::new(tmp.file()), records)?;
     tmp.commit()?;

@@ -180,6 +180,26 @@ fn a_session_folder_swapped_for_a_link_during_the_session_gets_no_recording() {
     // The recording is whole: it replays.
     let o = cwa().arg("replay").arg(&kept).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A session folder that is a link at the start: refused before the
+    // servers start, naming it.
+    let o = cwa()
+        .args(["serve", "--duration-s", "5", "--http", "127.0.0.1:0"])
+        .args(["--link", "127.0.0.1:0", "--paths"])
+        .arg(dir.join("paths"))
+        .arg("--record")
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("the session folder") && err.contains("symbolic link"),
+        "{err}"
+    );
+    assert!(
+        !String::from_utf8_lossy(&o.stdout).contains("open http"),
+        "not served"
+    );
+    assert!(std::fs::read_dir(&elsewhere).unwrap().next().is_none());
 }
 
 #[test]
