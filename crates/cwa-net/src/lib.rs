@@ -28,6 +28,7 @@ pub mod frame_mac;
 pub mod gate;
 pub mod host;
 pub mod limits;
+mod pem_files;
 pub mod stream;
 pub mod tls;
 pub mod token;
