@@ -7,15 +7,26 @@ use std::net::{SocketAddr, ToSocketAddrs};
 /// Resolves the address `spec` of the flag `flag` (`HOST:PORT`; a name
 /// such as `localhost` is looked up) and applies the loopback rule: every
 /// address it names must be loopback (127.0.0.0/8 or ::1) unless `remote`
-/// is set. Returns the first address.
+/// is set. Returns the first address ([`crate::listen()`] binds them all,
+/// with both loopbacks).
 pub fn resolve_bind(flag: &str, spec: &str, remote: bool) -> Result<SocketAddr, NetError> {
+    let addrs = resolve_all(flag, spec, remote)?;
+    addrs
+        .first()
+        .copied()
+        .ok_or_else(|| NetError::Bind(format!("{flag} {spec}: names no address")))
+}
+
+/// Every address `spec` names (at least one), under the loopback rule of
+/// [`resolve_bind`].
+pub fn resolve_all(flag: &str, spec: &str, remote: bool) -> Result<Vec<SocketAddr>, NetError> {
     let addrs: Vec<SocketAddr> = spec
         .to_socket_addrs()
         .map_err(|e| NetError::Bind(format!("{flag} {spec}: {e} (expected HOST:PORT)")))?
         .collect();
-    let first = *addrs
-        .first()
-        .ok_or_else(|| NetError::Bind(format!("{flag} {spec}: names no address")))?;
+    if addrs.is_empty() {
+        return Err(NetError::Bind(format!("{flag} {spec}: names no address")));
+    }
     if !remote {
         if let Some(a) = addrs.iter().find(|a| !a.ip().is_loopback()) {
             return Err(NetError::Bind(format!(
@@ -26,7 +37,7 @@ pub fn resolve_bind(flag: &str, spec: &str, remote: bool) -> Result<SocketAddr, 
             )));
         }
     }
-    Ok(first)
+    Ok(addrs)
 }
 
 #[cfg(test)]
