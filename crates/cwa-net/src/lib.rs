@@ -15,7 +15,13 @@
 //! - [`limits`]: open-file limits, accept back-off, TCP keepalive;
 //! - [`stream`]: plain and TLS connections as one stream type;
 //! - [`accept`]: taking connections with back-off, and refusing them at
-//!   once with a last word that reaches the client.
+//!   once with a last word that reaches the client;
+//! - [`listen`](mod@listen): both loopbacks held on a port, with a listen queue
+//!   sized for a flood;
+//! - [`sources`]: per-source caps and rates of TLS handshakes;
+//! - [`intake`]: accepting, shedding and handshaking on a thread of its
+//!   own, away from the driver's runtime ([`movable`]: a stream moved
+//!   between runtimes).
 //!
 //! The threat model is in `docs/SECURITY.md`.
 #![warn(missing_docs)]
@@ -24,17 +30,25 @@ pub mod accept;
 pub mod bind;
 pub mod gate;
 pub mod host;
+pub mod intake;
 pub mod limits;
+pub mod listen;
+pub mod movable;
+pub mod sources;
 pub mod stream;
 pub mod tls;
 pub mod token;
 
 pub use accept::{next_connection, refuse};
-pub use bind::resolve_bind;
+pub use bind::{resolve_all, resolve_bind};
 pub use gate::{Cap, CapGuard, Full, Gate, Pass, Ticket};
 pub use host::HostRule;
+pub use intake::{Arrival, Intake, IntakeRules};
 pub use limits::{raise_nofile_limit, tune_stream, AcceptBackoff};
-pub use stream::{connect, Acceptor, ClientConn, Conn, ServerConn};
+pub use listen::{listen, BACKLOG};
+pub use movable::MovableTcp;
+pub use sources::{SourceRules, Sources};
+pub use stream::{connect, Acceptor, ClientConn, Conn, Detached, ServerConn};
 pub use tls::{pinned_client_config, server_name, ClientTls, Fingerprint, TlsIdentity};
 pub use token::{nonce, Side, Token};
 

@@ -1,6 +1,7 @@
 //! A TCP connection, plain or inside TLS, as one stream type, so that the
 //! link and the web servers (and the joystick) carry both the same way.
 
+use crate::movable::MovableTcp;
 use std::pin::Pin;
 use std::sync::Arc;
 use std::task::{Context, Poll};
@@ -17,8 +18,47 @@ pub enum Conn<T> {
     Tls(Box<T>),
 }
 
-/// A server's side of a connection.
-pub type ServerConn = Conn<tokio_rustls::server::TlsStream<TcpStream>>;
+/// A server's side of a connection (its TCP stream can move between
+/// runtimes: [`ServerConn::detach`]).
+pub type ServerConn = Conn<tokio_rustls::server::TlsStream<MovableTcp>>;
+
+/// A server's connection taken off the runtime that accepted it, to be
+/// [attached](Detached::attach) on the one that serves it.
+#[derive(Debug)]
+pub enum Detached {
+    /// Plain TCP.
+    Plain(std::net::TcpStream),
+    /// TLS over TCP, its handshake done.
+    Tls(Box<tokio_rustls::server::TlsStream<MovableTcp>>),
+}
+
+impl ServerConn {
+    /// Takes the connection off the current runtime's I/O driver (what is
+    /// buffered, in the kernel or in TLS, stays).
+    pub fn detach(self) -> std::io::Result<Detached> {
+        match self {
+            Conn::Plain(t) => Ok(Detached::Plain(t.into_std()?)),
+            Conn::Tls(mut s) => {
+                s.get_mut().0.park()?;
+                Ok(Detached::Tls(s))
+            }
+        }
+    }
+}
+
+impl Detached {
+    /// The connection on the current runtime (call it inside the runtime
+    /// that serves it).
+    pub fn attach(self) -> std::io::Result<ServerConn> {
+        match self {
+            Detached::Plain(t) => Ok(Conn::Plain(TcpStream::from_std(t)?)),
+            Detached::Tls(mut s) => {
+                s.get_mut().0.attach()?;
+                Ok(Conn::Tls(s))
+            }
+        }
+    }
+}
 
 /// A client's side of a connection.
 pub type ClientConn = Conn<tokio_rustls::client::TlsStream<TcpStream>>;
@@ -98,7 +138,7 @@ impl Acceptor {
     pub async fn accept(&self, tcp: TcpStream) -> std::io::Result<ServerConn> {
         match &self.0 {
             None => Ok(Conn::Plain(tcp)),
-            Some(a) => Ok(Conn::Tls(Box::new(a.accept(tcp).await?))),
+            Some(a) => Ok(Conn::Tls(Box::new(a.accept(MovableTcp::live(tcp)).await?))),
         }
     }
 }
