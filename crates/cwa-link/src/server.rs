@@ -1,6 +1,7 @@
 //! The link's TCP server (tokio): admission under a cap, the handshake
 //! within an absolute deadline, TLS when serving remote clients, and each
-//! client's [`Session`]. It writes the driver's stick into the loop's
+//! client's [`Session`]; connections are accepted and handshaken on an
+//! intake thread of their own ([`cwa_net::intake`]). It writes the driver's stick into the loop's
 //! input slot and reads the loop's state slot, both lock-free: it never
 //! blocks the control loop, and it runs on a thread and runtime of its own
 //! so that the web side's load cannot delay the driver's frames.
@@ -8,13 +9,12 @@
 use crate::framing::Framer;
 use crate::protocol::{encode, ServerMsg};
 pub use crate::session::{feedback, Auth, Driver, Outcome, ServerConfig, Session, HELLO_WITHIN};
-use cwa_net::{AcceptBackoff, Acceptor, Gate, Pass, ServerConn, Token};
+use cwa_net::{Acceptor, Gate, Pass, ServerConn, Token};
 use cwa_runtime::live::{monotonic_ns, Shared};
-use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::io::{AsyncReadExt, AsyncWrite, AsyncWriteExt};
-use tokio::net::{TcpListener, TcpStream};
+use tokio::net::TcpListener;
 
 use tokio::time::Instant;
 
@@ -54,8 +54,8 @@ impl Admission {
     }
 }
 
-/// Accepts clients on `listener` until the loop's stop flag is set.
-/// Accept errors (descriptors run out) are backed off, never spun on.
+/// Accepts clients on `listener` until the loop's stop flag is set (see
+/// [`serve_on`]).
 pub async fn serve(
     listener: TcpListener,
     shared: Arc<Shared>,
@@ -63,31 +63,76 @@ pub async fn serve(
     config: ServerConfig,
     admission: Admission,
 ) {
-    let mut backoff = AcceptBackoff::default();
-    while let Some((stream, addr)) =
-        cwa_net::next_connection(&listener, &mut backoff, &shared.stop).await
-    {
-        match admission.gate.admit() {
-            Ok(pass) => {
-                let (shared, driver, admission) =
-                    (shared.clone(), driver.clone(), admission.clone());
-                tokio::spawn(async move {
-                    let _ = client(stream, addr, pass, shared, driver, config, admission).await;
-                });
-            }
-            // Every place is held by a welcomed client: refused at once,
-            // before any work (no TLS handshake: a TLS client is only
-            // closed).
-            Err(full) if !admission.acceptor.is_tls() => {
-                let reason = format!("server full: {} link clients are connected", full.max);
-                let line = encode(&ServerMsg::Refused { reason });
-                tokio::spawn(async move { cwa_net::refuse(stream, line.as_bytes()).await });
-            }
-            Err(_) => drop(stream),
+    match listener.into_std() {
+        Ok(l) => serve_on(vec![l], shared, driver, config, admission).await,
+        Err(e) => eprintln!("error: the link server could not start: {e}"),
+    }
+}
+
+/// The intake's rules of the link: the TLS handshake (or the first byte)
+/// within the hello deadline, the server's last words for a full server
+/// and a silent client.
+fn intake_rules(admission: &Admission) -> cwa_net::IntakeRules {
+    let full = format!(
+        "server full: {} link clients are connected",
+        admission.gate.max()
+    );
+    let silent = format!(
+        "no hello within {:.0} s",
+        admission.hello_within.as_secs_f64()
+    );
+    cwa_net::IntakeRules {
+        thread: "cwa-link-intake".into(),
+        acceptor: admission.acceptor.clone(),
+        gate: admission.gate.clone(),
+        ready_within: admission.hello_within,
+        sources: cwa_net::SourceRules::default(),
+        full_reply: Some(encode(&ServerMsg::Refused { reason: full }).into_bytes()),
+        silent_reply: Some(encode(&ServerMsg::Refused { reason: silent }).into_bytes()),
+        nice: 10,
+    }
+}
+
+/// Serves clients from `listeners` (non-blocking, e.g. both loopbacks of
+/// [`cwa_net::listen()`]) until the loop's stop flag is set.
+///
+/// Connections are accepted, admitted through the gate and TLS-handshaken
+/// by the intake, on a thread of its own at a lower priority
+/// ([`cwa_net::intake`]): a flood of strangers, their handshakes
+/// included, spends its CPU there, never on this runtime, which serves
+/// the sessions only.
+pub async fn serve_on(
+    listeners: Vec<std::net::TcpListener>,
+    shared: Arc<Shared>,
+    driver: Arc<Driver>,
+    config: ServerConfig,
+    admission: Admission,
+) {
+    let mut intake = match cwa_net::Intake::spawn(listeners, intake_rules(&admission)) {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("error: the link server's intake could not start: {e}");
+            return;
         }
-        // A burst of connections (a flood) is taken one at a time between
-        // the sessions' frames, never as one long run ahead of them.
-        tokio::task::yield_now().await;
+    };
+    let mut stop_check = tokio::time::interval(Duration::from_millis(50));
+    loop {
+        let arrival = tokio::select! {
+            a = intake.next() => match a {
+                Some(a) => a,
+                None => return,
+            },
+            _ = stop_check.tick() => {
+                if shared.stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    return;
+                }
+                continue;
+            }
+        };
+        let (shared, driver, admission) = (shared.clone(), driver.clone(), admission.clone());
+        tokio::spawn(async move {
+            let _ = client(arrival, shared, driver, config, admission).await;
+        });
     }
 }
 
@@ -114,28 +159,24 @@ async fn send<S: AsyncWrite + Unpin>(
 /// How often a session checks its driver's silence.
 pub const TICK: Duration = Duration::from_millis(250);
 
-/// One TCP client: admitted, handshaken within the deadline, then lines
-/// in through its [`Session`], replies out.
+/// One client, made ready by the intake (admitted, TLS-handshaken):
+/// lines in through its [`Session`], replies out, its hello within the
+/// deadline counted from the accept.
 async fn client(
-    stream: TcpStream,
-    addr: SocketAddr,
-    mut pass: Pass,
+    arrival: cwa_net::Arrival,
     shared: Arc<Shared>,
     driver: Arc<Driver>,
     config: ServerConfig,
     admission: Admission,
 ) -> std::io::Result<()> {
-    let hello_by = Instant::now() + admission.hello_within;
-    cwa_net::tune_stream(&stream)?;
-    // The TLS handshake is the stranger's work too: within the deadline,
-    // and given up as soon as the connection is pushed out.
-    let mut conn: ServerConn = tokio::select! {
-        _ = pass.evicted() => return Ok(()),
-        c = tokio::time::timeout_at(hello_by, admission.acceptor.accept(stream)) => match c {
-            Ok(Ok(c)) => c,
-            _ => return Ok(()),
-        },
-    };
+    let cwa_net::Arrival {
+        conn,
+        addr,
+        mut pass,
+        accepted,
+    } = arrival;
+    let hello_by = Instant::from_std(accepted) + admission.hello_within;
+    let mut conn: ServerConn = conn.attach()?;
     let mut session = Session::new(addr, Auth::Token(admission.token.clone()));
     let result = run(
         &mut conn,

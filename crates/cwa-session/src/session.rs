@@ -4,7 +4,7 @@
 //! rest and the recording closed.
 
 use crate::{say, SessionError, Trust};
-use cwa_link::server::{serve as link_serve, Admission, Driver, ServerConfig};
+use cwa_link::server::{serve_on as link_serve, Admission, Driver, ServerConfig};
 use cwa_runtime::live::{
     lock_memory, queue, try_realtime, LiveConfig, LoopOutcome, Record, RecordReceiver,
     RecordSender, Request, Shared,
@@ -150,12 +150,14 @@ pub fn run_session(
         }
     };
     let remote = trust.tls.is_some();
-    let link_addr = o
+    // Both loopbacks held (a squatter on either refuses the start), each
+    // with a listen queue sized for a flood.
+    let link_listeners = o
         .link
         .as_ref()
-        .map(|l| cwa_net::resolve_bind("--link", l, remote))
+        .map(|l| cwa_net::listen("--link", l, remote))
         .transpose()?;
-    let http_addr = cwa_net::resolve_bind("--http", &o.http, remote)?;
+    let http_listeners = cwa_net::listen("--http", &o.http, remote)?;
     if let Some(d) = o.duration_s {
         if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
             return Err(SessionError::flag(
@@ -180,22 +182,13 @@ pub fn run_session(
         .build()
         .map_err(SessionError::io("the session's runtime"))?;
     rt.block_on(async {
-        let listener = match (link_addr, &o.link) {
-            (Some(a), Some(l)) => Some(
-                std::net::TcpListener::bind(a).map_err(SessionError::io(format!("--link {l}")))?,
-            ),
-            _ => None,
-        };
-        let http = tokio::net::TcpListener::bind(http_addr)
-            .await
-            .map_err(SessionError::io(format!("--http {}", o.http)))?;
         let worker = spawn_worker(worker)?;
         wait_first_state(&parts.shared, &worker).await?;
-        let link_thread = match listener {
-            Some(l) => Some(announce_link(l, &parts, server_config, admission)?),
+        let link_thread = match link_listeners {
+            Some(ls) => Some(announce_link(ls, &parts, server_config, admission)?),
             None => None,
         };
-        let web = serve_web(o, trust, &parts, http, server_config, nofile).await?;
+        let web = serve_web(o, trust, &parts, http_listeners, server_config, nofile)?;
         let end = wait_end(o, &parts).await?;
         parts.shared.stop.store(true, Ordering::Relaxed);
         let outcome = tokio::task::spawn_blocking(move || worker.join())
@@ -369,48 +362,39 @@ async fn wait_first_state(
     Ok(())
 }
 
-/// The listener on `[::1]` at `http_addr`'s port when `http_addr` is on
-/// 127.0.0.1: a browser may take `localhost` to [::1], where another
-/// program could otherwise listen on the same port and be handed the
-/// page's token. `None` where IPv6 loopback does not exist (nothing can
-/// listen there either) or, with a warning, where the port is held.
-async fn ipv6_loopback_twin(http_addr: std::net::SocketAddr) -> Option<tokio::net::TcpListener> {
-    if http_addr.ip() != std::net::IpAddr::from([127, 0, 0, 1]) {
-        return None;
-    }
-    match tokio::net::TcpListener::bind(("::1", http_addr.port())).await {
-        Ok(v6) => Some(v6),
-        Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => {
-            eprintln!(
-                "warning: [::1]:{} is held by another program: open the printed 127.0.0.1 address, not localhost",
-                http_addr.port()
-            );
-            None
-        }
-        Err(_) => None,
-    }
+/// The addresses of `listeners` (the first is the one announced).
+fn addresses(
+    listeners: &[std::net::TcpListener],
+    what: &'static str,
+) -> Result<Vec<std::net::SocketAddr>, SessionError> {
+    listeners
+        .iter()
+        .map(|l| l.local_addr().map_err(SessionError::io(what)))
+        .collect()
 }
 
-/// Starts the web server (on [::1] too when on 127.0.0.1) and prints its
-/// address and the page's.
-async fn serve_web(
+/// Starts the web server on its listeners (both loopbacks when on
+/// loopback, held before any address is printed, so that whoever reads
+/// the page's address finds both listening) and prints its address and
+/// the page's.
+fn serve_web(
     o: &SessionOptions,
     trust: &Trust,
     parts: &Parts,
-    http: tokio::net::TcpListener,
+    listeners: Vec<std::net::TcpListener>,
     server_config: ServerConfig,
     nofile: Option<u64>,
 ) -> Result<tokio::task::JoinHandle<std::io::Result<()>>, SessionError> {
     let remote = trust.tls.is_some();
-    let http_addr = http
-        .local_addr()
-        .map_err(SessionError::io("the HTTP address"))?;
-    // Both loopbacks are held before any address is printed, so that
-    // whoever reads the page's address finds both listening.
-    let mut listeners = vec![http];
-    listeners.extend(ipv6_loopback_twin(http_addr).await);
+    let held = addresses(&listeners, "the HTTP address")?;
+    let http_addr = *held
+        .first()
+        .ok_or(SessionError::Failed("the web server has no listener"))?;
     let scheme = if remote { "https" } else { "http" };
     say(format_args!("http listening on {scheme}://{http_addr}"));
+    for a in held.iter().skip(1) {
+        eprintln!("http: listening on {scheme}://{a} too (both loopbacks held)");
+    }
     if let Some(id) = &trust.tls {
         say(format_args!("tls fingerprint {}", id.fingerprint()));
     }
@@ -510,17 +494,21 @@ fn status_line(shared: &Shared, driver: &Driver) {
 
 /// Prints the link's address and starts its server.
 fn announce_link(
-    l: std::net::TcpListener,
+    listeners: Vec<std::net::TcpListener>,
     parts: &Parts,
     config: ServerConfig,
     admission: Admission,
 ) -> Result<JoinHandle<()>, SessionError> {
-    let at = l
-        .local_addr()
-        .map_err(SessionError::io("the link's address"))?;
+    let held = addresses(&listeners, "the link's address")?;
+    let at = held
+        .first()
+        .ok_or(SessionError::Failed("the link has no listener"))?;
     say(format_args!("link listening on {at}"));
+    for a in held.iter().skip(1) {
+        eprintln!("link: listening on {a} too (both loopbacks held)");
+    }
     spawn_link(
-        l,
+        listeners,
         parts.shared.clone(),
         parts.driver.clone(),
         config,
@@ -532,15 +520,12 @@ fn announce_link(
 /// the WebSockets, so that their load cannot delay the driver's frames.
 /// It ends with the loop's stop flag.
 fn spawn_link(
-    listener: std::net::TcpListener,
+    listeners: Vec<std::net::TcpListener>,
     shared: Arc<Shared>,
     driver: Arc<Driver>,
     config: ServerConfig,
     admission: Admission,
 ) -> Result<JoinHandle<()>, SessionError> {
-    listener
-        .set_nonblocking(true)
-        .map_err(SessionError::io("the link's socket"))?;
     // The I/O driver is polled every 8 task polls (not 61): a session's
     // frame is read soon even while a flood keeps many tasks ready.
     let rt = tokio::runtime::Builder::new_current_thread()
@@ -555,12 +540,7 @@ fn spawn_link(
             // At normal priority: measured with `cwa bench flood`, a
             // SCHED_FIFO or a reniced link thread answered the driver no
             // faster during a flood, and SCHED_FIFO slower before it.
-            rt.block_on(async move {
-                match tokio::net::TcpListener::from_std(listener) {
-                    Ok(l) => link_serve(l, shared, driver, config, admission).await,
-                    Err(e) => eprintln!("error: the link server could not start: {e}"),
-                }
-            })
+            rt.block_on(link_serve(listeners, shared, driver, config, admission))
         })
         .map_err(SessionError::io("starting the link server"))
 }
