@@ -31,23 +31,27 @@ use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// The phases: before, during the flood, during the heavy requests, over.
-const BEFORE: u8 = 0;
-const DURING: u8 = 1;
-const HEAVY: u8 = 2;
-const OVER: u8 = 3;
+/// The phases: before, during the flood, during the churn, during the
+/// heavy requests, over.
+pub(crate) const BEFORE: u8 = 0;
+pub(crate) const DURING: u8 = 1;
+const CHURN: u8 = 2;
+const HEAVY: u8 = 3;
+pub(crate) const OVER: u8 = 4;
 
 /// Timed phases.
-const PHASES: usize = 3;
+pub(crate) const PHASES: usize = 4;
 
-struct Announced {
-    link: String,
-    http: String,
-    token: String,
+pub(crate) struct Announced {
+    pub(crate) link: String,
+    pub(crate) http: String,
+    pub(crate) token: String,
+    /// TLS to the link, trusting the announced fingerprint (`--remote`).
+    pub(crate) tls: Option<cwa_net::ClientTls>,
 }
 
-fn read_announcements(out: &mut impl BufRead) -> Result<Announced> {
-    let (mut link, mut http, mut token) = (None, None, None);
+pub(crate) fn read_announcements(out: &mut impl BufRead) -> Result<Announced> {
+    let (mut link, mut http, mut token, mut pin) = (None, None, None, None);
     while token.is_none() {
         let mut l = String::new();
         if out.read_line(&mut l)? == 0 {
@@ -57,22 +61,34 @@ fn read_announcements(out: &mut impl BufRead) -> Result<Announced> {
         if let Some(a) = l.strip_prefix("link listening on ") {
             link = Some(a.to_string());
         }
-        if let Some(a) = l.strip_prefix("http listening on http://") {
+        if let Some(a) = l
+            .strip_prefix("http listening on http://")
+            .or_else(|| l.strip_prefix("http listening on https://"))
+        {
             http = Some(a.to_string());
+        }
+        if let Some(f) = l.strip_prefix("tls fingerprint ") {
+            pin = Some(cwa_net::Fingerprint::parse(f)?);
         }
         if let Some((_, t)) = l.split_once("/?token=") {
             token = Some(t.to_string());
         }
     }
+    let link: String = link.context("no link address")?;
+    let tls = match pin {
+        Some(p) => Some(cwa_net::ClientTls::pinned_for_addr(p, &link, &[])?),
+        None => None,
+    };
     Ok(Announced {
-        link: link.context("no link address")?,
+        link,
         http: http.context("no http address")?,
         token: token.context("no token")?,
+        tls,
     })
 }
 
 /// Seconds of CPU (user + system) of process `pid`.
-fn cpu_s(pid: u32) -> f64 {
+pub(crate) fn cpu_s(pid: u32) -> f64 {
     let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
         return f64::NAN;
     };
@@ -91,7 +107,7 @@ fn cpu_s(pid: u32) -> f64 {
     }
 }
 
-fn quantile(v: &mut [f64], q: f64) -> f64 {
+pub(crate) fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
@@ -100,15 +116,11 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 /// The driver: 50 Hz stick frames, each reply timed, by phase.
-fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
+pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
     // The joystick computer is a machine of its own: here, a thread with a
     // larger share of the cores than the flood's (when allowed).
     let _ = cwa_net::limits::set_thread_nice(-10);
-    let s = TcpStream::connect(&a.link)?;
-    s.set_nodelay(true)?;
-    s.set_read_timeout(Some(Duration::from_secs(5)))?;
-    let mut r = BufReader::new(s.try_clone()?);
-    let mut w = s;
+    let (mut r, mut w) = crate::tls_link::open_link(&a.link, a.tls.as_ref())?;
     let token = cwa_net::Token::parse(&a.token, "the announced token")?;
     let mut line = String::new();
     let welcome = cwa_link::handshake::blocking_handshake(
@@ -315,7 +327,11 @@ fn heavy_client(a: &Announced, phase: &AtomicU8) -> u64 {
 /// `seconds` of heavy requests.
 /// A real `cwa serve` on free loopback ports, recording into `dir`, that
 /// stops by itself after the bench's phases.
-fn spawn_serve(dir: &std::path::Path, seconds: f64) -> Result<std::process::Child> {
+pub(crate) fn spawn_serve(
+    dir: &std::path::Path,
+    seconds: f64,
+    extra: &[&str],
+) -> Result<std::process::Child> {
     Ok(Command::new(std::env::current_exe()?)
         .args([
             "serve",
@@ -325,7 +341,8 @@ fn spawn_serve(dir: &std::path::Path, seconds: f64) -> Result<std::process::Chil
             "127.0.0.1:0",
             "--duration-s",
         ])
-        .arg(format!("{}", 3.0 * seconds + 30.0))
+        .arg(format!("{}", 4.0 * seconds + 30.0))
+        .args(extra)
         .arg("--record")
         .arg(dir.join("rec"))
         .arg("--paths")
@@ -341,10 +358,12 @@ struct Measured {
     rtt: [(Vec<f64>, u64); PHASES],
     /// `GET /state` latencies (ms), per phase.
     states: [Vec<f64>; PHASES],
-    /// serve's CPU, % of one core, in the quiet, flood and heavy phases.
-    cpu: [f64; 3],
+    /// serve's CPU, % of one core, in each phase.
+    cpu: [f64; PHASES],
     /// Connections the flood opened: upgrades, link, slow HTTP.
     opened: [u64; 3],
+    /// Connections the churn opened: upgrades, link, slow HTTP.
+    churned: [u64; 3],
     /// Previews answered in the heavy phase.
     previews: u64,
 }
@@ -361,7 +380,7 @@ pub fn bench_flood(seconds: f64) -> Result<()> {
     }
     let dir = std::env::temp_dir().join(format!("cwa-bench-flood-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let mut child = spawn_serve(&dir, seconds)?;
+    let mut child = spawn_serve(&dir, seconds, &[])?;
     let pid = child.id();
     let result = match child.stdout.take().context("serve's stdout") {
         Ok(out) => phases(out, pid, seconds).map(|m| report(&m, seconds)),
@@ -415,6 +434,9 @@ fn phases(out: std::process::ChildStdout, pid: u32, seconds: f64) -> Result<Meas
     stop.store(true, Ordering::Relaxed);
     let panicked = |what: &str| crate::BenchError::Failed(format!("the {what} panicked"));
     flooder.join().map_err(|_| panicked("flood"))??;
+    phase.store(CHURN, Ordering::Relaxed);
+    let churned = churn_phase(&a, seconds)?;
+    let cpu3 = (cpu_s(pid), Instant::now());
     phase.store(HEAVY, Ordering::Relaxed);
     let heavy: Vec<_> = (0..2)
         .map(|_| {
@@ -423,7 +445,7 @@ fn phases(out: std::process::ChildStdout, pid: u32, seconds: f64) -> Result<Meas
         })
         .collect();
     std::thread::sleep(Duration::from_secs_f64(seconds));
-    let cpu3 = (cpu_s(pid), Instant::now());
+    let cpu4 = (cpu_s(pid), Instant::now());
     phase.store(OVER, Ordering::Relaxed);
     let previews: u64 = heavy.into_iter().map(|h| h.join().unwrap_or(0)).sum();
     let rtt = driver.join().map_err(|_| panicked("driver"))??;
@@ -435,69 +457,140 @@ fn phases(out: std::process::ChildStdout, pid: u32, seconds: f64) -> Result<Meas
     Ok(Measured {
         rtt,
         states,
-        cpu: [cpu(cpu0, cpu1), cpu(cpu1, cpu2), cpu(cpu2, cpu3)],
+        cpu: [
+            cpu(cpu0, cpu1),
+            cpu(cpu1, cpu2),
+            cpu(cpu2, cpu3),
+            cpu(cpu3, cpu4),
+        ],
         opened,
+        churned,
         previews,
     })
 }
 
-/// Prints the flood's table, each figure beside its goal.
-fn report(m: &Measured, seconds: f64) {
-    let [(before, stale_before), (during, stale_during), (heavy_rtt, stale_heavy)] = &m.rtt;
-    let q = |v: &[f64]| {
-        let mut v = v.to_vec();
-        (
-            quantile(&mut v, 0.5),
-            quantile(&mut v, 0.99),
-            quantile(&mut v, 1.0),
-        )
+/// The churn ([`crate::churn::churn`]) for `seconds`, from a runtime of
+/// its own: the connections it opened.
+fn churn_phase(a: &Announced, seconds: f64) -> Result<[u64; 3]> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let opened: crate::churn::Opened = Arc::new(Default::default());
+    let churner = {
+        let (http, link, token) = (a.http.clone(), a.link.clone(), a.token.clone());
+        let (stop, opened) = (stop.clone(), opened.clone());
+        std::thread::spawn(move || -> Result<()> {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            rt.block_on(crate::churn::churn(http, link, token, stop, opened));
+            Ok(())
+        })
     };
-    let (b50, b99, bmax) = q(before);
-    let (d50, d99, dmax) = q(during);
-    let (h50, h99, hmax) = q(heavy_rtt);
-    let (s_b50, s_b99, _) = q(&m.states[0]);
-    let (s_d50, s_d99, _) = q(&m.states[1]);
-    let (s_h50, s_h99, _) = q(&m.states[2]);
-    let stale = stale_before + stale_during + stale_heavy;
-    let met = |ok: bool| if ok { "met" } else { "NOT met" };
-    say!("flood from loopback: {seconds} s quiet; {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients; {seconds} s of 2 clients looping 10 000-point previews");
+    std::thread::sleep(Duration::from_secs_f64(seconds));
+    stop.store(true, Ordering::Relaxed);
+    churner
+        .join()
+        .map_err(|_| crate::BenchError::Failed("the churn panicked".into()))??;
+    Ok([0, 1, 2].map(|i| opened[i].load(Ordering::Relaxed)))
+}
+
+/// p50, p99 and max of `v`.
+pub(crate) fn spread(v: &[f64]) -> (f64, f64, f64) {
+    let mut v = v.to_vec();
+    (
+        quantile(&mut v, 0.5),
+        quantile(&mut v, 0.99),
+        quantile(&mut v, 1.0),
+    )
+}
+
+/// "met" or "NOT met".
+pub(crate) fn met(ok: bool) -> &'static str {
+    if ok {
+        "met"
+    } else {
+        "NOT met"
+    }
+}
+
+/// Prints the flood's table, each figure beside its goal, and the
+/// verdict line.
+fn report(m: &Measured, seconds: f64) {
+    let [(before, s0), (during, s1), (churn, s2), (heavy_rtt, s3)] = &m.rtt;
+    let (b50, b99, bmax) = spread(before);
+    let (d50, d99, dmax) = spread(during);
+    let (c50, c99, cmax) = spread(churn);
+    let (h50, h99, hmax) = spread(heavy_rtt);
+    let st: Vec<(f64, f64, f64)> = m.states.iter().map(|v| spread(v)).collect();
+    let stale = s0 + s1 + s2 + s3;
+    let p99_ok = |p: f64| p <= 3.0 * b99 || p <= 5.0;
+    let state_ok = [1, 2, 3].iter().all(|&i| st[i].1 <= 100.0);
+    say!("flood from loopback: {seconds} s quiet; {seconds} s of 1500 non-reading /ws upgrades (half without the token), 1000 idle link connections (back every 2.2 s), 200 slow-header HTTP clients; {seconds} s of churn ({:.0} connections a second, each closed after 0.3 s: of 27, 15 /ws upgrades half without the token, 10 idle link connections, 2 one-byte-a-second headers); {seconds} s of 2 clients looping 10 000-point previews", crate::churn::CHURN_PER_S);
     say!(
-        "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP; previews answered: {}",
-        m.opened[0], m.opened[1], m.opened[2], m.previews
+        "connections opened by the flood: {} WebSocket upgrades, {} link, {} slow HTTP; by the churn: {}, {}, {}; previews answered: {}",
+        m.opened[0], m.opened[1], m.opened[2], m.churned[0], m.churned[1], m.churned[2], m.previews
     );
-    say!("| figure | before | flood | heavy previews | goal |");
-    say!("|---|---|---|---|---|");
-    say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | {h50:.3} | |");
+    say!("| figure | before | flood | churn | heavy previews | goal |");
+    say!("|---|---|---|---|---|---|");
+    say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | {c50:.3} | {h50:.3} | |");
     say!(
-        "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {h99:.3} | flood ≤ 3 × before ({:.3}) or ≤ 5: {} |",
+        "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {c99:.3} | {h99:.3} | flood, churn ≤ 3 × before ({:.3}) or ≤ 5: {} |",
         3.0 * b99,
-        met(d99 <= 3.0 * b99 || d99 <= 5.0)
+        met(p99_ok(d99) && p99_ok(c99))
     );
-    say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | {hmax:.3} | |");
+    say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | {cmax:.3} | {hmax:.3} | |");
     say!(
-        "| frames timed | {} | {} | {} | |",
+        "| frames timed | {} | {} | {} | {} | |",
         before.len(),
         during.len(),
+        churn.len(),
         heavy_rtt.len()
     );
     say!(
-        "| replies saying stale | {stale_before} | {stale_during} | {stale_heavy} | 0: {} |",
+        "| replies saying stale | {s0} | {s1} | {s2} | {s3} | 0: {} |",
         met(stale == 0)
     );
-    say!("| GET /state p50 (ms) | {s_b50:.2} | {s_d50:.2} | {s_h50:.2} | |");
     say!(
-        "| GET /state p99 (ms) | {s_b99:.2} | {s_d99:.2} | {s_h99:.2} | ≤ 100: {} |",
-        met(s_d99 <= 100.0 && s_h99 <= 100.0)
+        "| GET /state p50 (ms) | {:.2} | {:.2} | {:.2} | {:.2} | |",
+        st[0].0,
+        st[1].0,
+        st[2].0,
+        st[3].0
     );
     say!(
-        "| serve's CPU (% of one core) | {:.0} | {:.0} | {:.0} | |",
+        "| GET /state p99 (ms) | {:.2} | {:.2} | {:.2} | {:.2} | ≤ 100: {} |",
+        st[0].1,
+        st[1].1,
+        st[2].1,
+        st[3].1,
+        met(state_ok)
+    );
+    say!(
+        "| GET /state max (ms) | {:.2} | {:.2} | {:.2} | {:.2} | |",
+        st[0].2,
+        st[1].2,
+        st[2].2,
+        st[3].2
+    );
+    say!(
+        "| serve's CPU (% of one core) | {:.0} | {:.0} | {:.0} | {:.0} | |",
         m.cpu[0],
         m.cpu[1],
-        m.cpu[2]
+        m.cpu[2],
+        m.cpu[3]
     );
     say!(
-        "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | flood ≤ 3 |",
+        "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | {:.2} | flood, churn ≤ 3 |",
         d99 / b99,
+        c99 / b99,
         h99 / b99
+    );
+    let all = p99_ok(d99) && p99_ok(c99) && stale == 0 && state_ok;
+    say!(
+        "verdict: {} (driver p99 {b99:.2} ms before, {d99:.2} flood, {c99:.2} churn, goal ≤ {:.2}; {stale} stale; /state p99 {:.1} flood, {:.1} churn, {:.1} heavy, goal ≤ 100 ms)",
+        met(all),
+        (3.0 * b99).max(5.0),
+        st[1].1,
+        st[2].1,
+        st[3].1
     );
 }

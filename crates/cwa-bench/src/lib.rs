@@ -6,7 +6,9 @@
 //!   1 kHz beside a bare loop (idle, then both cores loaded), and the
 //!   link's round trip beside a bare TCP echo (`cwa bench loop|latency|all`);
 //! * [`flood`]: the driver's round trip while strangers flood a real
-//!   `cwa serve` (`cwa bench flood`);
+//!   `cwa serve`, then churn connections (`cwa bench flood`; [`churn`]);
+//! * [`flood_tls`]: the TLS driver's round trip while strangers handshake
+//!   continuously (`cwa bench flood --tls`; [`tls_link`]);
 //! * [`study_trials`]: the virtual study's trials a second
 //!   (`cwa bench experiment`).
 //!
@@ -30,9 +32,12 @@ macro_rules! bail {
     };
 }
 
+pub mod churn;
 pub mod flood;
+pub mod flood_tls;
 pub mod live_timing;
 pub mod study_trials;
+pub mod tls_link;
 
 use thiserror::Error;
 

@@ -85,6 +85,7 @@ fn intake_rules(admission: &Admission) -> cwa_net::IntakeRules {
         thread: "cwa-link-intake".into(),
         acceptor: admission.acceptor.clone(),
         gate: admission.gate.clone(),
+        waiting_max: PENDING_PLACES,
         ready_within: admission.hello_within,
         sources: cwa_net::SourceRules::default(),
         full_reply: Some(encode(&ServerMsg::Refused { reason: full }).into_bytes()),

@@ -74,6 +74,12 @@ impl Gate {
         self.max
     }
 
+    /// Whether every welcomed place is held (a newcomer would be
+    /// refused).
+    pub fn is_full(&self) -> bool {
+        self.held().1 >= self.max
+    }
+
     /// Clients held now: (pending, welcomed).
     pub fn held(&self) -> (usize, usize) {
         self.inner

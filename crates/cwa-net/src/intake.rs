@@ -9,17 +9,21 @@
 //!
 //! - over TLS, a source address with as many handshakes in progress as
 //!   allowed, or past its rate ([`crate::sources`]), is closed at once;
-//! - every connection goes through the server's [`Gate`]: when every
-//!   welcomed place is held it is refused at once (a plain one with the
-//!   server's last word), and the oldest pending one is pushed out to
-//!   make room for a newcomer.
+//! - when every welcomed place of the server's [`Gate`] is held, a
+//!   newcomer is refused at once (a plain one with the server's last
+//!   word);
+//! - the others wait in a waiting room of `waiting_max` places, the oldest
+//!   pushed out to make room for a newcomer.
 //!
-//! An admitted connection is made ready here: its TLS handshake done (the
+//! A waiting connection is made ready here: its TLS handshake done (the
 //! handshakes' CPU is spent on this thread, never on the driver's), or,
 //! plain, its first byte arrived (a stranger who connects and says
 //! nothing never reaches the server's runtime, and is told
-//! `silent_reply` at the deadline). It is then handed to the server
-//! ([`Intake::next`]) with its place, detached from this thread's runtime.
+//! `silent_reply` at the deadline). Only then does it take a pending place
+//! of the server's gate (strangers who say nothing push out each other,
+//! not a client half-way through its hello), and it is handed to the
+//! server ([`Intake::next`]) with its place, detached from this thread's
+//! runtime.
 
 use crate::sources::{SourceRules, Sources};
 use crate::stream::{Acceptor, Conn, Detached};
@@ -38,6 +42,9 @@ pub struct IntakeRules {
     pub acceptor: Acceptor,
     /// The server's places.
     pub gate: Arc<Gate>,
+    /// Connections waiting to be ready (handshaking, or plain and silent)
+    /// at most; a newcomer pushes out the oldest.
+    pub waiting_max: usize,
     /// From the accept to the handover: the TLS handshake done or
     /// (plain) the first byte arrived.
     pub ready_within: Duration,
@@ -108,14 +115,17 @@ async fn run(
     tx: mpsc::UnboundedSender<Arrival>,
 ) {
     let rules = Arc::new(rules);
-    let sources = Sources::new(rules.sources);
-    let epoch = Instant::now();
+    let shed = Shed {
+        sources: Sources::new(rules.sources),
+        waiting: Gate::new(1, rules.waiting_max),
+        epoch: Instant::now(),
+    };
     let mut loops = Vec::new();
     for l in listeners {
         match tokio::net::TcpListener::from_std(l) {
             Ok(l) => {
-                let (rules, sources, tx) = (rules.clone(), sources.clone(), tx.clone());
-                loops.push(tokio::spawn(accept_loop(l, rules, sources, epoch, tx)));
+                let (rules, shed, tx) = (rules.clone(), shed.clone(), tx.clone());
+                loops.push(tokio::spawn(accept_loop(l, rules, shed, tx)));
             }
             Err(e) => eprintln!("error: {}: a listener could not start: {e}", rules.thread),
         }
@@ -127,11 +137,19 @@ async fn run(
     }
 }
 
+/// What the accept loops share: the sources' limits, the waiting room
+/// and the sources' clock.
+#[derive(Clone)]
+struct Shed {
+    sources: Arc<Sources>,
+    waiting: Arc<Gate>,
+    epoch: Instant,
+}
+
 async fn accept_loop(
     listener: tokio::net::TcpListener,
     rules: Arc<IntakeRules>,
-    sources: Arc<Sources>,
-    epoch: Instant,
+    shed: Shed,
     tx: mpsc::UnboundedSender<Arrival>,
 ) {
     let mut backoff = AcceptBackoff::default();
@@ -151,8 +169,17 @@ async fn accept_loop(
             continue;
         }
         let tls = rules.acceptor.is_tls();
+        if rules.gate.is_full() {
+            if let (false, Some(reply)) = (tls, rules.full_reply.clone()) {
+                tokio::spawn(async move { crate::refuse(tcp, &reply).await });
+            }
+            continue;
+        }
         let in_progress = if tls {
-            match sources.start(addr.ip(), epoch.elapsed().as_secs_f64()) {
+            match shed
+                .sources
+                .start(addr.ip(), shed.epoch.elapsed().as_secs_f64())
+            {
                 Ok(p) => Some(p),
                 // Closed at once: no handshake, no place.
                 Err(_) => continue,
@@ -160,28 +187,23 @@ async fn accept_loop(
         } else {
             None
         };
-        match rules.gate.admit() {
-            Ok(pass) => {
-                let (rules, tx) = (rules.clone(), tx.clone());
-                tokio::spawn(async move {
-                    let ready = make_ready(tcp, &pass, &rules).await;
-                    drop(in_progress);
-                    if let Some(conn) = ready {
-                        let _ = tx.send(Arrival {
-                            conn,
-                            addr,
-                            pass,
-                            accepted,
-                        });
-                    }
+        let Ok(wait) = shed.waiting.admit() else {
+            continue;
+        };
+        let (rules, tx) = (rules.clone(), tx.clone());
+        tokio::spawn(async move {
+            let ready = make_ready(tcp, &wait, &rules).await;
+            drop((in_progress, wait));
+            // Full meanwhile: closed (it had its word at the accept).
+            if let (Some(conn), Ok(pass)) = (ready, rules.gate.admit()) {
+                let _ = tx.send(Arrival {
+                    conn,
+                    addr,
+                    pass,
+                    accepted,
                 });
             }
-            Err(_) => {
-                if let (false, Some(reply)) = (tls, rules.full_reply.clone()) {
-                    tokio::spawn(async move { crate::refuse(tcp, &reply).await });
-                }
-            }
-        }
+        });
     }
 }
 
@@ -200,13 +222,16 @@ async fn make_ready(
         };
         return conn.detach().ok();
     }
+    // A byte, not the end: a stranger who closes without a word never
+    // takes a pending place.
+    let mut byte = [0u8; 1];
     let first = tokio::select! {
         _ = pass.evicted() => return None,
-        r = tokio::time::timeout(within, tcp.readable()) => r,
+        r = tokio::time::timeout(within, tcp.peek(&mut byte)) => r,
     };
     match first {
-        Ok(Ok(())) => Conn::Plain(tcp).detach().ok(),
-        Ok(Err(_)) => None,
+        Ok(Ok(1..)) => Conn::Plain(tcp).detach().ok(),
+        Ok(_) => None,
         Err(_) => {
             if let Some(reply) = &rules.silent_reply {
                 tokio::select! {

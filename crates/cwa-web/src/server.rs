@@ -45,6 +45,7 @@ pub async fn serve(
         thread: "cwa-web-intake".into(),
         acceptor,
         gate,
+        waiting_max: (limits.max_connections / 4).max(16),
         ready_within: limits.header_within,
         sources: cwa_net::SourceRules::default(),
         full_reply: Some(full.into_bytes()),

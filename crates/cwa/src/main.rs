@@ -54,7 +54,8 @@ enum Command {
     /// over loopback beside a bare TCP echo.
     Bench {
         /// `loop`, `latency`, `all` (loop and latency), `experiment` (user-study trials) or
-        /// `flood` (the driver's round trip while strangers flood `cwa serve`).
+        /// `flood` (the driver's round trip while strangers flood `cwa serve`, then churn
+        /// connections; `--tls`: while strangers handshake TLS).
         #[arg(default_value = "all")]
         what: String,
         /// Trials of the experiment benchmark.
@@ -66,6 +67,10 @@ enum Command {
         /// Frames of each kind in the latency run.
         #[arg(long, default_value_t = 10_000)]
         frames: usize,
+        /// The flood over TLS (`cwa serve --remote`): 64 strangers handshaking continuously
+        /// while a TLS driver holds the link.
+        #[arg(long)]
+        tls: bool,
     },
     /// Run a recorded session's inputs through the same cycle on the simulated chair and compare
     /// every command bit for bit: prints `bit-identical (N cycles)` and exits 0, or the first cycle
@@ -291,11 +296,13 @@ fn main_result() -> Result<()> {
             trials,
             seconds,
             frames,
+            tls,
         }) => {
             match what.as_str() {
                 // The load processes of the loop benchmark.
                 "burn" => cwa_bench::live_timing::burn(seconds.unwrap_or(60.0))?,
                 "experiment" => cwa_bench::study_trials::bench_experiment(trials)?,
+                "flood" if tls => cwa_bench::flood_tls::bench_flood_tls(seconds.unwrap_or(15.0))?,
                 "flood" => cwa_bench::flood::bench_flood(seconds.unwrap_or(15.0))?,
                 _ => cwa_bench::live_timing::bench(&what, seconds.unwrap_or(60.0), frames)?,
             }
