@@ -4,7 +4,8 @@
 //! A real `cwa serve --remote` (TLS on both servers; bound to loopback)
 //! runs as a child process. The driver holds the link at 50 Hz over TLS,
 //! trusting the printed fingerprint. First, 20 handshakes one after
-//! another are timed (the handshake's cost on this machine); after the
+//! another (0.15 s apart, within the server's rate for one address) are
+//! timed (the handshake's cost on this machine); after the
 //! quiet phase, 64 strangers without the token handshake over and over
 //! from another thread's runtime for as long. Goal: driver p99 during ≤
 //! max(3 × before, 5 ms), no stale reply, a handshake ≤ 5 ms (p50).
@@ -59,8 +60,13 @@ fn run(out: std::process::ChildStdout, seconds: f64) -> Result<()> {
         .tls
         .clone()
         .context("cwa serve --remote printed no TLS fingerprint")?;
+    // One every 0.15 s: within the server's rate for one address (8 a
+    // second), which the bench's loopback shares with the strangers.
     let quiet_ms = (0..TIMED_HANDSHAKES)
-        .map(|_| crate::tls_link::handshake_ms(&a.link, &tls))
+        .map(|_| {
+            std::thread::sleep(Duration::from_millis(150));
+            crate::tls_link::handshake_ms(&a.link, &tls)
+        })
         .collect::<Result<Vec<f64>>>()?;
     let phase = Arc::new(AtomicU8::new(BEFORE));
     let driver = {

@@ -47,7 +47,14 @@ pub async fn serve(
         gate,
         waiting_max: (limits.max_connections / 4).max(16),
         ready_within: limits.header_within,
-        sources: cwa_net::SourceRules::default(),
+        // A browser opens several connections at once (the page, its
+        // modules, the streams): more than a joystick's one.
+        sources: cwa_net::SourceRules {
+            in_progress_max: 16,
+            rate_per_s: 32.0,
+            burst: 64.0,
+            ..cwa_net::SourceRules::default()
+        },
         full_reply: Some(full.into_bytes()),
         silent_reply: None,
         nice: 10,

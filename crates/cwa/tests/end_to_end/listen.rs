@@ -1,0 +1,217 @@
+//! How `cwa serve` listens: both loopbacks held on every loopback port (a
+//! program squatting either one refuses the start, naming the address;
+//! otherwise both answer), and a flood of TLS handshakes from strangers
+//! that does not stop a TLS driver.
+
+use crate::support::{authed, serve_with};
+use std::io::{BufRead, Read, Write};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cwa-listen-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Whether this machine has an IPv6 loopback.
+fn has_v6() -> bool {
+    std::net::TcpListener::bind("[::1]:0").is_ok()
+}
+
+/// `cwa serve` with `--link link --http http` until it ends by itself
+/// (within 30 s): whether it succeeded, and its stderr.
+fn serve_exits(dir: &std::path::Path, link: &str, http: &str) -> (bool, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
+        .args(["serve", "--link", link, "--http", http, "--duration-s", "3"])
+        .arg("--paths")
+        .arg(dir.join("paths"))
+        .arg("--record")
+        .arg(dir.join("rec"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("cwa serve --link {link} --http {http} still running after 30 s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    (status.success(), err)
+}
+
+#[test]
+fn a_squatter_on_either_loopback_refuses_the_start_by_name() {
+    if !has_v6() {
+        eprintln!("no IPv6 loopback here: nobody can hold [::1] either; nothing to test");
+        return;
+    }
+    let dir = temp_dir("squat");
+    let squat = std::net::TcpListener::bind("[::1]:0").unwrap();
+    let p = squat.local_addr().unwrap().port();
+    for link in [format!("127.0.0.1:{p}"), format!("localhost:{p}")] {
+        let (ok, err) = serve_exits(&dir, &link, "127.0.0.1:0");
+        assert!(!ok, "started beside a squatter on [::1]:{p}: {err}");
+        assert!(
+            err.contains(&format!("--link [::1]:{p} is held by another program")),
+            "--link {link}: {err}"
+        );
+        assert!(!dir.join("rec").exists(), "recorded before refusing");
+    }
+    // The web server the same way, and from the other side.
+    let squat4 = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let q = squat4.local_addr().unwrap().port();
+    let (ok, err) = serve_exits(&dir, "127.0.0.1:0", &format!("[::1]:{q}"));
+    assert!(!ok, "started beside a squatter on 127.0.0.1:{q}: {err}");
+    assert!(
+        err.contains(&format!("--http 127.0.0.1:{q} is held by another program")),
+        "{err}"
+    );
+    let (ok, err) = serve_exits(&dir, "127.0.0.1:0", &format!("localhost:{p}"));
+    assert!(!ok, "{err}");
+    assert!(
+        err.contains(&format!("--http [::1]:{p} is held by another program")),
+        "{err}"
+    );
+}
+
+/// The handshake's last word from the link at `addr` (as a watcher).
+fn shake(addr: &str, token: &str) -> String {
+    let (mut r, mut w) = cwa_bench::tls_link::open_link(addr, None).unwrap();
+    let token = cwa_net::Token::parse(token, "test").unwrap();
+    match cwa_link::handshake::blocking_handshake(
+        &token,
+        cwa_link::Role::Watch,
+        None,
+        |l| w.write_all(l.as_bytes()),
+        || {
+            let mut l = String::new();
+            r.read_line(&mut l)?;
+            Ok(l)
+        },
+    ) {
+        Ok(m) => cwa_link::encode(&m),
+        Err(e) => format!("handshake failed: {e}"),
+    }
+}
+
+#[test]
+fn both_loopbacks_answer_on_the_announced_ports() {
+    if !has_v6() {
+        eprintln!("no IPv6 loopback here: only 127.0.0.1 is held");
+        return;
+    }
+    let dir = temp_dir("both");
+    let srv = serve_with(&dir, 60.0, &[]);
+    let link_port = srv.link.rsplit_once(':').unwrap().1;
+    let http_port = srv.http.rsplit_once(':').unwrap().1;
+    for host in ["127.0.0.1", "[::1]"] {
+        let said = shake(&format!("{host}:{link_port}"), &srv.token);
+        assert!(said.contains("welcome"), "link on {host}: {said}");
+        let r = authed(
+            &format!("{host}:{http_port}"),
+            &srv.token,
+            "GET",
+            "/state",
+            None,
+        );
+        assert_eq!(r.status, 200, "http on {host}: {r:?}");
+    }
+}
+
+#[test]
+fn a_tls_handshake_flood_does_not_stop_a_tls_driver() {
+    let dir = temp_dir("tls-flood");
+    let tls_dir = dir.join("tls").to_string_lossy().into_owned();
+    let srv = serve_with(&dir, 120.0, &["--remote", "--tls-dir", &tls_dir]);
+    let pin = srv
+        .said
+        .iter()
+        .find_map(|l| l.strip_prefix("tls fingerprint "))
+        .expect("the fingerprint");
+    let pin = cwa_net::Fingerprint::parse(pin).unwrap();
+    let tls = cwa_net::ClientTls::pinned_for_addr(pin, &srv.link, &[]).unwrap();
+    let (mut r, mut w) = cwa_bench::tls_link::open_link(&srv.link, Some(&tls)).unwrap();
+    let token = cwa_net::Token::parse(&srv.token, "test").unwrap();
+    let welcome = cwa_link::handshake::blocking_handshake(
+        &token,
+        cwa_link::Role::Drive,
+        None,
+        |l| w.write_all(l.as_bytes()),
+        || {
+            let mut l = String::new();
+            r.read_line(&mut l)?;
+            Ok(l)
+        },
+    )
+    .unwrap();
+    assert!(
+        matches!(welcome, cwa_link::ServerMsg::Welcome { .. }),
+        "{welcome:?}"
+    );
+    // 64 strangers without the token handshake over and over.
+    let stop = Arc::new(AtomicBool::new(false));
+    let did = Arc::new(Mutex::new(cwa_bench::churn::StrangersDid::default()));
+    let flood = {
+        let (link, tls, stop, did) = (srv.link.clone(), tls.clone(), stop.clone(), did.clone());
+        std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(cwa_bench::churn::tls_strangers(link, tls, 64, stop, did));
+        })
+    };
+    // The driver: 400 frames at 50 Hz (8 s), each reply read.
+    let mut stale = Vec::new();
+    let start = Instant::now();
+    for seq in 0..400u64 {
+        writeln!(
+            w,
+            "{{\"type\":\"stick\",\"seq\":{seq},\"fx\":0.0,\"fy\":0.0}}"
+        )
+        .unwrap();
+        let mut line = String::new();
+        assert!(r.read_line(&mut line).unwrap() > 0, "the link was closed");
+        if seq >= 25 && line.contains("\"safety\":\"stale\"") {
+            stale.push(seq);
+        }
+        let next = start + Duration::from_millis(20 * (seq + 1));
+        if let Some(d) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(d);
+        }
+    }
+    stop.store(true, Ordering::Relaxed);
+    flood.join().unwrap();
+    let did = did.lock().unwrap();
+    eprintln!(
+        "strangers: {} handshakes completed, {} closed or refused",
+        did.completed, did.refused
+    );
+    assert!(
+        did.completed + did.refused > 64,
+        "the flood did not run: {did:?}"
+    );
+    assert!(
+        did.completed > 0,
+        "no stranger's handshake completed: {did:?}"
+    );
+    assert!(stale.is_empty(), "replies said stale at frames {stale:?}");
+}
