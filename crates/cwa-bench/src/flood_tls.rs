@@ -7,7 +7,8 @@
 //! another (0.15 s apart, within the server's rate for one address) are
 //! timed (the handshake's cost on this machine); after the
 //! quiet phase, 64 strangers without the token handshake over and over
-//! from another thread's runtime for as long. Goal: driver p99 during ≤
+//! from another thread's runtime for as long (at niceness 10: they stand
+//! for a host of their own). Goal: driver p99 during ≤
 //! max(3 × before, 5 ms), no stale reply, a handshake ≤ 5 ms (p50).
 
 use crate::flood::{drive, met, read_announcements, spawn_serve, spread, BEFORE, DURING, OVER};
@@ -80,6 +81,10 @@ fn run(out: std::process::ChildStdout, seconds: f64) -> Result<()> {
     let strangers = {
         let (link, stop, did) = (a.link.clone(), stop.clone(), did.clone());
         std::thread::spawn(move || -> Result<()> {
+            // The strangers stand for a host of their own: their TLS
+            // client's work gets a smaller share of the cores than the
+            // server's and the driver's.
+            let _ = cwa_net::limits::set_thread_nice(10);
             let rt = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
                 .build()?;

@@ -165,9 +165,6 @@ async fn accept_loop(
             }
         };
         let accepted = Instant::now();
-        if crate::tune_stream(&tcp).is_err() {
-            continue;
-        }
         let tls = rules.acceptor.is_tls();
         if rules.gate.is_full() {
             if let (false, Some(reply)) = (tls, rules.full_reply.clone()) {
@@ -187,6 +184,10 @@ async fn accept_loop(
         } else {
             None
         };
+        // Tuned only once kept: the shed cost no more than the accept.
+        if crate::tune_stream(&tcp).is_err() {
+            continue;
+        }
         let Ok(wait) = shed.waiting.admit() else {
             continue;
         };
