@@ -326,13 +326,20 @@ fn heavy_client(a: &Announced, phase: &AtomicU8) -> u64 {
 /// Runs the benchmark: `seconds` before the flood, `seconds` during, and
 /// `seconds` of heavy requests.
 /// A real `cwa serve` on free loopback ports, recording into `dir`, that
-/// stops by itself after the bench's phases.
+/// stops by itself after the bench's phases: this program, or the one the
+/// environment variable `CWA_BENCH_SERVE` names.
 pub(crate) fn spawn_serve(
     dir: &std::path::Path,
     seconds: f64,
     extra: &[&str],
 ) -> Result<std::process::Child> {
-    Ok(Command::new(std::env::current_exe()?)
+    // Another build's `cwa` may be served instead (`CWA_BENCH_SERVE`), to
+    // measure it beside this one with the same clients.
+    let cwa = match std::env::var_os("CWA_BENCH_SERVE") {
+        Some(p) => std::path::PathBuf::from(p),
+        None => std::env::current_exe()?,
+    };
+    Ok(Command::new(cwa)
         .args([
             "serve",
             "--link",
