@@ -90,7 +90,7 @@ fn intake_rules(admission: &Admission) -> cwa_net::IntakeRules {
         sources: cwa_net::SourceRules::default(),
         full_reply: Some(encode(&ServerMsg::Refused { reason: full }).into_bytes()),
         silent_reply: Some(encode(&ServerMsg::Refused { reason: silent }).into_bytes()),
-        nice: 10,
+        nice: cwa_net::intake::nice_for(&admission.acceptor),
     }
 }
 

@@ -2,8 +2,8 @@
 //! on a thread of their own, away from the runtime that serves the
 //! driver.
 //!
-//! The intake thread (its own current-thread runtime, at a lower priority
-//! than the servers') takes every connection from the listeners as soon
+//! The intake thread (its own current-thread runtime; over TLS at a lower
+//! priority than the servers') takes every connection from the listeners as soon
 //! as it comes, so that the listen queue never fills while the server is
 //! busy, and sheds the excess right after the accept:
 //!
@@ -55,10 +55,21 @@ pub struct IntakeRules {
     /// What a plain client that sent nothing within `ready_within` is
     /// told.
     pub silent_reply: Option<Vec<u8>>,
-    /// The intake thread's niceness (0 to 19; 10 by default: the
-    /// handshakes get a small share of the cores when the servers are
-    /// busy).
+    /// The intake thread's niceness (0 to 19; see [`nice_for`]).
     pub nice: i32,
+}
+
+/// The intake's niceness for `acceptor`: 10 over TLS (the handshakes are
+/// where a flood spends the CPU, and they get a small share of the cores
+/// when the servers are busy), 0 for plain TCP (accepting and waiting for
+/// a first byte cost little, and a `/state` or a reconnecting joystick
+/// waits for it).
+pub fn nice_for(acceptor: &Acceptor) -> i32 {
+    if acceptor.is_tls() {
+        10
+    } else {
+        0
+    }
 }
 
 /// A connection made ready by the intake.

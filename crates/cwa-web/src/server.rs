@@ -41,6 +41,7 @@ pub async fn serve(
         "HTTP/1.1 503 Service Unavailable\r\ncontent-type: application/json\r\ncontent-length: {}\r\nconnection: close\r\n\r\n{body}",
         body.len()
     );
+    let nice = cwa_net::intake::nice_for(&acceptor);
     let rules = cwa_net::IntakeRules {
         thread: "cwa-web-intake".into(),
         acceptor,
@@ -57,7 +58,7 @@ pub async fn serve(
         },
         full_reply: Some(full.into_bytes()),
         silent_reply: None,
-        nice: 10,
+        nice,
     };
     let mut intake = cwa_net::Intake::spawn(listeners, rules)?;
     let mut stop_check = tokio::time::interval(std::time::Duration::from_millis(50));
