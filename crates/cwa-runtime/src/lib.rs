@@ -18,6 +18,7 @@
 
 mod cycle;
 mod error;
+mod link_gap;
 pub mod live;
 mod report;
 pub mod script;
@@ -26,6 +27,7 @@ pub mod tick;
 
 pub use cycle::{Cycle, CycleInput};
 pub use error::RuntimeError;
+pub use link_gap::{LinkGap, MAX_RESUME_WINDOW_S};
 pub use report::CycleReport;
 pub use supervisor::{Decision, Safety, StickFrame, Supervisor};
 pub use tick::{Tick, TickInput, Ticked};

@@ -8,19 +8,28 @@
 //!   link lost): the target speed is 0 — the chair slows at the
 //!   deceleration limit and is held at rest (a soft stop); it never coasts
 //!   on the last command.
+//! * **Resume window**: a stale gap no longer than the resume window (a
+//!   link that jitters: Wi-Fi, a busy machine) only slows the chair; when
+//!   fresh frames return it drives on from the speed it has, ramping at the
+//!   acceleration limit, with no neutral needed. The gap is measured from
+//!   the arrival of the last frame before it to the first fresh one after
+//!   it ([`LinkGap`]); a window of 0 makes every stale gap arm the inhibit.
 //! * **Neutral**: a stick back at neutral sets the target to 0 on the same
 //!   cycle (the controller's own law: `v ∝ F_x`).
 //! * **Switch-on inhibit** (ISO 7176-14 §8.3): a driver whose first frames
 //!   are deflected gets no motion until neutral has been seen. The inhibit
-//!   is armed again after any stale gap (the driver's input, or the base's
-//!   odometry): a driver whose link stalled with the stick held, and who
-//!   resumes deflected, is held until neutral. Neutral is seen when the
-//!   latest frame is neutral, or when a neutral frame arrived since the last
-//!   cycle ([`StickFrame::neutrals`] counts them): a touch that lands at
-//!   neutral and drags at once, faster than a cycle, passes neutral.
+//!   is armed again by a stale gap longer than the resume window, by a lost
+//!   connection or a new session, and by stale odometry ([`Self::rearm`]):
+//!   a driver whose link stalled with the stick held, and who resumes
+//!   deflected, is held until neutral. Neutral is seen when the latest
+//!   frame is neutral, or when a neutral frame arrived since the last cycle
+//!   ([`StickFrame::neutrals`] counts them): a touch that lands at neutral
+//!   and drags at once, faster than a cycle, passes neutral.
 //! * **Fault**: a cycle that ended in an emergency stop latches the fault
 //!   state until a neutral stick is seen again.
 
+use crate::link_gap::GapWatch;
+pub use crate::link_gap::LinkGap;
 use cwa_control::StickInput;
 use serde::{Deserialize, Serialize};
 
@@ -91,6 +100,9 @@ pub struct Decision {
     pub safety: Safety,
     /// Age of the driver's last frame, ms (`None`: no driver).
     pub age_ms: Option<f64>,
+    /// The last stale gap of the driver's session that has ended (`None`:
+    /// none yet, or no driver).
+    pub link_gap: Option<LinkGap>,
 }
 
 /// The supervisor's memory between cycles.
@@ -101,11 +113,13 @@ pub struct Supervisor {
     neutral_seen: bool,
     fault: bool,
     last_neutrals: u64,
+    gaps: GapWatch,
 }
 
 impl Supervisor {
-    /// A supervisor with a staleness limit of `stale_ms` (> 0) and the
-    /// neutral zone [`NEUTRAL_TOLERANCE`].
+    /// A supervisor with a staleness limit of `stale_ms` (> 0), the
+    /// neutral zone [`NEUTRAL_TOLERANCE`] and no resume window (every stale
+    /// gap arms the switch-on inhibit; see [`Self::with_resume_window_s`]).
     pub fn new(stale_ms: f64) -> Self {
         Self {
             stale_ns: (stale_ms.max(1.0) * 1e6) as u64,
@@ -113,7 +127,16 @@ impl Supervisor {
             neutral_seen: false,
             fault: false,
             last_neutrals: 0,
+            gaps: GapWatch::new(0.0),
         }
+    }
+
+    /// The same supervisor with a resume window of `window_s` seconds, in
+    /// `[0, 2]` (clamped; not a number: 0): a stale gap no longer than it
+    /// slows the chair, and the chair drives on when fresh frames return.
+    pub fn with_resume_window_s(mut self, window_s: f64) -> Self {
+        self.gaps = GapWatch::new(window_s);
+        self
     }
 
     /// A supervisor for an offline run's one driver, `session`, whose stick
@@ -141,32 +164,34 @@ impl Supervisor {
     /// Decides the stick for the cycle at `now_ns` from the driver's latest
     /// frame (`None`: no driver connected).
     pub fn decide(&mut self, now_ns: u64, frame: Option<StickFrame>) -> Decision {
-        let hold = |safety: Safety, age_ms: Option<f64>| Decision {
-            stick: StickInput::default(),
-            soft_stop: true,
-            safety,
-            age_ms,
-        };
         let Some(f) = frame else {
             self.session = None;
             self.neutral_seen = false;
             self.last_neutrals = 0;
-            return hold(Safety::NoClient, None);
+            self.gaps.reset();
+            return self.hold(Safety::NoClient, None);
         };
         if self.session != Some(f.session) {
             // A new driver: the switch-on inhibit starts again.
             self.session = Some(f.session);
             self.neutral_seen = false;
             self.last_neutrals = 0;
+            self.gaps.reset();
         }
         let neutral_arrived = f.neutrals > self.last_neutrals;
         self.last_neutrals = f.neutrals;
         let age_ns = now_ns.saturating_sub(f.received_ns);
         let age_ms = Some(age_ns as f64 / 1e6);
         if age_ns > self.stale_ns {
-            // Motion resumes only through neutral after the gap.
+            // Beyond the resume window, motion resumes only through
+            // neutral after the gap.
+            if self.gaps.stale(f.received_ns, now_ns) {
+                self.neutral_seen = false;
+            }
+            return self.hold(Safety::Stale, age_ms);
+        }
+        if self.gaps.fresh(f.received_ns) {
             self.neutral_seen = false;
-            return hold(Safety::Stale, age_ms);
         }
         let neutral = neutral_arrived || is_neutral(f.stick);
         if neutral {
@@ -174,16 +199,28 @@ impl Supervisor {
             self.fault = false;
         }
         if self.fault {
-            return hold(Safety::Fault, age_ms);
+            return self.hold(Safety::Fault, age_ms);
         }
         if !self.neutral_seen {
-            return hold(Safety::Inhibited, age_ms);
+            return self.hold(Safety::Inhibited, age_ms);
         }
         Decision {
             stick: f.stick,
             soft_stop: false,
             safety: Safety::Ok,
             age_ms,
+            link_gap: self.gaps.last(),
+        }
+    }
+
+    /// The chair held: neutral, a soft stop, in state `safety`.
+    fn hold(&self, safety: Safety, age_ms: Option<f64>) -> Decision {
+        Decision {
+            stick: StickInput::default(),
+            soft_stop: true,
+            safety,
+            age_ms,
+            link_gap: self.gaps.last(),
         }
     }
 }
@@ -240,7 +277,7 @@ mod tests {
     }
 
     #[test]
-    fn a_stale_gap_arms_the_inhibit_again() {
+    fn without_a_resume_window_every_stale_gap_arms_the_inhibit_again() {
         let mut s = Supervisor::new(100.0);
         assert_eq!(s.decide(1_000_000, frame(0.0, 1, 1)).safety, Safety::Ok);
         assert_eq!(s.decide(2_000_000, frame(6.0, 2, 1)).safety, Safety::Ok);
@@ -260,6 +297,113 @@ mod tests {
             Safety::Ok
         );
         assert_eq!(s.decide(1_530_000_000, frame(6.0, 1_525, 1)).stick.fx, 6.0);
+        // A gap just over the staleness limit arms it too (window 0).
+        assert_eq!(
+            s.decide(1_626_000_001, frame(6.0, 1_525, 1)).safety,
+            Safety::Stale
+        );
+        let d = s.decide(1_630_000_000, frame(6.0, 1_628, 1));
+        assert_eq!(d.safety, Safety::Inhibited);
+        let gap = d.link_gap.unwrap();
+        assert_eq!((gap.ms, gap.resumed, gap.count), (103.0, false, 2));
+    }
+
+    #[test]
+    fn a_gap_within_the_resume_window_slows_and_then_drives_on_without_neutral() {
+        let mut s = Supervisor::new(100.0).with_resume_window_s(0.5);
+        assert_eq!(s.decide(1_000_000, frame(0.0, 1, 1)).safety, Safety::Ok);
+        assert_eq!(s.decide(2_000_000, frame(6.0, 2, 1)).link_gap, None);
+        // 230 ms without a frame, the stick held: stale (a soft stop)...
+        let d = s.decide(200_000_000, frame(6.0, 2, 1));
+        assert_eq!((d.safety, d.soft_stop), (Safety::Stale, true));
+        assert_eq!(d.stick, StickInput::default());
+        assert_eq!(
+            s.decide(230_000_000, frame(6.0, 2, 1)).safety,
+            Safety::Stale
+        );
+        // ...and the frames are back: on at once, still deflected.
+        let d = s.decide(240_000_000, frame(6.0, 232, 1));
+        assert_eq!(
+            (d.safety, d.stick.fx, d.soft_stop),
+            (Safety::Ok, 6.0, false)
+        );
+        assert_eq!(
+            d.link_gap,
+            Some(LinkGap {
+                ms: 230.0,
+                resumed: true,
+                count: 1
+            })
+        );
+        // The report stays until the next gap.
+        assert_eq!(
+            s.decide(250_000_000, frame(6.0, 245, 1)).link_gap,
+            d.link_gap
+        );
+    }
+
+    #[test]
+    fn a_gap_beyond_the_resume_window_wants_neutral_however_it_is_seen() {
+        let mut s = Supervisor::new(100.0).with_resume_window_s(0.5);
+        s.decide(1_000_000, frame(0.0, 1, 1));
+        s.decide(2_000_000, frame(6.0, 2, 1));
+        // Seen stale while it lasts: armed once it outlasts the window.
+        assert_eq!(
+            s.decide(400_000_000, frame(6.0, 2, 1)).safety,
+            Safety::Stale
+        );
+        assert_eq!(
+            s.decide(1_200_000_000, frame(6.0, 2, 1)).safety,
+            Safety::Stale
+        );
+        let d = s.decide(1_210_000_000, frame(6.0, 1_202, 1));
+        assert_eq!(
+            (d.safety, d.stick),
+            (Safety::Inhibited, StickInput::default())
+        );
+        let gap = d.link_gap.unwrap();
+        assert_eq!((gap.ms, gap.resumed), (1_200.0, false));
+        assert_eq!(
+            s.decide(1_220_000_000, frame(0.0, 1_215, 1)).safety,
+            Safety::Ok
+        );
+        assert_eq!(s.decide(1_230_000_000, frame(6.0, 1_225, 1)).stick.fx, 6.0);
+        // Seen stale once early, then not again until its end (the loop
+        // itself was late): its length at the end arms it.
+        assert_eq!(
+            s.decide(1_330_000_000, frame(6.0, 1_225, 1)).safety,
+            Safety::Stale
+        );
+        let d = s.decide(1_900_000_000, frame(6.0, 1_899, 1));
+        assert_eq!(d.safety, Safety::Inhibited);
+        assert_eq!(d.link_gap.unwrap().ms, 674.0);
+        // A gap of exactly the window resumes.
+        s.decide(1_910_000_000, frame(0.0, 1_905, 1));
+        s.decide(1_920_000_000, frame(6.0, 1_915, 1));
+        assert_eq!(
+            s.decide(2_300_000_000, frame(6.0, 1_915, 1)).safety,
+            Safety::Stale
+        );
+        let d = s.decide(2_420_000_000, frame(6.0, 2_415, 1));
+        assert_eq!((d.safety, d.link_gap.unwrap().resumed), (Safety::Ok, true));
+    }
+
+    #[test]
+    fn a_new_driver_or_none_starts_without_a_gap_and_with_the_inhibit() {
+        let mut s = Supervisor::new(100.0).with_resume_window_s(0.5);
+        s.decide(1_000_000, frame(0.0, 1, 1));
+        s.decide(200_000_000, frame(6.0, 2, 1));
+        assert!(s.decide(210_000_000, frame(6.0, 205, 1)).link_gap.is_some());
+        // A new session after a short silence: the inhibit, no gap.
+        let d = s.decide(300_000_000, frame(6.0, 295, 2));
+        assert_eq!((d.safety, d.link_gap), (Safety::Inhibited, None));
+        s.decide(310_000_000, frame(0.0, 305, 2));
+        assert_eq!(s.decide(320_000_000, frame(6.0, 315, 2)).safety, Safety::Ok);
+        // The connection lost, the same session back within the window:
+        // a lost connection arms the inhibit.
+        assert_eq!(s.decide(330_000_000, None).safety, Safety::NoClient);
+        let d = s.decide(340_000_000, frame(6.0, 335, 2));
+        assert_eq!((d.safety, d.link_gap), (Safety::Inhibited, None));
     }
 
     #[test]
@@ -292,6 +436,100 @@ mod tests {
             s.decide(330_000_000, f(6.0, 325, 2)).safety,
             Safety::Inhibited
         );
+    }
+
+    /// A driver's frames, arriving at `arrivals` (ms, rising; `true`:
+    /// neutral), read by cycles every 10 ms as the live loop reads its
+    /// slot: the latest frame that has arrived, with the count of neutral
+    /// frames so far. Each cycle's time and decision.
+    fn run(s: &mut Supervisor, arrivals: &[(u64, bool)]) -> Vec<(u64, Decision)> {
+        let end = arrivals.last().map_or(0, |a| a.0) + 20;
+        let mut out = Vec::new();
+        let mut t_ms = 0;
+        while t_ms <= end {
+            let arrived = arrivals.iter().take_while(|a| a.0 <= t_ms);
+            let (mut latest, mut neutrals) = (None, 0);
+            for &(at, neutral) in arrived {
+                neutrals += u64::from(neutral);
+                let fx = if neutral { 0.0 } else { 6.0 };
+                latest = Some((at, fx));
+            }
+            let f = latest.map(|(at, fx)| StickFrame {
+                stick: StickInput::new(fx, 0.0),
+                received_ns: at * 1_000_000,
+                session: 1,
+                neutrals,
+                seq: None,
+            });
+            out.push((t_ms, s.decide(t_ms * 1_000_000, f)));
+            t_ms += 10;
+        }
+        out
+    }
+
+    /// Arrival times from gaps (ms) and neutral flags; the first frame,
+    /// neutral, at 1 ms.
+    fn arrivals(gaps: &[(u64, bool)]) -> Vec<(u64, bool)> {
+        let mut t = 1;
+        let mut out = vec![(t, true)];
+        for &(g, neutral) in gaps {
+            t += g;
+            out.push((t, neutral));
+        }
+        out
+    }
+
+    proptest::proptest! {
+        /// Whatever the frames' arrival pattern, no deflected stick is
+        /// applied after a gap longer than the window (and than the stale
+        /// time, by more than a cycle) until a neutral frame has arrived
+        /// after it.
+        #[test]
+        fn no_motion_after_a_gap_beyond_the_window_until_neutral(
+            window_ms in 0u64..1_000,
+            gaps in proptest::collection::vec(
+                (proptest::prop_oneof![1u64..60, 60u64..400, 400u64..1_500], proptest::bool::weighted(0.1)),
+                1..40,
+            ),
+        ) {
+            let a = arrivals(&gaps);
+            let mut s = Supervisor::new(100.0).with_resume_window_s(window_ms as f64 / 1e3);
+            let cycles = run(&mut s, &a);
+            // From each long gap's end: held until a neutral arrives.
+            for w in a.windows(2) {
+                if w[1].0 - w[0].0 <= window_ms.max(100) + 10 {
+                    continue;
+                }
+                let neutral_at = a.iter().find(|f| f.0 >= w[1].0 && f.1).map_or(u64::MAX, |f| f.0);
+                for (t, d) in &cycles {
+                    if *t >= w[1].0 && *t < neutral_at {
+                        proptest::prop_assert_eq!(d.stick, StickInput::default(), "at {} ms after the gap {:?}", t, w);
+                        proptest::prop_assert_ne!(d.safety, Safety::Ok);
+                    }
+                }
+            }
+        }
+
+        /// Gaps shorter than the window by a cycle never arm the inhibit:
+        /// every cycle that finds a fresh frame applies it.
+        #[test]
+        fn gaps_within_the_window_never_inhibit(
+            window_ms in 110u64..2_000,
+            gaps in proptest::collection::vec((1u64..2_000, proptest::bool::weighted(0.1)), 1..40),
+        ) {
+            let gaps: Vec<_> = gaps.into_iter().map(|(g, n)| (g.min(window_ms - 10), n)).collect();
+            let a = arrivals(&gaps);
+            let mut s = Supervisor::new(100.0).with_resume_window_s(window_ms as f64 / 1e3);
+            for (t, d) in run(&mut s, &a) {
+                proptest::prop_assert_ne!(d.safety, Safety::Inhibited, "at {} ms", t);
+                if d.age_ms.is_some_and(|age| age <= 100.0) {
+                    proptest::prop_assert_eq!(d.safety, Safety::Ok, "at {} ms", t);
+                }
+                if let Some(g) = d.link_gap {
+                    proptest::prop_assert!(g.resumed && g.ms <= window_ms as f64, "{:?}", g);
+                }
+            }
+        }
     }
 
     #[test]

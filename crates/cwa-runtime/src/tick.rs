@@ -11,7 +11,9 @@
 //! - stale input, no driver, the switch-on inhibit, a latched fault
 //!   (the supervisor's rules);
 //! - stale odometry: the chair is brought to rest, and moves on only
-//!   through neutral;
+//!   through neutral, however short the gap (the resume window is for the
+//!   driver's link alone: a link that jitters is ordinary, odometry that
+//!   stops means the chair no longer knows where it is);
 //! - a session that ends: the chair is brought to rest;
 //! - a cycle that ended in an emergency stop, odometry that could not be
 //!   read, a base that refused its command: a fault, latched until neutral
@@ -86,6 +88,15 @@ impl Tick {
             dt_s,
             k: 0,
         }
+    }
+
+    /// The same tick with a resume window of `window_s` seconds in
+    /// `[0, 2]` ([`Supervisor::with_resume_window_s`]): a stale gap of the
+    /// driver's frames no longer than it slows the chair, which drives on
+    /// when the frames return.
+    pub fn with_resume_window_s(mut self, window_s: f64) -> Self {
+        self.supervisor = self.supervisor.with_resume_window_s(window_s);
+        self
     }
 
     /// A tick for an offline run (the simulator, a virtual study): one
@@ -165,7 +176,8 @@ impl Tick {
     pub fn step(&mut self, input: &TickInput<'_>) -> Ticked {
         let mut d = self.supervisor.decide(input.now_ns, input.frame);
         if input.base_stale {
-            // Stale odometry is a stale gap too: on through neutral.
+            // Stale odometry is a stale gap too, with no resume window: on
+            // through neutral.
             self.supervisor.rearm();
             d.stick = StickInput::default();
             d.soft_stop = true;
@@ -390,6 +402,93 @@ mod tests {
         assert!(e.to_string().contains("beta"), "{e}");
         assert_eq!(t.cycle().controller().params().elastic.beta, before);
         assert!(before > 0.0);
+    }
+
+    /// Ticks every 10 ms from 0 while the driver's frames (all pushing
+    /// `fx`) arrive at `arrivals_ms`; the first frame is neutral. Each
+    /// tick's output.
+    fn through_a_link(t: &mut Tick, arrivals_ms: &[u64], fx: f64) -> Vec<Ticked> {
+        let mut x = 0.0;
+        let end = arrivals_ms.last().copied().unwrap_or(0) + 20;
+        let mut out = Vec::new();
+        while t.count() * 10 <= end {
+            let now_ms = t.count() * 10;
+            let latest = arrivals_ms.iter().rposition(|&a| a <= now_ms);
+            let f = latest.map(|i| StickFrame {
+                stick: StickInput::new(if i == 0 { 0.0 } else { fx }, 0.0),
+                received_ns: arrivals_ms[i] * MS,
+                session: 7,
+                neutrals: 1,
+                seq: None,
+            });
+            let o = t.step(&TickInput {
+                now_ns: now_ms * MS,
+                frame: f,
+                pose: Some(Pose2::new(x, 0.0, 0.0)),
+                base_stale: false,
+                echoes: None,
+                stop_asked: false,
+            });
+            x += o.report.step.command.v_mps * DT;
+            out.push(o);
+        }
+        out
+    }
+
+    proptest::proptest! {
+        /// Through a link that jitters and stalls (gaps up to 0.7 s), with
+        /// a resume window of 0.5 s: while the input is stale the speed
+        /// falls at the deceleration limit (never faster, never rising),
+        /// `v ≤ max(0, v_s − a·n·dt)` after `n` stale ticks from `v_s`;
+        /// once fresh frames return it rises from where it is, never
+        /// faster than `v_r + a·n·dt` after `n` ticks from `v_r`; and the
+        /// inhibit holds only after a gap beyond the window.
+        #[test]
+        fn on_a_jittering_link_the_speed_follows_the_acceleration_limit(
+            gaps in proptest::collection::vec(
+                proptest::prop_oneof![4 => 5u64..40, 1 => 100u64..700], 2..60),
+        ) {
+            let a = preset("chair").unwrap().limits.accel_max_mps2;
+            let mut t = tick().with_resume_window_s(0.5);
+            let mut arrivals = vec![5, 15];
+            for g in &gaps {
+                arrivals.push(arrivals.last().unwrap() + g);
+            }
+            let out = through_a_link(&mut t, &arrivals, 3.0);
+            let long_gap_ends: Vec<u64> = arrivals
+                .windows(2)
+                .filter(|w| w[1] - w[0] > 500)
+                .map(|w| w[1])
+                .collect();
+            let mut since: Option<(bool, f64, u64)> = None;
+            for w in out.windows(2) {
+                let (v0, v1) = (w[0].report.step.command.v_mps, w[1].report.step.command.v_mps);
+                let stopping = w[1].decision.soft_stop;
+                let (n, from) = match since {
+                    Some((s, v, k)) if s == stopping => (w[1].cycle - k, v),
+                    _ => {
+                        since = Some((stopping, v0, w[0].cycle));
+                        (1, v0)
+                    }
+                };
+                let eps = 1e-9;
+                if stopping {
+                    proptest::prop_assert!(v1 <= v0 + eps, "rose while stopping: {} → {}", v0, v1);
+                    proptest::prop_assert!(v1 <= (from - a * DT * n as f64).max(0.0) + eps);
+                    proptest::prop_assert!(v1 >= v0 - a * DT - eps, "faster than the limit");
+                } else {
+                    proptest::prop_assert!(v1 <= from + a * DT * n as f64 + eps,
+                        "{} ticks after {} m/s: {}", n, from, v1);
+                }
+                if w[1].safety == Safety::Inhibited {
+                    let now_ms = w[1].cycle * 10;
+                    proptest::prop_assert!(
+                        long_gap_ends.iter().any(|&e| e <= now_ms),
+                        "inhibited at {} ms with no gap beyond the window", now_ms
+                    );
+                }
+            }
+        }
     }
 
     #[test]
