@@ -97,6 +97,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         LiveConfig {
             rate_hz,
             stale_ms: 100.0,
+            resume_window_s: 0.5,
             max_cycles: Some(cycles),
         },
         shared.clone(),
@@ -109,6 +110,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         scenario_dir: None,
         rate_hz,
         stale_ms: 100.0,
+        resume_window_s: 0.5,
         external_base: false,
     };
     let file = dir.join(format!("bench-{rate_hz:.0}hz.mcap"));
@@ -337,6 +339,7 @@ fn latency(frames: usize) -> Result<Latency> {
         LiveConfig {
             rate_hz,
             stale_ms: 100.0,
+            resume_window_s: 0.5,
             max_cycles: None,
         },
         shared.clone(),

@@ -32,6 +32,11 @@ pub struct LiveArgs {
     /// Control loop rate, Hz, up to 1000.
     #[arg(long, default_value_t = 100.0)]
     pub rate_hz: f64,
+    /// A gap in the driver's frames (stale input) no longer than this only slows the chair,
+    /// which drives on when the frames return; after a longer one the stick must return to
+    /// the centre first, s, in [0, 2] (0: after every stale gap).
+    #[arg(long, default_value_t = 0.5)]
+    pub resume_window_s: f64,
     /// Who may connect, and how many (docs/SECURITY.md).
     #[command(flatten)]
     pub net: NetArgs,

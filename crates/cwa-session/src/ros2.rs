@@ -99,6 +99,7 @@ pub fn ros2(a: &Ros2Args) -> Result<(), SessionError> {
         paths: PathBuf::from("paths"),
         rate_hz: a.live.rate_hz,
         stale_ms: config.timeouts.joy_ms,
+        resume_window_s: a.live.resume_window_s,
         duration_s: a.end.duration_s,
         record: a.end.record.clone(),
     };

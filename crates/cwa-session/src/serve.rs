@@ -43,6 +43,7 @@ impl ServeOptions {
             paths: self.paths.clone(),
             rate_hz: self.live.rate_hz,
             stale_ms: self.stale_ms,
+            resume_window_s: self.live.resume_window_s,
             duration_s: self.end.duration_s,
             record: self.end.record.clone(),
         }

@@ -34,6 +34,8 @@ pub struct SessionOptions {
     pub rate_hz: f64,
     /// Input older than this stops the chair, ms.
     pub stale_ms: f64,
+    /// A stale gap no longer than this is driven on, s (0: none is).
+    pub resume_window_s: f64,
     /// Stop by itself after this many seconds.
     pub duration_s: Option<f64>,
     /// The recording's folder (default `out/sessions/<UTC timestamp>/`).
@@ -255,6 +257,7 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
         scenario_dir: dir.map(|d| std::fs::canonicalize(&d).unwrap_or(d)),
         rate_hz: o.rate_hz,
         stale_ms: o.stale_ms,
+        resume_window_s: o.resume_window_s,
         external_base,
     };
     let (rec_tx, rec_rx) = queue(RECORD_QUEUE);
@@ -264,6 +267,7 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
     let config = LiveConfig {
         rate_hz: o.rate_hz,
         stale_ms: o.stale_ms,
+        resume_window_s: o.resume_window_s,
         max_cycles: None,
     };
     let driver = Arc::new(Driver::default());

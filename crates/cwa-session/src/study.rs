@@ -162,6 +162,7 @@ impl Study<'_> {
             paths: a.out.join("paths"),
             rate_hz: a.live.rate_hz,
             stale_ms: a.stale_ms,
+            resume_window_s: a.live.resume_window_s,
             duration_s: None,
             record: Some(session_dir.clone()),
         };

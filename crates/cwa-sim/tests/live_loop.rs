@@ -68,6 +68,7 @@ fn drive_lab<B: cwa_runtime::live::Base, S: cwa_runtime::live::Sensors>(
         LiveConfig {
             rate_hz: 1000.0,
             stale_ms: 1000.0,
+            resume_window_s: 0.5,
             max_cycles: Some(cycles),
         },
         shared.clone(),
@@ -110,6 +111,7 @@ fn the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
         LiveConfig {
             rate_hz: 500.0,
             stale_ms: 100.0,
+            resume_window_s: 0.5,
             max_cycles: Some(600),
         },
         shared.clone(),

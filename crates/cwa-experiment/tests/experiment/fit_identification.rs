@@ -58,6 +58,7 @@ fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Pa
         LiveConfig {
             rate_hz: 100.0,
             stale_ms: 100.0,
+            resume_window_s: 0.5,
             max_cycles: Some((seconds * 100.0) as u64),
         },
         shared.clone(),
@@ -70,6 +71,7 @@ fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Pa
         scenario_dir: p.scenario_source.dir.clone(),
         rate_hz: 100.0,
         stale_ms: 100.0,
+        resume_window_s: 0.5,
         external_base: false,
     };
     let name = format!("s{subject:03}-{}-t01", p.conditions()[c].name);

@@ -39,6 +39,10 @@ pub struct LiveConfig {
     pub rate_hz: f64,
     /// Input older than this stops the chair, ms.
     pub stale_ms: f64,
+    /// A stale gap of the driver's frames no longer than this only slows
+    /// the chair, which drives on when they return; a longer one wants the
+    /// stick at neutral again, s, in [0, 2] (0: every stale gap does).
+    pub resume_window_s: f64,
     /// Stop after this many cycles (`None`: until asked to stop).
     pub max_cycles: Option<u64>,
 }
@@ -56,6 +60,13 @@ impl LiveConfig {
             return Err(RuntimeError::Loop {
                 flag: "--stale-ms",
                 message: format!("must be in (0, 10000], got {}", self.stale_ms),
+            });
+        }
+        let w = self.resume_window_s;
+        if !(w.is_finite() && (0.0..=crate::MAX_RESUME_WINDOW_S).contains(&w)) {
+            return Err(RuntimeError::Loop {
+                flag: "--resume-window-s",
+                message: format!("must be in [0, {}] s, got {w}", crate::MAX_RESUME_WINDOW_S),
             });
         }
         Ok(())
@@ -127,8 +138,9 @@ struct Gathered {
 
 impl<B: Base, S: Sensors> LiveLoop<B, S> {
     /// A loop of `cycle` at `config`'s rate (its tick's step is the period
-    /// `1/rate`, input older than `stale_ms` stale), with a validated
-    /// config (rate in [1, 1000] Hz, stale time in (0, 10] s).
+    /// `1/rate`, input older than `stale_ms` stale, gaps within
+    /// `resume_window_s` driven on), with a validated config (rate in
+    /// [1, 1000] Hz, stale time in (0, 10] s, window in [0, 2] s).
     pub fn new(
         cycle: Cycle,
         base: B,
@@ -140,7 +152,8 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
     ) -> Result<Self, RuntimeError> {
         config.validate()?;
         Ok(Self {
-            tick: Tick::new(cycle, config.stale_ms, 1.0 / config.rate_hz),
+            tick: Tick::new(cycle, config.stale_ms, 1.0 / config.rate_hz)
+                .with_resume_window_s(config.resume_window_s),
             base,
             sensors,
             config,
@@ -236,6 +249,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             lambda: step.lambda,
             stick: out.decision.stick,
             age_ms: out.decision.age_ms,
+            link_gap: out.decision.link_gap,
             feedback: out.report.f_fb_in_chair,
             safety: out.safety,
             danger: out.report.danger,

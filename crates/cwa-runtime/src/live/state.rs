@@ -2,7 +2,7 @@
 //! the sonar's ranges. `Copy` values in lock-free slots (no arrays of
 //! numbers with positions to remember).
 
-use crate::supervisor::Safety;
+use crate::supervisor::{LinkGap, Safety};
 use cwa_control::{Command, EpcParams, Mode, Pose2, StickInput};
 use cwa_world::Echo;
 
@@ -92,6 +92,9 @@ pub struct LiveState {
     pub stick: StickInput,
     /// Age of the driver's last frame, ms (`None`: nobody drives).
     pub age_ms: Option<f64>,
+    /// The last stale gap of the driver's frames in this session (`None`:
+    /// none yet, or nobody drives).
+    pub link_gap: Option<LinkGap>,
     /// Feedback force, chair frame.
     pub feedback: [f64; 2],
     /// Safety state.

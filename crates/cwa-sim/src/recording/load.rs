@@ -28,6 +28,7 @@ pub(crate) struct Loaded {
     pub scenario: Scenario,
     pub rate_hz: f64,
     pub stale_ms: f64,
+    pub resume_window_s: f64,
     pub cycles: BTreeMap<u64, Cyc>,
     pub external_base: bool,
 }
@@ -90,6 +91,18 @@ pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
     if !(stale_ms.is_finite() && stale_ms > 0.0 && stale_ms <= 10_000.0) {
         return Err(bad(format!("stale_ms {stale_ms} out of range")));
     }
+    // Recorded before the window existed: every stale gap re-armed.
+    let resume_window_s = match info.get("resume_window_s") {
+        Some(_) => number(&info, "resume_window_s", file)?,
+        None => 0.0,
+    };
+    if !(resume_window_s.is_finite()
+        && (0.0..=cwa_runtime::MAX_RESUME_WINDOW_S).contains(&resume_window_s))
+    {
+        return Err(bad(format!(
+            "resume_window_s {resume_window_s} out of range"
+        )));
+    }
     let external_base = info.get("base").is_some_and(|b| b == "external");
     let mut cycles: BTreeMap<u64, Cyc> = BTreeMap::new();
     for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
@@ -130,6 +143,7 @@ pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
         scenario,
         rate_hz,
         stale_ms,
+        resume_window_s,
         cycles,
         external_base,
     })

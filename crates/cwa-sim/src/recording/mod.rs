@@ -44,6 +44,8 @@ pub struct SessionInfo {
     pub rate_hz: f64,
     /// The staleness limit, ms.
     pub stale_ms: f64,
+    /// The resume window, s (0: every stale gap arms the inhibit).
+    pub resume_window_s: f64,
     /// The base and sensors were outside the program (a robot, `cwa
     /// ros2`): the replay takes each cycle's recorded pose and sonar
     /// instead of simulating the chair and ring.
@@ -59,6 +61,10 @@ impl SessionInfo {
         }
         meta.insert("rate_hz".to_string(), self.rate_hz.to_string());
         meta.insert("stale_ms".to_string(), self.stale_ms.to_string());
+        meta.insert(
+            "resume_window_s".to_string(),
+            self.resume_window_s.to_string(),
+        );
         let base = if self.external_base {
             "external"
         } else {

@@ -37,6 +37,7 @@ impl Server {
             LiveConfig {
                 rate_hz: RATE_HZ,
                 stale_ms: STALE_MS,
+                resume_window_s: 0.5,
                 max_cycles: None,
             },
             shared.clone(),
