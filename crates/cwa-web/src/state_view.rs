@@ -56,6 +56,21 @@ pub struct StickView {
     pub age_ms: Option<f64>,
 }
 
+/// The last stale gap of the driver's frames in this session: how long
+/// the chair had no fresh frame, and whether it drove on after.
+#[derive(Debug, Clone, Serialize, JsonSchema)]
+pub struct LinkGapView {
+    /// From the last frame before the gap to the first after it, ms.
+    pub ms: f64,
+    /// The chair drove on when the frames came back (the gap was within
+    /// the resume window); `false`: the stick must return to the centre
+    /// first (the switch-on inhibit was armed again).
+    pub resumed: bool,
+    /// Stale gaps in this driver's session so far (a new gap has a new
+    /// count).
+    pub count: u64,
+}
+
 /// The force on the joystick, chair frame.
 #[derive(Debug, Clone, Serialize, JsonSchema)]
 pub struct FeedbackView {
@@ -128,6 +143,9 @@ pub struct StateView {
     pub feedback_on: bool,
     /// Safety state: `ok`, `inhibited`, `stale`, `no-client`, `fault`.
     pub safety: &'static str,
+    /// The last stale gap of the driver's frames (`null`: none in this
+    /// driver's session, or nobody drives).
+    pub link_gap: Option<LinkGapView>,
     /// An obstacle is inside the security region.
     pub danger: bool,
     /// The driving client's address, if any.
@@ -188,6 +206,11 @@ impl StateView {
             },
             feedback_on,
             safety: s.safety.as_str(),
+            link_gap: s.link_gap.map(|g| LinkGapView {
+                ms: g.ms,
+                resumed: g.resumed,
+                count: g.count,
+            }),
             danger: s.danger,
             client,
             sonar_m: sonar.iter().map(|&r| finite(r)).collect(),

@@ -45,6 +45,15 @@ fn state_reads(js: &str) -> Vec<Vec<String>> {
 fn resolve<'a>(root: &'a Value, chain: &[String]) -> Result<&'a Value, String> {
     let mut at = root;
     for (n, name) in chain.iter().enumerate() {
+        // A field that may be `null` (an `Option` of an object): the
+        // object.
+        if let Some(r) = at
+            .get("anyOf")
+            .and_then(Value::as_array)
+            .and_then(|a| a.iter().find(|v| v.get("$ref").is_some()))
+        {
+            at = r;
+        }
         if let Some(r) = at.get("$ref").and_then(Value::as_str) {
             let def = r.trim_start_matches("#/$defs/");
             at = &root["$defs"][def];
@@ -99,6 +108,9 @@ fn the_page_reads_the_fields_it_draws_from() {
         "feedback.f_max",
         "sonar_m",
         "safety",
+        "link_gap.ms",
+        "link_gap.resumed",
+        "stick.fx",
         "loop.period_p99_us",
     ] {
         assert!(

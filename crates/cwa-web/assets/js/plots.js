@@ -1,8 +1,9 @@
-// The force-feedback window (the stick and the force, as the hand feels
-// them) and the live plots (lateral error, λ, speed, |F_FB| over the last
+// The force-feedback window (the stick the page holds, the stick the loop
+// applied, and the force, as the hand feels them) and the live plots (lateral error, λ, speed, |F_FB| over the last
 // PLOT_SECONDS).
 
 import { $, app, PLOT_SECONDS } from './common.js';
+import { link } from './link.js';
 
 /** Sizes `canvas` to its box at the device's pixel ratio; the ratio. */
 export function resize(canvas) {
@@ -13,7 +14,11 @@ export function resize(canvas) {
   return dpr;
 }
 
-/** The force-feedback window: up is forward (+x), left is +y. */
+/**
+ * The force-feedback window: up is forward (+x), left is +y. The stick the
+ * page holds (a ring) and the stick the loop applied (a dot) differ while
+ * the chair holds it (switch-on inhibit, stale input) or another drives.
+ */
 export function drawFfw() {
   const c = $('ffw'), g = c.getContext('2d');
   resize(c);
@@ -23,17 +28,23 @@ export function drawFfw() {
   g.beginPath(); g.arc(w / 2, h / 2, r, 0, 2 * Math.PI); g.moveTo(w / 2 - r, h / 2); g.lineTo(w / 2 + r, h / 2); g.moveTo(w / 2, h / 2 - r); g.lineTo(w / 2, h / 2 + r); g.stroke();
   const st = app.st;
   if (!st) return;
-  const dot = (fx, fy, color) => {
-    g.fillStyle = color;
-    g.beginPath(); g.arc(w / 2 - fy * r, h / 2 - fx * r, 6, 0, 2 * Math.PI); g.fill();
+  const dot = (fx, fy, color, ring) => {
+    g.fillStyle = color; g.strokeStyle = color; g.lineWidth = 2.5;
+    g.beginPath(); g.arc(w / 2 - fy * r, h / 2 - fx * r, ring ? 8 : 6, 0, 2 * Math.PI);
+    if (ring) g.stroke(); else g.fill();
   };
+  // The page's own stick: what it sends while its user drives.
+  const held = app.engaged ? [link.fx, link.fy] : [0, 0];
+  app.ffwHeld = held;
   // Each at its own full scale, as the loop holds them.
+  dot(held[0] / st.params.fx_max, held[1] / st.params.fy_max, '#0f766e', true);
   dot(st.stick.fx / st.params.fx_max, st.stick.fy / st.params.fy_max, '#1d4ed8');
   dot(st.feedback.fx / st.feedback.f_max, st.feedback.fy / st.feedback.f_max, '#dc2626');
   if (Date.now() - (app.ffwTextAt || 0) < 100) return;
   app.ffwTextAt = Date.now();
   $('ffw-values').innerHTML =
-    '<span style="color:#1d4ed8">● stick ' + st.stick.fx.toFixed(2) + ', ' + st.stick.fy.toFixed(2) + '</span><br>' +
+    '<span style="color:#0f766e">○ held ' + held[0].toFixed(2) + ', ' + held[1].toFixed(2) + '</span><br>' +
+    '<span style="color:#1d4ed8">● applied ' + st.stick.fx.toFixed(2) + ', ' + st.stick.fy.toFixed(2) + '</span><br>' +
     '<span style="color:#dc2626">● F_FB ' + st.feedback.fx.toFixed(2) + ', ' + st.feedback.fy.toFixed(2) + '</span>' +
     (st.feedback_on ? '' : ' (off)');
 }

@@ -77,7 +77,8 @@ function showStatus(st) {
 }
 
 // What the safety state means for the person at the stick, and what to
-// do about it, next to the stick.
+// do about it, next to the stick. What the machine did is said as the
+// machine's: a link that lost frames is the link's doing, not the hand's.
 const DRIVE_STATE = {
   inhibited: 'Let the stick return to the centre: the chair moves only after the stick has been at neutral (switch-on inhibit).',
   stale: 'The stick\'s input (or the chair\'s odometry) is late or lost: the chair stops. Hold the stick again, or check the joystick\'s connection.',
@@ -85,13 +86,50 @@ const DRIVE_STATE = {
   fault: 'Fault: the chair made an emergency stop. Let the stick return to the centre to clear it.',
 };
 
+// A gap the chair drove on after is said for this long, ms.
+const GAP_SAID_MS = 4000;
+const gapSeen = { count: 0, at: 0 };
+
+/** A duration, ms, in words: "230 ms" or "1.2 s". */
+const lasting = (ms) => (ms < 1000 ? Math.round(ms) + ' ms' : (ms / 1000).toFixed(1) + ' s');
+
+/**
+ * What the last gap in the driver's frames did, in words ('' when there is
+ * nothing to say): while the input is stale, how long the link has been
+ * silent; after a short gap, that the chair drove on (for a few seconds);
+ * after a long one, while the chair waits for neutral, why it waits.
+ */
+function gapText(st) {
+  if (st.link_gap && st.link_gap.count !== gapSeen.count) {
+    gapSeen.count = st.link_gap.count;
+    gapSeen.at = Date.now();
+  }
+  const age = st.stick.age_ms;
+  if (st.safety === 'stale' && age !== null && age > 100) {
+    return 'The link has brought no frame from the stick for ' + lasting(age) + ': the chair slows down, and drives on if the frames come back soon.';
+  }
+  if (!st.link_gap) return '';
+  const ms = st.link_gap.ms, resumed = st.link_gap.resumed;
+  if (st.safety === 'inhibited' && !resumed) {
+    return 'The link was lost for ' + lasting(ms) + ': let the stick return to the centre to drive again.';
+  }
+  if (st.safety === 'ok' && resumed && Date.now() - gapSeen.at < GAP_SAID_MS) {
+    return 'The link lost ' + lasting(ms) + ' of frames; driving on.';
+  }
+  return '';
+}
+
 function showDriveState(st) {
   if (app.noToken) return;
   const el = $('drive-state');
   let text = '', kind = st.safety;
+  const gap = gapText(st);
   if (st.client && !app.driving) {
     text = 'Watching: ' + st.client + ' drives. The stick here drives once they leave.';
     kind = 'watching';
+  } else if (gap) {
+    text = gap;
+    kind = st.safety === 'ok' ? 'gap' : st.safety;
   } else if (st.safety !== 'ok') {
     text = DRIVE_STATE[st.safety] || st.safety;
   }
