@@ -2,6 +2,7 @@
 //! back end, the token, TLS pinning, the link client and its reconnects,
 //! and the signals.
 
+use crate::link_status::LinkStatus;
 use crate::{say, SessionError};
 use cwa_link::client::{drive, Ended, LastFeedback, Target};
 use cwa_link::input::evdev_device::EvdevStick;
@@ -13,6 +14,28 @@ use std::sync::{Arc, Mutex};
 
 /// Between two connections of `--reconnect`, s.
 const RECONNECT_PAUSE_S: f64 = 0.5;
+
+/// How often the link's status is looked at, ms.
+const STATUS_EVERY_MS: u64 = 10;
+
+/// Says on stderr what the feedback replies tell of the link (a gap driven
+/// on, a gap that wants the stick at the centre), until aborted.
+async fn say_link_status(last: Arc<Mutex<LastFeedback>>) {
+    let mut status = LinkStatus::default();
+    let t0 = std::time::Instant::now();
+    let mut every = tokio::time::interval(std::time::Duration::from_millis(STATUS_EVERY_MS));
+    loop {
+        every.tick().await;
+        let (replies, safety) = match last.lock() {
+            Ok(l) => (l.replies, l.safety.clone()),
+            Err(_) => return,
+        };
+        let now_ns = t0.elapsed().as_nanos() as u64;
+        if let Some(words) = status.look(now_ns, replies, &safety) {
+            eprintln!("joystick: {words}");
+        }
+    }
+}
 
 /// `cwa joystick`'s flags.
 // The field docs are the --help texts, written for the terminal.
@@ -165,6 +188,22 @@ async fn drive_until_done(
     let mut term = signal(SignalKind::terminate()).map_err(SessionError::io("SIGTERM"))?;
     let mut int = signal(SignalKind::interrupt()).map_err(SessionError::io("SIGINT"))?;
     let stop = Arc::new(AtomicBool::new(false));
+    let status = tokio::spawn(say_link_status(last.clone()));
+    let r = drive_again(target, input, reconnect, last, &stop, &mut term, &mut int).await;
+    status.abort();
+    r
+}
+
+/// [`drive_until_done`]'s loop of connections.
+async fn drive_again(
+    target: &Target,
+    input: &mut Input,
+    reconnect: bool,
+    last: Arc<Mutex<LastFeedback>>,
+    stop: &Arc<AtomicBool>,
+    term: &mut tokio::signal::unix::Signal,
+    int: &mut tokio::signal::unix::Signal,
+) -> Result<Result<Ended, String>, SessionError> {
     loop {
         let r = {
             let driving = drive(target, input.source.as_mut(), stop.clone(), last.clone());

@@ -26,6 +26,7 @@
 mod error;
 pub mod flags;
 pub mod joystick;
+mod link_status;
 #[cfg(feature = "ros2")]
 pub mod ros2;
 pub mod scenario_source;
