@@ -791,3 +791,231 @@ async fn the_gui_in_a_real_browser() {
     assert_eq!(errors, json!([]), "console errors on the ward");
     c.close().await.unwrap();
 }
+
+/// `cwa serve`'s resume window, ms.
+const RESUME_WINDOW_MS: f64 = 500.0;
+
+/// The most the Wi-Fi-like link adds to a gap in the page's frames: a
+/// 150 ms stall and 35 ms of delay, and a cycle, ms.
+const WIFI_WORST_MS: f64 = 200.0;
+
+/// Processes that keep a core busy each while they live (stopped when
+/// dropped): a loaded machine beside the test.
+fn spinners(n: usize) -> Vec<support::Proc> {
+    (0..n)
+        .map(|_| {
+            support::Proc(
+                Command::new("sh")
+                    .args(["-c", "while :; do :; done"])
+                    .stdout(std::process::Stdio::null())
+                    .spawn()
+                    .unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// On a loaded machine (six spinning processes), with the page's traffic
+/// through a Wi-Fi-like link (the impairment proxy: 20 ± 15 ms, a 150 ms
+/// stall every 2 s): a touch and a drag in one motion drives, and while
+/// the stick is held the page never shows `inhibited`; the stalls it went
+/// through are said as the link's ("driving on"), and the force-feedback
+/// window shows the stick the page holds beside the one applied.
+///
+/// The one exception, checked as such: when the machine keeps the page
+/// itself from running for longer than the resume window (its own 20 ms
+/// timer that late, so that it could not send), the gap is real and the
+/// chair waits for the centre; the page must then say that the link was
+/// lost and what to do.
+///
+/// The page is loaded through the proxy, at its own address (127.0.0.2
+/// on the server's port, named with `--allow-host`), so that its Host and
+/// Origin are the server's own as the same-host rule wants.
+#[tokio::test]
+async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
+    use support::proxy::{Impairment, Proxy};
+    let t0 = Instant::now();
+    let dir = temp_dir("busy");
+    let Some((_driver, port)) = chromedriver(&dir) else {
+        let why = "chromium and chromedriver are not installed (apt-get install chromium chromium-driver)";
+        assert!(
+            std::env::var_os("CWA_REQUIRE_BROWSER").is_none(),
+            "CWA_REQUIRE_BROWSER is set but {why}"
+        );
+        eprintln!("skipped: {why}");
+        return;
+    };
+    // The proxy's port first; the server takes the same port on 127.0.0.1.
+    let held = std::net::TcpListener::bind("127.0.0.2:0").unwrap();
+    let p = held.local_addr().unwrap().port();
+    drop(held);
+    // A straight corridor 40 m long: nothing in the way of a long push.
+    let corridor = dir.join("corridor.toml");
+    std::fs::write(
+        &corridor,
+        "name = \"corridor\"\n[path]\ncontrol_points = [[0.0, 0.0], [20.0, 0.0], [40.0, 0.0]]\n[start]\nx_m = 1.0\ny_m = 0.0\n",
+    )
+    .unwrap();
+    let served = support::serve_at(
+        &dir,
+        300.0,
+        &format!("127.0.0.1:{p}"),
+        &["--allow-host", "127.0.0.2", corridor.to_str().unwrap()],
+    );
+    let addr = served.http.clone();
+    let proxy = Proxy::start_at(&format!("127.0.0.2:{p}"), &addr);
+    proxy.set(Impairment::wifi());
+    let token = served.token.clone();
+    let _spin = spinners(6);
+    let _browser_processes = support::ProfileGuard(dir.join("profile"));
+    let c = browser(port, &dir.join("profile")).await;
+
+    step(t0, "the page through the Wi-Fi-like link");
+    c.goto(&format!("http://127.0.0.2:{p}/?token={token}"))
+        .await
+        .unwrap();
+    wait_js(
+        &c,
+        "return window.cwaReady === true && !!window.cwa.st && !!document.querySelector('#drive-state')",
+        30.0,
+        "the page starts through the proxy",
+    )
+    .await;
+    // Every text the badge and the drive state take, as the page shows it.
+    js(
+        &c,
+        "window.cwaShown = []; const seen = () => window.cwaShown.push(document.getElementById('safety').textContent + ' | ' + document.getElementById('drive-state').textContent);\n\
+         for (const id of ['safety', 'drive-state']) new MutationObserver(seen).observe(document.getElementById(id), { childList: true, characterData: true, subtree: true });\n\
+         window.cwaTimerLateMax = 0; let last = performance.now();\n\
+         setInterval(() => { const n = performance.now(); window.cwaTimerLateMax = Math.max(window.cwaTimerLateMax, n - last - 20); last = n; }, 20);\n\
+         return true",
+    )
+    .await;
+    step(t0, "touch and drag in one motion, held");
+    let at = support::state(&addr, &token);
+    touch_and_drag(&c, (9.0, 7.0), (0.0, -55.0), 200).await;
+    let t_state = |s: &Value| s["t_s"].as_f64().unwrap();
+    // Driving (within 20 s), then held for 5 s of the loop's time (two or
+    // three of the link's stalls); every state read on the way.
+    let mut seen: Vec<Value> = Vec::new();
+    let waited = Instant::now();
+    let mut moving: Option<f64> = None;
+    let mut ffw_held = false;
+    let mut looked = Instant::now();
+    loop {
+        let s = support::state(&addr, &token);
+        if moving.is_none() && v(&s) > 0.1 {
+            moving = Some(t_state(&s));
+        }
+        let done = moving.is_some_and(|t| t_state(&s) - t > 5.0);
+        seen.push(s);
+        if done || (moving.is_none() && waited.elapsed().as_secs() > 20) {
+            break;
+        }
+        // The page is looked at now and then (a look costs the page).
+        if looked.elapsed() > Duration::from_millis(300) {
+            looked = Instant::now();
+            let ffw = js(&c, "return window.cwa.ffwHeld").await;
+            ffw_held |= ffw[0].as_f64().is_some_and(|fx| fx > 1.0);
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let shown: Vec<String> =
+        serde_json::from_value(js(&c, "return window.cwaShown").await).unwrap();
+    let late_ms = js(&c, "return window.cwaTimerLateMax")
+        .await
+        .as_f64()
+        .unwrap_or(0.0);
+    let last = support::state(&addr, &token);
+    let moved = x_of(&last) - x_of(&at);
+    let gaps = seen
+        .iter()
+        .filter_map(|s| s["link_gap"]["count"].as_u64())
+        .max()
+        .unwrap_or(0);
+    let stale = seen.iter().filter(|s| s["safety"] == "stale").count();
+    let v_max = seen.iter().map(v).fold(0.0, f64::max);
+    let mut clients: Vec<String> = seen.iter().map(|s| s["client"].to_string()).collect();
+    clients.dedup();
+    eprintln!(
+        "held on a busy machine through the Wi-Fi-like link: moved {moved:.2} m (at most {v_max:.2} m/s), {gaps} stale gaps, {stale} of {} states read stale, {} texts shown; the page's own 20 ms timer late by up to {late_ms:.0} ms; drivers in turn: {clients:?}",
+        seen.len(),
+        shown.len()
+    );
+    shot(&c, "10-busy-wifi-driving.png").await;
+    let inhibited: Vec<&Value> = seen.iter().filter(|s| s["safety"] == "inhibited").collect();
+    let said_centre: Vec<&String> = shown
+        .iter()
+        .filter(|t| t.contains("inhibited") || t.contains("return to the centre"))
+        .collect();
+    if late_ms + WIFI_WORST_MS <= RESUME_WINDOW_MS {
+        // The page ran in time: every gap was within the window.
+        assert!(moving.is_some(), "the drag does not drive: {last}");
+        assert!(
+            inhibited.is_empty(),
+            "inhibited while held: {:?}",
+            inhibited[0]
+        );
+        assert!(said_centre.is_empty(), "the page showed: {said_centre:?}");
+        assert!(
+            gaps >= 1,
+            "the link's stalls made no stale gap: nothing tested"
+        );
+        assert!(
+            shown.iter().any(|t| t.contains("of frames; driving on")),
+            "the page did not say the link lost frames: {shown:?}"
+        );
+        assert!(moved > 0.5, "moved {moved} m in 5 s");
+        assert!(ffw_held, "the force-feedback window shows the stick held");
+    } else {
+        // The machine kept the page from running for longer than the
+        // window: its frames could not be sent, the gap was real, and the
+        // chair may rightly wait for the centre: after a gap beyond the
+        // window (said as the link's), or after the seat was given up and
+        // taken again (a new session: the frames were too sparse to keep
+        // it). Never after a gap within the window in the same session.
+        eprintln!(
+            "the machine stalled the page itself beyond the resume window: checking that an inhibit came only after a gap beyond it or a new session"
+        );
+        // Whether the session has driven (and not been renewed since).
+        let (mut drove, mut count_before) = (false, 0);
+        for s in &seen {
+            let count = s["link_gap"]["count"].as_u64().unwrap_or(0);
+            if count < count_before {
+                drove = false;
+            }
+            count_before = count;
+            drove |= s["safety"] == "ok";
+            if s["safety"] == "inhibited" && drove {
+                assert!(
+                    s["link_gap"]["resumed"] == false
+                        && s["link_gap"]["ms"].as_f64().unwrap_or(0.0) > RESUME_WINDOW_MS,
+                    "inhibited after a gap within the window: {s}"
+                );
+            }
+        }
+        for t in shown.iter().filter(|t| t.contains("The link was lost for")) {
+            assert!(
+                t.starts_with("inhibited | ")
+                    && t.ends_with("let the stick return to the centre to drive again."),
+                "the page showed: {t}"
+            );
+        }
+    }
+    let text = c
+        .find(Locator::Css("#ffw-values"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(text.contains("held") && text.contains("applied"), "{text}");
+    release_stick(&c).await;
+    let errors = js(&c, "return window.cwaErrors").await;
+    assert_eq!(errors, json!([]), "console errors");
+    c.close().await.unwrap();
+}
+
+fn x_of(s: &Value) -> f64 {
+    s["pose"]["x_m"].as_f64().unwrap()
+}

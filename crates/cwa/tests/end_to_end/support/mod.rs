@@ -95,13 +95,18 @@ pub fn serve_for(dir: &Path, seconds: f64) -> Served {
 
 /// [`serve_for`] with more flags; waits for the `open …` line.
 pub fn serve_with(dir: &Path, seconds: f64, extra: &[&str]) -> Served {
+    serve_at(dir, seconds, "127.0.0.1:0", extra)
+}
+
+/// [`serve_with`] with the GUI at `http` (`HOST:PORT`).
+pub fn serve_at(dir: &Path, seconds: f64, http: &str, extra: &[&str]) -> Served {
     let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
         .args([
             "serve",
             "--link",
             "127.0.0.1:0",
             "--http",
-            "127.0.0.1:0",
+            http,
             "--duration-s",
             &seconds.to_string(),
             "--paths",

@@ -3,7 +3,8 @@
 //! ways and can add delay with jitter, stall (hold everything for a
 //! while, then deliver the backlog), throttle, and cut half-open (stop
 //! forwarding without closing either side, as a lost cable or Wi-Fi
-//! does).
+//! does), or stall for a while every so often (a Wi-Fi link's pauses:
+//! [`Impairment::wifi`]).
 #![allow(dead_code)]
 
 use std::collections::VecDeque;
@@ -26,12 +27,43 @@ pub struct Impairment {
     pub cut: bool,
     /// At most this many bytes a second each way (0: no limit).
     pub bytes_per_s: f64,
+    /// Every this many ms (0: never), from the proxy's start, hold every
+    /// byte for [`Self::pause_ms`], both ways.
+    pub pause_every_ms: f64,
+    /// How long each periodic pause lasts, ms.
+    pub pause_ms: f64,
+}
+
+impl Impairment {
+    /// A Wi-Fi-like link: a delay of 20 ± 15 ms, and a 150 ms stall every
+    /// 2 s.
+    pub fn wifi() -> Self {
+        Self {
+            delay_ms: 20.0,
+            jitter_ms: 15.0,
+            pause_every_ms: 2000.0,
+            pause_ms: 150.0,
+            ..Self::default()
+        }
+    }
+
+    /// How long a byte due at `at` waits for the periodic pause it falls
+    /// in (none: zero), the pauses counted from `epoch`.
+    fn paused_for(&self, epoch: Instant, at: Instant) -> Duration {
+        if self.pause_every_ms <= 0.0 || self.pause_ms <= 0.0 {
+            return Duration::ZERO;
+        }
+        let phase_ms = (at.duration_since(epoch).as_secs_f64() * 1e3) % self.pause_every_ms;
+        Duration::from_secs_f64((self.pause_ms - phase_ms).max(0.0) / 1e3)
+    }
 }
 
 /// Chunks on their way, each with the time it is due.
 type Queue = Arc<(Mutex<VecDeque<(Instant, Vec<u8>)>>, Condvar)>;
 
 struct Shared {
+    /// When the proxy started: the periodic pauses' clock.
+    epoch: Instant,
     now: Mutex<Impairment>,
     changed: Condvar,
     stop: AtomicBool,
@@ -47,9 +79,16 @@ pub struct Proxy {
 impl Proxy {
     /// A proxy to `upstream` on a free loopback port.
     pub fn start(upstream: &str) -> Self {
-        let l = TcpListener::bind("127.0.0.1:0").unwrap();
+        Self::start_at("127.0.0.1:0", upstream)
+    }
+
+    /// A proxy to `upstream` listening on `listen` (`HOST:PORT`, port 0:
+    /// any free one).
+    pub fn start_at(listen: &str, upstream: &str) -> Self {
+        let l = TcpListener::bind(listen).unwrap();
         let addr = l.local_addr().unwrap().to_string();
         let shared = Arc::new(Shared {
+            epoch: Instant::now(),
             now: Mutex::new(Impairment::default()),
             changed: Condvar::new(),
             stop: AtomicBool::new(false),
@@ -165,6 +204,11 @@ fn pipe(mut from: TcpStream, mut to: TcpStream, sh: Arc<Shared>) {
         drop(g);
         if i.cut {
             continue;
+        }
+        // Within a periodic pause: held to its end.
+        let pause = i.paused_for(sh.epoch, Instant::now());
+        if !pause.is_zero() {
+            std::thread::sleep(pause);
         }
         if chunk.is_empty() {
             let _ = to.shutdown(Shutdown::Write);
