@@ -442,7 +442,8 @@ mod tests {
         /// `v ≤ max(0, v_s − a·n·dt)` after `n` stale ticks from `v_s`;
         /// once fresh frames return it rises from where it is, never
         /// faster than `v_r + a·n·dt` after `n` ticks from `v_r`; and the
-        /// inhibit holds only after a gap beyond the window.
+        /// inhibit holds only after a gap beyond the window (less a tick:
+        /// a gap is measured to the latest frame a tick finds).
         #[test]
         fn on_a_jittering_link_the_speed_follows_the_acceleration_limit(
             gaps in proptest::collection::vec(
@@ -455,9 +456,11 @@ mod tests {
                 arrivals.push(arrivals.last().unwrap() + g);
             }
             let out = through_a_link(&mut t, &arrivals, 3.0);
+            // The supervisor sees the latest frame a tick, so a gap it
+            // measures may be a tick longer than the arrivals' own.
             let long_gap_ends: Vec<u64> = arrivals
                 .windows(2)
-                .filter(|w| w[1] - w[0] > 500)
+                .filter(|w| w[1] - w[0] + 10 > 500)
                 .map(|w| w[1])
                 .collect();
             let mut since: Option<(bool, f64, u64)> = None;
