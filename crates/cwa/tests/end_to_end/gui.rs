@@ -823,9 +823,10 @@ fn spinners(n: usize) -> Vec<support::Proc> {
 /// window shows the stick the page holds beside the one applied.
 ///
 /// The one exception, checked as such: when the machine keeps the page
-/// itself from running for longer than the resume window (its own 20 ms
-/// timer that late, so that it could not send), the gap is real and the
-/// chair waits for the centre; the page must then say that the link was
+/// itself from running for about as long as the resume window (its own
+/// 20 ms timer that late, so that it could not send), the gap is real and
+/// the chair may wait for the centre, but only after a gap beyond the
+/// window (or a new session), and the page must say that the link was
 /// lost and what to do.
 ///
 /// The page is loaded through the proxy, at its own address (127.0.0.2
@@ -948,15 +949,18 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
         .iter()
         .filter(|t| t.contains("inhibited") || t.contains("return to the centre"))
         .collect();
-    if late_ms + WIFI_WORST_MS <= RESUME_WINDOW_MS {
-        // The page ran in time: every gap was within the window.
-        assert!(moving.is_some(), "the drag does not drive: {last}");
+    // Whether the machine kept the page itself from running long enough
+    // (its own 20 ms timer that late, plus the link's worst) for a gap
+    // beyond the window: its frames could not be sent, the gap was real,
+    // and the chair may rightly wait for the centre.
+    let page_stalled = late_ms + WIFI_WORST_MS > RESUME_WINDOW_MS;
+    let held_back = !inhibited.is_empty() || !said_centre.is_empty();
+    if !held_back {
+        // Never inhibited: it drove, through the stalls, and said so.
         assert!(
-            inhibited.is_empty(),
-            "inhibited while held: {:?}",
-            inhibited[0]
+            moving.is_some() || page_stalled,
+            "the drag does not drive: {last}"
         );
-        assert!(said_centre.is_empty(), "the page showed: {said_centre:?}");
         assert!(
             gaps >= 1,
             "the link's stalls made no stale gap: nothing tested"
@@ -965,17 +969,23 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
             shown.iter().any(|t| t.contains("of frames; driving on")),
             "the page did not say the link lost frames: {shown:?}"
         );
-        assert!(moved > 0.5, "moved {moved} m in 5 s");
-        assert!(ffw_held, "the force-feedback window shows the stick held");
+        if moving.is_some() {
+            assert!(moved > 0.5, "moved {moved} m in 5 s");
+            assert!(ffw_held, "the force-feedback window shows the stick held");
+        }
     } else {
-        // The machine kept the page from running for longer than the
-        // window: its frames could not be sent, the gap was real, and the
-        // chair may rightly wait for the centre: after a gap beyond the
-        // window (said as the link's), or after the seat was given up and
-        // taken again (a new session: the frames were too sparse to keep
-        // it). Never after a gap within the window in the same session.
+        // Held back: only if the page itself stalled, only after a gap
+        // beyond the window or after the seat was given up and taken
+        // again (a new session: the frames too sparse to keep it), never
+        // after a gap within the window in the same session; and said as
+        // the link's.
+        assert!(
+            page_stalled,
+            "inhibited while held, the page's timer late by only {late_ms} ms: {:?} {said_centre:?}",
+            inhibited.first()
+        );
         eprintln!(
-            "the machine stalled the page itself beyond the resume window: checking that an inhibit came only after a gap beyond it or a new session"
+            "the machine stalled the page itself beyond the resume window and the chair waited for the centre: checking why"
         );
         // Whether the session has driven (and not been renewed since).
         let (mut drove, mut count_before) = (false, 0);
