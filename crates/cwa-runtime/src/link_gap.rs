@@ -4,8 +4,12 @@
 //! A gap begins at a cycle that finds the driver's latest frame older than
 //! `stale_ms`; it is measured from that frame's arrival (the last one
 //! before the gap) to the arrival of the first frame the supervisor finds
-//! fresh again. The supervisor sees one frame a cycle (the latest), so a
-//! measured gap is never shorter than the real one.
+//! fresh again. It ends only when the frames flow again: a fresh frame
+//! that arrived within `stale_ms` of the one seen before it. A link that
+//! brings one frame now and then (throttled, lagging ever more) never
+//! flows: its gap goes on, and outlasts the window. The supervisor sees
+//! one frame a cycle (the latest), so a measured gap is never shorter than
+//! the real one (and may be a cycle or a frame longer).
 
 use serde::{Deserialize, Serialize};
 
@@ -26,13 +30,28 @@ pub struct LinkGap {
     pub count: u64,
 }
 
+/// What a fresh frame means for the gap in progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Fresh {
+    /// The gap goes on (the frames do not flow yet): hold the chair.
+    pub(crate) held: bool,
+    /// The gap has just outlasted the window: arm the inhibit.
+    pub(crate) rearm: bool,
+}
+
 /// What the supervisor remembers of the gap in progress and the last one.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct GapWatch {
     /// The resume window, ns (0: every stale gap arms the inhibit).
     window_ns: u64,
+    /// The staleness limit, ns: frames this close flow.
+    stale_ns: u64,
     /// The arrival of the last frame before the gap in progress, ns.
     open_since_ns: Option<u64>,
+    /// The arrival of the first fresh frame after it, ns.
+    back_ns: Option<u64>,
+    /// The arrival of the latest frame seen, ns.
+    last_seen_ns: Option<u64>,
     /// The gap in progress has outlasted the window.
     beyond: bool,
     /// The last gap that ended.
@@ -43,11 +62,13 @@ pub(crate) struct GapWatch {
 
 impl GapWatch {
     /// A watch with a resume window of `window_s` seconds (clamped to
-    /// `[0, MAX_RESUME_WINDOW_S]`; not a number: 0).
-    pub(crate) fn new(window_s: f64) -> Self {
+    /// `[0, MAX_RESUME_WINDOW_S]`; not a number: 0), for a staleness limit
+    /// of `stale_ns`.
+    pub(crate) fn new(window_s: f64, stale_ns: u64) -> Self {
         let s = if window_s.is_nan() { 0.0 } else { window_s };
         Self {
             window_ns: (s.clamp(0.0, MAX_RESUME_WINDOW_S) * 1e9) as u64,
+            stale_ns,
             ..Self::default()
         }
     }
@@ -56,38 +77,66 @@ impl GapWatch {
     pub(crate) fn reset(&mut self) {
         *self = Self {
             window_ns: self.window_ns,
+            stale_ns: self.stale_ns,
             ..Self::default()
         };
     }
 
+    /// The gap in progress at `now_ns` (open since `since`): whether it
+    /// has just outlasted the window.
+    fn outlasts(&mut self, since: u64, now_ns: u64) -> bool {
+        let first = !self.beyond && now_ns.saturating_sub(since) > self.window_ns;
+        self.beyond |= first;
+        first
+    }
+
     /// A cycle at `now_ns` found the frame that arrived at `received_ns`
-    /// stale: a gap is open (since the earliest such frame). Whether it
-    /// has now outlasted the resume window (the inhibit is to be armed).
+    /// stale: a gap is open (since the earliest such frame). Whether it has
+    /// outlasted the resume window (the inhibit is to be armed: at every
+    /// such cycle, so that a neutral frame that came before a new silence
+    /// within the gap does not count for after it).
     pub(crate) fn stale(&mut self, received_ns: u64, now_ns: u64) -> bool {
+        self.last_seen_ns = Some(received_ns);
         let since = *self.open_since_ns.get_or_insert(received_ns);
-        if now_ns.saturating_sub(since) > self.window_ns {
-            self.beyond = true;
-        }
+        self.back_ns = None;
+        self.outlasts(since, now_ns);
         self.beyond
     }
 
-    /// A cycle found the frame that arrived at `received_ns` fresh: the gap
-    /// in progress, if any, ends and is recorded. Whether it outlasted the
-    /// resume window (the inhibit is to be armed).
-    pub(crate) fn fresh(&mut self, received_ns: u64) -> bool {
-        let Some(since) = self.open_since_ns.take() else {
-            return false;
+    /// A cycle at `now_ns` found the frame that arrived at `received_ns`
+    /// fresh. With a gap in progress: it ends if the frames flow again
+    /// (this one arrived within `stale_ms` of the one seen before it), and
+    /// is recorded; else it goes on.
+    pub(crate) fn fresh(&mut self, received_ns: u64, now_ns: u64) -> Fresh {
+        let before = self.last_seen_ns.replace(received_ns);
+        let Some(since) = self.open_since_ns else {
+            return Fresh {
+                held: false,
+                rearm: false,
+            };
         };
-        let len_ns = received_ns.saturating_sub(since);
-        let beyond = self.beyond || len_ns > self.window_ns;
+        let back = *self.back_ns.get_or_insert(received_ns);
+        let flowing = before
+            .is_some_and(|b| received_ns > b && received_ns - b <= self.stale_ns && b >= back);
+        if !flowing {
+            return Fresh {
+                held: true,
+                rearm: self.outlasts(since, now_ns),
+            };
+        }
+        let len_ns = back.saturating_sub(since);
+        let rearm = !self.beyond && len_ns > self.window_ns;
+        let resumed = !(self.beyond || rearm);
+        self.open_since_ns = None;
+        self.back_ns = None;
         self.beyond = false;
         self.count += 1;
         self.last = Some(LinkGap {
             ms: len_ns as f64 / 1e6,
-            resumed: !beyond,
+            resumed,
             count: self.count,
         });
-        beyond
+        Fresh { held: false, rearm }
     }
 
     /// The last gap that ended in this session.

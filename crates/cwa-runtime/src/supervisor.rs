@@ -10,8 +10,11 @@
 //!   on the last command.
 //! * **Resume window**: a stale gap no longer than the resume window (a
 //!   link that jitters: Wi-Fi, a busy machine) only slows the chair; when
-//!   fresh frames return it drives on from the speed it has, ramping at the
-//!   acceleration limit, with no neutral needed. The gap is measured from
+//!   fresh frames flow again (two within `stale_ms` of each other) it
+//!   drives on from the speed it has, ramping at the acceleration limit,
+//!   with no neutral needed. A link that brings one frame now and then
+//!   (throttled, its frames ever later) never flows again: the chair stays
+//!   held, and the gap outlasts the window. The gap is measured from
 //!   the arrival of the last frame before it to the first fresh one after
 //!   it ([`LinkGap`]); a window of 0 makes every stale gap arm the inhibit.
 //! * **Neutral**: a stick back at neutral sets the target to 0 on the same
@@ -127,7 +130,7 @@ impl Supervisor {
             neutral_seen: false,
             fault: false,
             last_neutrals: 0,
-            gaps: GapWatch::new(0.0),
+            gaps: GapWatch::new(0.0, (stale_ms.max(1.0) * 1e6) as u64),
         }
     }
 
@@ -135,7 +138,7 @@ impl Supervisor {
     /// `[0, 2]` (clamped; not a number: 0): a stale gap no longer than it
     /// slows the chair, and the chair drives on when fresh frames return.
     pub fn with_resume_window_s(mut self, window_s: f64) -> Self {
-        self.gaps = GapWatch::new(window_s);
+        self.gaps = GapWatch::new(window_s, self.stale_ns);
         self
     }
 
@@ -190,13 +193,19 @@ impl Supervisor {
             }
             return self.hold(Safety::Stale, age_ms);
         }
-        if self.gaps.fresh(f.received_ns) {
+        let gap = self.gaps.fresh(f.received_ns, now_ns);
+        if gap.rearm {
             self.neutral_seen = false;
         }
         let neutral = neutral_arrived || is_neutral(f.stick);
         if neutral {
             self.neutral_seen = true;
             self.fault = false;
+        }
+        if gap.held {
+            // Fresh, but the frames do not flow yet (one frame after a
+            // gap, or a link that brings one now and then): still held.
+            return self.hold(Safety::Stale, age_ms);
         }
         if self.fault {
             return self.hold(Safety::Fault, age_ms);
@@ -286,23 +295,27 @@ mod tests {
             s.decide(1_500_000_000, frame(6.0, 2, 1)).safety,
             Safety::Stale
         );
-        // Resumed, still deflected: held until neutral.
+        // One frame back: still held until the frames flow.
         let d = s.decide(1_510_000_000, frame(6.0, 1_505, 1));
+        assert_eq!((d.safety, d.stick), (Safety::Stale, StickInput::default()));
+        // Flowing, still deflected: held until neutral.
+        let d = s.decide(1_520_000_000, frame(6.0, 1_515, 1));
         assert_eq!(
             (d.safety, d.stick),
             (Safety::Inhibited, StickInput::default())
         );
         assert_eq!(
-            s.decide(1_520_000_000, frame(0.0, 1_515, 1)).safety,
+            s.decide(1_530_000_000, frame(0.0, 1_525, 1)).safety,
             Safety::Ok
         );
-        assert_eq!(s.decide(1_530_000_000, frame(6.0, 1_525, 1)).stick.fx, 6.0);
+        assert_eq!(s.decide(1_540_000_000, frame(6.0, 1_535, 1)).stick.fx, 6.0);
         // A gap just over the staleness limit arms it too (window 0).
         assert_eq!(
-            s.decide(1_626_000_001, frame(6.0, 1_525, 1)).safety,
+            s.decide(1_636_000_001, frame(6.0, 1_535, 1)).safety,
             Safety::Stale
         );
-        let d = s.decide(1_630_000_000, frame(6.0, 1_628, 1));
+        s.decide(1_640_000_000, frame(6.0, 1_638, 1));
+        let d = s.decide(1_650_000_000, frame(6.0, 1_648, 1));
         assert_eq!(d.safety, Safety::Inhibited);
         let gap = d.link_gap.unwrap();
         assert_eq!((gap.ms, gap.resumed, gap.count), (103.0, false, 2));
@@ -321,8 +334,11 @@ mod tests {
             s.decide(230_000_000, frame(6.0, 2, 1)).safety,
             Safety::Stale
         );
-        // ...and the frames are back: on at once, still deflected.
+        // ...the first frame back (the frames do not flow yet)...
         let d = s.decide(240_000_000, frame(6.0, 232, 1));
+        assert_eq!((d.safety, d.soft_stop), (Safety::Stale, true));
+        // ...and the next: on at once, still deflected.
+        let d = s.decide(250_000_000, frame(6.0, 249, 1));
         assert_eq!(
             (d.safety, d.stick.fx, d.soft_stop),
             (Safety::Ok, 6.0, false)
@@ -337,9 +353,38 @@ mod tests {
         );
         // The report stays until the next gap.
         assert_eq!(
-            s.decide(250_000_000, frame(6.0, 245, 1)).link_gap,
+            s.decide(260_000_000, frame(6.0, 255, 1)).link_gap,
             d.link_gap
         );
+    }
+
+    #[test]
+    fn a_link_that_brings_a_frame_now_and_then_never_drives_on() {
+        // A throttled link: a frame every 150 ms, each one ever later.
+        let mut s = Supervisor::new(100.0).with_resume_window_s(0.5);
+        s.decide(1_000_000, frame(0.0, 1, 1));
+        s.decide(10_000_000, frame(6.0, 9, 1));
+        let mut said = Vec::new();
+        for k in 0..=40u64 {
+            let at_ms = 9 + 150 * k;
+            for c in 1..=15u64 {
+                let now_ms = at_ms + 10 * c;
+                let d = s.decide(now_ms * 1_000_000, frame(6.0, at_ms, 1));
+                said.push((now_ms, d.safety, d.stick.fx));
+            }
+        }
+        // Held from the first gap on (stale, never the stick applied),
+        // and armed once the gap outlasts the window.
+        assert!(said
+            .iter()
+            .filter(|&&(t, _, _)| t > 130)
+            .all(|&(_, safety, fx)| safety == Safety::Stale && fx == 0.0));
+        // Flowing again, deflected: inhibited until neutral.
+        let t = 9 + 150 * 41;
+        s.decide(t * 1_000_000, frame(6.0, t, 1));
+        let d = s.decide((t + 10) * 1_000_000, frame(6.0, t + 10, 1));
+        assert_eq!(d.safety, Safety::Inhibited);
+        assert!(!d.link_gap.unwrap().resumed);
     }
 
     #[test]
@@ -356,7 +401,8 @@ mod tests {
             s.decide(1_200_000_000, frame(6.0, 2, 1)).safety,
             Safety::Stale
         );
-        let d = s.decide(1_210_000_000, frame(6.0, 1_202, 1));
+        s.decide(1_210_000_000, frame(6.0, 1_202, 1));
+        let d = s.decide(1_220_000_000, frame(6.0, 1_212, 1));
         assert_eq!(
             (d.safety, d.stick),
             (Safety::Inhibited, StickInput::default())
@@ -364,27 +410,37 @@ mod tests {
         let gap = d.link_gap.unwrap();
         assert_eq!((gap.ms, gap.resumed), (1_200.0, false));
         assert_eq!(
-            s.decide(1_220_000_000, frame(0.0, 1_215, 1)).safety,
+            s.decide(1_230_000_000, frame(0.0, 1_225, 1)).safety,
             Safety::Ok
         );
-        assert_eq!(s.decide(1_230_000_000, frame(6.0, 1_225, 1)).stick.fx, 6.0);
+        assert_eq!(s.decide(1_240_000_000, frame(6.0, 1_235, 1)).stick.fx, 6.0);
         // Seen stale once early, then not again until its end (the loop
         // itself was late): its length at the end arms it.
         assert_eq!(
-            s.decide(1_330_000_000, frame(6.0, 1_225, 1)).safety,
+            s.decide(1_340_000_000, frame(6.0, 1_235, 1)).safety,
             Safety::Stale
         );
-        let d = s.decide(1_900_000_000, frame(6.0, 1_899, 1));
+        s.decide(1_900_000_000, frame(6.0, 1_899, 1));
+        let d = s.decide(1_910_000_000, frame(6.0, 1_905, 1));
         assert_eq!(d.safety, Safety::Inhibited);
-        assert_eq!(d.link_gap.unwrap().ms, 674.0);
-        // A gap of exactly the window resumes.
-        s.decide(1_910_000_000, frame(0.0, 1_905, 1));
-        s.decide(1_920_000_000, frame(6.0, 1_915, 1));
+        assert_eq!(d.link_gap.unwrap().ms, 664.0);
+        // A neutral frame that came back first counts (the stick let go
+        // during the gap).
+        s.decide(2_400_000_000, frame(6.0, 1_905, 1));
+        let d = s.decide(2_500_000_000, frame(0.0, 2_495, 1));
+        assert_eq!(d.safety, Safety::Stale);
         assert_eq!(
-            s.decide(2_300_000_000, frame(6.0, 1_915, 1)).safety,
+            s.decide(2_510_000_000, frame(6.0, 2_505, 1)).safety,
+            Safety::Ok
+        );
+        // A gap just within the window resumes.
+        s.decide(2_520_000_000, frame(6.0, 2_515, 1));
+        assert_eq!(
+            s.decide(2_900_000_000, frame(6.0, 2_515, 1)).safety,
             Safety::Stale
         );
-        let d = s.decide(2_420_000_000, frame(6.0, 2_415, 1));
+        s.decide(3_012_000_000, frame(6.0, 3_010, 1));
+        let d = s.decide(3_016_000_000, frame(6.0, 3_015, 1));
         assert_eq!((d.safety, d.link_gap.unwrap().resumed), (Safety::Ok, true));
     }
 
@@ -393,7 +449,8 @@ mod tests {
         let mut s = Supervisor::new(100.0).with_resume_window_s(0.5);
         s.decide(1_000_000, frame(0.0, 1, 1));
         s.decide(200_000_000, frame(6.0, 2, 1));
-        assert!(s.decide(210_000_000, frame(6.0, 205, 1)).link_gap.is_some());
+        s.decide(210_000_000, frame(6.0, 205, 1));
+        assert!(s.decide(220_000_000, frame(6.0, 215, 1)).link_gap.is_some());
         // A new session after a short silence: the inhibit, no gap.
         let d = s.decide(300_000_000, frame(6.0, 295, 2));
         assert_eq!((d.safety, d.link_gap), (Safety::Inhibited, None));
@@ -425,8 +482,9 @@ mod tests {
         assert_eq!(s.decide(20_000_000, f(6.0, 19, 1)).safety, Safety::Ok);
         // After a stale gap, an old count does not clear the inhibit.
         assert_eq!(s.decide(300_000_000, f(6.0, 19, 1)).safety, Safety::Stale);
+        assert_eq!(s.decide(310_000_000, f(6.0, 305, 1)).safety, Safety::Stale);
         assert_eq!(
-            s.decide(310_000_000, f(6.0, 305, 1)).safety,
+            s.decide(315_000_000, f(6.0, 311, 1)).safety,
             Safety::Inhibited
         );
         assert_eq!(s.decide(320_000_000, f(6.0, 315, 2)).safety, Safety::Ok);
@@ -479,6 +537,29 @@ mod tests {
         out
     }
 
+    /// Whether, before `t_ms`, two frames that flow are further apart than
+    /// `window_ms` less a cycle. A frame flows when a cycle (every 10 ms)
+    /// finds it the latest and the one the cycle before found arrived
+    /// within 100 ms before it (the first frame counts).
+    fn no_flow_beyond(a: &[(u64, bool)], window_ms: u64, t_ms: u64) -> bool {
+        let mut seen: Vec<u64> = Vec::new();
+        for c in (0..=t_ms).step_by(10) {
+            if let Some(l) = a.iter().rev().find(|f| f.0 <= c) {
+                if seen.last() != Some(&l.0) {
+                    seen.push(l.0);
+                }
+            }
+        }
+        let flows: Vec<u64> = seen
+            .iter()
+            .enumerate()
+            .filter(|(i, &at)| *i == 0 || at - seen[i - 1] <= 100)
+            .map(|(_, &at)| at)
+            .collect();
+        flows.windows(2).any(|w| w[1] - w[0] + 10 > window_ms)
+            || flows.last().is_some_and(|&l| t_ms - l + 10 > window_ms)
+    }
+
     proptest::proptest! {
         /// Whatever the frames' arrival pattern, no deflected stick is
         /// applied after a gap longer than the window (and than the stale
@@ -510,8 +591,9 @@ mod tests {
             }
         }
 
-        /// Gaps shorter than the window by a cycle never arm the inhibit:
-        /// every cycle that finds a fresh frame applies it.
+        /// Gaps shorter than the window by a cycle arm the inhibit only
+        /// where frames came too sparsely to flow for longer than the
+        /// window; every cycle that finds the frames flowing applies them.
         #[test]
         fn gaps_within_the_window_never_inhibit(
             window_ms in 110u64..2_000,
@@ -520,13 +602,31 @@ mod tests {
             let gaps: Vec<_> = gaps.into_iter().map(|(g, n)| (g.min(window_ms - 10), n)).collect();
             let a = arrivals(&gaps);
             let mut s = Supervisor::new(100.0).with_resume_window_s(window_ms as f64 / 1e3);
+            let mut before: Option<(u64, Decision)> = None;
             for (t, d) in run(&mut s, &a) {
-                proptest::prop_assert_ne!(d.safety, Safety::Inhibited, "at {} ms", t);
-                if d.age_ms.is_some_and(|age| age <= 100.0) {
-                    proptest::prop_assert_eq!(d.safety, Safety::Ok, "at {} ms", t);
+                // Inhibited only after a span longer than the window (less
+                // a cycle) between two frames that flow (each within the
+                // stale time of the one before).
+                if d.safety == Safety::Inhibited {
+                    proptest::prop_assert!(
+                        no_flow_beyond(&a, window_ms, t),
+                        "inhibited at {} ms with no span beyond the window", t
+                    );
                 }
+                // The frames flow (this cycle's frame fresh, and new, and
+                // within the stale time of the last cycle's): applied.
+                let arrived = |t: u64, d: &Decision| d.age_ms.map(|age| t as f64 - age);
+                if let (Some(now), Some((t0, d0))) = (arrived(t, &d), before) {
+                    if let Some(then) = arrived(t0, &d0) {
+                        let flowing = d.age_ms.is_some_and(|age| age <= 100.0) && now > then && now - then <= 100.0;
+                        if flowing && !no_flow_beyond(&a, window_ms, t) {
+                            proptest::prop_assert_eq!(d.safety, Safety::Ok, "at {} ms", t);
+                        }
+                    }
+                }
+                before = Some((t, d));
                 if let Some(g) = d.link_gap {
-                    proptest::prop_assert!(g.resumed && g.ms <= window_ms as f64, "{:?}", g);
+                    proptest::prop_assert!(g.resumed || no_flow_beyond(&a, window_ms, t), "{:?}", g);
                 }
             }
         }

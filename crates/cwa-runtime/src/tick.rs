@@ -442,8 +442,9 @@ mod tests {
         /// `v ≤ max(0, v_s − a·n·dt)` after `n` stale ticks from `v_s`;
         /// once fresh frames return it rises from where it is, never
         /// faster than `v_r + a·n·dt` after `n` ticks from `v_r`; and the
-        /// inhibit holds only after a gap beyond the window (less a tick:
-        /// a gap is measured to the latest frame a tick finds).
+        /// inhibit holds only after a span beyond the window without the
+        /// frames flowing (less a tick: a gap is measured to the latest
+        /// frame a tick finds).
         #[test]
         fn on_a_jittering_link_the_speed_follows_the_acceleration_limit(
             gaps in proptest::collection::vec(
@@ -456,12 +457,28 @@ mod tests {
                 arrivals.push(arrivals.last().unwrap() + g);
             }
             let out = through_a_link(&mut t, &arrivals, 3.0);
-            // The supervisor sees the latest frame a tick, so a gap it
-            // measures may be a tick longer than the arrivals' own.
-            let long_gap_ends: Vec<u64> = arrivals
+            // A gap ends when the frames flow again: a tick finds a new
+            // frame within the stale time of the one the tick before found
+            // (the supervisor sees the latest frame a tick).
+            let mut seen: Vec<u64> = Vec::new();
+            for c in (0..=arrivals.last().unwrap() + 20).step_by(10) {
+                if let Some(&l) = arrivals.iter().rev().find(|&&at| at <= c) {
+                    if seen.last() != Some(&l) {
+                        seen.push(l);
+                    }
+                }
+            }
+            let flows: Vec<u64> = seen
+                .iter()
+                .enumerate()
+                .filter(|(i, &at)| *i == 0 || at - seen[i - 1] <= 100)
+                .map(|(_, &at)| at)
+                .collect();
+            let long_gap_ends: Vec<u64> = flows
                 .windows(2)
                 .filter(|w| w[1] - w[0] + 10 > 500)
-                .map(|w| w[1])
+                .map(|w| w[0] + 490)
+                .chain(flows.last().map(|&l| l + 490))
                 .collect();
             let mut since: Option<(bool, f64, u64)> = None;
             for w in out.windows(2) {
