@@ -3,12 +3,14 @@
 //! real browser (`gui`), attacks on every way in (`hostile`), how the
 //! servers listen (`listen`), a relay in the middle of the link (`relay`),
 //! the files a session keeps against planted links (`files`), the served
-//! chair (`live`) and the ROS 2 node (`ros2`). Each spawns `cwa` itself.
+//! chair (`live`), a link that jitters and stalls (`jitter`) and the ROS 2
+//! node (`ros2`). Each spawns `cwa` itself.
 
 mod cli;
 mod files;
 mod gui;
 mod hostile;
+mod jitter;
 mod listen;
 mod live;
 mod relay;
