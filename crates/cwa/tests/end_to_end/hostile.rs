@@ -1021,7 +1021,10 @@ mod degraded {
             jitter_ms: 20.0,
             ..Default::default()
         });
-        for (k, stall_s) in [0.3, 1.0, 2.0].into_iter().enumerate() {
+        // Each stall longer than the resume window (0.5 s): the chair is
+        // held until neutral after it (a stall within the window drives
+        // on: jitter.rs).
+        for (k, stall_s) in [0.7, 1.0, 2.0].into_iter().enumerate() {
             // A joystick that starts at neutral, then pushes forward.
             let js = joystick(&srv, &proxy.addr, FORWARD, &dir);
             let before = wait_state(&srv, 8.0, "driving through 50 ± 20 ms of delay", |s| {
