@@ -1569,11 +1569,12 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
     let (srv, _d) = serve_ward("plan-flood");
     let (mut c, r) = Link::shake(&srv.link, &srv.token, "drive");
     assert!(r.contains("welcome"), "{r}");
-    // The driver's round trip at 50 Hz, at rest (plans start from here).
-    let rtt = |c: &mut Link, secs: f64| -> (Vec<f64>, Vec<String>) {
+    // The driver's round trip at 50 Hz, at rest (plans start from here),
+    // for at least `secs` and until `done` (at most 90 s).
+    let rtt = |c: &mut Link, secs: f64, done: &dyn Fn() -> bool| -> (Vec<f64>, Vec<String>) {
         let t0 = Instant::now();
         let (mut out, mut stale) = (Vec::new(), Vec::new());
-        while t0.elapsed().as_secs_f64() < secs {
+        while t0.elapsed().as_secs_f64() < secs || (!done() && t0.elapsed().as_secs() < 90) {
             let t = Instant::now();
             let r = c.stick(0.0, 0.0);
             out.push(t.elapsed().as_secs_f64() * 1e3);
@@ -1587,8 +1588,9 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
         (out, stale)
     };
     let p99 = |v: &[f64]| v[((v.len() - 1) as f64 * 0.99).round() as usize];
-    let (quiet, stale_quiet) = rtt(&mut c, 1.5);
+    let (quiet, stale_quiet) = rtt(&mut c, 1.5, &|| true);
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let planned_now = std::sync::Arc::new(std::sync::atomic::AtomicU32::new(0));
     // Three clients, each looping plans as fast as answered: one a goal
     // beside the bed, one the same goal heading into the wall (the search
     // runs to its budget), one alternating.
@@ -1600,21 +1602,28 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
     let floods: Vec<_> = (0..3u8)
         .map(|k| {
             let (http, token, stop) = (srv.http.clone(), srv.token.clone(), stop.clone());
+            let planned_now = planned_now.clone();
             std::thread::spawn(move || {
                 let mut answers = std::collections::BTreeMap::<u16, u32>::new();
                 let mut i = 0usize;
                 while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                     let g = goals[(k as usize + i) % goals.len()];
-                    *answers
-                        .entry(plan_from([127, 0, 0, 1 + k], &http, &token, g))
-                        .or_default() += 1;
+                    let code = plan_from([127, 0, 0, 1 + k], &http, &token, g);
+                    if code == 200 {
+                        planned_now.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    }
+                    *answers.entry(code).or_default() += 1;
                     i += 1;
                 }
                 answers
             })
         })
         .collect();
-    let (flooded, stale) = rtt(&mut c, 4.0);
+    // Under the plans for 4 s, and on until three have been answered
+    // (a loaded machine plans more slowly: wait for the event).
+    let (flooded, stale) = rtt(&mut c, 4.0, &|| {
+        planned_now.load(std::sync::atomic::Ordering::Relaxed) >= 3
+    });
     let t = Instant::now();
     let s = state(&srv.http, &srv.token);
     let state_ms = t.elapsed().as_secs_f64() * 1e3;
