@@ -543,9 +543,9 @@ fn report(m: &Measured, seconds: f64) {
     say!("|---|---|---|---|---|---|");
     say!("| driver's round trip p50 (ms) | {b50:.3} | {d50:.3} | {c50:.3} | {h50:.3} | |");
     say!(
-        "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {c99:.3} | {h99:.3} | flood, churn ≤ 3 × before ({:.3}) or ≤ 5: {} |",
+        "| driver's round trip p99 (ms) | {b99:.3} | {d99:.3} | {c99:.3} | {h99:.3} | flood, churn, heavy ≤ 3 × before ({:.3}) or ≤ 5: {} |",
         3.0 * b99,
-        met(p99_ok(d99) && p99_ok(c99))
+        met(p99_ok(d99) && p99_ok(c99) && p99_ok(h99))
     );
     say!("| driver's round trip max (ms) | {bmax:.3} | {dmax:.3} | {cmax:.3} | {hmax:.3} | |");
     say!(
@@ -589,14 +589,14 @@ fn report(m: &Measured, seconds: f64) {
         m.cpu[3]
     );
     say!(
-        "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | {:.2} | flood, churn ≤ 3 |",
+        "| driver's p99 / p99 before | 1 | {:.2} | {:.2} | {:.2} | ≤ 3, or p99 ≤ 5 ms |",
         d99 / b99,
         c99 / b99,
         h99 / b99
     );
-    let all = p99_ok(d99) && p99_ok(c99) && stale == 0 && state_ok;
+    let all = p99_ok(d99) && p99_ok(c99) && p99_ok(h99) && stale == 0 && state_ok;
     say!(
-        "verdict: {} (driver p99 {b99:.2} ms before, {d99:.2} flood, {c99:.2} churn, goal ≤ {:.2}; {stale} stale; /state p99 {:.1} flood, {:.1} churn, {:.1} heavy, goal ≤ 100 ms)",
+        "verdict: {} (driver p99 {b99:.2} ms before, {d99:.2} flood, {c99:.2} churn, {h99:.2} heavy, goal ≤ {:.2}; {stale} stale; /state p99 {:.1} flood, {:.1} churn, {:.1} heavy, goal ≤ 100 ms)",
         met(all),
         (3.0 * b99).max(5.0),
         st[1].1,

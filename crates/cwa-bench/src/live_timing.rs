@@ -471,7 +471,10 @@ fn measure_latency(
     // frames do: otherwise ping-pong locks onto the cycle and every frame
     // waits a whole period.
     let mut phase = 0x2545_f491_4f6c_dd1du64;
-    let block = 500;
+    // Blocks short enough (about 25 ms of echoes) that the link's input
+    // stays fresh between them, as a steady joystick's does: the seat is
+    // kept by a duty of fresh frames (cwa_link::duty).
+    let block = 50;
     while l_rtt.len() < frames {
         let n = block.min(frames - l_rtt.len());
         for _ in 0..n {

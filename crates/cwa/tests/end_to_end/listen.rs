@@ -134,6 +134,35 @@ fn both_loopbacks_answer_on_the_announced_ports() {
         );
         assert_eq!(r.status, 200, "http on {host}: {r:?}");
     }
+    // Every listener's queue is the deep one (`ss` reports a listening
+    // socket's backlog as its Send-Q): a flood being shed never fills it,
+    // so a legitimate SYN is never dropped (one second of TCP's
+    // retransmission).
+    let Some(ss) = crate::support::find_on_path("ss") else {
+        eprintln!("no ss (iproute2) here: the listen queues are not checked");
+        return;
+    };
+    let want = std::fs::read_to_string("/proc/sys/net/core/somaxconn")
+        .ok()
+        .and_then(|t| t.trim().parse::<u64>().ok())
+        .map_or(cwa_net::BACKLOG as u64, |m| m.min(cwa_net::BACKLOG as u64));
+    let out = Command::new(ss).args(["-ltnH"]).output().unwrap();
+    let table = String::from_utf8_lossy(&out.stdout);
+    for port in [link_port, http_port] {
+        let queues: Vec<u64> = table
+            .lines()
+            .filter_map(|l| {
+                let f: Vec<&str> = l.split_whitespace().collect();
+                let local = f.get(3)?;
+                (local.rsplit_once(':')?.1 == port).then(|| f.get(2)?.parse().ok())?
+            })
+            .collect();
+        assert_eq!(queues.len(), 2, "port {port} on both loopbacks: {table}");
+        assert!(
+            queues.iter().all(|&q| q >= want),
+            "port {port}: queues {queues:?}, want {want}"
+        );
+    }
 }
 
 #[test]
