@@ -4,15 +4,19 @@
 //! An instant `t` is *covered* when a frame arrived within `stale_ms`
 //! before it (`t ∈ [t_i, t_i + stale]` for a frame at `t_i`): the loop
 //! would find the input fresh then. The input is fresh at `now` when at
-//! least [`FRESH_DUTY`] of the window `[now − 1 s, now]` is covered. A
-//! driver at 50 Hz covers all of it; a pair of frames every 2.9 s covers
-//! about `stale_ms` of each 2.9 s, 3 % at the default 100 ms, and never
-//! makes the input fresh.
+//! least [`FRESH_DUTY`] (half) of the window `[now − 1 s, now]` is
+//! covered. A driver at 50 Hz covers all of it; a pair of frames every
+//! 2.9 s covers at most 10 % of a second (`stale_ms` at the default
+//! 100 ms), and never makes the input fresh. Half, not more: a page on a
+//! busy machine, whose timer fires late, still covers 60–70 % of a second
+//! with its frames every 150 ms, and keeps the seat (losing it and taking
+//! it again would be a new session, and so the switch-on inhibit while the
+//! person holds the stick).
 
 use std::collections::VecDeque;
 
-/// The share of the last second that must be covered, 0.8.
-pub const FRESH_DUTY: f64 = 0.8;
+/// The share of the last second that must be covered, 0.5.
+pub const FRESH_DUTY: f64 = 0.5;
 
 /// The window over which the duty is measured, ns (1 s).
 pub const DUTY_WINDOW_NS: u64 = 1_000_000_000;
@@ -110,12 +114,24 @@ mod tests {
             assert!(!d.fresh(t + MS), "pair {k}");
             assert!(d.share(t + MS) < 0.11);
         }
-        // Silence after fresh input: stale within 0.3 s.
+        // Silence after fresh input: not fresh within 0.7 s.
         let mut d = Duty::default();
         for k in 0..100 {
             d.frame(start + k * 20 * MS, stale);
         }
-        assert!(!d.fresh(start + 99 * 20 * MS + 400 * MS));
+        assert!(d.fresh(start + 99 * 20 * MS + 400 * MS));
+        assert!(!d.fresh(start + 99 * 20 * MS + 700 * MS));
+        // A page on a busy machine: a frame every 150 ms (two thirds of
+        // each second covered) keeps it fresh; one every 250 ms (40 %)
+        // does not.
+        for (every_ms, fresh) in [(150, true), (250, false)] {
+            let mut d = Duty::default();
+            for k in 0..20 {
+                d.frame(start + k * every_ms * MS, stale);
+            }
+            let now = start + 19 * every_ms * MS + 10 * MS;
+            assert_eq!(d.fresh(now), fresh, "every {every_ms} ms: {}", d.share(now));
+        }
     }
 
     proptest! {
