@@ -15,6 +15,7 @@ pub const MODULES: &[(&str, &str)] = &[
     ("scene.js", include_str!("../assets/js/scene.js")),
     ("stream.js", include_str!("../assets/js/stream.js")),
     ("link.js", include_str!("../assets/js/link.js")),
+    ("hmac.js", include_str!("../assets/js/hmac.js")),
     ("inputs.js", include_str!("../assets/js/inputs.js")),
     ("display.js", include_str!("../assets/js/display.js")),
     ("pointer.js", include_str!("../assets/js/pointer.js")),

@@ -1,8 +1,8 @@
 // The page as one more link client on /link (docs/PROTOCOL.md): the
 // link's rules hold for it unchanged. It makes the same handshake as a
 // joystick (both ends prove the run's token over fresh nonces) and seals
-// every later frame to the session, so that nothing between the page and
-// the server can change a frame unnoticed. It sends what its inputs show,
+// every later frame to the session (HMAC-SHA256, hmac.js), so that nothing
+// between the page and the server can change a frame unnoticed. It sends what its inputs show,
 // nothing else: the server counts the neutral frames, so a touch that
 // lands at neutral and drags at once passes the switch-on inhibit however
 // fast the drag follows.
@@ -10,14 +10,13 @@
 import { $, app } from './common.js';
 import { openSocket, token } from './api.js';
 import { currentStick, nothingHeld } from './inputs.js';
+import { hmacSha256, hex } from './hmac.js';
 
 export const link = { ws: null, seq: 0, welcome: null, fx: 0, fy: 0, feedback: [0, 0] };
 
 const VERSION = 3;
 const enc = new TextEncoder();
-const hex = (buf) => Array.from(new Uint8Array(buf), (b) => b.toString(16).padStart(2, '0')).join('');
-const hmacKey = (raw) => crypto.subtle.importKey('raw', raw, { name: 'HMAC', hash: 'SHA-256' }, false, ['sign']);
-const tag = async (key, text) => hex(await crypto.subtle.sign('HMAC', key, enc.encode(text)));
+const tag = (key, text) => hex(hmacSha256(key, enc.encode(text)));
 
 // After this long at neutral with no input held, the page gives the
 // driver's seat back (a joystick may then drive) and stops sending.
@@ -26,40 +25,37 @@ let neutralSince = 0;
 
 /**
  * One link session over one WebSocket: the handshake, then the seal.
- * Frames go out and come in strictly in order (each through a promise
- * chain, since the browser's HMAC is asynchronous).
+ * The HMAC is computed here, synchronously (hmac.js), so that each frame
+ * leaves the moment it is made, in order, however busy the machine.
  */
 class LinkSession {
   constructor(ws) {
     this.ws = ws;
     this.nonce = hex(crypto.getRandomValues(new Uint8Array(16)));
+    this.tokenKey = enc.encode(token);
     this.key = null; // the session's key, after the challenge
     this.out = 0; // the last frame number sent
     this.last = 0; // the last frame number received
-    this.sending = Promise.resolve();
-    this.receiving = Promise.resolve();
   }
 
-  async hello() {
-    this.tokenKey = await hmacKey(enc.encode(token));
+  hello() {
     this.ws.send(JSON.stringify({ type: 'hello', version: VERSION, role: 'drive-if-free', nonce: this.nonce, client: 'cwa-gui' }));
   }
 
   /** The server's challenge: its proof checked, ours sent, the key made. */
-  async challenge(m) {
-    const proof = await tag(this.tokenKey, 'cwa link v3 server\n' + this.nonce + '\n' + m.nonce);
+  challenge(m) {
+    const proof = tag(this.tokenKey, 'cwa link v3 server\n' + this.nonce + '\n' + m.nonce);
     if (proof !== m.proof) throw new Error('the server does not prove that it knows the run\'s token; nothing was sent to it');
-    const auth = await tag(this.tokenKey, 'cwa link v3 client\n' + m.nonce + '\n' + this.nonce);
-    const raw = await crypto.subtle.sign('HMAC', this.tokenKey, enc.encode('cwa link v3 session\n' + this.nonce + '\n' + m.nonce));
-    this.key = await hmacKey(raw);
+    const auth = tag(this.tokenKey, 'cwa link v3 client\n' + m.nonce + '\n' + this.nonce);
+    this.key = hmacSha256(this.tokenKey, enc.encode('cwa link v3 session\n' + this.nonce + '\n' + m.nonce));
     this.ws.send(JSON.stringify({ type: 'auth', proof: auth }));
   }
 
   /** A frame from the server: the message, once its seal checks out. */
-  async open(text) {
+  open(text) {
     if (!this.key || text.startsWith('{')) {
       const m = JSON.parse(text);
-      if (m.type === 'challenge' && !this.key) await this.challenge(m);
+      if (m.type === 'challenge' && !this.key) this.challenge(m);
       else if (m.type !== 'refused' && m.type !== 'error') throw new Error('an unsealed ' + m.type + ' frame from the server');
       return m;
     }
@@ -67,8 +63,7 @@ class LinkSession {
     const b = text.indexOf(' ', a + 1);
     const n = Number(text.slice(0, a));
     const json = text.slice(b + 1);
-    const want = await tag(this.key, 'cwa link v3 to-client\n' + n + '\n' + json);
-    if (a < 1 || b < 0 || !Number.isSafeInteger(n) || want !== text.slice(a + 1, b)) {
+    if (a < 1 || b < 0 || !Number.isSafeInteger(n) || tag(this.key, 'cwa link v3 to-client\n' + n + '\n' + json) !== text.slice(a + 1, b)) {
       throw new Error('a frame from the server failed its check: it was changed on its way');
     }
     if (n <= this.last) throw new Error('a frame from the server came again or out of order');
@@ -76,17 +71,27 @@ class LinkSession {
     return JSON.parse(json);
   }
 
-  /** Sends `msg` sealed, after every frame before it. */
+  /** Sends `msg` sealed (nothing before the key). */
   send(msg) {
+    if (!this.key || this.ws.readyState !== 1) return;
     const json = JSON.stringify(msg);
-    this.sending = this.sending.then(async () => {
-      if (!this.key || this.ws.readyState !== 1) return;
-      const n = ++this.out;
-      const t = await tag(this.key, 'cwa link v3 to-server\n' + n + '\n' + json);
-      if (this.ws.readyState === 1) this.ws.send(n + ' ' + t + ' ' + json);
-    });
-    return this.sending;
+    const n = ++this.out;
+    this.ws.send(n + ' ' + tag(this.key, 'cwa link v3 to-server\n' + n + '\n' + json) + ' ' + json);
   }
+}
+
+// Once at start, where the browser offers its own HMAC: this page's
+// HMAC-SHA256 against it (a mismatch is a page error, and the server
+// would refuse every frame).
+if (window.crypto && crypto.subtle) {
+  const key = enc.encode('cwa self-check key');
+  const msg = enc.encode('cwa link v3 to-server\n1\n{"type":"bye"}');
+  crypto.subtle.importKey('raw', key, { name: 'HMAC', hash: 'SHA-256' }, false, ['sign'])
+    .then((k) => crypto.subtle.sign('HMAC', k, msg))
+    .then((want) => {
+      if (hex(new Uint8Array(want)) !== hex(hmacSha256(key, msg))) throw new Error('the page\'s HMAC-SHA256 disagrees with the browser\'s');
+    })
+    .catch((e) => { (window.cwaErrors || []).push(String(e)); });
 }
 
 let session = null;
@@ -104,20 +109,18 @@ function onMessage(m) {
 /** Opens the link (again a second after it closes). */
 export function connectLink() {
   if (app.noToken) return;
-  if (!window.crypto || !crypto.subtle) {
-    $('drive-hint').textContent = 'link: this browser offers no HMAC here (the page must be served by the printed address, on loopback or over https)';
-    return;
-  }
   const ws = openSocket('/link');
   const s = new LinkSession(ws);
   link.ws = ws;
   session = s;
   ws.onopen = () => { s.hello(); };
   ws.onmessage = (ev) => {
-    s.receiving = s.receiving.then(() => s.open(ev.data)).then(onMessage).catch((e) => {
+    try {
+      onMessage(s.open(ev.data));
+    } catch (e) {
       $('drive-hint').textContent = 'link: ' + e.message + '; connecting again';
       ws.close();
-    });
+    }
   };
   ws.onclose = () => {
     if (link.ws === ws) {
@@ -135,9 +138,8 @@ export function connectLink() {
 // driver's place and stops the chair.
 window.addEventListener('pagehide', () => {
   if (link.ws && link.ws.readyState === 1) {
-    const ws = link.ws;
-    if (session) session.send({ type: 'bye' }).finally(() => ws.close());
-    else ws.close();
+    if (session) session.send({ type: 'bye' });
+    link.ws.close();
   }
 });
 
