@@ -974,14 +974,23 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
             assert!(ffw_held, "the force-feedback window shows the stick held");
         }
     } else {
-        // Held back: only if the page itself stalled, only after a gap
-        // beyond the window or after the seat was given up and taken
-        // again (a new session: the frames too sparse to keep it), never
-        // after a gap within the window in the same session; and said as
-        // the link's.
+        // Held back: only if the machine kept the frames from the loop
+        // beyond the window (the page's own timer that late, or every
+        // inhibited state after a recorded gap beyond the window: on a
+        // machine this loaded the frames can take longer than the window
+        // between the page and the loop, though the page's timer is not
+        // that late), or after the seat was given up and taken again (a
+        // new session: the frames too sparse to keep it), never after a
+        // gap within the window in the same session; and said as the
+        // link's.
+        let lost_beyond_window = !inhibited.is_empty()
+            && inhibited.iter().all(|s| {
+                s["link_gap"]["resumed"] == false
+                    && s["link_gap"]["ms"].as_f64().unwrap_or(0.0) > RESUME_WINDOW_MS
+            });
         assert!(
-            page_stalled,
-            "inhibited while held, the page's timer late by only {late_ms} ms: {:?} {said_centre:?}",
+            page_stalled || lost_beyond_window,
+            "inhibited while held, the page's timer late by only {late_ms} ms and no gap beyond the window: {:?} {said_centre:?}",
             inhibited.first()
         );
         eprintln!(
