@@ -63,7 +63,7 @@ pub fn held_addresses(addrs: &[SocketAddr]) -> Vec<SocketAddr> {
 /// announce.
 ///
 /// Refused, naming the address, when another program holds one of them
-/// ("--link [::1]:7420 is held by another program"). An IPv6 loopback
+/// (`--link [::1]:7420 is held by another program`). An IPv6 loopback
 /// that does not exist on this machine is skipped.
 pub fn listen(flag: &str, spec: &str, remote: bool) -> Result<Vec<TcpListener>, NetError> {
     let addrs = held_addresses(&resolve_all(flag, spec, remote)?);

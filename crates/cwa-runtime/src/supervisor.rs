@@ -22,7 +22,7 @@
 //! * **Switch-on inhibit** (ISO 7176-14 §8.3): a driver whose first frames
 //!   are deflected gets no motion until neutral has been seen. The inhibit
 //!   is armed again by a stale gap longer than the resume window, by a lost
-//!   connection or a new session, and by stale odometry ([`Self::rearm`]):
+//!   connection or a new session, and by stale odometry ([`Supervisor::rearm`]):
 //!   a driver whose link stalled with the stick held, and who resumes
 //!   deflected, is held until neutral. Neutral is seen when the latest
 //!   frame is neutral, or when a neutral frame arrived since the last cycle
