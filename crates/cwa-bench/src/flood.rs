@@ -388,12 +388,32 @@ pub fn bench_flood(seconds: f64) -> Result<()> {
     if files < 6000 {
         bail!("the flood needs 6000 open files; the limit here is {files} (ulimit -Hn)");
     }
-    let dir = std::env::temp_dir().join(format!("cwa-bench-flood-{}", std::process::id()));
+    with_serve(
+        "flood",
+        seconds,
+        |_| Vec::new(),
+        |out, pid| phases(out, pid, seconds).map(|m| report(&m, seconds)),
+    )
+}
+
+/// Runs `body` with a `cwa serve` child (its stdout and pid) serving
+/// from a temporary folder of its own, with the flags `extra` makes from
+/// that folder; the child is stopped and the folder removed afterwards,
+/// whatever `body` returned.
+pub(crate) fn with_serve<T>(
+    name: &str,
+    seconds: f64,
+    extra: impl FnOnce(&std::path::Path) -> Vec<String>,
+    body: impl FnOnce(std::process::ChildStdout, u32) -> Result<T>,
+) -> Result<T> {
+    let dir = std::env::temp_dir().join(format!("cwa-bench-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
-    let mut child = spawn_serve(&dir, seconds, &[])?;
+    let flags = extra(&dir);
+    let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+    let mut child = spawn_serve(&dir, seconds, &flags)?;
     let pid = child.id();
     let result = match child.stdout.take().context("serve's stdout") {
-        Ok(out) => phases(out, pid, seconds).map(|m| report(&m, seconds)),
+        Ok(out) => body(out, pid),
         Err(e) => Err(e),
     };
     let _ = Command::new("kill")

@@ -11,10 +11,9 @@
 //! for a host of their own). Goal: driver p99 during ≤
 //! max(3 × before, 5 ms), no stale reply, a handshake ≤ 5 ms (p50).
 
-use crate::flood::{drive, met, read_announcements, spawn_serve, spread, BEFORE, DURING, OVER};
+use crate::flood::{drive, met, read_announcements, spread, with_serve, BEFORE, DURING, OVER};
 use crate::{Context, Result};
 use std::io::{BufReader, Read};
-use std::process::Command;
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -32,22 +31,11 @@ pub fn bench_flood_tls(seconds: f64) -> Result<()> {
         bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
     }
     let _ = cwa_net::raise_nofile_limit();
-    let dir = std::env::temp_dir().join(format!("cwa-bench-flood-tls-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let tls_dir = dir.join("tls");
-    let tls_dir = tls_dir.to_string_lossy().into_owned();
-    let mut child = spawn_serve(&dir, seconds, &["--remote", "--tls-dir", &tls_dir])?;
-    let pid = child.id();
-    let result = match child.stdout.take().context("serve's stdout") {
-        Ok(out) => run(out, seconds),
-        Err(e) => Err(e),
+    let tls = |dir: &std::path::Path| {
+        let tls_dir = dir.join("tls").to_string_lossy().into_owned();
+        vec!["--remote".to_string(), "--tls-dir".to_string(), tls_dir]
     };
-    let _ = Command::new("kill")
-        .args(["-TERM", &pid.to_string()])
-        .status();
-    let _ = child.wait();
-    let _ = std::fs::remove_dir_all(&dir);
-    result
+    with_serve("flood-tls", seconds, tls, |out, _| run(out, seconds))
 }
 
 fn run(out: std::process::ChildStdout, seconds: f64) -> Result<()> {

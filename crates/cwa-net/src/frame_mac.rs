@@ -50,6 +50,19 @@ impl std::fmt::Debug for SessionKey {
 /// The length of a tag, hex digits.
 pub const TAG_HEX: usize = 64;
 
+/// `n` in decimal, written into `buf` (no allocation on the link's path).
+fn decimal(mut n: u64, buf: &mut [u8; 20]) -> &[u8] {
+    let mut i = buf.len();
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            return &buf[i..];
+        }
+    }
+}
+
 impl SessionKey {
     /// The key whose 32 bytes are `raw` (the derivation is
     /// [`crate::Token::session_key`]).
@@ -62,7 +75,8 @@ impl SessionKey {
         ctx.update(b"cwa link v3 ");
         ctx.update(dir.label().as_bytes());
         ctx.update(b"\n");
-        ctx.update(n.to_string().as_bytes());
+        let mut digits = [0u8; 20];
+        ctx.update(decimal(n, &mut digits));
         ctx.update(b"\n");
         ctx.update(payload);
         ctx.sign()
@@ -81,8 +95,15 @@ impl SessionKey {
         if tag.len() != TAG_HEX {
             return false;
         }
-        let want = hex(self.sign(dir, n, payload).as_ref());
-        bool::from(want.as_bytes().ct_eq(tag))
+        // Written as `tag` writes it, into a buffer on the stack: no
+        // allocation on the link's path.
+        const DIGITS: &[u8; 16] = b"0123456789abcdef";
+        let mut want = [0u8; TAG_HEX];
+        for (i, b) in self.sign(dir, n, payload).as_ref().iter().enumerate() {
+            want[2 * i] = DIGITS[usize::from(b >> 4)];
+            want[2 * i + 1] = DIGITS[usize::from(b & 15)];
+        }
+        bool::from(want.ct_eq(tag))
     }
 }
 
@@ -123,6 +144,14 @@ mod tests {
             b"{\"type\":\"bye\"}"
         ));
         assert!(!k.verify(Direction::ToServer, 7, b"{}", b"00"));
+    }
+
+    #[test]
+    fn numbers_are_written_as_decimal() {
+        let mut b = [0u8; 20];
+        for n in [0, 7, 10, 12, 999, 1_000_001, u64::MAX] {
+            assert_eq!(decimal(n, &mut b), n.to_string().as_bytes());
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! otherwise both answer), and a flood of TLS handshakes from strangers
 //! that does not stop a TLS driver.
 
+use crate::support::link::shake_over;
 use crate::support::{authed, serve_with};
 use std::io::{BufRead, Read, Write};
 use std::path::PathBuf;
@@ -95,18 +96,7 @@ fn a_squatter_on_either_loopback_refuses_the_start_by_name() {
 /// The handshake's last word from the link at `addr` (as a watcher).
 fn shake(addr: &str, token: &str) -> String {
     let (mut r, mut w) = cwa_bench::tls_link::open_link(addr, None).unwrap();
-    let token = cwa_net::Token::parse(token, "test").unwrap();
-    match cwa_link::handshake::blocking_handshake(
-        &token,
-        cwa_link::Role::Watch,
-        None,
-        |l| w.write_all(l.as_bytes()),
-        || {
-            let mut l = String::new();
-            r.read_line(&mut l)?;
-            Ok(l)
-        },
-    ) {
+    match shake_over(&mut r, &mut w, token, "watch") {
         Ok(h) => cwa_link::encode(&h.last),
         Err(e) => format!("handshake failed: {e}"),
     }
@@ -178,19 +168,7 @@ fn a_tls_handshake_flood_does_not_stop_a_tls_driver() {
     let pin = cwa_net::Fingerprint::parse(pin).unwrap();
     let tls = cwa_net::ClientTls::pinned_for_addr(pin, &srv.link, &[]).unwrap();
     let (mut r, mut w) = cwa_bench::tls_link::open_link(&srv.link, Some(&tls)).unwrap();
-    let token = cwa_net::Token::parse(&srv.token, "test").unwrap();
-    let shaken = cwa_link::handshake::blocking_handshake(
-        &token,
-        cwa_link::Role::Drive,
-        None,
-        |l| w.write_all(l.as_bytes()),
-        || {
-            let mut l = String::new();
-            r.read_line(&mut l)?;
-            Ok(l)
-        },
-    )
-    .unwrap();
+    let shaken = shake_over(&mut r, &mut w, &srv.token, "drive").unwrap();
     let mut channel = shaken.channel.expect("welcomed");
     // 64 strangers without the token handshake over and over.
     let stop = Arc::new(AtomicBool::new(false));

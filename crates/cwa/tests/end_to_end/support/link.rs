@@ -39,20 +39,7 @@ impl Link {
     /// server's last word as a JSON line (or why the handshake failed).
     pub fn shake(addr: &str, token: &str, role: &str) -> (Self, String) {
         let mut c = Self::connect(addr);
-        let role: cwa_link::Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
-        let token = cwa_net::Token::parse(token, "test").unwrap();
-        let (w, r) = (&mut c.w, &mut c.r);
-        let last = cwa_link::handshake::blocking_handshake(
-            &token,
-            role,
-            None,
-            |l| w.write_all(l.as_bytes()),
-            || {
-                let mut l = String::new();
-                r.read_line(&mut l)?;
-                Ok(l)
-            },
-        );
+        let last = shake_over(&mut c.r, &mut c.w, token, role);
         let said = match last {
             Ok(h) => {
                 c.channel = h.channel;
@@ -123,6 +110,30 @@ impl Link {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
+}
+
+/// The whole handshake as `role` with `token` over any line transport
+/// (plain TCP, a TLS stream): the server's last word and, once welcomed,
+/// the session's channel.
+pub fn shake_over(
+    r: &mut impl BufRead,
+    w: &mut impl Write,
+    token: &str,
+    role: &str,
+) -> Result<cwa_link::handshake::Handshaken, String> {
+    let role: cwa_link::Role = serde_json::from_str(&format!("\"{role}\"")).unwrap();
+    let token = cwa_net::Token::parse(token, "test").unwrap();
+    cwa_link::handshake::blocking_handshake(
+        &token,
+        role,
+        None,
+        |l| w.write_all(l.as_bytes()),
+        || {
+            let mut l = String::new();
+            r.read_line(&mut l)?;
+            Ok(l)
+        },
+    )
 }
 
 /// The handshake over the `/link` WebSocket `ws` as `role` with `token`:
