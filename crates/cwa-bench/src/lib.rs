@@ -95,6 +95,20 @@ impl From<std::io::Error> for BenchError {
 /// A benchmark's result.
 pub type Result<T> = std::result::Result<T, BenchError>;
 
+/// Runs `cwa bench WHAT`: `burn` (the loop benchmark's load processes),
+/// `experiment` (`trials` user-study trials), `flood` (over TLS with
+/// `tls`), or `loop`, `latency` and `all` ([`live_timing::bench`]);
+/// `seconds` defaults to 15 s for the flood and 60 s otherwise.
+pub fn run(what: &str, trials: u32, seconds: Option<f64>, frames: usize, tls: bool) -> Result<()> {
+    match what {
+        "burn" => live_timing::burn(seconds.unwrap_or(60.0)),
+        "experiment" => study_trials::bench_experiment(trials),
+        "flood" if tls => flood_tls::bench_flood_tls(seconds.unwrap_or(15.0)),
+        "flood" => flood::bench_flood(seconds.unwrap_or(15.0)),
+        _ => live_timing::bench(what, seconds.unwrap_or(60.0), frames),
+    }
+}
+
 /// Names the step that failed, on a `Result` or an `Option`.
 pub(crate) trait Context<T> {
     /// Fails as [`BenchError::Failed`]: `what` and the cause.

@@ -121,6 +121,34 @@ pub enum CompareError {
         /// Why drawing it failed (names the image file).
         source: cwa_sim::SimError,
     },
+    /// A flag's value out of its range (`cwa tune h2`).
+    #[error("{flag}: {message}")]
+    Flag {
+        /// The flag.
+        flag: &'static str,
+        /// What is wrong with its value.
+        message: String,
+    },
+    /// The H2 tuning refused its inputs or failed.
+    #[error("H2 tuning: {source}")]
+    Tuning {
+        /// Why.
+        source: cwa_control::tuning::TuningError,
+    },
+    /// Obstacle-force curve parameters out of range.
+    #[error("obstacle-force curves: {source}")]
+    ForceCurve {
+        /// Which parameter, and why.
+        source: cwa_world::WorldError,
+    },
+    /// An output file could not be written.
+    #[error("writing {}: {source}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why (names the file).
+        source: cwa_sim::SimError,
+    },
     /// `REPORT.md` could not be written.
     #[error("writing the report: {source}")]
     Report {

@@ -37,16 +37,20 @@ mod fig4_7;
 mod figures;
 mod h2_disturbance;
 mod metrics;
+mod obstacle_force_plot;
 mod report;
 pub mod runner;
 mod samson_vs_epc;
+mod tune_h2;
 mod verdict;
 
 pub use comparison::{Claim, Comparison, Figure, Setting, Table};
 pub use cwa_sim::plot::draw_figure;
 pub use eq3_26::anti_stiffness_offset;
 pub use error::CompareError;
+pub use obstacle_force_plot::obstacle_force;
 pub use report::write_report;
+pub use tune_h2::{tune_h2, H2Request};
 pub use verdict::{all_hold, failing_claims, summary_lines};
 
 /// The names of the shipped comparisons, in report order.

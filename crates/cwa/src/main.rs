@@ -297,17 +297,7 @@ fn main_result() -> Result<()> {
             seconds,
             frames,
             tls,
-        }) => {
-            match what.as_str() {
-                // The load processes of the loop benchmark.
-                "burn" => cwa_bench::live_timing::burn(seconds.unwrap_or(60.0))?,
-                "experiment" => cwa_bench::study_trials::bench_experiment(trials)?,
-                "flood" if tls => cwa_bench::flood_tls::bench_flood_tls(seconds.unwrap_or(15.0))?,
-                "flood" => cwa_bench::flood::bench_flood(seconds.unwrap_or(15.0))?,
-                _ => cwa_bench::live_timing::bench(&what, seconds.unwrap_or(60.0), frames)?,
-            }
-            Ok(())
-        }
+        }) => Ok(cwa_bench::run(&what, trials, seconds, frames, tls)?),
         Some(Command::Replay { file, out }) => replay(&file, out.as_deref()),
         Some(Command::Joystick(a)) => Ok(cwa_session::joystick::joystick(&a)?),
         Some(Command::Experiment { what }) => experiment::experiment(&what),

@@ -1,12 +1,7 @@
 //! `cwa tune h2`: H2-optimal EPC gains (section 4.2).
 
-use anyhow::{Context, Result};
-use cwa_compare::{draw_figure, Figure};
-use cwa_control::presets::CHAIR_LAMBDA0;
-use cwa_control::tuning::{chair_epsilon, epc_h2, EpcH2};
-use cwa_sim::scenario::{preset_file_text, ControllerSection};
-use nalgebra::DMatrix;
-use std::path::{Path, PathBuf};
+use anyhow::Result;
+use std::path::PathBuf;
 
 /// The flags of `cwa tune h2`.
 #[derive(clap::Args)]
@@ -40,161 +35,21 @@ pub struct H2Options {
     pub out: PathBuf,
 }
 
-fn print_matrix(name: &str, m: &DMatrix<f64>) {
-    say!("{name} =");
-    for i in 0..m.nrows() {
-        // Entries that round to zero print as 0.0000, not −0.0000.
-        let row: Vec<String> = (0..m.ncols())
-            .map(|j| m[(i, j)])
-            .map(|v| if v.abs() < 5e-5 { 0.0 } else { v })
-            .map(|v| format!("{v:>10.4}"))
-            .collect();
-        say!("  [{} ]", row.join(""));
-    }
-}
-
-fn report(h: &EpcH2) {
-    print_matrix("P̃", &h.p_tilde);
-    print_matrix("F̃", &h.f_tilde);
-    say!(
-        "PD gains: P = {:.3} I, D = {:.3} I  (F̃ = (−P, −D), eq. 4.5)",
-        h.p,
-        h.d
-    );
-    say!(
-        "closed-loop H2 norm ‖T_zw‖₂ = {:.6} (z = l), {:.6} (z̃ of eq. 4.3)",
-        h.h2_norm,
-        h.h2_norm_extended
-    );
-    say!(
-        "damping ratio ζ = {:.4}; Riccati relative residual {:.1e}",
-        h.damping_ratio,
-        h.residual
-    );
-}
-
-/// Refuses options that are not finite positive numbers, naming the flag.
-fn check_options(o: &H2Options) -> Result<()> {
-    for (flag, v) in [
-        ("--epsilon", o.epsilon),
-        ("--v-max", o.v_max_mps),
-        ("--omega-max", o.omega_max_radps),
-        ("--l-ref", o.l_ref_m),
-        ("--l-max", o.l_max_m),
-    ] {
-        if !(v.is_finite() && v > 0.0 && v < 1e6) {
-            anyhow::bail!("{flag}: must be a finite number in (0, 1e6), got {v}");
-        }
-    }
-    Ok(())
-}
-
+/// Runs `cwa tune h2` ([`cwa_compare::tune_h2`]) and prints its report.
 pub fn h2(o: &H2Options) -> Result<()> {
-    check_options(o)?;
-    if o.sweep {
-        return sweep(&o.out);
-    }
-    let (epsilon, base) = if o.for_chair {
-        let eps = chair_epsilon(o.v_max_mps, o.omega_max_radps, o.l_ref_m)?;
-        say!(
-            "--for-chair: κ_max = ω_max/v_max = {:.3} /m; returning from l_ref = {} m may ask for at most κ_max, so p = κ_max/l_ref = {:.4} /m² and ε = 1/√(p² − 1) = {eps:.6}",
-            o.omega_max_radps / o.v_max_mps,
-            o.l_ref_m,
-            o.omega_max_radps / o.v_max_mps / o.l_ref_m
-        );
-        (eps, "chair")
-    } else {
-        (o.epsilon, "thesis-h2")
+    let request = cwa_compare::H2Request {
+        epsilon: o.epsilon,
+        for_chair: o.for_chair,
+        v_max_mps: o.v_max_mps,
+        omega_max_radps: o.omega_max_radps,
+        l_ref_m: o.l_ref_m,
+        l_max_m: o.l_max_m,
+        sweep: o.sweep,
+        write: o.write.clone(),
+        out: o.out.clone(),
     };
-    let h = epc_h2(epsilon)?;
-    say!("H2-optimal EPC gains (section 4.2), ε = {epsilon}");
-    report(&h);
-    let (p, d) = if o.for_chair {
-        // The chair runs at λ ≈ 0.5 near the path, where u = −(1 − λ)(P l + D l').
-        let (p, d) = (h.p / (1.0 - CHAIR_LAMBDA0), h.d / (1.0 - CHAIR_LAMBDA0));
-        say!("chair preset gains (designed at λ₀ = {CHAIR_LAMBDA0}, so (1 − λ₀)P, (1 − λ₀)D are the H2 gains): P = {p:.4} /m², D = {d:.4} /m");
-        (p, d)
-    } else {
-        (h.p, h.d)
-    };
-    if let Some(file) = &o.write {
-        let mut c = ControllerSection {
-            preset: base.into(),
-            ..ControllerSection::default()
-        };
-        let mut gains = toml::Table::new();
-        gains.insert("p".into(), toml::Value::Float(p));
-        gains.insert("d".into(), toml::Value::Float(d));
-        c.overrides
-            .insert("gains".into(), toml::Value::Table(gains));
-        if o.for_chair {
-            let mut elastic = toml::Table::new();
-            elastic.insert("beta".into(), toml::Value::Float(p * o.l_max_m / 10.0));
-            c.overrides
-                .insert("elastic".into(), toml::Value::Table(elastic));
-        }
-        // Refuse to write a preset that would not load.
-        let base_params = cwa_control::preset(base)?.epc;
-        cwa_sim::scenario::controller_table::apply_overrides(
-            &base_params,
-            &c.overrides,
-            "the preset to write",
-        )?;
-        let comment = if o.for_chair {
-            format!("H2-optimal EPC gains for a chair (cwa tune h2 --for-chair): v_max = {} m/s, omega_max = {} rad/s, l_ref = {} m, eps = {epsilon}; beta keeps l_max = {} m.\nSet the same limits in the scenario's [chair] table.", o.v_max_mps, o.omega_max_radps, o.l_ref_m, o.l_max_m)
-        } else {
-            format!("H2-optimal EPC gains (cwa tune h2), eps = {epsilon}: P = p*I, D = d*I (section 4.2).")
-        };
-        let text = preset_file_text(&comment, &c)?;
-        cwa_sim::files::write_atomic(file, text.as_bytes())
-            .with_context(|| format!("writing {}", file.display()))?;
-        say!(
-            "wrote {}; use it in a scenario with [controller] preset = \"{}\"",
-            file.display(),
-            file.display()
-        );
+    for line in cwa_compare::tune_h2(&request)? {
+        say!("{line}");
     }
-    Ok(())
-}
-
-fn sweep(out: &Path) -> Result<()> {
-    let n = 9;
-    say!(
-        "{:>10} {:>12} {:>10} {:>14} {:>14} {:>8}",
-        "ε",
-        "P",
-        "D",
-        "‖T_zw‖₂ (l)",
-        "‖T_zw‖₂ (z̃)",
-        "ζ"
-    );
-    let mut pts = Vec::new();
-    for i in 0..n {
-        let eps = 10f64.powf(-1.0 - 2.0 * i as f64 / (n - 1) as f64);
-        let h = epc_h2(eps)?;
-        say!(
-            "{eps:>10.5} {:>12.4} {:>10.4} {:>14.6} {:>14.6} {:>8.4}",
-            h.p,
-            h.d,
-            h.h2_norm,
-            h.h2_norm_extended,
-            h.damping_ratio
-        );
-        pts.push((h.h2_norm, h.p));
-    }
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let file = out.join("h2-sweep.png");
-    draw_figure(
-        &file,
-        &Figure {
-            file: "h2-sweep.png".into(),
-            title: "H2 trade-off: gain P against closed-loop H2 norm, ε from 0.1 to 0.001".into(),
-            x_label: "‖T_zw‖₂ (w to l)".into(),
-            y_label: "P".into(),
-            series: vec![("H2-optimal gains".into(), pts)],
-            equal_aspect: false,
-        },
-    )?;
-    say!("figure: {}", file.display());
     Ok(())
 }

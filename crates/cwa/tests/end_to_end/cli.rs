@@ -1715,3 +1715,29 @@ fn path_plan_writes_a_path_through_the_ward_door_and_a_refusal_writes_nothing() 
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The binary stays thin: parse, dispatch, print. At most 1 200 lines of
+/// `src/` outside test modules (the rest belongs in the library crates).
+#[test]
+fn the_binary_stays_thin() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut total = 0;
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(&src).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "rs") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let n = text
+                .lines()
+                .take_while(|l| l.trim() != "#[cfg(test)]")
+                .count();
+            files.push((n, path.file_name().unwrap().to_string_lossy().into_owned()));
+            total += n;
+        }
+    }
+    files.sort();
+    assert!(
+        total <= 1200,
+        "crates/cwa/src holds {total} non-test lines (at most 1 200): {files:?}"
+    );
+}
