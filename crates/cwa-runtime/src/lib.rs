@@ -29,5 +29,5 @@ pub use cycle::{Cycle, CycleInput};
 pub use error::RuntimeError;
 pub use link_gap::{LinkGap, MAX_RESUME_WINDOW_S};
 pub use report::CycleReport;
-pub use supervisor::{Decision, Safety, StickFrame, Supervisor};
+pub use supervisor::{Decision, Inhibit, Safety, StickFrame, Supervisor};
 pub use tick::{Tick, TickInput, Ticked};

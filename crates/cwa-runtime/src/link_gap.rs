@@ -2,10 +2,12 @@
 //! the chair drove on after it (the resume window) or waits for neutral.
 //!
 //! A gap begins at a cycle that finds the driver's latest frame older than
-//! `stale_ms`; it is measured from that frame's arrival (the last one
-//! before the gap) to the arrival of the first frame the supervisor finds
-//! fresh again. It ends only when the frames flow again: a fresh frame
-//! that arrived within `stale_ms` of the one seen before it. A link that
+//! `stale_ms`. It ends only when the frames flow again: a fresh frame
+//! that arrived within `stale_ms` of the one seen before it. It is
+//! measured from the arrival of the last frame before it to the arrival
+//! of the frame with which they flowed again: the span the chair was held
+//! for it, the span the resume window is compared with, so that a gap
+//! reported as not resumed is always longer than the window. A link that
 //! brings one frame now and then (throttled, lagging ever more) never
 //! flows: its gap goes on, and outlasts the window. The supervisor sees
 //! one frame a cycle (the latest), so a measured gap is never shorter than
@@ -19,7 +21,8 @@ pub const MAX_RESUME_WINDOW_S: f64 = 2.0;
 /// The last stale gap of the driver's session, as `/state` reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LinkGap {
-    /// From the last frame before the gap to the first after it, ms.
+    /// From the last frame before the gap to the frame with which the
+    /// frames flowed again (the span the chair was held), ms.
     pub ms: f64,
     /// The chair drove on when the frames came back (the gap was within
     /// the resume window); `false`: the switch-on inhibit was armed again
@@ -48,7 +51,8 @@ pub(crate) struct GapWatch {
     stale_ns: u64,
     /// The arrival of the last frame before the gap in progress, ns.
     open_since_ns: Option<u64>,
-    /// The arrival of the first fresh frame after it, ns.
+    /// The arrival of the first fresh frame after it, ns (the frames flow
+    /// from there on when the next one comes within `stale_ns`).
     back_ns: Option<u64>,
     /// The arrival of the latest frame seen, ns.
     last_seen_ns: Option<u64>,
@@ -106,7 +110,7 @@ impl GapWatch {
     /// A cycle at `now_ns` found the frame that arrived at `received_ns`
     /// fresh. With a gap in progress: it ends if the frames flow again
     /// (this one arrived within `stale_ms` of the one seen before it), and
-    /// is recorded; else it goes on.
+    /// is recorded as lasting until this frame; else it goes on.
     pub(crate) fn fresh(&mut self, received_ns: u64, now_ns: u64) -> Fresh {
         let before = self.last_seen_ns.replace(received_ns);
         let Some(since) = self.open_since_ns else {
@@ -124,7 +128,11 @@ impl GapWatch {
                 rearm: self.outlasts(since, now_ns),
             };
         }
-        let len_ns = back.saturating_sub(since);
+        // Until this frame: every earlier cycle held the chair for the gap.
+        // A gap found beyond the window at a cycle (`beyond`) ends with a
+        // frame that arrived after that cycle, so its length is beyond the
+        // window too.
+        let len_ns = received_ns.saturating_sub(since);
         let rearm = !self.beyond && len_ns > self.window_ns;
         let resumed = !(self.beyond || rearm);
         self.open_since_ns = None;

@@ -76,6 +76,30 @@ impl Safety {
     }
 }
 
+/// Why the switch-on inhibit holds the chair: what armed it last.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Inhibit {
+    /// A driver's session began (a new driver, a connection back, or a
+    /// seat taken again after the frames came too sparsely to keep it).
+    NewSession,
+    /// A stale gap in the driver's frames outlasted the resume window.
+    LinkGap,
+    /// The base's odometry went stale.
+    Odometry,
+}
+
+impl Inhibit {
+    /// The word used in `/state`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Inhibit::NewSession => "new-session",
+            Inhibit::LinkGap => "link-gap",
+            Inhibit::Odometry => "odometry",
+        }
+    }
+}
+
 /// The latest stick frame of the driver.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StickFrame {
@@ -106,6 +130,9 @@ pub struct Decision {
     /// The last stale gap of the driver's session that has ended (`None`:
     /// none yet, or no driver).
     pub link_gap: Option<LinkGap>,
+    /// What armed the switch-on inhibit, while it holds the chair
+    /// ([`Safety::Inhibited`]; `None` in every other state).
+    pub inhibit: Option<Inhibit>,
 }
 
 /// The supervisor's memory between cycles.
@@ -113,7 +140,8 @@ pub struct Decision {
 pub struct Supervisor {
     stale_ns: u64,
     session: Option<u64>,
-    neutral_seen: bool,
+    /// What armed the switch-on inhibit (`None`: neutral seen since).
+    armed: Option<Inhibit>,
     fault: bool,
     last_neutrals: u64,
     gaps: GapWatch,
@@ -127,7 +155,7 @@ impl Supervisor {
         Self {
             stale_ns: (stale_ms.max(1.0) * 1e6) as u64,
             session: None,
-            neutral_seen: false,
+            armed: Some(Inhibit::NewSession),
             fault: false,
             last_neutrals: 0,
             gaps: GapWatch::new(0.0, (stale_ms.max(1.0) * 1e6) as u64),
@@ -148,7 +176,7 @@ impl Supervisor {
     pub fn ready_for(session: u64) -> Self {
         Self {
             session: Some(session),
-            neutral_seen: true,
+            armed: None,
             ..Self::new(1e3)
         }
     }
@@ -156,7 +184,7 @@ impl Supervisor {
     /// Arms the switch-on inhibit again (the base's odometry went stale:
     /// the chair moves on only through neutral).
     pub fn rearm(&mut self) {
-        self.neutral_seen = false;
+        self.armed = Some(Inhibit::Odometry);
     }
 
     /// Records that the last cycle was an emergency stop (a fault).
@@ -169,7 +197,7 @@ impl Supervisor {
     pub fn decide(&mut self, now_ns: u64, frame: Option<StickFrame>) -> Decision {
         let Some(f) = frame else {
             self.session = None;
-            self.neutral_seen = false;
+            self.armed = Some(Inhibit::NewSession);
             self.last_neutrals = 0;
             self.gaps.reset();
             return self.hold(Safety::NoClient, None);
@@ -177,7 +205,7 @@ impl Supervisor {
         if self.session != Some(f.session) {
             // A new driver: the switch-on inhibit starts again.
             self.session = Some(f.session);
-            self.neutral_seen = false;
+            self.armed = Some(Inhibit::NewSession);
             self.last_neutrals = 0;
             self.gaps.reset();
         }
@@ -189,17 +217,17 @@ impl Supervisor {
             // Beyond the resume window, motion resumes only through
             // neutral after the gap.
             if self.gaps.stale(f.received_ns, now_ns) {
-                self.neutral_seen = false;
+                self.armed = Some(Inhibit::LinkGap);
             }
             return self.hold(Safety::Stale, age_ms);
         }
         let gap = self.gaps.fresh(f.received_ns, now_ns);
         if gap.rearm {
-            self.neutral_seen = false;
+            self.armed = Some(Inhibit::LinkGap);
         }
         let neutral = neutral_arrived || is_neutral(f.stick);
         if neutral {
-            self.neutral_seen = true;
+            self.armed = None;
             self.fault = false;
         }
         if gap.held {
@@ -210,7 +238,7 @@ impl Supervisor {
         if self.fault {
             return self.hold(Safety::Fault, age_ms);
         }
-        if !self.neutral_seen {
+        if self.armed.is_some() {
             return self.hold(Safety::Inhibited, age_ms);
         }
         Decision {
@@ -219,6 +247,7 @@ impl Supervisor {
             safety: Safety::Ok,
             age_ms,
             link_gap: self.gaps.last(),
+            inhibit: None,
         }
     }
 
@@ -230,6 +259,7 @@ impl Supervisor {
             safety,
             age_ms,
             link_gap: self.gaps.last(),
+            inhibit: self.armed.filter(|_| safety == Safety::Inhibited),
         }
     }
 }
@@ -318,7 +348,8 @@ mod tests {
         let d = s.decide(1_650_000_000, frame(6.0, 1_648, 1));
         assert_eq!(d.safety, Safety::Inhibited);
         let gap = d.link_gap.unwrap();
-        assert_eq!((gap.ms, gap.resumed, gap.count), (103.0, false, 2));
+        assert_eq!((gap.ms, gap.resumed, gap.count), (113.0, false, 2));
+        assert_eq!(d.inhibit, Some(Inhibit::LinkGap));
     }
 
     #[test]
@@ -346,7 +377,7 @@ mod tests {
         assert_eq!(
             d.link_gap,
             Some(LinkGap {
-                ms: 230.0,
+                ms: 247.0,
                 resumed: true,
                 count: 1
             })
@@ -408,7 +439,7 @@ mod tests {
             (Safety::Inhibited, StickInput::default())
         );
         let gap = d.link_gap.unwrap();
-        assert_eq!((gap.ms, gap.resumed), (1_200.0, false));
+        assert_eq!((gap.ms, gap.resumed), (1_210.0, false));
         assert_eq!(
             s.decide(1_230_000_000, frame(0.0, 1_225, 1)).safety,
             Safety::Ok
@@ -423,7 +454,7 @@ mod tests {
         s.decide(1_900_000_000, frame(6.0, 1_899, 1));
         let d = s.decide(1_910_000_000, frame(6.0, 1_905, 1));
         assert_eq!(d.safety, Safety::Inhibited);
-        assert_eq!(d.link_gap.unwrap().ms, 664.0);
+        assert_eq!(d.link_gap.unwrap().ms, 670.0);
         // A neutral frame that came back first counts (the stick let go
         // during the gap).
         s.decide(2_400_000_000, frame(6.0, 1_905, 1));
@@ -454,6 +485,7 @@ mod tests {
         // A new session after a short silence: the inhibit, no gap.
         let d = s.decide(300_000_000, frame(6.0, 295, 2));
         assert_eq!((d.safety, d.link_gap), (Safety::Inhibited, None));
+        assert_eq!(d.inhibit, Some(Inhibit::NewSession));
         s.decide(310_000_000, frame(0.0, 305, 2));
         assert_eq!(s.decide(320_000_000, frame(6.0, 315, 2)).safety, Safety::Ok);
         // The connection lost, the same session back within the window:
@@ -490,9 +522,10 @@ mod tests {
         assert_eq!(s.decide(320_000_000, f(6.0, 315, 2)).safety, Safety::Ok);
         // The base's odometry went stale: inhibited again until neutral.
         s.rearm();
+        let d = s.decide(330_000_000, f(6.0, 325, 2));
         assert_eq!(
-            s.decide(330_000_000, f(6.0, 325, 2)).safety,
-            Safety::Inhibited
+            (d.safety, d.inhibit),
+            (Safety::Inhibited, Some(Inhibit::Odometry))
         );
     }
 
@@ -560,6 +593,25 @@ mod tests {
             || flows.last().is_some_and(|&l| t_ms - l + 10 > window_ms)
     }
 
+    /// What `/state` is told agrees with itself: a gap that did not resume
+    /// is longer than the window and one that did is not (the chair was
+    /// held for `ms`), and an inhibit always says what armed it.
+    fn check_the_report(
+        d: &Decision,
+        window_ms: u64,
+    ) -> Result<(), proptest::test_runner::TestCaseError> {
+        if let Some(g) = d.link_gap {
+            proptest::prop_assert_eq!(g.resumed, g.ms <= window_ms as f64, "{:?}", g);
+        }
+        proptest::prop_assert_eq!(
+            d.inhibit.is_some(),
+            d.safety == Safety::Inhibited,
+            "{:?}",
+            d
+        );
+        Ok(())
+    }
+
     proptest::proptest! {
         /// Whatever the frames' arrival pattern, no deflected stick is
         /// applied after a gap longer than the window (and than the stale
@@ -576,6 +628,9 @@ mod tests {
             let a = arrivals(&gaps);
             let mut s = Supervisor::new(100.0).with_resume_window_s(window_ms as f64 / 1e3);
             let cycles = run(&mut s, &a);
+            for (_, d) in &cycles {
+                check_the_report(d, window_ms)?;
+            }
             // From each long gap's end: held until a neutral arrives.
             for w in a.windows(2) {
                 if w[1].0 - w[0].0 <= window_ms.max(100) + 10 {
@@ -628,6 +683,7 @@ mod tests {
                 if let Some(g) = d.link_gap {
                     proptest::prop_assert!(g.resumed || no_flow_beyond(&a, window_ms, t), "{:?}", g);
                 }
+                check_the_report(&d, window_ms)?;
             }
         }
     }

@@ -184,6 +184,7 @@ impl Tick {
             if d.safety != Safety::Fault {
                 d.safety = Safety::Stale;
             }
+            d.inhibit = None;
         }
         if input.stop_asked {
             d.stick = StickInput::default();

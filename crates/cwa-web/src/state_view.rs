@@ -146,6 +146,12 @@ pub struct StateView {
     /// The last stale gap of the driver's frames (`null`: none in this
     /// driver's session, or nobody drives).
     pub link_gap: Option<LinkGapView>,
+    /// While `safety` is `inhibited`, what armed the inhibit:
+    /// `new-session` (a driver's session began: connected, back after a
+    /// lost connection, or the seat taken again after frames too sparse to
+    /// keep it), `link-gap` (a stale gap outlasted the resume window) or
+    /// `odometry` (the base's odometry went stale); `null` otherwise.
+    pub inhibit: Option<&'static str>,
     /// An obstacle is inside the security region.
     pub danger: bool,
     /// The driving client's address, if any.
@@ -211,6 +217,7 @@ impl StateView {
                 resumed: g.resumed,
                 count: g.count,
             }),
+            inhibit: s.inhibit.map(|i| i.as_str()),
             danger: s.danger,
             client,
             sonar_m: sonar.iter().map(|&r| finite(r)).collect(),

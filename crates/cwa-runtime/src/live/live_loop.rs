@@ -21,7 +21,7 @@ use super::stats::PeriodStats;
 use super::usage::ThreadUsage;
 use crate::cycle::Cycle;
 use crate::error::RuntimeError;
-use crate::supervisor::StickFrame;
+use crate::supervisor::{Safety, StickFrame};
 use crate::tick::{Tick, TickInput, Ticked};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::Receiver;
@@ -250,6 +250,10 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             stick: out.decision.stick,
             age_ms: out.decision.age_ms,
             link_gap: out.decision.link_gap,
+            inhibit: out
+                .decision
+                .inhibit
+                .filter(|_| out.safety == Safety::Inhibited),
             feedback: out.report.f_fb_in_chair,
             safety: out.safety,
             danger: out.report.danger,

@@ -2,7 +2,7 @@
 //! the sonar's ranges. `Copy` values in lock-free slots (no arrays of
 //! numbers with positions to remember).
 
-use crate::supervisor::{LinkGap, Safety};
+use crate::supervisor::{Inhibit, LinkGap, Safety};
 use cwa_control::{Command, EpcParams, Mode, Pose2, StickInput};
 use cwa_world::Echo;
 
@@ -95,6 +95,9 @@ pub struct LiveState {
     /// The last stale gap of the driver's frames in this session (`None`:
     /// none yet, or nobody drives).
     pub link_gap: Option<LinkGap>,
+    /// What armed the switch-on inhibit, while it holds the chair
+    /// (`None` unless the safety state is [`Safety::Inhibited`]).
+    pub inhibit: Option<Inhibit>,
     /// Feedback force, chair frame.
     pub feedback: [f64; 2],
     /// Safety state.

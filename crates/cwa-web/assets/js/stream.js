@@ -86,6 +86,13 @@ const DRIVE_STATE = {
   fault: 'Fault: the chair made an emergency stop. Let the stick return to the centre to clear it.',
 };
 
+// Why the inhibit holds the chair, by what armed it (`/state`'s
+// `inhibit`), where no gap in the frames says it.
+const INHIBIT = {
+  'new-session': 'Let the stick return to the centre: a new session with the chair begins at neutral (switch-on inhibit). If the chair was driving, its frames came too unevenly to keep the driver\'s seat (a busy machine or a poor link).',
+  odometry: 'The chair\'s odometry was late or lost, so the chair stopped: let the stick return to the centre to drive again.',
+};
+
 // A gap the chair drove on after is said for this long, ms.
 const GAP_SAID_MS = 4000;
 const gapSeen = { count: 0, at: 0 };
@@ -107,6 +114,9 @@ function gapText(st) {
   const age = st.stick.age_ms;
   if (st.safety === 'stale' && age !== null && age > 100) {
     return 'The link has brought no frame from the stick for ' + lasting(age) + ': the chair slows down, and drives on if the frames come back soon.';
+  }
+  if (st.safety === 'inhibited' && st.inhibit && st.inhibit !== 'link-gap') {
+    return INHIBIT[st.inhibit] || '';
   }
   if (!st.link_gap) return '';
   const ms = st.link_gap.ms, resumed = st.link_gap.resumed;
