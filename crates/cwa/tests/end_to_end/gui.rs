@@ -799,6 +799,83 @@ const RESUME_WINDOW_MS: f64 = 500.0;
 /// 150 ms stall and 35 ms of delay, and a cycle, ms.
 const WIFI_WORST_MS: f64 = 200.0;
 
+/// Whether every `inhibited` state read while the stick was held has its
+/// cause in the states read (`inhibit` names what armed it, and the
+/// states show it happened):
+///
+/// * `link-gap`: a gap longer than the resume window in the same session
+///   at or before it: reported as not resumed, or a state read with the
+///   driver's last frame older than the window, or (`page_stalled`) the
+///   page's own timer late enough, with the link's worst, to keep its
+///   frames back that long;
+/// * `new-session`: the seat was lost and taken again after this session
+///   drove (a state read with nobody driving, or the session's gap count
+///   starting again): the frames came too sparsely to keep the seat. The
+///   first session never wants it: the touch lands at neutral.
+///
+/// Nothing else may hold the chair (no odometry goes stale in simulation).
+fn inhibits_have_their_cause(seen: &[Value], page_stalled: bool) -> Result<(), String> {
+    let (mut drove, mut lost_seat, mut beyond, mut count_before) = (false, false, false, 0);
+    for s in seen {
+        let gap = &s["link_gap"];
+        let count = gap["count"].as_u64();
+        if count.unwrap_or(0) < count_before || s["safety"] == "no-client" {
+            // A new session: what the old one saw no longer counts.
+            lost_seat |= drove;
+            beyond = false;
+        }
+        count_before = count.unwrap_or(0);
+        drove |= s["safety"] == "ok";
+        let gap_ms = gap["ms"].as_f64().unwrap_or(0.0);
+        if count.is_some() && (gap["resumed"] == false) != (gap_ms > RESUME_WINDOW_MS) {
+            return Err(format!(
+                "a gap of {gap_ms} ms said resumed = {}: {s}",
+                gap["resumed"]
+            ));
+        }
+        // A gap beyond the window, seen three ways: reported as not
+        // resumed; a state read while the driver's last frame was older
+        // than the window; or the page's own timer stalled that long (its
+        // frames could not be sent). States are read every 20 ms or more
+        // (later on a busy machine), so a gap's report may be overwritten
+        // by the next gap's before it is read.
+        let age_ms = s["stick"]["age_ms"].as_f64().unwrap_or(0.0);
+        beyond |= (gap["resumed"] == false && gap_ms > RESUME_WINDOW_MS)
+            || age_ms > RESUME_WINDOW_MS
+            || (page_stalled && count.is_some_and(|c| c > 0));
+        if s["safety"] != "inhibited" {
+            continue;
+        }
+        match s["inhibit"].as_str() {
+            Some("link-gap") if beyond => {}
+            Some("new-session") if lost_seat => {}
+            cause => {
+                return Err(format!(
+                    "inhibited for {cause:?} with no such cause in the states read (drove {drove}, seat lost {lost_seat}, a gap beyond the window {beyond}): {s}"
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The states read, one short line each: time, safety, inhibit, gap.
+fn timeline(seen: &[Value]) -> String {
+    seen.iter()
+        .map(|s| {
+            format!(
+                "{:.2} {} {} v={:.2} gap={}",
+                s["t_s"].as_f64().unwrap_or(f64::NAN),
+                s["safety"],
+                s["inhibit"],
+                s["v_mps"].as_f64().unwrap_or(f64::NAN),
+                s["link_gap"]
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// Processes that keep a core busy each while they live (stopped when
 /// dropped): a loaded machine beside the test.
 fn spinners(n: usize) -> Vec<support::Proc> {
@@ -822,12 +899,13 @@ fn spinners(n: usize) -> Vec<support::Proc> {
 /// through are said as the link's ("driving on"), and the force-feedback
 /// window shows the stick the page holds beside the one applied.
 ///
-/// The one exception, checked as such: when the machine keeps the page
-/// itself from running for about as long as the resume window (its own
-/// 20 ms timer that late, so that it could not send), the gap is real and
-/// the chair may wait for the centre, but only after a gap beyond the
-/// window (or a new session), and the page must say that the link was
-/// lost and what to do.
+/// The one exception, checked as such: when the machine keeps the frames
+/// from the loop for longer than the resume window (the page's own 20 ms
+/// timer that late, or the frames delayed on their way), the gap is real
+/// and the chair may wait for the centre, but only for a cause the states
+/// read show (`inhibit`: a gap beyond the window, or the seat lost to
+/// frames too sparse and taken again), and the page must say that the
+/// link was lost and what to do.
 ///
 /// The page is loaded through the proxy, at its own address (127.0.0.2
 /// on the server's port, named with `--allow-host`), so that its Host and
@@ -974,45 +1052,15 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
             assert!(ffw_held, "the force-feedback window shows the stick held");
         }
     } else {
-        // Held back: only if the machine kept the frames from the loop
-        // beyond the window (the page's own timer that late, or every
-        // inhibited state after a recorded gap beyond the window: on a
-        // machine this loaded the frames can take longer than the window
-        // between the page and the loop, though the page's timer is not
-        // that late), or after the seat was given up and taken again (a
-        // new session: the frames too sparse to keep it), never after a
-        // gap within the window in the same session; and said as the
-        // link's.
-        let lost_beyond_window = !inhibited.is_empty()
-            && inhibited.iter().all(|s| {
-                s["link_gap"]["resumed"] == false
-                    && s["link_gap"]["ms"].as_f64().unwrap_or(0.0) > RESUME_WINDOW_MS
-            });
-        assert!(
-            page_stalled || lost_beyond_window,
-            "inhibited while held, the page's timer late by only {late_ms} ms and no gap beyond the window: {:?} {said_centre:?}",
-            inhibited.first()
-        );
-        eprintln!(
-            "the machine stalled the page itself beyond the resume window and the chair waited for the centre: checking why"
-        );
-        // Whether the session has driven (and not been renewed since).
-        let (mut drove, mut count_before) = (false, 0);
-        for s in &seen {
-            let count = s["link_gap"]["count"].as_u64().unwrap_or(0);
-            if count < count_before {
-                drove = false;
-            }
-            count_before = count;
-            drove |= s["safety"] == "ok";
-            if s["safety"] == "inhibited" && drove {
-                assert!(
-                    s["link_gap"]["resumed"] == false
-                        && s["link_gap"]["ms"].as_f64().unwrap_or(0.0) > RESUME_WINDOW_MS,
-                    "inhibited after a gap within the window: {s}"
-                );
-            }
+        // Held back: only for what the documented rules hold the chair
+        // for, each one seen in the states read, and said as the link's.
+        if let Err(why) = inhibits_have_their_cause(&seen, page_stalled) {
+            panic!(
+                "{why}; the page's timer late by up to {late_ms:.0} ms; the states read:\n{}",
+                timeline(&seen)
+            );
         }
+        eprintln!("the chair waited for the centre, each time for a cause seen in the states read");
         for t in shown.iter().filter(|t| t.contains("The link was lost for")) {
             assert!(
                 t.starts_with("inhibited | ")
