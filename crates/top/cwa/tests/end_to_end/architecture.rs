@@ -1,0 +1,192 @@
+//! The rules of the layout, kept by tests: the floors of ARCHITECTURE.md
+//! are the folders `cargo metadata` finds the crates in, no dependency
+//! points up a floor, and the binary stays thin.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../..")
+}
+
+/// ARCHITECTURE.md's crate table: (floor, crate) in the order listed, the
+/// floors from the bottom up.
+fn table(text: &str) -> Vec<(String, String)> {
+    text.lines()
+        .skip_while(|l| !l.starts_with("| floor | crate |"))
+        .skip(2)
+        .take_while(|l| l.starts_with("| "))
+        .map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (cells[1].to_string(), cells[2].trim_matches('`').to_string())
+        })
+        .collect()
+}
+
+/// What the floors say that the workspace disagrees with (empty: none).
+fn disagreements(rows: &[(String, String)], metadata: &Value, root: &Path) -> Vec<String> {
+    let mut why = Vec::new();
+    // Floors in the order they first appear, each in one run of rows.
+    let mut floors: Vec<&str> = Vec::new();
+    for (floor, _) in rows {
+        if floors.last() != Some(&floor.as_str()) {
+            if floors.contains(&floor.as_str()) {
+                why.push(format!("floor {floor} is listed in two places"));
+            }
+            floors.push(floor);
+        }
+    }
+    let rank = |f: &str| floors.iter().position(|x| *x == f);
+    let mut floor_of: BTreeMap<&str, &str> = BTreeMap::new();
+    for (floor, krate) in rows {
+        if floor_of.insert(krate, floor).is_some() {
+            why.push(format!("{krate} is listed twice"));
+        }
+    }
+    let packages = metadata["packages"].as_array().cloned().unwrap_or_default();
+    let names: Vec<&str> = packages.iter().filter_map(|p| p["name"].as_str()).collect();
+    for krate in floor_of.keys() {
+        if !names.contains(krate) {
+            why.push(format!("{krate} is in the table but not in the workspace"));
+        }
+    }
+    let root = root.canonicalize().unwrap();
+    for p in &packages {
+        let name = p["name"].as_str().unwrap_or("?");
+        let Some(floor) = floor_of.get(name) else {
+            why.push(format!("{name} is in the workspace but not in the table"));
+            continue;
+        };
+        let dir = Path::new(p["manifest_path"].as_str().unwrap_or(""))
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        let want = root.join("crates").join(floor).join(name);
+        if dir != want {
+            why.push(format!(
+                "{name} is on floor {floor} but lives in {}",
+                dir.display()
+            ));
+        }
+        for d in p["dependencies"].as_array().into_iter().flatten() {
+            let dep = d["name"].as_str().unwrap_or("?");
+            let Some(dep_floor) = floor_of.get(dep) else {
+                continue;
+            };
+            if d["kind"] != "dev" && rank(dep_floor) > rank(floor) {
+                why.push(format!(
+                    "{name} (floor {floor}) depends on {dep} (floor {dep_floor}, above it)"
+                ));
+            }
+        }
+    }
+    why
+}
+
+fn metadata() -> Value {
+    let out = Command::new(env!("CARGO"))
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
+        .current_dir(repo_root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "cargo metadata: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// ARCHITECTURE.md's table and `cargo metadata` agree: every workspace
+/// crate listed once, in `crates/<floor>/<crate>`, the floors in one run
+/// each, and no normal or build dependency on a crate of a higher floor.
+#[test]
+fn the_floors_are_the_folders() {
+    let root = repo_root();
+    let text = std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
+    let rows = table(&text);
+    assert!(rows.len() >= 19, "the table was not found: {rows:?}");
+    let why = disagreements(&rows, &metadata(), &root);
+    assert!(
+        why.is_empty(),
+        "ARCHITECTURE.md disagrees:\n{}",
+        why.join("\n")
+    );
+}
+
+/// The check fails when it should: a crate moved to another floor, a
+/// crate missing from the table, a dependency pointing up.
+#[test]
+fn the_floor_check_finds_each_disagreement() {
+    let root = repo_root();
+    let text = std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
+    let meta = metadata();
+    let rows = table(&text);
+    let moved: Vec<(String, String)> = rows
+        .iter()
+        .map(|(f, c)| {
+            let f = if c == "cwa-sim" { "math" } else { f };
+            (f.to_string(), c.clone())
+        })
+        .collect();
+    let why = disagreements(&moved, &meta, &root);
+    assert!(
+        why.iter()
+            .any(|w| w.contains("math is listed in two places")),
+        "{why:?}"
+    );
+    assert!(
+        why.iter()
+            .any(|w| w.starts_with("cwa-sim is on floor math but lives in")),
+        "{why:?}"
+    );
+    assert!(
+        why.iter()
+            .any(|w| w.starts_with("cwa-sim (floor math) depends on cwa-runtime")),
+        "{why:?}"
+    );
+    let missing: Vec<(String, String)> = rows
+        .iter()
+        .filter(|(_, c)| c != "cwa-web")
+        .cloned()
+        .collect();
+    let why = disagreements(&missing, &meta, &root);
+    assert!(
+        why.contains(&"cwa-web is in the workspace but not in the table".to_string()),
+        "{why:?}"
+    );
+}
+
+/// The binary stays thin: parse, dispatch, print. At most 1 200 lines of
+/// `src/` outside test modules (the rest belongs in the library crates).
+#[test]
+fn the_binary_stays_thin() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut total = 0;
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(&src).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "rs") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let n = text
+                .lines()
+                .take_while(|l| l.trim() != "#[cfg(test)]")
+                .count();
+            files.push((n, path.file_name().unwrap().to_string_lossy().into_owned()));
+            total += n;
+        }
+    }
+    files.sort();
+    assert!(
+        total <= 1200,
+        "crates/top/cwa/src holds {total} non-test lines (at most 1 200): {files:?}"
+    );
+}
