@@ -312,9 +312,14 @@ async fn the_gui_in_a_real_browser() {
     // Dragging the stick forward moves the chair; the display follows;
     // releasing the stick stops the chair.
     let before = state(&addr);
+    let pauses = support::pauses::Pauses::watch();
     push_stick(&c, 0.0, -55.0).await;
     let moving = wait_state(&addr, 3.0, "the chair moves", |s| v(s) > 0.2);
-    assert_eq!(moving["safety"], "ok", "{moving}");
+    // Stale only just after a pause of the machine (support::pauses).
+    assert!(
+        moving["safety"] == "ok" || pauses.explain(Instant::now()),
+        "{moving}"
+    );
     assert!(moving["client"].is_string(), "the page drives: {moving}");
     tokio::time::sleep(Duration::from_millis(1200)).await;
     let s = state(&addr);

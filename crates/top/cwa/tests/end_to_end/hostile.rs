@@ -1031,13 +1031,20 @@ mod degraded {
                 v(s) > 0.5 && s["safety"] == "ok"
             });
             if k == 0 {
-                // The frames come late, but in time: never stale.
+                // The frames come late, but in time: never stale, unless
+                // the machine itself paused (support::pauses).
+                let pauses = crate::support::pauses::Pauses::watch();
                 let t = Instant::now();
                 while t.elapsed().as_secs_f64() < 1.5 {
+                    let at = Instant::now();
                     let s = state(&srv.http, &srv.token);
-                    assert_eq!(s["safety"], "ok", "stale under 50 ± 20 ms of delay: {s}");
+                    assert!(
+                        s["safety"] == "ok" || pauses.explain(at),
+                        "stale under 50 ± 20 ms of delay: {s}"
+                    );
                     std::thread::sleep(Duration::from_millis(20));
                 }
+                eprintln!("{}", pauses.summary());
             }
             let before = if k == 0 {
                 state(&srv.http, &srv.token)
@@ -1570,7 +1577,11 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
     let (mut c, r) = Link::shake(&srv.link, &srv.token, "drive");
     assert!(r.contains("welcome"), "{r}");
     // The driver's round trip at 50 Hz, at rest (plans start from here),
-    // for at least `secs` and until `done` (at most 90 s).
+    // for at least `secs` and until `done` (at most 90 s). A stale reply
+    // counts against the server unless the machine itself paused just
+    // before it (support::pauses: a host that caps the VM's CPU stops it
+    // whole for up to 100 ms, and the chair rightly stops after that).
+    let pauses = support::pauses::Pauses::watch();
     let rtt = |c: &mut Link, secs: f64, done: &dyn Fn() -> bool| -> (Vec<f64>, Vec<String>) {
         let t0 = Instant::now();
         let (mut out, mut stale) = (Vec::new(), Vec::new());
@@ -1579,7 +1590,7 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
             let r = c.stick(0.0, 0.0);
             out.push(t.elapsed().as_secs_f64() * 1e3);
             assert!(r.contains("\"type\":\"feedback\""), "{r}");
-            if r.contains("\"safety\":\"stale\"") {
+            if r.contains("\"safety\":\"stale\"") && !pauses.explain(Instant::now()) {
                 stale.push(r);
             }
             std::thread::sleep(Duration::from_millis(20));
@@ -1627,6 +1638,7 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
     let t = Instant::now();
     let s = state(&srv.http, &srv.token);
     let state_ms = t.elapsed().as_secs_f64() * 1e3;
+    let s_paused = s["safety"] == "stale" && pauses.explain(t);
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let answers: Vec<_> = floods.into_iter().map(|f| f.join().unwrap()).collect();
     eprintln!(
@@ -1639,8 +1651,9 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
         stale_quiet.is_empty(),
         "stale before the plans: {stale_quiet:?}"
     );
+    eprintln!("{}", pauses.summary());
     assert!(stale.is_empty(), "stale under the plans: {stale:?}");
-    assert_eq!(s["safety"], "ok", "{s}");
+    assert!(s["safety"] == "ok" || s_paused, "{s}");
     let planned: u32 = answers
         .iter()
         .map(|a| a.get(&200).copied().unwrap_or(0))

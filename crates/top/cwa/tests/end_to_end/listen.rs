@@ -183,7 +183,10 @@ fn a_tls_handshake_flood_does_not_stop_a_tls_driver() {
             rt.block_on(cwa_bench::churn::tls_strangers(link, tls, 64, stop, did));
         })
     };
-    // The driver: 400 frames at 50 Hz (8 s), each reply read.
+    // The driver: 400 frames at 50 Hz (8 s), each reply read. A stale
+    // reply counts unless the machine itself paused just before it
+    // (support::pauses: a host that caps the VM's CPU stops it whole).
+    let pauses = crate::support::pauses::Pauses::watch();
     let mut stale = Vec::new();
     let start = Instant::now();
     for seq in 0..400u64 {
@@ -193,7 +196,7 @@ fn a_tls_handshake_flood_does_not_stop_a_tls_driver() {
         assert!(r.read_line(&mut sealed).unwrap() > 0, "the link was closed");
         let line = channel.opener.open(sealed.trim_end().as_bytes()).unwrap();
         let line = String::from_utf8_lossy(line);
-        if seq >= 25 && line.contains("\"safety\":\"stale\"") {
+        if seq >= 25 && line.contains("\"safety\":\"stale\"") && !pauses.explain(Instant::now()) {
             stale.push(seq);
         }
         let next = start + Duration::from_millis(20 * (seq + 1));
@@ -216,5 +219,6 @@ fn a_tls_handshake_flood_does_not_stop_a_tls_driver() {
         did.completed > 0,
         "no stranger's handshake completed: {did:?}"
     );
+    eprintln!("{}", pauses.summary());
     assert!(stale.is_empty(), "replies said stale at frames {stale:?}");
 }

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 pub mod link;
+pub mod pauses;
 pub mod proxy;
 
 use fantoccini::{Client, ClientBuilder};
