@@ -10,12 +10,12 @@
 
 use crate::flags::LiveArgs;
 use crate::{run_session, say, Session, SessionEnd, SessionError, SessionOptions, Trust};
-use cwa_experiment::analyze::TrialRow;
-use cwa_experiment::filing::{filed, instructions, write_filed};
-use cwa_experiment::metrics::Monitor;
-use cwa_experiment::protocol::{PlannedTrial, Protocol};
-use cwa_experiment::run::{scene, trace_file_name};
-use cwa_experiment::trial::{measure_recording, monitor_spec, TrialResult};
+use cwa_experiment::analysis::analyze::TrialRow;
+use cwa_experiment::files::filing::{filed, instructions, write_filed};
+use cwa_experiment::run::metrics::Monitor;
+use cwa_experiment::run::protocol::{PlannedTrial, Protocol};
+use cwa_experiment::run::runner::{scene, trace_file_name};
+use cwa_experiment::run::trial::{measure_recording, monitor_spec, TrialResult};
 use cwa_sim::recording::ReplayOutcome;
 use cwa_sim::{GroundTruth, Scenario};
 use std::path::PathBuf;
@@ -60,7 +60,7 @@ pub struct StudyArgs {
 impl StudyArgs {
     /// Checks the numbers, naming the flag.
     fn validate(&self) -> Result<(), SessionError> {
-        let max = cwa_experiment::run::MAX_SUBJECTS;
+        let max = cwa_experiment::run::runner::MAX_SUBJECTS;
         if !(1..=max).contains(&self.subject) {
             return Err(SessionError::flag(
                 "--subject",

@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use cwa_experiment::run::{plan, RunOptions};
+use cwa_experiment::run::runner::{plan, RunOptions};
 use cwa_experiment::Protocol;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
@@ -110,7 +110,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub shard: Option<String>,
     /// Keep every K-th cycle of each trial in traces.parquet (and its last); 1 keeps all.
-    #[arg(long, default_value_t = cwa_experiment::run::TRACE_EVERY)]
+    #[arg(long, default_value_t = cwa_experiment::run::runner::TRACE_EVERY)]
     pub trace_every: u32,
     /// Run the fitted subjects of this file (`experiment fit`) instead of drawing them.
     #[arg(long)]
@@ -140,7 +140,10 @@ pub(crate) fn progress_bar(total: u64, what: &str) -> ProgressBar {
 fn run(a: &RunArgs) -> Result<()> {
     let mut protocol = Protocol::load(&a.protocol)?;
     let fitted = match &a.population {
-        Some(f) => Some(cwa_experiment::fit::use_population(&mut protocol, f)?),
+        Some(f) => Some(cwa_experiment::driver::fit::use_population(
+            &mut protocol,
+            f,
+        )?),
         None => None,
     };
     let subjects = a.subjects.or(fitted).unwrap_or(protocol.file.subjects);
@@ -151,14 +154,14 @@ fn run(a: &RunArgs) -> Result<()> {
         trace_every: a.trace_every,
     };
     let shard = match &a.shard {
-        Some(t) => cwa_experiment::run::Shard::parse(t)?,
-        None => cwa_experiment::run::Shard::WHOLE,
+        Some(t) => cwa_experiment::run::runner::Shard::parse(t)?,
+        None => cwa_experiment::run::runner::Shard::WHOLE,
     };
     let total = shard.range(plan(&protocol, subjects).len()).len() as u64;
     let bar = progress_bar(total, &protocol.file.name);
     let started = std::time::Instant::now();
     let out = pool(a.jobs)?.install(|| {
-        cwa_experiment::run::run_part_into(
+        cwa_experiment::run::runner::run_part_into(
             &a.out,
             &protocol,
             &a.protocol.display().to_string(),
@@ -189,7 +192,7 @@ fn run(a: &RunArgs) -> Result<()> {
 }
 
 fn analyze(dir: &std::path::Path, against_thesis: bool) -> Result<()> {
-    let w = cwa_experiment::analyze::analyze_dir_with(dir, against_thesis)?;
+    let w = cwa_experiment::analysis::analyze::analyze_dir_with(dir, against_thesis)?;
     say!(
         "{} trials in {} conditions ({})",
         w.analysis.trials.len(),
@@ -203,7 +206,7 @@ fn analyze(dir: &std::path::Path, against_thesis: bool) -> Result<()> {
 }
 
 fn sweep(a: &SweepArgs) -> Result<()> {
-    use cwa_experiment::sweep::{draw_sweep, sweep, sweep_csv, SweepParam};
+    use cwa_experiment::run::sweep::{draw_sweep, sweep, sweep_csv, SweepParam};
     let protocol = Protocol::load(&a.protocol)?;
     let param = SweepParam::parse(&a.param)?;
     let subjects = a.subjects.unwrap_or(protocol.file.subjects);
@@ -247,7 +250,7 @@ pub fn experiment(what: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Analyze { dir, thesis } => analyze(dir, *thesis),
         ExperimentCommand::Sweep(a) => sweep(a),
         ExperimentCommand::Merge { parts, out } => {
-            let n = cwa_experiment::merge::merge_parts(out, parts)?;
+            let n = cwa_experiment::run::merge::merge_parts(out, parts)?;
             say!(
                 "{n} trials of {} parts merged into {}",
                 parts.len(),
@@ -261,7 +264,7 @@ pub fn experiment(what: &ExperimentCommand) -> Result<()> {
             out,
         } => {
             let p = Protocol::load(protocol)?;
-            let f = cwa_experiment::fit::fit_into(&p, recordings, out)?;
+            let f = cwa_experiment::driver::fit::fit_into(&p, recordings, out)?;
             say!("{} subjects fitted: {}", f.subject.len(), out.display());
             Ok(())
         }

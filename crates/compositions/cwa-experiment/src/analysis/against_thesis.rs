@@ -1,6 +1,6 @@
 //! A run beside the thesis: each finding of the run's protocol
-//! ([`crate::findings`]) measured in its trials, with a 95 % interval over
-//! subjects ([`crate::bootstrap`]) and a verdict. `cwa experiment analyze
+//! ([`crate::analysis::findings`]) measured in its trials, with a 95 % interval over
+//! subjects ([`crate::analysis::bootstrap`]) and a verdict. `cwa experiment analyze
 //! DIR --against-thesis` writes `thesis.md` and `thesis.csv`.
 //!
 //! A finding **holds** when, on the run's trials:
@@ -21,13 +21,13 @@
 //! (no trials of a condition, an SD of 0, a single trial number) is
 //! reported as undefined with the reason and counted as not holding.
 
-use crate::bootstrap::{subject_bootstrap, Interval, BOOTSTRAP_SEED, RESAMPLES};
+use crate::analysis::bootstrap::{subject_bootstrap, Interval, BOOTSTRAP_SEED, RESAMPLES};
+use crate::analysis::finding_list::findings_of;
+use crate::analysis::finding_stat::{statistic, test_p};
+use crate::analysis::findings::{Comparison, Finding};
+use crate::analysis::thesis_data::ThesisData;
 use crate::error::ExperimentError;
-use crate::finding_list::findings_of;
-use crate::finding_stat::{statistic, test_p};
-use crate::findings::{Comparison, Finding};
-use crate::thesis_data::ThesisData;
-use crate::trials_table::TrialRow;
+use crate::files::trials_table::TrialRow;
 use std::fmt::Write as _;
 
 /// The model's side of a finding.
@@ -142,7 +142,7 @@ pub fn thesis_md(protocol: &str, subjects: usize, verdicts: &[Verdict]) -> Strin
          95 % percentile bootstrap over subjects ({RESAMPLES} resamples, fixed seed). A directional \
          finding holds when its one-sided test gives p < 0.05 and the interval lies on the thesis's \
          side; a \"not different\" finding when the two-tailed test gives p ≥ 0.05 (see \
-         `cwa_experiment::against_thesis`).\n"
+         `cwa_experiment::analysis::against_thesis`).\n"
     );
     if verdicts.is_empty() {
         let _ = writeln!(out, "The thesis has no findings for protocol {protocol}.");
@@ -257,7 +257,7 @@ pub fn write_against_thesis(
     dir: &std::path::Path,
     trials: &[TrialRow],
 ) -> Result<ThesisSummary, ExperimentError> {
-    use crate::run_files::{THESIS_CSV, THESIS_MD};
+    use crate::files::run_files::{THESIS_CSV, THESIS_MD};
     let data = ThesisData::load()?;
     let verdicts = compare(&data, trials)?;
     let protocol = trials.first().map_or(String::new(), |t| t.protocol.clone());

@@ -1,24 +1,24 @@
 //! `cwa experiment analyze DIR`: reads a run's `trials.csv`, `scene.json`
 //! and `manifest.json` and writes its statistics (`stats.csv`,
-//! `ttests.csv`: [`crate::stats`]), its figures ([`crate::figures`]) and
-//! `report.md` ([`crate::report`]); with the thesis beside it,
-//! `thesis.md` and `thesis.csv` ([`crate::against_thesis`]).
+//! `ttests.csv`: [`crate::analysis::stats`]), its figures ([`crate::analysis::figures`]) and
+//! `report.md` ([`crate::analysis::report`]); with the thesis beside it,
+//! `thesis.md` and `thesis.csv` ([`crate::analysis::against_thesis`]).
 //!
 //! This module is at the top of the analysis: it uses the others and none
-//! of them uses it. The items of `trials.csv` ([`crate::trials_table`])
+//! of them uses it. The items of `trials.csv` ([`crate::files::trials_table`])
 //! and of the statistics are re-exported here under their usual paths.
 
-use crate::against_thesis::{write_against_thesis, ThesisSummary};
+use crate::analysis::against_thesis::{write_against_thesis, ThesisSummary};
 use crate::error::{io_err, ExperimentError};
-use crate::run_files::{
+use crate::files::run_files::{
     MANIFEST_JSON, REPORT_MD, SCENE_JSON, STATS_CSV, THESIS_CSV, THESIS_MD, TRIALS_CSV, TTESTS_CSV,
 };
-use crate::scene_file::SceneFile;
+use crate::files::scene_file::SceneFile;
 use cwa_sim::files::{read_text, write_atomic};
 use std::path::Path;
 
-pub use crate::stats::{analyse, stats_csv, ttests_csv, Analysis, StatLine, TTestLine};
-pub use crate::trials_table::{parse_trials, trials_csv_of, TrialRow, METRICS};
+pub use crate::analysis::stats::{analyse, stats_csv, ttests_csv, Analysis, StatLine, TTestLine};
+pub use crate::files::trials_table::{parse_trials, trials_csv_of, TrialRow, METRICS};
 
 /// What `analyze` wrote.
 #[derive(Debug, Clone)]
@@ -68,7 +68,7 @@ pub fn analyze_dir(dir: &Path) -> Result<Written, ExperimentError> {
 }
 
 /// [`analyze_dir`], and with `against_thesis` also `thesis.md` and
-/// `thesis.csv` ([`crate::against_thesis::write_against_thesis`]).
+/// `thesis.csv` ([`crate::analysis::against_thesis::write_against_thesis`]).
 pub fn analyze_dir_with(dir: &Path, against_thesis: bool) -> Result<Written, ExperimentError> {
     let trials_path = dir.join(TRIALS_CSV);
     let text = read_text(&trials_path)?;
@@ -77,10 +77,10 @@ pub fn analyze_dir_with(dir: &Path, against_thesis: bool) -> Result<Written, Exp
     let analysis = analyse(trials, &scene.conditions);
     write_atomic(&dir.join(STATS_CSV), stats_csv(&analysis).as_bytes())?;
     write_atomic(&dir.join(TTESTS_CSV), ttests_csv(&analysis).as_bytes())?;
-    let figures = crate::figures::draw_all(dir, &analysis, &scene)?;
+    let figures = crate::analysis::figures::draw_all(dir, &analysis, &scene)?;
     let manifest_path = dir.join(MANIFEST_JSON);
     let manifest = std::fs::read_to_string(&manifest_path).map_err(io_err(&manifest_path))?;
-    let report = crate::report::report_md(&analysis, &figures, &manifest);
+    let report = crate::analysis::report::report_md(&analysis, &figures, &manifest);
     write_atomic(&dir.join(REPORT_MD), report.as_bytes())?;
     let thesis = if against_thesis {
         Some(write_against_thesis(dir, &analysis.trials)?)

@@ -10,7 +10,7 @@
 //! 97.5 % percentiles of the statistic over the resamples where it is
 //! defined (linear interpolation between order statistics, `q·(m − 1)`).
 
-use crate::trials_table::TrialRow;
+use crate::files::trials_table::TrialRow;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -16,11 +16,11 @@
 //!   trial against its number within its condition, with each condition's
 //!   mean per trial number (Figs. 3.30, 3.31).
 
+use crate::analysis::stats::Analysis;
 use crate::error::ExperimentError;
-use crate::metrics::Outcome;
-use crate::scene_file::SceneFile;
-use crate::stats::Analysis;
-use crate::trial_traces::TrialTraces;
+use crate::files::scene_file::SceneFile;
+use crate::files::trial_traces::TrialTraces;
+use crate::run::metrics::Outcome;
 use cwa_sim::files::{commit_temp, temp_beside};
 use cwa_sim::plot::COLOURS;
 use cwa_sim::trace_reader::TracePoses;

@@ -1,10 +1,10 @@
-//! The list of the thesis's findings ([`crate::findings::Finding`]), each
-//! with its thesis value looked up in the fixture ([`crate::thesis_data`]):
+//! The list of the thesis's findings ([`crate::analysis::findings::Finding`]), each
+//! with its thesis value looked up in the fixture ([`crate::analysis::thesis_data`]):
 //! the lab task's (section 3.8.6), Case 1's (5.5.2) and Case 2's (5.5.3).
 
+use crate::analysis::findings::{Comparison, Finding, ThesisValue, CASE1, CASE2, LAB_TASK};
+use crate::analysis::thesis_data::ThesisData;
 use crate::error::ExperimentError;
-use crate::findings::{Comparison, Finding, ThesisValue, CASE1, CASE2, LAB_TASK};
-use crate::thesis_data::ThesisData;
 
 /// What a finding needs of the fixture, found or refused by name.
 struct Lookup<'a>(&'a ThesisData);

@@ -1,10 +1,10 @@
 //! A finding's statistic and test on a set of trials (the model's side of
-//! [`crate::against_thesis`]): the formulas of [`Comparison`]. A statistic
+//! [`crate::analysis::against_thesis`]): the formulas of [`Comparison`]. A statistic
 //! or test that is undefined on the trials (too few, no spread) is an
 //! error saying why.
 
-use crate::findings::{Comparison, Finding};
-use crate::trials_table::TrialRow;
+use crate::analysis::findings::{Comparison, Finding};
+use crate::files::trials_table::TrialRow;
 use cwa_study::stats::{ttest2, Summary, Tail, VarType};
 use cwa_study::vartest::vartest2;
 

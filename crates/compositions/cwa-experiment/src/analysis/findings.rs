@@ -2,8 +2,8 @@
 //! what the thesis says (in our words), where, the protocol, the metric,
 //! the conditions compared, the kind of comparison ([`Comparison`]) and the
 //! thesis's own value of the compared statistic (from
-//! [`crate::thesis_data`]); the list itself is in
-//! [`crate::finding_list`]. [`crate::against_thesis`] measures each in a
+//! [`crate::analysis::thesis_data`]); the list itself is in
+//! [`crate::analysis::finding_list`]. [`crate::analysis::against_thesis`] measures each in a
 //! run.
 
 /// The lab task's protocol name (section 3.8).
@@ -15,7 +15,7 @@ pub const CASE2: &str = "case2-obstacle";
 
 /// How a finding compares its conditions `a` and `b` (each a list of
 /// conditions pooled), the statistic it compares, and when it holds (see
-/// [`crate::against_thesis`]).
+/// [`crate::analysis::against_thesis`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Comparison {
     /// Mean a < mean b. Statistic: mean a − mean b. Test: MATLAB's

@@ -1,8 +1,8 @@
 //! `report.md`: the run's tables (like Tables 5.1–5.4) and figures.
 
-use crate::metrics::Outcome;
-use crate::stats::Analysis;
-use crate::trials_table::METRICS;
+use crate::analysis::stats::Analysis;
+use crate::files::trials_table::METRICS;
+use crate::run::metrics::Outcome;
 use cwa_study::stats::{Tail, VarType};
 use serde::Deserialize;
 use std::fmt::Write as _;

@@ -13,7 +13,7 @@
 //!   (both samples constant, or fewer than 2 trials), `t`, `df` and `p`
 //!   are empty and the report says why.
 
-use crate::trials_table::{TrialRow, METRICS};
+use crate::files::trials_table::{TrialRow, METRICS};
 use cwa_study::stats::{ttest2, StatsError, Summary, Tail, VarType};
 use std::fmt::Write as _;
 
@@ -215,8 +215,8 @@ pub fn ttests_csv(a: &Analysis) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::Outcome;
-    use crate::trials_table::tests::row;
+    use crate::files::trials_table::tests::row;
+    use crate::run::metrics::Outcome;
 
     #[test]
     fn stats_are_mean_sample_sd_min_max_by_hand() {

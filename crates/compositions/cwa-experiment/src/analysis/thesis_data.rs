@@ -3,14 +3,14 @@
 //! the counts of sections 5.5.2–5.5.3 and the figures of the lab task
 //! (section 3.8), each with its `source` in the thesis.
 //!
-//! [`ThesisData::load`] parses and validates it; [`crate::findings`] builds
+//! [`ThesisData::load`] parses and validates it; [`crate::analysis::findings`] builds
 //! the thesis's findings from it.
 
 use crate::error::ExperimentError;
 use serde::Deserialize;
 
 /// The fixture's text.
-pub const THESIS_TOML: &str = include_str!("../data/thesis.toml");
+pub const THESIS_TOML: &str = include_str!("../../data/thesis.toml");
 
 /// The fixture's name in errors.
 const FILE: &str = "crates/compositions/cwa-experiment/data/thesis.toml";

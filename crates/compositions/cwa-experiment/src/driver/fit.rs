@@ -1,10 +1,10 @@
 //! Identifying a driver from its recorded trials (`cwa experiment fit`):
-//! the parameters of the virtual driver's model ([`crate::policy`],
-//! [`crate::virtual_driver`]) that best explain the sticks a subject gave.
+//! the parameters of the virtual driver's model ([`crate::driver::policy`],
+//! [`crate::driver::virtual_driver`]) that best explain the sticks a subject gave.
 //!
 //! **Method: least squares on the stick, by open-loop replay.** Each
 //! recorded trial is replayed through the condition's senses
-//! ([`crate::percept::Senses`], with no perception biases: the trial's
+//! ([`crate::driver::percept::Senses`], with no perception biases: the trial's
 //! biases are unknown) to the percepts the subject could have had, cycle by
 //! cycle from the recorded pose, speed and stick force; a noise-free mind
 //! with candidate parameters `θ` acts on them, and `θ̂` minimises
@@ -35,14 +35,14 @@
 //! A person's replay starts [`LEAD_S`] before the stick first leaves
 //! neutral (the session runs before they touch it; their go is their own).
 
+use crate::driver::percept::{Motion, Percept, Senses};
+use crate::driver::policy::Knowledge;
+use crate::driver::population::{Population, SubjectParams, TrialErrors};
+pub use crate::driver::recordings::{FitRow, RecordedTrial, FIT_COLUMNS};
+use crate::driver::virtual_driver::{Mind, HAND_TAU_S};
 use crate::error::ExperimentError;
-use crate::percept::{Motion, Percept, Senses};
-use crate::policy::Knowledge;
-use crate::population::{Population, SubjectParams, TrialErrors};
-use crate::protocol::Protocol;
-pub use crate::recordings::{FitRow, RecordedTrial, FIT_COLUMNS};
-use crate::trial::TrialBench;
-use crate::virtual_driver::{Mind, HAND_TAU_S};
+use crate::run::protocol::Protocol;
+use crate::run::trial::TrialBench;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -525,14 +525,14 @@ pub fn rms_residual(
 }
 
 /// `cwa experiment fit`: loads the recorded trials under `paths`
-/// ([`crate::recordings::load_recordings`]), fits every subject and writes
+/// ([`crate::driver::recordings::load_recordings`]), fits every subject and writes
 /// `out` (`population.toml`, atomically). Returns what was written.
 pub fn fit_into(
     protocol: &Protocol,
     paths: &[std::path::PathBuf],
     out: &std::path::Path,
 ) -> Result<PopulationFile, ExperimentError> {
-    let trials = crate::recordings::load_recordings(protocol, paths)?;
+    let trials = crate::driver::recordings::load_recordings(protocol, paths)?;
     let fitted = fit_all(protocol, &trials)?;
     let text = toml::to_string(&fitted).map_err(|e| ExperimentError::Parameter {
         name: out.display().to_string(),

@@ -1,6 +1,6 @@
 //! What a virtual driver perceives ([`Percept`]), and the condition's
 //! senses that make it ([`Senses`]): **the only place a condition enters
-//! the driver**. The policy ([`crate::policy`]) sees percepts, never the
+//! the driver**. The policy ([`crate::driver::policy`]) sees percepts, never the
 //! condition.
 //!
 //! Every condition gives the same kinds of cue; a condition without a sense
@@ -22,8 +22,8 @@
 //!   [`STICK_FORCE_TAU_S`]) and scaled by the trial's force error
 //!   `force_scale`; *without it*, zero.
 
-use crate::population::{SubjectParams, TrialErrors};
-use crate::protocol::Condition;
+use crate::driver::population::{SubjectParams, TrialErrors};
+use crate::run::protocol::Condition;
 use cwa_control::{wrap_angle, Pose2};
 use cwa_path::{GuidePath, Vec2};
 use cwa_sim::Observation;

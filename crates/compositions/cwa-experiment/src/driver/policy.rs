@@ -1,9 +1,9 @@
 //! The virtual driver's policy: **one function of what the driver
 //! perceives and of its own parameters** ([`policy`]); the condition is not
 //! among its arguments (it only shapes the [`Percept`], see
-//! [`crate::percept`]).
+//! [`crate::driver::percept`]).
 //!
-//! Every decision (each percept, [`crate::percept::PERCEPTION_PERIOD_S`]
+//! Every decision (each percept, [`crate::driver::percept::PERCEPTION_PERIOD_S`]
 //! apart, acted on `reaction_time_s` after it was perceived) is a closed
 //! loop on perceived quantities, so wobble and overshoot come from the
 //! delay and the gains:
@@ -47,9 +47,9 @@
 //!   `ĝ − b − caution_sd·σ̂ ≤ stop_gap_m`, with the braking estimate
 //!   `b = braking_scale · (v²/(2 a_max) + v·reaction_time_s)`.
 
-use crate::percept::{Cue, ObstacleCue, Percept};
-use crate::population::SubjectParams;
-use crate::protocol::Intent;
+use crate::driver::percept::{Cue, ObstacleCue, Percept};
+use crate::driver::population::SubjectParams;
+use crate::run::protocol::Intent;
 use cwa_control::{wrap_angle, ChairLimits, EpcParams};
 use cwa_path::GuidePath;
 use cwa_world::{Footprint, ForceCurveParams};

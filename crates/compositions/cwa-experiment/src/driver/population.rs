@@ -1,5 +1,5 @@
 //! The virtual subjects' population: each parameter of the driver model
-//! ([`crate::virtual_driver`]) is drawn per subject from a seeded, clipped
+//! ([`crate::driver::virtual_driver`]) is drawn per subject from a seeded, clipped
 //! normal distribution `clamp(N(mean, sd²), min, max)`.
 //!
 //! The defaults are plausible magnitudes for an able-bodied adult at a
@@ -241,7 +241,7 @@ pub struct TrialErrors {
 
 impl TrialErrors {
     /// No error: biases 0, scales 1 (what a replay assumes when the trial's
-    /// errors are unknown, [`crate::fit`]).
+    /// errors are unknown, [`crate::driver::fit`]).
     pub const NONE: TrialErrors = TrialErrors {
         vision_along_m: 0.0,
         vision_across_m: 0.0,

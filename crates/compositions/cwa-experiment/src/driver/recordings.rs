@@ -1,14 +1,14 @@
-//! The recorded trials a fit reads ([`crate::fit`]): a study's folder
+//! The recorded trials a fit reads ([`crate::driver::fit`]): a study's folder
 //! (`cwa experiment serve`'s `sessions/sNNN-COND-tNN/session.mcap`, or
 //! the traces `trials/sNNN-COND-tNN.csv`), single recordings or traces,
 //! and virtual subjects' trials run in memory.
 
+use crate::driver::percept::Motion;
+use crate::driver::population::SubjectParams;
 use crate::error::ExperimentError;
-use crate::metrics::Monitor;
-use crate::percept::Motion;
-use crate::population::SubjectParams;
-use crate::protocol::{PlannedTrial, Protocol};
-use crate::trial::{monitor_spec, trial_driver, TrialBench};
+use crate::run::metrics::Monitor;
+use crate::run::protocol::{PlannedTrial, Protocol};
+use crate::run::trial::{monitor_spec, trial_driver, TrialBench};
 use cwa_control::Pose2;
 use cwa_sim::{SimError, TraceRow, TraceSink};
 use std::path::{Path, PathBuf};
@@ -166,7 +166,7 @@ pub fn load_parquet(
     protocol: &Protocol,
     file: &Path,
 ) -> Result<Vec<RecordedTrial>, ExperimentError> {
-    use crate::traces_file::{ColumnValues, TracesReader};
+    use crate::files::traces_file::{ColumnValues, TracesReader};
     let reader = TracesReader::open(file)?;
     let mut out = Vec::new();
     for i in 0..reader.row_groups() {
@@ -196,7 +196,7 @@ pub fn load_parquet(
                 FitRow::of_columns(&v)
             })
             .collect();
-        let name = crate::run_files::trace_name(key.subject, &key.condition, key.trial);
+        let name = crate::files::run_files::trace_name(key.subject, &key.condition, key.trial);
         out.push(trial_of(protocol, file, &name, rows)?);
     }
     Ok(out)
@@ -213,7 +213,7 @@ pub fn load_recordings(
     let mut files = Vec::new();
     let mut out = Vec::new();
     for p in paths {
-        let parquet = p.join(crate::run_files::TRACES_PARQUET);
+        let parquet = p.join(crate::files::run_files::TRACES_PARQUET);
         if p.extension().is_some_and(|e| e == "parquet") {
             out.extend(load_parquet(protocol, p)?);
         } else if p.is_dir() && !p.join("sessions").is_dir() && parquet.is_file() {

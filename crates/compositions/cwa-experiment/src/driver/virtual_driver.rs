@@ -1,16 +1,16 @@
 //! The virtual driver: a seeded model of a user at the joystick, for
 //! piloting a protocol in silico. **It is a model for piloting, not a claim
 //! about people**: its parameters are plausible magnitudes (or fitted to
-//! recorded people, [`crate::fit`]), and the thesis's findings are only as
+//! recorded people, [`crate::driver::fit`]), and the thesis's findings are only as
 //! present in its trials as its assumptions put them there (see
 //! docs/STUDIES.md and the side-by-side table `thesis.md`).
 //!
 //! A driver is two parts, and only the first knows the condition:
-//! 1. its **senses** ([`Senses`], [`crate::percept`]): every cycle they
+//! 1. its **senses** ([`Senses`], [`crate::driver::percept`]): every cycle they
 //!    follow the chair (dead reckoning, the stick's force), and every
 //!    [`PERCEPTION_PERIOD_S`] = 50 ms they make a [`Percept`];
 //! 2. its **mind** ([`Mind`]): each percept reaches the policy
-//!    ([`crate::policy::policy`]) `reaction_time_s` after it was taken (a
+//!    ([`crate::driver::policy::policy`]) `reaction_time_s` after it was taken (a
 //!    delay line), and the policy decides the intended stick; every cycle
 //!    the hand aims at that intent plus motor noise (an Ornstein–Uhlenbeck
 //!    process per axis, SD `motor_noise · full stick`, time constant
@@ -21,10 +21,10 @@
 //!    to full stick. An intent of exactly `[0, 0]` lets go: the stick reads
 //!    neutral.
 
-use crate::percept::{Cue, Motion, ObstacleCue, PathObstacle, Percept, Senses};
-use crate::policy::{policy, Knowledge, PolicyState};
-use crate::population::{SubjectParams, TrialErrors};
-use crate::protocol::{Condition, Intent};
+use crate::driver::percept::{Cue, Motion, ObstacleCue, PathObstacle, Percept, Senses};
+use crate::driver::policy::{policy, Knowledge, PolicyState};
+use crate::driver::population::{SubjectParams, TrialErrors};
+use crate::run::protocol::{Condition, Intent};
 use cwa_control::{ChairLimits, EpcParams, Mode, Pose2, StickInput};
 use cwa_path::GuidePath;
 use cwa_sim::{Driver, Observation};
@@ -35,7 +35,7 @@ use rand_distr::{Distribution, StandardNormal};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-pub use crate::percept::PERCEPTION_PERIOD_S;
+pub use crate::driver::percept::PERCEPTION_PERIOD_S;
 
 /// Time constant of the hand and stick, s: the stick follows what the hand
 /// aims at through a first-order lag (it cannot jump).
@@ -302,8 +302,8 @@ impl Driver for VirtualDriver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::population::Population;
-    use crate::protocol::Protocol;
+    use crate::driver::population::Population;
+    use crate::run::protocol::Protocol;
     use proptest::prelude::*;
 
     fn protocol(name: &str) -> Protocol {

@@ -2,15 +2,15 @@
 //! in a study's folder, the table written back in a fixed order, and the
 //! folder's manifest; and the instructions read to the subject.
 
-use crate::protocol::{Protocol, ProtocolFile, Target};
-use crate::run_files::{MANIFEST_JSON, TRIALS_CSV};
-use crate::trials_table::{parse_trials, trials_csv_of, TrialRow};
+use crate::files::run_files::{MANIFEST_JSON, TRIALS_CSV};
+use crate::files::trials_table::{parse_trials, trials_csv_of, TrialRow};
+use crate::run::protocol::{Protocol, ProtocolFile, Target};
 use crate::ExperimentError;
 use serde::Serialize;
 use std::path::Path;
 
 /// `manifest.json` of a study driven by people: what was run and by whom.
-/// (A virtual study's manifest is [`crate::run::manifest_json`].)
+/// (A virtual study's manifest is [`crate::run::runner::manifest_json`].)
 #[derive(Debug, Clone, Serialize)]
 pub struct PeopleManifest<'a> {
     /// `cwa` and its version.

@@ -1,9 +1,9 @@
 //! `scene.json`: what the analysis draws under the trajectories (the
 //! guide path, the obstacles, the world's lines, the chair's footprint),
-//! written by a run ([`crate::run`]) and read by the figures
-//! ([`crate::figures`]).
+//! written by a run ([`crate::run::runner`]) and read by the figures
+//! ([`crate::analysis::figures`]).
 
-use crate::protocol::Protocol;
+use crate::run::protocol::Protocol;
 use serde::{Deserialize, Serialize};
 
 /// The scene the analysis draws: the guide path (sampled every 5 cm), the

@@ -3,8 +3,8 @@
 //! `trials/` (a person's trials filed by `cwa experiment serve`).
 
 use crate::error::ExperimentError;
-use crate::run_files::{trace_name, TRACES_DIR, TRACES_PARQUET};
-use crate::traces_file::TracesReader;
+use crate::files::run_files::{trace_name, TRACES_DIR, TRACES_PARQUET};
+use crate::files::traces_file::TracesReader;
 use cwa_sim::trace_reader::TracePoses;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -1,12 +1,12 @@
 //! `trials.csv`, one row per trial: its header, its rows ([`TrialRow`]),
 //! reading ([`parse_trials`]) and writing ([`trials_csv_of`]). A virtual
-//! run ([`crate::run`]) and a person's filed trials ([`crate::filing`])
-//! write it; the analysis ([`crate::stats`]) reads it.
+//! run ([`crate::run::runner`]) and a person's filed trials ([`crate::files::filing`])
+//! write it; the analysis ([`crate::analysis::stats`]) reads it.
 
 use crate::error::ExperimentError;
-use crate::metrics::Outcome;
-use crate::protocol::Protocol;
-use crate::trial::TrialResult;
+use crate::run::metrics::Outcome;
+use crate::run::protocol::Protocol;
+use crate::run::trial::TrialResult;
 use std::fmt::Write as _;
 
 /// The header of `trials.csv`.

@@ -4,7 +4,7 @@
 //!
 //! A part's folder holds its trials' rows of `trials.csv` and row groups of
 //! `traces.parquet` (a contiguous block of the plan,
-//! [`crate::shard::Shard::range`]), the whole run's `manifest.json` and
+//! [`crate::run::shard::Shard::range`]), the whole run's `manifest.json` and
 //! `scene.json`, and `shard.json` (`{"k": K, "n": N, "trials": …,
 //! "traces": …}`). The merge checks that the parts are of one run (their
 //! manifests, which hold the program's version, the protocol, the seed,
@@ -15,9 +15,9 @@
 //! `manifest.json` and `scene.json`, each atomically.
 
 use crate::error::{io_err, ExperimentError};
-use crate::run_files::{MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
-use crate::shard::{ShardFile, SHARD_JSON};
-use crate::traces_file::{TracesReader, TracesWriter};
+use crate::files::run_files::{MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
+use crate::files::traces_file::{TracesReader, TracesWriter};
+use crate::run::shard::{ShardFile, SHARD_JSON};
 use std::path::{Path, PathBuf};
 
 fn bad(dir: &Path, message: String) -> ExperimentError {

@@ -50,7 +50,7 @@
 //! - **outcome**: `collision` if collided, else `target-unreached` if the
 //!   target was never reached, else `success` (5.5.2, 5.5.3).
 
-use crate::protocol::{EndRule, Target};
+use crate::run::protocol::{EndRule, Target};
 use cwa_path::Vec2;
 use cwa_sim::TraceRow;
 use cwa_world::{Footprint, World};
@@ -377,7 +377,7 @@ impl Monitor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::protocol::Reach;
+    use crate::run::protocol::Reach;
     use cwa_control::{Mode, Status};
     use cwa_world::{LineSpec, ObstacleSpec};
 

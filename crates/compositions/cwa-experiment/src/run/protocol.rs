@@ -39,8 +39,8 @@
 //! The scenario's `[input]` is not used (the driver drives); its `[sim]`
 //! step is, and the duration is the protocol's `max_duration_s`.
 
+use crate::driver::population::Population;
 use crate::error::{protocol_err, ExperimentError};
-use crate::population::Population;
 use cwa_control::Mode;
 use cwa_sim::Scenario;
 use cwa_world::World;
@@ -126,7 +126,7 @@ pub struct Measure {
     /// obstacle at each step).
     #[serde(default)]
     pub obstacle: Option<String>,
-    /// The band of the oscillation count, m (see [`crate::metrics`]).
+    /// The band of the oscillation count, m (see [`crate::run::metrics`]).
     #[serde(default = "default_band")]
     pub oscillation_band_m: f64,
 }
@@ -265,9 +265,9 @@ pub struct Protocol {
     pub scenario_source: ScenarioSource,
     /// The target.
     pub target: Target,
-    /// Fitted subjects (`--population`, [`crate::fit::PopulationFile`]):
+    /// Fitted subjects (`--population`, [`crate::driver::fit::PopulationFile`]):
     /// subject `k` of a run takes the `k`-th instead of a draw.
-    pub fitted: Option<Vec<crate::population::SubjectParams>>,
+    pub fitted: Option<Vec<crate::driver::population::SubjectParams>>,
 }
 
 fn check_name(file: &str, key: &str, name: &str) -> Result<(), ExperimentError> {

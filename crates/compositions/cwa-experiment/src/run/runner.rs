@@ -2,23 +2,23 @@
 //! (rayon), and the files of a run: `trials.csv`, `traces.parquet`,
 //! `manifest.json`, `scene.json`.
 
+use crate::driver::population::{Population, SubjectParams};
 use crate::error::{io_err, ExperimentError};
-use crate::population::{Population, SubjectParams};
-use crate::protocol::{PlannedTrial, Protocol, ProtocolFile};
-use crate::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
-use crate::seeds::subject_seed;
-pub use crate::shard::Shard;
-use crate::traces_file::{encode_trial, TracesWriter, TrialKey};
-use crate::trial::{run_trial, TrialBench, TrialResult};
-use crate::trials_table::{trials_csv_of, TrialRow};
+use crate::files::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
+use crate::files::traces_file::{encode_trial, TracesWriter, TrialKey};
+use crate::files::trials_table::{trials_csv_of, TrialRow};
+use crate::run::protocol::{PlannedTrial, Protocol, ProtocolFile};
+use crate::run::seeds::subject_seed;
+pub use crate::run::shard::Shard;
+use crate::run::trial::{run_trial, TrialBench, TrialResult};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 
-pub use crate::scene_file::{scene, SceneFile};
-pub use crate::trials_table::TRIALS_HEADER;
+pub use crate::files::scene_file::{scene, SceneFile};
+pub use crate::files::trials_table::TRIALS_HEADER;
 
 /// The most subjects a run takes.
 pub const MAX_SUBJECTS: u32 = 10_000;
@@ -105,7 +105,7 @@ pub const CHUNK_PER_THREAD: usize = 4;
 
 /// Runs every trial on the current rayon pool. `traces`: the
 /// `traces.parquet` file to write every trial's trace into
-/// ([`crate::traces_file`], one row group per trial in plan order), or
+/// ([`crate::files::traces_file`], one row group per trial in plan order), or
 /// `None`. Trials run in chunks of [`CHUNK_PER_THREAD`] × threads;
 /// `progress` is called once per finished trial, from any thread. The
 /// results (and the file's bytes) are in plan order whatever the number
@@ -321,13 +321,13 @@ pub fn run_part_into(
     let total = plan(protocol, opts.subjects).len();
     let manifest = manifest_of(protocol, protocol_file, opts, total, &out.subjects)?;
     cwa_sim::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
-    let shard_file = dir.join(crate::shard::SHARD_JSON);
+    let shard_file = dir.join(crate::run::shard::SHARD_JSON);
     if shard == Shard::WHOLE {
         if shard_file.exists() {
             std::fs::remove_file(&shard_file).map_err(io_err(&shard_file))?;
         }
     } else {
-        let text = crate::shard::shard_json(shard, out.trials.len(), traces);
+        let text = crate::run::shard::shard_json(shard, out.trials.len(), traces);
         cwa_sim::files::write_atomic(&shard_file, text.as_bytes())?;
     }
     cwa_sim::files::write_atomic(

@@ -1,5 +1,5 @@
 //! A part of a run spread over machines (`--shard K/N`): which trials of
-//! the plan it holds, and `shard.json`, which names it ([`crate::merge`]
+//! the plan it holds, and `shard.json`, which names it ([`crate::run::merge`]
 //! joins the parts).
 
 use crate::error::ExperimentError;

@@ -7,8 +7,8 @@
 //! collision and target-unreached rates, are reported.
 
 use crate::error::ExperimentError;
-use crate::metrics::Outcome;
-use crate::run::{run_protocol, RunOptions};
+use crate::run::metrics::Outcome;
+use crate::run::runner::{run_protocol, RunOptions};
 use crate::Protocol;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -100,7 +100,7 @@ pub fn sweep(
                 subjects,
                 seed,
                 params: Some(params),
-                trace_every: crate::run::TRACE_EVERY,
+                trace_every: crate::run::runner::TRACE_EVERY,
             },
             None,
             progress,
@@ -113,8 +113,9 @@ pub fn sweep(
                 .map(|t| t.metrics)
                 .collect();
             let n = t.len().max(1) as f64;
-            let mean =
-                |f: &dyn Fn(&crate::metrics::TrialMetrics) -> f64| t.iter().map(f).sum::<f64>() / n;
+            let mean = |f: &dyn Fn(&crate::run::metrics::TrialMetrics) -> f64| {
+                t.iter().map(f).sum::<f64>() / n
+            };
             out.push(SweepPoint {
                 value,
                 condition: c.name.clone(),

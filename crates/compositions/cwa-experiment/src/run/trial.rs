@@ -1,13 +1,13 @@
 //! One simulated trial: the protocol's scenario in the trial's condition,
 //! a virtual driver on the stick, the metrics measured as it runs.
 
+use crate::driver::population::SubjectParams;
+use crate::driver::virtual_driver::{Setting, VirtualDriver};
 use crate::error::ExperimentError;
-use crate::metrics::{Monitor, MonitorSpec, TrialMetrics};
-use crate::population::SubjectParams;
-use crate::protocol::{PlannedTrial, Protocol};
-use crate::seeds::trial_seed;
-use crate::traces_file::TraceColumns;
-use crate::virtual_driver::{Setting, VirtualDriver};
+use crate::files::traces_file::TraceColumns;
+use crate::run::metrics::{Monitor, MonitorSpec, TrialMetrics};
+use crate::run::protocol::{PlannedTrial, Protocol};
+use crate::run::seeds::trial_seed;
 use cwa_sim::{run_driven, GroundTruth, Scenario, SimError, TraceRow, TraceSink, TRACE_HEADER};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -250,7 +250,7 @@ pub fn trial_driver<'b>(
 /// Runs one planned trial of `protocol` for a subject with `subject`
 /// parameters, in a run seeded `seed`. With `trace_every = Some(k)`, the
 /// trace (every `k`-th cycle's row from the first, and the last, column by
-/// column, for [`crate::traces_file`]) is returned too.
+/// column, for [`crate::files::traces_file`]) is returned too.
 pub fn run_trial(
     protocol: &Protocol,
     bench: &TrialBench,

@@ -2,12 +2,12 @@
 //! that clearly fails, and one that is undefined; the bootstrap interval
 //! against the plain statistic computed here.
 
-use cwa_experiment::against_thesis::{judge, thesis_csv, thesis_md, Verdict};
-use cwa_experiment::finding_list::findings_of;
-use cwa_experiment::findings::Finding;
-use cwa_experiment::metrics::Outcome;
-use cwa_experiment::thesis_data::ThesisData;
-use cwa_experiment::trials_table::TrialRow;
+use cwa_experiment::analysis::against_thesis::{judge, thesis_csv, thesis_md, Verdict};
+use cwa_experiment::analysis::finding_list::findings_of;
+use cwa_experiment::analysis::findings::Finding;
+use cwa_experiment::analysis::thesis_data::ThesisData;
+use cwa_experiment::files::trials_table::TrialRow;
+use cwa_experiment::run::metrics::Outcome;
 
 /// A Case 2 trial with `oscillations` and shortest distance `d_m`.
 fn trial(condition: &str, subject: u32, trial: u32, oscillations: f64, d_m: f64) -> TrialRow {

@@ -1,4 +1,4 @@
-//! Drivers identified from recordings ([`cwa_experiment::fit`]), checked
+//! Drivers identified from recordings ([`cwa_experiment::driver::fit`]), checked
 //! two ways on subjects, seeds and conditions the fitter was not written
 //! against:
 //! (a) virtual subjects of known parameters drive Case 2 through the live
@@ -9,14 +9,14 @@
 //! (b) a fitted subject's held-out condition is predicted: its travel time
 //!     and shortest distance against the subject's own trials there.
 
-use cwa_experiment::fit::{fit_subject, RecordedTrial};
-use cwa_experiment::percept::Motion;
-use cwa_experiment::population::SubjectParams;
-use cwa_experiment::protocol::PlannedTrial;
-use cwa_experiment::recordings::{load_trial, virtual_trial};
-use cwa_experiment::run::draw_subjects;
-use cwa_experiment::trial::TrialBench;
-use cwa_experiment::virtual_driver::VirtualDriver;
+use cwa_experiment::driver::fit::{fit_subject, RecordedTrial};
+use cwa_experiment::driver::percept::Motion;
+use cwa_experiment::driver::population::SubjectParams;
+use cwa_experiment::driver::recordings::{load_trial, virtual_trial};
+use cwa_experiment::driver::virtual_driver::VirtualDriver;
+use cwa_experiment::run::protocol::PlannedTrial;
+use cwa_experiment::run::runner::draw_subjects;
+use cwa_experiment::run::trial::TrialBench;
 use cwa_experiment::Protocol;
 use cwa_runtime::live::{monotonic_ns, write_stick, LiveConfig, Shared};
 use rand::SeedableRng;
@@ -147,7 +147,8 @@ fn the_fit_recovers_known_drivers_from_live_recordings() {
         assert_eq!((t.subject, t.condition), (i as u32 + 1, c));
         eprintln!(
             "rms with the true parameters {:.3} N",
-            cwa_experiment::fit::rms_residual(&p, &bench, std::slice::from_ref(&t), s).unwrap()
+            cwa_experiment::driver::fit::rms_residual(&p, &bench, std::slice::from_ref(&t), s)
+                .unwrap()
         );
         let fit = fit_subject(&p, &bench, t.subject, &[t], &prior, &p.file.driver).unwrap();
         let e = &fit.params;
@@ -218,7 +219,7 @@ fn a_fitted_driver_predicts_its_held_out_condition() {
                 .map(|k| {
                     let t = planned(n, held_out, k);
                     let (r, _) =
-                        cwa_experiment::trial::run_trial(&p, &bench, params, &t, seed, None)
+                        cwa_experiment::run::trial::run_trial(&p, &bench, params, &t, seed, None)
                             .unwrap();
                     (r.metrics.travel_time_s, r.metrics.min_distance_m)
                 })

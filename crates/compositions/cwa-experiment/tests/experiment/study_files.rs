@@ -2,9 +2,9 @@
 //! and `analyze` writes statistics that agree with an independent
 //! computation from `trials.csv`.
 
-use cwa_experiment::analyze::analyze_dir;
-use cwa_experiment::run::{run_into, RunOptions};
-use cwa_experiment::sweep::{sweep, SweepParam};
+use cwa_experiment::analysis::analyze::analyze_dir;
+use cwa_experiment::run::runner::{run_into, RunOptions};
+use cwa_experiment::run::sweep::{sweep, SweepParam};
 use cwa_experiment::Protocol;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -52,7 +52,7 @@ fn run_with(p: &Protocol, dir: &Path, threads: usize) {
         subjects: 2,
         seed: 42,
         params: None,
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
     };
     pool.install(|| run_into(dir, p, "case2-obstacle.toml", &opts, true, &|| {}))
         .unwrap();
@@ -89,7 +89,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
         subjects: 2,
         seed: 43,
         params: None,
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
     };
     pool.install(|| run_into(&c, &p, "case2-obstacle.toml", &opts, false, &|| {}))
         .unwrap();
@@ -114,7 +114,7 @@ fn analyze_agrees_with_a_computation_from_trials_csv() {
         subjects: 3,
         seed: 5,
         params: None,
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
     };
     run_into(&dir, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();
     let written = analyze_dir(&dir).unwrap();
@@ -202,7 +202,7 @@ fn a_beta_sweep_shows_the_elastic_mode_needs_beta_to_pass_the_bin() {
 
 #[test]
 fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
-    use cwa_experiment::traces_file::{ColumnValues, TracesReader, TracesWriter};
+    use cwa_experiment::files::traces_file::{ColumnValues, TracesReader, TracesWriter};
     // Case 1: the wall is the only obstacle, so the trace's clearance to
     // the world is the distance to the measured obstacle.
     let p = protocol("case1-wall.toml");
@@ -258,10 +258,10 @@ fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
     );
     // The default keeps cycles 0, k, 2k, … and the last: the same trials
     // and metrics, a k-th of the rows.
-    let k = u64::from(cwa_experiment::run::TRACE_EVERY);
+    let k = u64::from(cwa_experiment::run::runner::TRACE_EVERY);
     let thin = dir.join("thin");
     let opts5 = RunOptions {
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
         ..opts
     };
     let out5 = run_into(&thin, &p, "case1-wall.toml", &opts5, true, &|| {}).unwrap();
@@ -283,15 +283,15 @@ fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
 
 #[test]
 fn merged_parts_are_byte_identical_to_one_run_and_other_runs_are_refused() {
-    use cwa_experiment::merge::merge_parts;
-    use cwa_experiment::run::{run_part_into, Shard};
+    use cwa_experiment::run::merge::merge_parts;
+    use cwa_experiment::run::runner::{run_part_into, Shard};
     let p = protocol("case1-wall.toml");
     let dir = temp("shards");
     let opts = RunOptions {
         subjects: 2,
         seed: 11,
         params: None,
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
     };
     let whole = dir.join("whole");
     run_into(&whole, &p, "case1-wall.toml", &opts, true, &|| {}).unwrap();

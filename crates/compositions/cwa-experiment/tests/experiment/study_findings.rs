@@ -2,8 +2,8 @@
 //! construction (not the thesis's findings: whether those hold is what
 //! `cwa experiment analyze --against-thesis` reports).
 
-use cwa_experiment::metrics::Outcome;
-use cwa_experiment::run::{run_protocol, RunOptions, RunOutput};
+use cwa_experiment::run::metrics::Outcome;
+use cwa_experiment::run::runner::{run_protocol, RunOptions, RunOutput};
 use cwa_experiment::Protocol;
 use std::path::Path;
 
@@ -20,7 +20,7 @@ fn run(name: &str, subjects: u32) -> (Protocol, RunOutput) {
             subjects,
             seed: 1,
             params: None,
-            trace_every: cwa_experiment::run::TRACE_EVERY,
+            trace_every: cwa_experiment::run::runner::TRACE_EVERY,
         },
         None,
         &|| {},
@@ -33,7 +33,7 @@ fn values(
     p: &Protocol,
     out: &RunOutput,
     condition: &str,
-    f: impl Fn(&cwa_experiment::metrics::TrialMetrics) -> f64,
+    f: impl Fn(&cwa_experiment::run::metrics::TrialMetrics) -> f64,
 ) -> Vec<f64> {
     let i = p
         .conditions()

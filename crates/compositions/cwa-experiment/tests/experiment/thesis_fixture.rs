@@ -3,9 +3,9 @@
 //! against their ranges, the counts against the design, and the SD claims
 //! of sections 5.5.2–5.5.3 by the F-test.
 
-use cwa_experiment::finding_list::findings;
-use cwa_experiment::findings::Comparison;
-use cwa_experiment::thesis_data::{ThesisData, THESIS_TOML};
+use cwa_experiment::analysis::finding_list::findings;
+use cwa_experiment::analysis::findings::Comparison;
+use cwa_experiment::analysis::thesis_data::{ThesisData, THESIS_TOML};
 use cwa_study::stats::{ttest2, Summary, Tail, VarType};
 use cwa_study::vartest::vartest2;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
@@ -52,7 +52,7 @@ fn table_5_4_follows_from_table_5_3_with_mixed_tails() {
         let pv = d.p_value(id).unwrap();
         let (ra, rb) = (d.row("5.3", &pv.a).unwrap(), d.row("5.3", &pv.b).unwrap());
         let tail = tail_of(&pv.tail);
-        let s = |r: &cwa_experiment::thesis_data::SummaryRow| (r.mean, r.sd, r.n as f64);
+        let s = |r: &cwa_experiment::analysis::thesis_data::SummaryRow| (r.mean, r.sd, r.n as f64);
         let p_hand = pooled_p(s(ra), s(rb), tail);
         assert!(
             (p_hand - p_known).abs() < 5e-7,
