@@ -55,7 +55,7 @@ pub(crate) fn read_announcements(out: &mut impl BufRead) -> Result<Announced> {
     while token.is_none() {
         let mut l = String::new();
         if out.read_line(&mut l)? == 0 {
-            bail!("cwa serve ended before it announced its addresses");
+            peer!("cwa serve ended before it announced its addresses");
         }
         let l = l.trim();
         if let Some(a) = l.strip_prefix("link listening on ") {
@@ -134,9 +134,9 @@ pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64);
             Ok(l)
         },
     )
-    .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+    .context("the driver's handshake")?;
     let Some(mut channel) = shaken.channel else {
-        bail!("the bench's driver was not welcomed: {:?}", shaken.last);
+        peer!("the bench's driver was not welcomed: {:?}", shaken.last);
     };
     let mut out: [(Vec<f64>, u64); PHASES] = Default::default();
     let start = Instant::now();
@@ -158,13 +158,13 @@ pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64);
         writeln!(w, "{}", channel.sealer.seal(&frame))?;
         line.clear();
         if r.read_line(&mut line)? == 0 {
-            bail!("the server closed the driver's link");
+            peer!("the server closed the driver's link");
         }
         let rtt_ms = t0.elapsed().as_secs_f64() * 1e3;
         let reply = channel
             .opener
             .open(line.trim_end().as_bytes())
-            .map_err(|e| crate::BenchError::Failed(format!("the driver's reply: {e}")))?;
+            .context("the driver's reply")?;
         let stale = reply.windows(17).any(|x| x == b"\"safety\":\"stale\"");
         if start.elapsed().as_secs_f64() > 1.5 {
             let slot = &mut out[usize::from(p)];
@@ -381,12 +381,17 @@ struct Measured {
 /// Runs `cwa bench flood` (see the module docs) and prints its table.
 pub fn bench_flood(seconds: f64) -> Result<()> {
     if !(seconds.is_finite() && (2.0..=600.0).contains(&seconds)) {
-        bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
+        flag!(
+            "--seconds",
+            "must be in [2, 600] for the flood, got {seconds}"
+        );
     }
-    let files =
-        cwa_net::raise_nofile_limit().map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+    let files = cwa_net::raise_nofile_limit().context("raising the open-file limit")?;
     if files < 6000 {
-        bail!("the flood needs 6000 open files; the limit here is {files} (ulimit -Hn)");
+        return Err(crate::BenchError::OpenFiles {
+            have: files,
+            need: 6000,
+        });
     }
     with_serve(
         "flood",
@@ -462,7 +467,9 @@ fn phases(out: std::process::ChildStdout, pid: u32, seconds: f64) -> Result<Meas
     std::thread::sleep(Duration::from_secs_f64(seconds));
     let cpu2 = (cpu_s(pid), Instant::now());
     stop.store(true, Ordering::Relaxed);
-    let panicked = |what: &str| crate::BenchError::Failed(format!("the {what} panicked"));
+    let panicked = |what: &str| crate::BenchError::Panicked {
+        part: what.to_string(),
+    };
     flooder.join().map_err(|_| panicked("flood"))??;
     phase.store(CHURN, Ordering::Relaxed);
     let churned = churn_phase(&a, seconds)?;
@@ -517,9 +524,9 @@ fn churn_phase(a: &Announced, seconds: f64) -> Result<[u64; 3]> {
     };
     std::thread::sleep(Duration::from_secs_f64(seconds));
     stop.store(true, Ordering::Relaxed);
-    churner
-        .join()
-        .map_err(|_| crate::BenchError::Failed("the churn panicked".into()))??;
+    churner.join().map_err(|_| crate::BenchError::Panicked {
+        part: "churn".into(),
+    })??;
     Ok([0, 1, 2].map(|i| opened[i].load(Ordering::Relaxed)))
 }
 

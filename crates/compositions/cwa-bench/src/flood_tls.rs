@@ -28,7 +28,10 @@ const TIMED_HANDSHAKES: usize = 20;
 /// table and verdict.
 pub fn bench_flood_tls(seconds: f64) -> Result<()> {
     if !(seconds.is_finite() && (2.0..=600.0).contains(&seconds)) {
-        bail!("--seconds must be in [2, 600] for the flood, got {seconds}");
+        flag!(
+            "--seconds",
+            "must be in [2, 600] for the flood, got {seconds}"
+        );
     }
     let _ = cwa_net::raise_nofile_limit();
     let tls = |dir: &std::path::Path| {
@@ -83,7 +86,9 @@ fn run(out: std::process::ChildStdout, seconds: f64) -> Result<()> {
     std::thread::sleep(Duration::from_secs_f64(seconds));
     phase.store(OVER, Ordering::Relaxed);
     stop.store(true, Ordering::Relaxed);
-    let panicked = |what: &str| crate::BenchError::Failed(format!("the {what} panicked"));
+    let panicked = |what: &str| crate::BenchError::Panicked {
+        part: what.to_string(),
+    };
     strangers.join().map_err(|_| panicked("strangers"))??;
     let rtt = driver.join().map_err(|_| panicked("driver"))??;
     let did = did.lock().map_err(|_| panicked("strangers' counter"))?;

@@ -25,10 +25,18 @@ macro_rules! say {
     };
 }
 
-/// Ends the benchmark with [`BenchError::Failed`].
-macro_rules! bail {
+/// Ends the benchmark with [`BenchError::Flag`]: a value out of range.
+macro_rules! flag {
+    ($flag:expr, $($t:tt)*) => {
+        return Err($crate::BenchError::Flag { flag: $flag, message: format!($($t)*) })
+    };
+}
+
+/// Ends the benchmark with [`BenchError::Peer`]: what the process under
+/// measurement did (ended, closed, refused, never answered).
+macro_rules! peer {
     ($($t:tt)*) => {
-        return Err($crate::BenchError::Failed(format!($($t)*)))
+        return Err($crate::BenchError::Peer { what: format!($($t)*) })
     };
 }
 
@@ -78,9 +86,42 @@ pub enum BenchError {
     /// The virtual study.
     #[error(transparent)]
     Experiment(#[from] cwa_experiment::ExperimentError),
-    /// A step of the measurement failed; the message says which and why.
-    #[error("{0}")]
-    Failed(String),
+    /// The process or server under measurement ended, closed, refused or
+    /// never answered: what it did.
+    #[error("{what}")]
+    Peer {
+        /// What happened, naming the frame or the step.
+        what: String,
+    },
+    /// A step of the measurement failed with a cause.
+    #[error("{what}: {source}")]
+    Step {
+        /// The step, e.g. `the driver's handshake`.
+        what: String,
+        /// The cause.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// Something the measurement needs is not there.
+    #[error("{what}")]
+    Missing {
+        /// What is missing.
+        what: String,
+    },
+    /// A thread of the benchmark panicked (a fault of the program).
+    #[error("the {part} panicked")]
+    Panicked {
+        /// The part, e.g. `control loop`.
+        part: String,
+    },
+    /// The flood opens more files than the hard limit allows.
+    #[error("the flood needs {need} open files; the limit here is {have} (ulimit -Hn)")]
+    OpenFiles {
+        /// The hard limit.
+        have: u64,
+        /// What the flood needs.
+        need: u64,
+    },
 }
 
 impl From<std::io::Error> for BenchError {
@@ -111,7 +152,8 @@ pub fn run(what: &str, trials: u32, seconds: Option<f64>, frames: usize, tls: bo
 
 /// Names the step that failed, on a `Result` or an `Option`.
 pub(crate) trait Context<T> {
-    /// Fails as [`BenchError::Failed`]: `what` and the cause.
+    /// Fails as [`BenchError::Step`] (`what` and the cause) or, on an
+    /// `Option`, as [`BenchError::Missing`].
     fn context(self, what: &str) -> Result<T>;
     /// As [`Context::context`], the text made only on failure.
     fn with_context(self, what: impl FnOnce() -> String) -> Result<T>
@@ -122,15 +164,22 @@ pub(crate) trait Context<T> {
     }
 }
 
-impl<T, E: std::fmt::Display> Context<T> for std::result::Result<T, E> {
+impl<T, E: Into<Box<dyn std::error::Error + Send + Sync>>> Context<T>
+    for std::result::Result<T, E>
+{
     fn context(self, what: &str) -> Result<T> {
-        self.map_err(|e| BenchError::Failed(format!("{what}: {e}")))
+        self.map_err(|e| BenchError::Step {
+            what: what.to_string(),
+            source: e.into(),
+        })
     }
 }
 
 impl<T> Context<T> for Option<T> {
     fn context(self, what: &str) -> Result<T> {
-        self.ok_or_else(|| BenchError::Failed(what.to_string()))
+        self.ok_or_else(|| BenchError::Missing {
+            what: what.to_string(),
+        })
     }
 }
 /// Prints one line of the results on stdout (see [`cwa_session::say`]).

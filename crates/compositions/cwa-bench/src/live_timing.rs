@@ -104,7 +104,7 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         req_rx,
         Some(rec_tx),
     )
-    .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+    .context("starting the control loop")?;
     let info = cwa_sim::recording::SessionInfo {
         scenario_toml: LAB.to_string(),
         scenario_dir: None,
@@ -139,14 +139,14 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         let _ = try_realtime(50);
         lp.run()
     })?;
-    let out = worker
-        .join()
-        .map_err(|_| crate::BenchError::Failed("the control loop panicked".into()))?;
+    let out = worker.join().map_err(|_| crate::BenchError::Panicked {
+        part: "control loop".into(),
+    })?;
     done.store(true, Ordering::Relaxed);
     let _ = feeder.join();
-    recorder
-        .join()
-        .map_err(|_| crate::BenchError::Failed("the recorder panicked".into()))??;
+    recorder.join().map_err(|_| crate::BenchError::Panicked {
+        part: "recorder".into(),
+    })??;
     Ok(out)
 }
 
@@ -159,7 +159,7 @@ fn named<T: Send + 'static>(
     std::thread::Builder::new()
         .name(name.into())
         .spawn(f)
-        .map_err(|e| crate::BenchError::Failed(format!("starting {name}: {e}")))
+        .with_context(|| format!("starting {name}"))
 }
 
 /// One round of the loop benchmark: the bare and the live loop at
@@ -206,9 +206,9 @@ fn loop_round(
     };
     let live = live_round(rate_hz, cycles, dir, cpu);
     live_done.store(true, Ordering::Relaxed);
-    let bare = bare
-        .join()
-        .map_err(|_| crate::BenchError::Failed("the bare loop panicked".into()));
+    let bare = bare.join().map_err(|_| crate::BenchError::Panicked {
+        part: "bare loop".into(),
+    });
     for mut b in burners {
         let _ = b.kill();
         let _ = b.wait();
@@ -251,7 +251,7 @@ fn read_reply(r: &mut BufReader<TcpStream>, line: &mut String, what: &str) -> Re
         .read_line(line)
         .with_context(|| format!("no reply within 2 s to {what}"))?;
     if n == 0 {
-        bail!("the connection closed at {what}");
+        peer!("the connection closed at {what}");
     }
     Ok(())
 }
@@ -346,7 +346,7 @@ fn latency(frames: usize) -> Result<Latency> {
         req_rx,
         None,
     )
-    .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+    .context("starting the control loop")?;
     let worker = std::thread::spawn(move || {
         let _ = try_realtime(50);
         lp.run()
@@ -391,9 +391,9 @@ impl LinkClient {
                 Ok(line.clone())
             },
         )
-        .map_err(|e| crate::BenchError::Failed(e.to_string()))?;
+        .context("the bench client's handshake")?;
         let Some(channel) = shaken.channel else {
-            bail!(
+            peer!(
                 "the server did not welcome the bench client: {:?}",
                 shaken.last
             );
@@ -418,11 +418,11 @@ impl LinkClient {
                 .channel
                 .opener
                 .open(self.line.trim_end().as_bytes())
-                .map_err(|e| crate::BenchError::Failed(format!("a reply: {e}")))?;
+                .context("a reply")?;
             match cwa_link::decode_server(json)? {
                 cwa_link::ServerMsg::Feedback { seq: s, .. } if s == seq => return Ok(()),
                 cwa_link::ServerMsg::Error { reason } => {
-                    bail!("the server refused frame {seq}: {reason}")
+                    peer!("the server refused frame {seq}: {reason}")
                 }
                 _ => {}
             }
@@ -446,7 +446,7 @@ fn computed_ns(shared: &Shared, seq: u64) -> Result<u64> {
             }
         }
         if wait_from.elapsed() > Duration::from_secs(2) {
-            bail!("frame {seq} did not reach a cycle within 2 s");
+            peer!("frame {seq} did not reach a cycle within 2 s");
         }
         std::hint::spin_loop();
     }
@@ -518,19 +518,24 @@ fn measure_latency(
 /// Runs `what` (`loop`, `latency` or `all`) and prints the figures.
 pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
     if !(seconds.is_finite() && (1.0..=3600.0).contains(&seconds)) {
-        bail!("--seconds must be in [1, 3600], got {seconds}");
+        flag!("--seconds", "must be in [1, 3600], got {seconds}");
     }
     if !(100..=1_000_000).contains(&frames) {
-        bail!("--frames must be in [100, 1000000], got {frames}");
+        flag!("--frames", "must be in [100, 1000000], got {frames}");
     }
     if !matches!(what, "loop" | "latency" | "all") {
-        bail!("cwa bench {what}: expected loop, latency, all, experiment or flood");
+        flag!(
+            "WHAT",
+            "{what}: expected loop, latency, all, experiment or flood"
+        );
     }
     // Probed on a thread of its own: threads and processes inherit the
     // policy, and only the loops may have it.
     let probe = std::thread::spawn(|| try_realtime(50))
         .join()
-        .map_err(|_| crate::BenchError::Failed("the priority probe panicked".into()))?;
+        .map_err(|_| crate::BenchError::Panicked {
+            part: "priority probe".into(),
+        })?;
     match probe {
         Ok(()) => say!("real-time priority (SCHED_FIFO 50, the bare loop 51): yes"),
         Err(why) => {

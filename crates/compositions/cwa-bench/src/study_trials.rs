@@ -6,8 +6,8 @@
 //! its end rule says).
 
 use crate::{Context, Result};
-use cwa_experiment::protocol::ScenarioSource;
-use cwa_experiment::run::{run_protocol, RunOptions};
+use cwa_experiment::run::protocol::ScenarioSource;
+use cwa_experiment::run::runner::{run_protocol, RunOptions};
 use cwa_experiment::Protocol;
 use std::time::Instant;
 
@@ -46,7 +46,7 @@ fn round(p: &Protocol, subjects: u32, threads: usize) -> Result<Round> {
         subjects,
         seed: 1,
         params: None,
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
     };
     let started = Instant::now();
     let out = pool.install(|| run_protocol(p, &opts, None, &|| {}))?;
@@ -62,7 +62,7 @@ fn round(p: &Protocol, subjects: u32, threads: usize) -> Result<Round> {
 /// whole subjects of 20 trials) and prints a table.
 pub fn bench_experiment(trials: u32) -> Result<()> {
     if !(20..=100_000).contains(&trials) {
-        bail!("--trials must be in [20, 100000], got {trials}");
+        flag!("--trials", "must be in [20, 100000], got {trials}");
     }
     let written = protocol()?;
     let per_subject = written.plan_for(1).len() as u32;
@@ -139,7 +139,7 @@ fn files_rounds(p: &Protocol, subjects: u32) -> Result<()> {
         subjects,
         seed: 1,
         params: None,
-        trace_every: cwa_experiment::run::TRACE_EVERY,
+        trace_every: cwa_experiment::run::runner::TRACE_EVERY,
     };
     say!(
         "
@@ -154,8 +154,14 @@ fn files_rounds(p: &Protocol, subjects: u32) -> Result<()> {
         let dir = std::env::temp_dir().join(format!("cwa-bench-experiment-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let started = Instant::now();
-        let out =
-            cwa_experiment::run::run_into(&dir, p, "case2-obstacle.toml", &opts, traces, &|| {})?;
+        let out = cwa_experiment::run::runner::run_into(
+            &dir,
+            p,
+            "case2-obstacle.toml",
+            &opts,
+            traces,
+            &|| {},
+        )?;
         let wall_s = started.elapsed().as_secs_f64();
         let bytes = bytes_in(&dir)?;
         let _ = std::fs::remove_dir_all(&dir);

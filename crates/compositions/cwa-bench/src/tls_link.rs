@@ -3,7 +3,7 @@
 //! (the driver writes a frame, then reads its reply), and one TLS
 //! handshake timed.
 
-use crate::Result;
+use crate::{Context, Result};
 use std::io::{BufReader, Read, Write};
 use std::net::TcpStream;
 use std::sync::{Arc, Mutex};
@@ -57,7 +57,7 @@ fn tcp(addr: &str) -> Result<TcpStream> {
 fn tls_stream(addr: &str, tls: &cwa_net::ClientTls) -> Result<Tls> {
     let mut s = tcp(addr)?;
     let mut conn = rustls::ClientConnection::new(tls.config.clone(), tls.name.clone())
-        .map_err(|e| crate::BenchError::Failed(format!("TLS to {addr}: {e}")))?;
+        .with_context(|| format!("TLS to {addr}"))?;
     while conn.is_handshaking() {
         conn.complete_io(&mut s)?;
     }

@@ -50,10 +50,22 @@ pub enum SessionError {
         /// The address of the one who drives.
         by: std::net::SocketAddr,
     },
-    /// A part of the session stopped the wrong way: the control loop did
-    /// not start, or a thread panicked.
-    #[error("{0}")]
-    Failed(&'static str),
+    /// A thread of the session (the control loop, the recorder) panicked:
+    /// a fault of the program, never of its input.
+    #[error("the {part} panicked (a fault in the program, not in its input)")]
+    Panicked {
+        /// The part, e.g. `control loop`.
+        part: &'static str,
+    },
+    /// The control loop's thread ended before its first cycle.
+    #[error("the control loop did not start")]
+    LoopDidNotStart,
+    /// A server was given no address to listen on.
+    #[error("the {server} has no listener")]
+    NoListener {
+        /// `web server` or `link`.
+        server: &'static str,
+    },
     /// The joystick's link ended badly: refused, a server error, closed,
     /// or its input failed.
     #[error("{message}")]

@@ -195,8 +195,12 @@ pub fn run_session(
         parts.shared.stop.store(true, Ordering::Relaxed);
         let outcome = tokio::task::spawn_blocking(move || worker.join())
             .await
-            .map_err(|_| SessionError::Failed("the control loop panicked"))?
-            .map_err(|_| SessionError::Failed("the control loop panicked"))?;
+            .map_err(|_| SessionError::Panicked {
+                part: "control loop",
+            })?
+            .map_err(|_| SessionError::Panicked {
+                part: "control loop",
+            })?;
         if let Some(t) = link_thread {
             let _ = tokio::task::spawn_blocking(move || t.join()).await;
         }
@@ -206,8 +210,8 @@ pub fn run_session(
         let recorder = parts.recorder;
         let recorded = tokio::task::spawn_blocking(move || recorder.join())
             .await
-            .map_err(|_| SessionError::Failed("the recorder panicked"))?
-            .map_err(|_| SessionError::Failed("the recorder panicked"))??;
+            .map_err(|_| SessionError::Panicked { part: "recorder" })?
+            .map_err(|_| SessionError::Panicked { part: "recorder" })??;
         say(format_args!(
             "recorded {recorded} cycles to {}",
             parts.record_file.display()
@@ -361,7 +365,7 @@ async fn wait_first_state(
     let waited = tokio::time::Instant::now();
     while shared.state.read().is_none_or(|(_, version)| version == 0) {
         if worker.is_finished() || waited.elapsed() > Duration::from_secs(5) {
-            return Err(SessionError::Failed("the control loop did not start"));
+            return Err(SessionError::LoopDidNotStart);
         }
         tokio::time::sleep(Duration::from_millis(1)).await;
     }
@@ -393,9 +397,9 @@ fn serve_web(
 ) -> Result<tokio::task::JoinHandle<std::io::Result<()>>, SessionError> {
     let remote = trust.tls.is_some();
     let held = addresses(&listeners, "the HTTP address")?;
-    let http_addr = *held
-        .first()
-        .ok_or(SessionError::Failed("the web server has no listener"))?;
+    let http_addr = *held.first().ok_or(SessionError::NoListener {
+        server: "web server",
+    })?;
     let scheme = if remote { "https" } else { "http" };
     say(format_args!("http listening on {scheme}://{http_addr}"));
     for a in held.iter().skip(1) {
@@ -508,7 +512,7 @@ fn announce_link(
     let held = addresses(&listeners, "the link's address")?;
     let at = held
         .first()
-        .ok_or(SessionError::Failed("the link has no listener"))?;
+        .ok_or(SessionError::NoListener { server: "link" })?;
     say(format_args!("link listening on {at}"));
     for a in held.iter().skip(1) {
         eprintln!("link: listening on {a} too (both loopbacks held)");
