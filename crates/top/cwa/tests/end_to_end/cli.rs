@@ -1,23 +1,12 @@
 //! The `cwa` binary, run as a user would.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use crate::support;
+use crate::support::{cwa, repo};
 
-fn cwa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cwa"))
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("cli", name)
 }
 
 #[test]

@@ -6,22 +6,15 @@
 //! file's bytes are unchanged and that nothing landed in a link's target.
 
 use crate::support;
+use crate::support::cwa;
 
 use std::os::unix::fs::MetadataExt;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 use std::time::{Duration, Instant};
 use support::{authed, serve_with};
 
-fn cwa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cwa"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-files-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("files", name)
 }
 
 const BODY: &str = r#"{"control_points": [[0.0, 0.0], [4.0, 0.0], [8.0, 1.0]]}"#;

@@ -7,24 +7,17 @@
 //! `out/gui-test/` at the workspace root.
 
 use crate::support;
+use crate::support::{repo, v};
 
 use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
 use fantoccini::{Client, Locator};
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 use support::{browser, chromedriver, serve};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-gui-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("gui", name)
 }
 
 /// The run's token of the test's server.
@@ -220,10 +213,6 @@ async fn type_into(c: &Client, css: &str, text: &str) {
 /// Prints a step with the time since the test began (seen on failure).
 fn step(t0: Instant, what: &str) {
     eprintln!("[{:5.1} s] {what}", t0.elapsed().as_secs_f64());
-}
-
-fn v(s: &Value) -> f64 {
-    s["v_mps"].as_f64().unwrap()
 }
 
 #[tokio::test]

@@ -5,37 +5,23 @@
 //! that the chair did not move (or stopped, within its bound).
 
 use crate::support;
+use crate::support::{cwa, pose, v};
 
 use serde_json::Value;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 use support::link::Link;
 use support::{authed, request, serve_with, state, Served};
 
-fn cwa() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cwa"))
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("hostile", name)
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn serve(name: &str, extra: &[&str]) -> (Served, PathBuf) {
+fn serve(name: &str, extra: &[&str]) -> (Served, support::Scratch) {
     let dir = temp_dir(name);
     (serve_with(&dir, 120.0, extra), dir)
-}
-
-fn pose(s: &Value) -> (f64, f64) {
-    (
-        s["pose"]["x_m"].as_f64().unwrap(),
-        s["pose"]["y_m"].as_f64().unwrap(),
-    )
 }
 
 /// The chair stands where it stood, nobody drives it, and it is at rest.
@@ -85,10 +71,6 @@ fn wait_state(srv: &Served, secs: f64, what: &str, pred: impl Fn(&Value) -> bool
         );
         std::thread::sleep(Duration::from_millis(10));
     }
-}
-
-fn v(s: &Value) -> f64 {
-    s["v_mps"].as_f64().unwrap()
 }
 
 #[test]
@@ -438,10 +420,11 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
 
 #[test]
 fn nothing_listens_beyond_loopback_without_remote() {
+    let dir = temp_dir("bind");
     for flag in ["--http", "--link"] {
         let o = cwa()
             .args(["serve", "--duration-s", "1", flag, "0.0.0.0:0"])
-            .current_dir(temp_dir("bind"))
+            .current_dir(&dir)
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
@@ -818,7 +801,8 @@ fn a_crafted_recording_is_refused_not_a_panic() {
     let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/crafted-session.mcap");
     for args in [vec!["path", "from-trace"], vec!["replay"]] {
-        let out = temp_dir("crafted").join("p.toml");
+        let scratch = temp_dir("crafted");
+        let out = scratch.join("p.toml");
         let mut c = cwa();
         c.args(&args).arg(&f);
         if args[0] == "path" {
@@ -1407,7 +1391,7 @@ fn the_page_is_served_on_both_loopbacks_and_the_joystick_stays_home() {
 }
 
 /// The ward on its map (examples/scenarios/10_ward_map.toml).
-fn serve_ward(name: &str) -> (Served, PathBuf) {
+fn serve_ward(name: &str) -> (Served, support::Scratch) {
     let ward = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../../examples/scenarios/10_ward_map.toml");
     serve(name, &[ward.to_str().unwrap()])

@@ -7,6 +7,7 @@
 //! nominal time, pose and safety word), read while it runs, so that they
 //! hold on a loaded machine.
 
+use crate::support::v;
 use crate::support::{self, proxy::Impairment, proxy::Proxy};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -24,11 +25,8 @@ const RATE_HZ: f64 = 100.0;
 /// The chair preset's acceleration (and deceleration) limit, m/s².
 const ACCEL_MPS2: f64 = 0.5;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-jitter-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("jitter", name)
 }
 
 fn serve(dir: &Path) -> support::Served {
@@ -77,10 +75,6 @@ fn watch(
         }
         seen
     })
-}
-
-fn v(s: &Value) -> f64 {
-    s["v_mps"].as_f64().unwrap()
 }
 
 fn t(s: &Value) -> f64 {

@@ -3,20 +3,17 @@
 //! otherwise both answer), and a flood of TLS handshakes from strangers
 //! that does not stop a TLS driver.
 
+use crate::support;
 use crate::support::link::shake_over;
 use crate::support::{authed, serve_with};
 use std::io::{BufRead, Read, Write};
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-listen-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("listen", name)
 }
 
 /// Whether this machine has an IPv6 loopback.

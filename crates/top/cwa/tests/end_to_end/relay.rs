@@ -5,21 +5,17 @@
 //! rewritten frame is refused and the chair never moves for it; a
 //! rewritten reply ends the joystick's session.
 
+use crate::support::pose;
 use crate::support::{self, serve_with, state, Served};
-use serde_json::Value;
 use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
-use std::path::PathBuf;
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-relay-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("relay", name)
 }
 
 /// What the relay rewrites, after the first `pass` lines each way.
@@ -86,13 +82,6 @@ fn relay(bind: &str, upstream: &str, rw: Rewrite) -> Option<(String, Arc<AtomicU
         pump(server, client, 2, rw.down, c);
     });
     Some((addr, changed))
-}
-
-fn pose(s: &Value) -> (f64, f64) {
-    (
-        s["pose"]["x_m"].as_f64().unwrap(),
-        s["pose"]["y_m"].as_f64().unwrap(),
-    )
 }
 
 /// Watches `/state` until `done`: the fastest speed seen and the farthest

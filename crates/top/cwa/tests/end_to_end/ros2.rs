@@ -14,11 +14,8 @@ fn cwa() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_cwa"))
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-ros2-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp_dir(name: &str) -> support::Scratch {
+    support::Scratch::new("ros2", name)
 }
 
 /// Whether a private network namespace can be made here.

@@ -349,3 +349,77 @@ pub async fn browser_log(c: &Client) -> Vec<serde_json::Value> {
         Err(e) => panic!("chromedriver's browser log: {e}"),
     }
 }
+
+/// A test's own folder, removed when dropped, also when the test fails
+/// (a panic unwinds through the drop); kept, and its path printed, with
+/// `CWA_KEEP_TEST_DIRS=1`.
+pub struct Scratch(Option<tempfile::TempDir>);
+
+impl Scratch {
+    /// A new empty folder `cwa-MODULE-NAME-XXXXXX` in the system's
+    /// temporary folder.
+    pub fn new(module: &str, name: &str) -> Self {
+        let dir = tempfile::Builder::new()
+            .prefix(&format!("cwa-{module}-{name}-"))
+            .tempdir()
+            .unwrap();
+        Self(Some(dir))
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        self.0.as_ref().map(|d| d.path()).unwrap()
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self.path()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::env::var_os("CWA_KEEP_TEST_DIRS").is_some() {
+            if let Some(d) = self.0.take() {
+                eprintln!("kept {}", d.keep().display());
+            }
+        }
+    }
+}
+
+/// The `cwa` binary under test.
+pub fn cwa() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cwa"))
+}
+
+/// The repository's root.
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../..")
+}
+
+/// A `/state`'s forward speed, m/s.
+pub fn v(s: &serde_json::Value) -> f64 {
+    s["v_mps"].as_f64().unwrap()
+}
+
+/// A `/state`'s position (x, y), m.
+pub fn pose(s: &serde_json::Value) -> (f64, f64) {
+    (
+        s["pose"]["x_m"].as_f64().unwrap(),
+        s["pose"]["y_m"].as_f64().unwrap(),
+    )
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.path().as_os_str()
+    }
+}
