@@ -1,7 +1,8 @@
 //! `cwa`: the Collaborative Wheelchair Assistant's command line.
 //!
-//! Without a subcommand it runs the built-in demo scenario on the simulated
-//! chair and says where the outputs are.
+//! Without a subcommand it serves the live system on the built-in
+//! simulated chair (`cwa serve` with its defaults): the GUI, the link and
+//! the recording, and says where they are.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
