@@ -190,3 +190,46 @@ fn the_binary_stays_thin() {
         "crates/top/cwa/src holds {total} non-test lines (at most 1 200): {files:?}"
     );
 }
+
+/// The commit that wrote the conventions down (CONTRIBUTING.md): every
+/// commit after it has a subject of at most 72 characters.
+const CONVENTIONS_FROM: &str = "bdba59ad47c2e507f1d0860a3240a72bb8f0f3d1";
+
+/// Commit subjects after CONTRIBUTING.md stay at most 72 characters (the
+/// detail goes in the body). Skipped, saying so, where the checkout has
+/// no history (a source archive, a shallow clone without that commit).
+#[test]
+fn commit_subjects_stay_short() {
+    let root = repo_root();
+    let out = Command::new("git")
+        .args([
+            "log",
+            "--format=%h %s",
+            &format!("{CONVENTIONS_FROM}..HEAD"),
+        ])
+        .current_dir(&root)
+        .output();
+    let Ok(out) = out.map_err(|e| eprintln!("skipped: git: {e}")) else {
+        return;
+    };
+    if !out.status.success() {
+        eprintln!(
+            "skipped: no history to read here: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+        return;
+    }
+    let log = String::from_utf8_lossy(&out.stdout);
+    let long: Vec<&str> = log
+        .lines()
+        .filter(|l| {
+            l.split_once(' ')
+                .is_some_and(|(_, s)| s.chars().count() > 72)
+        })
+        .collect();
+    assert!(
+        long.is_empty(),
+        "commit subjects over 72 characters (CONTRIBUTING.md):\n{}",
+        long.join("\n")
+    );
+}
