@@ -16,8 +16,9 @@
 //! | worst-case world work ([`check_work`]) | at most [`MAX_WORK_TESTS`] obstacle tests a run |
 //! | name | at most 200 characters, no control characters |
 
-use super::schema::{Expectations, SimSection, WorldSection};
+use super::schema::{DisturbanceSection, Expectations, ScenarioFile, SimSection, WorldSection};
 use super::toml_error::err;
+use super::world_err;
 use crate::error::SimError;
 use crate::input::Keyframe;
 use cwa_path::GuidePath;
@@ -140,6 +141,46 @@ pub fn check_sim(f: &str, s: &SimSection) -> Result<(), SimError> {
     Ok(())
 }
 
+/// The check pass of a scenario file: every value that can be checked on
+/// its own, before anything is built or read (the path's control points,
+/// the start, `[sim]`, `[world]`'s counts and sizes, the sensors, the
+/// footprint, the obstacle force, `[expect]`, the keyframes and the
+/// disturbance). What needs a part built (the path's shape, the target
+/// line, the run's work) is checked once it is.
+pub fn check_file(f: &str, raw: &ScenarioFile) -> Result<(), SimError> {
+    check_name(f, &raw.name)?;
+    if let Some(points) = &raw.path.control_points {
+        check_points(f, "path.control_points", points)?;
+    }
+    check_coordinate(f, "start.x_m", raw.start.x_m)?;
+    check_coordinate(f, "start.y_m", raw.start.y_m)?;
+    check_angle_deg(f, "start.heading_deg", raw.start.heading_deg)?;
+    check_sim(f, &raw.sim)?;
+    check_world(f, &raw.world)?;
+    raw.footprint.validate().map_err(|e| world_err(f, e))?;
+    raw.sensors.validate().map_err(|e| world_err(f, e))?;
+    check_sensors(f, &raw.sensors)?;
+    raw.obstacle_force.validate().map_err(|e| world_err(f, e))?;
+    if let Some(e) = &raw.expect {
+        e.validate(f)?;
+    }
+    check_keyframes(f, &raw.input.keyframes)?;
+    check_disturbance(f, &raw.disturbance)
+}
+
+/// `[disturbance]`: the curvature noise in [0, 100] 1/m.
+pub fn check_disturbance(f: &str, d: &DisturbanceSection) -> Result<(), SimError> {
+    let w = d.curvature_sigma_per_m;
+    if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
+        return Err(err(
+            f,
+            "disturbance.curvature_sigma_per_m",
+            format!("must be in [0, 100] 1/m, got {w}"),
+        ));
+    }
+    Ok(())
+}
+
 /// Keyframes: count, finite bounded values, strictly increasing times.
 pub fn check_keyframes(f: &str, keys: &[Keyframe]) -> Result<(), SimError> {
     if keys.len() > MAX_KEYFRAMES {
@@ -169,8 +210,10 @@ pub fn check_world(f: &str, w: &WorldSection) -> Result<(), SimError> {
     }
     let size = |key: &str, v: f64| bounded(f, key, v, 0.0, MAX_OBSTACLE_SIZE_M, "m");
     for (i, o) in w.obstacles.iter().enumerate() {
+        // The key and the obstacle's name (or #index), as World::new says it.
+        let label = o.label(i);
         let o = o.clone();
-        let key = |name: &str| format!("world.obstacles[{i}].{name}");
+        let key = |name: &str| format!("world.obstacles[{i}].{name} (obstacle {label})");
         match o {
             ObstacleSpec::Circle {
                 x_m, y_m, radius_m, ..

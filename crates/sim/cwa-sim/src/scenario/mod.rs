@@ -120,7 +120,6 @@ fn path_of(f: &str, p: &PathSection, base_dir: Option<&Path>) -> Result<GuidePat
         )),
         (None, None) => Err(err(f, "path", "give control_points or file")),
         (Some(points), None) => {
-            limits::check_points(f, "path.control_points", points)?;
             GuidePath::from_xy(points).map_err(|e| err(f, "path.control_points", e.to_string()))
         }
         (None, Some(file)) => {
@@ -130,8 +129,8 @@ fn path_of(f: &str, p: &PathSection, base_dir: Option<&Path>) -> Result<GuidePat
     }
 }
 
-/// The `[world]`: its map's occupied cells (if any) and its obstacles,
-/// built, then bounded, and its target line found.
+/// The `[world]` (its values checked): its map's occupied cells (if any)
+/// and its obstacles, built, and its target line found.
 fn world_of(
     f: &str,
     w: &WorldSection,
@@ -149,7 +148,6 @@ fn world_of(
             (Some(map), built)
         }
     };
-    limits::check_world(f, w)?;
     if let Some(t) = &w.target_line {
         if world.line(t).is_none() {
             return Err(err(
@@ -160,6 +158,30 @@ fn world_of(
         }
     }
     Ok((map, world))
+}
+
+/// The `[controller]` (its preset, named or a file relative to `base_dir`,
+/// with the overrides) and the `[chair]`: the parameters, the limits and
+/// the geometry, each validated.
+fn controller_of(
+    f: &str,
+    raw: &ScenarioFile,
+    base_dir: Option<&Path>,
+) -> Result<(EpcParams, ChairLimits, ChairGeometry), SimError> {
+    let pre = if raw.controller.preset.ends_with(".toml") {
+        let full: PathBuf = base_dir.map_or_else(
+            || PathBuf::from(&raw.controller.preset),
+            |d| d.join(&raw.controller.preset),
+        );
+        load_preset_file(&full)
+            .map_err(|e| err(f, "controller.preset", e.to_string()))?
+            .0
+    } else {
+        preset(&raw.controller.preset).map_err(|e| from_param(f, e))?
+    };
+    let params = apply_overrides(&pre.epc, &raw.controller.overrides, f)?;
+    let (limits, geometry) = chair(f, pre.limits, &raw.chair)?;
+    Ok((params, limits, geometry))
 }
 
 fn from_param(file: &str, e: ParamError) -> SimError {
@@ -183,50 +205,29 @@ impl Scenario {
         Self::from_file(raw, label, base_dir)
     }
 
-    /// Validates an already-parsed scenario.
+    /// Validates an already-parsed scenario, in two passes: first every
+    /// value of the file on its own ([`limits::check_file`]), then each
+    /// part built from it (the path, the controller and the chair, the
+    /// world with its map), checked once built (the path's shape, the
+    /// target line, the run's work), and the scenario assembled.
     pub fn from_file(
         raw: ScenarioFile,
         label: &str,
         base_dir: Option<&Path>,
     ) -> Result<Self, SimError> {
         let f = label;
-        limits::check_name(f, &raw.name)?;
+        limits::check_file(f, &raw)?;
         let path = path_of(f, &raw.path, base_dir)?;
         limits::check_path(f, &path)?;
-        // Start.
-        limits::check_coordinate(f, "start.x_m", raw.start.x_m)?;
-        limits::check_coordinate(f, "start.y_m", raw.start.y_m)?;
-        limits::check_angle_deg(f, "start.heading_deg", raw.start.heading_deg)?;
+        let (params, limits, geometry) = controller_of(f, &raw, base_dir)?;
+        let (map, world) = world_of(f, &raw.world, base_dir)?;
+        limits::check_work(f, &raw.sim, &raw.sensors, &world)?;
         let start = Pose2::new(
             raw.start.x_m,
             raw.start.y_m,
             cwa_control::wrap_angle(raw.start.heading_deg.to_radians()),
         );
-        // Preset and overrides.
-        let pre = if raw.controller.preset.ends_with(".toml") {
-            let full: PathBuf = base_dir.map_or_else(
-                || PathBuf::from(&raw.controller.preset),
-                |d| d.join(&raw.controller.preset),
-            );
-            load_preset_file(&full)
-                .map_err(|e| err(f, "controller.preset", e.to_string()))?
-                .0
-        } else {
-            preset(&raw.controller.preset).map_err(|e| from_param(f, e))?
-        };
-        let params = apply_overrides(&pre.epc, &raw.controller.overrides, f)?;
-        let (limits, geometry) = chair(f, pre.limits, &raw.chair)?;
-        raw.sim_ok(f)?;
-        let (map, world) = world_of(f, &raw.world, base_dir)?;
-        raw.footprint.validate().map_err(|e| world_err(f, e))?;
-        raw.sensors.validate().map_err(|e| world_err(f, e))?;
-        limits::check_sensors(f, &raw.sensors)?;
-        limits::check_work(f, &raw.sim, &raw.sensors, &world)?;
-        raw.obstacle_force.validate().map_err(|e| world_err(f, e))?;
-        if let Some(e) = &raw.expect {
-            e.validate(f)?;
-        }
-        let sc = Self {
+        Ok(Self {
             name: raw.name,
             path,
             start,
@@ -235,7 +236,7 @@ impl Scenario {
             params,
             preset: raw.controller.preset.clone(),
             mode: raw.controller.mode.unwrap_or(Mode::Elastic),
-            keyframes: Vec::new(),
+            keyframes: raw.input.keyframes,
             interpolation: raw.input.interpolation,
             sim: raw.sim,
             disturbance: raw.disturbance,
@@ -247,9 +248,7 @@ impl Scenario {
             obstacle_force: raw.obstacle_force,
             expect: raw.expect,
             ros2: raw.ros2,
-        };
-        sc.with_keyframes_labelled(raw.input.keyframes, raw.input.interpolation, f)
-            .and_then(|s| s.with_disturbance_labelled(raw.disturbance, f))
+        })
     }
 
     /// A scenario built in code: `preset` and `mode` as in a file, no stick
@@ -363,14 +362,7 @@ impl Scenario {
         d: DisturbanceSection,
         f: &str,
     ) -> Result<Self, SimError> {
-        let w = d.curvature_sigma_per_m;
-        if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
-            return Err(err(
-                f,
-                "disturbance.curvature_sigma_per_m",
-                format!("must be in [0, 100] 1/m, got {w}"),
-            ));
-        }
+        limits::check_disturbance(f, &d)?;
         self.disturbance = d;
         Ok(self)
     }
@@ -493,12 +485,6 @@ fn chair(
 
 fn sim_ok(f: &str, s: &SimSection) -> Result<(), SimError> {
     limits::check_sim(f, s)
-}
-
-impl ScenarioFile {
-    fn sim_ok(&self, f: &str) -> Result<(), SimError> {
-        sim_ok(f, &self.sim)
-    }
 }
 
 #[cfg(test)]
