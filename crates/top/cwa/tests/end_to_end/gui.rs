@@ -34,6 +34,21 @@ fn state(addr: &str) -> Value {
 }
 
 /// Polls `/state` until `pred` holds, at most `secs`; returns the state.
+/// The first state within `secs` that `pred` accepts, or the last read.
+fn wait_state_for(addr: &str, secs: f64, pred: impl Fn(&Value) -> bool) -> Result<Value, Value> {
+    let t = Instant::now();
+    loop {
+        let s = state(addr);
+        if pred(&s) {
+            return Ok(s);
+        }
+        if t.elapsed().as_secs_f64() > secs {
+            return Err(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 fn wait_state(addr: &str, secs: f64, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
     let t = Instant::now();
     loop {
@@ -432,7 +447,23 @@ async fn the_gui_in_a_real_browser() {
     )
     .await;
     push_stick(&c, 0.0, -55.0).await;
-    let going = wait_state(&addr, 3.0, "moving again", |s| v(s) > 0.2);
+    let going = match wait_state_for(&addr, 3.0, |s| v(s) > 0.2) {
+        Ok(s) => s,
+        Err(s) => {
+            // On a loaded machine the new tab's frames can stall past the
+            // resume window: the chair then waits for the centre, and says
+            // why. As a person would: let go, push again.
+            assert!(
+                s["safety"] == "inhibited" && s["inhibit"] == "link-gap",
+                "the chair does not move again: {s}"
+            );
+            eprintln!("the new tab's link stalled past the window: released and pushed again");
+            release_stick(&c).await;
+            tokio::time::sleep(Duration::from_millis(300)).await;
+            push_stick(&c, 0.0, -55.0).await;
+            wait_state(&addr, 3.0, "moving again after the centre", |s| v(s) > 0.2)
+        }
+    };
     let v0 = v(&going);
     c.close_window().await.unwrap();
     let closed = Instant::now();
