@@ -1046,12 +1046,26 @@ mod degraded {
             let rest = wait_state(&srv, v0 / 0.5 + 1.0, "at rest after the stall", |s| {
                 v(s) == 0.0
             });
-            std::thread::sleep(Duration::from_millis(300));
-            let after = state(&srv.http, &srv.token);
-            assert!(
-                after["safety"] == "inhibited" && v(&after) == 0.0,
-                "after a {stall_s} s stall the deflected stick drove on: {after}"
-            );
+            // Held at rest: stale while the frames after the stall do not
+            // flow yet (on a loaded machine the joystick's own frames come
+            // late), then inhibited once they do, the stick deflected.
+            let t = Instant::now();
+            loop {
+                let after = state(&srv.http, &srv.token);
+                assert!(
+                    v(&after) == 0.0
+                        && ["stale", "inhibited"].contains(&after["safety"].as_str().unwrap_or("")),
+                    "after a {stall_s} s stall the deflected stick drove on: {after}"
+                );
+                if after["safety"] == "inhibited" && t.elapsed() > Duration::from_millis(300) {
+                    break;
+                }
+                assert!(
+                    t.elapsed() < Duration::from_secs(3),
+                    "after a {stall_s} s stall the frames never flowed again: {after}"
+                );
+                std::thread::sleep(Duration::from_millis(20));
+            }
             let (a, b) = (pose(&rest), pose(&before));
             let d = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
             // Stale time, the delay in flight and a period, then the ramp
