@@ -312,6 +312,9 @@ pub async fn browser(port: u16, profile: &Path) -> Client {
     );
     // Chromium's own console log, resource errors included.
     caps.insert("goog:loggingPrefs".into(), json!({ "browser": "ALL" }));
+    // A script may wait for the page's main thread, which a loaded machine
+    // keeps busy for seconds: WebDriver's 30 s default has been hit there.
+    caps.insert("timeouts".into(), json!({ "script": 120_000 }));
     ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
         .capabilities(caps)
         .connect(&format!("http://127.0.0.1:{port}"))
