@@ -11,8 +11,8 @@
 //! - [`map_convert`]: `/map` and `goal_pose` to the planner's grid and
 //!   pose; [`goal_planner`]: the planning thread (a goal planned on the
 //!   map from the chair's pose, docs/ROS2.md "Maps and goals");
-//! - [`node`]: the live loop's ROS 2 [`Base`](cwa_runtime::live::Base),
-//!   [`Sensors`](cwa_runtime::live::Sensors) and stick: `cwa ros2`;
+//! - [`node`]: the live loop's ROS 2 [`Base`](cwa_runtime::Base),
+//!   [`Sensors`](cwa_runtime::Sensors) and stick: `cwa ros2`;
 //! - [`sim`]: the simulator standing in for the robot: `cwa ros2-sim`.
 //!
 //! DDS discovery multicasts on every interface by default; with

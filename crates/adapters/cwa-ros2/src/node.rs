@@ -56,10 +56,8 @@ use crate::msgs::Header;
 use crate::tf_buffer::stamp_ns;
 use cwa_control::{Command, Pose2, WheelSpeeds};
 use cwa_path::GuidePath;
-use cwa_runtime::live::{
-    monotonic_ns, Answer, Base, BaseError, Change, LiveState, Request, Sensors, Shared, Slot,
-    SonarRanges, MAX_RECORDED_SENSORS,
-};
+use cwa_runtime::live::{monotonic_ns, Answer, LiveState, Request, Shared, Slot};
+use cwa_runtime::{Base, BaseError, Change, Sensors, SonarRanges, MAX_RECORDED_SENSORS};
 use cwa_world::Echo;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, SyncSender};

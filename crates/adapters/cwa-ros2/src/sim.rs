@@ -44,7 +44,7 @@ use crate::msgs::Header;
 use crate::tf_buffer::Transform2;
 use cwa_control::{Command, EpcParams, Pose2};
 use cwa_link::input::script::{AtEnd, Script};
-use cwa_runtime::live::Base;
+use cwa_runtime::Base;
 use cwa_sim::Scenario;
 use cwa_world::UltrasonicRing;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

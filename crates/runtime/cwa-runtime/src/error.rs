@@ -1,6 +1,6 @@
 //! Errors of the runtime layer.
 
-use crate::live::BaseError;
+use crate::ports::BaseError;
 use thiserror::Error;
 
 /// A cycle that cannot be set up, or a change the loop refused.

@@ -1,6 +1,7 @@
-//! The one control cycle of the Collaborative Wheelchair Assistant, and
-//! the one tick round it that every loop runs ([`Tick`]: the safety rules,
-//! then the cycle).
+//! The one control cycle of the Collaborative Wheelchair Assistant, the
+//! one tick round it that every loop runs ([`Tick`]: the safety rules,
+//! then the cycle), on the tick's ports ([`ports`]: [`Base`],
+//! [`Sensors`]).
 //!
 //! [`Cycle::step`] takes the chair's pose, the stick and the sonar ring's
 //! readings, and returns the command (body velocity and wheel speeds), the
@@ -20,6 +21,7 @@ mod cycle;
 mod error;
 mod link_gap;
 pub mod live;
+pub mod ports;
 mod report;
 pub mod script;
 pub mod supervisor;
@@ -28,6 +30,7 @@ pub mod tick;
 pub use cycle::{Cycle, CycleInput};
 pub use error::RuntimeError;
 pub use link_gap::{LinkGap, MAX_RESUME_WINDOW_S};
+pub use ports::{Base, BaseError, Change, NoSensors, Sensors, SonarRanges, MAX_RECORDED_SENSORS};
 pub use report::CycleReport;
 pub use supervisor::{Decision, Inhibit, Safety, StickFrame, Supervisor};
 pub use tick::{Tick, TickInput, Ticked};

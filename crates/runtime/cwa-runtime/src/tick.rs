@@ -25,7 +25,7 @@
 
 use crate::cycle::{Cycle, CycleInput};
 use crate::error::RuntimeError;
-use crate::live::{Base, Change, SonarRanges};
+use crate::ports::{Base, Change, SonarRanges};
 use crate::report::CycleReport;
 use crate::supervisor::{Decision, Safety, StickFrame, Supervisor};
 use cwa_control::{Pose2, StickInput};
@@ -225,7 +225,7 @@ pub const OFFLINE_SESSION: u64 = 1;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::live::BaseError;
+    use crate::ports::BaseError;
     use cwa_control::{preset, Command, Controller, Mode, WheelSpeeds};
     use cwa_world::{ForceCurveParams, RingParams};
     use std::sync::Arc;

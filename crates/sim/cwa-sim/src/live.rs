@@ -37,7 +37,7 @@ pub fn sim_loop(
     requests: std::sync::mpsc::Receiver<cwa_runtime::live::Request>,
     records: Option<cwa_runtime::live::RecordSender>,
 ) -> Result<cwa_runtime::live::LiveLoop<SimBase, SimSensors>, SimError> {
-    let max = cwa_runtime::live::MAX_RECORDED_SENSORS;
+    let max = cwa_runtime::MAX_RECORDED_SENSORS;
     if sc.sensors().count > max {
         return Err(SimError::Scenario {
             file: sc.name().to_string(),

@@ -1,6 +1,6 @@
 //! The simulated chair and ring: the one plant that `cwa sim`, the virtual
-//! studies, the replay and `cwa serve` drive, behind the live loop's
-//! [`Base`] and [`Sensors`] traits.
+//! studies, the replay and `cwa serve` drive, behind the tick's ports
+//! [`Base`] and [`Sensors`] ([`cwa_runtime::ports`]).
 //!
 //! The base drives its two wheels at the rim speeds it is sent, each
 //! clamped to the chair's wheel limit, as a differential drive:
@@ -16,7 +16,7 @@ use crate::error::SimError;
 use crate::unicycle::integrate;
 use crate::Scenario;
 use cwa_control::{Command, Pose2, WheelSpeeds};
-use cwa_runtime::live::{Base, BaseError, Sensors};
+use cwa_runtime::{Base, BaseError, Sensors};
 use cwa_world::{Echo, Footprint, RingParams, UltrasonicRing, World, WorldError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

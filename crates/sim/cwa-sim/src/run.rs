@@ -9,7 +9,7 @@ use crate::summary::{Summary, SummaryBuilder};
 use crate::trace::{SensorLog, Trace, TraceRow};
 use crate::trail::Trail;
 use cwa_control::Status;
-use cwa_runtime::live::{Base, Sensors};
+use cwa_runtime::{Base, Sensors};
 use cwa_runtime::{Tick, TickInput};
 use cwa_world::Echo;
 
@@ -325,7 +325,7 @@ pub fn run_driven(
     let truth = GroundTruth::of(scenario);
     let mut summary = summary_for(scenario, dt);
     let mut trail = Trail::new(4000);
-    let fault = |e: cwa_runtime::live::BaseError| SimError::Scenario {
+    let fault = |e: cwa_runtime::BaseError| SimError::Scenario {
         file: scenario.name().to_string(),
         key: "start".into(),
         message: e.to_string(),

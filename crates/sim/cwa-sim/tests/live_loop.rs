@@ -39,7 +39,7 @@ const LAB: &str = include_str!("../../../../examples/scenarios/08_obstacle_befor
 /// Runs the lab scenario's cycle in a live loop at 1 kHz over `base` and
 /// `sensors` for `cycles` cycles, with a driver that pushes neutral, then
 /// forward (fresh for the whole run); returns what it did and its records.
-fn drive_lab<B: cwa_runtime::live::Base, S: cwa_runtime::live::Sensors>(
+fn drive_lab<B: cwa_runtime::Base, S: cwa_runtime::Sensors>(
     base: B,
     sensors: S,
     cycles: u64,
@@ -165,8 +165,8 @@ fn the_loop_allocates_nothing_per_cycle_and_obeys_the_supervisor() {
 #[test]
 fn a_fault_in_the_cycle_is_an_emergency_stop() {
     use cwa_control::{Command, Pose2, WheelSpeeds};
-    use cwa_runtime::live::{Base, BaseError, NoSensors};
     use cwa_runtime::Safety;
+    use cwa_runtime::{Base, BaseError, NoSensors};
     struct Flaky {
         inner: SimBase,
         k: u64,
@@ -225,8 +225,8 @@ fn a_fault_in_the_cycle_is_an_emergency_stop() {
 /// stops rather than record part of the ring.
 #[test]
 fn sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
-    use cwa_runtime::live::{Sensors, MAX_RECORDED_SENSORS};
     use cwa_runtime::Safety;
+    use cwa_runtime::{Sensors, MAX_RECORDED_SENSORS};
     use cwa_world::Echo;
     struct Growing {
         k: u64,

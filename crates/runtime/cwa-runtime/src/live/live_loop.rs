@@ -10,17 +10,17 @@
 //! Nothing is allocated per cycle. The loop adds only the clock and the
 //! threads to what every other loop runs.
 
-use super::base::{Base, Sensors};
 use super::clock::{monotonic_ns, Ticker};
 use super::queue::RecordSender;
 use super::record::Record;
-use super::request::{Change, Request};
+use super::request::Request;
 use super::slot::Slot;
-use super::state::{LiveState, SonarRanges};
+use super::state::LiveState;
 use super::stats::PeriodStats;
 use super::usage::ThreadUsage;
 use crate::cycle::Cycle;
 use crate::error::RuntimeError;
+use crate::ports::{Base, Change, Sensors, SonarRanges};
 use crate::supervisor::{Safety, StickFrame};
 use crate::tick::{Tick, TickInput, Ticked};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

@@ -1,8 +1,10 @@
-//! The live system's loop: the one [`crate::Tick`] in real time behind
-//! [`Base`] and [`Sensors`] traits, exchanging data with the network side
-//! through lock-free slots of typed values and a wait-free record queue.
+//! The live system's loop: the one [`crate::Tick`] in real time, on its
+//! ports ([`crate::Base`],
+//! [`crate::Sensors`]), exchanging data with the network side through
+//! lock-free slots of typed values and a wait-free record queue. Only
+//! what needs the clock is here: the deadlines, SCHED_FIFO, locked
+//! memory, the slots, the queue and the requests with their answers.
 
-mod base;
 mod clock;
 mod live_loop;
 mod queue;
@@ -13,14 +15,13 @@ mod state;
 mod stats;
 mod usage;
 
-pub use base::{Base, BaseError, NoSensors, Sensors};
 pub use clock::{bare_loop, lock_memory, monotonic_ns, pin_to_cpu, try_realtime};
 pub use live_loop::{InputSlot, LiveConfig, LiveLoop, LoopOutcome, Shared};
 pub use queue::{queue, QueueReceiver, QueueSender, RecordReceiver, RecordSender, RECORDER_POLL};
 pub use record::Record;
-pub use request::{Answer, Change, Request};
+pub use request::{Answer, Request};
 pub use slot::Slot;
-pub use state::{LiveState, SonarRanges, MAX_RECORDED_SENSORS};
+pub use state::LiveState;
 pub use stats::PeriodStats;
 pub use usage::ThreadUsage;
 

@@ -1,8 +1,7 @@
 //! One cycle as recorded: every input the tick took and what came of it,
 //! so that a replay runs the same tick on the same inputs.
 
-use super::request::Change;
-use super::state::SonarRanges;
+use crate::ports::{Change, SonarRanges};
 use crate::supervisor::{Safety, StickFrame};
 use crate::CycleReport;
 use cwa_control::{Pose2, StickInput};

@@ -4,30 +4,8 @@
 //! reaches the caller with its reason.
 
 use crate::error::RuntimeError;
-use cwa_control::{EpcParams, Mode, Pose2};
+use crate::ports::Change;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
-use std::sync::Arc;
-
-/// What is asked.
-#[derive(Debug, Clone, PartialEq)]
-#[allow(clippy::large_enum_variant)]
-pub enum Change {
-    /// Switch mode.
-    Mode(Mode),
-    /// Replace the parameters (validated by the cycle).
-    Params(EpcParams),
-    /// A speed limit, m/s.
-    SpeedLimit(f64),
-    /// Start again from `pose` on `path` (or the same path): the base is
-    /// told its pose and the controller starts afresh. Applied only with
-    /// the chair at rest.
-    Restart {
-        /// The new guide path, if any.
-        path: Option<Arc<cwa_path::GuidePath>>,
-        /// The pose, world frame.
-        pose: Pose2,
-    },
-}
 
 /// The answer to a request.
 pub type Answer = Result<(), RuntimeError>;

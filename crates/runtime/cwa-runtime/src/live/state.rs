@@ -1,68 +1,9 @@
-//! What the loop publishes each cycle for the network side: the state, and
-//! the sonar's ranges. `Copy` values in lock-free slots (no arrays of
-//! numbers with positions to remember).
+//! What the loop publishes each cycle for the network side: the state (and
+//! the sonar's ranges, [`crate::SonarRanges`]). `Copy` values in lock-free
+//! slots (no arrays of numbers with positions to remember).
 
 use crate::supervisor::{Inhibit, LinkGap, Safety};
 use cwa_control::{Command, EpcParams, Mode, Pose2, StickInput};
-use cwa_world::Echo;
-
-/// The most sonar readings a cycle records. A ring that reports more is a
-/// fault: the loop stops the chair rather than record part of it.
-pub const MAX_RECORDED_SENSORS: usize = 64;
-
-/// One cycle's sonar readings, by value (nothing allocated):
-/// `ranges_m[i]` for `i < count`, NaN where sensor `i` had no echo.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SonarRanges {
-    /// Readings held (0: no sonar).
-    pub count: usize,
-    /// The ranges, m.
-    pub ranges_m: [f64; MAX_RECORDED_SENSORS],
-}
-
-impl Default for SonarRanges {
-    fn default() -> Self {
-        Self {
-            count: 0,
-            ranges_m: [f64::NAN; MAX_RECORDED_SENSORS],
-        }
-    }
-}
-
-impl SonarRanges {
-    /// The readings of `echoes`; `None` if there are more than
-    /// [`MAX_RECORDED_SENSORS`].
-    pub fn of(echoes: Option<&[Echo]>) -> Option<Self> {
-        let e = echoes.unwrap_or(&[]);
-        if e.len() > MAX_RECORDED_SENSORS {
-            return None;
-        }
-        let mut ranges_m = [f64::NAN; MAX_RECORDED_SENSORS];
-        for (r, echo) in ranges_m.iter_mut().zip(e) {
-            *r = echo.range_m().unwrap_or(f64::NAN);
-        }
-        Some(Self {
-            count: e.len(),
-            ranges_m,
-        })
-    }
-
-    /// The readings held.
-    pub fn as_slice(&self) -> &[f64] {
-        &self.ranges_m[..self.count]
-    }
-
-    /// The readings as echoes (NaN: no echo).
-    pub fn echoes(&self) -> impl Iterator<Item = Echo> + '_ {
-        self.as_slice().iter().map(|&r| {
-            if r.is_finite() {
-                Echo::Range(r)
-            } else {
-                Echo::NoEcho
-            }
-        })
-    }
-}
 
 /// The loop's state after a cycle, for `/state`, the link's replies and
 /// the GUI.

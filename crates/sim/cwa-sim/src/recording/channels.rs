@@ -3,8 +3,9 @@
 //! read back and what Foxglove is told cannot drift apart.
 
 use cwa_control::{EpcParams, Mode, Pose2, StickInput};
-use cwa_runtime::live::{Change, Record};
+use cwa_runtime::live::Record;
 use cwa_runtime::supervisor::{Safety, StickFrame};
+use cwa_runtime::Change;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 

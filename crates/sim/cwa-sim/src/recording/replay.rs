@@ -9,7 +9,7 @@ use crate::error::SimError;
 use crate::plant::{SimBase, SimSensors};
 use crate::run::{StreamOutcome, TraceSink};
 use cwa_control::Pose2;
-use cwa_runtime::live::{Base, BaseError, Change, Sensors};
+use cwa_runtime::{Base, BaseError, Change, Sensors};
 use cwa_runtime::{Tick, TickInput, Ticked};
 use std::path::Path;
 use std::sync::Arc;

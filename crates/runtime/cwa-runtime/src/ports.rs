@@ -1,0 +1,170 @@
+//! The tick's ports: what every loop plugs in round the tick, whatever
+//! its clock: the drive base
+//! ([`Base`]: wheel speeds out, odometry in) and the sonar ring
+//! ([`Sensors`]), the readings as a cycle records them ([`SonarRanges`]),
+//! and the changes asked from outside between two ticks ([`Change`]).
+//!
+//! The simulated chair and ring are the built-in implementations
+//! (`cwa_sim::plant`), a robot's are `cwa_ros2::node`'s, a replay's are
+//! the recording's (`cwa_sim::recording`); a real motor driver or sensor
+//! board is one more implementation. Nothing here keeps a clock: the live
+//! loop's deadlines are in [`crate::live`].
+
+use cwa_control::{Command, EpcParams, Mode, Pose2, WheelSpeeds};
+use cwa_world::Echo;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Why a base refused.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum BaseError {
+    /// The base cannot be told a pose (a robot whose odometry is its own).
+    #[error("this base cannot set its pose")]
+    CannotSetPose,
+    /// A pose or command that is not finite.
+    #[error("the {0} is not finite")]
+    NotFinite(&'static str),
+    /// No odometry has come yet.
+    #[error("no odometry yet")]
+    NoOdometry,
+    /// The base's own transport failed (a robot's publisher).
+    #[error("the base's {what} failed: {reason}")]
+    Transport {
+        /// What failed.
+        what: &'static str,
+        /// The transport's reason.
+        reason: String,
+    },
+}
+
+/// The drive base: wheel speeds out, odometry in.
+pub trait Base {
+    /// Applies one cycle's command for `dt_s` seconds: a base drives its
+    /// wheels at `wheels` (the simulated one too, with their limits and
+    /// the track width); `command` is the same motion as a body velocity,
+    /// for bases that take one (ROS 2's `cmd_vel`). An error is a fault:
+    /// the loop commands an emergency stop.
+    fn apply(&mut self, command: Command, wheels: WheelSpeeds, dt_s: f64) -> Result<(), BaseError>;
+
+    /// The chair's pose now (odometry), world frame. An error is a fault.
+    fn odometry(&mut self) -> Result<Pose2, BaseError>;
+
+    /// Declares the chair to be at `pose` (the GUI's initial pose, with the
+    /// chair at rest): a real base resets its odometry there, a simulated
+    /// one moves its chair. By default a base cannot, and says so.
+    fn reset_pose(&mut self, _pose: Pose2) -> Result<(), BaseError> {
+        Err(BaseError::CannotSetPose)
+    }
+
+    /// Whether the base's own inputs are stale (a robot's odometry that
+    /// has stopped arriving, `cwa ros2`): while they are, the loop brings
+    /// the chair to rest at the deceleration limit, as for a stale stick
+    /// (safety `stale`). Default: never.
+    fn stale(&mut self) -> bool {
+        false
+    }
+
+    /// Whether the chair stands against an obstacle: its last step was
+    /// stopped by contact (a simulated base knows; a real one may not).
+    /// Default: never.
+    fn contact(&self) -> bool {
+        false
+    }
+}
+
+/// The sonar ring: the latest reading of each sensor.
+pub trait Sensors {
+    /// The readings at time `t_s` (held between updates); `pose` is the
+    /// odometry, for a simulated ring that ray-casts its world. `None`: no
+    /// sonar.
+    fn read(&mut self, t_s: f64, pose: Pose2) -> Option<&[Echo]>;
+}
+
+/// No sonar at all.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoSensors;
+
+impl Sensors for NoSensors {
+    fn read(&mut self, _t_s: f64, _pose: Pose2) -> Option<&[Echo]> {
+        None
+    }
+}
+
+/// The most sonar readings a cycle records. A ring that reports more is a
+/// fault: the loop stops the chair rather than record part of it.
+pub const MAX_RECORDED_SENSORS: usize = 64;
+
+/// One cycle's sonar readings, by value (nothing allocated):
+/// `ranges_m[i]` for `i < count`, NaN where sensor `i` had no echo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SonarRanges {
+    /// Readings held (0: no sonar).
+    pub count: usize,
+    /// The ranges, m.
+    pub ranges_m: [f64; MAX_RECORDED_SENSORS],
+}
+
+impl Default for SonarRanges {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            ranges_m: [f64::NAN; MAX_RECORDED_SENSORS],
+        }
+    }
+}
+
+impl SonarRanges {
+    /// The readings of `echoes`; `None` if there are more than
+    /// [`MAX_RECORDED_SENSORS`].
+    pub fn of(echoes: Option<&[Echo]>) -> Option<Self> {
+        let e = echoes.unwrap_or(&[]);
+        if e.len() > MAX_RECORDED_SENSORS {
+            return None;
+        }
+        let mut ranges_m = [f64::NAN; MAX_RECORDED_SENSORS];
+        for (r, echo) in ranges_m.iter_mut().zip(e) {
+            *r = echo.range_m().unwrap_or(f64::NAN);
+        }
+        Some(Self {
+            count: e.len(),
+            ranges_m,
+        })
+    }
+
+    /// The readings held.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.ranges_m[..self.count]
+    }
+
+    /// The readings as echoes (NaN: no echo).
+    pub fn echoes(&self) -> impl Iterator<Item = Echo> + '_ {
+        self.as_slice().iter().map(|&r| {
+            if r.is_finite() {
+                Echo::Range(r)
+            } else {
+                Echo::NoEcho
+            }
+        })
+    }
+}
+
+/// What is asked.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)]
+pub enum Change {
+    /// Switch mode.
+    Mode(Mode),
+    /// Replace the parameters (validated by the cycle).
+    Params(EpcParams),
+    /// A speed limit, m/s.
+    SpeedLimit(f64),
+    /// Start again from `pose` on `path` (or the same path): the base is
+    /// told its pose and the controller starts afresh. Applied only with
+    /// the chair at rest.
+    Restart {
+        /// The new guide path, if any.
+        path: Option<Arc<cwa_path::GuidePath>>,
+        /// The pose, world frame.
+        pose: Pose2,
+    },
+}
