@@ -1,7 +1,8 @@
 //! The one control cycle of the Collaborative Wheelchair Assistant, the
 //! one tick round it that every loop runs ([`Tick`]: the safety rules,
-//! then the cycle), on the tick's ports ([`ports`]: [`Base`],
-//! [`Sensors`]).
+//! then the cycle), and the one loop body round the tick ([`drive`]:
+//! gather from the ports, tick, take the faults, apply), on the tick's
+//! ports ([`ports`]: [`Base`], [`Sensors`]).
 //!
 //! [`Cycle::step`] takes the chair's pose, the stick and the sonar ring's
 //! readings, and returns the command (body velocity and wheel speeds), the
@@ -18,6 +19,7 @@
 #![warn(missing_docs)]
 
 mod cycle;
+pub mod drive;
 mod error;
 mod link_gap;
 pub mod live;

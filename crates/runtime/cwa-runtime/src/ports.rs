@@ -1,5 +1,5 @@
-//! The tick's ports: what every loop plugs in round the tick, whatever
-//! its clock: the drive base
+//! The tick's ports: what every loop plugs into the one body round the
+//! tick ([`crate::drive`]), whatever its clock: the drive base
 //! ([`Base`]: wheel speeds out, odometry in) and the sonar ring
 //! ([`Sensors`]), the readings as a cycle records them ([`SonarRanges`]),
 //! and the changes asked from outside between two ticks ([`Change`]).
@@ -114,11 +114,17 @@ impl Default for SonarRanges {
 }
 
 impl SonarRanges {
-    /// The readings of `echoes`; `None` if there are more than
-    /// [`MAX_RECORDED_SENSORS`].
+    /// The readings of `echoes`; `None` if a record cannot hold them:
+    /// more than [`MAX_RECORDED_SENSORS`], or a range that is not a
+    /// finite number (a NaN or infinite [`Echo::Range`]: a faulty sensor,
+    /// which a record would show as no echo). A loop that gets `None`
+    /// stops the chair: a fault ([`crate::drive`]).
     pub fn of(echoes: Option<&[Echo]>) -> Option<Self> {
         let e = echoes.unwrap_or(&[]);
-        if e.len() > MAX_RECORDED_SENSORS {
+        if e.len() > MAX_RECORDED_SENSORS
+            || e.iter()
+                .any(|x| x.range_m().is_some_and(|r| !r.is_finite()))
+        {
             return None;
         }
         let mut ranges_m = [f64::NAN; MAX_RECORDED_SENSORS];

@@ -18,7 +18,9 @@
 //! - a cycle that ended in an emergency stop, odometry that could not be
 //!   read, a base that refused its command: a fault, latched until neutral
 //!   (and a ring that reports more readings than a recording holds, where
-//!   the loop records: [`Tick::fault`]).
+//!   the loop records, or a range that is not a finite number: the cycle
+//!   runs without them, and the loop takes the fault, [`Tick::fault`];
+//!   the loop's body round the tick is [`crate::drive`]).
 //!
 //! Changes asked from outside ([`Change`]) are applied between two ticks
 //! ([`Tick::apply`]), with the answer for the one who asked.
@@ -63,8 +65,9 @@ pub struct Ticked {
     pub safety: Safety,
     /// The cycle's report.
     pub report: CycleReport,
-    /// The sonar readings the cycle used, as recorded (`None`: more than a
-    /// recording holds).
+    /// The sonar readings the cycle used, as recorded (`None`: readings a
+    /// record cannot hold, [`SonarRanges::of`]; the cycle ran without
+    /// sonar, and the loop takes the fault, [`Tick::fault`]).
     pub sonar: Option<SonarRanges>,
 }
 
@@ -112,22 +115,14 @@ impl Tick {
     }
 
     /// The frame an offline driver's stick makes at tick `k` (always
-    /// fresh).
+    /// fresh), with the offline clock's reading ([`Tick::offline_now_ns`]).
     pub fn offline_frame(&self, stick: StickInput) -> (u64, StickFrame) {
         let now = self.offline_now_ns();
-        (
-            now,
-            StickFrame {
-                stick,
-                received_ns: now,
-                session: OFFLINE_SESSION,
-                neutrals: 0,
-                seq: None,
-            },
-        )
+        (now, offline_frame_at(now, stick))
     }
 
-    fn offline_now_ns(&self) -> u64 {
+    /// The offline clock at the coming tick `k`: `k·dt`, ns (truncated).
+    pub fn offline_now_ns(&self) -> u64 {
         (self.k as f64 * self.dt_s * 1e9) as u64
     }
 
@@ -194,7 +189,10 @@ impl Tick {
         let pose = input
             .pose
             .unwrap_or(Pose2::new(f64::NAN, f64::NAN, f64::NAN));
-        let echoes = input.pose.and(input.echoes);
+        // Readings a record cannot hold are not used: the cycle runs as a
+        // replay of its record would (the loop takes the fault).
+        let sonar = SonarRanges::of(input.pose.and(input.echoes));
+        let echoes = input.pose.and(input.echoes).filter(|_| sonar.is_some());
         let report = self.cycle.step(&CycleInput {
             pose,
             stick: d.stick,
@@ -214,13 +212,26 @@ impl Tick {
             decision: d,
             safety: if emergency { Safety::Fault } else { d.safety },
             report,
-            sonar: SonarRanges::of(echoes),
+            sonar,
         }
     }
 }
 
 /// The session number of an offline run's one driver.
 pub const OFFLINE_SESSION: u64 = 1;
+
+/// The frame of an offline driver's `stick` at the offline clock's
+/// `now_ns` (received that moment: always fresh; session
+/// [`OFFLINE_SESSION`]).
+pub fn offline_frame_at(now_ns: u64, stick: StickInput) -> StickFrame {
+    StickFrame {
+        stick,
+        received_ns: now_ns,
+        session: OFFLINE_SESSION,
+        neutrals: 0,
+        seq: None,
+    }
+}
 
 #[cfg(test)]
 mod tests {

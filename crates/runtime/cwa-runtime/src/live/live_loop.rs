@@ -2,13 +2,13 @@
 //! with absolute deadlines on the monotonic clock.
 //!
 //! Each period: apply at most one change asked from outside (and answer
-//! it), read the driver's latest frame from the input slot (never
-//! waiting), read odometry and sonar, tick (every safety rule is the
-//! tick's), send the command to the base, publish the state and the sonar
-//! into their slots, and hand a record to the recorder's wait-free queue
-//! (never waking it).
-//! Nothing is allocated per cycle. The loop adds only the clock and the
-//! threads to what every other loop runs.
+//! it), run the one body round the tick ([`crate::drive::cycle`]: read
+//! odometry and sonar, the driver's latest frame from the input slot
+//! (never waiting), tick, take the faults, send the command to the base),
+//! publish the state and the sonar into their slots, and hand a record to
+//! the recorder's wait-free queue (never waking it).
+//! Nothing is allocated per cycle. The loop adds only the clock, the
+//! threads and the slots to what every other loop runs.
 
 use super::clock::{monotonic_ns, Ticker};
 use super::queue::RecordSender;
@@ -19,10 +19,11 @@ use super::state::LiveState;
 use super::stats::PeriodStats;
 use super::usage::ThreadUsage;
 use crate::cycle::Cycle;
+use crate::drive::{self, Clock, Driven};
 use crate::error::RuntimeError;
 use crate::ports::{Base, Change, Sensors, SonarRanges};
 use crate::supervisor::{Safety, StickFrame};
-use crate::tick::{Tick, TickInput, Ticked};
+use crate::tick::{Tick, Ticked};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::Receiver;
 use std::sync::Arc;
@@ -188,47 +189,23 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         self.frame
     }
 
-    /// One cycle after the wait: gather, tick, act, publish, record.
+    /// One cycle after the wait: the body (gather, tick, the faults,
+    /// apply), then publish and record.
     fn cycle(&mut self, g: Gathered, quantiles: [f64; 3]) -> Ticked {
         let frame = self.read_frame();
-        // The tick's own nominal time (`k · dt`, as every loop computes it).
-        let t = self.tick.count() as f64 * self.tick.dt_s();
-        let pose = self.base.odometry().ok();
-        let base_stale = self.base.stale();
-        let contact = self.base.contact();
-        let echoes = match pose {
-            Some(p) => self.sensors.read(t, p),
-            None => None,
-        };
-        let out = self.tick.step(&TickInput {
-            now_ns: g.now_ns,
-            frame,
-            pose,
-            base_stale,
-            echoes,
-            stop_asked: g.stop_asked,
-        });
-        if out.sonar.is_none() {
-            // More readings than a recording holds: stop rather than
-            // record a part.
-            self.tick.fault();
-        }
-        let step = out.report.step;
-        let base_failed = self
-            .base
-            .apply(step.command, step.wheels, self.tick.dt_s())
-            .is_err();
-        if base_failed {
-            self.tick.fault();
-        }
-        self.publish(&out, quantiles);
-        self.record(
-            &out,
-            &g,
-            frame,
-            [pose.is_some(), base_stale, base_failed, contact],
+        let d = drive::cycle(
+            &mut self.tick,
+            &mut self.base,
+            &mut self.sensors,
+            &mut |_: Option<cwa_control::Pose2>| frame,
+            Clock {
+                now_ns: g.now_ns,
+                stop_asked: g.stop_asked,
+            },
         );
-        out
+        self.publish(&d.ticked, quantiles);
+        self.record(&d, &g);
+        d.ticked
     }
 
     fn publish(&mut self, out: &Ticked, quantiles: [f64; 3]) {
@@ -270,23 +247,23 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
         self.shared.state.try_write(Some(state));
     }
 
-    /// `flags`: the pose read, the base stale, the base failed, contact.
-    fn record(&mut self, out: &Ticked, g: &Gathered, frame: Option<StickFrame>, flags: [bool; 4]) {
-        let [pose_read, base_stale, base_failed, contact] = flags;
+    fn record(&mut self, d: &Driven, g: &Gathered) {
         let Some(tx) = &mut self.records else {
             return;
         };
+        let out = &d.ticked;
         let rec = Record {
             cycle: out.cycle,
             t_s: out.t_s,
             now_ns: g.now_ns,
-            frame,
+            frame: d.frame,
             pose: out.pose,
-            pose_read,
-            base_stale,
+            pose_read: d.pose_read,
+            base_stale: d.base_stale,
             stop_asked: g.stop_asked,
-            base_failed,
-            contact,
+            sonar_failed: d.sonar_failed,
+            base_failed: d.base_failed,
+            contact: d.contact,
             applied: out.decision.stick,
             soft_stop: out.decision.soft_stop,
             safety: out.safety,

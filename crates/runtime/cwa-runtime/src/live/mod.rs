@@ -1,5 +1,5 @@
-//! The live system's loop: the one [`crate::Tick`] in real time, on its
-//! ports ([`crate::Base`],
+//! The live system's loop: the one body round the [`crate::Tick`]
+//! ([`crate::drive`]) in real time, on its ports ([`crate::Base`],
 //! [`crate::Sensors`]), exchanging data with the network side through
 //! lock-free slots of typed values and a wait-free record queue. Only
 //! what needs the clock is here: the deadlines, SCHED_FIFO, locked

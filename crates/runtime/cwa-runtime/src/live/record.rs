@@ -25,6 +25,10 @@ pub struct Record {
     pub base_stale: bool,
     /// The session was ending (the chair brought to rest).
     pub stop_asked: bool,
+    /// The sonar's readings could not be recorded (more than a record
+    /// holds, or a range that is not a finite number): the cycle ran
+    /// without them (a fault from the next cycle).
+    pub sonar_failed: bool,
     /// The base refused this cycle's command (a fault from the next cycle).
     pub base_failed: bool,
     /// The chair stood against an obstacle when the cycle began (its last

@@ -139,6 +139,12 @@ pub struct TickMsg {
     pub base_stale: bool,
     /// The session was ending.
     pub stop_asked: bool,
+    /// The sonar's readings could not be recorded (more than a record
+    /// holds, or a range that is not a finite number): the cycle ran
+    /// without them, a fault from the next cycle (absent in recordings
+    /// made before it was recorded: `false`).
+    #[serde(default)]
+    pub sonar_failed: bool,
     /// The base refused the cycle's command.
     pub base_failed: bool,
     /// The stick applied.
@@ -326,6 +332,7 @@ pub fn messages(r: &Record) -> Result<Vec<(usize, Vec<u8>)>, serde_json::Error> 
                 pose_read: r.pose_read,
                 base_stale: r.base_stale,
                 stop_asked: r.stop_asked,
+                sonar_failed: r.sonar_failed,
                 base_failed: r.base_failed,
                 applied: r.applied.into(),
                 soft_stop: r.soft_stop,
