@@ -70,6 +70,14 @@ pub trait Base {
     fn contact(&self) -> bool {
         false
     }
+
+    /// Whether the footprint at the pose the base would report now
+    /// touches or overlaps an obstacle, if the base has asked its world
+    /// (a simulated base asks once a step). `None`: not known, the caller
+    /// asks the world itself. Default: not known.
+    fn touching(&self) -> Option<bool> {
+        None
+    }
 }
 
 /// The sonar ring: the latest reading of each sensor.
@@ -78,6 +86,13 @@ pub trait Sensors {
     /// odometry, for a simulated ring that ray-casts its world. `None`: no
     /// sonar.
     fn read(&mut self, t_s: f64, pose: Pose2) -> Option<&[Echo]>;
+
+    /// Whether the last read brought new readings (a ring that updates at
+    /// its own rate holds its readings between updates). Default: every
+    /// read does.
+    fn updated(&self) -> bool {
+        true
+    }
 }
 
 /// No sonar at all.

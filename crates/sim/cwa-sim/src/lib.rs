@@ -37,8 +37,8 @@ pub use driver::{Driver, Observation};
 pub use error::SimError;
 pub use output::{simulate_into, Outputs};
 pub use run::{
-    run, run_driven, run_streaming, GroundTruth, NullSink, RunResult, StreamOutcome, TraceSink,
-    MAX_IN_MEMORY_STEPS,
+    run, run_driven, run_driven_on, run_streaming, GroundTruth, NullSink, RunResult, StreamOutcome,
+    TraceSink, MAX_IN_MEMORY_STEPS,
 };
 pub use scenario::{load_path_file, save_path_file, Expectations, Scenario};
 pub use summary::{Summary, SummaryBuilder};

@@ -88,15 +88,6 @@ impl SimBase {
         integrate(self.pose, command, clear * dt_s)
     }
 
-    /// Whether the footprint at the current pose touches or overlaps an
-    /// obstacle, as the last step asked the world ([`World::in_contact`]),
-    /// or, after a step stopped at contact ([`Base::contact`]), `false`
-    /// (the pose the bisection found clear). `None` before the first step,
-    /// after [`Base::reset_pose`], or with no obstacles: ask the world.
-    pub fn touching(&self) -> Option<bool> {
-        self.pose_collides
-    }
-
     fn collides(&self, pose: Pose2) -> bool {
         self.obstacles
             .as_ref()
@@ -171,6 +162,15 @@ impl Base for SimBase {
     fn contact(&self) -> bool {
         self.contact
     }
+
+    /// Whether the footprint at the current pose touches or overlaps an
+    /// obstacle, as the last step asked the world ([`World::in_contact`]),
+    /// or, after a step stopped at contact ([`Base::contact`]), `false`
+    /// (the pose the bisection found clear). `None` before the first step,
+    /// after [`Base::reset_pose`], or with no obstacles: ask the world.
+    fn touching(&self) -> Option<bool> {
+        self.pose_collides
+    }
 }
 
 /// A simulated ring of sensors in a simulated world.
@@ -207,12 +207,6 @@ impl SimSensors {
     pub fn readings(&self) -> Option<&[Echo]> {
         (!self.world.is_empty()).then(|| self.ring.readings())
     }
-
-    /// Whether the last read brought new readings (the ring updates at its
-    /// own rate and holds its readings between updates).
-    pub fn updated(&self) -> bool {
-        self.updated
-    }
 }
 
 impl Sensors for SimSensors {
@@ -225,6 +219,12 @@ impl Sensors for SimSensors {
             self.ring
                 .update(t_s, &self.world, pose.position_in_world(), pose.heading_rad);
         Some(self.ring.readings())
+    }
+
+    /// Whether the last read brought new readings (the ring updates at its
+    /// own rate and holds its readings between updates).
+    fn updated(&self) -> bool {
+        self.updated
     }
 }
 

@@ -9,8 +9,9 @@ use crate::summary::{Summary, SummaryBuilder};
 use crate::trace::{SensorLog, Trace, TraceRow};
 use crate::trail::Trail;
 use cwa_control::Status;
-use cwa_runtime::{Base, Sensors};
-use cwa_runtime::{Tick, TickInput};
+use cwa_runtime::drive::{self, Clock};
+use cwa_runtime::tick::offline_frame_at;
+use cwa_runtime::{Base, Sensors, Tick};
 use cwa_world::Echo;
 
 /// Where a run's rows go as they are made: memory ([`run`]), a file
@@ -121,12 +122,10 @@ impl<'a> GroundTruth<'a> {
     /// [`GroundTruth::row`] without the clearance (`min_clearance_m` NaN,
     /// not measured), its `collided` given: the caller's `contact ||`
     /// [`GroundTruth::touching`] at `pose` (or the plant's answer to the
-    /// same question, [`SimBase::touching`]) is the clearance's truth value
+    /// same question, [`Base::touching`]) is the clearance's truth value
     /// (`min_m ≤` the contact tolerance for some obstacle: the same parry2d
     /// distance, asked of every obstacle whose box lies within the
     /// tolerance), at the cost of a box test for most poses.
-    ///
-    /// [`SimBase::touching`]: crate::plant::SimBase::touching
     pub fn row_without_clearance(
         &self,
         t_s: f64,
@@ -214,23 +213,23 @@ impl<'a> GroundTruth<'a> {
     }
 }
 
-/// The row of the cycle at `t_s` (pose `pose`, outcome `out`) of a run on
-/// `base`: measured in full if `clearance`, else without the clearance, its
-/// `collided` from the plant's last contact test of `pose` (asked once per
-/// step, [`SimBase::touching`]) or, when it has not asked, the world's.
+/// The row of the cycle `out` (at its time, from the pose it used): measured
+/// in full if `clearance`, else without the clearance, its `collided` from
+/// the plant's contact as the cycle began (`contact`) and its last contact
+/// test of the pose (`touching`: asked once per step, [`Base::touching`])
+/// or, when it has not asked, the world's.
 fn measured_row(
     truth: &GroundTruth<'_>,
-    base: &SimBase,
-    t_s: f64,
-    pose: cwa_control::Pose2,
     out: &cwa_runtime::Ticked,
+    contact: bool,
+    touching: Option<bool>,
     clearance: bool,
 ) -> TraceRow {
-    let (stick, contact) = (out.decision.stick, base.contact());
+    let (t_s, pose, stick) = (out.t_s, out.pose, out.decision.stick);
     if clearance {
         return truth.row(t_s, pose, stick, &out.report, contact);
     }
-    let touching = base.touching().unwrap_or_else(|| truth.touching(pose));
+    let touching = touching.unwrap_or_else(|| truth.touching(pose));
     truth.row_without_clearance(t_s, pose, stick, &out.report, contact || touching)
 }
 
@@ -304,58 +303,84 @@ pub fn run_streaming(
 }
 
 /// Runs `scenario` with `driver` on the stick instead of its `[input]`
-/// script (the loop of [`run_streaming`]): before each cycle the driver
-/// observes the chair's pose and the previous cycle's report
-/// ([`Observation`]) and returns the stick; the one tick
-/// ([`cwa_runtime::Tick`], every safety rule, then the cycle) runs on the
-/// simulated plant ([`crate::plant`]). The run ends at the scenario's
-/// duration, at the end of the path (`[sim] stop_at_end`), or when
-/// [`TraceSink::done`] says so. Deterministic when the driver is.
+/// script (the loop of [`run_streaming`]), on the scenario's simulated
+/// chair and ring ([`crate::plant`]): [`run_driven_on`] with them.
+/// Deterministic when the driver is.
 pub fn run_driven(
     scenario: &Scenario,
     driver: &mut dyn Driver,
     sink: &mut dyn TraceSink,
 ) -> Result<StreamOutcome, SimError> {
-    let dt = scenario.sim().dt_s;
-    let mut tick = Tick::offline(crate::live::cycle_for(scenario)?, dt);
     let mut base = SimBase::of(scenario);
     let mut sensors = SimSensors::of(scenario)?;
+    run_driven_on(scenario, driver, sink, &mut base, &mut sensors)
+}
+
+/// Runs `scenario` with `driver` on the stick, on `base` and `sensors`
+/// (the scenario's simulated chair and ring in [`run_driven`]; any ports,
+/// for a test that gives them faults): at each step `t = k·dt` the one
+/// body round the tick runs ([`cwa_runtime::drive::cycle`]: odometry, its
+/// staleness and the sonar gathered, the tick with every safety rule, the
+/// faults, the command applied to `base`), on the clock `k·dt`. Before
+/// each cycle the driver observes the chair's pose (the last one read,
+/// should odometry fail: the failure is a fault the tick takes) and the
+/// previous cycle's report ([`Observation`]). Each step's row is measured
+/// from the pose the cycle used, as the cycle began. The run ends at the
+/// scenario's duration, at the end of the path (`[sim] stop_at_end`), or
+/// when [`TraceSink::done`] says so. Deterministic when the driver and the
+/// ports are.
+pub fn run_driven_on(
+    scenario: &Scenario,
+    driver: &mut dyn Driver,
+    sink: &mut dyn TraceSink,
+    base: &mut dyn Base,
+    sensors: &mut dyn Sensors,
+) -> Result<StreamOutcome, SimError> {
+    let dt = scenario.sim().dt_s;
+    let mut tick = Tick::offline(crate::live::cycle_for(scenario)?, dt);
     let log_sensors = scenario.sim().sensors_csv;
     let mut last: Option<cwa_runtime::CycleReport> = None;
+    let mut seen = scenario.start();
     let truth = GroundTruth::of(scenario);
     let mut summary = summary_for(scenario, dt);
     let mut trail = Trail::new(4000);
-    let fault = |e: cwa_runtime::BaseError| SimError::Scenario {
-        file: scenario.name().to_string(),
-        key: "start".into(),
-        message: e.to_string(),
-    };
+    let mut logged: Vec<Echo> = Vec::new();
     for k in 0..scenario.steps() {
         let t = k as f64 * dt;
-        let pose = base.odometry().map_err(fault)?;
-        let stick = driver.stick(&Observation {
-            t_s: t,
-            pose,
-            last: last.as_ref(),
-        });
-        let _ = sensors.read(t, pose);
-        let echoes = sensors.readings();
-        if let (true, true, Some(e)) = (log_sensors, sensors.updated(), echoes) {
-            sink.sensors(t, e)?;
+        // As the cycle begins: the plant's answers for the pose the cycle
+        // will use.
+        let touching = base.touching();
+        let now_ns = tick.offline_now_ns();
+        let d = drive::cycle(
+            &mut tick,
+            base,
+            sensors,
+            &mut |pose: Option<cwa_control::Pose2>| {
+                seen = pose.unwrap_or(seen);
+                let stick = driver.stick(&Observation {
+                    t_s: t,
+                    pose: seen,
+                    last: last.as_ref(),
+                });
+                Some(offline_frame_at(now_ns, stick))
+            },
+            Clock {
+                now_ns,
+                stop_asked: false,
+            },
+        );
+        let out = &d.ticked;
+        if let (true, true, Some(s)) = (log_sensors, sensors.updated(), &out.sonar) {
+            if s.count > 0 {
+                logged.clear();
+                logged.extend(s.echoes());
+                sink.sensors(t, &logged)?;
+            }
         }
-        let (now_ns, frame) = tick.offline_frame(stick);
-        let out = tick.step(&TickInput {
-            now_ns,
-            frame: Some(frame),
-            pose: Some(pose),
-            base_stale: false,
-            echoes,
-            stop_asked: false,
-        });
         let step = out.report.step;
-        let row = measured_row(&truth, &base, t, pose, &out, sink.wants_clearance());
+        let row = measured_row(&truth, out, d.contact, touching, sink.wants_clearance());
         summary.push(&row);
-        trail.push(pose.x_m, pose.y_m);
+        trail.push(out.pose.x_m, out.pose.y_m);
         sink.row(&row)?;
         last = Some(out.report);
         if sink.done() {
@@ -366,9 +391,6 @@ pub fn run_driven(
             && step.command.v_mps == 0.0
         {
             break;
-        }
-        if base.apply(step.command, step.wheels, dt).is_err() {
-            tick.fault();
         }
     }
     Ok(StreamOutcome {
