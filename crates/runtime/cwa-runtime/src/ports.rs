@@ -35,6 +35,10 @@ pub enum BaseError {
         /// The transport's reason.
         reason: String,
     },
+    /// A replayed base doing what the recording says its base did (its
+    /// odometry failed, it refused the command).
+    #[error("the recording holds the base's {0}")]
+    Recorded(&'static str),
 }
 
 /// The drive base: wheel speeds out, odometry in.

@@ -1,6 +1,8 @@
-//! The replay: the one tick on the recorded inputs, on the simulated plant
-//! (or, for a robot's session, on its recorded poses and sonar), every
-//! command compared with the recorded one to the bit.
+//! The replay: the one loop body round the tick on the recorded inputs
+//! (the clock, the driver's frames, the base's state), on a recorded base
+//! and recorded sensors (the simulated chair and ring driven again, or,
+//! for a robot's session, its recorded poses and sonar), every command
+//! compared with the recorded one to the bit.
 
 use super::bad_file;
 use super::channels::ChangeData;
@@ -9,8 +11,9 @@ use crate::error::SimError;
 use crate::plant::{SimBase, SimSensors};
 use crate::run::{StreamOutcome, TraceSink};
 use cwa_control::Pose2;
-use cwa_runtime::{Base, BaseError, Change, Sensors};
-use cwa_runtime::{Tick, TickInput, Ticked};
+use cwa_runtime::drive::{self, Clock, Driven};
+use cwa_runtime::{Base, BaseError, Change, Sensors, Tick};
+use cwa_world::Echo;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -72,24 +75,85 @@ pub fn replay_into(
     Ok((outcome, written.map(|(_, out)| out)))
 }
 
-/// A robot's base in a replay: its poses are the recorded ones, and a
-/// restart is taken as it was.
-struct RecordedBase;
+/// A recorded base: the simulated chair driven again (a simulated
+/// session), or the recorded poses (a robot's, `external`), each cycle
+/// with the base's recorded state: whether its odometry could be read,
+/// whether its inputs were stale, whether it refused the command.
+struct ReplayBase {
+    /// The simulated chair (`None`: a robot's session).
+    sim: Option<SimBase>,
+    /// The cycle's recorded pose (a robot's session).
+    pose: Pose2,
+    /// The cycle's recorded base state.
+    pose_read: bool,
+    base_stale: bool,
+    base_failed: bool,
+}
 
-impl Base for RecordedBase {
+impl Base for ReplayBase {
+    /// The simulated chair drives on (and may refuse, as the loop's would
+    /// have); a refusal in the recording is one here too.
     fn apply(
         &mut self,
-        _: cwa_control::Command,
-        _: cwa_control::WheelSpeeds,
-        _: f64,
+        command: cwa_control::Command,
+        wheels: cwa_control::WheelSpeeds,
+        dt_s: f64,
     ) -> Result<(), BaseError> {
+        if let Some(b) = &mut self.sim {
+            b.apply(command, wheels, dt_s)?;
+        }
+        if self.base_failed {
+            return Err(BaseError::Recorded("refusal of the command"));
+        }
         Ok(())
     }
     fn odometry(&mut self) -> Result<Pose2, BaseError> {
-        Err(BaseError::NoOdometry)
+        if !self.pose_read {
+            return Err(BaseError::Recorded("odometry failure"));
+        }
+        match &mut self.sim {
+            Some(b) => b.odometry(),
+            None => Ok(self.pose),
+        }
     }
-    fn reset_pose(&mut self, _: Pose2) -> Result<(), BaseError> {
-        Ok(())
+    /// A restart moves the simulated chair; a robot's was taken as it was.
+    fn reset_pose(&mut self, pose: Pose2) -> Result<(), BaseError> {
+        match &mut self.sim {
+            Some(b) => b.reset_pose(pose),
+            None => Ok(()),
+        }
+    }
+    fn stale(&mut self) -> bool {
+        self.base_stale
+    }
+    fn contact(&self) -> bool {
+        self.sim.as_ref().is_some_and(|b| b.contact())
+    }
+}
+
+/// Readings a record cannot hold, standing in for the ones a robot's
+/// session could not record (`sonar_failed`): the tick refuses them as
+/// the loop did.
+const UNRECORDABLE: [Echo; 1] = [Echo::Range(f64::NAN)];
+
+/// Recorded sensors: the simulated ring read again (a simulated session),
+/// or each cycle's recorded ranges (a robot's).
+struct ReplaySensors {
+    /// The simulated ring (`None`: a robot's session).
+    sim: Option<SimSensors>,
+    /// The cycle's recorded ranges (a robot's session).
+    ranges: Vec<Echo>,
+    /// The cycle's readings could not be recorded.
+    failed: bool,
+}
+
+impl Sensors for ReplaySensors {
+    fn read(&mut self, t_s: f64, pose: Pose2) -> Option<&[Echo]> {
+        match &mut self.sim {
+            Some(s) => s.read(t_s, pose),
+            None if self.failed => Some(&UNRECORDABLE),
+            None => (!self.ranges.is_empty()).then_some(self.ranges.as_slice()),
+        }
     }
 }
 
@@ -114,75 +178,52 @@ fn change_of(c: &ChangeData, k: u64, file: &Path) -> Result<Change, SimError> {
     })
 }
 
-/// The plant a replay runs on.
-enum Plant {
-    Simulated(Box<(SimBase, SimSensors)>),
-    Recorded(RecordedBase),
-}
-
-impl Plant {
-    fn base(&mut self) -> &mut dyn Base {
-        match self {
-            Plant::Simulated(p) => &mut p.0,
-            Plant::Recorded(b) => b,
-        }
-    }
-}
-
-/// One recorded cycle through the tick: its change first, then the tick on
-/// the recorded inputs.
+/// One recorded cycle through the one body round the tick
+/// ([`cwa_runtime::drive::cycle`]): its change first, then the body on the
+/// recorded clock, frame and base state, on the recorded base and
+/// sensors.
 fn tick_cycle(
     tick: &mut Tick,
-    plant: &mut Plant,
+    base: &mut ReplayBase,
+    sensors: &mut ReplaySensors,
     k: u64,
     c: &Cyc,
-    t: f64,
     file: &Path,
-) -> Result<(Ticked, bool), SimError> {
+) -> Result<Driven, SimError> {
     let bad = bad_file(file);
     let Some(rec) = &c.tick else {
         return Err(bad(format!("cycle {k} has no /tick: truncated or damaged")));
     };
     if let Some(ch) = &c.change {
         let change = change_of(ch, k, file)?;
-        tick.apply(&change, plant.base()).map_err(|e| {
+        tick.apply(&change, base).map_err(|e| {
             bad(format!(
                 "cycle {k}: the recorded change was refused on replay: {e}"
             ))
         })?;
     }
-    let (pose, echoes, contact) = match plant {
-        Plant::Recorded(_) => {
-            let pose = c
-                .pose
-                .ok_or_else(|| bad(format!("cycle {k} has no pose: truncated or damaged")))?;
-            (
-                pose,
-                (!c.sonar.is_empty()).then_some(c.sonar.as_slice()),
-                false,
-            )
-        }
-        Plant::Simulated(p) => {
-            let (base, sensors) = &mut **p;
-            let pose = base.odometry().map_err(|e| bad(e.to_string()))?;
-            (pose, sensors.read(t, pose), base.contact())
-        }
-    };
-    let out = tick.step(&TickInput {
-        now_ns: rec.now_ns,
-        frame: rec.frame.map(Into::into),
-        pose: rec.pose_read.then_some(pose),
-        base_stale: rec.base_stale,
-        echoes,
-        stop_asked: rec.stop_asked,
-    });
-    if out.sonar.is_none() {
-        tick.fault();
+    if base.sim.is_none() {
+        base.pose = c
+            .pose
+            .ok_or_else(|| bad(format!("cycle {k} has no pose: truncated or damaged")))?;
+        sensors.ranges.clear();
+        sensors.ranges.extend_from_slice(&c.sonar);
+        sensors.failed = rec.sonar_failed;
     }
-    if rec.base_failed {
-        tick.fault();
-    }
-    Ok((out, contact))
+    base.pose_read = rec.pose_read;
+    base.base_stale = rec.base_stale;
+    base.base_failed = rec.base_failed;
+    let frame = rec.frame.map(Into::into);
+    Ok(drive::cycle(
+        tick,
+        base,
+        sensors,
+        &mut |_: Option<Pose2>| frame,
+        Clock {
+            now_ns: rec.now_ns,
+            stop_asked: rec.stop_asked,
+        },
+    ))
 }
 
 /// Runs the loaded cycles, each row into `sink`, until the end or the
@@ -197,10 +238,22 @@ fn run_replay(
     let dt = 1.0 / loaded.rate_hz;
     let mut tick = Tick::new(crate::live::cycle_for(scenario)?, loaded.stale_ms, dt)
         .with_resume_window_s(loaded.resume_window_s);
-    let mut plant = if loaded.external_base {
-        Plant::Recorded(RecordedBase)
-    } else {
-        Plant::Simulated(Box::new((SimBase::of(scenario), SimSensors::of(scenario)?)))
+    let simulated = !loaded.external_base;
+    let mut base = ReplayBase {
+        sim: simulated.then(|| SimBase::of(scenario)),
+        pose: scenario.start(),
+        pose_read: true,
+        base_stale: false,
+        base_failed: false,
+    };
+    let mut sensors = ReplaySensors {
+        sim: if simulated {
+            Some(SimSensors::of(scenario)?)
+        } else {
+            None
+        },
+        ranges: Vec::new(),
+        failed: false,
     };
     let truth = crate::run::GroundTruth::of(scenario);
     let mut summary = crate::run::summary_for(scenario, dt);
@@ -218,9 +271,15 @@ fn run_replay(
                 "cycle {k} has no command: truncated or damaged"
             )));
         };
-        let t = *k as f64 * dt;
-        let (out, contact) = tick_cycle(&mut tick, &mut plant, *k, c, t, file)?;
-        let row = truth.row(t, out.pose, out.decision.stick, &out.report, contact);
+        let d = tick_cycle(&mut tick, &mut base, &mut sensors, *k, c, file)?;
+        let out = &d.ticked;
+        let row = truth.row(
+            out.t_s,
+            out.pose,
+            out.decision.stick,
+            &out.report,
+            d.contact,
+        );
         summary.push(&row);
         trail.push(out.pose.x_m, out.pose.y_m);
         sink.row(&row)?;
@@ -240,12 +299,6 @@ fn run_replay(
                 },
                 stream,
             ));
-        }
-        if let Plant::Simulated(p) = &mut plant {
-            let base = &mut p.0;
-            // A refusal is in the recording (`base_failed`), and the tick
-            // took it as the loop did.
-            let _ = base.apply(step.command, step.wheels, dt);
         }
         n += 1;
     }
