@@ -17,8 +17,8 @@ pub enum Ros2Error {
     #[error("ROS 2: {0}")]
     Dds(String),
     /// The simulated base refused a step (a non-finite pose).
-    #[error("the simulated base: {0}")]
-    Base(String),
+    #[error("the simulated base refused a step")]
+    Base(#[source] cwa_runtime::BaseError),
     /// A scenario or file problem.
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),

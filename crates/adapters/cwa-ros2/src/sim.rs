@@ -9,8 +9,15 @@
 //! sideways on `axis_sideways`, as fractions of full stick, the deadman
 //! held; when the script ends, as its `at_end` says (`neutral`, `hold`,
 //! or `silent`/`disconnect`: no more `Joy`, which the node finds stale).
-//! A `cmd_vel` older than 0.5 s, or with a non-finite value, is not
-//! followed: the simulated base stops, as a real one would.
+//! A `cmd_vel` older than 0.5 s on the loop's clock, or with a non-finite
+//! value, is not followed: the simulated base stops, as a real one would.
+//!
+//! The loop is [`SimLoop`], one step at a time on the clock `k·dt`, on a
+//! [`Base`] as every loop is ([`sim_base`]) and on its ports
+//! ([`SimPorts`]): ROS 2 in [`run_sim`] (paced on absolute deadlines),
+//! memory in a test (no network). It runs no tick: it is the robot that
+//! the one loop body round the tick (`cwa_runtime::drive`, in `cwa
+//! ros2`'s live loop) drives.
 //!
 //! With `contact_stop`, the base is the simulator's own
 //! ([`cwa_sim::plant::SimBase`]): the command as the two wheels' rim
@@ -257,17 +264,17 @@ impl SimIo {
         })
     }
 
-    /// Takes the `cmd_vel` messages that have come into `latest`.
-    fn take_commands(&self, bad: &AtomicU64, latest: &mut LatestCommand, out: &mut SimOutcome) {
+    /// Hands each `cmd_vel` message that has come to `f`, oldest first.
+    fn take_commands(&self, bad: &AtomicU64, f: &mut dyn FnMut(&Twist)) {
         match &self.cmd {
             CmdSub::Plain(sub) => {
                 while let Some(m) = take(sub, bad) {
-                    latest.take(&m, out);
+                    f(&m);
                 }
             }
             CmdSub::Stamped(sub) => {
                 while let Some(m) = take(sub, bad) {
-                    latest.take(&m.twist, out);
+                    f(&m.twist);
                 }
             }
         }
@@ -314,19 +321,19 @@ fn ring_publishers(
 struct LatestCommand {
     /// The command.
     command: Command,
-    /// When it came (`None`: none yet).
-    at: Option<Instant>,
+    /// When it came on the loop's clock, s (`None`: none yet).
+    at_s: Option<f64>,
 }
 
 impl LatestCommand {
-    /// Takes one `cmd_vel`: a good one is followed from now on, a
-    /// non-finite one refused (and reported, the first five); both counted
-    /// in `out`.
-    fn take(&mut self, tw: &Twist, out: &mut SimOutcome) {
+    /// Takes one `cmd_vel` come by `now_s` on the loop's clock: a good one
+    /// is followed from now on, a non-finite one refused (and reported,
+    /// the first five); both counted in `out`.
+    fn take(&mut self, tw: &Twist, now_s: f64, out: &mut SimOutcome) {
         match command_from_twist(tw) {
             Ok(cm) => {
                 self.command = cm;
-                self.at = Some(Instant::now());
+                self.at_s = Some(now_s);
                 out.commands += 1;
             }
             Err(e) => {
@@ -338,12 +345,10 @@ impl LatestCommand {
         }
     }
 
-    /// The command to apply: the latest, if it is at most
-    /// [`CMD_TIMEOUT_S`] old; else rest.
-    fn applied(&self) -> Command {
-        let fresh = self
-            .at
-            .is_some_and(|at| at.elapsed().as_secs_f64() <= CMD_TIMEOUT_S);
+    /// The command to apply at `now_s` on the loop's clock: the latest, if
+    /// it is at most [`CMD_TIMEOUT_S`] old; else rest.
+    fn applied(&self, now_s: f64) -> Command {
+        let fresh = self.at_s.is_some_and(|at| now_s - at <= CMD_TIMEOUT_S);
         if fresh {
             self.command
         } else {
@@ -477,107 +482,270 @@ fn publish_odometry(
     }
 }
 
-/// Drives the simulator's base one step with `applied` (as the wheels'
-/// speeds of `geometry`) and returns its pose.
-fn step_base(
-    base: &mut cwa_sim::plant::SimBase,
-    geometry: cwa_control::ChairGeometry,
-    applied: Command,
-) -> Result<Pose2, Ros2Error> {
-    let wheels = geometry.wheel_speeds(applied.v_mps, applied.omega_radps);
-    base.apply(applied, wheels, SIM_DT_S)
-        .map_err(|e| Ros2Error::Base(e.to_string()))?;
-    base.odometry().map_err(|e| Ros2Error::Base(e.to_string()))
+/// Where `cwa ros2-sim`'s loop ([`SimLoop`]) takes its commands from and
+/// where its messages go: ROS 2 in [`run_sim`], memory in a test (no
+/// network).
+pub trait SimPorts {
+    /// Hands each `cmd_vel` come since the last call to `take`, oldest
+    /// first.
+    fn commands(&mut self, take: &mut dyn FnMut(&Twist));
+    /// Publishes the odometry at `odom_pose` (in `odom`) moving as
+    /// `applied`, at `t_s`, the true pose being `pose` (in `map`: what a
+    /// localiser's `map → odom` corrects the odometry to).
+    fn odometry(&mut self, t_s: f64, pose: Pose2, odom_pose: Pose2, applied: Command);
+    /// Publishes the ring's new readings, taken at `pose`.
+    fn ring(&mut self, ring: &UltrasonicRing, pose: Pose2);
+    /// Publishes what falls due at step `k`, time `t_s`, beside the plant
+    /// (the scripted `Joy`, the paths to send). Default: nothing.
+    fn due(&mut self, _k: u64, _t_s: f64) {}
 }
 
-/// Runs the simulator (see the module docs).
+/// The simulator's base without `contact_stop`: the unicycle integrated
+/// exactly as commanded (`v`, `ω`, no wheel limit), through obstacles.
+#[derive(Debug, Clone, Copy)]
+pub struct UnicycleBase {
+    pose: Pose2,
+}
+
+impl UnicycleBase {
+    /// The unicycle at `pose`.
+    pub fn at(pose: Pose2) -> Self {
+        Self { pose }
+    }
+}
+
+impl Base for UnicycleBase {
+    fn apply(
+        &mut self,
+        command: Command,
+        _wheels: cwa_control::WheelSpeeds,
+        dt_s: f64,
+    ) -> Result<(), cwa_runtime::BaseError> {
+        self.pose = cwa_sim::unicycle::integrate(self.pose, command, dt_s);
+        Ok(())
+    }
+
+    fn odometry(&mut self) -> Result<Pose2, cwa_runtime::BaseError> {
+        Ok(self.pose)
+    }
+}
+
+/// The base `cwa ros2-sim` drives for `s`: the simulator's own
+/// ([`cwa_sim::plant::SimBase`], the wheels' limits, the chair stopped at
+/// contact) with `contact_stop`, else the unicycle ([`UnicycleBase`]).
+pub fn sim_base(s: &SimSetup) -> Box<dyn Base> {
+    if s.contact_stop {
+        Box::new(cwa_sim::plant::SimBase::of(&s.scenario))
+    } else {
+        Box::new(UnicycleBase::at(s.scenario.start()))
+    }
+}
+
+/// `cwa ros2-sim`'s loop, one step of [`SIM_DT_S`] at a time, on its base
+/// (a [`Base`], as every loop's) and its ports ([`SimPorts`]), on the
+/// clock `k·dt` (its pacing is the caller's: [`run_sim`] waits for
+/// absolute deadlines). It runs no tick: it is the robot the controller
+/// drives (`cwa ros2`, whose loop is the one body round the tick,
+/// `cwa_runtime::drive`). Each step: the `cmd_vel` come in, the pose
+/// gathered from the base, the odometry published at `odom_hz`, the ring
+/// read and published when it updates, what else is due published, the
+/// latest fresh command applied to the base, contact.
+pub struct SimLoop<'a> {
+    s: &'a SimSetup,
+    base: &'a mut dyn Base,
+    ring: UltrasonicRing,
+    world: cwa_world::World,
+    footprint: cwa_world::Footprint,
+    geometry: cwa_control::ChairGeometry,
+    latest: LatestCommand,
+    odom_pose: Pose2,
+    odom_every: u64,
+    out: SimOutcome,
+}
+
+impl<'a> SimLoop<'a> {
+    /// The loop of `s` on `base` (at the scenario's start): the odometry
+    /// rate checked (`--odom-hz` in [1, 100]), the localiser's and the
+    /// ring's settings.
+    pub fn new(s: &'a SimSetup, base: &'a mut dyn Base) -> Result<Self, Ros2Error> {
+        check_odom_hz(s.odom_hz)?;
+        if let Some(l) = &s.localiser {
+            l.validate()?;
+        }
+        let sc = &s.scenario;
+        let world = sc.world().clone();
+        let mut ring = UltrasonicRing::new(sc.sensors()).map_err(|e| Ros2Error::Config {
+            field: "sensors".into(),
+            message: e.to_string(),
+        })?;
+        ring.reserve_for(&world);
+        let pose = base.odometry().map_err(Ros2Error::Base)?;
+        Ok(Self {
+            s,
+            base,
+            ring,
+            world,
+            footprint: sc.footprint(),
+            geometry: sc.geometry(),
+            latest: LatestCommand::default(),
+            odom_pose: pose,
+            odom_every: steps_between(s.odom_hz),
+            out: SimOutcome::at_start(pose, pose),
+        })
+    }
+
+    /// Runs step `k = steps so far` at `t = k·dt` on `ports`, unless the
+    /// run is over (`stop` set, or `duration_s` reached): `false` then. A
+    /// step the base refuses ends the run with [`Ros2Error::Base`] (the
+    /// robot has no supervisor to take the fault: its controller sees its
+    /// odometry stop).
+    pub fn step(&mut self, ports: &mut dyn SimPorts) -> Result<bool, Ros2Error> {
+        let s = self.s;
+        let k = self.out.steps;
+        let t_s = k as f64 * SIM_DT_S;
+        if s.stop.load(Ordering::Relaxed) || s.duration_s.is_some_and(|d| t_s >= d) {
+            return Ok(false);
+        }
+        // The latest cmd_vel.
+        let (latest, out) = (&mut self.latest, &mut self.out);
+        ports.commands(&mut |tw| latest.take(tw, t_s, out));
+        let applied = self.latest.applied(t_s);
+        // Gather: the pose, the odometry, the ring.
+        let pose = self.base.odometry().map_err(Ros2Error::Base)?;
+        if k % self.odom_every == 0 {
+            ports.odometry(t_s, pose, self.odom_pose, applied);
+        }
+        if k % 10 == 0 {
+            self.out
+                .measure(s.scenario.path(), &self.world, &self.footprint, pose);
+        }
+        if self
+            .ring
+            .update(t_s, &self.world, pose.position_in_world(), pose.heading_rad)
+        {
+            ports.ring(&self.ring, pose);
+        }
+        ports.due(k, t_s);
+        // Apply, then contact.
+        let wheels = self
+            .geometry
+            .wheel_speeds(applied.v_mps, applied.omega_radps);
+        self.base
+            .apply(applied, wheels, SIM_DT_S)
+            .map_err(Ros2Error::Base)?;
+        let pose = self.base.odometry().map_err(Ros2Error::Base)?;
+        if self.base.contact() {
+            self.out.contact(pose, t_s);
+        }
+        self.odom_pose = match &s.localiser {
+            None => pose,
+            Some(l) => cwa_sim::unicycle::integrate(self.odom_pose, l.distort(applied), SIM_DT_S),
+        };
+        self.out.record_step(pose, self.odom_pose);
+        Ok(true)
+    }
+
+    /// What the run did so far.
+    pub fn outcome(&self) -> SimOutcome {
+        self.out
+    }
+}
+
+/// The ROS 2 side of `cwa ros2-sim`: its node, and what it publishes
+/// beside the plant (the scripted `Joy`, the paths).
+struct RosPorts<'a> {
+    io: SimIo,
+    s: &'a SimSetup,
+    params: EpcParams,
+    joy_every: u64,
+    paths_sent: usize,
+    failures: AtomicU64,
+    bad: AtomicU64,
+}
+
+impl SimPorts for RosPorts<'_> {
+    fn commands(&mut self, take: &mut dyn FnMut(&Twist)) {
+        self.io.take_commands(&self.bad, take);
+    }
+
+    fn odometry(&mut self, t_s: f64, pose: Pose2, odom_pose: Pose2, applied: Command) {
+        publish_odometry(
+            &self.io,
+            self.s,
+            t_s,
+            pose,
+            odom_pose,
+            applied,
+            &self.failures,
+        );
+    }
+
+    fn ring(&mut self, ring: &UltrasonicRing, pose: Pose2) {
+        let (c, world) = (&self.s.config, self.s.scenario.world());
+        publish_ring(&self.io.ranges, ring, pose, world, c, &self.failures);
+    }
+
+    fn due(&mut self, k: u64, t_s: f64) {
+        let c = &self.s.config;
+        if let (Some(j), Some(jp)) = (&self.s.joy_script, &self.io.joy) {
+            if k % self.joy_every == 0 {
+                if let Some(joy) = scripted_joy(j, t_s, c, &self.params) {
+                    publish(jp, joy, &self.failures);
+                }
+            }
+        }
+        if let Some(pp) = &self.io.path {
+            publish_due_paths(
+                pp,
+                &self.s.paths,
+                &mut self.paths_sent,
+                t_s,
+                c,
+                &self.failures,
+            );
+        }
+    }
+}
+
+/// Runs the simulator (see the module docs): [`SimLoop`] on its base
+/// ([`sim_base`]) and ROS 2, one step every [`SIM_DT_S`] on absolute
+/// deadlines.
 pub fn run_sim(s: SimSetup) -> Result<SimOutcome, Ros2Error> {
     let c = &s.config;
     check_odom_hz(s.odom_hz)?;
     let sc = &s.scenario;
-    let world = sc.world().clone();
     if s.publish_map && sc.map().is_none() {
         return Err(Ros2Error::Config {
             field: "--publish-map".into(),
             message: "the scenario's world has no map ([world] map)".into(),
         });
     }
-    let ring_params = sc.sensors();
-    let io = SimIo::new(&s, ring_params.count, world.is_empty())?;
-    let mut ring = UltrasonicRing::new(ring_params).map_err(|e| Ros2Error::Config {
-        field: "sensors".into(),
-        message: e.to_string(),
-    })?;
-    ring.reserve_for(&world);
-    let p = sc.params();
-    let failures = AtomicU64::new(0);
-    let bad = AtomicU64::new(0);
-    let mut pose = sc.start();
-    let mut base = cwa_sim::plant::SimBase::of(sc);
-    let (geometry, footprint) = (sc.geometry(), sc.footprint());
-    let mut latest = LatestCommand::default();
-    let mut paths_sent = 0usize;
-    if let Some(l) = &s.localiser {
-        l.validate()?;
-    }
-    let mut odom_pose = pose;
-    let mut out = SimOutcome::at_start(pose, odom_pose);
-    publish_latched(&io, sc, c, &failures);
-    let guide = sc.path();
+    let io = SimIo::new(&s, sc.sensors().count, sc.world().is_empty())?;
+    let mut base = sim_base(&s);
+    let mut lp = SimLoop::new(&s, &mut *base)?;
+    let mut ports = RosPorts {
+        io,
+        s: &s,
+        params: sc.params(),
+        joy_every: s
+            .joy_script
+            .as_ref()
+            .map_or(1, |j| steps_between(j.rate_hz)),
+        paths_sent: 0,
+        failures: AtomicU64::new(0),
+        bad: AtomicU64::new(0),
+    };
+    publish_latched(&ports.io, sc, c, &ports.failures);
     let started = Instant::now();
-    let odom_every = steps_between(s.odom_hz);
-    let joy_every = s
-        .joy_script
-        .as_ref()
-        .map_or(1, |j| steps_between(j.rate_hz));
-    loop {
-        let k = out.steps;
-        let t_s = k as f64 * SIM_DT_S;
-        if s.stop.load(Ordering::Relaxed) || s.duration_s.is_some_and(|d| t_s >= d) {
-            break;
-        }
-        // The latest cmd_vel.
-        io.take_commands(&bad, &mut latest, &mut out);
-        let applied = latest.applied();
-        if k % odom_every == 0 {
-            publish_odometry(&io, &s, t_s, pose, odom_pose, applied, &failures);
-        }
-        if k % 10 == 0 {
-            out.measure(guide, &world, &footprint, pose);
-        }
-        if ring.update(t_s, &world, pose.position_in_world(), pose.heading_rad) {
-            publish_ring(&io.ranges, &ring, pose, &world, c, &failures);
-        }
-        if let (Some(j), Some(jp)) = (&s.joy_script, &io.joy) {
-            if k % joy_every == 0 {
-                if let Some(joy) = scripted_joy(j, t_s, c, &p) {
-                    publish(jp, joy, &failures);
-                }
-            }
-        }
-        if let Some(pp) = &io.path {
-            publish_due_paths(pp, &s.paths, &mut paths_sent, t_s, c, &failures);
-        }
-        if s.contact_stop {
-            pose = step_base(&mut base, geometry, applied)?;
-        } else {
-            pose = cwa_sim::unicycle::integrate(pose, applied, SIM_DT_S);
-        }
-        if s.contact_stop && base.contact() {
-            out.contact(pose, t_s);
-        }
-        odom_pose = match &s.localiser {
-            None => pose,
-            Some(l) => cwa_sim::unicycle::integrate(odom_pose, l.distort(applied), SIM_DT_S),
-        };
-        out.record_step(pose, odom_pose);
+    while lp.step(&mut ports)? {
         // Absolute deadlines: step k + 1 at its time.
-        let next = started + Duration::from_secs_f64((k + 1) as f64 * SIM_DT_S);
+        let k = lp.outcome().steps;
+        let next = started + Duration::from_secs_f64(k as f64 * SIM_DT_S);
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
     }
-    Ok(out)
+    Ok(lp.outcome())
 }
 
 impl Localiser {
