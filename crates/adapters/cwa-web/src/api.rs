@@ -1,4 +1,4 @@
-//! `/api/mode`, `/api/beta`, `/api/feedback`, `/api/reset`: the GUI's
+//! `/api/mode`, `/api/beta`, `/api/params`, `/api/feedback`, `/api/reset`: the GUI's
 //! control-mode and initialisation zones. Each change goes to the loop and
 //! takes effect between two cycles.
 
@@ -9,7 +9,7 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use cwa_control::{Mode, Pose2};
 use cwa_runtime::live::LiveState;
-use cwa_runtime::Change;
+use cwa_runtime::{Change, ParamPatch};
 use serde::Deserialize;
 use serde_json::json;
 use std::sync::atomic::Ordering;
@@ -51,23 +51,71 @@ pub struct BetaBody {
     pub beta: f64,
 }
 
-/// `POST /api/beta`: the parameters in effect with this `β`, checked by
-/// the loop (a refusal comes back with its reason); the reply gives the
-/// steady offset at full push, `l_max = β F_ymax / P` (eq. 3.24).
+/// `POST /api/beta`: `β` changed on the parameters in effect when the
+/// loop applies it (a patch, [`Change::Patch`]: a change of another field
+/// meanwhile is kept), checked by the loop (a refusal comes back with its
+/// reason); the reply gives the steady offset at full push,
+/// `l_max = β F_ymax / P` (eq. 3.24), of the set in effect after it.
 pub async fn set_beta(State(st): State<WebState>, Json(b): Json<BetaBody>) -> Response {
-    let Some(now) = latest(&st) else {
+    let patch = ParamPatch {
+        beta: Some(b.beta),
+        ..ParamPatch::default()
+    };
+    patch_params(&st, patch).await
+}
+
+/// `{"beta"?: β, "auto_speed_mps"?: v}`: the fields to change (at least
+/// one).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsBody {
+    /// The elastic coefficient's scale `β` (eq. 3.24), ≥ 0.
+    pub beta: Option<f64>,
+    /// The forward speed in Auto mode, m/s, in `[0, 10]`.
+    pub auto_speed_mps: Option<f64>,
+}
+
+/// `POST /api/params`: the fields given changed on the parameters in
+/// effect when the loop applies them ([`Change::Patch`]); the reply is
+/// as for `/api/beta`, with the Auto mode's speed.
+pub async fn set_params(State(st): State<WebState>, Json(b): Json<ParamsBody>) -> Response {
+    if b.beta.is_none() && b.auto_speed_mps.is_none() {
+        return error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "give at least one of beta, auto_speed_mps",
+            None,
+        );
+    }
+    let patch = ParamPatch {
+        beta: b.beta,
+        auto_speed_mps: b.auto_speed_mps,
+    };
+    patch_params(&st, patch).await
+}
+
+/// Asks the loop for `patch` and replies with the set in effect after it
+/// (the loop's answer comes once it is applied; the set is read from the
+/// loop's state, published at the end of that cycle).
+async fn patch_params(st: &WebState, patch: ParamPatch) -> Response {
+    if let Err(r) = st.ask(Change::Patch(patch)).await {
+        return r;
+    }
+    let Some(now) = latest(st) else {
         return error(
             StatusCode::SERVICE_UNAVAILABLE,
             "the loop has not started",
             None,
         );
     };
-    let mut params = now.params;
-    params.elastic.beta = b.beta;
-    if let Err(r) = st.ask(Change::Params(params)).await {
-        return r;
-    }
-    Json(json!({ "beta": b.beta, "l_max_m": params.l_max_m() })).into_response()
+    // The state may predate the cycle that applied the patch by one
+    // cycle: the reply says the patched fields as asked.
+    let p = patch.applied_to(&now.params);
+    Json(json!({
+        "beta": p.elastic.beta,
+        "auto_speed_mps": p.auto_speed_mps,
+        "l_max_m": p.l_max_m(),
+    }))
+    .into_response()
 }
 
 /// `{"on": bool}`.

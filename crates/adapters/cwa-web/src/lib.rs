@@ -248,6 +248,7 @@ pub fn router(st: WebState) -> Router {
         )
         .route("/api/mode", post(api::set_mode))
         .route("/api/beta", post(api::set_beta))
+        .route("/api/params", post(api::set_params))
         .route("/api/feedback", post(api::set_feedback))
         .route("/api/reset", post(api::reset))
         .route("/api/paths", get(paths::list))

@@ -93,6 +93,8 @@ pub struct ParamsView {
     pub fx_max: f64,
     /// The stick's sideways full scale.
     pub fy_max: f64,
+    /// The forward speed in Auto mode, m/s.
+    pub auto_speed_mps: f64,
 }
 
 /// The loop's timing.
@@ -226,6 +228,7 @@ impl StateView {
                 l_max_m: p.l_max_m(),
                 fx_max: p.stick.fx_max,
                 fy_max: p.stick.fy_max,
+                auto_speed_mps: p.auto_speed_mps,
             },
             loop_: LoopView {
                 rate_hz: s.rate_hz,

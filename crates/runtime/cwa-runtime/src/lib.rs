@@ -32,7 +32,9 @@ pub mod tick;
 pub use cycle::{Cycle, CycleInput};
 pub use error::RuntimeError;
 pub use link_gap::{LinkGap, MAX_RESUME_WINDOW_S};
-pub use ports::{Base, BaseError, Change, NoSensors, Sensors, SonarRanges, MAX_RECORDED_SENSORS};
+pub use ports::{
+    Base, BaseError, Change, NoSensors, ParamPatch, Sensors, SonarRanges, MAX_RECORDED_SENSORS,
+};
 pub use report::CycleReport;
 pub use supervisor::{Decision, Inhibit, Safety, StickFrame, Supervisor};
 pub use tick::{Tick, TickInput, Ticked};

@@ -173,14 +173,45 @@ impl SonarRanges {
     }
 }
 
+/// Some of the controller's parameters, to be changed on the set in
+/// effect (`None`: unchanged).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ParamPatch {
+    /// The elastic coefficient's scale `β` (eq. 3.24), ≥ 0.
+    pub beta: Option<f64>,
+    /// The forward speed in Auto mode, m/s, in `[0, 10]`.
+    pub auto_speed_mps: Option<f64>,
+}
+
+impl ParamPatch {
+    /// `params` with the given fields replaced (not validated: the cycle
+    /// validates what it is given).
+    pub fn applied_to(&self, params: &EpcParams) -> EpcParams {
+        let mut p = *params;
+        if let Some(b) = self.beta {
+            p.elastic.beta = b;
+        }
+        if let Some(v) = self.auto_speed_mps {
+            p.auto_speed_mps = v;
+        }
+        p
+    }
+}
+
 /// What is asked.
 #[derive(Debug, Clone, PartialEq)]
 #[allow(clippy::large_enum_variant)]
 pub enum Change {
     /// Switch mode.
     Mode(Mode),
-    /// Replace the parameters (validated by the cycle).
+    /// Replace the whole parameter set (validated by the cycle): a preset,
+    /// or a recorded change replayed.
     Params(EpcParams),
+    /// Change only the fields given, on the set in effect when the loop
+    /// applies it (validated as a whole): two patches of different fields
+    /// both take effect, whatever their order. Recorded as the full set
+    /// it gave ([`Change::as_applied`]).
+    Patch(ParamPatch),
     /// A speed limit, m/s.
     SpeedLimit(f64),
     /// Start again from `pose` on `path` (or the same path): the base is
@@ -192,4 +223,16 @@ pub enum Change {
         /// The pose, world frame.
         pose: Pose2,
     },
+}
+
+impl Change {
+    /// The change as a recording keeps it once applied on `params_after`
+    /// (the set in effect after it): a patch as the full set it gave, so
+    /// that a replay applies the same set whatever came before it.
+    pub fn as_applied(&self, params_after: &EpcParams) -> Change {
+        match self {
+            Change::Patch(_) => Change::Params(*params_after),
+            other => other.clone(),
+        }
+    }
 }

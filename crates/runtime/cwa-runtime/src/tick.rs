@@ -150,6 +150,10 @@ impl Tick {
                 Ok(())
             }
             Change::Params(p) => self.cycle.set_params(*p),
+            Change::Patch(d) => {
+                let p = d.applied_to(self.cycle.controller().params());
+                self.cycle.set_params(p)
+            }
             Change::SpeedLimit(v) => self.cycle.set_speed_limit(*v),
             Change::Restart { path, pose } => {
                 if self.cycle.controller().speed_mps() != 0.0 {
@@ -414,6 +418,52 @@ mod tests {
         assert!(e.to_string().contains("beta"), "{e}");
         assert_eq!(t.cycle().controller().params().elastic.beta, before);
         assert!(before > 0.0);
+    }
+
+    /// Two patches of different fields, asked one after the other from a
+    /// set read before either (as two clients would), both take effect;
+    /// each is recorded as the full set it gave; a patch out of range is
+    /// refused naming the field, the set in effect kept.
+    #[test]
+    fn patches_of_different_fields_both_take_effect() {
+        use crate::ParamPatch;
+        let mut t = tick();
+        let read_before = *t.cycle().controller().params();
+        let (beta, speed) = (read_before.elastic.beta * 2.0 + 0.1, 0.37);
+        assert_ne!(read_before.auto_speed_mps, speed);
+        let a = Change::Patch(ParamPatch {
+            beta: Some(beta),
+            ..ParamPatch::default()
+        });
+        let b = Change::Patch(ParamPatch {
+            auto_speed_mps: Some(speed),
+            ..ParamPatch::default()
+        });
+        t.apply(&a, &mut Fixed).unwrap();
+        let after_a = *t.cycle().controller().params();
+        t.apply(&b, &mut Fixed).unwrap();
+        let p = *t.cycle().controller().params();
+        assert_eq!((p.elastic.beta, p.auto_speed_mps), (beta, speed));
+        // Everything else as before.
+        let mut expected = read_before;
+        expected.elastic.beta = beta;
+        expected.auto_speed_mps = speed;
+        assert_eq!(p, expected);
+        // Recorded as the full sets they gave.
+        assert_eq!(a.as_applied(&after_a), Change::Params(after_a));
+        assert_eq!(b.as_applied(&p), Change::Params(p));
+        // The whole-set change of before, made from the set read before
+        // both, would have lost the first patch: not so for patches.
+        let mut whole = read_before;
+        whole.auto_speed_mps = speed;
+        assert_ne!(whole, p, "a whole set read before loses the other field");
+        let bad = Change::Patch(ParamPatch {
+            beta: Some(-1.0),
+            ..ParamPatch::default()
+        });
+        let e = t.apply(&bad, &mut Fixed).unwrap_err();
+        assert!(e.to_string().contains("beta"), "{e}");
+        assert_eq!(*t.cycle().controller().params(), p);
     }
 
     /// Ticks every 10 ms from 0 while the driver's frames (all pushing

@@ -177,7 +177,7 @@ impl<B: Base, S: Sensors> LiveLoop<B, S> {
             self.shared.restarts.fetch_add(1, Ordering::Relaxed);
         }
         r.answer(answer);
-        applied.then_some(r.change)
+        applied.then(|| r.change.as_applied(self.tick.cycle().controller().params()))
     }
 
     /// The driver's latest frame, never waiting: a slot held by the link

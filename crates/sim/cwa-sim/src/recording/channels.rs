@@ -259,6 +259,15 @@ pub enum ChangeData {
         #[schemars(with = "serde_json::Value")]
         params: Box<EpcParams>,
     },
+    /// Some parameters changed on the set in effect (the live loop
+    /// records a patch as the full set it gave, [`ChangeData::Params`];
+    /// this is for a patch recorded as asked).
+    Patch {
+        /// `β`, if changed.
+        beta: Option<f64>,
+        /// The Auto mode's speed, m/s, if changed.
+        auto_speed_mps: Option<f64>,
+    },
     /// A speed limit.
     SpeedLimit {
         /// The limit, m/s.
@@ -289,6 +298,10 @@ impl From<&Change> for ChangeData {
             Change::Mode(m) => ChangeData::Mode { mode: *m },
             Change::Params(p) => ChangeData::Params {
                 params: Box::new(*p),
+            },
+            Change::Patch(d) => ChangeData::Patch {
+                beta: d.beta,
+                auto_speed_mps: d.auto_speed_mps,
             },
             Change::SpeedLimit(v) => ChangeData::SpeedLimit { limit_mps: *v },
             Change::Restart { path, pose } => ChangeData::Restart {

@@ -162,6 +162,13 @@ fn change_of(c: &ChangeData, k: u64, file: &Path) -> Result<Change, SimError> {
     Ok(match c {
         ChangeData::Mode { mode } => Change::Mode(*mode),
         ChangeData::Params { params } => Change::Params(**params),
+        ChangeData::Patch {
+            beta,
+            auto_speed_mps,
+        } => Change::Patch(cwa_runtime::ParamPatch {
+            beta: *beta,
+            auto_speed_mps: *auto_speed_mps,
+        }),
         ChangeData::SpeedLimit { limit_mps } => Change::SpeedLimit(*limit_mps),
         ChangeData::Restart {
             pose,

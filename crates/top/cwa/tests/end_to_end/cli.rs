@@ -1462,6 +1462,68 @@ fn a_session_with_a_gui_reset_replays_bit_for_bit() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// Two changes of different parameters sent at once by two clients (β by
+/// `/api/beta`, the Auto mode's speed by `/api/params`), 20 times each
+/// with new values: the state ends with both last values, never one lost
+/// to the other (each is a patch the loop resolves on the set in effect).
+/// A body with neither field, or an unknown one, is refused naming it.
+#[test]
+fn two_changes_of_different_fields_at_once_both_take_effect() {
+    let dir = temp_dir("patches");
+    let served = support::serve_for(&dir, 20.0);
+    let (http, token) = (served.http.clone(), served.token.clone());
+    for round in 0..20u32 {
+        let beta = 0.2 + 0.01 * f64::from(round);
+        let speed = 0.3 + 0.01 * f64::from(round);
+        let (h1, t1) = (http.clone(), token.clone());
+        let a = std::thread::spawn(move || {
+            support::authed(
+                &h1,
+                &t1,
+                "POST",
+                "/api/beta",
+                Some(&format!("{{\"beta\": {beta}}}")),
+            )
+        });
+        let (h2, t2) = (http.clone(), token.clone());
+        let b = std::thread::spawn(move || {
+            support::authed(
+                &h2,
+                &t2,
+                "POST",
+                "/api/params",
+                Some(&format!("{{\"auto_speed_mps\": {speed}}}")),
+            )
+        });
+        let (ra, rb) = (a.join().unwrap(), b.join().unwrap());
+        assert_eq!((ra.status, rb.status), (200, 200), "{ra:?} {rb:?}");
+        // Both answered: the loop applied both; the next state has both.
+        let t0 = std::time::Instant::now();
+        let st = loop {
+            let st = support::state(&http, &token);
+            let both = st["params"]["beta"].as_f64() == Some(beta)
+                && st["params"]["auto_speed_mps"].as_f64() == Some(speed);
+            if both || t0.elapsed().as_secs() >= 1 {
+                break st;
+            }
+        };
+        assert_eq!(
+            (
+                st["params"]["beta"].as_f64(),
+                st["params"]["auto_speed_mps"].as_f64()
+            ),
+            (Some(beta), Some(speed)),
+            "round {round}: {}",
+            st["params"]
+        );
+    }
+    for (body, word) in [("{}", "at least one"), (r#"{"gamma": 1}"#, "gamma")] {
+        let r = support::authed(&http, &token, "POST", "/api/params", Some(body));
+        assert!(r.status == 422 || r.status == 400, "{body}: {r:?}");
+        assert!(r.body.contains(word), "{body}: {}", r.body);
+    }
+}
+
 #[test]
 fn a_beta_the_loop_refuses_reaches_the_gui_with_its_reason_and_the_state_shows_the_one_in_effect() {
     let dir = temp_dir("beta-answer");

@@ -175,10 +175,26 @@ fn cross_site_and_rebound_requests_change_nothing() {
         Some("{}"),
     );
     assert_eq!(r.status, 401, "{r:?}");
-    // DNS rebinding to the mode and the force feedback.
+    // Without the token, the parameters.
+    for (path, body) in [
+        ("/api/params", r#"{"auto_speed_mps":0.1}"#),
+        ("/api/beta", r#"{"beta":0.9}"#),
+    ] {
+        let r = request(
+            &srv.http,
+            "POST",
+            path,
+            &[("Content-Type", "application/json")],
+            Some(body),
+        );
+        assert_eq!(r.status, 401, "{path}: {r:?}");
+    }
+    // DNS rebinding to the mode, the force feedback and the parameters.
     for (path, body) in [
         ("/api/mode", r#"{"mode":"free"}"#),
         ("/api/feedback", r#"{"on":false}"#),
+        ("/api/params", r#"{"auto_speed_mps":0.1}"#),
+        ("/api/beta", r#"{"beta":0.9}"#),
     ] {
         let r = request(
             &srv.http,
@@ -211,6 +227,10 @@ fn cross_site_and_rebound_requests_change_nothing() {
     let after = state(&srv.http, &srv.token);
     assert_eq!(after["mode"], before["mode"]);
     assert_eq!(after["feedback_on"], true);
+    assert_eq!(
+        after["params"], before["params"],
+        "the parameters did not change"
+    );
     let scene = authed(&srv.http, &srv.token, "GET", "/scene", None).json();
     assert_ne!(scene["path"]["name"], "p1", "the path did not change");
     unmoved(&srv, &before);
