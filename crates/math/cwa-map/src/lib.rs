@@ -10,7 +10,10 @@
 //!   `nav_msgs/OccupancyGrid` holds them, with the cell ↔ map-frame
 //!   conversions and the occupied cells merged into rectangles
 //!   ([`OccupancyGrid::occupied_rectangles`]) for the world's obstacles;
-//! * [`load_map`]: the files read (the crate's only I/O, bounded in size).
+//! * [`Map::from_yaml_and_image`]: the map built from its files' contents.
+//!
+//! No I/O and no clock (the maths floor): the files are read above it
+//! (`cwa_sim::map_file`, bounded in size).
 //!
 //! Frame: `map` (REP 105), x and y in metres, yaw counter-clockwise.
 #![warn(missing_docs)]
@@ -18,11 +21,11 @@
 mod error;
 mod grid;
 mod image_cells;
-mod load;
+mod map;
 mod meta;
 
 pub use error::MapError;
 pub use grid::{Cell, CellRect, MapOrigin, OccupancyGrid, MAX_CELLS, OCCUPIED_AT_LEAST};
 pub use image_cells::{grid_from_image, MAX_SIDE_PX};
-pub use load::{load_map, LoadedMap};
+pub use map::Map;
 pub use meta::{MapMeta, MapMode};

@@ -1,11 +1,16 @@
-//! The example ward map read from its files.
+//! The example ward map built from its files' contents (compiled in: the
+//! maths floor reads no file; `cwa_sim::map_file` reads them).
 
-use cwa_map::{load_map, Cell};
-use std::path::Path;
+use cwa_map::{Cell, Map};
 
-fn ward() -> cwa_map::LoadedMap {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/maps/ward.yaml");
-    load_map(&p).unwrap()
+fn ward() -> Map {
+    Map::from_yaml_and_image(
+        include_str!("../../../../examples/maps/ward.yaml"),
+        "ward.yaml",
+        include_bytes!("../../../../examples/maps/ward.pgm"),
+        "ward.pgm",
+    )
+    .unwrap()
 }
 
 #[test]
@@ -35,42 +40,6 @@ fn the_example_ward_has_its_door_where_its_yaml_says() {
     // Walls, bed and table as a few rectangles, not thousands of cells.
     let n = g.occupied_rectangles().len();
     assert!(n < 20, "{n} rectangles");
-}
-
-#[test]
-fn a_missing_image_is_named_and_a_bad_yaml_too() {
-    let dir = std::env::temp_dir().join(format!("cwa-map-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let y = dir.join("m.yaml");
-    std::fs::write(
-        &y,
-        "image: nowhere.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n",
-    )
-    .unwrap();
-    let e = load_map(&y).unwrap_err().to_string();
-    assert!(e.contains("nowhere.pgm"), "{e}");
-    std::fs::write(&y, "image: [1, 2]\n").unwrap();
-    let e = load_map(&y).unwrap_err().to_string();
-    assert!(e.contains("m.yaml"), "{e}");
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
-fn an_image_that_is_not_a_regular_file_is_refused_before_it_is_read() {
-    let dir = std::env::temp_dir().join(format!("cwa-map-dev-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let y = dir.join("m.yaml");
-    // A device would be read for ever, a directory cannot be.
-    for image in ["/dev/zero", "."] {
-        std::fs::write(
-            &y,
-            format!("image: {image}\nresolution: 0.05\norigin: [0, 0, 0]\n"),
-        )
-        .unwrap();
-        let e = load_map(&y).unwrap_err().to_string();
-        assert!(e.contains("is not a regular file"), "{image}: {e}");
-    }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

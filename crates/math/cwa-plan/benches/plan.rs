@@ -6,14 +6,21 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use cwa_plan::{plan, PlanParams, PlanPose};
 use cwa_world::Footprint;
-use std::path::Path;
 use std::time::Instant;
 
 fn ward(c: &mut Criterion) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/maps/ward.yaml");
-    let Ok(map) = cwa_map::load_map(&p) else {
-        eprintln!("no ward map at {}", p.display());
-        return;
+    // The example ward, its files compiled in (the maths floor reads none).
+    let map = match cwa_map::Map::from_yaml_and_image(
+        include_str!("../../../../examples/maps/ward.yaml"),
+        "ward.yaml",
+        include_bytes!("../../../../examples/maps/ward.pgm"),
+        "ward.pgm",
+    ) {
+        Ok(map) => map,
+        Err(e) => {
+            eprintln!("the ward map: {e}");
+            return;
+        }
     };
     let (fp, params) = (Footprint::default(), PlanParams::default());
     let (a, b) = (

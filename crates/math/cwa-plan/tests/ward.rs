@@ -5,11 +5,17 @@ mod independent;
 
 use cwa_plan::{plan, PlanParams, PlanPose};
 use cwa_world::Footprint;
-use std::path::Path;
 
+/// The example ward, its files compiled in (the maths floor reads none).
 fn ward() -> cwa_map::OccupancyGrid {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/maps/ward.yaml");
-    cwa_map::load_map(&p).unwrap().grid
+    cwa_map::Map::from_yaml_and_image(
+        include_str!("../../../../examples/maps/ward.yaml"),
+        "ward.yaml",
+        include_bytes!("../../../../examples/maps/ward.pgm"),
+        "ward.pgm",
+    )
+    .unwrap()
+    .grid
 }
 
 #[test]

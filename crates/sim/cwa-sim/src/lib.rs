@@ -21,6 +21,7 @@ pub mod input {
     pub use cwa_runtime::script::{value_at, Interpolation, Keyframe, StickScript};
 }
 pub mod live;
+pub mod map_file;
 mod output;
 pub mod plant;
 pub mod plot;

@@ -43,7 +43,7 @@ pub fn plan_path(a: &PlanArgs) -> Result<()> {
         .and_then(|e| e.to_str())
         .and_then(PathFormat::from_extension)
         .with_context(|| format!("--out {}: name a .toml or .json file", a.out.display()))?;
-    let map = cwa_map::load_map(a.map)?;
+    let map = cwa_sim::map_file::load_map(a.map)?;
     let (footprint, limits) = match a.scenario {
         Some(s) => {
             let sc = cwa_sim::Scenario::load(s)?;

@@ -3,7 +3,7 @@
 use super::limits::check_coordinate;
 use super::toml_error::err;
 use crate::error::SimError;
-use cwa_map::{load_map, LoadedMap};
+use crate::map_file::{load_map, LoadedMap};
 use cwa_world::ObstacleSpec;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

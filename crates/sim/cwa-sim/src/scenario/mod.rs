@@ -68,9 +68,9 @@ pub use schema::{
 use crate::error::SimError;
 use crate::files::read_text;
 use crate::input::{Interpolation, Keyframe, StickScript};
+use crate::map_file::LoadedMap;
 use controller_table::apply_overrides;
 use cwa_control::{preset, ChairGeometry, ChairLimits, EpcParams, Mode, ParamError, Pose2};
-use cwa_map::LoadedMap;
 use cwa_path::GuidePath;
 use cwa_world::{Footprint, ForceCurveParams, RingParams, World, WorldError};
 use std::path::{Path, PathBuf};

@@ -1,9 +1,7 @@
-//! Reading a map from its files (the crate's only I/O).
+//! A map read from its files: the YAML and the image it names, each
+//! bounded in size, built into cells by [`cwa_map`] (which has no I/O).
 
-use crate::error::MapError;
-use crate::grid::OccupancyGrid;
-use crate::image_cells::grid_from_image;
-use crate::meta::MapMeta;
+use cwa_map::{grid_from_image, MapError, MapMeta, OccupancyGrid};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
