@@ -51,7 +51,7 @@ use crate::percept::{Cue, ObstacleCue, Percept};
 use crate::population::SubjectParams;
 use crate::protocol::Intent;
 use cwa_control::{wrap_angle, ChairLimits, EpcParams};
-use cwa_path::GuidePath;
+use cwa_path::{GuidePath, PathSample};
 use cwa_world::{Footprint, ForceCurveParams};
 use std::sync::Arc;
 
@@ -173,58 +173,152 @@ pub fn policy(k: &Knowledge, s: &SubjectParams, p: &Percept, m: &mut PolicyState
     }
     let pos = p.pose_est.position_in_world();
     let near = k.path.nearest_in_window(pos, m.s_est_m, 3.0);
-    m.s_est_m = near.s_m;
     let e = near.lateral_offset_m(pos);
-    if let Some((t0, e0)) = m.last_e {
-        let dt = p.t_s - t0;
-        if dt > 1e-9 {
-            m.e_rate_mps = (e - e0) / dt;
-        }
-    }
-    m.last_e = Some((p.t_s, e));
-    // The force that comes with one's own offset, as learnt this trial.
-    let fy = p.force_in_hand[1];
-    m.spring_ss = SPRING_FORGETTING * m.spring_ss + e * e;
-    m.spring_sf = SPRING_FORGETTING * m.spring_sf + e * fy;
-    let g = if m.spring_ss > 1e-6 {
-        m.spring_sf / m.spring_ss
-    } else {
-        0.0
-    };
-    let unexpected_y = fy - g * e;
-
-    let half_l = 0.5 * k.footprint.length_m;
-    let mut e_aim = 0.0;
-    let mut push = 0.0;
-    let mut reaction = 0.0;
-    if let Some(o) = believed_obstacle(k, p) {
-        let ahead = near.s_m >= o.s.value - s.avoid_lead_m;
-        let passing = ahead && near.s_m <= o.s.value + o.r_m + half_l + 0.2;
-        if ahead && near.s_m <= o.s.value + o.r_m + half_l + 1.0 {
-            reaction = s.ff_reaction * unexpected_y;
-        }
-        if passing && k.intent == Intent::PassObstacle {
-            let margin =
-                o.r_m + 0.5 * k.footprint.width_m + s.clearance_aim_m + s.caution_sd * o.e.sd;
-            e_aim = if o.e.value >= 0.0 {
-                (o.e.value - margin).min(0.0)
-            } else {
-                (o.e.value + margin).max(0.0)
-            };
-            let beta = k.params.elastic.beta;
-            if e_aim != 0.0 {
-                push = if beta > 1e-9 {
-                    k.calibration_scale * k.params.gains.p * e_aim / beta
-                        + e_aim.signum() * stick.deadband
-                } else {
-                    e_aim.signum() * full_y
-                };
-            }
-        }
-    }
+    m.track(near.s_m, e, p.t_s);
+    let unexpected_y = m.learn_spring(e, p.force_in_hand[1]);
+    let avoid = avoidance(k, s, p, near.s_m, unexpected_y);
     // Speed: the preferred one, slower when unsure, turning or close.
     let trust = 1.0 / (1.0 + p.pose_sd_m / s.uncertainty_scale_m);
-    let mut forward = s.preferred_speed * full_x * trust;
+    let (mut forward, steer) = pursuit(k, s, p, &near, avoid.e_aim, trust);
+    if k.intent == Intent::StopAtLine {
+        let Some(slow) = stopping(k, s, p) else {
+            m.stopped = true;
+            return [0.0, 0.0];
+        };
+        forward *= slow;
+    }
+    forward += m.push_on(k, p, forward);
+    let correction =
+        s.lateral_gain_per_m * ((avoid.e_aim - e) - s.lateral_damping_s * m.e_rate_mps);
+    let side = trust * (steer + correction) + avoid.push + avoid.reaction;
+    let clean = |v: f64, max: f64| {
+        if v.is_finite() {
+            v.clamp(-max, max)
+        } else {
+            0.0
+        }
+    };
+    [clean(forward, full_x), clean(side, full_y)]
+}
+
+impl PolicyState {
+    /// Remembers the arc length `s_m` of the nearest point and the
+    /// perceived offset `e` at time `t_s`, and the offset's rate since the
+    /// last decision.
+    fn track(&mut self, s_m: f64, e: f64, t_s: f64) {
+        self.s_est_m = s_m;
+        if let Some((t0, e0)) = self.last_e {
+            let dt = t_s - t0;
+            if dt > 1e-9 {
+                self.e_rate_mps = (e - e0) / dt;
+            }
+        }
+        self.last_e = Some((t_s, e));
+    }
+
+    /// Learns the sideways force `fy` that comes with one's own offset `e`
+    /// (recursive least squares, [`SPRING_FORGETTING`]) and returns the
+    /// part of `fy` the model does not expect.
+    fn learn_spring(&mut self, e: f64, fy: f64) -> f64 {
+        self.spring_ss = SPRING_FORGETTING * self.spring_ss + e * e;
+        self.spring_sf = SPRING_FORGETTING * self.spring_sf + e * fy;
+        let g = if self.spring_ss > 1e-6 {
+            self.spring_sf / self.spring_ss
+        } else {
+            0.0
+        };
+        fy - g * e
+    }
+
+    /// The speed loop: the push, N, added to the wanted `forward` while
+    /// the felt speed is slower than wanted (an integral within full
+    /// stick).
+    fn push_on(&mut self, k: &Knowledge, p: &Percept, forward: f64) -> f64 {
+        let full_x = k.params.stick.fx_max;
+        let dt = self.last_t_s.map_or(0.0, |t0| (p.t_s - t0).clamp(0.0, 1.0));
+        self.last_t_s = Some(p.t_s);
+        let v_wanted = forward / full_x * k.limits.v_max_mps;
+        self.speed_push = (self.speed_push
+            + SPEED_INTEGRAL_N_PER_M * (v_wanted - p.speed_mps) * dt)
+            .clamp(0.0, full_x);
+        if !self.speed_push.is_finite() {
+            self.speed_push = 0.0;
+        }
+        self.speed_push
+    }
+}
+
+/// What the obstacle asks of the stick: the wanted offset, the push that
+/// holds it against the spring and the reaction to the force not expected.
+struct Avoidance {
+    /// The wanted offset `e*`, m (0 but round an obstacle).
+    e_aim: f64,
+    /// The sideways push that holds `e*` (the spring's calibration).
+    push: f64,
+    /// The reaction to the unexpected sideways force.
+    reaction: f64,
+}
+
+/// Round the obstacle the subject believes in (pass-obstacle), with the
+/// chair at arc length `s_m` and the sideways force `unexpected_y` not
+/// expected; nothing without an obstacle or away from it.
+fn avoidance(
+    k: &Knowledge,
+    s: &SubjectParams,
+    p: &Percept,
+    s_m: f64,
+    unexpected_y: f64,
+) -> Avoidance {
+    let stick = k.params.stick;
+    let half_l = 0.5 * k.footprint.length_m;
+    let mut out = Avoidance {
+        e_aim: 0.0,
+        push: 0.0,
+        reaction: 0.0,
+    };
+    let Some(o) = believed_obstacle(k, p) else {
+        return out;
+    };
+    let ahead = s_m >= o.s.value - s.avoid_lead_m;
+    let passing = ahead && s_m <= o.s.value + o.r_m + half_l + 0.2;
+    if ahead && s_m <= o.s.value + o.r_m + half_l + 1.0 {
+        out.reaction = s.ff_reaction * unexpected_y;
+    }
+    if passing && k.intent == Intent::PassObstacle {
+        let margin = o.r_m + 0.5 * k.footprint.width_m + s.clearance_aim_m + s.caution_sd * o.e.sd;
+        out.e_aim = if o.e.value >= 0.0 {
+            (o.e.value - margin).min(0.0)
+        } else {
+            (o.e.value + margin).max(0.0)
+        };
+        let beta = k.params.elastic.beta;
+        if out.e_aim != 0.0 {
+            out.push = if beta > 1e-9 {
+                k.calibration_scale * k.params.gains.p * out.e_aim / beta
+                    + out.e_aim.signum() * stick.deadband
+            } else {
+                out.e_aim.signum() * stick.fy_max
+            };
+        }
+    }
+    out
+}
+
+/// Pure pursuit of the look-ahead point (the route shifted by `e_aim`)
+/// from the perceived pose near `near`: the wanted forward stick (the
+/// preferred speed times the trust `trust`, slower turning or close) and
+/// the sideways stick that steers there.
+fn pursuit(
+    k: &Knowledge,
+    s: &SubjectParams,
+    p: &Percept,
+    near: &PathSample,
+    e_aim: f64,
+    trust: f64,
+) -> (f64, f64) {
+    let stick = k.params.stick;
+    let pos = p.pose_est.position_in_world();
+    let mut forward = s.preferred_speed * stick.fx_max * trust;
     let lookahead =
         (s.lookahead_m * (p.clearance_m / CAUTION_CLEARANCE_M).clamp(CAUTION_FLOOR, 1.0)).max(0.4);
     let look = k
@@ -238,42 +332,26 @@ pub fn policy(k: &Knowledge, s: &SubjectParams, p: &Percept, m: &mut PolicyState
     forward *= (p.clearance_m / CAUTION_CLEARANCE_M).clamp(CAUTION_FLOOR, 1.0);
     let v_ref = p.speed_mps.max(0.2);
     let omega = 2.0 * v_ref * alpha.sin() / l;
-    let steer = omega / k.limits.omega_max_radps.max(1e-6) * (full_y - stick.deadband);
+    let steer = omega / k.limits.omega_max_radps.max(1e-6) * (stick.fy_max - stick.deadband);
+    (forward, steer)
+}
 
-    if k.intent == Intent::StopAtLine {
-        let gap = stopping_gap(k, s, p);
-        if gap.value.is_finite() {
-            let a = k.limits.accel_max_mps2.max(1e-3);
-            let v = p.speed_mps.abs();
-            let braking = k.braking_scale * (v * v / (2.0 * a) + v * s.reaction_time_s);
-            let sd = if gap.sd.is_finite() { gap.sd } else { 0.0 };
-            if gap.value - braking - s.caution_sd * sd <= s.stop_gap_m {
-                m.stopped = true;
-                return [0.0, 0.0];
-            }
-            forward *= (gap.value / 1.5).clamp(0.3, 1.0);
-        }
+/// Stop-at-line: `None` once the subject lets go for good (the fused gap,
+/// less the braking estimate and the caution, within `stop_gap_m`), else
+/// the factor its forward stick is slowed by (1 with no gap perceived).
+fn stopping(k: &Knowledge, s: &SubjectParams, p: &Percept) -> Option<f64> {
+    let gap = stopping_gap(k, s, p);
+    if !gap.value.is_finite() {
+        return Some(1.0);
     }
-    // The speed loop: push on while slower than wanted.
-    let dt = m.last_t_s.map_or(0.0, |t0| (p.t_s - t0).clamp(0.0, 1.0));
-    m.last_t_s = Some(p.t_s);
-    let v_wanted = forward / full_x * k.limits.v_max_mps;
-    m.speed_push =
-        (m.speed_push + SPEED_INTEGRAL_N_PER_M * (v_wanted - p.speed_mps) * dt).clamp(0.0, full_x);
-    if !m.speed_push.is_finite() {
-        m.speed_push = 0.0;
+    let a = k.limits.accel_max_mps2.max(1e-3);
+    let v = p.speed_mps.abs();
+    let braking = k.braking_scale * (v * v / (2.0 * a) + v * s.reaction_time_s);
+    let sd = if gap.sd.is_finite() { gap.sd } else { 0.0 };
+    if gap.value - braking - s.caution_sd * sd <= s.stop_gap_m {
+        return None;
     }
-    forward += m.speed_push;
-    let correction = s.lateral_gain_per_m * ((e_aim - e) - s.lateral_damping_s * m.e_rate_mps);
-    let side = trust * (steer + correction) + push + reaction;
-    let clean = |v: f64, max: f64| {
-        if v.is_finite() {
-            v.clamp(-max, max)
-        } else {
-            0.0
-        }
-    };
-    [clean(forward, full_x), clean(side, full_y)]
+    Some((gap.value / 1.5).clamp(0.3, 1.0))
 }
 
 /// The obstacle where the subject places it: the seen and the told places
