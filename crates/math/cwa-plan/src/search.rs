@@ -65,6 +65,22 @@ struct Node {
     prim: u8,
 }
 
+/// The search's memory. The states met, by (cell, heading bin): the best
+/// cost so far and whether expanded. A map of those met, not an array of
+/// every state, so that memory follows the search (≤ 4 entries an
+/// expansion), not the map's size times the heading bins. (foldhash's
+/// fixed-seed hasher: several times faster than the standard one on these
+/// integer keys, and the same on every run.) The nodes made, and the open
+/// ones by `g + h`.
+struct Open {
+    met: HashMap<usize, (f32, bool), FixedState>,
+    nodes: Vec<Node>,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+}
+
+/// The nodes can no longer be numbered by a `u32`.
+struct Full;
+
 /// One motion primitive: kind and length in units of ρ.
 #[derive(Clone, Copy)]
 struct Prim {
@@ -135,41 +151,17 @@ impl Search<'_> {
     /// Runs the search.
     pub(crate) fn run(&self) -> Found {
         let prims = self.prims();
-        // The states met, by (cell, heading bin): the best cost so far and
-        // whether expanded. A map of those met, not an array of every
-        // state, so that memory follows the search (≤ 4 entries an
-        // expansion), not the map's size times the heading bins.
-        // (foldhash's fixed-seed hasher: several times faster than the
-        // standard one on these integer keys, and the same on every run.)
-        let mut met: HashMap<usize, (f32, bool), FixedState> = HashMap::with_capacity_and_hasher(
-            4 * self.max_expansions.min(1 << 16),
-            FixedState::default(),
-        );
-        let mut nodes: Vec<Node> = Vec::new();
-        let mut heap: BinaryHeap<Reverse<(u64, u32)>> = BinaryHeap::new();
-        let h0 = self.h(&self.start);
-        let Some(s0) = self.state(&self.start) else {
+        let Some(mut open) = self.open_at_start() else {
             return Found::NoWay(0);
         };
-        if !h0.is_finite() {
-            return Found::NoWay(0);
-        }
-        nodes.push(Node {
-            pose: self.start,
-            g: 0.0,
-            parent: u32::MAX,
-            prim: u8::MAX,
-        });
-        met.insert(s0, (0.0, false));
-        heap.push(Reverse((h0.to_bits(), 0)));
         let mut expansions = 0usize;
         let mut since_try = usize::MAX / 2;
-        while let Some(Reverse((_, idx))) = heap.pop() {
-            let node = nodes[idx as usize];
+        while let Some(Reverse((_, idx))) = open.heap.pop() {
+            let node = open.nodes[idx as usize];
             let Some(st) = self.state(&node.pose) else {
                 continue;
             };
-            let e = met.entry(st).or_insert((f32::INFINITY, false));
+            let e = open.met.entry(st).or_insert((f32::INFINITY, false));
             if e.1 {
                 continue;
             }
@@ -183,59 +175,109 @@ impl Search<'_> {
             if since_try as f64 >= near / 0.25 {
                 since_try = 0;
                 if let Some(d) = self.analytic(&node.pose) {
-                    return Found::Path(self.trace(&nodes, idx, &prims, &d), expansions);
+                    return Found::Path(self.trace(&open.nodes, idx, &prims, &d), expansions);
                 }
             }
             for (k, pr) in prims.iter().enumerate() {
-                let mid = step(&node.pose, pr.seg, 0.5 * pr.len, self.radius_m);
-                let end = step(&node.pose, pr.seg, pr.len, self.radius_m);
-                let end = PlanPose {
-                    yaw_rad: wrap(end.yaw_rad),
-                    ..end
-                };
-                let Some(cs) = self.state(&end) else { continue };
-                let (best_g, closed) = met.get(&cs).copied().unwrap_or((f32::INFINITY, false));
-                if closed {
-                    continue;
-                }
-                let mut cost = pr.len
-                    * self.radius_m
-                    * if pr.seg == Seg::S {
-                        1.0
-                    } else {
-                        1.0 + TURN_PENALTY
-                    };
-                // A left arc straight after a right one (or back) is a wiggle.
-                let flip =
-                    (pr.seg == Seg::L && node.prim == 2) || (pr.seg == Seg::R && node.prim == 1);
-                if flip {
-                    cost += SWITCH_PENALTY_M;
-                }
-                let g = node.g + cost;
-                if g as f32 >= best_g {
-                    continue;
-                }
-                if !(self.probe.clear(self.field, &mid) && self.probe.clear(self.field, &end)) {
-                    continue;
-                }
-                let hc = self.h(&end);
-                if !hc.is_finite() {
-                    continue;
-                }
-                met.insert(cs, (g as f32, false));
-                let Ok(ci) = u32::try_from(nodes.len()) else {
+                if self.open_child(&mut open, &node, idx, k, pr).is_err() {
                     return Found::Budget(expansions);
-                };
-                nodes.push(Node {
-                    pose: end,
-                    g,
-                    parent: idx,
-                    prim: k as u8,
-                });
-                heap.push(Reverse(((g + hc).to_bits(), ci)));
+                }
             }
         }
         Found::NoWay(expansions)
+    }
+
+    /// The search's memory with the start in it; `None` when the start is
+    /// off the map or cannot reach the goal.
+    fn open_at_start(&self) -> Option<Open> {
+        let h0 = self.h(&self.start);
+        let s0 = self.state(&self.start)?;
+        if !h0.is_finite() {
+            return None;
+        }
+        let mut open = Open {
+            met: HashMap::with_capacity_and_hasher(
+                4 * self.max_expansions.min(1 << 16),
+                FixedState::default(),
+            ),
+            nodes: Vec::new(),
+            heap: BinaryHeap::new(),
+        };
+        open.nodes.push(Node {
+            pose: self.start,
+            g: 0.0,
+            parent: u32::MAX,
+            prim: u8::MAX,
+        });
+        open.met.insert(s0, (0.0, false));
+        open.heap.push(Reverse((h0.to_bits(), 0)));
+        Some(open)
+    }
+
+    /// Opens the child of `node` (number `idx`) along primitive `k`
+    /// (`pr`), unless its state is closed, already reached for less, or
+    /// its footprint does not keep the distance; `Err` once the nodes can
+    /// no longer be numbered.
+    fn open_child(
+        &self,
+        open: &mut Open,
+        node: &Node,
+        idx: u32,
+        k: usize,
+        pr: &Prim,
+    ) -> Result<(), Full> {
+        let mid = step(&node.pose, pr.seg, 0.5 * pr.len, self.radius_m);
+        let end = step(&node.pose, pr.seg, pr.len, self.radius_m);
+        let end = PlanPose {
+            yaw_rad: wrap(end.yaw_rad),
+            ..end
+        };
+        let Some(cs) = self.state(&end) else {
+            return Ok(());
+        };
+        let (best_g, closed) = open.met.get(&cs).copied().unwrap_or((f32::INFINITY, false));
+        if closed {
+            return Ok(());
+        }
+        let g = node.g + self.cost(node, pr);
+        if g as f32 >= best_g {
+            return Ok(());
+        }
+        if !(self.probe.clear(self.field, &mid) && self.probe.clear(self.field, &end)) {
+            return Ok(());
+        }
+        let hc = self.h(&end);
+        if !hc.is_finite() {
+            return Ok(());
+        }
+        open.met.insert(cs, (g as f32, false));
+        let ci = u32::try_from(open.nodes.len()).map_err(|_| Full)?;
+        open.nodes.push(Node {
+            pose: end,
+            g,
+            parent: idx,
+            prim: k as u8,
+        });
+        open.heap.push(Reverse(((g + hc).to_bits(), ci)));
+        Ok(())
+    }
+
+    /// The cost of primitive `pr` after `node`: its length, arcs
+    /// [`TURN_PENALTY`] dearer, a wiggle [`SWITCH_PENALTY_M`] more.
+    fn cost(&self, node: &Node, pr: &Prim) -> f64 {
+        let mut cost = pr.len
+            * self.radius_m
+            * if pr.seg == Seg::S {
+                1.0
+            } else {
+                1.0 + TURN_PENALTY
+            };
+        // A left arc straight after a right one (or back) is a wiggle.
+        let flip = (pr.seg == Seg::L && node.prim == 2) || (pr.seg == Seg::R && node.prim == 1);
+        if flip {
+            cost += SWITCH_PENALTY_M;
+        }
+        cost
     }
 
     /// The poses from the start to node `idx`, then along `tail`.
