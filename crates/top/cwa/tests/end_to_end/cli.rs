@@ -1275,28 +1275,10 @@ fn bench_experiment_prints_its_rounds() {
 fn experiment_serve_files_a_persons_trials() {
     use std::io::{BufRead, BufReader};
     let dir = temp_dir("experiment-serve");
-    let protocol = dir.join("p.toml");
-    std::fs::write(
-        &protocol,
-        std::fs::read_to_string(repo().join("examples/protocols/case1-wall.toml"))
-            .unwrap()
-            .replace(
-                "../scenarios/",
-                &format!("{}/examples/scenarios/", repo().display()),
-            )
-            .replace("trials_per_condition = 5", "trials_per_condition = 1"),
-    )
-    .unwrap();
-    let port = |_| {
-        std::net::TcpListener::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .port()
-    };
+    let protocol = case1_one_trial_each(&dir);
     let (link, http) = (
-        format!("127.0.0.1:{}", port(0)),
-        format!("127.0.0.1:{}", port(1)),
+        format!("127.0.0.1:{}", free_port()),
+        format!("127.0.0.1:{}", free_port()),
     );
     let out = dir.join("study");
     let mut serve = cwa()
@@ -1361,6 +1343,41 @@ fn experiment_serve_files_a_persons_trials() {
         said.iter().any(|l| l.starts_with("all 2 trials filed")),
         "{said:#?}"
     );
+    subject_4s_two_trials_are_filed(&out);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Case 1 (the wall) with one trial a condition, its scenarios named from
+/// the repository, written to `dir/p.toml`.
+fn case1_one_trial_each(dir: &Path) -> PathBuf {
+    let protocol = dir.join("p.toml");
+    std::fs::write(
+        &protocol,
+        std::fs::read_to_string(repo().join("examples/protocols/case1-wall.toml"))
+            .unwrap()
+            .replace(
+                "../scenarios/",
+                &format!("{}/examples/scenarios/", repo().display()),
+            )
+            .replace("trials_per_condition = 5", "trials_per_condition = 1"),
+    )
+    .unwrap();
+    protocol
+}
+
+/// A port free on loopback a moment ago.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Subject 4's two trials of Case 1 filed under `out`, both successes:
+/// their rows, traces and recording, the manifest and the scene, which
+/// `cwa experiment analyze` reads.
+fn subject_4s_two_trials_are_filed(out: &Path) {
     let trials = std::fs::read_to_string(out.join("trials.csv")).unwrap();
     let rows: Vec<&str> = trials.lines().skip(1).collect();
     assert_eq!(rows.len(), 2, "{trials}");
@@ -1381,11 +1398,10 @@ fn experiment_serve_files_a_persons_trials() {
     }
     let o = cwa()
         .args(["experiment", "analyze"])
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[cfg(feature = "ros2")]
@@ -1530,32 +1546,12 @@ fn a_beta_the_loop_refuses_reaches_the_gui_with_its_reason_and_the_state_shows_t
 #[test]
 fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
     let dir = temp_dir("fit");
-    // One subject, one trial of Case 2 in Ty4: a small study to fit.
-    let case2 = repo().join("examples/protocols/case2-obstacle.toml");
-    let text = std::fs::read_to_string(&case2).unwrap();
-    let scenario = repo().join("examples/scenarios/08_obstacle_before_doorway.toml");
-    let text = text
-        .replace(
-            "\"../scenarios/08_obstacle_before_doorway.toml\"",
-            &format!("{:?}", scenario.display().to_string()),
-        )
-        .replace("trials_per_condition = 5", "trials_per_condition = 1")
-        .replace("subjects = 6 ", "subjects = 1 ");
-    // Only its last condition (Ty4, vision and force feedback).
-    let parts: Vec<&str> = text.split("[[conditions]]").collect();
-    let text = format!("{}[[conditions]]{}", parts[0], parts[parts.len() - 1]);
-    let small = dir.join("small.toml");
-    std::fs::write(&small, text).unwrap();
-    let ok = |args: &[&std::ffi::OsStr]| {
-        let o = cwa().args(args).output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    };
+    let small = case2_ty4_one_subject(&dir);
     let (run, pop) = (dir.join("run"), dir.join("population.toml"));
     // The default traces are thinned (10 Hz): the fit refuses them, naming
     // the trial and saying what it needs.
     let thin = dir.join("thin");
-    ok(&[
+    cwa_ok(&[
         "experiment".as_ref(),
         "run".as_ref(),
         small.as_ref(),
@@ -1580,7 +1576,7 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
         "{e}"
     );
     assert!(!dir.join("no.toml").exists());
-    ok(&[
+    cwa_ok(&[
         "experiment".as_ref(),
         "run".as_ref(),
         small.as_ref(),
@@ -1591,7 +1587,7 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
         "--out".as_ref(),
         run.as_ref(),
     ]);
-    let said = ok(&[
+    let said = cwa_ok(&[
         "experiment".as_ref(),
         "fit".as_ref(),
         run.as_ref(),
@@ -1619,7 +1615,7 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
     assert!((est - drawn).abs() < 0.1, "{est} vs {drawn}");
     // Run the fitted population: its manifest carries the fitted values.
     let again = dir.join("again");
-    ok(&[
+    cwa_ok(&[
         "experiment".as_ref(),
         "run".as_ref(),
         small.as_ref(),
@@ -1636,7 +1632,41 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
         m2["driver_parameters"][0]["preferred_speed"].as_f64(),
         Some(est)
     );
-    // A bad population file is refused, naming it.
+    a_bad_population_file_is_refused_by_name(&dir, &small);
+}
+
+/// One subject, one trial of Case 2 in Ty4 (vision and force feedback,
+/// its last condition): a small study to fit, written to
+/// `dir/small.toml`.
+fn case2_ty4_one_subject(dir: &Path) -> PathBuf {
+    let case2 = repo().join("examples/protocols/case2-obstacle.toml");
+    let text = std::fs::read_to_string(&case2).unwrap();
+    let scenario = repo().join("examples/scenarios/08_obstacle_before_doorway.toml");
+    let text = text
+        .replace(
+            "\"../scenarios/08_obstacle_before_doorway.toml\"",
+            &format!("{:?}", scenario.display().to_string()),
+        )
+        .replace("trials_per_condition = 5", "trials_per_condition = 1")
+        .replace("subjects = 6 ", "subjects = 1 ");
+    // Only its last condition (Ty4, vision and force feedback).
+    let parts: Vec<&str> = text.split("[[conditions]]").collect();
+    let text = format!("{}[[conditions]]{}", parts[0], parts[parts.len() - 1]);
+    let small = dir.join("small.toml");
+    std::fs::write(&small, text).unwrap();
+    small
+}
+
+/// Runs `cwa` with `args`, which must succeed; its standard output.
+fn cwa_ok(args: &[&std::ffi::OsStr]) -> String {
+    let o = cwa().args(args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A population file without subjects is refused by `experiment run` of
+/// the protocol `small`, naming the file.
+fn a_bad_population_file_is_refused_by_name(dir: &Path, small: &Path) {
     std::fs::write(
         dir.join("bad.toml"),
         "protocol = \"x\"\nmethod = \"y\"\nsubject = []\n",
@@ -1644,7 +1674,7 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
     .unwrap();
     let o = cwa()
         .args(["experiment", "run"])
-        .arg(&small)
+        .arg(small)
         .arg("--population")
         .arg(dir.join("bad.toml"))
         .args(["--no-traces", "--out"])

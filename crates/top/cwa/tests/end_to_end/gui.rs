@@ -265,65 +265,108 @@ async fn the_gui_in_a_real_browser() {
     c.goto(&page).await.unwrap();
 
     step(t0, "load");
+    the_page_loads_cleanly(&c, &addr).await;
+    step(t0, "modes");
+    each_mode_button_sets_the_mode(&c, &addr).await;
+    step(t0, "drive by the stick");
+    the_stick_drives_and_the_display_follows(&c, &addr).await;
+    step(t0, "touch and drag in one motion");
+    a_touch_and_drag_drives(&c, &addr, &page).await;
+    step(t0, "a touch on the ring");
+    a_touch_on_the_ring_is_held(&c, &addr, &page).await;
+    step(t0, "fit");
+    fit_shows_the_security_region(&c).await;
+    step(t0, "close the page");
+    closing_the_page_stops_the_chair(&c, &addr, &page).await;
+    step(t0, "initial pose");
+    reset_puts_the_chair_at_the_typed_pose(&c, &addr).await;
+    step(t0, "edit and save");
+    an_edited_path_is_saved_and_listed(&c, &addr, &dir).await;
+    step(t0, "invalid edit");
+    an_invalid_edit_shows_its_reason(&c, &dir).await;
+    step(t0, "walk-through");
+    walk_through_makes_a_path_cwa_sim_accepts(&c, &addr, &dir).await;
+    step(t0, "choose the taught path");
+    choosing_the_taught_path_follows_it(&c).await;
+    step(t0, "the ward on its map");
+    let ward = the_ward_is_drawn_on_its_map(&c).await;
+    step(t0, "plan to here");
+    plan_to_here_saves_a_path_through_the_door(&c, &ward).await;
+    c.close().await.unwrap();
+}
+
+/// A world point's offset from the display's centre (CSS pixels), and
+/// the canvas's pixel there (scripts of the step "the ward on its map").
+const AT: &str = "const a = window.cwa, v = a.view, d = document.getElementById('display');\n\
+         const off = (x, y) => [(x - v.cx) * v.scale, -(y - v.cy) * v.scale];\n\
+         const px = (x, y) => { const o = off(x, y), r = window.devicePixelRatio || 1;\n\
+           return Array.from(d.getContext('2d').getImageData(Math.round((d.clientWidth / 2 + o[0]) * r), Math.round((d.clientHeight / 2 + o[1]) * r), 1, 1).data); };\n";
+
+/// The browser test's step "load" ([`the_gui_in_a_real_browser`]).
+async fn the_page_loads_cleanly(c: &Client, addr: &str) {
     // The page loads with no console error.
     wait_js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st",
         10.0,
         "the page starts",
     )
     .await;
-    let errors = js(&c, "return window.cwaErrors").await;
+    let errors = js(c, "return window.cwaErrors").await;
     assert_eq!(errors, json!([]), "console errors on load");
     // Chromium's own log: no error of any kind (a missing favicon is one).
-    let log = support::browser_log(&c).await;
+    let log = support::browser_log(c).await;
     let severe: Vec<&Value> = log.iter().filter(|e| e["level"] == "SEVERE").collect();
     assert!(
         severe.is_empty(),
         "Chromium logged errors on load: {severe:?}"
     );
     assert_eq!(
-        js(&c, "return location.href").await,
+        js(c, "return location.href").await,
         json!(format!("http://{addr}/")),
         "the token left the address bar"
     );
     // The β the loop holds is on the slider, with its l_max.
     wait_js(
-        &c,
+        c,
         "return document.getElementById('beta-value').textContent.indexOf('l_max') >= 0",
         3.0,
         "β and l_max shown from the state",
     )
     .await;
-    shot(&c, "01-loaded-1280x800.png").await;
+    shot(c, "01-loaded-1280x800.png").await;
     c.set_window_size(800, 1280).await.unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;
-    shot(&c, "01-loaded-800x1280.png").await;
+    shot(c, "01-loaded-800x1280.png").await;
     c.set_window_size(1280, 800).await.unwrap();
+}
 
-    step(t0, "modes");
+/// The browser test's step "modes" ([`the_gui_in_a_real_browser`]).
+async fn each_mode_button_sets_the_mode(c: &Client, addr: &str) {
     // Each mode button changes the server's mode.
     for mode in ["free", "constrained", "auto", "elastic"] {
-        click(&c, &format!("[data-mode=\"{mode}\"]")).await;
-        wait_state(&addr, 2.0, &format!("mode {mode}"), |s| s["mode"] == mode);
+        click(c, &format!("[data-mode=\"{mode}\"]")).await;
+        wait_state(addr, 2.0, &format!("mode {mode}"), |s| s["mode"] == mode);
     }
+}
 
-    step(t0, "drive by the stick");
+/// The browser test's step "drive by the stick" ([`the_gui_in_a_real_browser`]).
+async fn the_stick_drives_and_the_display_follows(c: &Client, addr: &str) {
     // Dragging the stick forward moves the chair; the display follows;
     // releasing the stick stops the chair.
-    let before = state(&addr);
-    push_stick(&c, 0.0, -55.0).await;
-    let moving = wait_state(&addr, 3.0, "the chair moves", |s| v(s) > 0.2);
+    let before = state(addr);
+    push_stick(c, 0.0, -55.0).await;
+    let moving = wait_state(addr, 3.0, "the chair moves", |s| v(s) > 0.2);
     assert_eq!(moving["safety"], "ok", "{moving}");
     assert!(moving["client"].is_string(), "the page drives: {moving}");
     tokio::time::sleep(Duration::from_millis(1200)).await;
-    let s = state(&addr);
+    let s = state(addr);
     let moved = ((s["pose"]["x_m"].as_f64().unwrap() - before["pose"]["x_m"].as_f64().unwrap())
         .powi(2)
         + (s["pose"]["y_m"].as_f64().unwrap() - before["pose"]["y_m"].as_f64().unwrap()).powi(2))
     .sqrt();
     assert!(moved > 0.3, "moved {moved} m");
-    let drawn = js(&c, "return window.cwa.lastDrawnPose").await;
+    let drawn = js(c, "return window.cwa.lastDrawnPose").await;
     let dx = drawn["x_m"].as_f64().unwrap() - s["pose"]["x_m"].as_f64().unwrap();
     let dy = drawn["y_m"].as_f64().unwrap() - s["pose"]["y_m"].as_f64().unwrap();
     assert!(
@@ -334,70 +377,76 @@ async fn the_gui_in_a_real_browser() {
         drawn["view_cx"], drawn["x_m"],
         "the display follows the chair"
     );
-    shot(&c, "02-driving.png").await;
-    release_stick(&c).await;
+    shot(c, "02-driving.png").await;
+    release_stick(c).await;
     let released = Instant::now();
-    wait_state(&addr, 4.0, "released: the chair stops", |s| v(s) == 0.0);
+    wait_state(addr, 4.0, "released: the chair stops", |s| v(s) == 0.0);
     eprintln!(
         "stick released → stopped in {:.0} ms",
         released.elapsed().as_secs_f64() * 1e3
     );
+}
 
-    step(t0, "touch and drag in one motion");
+/// The browser test's step "touch and drag in one motion" ([`the_gui_in_a_real_browser`]).
+async fn a_touch_and_drag_drives(c: &Client, addr: &str, page: &str) {
     // As people do: the finger lands on the knob (off its centre) and
     // drags at once. The page sends the neutral it landed on first, so the
     // switch-on inhibit lets the drag drive. A fresh page: a new link
     // session, whose first frames the inhibit watches.
-    c.goto(&page).await.unwrap();
+    c.goto(page).await.unwrap();
     wait_js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st && !!document.querySelector('#drive-state')",
         10.0,
         "a fresh page (a new link session)",
     )
     .await;
-    touch_and_drag(&c, (9.0, 7.0), (0.0, -55.0), 200).await;
-    let moving = wait_state(&addr, 3.0, "a touch-and-drag drives", |s| v(s) > 0.2);
+    touch_and_drag(c, (9.0, 7.0), (0.0, -55.0), 200).await;
+    let moving = wait_state(addr, 3.0, "a touch-and-drag drives", |s| v(s) > 0.2);
     assert_eq!(moving["safety"], "ok", "{moving}");
-    release_stick(&c).await;
-    wait_state(&addr, 4.0, "released again", |s| v(s) == 0.0);
+    release_stick(c).await;
+    wait_state(addr, 4.0, "released again", |s| v(s) == 0.0);
+}
 
-    step(t0, "a touch on the ring");
+/// The browser test's step "a touch on the ring" ([`the_gui_in_a_real_browser`]).
+async fn a_touch_on_the_ring_is_held(c: &Client, addr: &str, page: &str) {
     // Put down on the ring (outside the knob), the stick is deflected at
     // once: the inhibit holds the chair, and the page says what to do.
-    c.goto(&page).await.unwrap();
+    c.goto(page).await.unwrap();
     wait_js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st && !!document.querySelector('#drive-state')",
         10.0,
         "a fresh page (a new link session)",
     )
     .await;
-    touch_and_drag(&c, (0.0, -60.0), (0.0, -2.0), 50).await;
-    wait_state(&addr, 2.0, "inhibited", |s| s["safety"] == "inhibited");
+    touch_and_drag(c, (0.0, -60.0), (0.0, -2.0), 50).await;
+    wait_state(addr, 2.0, "inhibited", |s| s["safety"] == "inhibited");
     let t = Instant::now();
-    while !drive_state(&c)
+    while !drive_state(c)
         .await
         .contains("Let the stick return to the centre")
     {
         assert!(
             t.elapsed().as_secs() < 3,
             "no advice: {:?}",
-            drive_state(&c).await
+            drive_state(c).await
         );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    assert_eq!(v(&state(&addr)), 0.0, "held while inhibited");
-    shot(&c, "02b-inhibited.png").await;
-    release_stick(&c).await;
+    assert_eq!(v(&state(addr)), 0.0, "held while inhibited");
+    shot(c, "02b-inhibited.png").await;
+    release_stick(c).await;
+}
 
-    step(t0, "fit");
+/// The browser test's step "fit" ([`the_gui_in_a_real_browser`]).
+async fn fit_shows_the_security_region(c: &Client) {
     // "fit" shows the whole scene: the chair with its security region too;
     // a scale bar in metres is drawn.
-    click(&c, "#fit").await;
+    click(c, "#fit").await;
     tokio::time::sleep(Duration::from_millis(300)).await;
     let inside = js(
-        &c,
+        c,
         "const a = window.cwa, p = a.st.pose, r = a.scene.security_radius_m, v = a.view;\n\
          const d = document.getElementById('display');\n\
          const sx = (x) => d.clientWidth / 2 + (x - v.cx) * v.scale, sy = (y) => d.clientHeight / 2 - (y - v.cy) * v.scale;\n\
@@ -409,40 +458,42 @@ async fn the_gui_in_a_real_browser() {
         json!(true),
         "the security region is in view after fit"
     );
-    let bar = js(&c, "return window.cwa.scaleBar").await;
+    let bar = js(c, "return window.cwa.scaleBar").await;
     assert!(
         bar["metres"].as_f64().unwrap() > 0.0 && bar["pixels"].as_f64().unwrap() > 30.0,
         "{bar}"
     );
-    shot(&c, "02c-fit.png").await;
-    click(&c, "#follow").await;
+    shot(c, "02c-fit.png").await;
+    click(c, "#follow").await;
+}
 
-    step(t0, "close the page");
+/// The browser test's step "close the page" ([`the_gui_in_a_real_browser`]).
+async fn closing_the_page_stops_the_chair(c: &Client, addr: &str, page: &str) {
     // Closing the page stops the chair within the stale time (then the
     // ramp at the deceleration limit brings it to rest), and frees the
     // driver's place. The page is opened in a second tab, driven, closed.
     let first = c.window().await.unwrap();
     // Leaving the first page frees its place as driver.
     c.goto("about:blank").await.unwrap();
-    wait_state(&addr, 2.0, "the first page's place freed", |s| {
+    wait_state(addr, 2.0, "the first page's place freed", |s| {
         s["client"].is_null()
     });
     let tab = c.new_window(true).await.unwrap();
     c.switch_to_window(tab.handle).await.unwrap();
-    c.goto(&page).await.unwrap();
+    c.goto(page).await.unwrap();
     wait_js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st",
         10.0,
         "the page in a new tab",
     )
     .await;
-    push_stick(&c, 0.0, -55.0).await;
-    let going = wait_state(&addr, 3.0, "moving again", |s| v(s) > 0.2);
+    push_stick(c, 0.0, -55.0).await;
+    let going = wait_state(addr, 3.0, "moving again", |s| v(s) > 0.2);
     let v0 = v(&going);
     c.close_window().await.unwrap();
     let closed = Instant::now();
-    let s = wait_state(&addr, 1.0, "the page's link is gone", |s| {
+    let s = wait_state(addr, 1.0, "the page's link is gone", |s| {
         s["safety"] == "no-client" || s["safety"] == "stale"
     });
     let dt_ms = closed.elapsed().as_secs_f64() * 1e3;
@@ -451,7 +502,7 @@ async fn the_gui_in_a_real_browser() {
         "stop began {dt_ms:.0} ms after closing: {s}"
     );
     let stopped = wait_state(
-        &addr,
+        addr,
         1.0 + v0 / 0.5,
         "the chair stops after the page closed",
         |s| v(s) == 0.0,
@@ -462,26 +513,28 @@ async fn the_gui_in_a_real_browser() {
         closed.elapsed().as_secs_f64() * 1e3
     );
     let _ = stopped;
-    wait_state(&addr, 2.0, "the closed page's place as driver freed", |s| {
+    wait_state(addr, 2.0, "the closed page's place as driver freed", |s| {
         s["client"].is_null()
     });
     c.switch_to_window(first).await.unwrap();
-    c.goto(&page).await.unwrap();
+    c.goto(page).await.unwrap();
     wait_js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st",
         10.0,
         "the page again",
     )
     .await;
+}
 
-    step(t0, "initial pose");
+/// The browser test's step "initial pose" ([`the_gui_in_a_real_browser`]).
+async fn reset_puts_the_chair_at_the_typed_pose(c: &Client, addr: &str) {
     // The initialisation zone: a pose typed in the fields, then Reset.
-    type_into(&c, "#init-x", "1.5").await;
-    type_into(&c, "#init-y", "-0.4").await;
-    type_into(&c, "#init-heading", "30").await;
-    click(&c, "#reset").await;
-    let s = wait_state(&addr, 2.0, "the chair at the new pose", |s| {
+    type_into(c, "#init-x", "1.5").await;
+    type_into(c, "#init-y", "-0.4").await;
+    type_into(c, "#init-heading", "30").await;
+    click(c, "#reset").await;
+    let s = wait_state(addr, 2.0, "the chair at the new pose", |s| {
         (s["pose"]["x_m"].as_f64().unwrap() - 1.5).abs() < 1e-9
             && (s["pose"]["y_m"].as_f64().unwrap() + 0.4).abs() < 1e-9
     });
@@ -489,32 +542,34 @@ async fn the_gui_in_a_real_browser() {
         (s["pose"]["heading_rad"].as_f64().unwrap() - 30f64.to_radians()).abs() < 1e-9,
         "{s}"
     );
+}
 
-    step(t0, "edit and save");
+/// The browser test's step "edit and save" ([`the_gui_in_a_real_browser`]).
+async fn an_edited_path_is_saved_and_listed(c: &Client, addr: &str, dir: &Path) {
     // The editor creates a path, saves it, and it appears in #path-list.
-    click(&c, "#edit-new").await;
+    click(c, "#edit-new").await;
     for (x, y) in [(-240.0, 40.0), (-80.0, -60.0), (80.0, 60.0), (240.0, -20.0)] {
-        click_display(&c, x, y).await;
+        click_display(c, x, y).await;
     }
     wait_js(
-        &c,
+        c,
         "return window.cwa.edit.points.length === 4 && window.cwa.edit.samples.length > 10",
         5.0,
         "the live B-spline",
     )
     .await;
-    shot(&c, "03-editor.png").await;
-    type_into(&c, "#edit-name", "gui-test-path").await;
-    click(&c, "#edit-save").await;
+    shot(c, "03-editor.png").await;
+    type_into(c, "#edit-name", "gui-test-path").await;
+    click(c, "#edit-save").await;
     wait_js(
-        &c,
+        c,
         "return !!document.querySelector('#path-list [data-path=\"gui-test-path\"]')",
         5.0,
         "the saved path listed",
     )
     .await;
     assert!(dir.join("paths/gui-test-path.toml").is_file());
-    let listed = http(&addr, "GET", "/api/paths", None).1;
+    let listed = http(addr, "GET", "/api/paths", None).1;
     assert!(
         listed["paths"]
             .as_array()
@@ -523,10 +578,10 @@ async fn the_gui_in_a_real_browser() {
         "{listed}"
     );
     // Saved again: the previous version is kept.
-    click_display(&c, 300.0, 80.0).await;
-    click(&c, "#edit-save").await;
+    click_display(c, 300.0, 80.0).await;
+    click(c, "#edit-save").await;
     wait_js(
-        &c,
+        c,
         "return document.getElementById('edit-hint').textContent.indexOf('saved') === 0",
         5.0,
         "saved again",
@@ -537,23 +592,25 @@ async fn the_gui_in_a_real_browser() {
         dir.join("paths/gui-test-path.toml.bak").is_file(),
         "a backup of the first version"
     );
+}
 
-    step(t0, "invalid edit");
+/// The browser test's step "invalid edit" ([`the_gui_in_a_real_browser`]).
+async fn an_invalid_edit_shows_its_reason(c: &Client, dir: &Path) {
     // An invalid edit shows its reason in #edit-error: a point dragged
     // onto its neighbour repeats it.
-    click(&c, "#edit-new").await;
-    click_display(&c, -100.0, 0.0).await;
-    click_display(&c, 100.0, 0.0).await;
-    drag_display(&c, (100.0, 0.0), (-100.0, 0.0)).await;
+    click(c, "#edit-new").await;
+    click_display(c, -100.0, 0.0).await;
+    click_display(c, 100.0, 0.0).await;
+    drag_display(c, (100.0, 0.0), (-100.0, 0.0)).await;
     wait_js(
-        &c,
+        c,
         "return document.getElementById('edit-error').textContent.indexOf('repeats') >= 0",
         5.0,
         "the reason shown",
     )
     .await;
-    type_into(&c, "#edit-name", "bad-path").await;
-    click(&c, "#edit-save").await;
+    type_into(c, "#edit-name", "bad-path").await;
+    click(c, "#edit-save").await;
     tokio::time::sleep(Duration::from_millis(300)).await;
     let reason = c
         .find(Locator::Css("#edit-error"))
@@ -570,35 +627,37 @@ async fn the_gui_in_a_real_browser() {
         !dir.join("paths/bad-path.toml").exists(),
         "an invalid path is not saved"
     );
-    shot(&c, "04-invalid-edit.png").await;
-    click(&c, "#edit-cancel").await;
+    shot(c, "04-invalid-edit.png").await;
+    click(c, "#edit-cancel").await;
+}
 
-    step(t0, "walk-through");
+/// The browser test's step "walk-through" ([`the_gui_in_a_real_browser`]).
+async fn walk_through_makes_a_path_cwa_sim_accepts(c: &Client, addr: &str, dir: &Path) {
     // Walk-through programming: record while driving in Free Mode; the
     // path file it makes is one `cwa sim` accepts.
-    click(&c, "[data-mode=\"free\"]").await;
-    wait_state(&addr, 2.0, "free mode", |s| s["mode"] == "free");
-    click(&c, "#wtp-record").await;
+    click(c, "[data-mode=\"free\"]").await;
+    wait_state(addr, 2.0, "free mode", |s| s["mode"] == "free");
+    click(c, "#wtp-record").await;
     wait_js(
-        &c,
+        c,
         "return document.getElementById('wtp-status').textContent.indexOf('recording') === 0",
         3.0,
         "recording",
     )
     .await;
-    push_stick(&c, -20.0, -55.0).await;
-    wait_state(&addr, 3.0, "driving in free mode", |s| v(s) > 0.2);
+    push_stick(c, -20.0, -55.0).await;
+    wait_state(addr, 3.0, "driving in free mode", |s| v(s) > 0.2);
     tokio::time::sleep(Duration::from_millis(2500)).await;
-    release_stick(&c).await;
-    wait_state(&addr, 4.0, "stopped", |s| v(s) == 0.0);
-    shot(&c, "05-walk-through-driven.png").await;
-    click(&c, "#wtp-stop").await;
-    wait_js(&c, "return !!window.cwa.edit && window.cwa.edit.points.length >= 2 && window.cwa.edit.samples.length > 2", 5.0, "the recorded control points in the editor").await;
-    shot(&c, "06-walk-through-path.png").await;
-    type_into(&c, "#edit-name", "gui-wtp").await;
-    click(&c, "#edit-save").await;
+    release_stick(c).await;
+    wait_state(addr, 4.0, "stopped", |s| v(s) == 0.0);
+    shot(c, "05-walk-through-driven.png").await;
+    click(c, "#wtp-stop").await;
+    wait_js(c, "return !!window.cwa.edit && window.cwa.edit.points.length >= 2 && window.cwa.edit.samples.length > 2", 5.0, "the recorded control points in the editor").await;
+    shot(c, "06-walk-through-path.png").await;
+    type_into(c, "#edit-name", "gui-wtp").await;
+    click(c, "#edit-save").await;
     wait_js(
-        &c,
+        c,
         "return !!document.querySelector('#path-list [data-path=\"gui-wtp\"]')",
         5.0,
         "the taught path listed",
@@ -636,22 +695,26 @@ async fn the_gui_in_a_real_browser() {
         "cwa sim on the taught path: {}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
 
-    step(t0, "choose the taught path");
+/// The browser test's step "choose the taught path" ([`the_gui_in_a_real_browser`]).
+async fn choosing_the_taught_path_follows_it(c: &Client) {
     // Choosing the taught path in #path-list makes the server follow it.
-    click(&c, "#path-list [data-path=\"gui-wtp\"]").await;
+    click(c, "#path-list [data-path=\"gui-wtp\"]").await;
     wait_js(
-        &c,
+        c,
         "return !!document.querySelector('#path-list .current[data-path=\"gui-wtp\"]')",
         5.0,
         "the taught path chosen",
     )
     .await;
-    let errors = js(&c, "return window.cwaErrors").await;
+    let errors = js(c, "return window.cwaErrors").await;
     assert_eq!(errors, json!([]), "console errors during the test");
-    shot(&c, "07-taught-path-chosen.png").await;
+    shot(c, "07-taught-path-chosen.png").await;
+}
 
-    step(t0, "the ward on its map");
+/// The browser test's step "the ward on its map" ([`the_gui_in_a_real_browser`]).
+async fn the_ward_is_drawn_on_its_map(c: &Client) -> support::Served {
     // The same browser on a second server: the ward of
     // examples/scenarios/10_ward_map.toml. The map's image lies under
     // everything: after "fit", the canvas is dark on a wall and light in
@@ -671,13 +734,13 @@ async fn the_gui_in_a_real_browser() {
         .unwrap();
     let t = Instant::now();
     while js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st && !!window.cwa.mapImage",
     )
     .await
         != json!(true)
     {
-        let why = js(&c, "return [window.cwaReady === true, !!(window.cwa && window.cwa.st), !!(window.cwa && window.cwa.mapImage), window.cwaErrors]").await;
+        let why = js(c, "return [window.cwaReady === true, !!(window.cwa && window.cwa.st), !!(window.cwa && window.cwa.mapImage), window.cwaErrors]").await;
         assert!(
             t.elapsed().as_secs() < 15,
             "the ward's page with its map (ready, state, map, errors): {why}"
@@ -685,26 +748,20 @@ async fn the_gui_in_a_real_browser() {
         tokio::time::sleep(Duration::from_millis(200)).await;
     }
     wait_js(
-        &c,
+        c,
         "return window.cwaReady === true && !!window.cwa.st && !!window.cwa.mapImage",
         1.0,
         "the ward's page with its map",
     )
     .await;
-    click(&c, "#fit").await;
+    click(c, "#fit").await;
     tokio::time::sleep(Duration::from_millis(300)).await;
-    // A world point's offset from the display's centre (CSS pixels), and
-    // the canvas's pixel there.
-    const AT: &str = "const a = window.cwa, v = a.view, d = document.getElementById('display');\n\
-         const off = (x, y) => [(x - v.cx) * v.scale, -(y - v.cy) * v.scale];\n\
-         const px = (x, y) => { const o = off(x, y), r = window.devicePixelRatio || 1;\n\
-           return Array.from(d.getContext('2d').getImageData(Math.round((d.clientWidth / 2 + o[0]) * r), Math.round((d.clientHeight / 2 + o[1]) * r), 1, 1).data); };\n";
     // The wall between the corridor and the room, left of the door (the
     // map's black under the obstacles' outlines; without the map, the
     // obstacles' fill, 156 grey); the free floor of the room (without the
     // map, the canvas is clear there).
-    let wall = js(&c, &format!("{AT} return px(3.0, 2.575);")).await;
-    let floor = js(&c, &format!("{AT} return px(7.0, 4.0);")).await;
+    let wall = js(c, &format!("{AT} return px(3.0, 2.575);")).await;
+    let floor = js(c, &format!("{AT} return px(7.0, 4.0);")).await;
     let rgb = |p: &Value, k: usize| p[k].as_u64().unwrap();
     eprintln!("canvas under a wall {wall}, on the floor {floor}");
     assert!(
@@ -715,24 +772,28 @@ async fn the_gui_in_a_real_browser() {
         (0..3).all(|k| rgb(&floor, k) > 200),
         "the floor is not light: {floor}"
     );
-    shot(&c, "08-ward-map.png").await;
+    shot(c, "08-ward-map.png").await;
+    ward
+}
 
-    step(t0, "plan to here");
+/// The browser test's step "plan to here" ([`the_gui_in_a_real_browser`]).
+async fn plan_to_here_saves_a_path_through_the_door(c: &Client, ward: &support::Served) {
+    let wa = ward.http.clone();
     // Armed, pressed beside the bed at (9.5, 4.4) and dragged east: the
     // path planned from where the chair stands is previewed with its
     // figures, saved to the library, and runs through the door.
-    click(&c, "#plan-pick").await;
-    let goal = js(&c, &format!("{AT} return off(9.5, 4.4);")).await;
+    click(c, "#plan-pick").await;
+    let goal = js(c, &format!("{AT} return off(9.5, 4.4);")).await;
     let (gx, gy) = (goal[0].as_f64().unwrap(), goal[1].as_f64().unwrap());
-    drag_display(&c, (gx, gy), (gx + 40.0, gy)).await;
+    drag_display(c, (gx, gy), (gx + 40.0, gy)).await;
     wait_js(
-        &c,
+        c,
         "return !!window.cwa.plan && !window.cwa.plan.pending && window.cwa.plan.samples.length > 10",
         10.0,
         "the planned path's preview",
     )
     .await;
-    let plan = js(&c, "return window.cwa.plan").await;
+    let plan = js(c, "return window.cwa.plan").await;
     assert!(
         plan["to"]["heading_deg"].as_f64().unwrap().abs() < 10.0,
         "heading east: {}",
@@ -751,11 +812,11 @@ async fn the_gui_in_a_real_browser() {
             && figures.contains("largest curvature"),
         "{figures}"
     );
-    shot(&c, "09-planned.png").await;
-    type_into(&c, "#plan-name", "gui-planned").await;
-    click(&c, "#plan-save").await;
+    shot(c, "09-planned.png").await;
+    type_into(c, "#plan-name", "gui-planned").await;
+    click(c, "#plan-save").await;
     wait_js(
-        &c,
+        c,
         "return !!document.querySelector('#path-list [data-path=\"gui-planned\"]')",
         5.0,
         "the planned path listed",
@@ -787,9 +848,8 @@ async fn the_gui_in_a_real_browser() {
         (5.6..=6.4).contains(&x) && (y - 2.575).abs() < 0.05
     });
     assert!(through_door, "the saved path misses the door: {curve}");
-    let errors = js(&c, "return window.cwaErrors").await;
+    let errors = js(c, "return window.cwaErrors").await;
     assert_eq!(errors, json!([]), "console errors on the ward");
-    c.close().await.unwrap();
 }
 
 /// `cwa serve`'s resume window, ms.
@@ -960,45 +1020,12 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
         "the page starts through the proxy",
     )
     .await;
-    // Every text the badge and the drive state take, as the page shows it.
-    js(
-        &c,
-        "window.cwaShown = []; const seen = () => window.cwaShown.push(document.getElementById('safety').textContent + ' | ' + document.getElementById('drive-state').textContent);\n\
-         for (const id of ['safety', 'drive-state']) new MutationObserver(seen).observe(document.getElementById(id), { childList: true, characterData: true, subtree: true });\n\
-         window.cwaTimerLateMax = 0; let last = performance.now();\n\
-         setInterval(() => { const n = performance.now(); window.cwaTimerLateMax = Math.max(window.cwaTimerLateMax, n - last - 20); last = n; }, 20);\n\
-         return true",
-    )
-    .await;
+    watch_what_the_page_shows(&c).await;
     step(t0, "touch and drag in one motion, held");
     let at = support::state(&addr, &token);
     touch_and_drag(&c, (9.0, 7.0), (0.0, -55.0), 200).await;
-    let t_state = |s: &Value| s["t_s"].as_f64().unwrap();
-    // Driving (within 20 s), then held for 5 s of the loop's time (two or
-    // three of the link's stalls); every state read on the way.
-    let mut seen: Vec<Value> = Vec::new();
-    let waited = Instant::now();
-    let mut moving: Option<f64> = None;
-    let mut ffw_held = false;
-    let mut looked = Instant::now();
-    loop {
-        let s = support::state(&addr, &token);
-        if moving.is_none() && v(&s) > 0.1 {
-            moving = Some(t_state(&s));
-        }
-        let done = moving.is_some_and(|t| t_state(&s) - t > 5.0);
-        seen.push(s);
-        if done || (moving.is_none() && waited.elapsed().as_secs() > 20) {
-            break;
-        }
-        // The page is looked at now and then (a look costs the page).
-        if looked.elapsed() > Duration::from_millis(300) {
-            looked = Instant::now();
-            let ffw = js(&c, "return window.cwa.ffwHeld").await;
-            ffw_held |= ffw[0].as_f64().is_some_and(|fx| fx > 1.0);
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
+    let held = hold_the_drag(&c, &addr, &token).await;
+    let seen = &held.seen;
     let shown: Vec<String> =
         serde_json::from_value(js(&c, "return window.cwaShown").await).unwrap();
     let late_ms = js(&c, "return window.cwaTimerLateMax")
@@ -1022,6 +1049,92 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
         shown.len()
     );
     shot(&c, "10-busy-wifi-driving.png").await;
+    drove_or_waited_for_a_cause(&held, &shown, late_ms, moved, gaps, &last);
+    let text = c
+        .find(Locator::Css("#ffw-values"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(text.contains("held") && text.contains("applied"), "{text}");
+    release_stick(&c).await;
+    let errors = js(&c, "return window.cwaErrors").await;
+    assert_eq!(errors, json!([]), "console errors");
+    c.close().await.unwrap();
+}
+
+/// Has the page record every text the badge and the drive state take, as
+/// it shows them (`window.cwaShown`), and how late its own 20 ms timer
+/// runs (`window.cwaTimerLateMax`).
+async fn watch_what_the_page_shows(c: &Client) {
+    js(
+        c,
+        "window.cwaShown = []; const seen = () => window.cwaShown.push(document.getElementById('safety').textContent + ' | ' + document.getElementById('drive-state').textContent);\n\
+         for (const id of ['safety', 'drive-state']) new MutationObserver(seen).observe(document.getElementById(id), { childList: true, characterData: true, subtree: true });\n\
+         window.cwaTimerLateMax = 0; let last = performance.now();\n\
+         setInterval(() => { const n = performance.now(); window.cwaTimerLateMax = Math.max(window.cwaTimerLateMax, n - last - 20); last = n; }, 20);\n\
+         return true",
+    )
+    .await;
+}
+
+/// What the states read while the drag was held show.
+struct Held {
+    /// Every state read.
+    seen: Vec<Value>,
+    /// The loop's time when the chair first moved.
+    moving: Option<f64>,
+    /// Whether the force-feedback window ever showed the stick held.
+    ffw_held: bool,
+}
+
+/// Reads the state while the drag is held: driving (within 20 s), then
+/// held for 5 s of the loop's time (two or three of the link's stalls).
+async fn hold_the_drag(c: &Client, addr: &str, token: &str) -> Held {
+    let t_state = |s: &Value| s["t_s"].as_f64().unwrap();
+    let mut seen: Vec<Value> = Vec::new();
+    let waited = Instant::now();
+    let mut moving: Option<f64> = None;
+    let mut ffw_held = false;
+    let mut looked = Instant::now();
+    loop {
+        let s = support::state(addr, token);
+        if moving.is_none() && v(&s) > 0.1 {
+            moving = Some(t_state(&s));
+        }
+        let done = moving.is_some_and(|t| t_state(&s) - t > 5.0);
+        seen.push(s);
+        if done || (moving.is_none() && waited.elapsed().as_secs() > 20) {
+            break;
+        }
+        // The page is looked at now and then (a look costs the page).
+        if looked.elapsed() > Duration::from_millis(300) {
+            looked = Instant::now();
+            let ffw = js(c, "return window.cwa.ffwHeld").await;
+            ffw_held |= ffw[0].as_f64().is_some_and(|fx| fx > 1.0);
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    Held {
+        seen,
+        moving,
+        ffw_held,
+    }
+}
+
+/// The verdict on the held drag: either it drove through the stalls and
+/// the page said the link lost frames, or the chair waited for the centre
+/// only for a cause seen in the states read, and the page said so.
+fn drove_or_waited_for_a_cause(
+    held: &Held,
+    shown: &[String],
+    late_ms: f64,
+    moved: f64,
+    gaps: u64,
+    last: &Value,
+) {
+    let (seen, moving, ffw_held) = (&held.seen, held.moving, held.ffw_held);
     let inhibited: Vec<&Value> = seen.iter().filter(|s| s["safety"] == "inhibited").collect();
     let said_centre: Vec<&String> = shown
         .iter()
@@ -1054,10 +1167,10 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
     } else {
         // Held back: only for what the documented rules hold the chair
         // for, each one seen in the states read, and said as the link's.
-        if let Err(why) = inhibits_have_their_cause(&seen, page_stalled) {
+        if let Err(why) = inhibits_have_their_cause(seen, page_stalled) {
             panic!(
                 "{why}; the page's timer late by up to {late_ms:.0} ms; the states read:\n{}",
-                timeline(&seen)
+                timeline(seen)
             );
         }
         eprintln!("the chair waited for the centre, each time for a cause seen in the states read");
@@ -1069,18 +1182,6 @@ async fn the_page_drives_on_a_busy_machine_through_a_wifi_like_link() {
             );
         }
     }
-    let text = c
-        .find(Locator::Css("#ffw-values"))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    assert!(text.contains("held") && text.contains("applied"), "{text}");
-    release_stick(&c).await;
-    let errors = js(&c, "return window.cwaErrors").await;
-    assert_eq!(errors, json!([]), "console errors");
-    c.close().await.unwrap();
 }
 
 fn x_of(s: &Value) -> f64 {
