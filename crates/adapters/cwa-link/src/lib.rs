@@ -14,7 +14,10 @@
 //! and [`client`] (the joystick side) run on tokio; [`input`] holds the
 //! joystick's back ends (evdev force-feedback joystick, terminal keyboard,
 //! script).
-#![warn(missing_docs)]
+// Unsafe code, only for the keyboard back end's raw terminal
+// (`input::terminal`: isatty, tcgetattr, tcsetattr on standard input).
+// Each block says why it is sound (`// SAFETY:`).
+#![allow(unsafe_code)]
 
 pub mod client;
 pub mod duty;

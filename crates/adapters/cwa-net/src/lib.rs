@@ -26,7 +26,12 @@
 //!   between runtimes).
 //!
 //! The threat model is in `docs/SECURITY.md`.
-#![warn(missing_docs)]
+// Unsafe code, only for system calls libc offers no safe form of: the
+// open-file limit and a thread's nice value (`limits`: getrlimit,
+// setrlimit, setpriority) and the effective user that must own the token
+// and TLS files (`token`, `tls`: geteuid). Each block says why it is
+// sound (`// SAFETY:`).
+#![allow(unsafe_code)]
 
 pub mod accept;
 pub mod bind;

@@ -19,7 +19,6 @@
 //! `loopback_only` (the default) the participant uses 127.0.0.1 only, and
 //! the tests run every participant inside a network namespace that holds
 //! nothing but loopback.
-#![warn(missing_docs)]
 
 pub mod config;
 pub mod convert;

@@ -28,7 +28,6 @@
 //! The state is read from the loop's lock-free slots and requests go to
 //! the loop by a channel it drains between two cycles: nothing here can
 //! make the control loop wait.
-#![warn(missing_docs)]
 
 pub mod api;
 pub mod assets;

@@ -3,4 +3,3 @@
 //! resolve them alike and share their artifacts (the pattern of
 //! `cargo hakari`'s workspace-hack crates). Its `Cargo.toml` says which and
 //! why.
-#![warn(missing_docs)]

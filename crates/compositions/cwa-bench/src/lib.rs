@@ -16,7 +16,10 @@
 //! start processes (the loop's load `cwa bench burn`, the flood's
 //! `cwa serve`) start the running program again: call them from the `cwa`
 //! binary.
-#![warn(missing_docs)]
+// Unsafe code, only to read the clock ticks a second that a process's CPU
+// times in /proc are counted in (`flood`: sysconf). Each block says why
+// it is sound (`// SAFETY:`).
+#![allow(unsafe_code)]
 
 /// Prints one line of the results on stdout.
 macro_rules! say {

@@ -24,7 +24,6 @@
 //! simulating comparison also checks the exit guard: no guarded
 //! run enters the singular region more than once per start or push
 //! reversal ([`runner::guard_claim`]).
-#![warn(missing_docs)]
 
 mod comparison;
 mod eq3_26;

@@ -27,7 +27,6 @@
 //!   [`finding_stat`], [`bootstrap`] and
 //!   [`against_thesis`]: the thesis's numbers (Tables 5.1–5.4, section
 //!   3.8), its findings, and a run measured against them (`thesis.md`).
-#![warn(missing_docs)]
 
 pub mod against_thesis;
 pub mod analyze;

@@ -21,7 +21,6 @@
 //! * `ros2` (feature `ros2`): the controller as a ROS 2 node.
 //!
 //! Every error is a [`SessionError`] naming the flag, file or part.
-#![warn(missing_docs)]
 
 mod error;
 pub mod flags;

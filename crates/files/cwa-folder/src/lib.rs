@@ -24,7 +24,6 @@
 //! Errors name the file within the folder and the folder by its label
 //! (for example "key.pem in the TLS folder out/tls"), never a file's
 //! content.
-#![warn(missing_docs)]
 
 mod error;
 mod folder;

@@ -6,6 +6,10 @@
 //! Run: `cargo bench -p cwa-control --bench controller_step -- --quick`.
 //! Targets: median step ≤ 0.3 µs, a reset step ≤ 20 µs, both
 //! independent of the path's size.
+#![allow(
+    missing_docs,
+    reason = "criterion's `criterion_group!` makes an undocumented public function"
+)]
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use cwa_control::{preset, Controller, Mode, Pose2, StickInput};

@@ -46,7 +46,6 @@
 //! state, so `l_ss = β|F_y|/P` (eq. 3.26) holds. The `chair` preset also
 //! evaluates the bias `b` for the projected desired point
 //! ([`BiasForm::Projection`]), which makes that law exact on arcs.
-#![warn(missing_docs)]
 
 mod chair;
 mod controller;

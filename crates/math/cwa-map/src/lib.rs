@@ -16,7 +16,6 @@
 //! (`cwa_sim::map_file`, bounded in size).
 //!
 //! Frame: `map` (REP 105), x and y in metres, yaw counter-clockwise.
-#![warn(missing_docs)]
 
 mod error;
 mod grid;

@@ -17,7 +17,6 @@
 //!
 //! Frames follow ROS REP 103: x forward, y left, angles counter-clockwise in
 //! radians; curvature is positive when the path turns left.
-#![warn(missing_docs)]
 
 mod arc_length;
 mod bspline;

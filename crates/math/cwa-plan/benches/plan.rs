@@ -2,6 +2,10 @@
 //! the 0.8 m door to beside the bed (search, fit and the 1 cm check).
 //! `cargo bench -p cwa-plan --bench plan`; p50 and p99 of single plans
 //! are printed after criterion's estimate.
+#![allow(
+    missing_docs,
+    reason = "criterion's `criterion_group!` makes an undocumented public function"
+)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use cwa_plan::{plan, PlanParams, PlanPose};

@@ -20,7 +20,6 @@
 //! counter-clockwise); the search runs in the grid's own frame (the map's
 //! rotated by the origin's yaw), where cells are axis-aligned squares.
 //! No I/O and no clock: the budget is a count of expansions.
-#![warn(missing_docs)]
 
 mod check;
 mod distance_field;

@@ -3,7 +3,6 @@
 //! t-test `ttest2` ([`stats`]), and the two-sample F-test for variances
 //! `vartest2` ([`vartest`]). The protocols, virtual drivers and metrics
 //! are in `cwa-experiment`, which builds on them.
-#![warn(missing_docs)]
 
 pub mod stats;
 pub mod vartest;

@@ -10,6 +10,10 @@
 //! 1 600 m² is ~200 within reach): the cost follows what is in reach.
 //!
 //! Run: `cargo bench -p cwa-world --bench broad_phase`.
+#![allow(
+    missing_docs,
+    reason = "criterion's `criterion_group!` makes an undocumented public function"
+)]
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use cwa_path::Vec2;

@@ -17,7 +17,6 @@
 //!   controller's full stick ([`feedback::stick_from_device`]).
 //!
 //! Frames: world (REP 103) and chair (x forward, y left).
-#![warn(missing_docs)]
 
 mod broad_phase;
 mod error;

@@ -14,7 +14,12 @@
 //! deceleration limit, parameter changes and a mode change
 //! ([`Cycle::set_speed_limit`], [`Cycle::set_soft_stop`],
 //! [`Cycle::set_params`], [`Cycle::set_mode`]).
-#![warn(missing_docs)]
+// Unsafe code, only for the real-time loop's system calls and its slot:
+// the monotonic clock and absolute sleeps, SCHED_FIFO, locked memory and
+// CPU affinity (`live::clock`), the thread's CPU time (`live::usage`,
+// getrusage) and the lock-free slot's shared cell (`live::slot`). Each
+// block says why it is sound (`// SAFETY:`).
+#![allow(unsafe_code)]
 
 mod cycle;
 mod error;

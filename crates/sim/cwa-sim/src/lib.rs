@@ -11,7 +11,6 @@
 //! [`Driver`] on the stick instead of the script (the virtual drivers of
 //! `cwa-experiment`). Runs are deterministic: the same scenario gives a
 //! bit-identical trace.
-#![warn(missing_docs)]
 
 pub mod driver;
 mod error;

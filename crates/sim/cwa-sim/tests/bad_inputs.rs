@@ -1,6 +1,10 @@
 //! Inputs that crashed, hung, exhausted memory or were
 //! accepted but wrong. Each is refused with its key, or now right.
 
+// Unsafe code, only for the counting global allocator, which hands every
+// request on to the system's.
+#![allow(unsafe_code)]
+
 use cwa_sim::{run, run_streaming, NullSink, Scenario};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -10,8 +14,11 @@ struct Counting;
 static LIVE: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
 
+// SAFETY: every request is handed on unchanged to the system allocator,
+// which keeps `GlobalAlloc`'s contract; the counting allocates nothing.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller's layout, under the caller's contract.
         let p = unsafe { System.alloc(layout) };
         if !p.is_null() {
             let now = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
@@ -20,6 +27,7 @@ unsafe impl GlobalAlloc for Counting {
         p
     }
     unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
+        // SAFETY: `p` came from `System.alloc` (above) with this layout.
         unsafe { System.dealloc(p, layout) };
         LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
     }

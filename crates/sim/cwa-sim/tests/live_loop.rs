@@ -2,6 +2,10 @@
 //! on the loop's thread watches the whole run), keeps its rate, and holds the chair at
 //! rest without a driver.
 
+// Unsafe code, only for the counting global allocator, which hands every
+// request on to the system's.
+#![allow(unsafe_code)]
+
 use cwa_control::{Controller, Mode};
 use cwa_runtime::live::{write_stick, LiveConfig, LiveLoop, Shared};
 use cwa_runtime::Cycle;
@@ -19,14 +23,18 @@ thread_local! {
     static COUNT_HERE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
+// SAFETY: every request is handed on unchanged to the system allocator,
+// which keeps `GlobalAlloc`'s contract; the counting allocates nothing.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if COUNT_HERE.with(|c| c.get()) {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
+        // SAFETY: the caller's layout, under the caller's contract.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, p: *mut u8, layout: Layout) {
+        // SAFETY: `p` came from `System.alloc` (above) with this layout.
         unsafe { System.dealloc(p, layout) }
     }
 }

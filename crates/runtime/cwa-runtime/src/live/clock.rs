@@ -22,9 +22,10 @@ fn sleep_until(deadline_ns: u64) {
         tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
         tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
     };
-    // SAFETY: a plain system call on values we own; EINTR just wakes early
-    // and the loop goes round again to the same deadline.
+    // EINTR just wakes early, and the loop goes round again to the same
+    // deadline.
     loop {
+        // SAFETY: a plain system call on values we own.
         let r = unsafe {
             libc::clock_nanosleep(
                 libc::CLOCK_MONOTONIC,
