@@ -46,6 +46,9 @@
 //! state, so `l_ss = β|F_y|/P` (eq. 3.26) holds. The `chair` preset also
 //! evaluates the bias `b` for the projected desired point
 //! ([`BiasForm::Projection`]), which makes that law exact on arcs.
+// The maths floor: no unsafe code, and no I/O, clock or thread
+// (`clippy.toml`'s disallowed methods; ARCHITECTURE.md).
+#![forbid(unsafe_code)]
 
 mod chair;
 mod controller;

@@ -16,6 +16,9 @@
 //! (`cwa_sim::map_file`, bounded in size).
 //!
 //! Frame: `map` (REP 105), x and y in metres, yaw counter-clockwise.
+// The maths floor: no unsafe code, and no I/O, clock or thread
+// (`clippy.toml`'s disallowed methods; ARCHITECTURE.md).
+#![forbid(unsafe_code)]
 
 mod error;
 mod grid;

@@ -17,6 +17,9 @@
 //!
 //! Frames follow ROS REP 103: x forward, y left, angles counter-clockwise in
 //! radians; curvature is positive when the path turns left.
+// The maths floor: no unsafe code, and no I/O, clock or thread
+// (`clippy.toml`'s disallowed methods; ARCHITECTURE.md).
+#![forbid(unsafe_code)]
 
 mod arc_length;
 mod bspline;

@@ -12,6 +12,10 @@ use cwa_plan::{plan, PlanParams, PlanPose};
 use cwa_world::Footprint;
 use std::time::Instant;
 
+#[allow(
+    clippy::disallowed_methods,
+    reason = "a benchmark times the plans; planning itself reads no clock"
+)]
 fn ward(c: &mut Criterion) {
     // The example ward, its files compiled in (the maths floor reads none).
     let map = match cwa_map::Map::from_yaml_and_image(

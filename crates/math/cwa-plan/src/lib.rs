@@ -20,6 +20,9 @@
 //! counter-clockwise); the search runs in the grid's own frame (the map's
 //! rotated by the origin's yaw), where cells are axis-aligned squares.
 //! No I/O and no clock: the budget is a count of expansions.
+// The maths floor: no unsafe code, and no I/O, clock or thread
+// (`clippy.toml`'s disallowed methods; ARCHITECTURE.md).
+#![forbid(unsafe_code)]
 
 mod check;
 mod distance_field;

@@ -102,6 +102,10 @@ fn disc_way(g: &OccupancyGrid, a: [f64; 2], b: [f64; 2], radius: f64) -> bool {
 }
 
 #[test]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the test prints how long the plans took; planning itself reads no clock"
+)]
 fn random_rooms_paths_meet_their_bounds_and_refusals_are_right() {
     let fp = Footprint::default();
     let params = PlanParams {

@@ -19,6 +19,10 @@ fn ward() -> cwa_map::OccupancyGrid {
 }
 
 #[test]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the test prints how long the plan took; the plan itself reads no clock"
+)]
 fn the_ward_path_passes_the_door_within_its_bounds() {
     let grid = ward();
     let fp = Footprint::default();

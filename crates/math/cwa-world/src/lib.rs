@@ -17,6 +17,9 @@
 //!   controller's full stick ([`feedback::stick_from_device`]).
 //!
 //! Frames: world (REP 103) and chair (x forward, y left).
+// The maths floor: no unsafe code, and no I/O, clock or thread
+// (`clippy.toml`'s disallowed methods; ARCHITECTURE.md).
+#![forbid(unsafe_code)]
 
 mod broad_phase;
 mod error;
