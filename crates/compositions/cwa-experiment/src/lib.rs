@@ -27,7 +27,6 @@
 //!   [`finding_stat`](crate::analysis::finding_stat), [`bootstrap`](crate::analysis::bootstrap) and
 //!   [`against_thesis`](crate::analysis::against_thesis): the thesis's numbers (Tables 5.1–5.4, section
 //!   3.8), its findings, and a run measured against them (`thesis.md`).
-#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod driver;

@@ -2,18 +2,33 @@
 //! the 0.8 m door to beside the bed (search, fit and the 1 cm check).
 //! `cargo bench -p cwa-plan --bench plan`; p50 and p99 of single plans
 //! are printed after criterion's estimate.
+#![allow(
+    missing_docs,
+    reason = "criterion's `criterion_group!` makes an undocumented public function"
+)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use cwa_plan::{plan, PlanParams, PlanPose};
 use cwa_world::Footprint;
-use std::path::Path;
 use std::time::Instant;
 
+#[allow(
+    clippy::disallowed_methods,
+    reason = "a benchmark times the plans; planning itself reads no clock"
+)]
 fn ward(c: &mut Criterion) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/maps/ward.yaml");
-    let Ok(map) = cwa_map::load_map(&p) else {
-        eprintln!("no ward map at {}", p.display());
-        return;
+    // The example ward, its files compiled in (the maths floor reads none).
+    let map = match cwa_map::Map::from_yaml_and_image(
+        include_str!("../../../../examples/maps/ward.yaml"),
+        "ward.yaml",
+        include_bytes!("../../../../examples/maps/ward.pgm"),
+        "ward.pgm",
+    ) {
+        Ok(map) => map,
+        Err(e) => {
+            eprintln!("the ward map: {e}");
+            return;
+        }
     };
     let (fp, params) = (Footprint::default(), PlanParams::default());
     let (a, b) = (

@@ -5,14 +5,24 @@ mod independent;
 
 use cwa_plan::{plan, PlanParams, PlanPose};
 use cwa_world::Footprint;
-use std::path::Path;
 
+/// The example ward, its files compiled in (the maths floor reads none).
 fn ward() -> cwa_map::OccupancyGrid {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/maps/ward.yaml");
-    cwa_map::load_map(&p).unwrap().grid
+    cwa_map::Map::from_yaml_and_image(
+        include_str!("../../../../examples/maps/ward.yaml"),
+        "ward.yaml",
+        include_bytes!("../../../../examples/maps/ward.pgm"),
+        "ward.pgm",
+    )
+    .unwrap()
+    .grid
 }
 
 #[test]
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the test prints how long the plan took; the plan itself reads no clock"
+)]
 fn the_ward_path_passes_the_door_within_its_bounds() {
     let grid = ward();
     let fp = Footprint::default();

@@ -11,7 +11,6 @@
 //! [`Driver`] on the stick instead of the script (the virtual drivers of
 //! `cwa-experiment`). Runs are deterministic: the same scenario gives a
 //! bit-identical trace.
-#![warn(missing_docs)]
 
 pub mod driver;
 mod error;
@@ -21,6 +20,7 @@ pub mod input {
     pub use cwa_runtime::script::{value_at, Interpolation, Keyframe, StickScript};
 }
 pub mod live;
+pub mod map_file;
 mod output;
 pub mod plant;
 pub mod plot;
