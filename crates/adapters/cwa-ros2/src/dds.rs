@@ -193,7 +193,9 @@ impl RosNode {
             .map_err(|e| dds(format!("subscription {name}"), e))
     }
 
-    /// A publisher of `ty` on `name` with `map_server`'s QoS.
+    /// A publisher of `ty` on `name` with `map_server`'s QoS (the simulated
+    /// robot publishes its map so).
+    #[cfg(feature = "sim")]
     pub(crate) fn latched_publisher<M: Serialize>(
         &mut self,
         name: &str,

@@ -19,7 +19,8 @@ pub enum Ros2Error {
     /// The simulated base refused a step (a non-finite pose).
     #[error("the simulated base refused a step")]
     Base(#[source] cwa_runtime::BaseError),
-    /// A scenario or file problem.
+    /// A scenario or file problem (the simulated robot, feature `sim`).
+    #[cfg(feature = "sim")]
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),
 }

@@ -13,7 +13,8 @@
 //!   map from the chair's pose, docs/ROS2.md "Maps and goals");
 //! - [`node`]: the live loop's ROS 2 [`Base`](cwa_runtime::Base),
 //!   [`Sensors`](cwa_runtime::Sensors) and stick: `cwa ros2`;
-//! - [`sim`]: the simulator standing in for the robot: `cwa ros2-sim`.
+//! - `sim` (feature `sim`): the simulator standing in for the robot:
+//!   `cwa ros2-sim`. Without it the node depends on no simulator.
 //!
 //! DDS discovery multicasts on every interface by default; with
 //! `loopback_only` (the default) the participant uses 127.0.0.1 only, and
@@ -29,6 +30,7 @@ pub mod goal_planner;
 pub mod map_convert;
 pub mod msgs;
 pub mod node;
+#[cfg(feature = "sim")]
 pub mod sim;
 pub mod tf_buffer;
 

@@ -233,3 +233,41 @@ fn commit_subjects_stay_short() {
         long.join("\n")
     );
 }
+
+/// The ROS 2 node for a real chair builds without the simulator: its
+/// normal dependencies (default features) hold no cwa-sim, plotters or
+/// mcap; `cwa ros2-sim`'s simulated robot is behind cwa-ros2's feature
+/// `sim`.
+#[test]
+fn the_ros2_node_depends_on_no_simulator() {
+    let out = Command::new(env!("CARGO"))
+        .args([
+            "tree",
+            "-p",
+            "cwa-ros2",
+            "-e",
+            "normal",
+            "--offline",
+            "--prefix",
+            "none",
+        ])
+        .current_dir(repo_root())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "cargo tree: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tree = String::from_utf8_lossy(&out.stdout);
+    assert!(tree.contains("ros2-client"), "not the node's tree:\n{tree}");
+    let found: Vec<&str> = tree
+        .lines()
+        .filter(|l| {
+            ["cwa-sim ", "plotters ", "mcap "]
+                .iter()
+                .any(|c| l.starts_with(c))
+        })
+        .collect();
+    assert!(found.is_empty(), "the node depends on {found:?}");
+}
