@@ -8,8 +8,9 @@
 
 use crate::framing::Framer;
 use crate::protocol::{encode, ServerMsg};
-pub use crate::session::{feedback, Driver, Outcome, ServerConfig, Session, HELLO_WITHIN};
+pub use crate::session::{feedback, Outcome, ServerConfig, Session, HELLO_WITHIN};
 use cwa_net::{Acceptor, Gate, Pass, ServerConn, Token};
+use cwa_runtime::live::Driver;
 use cwa_runtime::live::{monotonic_ns, Shared};
 use std::sync::Arc;
 use std::time::Duration;

@@ -9,11 +9,10 @@ use crate::protocol::{decode_client, encode_json, ClientMsg, Role, ServerMsg, PR
 use crate::seal::Channel;
 use cwa_control::StickInput;
 use cwa_net::{Side, Token};
-use cwa_runtime::live::{monotonic_ns, Shared};
-use cwa_runtime::supervisor::{is_neutral, StickFrame};
+use cwa_runtime::live::{monotonic_ns, Driver, Shared};
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
 
 /// What the server tells clients, and its seat rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,82 +29,6 @@ pub struct ServerConfig {
     /// [`crate::duty`]) for this long loses the seat, s
     /// (`--seat-release-s`, in (0, 600]).
     pub seat_release_s: f64,
-}
-
-/// The driver's seat: who holds it, and the neutral frames it has sent.
-#[derive(Debug, Clone, Copy)]
-struct Seat {
-    id: u64,
-    addr: SocketAddr,
-    neutrals: u64,
-}
-
-/// Who drives now (the session number and the address), and the only way
-/// into the loop's input slot: every write and every clear happens under
-/// the seat's lock, for the session that holds it, so that the slot has
-/// one writer at a time whichever thread a client's session runs on (the
-/// link's, the web side's, ROS 2's).
-#[derive(Debug, Default)]
-pub struct Driver {
-    current: Mutex<Option<Seat>>,
-    sessions: AtomicU64,
-}
-
-impl Driver {
-    /// The driving client's address, if any.
-    pub fn address(&self) -> Option<SocketAddr> {
-        self.current.lock().ok().and_then(|g| g.map(|s| s.addr))
-    }
-
-    /// Claims driving for `addr`: its session number, or who drives.
-    pub fn claim(&self, addr: SocketAddr) -> Result<u64, SocketAddr> {
-        let mut g = self.current.lock().map_err(|_| addr)?;
-        if let Some(other) = *g {
-            return Err(other.addr);
-        }
-        let id = self.sessions.fetch_add(1, Ordering::Relaxed) + 1;
-        *g = Some(Seat {
-            id,
-            addr,
-            neutrals: 0,
-        });
-        Ok(id)
-    }
-
-    /// Writes `stick` (arrived now, link frame `seq`) into the loop's input
-    /// slot for session `id`, if it holds the seat; a neutral stick is
-    /// counted. Whether it was written.
-    pub fn write(&self, id: u64, shared: &Shared, stick: StickInput, seq: Option<u64>) -> bool {
-        let Ok(mut g) = self.current.lock() else {
-            return false;
-        };
-        let Some(seat) = g.as_mut().filter(|s| s.id == id) else {
-            return false;
-        };
-        if is_neutral(stick) {
-            seat.neutrals += 1;
-        }
-        shared.input.write(Some(StickFrame {
-            stick,
-            received_ns: monotonic_ns(),
-            session: id,
-            neutrals: seat.neutrals,
-            seq,
-        }))
-    }
-
-    /// Releases session `id`'s claim and clears the input slot (the chair
-    /// stops); whether it held it.
-    pub fn release(&self, id: u64, shared: &Shared) -> bool {
-        if let Ok(mut g) = self.current.lock() {
-            if g.is_some_and(|s| s.id == id) {
-                *g = None;
-                shared.input.write(None);
-                return true;
-            }
-        }
-        false
-    }
 }
 
 /// The feedback reply for frame `seq` from the loop's latest state;

@@ -259,7 +259,7 @@ pub struct NodeSetup {
     /// driver's seat).
     pub session: u64,
     /// The seat, through which the joy topic writes the loop's input slot.
-    pub driver: Arc<cwa_link::server::Driver>,
+    pub driver: Arc<cwa_runtime::live::Driver>,
     /// The loop's slots.
     pub shared: Arc<Shared>,
     /// The loop's requests (path replacement).

@@ -29,7 +29,8 @@
 //!   the same monotonic clock).
 
 use crate::{Context, Result};
-use cwa_link::server::{serve as link_serve, Driver, ServerConfig};
+use cwa_link::server::{serve as link_serve, ServerConfig};
+use cwa_runtime::live::Driver;
 use cwa_runtime::live::{
     bare_loop, lock_memory, pin_to_cpu, try_realtime, write_stick, LiveConfig, LoopOutcome,
     PeriodStats, Shared, ThreadUsage,

@@ -4,7 +4,8 @@
 //! rest and the recording closed.
 
 use crate::{say, SessionError, Trust};
-use cwa_link::server::{serve_on as link_serve, Admission, Driver, ServerConfig};
+use cwa_link::server::{serve_on as link_serve, Admission, ServerConfig};
+use cwa_runtime::live::Driver;
 use cwa_runtime::live::{
     lock_memory, queue, try_realtime, LiveConfig, LoopOutcome, Record, RecordReceiver,
     RecordSender, Request, Shared,

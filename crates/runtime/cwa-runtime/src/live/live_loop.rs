@@ -29,7 +29,7 @@ use std::sync::mpsc::Receiver;
 use std::sync::Arc;
 
 /// The input slot: the driver's latest frame (`None`: nobody drives). It
-/// has one writer at a time: the link's seat (`cwa_link::session::Driver`)
+/// has one writer at a time: the seat (`Driver`, beside it in `live::seat`)
 /// writes under its lock.
 pub type InputSlot = Slot<Option<StickFrame>>;
 

@@ -3,7 +3,8 @@
 //! chair, and a client speaking the protocol over TCP.
 
 use crate::support::link::Link;
-use cwa_link::server::{serve, Admission, Driver, ServerConfig};
+use cwa_link::server::{serve, Admission, ServerConfig};
+use cwa_runtime::live::Driver;
 use cwa_runtime::live::{LiveConfig, LiveState, Shared};
 use cwa_sim::live::sim_loop;
 use cwa_sim::Scenario;
