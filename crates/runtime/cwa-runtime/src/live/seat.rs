@@ -57,7 +57,11 @@ impl Driver {
 
     /// Writes `stick` (arrived now, link frame `seq`) into the loop's input
     /// slot for session `id`, if it holds the seat; a neutral stick is
-    /// counted. Whether it was written.
+    /// counted. Whether session `id` holds the seat. A slot that stays busy
+    /// through every try (the loop's thread paused in the middle of its
+    /// copy: a machine that stops a vCPU for 100 ms does that) drops this
+    /// frame, as a lost packet would: the driver keeps the seat, and the
+    /// loop sees the input go stale if it lasts.
     pub fn write(&self, id: u64, shared: &Shared, stick: StickInput, seq: Option<u64>) -> bool {
         let Ok(mut g) = self.current.lock() else {
             return false;
@@ -68,13 +72,14 @@ impl Driver {
         if is_neutral(stick) {
             seat.neutrals += 1;
         }
-        shared.input.write(Some(StickFrame {
+        let _dropped_if_busy = !shared.input.write(Some(StickFrame {
             stick,
             received_ns: monotonic_ns(),
             session: id,
             neutrals: seat.neutrals,
             seq,
-        }))
+        }));
+        true
     }
 
     /// Releases session `id`'s claim and clears the input slot (the chair
@@ -121,5 +126,26 @@ mod tests {
         assert!(seat.release(id, &shared));
         assert_eq!(shared.input.read().map(|(f, _)| f), Some(None));
         assert!(seat.claim(b).is_ok());
+    }
+
+    /// A slot held by a paused reader drops the frame but keeps the seat:
+    /// the machine's pause is not the driver's.
+    #[test]
+    fn a_busy_slot_drops_the_frame_and_keeps_the_seat() {
+        let (shared, seat) = (Shared::default(), Driver::default());
+        let id = seat.claim("127.0.0.1:1000".parse().unwrap()).unwrap();
+        assert!(seat.write(id, &shared, StickInput::new(3.0, 0.0), Some(1)));
+        // Hold the slot as a reader paused in its copy would.
+        assert!(shared.input.hold_for_test());
+        assert!(seat.write(id, &shared, StickInput::new(5.0, 0.0), Some(2)));
+        shared.input.release_for_test();
+        let frame = shared.input.read().and_then(|(f, _)| f).unwrap();
+        assert_eq!(
+            frame.seq,
+            Some(1),
+            "the frame of the busy moment was dropped"
+        );
+        assert_eq!(seat.address(), "127.0.0.1:1000".parse().ok());
+        assert!(seat.write(id, &shared, StickInput::new(5.0, 0.0), Some(3)));
     }
 }

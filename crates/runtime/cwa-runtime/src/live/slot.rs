@@ -56,6 +56,19 @@ impl<T: Copy> Slot<T> {
         self.busy.store(false, Ordering::Release);
     }
 
+    /// Takes the flag as a reader paused mid-copy would hold it (tests of
+    /// the writers' side); whether it was free.
+    #[cfg(test)]
+    pub(crate) fn hold_for_test(&self) -> bool {
+        self.take()
+    }
+
+    /// Gives back the flag taken by [`Slot::hold_for_test`].
+    #[cfg(test)]
+    pub(crate) fn release_for_test(&self) {
+        self.give_back()
+    }
+
     /// Stores `value` if the slot is free now (one try: the control
     /// loop's side); whether it was stored.
     pub fn try_write(&self, value: T) -> bool {
