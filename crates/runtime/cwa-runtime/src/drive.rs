@@ -137,26 +137,13 @@ mod tests {
     use super::*;
     use crate::ports::BaseError;
     use crate::supervisor::Safety;
-    use crate::Cycle;
-    use cwa_control::{preset, Command, Controller, Mode, StickInput, WheelSpeeds};
-    use cwa_world::{Echo, ForceCurveParams, RingParams};
-    use std::sync::Arc;
+    use cwa_control::{Command, StickInput, WheelSpeeds};
+    use cwa_world::Echo;
 
     const DT: f64 = 0.01;
 
     fn tick() -> Tick {
-        let pre = preset("chair").unwrap();
-        let path = Arc::new(cwa_path::builder::straight(50.0).unwrap());
-        let c = Controller::new(
-            path,
-            pre.epc,
-            pre.limits,
-            Mode::Elastic,
-            Pose2::new(0.0, 0.0, 0.0),
-        )
-        .unwrap();
-        let cycle = Cycle::new(c, RingParams::default(), ForceCurveParams::default()).unwrap();
-        Tick::offline(cycle, DT)
+        Tick::offline(crate::tick::tests::chair_on_a_line(), DT)
     }
 
     /// A chair on the line that refuses its command when told to.

@@ -238,7 +238,7 @@ pub fn offline_frame_at(now_ns: u64, stick: StickInput) -> StickFrame {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::ports::BaseError;
     use cwa_control::{preset, Command, Controller, Mode, WheelSpeeds};
@@ -248,7 +248,9 @@ mod tests {
     const DT: f64 = 0.01;
     const MS: u64 = 1_000_000;
 
-    fn tick() -> Tick {
+    /// The chair preset at the start of a straight 50 m path, Elastic
+    /// mode, default ring and obstacle force (the runtime's tests).
+    pub(crate) fn chair_on_a_line() -> Cycle {
         let pre = preset("chair").unwrap();
         let path = Arc::new(cwa_path::builder::straight(50.0).unwrap());
         let c = Controller::new(
@@ -259,8 +261,11 @@ mod tests {
             Pose2::new(0.0, 0.0, 0.0),
         )
         .unwrap();
-        let cycle = Cycle::new(c, RingParams::default(), ForceCurveParams::default()).unwrap();
-        Tick::new(cycle, 100.0, DT)
+        Cycle::new(c, RingParams::default(), ForceCurveParams::default()).unwrap()
+    }
+
+    fn tick() -> Tick {
+        Tick::new(chair_on_a_line(), 100.0, DT)
     }
 
     fn frame(fx: f64, at_ns: u64) -> Option<StickFrame> {

@@ -51,18 +51,8 @@ fn wait_state_for(addr: &str, secs: f64, pred: impl Fn(&Value) -> bool) -> Resul
 }
 
 fn wait_state(addr: &str, secs: f64, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
-    let t = Instant::now();
-    loop {
-        let s = state(addr);
-        if pred(&s) {
-            return s;
-        }
-        assert!(
-            t.elapsed().as_secs_f64() < secs,
-            "{what}: not within {secs} s; last state {s}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_state_for(addr, secs, pred)
+        .unwrap_or_else(|s| panic!("{what}: not within {secs} s; last state {s}"))
 }
 
 async fn js(c: &Client, script: &str) -> Value {
