@@ -334,6 +334,12 @@ fn check_name(field: &str, name: &str) -> Result<(), Ros2Error> {
 }
 
 impl Ros2Config {
+    /// The node's settings for `scenario`: its `[ros2]` table, checked
+    /// ([`Ros2Config::from_table`]; no table: every default).
+    pub fn of_scenario(scenario: &cwa_scenario::Scenario) -> Result<Self, Ros2Error> {
+        Self::from_table(scenario.ros2_table())
+    }
+
     /// The `[ros2]` table of a scenario (`None`: every default).
     pub fn from_table(table: Option<&toml::Table>) -> Result<Self, Ros2Error> {
         let c: Self = match table {
@@ -601,8 +607,8 @@ mod example {
     fn the_example_scenario_shows_every_default() {
         let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../../examples/ros2/lab.toml");
-        let sc = cwa_sim::Scenario::load(&file).unwrap();
-        let c = Ros2Config::from_table(sc.ros2_table()).unwrap();
+        let sc = cwa_scenario::Scenario::load(&file).unwrap();
+        let c = Ros2Config::of_scenario(&sc).unwrap();
         assert_eq!(c, Ros2Config::default(), "the example lists the defaults");
         assert!(sc.ros2_table().is_some());
     }

@@ -19,7 +19,11 @@ pub enum Ros2Error {
     /// The simulated base refused a step (a non-finite pose).
     #[error("the simulated base refused a step")]
     Base(#[source] cwa_runtime::BaseError),
-    /// A scenario or file problem (the simulated robot, feature `sim`).
+    /// A scenario or a file it names that is not valid, or a file that
+    /// cannot be read.
+    #[error(transparent)]
+    Scenario(#[from] cwa_scenario::ScenarioError),
+    /// The simulated robot's failure (feature `sim`).
     #[cfg(feature = "sim")]
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),

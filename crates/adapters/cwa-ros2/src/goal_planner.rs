@@ -235,7 +235,7 @@ mod tests {
     fn ward() -> OccupancyGrid {
         let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../../examples/maps/ward.yaml");
-        cwa_sim::map_file::load_map(&f).unwrap().grid
+        cwa_scenario::map_file::load_map(&f).unwrap().grid
     }
 
     fn at_start() -> PoseSource {

@@ -52,7 +52,7 @@ use crate::tf_buffer::Transform2;
 use cwa_control::{Command, EpcParams, Pose2};
 use cwa_link::input::script::{AtEnd, Script};
 use cwa_runtime::Base;
-use cwa_sim::Scenario;
+use cwa_scenario::Scenario;
 use cwa_world::UltrasonicRing;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;

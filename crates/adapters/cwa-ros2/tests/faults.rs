@@ -15,9 +15,10 @@ use cwa_ros2::sim::{SimLoop, SimPorts, SimSetup};
 use cwa_runtime::drive::{self, Clock};
 use cwa_runtime::live::{monotonic_ns, queue, write_stick, LiveConfig, LiveLoop, Shared};
 use cwa_runtime::{Base, BaseError, Safety, Sensors, StickFrame, Tick, MAX_RECORDED_SENSORS};
+use cwa_scenario::Scenario;
 use cwa_sim::plant::{SimBase, SimSensors};
 use cwa_sim::recording::{record, replay_rows, ReplayOutcome, SessionInfo};
-use cwa_sim::{Driver, Observation, Scenario, SimError, TraceRow, TraceSink};
+use cwa_sim::{Driver, Observation, SimError, TraceRow, TraceSink};
 use cwa_world::{Echo, UltrasonicRing};
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
@@ -253,7 +254,7 @@ fn through_the_live_loop(fault: Fault) -> (Outcome, Vec<cwa_runtime::live::Recor
     let (_tx, rx) = std::sync::mpsc::channel();
     let (rec_tx, mut rec_rx) = queue(4096);
     let lp = LiveLoop::new(
-        cwa_sim::live::cycle_for(&sc).unwrap(),
+        cwa_scenario::cycle_for(&sc).unwrap(),
         base,
         sensors,
         LiveConfig {
@@ -444,7 +445,7 @@ fn through_ros2_sim(fault: Fault) -> Outcome {
         fault,
     );
     let mut tick =
-        Tick::new(cwa_sim::live::cycle_for(&sc).unwrap(), STALE_MS, DT).with_resume_window_s(0.0);
+        Tick::new(cwa_scenario::cycle_for(&sc).unwrap(), STALE_MS, DT).with_resume_window_s(0.0);
     let mut o = Outcome::default();
     for k in 0..CYCLES {
         assert!(sim.step(&mut ports).unwrap());

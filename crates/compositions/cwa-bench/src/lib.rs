@@ -74,7 +74,10 @@ pub enum BenchError {
     /// A session, scenario or study part refused to start.
     #[error(transparent)]
     Session(#[from] cwa_session::SessionError),
-    /// The simulation layer (scenario, recording).
+    /// A scenario, or a file read or written.
+    #[error(transparent)]
+    Scenario(#[from] cwa_scenario::ScenarioError),
+    /// The simulation layer (a run, the recording).
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),
     /// The live loop.

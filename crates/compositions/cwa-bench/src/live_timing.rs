@@ -77,8 +77,8 @@ fn jitter(s: &PeriodStats, rate_hz: f64) -> Jitter {
     }
 }
 
-fn lab() -> Result<cwa_sim::Scenario> {
-    Ok(cwa_sim::Scenario::parse(
+fn lab() -> Result<cwa_scenario::Scenario> {
+    Ok(cwa_scenario::Scenario::parse(
         LAB,
         "the built-in lab scenario",
         None,

@@ -39,7 +39,7 @@ pub enum CompareError {
     #[error("reading the comparison file: {source}")]
     ReadFile {
         /// Why reading it failed (names the file).
-        source: cwa_sim::SimError,
+        source: cwa_scenario::ScenarioError,
     },
     /// A comparison file whose key has a value that is not allowed.
     #[error("{file}: {key}: {message}")]
@@ -73,7 +73,7 @@ pub enum CompareError {
         /// The run's label.
         run: String,
         /// Why it was refused.
-        source: cwa_sim::SimError,
+        source: cwa_scenario::ScenarioError,
     },
     /// One run failed in the simulator.
     #[error("{run}: {source}")]
@@ -147,7 +147,7 @@ pub enum CompareError {
         /// The file.
         path: PathBuf,
         /// Why (names the file).
-        source: cwa_sim::SimError,
+        source: cwa_scenario::ScenarioError,
     },
     /// `REPORT.md` could not be written.
     #[error("writing the report: {source}")]
@@ -155,7 +155,7 @@ pub enum CompareError {
         /// The report's file.
         path: PathBuf,
         /// Why writing it failed (names the file).
-        source: cwa_sim::SimError,
+        source: cwa_scenario::ScenarioError,
     },
 }
 

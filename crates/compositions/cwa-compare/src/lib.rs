@@ -168,7 +168,7 @@ impl ComparisonFile {
     ) -> Result<Self, CompareError> {
         match file {
             Some(f) => Self::parse(
-                &cwa_sim::files::read_text(f)
+                &cwa_scenario::files::read_text(f)
                     .map_err(|source| CompareError::ReadFile { source })?,
                 &f.display().to_string(),
             ),

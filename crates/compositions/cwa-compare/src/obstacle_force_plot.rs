@@ -84,7 +84,7 @@ pub fn obstacle_force(
                 p.magnitude(ForceCurve::Hybrid, d)
             );
         }
-        cwa_sim::files::write_atomic(csv, text.as_bytes()).map_err(|source| {
+        cwa_scenario::files::write_atomic(csv, text.as_bytes()).map_err(|source| {
             CompareError::Write {
                 path: csv.to_path_buf(),
                 source,

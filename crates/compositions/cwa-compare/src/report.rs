@@ -2,7 +2,7 @@
 
 use crate::comparison::{Comparison, Setting};
 use crate::error::CompareError;
-use cwa_sim::files::write_atomic;
+use cwa_scenario::files::write_atomic;
 use std::fmt::Write;
 use std::path::Path;
 

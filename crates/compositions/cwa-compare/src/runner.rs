@@ -4,8 +4,9 @@ use crate::comparison::{Claim, Setting};
 use crate::error::CompareError;
 use cwa_control::{BiasForm, DesiredPoint, Law, Mode, Pose2, Preset};
 use cwa_path::GuidePath;
+use cwa_scenario::Scenario;
 use cwa_sim::input::{Interpolation, Keyframe};
-use cwa_sim::{run, RunResult, Scenario};
+use cwa_sim::{run, RunResult};
 
 pub use crate::comparison::RunAudit;
 

@@ -4,7 +4,7 @@
 use crate::{draw_figure, CompareError, Figure};
 use cwa_control::presets::CHAIR_LAMBDA0;
 use cwa_control::tuning::{chair_epsilon, epc_h2, EpcH2};
-use cwa_sim::scenario::{preset_file_text, ControllerSection};
+use cwa_scenario::{preset_file_text, ControllerSection};
 use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 
@@ -142,7 +142,7 @@ pub fn tune_h2(o: &H2Request) -> Result<Vec<String>, CompareError> {
             run: "the preset to write".into(),
             source,
         };
-        cwa_sim::scenario::controller_table::apply_overrides(
+        cwa_scenario::controller_table::apply_overrides(
             &base_params,
             &c.overrides,
             "the preset to write",
@@ -154,7 +154,7 @@ pub fn tune_h2(o: &H2Request) -> Result<Vec<String>, CompareError> {
             format!("H2-optimal EPC gains (cwa tune h2), eps = {epsilon}: P = p*I, D = d*I (section 4.2).")
         };
         let text = preset_file_text(&comment, &c).map_err(refused)?;
-        cwa_sim::files::write_atomic(file, text.as_bytes()).map_err(|source| {
+        cwa_scenario::files::write_atomic(file, text.as_bytes()).map_err(|source| {
             CompareError::Write {
                 path: file.clone(),
                 source,

@@ -7,8 +7,9 @@ use cwa_compare::anti_stiffness_offset;
 use cwa_control::{preset, Mode, Pose2};
 use cwa_path::builder::left_turn;
 use cwa_path::GuidePath;
+use cwa_scenario::Scenario;
 use cwa_sim::input::{Interpolation, Keyframe};
-use cwa_sim::{run, Scenario};
+use cwa_sim::run;
 
 fn pose_on(path: &GuidePath, s: f64) -> Pose2 {
     let p = path.sample(s);

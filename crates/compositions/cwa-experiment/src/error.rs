@@ -33,7 +33,11 @@ pub enum ExperimentError {
         /// What is wrong.
         message: String,
     },
-    /// The simulation layer failed (scenario, I/O, plot).
+    /// A scenario, or a file read or written (the scenario layer's
+    /// helpers), that failed.
+    #[error(transparent)]
+    Scenario(#[from] cwa_scenario::ScenarioError),
+    /// The simulation layer failed (a run, a recording, a plot).
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),
     /// Reading or writing a file failed.

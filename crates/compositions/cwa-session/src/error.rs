@@ -21,7 +21,11 @@ pub enum SessionError {
         /// The cause.
         source: std::io::Error,
     },
-    /// The scenario, a file or the recording (the simulation layer).
+    /// A scenario, or a file read or written (the scenario layer's
+    /// helpers), that failed.
+    #[error(transparent)]
+    Scenario(#[from] cwa_scenario::ScenarioError),
+    /// The simulation layer (a run, the recording).
     #[error(transparent)]
     Sim(#[from] cwa_sim::SimError),
     /// The control loop refused its parts.

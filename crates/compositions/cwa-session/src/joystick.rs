@@ -113,7 +113,7 @@ fn open_input(input: &str, rate_hz: f64) -> Result<Input, SessionError> {
     let kind = InputKind::parse(input).map_err(input_err)?;
     Ok(match kind {
         InputKind::Script(file) => {
-            let text = cwa_sim::files::read_text(std::path::Path::new(&file))?;
+            let text = cwa_scenario::files::read_text(std::path::Path::new(&file))?;
             let script =
                 Script::parse(&text, &file).map_err(|message| SessionError::Input { message })?;
             Input {

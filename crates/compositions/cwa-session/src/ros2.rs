@@ -10,7 +10,7 @@ use crate::{
 use cwa_ros2::node::{start, NodeSetup};
 use cwa_ros2::sim::{run_sim, SimSetup};
 use cwa_ros2::Ros2Config;
-use cwa_sim::Scenario;
+use cwa_scenario::Scenario;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -92,7 +92,7 @@ pub struct Ros2SimArgs {
 pub fn ros2(a: &Ros2Args) -> Result<(), SessionError> {
     let source = ScenarioText::read(a.scenario.as_deref(), &a.set)?;
     let sc = Scenario::parse(&source.text, &source.label, source.dir.as_deref())?;
-    let config = Ros2Config::from_table(sc.ros2_table())?;
+    let config = Ros2Config::of_scenario(&sc)?;
     let o = SessionOptions {
         link: None,
         http: a.live.http.clone(),
@@ -160,7 +160,7 @@ fn node_loop(parts: LoopParts, config: Ros2Config) -> Result<Worker, SessionErro
         footprint: sc.footprint(),
         limits: sc.limits(),
     })?;
-    let cycle = cwa_sim::live::cycle_for(sc)?;
+    let cycle = cwa_scenario::cycle_for(sc)?;
     let lp = cwa_runtime::live::LiveLoop::new(
         cycle,
         base,
@@ -206,7 +206,7 @@ fn published_path(spec: &str) -> Result<(f64, Vec<[f64; 2]>), SessionError> {
 pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
     let source = ScenarioText::read(a.scenario.as_deref(), &a.set)?;
     let sc = Scenario::parse(&source.text, &source.label, source.dir.as_deref())?;
-    let config = Ros2Config::from_table(sc.ros2_table())?;
+    let config = Ros2Config::of_scenario(&sc)?;
     if let Some(d) = a.duration_s {
         if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
             return Err(SessionError::flag(
@@ -217,7 +217,7 @@ pub fn ros2_sim(a: &Ros2SimArgs) -> Result<(), SessionError> {
     }
     let joy_script = match &a.joy_script {
         Some(f) => {
-            let text = cwa_sim::files::read_text(f)?;
+            let text = cwa_scenario::files::read_text(f)?;
             Some(
                 cwa_link::input::script::Script::parse(&text, &f.display().to_string())
                     .map_err(|e| SessionError::flag("--joy-script", e))?,

@@ -27,7 +27,7 @@ impl ScenarioText {
     pub fn read(file: Option<&Path>, sets: &[String]) -> Result<Self, SessionError> {
         let (text, dir, label) = match file {
             Some(f) => (
-                cwa_sim::files::read_text(f)?,
+                cwa_scenario::files::read_text(f)?,
                 f.parent().map(|d| d.to_path_buf()),
                 f.display().to_string(),
             ),

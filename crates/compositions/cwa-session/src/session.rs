@@ -10,8 +10,8 @@ use cwa_runtime::live::{
     lock_memory, queue, try_realtime, LiveConfig, LoopOutcome, Record, RecordReceiver,
     RecordSender, Request, Shared,
 };
+use cwa_scenario::Scenario;
 use cwa_sim::live::sim_loop;
-use cwa_sim::Scenario;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, Sender};

@@ -16,8 +16,9 @@ use cwa_experiment::run::metrics::Monitor;
 use cwa_experiment::run::protocol::{PlannedTrial, Protocol};
 use cwa_experiment::run::runner::{scene, trace_file_name};
 use cwa_experiment::run::trial::{measure_recording, monitor_spec, TrialResult};
+use cwa_scenario::Scenario;
 use cwa_sim::recording::ReplayOutcome;
-use cwa_sim::{GroundTruth, Scenario};
+use cwa_sim::GroundTruth;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
@@ -114,7 +115,7 @@ pub fn serve_experiment(a: &StudyArgs) -> Result<(), SessionError> {
     // The scene does not change between trials: written once.
     let scene_json = serde_json::to_string_pretty(&scene(&protocol))
         .map_err(|e| SessionError::flag("scene.json", e.to_string()))?;
-    cwa_sim::files::write_atomic(&a.out.join("scene.json"), scene_json.as_bytes())?;
+    cwa_scenario::files::write_atomic(&a.out.join("scene.json"), scene_json.as_bytes())?;
     let mut study = Study {
         a,
         protocol,
@@ -212,7 +213,7 @@ impl Study<'_> {
                 recording.display()
             )));
         }
-        cwa_sim::files::write_atomic(&a.out.join("trials").join(&name), csv.as_bytes())?;
+        cwa_scenario::files::write_atomic(&a.out.join("trials").join(&name), csv.as_bytes())?;
         self.file(
             t,
             TrialResult {

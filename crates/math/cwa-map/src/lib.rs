@@ -13,7 +13,7 @@
 //! * [`Map::from_yaml_and_image`]: the map built from its files' contents.
 //!
 //! No I/O and no clock (the maths floor): the files are read above it
-//! (`cwa_sim::map_file`, bounded in size).
+//! (`cwa_scenario::map_file`, bounded in size).
 //!
 //! Frame: `map` (REP 105), x and y in metres, yaw counter-clockwise.
 // The maths floor: no unsafe code, and no I/O, clock or thread

@@ -1,5 +1,5 @@
 //! A map built from its files' contents. The files themselves are read
-//! above the maths floor (`cwa_sim::map_file`): this crate has no I/O.
+//! above the maths floor (`cwa_scenario::map_file`): this crate has no I/O.
 
 use crate::error::MapError;
 use crate::grid::OccupancyGrid;

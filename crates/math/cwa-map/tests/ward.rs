@@ -1,5 +1,5 @@
 //! The example ward map built from its files' contents (compiled in: the
-//! maths floor reads no file; `cwa_sim::map_file` reads them).
+//! maths floor reads no file; `cwa_scenario::map_file` reads them).
 
 use cwa_map::{Cell, Map};
 

@@ -5,23 +5,17 @@ use thiserror::Error;
 /// A scenario that cannot be run, or an output that cannot be written.
 #[derive(Debug, Error)]
 pub enum SimError {
-    /// A scenario file that does not parse or validate: names the file, the
-    /// key and what is wrong.
-    #[error("{file}: {key}: {message}")]
-    Scenario {
-        /// The scenario file (or `<inline>`).
-        file: String,
-        /// The offending key, e.g. `controller.p` or `input.keyframes[2].t_s`.
-        key: String,
-        /// What is wrong.
-        message: String,
-    },
+    /// A scenario that is not valid for this run, or a file it names, or a
+    /// shared file helper's failure ([`cwa_scenario::ScenarioError`]).
+    #[error(transparent)]
+    Scenario(#[from] cwa_scenario::ScenarioError),
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
         /// The file.
         path: String,
         /// The cause.
+        #[source]
         source: std::io::Error,
     },
     /// A data file (a trace) that does not parse: the file, its 1-based
@@ -34,6 +28,19 @@ pub enum SimError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// The live loop refused its settings (its rate, its staleness bound).
+    #[error("the live loop: {0}")]
+    Loop(#[source] cwa_runtime::RuntimeError),
+    /// A run too long to keep in memory: stream it instead.
+    #[error("{scenario}: sim.duration_s: {steps} steps are more than the {max} kept in memory; stream the run (cwa sim does)")]
+    TooLongForMemory {
+        /// The scenario's name.
+        scenario: String,
+        /// The run's steps.
+        steps: u64,
+        /// The most kept in memory.
+        max: u64,
     },
     /// Drawing a plot failed.
     #[error("plot {path}: {message}")]

@@ -1,6 +1,6 @@
 //! Fixed-step kinematic simulator of the Collaborative Wheelchair Assistant.
 //!
-//! A [`Scenario`] (TOML file, see [`scenario`]) gives the guide path, the
+//! A [`cwa_scenario::Scenario`] (its TOML file, see [`cwa_scenario`]) gives the guide path, the
 //! start pose, the chair, the controller preset and mode, and a scripted
 //! stick. [`run_streaming`] steps the runtime's one control cycle
 //! ([`cwa_runtime::Cycle`]) round a simulated chair and ring and integrates
@@ -14,19 +14,17 @@
 
 pub mod driver;
 mod error;
-pub mod files;
+mod expectations;
 /// Scripted stick input: the runtime's keyframes (one type for every script).
 pub mod input {
     pub use cwa_runtime::script::{value_at, Interpolation, Keyframe, StickScript};
 }
 pub mod live;
-pub mod map_file;
 mod output;
 pub mod plant;
 pub mod plot;
 pub mod recording;
 mod run;
-pub mod scenario;
 mod summary;
 mod trace;
 pub mod trace_reader;
@@ -40,7 +38,6 @@ pub use run::{
     run, run_driven, run_driven_on, run_streaming, GroundTruth, NullSink, RunResult, StreamOutcome,
     TraceSink, MAX_IN_MEMORY_STEPS,
 };
-pub use scenario::{load_path_file, save_path_file, Expectations, Scenario};
 pub use summary::{Summary, SummaryBuilder};
 pub use trace::{SensorLog, Trace, TraceRow, TRACE_HEADER};
 pub use trail::Trail;

@@ -4,34 +4,13 @@
 
 use crate::error::SimError;
 pub use crate::plant::{SimBase, SimSensors};
-
-/// The one control cycle of a scenario: its path, parameters, limits,
-/// mode, start, geometry, ring and obstacle force (what every loop of it
-/// runs: the simulation, the studies, the replay, the live loops).
-pub fn cycle_for(sc: &crate::Scenario) -> Result<cwa_runtime::Cycle, SimError> {
-    let fail = |key: &str, message: String| SimError::Scenario {
-        file: sc.name().to_string(),
-        key: key.to_string(),
-        message,
-    };
-    let controller = cwa_control::Controller::new(
-        std::sync::Arc::new(sc.path().clone()),
-        sc.params(),
-        sc.limits(),
-        sc.mode(),
-        sc.start(),
-    )
-    .and_then(|c| c.with_geometry(sc.geometry()))
-    .map_err(|e| fail(&e.field, e.message))?;
-    cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force())
-        .map_err(|e| fail("controller", e.to_string()))
-}
+use cwa_scenario::{cycle_for, Scenario, ScenarioError};
 
 /// The live loop of a scenario on the simulated chair and ring, as `cwa
 /// serve` runs it: the scenario's path, start, chair, controller, world,
 /// sensors and obstacle force (its `[input]` and `[sim]` are not used).
 pub fn sim_loop(
-    sc: &crate::Scenario,
+    sc: &Scenario,
     config: cwa_runtime::live::LiveConfig,
     shared: std::sync::Arc<cwa_runtime::live::Shared>,
     requests: std::sync::mpsc::Receiver<cwa_runtime::live::Request>,
@@ -39,14 +18,15 @@ pub fn sim_loop(
 ) -> Result<cwa_runtime::live::LiveLoop<SimBase, SimSensors>, SimError> {
     let max = cwa_runtime::MAX_RECORDED_SENSORS;
     if sc.sensors().count > max {
-        return Err(SimError::Scenario {
+        return Err(ScenarioError::Invalid {
             file: sc.name().to_string(),
             key: "sensors.count".into(),
             message: format!(
                 "{}: a served session records at most {max} sensors",
                 sc.sensors().count
             ),
-        });
+        }
+        .into());
     }
     cwa_runtime::live::LiveLoop::new(
         cycle_for(sc)?,
@@ -57,9 +37,5 @@ pub fn sim_loop(
         requests,
         records,
     )
-    .map_err(|e| SimError::Scenario {
-        file: sc.name().to_string(),
-        key: "loop".into(),
-        message: e.to_string(),
-    })
+    .map_err(SimError::Loop)
 }

@@ -14,9 +14,9 @@
 
 use crate::error::SimError;
 use crate::unicycle::integrate;
-use crate::Scenario;
 use cwa_control::{Command, Pose2, WheelSpeeds};
 use cwa_runtime::{Base, BaseError, Sensors};
+use cwa_scenario::Scenario;
 use cwa_world::{Echo, Footprint, RingParams, UltrasonicRing, World, WorldError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -196,10 +196,13 @@ impl SimSensors {
 
     /// The ring of `scenario` in its world.
     pub fn of(scenario: &Scenario) -> Result<Self, SimError> {
-        Self::new(scenario.sensors(), scenario.world().clone()).map_err(|e| SimError::Scenario {
-            file: scenario.name().to_string(),
-            key: "sensors".into(),
-            message: e.to_string(),
+        Self::new(scenario.sensors(), scenario.world().clone()).map_err(|e| {
+            cwa_scenario::ScenarioError::Invalid {
+                file: scenario.name().to_string(),
+                key: "sensors".into(),
+                message: e.to_string(),
+            }
+            .into()
         })
     }
 

@@ -4,7 +4,6 @@
 use crate::driver::{Driver, Observation};
 use crate::error::SimError;
 use crate::plant::{SimBase, SimSensors};
-use crate::scenario::Scenario;
 use crate::summary::{Summary, SummaryBuilder};
 use crate::trace::{SensorLog, Trace, TraceRow};
 use crate::trail::Trail;
@@ -12,6 +11,7 @@ use cwa_control::Status;
 use cwa_runtime::drive::{self, Clock};
 use cwa_runtime::tick::offline_frame_at;
 use cwa_runtime::{Base, Sensors, Tick};
+use cwa_scenario::Scenario;
 use cwa_world::Echo;
 
 /// Where a run's rows go as they are made: memory ([`run`]), a file
@@ -261,13 +261,10 @@ impl TraceSink for Collect {
 /// [`run_streaming`]). See [`run_streaming`] for the loop.
 pub fn run(scenario: &Scenario) -> Result<RunResult, SimError> {
     if scenario.steps() > MAX_IN_MEMORY_STEPS {
-        return Err(SimError::Scenario {
-            file: scenario.name().to_string(),
-            key: "sim.duration_s".into(),
-            message: format!(
-                "{} steps are more than the {MAX_IN_MEMORY_STEPS} kept in memory; stream the run (cwa sim does)",
-                scenario.steps()
-            ),
+        return Err(SimError::TooLongForMemory {
+            scenario: scenario.name().to_string(),
+            steps: scenario.steps(),
+            max: MAX_IN_MEMORY_STEPS,
         });
     }
     let mut sink = Collect {
@@ -337,7 +334,7 @@ pub fn run_driven_on(
     sensors: &mut dyn Sensors,
 ) -> Result<StreamOutcome, SimError> {
     let dt = scenario.sim().dt_s;
-    let mut tick = Tick::offline(crate::live::cycle_for(scenario)?, dt);
+    let mut tick = Tick::offline(cwa_scenario::cycle_for(scenario)?, dt);
     let log_sensors = scenario.sim().sensors_csv;
     let mut last: Option<cwa_runtime::CycleReport> = None;
     let mut seen = scenario.start();

@@ -29,7 +29,7 @@ fn data(file: &Path, line: usize, message: String) -> SimError {
 /// header, and reads every non-empty row. Errors name the file, the line
 /// and the column: a missing column, a value that is not a finite number.
 pub fn read_trace(file: &Path) -> Result<TracePoses, SimError> {
-    let text = crate::files::read_text(file)?;
+    let text = cwa_scenario::files::read_text(file)?;
     let mut lines = text.lines().enumerate();
     let Some((_, header)) = lines.next() else {
         return Err(data(file, 1, "empty file".into()));
@@ -77,7 +77,7 @@ pub fn read_trace(file: &Path) -> Result<TracePoses, SimError> {
 /// number (NaN is read as NaN: a trace writes NaN where a value is
 /// undefined, e.g. `min_clearance_m` in an empty world).
 pub fn read_columns(file: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, SimError> {
-    let text = crate::files::read_text(file)?;
+    let text = cwa_scenario::files::read_text(file)?;
     let mut lines = text.lines().enumerate();
     let Some((_, header)) = lines.next() else {
         return Err(data(file, 1, "empty file".into()));

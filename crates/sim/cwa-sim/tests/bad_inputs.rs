@@ -5,7 +5,8 @@
 // request on to the system's.
 #![allow(unsafe_code)]
 
-use cwa_sim::{run, run_streaming, NullSink, Scenario};
+use cwa_scenario::Scenario;
+use cwa_sim::{run, run_streaming, NullSink};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -133,9 +134,9 @@ fn reached_end_needs_the_chair_there() {
     // An empty expectation check fails rather than passes.
     let mut s = r.summary.clone();
     s.steps = 0;
-    let expect: cwa_sim::Expectations = toml::from_str("reached_end = false").unwrap();
+    let expect: cwa_scenario::Expectations = toml::from_str("reached_end = false").unwrap();
     assert!(
-        !expect.failures(&s).is_empty(),
+        !s.failures(&expect).is_empty(),
         "an empty run checks nothing"
     );
 }
@@ -153,7 +154,7 @@ fn input_files_of_any_size_are_refused_before_reading() {
     std::fs::create_dir_all(&dir).unwrap();
     let big = dir.join("big.toml");
     let f = std::fs::File::create(&big).unwrap();
-    f.set_len(cwa_sim::files::MAX_INPUT_BYTES + 1).unwrap();
+    f.set_len(cwa_scenario::files::MAX_INPUT_BYTES + 1).unwrap();
     let e = Scenario::load(&big).unwrap_err().to_string();
     assert!(e.contains("bytes"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);

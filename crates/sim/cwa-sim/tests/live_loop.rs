@@ -9,8 +9,8 @@
 use cwa_control::{Controller, Mode};
 use cwa_runtime::live::{write_stick, LiveConfig, LiveLoop, Shared};
 use cwa_runtime::Cycle;
+use cwa_scenario::Scenario;
 use cwa_sim::live::SimBase;
-use cwa_sim::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;

@@ -219,7 +219,7 @@ fn sweep(a: &SweepArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     std::fs::create_dir_all(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
-    cwa_sim::files::write_atomic(
+    cwa_scenario::files::write_atomic(
         &a.out.join("sweep.csv"),
         sweep_csv(param, &points).as_bytes(),
     )?;

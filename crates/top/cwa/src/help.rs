@@ -1,6 +1,6 @@
 //! The long help texts, built from the code's own lists (presets,
 //! comparisons) so that they cannot drift from it. The scenario format's
-//! is [`cwa_sim::scenario::help`], the comparisons' [`cwa_compare::help`], the
+//! is [`cwa_scenario::help`], the comparisons' [`cwa_compare::help`], the
 //! ROS 2 node's `cwa_session::ros2::help`.
 
 /// `cwa --help`'s after-text: the presets and the comparisons.

@@ -6,7 +6,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use cwa_sim::{simulate_into, Scenario};
+use cwa_scenario::Scenario;
+use cwa_sim::simulate_into;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -90,7 +91,7 @@ enum Command {
     )]
     Joystick(cwa_session::joystick::JoystickArgs),
     /// Simulate a scenario file and write trace.csv, summary.json and trajectory.png.
-    #[command(after_help = cwa_sim::scenario::help::help())]
+    #[command(after_help = cwa_scenario::help::help())]
     Sim {
         /// The scenario (TOML).
         scenario: PathBuf,
@@ -268,7 +269,7 @@ fn simulate(scenario: &Scenario, out: &Path, check: bool) -> Result<()> {
         match scenario.expect() {
             None => bail!("--check: the scenario has no [expect] table"),
             Some(e) => {
-                let failures = e.failures(s);
+                let failures = s.failures(e);
                 if !failures.is_empty() {
                     bail!("expectations failed:\n  - {}", failures.join("\n  - "));
                 }

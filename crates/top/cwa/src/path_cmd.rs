@@ -67,7 +67,7 @@ pub fn from_trace(
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
     }
-    cwa_sim::files::write_atomic(out, text.as_bytes())?;
+    cwa_scenario::files::write_atomic(out, text.as_bytes())?;
     say!(
         "wrote {} ({} control points from {} samples, {:.2} m long)",
         out.display(),

@@ -43,10 +43,10 @@ pub fn plan_path(a: &PlanArgs) -> Result<()> {
         .and_then(|e| e.to_str())
         .and_then(PathFormat::from_extension)
         .with_context(|| format!("--out {}: name a .toml or .json file", a.out.display()))?;
-    let map = cwa_sim::map_file::load_map(a.map)?;
+    let map = cwa_scenario::map_file::load_map(a.map)?;
     let (footprint, limits) = match a.scenario {
         Some(s) => {
-            let sc = cwa_sim::Scenario::load(s)?;
+            let sc = cwa_scenario::Scenario::load(s)?;
             (sc.footprint(), sc.limits())
         }
         None => (
@@ -70,7 +70,7 @@ pub fn plan_path(a: &PlanArgs) -> Result<()> {
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
     }
-    cwa_sim::files::write_atomic(a.out, text.as_bytes())?;
+    cwa_scenario::files::write_atomic(a.out, text.as_bytes())?;
     let c = &planned.check;
     say!(
         "wrote {} ({} control points): length {:.2} m, min clearance {:.3} m, max curvature {:.3} /m (bounds: margin {:.3} m, κ_max {:.3} /m; checked every 1 cm)",

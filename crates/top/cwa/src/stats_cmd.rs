@@ -9,7 +9,7 @@ use std::path::Path;
 /// that path, else a comma-separated list.
 fn sample(arg: &str, flag: &str) -> Result<Vec<f64>> {
     let (text, from_file) = if Path::new(arg).is_file() {
-        (cwa_sim::files::read_text(Path::new(arg))?, true)
+        (cwa_scenario::files::read_text(Path::new(arg))?, true)
     } else {
         (arg.replace(',', "\n"), false)
     };

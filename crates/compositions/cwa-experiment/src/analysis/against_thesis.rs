@@ -265,8 +265,8 @@ pub fn write_against_thesis(
     subjects.sort_unstable();
     subjects.dedup();
     let md = thesis_md(&protocol, subjects.len(), &verdicts);
-    cwa_sim::files::write_atomic(&dir.join(THESIS_MD), md.as_bytes())?;
-    cwa_sim::files::write_atomic(&dir.join(THESIS_CSV), thesis_csv(&verdicts).as_bytes())?;
+    cwa_scenario::files::write_atomic(&dir.join(THESIS_MD), md.as_bytes())?;
+    cwa_scenario::files::write_atomic(&dir.join(THESIS_CSV), thesis_csv(&verdicts).as_bytes())?;
     Ok(ThesisSummary {
         protocol,
         held: verdicts.iter().filter(|v| v.holds()).count(),

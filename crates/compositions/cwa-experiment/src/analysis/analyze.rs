@@ -14,7 +14,7 @@ use crate::files::run_files::{
     MANIFEST_JSON, REPORT_MD, SCENE_JSON, STATS_CSV, THESIS_CSV, THESIS_MD, TRIALS_CSV, TTESTS_CSV,
 };
 use crate::files::scene_file::SceneFile;
-use cwa_sim::files::{read_text, write_atomic};
+use cwa_scenario::files::{read_text, write_atomic};
 use std::path::Path;
 
 pub use crate::analysis::stats::{analyse, stats_csv, ttests_csv, Analysis, StatLine, TTestLine};

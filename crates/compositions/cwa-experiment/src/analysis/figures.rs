@@ -21,7 +21,7 @@ use crate::error::ExperimentError;
 use crate::files::scene_file::SceneFile;
 use crate::files::trial_traces::TrialTraces;
 use crate::run::metrics::Outcome;
-use cwa_sim::files::{commit_temp, temp_beside};
+use cwa_scenario::files::{commit_temp, temp_beside};
 use cwa_sim::plot::COLOURS;
 use cwa_sim::trace_reader::TracePoses;
 use plotters::coord::types::RangedCoordf64;

@@ -546,7 +546,7 @@ pub fn fit_into(
         fitted.method,
         out.display()
     );
-    cwa_sim::files::write_atomic(out, format!("{head}{text}").as_bytes())?;
+    cwa_scenario::files::write_atomic(out, format!("{head}{text}").as_bytes())?;
     Ok(fitted)
 }
 
@@ -556,7 +556,7 @@ pub fn use_population(
     protocol: &mut Protocol,
     file: &std::path::Path,
 ) -> Result<u32, ExperimentError> {
-    let text = cwa_sim::files::read_text(file)?;
+    let text = cwa_scenario::files::read_text(file)?;
     let p = PopulationFile::parse(&text, &file.display().to_string())?;
     for f in &p.subject {
         protocol

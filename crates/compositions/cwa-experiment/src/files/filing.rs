@@ -36,7 +36,7 @@ pub fn filed(dir: &Path) -> Result<Vec<TrialRow>, ExperimentError> {
     if !f.exists() {
         return Ok(Vec::new());
     }
-    let text = cwa_sim::files::read_text(&f)?;
+    let text = cwa_scenario::files::read_text(&f)?;
     parse_trials(&text, &f.display().to_string())
 }
 
@@ -57,7 +57,7 @@ pub fn write_filed(
     rows.sort_by(|a, b| {
         (a.subject, rank(&a.condition), a.trial).cmp(&(b.subject, rank(&b.condition), b.trial))
     });
-    cwa_sim::files::write_atomic(&dir.join(TRIALS_CSV), trials_csv_of(rows).as_bytes())?;
+    cwa_scenario::files::write_atomic(&dir.join(TRIALS_CSV), trials_csv_of(rows).as_bytes())?;
     let mut subjects: Vec<u32> = rows.iter().map(|r| r.subject).collect();
     subjects.sort_unstable();
     subjects.dedup();
@@ -74,7 +74,7 @@ pub fn write_filed(
         name: "manifest".into(),
         message: e.to_string(),
     })?;
-    cwa_sim::files::write_atomic(&dir.join(MANIFEST_JSON), text.as_bytes())?;
+    cwa_scenario::files::write_atomic(&dir.join(MANIFEST_JSON), text.as_bytes())?;
     Ok(())
 }
 

@@ -97,9 +97,9 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
     }
     // The merged folder is a whole run, not a part.
     remove_stale(&out.join(SHARD_JSON))?;
-    cwa_sim::files::write_atomic(&out.join(SCENE_JSON), first_scene.as_bytes())?;
-    cwa_sim::files::write_atomic(&out.join(MANIFEST_JSON), first_manifest.as_bytes())?;
-    cwa_sim::files::write_atomic(&out.join(TRIALS_CSV), csv.as_bytes())?;
+    cwa_scenario::files::write_atomic(&out.join(SCENE_JSON), first_scene.as_bytes())?;
+    cwa_scenario::files::write_atomic(&out.join(MANIFEST_JSON), first_manifest.as_bytes())?;
+    cwa_scenario::files::write_atomic(&out.join(TRIALS_CSV), csv.as_bytes())?;
     Ok(trials)
 }
 
@@ -107,12 +107,12 @@ pub fn merge_parts(out: &Path, parts: &[PathBuf]) -> Result<usize, ExperimentErr
 fn read_parts(parts: &[PathBuf]) -> Result<Vec<Part<'_>>, ExperimentError> {
     let mut found = Vec::new();
     for dir in parts {
-        let text = cwa_sim::files::read_text(&dir.join(SHARD_JSON))
+        let text = cwa_scenario::files::read_text(&dir.join(SHARD_JSON))
             .map_err(|e| bad(dir, format!("not a part of a sharded run ({e})")))?;
         let s: ShardFile =
             serde_json::from_str(&text).map_err(|e| bad(dir, format!("{SHARD_JSON}: {e}")))?;
-        let manifest = cwa_sim::files::read_text(&dir.join(MANIFEST_JSON))?;
-        let scene = cwa_sim::files::read_text(&dir.join(SCENE_JSON))?;
+        let manifest = cwa_scenario::files::read_text(&dir.join(MANIFEST_JSON))?;
+        let scene = cwa_scenario::files::read_text(&dir.join(SCENE_JSON))?;
         found.push((s, dir, manifest, scene));
     }
     found.sort_by_key(|f| f.0.k);
@@ -173,7 +173,7 @@ fn join_trials(found: &[Part<'_>]) -> Result<(String, usize), ExperimentError> {
     let mut csv = String::new();
     let mut trials = 0;
     for (s, dir, _, _) in found {
-        let text = cwa_sim::files::read_text(&dir.join(TRIALS_CSV))?;
+        let text = cwa_scenario::files::read_text(&dir.join(TRIALS_CSV))?;
         let mut lines = text.lines();
         let header = lines.next().unwrap_or_default();
         if csv.is_empty() {

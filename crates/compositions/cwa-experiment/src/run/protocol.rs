@@ -42,7 +42,7 @@
 use crate::driver::population::Population;
 use crate::error::{protocol_err, ExperimentError};
 use cwa_control::Mode;
-use cwa_sim::Scenario;
+use cwa_scenario::Scenario;
 use cwa_world::World;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -434,7 +434,7 @@ impl Protocol {
     /// Reads and validates a protocol file and the scenario it names.
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
         let label = path.display().to_string();
-        let text = cwa_sim::files::read_text(path)?;
+        let text = cwa_scenario::files::read_text(path)?;
         let mut p = Self::parse(&text, &label, path.parent().unwrap_or(Path::new(".")))?;
         p.source = path.to_path_buf();
         Ok(p)
@@ -445,7 +445,7 @@ impl Protocol {
     pub fn parse(text: &str, label: &str, base_dir: &Path) -> Result<Self, ExperimentError> {
         Self::parse_with(text, label, &|name: &str| {
             let file = base_dir.join(name);
-            let text = cwa_sim::files::read_text(&file)?;
+            let text = cwa_scenario::files::read_text(&file)?;
             Ok(ScenarioSource {
                 text,
                 label: file.display().to_string(),

@@ -317,10 +317,10 @@ pub fn run_part_into(
             name: "scene".into(),
             message: e.to_string(),
         })?;
-    cwa_sim::files::write_atomic(&dir.join(SCENE_JSON), scene.as_bytes())?;
+    cwa_scenario::files::write_atomic(&dir.join(SCENE_JSON), scene.as_bytes())?;
     let total = plan(protocol, opts.subjects).len();
     let manifest = manifest_of(protocol, protocol_file, opts, total, &out.subjects)?;
-    cwa_sim::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
+    cwa_scenario::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
     let shard_file = dir.join(crate::run::shard::SHARD_JSON);
     if shard == Shard::WHOLE {
         if shard_file.exists() {
@@ -328,9 +328,9 @@ pub fn run_part_into(
         }
     } else {
         let text = crate::run::shard::shard_json(shard, out.trials.len(), traces);
-        cwa_sim::files::write_atomic(&shard_file, text.as_bytes())?;
+        cwa_scenario::files::write_atomic(&shard_file, text.as_bytes())?;
     }
-    cwa_sim::files::write_atomic(
+    cwa_scenario::files::write_atomic(
         &dir.join(TRIALS_CSV),
         trials_csv(protocol, &out.trials).as_bytes(),
     )?;

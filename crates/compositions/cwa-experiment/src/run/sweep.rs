@@ -165,7 +165,7 @@ pub fn draw_sweep(
 ) -> Result<String, ExperimentError> {
     let name = "sweep.png".to_string();
     let file = dir.join(&name);
-    let tmp = cwa_sim::files::temp_beside(&file)?;
+    let tmp = cwa_scenario::files::temp_beside(&file)?;
     let perr = |e: &dyn std::fmt::Display| {
         ExperimentError::Sim(cwa_sim::SimError::Plot {
             path: file.display().to_string(),
@@ -242,6 +242,6 @@ pub fn draw_sweep(
         }
         root.present().map_err(|e| perr(&e))?;
     }
-    cwa_sim::files::commit_temp(&tmp, &file)?;
+    cwa_scenario::files::commit_temp(&tmp, &file)?;
     Ok(name)
 }

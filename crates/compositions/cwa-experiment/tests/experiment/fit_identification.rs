@@ -48,7 +48,8 @@ fn temp(name: &str) -> PathBuf {
 /// the loop's published state, as a joystick client reads its replies.
 fn live_session(p: &Protocol, c: usize, subject: u32, s: SubjectParams, dir: &Path) -> PathBuf {
     let text = p.scenario_text_for(c).unwrap();
-    let sc = cwa_sim::Scenario::parse(&text, "served", p.scenario_source.dir.as_deref()).unwrap();
+    let sc =
+        cwa_scenario::Scenario::parse(&text, "served", p.scenario_source.dir.as_deref()).unwrap();
     let shared = Arc::new(Shared::default());
     let (_req_tx, req_rx) = std::sync::mpsc::channel();
     let (rec_tx, rec_rx) = cwa_runtime::live::queue(1 << 16);

@@ -3,7 +3,7 @@
 
 use super::{equal_aspect_bounds, register_fonts, COLOURS};
 use crate::error::SimError;
-use crate::files::{commit_temp, temp_beside};
+use cwa_scenario::files::{commit_temp, temp_beside};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -102,5 +102,5 @@ pub fn draw(file: &Path, fig: &Figure) -> Result<(), SimError> {
         super::draw_legend(&mut chart, SeriesLabelPosition::UpperRight, file)?;
         root.present().map_err(|e| err(file, e))?;
     }
-    commit_temp(&tmp, file)
+    Ok(commit_temp(&tmp, file)?)
 }

@@ -2,7 +2,7 @@
 //! ([`plot_trajectory`]) and line charts ([`Figure`], [`draw_figure`]) for
 //! the comparisons, `cwa tune` and `cwa plot`. Each is written to a
 //! temporary file beside its name, synced and renamed
-//! ([`crate::files::commit_temp`]). Plots use the bundled DejaVu Sans, so
+//! ([`cwa_scenario::files::commit_temp`]). Plots use the bundled DejaVu Sans, so
 //! they look the same on every machine.
 
 mod chart;

@@ -3,8 +3,8 @@
 
 use super::{draw_legend, equal_aspect_bounds, plot_err, register_fonts};
 use crate::error::SimError;
-use crate::files::{commit_temp, temp_beside};
 use cwa_path::GuidePath;
+use cwa_scenario::files::{commit_temp, temp_beside};
 use cwa_world::World;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -129,7 +129,7 @@ pub fn plot_trajectory(
         draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, file)?;
         root.present().map_err(|e| plot_err(file, e))?;
     }
-    commit_temp(&tmp, file)
+    Ok(commit_temp(&tmp, file)?)
 }
 
 /// The guide path, thin and grey, labelled "guide path".

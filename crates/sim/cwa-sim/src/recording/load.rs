@@ -4,8 +4,8 @@
 use super::channels::{ChangeData, ChangeMsg, CommandMsg, SonarMsg, StateMsg, TickMsg};
 use super::{bad_file, io_err, mcap_err, FORMAT};
 use crate::error::SimError;
-use crate::Scenario;
 use cwa_control::Pose2;
+use cwa_scenario::Scenario;
 use cwa_world::Echo;
 use serde::de::DeserializeOwned;
 use std::collections::BTreeMap;

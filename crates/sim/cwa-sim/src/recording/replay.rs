@@ -243,7 +243,7 @@ fn run_replay(
     let bad = bad_file(file);
     let scenario = &loaded.scenario;
     let dt = 1.0 / loaded.rate_hz;
-    let mut tick = Tick::new(crate::live::cycle_for(scenario)?, loaded.stale_ms, dt)
+    let mut tick = Tick::new(cwa_scenario::cycle_for(scenario)?, loaded.stale_ms, dt)
         .with_resume_window_s(loaded.resume_window_s);
     let simulated = !loaded.external_base;
     let mut base = ReplayBase {

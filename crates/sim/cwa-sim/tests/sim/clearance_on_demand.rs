@@ -2,7 +2,8 @@
 //! gets the rows of a full run, only without `min_clearance_m`: the
 //! collision flag from the plant's contact test is the clearance's.
 
-use cwa_sim::{run, run_streaming, Scenario, SimError, TraceRow, TraceSink};
+use cwa_scenario::Scenario;
+use cwa_sim::{run, run_streaming, SimError, TraceRow, TraceSink};
 use std::path::Path;
 
 fn example(name: &str) -> String {

@@ -2,8 +2,9 @@
 
 use cwa_control::{Mode, Pose2};
 use cwa_path::GuidePath;
+use cwa_scenario::Scenario;
 use cwa_sim::input::{Interpolation, Keyframe};
-use cwa_sim::{run, RunResult, Scenario};
+use cwa_sim::{run, RunResult};
 
 /// Runs `path` from `start` with a constant stick.
 pub fn run_const(

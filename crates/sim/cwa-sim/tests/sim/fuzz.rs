@@ -16,9 +16,10 @@
 
 use cwa_control::{preset, Controller, Mode, Pose2, StickInput, PRESET_NAMES};
 use cwa_path::{GuidePath, PathFile, PathFormat, Vec2};
-use cwa_sim::scenario::controller_table::apply_overrides;
-use cwa_sim::scenario::ControllerSection;
-use cwa_sim::{run_streaming, NullSink, Scenario};
+use cwa_scenario::controller_table::apply_overrides;
+use cwa_scenario::ControllerSection;
+use cwa_scenario::Scenario;
+use cwa_sim::{run_streaming, NullSink};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};

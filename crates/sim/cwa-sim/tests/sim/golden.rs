@@ -4,7 +4,8 @@
 //! them with `CWA_BLESS=1 cargo test -p cwa-sim --test sim golden::` and review
 //! the diff.
 
-use cwa_sim::{run, Scenario};
+use cwa_scenario::Scenario;
+use cwa_sim::run;
 use std::path::Path;
 
 /// Relative and absolute tolerance on every number of a summary.
@@ -59,7 +60,7 @@ fn example_summaries_match_their_golden_files() {
         if bless {
             std::fs::create_dir_all(&golden).unwrap();
             let text = serde_json::to_string_pretty(&summary).unwrap() + "\n";
-            cwa_sim::files::write_atomic(&gold, text.as_bytes()).unwrap();
+            cwa_scenario::files::write_atomic(&gold, text.as_bytes()).unwrap();
             continue;
         }
         let text = std::fs::read_to_string(&gold)

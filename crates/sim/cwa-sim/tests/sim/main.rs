@@ -10,8 +10,6 @@ mod clearance_on_demand;
 mod common;
 mod fuzz;
 mod golden;
-mod map_file;
-mod map_world;
 mod path_files;
 mod preset_files;
 mod properties;

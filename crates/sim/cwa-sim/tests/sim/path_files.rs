@@ -1,7 +1,8 @@
 //! Path files on disk: atomic save, load, validation, and `[path] file`.
 
 use cwa_path::builder::PathBuilder;
-use cwa_sim::{load_path_file, run, save_path_file, Scenario};
+use cwa_scenario::{load_path_file, save_path_file, Scenario};
+use cwa_sim::run;
 
 fn temp_dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("cwa-pathfiles-{name}-{}", std::process::id()));

@@ -1,8 +1,9 @@
 //! Controller preset files (written by `cwa tune h2 --write`) and the seeded
 //! plant disturbance.
 
-use cwa_sim::scenario::{load_preset_file, preset_file_text, ControllerSection};
-use cwa_sim::{run, Scenario};
+use cwa_scenario::Scenario;
+use cwa_scenario::{load_preset_file, preset_file_text, ControllerSection};
+use cwa_sim::run;
 
 fn dir(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("cwa-presetfiles-{name}-{}", std::process::id()));

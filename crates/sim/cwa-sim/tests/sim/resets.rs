@@ -1,7 +1,7 @@
 //! The nearest-point reset (section 4.3.3): angle criterion and every-N
 //! variant, logged in the trace.
 
-use cwa_sim::Scenario;
+use cwa_scenario::Scenario;
 
 fn scenario(extra: &str) -> Scenario {
     let text = format!(

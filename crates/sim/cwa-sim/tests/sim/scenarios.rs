@@ -1,6 +1,7 @@
 //! Every scenario in examples/scenarios/ runs and meets its [expect] table.
 
-use cwa_sim::{run, Scenario};
+use cwa_scenario::Scenario;
+use cwa_sim::run;
 use std::path::Path;
 
 #[test]
@@ -19,7 +20,7 @@ fn every_example_scenario_meets_its_expectations() {
             .expect()
             .unwrap_or_else(|| panic!("{} has no [expect] table", f.display()));
         let result = run(&sc).unwrap();
-        let failures = expect.failures(&result.summary);
+        let failures = result.summary.failures(&expect);
         assert!(failures.is_empty(), "{}: {failures:?}", f.display());
         assert!(result
             .trace

@@ -95,7 +95,7 @@ fn exit_guard_stops_the_chatter_of_the_literal_law() {
     for (off, deg) in [(3.0, 85.0), (5.0, 60.0), (5.0, 80.0), (-2.0, -85.0)] {
         let start = pose_on(&path, 2.0, off, f64::to_radians(deg));
         let run_with = |guard: bool| {
-            let sc = cwa_sim::Scenario::new(
+            let sc = cwa_scenario::Scenario::new(
                 "guard",
                 path.clone(),
                 start,

@@ -6,8 +6,9 @@ use cwa_control::preset;
 use cwa_control::Mode;
 use cwa_path::builder::{left_turn, straight};
 use cwa_path::GuidePath;
+use cwa_scenario::Scenario;
 use cwa_sim::input::{Interpolation, Keyframe};
-use cwa_sim::{run, Scenario};
+use cwa_sim::run;
 
 /// Runs a steady push and returns (lateral error, λ) at the end, where the
 /// chair is `settle_m` along.

@@ -2,7 +2,8 @@
 //! accepted and completes; one that could run for days is refused with a
 //! message naming the keys to change.
 
-use cwa_sim::{run, Scenario};
+use cwa_scenario::Scenario;
+use cwa_sim::run;
 
 /// 10 000 circles of 5 cm on a 0.4 m grid over 40 m × 40 m, a ring of 360
 /// beams × 64 rays at 1 kHz, 1 ms steps for `duration_s`.

@@ -1,7 +1,8 @@
 //! The world in the simulator: clearance, sensors, obstacle and feedback
 //! force in the trace; determinism; the feedback force never moves the chair.
 
-use cwa_sim::{run, Scenario};
+use cwa_scenario::Scenario;
+use cwa_sim::run;
 use std::path::Path;
 
 fn example(name: &str) -> String {

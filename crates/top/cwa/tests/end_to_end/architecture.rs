@@ -261,6 +261,10 @@ fn the_ros2_node_depends_on_no_simulator() {
     );
     let tree = String::from_utf8_lossy(&out.stdout);
     assert!(tree.contains("ros2-client"), "not the node's tree:\n{tree}");
+    assert!(
+        tree.lines().any(|l| l.starts_with("cwa-scenario ")),
+        "the node reads its scenario with cwa-scenario:\n{tree}"
+    );
     let found: Vec<&str> = tree
         .lines()
         .filter(|l| {

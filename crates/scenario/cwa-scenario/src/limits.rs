@@ -16,12 +16,12 @@
 //! | worst-case world work ([`check_work`]) | at most [`MAX_WORK_TESTS`] obstacle tests a run |
 //! | name | at most 200 characters, no control characters |
 
-use super::schema::{DisturbanceSection, Expectations, ScenarioFile, SimSection, WorldSection};
-use super::toml_error::err;
-use super::world_err;
-use crate::error::SimError;
-use crate::input::Keyframe;
+use crate::error::ScenarioError;
+use crate::schema::{DisturbanceSection, Expectations, ScenarioFile, SimSection, WorldSection};
+use crate::toml_error::err;
+use crate::world_err;
 use cwa_path::GuidePath;
+use cwa_runtime::script::Keyframe;
 use cwa_world::{ObstacleSpec, RingParams, World};
 
 /// Largest `|x|`, `|y|` of any point, m.
@@ -52,7 +52,7 @@ pub const MAX_WORK_TESTS: f64 = 1e10;
 /// Longest name, characters.
 pub const MAX_NAME_CHARS: usize = 200;
 
-fn bounded(f: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), SimError> {
+fn bounded(f: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ScenarioError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
@@ -65,17 +65,17 @@ fn bounded(f: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(
 }
 
 /// A coordinate, metres.
-pub fn check_coordinate(f: &str, key: &str, v: f64) -> Result<(), SimError> {
+pub fn check_coordinate(f: &str, key: &str, v: f64) -> Result<(), ScenarioError> {
     bounded(f, key, v, -MAX_COORDINATE_M, MAX_COORDINATE_M, "m")
 }
 
 /// A heading, degrees.
-pub fn check_angle_deg(f: &str, key: &str, v: f64) -> Result<(), SimError> {
+pub fn check_angle_deg(f: &str, key: &str, v: f64) -> Result<(), ScenarioError> {
     bounded(f, key, v, -3600.0, 3600.0, "°")
 }
 
 /// A name shown on the terminal and in plots.
-pub fn check_name(f: &str, name: &str) -> Result<(), SimError> {
+pub fn check_name(f: &str, name: &str) -> Result<(), ScenarioError> {
     if name.chars().count() > MAX_NAME_CHARS {
         return Err(err(
             f,
@@ -97,7 +97,7 @@ pub fn check_name(f: &str, name: &str) -> Result<(), SimError> {
 }
 
 /// Control points: count and coordinates.
-pub fn check_points(f: &str, key: &str, points: &[[f64; 2]]) -> Result<(), SimError> {
+pub fn check_points(f: &str, key: &str, points: &[[f64; 2]]) -> Result<(), ScenarioError> {
     if points.len() > MAX_CONTROL_POINTS {
         return Err(err(f, key, format!("at most {MAX_CONTROL_POINTS} points")));
     }
@@ -109,7 +109,7 @@ pub fn check_points(f: &str, key: &str, points: &[[f64; 2]]) -> Result<(), SimEr
 }
 
 /// A built path: finite length within the bound.
-pub fn check_path(f: &str, path: &GuidePath) -> Result<(), SimError> {
+pub fn check_path(f: &str, path: &GuidePath) -> Result<(), ScenarioError> {
     let len = path.length_m();
     if !(len.is_finite() && len > 0.0 && len <= MAX_PATH_LENGTH_M) {
         return Err(err(
@@ -122,7 +122,7 @@ pub fn check_path(f: &str, path: &GuidePath) -> Result<(), SimError> {
 }
 
 /// `[sim]`: step and duration.
-pub fn check_sim(f: &str, s: &SimSection) -> Result<(), SimError> {
+pub fn check_sim(f: &str, s: &SimSection) -> Result<(), ScenarioError> {
     bounded(f, "sim.dt_s", s.dt_s, DT_RANGE_S.0, DT_RANGE_S.1, "s")?;
     if !(s.duration_s.is_finite() && s.duration_s > 0.0 && s.duration_s <= MAX_DURATION_S) {
         return Err(err(
@@ -147,7 +147,7 @@ pub fn check_sim(f: &str, s: &SimSection) -> Result<(), SimError> {
 /// footprint, the obstacle force, `[expect]`, the keyframes and the
 /// disturbance). What needs a part built (the path's shape, the target
 /// line, the run's work) is checked once it is.
-pub fn check_file(f: &str, raw: &ScenarioFile) -> Result<(), SimError> {
+pub fn check_file(f: &str, raw: &ScenarioFile) -> Result<(), ScenarioError> {
     check_name(f, &raw.name)?;
     if let Some(points) = &raw.path.control_points {
         check_points(f, "path.control_points", points)?;
@@ -169,7 +169,7 @@ pub fn check_file(f: &str, raw: &ScenarioFile) -> Result<(), SimError> {
 }
 
 /// `[disturbance]`: the curvature noise in [0, 100] 1/m.
-pub fn check_disturbance(f: &str, d: &DisturbanceSection) -> Result<(), SimError> {
+pub fn check_disturbance(f: &str, d: &DisturbanceSection) -> Result<(), ScenarioError> {
     let w = d.curvature_sigma_per_m;
     if !(w.is_finite() && (0.0..=100.0).contains(&w)) {
         return Err(err(
@@ -182,7 +182,7 @@ pub fn check_disturbance(f: &str, d: &DisturbanceSection) -> Result<(), SimError
 }
 
 /// Keyframes: count, finite bounded values, strictly increasing times.
-pub fn check_keyframes(f: &str, keys: &[Keyframe]) -> Result<(), SimError> {
+pub fn check_keyframes(f: &str, keys: &[Keyframe]) -> Result<(), ScenarioError> {
     if keys.len() > MAX_KEYFRAMES {
         return Err(err(
             f,
@@ -200,7 +200,7 @@ pub fn check_keyframes(f: &str, keys: &[Keyframe]) -> Result<(), SimError> {
 }
 
 /// `[world]`: counts, coordinates and sizes.
-pub fn check_world(f: &str, w: &WorldSection) -> Result<(), SimError> {
+pub fn check_world(f: &str, w: &WorldSection) -> Result<(), ScenarioError> {
     if w.obstacles.len() > MAX_OBSTACLES || w.lines.len() > MAX_OBSTACLES {
         return Err(err(
             f,
@@ -251,7 +251,7 @@ pub fn check_world(f: &str, w: &WorldSection) -> Result<(), SimError> {
 }
 
 /// `[sensors]`: count, rate and rays.
-pub fn check_sensors(f: &str, s: &RingParams) -> Result<(), SimError> {
+pub fn check_sensors(f: &str, s: &RingParams) -> Result<(), ScenarioError> {
     let (n, hz, rays) = MAX_SENSORS;
     if s.count > n {
         return Err(err(f, "sensors.count", format!("at most {n}")));
@@ -268,7 +268,7 @@ pub fn check_sensors(f: &str, s: &RingParams) -> Result<(), SimError> {
 impl Expectations {
     /// Rejects thresholds that are not finite: a NaN threshold would pass
     /// or fail every comparison vacuously.
-    pub fn validate(&self, f: &str) -> Result<(), SimError> {
+    pub fn validate(&self, f: &str) -> Result<(), ScenarioError> {
         let fields = [
             (
                 "final_abs_lateral_error_m_below",
@@ -347,7 +347,7 @@ pub fn check_work(
     s: &SimSection,
     ring: &RingParams,
     world: &World,
-) -> Result<(), SimError> {
+) -> Result<(), ScenarioError> {
     let w = work_tests(s, ring, world);
     if w <= MAX_WORK_TESTS {
         return Ok(());

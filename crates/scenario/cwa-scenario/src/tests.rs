@@ -1,4 +1,4 @@
-use super::*;
+use crate::*;
 use cwa_control::{BiasForm, DesiredPoint};
 
 const GOOD: &str = r#"
@@ -10,7 +10,7 @@ x_m = 0.0
 y_m = 0.5
 "#;
 
-fn parse(text: &str) -> Result<Scenario, SimError> {
+fn parse(text: &str) -> Result<Scenario, ScenarioError> {
     Scenario::parse(text, "s.toml", None)
 }
 

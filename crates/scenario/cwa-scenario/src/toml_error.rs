@@ -1,9 +1,9 @@
 //! TOML parsing with errors that name the file, the key and the line.
 
-use crate::error::SimError;
+use crate::error::ScenarioError;
 
-pub(crate) fn err(file: &str, key: impl Into<String>, message: impl Into<String>) -> SimError {
-    SimError::Scenario {
+pub(crate) fn err(file: &str, key: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
         file: file.to_string(),
         key: key.into(),
         message: message.into(),
@@ -15,7 +15,7 @@ pub(crate) fn err(file: &str, key: impl Into<String>, message: impl Into<String>
 pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
     text: &str,
     label: &str,
-) -> Result<T, SimError> {
+) -> Result<T, ScenarioError> {
     toml::from_str(text).map_err(|e| {
         let key = e
             .span()

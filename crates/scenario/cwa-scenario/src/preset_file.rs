@@ -1,10 +1,10 @@
 //! Controller preset files, as written by `cwa tune h2 --write`.
 
-use super::controller_table::apply_overrides;
-use super::toml_error::{err, parse_toml};
-use super::ControllerSection;
-use crate::error::SimError;
+use crate::controller_table::apply_overrides;
+use crate::error::ScenarioError;
 use crate::files::read_text;
+use crate::toml_error::{err, parse_toml};
+use crate::ControllerSection;
 use std::path::Path;
 
 /// Reads a controller preset file: a `[controller]` table of its own (no
@@ -17,7 +17,9 @@ use std::path::Path;
 ///
 /// Returns the base preset with the overrides applied and validated, and
 /// the section as read.
-pub fn load_preset_file(file: &Path) -> Result<(cwa_control::Preset, ControllerSection), SimError> {
+pub fn load_preset_file(
+    file: &Path,
+) -> Result<(cwa_control::Preset, ControllerSection), ScenarioError> {
     let name = file.display().to_string();
     let text = read_text(file)?;
     let c: ControllerSection = parse_toml(&text, &name)?;
@@ -35,7 +37,10 @@ pub fn load_preset_file(file: &Path) -> Result<(cwa_control::Preset, ControllerS
 
 /// The text of a preset file: the comment, then `preset = base` and the
 /// overrides.
-pub fn preset_file_text(comment: &str, section: &ControllerSection) -> Result<String, SimError> {
+pub fn preset_file_text(
+    comment: &str,
+    section: &ControllerSection,
+) -> Result<String, ScenarioError> {
     let body = toml::to_string(section).map_err(|e| err("(preset)", "(file)", e.to_string()))?;
     let header: String = comment.lines().map(|l| format!("# {l}\n")).collect();
     Ok(format!("{header}{body}"))

@@ -1,12 +1,12 @@
 //! Path files (`.toml` or `.json`) on disk, read and written atomically.
 
-use super::toml_error::err;
-use crate::error::SimError;
+use crate::error::ScenarioError;
+use crate::toml_error::err;
 use cwa_path::{GuidePath, PathFile, PathFormat};
 use std::path::Path;
 
 /// The path-file format named by `file`'s extension.
-fn path_format(file: &Path) -> Result<PathFormat, SimError> {
+fn path_format(file: &Path) -> Result<PathFormat, ScenarioError> {
     file.extension()
         .and_then(|e| e.to_str())
         .and_then(PathFormat::from_extension)
@@ -20,19 +20,23 @@ fn path_format(file: &Path) -> Result<PathFormat, SimError> {
 }
 
 /// Loads and validates a path file (`.toml` or `.json`).
-pub fn load_path_file(file: &Path) -> Result<GuidePath, SimError> {
+pub fn load_path_file(file: &Path) -> Result<GuidePath, ScenarioError> {
     let name = file.display().to_string();
     let format = path_format(file)?;
     let text = crate::files::read_text(file)?;
     let pf =
         PathFile::parse(&text, format).map_err(|e| err(&name, "control_points", e.to_string()))?;
-    super::limits::check_points(&name, "control_points", &pf.control_points)?;
+    crate::limits::check_points(&name, "control_points", &pf.control_points)?;
     pf.to_guide_path()
         .map_err(|e| err(&name, "control_points", e.to_string()))
 }
 
 /// Writes a path file atomically (`.toml` or `.json` by extension).
-pub fn save_path_file(file: &Path, path: &GuidePath, name: Option<String>) -> Result<(), SimError> {
+pub fn save_path_file(
+    file: &Path,
+    path: &GuidePath,
+    name: Option<String>,
+) -> Result<(), ScenarioError> {
     let label = file.display().to_string();
     let format = path_format(file)?;
     let text = PathFile::from_path(path, name)

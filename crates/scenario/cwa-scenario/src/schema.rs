@@ -1,7 +1,7 @@
 //! The scenario file as written: its tables, before validation.
 
-use crate::input::{Interpolation, Keyframe};
 use cwa_control::Mode;
+use cwa_runtime::script::{Interpolation, Keyframe};
 use cwa_world::{Footprint, ForceCurveParams, LineSpec, ObstacleSpec, RingParams};
 use serde::{Deserialize, Serialize};
 

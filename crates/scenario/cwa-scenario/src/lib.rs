@@ -1,4 +1,15 @@
-//! Scenario files (TOML): path, start, chair, controller, stick script, run.
+//! Scenario files (TOML), the one configuration of every loop: the guide
+//! path, the start, the chair, the controller, the world (its map and
+//! obstacles), the ring, the stick script and the run. [`Scenario::load`]
+//! checks every value of the file first ([`limits::check_file`]) and then
+//! builds each part (a pure build: no value is checked twice);
+//! [`cycle_for`] builds the control cycle every loop runs. The file
+//! helpers every crate above shares ([`files`]: bounded reads, atomic
+//! writes; [`map_file`]: a `map_server` map read from its files) are here
+//! too, with the one error type, [`ScenarioError`].
+//!
+//! No simulator, plotting or recording is below this crate: the ROS 2
+//! node for a real chair builds on it alone.
 //!
 //! ```toml
 //! name = "Follow the path from an off-path start"
@@ -49,14 +60,20 @@
 //! validate again.
 
 pub mod controller_table;
+mod cycle;
+mod error;
+pub mod files;
 pub mod help;
 pub mod limits;
+pub mod map_file;
 mod map_world;
 mod path_io;
 mod preset_file;
 mod schema;
 mod toml_error;
 
+pub use cycle::cycle_for;
+pub use error::ScenarioError;
 pub use map_world::MAX_MAP_RECTANGLES;
 pub use path_io::{load_path_file, save_path_file};
 pub use preset_file::{load_preset_file, preset_file_text};
@@ -65,13 +82,12 @@ pub use schema::{
     ScenarioFile, SimSection, StartSection, WorldSection,
 };
 
-use crate::error::SimError;
 use crate::files::read_text;
-use crate::input::{Interpolation, Keyframe, StickScript};
 use crate::map_file::LoadedMap;
 use controller_table::apply_overrides;
 use cwa_control::{preset, ChairGeometry, ChairLimits, EpcParams, Mode, ParamError, Pose2};
 use cwa_path::GuidePath;
+pub use cwa_runtime::script::{Interpolation, Keyframe, StickScript};
 use cwa_world::{Footprint, ForceCurveParams, RingParams, World, WorldError};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -102,7 +118,7 @@ pub struct Scenario {
     ros2: Option<toml::Table>,
 }
 
-fn world_err(file: &str, e: WorldError) -> SimError {
+fn world_err(file: &str, e: WorldError) -> ScenarioError {
     match e {
         WorldError::Parameter { field, message } => err(file, field, message),
         WorldError::Obstacle { .. } => err(file, "world.obstacles", e.to_string()),
@@ -111,7 +127,7 @@ fn world_err(file: &str, e: WorldError) -> SimError {
 }
 
 /// The `[path]`: its control points or its file (relative to `base_dir`).
-fn path_of(f: &str, p: &PathSection, base_dir: Option<&Path>) -> Result<GuidePath, SimError> {
+fn path_of(f: &str, p: &PathSection, base_dir: Option<&Path>) -> Result<GuidePath, ScenarioError> {
     match (&p.control_points, &p.file) {
         (Some(_), Some(_)) => Err(err(
             f,
@@ -135,7 +151,7 @@ fn world_of(
     f: &str,
     w: &WorldSection,
     base_dir: Option<&Path>,
-) -> Result<(Option<Arc<LoadedMap>>, World), SimError> {
+) -> Result<(Option<Arc<LoadedMap>>, World), ScenarioError> {
     let (map, world) = match &w.map {
         None => (
             None,
@@ -167,7 +183,7 @@ fn controller_of(
     f: &str,
     raw: &ScenarioFile,
     base_dir: Option<&Path>,
-) -> Result<(EpcParams, ChairLimits, ChairGeometry), SimError> {
+) -> Result<(EpcParams, ChairLimits, ChairGeometry), ScenarioError> {
     let pre = if raw.controller.preset.ends_with(".toml") {
         let full: PathBuf = base_dir.map_or_else(
             || PathBuf::from(&raw.controller.preset),
@@ -184,7 +200,7 @@ fn controller_of(
     Ok((params, limits, geometry))
 }
 
-fn from_param(file: &str, e: ParamError) -> SimError {
+fn from_param(file: &str, e: ParamError) -> ScenarioError {
     err(file, e.field, e.message)
 }
 
@@ -192,7 +208,7 @@ impl Scenario {
     /// Reads and validates a scenario file (at most
     /// [`crate::files::MAX_INPUT_BYTES`]); a `[path] file` is resolved
     /// relative to it.
-    pub fn load(file: &Path) -> Result<Self, SimError> {
+    pub fn load(file: &Path) -> Result<Self, ScenarioError> {
         let name = file.display().to_string();
         let text = read_text(file)?;
         Self::parse(&text, &name, file.parent())
@@ -200,7 +216,7 @@ impl Scenario {
 
     /// Parses and validates scenario text. `label` names it in errors;
     /// `base_dir` resolves `[path] file`.
-    pub fn parse(text: &str, label: &str, base_dir: Option<&Path>) -> Result<Self, SimError> {
+    pub fn parse(text: &str, label: &str, base_dir: Option<&Path>) -> Result<Self, ScenarioError> {
         let raw: ScenarioFile = parse_toml(text, label)?;
         Self::from_file(raw, label, base_dir)
     }
@@ -214,7 +230,7 @@ impl Scenario {
         raw: ScenarioFile,
         label: &str,
         base_dir: Option<&Path>,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         let f = label;
         limits::check_file(f, &raw)?;
         let path = path_of(f, &raw.path, base_dir)?;
@@ -260,7 +276,7 @@ impl Scenario {
         start: Pose2,
         preset_name: &str,
         mode: Mode,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         limits::check_name(name, name)?;
         limits::check_path(name, &path)?;
         limits::check_coordinate(name, "start.x_m", start.x_m)?;
@@ -301,7 +317,7 @@ impl Scenario {
         self,
         keyframes: Vec<Keyframe>,
         interpolation: Interpolation,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         let label = self.name.clone();
         self.with_keyframes_labelled(keyframes, interpolation, &label)
     }
@@ -311,7 +327,7 @@ impl Scenario {
         keyframes: Vec<Keyframe>,
         interpolation: Interpolation,
         f: &str,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         limits::check_keyframes(f, &keyframes)?;
         self.keyframes = keyframes;
         self.interpolation = interpolation;
@@ -319,7 +335,7 @@ impl Scenario {
     }
 
     /// Sets the run's duration, seconds (see [`limits`]).
-    pub fn with_duration(mut self, duration_s: f64) -> Result<Self, SimError> {
+    pub fn with_duration(mut self, duration_s: f64) -> Result<Self, ScenarioError> {
         self.sim.duration_s = duration_s;
         let label = self.name.clone();
         sim_ok(&label, &self.sim)?;
@@ -345,14 +361,14 @@ impl Scenario {
     }
 
     /// Replaces the controller parameters (validated).
-    pub fn with_params(mut self, params: EpcParams) -> Result<Self, SimError> {
+    pub fn with_params(mut self, params: EpcParams) -> Result<Self, ScenarioError> {
         params.validate().map_err(|e| from_param(&self.name, e))?;
         self.params = params;
         Ok(self)
     }
 
     /// Replaces the plant disturbance (validated).
-    pub fn with_disturbance(self, d: DisturbanceSection) -> Result<Self, SimError> {
+    pub fn with_disturbance(self, d: DisturbanceSection) -> Result<Self, ScenarioError> {
         let label = self.name.clone();
         self.with_disturbance_labelled(d, &label)
     }
@@ -361,7 +377,7 @@ impl Scenario {
         mut self,
         d: DisturbanceSection,
         f: &str,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, ScenarioError> {
         limits::check_disturbance(f, &d)?;
         self.disturbance = d;
         Ok(self)
@@ -464,7 +480,7 @@ fn chair(
     f: &str,
     base: ChairLimits,
     c: &ChairSection,
-) -> Result<(ChairLimits, ChairGeometry), SimError> {
+) -> Result<(ChairLimits, ChairGeometry), ScenarioError> {
     let mut limits = base;
     let set = |dst: &mut f64, v: Option<f64>| {
         if let Some(v) = v {
@@ -483,7 +499,7 @@ fn chair(
     Ok((limits, geometry))
 }
 
-fn sim_ok(f: &str, s: &SimSection) -> Result<(), SimError> {
+fn sim_ok(f: &str, s: &SimSection) -> Result<(), ScenarioError> {
     limits::check_sim(f, s)
 }
 

@@ -1,9 +1,9 @@
 //! `[world] map`: a ROS map's occupied cells as the world's obstacles.
 
-use super::limits::check_coordinate;
-use super::toml_error::err;
-use crate::error::SimError;
+use crate::error::ScenarioError;
+use crate::limits::check_coordinate;
 use crate::map_file::{load_map, LoadedMap};
+use crate::toml_error::err;
 use cwa_world::ObstacleSpec;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -19,7 +19,7 @@ pub(crate) fn map_obstacles(
     f: &str,
     base_dir: Option<&Path>,
     file: &str,
-) -> Result<(Arc<LoadedMap>, Vec<ObstacleSpec>), SimError> {
+) -> Result<(Arc<LoadedMap>, Vec<ObstacleSpec>), ScenarioError> {
     let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file));
     let map = load_map(&full).map_err(|e| err(f, "world.map", e.to_string()))?;
     let rects = map

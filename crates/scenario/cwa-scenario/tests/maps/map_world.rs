@@ -1,10 +1,10 @@
 //! `[world] map`: a ROS map as the world, seen by the clearance and the sonar.
 
-use cwa_sim::scenario::Scenario;
+use cwa_scenario::Scenario;
 use cwa_world::{Echo, UltrasonicRing};
 use std::path::Path;
 
-fn ward_scenario(extra: &str) -> Result<Scenario, cwa_sim::SimError> {
+fn ward_scenario(extra: &str) -> Result<Scenario, cwa_scenario::ScenarioError> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../examples/scenarios");
     let text = format!(
         "name = \"map\"\n[path]\ncontrol_points = [[1.5, 1.2], [5.0, 1.2]]\n[start]\nx_m = 1.5\ny_m = 1.2\nheading_deg = 0.0\n[world]\n{extra}\n"

@@ -6,8 +6,8 @@
 //! any key the controller does not have. So the parameter list lives in one
 //! place, the struct, and a new parameter needs no edit here.
 
-use super::toml_error::{err, key_at};
-use crate::error::SimError;
+use crate::error::ScenarioError;
+use crate::toml_error::{err, key_at};
 use cwa_control::{BiasForm, DesiredPoint, EpcParams};
 
 /// Merges `overrides` into `base`, `table` into `into`, recursively.
@@ -30,7 +30,7 @@ pub fn apply_overrides(
     base: &EpcParams,
     overrides: &toml::Table,
     label: &str,
-) -> Result<EpcParams, SimError> {
+) -> Result<EpcParams, ScenarioError> {
     let mut table = toml::Table::try_from(base)
         .map_err(|e| err(label, "controller", format!("internal: {e}")))?;
     merge(&mut table, overrides);

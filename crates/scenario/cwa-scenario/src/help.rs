@@ -2,7 +2,7 @@
 //! code's own lists (the `chair` preset's serde form for `[controller]`,
 //! the bounds of [`limits`]) so that it cannot drift from the schema.
 
-use super::limits;
+use crate::limits;
 
 const BEFORE_CONTROLLER: &str = r#"SCENARIO FORMAT (TOML; unknown keys are errors)
 

@@ -1,6 +1,6 @@
 //! Atomic file output: nothing half-written is ever left under the final name.
 
-use crate::error::SimError;
+use crate::error::ScenarioError;
 use std::path::{Path, PathBuf};
 
 /// A new, empty temporary file beside `file` (same directory, so `rename`
@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 /// mode 0600, so that nothing planted at a predictable name is written
 /// through. Its handle and its path; the caller fills it and commits it
 /// ([`commit_temp`]) or removes it.
-pub fn temp_file_beside(file: &Path) -> Result<(std::fs::File, PathBuf), SimError> {
-    let io = |source| SimError::Io {
+pub fn temp_file_beside(file: &Path) -> Result<(std::fs::File, PathBuf), ScenarioError> {
+    let io = |source| ScenarioError::Io {
         path: file.display().to_string(),
         source,
     };
@@ -37,7 +37,7 @@ pub fn temp_file_beside(file: &Path) -> Result<(std::fs::File, PathBuf), SimErro
 }
 
 /// [`temp_file_beside`], for writers that open the file by its name.
-pub fn temp_beside(file: &Path) -> Result<PathBuf, SimError> {
+pub fn temp_beside(file: &Path) -> Result<PathBuf, ScenarioError> {
     temp_file_beside(file).map(|(_, p)| p)
 }
 
@@ -47,7 +47,7 @@ pub fn temp_beside(file: &Path) -> Result<PathBuf, SimError> {
 /// descriptor ([`cwa_folder::Folder::write`]), so nothing planted at
 /// `file` or at a temporary name is written through, and the folder
 /// cannot be swapped between the two steps.
-pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SimError> {
+pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), ScenarioError> {
     let parent = file
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -61,7 +61,7 @@ pub fn write_atomic(file: &Path, bytes: &[u8]) -> Result<(), SimError> {
 /// `tmp` is synced to disk, renamed over `file` (atomic on one file
 /// system), and the directory synced; on any error the temporary file is
 /// removed and nothing under `file` changes.
-pub fn commit_temp(tmp: &Path, file: &Path) -> Result<(), SimError> {
+pub fn commit_temp(tmp: &Path, file: &Path) -> Result<(), ScenarioError> {
     let result = (|| {
         std::fs::OpenOptions::new()
             .write(true)
@@ -77,7 +77,7 @@ pub fn commit_temp(tmp: &Path, file: &Path) -> Result<(), SimError> {
     if result.is_err() {
         let _ = std::fs::remove_file(tmp);
     }
-    result.map_err(|source| SimError::Io {
+    result.map_err(|source| ScenarioError::Io {
         path: file.display().to_string(),
         source,
     })
@@ -90,9 +90,9 @@ pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
 
 /// Reads a text input file of at most [`MAX_INPUT_BYTES`], refusing
 /// anything that is not a regular file.
-pub fn read_text(file: &Path) -> Result<String, SimError> {
+pub fn read_text(file: &Path) -> Result<String, ScenarioError> {
     use std::io::Read;
-    let io = |source| SimError::Io {
+    let io = |source| ScenarioError::Io {
         path: file.display().to_string(),
         source,
     };

@@ -1,7 +1,7 @@
-//! A map read from its files (`cwa_sim::map_file`): the same cells as
+//! A map read from its files (`cwa_scenario::map_file`): the same cells as
 //! built from their contents, and every file that cannot be read named.
 
-use cwa_sim::map_file::load_map;
+use cwa_scenario::map_file::load_map;
 use std::path::Path;
 
 #[test]

@@ -1,0 +1,34 @@
+//! Errors of the scenario layer: a file that is not a valid scenario, a
+//! file that cannot be read or written.
+
+use thiserror::Error;
+
+/// A scenario (or a path, preset or map it names) that is not valid, or a
+/// file that cannot be read or written.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// A scenario file that does not parse or validate: names the file, the
+    /// key and what is wrong.
+    #[error("{file}: {key}: {message}")]
+    Invalid {
+        /// The scenario file (or `<inline>`).
+        file: String,
+        /// The offending key, e.g. `controller.p` or `input.keyframes[2].t_s`.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A folder or a file in it refused (a link, a second name) or not
+    /// written; the message names both.
+    #[error(transparent)]
+    Folder(#[from] cwa_folder::FolderError),
+}
