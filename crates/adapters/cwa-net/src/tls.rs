@@ -348,8 +348,11 @@ mod tests {
 
     #[test]
     fn a_self_signed_identity_is_kept_and_its_key_private() {
-        let d = std::env::temp_dir().join(format!("cwa-net-tls-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
+        let d_guard = tempfile::Builder::new()
+            .prefix("cwa-net-tls-")
+            .tempdir()
+            .unwrap();
+        let d = d_guard.path().join("out");
         let names = vec!["localhost".to_string(), "127.0.0.1".to_string()];
         let (a, made) = TlsIdentity::self_signed_in(&d, &names).unwrap();
         assert!(made);
@@ -368,14 +371,15 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("key.pem") && e.contains("0644"), "{e}");
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
     fn a_kept_key_with_a_second_name_or_a_linked_folder_is_refused() {
-        let d = std::env::temp_dir().join(format!("cwa-net-tls-links-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
+        let d_guard = tempfile::Builder::new()
+            .prefix("cwa-net-tls-links-")
+            .tempdir()
+            .unwrap();
+        let d = d_guard.path().to_path_buf();
         let tls = d.join("tls");
         let names = vec!["localhost".to_string()];
         let (a, _) = TlsIdentity::self_signed_in(&tls, &names).unwrap();
@@ -402,6 +406,5 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("symbolic link"), "{e}");
-        let _ = std::fs::remove_dir_all(d);
     }
 }

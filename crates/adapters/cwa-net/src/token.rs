@@ -262,11 +262,15 @@ mod tests {
     use super::*;
     use std::os::unix::fs::PermissionsExt;
 
-    fn temp(name: &str) -> std::path::PathBuf {
-        let d = std::env::temp_dir().join(format!("cwa-net-token-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    /// A fresh folder for `name` (removed when its guard drops, so a
+    /// failing test leaks nothing) and the path the test uses.
+    fn temp(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+        let d = tempfile::Builder::new()
+            .prefix(&format!("cwa-net-token-{name}-"))
+            .tempdir()
+            .unwrap();
+        let p = d.path().to_path_buf();
+        (d, p)
     }
 
     #[test]
@@ -320,7 +324,7 @@ mod tests {
 
     #[test]
     fn token_files_must_be_private() {
-        let d = temp("files");
+        let (_d_guard, d) = temp("files");
         let f = d.join("token");
         std::fs::write(&f, "a".repeat(40)).unwrap();
         std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o644)).unwrap();
@@ -342,12 +346,11 @@ mod tests {
         assert_eq!(mode, 0o600);
         let (again, created) = Token::read_or_create(&g).unwrap();
         assert!(!created && again == t);
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
     fn a_token_file_with_a_second_name_is_refused() {
-        let d = temp("hardlink");
+        let (_d_guard, d) = temp("hardlink");
         let f = d.join("token");
         let (t, created) = Token::read_or_create(&f).unwrap();
         assert!(created);
@@ -367,6 +370,5 @@ mod tests {
         }
         std::fs::remove_file(d.join("copy")).unwrap();
         assert_eq!(Token::read_file(&f).unwrap(), t);
-        let _ = std::fs::remove_dir_all(d);
     }
 }

@@ -317,7 +317,11 @@ fn through_run_driven(fault: Fault) -> Outcome {
 /// The replay of the live loop's `records`, as a robot's session (its
 /// recorded poses and sonar): bit-identical, and its rows' speeds.
 fn through_replay(records: Vec<cwa_runtime::live::Record>, fault: Fault) -> Outcome {
-    let dir = std::env::temp_dir().join(format!("cwa-faults-{}-{fault:?}", std::process::id()));
+    let guard = tempfile::Builder::new()
+        .prefix(&format!("cwa-faults-{fault:?}-"))
+        .tempdir()
+        .unwrap();
+    let dir = guard.path().join("out");
     let file = dir.join("session.mcap");
     let info = SessionInfo {
         scenario_toml: SCENARIO.into(),
@@ -331,7 +335,6 @@ fn through_replay(records: Vec<cwa_runtime::live::Record>, fault: Fault) -> Outc
     record(&file, &info, records).unwrap();
     let mut rows = Speeds::default();
     let replayed = replay_rows(&file, &mut rows).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(
         replayed,
         ReplayOutcome::BitIdentical { cycles: n },

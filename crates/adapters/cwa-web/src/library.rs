@@ -344,18 +344,22 @@ fn parse(file: &str, format: PathFormat, bytes: Vec<u8>) -> Result<PathFile, Lib
 mod tests {
     use super::*;
 
-    fn temp(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("cwa-web-lib-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    /// A fresh folder for `name` (removed when its guard drops, so a
+    /// failing test leaks nothing) and the path the test uses.
+    fn temp(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+        let d = tempfile::Builder::new()
+            .prefix(&format!("cwa-web-lib-{name}-"))
+            .tempdir()
+            .unwrap();
+        let p = d.path().to_path_buf();
+        (d, p)
     }
 
     const GOOD: &str = "control_points = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]\n";
 
     #[test]
     fn saves_keep_a_backup_and_reads_refuse_links() {
-        let d = temp("links");
+        let (_d_guard, d) = temp("links");
         let lib = PathLibrary::new(d.join("paths"));
         assert_eq!(lib.list().unwrap(), Vec::<String>::new());
         lib.save("p1", GOOD).unwrap();
@@ -393,12 +397,11 @@ mod tests {
             lib2.save("x", GOOD),
             Err(LibraryError::Symlink(_))
         ));
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
     fn a_planted_hard_link_is_neither_read_nor_backed_up() {
-        let d = temp("hardlink");
+        let (_d_guard, d) = temp("hardlink");
         let lib = PathLibrary::new(d.join("paths"));
         lib.save("p1", GOOD).unwrap();
         let secret = d.join("secret.toml");
@@ -425,12 +428,11 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&secret).unwrap(), bytes);
         assert!(!d.join("paths/leak.toml.bak").exists());
         assert!(!d.join("paths/p1.toml.bak").exists());
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
     fn a_folder_swapped_for_a_link_after_the_start_keeps_the_saves() {
-        let d = temp("swapped");
+        let (_d_guard, d) = temp("swapped");
         std::fs::create_dir_all(d.join("paths")).unwrap();
         let lib = PathLibrary::new(d.join("paths"));
         let elsewhere = d.join("elsewhere");
@@ -447,12 +449,11 @@ mod tests {
         // A server started now refuses the link.
         let e = PathLibrary::new(d.join("paths")).list().unwrap_err();
         assert!(matches!(e, LibraryError::Symlink(_)), "{e}");
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
     fn a_planted_temporary_name_is_not_written_through() {
-        let d = temp("planted");
+        let (_d_guard, d) = temp("planted");
         let lib = PathLibrary::new(d.join("paths"));
         lib.save("p1", GOOD).unwrap();
         let victim = d.join("victim.txt");
@@ -467,12 +468,11 @@ mod tests {
         lib.save("p1", &GOOD.replace("2.0", "5.0")).unwrap();
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
         assert_eq!(lib.read("p1").unwrap().control_points[2], [5.0, 0.0]);
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
     fn parse_errors_say_where_never_what() {
-        let d = temp("parse");
+        let (_d_guard, d) = temp("parse");
         std::fs::write(
             d.join("bad.toml"),
             "control_points = [[0.0, 0.0]]\ntoken = \"s3cr3t\"\n",
@@ -500,7 +500,6 @@ mod tests {
             lib.read("bad").unwrap_err(),
             LibraryError::Invalid { line: 2, .. }
         ));
-        let _ = std::fs::remove_dir_all(d);
     }
 
     #[test]
@@ -512,7 +511,7 @@ mod tests {
 
     #[test]
     fn the_quota_holds() {
-        let d = temp("quota");
+        let (_d_guard, d) = temp("quota");
         let lib = PathLibrary::new(d.clone());
         for i in 0..(MAX_FILES - 1) {
             std::fs::write(d.join(format!("f{i}.txt")), "").unwrap();
@@ -524,6 +523,5 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         assert!(matches!(lib.save("big", &big), Err(LibraryError::Quota(_))));
-        let _ = std::fs::remove_dir_all(d);
     }
 }

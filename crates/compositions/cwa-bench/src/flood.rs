@@ -411,8 +411,10 @@ pub(crate) fn with_serve<T>(
     extra: impl FnOnce(&std::path::Path) -> Vec<String>,
     body: impl FnOnce(std::process::ChildStdout, u32) -> Result<T>,
 ) -> Result<T> {
-    let dir = std::env::temp_dir().join(format!("cwa-bench-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
+    let dir_guard = tempfile::Builder::new()
+        .prefix(&format!("cwa-bench-{name}-"))
+        .tempdir()?;
+    let dir = dir_guard.path().to_path_buf();
     let flags = extra(&dir);
     let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
     let mut child = spawn_serve(&dir, seconds, &flags)?;
@@ -425,7 +427,6 @@ pub(crate) fn with_serve<T>(
         .args(["-TERM", &pid.to_string()])
         .status();
     let _ = child.wait();
-    let _ = std::fs::remove_dir_all(&dir);
     result
 }
 

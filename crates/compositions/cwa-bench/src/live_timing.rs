@@ -550,8 +550,8 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
         }
     }
     if what != "latency" {
-        let dir = std::env::temp_dir().join(format!("cwa-bench-{}", std::process::id()));
-        std::fs::create_dir_all(&dir)?;
+        let dir_guard = tempfile::Builder::new().prefix("cwa-bench-").tempdir()?;
+        let dir = dir_guard.path().to_path_buf();
         for loaded in [false, true] {
             say!(
                 "\nloop period jitter |T_k - T| over {seconds} s a rate, {} (µs; bare = same clock and sleep, no work)",
@@ -560,13 +560,7 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
             say!("| rate | loop | periods | p50 | p99 | max | overruns | p99 live/bare (goal ≤ 1.25) | faults / waits / preemptions |");
             say!("|---|---|---|---|---|---|---|---|---|");
             for rate in [100.0, 1000.0] {
-                let (b, l, out) = match loop_round(rate, seconds, loaded, &dir) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        let _ = std::fs::remove_dir_all(&dir);
-                        return Err(e);
-                    }
-                };
+                let (b, l, out) = loop_round(rate, seconds, loaded, &dir)?;
                 for (name, j) in [("bare", &b), ("live", &l)] {
                     let (ratio, waited) = if name == "live" {
                         (
@@ -587,7 +581,6 @@ pub fn bench(what: &str, seconds: f64, frames: usize) -> Result<()> {
                 }
             }
         }
-        let _ = std::fs::remove_dir_all(&dir);
     }
     if what != "loop" {
         let l = latency(frames)?;

@@ -151,8 +151,11 @@ fn files_rounds(p: &Protocol, subjects: u32) -> Result<()> {
         ("with traces (traces.parquet)", true),
         ("--no-traces", false),
     ] {
-        let dir = std::env::temp_dir().join(format!("cwa-bench-experiment-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+        let dir_guard = tempfile::Builder::new()
+            .prefix("cwa-bench-experiment-")
+            .tempdir()
+            .unwrap();
+        let dir = dir_guard.path().join("out");
         let started = Instant::now();
         let out = cwa_experiment::run::runner::run_into(
             &dir,
@@ -164,7 +167,6 @@ fn files_rounds(p: &Protocol, subjects: u32) -> Result<()> {
         )?;
         let wall_s = started.elapsed().as_secs_f64();
         let bytes = bytes_in(&dir)?;
-        let _ = std::fs::remove_dir_all(&dir);
         let cycles: u64 = out.trials.iter().map(|t| t.cycles).sum();
         say!(
             "| {name} | {} | {cycles} | {wall_s:.2} | {bytes} | {:.0} |",

@@ -203,11 +203,11 @@ mod tests {
 
     #[test]
     fn a_report_directory_that_cannot_be_made_is_named() {
-        let file = std::env::temp_dir().join(format!("cwa-compare-file-{}", std::process::id()));
+        let guard = tempfile::tempdir().unwrap();
+        let file = guard.path().join("a-file");
         std::fs::write(&file, b"x").unwrap();
         let dir = file.join("report");
         let e = crate::write_report(&dir, &[]).unwrap_err();
-        let _ = std::fs::remove_file(&file);
         assert!(
             matches!(&e, CompareError::Io { path, .. } if *path == dir),
             "{e:?}"

@@ -137,8 +137,11 @@ fn samson_breaks_down_at_the_centre_of_curvature() {
 
 #[test]
 fn report_and_figures_are_written() {
-    let dir = std::env::temp_dir().join(format!("cwa-compare-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir_guard = tempfile::Builder::new()
+        .prefix("cwa-compare-")
+        .tempdir()
+        .unwrap();
+    let dir = dir_guard.path().join("out");
     let cs: Vec<Comparison> = ["fig4-3", "samson"]
         .iter()
         .map(|n| run(n, Setting::Chair).unwrap())

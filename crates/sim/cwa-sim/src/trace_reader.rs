@@ -126,17 +126,21 @@ pub fn read_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {
 mod tests {
     use super::*;
 
-    fn write(name: &str, text: &str) -> std::path::PathBuf {
-        let d = std::env::temp_dir().join(format!("cwa-trace-reader-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        let f = d.join(name);
+    /// `text` in a file `name` of a fresh folder (removed when the guard
+    /// drops).
+    fn write(name: &str, text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+        let d = tempfile::Builder::new()
+            .prefix("cwa-trace-reader-")
+            .tempdir()
+            .unwrap();
+        let f = d.path().join(name);
         std::fs::write(&f, text).unwrap();
-        f
+        (d, f)
     }
 
     #[test]
     fn columns_are_found_by_the_header_in_any_order() {
-        let f = write(
+        let (_d, f) = write(
             "a.csv",
             "t_s,y_m,heading_rad,x_m\n0,2,0.5,1\n\n0.1,4,0.25,3\n",
         );
@@ -148,13 +152,13 @@ mod tests {
 
     #[test]
     fn a_missing_column_or_a_bad_value_is_named_with_its_line() {
-        let f = write("b.csv", "t_s,x_m\n0,1\n");
+        let (_d, f) = write("b.csv", "t_s,x_m\n0,1\n");
         let e = read_trace(&f).unwrap_err().to_string();
         assert!(e.contains("b.csv:1") && e.contains("no y_m column"), "{e}");
-        let f = write("c.csv", "x_m,y_m\n0,1\n2,nan\n");
+        let (_d, f) = write("c.csv", "x_m,y_m\n0,1\n2,nan\n");
         let e = read_trace(&f).unwrap_err().to_string();
         assert!(e.contains("c.csv:3") && e.contains("y_m"), "{e}");
-        let f = write("d.csv", "");
+        let (_d, f) = write("d.csv", "");
         assert!(read_trace(&f).unwrap_err().to_string().contains("empty"));
     }
 }

@@ -150,20 +150,25 @@ fn input_files_of_any_size_are_refused_before_reading() {
         e.contains("/dev/zero") && e.contains("not a regular file"),
         "{e}"
     );
-    let dir = std::env::temp_dir().join(format!("cwa-big-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir_guard = tempfile::Builder::new()
+        .prefix("cwa-big-")
+        .tempdir()
+        .unwrap();
+    let dir = dir_guard.path().to_path_buf();
     let big = dir.join("big.toml");
     let f = std::fs::File::create(&big).unwrap();
     f.set_len(cwa_scenario::files::MAX_INPUT_BYTES + 1).unwrap();
     let e = Scenario::load(&big).unwrap_err().to_string();
     assert!(e.contains("bytes"), "{e}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn outputs_never_mix_two_runs_and_stray_staging_is_removed() {
-    let dir = std::env::temp_dir().join(format!("cwa-mix-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir_guard = tempfile::Builder::new()
+        .prefix("cwa-mix-")
+        .tempdir()
+        .unwrap();
+    let dir = dir_guard.path().join("out");
     std::fs::create_dir_all(dir.join(".cwa-staging-424242")).unwrap();
     std::fs::write(dir.join("sensors.csv"), "old").unwrap();
     let sc = Scenario::parse(&format!("{BASE}[sim]\nduration_s = 1.0\n"), "m", None).unwrap();
@@ -178,7 +183,6 @@ fn outputs_never_mix_two_runs_and_stray_staging_is_removed() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     assert!(left.iter().all(|n| !n.starts_with('.')), "{left:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A day at 100 Hz (8.64 million steps), streamed: the heap stays far

@@ -36,8 +36,11 @@ async fn main() {
         .skip(1)
         .find_map(|a| a.parse().ok())
         .unwrap_or(20.0);
-    let dir = std::env::temp_dir().join(format!("cwa-gui-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir_guard = tempfile::Builder::new()
+        .prefix("cwa-gui-bench-")
+        .tempdir()
+        .unwrap();
+    let dir = dir_guard.path().to_path_buf();
     let Some((_driver, port)) = support::chromedriver(&dir) else {
         eprintln!("gui_stream: chromium and chromedriver are needed (apt-get install chromium chromium-driver)");
         std::process::exit(2);
@@ -121,5 +124,4 @@ async fn main() {
     println!("the page's drawing per frame: p50 {d50:.1} ms, p95 {d95:.1} ms, max {dmax:.1} ms");
     println!("targets: ≥ 30 states/s and ≤ 50 ms lag");
     let _ = c.close().await;
-    let _ = std::fs::remove_dir_all(&dir);
 }

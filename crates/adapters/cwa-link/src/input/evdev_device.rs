@@ -252,13 +252,15 @@ mod tests {
             "{e}"
         );
         // A file that is not a device is refused, naming it.
-        let dir = std::env::temp_dir().join(format!("cwa-evdev-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir_guard = tempfile::Builder::new()
+            .prefix("cwa-evdev-")
+            .tempdir()
+            .unwrap();
+        let dir = dir_guard.path().to_path_buf();
         let f = dir.join("not-a-device");
         std::fs::write(&f, b"hello").unwrap();
         let e = EvdevStick::open(Some(&f), 50.0).err().unwrap().to_string();
         assert!(e.contains("not-a-device"), "{e}");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// Where `/dev/uinput` exists (and may be written), a virtual

@@ -35,11 +35,15 @@ fn protocol(name: &str) -> Protocol {
     .unwrap()
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-fit-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder for `name` (removed when its guard drops, so a
+/// failing test leaks nothing) and the path the test uses.
+fn temp(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let d = tempfile::Builder::new()
+        .prefix(&format!("cwa-fit-{name}-"))
+        .tempdir()
+        .unwrap();
+    let p = d.path().to_path_buf();
+    (d, p)
 }
 
 /// Drives condition `c` of `p` through the live loop (real time, 100 Hz)
@@ -131,7 +135,7 @@ fn the_fit_recovers_known_drivers_from_live_recordings() {
     // condition it was not written on (Ty3: vision, no force on the stick,
     // so compliance is not informed and must be said so).
     let subjects = draw_subjects(&p, 2, 6161);
-    let dir = temp("live");
+    let (_dir_guard, dir) = temp("live");
     let c = 2;
     let handles: Vec<_> = subjects
         .iter()
@@ -187,7 +191,6 @@ fn the_fit_recovers_known_drivers_from_live_recordings() {
         assert!(e.motor_noise <= 2.0 * s.motor_noise + 0.01, "motor noise");
         assert!(e.motor_noise >= 0.5 * s.motor_noise, "motor noise");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn mean(v: &[f64]) -> f64 {

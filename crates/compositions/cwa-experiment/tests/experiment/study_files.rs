@@ -18,10 +18,15 @@ fn protocol(name: &str) -> Protocol {
     .unwrap()
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-exp-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+/// A fresh folder for `name` (removed when its guard drops, so a
+/// failing test leaks nothing) and the path the test uses.
+fn temp(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let d = tempfile::Builder::new()
+        .prefix(&format!("cwa-exp-{name}-"))
+        .tempdir()
+        .unwrap();
+    let p = d.path().join("out");
+    (d, p)
 }
 
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -61,7 +66,7 @@ fn run_with(p: &Protocol, dir: &Path, threads: usize) {
 #[test]
 fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
     let p = protocol("case2-obstacle.toml");
-    let (a, b) = (temp("jobs1"), temp("jobs2"));
+    let ((_a_guard, a), (_b_guard, b)) = (temp("jobs1"), temp("jobs2"));
     run_with(&p, &a, 1);
     run_with(&p, &b, 2);
     let (fa, fb) = (files(&a), files(&b));
@@ -80,7 +85,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
         assert!(v == &fb[k], "{k} differs between 1 and 2 threads");
     }
     // Another seed gives other trials.
-    let c = temp("seed");
+    let (_c_guard, c) = temp("seed");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
@@ -101,15 +106,12 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_threads() {
     assert_eq!(manifest["seed"], 42);
     assert_eq!(manifest["driver_parameters"].as_array().unwrap().len(), 2);
     assert!(manifest["program"].as_str().unwrap().starts_with("cwa "));
-    for d in [a, b, c] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
 fn analyze_agrees_with_a_computation_from_trials_csv() {
     let p = protocol("case1-wall.toml");
-    let dir = temp("analyze");
+    let (_dir_guard, dir) = temp("analyze");
     let opts = RunOptions {
         subjects: 3,
         seed: 5,
@@ -172,7 +174,6 @@ fn analyze_agrees_with_a_computation_from_trials_csv() {
     std::fs::write(dir.join("trials.csv"), text.replacen(",success", ",won", 1)).unwrap();
     let e = analyze_dir(&dir).unwrap_err().to_string();
     assert!(e.contains("trials.csv:") && e.contains("outcome"), "{e}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -206,7 +207,7 @@ fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
     // Case 1: the wall is the only obstacle, so the trace's clearance to
     // the world is the distance to the measured obstacle.
     let p = protocol("case1-wall.toml");
-    let dir = temp("parquet");
+    let (_dir_guard, dir) = temp("parquet");
     // Every cycle kept (the default keeps every 5th: checked below).
     let opts = RunOptions {
         subjects: 1,
@@ -278,7 +279,6 @@ fn traces_parquet_holds_each_trials_rows_and_agrees_with_its_metrics() {
         assert_eq!(t.len() as u64, expect, "trial {i}: rows of {n} cycles");
         assert!((t[1] - t[0] - 0.01 * k as f64).abs() < 1e-9, "every k-th");
     }
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -286,7 +286,7 @@ fn merged_parts_are_byte_identical_to_one_run_and_other_runs_are_refused() {
     use cwa_experiment::run::merge::merge_parts;
     use cwa_experiment::run::runner::{run_part_into, Shard};
     let p = protocol("case1-wall.toml");
-    let dir = temp("shards");
+    let (_dir_guard, dir) = temp("shards");
     let opts = RunOptions {
         subjects: 2,
         seed: 11,
@@ -360,5 +360,4 @@ fn merged_parts_are_byte_identical_to_one_run_and_other_runs_are_refused() {
     assert!(e.contains("part2") && e.contains("traces.parquet"), "{e}");
     assert!(!bad_out.join("traces.parquet.partial").exists());
     assert!(!bad_out.join("traces.parquet").exists());
-    let _ = std::fs::remove_dir_all(dir);
 }

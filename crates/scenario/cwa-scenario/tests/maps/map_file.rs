@@ -21,8 +21,11 @@ fn the_example_ward_read_from_its_files_is_the_one_built_from_their_bytes() {
 
 #[test]
 fn a_missing_image_is_named_and_a_bad_yaml_too() {
-    let dir = std::env::temp_dir().join(format!("cwa-map-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir_guard = tempfile::Builder::new()
+        .prefix("cwa-map-")
+        .tempdir()
+        .unwrap();
+    let dir = dir_guard.path().to_path_buf();
     let y = dir.join("m.yaml");
     std::fs::write(
         &y,
@@ -34,13 +37,15 @@ fn a_missing_image_is_named_and_a_bad_yaml_too() {
     std::fs::write(&y, "image: [1, 2]\n").unwrap();
     let e = load_map(&y).unwrap_err().to_string();
     assert!(e.contains("m.yaml"), "{e}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn an_image_that_is_not_a_regular_file_is_refused_before_it_is_read() {
-    let dir = std::env::temp_dir().join(format!("cwa-map-dev-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir_guard = tempfile::Builder::new()
+        .prefix("cwa-map-dev-")
+        .tempdir()
+        .unwrap();
+    let dir = dir_guard.path().to_path_buf();
     let y = dir.join("m.yaml");
     // A device would be read for ever, a directory cannot be.
     for image in ["/dev/zero", "."] {
@@ -52,5 +57,4 @@ fn an_image_that_is_not_a_regular_file_is_refused_before_it_is_read() {
         let e = load_map(&y).unwrap_err().to_string();
         assert!(e.contains("is not a regular file"), "{image}: {e}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -4,16 +4,20 @@ use cwa_path::builder::PathBuilder;
 use cwa_scenario::{load_path_file, save_path_file, Scenario};
 use cwa_sim::run;
 
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-pathfiles-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder for `name` (removed when its guard drops, so a
+/// failing test leaks nothing) and the path the test uses.
+fn temp_dir(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let d = tempfile::Builder::new()
+        .prefix(&format!("cwa-pathfiles-{name}-"))
+        .tempdir()
+        .unwrap();
+    let p = d.path().to_path_buf();
+    (d, p)
 }
 
 #[test]
 fn save_and_load_round_trip_in_toml_and_json() {
-    let dir = temp_dir("rt");
+    let (_dir_guard, dir) = temp_dir("rt");
     let path = PathBuilder::new()
         .straight(3.0)
         .left_turn(4.0, 1.0)
@@ -34,7 +38,7 @@ fn save_and_load_round_trip_in_toml_and_json() {
 
 #[test]
 fn bad_path_files_name_the_file_and_the_point() {
-    let dir = temp_dir("bad");
+    let (_dir_guard, dir) = temp_dir("bad");
     let f = dir.join("bad.toml");
     std::fs::write(
         &f,
@@ -64,7 +68,7 @@ fn bad_path_files_name_the_file_and_the_point() {
 
 #[test]
 fn a_scenario_can_name_a_path_file_relative_to_itself() {
-    let dir = temp_dir("scn");
+    let (_dir_guard, dir) = temp_dir("scn");
     let path = PathBuilder::new()
         .straight(5.0)
         .left_turn(5.0, 0.8)

@@ -5,18 +5,22 @@ use cwa_scenario::Scenario;
 use cwa_scenario::{load_preset_file, preset_file_text, ControllerSection};
 use cwa_sim::run;
 
-fn dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("cwa-presetfiles-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh folder for `name` (removed when its guard drops, so a
+/// failing test leaks nothing) and the path the test uses.
+fn dir(name: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let d = tempfile::Builder::new()
+        .prefix(&format!("cwa-presetfiles-{name}-"))
+        .tempdir()
+        .unwrap();
+    let p = d.path().to_path_buf();
+    (d, p)
 }
 
 const SCENARIO: &str = "name = \"p\"\n[path]\ncontrol_points = [[0.0, 0.0], [10.0, 0.0], [20.0, 2.0]]\n[start]\nx_m = 0.0\ny_m = 0.3\n";
 
 #[test]
 fn a_written_preset_file_is_accepted_by_a_scenario() {
-    let d = dir("ok");
+    let (_d_guard, d) = dir("ok");
     let c = ControllerSection {
         preset: "thesis-h2".into(),
         overrides: toml::from_str("gains = { p = 100.005, d = 14.178 }").unwrap(),
@@ -54,7 +58,7 @@ fn a_written_preset_file_is_accepted_by_a_scenario() {
 
 #[test]
 fn bad_preset_files_are_named() {
-    let d = dir("bad");
+    let (_d_guard, d) = dir("bad");
     let f = d.join("s.toml");
     std::fs::write(&f, format!("{SCENARIO}[controller]\npreset = \"p.toml\"\n")).unwrap();
     for (body, want) in [
