@@ -12,8 +12,14 @@ use std::net::{IpAddr, Ipv4Addr};
 
 pub(crate) use ros2_client::{Publisher, Subscription};
 
-fn dds(what: impl std::fmt::Display, e: impl std::fmt::Debug) -> Ros2Error {
-    Ros2Error::Dds(format!("{what}: {e:?}"))
+fn dds(
+    what: impl std::fmt::Display,
+    e: impl std::error::Error + Send + Sync + 'static,
+) -> Ros2Error {
+    Ros2Error::Dds {
+        what: what.to_string(),
+        source: Box::new(e),
+    }
 }
 
 /// A node with its context.

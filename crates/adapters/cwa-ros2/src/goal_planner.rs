@@ -134,7 +134,7 @@ impl GoalPlanner {
         let thread = std::thread::Builder::new()
             .name("cwa-ros2-plan".into())
             .spawn(move || work(&s2, &footprint, &params, &pose_now, &tx))
-            .map_err(|e| Ros2Error::Dds(format!("the planning thread: {e}")))?;
+            .map_err(Ros2Error::Thread)?;
         Ok(Self {
             shared,
             outcomes,

@@ -64,6 +64,9 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, SyncSender};
 use std::sync::Arc;
 use std::time::Duration;
 
+/// How long the node has to report ready after its thread starts.
+const READY_WITHIN: Duration = Duration::from_secs(20);
+
 /// The chair's latest pose in the path's frame.
 #[derive(Debug, Clone, Copy)]
 struct PoseFix {
@@ -315,11 +318,13 @@ pub fn start(setup: NodeSetup) -> Result<(RosBase, RosSensors, NodeHandle), Ros2
                 io.run(setup, rs2, cmd_rx, planner);
             }
         })
-        .map_err(|e| Ros2Error::Dds(format!("the ROS thread: {e}")))?;
-    match ready_rx.recv_timeout(Duration::from_secs(20)) {
+        .map_err(Ros2Error::Thread)?;
+    match ready_rx.recv_timeout(READY_WITHIN) {
         Ok(Ok(())) => Ok((base, sensors, NodeHandle { thread, shared: rs })),
         Ok(Err(e)) => Err(e),
-        Err(_) => Err(Ros2Error::Dds("the node did not start within 20 s".into())),
+        Err(_) => Err(Ros2Error::NotStarted {
+            within_s: READY_WITHIN.as_secs(),
+        }),
     }
 }
 

@@ -15,6 +15,30 @@ pub enum ExperimentError {
         /// What is wrong.
         message: String,
     },
+    /// A part a protocol or population file names (its scenario, a
+    /// subject's parameters), refused by its own parser or crate: the
+    /// file, the key and the refusal kept as the cause.
+    #[error("{file}: {key}: {source}")]
+    Part {
+        /// The protocol or population file.
+        file: String,
+        /// The key that names the part, e.g. `scenario`.
+        key: String,
+        /// The part's own error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
+    },
+    /// A file this layer writes (`manifest.json`, `scene.json`, a fitted
+    /// population) that could not be encoded: the machine's fault, not
+    /// the input's.
+    #[error("encoding {what}: {source}")]
+    Encode {
+        /// What was being encoded.
+        what: String,
+        /// The encoder's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
+    },
     /// A parameter of a command (subjects, seed, sweep values) out of range.
     #[error("{name}: {message}")]
     Parameter {
@@ -46,6 +70,7 @@ pub enum ExperimentError {
         /// The file.
         path: String,
         /// The cause.
+        #[source]
         source: std::io::Error,
     },
 }
@@ -59,6 +84,30 @@ pub(crate) fn protocol_err(
         file: file.to_string(),
         key: key.into(),
         message: message.into(),
+    }
+}
+
+/// [`ExperimentError::Part`]: the part of `file` under `key`, `source`
+/// kept as the cause.
+pub(crate) fn part_err(
+    file: &str,
+    key: impl Into<String>,
+    source: impl std::error::Error + Send + Sync + 'static,
+) -> ExperimentError {
+    ExperimentError::Part {
+        file: file.to_string(),
+        key: key.into(),
+        source: Box::new(source),
+    }
+}
+
+/// [`ExperimentError::Encode`] of `what`.
+pub(crate) fn encode_err<E: std::error::Error + Send + Sync + 'static>(
+    what: &str,
+) -> impl FnOnce(E) -> ExperimentError + '_ {
+    move |source| ExperimentError::Encode {
+        what: what.to_string(),
+        source: Box::new(source),
     }
 }
 

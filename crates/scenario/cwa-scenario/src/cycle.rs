@@ -25,7 +25,7 @@ pub fn cycle_for(sc: &Scenario) -> Result<cwa_runtime::Cycle, ScenarioError> {
     .and_then(|c| c.with_geometry(sc.geometry()))
     .map_err(|e| fail(&e.field, e.message))?;
     cwa_runtime::Cycle::new(controller, sc.sensors(), sc.obstacle_force())
-        .map_err(|e| fail("controller", e.to_string()))
+        .map_err(|e| crate::toml_error::part(sc.name(), "controller", e))
 }
 
 #[cfg(test)]

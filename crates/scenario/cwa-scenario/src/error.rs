@@ -18,6 +18,20 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+    /// A part the scenario names (its path, its preset file, its map, its
+    /// world, its controller) that the part's own crate refused: the
+    /// file, the key that names the part, and the refusal kept as the
+    /// cause.
+    #[error("{file}: {key}: {source}")]
+    Part {
+        /// The scenario file (or the path or preset file).
+        file: String,
+        /// The key that names the part, e.g. `path.file`.
+        key: String,
+        /// The part's own error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
+    },
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
@@ -31,4 +45,20 @@ pub enum ScenarioError {
     /// written; the message names both.
     #[error(transparent)]
     Folder(#[from] cwa_folder::FolderError),
+}
+
+impl ScenarioError {
+    /// [`ScenarioError::Part`]: the part of `file` under `key` that its own
+    /// crate refused, `source` kept as the cause.
+    pub fn part(
+        file: &str,
+        key: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        Self::Part {
+            file: file.to_string(),
+            key: key.into(),
+            source: Box::new(source),
+        }
+    }
 }

@@ -91,7 +91,7 @@ pub use cwa_runtime::script::{Interpolation, Keyframe, StickScript};
 use cwa_world::{Footprint, ForceCurveParams, RingParams, World, WorldError};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use toml_error::{err, parse_toml};
+use toml_error::{err, parse_toml, part};
 
 /// A validated, ready-to-run scenario.
 #[derive(Debug, Clone)]
@@ -121,8 +121,8 @@ pub struct Scenario {
 fn world_err(file: &str, e: WorldError) -> ScenarioError {
     match e {
         WorldError::Parameter { field, message } => err(file, field, message),
-        WorldError::Obstacle { .. } => err(file, "world.obstacles", e.to_string()),
-        WorldError::Device { .. } => err(file, "(device)", e.to_string()),
+        WorldError::Obstacle { .. } => part(file, "world.obstacles", e),
+        WorldError::Device { .. } => part(file, "(device)", e),
     }
 }
 
@@ -136,11 +136,11 @@ fn path_of(f: &str, p: &PathSection, base_dir: Option<&Path>) -> Result<GuidePat
         )),
         (None, None) => Err(err(f, "path", "give control_points or file")),
         (Some(points), None) => {
-            GuidePath::from_xy(points).map_err(|e| err(f, "path.control_points", e.to_string()))
+            GuidePath::from_xy(points).map_err(|e| part(f, "path.control_points", e))
         }
         (None, Some(file)) => {
             let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file));
-            load_path_file(&full).map_err(|e| err(f, "path.file", e.to_string()))
+            load_path_file(&full).map_err(|e| part(f, "path.file", e))
         }
     }
 }
@@ -190,7 +190,7 @@ fn controller_of(
             |d| d.join(&raw.controller.preset),
         );
         load_preset_file(&full)
-            .map_err(|e| err(f, "controller.preset", e.to_string()))?
+            .map_err(|e| part(f, "controller.preset", e))?
             .0
     } else {
         preset(&raw.controller.preset).map_err(|e| from_param(f, e))?

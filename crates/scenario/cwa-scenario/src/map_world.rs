@@ -3,7 +3,7 @@
 use crate::error::ScenarioError;
 use crate::limits::check_coordinate;
 use crate::map_file::{load_map, LoadedMap};
-use crate::toml_error::err;
+use crate::toml_error::{err, part};
 use cwa_world::ObstacleSpec;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -21,7 +21,7 @@ pub(crate) fn map_obstacles(
     file: &str,
 ) -> Result<(Arc<LoadedMap>, Vec<ObstacleSpec>), ScenarioError> {
     let full: PathBuf = base_dir.map_or_else(|| PathBuf::from(file), |d| d.join(file));
-    let map = load_map(&full).map_err(|e| err(f, "world.map", e.to_string()))?;
+    let map = load_map(&full).map_err(|e| part(f, "world.map", e))?;
     let rects = map
         .grid
         .occupied_rectangles_at_most(MAX_MAP_RECTANGLES)

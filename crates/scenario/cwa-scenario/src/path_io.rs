@@ -1,7 +1,7 @@
 //! Path files (`.toml` or `.json`) on disk, read and written atomically.
 
 use crate::error::ScenarioError;
-use crate::toml_error::err;
+use crate::toml_error::{err, part};
 use cwa_path::{GuidePath, PathFile, PathFormat};
 use std::path::Path;
 
@@ -24,11 +24,10 @@ pub fn load_path_file(file: &Path) -> Result<GuidePath, ScenarioError> {
     let name = file.display().to_string();
     let format = path_format(file)?;
     let text = crate::files::read_text(file)?;
-    let pf =
-        PathFile::parse(&text, format).map_err(|e| err(&name, "control_points", e.to_string()))?;
+    let pf = PathFile::parse(&text, format).map_err(|e| part(&name, "control_points", e))?;
     crate::limits::check_points(&name, "control_points", &pf.control_points)?;
     pf.to_guide_path()
-        .map_err(|e| err(&name, "control_points", e.to_string()))
+        .map_err(|e| part(&name, "control_points", e))
 }
 
 /// Writes a path file atomically (`.toml` or `.json` by extension).
@@ -41,6 +40,6 @@ pub fn save_path_file(
     let format = path_format(file)?;
     let text = PathFile::from_path(path, name)
         .to_text(format)
-        .map_err(|e| err(&label, "control_points", e.to_string()))?;
+        .map_err(|e| part(&label, "control_points", e))?;
     crate::files::write_atomic(file, text.as_bytes())
 }

@@ -3,7 +3,7 @@
 use crate::controller_table::apply_overrides;
 use crate::error::ScenarioError;
 use crate::files::read_text;
-use crate::toml_error::{err, parse_toml};
+use crate::toml_error::{err, parse_toml, part};
 use crate::ControllerSection;
 use std::path::Path;
 
@@ -41,7 +41,7 @@ pub fn preset_file_text(
     comment: &str,
     section: &ControllerSection,
 ) -> Result<String, ScenarioError> {
-    let body = toml::to_string(section).map_err(|e| err("(preset)", "(file)", e.to_string()))?;
+    let body = toml::to_string(section).map_err(|e| part("(preset)", "(file)", e))?;
     let header: String = comment.lines().map(|l| format!("# {l}\n")).collect();
     Ok(format!("{header}{body}"))
 }

@@ -95,3 +95,21 @@ fn errors_name_the_file_the_key_and_the_problem() {
     let e = error_of(&GOOD.replace("control_points = [[0.0, 0.0], [4.0, 0.0], [8.0, 2.0]]", ""));
     assert!(e.contains("path"), "{e}");
 }
+
+#[test]
+fn a_part_refused_by_its_own_crate_keeps_that_refusal_as_the_cause() {
+    let text = GOOD.replace("[8.0, 2.0]", "[4.0, 0.0]");
+    let e = Scenario::parse(&text, "s.toml", None).unwrap_err();
+    let ScenarioError::Part { file, key, .. } = &e else {
+        panic!("not a part's refusal: {e:?}");
+    };
+    assert_eq!(
+        (file.as_str(), key.as_str()),
+        ("s.toml", "path.control_points")
+    );
+    let cause = std::error::Error::source(&e).expect("the cause is kept");
+    assert!(
+        cause.downcast_ref::<cwa_path::PathError>().is_some(),
+        "the cause is the path's own error: {cause:?}"
+    );
+}

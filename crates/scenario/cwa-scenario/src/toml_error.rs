@@ -10,6 +10,16 @@ pub(crate) fn err(file: &str, key: impl Into<String>, message: impl Into<String>
     }
 }
 
+/// A part of `file` under `key` refused by its own crate: `source` kept as
+/// the cause ([`ScenarioError::Part`]).
+pub(crate) fn part(
+    file: &str,
+    key: impl Into<String>,
+    source: impl std::error::Error + Send + Sync + 'static,
+) -> ScenarioError {
+    ScenarioError::part(file, key, source)
+}
+
 /// Parses TOML text into `T`; an error names `label`, the key (located by
 /// the parser's span) and the parser's message.
 pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(

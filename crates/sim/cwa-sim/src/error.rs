@@ -18,6 +18,15 @@ pub enum SimError {
         #[source]
         source: std::io::Error,
     },
+    /// A recording (MCAP) that could not be written or read.
+    #[error("{path}: {source}")]
+    Mcap {
+        /// The recording.
+        path: String,
+        /// The MCAP library's error.
+        #[source]
+        source: mcap::McapError,
+    },
     /// A data file (a trace) that does not parse: the file, its 1-based
     /// line and what is wrong.
     #[error("{file}:{line}: {message}")]

@@ -196,14 +196,8 @@ impl SimSensors {
 
     /// The ring of `scenario` in its world.
     pub fn of(scenario: &Scenario) -> Result<Self, SimError> {
-        Self::new(scenario.sensors(), scenario.world().clone()).map_err(|e| {
-            cwa_scenario::ScenarioError::Invalid {
-                file: scenario.name().to_string(),
-                key: "sensors".into(),
-                message: e.to_string(),
-            }
-            .into()
-        })
+        Self::new(scenario.sensors(), scenario.world().clone())
+            .map_err(|e| cwa_scenario::ScenarioError::part(scenario.name(), "sensors", e).into())
     }
 
     /// The readings of the last read (`None`: no world, so no sonar).

@@ -102,10 +102,8 @@ impl PopulationFile {
     /// Reads and checks `population.toml` text: at least one subject, every
     /// parameter finite. Errors name `file` and the subject.
     pub fn parse(text: &str, file: &str) -> Result<Self, ExperimentError> {
-        let p: Self = toml::from_str(text).map_err(|e| ExperimentError::Parameter {
-            name: file.to_string(),
-            message: e.to_string(),
-        })?;
+        let p: Self =
+            toml::from_str(text).map_err(|e| crate::error::part_err(file, "(file)", e))?;
         if p.subject.is_empty() {
             return Err(ExperimentError::Parameter {
                 name: file.to_string(),
@@ -113,10 +111,8 @@ impl PopulationFile {
             });
         }
         for s in &p.subject {
-            let v = serde_json::to_value(s.params).map_err(|e| ExperimentError::Parameter {
-                name: file.to_string(),
-                message: e.to_string(),
-            })?;
+            let v = serde_json::to_value(s.params)
+                .map_err(crate::error::encode_err("a subject's parameters"))?;
             let finite = v
                 .as_object()
                 .is_some_and(|o| o.values().all(|x| x.as_f64().is_some_and(f64::is_finite)));
@@ -534,10 +530,8 @@ pub fn fit_into(
 ) -> Result<PopulationFile, ExperimentError> {
     let trials = crate::driver::recordings::load_recordings(protocol, paths)?;
     let fitted = fit_all(protocol, &trials)?;
-    let text = toml::to_string(&fitted).map_err(|e| ExperimentError::Parameter {
-        name: out.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text =
+        toml::to_string(&fitted).map_err(crate::error::encode_err("the fitted population"))?;
     let head = format!(
         "# Drivers fitted by cwa {} from {} recorded trials of {}: {}.\n# Run them: cwa experiment run PROTOCOL --population {}\n",
         env!("CARGO_PKG_VERSION"),

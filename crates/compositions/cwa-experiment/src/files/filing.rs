@@ -70,10 +70,8 @@ pub fn write_filed(
         subject_numbers: subjects,
         seed: 0,
     };
-    let text = serde_json::to_string_pretty(&manifest).map_err(|e| ExperimentError::Parameter {
-        name: "manifest".into(),
-        message: e.to_string(),
-    })?;
+    let text = serde_json::to_string_pretty(&manifest)
+        .map_err(crate::error::encode_err("manifest.json"))?;
     cwa_scenario::files::write_atomic(&dir.join(MANIFEST_JSON), text.as_bytes())?;
     Ok(())
 }

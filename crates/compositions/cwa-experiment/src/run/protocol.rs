@@ -40,7 +40,7 @@
 //! step is, and the duration is the protocol's `max_duration_s`.
 
 use crate::driver::population::Population;
-use crate::error::{protocol_err, ExperimentError};
+use crate::error::{encode_err, part_err, protocol_err, ExperimentError};
 use cwa_control::Mode;
 use cwa_scenario::Scenario;
 use cwa_world::World;
@@ -363,12 +363,11 @@ fn load_scenario(
     file: &ProtocolFile,
     scenario: &dyn Fn(&str) -> Result<ScenarioSource, cwa_sim::SimError>,
 ) -> Result<(ScenarioSource, Scenario), ExperimentError> {
-    let source =
-        scenario(&file.scenario).map_err(|e| protocol_err(f, "scenario", e.to_string()))?;
+    let source = scenario(&file.scenario).map_err(|e| part_err(f, "scenario", e))?;
     let parsed = Scenario::parse(&source.text, &source.label, source.dir.as_deref())
-        .map_err(|e| protocol_err(f, "scenario", e.to_string()))?
+        .map_err(|e| part_err(f, "scenario", e))?
         .with_duration(file.end.max_duration_s)
-        .map_err(|e| protocol_err(f, "end.max_duration_s", e.to_string()))?
+        .map_err(|e| part_err(f, "end.max_duration_s", e))?
         .with_stop_at_end(false);
     Ok((source, parsed))
 }
@@ -535,7 +534,7 @@ impl Protocol {
         let mut t: toml::Table = src
             .text
             .parse()
-            .map_err(|e: toml::de::Error| bad(e.to_string()))?;
+            .map_err(|e: toml::de::Error| part_err(&src.label, "(file)", e))?;
         let c = t
             .entry("controller")
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -543,7 +542,7 @@ impl Protocol {
             return Err(bad("[controller] is not a table".into()));
         };
         c.insert("mode".into(), toml::Value::String(mode.as_str().into()));
-        toml::to_string(&t).map_err(|e| bad(e.to_string()))
+        toml::to_string(&t).map_err(encode_err("the scenario with its condition's mode"))
     }
 
     /// The scenario for one condition: its mode (if it names one).
@@ -591,7 +590,7 @@ cross_line = "target"
 
     fn key_of(e: ExperimentError) -> String {
         match e {
-            ExperimentError::Protocol { key, .. } => key,
+            ExperimentError::Protocol { key, .. } | ExperimentError::Part { key, .. } => key,
             other => panic!("not a protocol error: {other}"),
         }
     }

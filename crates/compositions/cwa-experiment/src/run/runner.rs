@@ -253,10 +253,7 @@ fn manifest_of(
         controller: opts.params,
         trace_every: opts.trace_every,
     };
-    serde_json::to_string_pretty(&m).map_err(|e| ExperimentError::Parameter {
-        name: "manifest".into(),
-        message: e.to_string(),
-    })
+    serde_json::to_string_pretty(&m).map_err(crate::error::encode_err("manifest.json"))
 }
 
 /// Runs `protocol` and writes the run's files into `dir` (created if
@@ -312,11 +309,8 @@ pub fn run_part_into(
         // A stale file of an earlier run would be taken for this run's.
         std::fs::remove_file(&traces_path).map_err(io_err(&traces_path))?;
     }
-    let scene =
-        serde_json::to_string_pretty(&scene(protocol)).map_err(|e| ExperimentError::Parameter {
-            name: "scene".into(),
-            message: e.to_string(),
-        })?;
+    let scene = serde_json::to_string_pretty(&scene(protocol))
+        .map_err(crate::error::encode_err("scene.json"))?;
     cwa_scenario::files::write_atomic(&dir.join(SCENE_JSON), scene.as_bytes())?;
     let total = plan(protocol, opts.subjects).len();
     let manifest = manifest_of(protocol, protocol_file, opts, total, &out.subjects)?;

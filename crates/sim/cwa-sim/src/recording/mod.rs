@@ -84,9 +84,9 @@ pub(crate) fn io_err(path: &Path) -> impl Fn(std::io::Error) -> SimError + '_ {
 }
 
 pub(crate) fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> SimError + '_ {
-    move |e| SimError::Io {
+    move |source| SimError::Mcap {
         path: path.display().to_string(),
-        source: std::io::Error::other(e.to_string()),
+        source,
     }
 }
 
