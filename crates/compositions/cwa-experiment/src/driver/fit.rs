@@ -34,6 +34,9 @@
 //!
 //! A person's replay starts [`LEAD_S`] before the stick first leaves
 //! neutral (the session runs before they touch it; their go is their own).
+//! Only the rows on time count in `SSE` ([`FitRow::on_time`]: of a live
+//! recording, not a cycle the machine delayed nor the settling after it);
+//! the model is still stepped through every row.
 
 use crate::driver::percept::{Motion, Percept, Senses};
 use crate::driver::policy::Knowledge;
@@ -143,6 +146,8 @@ struct Prepared {
     percepts: Vec<Option<Percept>>,
     force_now: Vec<[f64; 2]>,
     sticks: Vec<[f64; 2]>,
+    /// Whether each row's residual counts ([`FitRow::on_time`]).
+    counted: Vec<bool>,
 }
 
 fn prepare(
@@ -201,6 +206,7 @@ fn prepare(
         setting.dt_s,
     );
     let (mut percepts, mut force_now, mut sticks, mut times) = (vec![], vec![], vec![], vec![]);
+    let mut counted = vec![];
     let mut last: Option<Motion> = None;
     for r in rows {
         let t_rel = r.t_s - t_start;
@@ -209,6 +215,7 @@ fn prepare(
         let clean = |v: f64| if v.is_finite() { v } else { 0.0 };
         sticks.push([clean(r.stick[0]), clean(r.stick[1])]);
         times.push(t_rel);
+        counted.push(r.on_time);
         last = Some(r.motion);
     }
     let s0_m = setting.path.nearest_global(start.position_in_world()).s_m;
@@ -221,6 +228,7 @@ fn prepare(
         percepts,
         force_now,
         sticks,
+        counted,
     })
 }
 
@@ -235,8 +243,10 @@ fn residuals(trials: &[Prepared], s: &SubjectParams) -> Vec<f64> {
         mind.start_at(t.s0_m);
         for k in 0..t.t_s.len() {
             let st = mind.act(t.t_s[k], t.percepts[k], t.force_now[k]);
-            out.push(t.sticks[k][0] - st.fx);
-            out.push(t.sticks[k][1] - st.fy);
+            if t.counted[k] {
+                out.push(t.sticks[k][0] - st.fx);
+                out.push(t.sticks[k][1] - st.fy);
+            }
         }
     }
     out
@@ -412,7 +422,10 @@ pub fn fit_subject(
         .iter()
         .map(|t| prepare(protocol, bench, t, prior))
         .collect::<Result<Vec<_>, _>>()?;
-    let rows: usize = prepared.iter().map(|t| t.t_s.len()).sum();
+    let rows: usize = prepared
+        .iter()
+        .map(|t| t.counted.iter().filter(|c| **c).count())
+        .sum();
     if rows < 100 {
         return Err(ExperimentError::Parameter {
             name: format!("subject {subject}"),

@@ -24,6 +24,51 @@ pub struct FitRow {
     pub motion: Motion,
     /// The stick given, N.
     pub stick: [f64; 2],
+    /// Whether the cycle ran on time with a fresh frame, and far enough
+    /// from the last one that did not for the driver's hand and reaction
+    /// to have caught up ([`on_time`]): the fit counts the residual of
+    /// these rows only (it still steps the model through every row).
+    /// Always true for a trace, which holds no timing.
+    pub on_time: bool,
+}
+
+/// The most a cycle may start away from one period after the previous
+/// one, as a fraction of the period, and still count as on time.
+pub const LATE_FRACTION: f64 = 0.5;
+/// The oldest the driver's frame may be as a cycle starts, in periods,
+/// and still count as fresh.
+pub const STALE_PERIODS: f64 = 2.0;
+/// How long after a cycle that was late, or ran on an old frame, the rows
+/// do not count, s: the driver's hand lag three times over
+/// (`3 · HAND_TAU_S`), after which what the machine delayed has decayed
+/// to 5 %.
+pub const SETTLE_S: f64 = 3.0 * crate::driver::virtual_driver::HAND_TAU_S;
+
+/// Which cycles of a live recording count ([`FitRow::on_time`]), from its
+/// timing at `rate_hz`: a cycle is disturbed when it started more than
+/// [`LATE_FRACTION`] of a period away from one period after the one
+/// before (a stalled loop, or its catching up), or its frame was older
+/// than [`STALE_PERIODS`] periods (a stalled driver); it and the cycles of
+/// the next [`SETTLE_S`] do not count.
+pub fn on_time(timing: &[cwa_sim::recording::CycleTiming], rate_hz: f64) -> Vec<bool> {
+    let period_ns = 1e9 / rate_hz;
+    let settle = (SETTLE_S * rate_hz).ceil() as usize;
+    let mut out = vec![true; timing.len()];
+    let mut quiet_from = 0usize;
+    for (k, c) in timing.iter().enumerate() {
+        let late = k > 0 && {
+            let gap_ns = c.now_ns.saturating_sub(timing[k - 1].now_ns) as f64;
+            (gap_ns - period_ns).abs() > LATE_FRACTION * period_ns
+        };
+        let stale = c
+            .frame_received_ns
+            .is_some_and(|r| c.now_ns.saturating_sub(r) as f64 > STALE_PERIODS * period_ns);
+        if late || stale {
+            quiet_from = k + settle + 1;
+        }
+        out[k] = k >= quiet_from;
+    }
+    out
 }
 
 /// The columns of a trace the fit reads, in [`FitRow`]'s order.
@@ -52,6 +97,7 @@ impl FitRow {
                 f_fb_in_chair: r.f_fb_in_chair,
             },
             stick: [r.fx, r.fy],
+            on_time: true,
         }
     }
 
@@ -67,6 +113,7 @@ impl FitRow {
                 f_fb_in_chair: [fbx, fby],
             },
             stick: [fx, fy],
+            on_time: true,
         })
     }
 }
@@ -150,7 +197,13 @@ pub fn load_trial(protocol: &Protocol, file: &Path) -> Result<RecordedTrial, Exp
     let rows = if is_mcap {
         let mut sink = Rows(Vec::new());
         cwa_sim::recording::replay_rows(file, &mut sink)?;
-        sink.0
+        let (rate_hz, timing) = cwa_sim::recording::recorded_timing(file)?;
+        let counted = on_time(&timing, rate_hz);
+        let mut rows = sink.0;
+        for (r, c) in rows.iter_mut().zip(counted) {
+            r.on_time = c;
+        }
+        rows
     } else {
         cwa_sim::trace_reader::read_columns(file, &FIT_COLUMNS)?
             .iter()
@@ -293,6 +346,42 @@ pub fn virtual_trial(
 
 #[cfg(test)]
 mod tests {
+    fn timing(now_ms: &[f64], age_ms: &[f64]) -> Vec<cwa_sim::recording::CycleTiming> {
+        now_ms
+            .iter()
+            .zip(age_ms)
+            .enumerate()
+            .map(|(k, (n, a))| cwa_sim::recording::CycleTiming {
+                cycle: k as u64,
+                now_ns: (n * 1e6) as u64,
+                frame_received_ns: Some(((n - a) * 1e6) as u64),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_late_cycle_or_an_old_frame_and_the_settling_after_do_not_count() {
+        // 100 Hz: cycles every 10 ms, frames 3 ms old; a 100 ms stall
+        // before cycle 20, a frame 50 ms old at cycle 80.
+        let n = 150;
+        let now: Vec<f64> = (0..n)
+            .map(|k| k as f64 * 10.0 + if k >= 20 { 90.0 } else { 0.0 })
+            .collect();
+        let mut age = vec![3.0; n];
+        age[80] = 50.0;
+        let counted = on_time(&timing(&now, &age), 100.0);
+        // The settling is 0.45 s: 45 cycles after the disturbed one.
+        let expect: Vec<bool> = (0..n)
+            .map(|k| !(20..=65).contains(&k) && !(80..=125).contains(&k))
+            .collect();
+        assert_eq!(counted, expect);
+        // Jitter within half a period and frames under two periods old
+        // all count.
+        let now: Vec<f64> = (0..n).map(|k| k as f64 * 10.0 + (k % 3) as f64).collect();
+        let age: Vec<f64> = (0..n).map(|k| (k % 19) as f64).collect();
+        assert!(on_time(&timing(&now, &age), 100.0).iter().all(|c| *c));
+    }
+
     use super::*;
 
     #[test]

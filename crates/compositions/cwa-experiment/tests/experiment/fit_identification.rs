@@ -158,14 +158,14 @@ fn the_fit_recovers_known_drivers_from_live_recordings() {
         let fit = fit_subject(&p, &bench, t.subject, &[t], &prior, &p.file.driver).unwrap();
         let e = &fit.params;
         eprintln!(
-            "subject {}: reaction {:.3} (true {:.3}), speed {:.3} ({:.3}), gain {:.1} ({:.1}), compliance {:.2} ({:.2}), noise {:.3} ({:.3}); rms {:.2} N; se {:?}",
+            "subject {}: reaction {:.3} (true {:.3}), speed {:.3} ({:.3}), gain {:.1} ({:.1}), compliance {:.2} ({:.2}), noise {:.3} ({:.3}); rms {:.2} N over {} rows on time; se {:?}",
             i + 1,
             e.reaction_time_s, s.reaction_time_s,
             e.preferred_speed, s.preferred_speed,
             e.lateral_gain_per_m, s.lateral_gain_per_m,
             e.compliance, s.compliance,
             e.motor_noise, s.motor_noise,
-            fit.rms_residual_n, fit.se
+            fit.rms_residual_n, fit.rows, fit.se
         );
         // The stated errors (docs/STUDIES.md): the live link adds up to a
         // cycle or two of delay to the reaction time.

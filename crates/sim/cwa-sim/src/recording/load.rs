@@ -172,3 +172,48 @@ pub fn recorded_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {
     }
     Ok(poses.into_values().collect())
 }
+
+/// When one recorded cycle ran, and how old the driver's frame was: what a
+/// reader needs to tell a cycle the machine delayed from one on time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CycleTiming {
+    /// The cycle's number.
+    pub cycle: u64,
+    /// The loop's clock as the cycle began, ns.
+    pub now_ns: u64,
+    /// When the driver's frame arrived, ns on the same clock (`None`:
+    /// nobody drove).
+    pub frame_received_ns: Option<u64>,
+}
+
+/// The loop's rate, Hz, and the timing of every cycle of a recording
+/// (from `/tick`), in cycle order. A damaged file is an error naming it.
+pub fn recorded_timing(file: &Path) -> Result<(f64, Vec<CycleTiming>), SimError> {
+    let (bytes, info) = open_recording(file)?;
+    let rate_hz = number(&info, "rate_hz", file)?;
+    if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
+        return Err(bad_file(file)(format!("rate_hz {rate_hz} out of range")));
+    }
+    let mut out: BTreeMap<u64, CycleTiming> = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+        let msg = msg.map_err(mcap_err(file))?;
+        if msg.channel.topic != "/tick" {
+            continue;
+        }
+        let m: TickMsg = decode(file, "/tick", &msg.data)?;
+        out.insert(
+            m.cycle,
+            CycleTiming {
+                cycle: m.cycle,
+                now_ns: m.now_ns,
+                frame_received_ns: m.frame.map(|f| f.received_ns),
+            },
+        );
+    }
+    if out.is_empty() {
+        return Err(bad_file(file)(
+            "the recording holds no /tick message".into(),
+        ));
+    }
+    Ok((rate_hz, out.into_values().collect()))
+}

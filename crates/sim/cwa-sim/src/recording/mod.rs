@@ -20,7 +20,7 @@ pub mod channels;
 mod load;
 mod replay;
 
-pub use load::recorded_trail;
+pub use load::{recorded_timing, recorded_trail, CycleTiming};
 pub use replay::{replay, replay_into, replay_rows, ReplayOutcome};
 
 use crate::error::SimError;
