@@ -1,0 +1,47 @@
+//! `cwa joystick`: a missing device or terminal is named.
+
+use crate::support::cwa;
+
+/// The joystick's device back ends fail before connecting, with
+/// a message that names what is missing: the evdev device's path, or the
+/// terminal the keyboard needs (tests run without one).
+#[test]
+fn a_missing_joystick_or_terminal_is_named() {
+    let o = cwa()
+        .args([
+            "joystick",
+            "--connect",
+            "127.0.0.1:9",
+            "--input",
+            "evdev:/dev/input/event-cwa-missing",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("/dev/input/event-cwa-missing"),
+        "{err}"
+    );
+    let o = cwa()
+        .args([
+            "joystick",
+            "--connect",
+            "127.0.0.1:9",
+            "--input",
+            "keyboard",
+        ])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("not a TTY"), "{err}");
+    let o = cwa()
+        .args(["joystick", "--input", "mouse"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--input mouse"),
+        "{err}"
+    );
+}
