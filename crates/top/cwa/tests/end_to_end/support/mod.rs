@@ -1,11 +1,33 @@
-//! What the browser test, the GUI benchmark and the CLI and ROS 2 tests
-//! share: a `cwa serve` on random loopback ports, the replay of a recorded
-//! session, chromedriver, and a headless Chromium session.
+//! The end-to-end harness: what the tests of this binary (and the GUI
+//! benchmark) share. Here: the `cwa` binary ([`cwa`]), a test's own
+//! folder ([`Scratch`]), a `cwa serve` on random loopback ports
+//! ([`serve`] and its kin) until its `open` line ([`announced`]), the
+//! replay of a recorded session, chromedriver and a headless Chromium
+//! session. Beside, one file an idea: running a command and checking how it
+//! ended (`run`), a served session with its token (`session`), raw HTTP
+//! and WebSockets (`http`), a scripted joystick (`joystick`), the link's
+//! client (`link`), an impairing proxy (`proxy`) and the machine's own
+//! pauses (`pauses`).
 #![allow(dead_code)]
 
+pub mod http;
+pub mod joystick;
 pub mod link;
 pub mod pauses;
 pub mod proxy;
+pub mod run;
+pub mod session;
+
+// The GUI benchmark (benches/gui_stream.rs) includes this module too, and
+// uses few of these.
+#[allow(unused_imports)]
+pub use http::{authed, request, state, upgrade, websocket, Reply};
+#[allow(unused_imports)]
+pub use joystick::{joystick, script};
+#[allow(unused_imports)]
+pub use run::Run;
+#[allow(unused_imports)]
+pub use session::serve_in;
 
 use fantoccini::{Client, ClientBuilder};
 use serde_json::json;
@@ -102,7 +124,7 @@ pub fn serve_with(dir: &Path, seconds: f64, extra: &[&str]) -> Served {
 
 /// [`serve_with`] with the GUI at `http` (`HOST:PORT`).
 pub fn serve_at(dir: &Path, seconds: f64, http: &str, extra: &[&str]) -> Served {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cwa"))
+    let child = cwa()
         .args([
             "serve",
             "--link",
@@ -121,6 +143,13 @@ pub fn serve_at(dir: &Path, seconds: f64, http: &str, extra: &[&str]) -> Served 
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
+    announced(child)
+}
+
+/// A spawned `cwa serve` (its stdout piped) once it has announced its
+/// addresses and the `open …/?token=` line; its stdout is read on to
+/// the end after that, so that it never blocks on a full pipe.
+pub fn announced(mut child: Child) -> Served {
     let mut out = BufReader::new(child.stdout.take().unwrap());
     let (mut http, mut link, mut token) = (None, None, None);
     let mut said = Vec::new();
@@ -161,107 +190,16 @@ pub fn serve_at(dir: &Path, seconds: f64, http: &str, extra: &[&str]) -> Served 
     }
 }
 
-/// An HTTP reply.
-#[derive(Debug, Clone)]
-pub struct Reply {
-    /// The status code.
-    pub status: u16,
-    /// The header block, lowercased names.
-    pub headers: String,
-    /// The body.
-    pub body: String,
-}
-
-impl Reply {
-    /// The body as JSON (`Null` if it is not).
-    pub fn json(&self) -> serde_json::Value {
-        serde_json::from_str(&self.body).unwrap_or(serde_json::Value::Null)
-    }
-}
-
-/// One HTTP/1.1 request to `addr` (`Host: addr` unless `headers` names
-/// another), closed after the reply.
-pub fn request(
-    addr: &str,
-    method: &str,
-    path: &str,
-    headers: &[(&str, &str)],
-    body: Option<&str>,
-) -> Reply {
-    use std::io::Write;
-    let mut s = std::net::TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    let mut head = format!("{method} {path} HTTP/1.1\r\nConnection: close\r\n");
-    if !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host")) {
-        head.push_str(&format!("Host: {addr}\r\n"));
-    }
-    for (k, v) in headers {
-        head.push_str(&format!("{k}: {v}\r\n"));
-    }
-    let body = body.unwrap_or("");
-    head.push_str(&format!("Content-Length: {}\r\n\r\n", body.len()));
-    s.write_all(head.as_bytes()).unwrap();
-    s.write_all(body.as_bytes()).unwrap();
-    let mut resp = Vec::new();
-    let _ = s.read_to_end(&mut resp);
-    let resp = String::from_utf8_lossy(&resp).into_owned();
-    let status = resp.get(9..12).and_then(|c| c.parse().ok()).unwrap_or(0);
-    let (h, b) = resp.split_once("\r\n\r\n").unwrap_or((&resp, ""));
-    Reply {
-        status,
-        headers: h.to_ascii_lowercase(),
-        body: b.to_string(),
-    }
-}
-
-/// A request with the run's token (`Authorization: Bearer`) and, with a
-/// body, `Content-Type: application/json`.
-pub fn authed(addr: &str, token: &str, method: &str, path: &str, body: Option<&str>) -> Reply {
-    let bearer = format!("Bearer {token}");
-    let mut h = vec![("Authorization", bearer.as_str())];
-    if method != "GET" {
-        h.push(("Content-Type", "application/json"));
-    }
-    request(addr, method, path, &h, body)
-}
-
-/// `GET /state` with the token, as JSON.
-pub fn state(addr: &str, token: &str) -> serde_json::Value {
-    authed(addr, token, "GET", "/state", None).json()
-}
-
-/// A WebSocket to `path` of `addr` with the token's bearer header and
-/// this server's own origin.
-pub fn websocket(
-    addr: &str,
-    token: &str,
-    path: &str,
-) -> tungstenite::WebSocket<std::net::TcpStream> {
-    use tungstenite::client::IntoClientRequest;
-    let mut req = format!("ws://{addr}{path}").into_client_request().unwrap();
-    let h = req.headers_mut();
-    h.insert("Authorization", format!("Bearer {token}").parse().unwrap());
-    h.insert("Origin", format!("http://{addr}").parse().unwrap());
-    let (ws, _) = tungstenite::client::client(req, std::net::TcpStream::connect(addr).unwrap())
-        .expect("the WebSocket upgrade");
-    ws
-}
-
 /// `cwa replay RECORDING --out OUT`, which must say bit-identical: the
 /// replayed `trace.csv`.
 pub fn replayed_trace(recording: &Path, out: &Path) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_cwa"))
+    let text = cwa()
         .arg("replay")
         .arg(recording)
         .arg("--out")
         .arg(out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("bit-identical"),
-        "{text}"
-    );
+        .ok();
+    assert!(text.contains("bit-identical"), "{text}");
     std::fs::read_to_string(out.join("trace.csv")).unwrap()
 }
 
@@ -335,9 +273,9 @@ impl fantoccini::wd::WebDriverCompatibleCommand for BrowserLog {
         base_url.join(&format!("session/{}/se/log", session_id.unwrap_or("")))
     }
 
-    fn method_and_body(&self, _request_url: &url::Url) -> (http::Method, Option<String>) {
+    fn method_and_body(&self, _request_url: &url::Url) -> (::http::Method, Option<String>) {
         (
-            http::Method::POST,
+            ::http::Method::POST,
             Some(r#"{"type":"browser"}"#.to_string()),
         )
     }
