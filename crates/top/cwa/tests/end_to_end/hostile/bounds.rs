@@ -1,11 +1,10 @@
 //! Inputs beyond their bounds: a frame, a script, heavy requests and
 //! sizes that would fill memory.
 
-use super::{serve, unmoved, wait_state};
+use super::serve;
 use crate::support;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 use support::link::Link;
-use support::{authed, state};
 
 #[test]
 fn an_oversized_websocket_frame_gets_an_error_before_the_close() {
@@ -36,59 +35,31 @@ fn an_oversized_websocket_frame_gets_an_error_before_the_close() {
 #[test]
 fn a_script_beyond_the_full_stick_is_refused_before_it_drives() {
     let (srv, dir) = serve("script-range", &[]);
-    let before = state(&srv.http, &srv.token);
-    let script = dir.join("s.toml");
-    std::fs::write(&script, "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 1, fx = 11, fy = 0 }]\nat_end = \"neutral\"\n").unwrap();
-    let o = cwa()
-        .args(["joystick", "--connect", &srv.link, "--input"])
-        .arg(format!("script:{}", script.display()))
-        .env("CWA_TOKEN", &srv.token)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("keyframes[1].fx = 11"),
-        "{err}"
-    );
+    let before = srv.state();
+    let script = support::script(&dir, "s.toml", "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 1, fx = 11, fy = 0 }]\nat_end = \"neutral\"\n");
+    let err = support::joystick(&srv.link, &srv.token, &script).fails();
+    assert!(err.contains("keyframes[1].fx = 11"), "{err}");
     // Its goodbye reaches the server a moment after it exits.
-    wait_state(&srv, 2.0, "the refused joystick gone", |s| {
-        s["client"].is_null()
-    });
-    unmoved(&srv, &before);
+    srv.wait_state(2.0, "the refused joystick gone", |s| s["client"].is_null());
+    srv.assert_unmoved(&before);
     // Without a token, the joystick says where to get one.
-    let o = cwa()
-        .args(["joystick", "--connect", &srv.link, "--input"])
-        .arg(format!("script:{}", script.display()))
+    let err = support::joystick(&srv.link, &srv.token, &script)
         .env_remove("CWA_TOKEN")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("CWA_TOKEN"), "{err}");
+        .fails();
+    assert!(err.contains("CWA_TOKEN"), "{err}");
 }
 
 #[test]
 fn heavy_requests_are_bounded() {
     let (srv, _d) = serve("heavy", &[]);
-    let r = authed(&srv.http, &srv.token, "POST", "/api/wtp/start", Some("{}"));
+    let r = srv.authed("POST", "/api/wtp/start", Some("{}"));
     assert_eq!(r.status, 200, "{r:?}");
-    let r = authed(
-        &srv.http,
-        &srv.token,
-        "POST",
-        "/api/wtp/stop",
-        Some(r#"{"fit": 3000}"#),
-    );
+    let r = srv.authed("POST", "/api/wtp/stop", Some(r#"{"fit": 3000}"#));
     assert_eq!(r.status, 422, "{r:?}");
     assert!(r.body.contains("at most 2000"), "{r:?}");
     let points: Vec<[f64; 2]> = (0..10_001).map(|i| [i as f64 * 0.5, 0.0]).collect();
     let body = serde_json::json!({ "control_points": points }).to_string();
-    let r = authed(
-        &srv.http,
-        &srv.token,
-        "POST",
-        "/api/paths/preview",
-        Some(&body),
-    );
+    let r = srv.authed("POST", "/api/paths/preview", Some(&body));
     assert_eq!(r.status, 422, "{r:?}");
     assert!(r.body.contains("at most 10000"), "{r:?}");
 }
@@ -100,17 +71,17 @@ fn sizes_that_would_fill_memory_are_refused() {
     let (mut c, _) = Link::shake(&srv.link, &srv.token, "drive");
     c.hold(0.0, 0.0, 0.1);
     for every in ["1e-10", "1e-300"] {
-        let r = authed(&srv.http, &srv.token, "POST", "/api/wtp/start", Some("{}"));
+        let r = srv.authed("POST", "/api/wtp/start", Some("{}"));
         assert_eq!(r.status, 200, "{r:?}");
         c.hold(4.0, 8.0, 1.0);
         c.hold(0.0, 0.0, 0.3);
         let body = format!(r#"{{"every_m": {every}}}"#);
-        let r = authed(&srv.http, &srv.token, "POST", "/api/wtp/stop", Some(&body));
+        let r = srv.authed("POST", "/api/wtp/stop", Some(&body));
         assert_eq!(r.status, 422, "{every}: {r:?}");
         assert!(r.body.contains("at most"), "{r:?}");
     }
     assert!(
-        state(&srv.http, &srv.token)["cycle"].as_u64().unwrap() > 0,
+        srv.state()["cycle"].as_u64().unwrap() > 0,
         "the server is up"
     );
     // The command line's fit is bounded as the GUI's is.
@@ -125,14 +96,12 @@ fn sizes_that_would_fill_memory_are_refused() {
         ));
     }
     std::fs::write(&csv, text).unwrap();
-    let o = cwa()
+    let err = cwa()
         .args(["path", "from-trace"])
         .arg(&csv)
         .args(["--fit", "2500", "--out"])
         .arg(dir.join("o.toml"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+        .exits(1)
+        .stderr;
     assert!(err.contains("at most 2000"), "{err}");
 }

@@ -1,9 +1,9 @@
 //! The caps on clients refuse the excess at once, and running out of
 //! descriptors is backed off.
 
-use super::{serve, temp_dir, upgrade};
+use super::{serve, temp_dir};
 use crate::support;
-use std::io::{BufRead, BufReader};
+use crate::support::upgrade;
 use std::net::TcpStream;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -16,8 +16,8 @@ fn caps_refuse_the_excess_at_once() {
     let ws: Vec<_> = (0..3)
         .map(|_| support::websocket(&srv.http, &srv.token, "/ws"))
         .collect();
-    let bearer = format!("Bearer {}", srv.token);
-    let own = format!("http://{}", srv.http);
+    let bearer = srv.bearer();
+    let own = srv.origin();
     assert_eq!(
         upgrade(
             &srv.http,
@@ -117,19 +117,8 @@ fn running_out_of_descriptors_is_backed_off_not_spun() {
         .spawn()
         .unwrap();
     let pid = child.id();
-    let mut proc = support::Proc(child);
-    let mut out = BufReader::new(proc.0.stdout.take().unwrap());
-    let (mut link, mut token) = (String::new(), String::new());
-    while token.is_empty() {
-        let mut l = String::new();
-        assert!(out.read_line(&mut l).unwrap() > 0, "serve ended");
-        if let Some(a) = l.trim().strip_prefix("link listening on ") {
-            link = a.to_string();
-        }
-        if let Some((_, t)) = l.trim().split_once("/?token=") {
-            token = t.to_string();
-        }
-    }
+    let srv = support::announced(child);
+    let (link, token) = (srv.link.clone(), srv.token.clone());
     // Silent connections until accept fails for want of descriptors.
     let flood: Vec<TcpStream> = (0..200)
         .filter_map(|_| TcpStream::connect(&link).ok())
@@ -157,5 +146,5 @@ fn running_out_of_descriptors_is_backed_off_not_spun() {
     std::thread::sleep(Duration::from_millis(2500));
     let (_c, r) = Link::shake(&link, &token, "drive");
     assert!(r.contains("welcome"), "{r}");
-    drop(out);
+    drop(srv);
 }

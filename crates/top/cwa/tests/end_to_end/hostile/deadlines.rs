@@ -1,8 +1,9 @@
 //! Slow clients have deadlines: the hello, the headers, an idle
 //! keep-alive, a watcher that never reads, a client that never pongs.
 
-use super::{serve, upgrade};
+use super::serve;
 use crate::support;
+use crate::support::http::{upgrade, upgrade_request};
 use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
@@ -63,13 +64,9 @@ fn the_hello_deadline_is_absolute_and_headers_have_one_too() {
     );
     // An idle keep-alive connection is closed as well.
     let mut k = TcpStream::connect(&srv.http).unwrap();
-    let bearer = srv.token.clone();
-    write!(
-        k,
-        "GET /state HTTP/1.1\r\nHost: {}\r\nAuthorization: Bearer {bearer}\r\n\r\n",
-        srv.http
-    )
-    .unwrap();
+    let bearer = srv.bearer();
+    let get = support::http::head(&srv.http, "GET", "/state", &[("Authorization", &bearer)]);
+    k.write_all(get.as_bytes()).unwrap();
     k.set_read_timeout(Some(Duration::from_secs(12))).unwrap();
     let t0 = Instant::now();
     let mut all = Vec::new();
@@ -92,14 +89,10 @@ fn a_watcher_that_never_reads_is_dropped() {
     let addr: std::net::SocketAddr = srv.http.parse().unwrap();
     sock.connect(&addr.into()).unwrap();
     let mut s: TcpStream = sock.into();
-    write!(
-        s,
-        "GET /ws HTTP/1.1\r\nHost: {}\r\nAuthorization: Bearer {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n",
-        srv.http, srv.token
-    )
-    .unwrap();
-    let bearer = format!("Bearer {}", srv.token);
-    let own = format!("http://{}", srv.http);
+    let bearer = srv.bearer();
+    let up = upgrade_request(&srv.http, "/ws", &[("Authorization", &bearer)]);
+    s.write_all(up.as_bytes()).unwrap();
+    let own = srv.origin();
     std::thread::sleep(Duration::from_millis(300));
     assert_eq!(
         upgrade(
@@ -140,12 +133,9 @@ fn a_websocket_client_that_never_answers_pings_is_dropped() {
     // Reads everything, answers nothing (no pong): dropped after three
     // pings a second apart.
     let mut s = TcpStream::connect(&srv.http).unwrap();
-    write!(
-        s,
-        "GET /ws HTTP/1.1\r\nHost: {}\r\nAuthorization: Bearer {}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n",
-        srv.http, srv.token
-    )
-    .unwrap();
+    let bearer = srv.bearer();
+    let up = upgrade_request(&srv.http, "/ws", &[("Authorization", &bearer)]);
+    s.write_all(up.as_bytes()).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
     let t0 = Instant::now();
     let mut buf = [0u8; 65536];

@@ -1,19 +1,16 @@
 //! The degraded link: `cwa joystick` through the impairment proxy.
 
-use super::{serve, wait_state};
+use super::serve;
 use crate::support;
-use crate::support::{cwa, pose, state, v, Served};
+use crate::support::{pose, v, Served};
 use std::time::{Duration, Instant};
 use support::proxy::{Impairment, Proxy};
 
 fn joystick(srv: &Served, via: &str, script: &str, dir: &std::path::Path) -> support::Proc {
-    let f = dir.join(format!("js-{}.toml", Instant::now().elapsed().as_nanos()));
-    std::fs::write(&f, script).unwrap();
+    let name = format!("js-{}.toml", Instant::now().elapsed().as_nanos());
+    let f = support::script(dir, &name, script);
     support::Proc(
-        cwa()
-            .args(["joystick", "--connect", via, "--input"])
-            .arg(format!("script:{}", f.display()))
-            .env("CWA_TOKEN", &srv.token)
+        support::joystick(via, &srv.token, &f)
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()
@@ -39,7 +36,7 @@ fn delay_and_jitter_still_drive_and_each_stall_stops_within_the_bound() {
     for (k, stall_s) in [0.7, 1.0, 2.0].into_iter().enumerate() {
         // A joystick that starts at neutral, then pushes forward.
         let js = joystick(&srv, &proxy.addr, FORWARD, &dir);
-        let before = wait_state(&srv, 8.0, "driving through 50 ± 20 ms of delay", |s| {
+        let before = srv.wait_state(8.0, "driving through 50 ± 20 ms of delay", |s| {
             v(s) > 0.5 && s["safety"] == "ok"
         });
         if k == 0 {
@@ -49,7 +46,7 @@ fn delay_and_jitter_still_drive_and_each_stall_stops_within_the_bound() {
             let t = Instant::now();
             while t.elapsed().as_secs_f64() < 1.5 {
                 let at = Instant::now();
-                let s = state(&srv.http, &srv.token);
+                let s = srv.state();
                 assert!(
                     s["safety"] == "ok" || pauses.explain(at),
                     "stale under 50 ± 20 ms of delay: {s}"
@@ -58,28 +55,22 @@ fn delay_and_jitter_still_drive_and_each_stall_stops_within_the_bound() {
             }
             eprintln!("{}", pauses.summary());
         }
-        let before = if k == 0 {
-            state(&srv.http, &srv.token)
-        } else {
-            before
-        };
+        let before = if k == 0 { srv.state() } else { before };
         let v0 = v(&before);
         proxy.update(|i| i.stalled = true);
-        let stale = wait_state(&srv, 1.0, "stale in the stall", |s| s["safety"] == "stale");
+        let stale = srv.wait_state(1.0, "stale in the stall", |s| s["safety"] == "stale");
         let _ = stale;
         std::thread::sleep(Duration::from_secs_f64(stall_s));
         proxy.update(|i| i.stalled = false);
         // The backlog and the frames after it are deflected: the
         // chair is held until neutral, and comes to rest.
-        let rest = wait_state(&srv, v0 / 0.5 + 1.0, "at rest after the stall", |s| {
-            v(s) == 0.0
-        });
+        let rest = srv.wait_state(v0 / 0.5 + 1.0, "at rest after the stall", |s| v(s) == 0.0);
         // Held at rest: stale while the frames after the stall do not
         // flow yet (on a loaded machine the joystick's own frames come
         // late), then inhibited once they do, the stick deflected.
         let t = Instant::now();
         loop {
-            let after = state(&srv.http, &srv.token);
+            let after = srv.state();
             assert!(
                 v(&after) == 0.0
                     && ["stale", "inhibited"].contains(&after["safety"].as_str().unwrap_or("")),
@@ -105,7 +96,7 @@ fn delay_and_jitter_still_drive_and_each_stall_stops_within_the_bound() {
             "moved {d} m in a {stall_s} s stall, bound {bound} m"
         );
         drop(js);
-        wait_state(&srv, 3.0, "the joystick gone", |s| s["client"].is_null());
+        srv.wait_state(3.0, "the joystick gone", |s| s["client"].is_null());
     }
 }
 
@@ -118,7 +109,7 @@ fn after_a_stall_the_chair_moves_only_through_neutral() {
     let script = "rate_hz = 50\nduration_s = 30\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 6, fy = 0 }, { t_s = 5.0, fx = 0, fy = 0 }, { t_s = 5.5, fx = 6, fy = 0 }]\nat_end = \"hold\"\n";
     let t0 = Instant::now();
     let _js = joystick(&srv, &proxy.addr, script, &dir);
-    wait_state(&srv, 4.0, "driving", |s| v(s) > 0.3);
+    srv.wait_state(4.0, "driving", |s| v(s) > 0.3);
     while t0.elapsed().as_secs_f64() < 2.0 {
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -130,7 +121,7 @@ fn after_a_stall_the_chair_moves_only_through_neutral() {
     let mut seen_inhibited = false;
     let mut last_v = f64::INFINITY;
     while t0.elapsed().as_secs_f64() < 4.8 {
-        let s = state(&srv.http, &srv.token);
+        let s = srv.state();
         if s["safety"] == "inhibited" {
             seen_inhibited = true;
             assert!(v(&s) <= last_v + 1e-12, "it sped up while inhibited: {s}");
@@ -143,7 +134,7 @@ fn after_a_stall_the_chair_moves_only_through_neutral() {
         seen_inhibited,
         "the deflected frames after the stall were not held"
     );
-    wait_state(&srv, 4.0, "through neutral, it drives again", |s| {
+    srv.wait_state(4.0, "through neutral, it drives again", |s| {
         v(s) > 0.3 && s["safety"] == "ok"
     });
 }
@@ -153,11 +144,11 @@ fn a_half_open_cut_frees_the_seat_for_another_joystick() {
     let (srv, dir) = serve("cut", &[]);
     let proxy = Proxy::start(&srv.link);
     let _js = joystick(&srv, &proxy.addr, FORWARD, &dir);
-    let before = wait_state(&srv, 6.0, "driving", |s| v(s) > 0.5);
+    let before = srv.wait_state(6.0, "driving", |s| v(s) > 0.5);
     let driver = before["client"].clone();
     proxy.update(|i| i.cut = true);
     let v0 = v(&before);
-    let rest = wait_state(&srv, 0.1 + v0 / 0.5 + 0.5, "stopped after the cut", |s| {
+    let rest = srv.wait_state(0.1 + v0 / 0.5 + 0.5, "stopped after the cut", |s| {
         v(s) == 0.0
     });
     assert!(
@@ -166,7 +157,7 @@ fn a_half_open_cut_frees_the_seat_for_another_joystick() {
     );
     // The seat is released after 3 s of stale input.
     let cut = Instant::now();
-    let freed = wait_state(&srv, 5.0, "the seat released", |s| s["client"].is_null());
+    let freed = srv.wait_state(5.0, "the seat released", |s| s["client"].is_null());
     eprintln!(
         "seat released {:.1} s after the cut (driver was {driver})",
         cut.elapsed().as_secs_f64()
@@ -174,7 +165,7 @@ fn a_half_open_cut_frees_the_seat_for_another_joystick() {
     assert_eq!(v(&freed), 0.0);
     // A new joystick, straight to the server, drives.
     let _js2 = joystick(&srv, &srv.link, FORWARD, &dir);
-    let s = wait_state(&srv, 6.0, "the new joystick drives", |s| v(s) > 0.3);
+    let s = srv.wait_state(6.0, "the new joystick drives", |s| v(s) > 0.3);
     assert_ne!(s["client"], driver, "{s}");
 }
 
@@ -183,13 +174,13 @@ fn a_throttled_link_stops_the_chair_rather_than_lag() {
     let (srv, dir) = serve("throttle", &[]);
     let proxy = Proxy::start(&srv.link);
     let _js = joystick(&srv, &proxy.addr, FORWARD, &dir);
-    wait_state(&srv, 6.0, "driving", |s| v(s) > 0.5);
+    srv.wait_state(6.0, "driving", |s| v(s) > 0.5);
     // 400 bytes a second: a frame every ~0.12 s at best, slower than
     // the stale time allows.
     proxy.update(|i| i.bytes_per_s = 400.0);
-    let s = wait_state(&srv, 4.0, "stale under the throttle", |s| {
+    let s = srv.wait_state(4.0, "stale under the throttle", |s| {
         s["safety"] == "stale" || s["safety"] == "inhibited"
     });
     let _ = s;
-    wait_state(&srv, 4.0, "at rest", |s| v(s) == 0.0);
+    srv.wait_state(4.0, "at rest", |s| v(s) == 0.0);
 }

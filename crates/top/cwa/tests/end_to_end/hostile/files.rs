@@ -1,10 +1,8 @@
 //! Planted links in the path library and a crafted recording.
 
 use super::{serve, temp_dir};
-use crate::support;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 use serde_json::Value;
-use support::authed;
 
 #[test]
 fn the_path_library_refuses_links_and_never_echoes_a_file() {
@@ -12,10 +10,7 @@ fn the_path_library_refuses_links_and_never_echoes_a_file() {
     let paths = dir.join("paths");
     std::fs::create_dir_all(&paths).unwrap();
     let body = r#"{"control_points": [[0.0, 0.0], [4.0, 0.0], [8.0, 1.0]]}"#;
-    assert_eq!(
-        authed(&srv.http, &srv.token, "PUT", "/api/paths/p1", Some(body)).status,
-        200
-    );
+    assert_eq!(srv.authed("PUT", "/api/paths/p1", Some(body)).status, 200);
     // A file the attacker wants overwritten, linked at the names the old
     // writer used for its temporary file.
     let victim = dir.join("victim.txt");
@@ -26,7 +21,7 @@ fn the_path_library_refuses_links_and_never_echoes_a_file() {
     ] {
         std::os::unix::fs::symlink(&victim, paths.join(n)).unwrap();
     }
-    let r = authed(&srv.http, &srv.token, "PUT", "/api/paths/p1", Some(body));
+    let r = srv.authed("PUT", "/api/paths/p1", Some(body));
     assert_eq!(r.status, 200, "{r:?}");
     assert!(
         !r.body.contains(&dir.display().to_string()),
@@ -41,14 +36,14 @@ fn the_path_library_refuses_links_and_never_echoes_a_file() {
         ("GET", "/api/paths/leak", None),
         ("POST", "/api/paths/leak/select", Some("{}")),
     ] {
-        let r = authed(&srv.http, &srv.token, method, path, b);
+        let r = srv.authed(method, path, b);
         assert_eq!(r.status, 403, "{r:?}");
         assert!(
             r.body.contains("symbolic link") && !r.body.contains("hunter2"),
             "{r:?}"
         );
     }
-    let r = authed(&srv.http, &srv.token, "PUT", "/api/paths/leak", Some(body));
+    let r = srv.authed("PUT", "/api/paths/leak", Some(body));
     assert_eq!(r.status, 403, "{r:?}");
     assert_eq!(
         std::fs::read_to_string(&secret).unwrap(),
@@ -56,14 +51,14 @@ fn the_path_library_refuses_links_and_never_echoes_a_file() {
     );
     // A bad file in the folder: where, never what.
     std::fs::write(paths.join("bad.toml"), "control_points = \"hunter2\"\n").unwrap();
-    let r = authed(&srv.http, &srv.token, "GET", "/api/paths/bad", None);
+    let r = srv.authed("GET", "/api/paths/bad", None);
     assert_eq!(r.status, 422, "{r:?}");
     assert!(
         r.body.contains("bad.toml") && r.body.contains("line 1") && !r.body.contains("hunter2"),
         "{r:?}"
     );
     // The listing: names only, links left out.
-    let l = authed(&srv.http, &srv.token, "GET", "/api/paths", None).json();
+    let l = srv.authed("GET", "/api/paths", None).json();
     assert!(l.get("dir").is_none(), "{l}");
     assert!(
         !l["paths"]
@@ -86,9 +81,7 @@ fn a_crafted_recording_is_refused_not_a_panic() {
         if args[0] == "path" {
             c.arg("--out").arg(&out);
         }
-        let o = c.output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        let err = c.exits(1).stderr;
         assert!(
             err.contains("crafted-session.mcap") && !err.contains("panicked"),
             "{args:?}: {err}"

@@ -2,7 +2,7 @@
 
 use super::{serve, temp_dir};
 use crate::support;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 use support::authed;
 
 #[test]
@@ -12,9 +12,8 @@ fn nothing_listens_beyond_loopback_without_remote() {
         let o = cwa()
             .args(["serve", "--duration-s", "1", flag, "0.0.0.0:0"])
             .current_dir(&dir)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
+            .outcome();
+        let err = &o.stderr;
         assert!(!o.status.success(), "{flag}: {err}");
         assert!(
             err.contains(flag)
@@ -22,11 +21,7 @@ fn nothing_listens_beyond_loopback_without_remote() {
                 && err.contains("--remote"),
             "{err}"
         );
-        assert!(
-            o.stdout.is_empty(),
-            "nothing was announced: {}",
-            String::from_utf8_lossy(&o.stdout)
-        );
+        assert!(o.stdout.is_empty(), "nothing was announced: {}", o.stdout);
     }
     // A token file others may read is refused, naming it.
     let dir = temp_dir("token-file");
@@ -34,16 +29,11 @@ fn nothing_listens_beyond_loopback_without_remote() {
     std::fs::write(&f, "a".repeat(40)).unwrap();
     use std::os::unix::fs::PermissionsExt;
     std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o644)).unwrap();
-    let o = cwa()
+    let err = cwa()
         .args(["serve", "--duration-s", "1", "--token-file"])
         .arg(&f)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("0644") && err.contains("chmod 600"),
-        "{err}"
-    );
+        .fails();
+    assert!(err.contains("0644") && err.contains("chmod 600"), "{err}");
 }
 
 #[test]
@@ -63,7 +53,7 @@ fn the_page_is_served_on_both_loopbacks_and_the_joystick_stays_home() {
         );
     }
     // A plain joystick to another machine is refused before it connects.
-    let o = cwa()
+    let err = cwa()
         .args([
             "joystick",
             "--connect",
@@ -72,8 +62,6 @@ fn the_page_is_served_on_both_loopbacks_and_the_joystick_stays_home() {
             "keyboard",
         ])
         .env("CWA_TOKEN", &srv.token)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("--tls --pin"), "{err}");
+        .fails();
+    assert!(err.contains("--tls --pin"), "{err}");
 }

@@ -1,16 +1,17 @@
 //! A foreign page and a rebound name: refused by origin and by host.
 
-use super::{serve, unmoved, upgrade};
+use super::serve;
 use crate::support;
+use crate::support::upgrade;
 use std::time::Duration;
-use support::{authed, request, state};
+use support::request;
 
 #[test]
 fn a_foreign_page_cannot_drive_nor_watch_through_the_websockets() {
     let (srv, _d) = serve("ws-origin", &[]);
-    let before = state(&srv.http, &srv.token);
-    let bearer = format!("Bearer {}", srv.token);
-    let own = format!("http://{}", srv.http);
+    let before = srv.state();
+    let bearer = srv.bearer();
+    let own = srv.origin();
     for path in ["/link", "/ws"] {
         // A page of another site, even one holding the token.
         assert_eq!(
@@ -62,7 +63,7 @@ fn a_foreign_page_cannot_drive_nor_watch_through_the_websockets() {
         );
     }
     std::thread::sleep(Duration::from_millis(300));
-    unmoved(&srv, &before);
+    srv.assert_unmoved(&before);
 }
 
 #[test]
@@ -74,8 +75,8 @@ fn cross_site_and_rebound_requests_change_nothing() {
         "control_points = [[0.0, 3.0], [4.0, 3.0], [8.0, 3.0]]\n",
     )
     .unwrap();
-    let before = state(&srv.http, &srv.token);
-    let bearer = format!("Bearer {}", srv.token);
+    let before = srv.state();
+    let bearer = srv.bearer();
     let evil = [("Origin", "https://evil.example")];
     // A cross-site form post (text/plain needs no preflight), with and
     // without the token: refused by origin, by type, by token.
@@ -154,16 +155,16 @@ fn cross_site_and_rebound_requests_change_nothing() {
         assert_eq!(r.status, 403, "{path}: {r:?}");
     }
     // No CORS headers, ever.
-    let r = authed(&srv.http, &srv.token, "GET", "/state", None);
+    let r = srv.authed("GET", "/state", None);
     assert!(!r.headers.contains("access-control-allow"), "{r:?}");
-    let after = state(&srv.http, &srv.token);
+    let after = srv.state();
     assert_eq!(after["mode"], before["mode"]);
     assert_eq!(after["feedback_on"], true);
     assert_eq!(
         after["params"], before["params"],
         "the parameters did not change"
     );
-    let scene = authed(&srv.http, &srv.token, "GET", "/scene", None).json();
+    let scene = srv.authed("GET", "/scene", None).json();
     assert_ne!(scene["path"]["name"], "p1", "the path did not change");
-    unmoved(&srv, &before);
+    srv.assert_unmoved(&before);
 }

@@ -1,12 +1,13 @@
 //! The map and the planner: trust, bad bodies, and a flood of plans.
 
-use super::{serve, unmoved};
+use super::serve;
 use crate::support;
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
+use support::http::{head, status_of};
 use support::link::Link;
-use support::{authed, request, state, Served};
+use support::{request, Served};
 
 /// The ward on its map (examples/scenarios/10_ward_map.toml).
 fn serve_ward(name: &str) -> (Served, support::Scratch) {
@@ -25,23 +26,28 @@ fn plan_from(from: [u8; 4], http: &str, token: &str, body: &str) -> u16 {
     sock.connect(&to.into()).unwrap();
     let mut s: TcpStream = sock.into();
     s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
-    let head = format!(
-        "POST /api/plan HTTP/1.1\r\nHost: {}\r\nConnection: close\r\nAuthorization: Bearer {}\r\n\
-         Content-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+    let (bearer, length) = (format!("Bearer {token}"), body.len().to_string());
+    let post = head(
         http,
-        token,
-        body.len()
+        "POST",
+        "/api/plan",
+        &[
+            ("Connection", "close"),
+            ("Authorization", &bearer),
+            ("Content-Type", "application/json"),
+            ("Content-Length", &length),
+        ],
     );
-    s.write_all(head.as_bytes()).unwrap();
+    s.write_all((post + body).as_bytes()).unwrap();
     let mut line = String::new();
     let _ = BufReader::new(s).read_line(&mut line);
-    line.get(9..12).and_then(|c| c.parse().ok()).unwrap_or(0)
+    status_of(&line)
 }
 
 #[test]
 fn the_map_and_the_planner_want_the_token_and_this_servers_own_name_and_origin() {
     let (srv, _d) = serve_ward("plan-trust");
-    let before = state(&srv.http, &srv.token);
+    let before = srv.state();
     let goal = r#"{"to": {"x_m": 9.5, "y_m": 4.4, "heading_deg": 0}}"#;
     let json = [("Content-Type", "application/json")];
     // No token: 401, for the image and the planner.
@@ -50,7 +56,7 @@ fn the_map_and_the_planner_want_the_token_and_this_servers_own_name_and_origin()
         request(&srv.http, "POST", "/api/plan", &json, Some(goal)).status,
         401
     );
-    let bearer = format!("Bearer {}", srv.token);
+    let bearer = srv.bearer();
     let auth = ("Authorization", bearer.as_str());
     // A rebound name, a foreign page, a form: refused.
     let r = request(
@@ -78,20 +84,20 @@ fn the_map_and_the_planner_want_the_token_and_this_servers_own_name_and_origin()
     );
     assert_eq!(r.status, 415, "{r:?}");
     // With the token: the PNG, as cached.
-    let r = authed(&srv.http, &srv.token, "GET", "/map.png", None);
+    let r = srv.authed("GET", "/map.png", None);
     assert_eq!(r.status, 200, "{r:?}");
     assert!(r.headers.contains("content-type: image/png"), "{r:?}");
     assert!(
         r.body.contains("PNG") && r.body.contains("IHDR"),
         "not a PNG"
     );
-    unmoved(&srv, &before);
+    srv.assert_unmoved(&before);
 }
 
 #[test]
 fn bad_plan_bodies_get_their_field_named_and_the_server_stays_up() {
     let (srv, _d) = serve_ward("plan-bodies");
-    let post = |body: &str| authed(&srv.http, &srv.token, "POST", "/api/plan", Some(body));
+    let post = |body: &str| srv.authed("POST", "/api/plan", Some(body));
     for (body, status, says) in [
         (r#"{"to": {"x_m": 9.5, "y_m": 4.4}}"#, 422, "heading_deg"),
         (
@@ -154,23 +160,18 @@ fn bad_plan_bodies_get_their_field_named_and_the_server_stays_up() {
     assert!(v["max_kappa_per_m"].as_f64().unwrap() <= v["kappa_max_per_m"].as_f64().unwrap());
     assert!(v["length_m"].as_f64().unwrap() > 8.0, "{v}");
     assert!(
-        state(&srv.http, &srv.token)["cycle"].as_u64().unwrap() > 0,
+        srv.state()["cycle"].as_u64().unwrap() > 0,
         "the server is up"
     );
     // Without a map: 409, for the planner and the image.
     let (lab, _d) = serve("plan-no-map", &[]);
-    let r = authed(
-        &lab.http,
-        &lab.token,
+    let r = lab.authed(
         "POST",
         "/api/plan",
         Some(r#"{"to": {"x_m": 1, "y_m": 0, "heading_deg": 0}}"#),
     );
     assert_eq!(r.status, 409, "{r:?}");
-    assert_eq!(
-        authed(&lab.http, &lab.token, "GET", "/map.png", None).status,
-        409
-    );
+    assert_eq!(lab.authed("GET", "/map.png", None).status, 409);
 }
 
 #[test]
@@ -238,7 +239,7 @@ fn a_flood_of_plans_from_several_clients_does_not_delay_the_driver() {
         planned_now.load(std::sync::atomic::Ordering::Relaxed) >= 3
     });
     let t = Instant::now();
-    let s = state(&srv.http, &srv.token);
+    let s = srv.state();
     let state_ms = t.elapsed().as_secs_f64() * 1e3;
     let s_paused = s["safety"] == "stale" && pauses.explain(t);
     stop.store(true, std::sync::atomic::Ordering::Relaxed);

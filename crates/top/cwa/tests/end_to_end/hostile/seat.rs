@@ -6,7 +6,6 @@ use crate::support;
 use crate::support::{pose, v};
 use std::time::{Duration, Instant};
 use support::link::Link;
-use support::state;
 
 #[test]
 fn a_stale_gap_arms_the_inhibit_again() {
@@ -15,21 +14,18 @@ fn a_stale_gap_arms_the_inhibit_again() {
     assert!(r.contains("welcome"));
     c.hold(0.0, 0.0, 0.1);
     c.hold(6.0, 0.0, 1.0);
-    assert!(v(&state(&srv.http, &srv.token)) > 0.2);
+    assert!(v(&srv.state()) > 0.2);
     // Silent for 1.5 s with the stick deflected, then deflected again.
     std::thread::sleep(Duration::from_millis(1500));
-    let stopped = state(&srv.http, &srv.token);
+    let stopped = srv.state();
     c.hold(6.0, 0.0, 1.0);
-    let s = state(&srv.http, &srv.token);
+    let s = srv.state();
     assert_eq!(s["safety"], "inhibited", "{s}");
     assert_eq!(v(&s), 0.0, "{s}");
     assert_eq!(pose(&s), pose(&stopped), "no motion without neutral");
     c.hold(0.0, 0.0, 0.1);
     c.hold(6.0, 0.0, 0.6);
-    assert!(
-        v(&state(&srv.http, &srv.token)) > 0.1,
-        "through neutral it drives again"
-    );
+    assert!(v(&srv.state()) > 0.1, "through neutral it drives again");
 }
 
 /// The trickle of the finding: two frames 1 ms apart every 2.9 s, each

@@ -2,7 +2,7 @@
 
 use super::temp_dir;
 use crate::support;
-use crate::support::cwa;
+use crate::support::Run;
 use support::{request, serve_with};
 
 /// `GET path` over TLS trusting only `pin`, with the token: the reply.
@@ -68,27 +68,17 @@ fn remote_serving_speaks_tls_and_the_joystick_pins_its_certificate() {
     let e = https_get(&srv.http, &wrong, "/state", &srv.token).unwrap_err();
     assert!(e.contains("not the pinned"), "{e}");
     // The joystick: pinned, it drives; another pin or plain TCP, refused.
-    let script = dir.join("s.toml");
-    std::fs::write(&script, "rate_hz = 50\nduration_s = 2.5\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 8, fy = 0 }]\nat_end = \"disconnect\"\n").unwrap();
+    let script = support::script(&dir, "s.toml", "rate_hz = 50\nduration_s = 2.5\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 8, fy = 0 }]\nat_end = \"disconnect\"\n");
     let js = |extra: &[&str]| {
-        cwa()
-            .args(["joystick", "--connect", &srv.link, "--input"])
-            .arg(format!("script:{}", script.display()))
-            .args(extra)
-            .env("CWA_TOKEN", &srv.token)
-            .output()
-            .unwrap()
+        let mut c = support::joystick(&srv.link, &srv.token, &script);
+        c.args(extra);
+        c
     };
-    let o = js(&["--tls", "--pin", &wrong]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("not the pinned"),
-        "{err}"
-    );
-    let o = js(&[]);
-    assert!(!o.status.success(), "plain TCP to a TLS link");
-    let o = js(&["--tls", "--pin", &fp]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = js(&["--tls", "--pin", &wrong]).fails();
+    assert!(err.contains("not the pinned"), "{err}");
+    let tcp = js(&[]).outcome();
+    assert!(!tcp.status.success(), "plain TCP to a TLS link");
+    js(&["--tls", "--pin", &fp]).ok();
     let s = https_get(&srv.http, &fp, "/state", &srv.token).unwrap();
     let body = &s[s.find("\r\n\r\n").unwrap() + 4..];
     let body = body.trim_start_matches(|c: char| c.is_ascii_hexdigit() || c == '\r' || c == '\n');

@@ -1,14 +1,15 @@
 //! The token: nothing but the page without it, and the link wants a
 //! proof of it.
 
-use super::{serve, unmoved, upgrade};
+use super::serve;
 use crate::support;
-use crate::support::{cwa, v};
+use crate::support::http::{upgrade, upgrade_request};
+use crate::support::{v, Run};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::time::Duration;
 use support::link::Link;
-use support::{authed, request, state};
+use support::request;
 
 #[test]
 fn nothing_but_the_page_itself_is_served_without_the_token() {
@@ -73,16 +74,16 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
         "{r:?}"
     );
     // A WebSocket shows the token as its subprotocol, which is echoed.
-    let own = format!("http://{}", srv.http);
+    let own = srv.origin();
     let proto = format!("cwa.token.{}", srv.token);
     let mut s = TcpStream::connect(&srv.http).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    write!(
-        s,
-        "GET /ws HTTP/1.1\r\nHost: {}\r\nOrigin: {own}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Protocol: {proto}\r\n\r\n",
-        srv.http
-    )
-    .unwrap();
+    let up = upgrade_request(
+        &srv.http,
+        "/ws",
+        &[("Origin", &own), ("Sec-WebSocket-Protocol", &proto)],
+    );
+    s.write_all(up.as_bytes()).unwrap();
     let mut head = String::new();
     let mut r = BufReader::new(s);
     while r.read_line(&mut head).unwrap() > 2 && !head.ends_with("\r\n\r\n") {}
@@ -105,14 +106,14 @@ fn nothing_but_the_page_itself_is_served_without_the_token() {
         401
     );
     // /api/paths shows names only.
-    let r = authed(&srv.http, &srv.token, "GET", "/api/paths", None);
+    let r = srv.authed("GET", "/api/paths", None);
     assert!(r.json().get("dir").is_none(), "{r:?}");
 }
 
 #[test]
 fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
     let (srv, dir) = serve("link-token", &[]);
-    let before = state(&srv.http, &srv.token);
+    let before = srv.state();
     // A hello without a nonce (no proof can be made): refused.
     let mut c = Link::connect(&srv.link);
     c.send(r#"{"type":"hello","version":3,"role":"drive"}"#);
@@ -160,7 +161,7 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
     let mut c = Link::connect(&srv.link);
     let r = c.stick(10.0, 0.0);
     assert!(r.contains("\"error\""), "{r}");
-    unmoved(&srv, &before);
+    srv.assert_unmoved(&before);
     // A program squatting a port the joystick connects to: it answers
     // with a challenge of its own making. The joystick refuses it, and
     // what the squatter got holds nothing of the token.
@@ -183,17 +184,10 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
         let _ = r.read_to_end(&mut rest);
         got + &String::from_utf8_lossy(&rest)
     });
-    let script = dir.join("squat.toml");
-    std::fs::write(&script, "rate_hz = 50\nduration_s = 1\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n").unwrap();
-    let o = cwa()
-        .args(["joystick", "--connect", &squat_addr, "--input"])
-        .arg(format!("script:{}", script.display()))
-        .env("CWA_TOKEN", &srv.token)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let script = support::script(&dir, "squat.toml", "rate_hz = 50\nduration_s = 1\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n");
+    let err = support::joystick(&squat_addr, &srv.token, &script).fails();
     assert!(
-        !o.status.success() && err.contains("does not prove that it knows the run's token"),
+        err.contains("does not prove that it knows the run's token"),
         "{err}"
     );
     let got = squatter.join().unwrap();
@@ -209,5 +203,5 @@ fn the_link_wants_a_proof_of_the_token_and_gives_none_to_a_squatter() {
     );
     c.hold(0.0, 0.0, 0.1);
     c.hold(8.0, 0.0, 1.0);
-    assert!(v(&state(&srv.http, &srv.token)) > 0.2);
+    assert!(v(&srv.state()) > 0.2);
 }
