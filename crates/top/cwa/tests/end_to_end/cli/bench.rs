@@ -1,22 +1,15 @@
 //! `cwa bench`: every benchmark runs to its end and prints its rows.
 
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 /// `cwa bench` runs both benchmarks to the end and prints each
 /// figure beside its floor (the figures themselves are for the README, not
 /// checked here: these machines are noisy).
 #[test]
 fn bench_prints_each_figure_beside_its_floor() {
-    let o = cwa()
+    let text = cwa()
         .args(["bench", "all", "--seconds", "1", "--frames", "200"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{text}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .ok();
     for row in [
         "| 100 Hz | bare |",
         "| 100 Hz | live |",
@@ -33,20 +26,16 @@ fn bench_prints_each_figure_beside_its_floor() {
         2,
         "idle and loaded"
     );
-    let o = cwa().args(["bench", "sideways"]).output().unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr)
-        .contains("expected loop, latency, all, experiment or flood"));
+    let err = cwa().args(["bench", "sideways"]).fails();
+    assert!(
+        err.contains("expected loop, latency, all, experiment or flood"),
+        "{err}"
+    );
 }
 
 #[test]
 fn bench_experiment_prints_its_rounds() {
-    let o = cwa()
-        .args(["bench", "experiment", "--trials", "20"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = cwa().args(["bench", "experiment", "--trials", "20"]).ok();
     assert!(
         text.contains("| every trial 60 s | 1 | 20 | 120000 |"),
         "{text}"

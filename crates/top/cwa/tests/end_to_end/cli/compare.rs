@@ -1,18 +1,12 @@
 //! `cwa compare`: the report, its figures, and `--strict`.
 
 use super::temp_dir;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 #[test]
 fn compare_writes_a_report_with_figures() {
     let dir = temp_dir("compare");
-    let o = cwa()
-        .args(["compare", "fig4-3", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stdout = cwa().args(["compare", "fig4-3", "--out"]).arg(&dir).ok();
     assert!(
         stdout.contains("fig4-3 (thesis): 4 of 4 claims hold") && stdout.contains("REPORT.md"),
         "{stdout}"
@@ -24,19 +18,16 @@ fn compare_writes_a_report_with_figures() {
     );
     let f = dir.join("c.toml");
     std::fs::write(&f, "comparison = \"samson\"\nsettings = [\"chair\"]\n").unwrap();
-    let o = cwa()
+    cwa()
         .arg("compare")
         .arg("--file")
         .arg(&f)
         .arg("--out")
         .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
     std::fs::write(&f, "comparison = \"fig9\"\n").unwrap();
-    let o = cwa().arg("compare").arg("--file").arg(&f).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("fig9"), "{err}");
+    let err = cwa().arg("compare").arg("--file").arg(&f).fails();
+    assert!(err.contains("fig9"), "{err}");
 }
 
 /// `--strict` gates on the claims: eq. 3.26 with the thesis's formulation
@@ -48,20 +39,13 @@ fn compare_writes_a_report_with_figures() {
 fn compare_strict_exits_1_naming_the_claims_that_do_not_hold() {
     let dir = temp_dir("strict");
     let run = |name: &str, strict: bool| {
-        cwa()
-            .args(["compare", name, "--settings", "thesis", "--out"])
+        let mut c = cwa();
+        c.args(["compare", name, "--settings", "thesis", "--out"])
             .arg(&dir)
-            .args(strict.then_some("--strict"))
-            .output()
-            .unwrap()
+            .args(strict.then_some("--strict"));
+        c
     };
-    let default = run("eq3-26", false);
-    let stdout = String::from_utf8_lossy(&default.stdout).to_string();
-    assert!(
-        default.status.success(),
-        "{}",
-        String::from_utf8_lossy(&default.stderr)
-    );
+    let stdout = run("eq3-26", false).ok();
     // The claims that do not hold, as the report lists them.
     let failing: Vec<&str> = stdout
         .lines()
@@ -69,14 +53,9 @@ fn compare_strict_exits_1_naming_the_claims_that_do_not_hold() {
         .map(|l| l.split(" (").next().unwrap())
         .collect();
     assert!(!failing.is_empty(), "{stdout}");
-    let strict = run("eq3-26", true);
-    assert_eq!(strict.status.code(), Some(1));
-    assert_eq!(
-        String::from_utf8_lossy(&strict.stdout),
-        stdout,
-        "the same report"
-    );
-    let err = String::from_utf8_lossy(&strict.stderr);
+    let strict = run("eq3-26", true).exits(1);
+    assert_eq!(strict.stdout, stdout, "the same report");
+    let err = strict.stderr;
     assert!(
         err.contains(&format!("{} of 4 claims do not hold", failing.len())),
         "{err}"
@@ -87,10 +66,5 @@ fn compare_strict_exits_1_naming_the_claims_that_do_not_hold() {
             "{claim}: {err}"
         );
     }
-    let passing = run("fig4-3", true);
-    assert!(
-        passing.status.success(),
-        "{}",
-        String::from_utf8_lossy(&passing.stderr)
-    );
+    run("fig4-3", true).ok();
 }

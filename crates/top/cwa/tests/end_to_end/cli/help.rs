@@ -1,12 +1,10 @@
 //! The help: the scenario format, every comparison and every preset.
 
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 #[test]
 fn help_documents_the_scenario_format() {
-    let o = cwa().args(["sim", "--help"]).output().unwrap();
-    let help = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success());
+    let help = cwa().args(["sim", "--help"]).ok();
     for word in [
         "SCENARIO FORMAT",
         "[path]",
@@ -25,13 +23,11 @@ fn help_documents_the_scenario_format() {
 /// cannot drift from the code.
 #[test]
 fn help_lists_every_comparison_and_preset() {
-    let compare = cwa().args(["compare", "--help"]).output().unwrap();
-    let text = String::from_utf8_lossy(&compare.stdout);
+    let text = cwa().args(["compare", "--help"]).ok();
     for name in cwa_compare::COMPARISONS {
         assert!(text.contains(name), "compare --help lacks {name}");
     }
-    let sim = cwa().args(["sim", "--help"]).output().unwrap();
-    let text = String::from_utf8_lossy(&sim.stdout);
+    let text = cwa().args(["sim", "--help"]).ok();
     for name in cwa_control::PRESET_NAMES {
         assert!(text.contains(name), "sim --help lacks {name}");
     }

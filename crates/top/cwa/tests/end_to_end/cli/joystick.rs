@@ -1,13 +1,13 @@
 //! `cwa joystick`: a missing device or terminal is named.
 
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 /// The joystick's device back ends fail before connecting, with
 /// a message that names what is missing: the evdev device's path, or the
 /// terminal the keyboard needs (tests run without one).
 #[test]
 fn a_missing_joystick_or_terminal_is_named() {
-    let o = cwa()
+    let err = cwa()
         .args([
             "joystick",
             "--connect",
@@ -15,14 +15,9 @@ fn a_missing_joystick_or_terminal_is_named() {
             "--input",
             "evdev:/dev/input/event-cwa-missing",
         ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("/dev/input/event-cwa-missing"),
-        "{err}"
-    );
-    let o = cwa()
+        .fails();
+    assert!(err.contains("/dev/input/event-cwa-missing"), "{err}");
+    let err = cwa()
         .args([
             "joystick",
             "--connect",
@@ -31,17 +26,8 @@ fn a_missing_joystick_or_terminal_is_named() {
             "keyboard",
         ])
         .stdin(std::process::Stdio::null())
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("not a TTY"), "{err}");
-    let o = cwa()
-        .args(["joystick", "--input", "mouse"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("--input mouse"),
-        "{err}"
-    );
+        .fails();
+    assert!(err.contains("not a TTY"), "{err}");
+    let err = cwa().args(["joystick", "--input", "mouse"]).fails();
+    assert!(err.contains("--input mouse"), "{err}");
 }

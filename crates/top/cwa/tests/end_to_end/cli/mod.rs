@@ -19,7 +19,7 @@ mod stats;
 mod tune;
 
 use crate::support;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 /// A test's own folder, `cwa-cli-NAME-…` (see [`support::Scratch`]).
 fn temp_dir(name: &str) -> support::Scratch {
@@ -32,9 +32,8 @@ fn ros2_settings_are_checked_before_any_dds_starts() {
     // Every case fails validation before a participant exists, so no DDS
     // traffic is sent (these run outside a network namespace).
     let fails = |args: &[&str], needle: &str| {
-        let o = cwa().args(args).output().unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && e.contains(needle), "{args:?}: {e}");
+        let e = cwa().args(args).fails();
+        assert!(e.contains(needle), "{args:?}: {e}");
         assert!(!e.contains("node /"), "{args:?}: a node was started: {e}");
     };
     fails(&["ros2", "--set", "ros2.qos.depth=0"], "ros2.qos.depth");
@@ -54,8 +53,7 @@ fn ros2_settings_are_checked_before_any_dds_starts() {
     );
     fails(&["ros2-sim", "--publish-path", "x=1,2"], "--publish-path");
     fails(&["ros2-sim", "--duration-s=-1"], "--duration-s");
-    let o = cwa().args(["ros2", "--help"]).output().unwrap();
-    let help = String::from_utf8_lossy(&o.stdout);
+    let help = cwa().args(["ros2", "--help"]).ok();
     for needle in [
         "geometry_msgs/Twist",
         "nav_msgs/Odometry",
@@ -73,12 +71,7 @@ fn ros2_settings_are_checked_before_any_dds_starts() {
 #[test]
 fn without_ros2_the_ros2_commands_say_how_to_build_them() {
     for cmd in ["ros2", "ros2-sim"] {
-        let o = cwa()
-            .args([cmd, "--set", "ros2.qos.depth=0"])
-            .output()
-            .unwrap();
-        assert!(!o.status.success(), "{cmd}");
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = cwa().args([cmd, "--set", "ros2.qos.depth=0"]).fails();
         assert!(err.contains("--features ros2"), "{cmd}: {err}");
     }
 }

@@ -1,7 +1,7 @@
 //! `cwa path`: a path from a driven trail, and one planned on a map.
 
 use super::temp_dir;
-use crate::support::{cwa, repo};
+use crate::support::{cwa, repo, Run};
 
 /// `cwa path from-trace` makes a path file of a driven trail,
 /// from a `cwa sim` trace (thinned or fitted), that `cwa sim` accepts; the
@@ -10,30 +10,26 @@ use crate::support::{cwa, repo};
 #[test]
 fn path_from_trace_makes_a_path_cwa_sim_accepts() {
     let dir = temp_dir("from-trace");
-    let o = cwa()
+    cwa()
         .arg("sim")
         .arg(repo().join("examples/scenarios/03_obstacle_deviation.toml"))
         .arg("--out")
         .arg(dir.join("run"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
     let trace = dir.join("run/trace.csv");
     for (args, name) in [
         (vec!["--every-m", "1.0"], "thinned.toml"),
         (vec!["--fit", "12", "--smooth", "0.1"], "fitted.json"),
     ] {
         let out = dir.join(name);
-        let o = cwa()
+        let stdout = cwa()
             .args(["path", "from-trace"])
             .arg(&trace)
             .args(&args)
             .arg("--out")
             .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        assert!(String::from_utf8_lossy(&o.stdout).contains("control points from"));
+            .ok();
+        assert!(stdout.contains("control points from"), "{stdout}");
         let sc = dir.join(format!("{name}.scenario.toml"));
         std::fs::write(
             &sc,
@@ -43,18 +39,12 @@ fn path_from_trace_makes_a_path_cwa_sim_accepts() {
             ),
         )
         .unwrap();
-        let o = cwa()
+        cwa()
             .arg("sim")
             .arg(&sc)
             .arg("--out")
             .arg(dir.join("rerun"))
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+            .ok();
     }
     // The thinned path's control points are trace points, in order, about
     // a metre apart (read back from the file, compared with the trace).
@@ -85,18 +75,13 @@ fn path_from_trace_makes_a_path_cwa_sim_accepts() {
     // A damaged row is named by its line.
     let bad = dir.join("bad.csv");
     std::fs::write(&bad, "t_s,x_m,y_m\n0,0,0\n0.1,zero,0\n").unwrap();
-    let o = cwa()
+    let err = cwa()
         .args(["path", "from-trace"])
         .arg(&bad)
         .arg("--out")
         .arg(dir.join("x.toml"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("bad.csv:3") && err.contains("x_m"),
-        "{err}"
-    );
+        .fails();
+    assert!(err.contains("bad.csv:3") && err.contains("x_m"), "{err}");
     assert!(!dir.join("x.toml").exists());
 }
 
@@ -105,19 +90,12 @@ fn path_plan_writes_a_path_through_the_ward_door_and_a_refusal_writes_nothing() 
     let dir = temp_dir("path-plan");
     let map = repo().join("examples/maps/ward.yaml");
     let out = dir.join("ward.toml");
-    let o = cwa()
+    let stdout = cwa()
         .args(["path", "plan", "--map"])
         .arg(&map)
         .args(["--from", "1.5,1.2,0", "--to", "9.5,4.4,0", "--out"])
         .arg(&out)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .ok();
     for want in ["length", "min clearance", "max curvature"] {
         assert!(stdout.contains(want), "{want}: {stdout}");
     }
@@ -140,17 +118,15 @@ fn path_plan_writes_a_path_through_the_ward_door_and_a_refusal_writes_nothing() 
         ),
     ] {
         let bad = dir.join("refused.toml");
-        let o = cwa()
+        let stderr = cwa()
             .args(["path", "plan", "--map"])
             .arg(&map)
             .args(["--from", "1.5,1.2,0"])
             .args(&args)
             .arg("--out")
             .arg(&bad)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{stderr}");
+            .exits(1)
+            .stderr;
         assert!(stderr.contains(reason), "{reason}: {stderr}");
         assert!(!bad.exists(), "a refusal wrote {}", bad.display());
     }

@@ -1,22 +1,19 @@
 //! `cwa plot obstacle-force`: the curves drawn and sampled.
 
 use super::temp_dir;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 #[test]
 fn plot_obstacle_force_draws_and_samples_the_curves() {
     let dir = temp_dir("force");
     let png = dir.join("f.png");
     let csv = dir.join("f.csv");
-    let o = cwa()
+    let stdout = cwa()
         .args(["plot", "obstacle-force", "--r-s", "1.6", "--out"])
         .arg(&png)
         .arg("--csv")
         .arg(&csv)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
     assert!(
         stdout.contains("a = ") && stdout.contains("F0 = ") && stdout.contains("Hmin = "),
         "{stdout}"
@@ -34,11 +31,9 @@ fn plot_obstacle_force_draws_and_samples_the_curves() {
         .filter(|r| r[0] >= 1.6)
         .all(|r| r[1] == 0.0 && r[2] == 0.0 && r[3] == 0.0));
     assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
-    let o = cwa()
+    let err = cwa()
         .args(["plot", "obstacle-force", "--hmax", "0.5", "--out"])
         .arg(dir.join("g.png"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("h_max_m"), "{err}");
+        .fails();
+    assert!(err.contains("h_max_m"), "{err}");
 }

@@ -2,7 +2,7 @@
 
 use super::temp_dir;
 use crate::support;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 /// A served session is recorded, and `cwa replay` runs its inputs
 /// through the same cycle bit for bit; a changed command is found with its
@@ -13,27 +13,12 @@ fn a_recorded_session_replays_bit_for_bit() {
     let served = support::serve_for(&dir, 3.0);
     let rec = dir.join("rec");
     let link = served.link.clone();
-    let script = dir.join("s.toml");
-    std::fs::write(&script, "rate_hz = 50\nduration_s = 2\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 8, fy = 4 }]\nat_end = \"disconnect\"\n").unwrap();
-    let js = cwa()
-        .args(["joystick", "--connect", &link, "--input"])
-        .arg(format!("script:{}", script.display()))
-        .env("CWA_TOKEN", &served.token)
-        .output()
-        .unwrap();
-    assert!(
-        js.status.success(),
-        "{}",
-        String::from_utf8_lossy(&js.stderr)
-    );
+    let script = support::script(&dir, "s.toml", "rate_hz = 50\nduration_s = 2\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.3, fx = 8, fy = 4 }]\nat_end = \"disconnect\"\n");
+    support::joystick(&link, &served.token, &script).ok();
     assert!(served.proc.finish().success());
     let file = rec.join("session.mcap");
-    let o = cwa().arg("replay").arg(&file).output().unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("bit-identical ("),
-        "{text}"
-    );
+    let text = cwa().arg("replay").arg(&file).ok();
+    assert!(text.contains("bit-identical ("), "{text}");
     // --out: the session's cwa sim outputs, one trace row a cycle.
     let cycles: usize = text
         .trim()
@@ -43,14 +28,7 @@ fn a_recorded_session_replays_bit_for_bit() {
         .parse()
         .unwrap();
     let outd = dir.join("replayed");
-    let o = cwa()
-        .arg("replay")
-        .arg(&file)
-        .arg("--out")
-        .arg(&outd)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    cwa().arg("replay").arg(&file).arg("--out").arg(&outd).ok();
     let trace = std::fs::read_to_string(outd.join("trace.csv")).unwrap();
     assert_eq!(trace.lines().count(), cycles + 1);
     let summary: serde_json::Value =
@@ -63,14 +41,12 @@ fn a_recorded_session_replays_bit_for_bit() {
             > 1000
     );
     // Walk-through programming works on the recording too.
-    let o = cwa()
+    cwa()
         .args(["path", "from-trace"])
         .arg(&file)
         .args(["--every-m", "0.3", "--out"])
         .arg(dir.join("from-session.toml"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
     assert!(dir.join("from-session.toml").is_file());
     // The sonar ring's 24 ranges are a channel of their own.
     let raw = std::fs::read(&file).unwrap();
@@ -95,9 +71,7 @@ fn a_recorded_session_replays_bit_for_bit() {
     bytes[d] = if bytes[d] == b'9' { b'8' } else { b'9' };
     let tampered = dir.join("tampered.mcap");
     std::fs::write(&tampered, &bytes).unwrap();
-    let o = cwa().arg("replay").arg(&tampered).output().unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(1));
+    let text = cwa().arg("replay").arg(&tampered).exits(1).stdout;
     assert!(
         text.contains("differs") && text.contains("recorded v ="),
         "{text}"
@@ -105,10 +79,9 @@ fn a_recorded_session_replays_bit_for_bit() {
     // Truncated: an error that names the file, no panic.
     let truncated = dir.join("truncated.mcap");
     std::fs::write(&truncated, &std::fs::read(&file).unwrap()[..5000]).unwrap();
-    let o = cwa().arg("replay").arg(&truncated).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = cwa().arg("replay").arg(&truncated).fails();
     assert!(
-        !o.status.success() && err.contains("truncated.mcap") && !err.contains("panicked"),
+        err.contains("truncated.mcap") && !err.contains("panicked"),
         "{err}"
     );
 }
@@ -118,17 +91,12 @@ fn a_session_with_a_gui_reset_replays_bit_for_bit() {
     // The loop records the restarts it applies, so the replay restarts at
     // the same cycle (before, a reset made the replay differ).
     let dir = temp_dir("reset-replay");
-    let support::Served {
-        proc: server,
-        http,
-        token,
-        ..
-    } = support::serve_for(&dir, 3.0);
+    let served = support::serve_for(&dir, 3.0);
     std::thread::sleep(std::time::Duration::from_millis(500));
     let body = r#"{"x_m": 1.0, "y_m": 0.5, "heading_rad": 0.25}"#;
-    let reply = support::authed(&http, &token, "POST", "/api/reset", Some(body));
+    let reply = served.authed("POST", "/api/reset", Some(body));
     assert_eq!(reply.status, 200, "{reply:?}");
-    assert!(server.finish().success());
+    assert!(served.proc.finish().success());
     let trace = support::replayed_trace(&dir.join("rec/session.mcap"), &dir.join("replayed"));
     // The replayed chair stands at the reset pose at the end.
     let last: Vec<&str> = trace.lines().last().unwrap().split(',').collect();

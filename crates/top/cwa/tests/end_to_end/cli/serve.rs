@@ -3,7 +3,7 @@
 
 use super::temp_dir;
 use crate::support;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 /// With no subcommand, `cwa` is the live system with its GUI on
 /// the simulated chair (the README's first command): it prints the GUI's
@@ -76,7 +76,7 @@ fn serve_state_ws_and_a_refused_joystick() {
     let served = support::serve_for(&dir, 6.0);
     let (link, http, token) = (&served.link, &served.http, &served.token);
     // GET /state, with the token.
-    let v = support::state(http, token);
+    let v = served.state();
     for key in [
         "t_s",
         "cycle",
@@ -116,23 +116,10 @@ fn serve_state_ws_and_a_refused_joystick() {
     }
     assert!(n >= 30, "{n} messages in 1 s");
     // A second driver is refused, with the reason, and exits non-zero.
-    let script = dir.join("s.toml");
-    std::fs::write(&script, "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n").unwrap();
-    let first = cwa()
-        .args(["joystick", "--connect", link, "--input"])
-        .arg(format!("script:{}", script.display()))
-        .env("CWA_TOKEN", token)
-        .spawn()
-        .unwrap();
+    let script = support::script(&dir, "s.toml", "rate_hz = 50\nduration_s = 3\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }]\nat_end = \"disconnect\"\n");
+    let first = support::joystick(link, token, &script).spawn().unwrap();
     std::thread::sleep(std::time::Duration::from_millis(500));
-    let second = cwa()
-        .args(["joystick", "--connect", link, "--input"])
-        .arg(format!("script:{}", script.display()))
-        .env("CWA_TOKEN", token)
-        .output()
-        .unwrap();
-    assert!(!second.status.success());
-    let err = String::from_utf8_lossy(&second.stderr);
+    let err = support::joystick(link, token, &script).fails();
     assert!(
         err.contains("refused") && err.contains("another client drives"),
         "{err}"
@@ -179,15 +166,10 @@ fn two_changes_of_different_fields_at_once_both_take_effect() {
         let (ra, rb) = (a.join().unwrap(), b.join().unwrap());
         assert_eq!((ra.status, rb.status), (200, 200), "{ra:?} {rb:?}");
         // Both answered: the loop applied both; the next state has both.
-        let t0 = std::time::Instant::now();
-        let st = loop {
-            let st = support::state(&http, &token);
-            let both = st["params"]["beta"].as_f64() == Some(beta)
-                && st["params"]["auto_speed_mps"].as_f64() == Some(speed);
-            if both || t0.elapsed().as_secs() >= 1 {
-                break st;
-            }
-        };
+        let st = served.wait_state(1.0, &format!("round {round}: both"), |st| {
+            st["params"]["beta"].as_f64() == Some(beta)
+                && st["params"]["auto_speed_mps"].as_f64() == Some(speed)
+        });
         assert_eq!(
             (
                 st["params"]["beta"].as_f64(),
@@ -199,7 +181,7 @@ fn two_changes_of_different_fields_at_once_both_take_effect() {
         );
     }
     for (body, word) in [("{}", "at least one"), (r#"{"gamma": 1}"#, "gamma")] {
-        let r = support::authed(&http, &token, "POST", "/api/params", Some(body));
+        let r = served.authed("POST", "/api/params", Some(body));
         assert!(r.status == 422 || r.status == 400, "{body}: {r:?}");
         assert!(r.body.contains(word), "{body}: {}", r.body);
     }
@@ -208,53 +190,29 @@ fn two_changes_of_different_fields_at_once_both_take_effect() {
 #[test]
 fn a_beta_the_loop_refuses_reaches_the_gui_with_its_reason_and_the_state_shows_the_one_in_effect() {
     let dir = temp_dir("beta-answer");
-    let support::Served {
-        proc: server,
-        http,
-        token,
-        ..
-    } = support::serve_for(&dir, 6.0);
-    let before = support::state(&http, &token);
+    let served = support::serve_for(&dir, 6.0);
+    let before = served.state();
     let beta0 = before["params"]["beta"].as_f64().unwrap();
-    let refused = support::authed(
-        &http,
-        &token,
-        "POST",
-        "/api/beta",
-        Some(r#"{"beta": -1.0}"#),
-    );
+    let refused = served.authed("POST", "/api/beta", Some(r#"{"beta": -1.0}"#));
     assert_eq!(refused.status, 422, "{refused:?}");
     assert!(refused.body.contains("beta"), "{}", refused.body);
-    assert_eq!(
-        support::state(&http, &token)["params"]["beta"].as_f64(),
-        Some(beta0)
-    );
-    let taken = support::authed(
-        &http,
-        &token,
-        "POST",
-        "/api/beta",
-        Some(r#"{"beta": 0.25}"#),
-    );
+    assert_eq!(served.state()["params"]["beta"].as_f64(), Some(beta0));
+    let taken = served.authed("POST", "/api/beta", Some(r#"{"beta": 0.25}"#));
     assert_eq!(taken.status, 200, "{taken:?}");
     let l_max = taken.json()["l_max_m"].as_f64().unwrap();
     // The loop answered before its cycle's state went out: the next state
     // has it.
-    let t0 = std::time::Instant::now();
-    let st = loop {
-        let st = support::state(&http, &token);
-        if st["params"]["beta"].as_f64() == Some(0.25) || t0.elapsed().as_secs() >= 1 {
-            break st;
-        }
-    };
+    let st = served.wait_state(1.0, "the new beta", |st| {
+        st["params"]["beta"].as_f64() == Some(0.25)
+    });
     assert_eq!(st["params"]["beta"].as_f64(), Some(0.25));
     // l_max = β F_ymax / P, from the loop's parameters.
     let fy_max = st["params"]["fy_max"].as_f64().unwrap();
     assert!((st["params"]["l_max_m"].as_f64().unwrap() - l_max).abs() < 1e-12);
     assert!(l_max > 0.0 && (l_max / (0.25 * fy_max)).is_finite());
     // The scene holds no copy of the parameters.
-    let scene = support::authed(&http, &token, "GET", "/scene", None).json();
+    let scene = served.authed("GET", "/scene", None).json();
     assert!(scene.get("beta").is_none(), "{scene}");
-    server.finish();
+    served.proc.finish();
     let _ = std::fs::remove_dir_all(dir);
 }

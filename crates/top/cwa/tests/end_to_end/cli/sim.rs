@@ -2,22 +2,19 @@
 //! a bad scenario.
 
 use super::temp_dir;
-use crate::support::{cwa, repo};
+use crate::support::{cwa, repo, Run};
 
 #[test]
 fn sim_writes_trace_summary_and_plot() {
     let out = temp_dir("sim");
     let scenario = repo().join("examples/scenarios/03_obstacle_deviation.toml");
-    let o = cwa()
+    let stdout = cwa()
         .arg("sim")
         .arg(&scenario)
         .arg("--out")
         .arg(&out)
         .arg("--check")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8_lossy(&o.stdout);
+        .ok();
     assert!(
         stdout.contains("trace.csv") && stdout.contains("expectations: all hold"),
         "{stdout}"
@@ -57,15 +54,12 @@ fn bad_scenario_exits_non_zero_naming_file_and_key() {
     let dir = temp_dir("bad");
     let f = dir.join("bad.toml");
     std::fs::write(&f, "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[controller]\nelastic = { beta = -2.0 }\n").unwrap();
-    let o = cwa()
+    let err = cwa()
         .arg("sim")
         .arg(&f)
         .arg("--out")
         .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+        .fails();
     assert!(
         err.contains("bad.toml") && err.contains("controller.elastic.beta") && err.contains("-2"),
         "{err}"
@@ -76,20 +70,14 @@ fn bad_scenario_exits_non_zero_naming_file_and_key() {
     );
 
     std::fs::write(&f, "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[sim]\nspeed = 3\n").unwrap();
-    let o = cwa().arg("sim").arg(&f).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = cwa().arg("sim").arg(&f).fails();
     assert!(
-        !o.status.success() && err.contains("sim.speed") && err.contains("unknown field"),
+        err.contains("sim.speed") && err.contains("unknown field"),
         "{err}"
     );
 
-    let o = cwa()
-        .arg("sim")
-        .arg(dir.join("missing.toml"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("missing.toml"), "{err}");
+    let err = cwa().arg("sim").arg(dir.join("missing.toml")).fails();
+    assert!(err.contains("missing.toml"), "{err}");
 }
 
 #[test]
@@ -101,24 +89,20 @@ fn failed_expectations_exit_non_zero() {
         "name = \"x\"\n[path]\ncontrol_points = [[0.0, 0.0], [3.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.0\n[input]\nkeyframes = [{ t_s = 0.0, fx = 10.0, fy = 0.0 }]\n[sim]\nduration_s = 2.0\n[expect]\nreached_end = true\n",
     )
     .unwrap();
-    let o = cwa()
+    let err = cwa()
         .arg("sim")
         .arg(&f)
         .arg("--out")
         .arg(dir.join("o"))
         .arg("--check")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("reached_end"), "{err}");
+        .fails();
+    assert!(err.contains("reached_end"), "{err}");
 }
 
 #[test]
 fn demo_writes_its_outputs_and_says_where() {
     let dir = temp_dir("demo");
-    let o = cwa().arg("demo").current_dir(&dir).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stdout = cwa().arg("demo").current_dir(&dir).ok();
     assert!(stdout.contains("out/demo/trajectory.png"), "{stdout}");
     assert!(dir.join("out/demo/trace.csv").exists());
 }
@@ -126,15 +110,13 @@ fn demo_writes_its_outputs_and_says_where() {
 #[test]
 fn sim_with_obstacles_writes_world_columns_summary_and_sensor_csv() {
     let out = temp_dir("world");
-    let o = cwa()
+    cwa()
         .arg("sim")
         .arg(repo().join("examples/scenarios/07_wall_approach.toml"))
         .arg("--out")
         .arg(&out)
         .arg("--check")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
     let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for col in [
@@ -171,10 +153,9 @@ fn a_mismatched_bias_gets_a_warning_on_stderr() {
         .arg(&f)
         .arg("--out")
         .arg(dir.join("out"))
-        .output()
-        .unwrap();
-    assert!(o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+        .outcome();
+    assert!(o.status.success(), "{o:?}");
+    let err = o.stderr;
     assert!(
         err.contains("warning")
             && err.contains("controller.desired_point.bias")
@@ -192,7 +173,7 @@ fn a_closed_pipe_is_no_panic() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../../examples/scenarios/01_follow_from_offset.toml"
     );
-    let o = std::process::Command::new("sh")
+    let err = std::process::Command::new("sh")
         .arg("-c")
         .arg(format!(
             "'{}' sim '{}' --out '{}' | head -c 1 > /dev/null",
@@ -200,9 +181,8 @@ fn a_closed_pipe_is_no_panic() {
             scenario,
             dir.join("o").display()
         ))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+        .outcome()
+        .stderr;
     assert!(!err.contains("panicked"), "{err}");
     assert!(dir.join("o").join("summary.json").exists());
 }

@@ -1,7 +1,7 @@
 //! `cwa stats ttest2`: MATLAB's two-sample t-test.
 
 use super::temp_dir;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 /// `cwa stats ttest2`, MATLAB's ttest2, on raw
 /// samples from a list and from a file, and on summaries; the p-values are
@@ -11,14 +11,12 @@ fn stats_ttest2_prints_t_df_p_and_h() {
     let dir = temp_dir("ttest2");
     let file = dir.join("b.txt");
     std::fs::write(&file, "2\n4\n6\n\n8\n10\n12\n14\n").unwrap();
-    let o = cwa()
+    let stdout = cwa()
         .args(["stats", "ttest2", "--a", "1,2,3,4,5", "--b"])
         .arg(&file)
         .args(["--vartype", "unequal", "--tail", "left", "--json"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        .ok();
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert!(
         (v["t"].as_f64().unwrap() + 2.809757434745082).abs() < 1e-12,
         "{v}"
@@ -32,7 +30,7 @@ fn stats_ttest2_prints_t_df_p_and_h() {
         "{v}"
     );
     assert_eq!(v["h"], 1);
-    let o = cwa()
+    let text = cwa()
         .args([
             "stats",
             "ttest2",
@@ -42,23 +40,19 @@ fn stats_ttest2_prints_t_df_p_and_h() {
             "4.4,1.6,15",
         ])
         .args(["--vartype", "unequal"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
+        .ok();
     assert!(
-        o.status.success() && text.contains("p = 0.13749808405") && text.contains("h = 0"),
+        text.contains("p = 0.13749808405") && text.contains("h = 0"),
         "{text}"
     );
     let bad = dir.join("bad.txt");
     std::fs::write(&bad, "1\n2\nthree\n").unwrap();
-    let o = cwa()
+    let err = cwa()
         .args(["stats", "ttest2", "--a"])
         .arg(&bad)
         .args(["--b", "1,2,3"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("bad.txt:3"), "{err}");
+        .fails();
+    assert!(err.contains("bad.txt:3"), "{err}");
 }
 
 /// The pooled two-sample t statistic and its degrees of freedom, by hand:
@@ -87,18 +81,12 @@ fn negative_samples_are_taken_as_written() {
     let both = 1.0 - t.abs() / (t * t + 2.0).sqrt();
     let left = 0.5 + t / (2.0 * (t * t + 2.0).sqrt());
     let json = |args: &[&str]| -> serde_json::Value {
-        let o = cwa()
+        let stdout = cwa()
             .args(["stats", "ttest2"])
             .args(args)
             .arg("--json")
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        serde_json::from_slice(&o.stdout).unwrap()
+            .ok();
+        serde_json::from_str(&stdout).unwrap()
     };
     for args in [
         &["--a", "-1.2,3.4", "--b", "0.5,2"][..],
@@ -141,15 +129,10 @@ fn negative_samples_are_taken_as_written() {
         );
     }
     // A negative alpha reaches the test's own check, which names it.
-    let o = cwa()
+    let err = cwa()
         .args([
             "stats", "ttest2", "--a", "-1,2", "--b", "0,1", "--alpha", "-0.05",
         ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("alpha") && err.contains("-0.05"),
-        "{err}"
-    );
+        .fails();
+    assert!(err.contains("alpha") && err.contains("-0.05"), "{err}");
 }

@@ -2,19 +2,16 @@
 //! options it refuses.
 
 use super::temp_dir;
-use crate::support::cwa;
+use crate::support::{cwa, Run};
 
 #[test]
 fn tune_h2_prints_the_thesis_gains_and_writes_a_preset_sim_accepts() {
     let dir = temp_dir("tune");
     let preset = dir.join("h2.toml");
-    let o = cwa()
+    let stdout = cwa()
         .args(["tune", "h2", "--epsilon", "0.01", "--write"])
         .arg(&preset)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
     assert!(stdout.contains("P = 100.005 I, D = 14.178 I"), "{stdout}");
     assert!(
         stdout.contains("0.1418")
@@ -24,34 +21,26 @@ fn tune_h2_prints_the_thesis_gains_and_writes_a_preset_sim_accepts() {
     );
     let scenario = dir.join("s.toml");
     std::fs::write(&scenario, "name = \"h2\"\n[path]\ncontrol_points = [[0.0, 0.0], [10.0, 0.0]]\n[start]\nx_m = 0.0\ny_m = 0.05\n[controller]\npreset = \"h2.toml\"\n[input]\nkeyframes = [{ t_s = 0.0, fx = 10.0, fy = 0.0 }]\n[sim]\nduration_s = 12.0\n[expect]\nreached_end = true\nfinal_abs_lateral_error_m_below = 0.001\n").unwrap();
-    let o = cwa()
+    cwa()
         .arg("sim")
         .arg(&scenario)
         .arg("--out")
         .arg(dir.join("o"))
         .arg("--check")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        .ok();
 }
 
 #[test]
 fn tune_h2_for_a_chair_gives_the_chair_preset_and_sweeps() {
-    let o = cwa().args(["tune", "h2", "--for-chair"]).output().unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && stdout.contains("P = 2.5000 /m², D = 3.7417 /m"),
-        "{stdout}"
-    );
+    let stdout = cwa().args(["tune", "h2", "--for-chair"]).ok();
+    assert!(stdout.contains("P = 2.5000 /m², D = 3.7417 /m"), "{stdout}");
     let dir = temp_dir("sweep");
-    let o = cwa()
+    let stdout = cwa()
         .args(["tune", "h2", "--sweep", "--out"])
         .arg(&dir)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
+        .ok();
     assert!(
-        o.status.success() && stdout.contains("0.00100") && stdout.contains("1000.0005"),
+        stdout.contains("0.00100") && stdout.contains("1000.0005"),
         "{stdout}"
     );
     assert!(dir.join("h2-sweep.png").exists());
@@ -61,10 +50,9 @@ fn tune_h2_for_a_chair_gives_the_chair_preset_and_sweeps() {
         vec!["--epsilon", "nan"],
         vec!["--for-chair", "--l-ref", "1.0"],
     ] {
-        let o = cwa().args(["tune", "h2"]).args(&bad).output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = cwa().args(["tune", "h2"]).args(&bad).fails();
         assert!(
-            !o.status.success() && (err.contains("epsilon") || err.contains("l_ref")),
+            err.contains("epsilon") || err.contains("l_ref"),
             "{bad:?}: {err}"
         );
     }
@@ -76,13 +64,10 @@ fn tune_h2_for_a_chair_gives_the_chair_preset_and_sweeps() {
 fn tune_refuses_non_finite_options() {
     let dir = temp_dir("tune-nan");
     let f = dir.join("p.toml");
-    let o = cwa()
+    let err = cwa()
         .args(["tune", "h2", "--for-chair", "--l-max", "nan", "--write"])
         .arg(&f)
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+        .fails();
     assert!(err.contains("l-max") || err.contains("beta"), "{err}");
     assert!(!f.exists());
 }

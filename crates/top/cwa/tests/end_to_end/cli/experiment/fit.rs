@@ -1,7 +1,7 @@
 //! `cwa experiment fit`: a run identified, and its population run.
 
 use crate::cli::temp_dir;
-use crate::support::{cwa, repo};
+use crate::support::{cwa, repo, Run};
 use std::path::{Path, PathBuf};
 
 #[test]
@@ -12,51 +12,39 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
     // The default traces are thinned (10 Hz): the fit refuses them, naming
     // the trial and saying what it needs.
     let thin = dir.join("thin");
-    cwa_ok(&[
-        "experiment".as_ref(),
-        "run".as_ref(),
-        small.as_ref(),
-        "--seed".as_ref(),
-        "3".as_ref(),
-        "--out".as_ref(),
-        thin.as_ref(),
-    ]);
-    let o = cwa()
+    cwa()
+        .args(["experiment", "run"])
+        .arg(&small)
+        .args(["--seed", "3", "--out"])
+        .arg(&thin)
+        .ok();
+    let e = cwa()
         .args(["experiment", "fit"])
         .arg(&thin)
         .arg("--protocol")
         .arg(&small)
         .arg("--out")
         .arg(dir.join("no.toml"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
+        .fails();
     assert!(
         e.contains("Ty4 trial 1") && e.contains("--trace-every 1"),
         "{e}"
     );
     assert!(!dir.join("no.toml").exists());
-    cwa_ok(&[
-        "experiment".as_ref(),
-        "run".as_ref(),
-        small.as_ref(),
-        "--seed".as_ref(),
-        "3".as_ref(),
-        "--trace-every".as_ref(),
-        "1".as_ref(),
-        "--out".as_ref(),
-        run.as_ref(),
-    ]);
-    let said = cwa_ok(&[
-        "experiment".as_ref(),
-        "fit".as_ref(),
-        run.as_ref(),
-        "--protocol".as_ref(),
-        small.as_ref(),
-        "--out".as_ref(),
-        pop.as_ref(),
-    ]);
+    cwa()
+        .args(["experiment", "run"])
+        .arg(&small)
+        .args(["--seed", "3", "--trace-every", "1", "--out"])
+        .arg(&run)
+        .ok();
+    let said = cwa()
+        .args(["experiment", "fit"])
+        .arg(&run)
+        .arg("--protocol")
+        .arg(&small)
+        .arg("--out")
+        .arg(&pop)
+        .ok();
     assert!(said.contains("1 subjects fitted"), "{said}");
     let fitted = std::fs::read_to_string(&pop).unwrap();
     assert!(
@@ -76,16 +64,14 @@ fn experiment_fit_identifies_a_run_and_run_takes_the_population() {
     assert!((est - drawn).abs() < 0.1, "{est} vs {drawn}");
     // Run the fitted population: its manifest carries the fitted values.
     let again = dir.join("again");
-    cwa_ok(&[
-        "experiment".as_ref(),
-        "run".as_ref(),
-        small.as_ref(),
-        "--population".as_ref(),
-        pop.as_ref(),
-        "--no-traces".as_ref(),
-        "--out".as_ref(),
-        again.as_ref(),
-    ]);
+    cwa()
+        .args(["experiment", "run"])
+        .arg(&small)
+        .arg("--population")
+        .arg(&pop)
+        .args(["--no-traces", "--out"])
+        .arg(&again)
+        .ok();
     let m2: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(again.join("manifest.json")).unwrap())
             .unwrap();
@@ -118,13 +104,6 @@ fn case2_ty4_one_subject(dir: &Path) -> PathBuf {
     small
 }
 
-/// Runs `cwa` with `args`, which must succeed; its standard output.
-fn cwa_ok(args: &[&std::ffi::OsStr]) -> String {
-    let o = cwa().args(args).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
 /// A population file without subjects is refused by `experiment run` of
 /// the protocol `small`, naming the file.
 fn a_bad_population_file_is_refused_by_name(dir: &Path, small: &Path) {
@@ -133,17 +112,14 @@ fn a_bad_population_file_is_refused_by_name(dir: &Path, small: &Path) {
         "protocol = \"x\"\nmethod = \"y\"\nsubject = []\n",
     )
     .unwrap();
-    let o = cwa()
+    let e = cwa()
         .args(["experiment", "run"])
         .arg(small)
         .arg("--population")
         .arg(dir.join("bad.toml"))
         .args(["--no-traces", "--out"])
         .arg(dir.join("bad"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
+        .fails();
     assert!(
         e.contains("bad.toml") && e.contains("no [[subject]]"),
         "{e}"

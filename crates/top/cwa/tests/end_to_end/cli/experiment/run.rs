@@ -1,7 +1,7 @@
 //! `cwa experiment run`, `analyze` and `sweep`, and their refusals.
 
 use crate::cli::temp_dir;
-use crate::support::{cwa, repo};
+use crate::support::{cwa, repo, Run};
 use std::path::Path;
 
 #[test]
@@ -9,15 +9,12 @@ fn experiment_run_analyze_and_sweep() {
     let dir = temp_dir("experiment");
     let protocol = repo().join("examples/protocols/case2-obstacle.toml");
     let run = |out: &Path, jobs: &str| {
-        let o = cwa()
+        cwa()
             .args(["experiment", "run"])
             .arg(&protocol)
             .args(["--subjects", "1", "--seed", "9", "--jobs", jobs, "--out"])
             .arg(out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stdout).into_owned()
+            .ok()
     };
     let text = run(&dir.join("a"), "1");
     assert!(
@@ -40,13 +37,11 @@ fn experiment_run_analyze_and_sweep() {
     let trials = std::fs::read_to_string(dir.join("a/trials.csv")).unwrap();
     assert!(trials.starts_with("protocol,condition,subject,trial,seed,travel_time_s,parallel_move,normal_move,min_distance_m,collided,contact,target_unreached,oscillations,danger_time_s,outcome,cycles\n"));
     assert_eq!(trials.lines().count(), 21);
-    let o = cwa()
+    let text = cwa()
         .args(["experiment", "analyze"])
         .arg(dir.join("a"))
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success() && text.contains("report.md"), "{text}");
+        .ok();
+    assert!(text.contains("report.md"), "{text}");
     for f in [
         "stats.csv",
         "ttests.csv",
@@ -57,7 +52,7 @@ fn experiment_run_analyze_and_sweep() {
     ] {
         assert!(dir.join("a").join(f).is_file(), "{f}");
     }
-    let o = cwa()
+    let text = cwa()
         .args(["experiment", "sweep"])
         .arg(&protocol)
         .args([
@@ -70,10 +65,8 @@ fn experiment_run_analyze_and_sweep() {
             "--out",
         ])
         .arg(dir.join("sweep"))
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success() && text.contains("| 0 | Ty1 |"), "{text}");
+        .ok();
+    assert!(text.contains("| 0 | Ty1 |"), "{text}");
     let csv = std::fs::read_to_string(dir.join("sweep/sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 4);
     assert!(dir.join("sweep/sweep.png").is_file());
@@ -83,25 +76,18 @@ fn experiment_run_analyze_and_sweep() {
 #[test]
 fn experiment_analyze_against_thesis_writes_the_findings_table() {
     let dir = temp_dir("against-thesis");
-    let o = cwa()
+    cwa()
         .args(["experiment", "run"])
         .arg(repo().join("examples/protocols/case1-wall.toml"))
         .args(["--subjects", "2", "--no-traces", "--out"])
         .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = cwa()
+        .ok();
+    let text = cwa()
         .args(["experiment", "analyze"])
         .arg(&dir)
         .arg("--against-thesis")
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("findings hold)"),
-        "{text}"
-    );
+        .ok();
+    assert!(text.contains("findings hold)"), "{text}");
     let md = std::fs::read_to_string(dir.join("thesis.md")).unwrap();
     assert!(
         md.contains("| verdict |") && md.contains("| case1-sd-ty2-ty1 |"),
@@ -124,9 +110,8 @@ fn experiment_errors_name_what_and_where() {
     let dir = temp_dir("experiment-errors");
     let protocol = repo().join("examples/protocols/case1-wall.toml");
     let fails = |args: &[&str], needle: &str| {
-        let o = cwa().args(args).output().unwrap();
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && e.contains(needle), "{args:?}: {e}");
+        let e = cwa().args(args).fails();
+        assert!(e.contains(needle), "{args:?}: {e}");
     };
     let p = protocol.display().to_string();
     let out = dir.display().to_string();
@@ -177,8 +162,7 @@ fn experiment_errors_name_what_and_where() {
         ],
         "measure.obstacle",
     );
-    let o = cwa().args(["experiment", "--help"]).output().unwrap();
-    let help = String::from_utf8_lossy(&o.stdout);
+    let help = cwa().args(["experiment", "--help"]).ok();
     for needle in [
         "lab-task.toml",
         "[[conditions]]",

@@ -1,7 +1,8 @@
 //! `cwa experiment serve`: a person's trials, filed.
 
 use crate::cli::temp_dir;
-use crate::support::{cwa, repo};
+use crate::support;
+use crate::support::{cwa, repo, Run};
 use std::path::{Path, PathBuf};
 
 #[test]
@@ -53,12 +54,9 @@ fn experiment_serve_files_a_persons_trials() {
     );
     // The person: forward from 0.5 s, let go at 9.5 s (the chair stops
     // short of the wall, across the line), again for the second trial.
-    let script = dir.join("stick.toml");
-    std::fs::write(&script, "rate_hz = 50\nduration_s = 40\nat_end = \"neutral\"\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.5, fx = 8, fy = 0 }, { t_s = 9.5, fx = 0, fy = 0 }]\n").unwrap();
-    let mut js = cwa()
-        .args(["joystick", "--reconnect", "--connect", &link, "--input"])
-        .arg(format!("script:{}", script.display()))
-        .env("CWA_TOKEN", &token)
+    let script = support::script(&dir, "stick.toml", "rate_hz = 50\nduration_s = 40\nat_end = \"neutral\"\nkeyframes = [{ t_s = 0, fx = 0, fy = 0 }, { t_s = 0.5, fx = 8, fy = 0 }, { t_s = 9.5, fx = 0, fy = 0 }]\n");
+    let mut js = support::joystick(&link, &token, &script)
+        .arg("--reconnect")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -129,10 +127,5 @@ fn subject_4s_two_trials_are_filed(out: &Path) {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    let o = cwa()
-        .args(["experiment", "analyze"])
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    cwa().args(["experiment", "analyze"]).arg(out).ok();
 }
