@@ -4,8 +4,9 @@
 //! real browser (`gui`), attacks on every way in (`hostile`), how the
 //! servers listen (`listen`), a relay in the middle of the link (`relay`),
 //! the files a session keeps against planted links (`files`), the served
-//! chair (`live`), a link that jitters and stalls (`jitter`) and the ROS 2
-//! node (`ros2`). Each spawns `cwa` itself.
+//! chair (`live`), a link that jitters and stalls (`jitter`), the ROS 2
+//! node (`ros2`) and the hazard log's test names (`safety_log`). Each
+//! spawns `cwa` itself, or reads the repository.
 
 mod architecture;
 mod cli;
@@ -17,4 +18,5 @@ mod listen;
 mod live;
 mod relay;
 mod ros2;
+mod safety_log;
 mod support;
