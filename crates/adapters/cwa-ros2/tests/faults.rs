@@ -337,7 +337,10 @@ fn through_replay(records: Vec<cwa_runtime::live::Record>, fault: Fault) -> Outc
     let replayed = replay_rows(&file, &mut rows).unwrap();
     assert_eq!(
         replayed,
-        ReplayOutcome::BitIdentical { cycles: n },
+        ReplayOutcome::BitIdentical {
+            cycles: n,
+            ending: cwa_sim::recording::Ending::Finished
+        },
         "{fault:?}"
     );
     Outcome {

@@ -29,13 +29,15 @@ pub fn wall_ms() -> f64 {
 pub fn view(st: &WebState) -> Option<StateView> {
     let s = st.shared.latest()?;
     let sonar = st.shared.sonar.read().map(|(a, _)| a).unwrap_or_default();
-    Some(StateView::of(
+    let mut v = StateView::of(
         &s,
         st.driver.address().map(|a| a.to_string()),
         sonar.as_slice(),
         !st.shared.feedback_off.load(Ordering::Relaxed),
         wall_ms(),
-    ))
+    );
+    v.recording_stopped = st.shared.recording_stopped.get().cloned();
+    Some(v)
 }
 
 /// The latest state as JSON, or an error object before the loop's first

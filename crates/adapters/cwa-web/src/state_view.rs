@@ -167,6 +167,10 @@ pub struct StateView {
     pub loop_: LoopView,
     /// When the state was read, ms since the Unix epoch (wall clock).
     pub server_ms: f64,
+    /// Why the session's recording stopped before the session (a write
+    /// failed: the disk full, a quota, an I/O error), in one line; `null`
+    /// while it records. The chair goes on as before either way.
+    pub recording_stopped: Option<String>,
 }
 
 impl StateView {
@@ -238,6 +242,7 @@ impl StateView {
                 overruns: s.overruns,
             },
             server_ms,
+            recording_stopped: None,
         }
     }
 }

@@ -115,6 +115,8 @@ fn live_round(rate_hz: f64, cycles: u64, dir: &std::path::Path, cpu: usize) -> R
         external_base: false,
     };
     let file = dir.join(format!("bench-{rate_hz:.0}hz.mcap"));
+    // The bench's own scratch: the previous round's recording goes.
+    let _ = std::fs::remove_file(&file);
     let recorder = named("bench-recorder", move || {
         cwa_sim::recording::record(&file, &info, rec_rx)
     })?;

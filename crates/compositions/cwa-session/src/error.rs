@@ -54,6 +54,11 @@ pub enum SessionError {
         /// The address of the one who drives.
         by: std::net::SocketAddr,
     },
+    /// The recording stopped before the session (a write failed: the disk
+    /// full, a quota, an I/O error); the chair went on, the session ran
+    /// to its end, and what was recorded before stays readable.
+    #[error("{0}")]
+    RecordingStopped(cwa_sim::recording::Stopped),
     /// A thread of the session (the control loop, the recorder) panicked:
     /// a fault of the program, never of its input.
     #[error("the {part} panicked (a fault in the program, not in its input)")]

@@ -126,7 +126,7 @@ struct Parts {
     shared: Arc<Shared>,
     driver: Arc<Driver>,
     requests_tx: Sender<Request>,
-    recorder: JoinHandle<Result<u64, cwa_sim::SimError>>,
+    recorder: JoinHandle<Result<cwa_sim::recording::RecordOutcome, cwa_sim::SimError>>,
     record_file: PathBuf,
     watched: Arc<AtomicBool>,
     path_name: String,
@@ -214,7 +214,8 @@ pub fn run_session(
             .map_err(|_| SessionError::Panicked { part: "recorder" })?
             .map_err(|_| SessionError::Panicked { part: "recorder" })??;
         say(format_args!(
-            "recorded {recorded} cycles to {}",
+            "recorded {} cycles to {}",
+            recorded.cycles,
             parts.record_file.display()
         ));
         say(format_args!(
@@ -225,6 +226,9 @@ pub fn run_session(
             outcome.stats.max_us(),
             outcome.stats.overruns()
         ));
+        if let Some(stopped) = recorded.stopped {
+            return Err(SessionError::RecordingStopped(stopped));
+        }
         Ok(end)
     })
 }
@@ -288,11 +292,28 @@ fn build(o: &SessionOptions, session: Session) -> Result<(Parts, Worker), Sessio
     };
     let watched = Arc::new(AtomicBool::new(false));
     let rec_rx = watch_records(rec_rx, watcher, watched.clone())?;
+    if let Some(kept) = cwa_sim::recording::keep_earlier(&record_file)? {
+        say(format_args!(
+            "the recording already in {} is kept as {}",
+            record_dir.display(),
+            kept.display()
+        ));
+    }
+    let out = cwa_sim::recording::create(&record_folder, &record_file)?;
     let recorder = {
         let file = record_file.clone();
+        let stopped_in = shared.clone();
         std::thread::Builder::new()
             .name("cwa-recorder".into())
-            .spawn(move || cwa_sim::recording::record_in(&record_folder, &file, &info, rec_rx))
+            .spawn(move || {
+                let said = |s: &cwa_sim::recording::Stopped| {
+                    eprintln!("error: {s}");
+                    let _ = stopped_in.recording_stopped.set(s.to_string());
+                };
+                Ok(cwa_sim::recording::record_to(
+                    out, &file, &info, rec_rx, &said,
+                ))
+            })
             .map_err(SessionError::io("starting the recorder"))?
     };
     let parts = Parts {

@@ -312,6 +312,20 @@ impl Folder {
         t.commit_new()
     }
 
+    /// Creates the new file `name` for writing, under its final name
+    /// (`O_CREAT | O_EXCL | O_NOFOLLOW`, mode `mode` less the umask): for a
+    /// file written as it grows, such as a recording, whose every whole
+    /// part should survive the process. Refused ([`FolderError::Exists`])
+    /// when `name` exists: nothing is ever written through or over it.
+    pub fn create_new(&self, name: &str, mode: u32) -> Result<File, FolderError> {
+        check_name(name)?;
+        let flags =
+            OFlags::WRONLY | OFlags::CREATE | OFlags::EXCL | OFlags::NOFOLLOW | OFlags::CLOEXEC;
+        rustix::fs::openat(&self.fd, name, flags, Mode::from_raw_mode(mode))
+            .map(File::from)
+            .map_err(|e| FolderError::from_os(self.what(name), e))
+    }
+
     /// Removes the entry `name` (not a folder); `false` if there was none.
     pub fn remove(&self, name: &str) -> Result<bool, FolderError> {
         check_name(name)?;

@@ -139,3 +139,28 @@ fn a_missing_folder_is_made_without_following_a_planted_link() {
     sub.write("x", b"1", 0o644).unwrap();
     assert_eq!(std::fs::read(d.path().join("a/b/s/x")).unwrap(), b"1");
 }
+
+#[test]
+fn a_new_file_is_made_under_its_name_and_never_over_or_through_one() {
+    use std::io::Write;
+    let (d, f) = folder();
+    let mut file = f.create_new("session.mcap", 0o600).unwrap();
+    file.write_all(b"first").unwrap();
+    drop(file);
+    assert_eq!(
+        std::fs::read(d.path().join("f/session.mcap")).unwrap(),
+        b"first"
+    );
+    // A second session into the same folder does not overwrite it.
+    let e = f.create_new("session.mcap", 0o600).unwrap_err();
+    assert!(matches!(e, FolderError::Exists { .. }), "{e}");
+    assert_eq!(
+        std::fs::read(d.path().join("f/session.mcap")).unwrap(),
+        b"first"
+    );
+    // A planted link is not written through.
+    let outside = d.path().join("outside");
+    std::os::unix::fs::symlink(&outside, d.path().join("f/other.mcap")).unwrap();
+    assert!(f.create_new("other.mcap", 0o600).is_err());
+    assert!(!outside.exists());
+}

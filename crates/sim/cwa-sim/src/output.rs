@@ -24,6 +24,15 @@ pub struct Outputs {
     pub sensors_csv: Option<PathBuf>,
 }
 
+impl std::fmt::Display for Outputs {
+    /// The files, one a line, as `cwa sim` and `cwa replay --out` list them.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "  trace:      {}", self.trace_csv.display())?;
+        writeln!(f, "  summary:    {}", self.summary_json.display())?;
+        write!(f, "  trajectory: {}", self.trajectory_png.display())
+    }
+}
+
 /// The prefix of a run's staging folder inside the output directory.
 const STAGING: &str = ".cwa-staging-";
 

@@ -266,3 +266,74 @@ fn sonar_readings_are_recorded_and_an_oversized_ring_is_a_fault() {
     let last = records.last().unwrap();
     assert_eq!(last.report.step.command.v_mps, 0.0, "stopped");
 }
+
+/// A served session (the scenario's own live loop on the simulated chair)
+/// recorded: replayed bit for bit; and with one cycle's command changed
+/// before it was recorded (a file whose every CRC holds), the replay
+/// names that cycle.
+#[test]
+fn a_changed_command_in_a_whole_recording_is_found_with_its_cycle() {
+    let sc = Scenario::parse(LAB, "lab", None).unwrap();
+    let shared = Arc::new(Shared::default());
+    let (_tx, rx) = std::sync::mpsc::channel();
+    let (rec_tx, mut rec_rx) = cwa_runtime::live::queue(4096);
+    let config = LiveConfig {
+        rate_hz: 500.0,
+        stale_ms: 1000.0,
+        resume_window_s: 0.5,
+        max_cycles: Some(400),
+    };
+    let lp = cwa_sim::live::sim_loop(&sc, config, shared.clone(), rx, Some(rec_tx)).unwrap();
+    let now = cwa_runtime::live::monotonic_ns();
+    write_stick(
+        &shared.input,
+        cwa_control::StickInput::new(0.0, 0.0),
+        now,
+        1,
+    );
+    let feeder = {
+        let shared = shared.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(30));
+            while !shared.stop.load(Ordering::Relaxed) {
+                let t = cwa_runtime::live::monotonic_ns();
+                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        })
+    };
+    let _ = lp.run();
+    shared.stop.store(true, Ordering::Relaxed);
+    feeder.join().unwrap();
+    let records: Vec<_> = rec_rx.try_iter().collect();
+    let info = cwa_sim::recording::SessionInfo {
+        scenario_toml: LAB.into(),
+        scenario_dir: None,
+        rate_hz: 500.0,
+        stale_ms: 1000.0,
+        resume_window_s: 0.5,
+        external_base: false,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole/session.mcap");
+    cwa_sim::recording::record(&whole, &info, records.clone()).unwrap();
+    let ok = cwa_sim::recording::replay(&whole).unwrap();
+    let n = records.len() as u64;
+    assert!(
+        matches!(ok, cwa_sim::recording::ReplayOutcome::BitIdentical { cycles, .. } if cycles == n),
+        "{ok}"
+    );
+    let mut changed = records;
+    let moving = changed
+        .iter()
+        .position(|r| r.report.step.command.v_mps > 0.05)
+        .expect("the chair moves");
+    changed[moving + 50].report.step.command.v_mps += 1e-9;
+    let file = dir.path().join("changed/session.mcap");
+    cwa_sim::recording::record(&file, &info, changed).unwrap();
+    let got = cwa_sim::recording::replay(&file).unwrap();
+    assert!(
+        matches!(got, cwa_sim::recording::ReplayOutcome::Differs { cycle, .. } if cycle == (moving + 50) as u64),
+        "{got}"
+    );
+}

@@ -85,6 +85,11 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Recordings: a finished copy of one a killed session left unfinished.
+    Recording {
+        #[command(subcommand)]
+        what: RecordingCommand,
+    },
     /// The joystick computer's client: send the stick to `cwa serve` and read the feedback force.
     #[command(
         after_help = "--input evdev[:DEVICE]  a Linux force-feedback joystick (default: the first under /dev/input with\n                      ABS_X, ABS_Y and FF_CONSTANT). Axes by thesis note 12: full deflection is the full stick.\n                      One FF_CONSTANT effect plays the feedback force. A missing device is named.\n--input keyboard      the terminal's arrow keys: up/down forward/back, left/right sideways, 1-9/0 level\n                      10-100 % (default 50 %), space neutral, q quit. A held key repeats; 0.6 s after\n                      the last repeat the axis returns to neutral.\n--input script:FILE  a TOML script: rate_hz (50-1000), duration_s, keyframes = [{ t_s, fx, fy }, ...]\n                      (each held until the next, controller units), at_end = \"neutral\" | \"hold\" | \"silent\" |\n                      \"disconnect\". With neutral, hold and silent the client stays until SIGINT or SIGTERM.\nA refused client exits non-zero and prints the server's reason. A failing input sends neutral and closes.\nA script whose keyframes pass the server's full stick (the welcome's fx_max, fy_max) is refused before it drives.\n\nThe run's token: --token-file FILE (mode 0600), or the environment variable CWA_TOKEN (the token in the\n`open …/?token=TOKEN` line of `cwa serve`). A remote server (`cwa serve --remote`): --tls --pin sha256:HEX."
@@ -178,6 +183,18 @@ enum Command {
 }
 
 #[derive(Subcommand)]
+enum RecordingCommand {
+    /// Writes a finished, indexed copy of a recording a killed session left unfinished (or of a damaged one, leaving out each chunk whose CRC disagrees), saying what it left out.
+    Recover {
+        /// The recording (session.mcap).
+        input: PathBuf,
+        /// The finished copy to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
 enum StatsCommand {
     /// The two-sample t-test of MATLAB's ttest2: pooled (equal) or Welch–Satterthwaite
     /// (unequal) variance, p from Student's t; prints t, df, p and the decision h.
@@ -262,9 +279,7 @@ fn simulate(scenario: &Scenario, out: &Path, check: bool) -> Result<()> {
         "  {:.1} s, {:.2} m driven, final lateral error {:+.4} m, max |error| {:.3} m, {} singular steps, reached end: {}",
         s.duration_s, s.distance_m, s.final_lateral_error_m, s.max_abs_lateral_error_m, s.singular_steps, s.reached_end
     );
-    say!("  trace:      {}", files.trace_csv.display());
-    say!("  summary:    {}", files.summary_json.display());
-    say!("  trajectory: {}", files.trajectory_png.display());
+    say!("{files}");
     if check {
         match scenario.expect() {
             None => bail!("--check: the scenario has no [expect] table"),
@@ -301,6 +316,9 @@ fn main_result() -> Result<()> {
             tls,
         }) => Ok(cwa_bench::run(&what, trials, seconds, frames, tls)?),
         Some(Command::Replay { file, out }) => replay(&file, out.as_deref()),
+        Some(Command::Recording {
+            what: RecordingCommand::Recover { input, out },
+        }) => Ok(cwa_sim::recording::recover(&input, &out).map(|r| say!("{r}"))?),
         Some(Command::Joystick(a)) => Ok(cwa_session::joystick::joystick(&a)?),
         Some(Command::Experiment { what }) => experiment::experiment(&what),
         #[cfg(feature = "ros2")]
@@ -395,37 +413,20 @@ fn replay(file: &Path, out: Option<&Path>) -> Result<()> {
         Some(dir) => replay_into(file, dir)?,
         None => (replay(file)?, None),
     };
-    match outcome {
-        ReplayOutcome::BitIdentical { cycles } => {
-            say!("bit-identical ({cycles} cycles)");
-            if let Some(o) = written {
-                say!(
-                    "wrote {}, {} and {}",
-                    o.trace_csv.display(),
-                    o.summary_json.display(),
-                    o.trajectory_png.display()
-                );
-            }
-            Ok(())
-        }
-        ReplayOutcome::Differs {
-            cycle,
-            recorded,
-            replayed,
-        } => {
-            say!(
-                "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
-                recorded.0, recorded.1, replayed.0, replayed.1
-            );
-            if out.is_some() {
-                say!("no outputs written: the replay is not the session");
-            }
-            bail!(
-                "the replay differs from {} at cycle {cycle}",
-                file.display()
-            )
-        }
+    say!("{outcome}");
+    if let Some(o) = written {
+        say!("wrote:\n{o}");
     }
+    if let ReplayOutcome::Differs { cycle, .. } = outcome {
+        if out.is_some() {
+            say!("no outputs written: the replay is not the session");
+        }
+        bail!(
+            "the replay differs from {} at cycle {cycle}",
+            file.display()
+        );
+    }
+    Ok(())
 }
 
 fn demo(out: &Path) -> Result<()> {

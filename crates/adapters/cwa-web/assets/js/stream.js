@@ -55,6 +55,9 @@ function showStatus(st) {
   $('mode-now').textContent = 'mode ' + st.mode;
   $('speed').textContent = 'v ' + st.v_mps.toFixed(2) + ' m/s · l ' + st.lateral_error_m.toFixed(3) + ' m';
   $('loop').textContent = 'loop ' + st.loop.rate_hz.toFixed(0) + ' Hz · p99 ' + st.loop.period_p99_us.toFixed(0) + ' µs · ' + st.loop.overruns + ' overruns';
+  // A recording that stopped (the disk full): said once it has, in the
+  // server's words; the chair goes on as before.
+  $('recording').textContent = st.recording_stopped ? 'Not recording: ' + st.recording_stopped : '';
   const s = app.stats;
   $('stream').textContent = 'stream ' + s.wsRateHz + ' Hz · lag ' + s.lagP50Ms.toFixed(0) + ' ms';
   let who;

@@ -91,6 +91,10 @@ pub struct Shared {
     pub sonar: Slot<SonarRanges>,
     /// Restarts applied.
     pub restarts: AtomicU64,
+    /// Why the session's recording stopped before the session, once it
+    /// has (set by the recorder, shown in `/state` and on the page; the
+    /// loop itself never reads it).
+    pub recording_stopped: std::sync::OnceLock<String>,
 }
 
 impl Shared {

@@ -2,6 +2,7 @@
 //! trusted, then the typed channels gathered cycle by cycle.
 
 use super::channels::{ChangeData, ChangeMsg, CommandMsg, SonarMsg, StateMsg, TickMsg};
+use super::integrity::{self, Ending};
 use super::{bad_file, io_err, mcap_err, FORMAT};
 use crate::error::SimError;
 use cwa_control::Pose2;
@@ -31,27 +32,72 @@ pub(crate) struct Loaded {
     pub resume_window_s: f64,
     pub cycles: BTreeMap<u64, Cyc>,
     pub external_base: bool,
+    /// Finished, or where an unfinished one ends.
+    pub ending: Ending,
 }
 
-/// Reads `file` and checks every record of it before anything else reads
-/// it (the message reader of the mcap crate trusts record lengths that a
-/// damaged or crafted file gets wrong): its bytes and its `cwa-session`
-/// metadata. A damaged or truncated file, or one that is not a CWA
-/// recording, is an error naming it. Every reader of recordings starts
-/// here.
-pub(crate) fn open_recording(file: &Path) -> Result<(Vec<u8>, BTreeMap<String, String>), SimError> {
-    let bytes = std::fs::read(file).map_err(io_err(file))?;
+/// A recording read and checked ([`open_recording`]): its whole records,
+/// its `cwa-session` metadata, and how it ends.
+pub(crate) struct Opened {
+    /// The file's bytes up to its last whole record.
+    pub bytes: Vec<u8>,
+    /// The `cwa-session` metadata.
+    pub info: BTreeMap<String, String>,
+    /// Finished, or where an unfinished one ends.
+    pub ending: Ending,
+}
+
+impl Opened {
+    /// The reader's options: every chunk's CRC checked; an unfinished
+    /// file ends at its last whole record.
+    fn options(&self) -> enumset::EnumSet<mcap::read::Options> {
+        let crcs = enumset::EnumSet::from(mcap::read::Options::ValidateChunkCrcs);
+        match self.ending {
+            Ending::Finished => crcs,
+            Ending::Unfinished { .. } => crcs | mcap::read::Options::IgnoreEndMagic,
+        }
+    }
+
+    /// Its messages, in file order, every chunk's CRC checked.
+    pub fn messages<'a>(&'a self, file: &Path) -> Result<mcap::MessageStream<'a>, SimError> {
+        mcap::MessageStream::new_with_options(&self.bytes, self.options()).map_err(mcap_err(file))
+    }
+
+    /// Its top-level records, in file order.
+    pub fn records<'a>(&'a self, file: &Path) -> Result<mcap::read::LinearReader<'a>, SimError> {
+        mcap::read::LinearReader::new_with_options(&self.bytes, self.options())
+            .map_err(mcap_err(file))
+    }
+}
+
+/// Reads `file` and checks it before anything else reads it
+/// ([`integrity::check`]: the mcap crate's readers trust record lengths
+/// that a damaged or crafted file gets wrong, and check no CRC unless
+/// asked): its whole records, its `cwa-session` metadata, and how it
+/// ends. A damaged file, or one that is not a CWA recording, is an error
+/// naming it. Every reader of recordings starts here.
+pub(crate) fn open_recording(file: &Path) -> Result<Opened, SimError> {
+    let mut bytes = std::fs::read(file).map_err(io_err(file))?;
     let bad = bad_file(file);
+    let ending = integrity::check(&bytes).map_err(&bad)?;
+    if let Ending::Unfinished { complete_bytes, .. } = ending {
+        bytes.truncate(complete_bytes as usize);
+    }
+    let mut opened = Opened {
+        bytes,
+        info: BTreeMap::new(),
+        ending,
+    };
     let mut info = None;
-    for rec in mcap::read::LinearReader::new(&bytes).map_err(mcap_err(file))? {
+    for rec in opened.records(file)? {
         if let mcap::records::Record::Metadata(m) = rec.map_err(mcap_err(file))? {
             if m.name == "cwa-session" {
                 info = Some(m.metadata);
             }
         }
     }
-    let info = info.ok_or_else(|| bad("no cwa-session metadata: not a CWA recording".into()))?;
-    Ok((bytes, info))
+    opened.info = info.ok_or_else(|| bad("no cwa-session metadata: not a CWA recording".into()))?;
+    Ok(opened)
 }
 
 fn decode<T: DeserializeOwned>(file: &Path, topic: &str, data: &[u8]) -> Result<T, SimError> {
@@ -69,7 +115,8 @@ fn number(info: &BTreeMap<String, String>, key: &str, file: &Path) -> Result<f64
 /// Reads `file` ([`open_recording`]) into the session's scenario and
 /// cycles.
 pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
-    let (bytes, info) = open_recording(file)?;
+    let opened = open_recording(file)?;
+    let info = &opened.info;
     let bad = bad_file(file);
     if info.get("format").map(String::as_str) != Some(FORMAT) {
         return Err(bad(format!(
@@ -83,17 +130,17 @@ pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
         .ok_or_else(|| bad("cwa-session lacks scenario_toml".into()))?;
     let dir = info.get("scenario_dir").map(PathBuf::from);
     let scenario = Scenario::parse(toml, "the recorded scenario", dir.as_deref())?;
-    let rate_hz = number(&info, "rate_hz", file)?;
+    let rate_hz = number(info, "rate_hz", file)?;
     if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
         return Err(bad(format!("rate_hz {rate_hz} out of range")));
     }
-    let stale_ms = number(&info, "stale_ms", file)?;
+    let stale_ms = number(info, "stale_ms", file)?;
     if !(stale_ms.is_finite() && stale_ms > 0.0 && stale_ms <= 10_000.0) {
         return Err(bad(format!("stale_ms {stale_ms} out of range")));
     }
     // Recorded before the window existed: every stale gap re-armed.
     let resume_window_s = match info.get("resume_window_s") {
-        Some(_) => number(&info, "resume_window_s", file)?,
+        Some(_) => number(info, "resume_window_s", file)?,
         None => 0.0,
     };
     if !(resume_window_s.is_finite()
@@ -105,7 +152,7 @@ pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
     }
     let external_base = info.get("base").is_some_and(|b| b == "external");
     let mut cycles: BTreeMap<u64, Cyc> = BTreeMap::new();
-    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+    for msg in opened.messages(file)? {
         let msg = msg.map_err(mcap_err(file))?;
         let topic = msg.channel.topic.as_str();
         let data = &msg.data;
@@ -146,6 +193,7 @@ pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
         resume_window_s,
         cycles,
         external_base,
+        ending: opened.ending.clone(),
     })
 }
 
@@ -153,9 +201,9 @@ pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {
 /// for walk-through programming (`cwa path from-trace`). A damaged file is
 /// an error naming it.
 pub fn recorded_trail(file: &Path) -> Result<Vec<[f64; 2]>, SimError> {
-    let (bytes, _) = open_recording(file)?;
+    let opened = open_recording(file)?;
     let mut poses: BTreeMap<u64, [f64; 2]> = BTreeMap::new();
-    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+    for msg in opened.messages(file)? {
         let msg = msg.map_err(mcap_err(file))?;
         if msg.channel.topic != "/state" {
             continue;
@@ -189,13 +237,13 @@ pub struct CycleTiming {
 /// The loop's rate, Hz, and the timing of every cycle of a recording
 /// (from `/tick`), in cycle order. A damaged file is an error naming it.
 pub fn recorded_timing(file: &Path) -> Result<(f64, Vec<CycleTiming>), SimError> {
-    let (bytes, info) = open_recording(file)?;
-    let rate_hz = number(&info, "rate_hz", file)?;
+    let opened = open_recording(file)?;
+    let rate_hz = number(&opened.info, "rate_hz", file)?;
     if !(rate_hz.is_finite() && (1.0..=1000.0).contains(&rate_hz)) {
         return Err(bad_file(file)(format!("rate_hz {rate_hz} out of range")));
     }
     let mut out: BTreeMap<u64, CycleTiming> = BTreeMap::new();
-    for msg in mcap::MessageStream::new(&bytes).map_err(mcap_err(file))? {
+    for msg in opened.messages(file)? {
         let msg = msg.map_err(mcap_err(file))?;
         if msg.channel.topic != "/tick" {
             continue;

@@ -24,6 +24,9 @@ pub enum ReplayOutcome {
     BitIdentical {
         /// Cycles compared.
         cycles: u64,
+        /// Whether the recording was finished, or where it ends (a killed
+        /// session's: its cycles up to its last whole chunk).
+        ending: super::Ending,
     },
     /// The first cycle whose command differs, with both.
     Differs {
@@ -36,10 +39,47 @@ pub enum ReplayOutcome {
     },
 }
 
+impl std::fmt::Display for ReplayOutcome {
+    /// What `cwa replay` prints: `bit-identical (N cycles)`, with a line on
+    /// where an unfinished recording ends; or the first cycle that
+    /// differs, both commands in full precision.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::BitIdentical { cycles, ending } => {
+                write!(f, "bit-identical ({cycles} cycles)")?;
+                if let super::Ending::Unfinished {
+                    complete_bytes,
+                    file_bytes,
+                } = ending
+                {
+                    write!(
+                        f,
+                        "\nunfinished: the session ended without closing its recording; it ends after cycle {}, and its last {} bytes (a chunk being written) are not read; `cwa recording recover` writes a finished copy",
+                        cycles.saturating_sub(1),
+                        file_bytes - complete_bytes
+                    )?;
+                }
+                Ok(())
+            }
+            Self::Differs {
+                cycle,
+                recorded,
+                replayed,
+            } => write!(
+                f,
+                "cycle {cycle} differs: recorded v = {:e} m/s, ω = {:e} rad/s; replayed v = {:e} m/s, ω = {:e} rad/s",
+                recorded.0, recorded.1, replayed.0, replayed.1
+            ),
+        }
+    }
+}
+
 /// Replays `file`: rebuilds the session's tick from its metadata and runs
 /// the recorded inputs (the clock, the driver's frames, the base's state,
 /// the changes) through it on the simulated chair, comparing each command
-/// to the recorded one bit for bit. A damaged or truncated file is an
+/// to the recorded one bit for bit. An unfinished recording (a killed
+/// session's) is replayed up to its last whole chunk, and says so
+/// ([`ReplayOutcome::BitIdentical`]'s `ending`); a damaged file is an
 /// error.
 pub fn replay(file: &Path) -> Result<ReplayOutcome, SimError> {
     let loaded = load(file)?;
@@ -313,7 +353,10 @@ fn run_replay(
         return Err(bad("the recording holds no cycle".into()));
     }
     Ok((
-        ReplayOutcome::BitIdentical { cycles: n },
+        ReplayOutcome::BitIdentical {
+            cycles: n,
+            ending: loaded.ending.clone(),
+        },
         StreamOutcome {
             summary: summary.finish(),
             trail,

@@ -146,7 +146,7 @@ fn a_path_folder_swapped_for_a_link_after_the_start_keeps_the_saves() {
 fn a_session_folder_swapped_for_a_link_during_the_session_gets_no_recording() {
     let dir = temp_dir("swapped-session");
     let rec = dir.join("rec");
-    let srv = serve_with(&dir, 5.0, &[]);
+    let mut srv = serve_with(&dir, 5.0, &[]);
     // The recorder makes and opens its folder as the session starts.
     let t = Instant::now();
     while !rec.is_dir() {
@@ -157,9 +157,9 @@ fn a_session_folder_swapped_for_a_link_during_the_session_gets_no_recording() {
     std::fs::create_dir_all(&elsewhere).unwrap();
     std::fs::rename(&rec, dir.join("moved")).unwrap();
     std::os::unix::fs::symlink(&elsewhere, &rec).unwrap();
-    // Swapped while the session still records (not committed yet).
+    // Swapped while the session still records.
     assert!(
-        !dir.join("moved/session.mcap").exists(),
+        srv.proc.0.try_wait().unwrap().is_none(),
         "the session ended before the swap; the test proves nothing"
     );
     let status = srv.proc.finish();

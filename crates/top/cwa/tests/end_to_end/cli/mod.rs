@@ -12,6 +12,7 @@ mod help;
 mod joystick;
 mod path;
 mod plot;
+mod recording;
 mod replay;
 mod serve;
 mod sim;

@@ -5,8 +5,8 @@ use crate::support;
 use crate::support::{cwa, Run};
 
 /// A served session is recorded, and `cwa replay` runs its inputs
-/// through the same cycle bit for bit; a changed command is found with its
-/// cycle, a truncated file is refused with an error, never a panic.
+/// through the same cycle bit for bit; a changed command is refused by its
+/// chunk's CRC, a truncated file with an error, never a panic.
 #[test]
 fn a_recorded_session_replays_bit_for_bit() {
     let dir = temp_dir("record");
@@ -57,7 +57,9 @@ fn a_recorded_session_replays_bit_for_bit() {
     let list = &sonar[at..];
     let list = &list[list.find('[').unwrap() + 1..list.find(']').unwrap()];
     assert_eq!(list.split(',').count(), 24, "{list}");
-    // A command changed in the file: found, with its cycle.
+    // A command changed in the file: its chunk's CRC disagrees, and the
+    // file is refused naming the chunk (a changed command in a whole
+    // file, its replay naming the cycle: cwa-sim's live_loop test).
     let mut bytes = std::fs::read(&file).unwrap();
     let needle = b"\"v_mps\":0.";
     let at = bytes
@@ -71,10 +73,10 @@ fn a_recorded_session_replays_bit_for_bit() {
     bytes[d] = if bytes[d] == b'9' { b'8' } else { b'9' };
     let tampered = dir.join("tampered.mcap");
     std::fs::write(&tampered, &bytes).unwrap();
-    let text = cwa().arg("replay").arg(&tampered).exits(1).stdout;
+    let err = cwa().arg("replay").arg(&tampered).fails();
     assert!(
-        text.contains("differs") && text.contains("recorded v ="),
-        "{text}"
+        err.contains("tampered.mcap") && err.contains("CRC") && err.contains("damaged"),
+        "{err}"
     );
     // Truncated: an error that names the file, no panic.
     let truncated = dir.join("truncated.mcap");
