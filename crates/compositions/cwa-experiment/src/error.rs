@@ -39,6 +39,15 @@ pub enum ExperimentError {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync + 'static>,
     },
+    /// A run stopped (SIGINT, SIGTERM) between two chunks of trials: what
+    /// was done is kept, and `--resume` completes it.
+    #[error("interrupted: {done} of {total} trials done and kept; rerun with --resume to complete the run")]
+    Interrupted {
+        /// Trials done.
+        done: usize,
+        /// Trials in the run (its part).
+        total: usize,
+    },
     /// A parameter of a command (subjects, seed, sweep values) out of range.
     #[error("{name}: {message}")]
     Parameter {

@@ -105,6 +105,9 @@ pub struct RunArgs {
     /// Do not write the traces (trials.csv, manifest and scene only).
     #[arg(long)]
     pub no_traces: bool,
+    /// Complete the unfinished run in --out (killed, or stopped by Ctrl-C) to the bytes of an uninterrupted one.
+    #[arg(long)]
+    pub resume: bool,
     /// Run only part K of N of the plan (e.g. 3/8, a batch array job); join the parts with
     /// `experiment merge`. Same seeds: the parts together are the whole run.
     #[arg(long)]
@@ -160,8 +163,16 @@ fn run(a: &RunArgs) -> Result<()> {
     let total = shard.range(plan(&protocol, subjects).len()).len() as u64;
     let bar = progress_bar(total, &protocol.file.name);
     let started = std::time::Instant::now();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(s, stop.clone())?;
+    }
+    let keep = cwa_experiment::run::runner::KeepOptions {
+        resume: a.resume,
+        stop: Some(&stop),
+    };
     let out = pool(a.jobs)?.install(|| {
-        cwa_experiment::run::runner::run_part_into(
+        cwa_experiment::run::runner::run_part_into_kept(
             &a.out,
             &protocol,
             &a.protocol.display().to_string(),
@@ -169,9 +180,11 @@ fn run(a: &RunArgs) -> Result<()> {
             shard,
             !a.no_traces,
             &|| bar.inc(1),
+            &keep,
         )
-    })?;
+    });
     bar.finish_and_clear();
+    let out = out?;
     say!(
         "{}: {} trials of {} subjects{} in {:.2} s",
         protocol.file.name,
@@ -224,20 +237,10 @@ fn sweep(a: &SweepArgs) -> Result<()> {
         sweep_csv(param, &points).as_bytes(),
     )?;
     let png = draw_sweep(&a.out, param, &points)?;
-    say!("| {} | condition | travel time (s) | joystick move (N) | shortest distance (m) | collisions | target unreached |", param.name());
-    say!("|---|---|---|---|---|---|---|");
-    for p in &points {
-        say!(
-            "| {} | {} | {:.2} | {:.1} | {:.3} | {:.0}% | {:.0}% |",
-            p.value,
-            p.condition,
-            p.travel_time_s,
-            p.joystick_move,
-            p.min_distance_m,
-            100.0 * p.collision_rate,
-            100.0 * p.target_unreached_rate
-        );
-    }
+    say!(
+        "{}",
+        cwa_experiment::run::sweep::sweep_table(param, &points)
+    );
     say!("  table: {}", a.out.join("sweep.csv").display());
     say!("  plot:  {}", a.out.join(png).display());
     Ok(())

@@ -54,7 +54,7 @@ use crate::run::protocol::{EndRule, Target};
 use cwa_path::Vec2;
 use cwa_sim::TraceRow;
 use cwa_world::{Footprint, World};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Faster than this counts as moving, m/s.
@@ -65,7 +65,7 @@ pub const MOVING_MPS: f64 = 1e-3;
 pub const CONTACT_M: f64 = 5e-3;
 
 /// A trial's outcome.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Outcome {
     /// Target reached without a collision.
@@ -98,7 +98,7 @@ impl Outcome {
 }
 
 /// The metrics of one trial (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrialMetrics {
     /// s.
     pub travel_time_s: f64,

@@ -2,6 +2,7 @@
 //! cycle with its metrics and end rule, all trials in parallel with
 //! byte-identical files, a run's parts and their joining, and sweeps.
 
+pub mod checkpoint;
 pub mod merge;
 pub mod metrics;
 pub mod protocol;

@@ -240,7 +240,7 @@ pub struct ScenarioSource {
 }
 
 /// One trial of the plan.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PlannedTrial {
     /// The condition's index in [`Protocol::conditions`].
     pub condition: usize,

@@ -7,15 +7,18 @@ use crate::error::{io_err, ExperimentError};
 use crate::files::run_files::{trace_name, MANIFEST_JSON, SCENE_JSON, TRACES_PARQUET, TRIALS_CSV};
 use crate::files::traces_file::{encode_trial, TracesWriter, TrialKey};
 use crate::files::trials_table::{trials_csv_of, TrialRow};
+use crate::run::checkpoint::Checkpoint;
 use crate::run::protocol::{PlannedTrial, Protocol, ProtocolFile};
 use crate::run::seeds::subject_seed;
 pub use crate::run::shard::Shard;
 use crate::run::trial::{run_trial, TrialBench, TrialResult};
+use bytes::Bytes;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 pub use crate::files::scene_file::{scene, SceneFile};
 pub use crate::files::trials_table::TRIALS_HEADER;
@@ -128,6 +131,34 @@ pub fn run_part(
     traces: Option<&Path>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ExperimentError> {
+    run_part_kept(protocol, opts, shard, traces, progress, &Control::default())
+}
+
+/// What a run keeps and heeds beside its trials: where it keeps its
+/// progress ([`Checkpoint`]: the trials found there are taken, not run
+/// again) and the flag that stops it between two chunks of trials
+/// (SIGINT, SIGTERM).
+#[derive(Default)]
+pub struct Control<'a> {
+    /// The run's progress folder.
+    pub checkpoint: Option<&'a Checkpoint>,
+    /// Set to stop: the run ends after its chunk with
+    /// [`ExperimentError::Interrupted`], the chunk kept.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+/// [`run_part`] under `ctl`: trial `i` of the part is taken from the
+/// checkpoint when kept there, else run (in parallel, a chunk at a time)
+/// and kept; results and row groups go on in plan order, so the files are
+/// the same bytes however often the run was stopped.
+pub fn run_part_kept(
+    protocol: &Protocol,
+    opts: &RunOptions,
+    shard: Shard,
+    traces: Option<&Path>,
+    progress: &(dyn Fn() + Sync),
+    ctl: &Control<'_>,
+) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     let bench = TrialBench::new(protocol, opts.params)?;
     let subjects = draw_subjects(protocol, opts.subjects, opts.seed);
@@ -136,25 +167,43 @@ pub fn run_part(
     let mut writer = traces.map(TracesWriter::create).transpose()?;
     let chunk = CHUNK_PER_THREAD * rayon::current_num_threads().max(1);
     let mut trials = Vec::with_capacity(plan.len());
-    for part in plan.chunks(chunk) {
-        let done = part
-            .par_iter()
-            .map(|t| {
-                let subject = &subjects[(t.subject - 1) as usize];
-                let (result, cols) = run_trial(
-                    protocol,
-                    &bench,
-                    subject,
-                    t,
-                    opts.seed,
-                    writer.is_some().then_some(opts.trace_every),
-                )?;
-                let encoded = match cols {
-                    Some(c) => Some(encode_trial(&trial_key(protocol, t), &c)?),
-                    None => None,
-                };
-                progress();
-                Ok((result, encoded))
+    let with_traces = writer.is_some();
+    let run_one = |t: &PlannedTrial| -> Result<(TrialResult, Option<Bytes>), ExperimentError> {
+        let subject = &subjects[(t.subject - 1) as usize];
+        let want = with_traces.then_some(opts.trace_every);
+        let (result, cols) = run_trial(protocol, &bench, subject, t, opts.seed, want)?;
+        let encoded = match cols {
+            Some(c) => Some(encode_trial(&trial_key(protocol, t), &c)?),
+            None => None,
+        };
+        progress();
+        Ok((result, encoded))
+    };
+    for (c, part) in plan.chunks(chunk).enumerate() {
+        if ctl.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            return Err(ExperimentError::Interrupted {
+                done: trials.len(),
+                total: plan.len(),
+            });
+        }
+        let first = c * chunk;
+        let done = (first..first + part.len())
+            .into_par_iter()
+            .map(|i| {
+                if let Some(kept) = ctl
+                    .checkpoint
+                    .map(|k| k.load(i, writer.is_some()))
+                    .transpose()?
+                    .flatten()
+                {
+                    progress();
+                    return Ok(kept);
+                }
+                let (r, e) = run_one(&part[i - first])?;
+                if let Some(k) = ctl.checkpoint {
+                    k.save(i, &r, e.as_ref())?;
+                }
+                Ok((r, e))
             })
             .collect::<Result<Vec<_>, ExperimentError>>()?;
         for (result, encoded) in done {
@@ -292,18 +341,95 @@ pub fn run_part_into(
     traces: bool,
     progress: &(dyn Fn() + Sync),
 ) -> Result<RunOutput, ExperimentError> {
+    let keep = KeepOptions::default();
+    run_part_into_kept(
+        dir,
+        protocol,
+        protocol_file,
+        opts,
+        shard,
+        traces,
+        progress,
+        &keep,
+    )
+}
+
+/// How a run into a folder keeps its progress: whether it completes an
+/// unfinished run found there (`--resume`), and the flag that stops it.
+#[derive(Default)]
+pub struct KeepOptions<'a> {
+    /// Complete the unfinished run in the folder (`--resume`).
+    pub resume: bool,
+    /// Set to stop between two chunks (SIGINT, SIGTERM).
+    pub stop: Option<&'a AtomicBool>,
+}
+
+/// [`run_part_into`], its progress kept in `dir/.resume/`
+/// ([`Checkpoint`]) so that a run killed or stopped at any moment is
+/// completed by `keep.resume` with the same bytes. A run stopped by
+/// `keep.stop` ends with [`ExperimentError::Interrupted`], its progress
+/// kept and no `traces.parquet.partial` left.
+#[allow(clippy::too_many_arguments)]
+pub fn run_part_into_kept(
+    dir: &Path,
+    protocol: &Protocol,
+    protocol_file: &str,
+    opts: &RunOptions,
+    shard: Shard,
+    traces: bool,
+    progress: &(dyn Fn() + Sync),
+    keep: &KeepOptions<'_>,
+) -> Result<RunOutput, ExperimentError> {
     check(opts)?;
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let traces_path = dir.join(TRACES_PARQUET);
     let partial = dir.join(format!("{TRACES_PARQUET}.partial"));
-    let out = run_part(
+    let total = plan(protocol, opts.subjects).len();
+    let subjects = draw_subjects(protocol, opts.subjects, opts.seed);
+    let manifest = manifest_of(protocol, protocol_file, opts, total, &subjects)?;
+    let run_id = format!(
+        "{manifest}\nshard {}/{}, traces {traces}\n",
+        shard.k, shard.n
+    );
+    let part = shard.range(total).len();
+    let checkpoint = Checkpoint::open(dir, &run_id, keep.resume, part)?;
+    let ctl = Control {
+        checkpoint: Some(&checkpoint),
+        stop: keep.stop,
+    };
+    let out = run_part_kept(
         protocol,
         opts,
         shard,
         traces.then_some(partial.as_path()),
         progress,
-    )?;
+        &ctl,
+    );
+    let out = match out {
+        Err(e @ ExperimentError::Interrupted { .. }) => {
+            let _ = std::fs::remove_file(&partial);
+            return Err(e);
+        }
+        other => other?,
+    };
+    write_run_files(dir, protocol, &manifest, shard, traces, &out)?;
+    checkpoint.finish()?;
+    Ok(out)
+}
+
+/// The run's files once its trials are done: the traces renamed into
+/// place, then `scene.json`, `manifest.json`, `shard.json` and last
+/// `trials.csv`, each atomically.
+fn write_run_files(
+    dir: &Path,
+    protocol: &Protocol,
+    manifest: &str,
+    shard: Shard,
+    traces: bool,
+    out: &RunOutput,
+) -> Result<(), ExperimentError> {
+    let traces_path = dir.join(TRACES_PARQUET);
     if traces {
+        let partial = dir.join(format!("{TRACES_PARQUET}.partial"));
         std::fs::rename(&partial, &traces_path).map_err(io_err(&traces_path))?;
     } else if traces_path.exists() {
         // A stale file of an earlier run would be taken for this run's.
@@ -312,8 +438,6 @@ pub fn run_part_into(
     let scene = serde_json::to_string_pretty(&scene(protocol))
         .map_err(crate::error::encode_err("scene.json"))?;
     cwa_scenario::files::write_atomic(&dir.join(SCENE_JSON), scene.as_bytes())?;
-    let total = plan(protocol, opts.subjects).len();
-    let manifest = manifest_of(protocol, protocol_file, opts, total, &out.subjects)?;
     cwa_scenario::files::write_atomic(&dir.join(MANIFEST_JSON), manifest.as_bytes())?;
     let shard_file = dir.join(crate::run::shard::SHARD_JSON);
     if shard == Shard::WHOLE {
@@ -328,5 +452,5 @@ pub fn run_part_into(
         &dir.join(TRIALS_CSV),
         trials_csv(protocol, &out.trials).as_bytes(),
     )?;
-    Ok(out)
+    Ok(())
 }

@@ -133,6 +133,25 @@ pub fn sweep(
     Ok(out)
 }
 
+/// The sweep as a Markdown table, one row a point (what `cwa experiment
+/// sweep` prints).
+pub fn sweep_table(param: SweepParam, points: &[SweepPoint]) -> String {
+    let mut out = format!("| {} | condition | travel time (s) | joystick move (N) | shortest distance (m) | collisions | target unreached |\n|---|---|---|---|---|---|---|", param.name());
+    for p in points {
+        out.push_str(&format!(
+            "\n| {} | {} | {:.2} | {:.1} | {:.3} | {:.0}% | {:.0}% |",
+            p.value,
+            p.condition,
+            p.travel_time_s,
+            p.joystick_move,
+            p.min_distance_m,
+            100.0 * p.collision_rate,
+            100.0 * p.target_unreached_rate
+        ));
+    }
+    out
+}
+
 /// `sweep.csv`.
 pub fn sweep_csv(param: SweepParam, points: &[SweepPoint]) -> String {
     let mut out = String::from(

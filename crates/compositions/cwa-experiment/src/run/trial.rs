@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
 /// A trial's result.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialResult {
     /// Which trial.
     pub planned: PlannedTrial,

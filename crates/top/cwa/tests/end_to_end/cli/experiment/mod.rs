@@ -2,5 +2,6 @@
 //! a person (`serve`), and fitted to its recordings (`fit`).
 
 mod fit;
+mod resume;
 mod run;
 mod serve;
