@@ -117,6 +117,30 @@ pub(crate) fn quantile(v: &mut [f64], q: f64) -> f64 {
 
 /// The driver: 50 Hz stick frames, each reply timed, by phase.
 pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64); PHASES]> {
+    let mut out: [(Vec<f64>, u64); PHASES] = Default::default();
+    drive_with(
+        a,
+        &|| phase.load(Ordering::Relaxed) == OVER,
+        &mut |rtt_ms, stale| {
+            let slot = &mut out[usize::from(phase.load(Ordering::Relaxed).min(OVER - 1))];
+            slot.0.push(rtt_ms);
+            if stale {
+                slot.1 += 1;
+            }
+        },
+    )?;
+    Ok(out)
+}
+
+/// The bench's driver: a link session sending a sealed frame every 20 ms
+/// (neutral for the first second, then a slow push forward) and reading
+/// each reply, until `over` says so; `on_reply` gets each round trip (ms)
+/// after the first 1.5 s, and whether the reply said `stale`.
+pub(crate) fn drive_with(
+    a: &Announced,
+    over: &dyn Fn() -> bool,
+    on_reply: &mut dyn FnMut(f64, bool),
+) -> Result<()> {
     // The joystick computer is a machine of its own: here, a thread with a
     // larger share of the cores than the flood's (when allowed).
     let _ = cwa_net::limits::set_thread_nice(-10);
@@ -126,7 +150,7 @@ pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64);
     let shaken = cwa_link::handshake::blocking_handshake(
         &token,
         cwa_link::Role::Drive,
-        Some("cwa bench flood".into()),
+        Some("cwa bench".into()),
         |l| w.write_all(l.as_bytes()),
         || {
             let mut l = String::new();
@@ -138,16 +162,9 @@ pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64);
     let Some(mut channel) = shaken.channel else {
         peer!("the bench's driver was not welcomed: {:?}", shaken.last);
     };
-    let mut out: [(Vec<f64>, u64); PHASES] = Default::default();
     let start = Instant::now();
     let mut seq = 0u64;
-    loop {
-        let p = phase.load(Ordering::Relaxed);
-        if p == OVER {
-            break;
-        }
-        // Neutral for the first second (the switch-on inhibit), then a
-        // slow push forward.
+    while !over() {
         let fx = if start.elapsed().as_secs_f64() < 1.0 {
             0.0
         } else {
@@ -167,11 +184,7 @@ pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64);
             .context("the driver's reply")?;
         let stale = reply.windows(17).any(|x| x == b"\"safety\":\"stale\"");
         if start.elapsed().as_secs_f64() > 1.5 {
-            let slot = &mut out[usize::from(p)];
-            slot.0.push(rtt_ms);
-            if stale {
-                slot.1 += 1;
-            }
+            on_reply(rtt_ms, stale);
         }
         seq += 1;
         let next = start + Duration::from_millis(20 * seq);
@@ -179,7 +192,7 @@ pub(crate) fn drive(a: &Announced, phase: &AtomicU8) -> Result<[(Vec<f64>, u64);
             std::thread::sleep(d);
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// `GET /state` with the token on a fresh connection every 100 ms: each

@@ -47,6 +47,7 @@ pub mod churn;
 pub mod flood;
 pub mod flood_tls;
 pub mod live_timing;
+pub mod soak;
 pub mod study_trials;
 pub mod tls_link;
 
@@ -55,6 +56,12 @@ use thiserror::Error;
 /// Why a benchmark could not run or measure.
 #[derive(Debug, Error)]
 pub enum BenchError {
+    /// A benchmark whose verdict failed (the soak: something grew).
+    #[error("{what}")]
+    Verdict {
+        /// What failed.
+        what: String,
+    },
     /// A command-line value out of range: names the flag.
     #[error("{flag} {message}")]
     Flag {
@@ -144,16 +151,46 @@ pub type Result<T> = std::result::Result<T, BenchError>;
 
 /// Runs `cwa bench WHAT`: `burn` (the loop benchmark's load processes),
 /// `experiment` (`trials` user-study trials), `flood` (over TLS with
-/// `tls`), or `loop`, `latency` and `all` ([`live_timing::bench`]);
-/// `seconds` defaults to 15 s for the flood and 60 s otherwise.
-pub fn run(what: &str, trials: u32, seconds: Option<f64>, frames: usize, tls: bool) -> Result<()> {
-    match what {
+/// `tls`), `soak` (`minutes`, [`soak::bench_soak`]), or `loop`, `latency`
+/// and `all` ([`live_timing::bench`]); `seconds` defaults to 15 s for the
+/// flood and 60 s otherwise.
+pub fn run(a: &BenchArgs) -> Result<()> {
+    let seconds = a.seconds;
+    match a.what.as_str() {
         "burn" => live_timing::burn(seconds.unwrap_or(60.0)),
-        "experiment" => study_trials::bench_experiment(trials),
-        "flood" if tls => flood_tls::bench_flood_tls(seconds.unwrap_or(15.0)),
+        "experiment" => study_trials::bench_experiment(a.trials),
+        "flood" if a.tls => flood_tls::bench_flood_tls(seconds.unwrap_or(15.0)),
         "flood" => flood::bench_flood(seconds.unwrap_or(15.0)),
-        _ => live_timing::bench(what, seconds.unwrap_or(60.0), frames),
+        "soak" => soak::bench_soak(a.minutes),
+        what => live_timing::bench(what, seconds.unwrap_or(60.0), a.frames),
     }
+}
+
+/// `cwa bench`'s arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// `loop`, `latency`, `all` (loop and latency), `experiment` (user-study trials),
+    /// `flood` (the driver's round trip while strangers flood `cwa serve`, then churn
+    /// connections; `--tls`: while strangers handshake TLS) or `soak` (a busy session for
+    /// `--minutes`, measured each minute for growth).
+    #[arg(default_value = "all")]
+    pub what: String,
+    /// Trials of the experiment benchmark.
+    #[arg(long, default_value_t = 1000)]
+    pub trials: u32,
+    /// Length of each loop round (default 60 s), or of each flood phase (default 15 s), s.
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Frames of each kind in the latency run.
+    #[arg(long, default_value_t = 10_000)]
+    pub frames: usize,
+    /// The flood over TLS (`cwa serve --remote`): 64 strangers handshaking continuously
+    /// while a TLS driver holds the link.
+    #[arg(long)]
+    pub tls: bool,
+    /// Length of the soak, minutes (1 to 1440).
+    #[arg(long, default_value_t = 3.0)]
+    pub minutes: f64,
 }
 
 /// Names the step that failed, on a `Result` or an `Option`.

@@ -47,6 +47,27 @@ const LAB: &str = include_str!("../../../../examples/scenarios/08_obstacle_befor
 /// Runs the lab scenario's cycle in a live loop at 1 kHz over `base` and
 /// `sensors` for `cycles` cycles, with a driver that pushes neutral, then
 /// forward (fresh for the whole run); returns what it did and its records.
+/// A driver that starts at neutral and, after 30 ms, pushes forward
+/// (8 N) every 2 ms until the loop stops.
+fn push_forward(shared: &Arc<Shared>) -> std::thread::JoinHandle<()> {
+    let now = cwa_runtime::live::monotonic_ns();
+    write_stick(
+        &shared.input,
+        cwa_control::StickInput::new(0.0, 0.0),
+        now,
+        1,
+    );
+    let shared = shared.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        while !shared.stop.load(Ordering::Relaxed) {
+            let t = cwa_runtime::live::monotonic_ns();
+            write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+    })
+}
+
 fn drive_lab<B: cwa_runtime::Base, S: cwa_runtime::Sensors>(
     base: B,
     sensors: S,
@@ -84,24 +105,7 @@ fn drive_lab<B: cwa_runtime::Base, S: cwa_runtime::Sensors>(
         Some(rec_tx),
     )
     .unwrap();
-    let now = cwa_runtime::live::monotonic_ns();
-    write_stick(
-        &shared.input,
-        cwa_control::StickInput::new(0.0, 0.0),
-        now,
-        1,
-    );
-    let feeder = {
-        let shared = shared.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(30));
-            while !shared.stop.load(Ordering::Relaxed) {
-                let t = cwa_runtime::live::monotonic_ns();
-                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
-                std::thread::sleep(std::time::Duration::from_millis(2));
-            }
-        })
-    };
+    let feeder = push_forward(&shared);
     let out = lp.run();
     shared.stop.store(true, Ordering::Relaxed);
     feeder.join().unwrap();
@@ -284,24 +288,7 @@ fn a_changed_command_in_a_whole_recording_is_found_with_its_cycle() {
         max_cycles: Some(400),
     };
     let lp = cwa_sim::live::sim_loop(&sc, config, shared.clone(), rx, Some(rec_tx)).unwrap();
-    let now = cwa_runtime::live::monotonic_ns();
-    write_stick(
-        &shared.input,
-        cwa_control::StickInput::new(0.0, 0.0),
-        now,
-        1,
-    );
-    let feeder = {
-        let shared = shared.clone();
-        std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(30));
-            while !shared.stop.load(Ordering::Relaxed) {
-                let t = cwa_runtime::live::monotonic_ns();
-                write_stick(&shared.input, cwa_control::StickInput::new(8.0, 0.0), t, 1);
-                std::thread::sleep(std::time::Duration::from_millis(2));
-            }
-        })
-    };
+    let feeder = push_forward(&shared);
     let _ = lp.run();
     shared.stop.store(true, Ordering::Relaxed);
     feeder.join().unwrap();

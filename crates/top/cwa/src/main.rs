@@ -53,27 +53,8 @@ enum Command {
     /// Measure the live system's timing, each figure beside its floor in
     /// the same run: the loop's period jitter at 100 Hz and 1 kHz beside a
     /// bare loop (idle, then both cores loaded), and the link's latency
-    /// over loopback beside a bare TCP echo.
-    Bench {
-        /// `loop`, `latency`, `all` (loop and latency), `experiment` (user-study trials) or
-        /// `flood` (the driver's round trip while strangers flood `cwa serve`, then churn
-        /// connections; `--tls`: while strangers handshake TLS).
-        #[arg(default_value = "all")]
-        what: String,
-        /// Trials of the experiment benchmark.
-        #[arg(long, default_value_t = 1000)]
-        trials: u32,
-        /// Length of each loop round (default 60 s), or of each flood phase (default 15 s), s.
-        #[arg(long)]
-        seconds: Option<f64>,
-        /// Frames of each kind in the latency run.
-        #[arg(long, default_value_t = 10_000)]
-        frames: usize,
-        /// The flood over TLS (`cwa serve --remote`): 64 strangers handshaking continuously
-        /// while a TLS driver holds the link.
-        #[arg(long)]
-        tls: bool,
-    },
+    /// over loopback beside a bare TCP echo; a soak of a busy session.
+    Bench(cwa_bench::BenchArgs),
     /// Run a recorded session's inputs through the same cycle on the simulated chair and compare
     /// every command bit for bit: prints `bit-identical (N cycles)` and exits 0, or the first cycle
     /// that differs, with both values, and exits 1.
@@ -308,13 +289,7 @@ fn main_result() -> Result<()> {
         }
         Some(Command::Demo { out }) => demo(&out),
         Some(Command::Serve(o)) => Ok(cwa_session::serve(&o)?),
-        Some(Command::Bench {
-            what,
-            trials,
-            seconds,
-            frames,
-            tls,
-        }) => Ok(cwa_bench::run(&what, trials, seconds, frames, tls)?),
+        Some(Command::Bench(a)) => Ok(cwa_bench::run(&a)?),
         Some(Command::Replay { file, out }) => replay(&file, out.as_deref()),
         Some(Command::Recording {
             what: RecordingCommand::Recover { input, out },

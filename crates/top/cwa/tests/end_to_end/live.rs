@@ -124,6 +124,7 @@ fn dist(a: &LiveState, b: &LiveState) -> f64 {
 
 #[test]
 fn stale_input_stops_the_chair_within_the_bound() {
+    let pauses = crate::support::pauses::Pauses::watch();
     let srv = Server::start(CORRIDOR);
     let (mut c, welcome) = connect(&srv.addr, "drive");
     assert!(welcome.contains("\"type\":\"welcome\""), "{welcome}");
@@ -140,10 +141,18 @@ fn stale_input_stops_the_chair_within_the_bound() {
     let a = 0.5; // the chair preset's deceleration
     let bound = v * STALE_MS / 1e3 + v * v / (2.0 * a) + v / RATE_HZ;
     let d = dist(&at_last, &rest);
-    // The frame in flight and the state read add at most one more cycle.
+    // The frame in flight and the state read add at most one more cycle;
+    // a pause of the machine (docs/CI.md) between the last frame and the
+    // stop adds what the chair drove while the test could not look.
+    let paused_s: f64 = pauses
+        .seen()
+        .iter()
+        .map(|(from, to)| to.duration_since(*from).as_secs_f64())
+        .sum();
     assert!(
-        d <= bound + v / RATE_HZ + 0.01,
-        "stopped in {d} m, bound {bound} m"
+        d <= bound + v / RATE_HZ + 0.01 + v * paused_s,
+        "stopped in {d} m, bound {bound} m ({})",
+        pauses.summary()
     );
     assert!(d >= v * v / (2.0 * a) * 0.8, "it slowed, not braked: {d} m");
     // Held at rest.

@@ -99,19 +99,13 @@ fn running_out_of_descriptors_is_backed_off_not_spun() {
     let child = Command::new("prlimit")
         .args(["--nofile=64:64", "--"])
         .arg(env!("CARGO_BIN_EXE_cwa"))
-        .args([
-            "serve",
-            "--link",
+        .args(support::serve_args(
             "127.0.0.1:0",
-            "--http",
-            "127.0.0.1:0",
-            "--duration-s",
-            "60",
-            "--max-link-clients",
-            "200",
-            "--record",
-        ])
-        .arg(dir.join("rec"))
+            60.0,
+            &dir,
+            &dir.join("rec"),
+        ))
+        .args(["--max-link-clients", "200"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()

@@ -125,25 +125,28 @@ pub fn serve_with(dir: &Path, seconds: f64, extra: &[&str]) -> Served {
 /// [`serve_with`] with the GUI at `http` (`HOST:PORT`).
 pub fn serve_at(dir: &Path, seconds: f64, http: &str, extra: &[&str]) -> Served {
     let child = cwa()
-        .args([
-            "serve",
-            "--link",
-            "127.0.0.1:0",
-            "--http",
-            http,
-            "--duration-s",
-            &seconds.to_string(),
-            "--paths",
-        ])
-        .arg(dir.join("paths"))
-        .arg("--record")
-        .arg(dir.join("rec"))
+        .args(serve_args(http, seconds, dir, &dir.join("rec")))
         .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
     announced(child)
+}
+
+/// `serve` and its flags for a test: the link on a random loopback
+/// port, the GUI at `http`, `--duration-s seconds`, its paths in
+/// `dir/paths` and its recording in `rec`; for a server started under
+/// another program (`prlimit`, `unshare`).
+pub fn serve_args(http: &str, seconds: f64, dir: &Path, rec: &Path) -> Vec<std::ffi::OsString> {
+    let mut a: Vec<std::ffi::OsString> = ["serve", "--link", "127.0.0.1:0", "--http", http]
+        .iter()
+        .map(Into::into)
+        .collect();
+    a.extend(["--duration-s".into(), seconds.to_string().into()]);
+    a.extend(["--paths".into(), dir.join("paths").into_os_string()]);
+    a.extend(["--record".into(), rec.as_os_str().to_owned()]);
+    a
 }
 
 /// A spawned `cwa serve` (its stdout piped) once it has announced its
