@@ -83,6 +83,9 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Complete the unfinished sweep in --out (killed, or stopped by Ctrl-C) to the same points.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// `cwa experiment run`.
@@ -140,6 +143,16 @@ pub(crate) fn progress_bar(total: u64, what: &str) -> ProgressBar {
     bar
 }
 
+/// Set by SIGINT or SIGTERM: a run stops between two chunks, its
+/// progress kept.
+fn stop_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(s, stop.clone())?;
+    }
+    Ok(stop)
+}
+
 fn run(a: &RunArgs) -> Result<()> {
     let mut protocol = Protocol::load(&a.protocol)?;
     let fitted = match &a.population {
@@ -163,10 +176,7 @@ fn run(a: &RunArgs) -> Result<()> {
     let total = shard.range(plan(&protocol, subjects).len()).len() as u64;
     let bar = progress_bar(total, &protocol.file.name);
     let started = std::time::Instant::now();
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(s, stop.clone())?;
-    }
+    let stop = stop_flag()?;
     let keep = cwa_experiment::run::runner::KeepOptions {
         resume: a.resume,
         stop: Some(&stop),
@@ -219,18 +229,23 @@ fn analyze(dir: &std::path::Path, against_thesis: bool) -> Result<()> {
 }
 
 fn sweep(a: &SweepArgs) -> Result<()> {
-    use cwa_experiment::run::sweep::{draw_sweep, sweep, sweep_csv, SweepParam};
+    use cwa_experiment::run::sweep::{draw_sweep, sweep_csv, sweep_kept, SweepParam};
     let protocol = Protocol::load(&a.protocol)?;
     let param = SweepParam::parse(&a.param)?;
     let subjects = a.subjects.unwrap_or(protocol.file.subjects);
     let total = plan(&protocol, subjects).len() as u64 * a.values.len() as u64;
     let bar = progress_bar(total, &format!("{} sweep", param.name()));
-    let points = pool(a.jobs)?.install(|| {
-        sweep(&protocol, param, &a.values, subjects, a.seed, &|| {
-            bar.inc(1)
-        })
-    })?;
+    let stop = stop_flag()?;
+    let keep = cwa_experiment::run::runner::KeepOptions {
+        resume: a.resume,
+        stop: Some(&stop),
+    };
+    let tick = || bar.inc(1);
+    let kept = Some((a.out.as_path(), &keep));
+    let points = pool(a.jobs)?
+        .install(|| sweep_kept(&protocol, param, &a.values, subjects, a.seed, &tick, kept));
     bar.finish_and_clear();
+    let points = points?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("--out {}", a.out.display()))?;
     cwa_scenario::files::write_atomic(
         &a.out.join("sweep.csv"),

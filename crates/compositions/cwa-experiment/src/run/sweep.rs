@@ -77,6 +77,27 @@ pub fn sweep(
     seed: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepPoint>, ExperimentError> {
+    sweep_kept(protocol, param, values, subjects, seed, progress, None)
+}
+
+/// The folder a sweep keeps its progress in, inside its `--out`.
+pub const SWEEP_RESUME_DIR: &str = ".resume-sweep";
+
+/// [`sweep`], its progress kept in `out/.resume-sweep/value-K/` (each
+/// value's run kept trial by trial, [`crate::run::checkpoint`]) when
+/// `kept` names `out` and how to keep it: a sweep killed or stopped at any
+/// moment is completed by `--resume` to the same points; a stopped one
+/// ends with [`ExperimentError::Interrupted`], counting the trials of
+/// every value. The progress goes once every value is done.
+pub fn sweep_kept(
+    protocol: &Protocol,
+    param: SweepParam,
+    values: &[f64],
+    subjects: u32,
+    seed: u64,
+    progress: &(dyn Fn() + Sync),
+    kept: Option<(&std::path::Path, &crate::run::runner::KeepOptions<'_>)>,
+) -> Result<Vec<SweepPoint>, ExperimentError> {
     if values.is_empty() || values.len() > 200 {
         return Err(ExperimentError::Parameter {
             name: "--values".into(),
@@ -84,7 +105,8 @@ pub fn sweep(
         });
     }
     let mut out = Vec::new();
-    for &value in values {
+    let per_value = crate::run::runner::plan(protocol, subjects).len();
+    for (k, &value) in values.iter().enumerate() {
         let mut params = protocol.scenario.params();
         match param {
             SweepParam::Beta => params.elastic.beta = value,
@@ -94,17 +116,44 @@ pub fn sweep(
             name: "--values".into(),
             message: format!("{} = {value}: {}: {}", param.name(), e.field, e.message),
         })?;
-        let run = run_protocol(
-            protocol,
-            &RunOptions {
-                subjects,
-                seed,
-                params: Some(params),
-                trace_every: crate::run::runner::TRACE_EVERY,
-            },
-            None,
-            progress,
-        )?;
+        let opts = RunOptions {
+            subjects,
+            seed,
+            params: Some(params),
+            trace_every: crate::run::runner::TRACE_EVERY,
+        };
+        let run = match kept {
+            None => run_protocol(protocol, &opts, None, progress)?,
+            Some((dir, keep)) => {
+                let id = format!(
+                    "sweep of {}: value {k} = {value}, {subjects} subjects, seed {seed}, protocol {}\n",
+                    param.name(),
+                    protocol.file.name
+                );
+                let at = dir.join(SWEEP_RESUME_DIR).join(format!("value-{k}"));
+                let checkpoint =
+                    crate::run::checkpoint::Checkpoint::open(&at, &id, keep.resume, per_value)?;
+                let ctl = crate::run::runner::Control {
+                    checkpoint: Some(&checkpoint),
+                    stop: keep.stop,
+                };
+                crate::run::runner::run_part_kept(
+                    protocol,
+                    &opts,
+                    crate::run::runner::Shard::WHOLE,
+                    None,
+                    progress,
+                    &ctl,
+                )
+                .map_err(|e| match e {
+                    ExperimentError::Interrupted { done, .. } => ExperimentError::Interrupted {
+                        done: k * per_value + done,
+                        total: values.len() * per_value,
+                    },
+                    e => e,
+                })?
+            }
+        };
         for (i, c) in protocol.conditions().iter().enumerate() {
             let t: Vec<_> = run
                 .trials
@@ -129,6 +178,9 @@ pub fn sweep(
                 }),
             });
         }
+    }
+    if let Some((dir, _)) = kept {
+        let _ = std::fs::remove_dir_all(dir.join(SWEEP_RESUME_DIR));
     }
     Ok(out)
 }

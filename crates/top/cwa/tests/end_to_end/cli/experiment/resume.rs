@@ -127,3 +127,51 @@ fn a_killed_or_interrupted_run_resumes_to_the_same_bytes() {
     assert!(done.contains("60 trials of 3 subjects"), "{done}");
     same_files(&whole, &out);
 }
+
+/// A sweep (two values of β) killed with SIGKILL part-way through its
+/// first value is completed by `--resume` to the uninterrupted sweep's
+/// `sweep.csv`, and its progress is gone.
+#[test]
+fn a_killed_sweep_resumes_to_the_same_points() {
+    let dir = temp_dir("sweep-resume");
+    let sweep = |out: &Path, resume: bool| {
+        let mut c = cwa();
+        c.args(["experiment", "sweep"])
+            .arg(repo().join("examples/protocols/case2-obstacle.toml"))
+            .args([
+                "--param",
+                "beta",
+                "--values",
+                "0.2,0.6",
+                "--subjects",
+                "2",
+                "--seed",
+                "3",
+                "--jobs",
+                "1",
+                "--out",
+            ])
+            .arg(out);
+        if resume {
+            c.arg("--resume");
+        }
+        c
+    };
+    let (whole, out) = (dir.join("whole"), dir.join("out"));
+    sweep(&whole, false).ok();
+    let first = out.join(".resume-sweep/value-0");
+    let mut child = sweep(&out, false)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    when_kept(&mut child, &first, 12);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    sweep(&out, true).ok();
+    assert_eq!(
+        std::fs::read_to_string(whole.join("sweep.csv")).unwrap(),
+        std::fs::read_to_string(out.join("sweep.csv")).unwrap()
+    );
+    assert!(!out.join(".resume-sweep").exists(), "the progress is gone");
+}
