@@ -11,8 +11,10 @@
 //! `/state`), the driver's round-trip p99 over the minute, and the
 //! recording's size.
 //!
-//! The verdict (no growth): the descriptors and the threads the same at
-//! every minute from the second on; and, for a run of 10 minutes or more,
+//! The descriptors and threads of a minute are the least of ten looks over
+//! a second (a request in flight holds one for a moment). The verdict (no
+//! growth): no minute from the second on holds more descriptors or
+//! threads than the second; and, for a run of 10 minutes or more,
 //! the resident memory's slope after the first two minutes (a least-
 //! squares line) under [`RSS_SLOPE_MB_PER_H`]. A failed verdict is an
 //! error (exit 1).
@@ -262,10 +264,19 @@ fn measure(a: &Announced, pid: u32, rtts: &mut [f64]) -> Minute {
         .and_then(|t| t.split([',', '}']).next())
         .and_then(|t| t.parse().ok())
         .unwrap_or(f64::NAN);
+    // A request in flight holds a descriptor (and a planning job a
+    // thread) for a moment: the least of ten looks over a second is what
+    // the server keeps; a leak stays in it.
+    let (mut fds, mut threads) = (usize::MAX, usize::MAX);
+    for _ in 0..10 {
+        fds = fds.min(std::fs::read_dir(format!("/proc/{pid}/fd")).map_or(0, Iterator::count));
+        threads = threads.min(status_field(pid, "Threads:").unwrap_or(0.0) as usize);
+        std::thread::sleep(Duration::from_millis(100));
+    }
     Minute {
         rss_mb: status_field(pid, "VmRSS:").unwrap_or(f64::NAN) / 1024.0,
-        fds: std::fs::read_dir(format!("/proc/{pid}/fd")).map_or(0, Iterator::count),
-        threads: status_field(pid, "Threads:").unwrap_or(f64::NAN) as usize,
+        fds,
+        threads,
         loop_p99_us,
         link_p99_ms: if rtts.is_empty() {
             f64::NAN
@@ -292,11 +303,12 @@ fn recording_bytes(pid: u32) -> u64 {
 /// The verdict on the minutes (see the module docs).
 fn verdict(rows: &[Minute]) -> Result<()> {
     let settled = rows.get(1..).unwrap_or_default();
-    let same = |f: fn(&Minute) -> usize| settled.windows(2).all(|w| f(&w[0]) == f(&w[1]));
-    let fds_ok = same(|m| m.fds);
-    let threads_ok = same(|m| m.threads);
+    let kept =
+        |f: fn(&Minute) -> usize| settled.iter().all(|m| f(m) <= settled.first().map_or(0, f));
+    let fds_ok = kept(|m| m.fds);
+    let threads_ok = kept(|m| m.threads);
     say!(
-        "descriptors constant from minute 2: {}; threads constant from minute 2: {}",
+        "descriptors no more than at minute 2 ever after: {}; threads no more than at minute 2: {}",
         crate::flood::met(fds_ok),
         crate::flood::met(threads_ok)
     );
@@ -350,7 +362,7 @@ mod tests {
     }
 
     #[test]
-    fn a_descriptor_or_thread_gained_after_the_first_minute_fails_the_verdict() {
+    fn a_descriptor_or_thread_gained_after_the_second_minute_fails_the_verdict() {
         let flat: Vec<Minute> = (0..4).map(|_| minute(90.0, 30, 6)).collect();
         assert!(verdict(&flat).is_ok());
         // The first minute may differ (the server settling in).
@@ -360,9 +372,13 @@ mod tests {
         let mut leak = flat.clone();
         leak[3].fds = 31;
         assert!(verdict(&leak).is_err());
-        let mut threads = flat;
+        let mut threads = flat.clone();
         threads[2].threads = 7;
         assert!(verdict(&threads).is_err());
+        // One fewer later (a connection closed) is no growth.
+        let mut fewer = flat;
+        fewer[3].fds = 29;
+        assert!(verdict(&fewer).is_ok());
         // Ten minutes or more: the memory's slope is judged too.
         let growing: Vec<Minute> = (0..12)
             .map(|m| minute(90.0 + 0.1 * f64::from(m), 30, 6))
