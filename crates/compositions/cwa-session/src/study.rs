@@ -146,6 +146,37 @@ pub fn serve_experiment(a: &StudyArgs) -> Result<(), SessionError> {
     Ok(())
 }
 
+/// An earlier session of trial `k` that was interrupted (the process
+/// killed, the disk full) left its recording unfinished at `recording`: a
+/// finished copy is made beside it, `session.recovered-N.mcap` (`cwa
+/// recording recover`), noted in the study's manifest when the trial is
+/// filed (`recovered_sessions`), and said; the unfinished file itself is
+/// kept as the session starts (`session.earlier-N.mcap`). The trial is run
+/// again.
+fn recover_interrupted(recording: &std::path::Path, k: usize) -> Result<(), SessionError> {
+    use cwa_sim::recording::{ending_of, recover, Ending};
+    if !recording.exists() || !matches!(ending_of(recording)?, Ending::Unfinished { .. }) {
+        return Ok(());
+    }
+    let dir = recording.parent().unwrap_or(std::path::Path::new("."));
+    let copy = (1..10_000)
+        .map(|n| dir.join(format!("session.recovered-{n}.mcap")))
+        .find(|p| !p.exists())
+        .ok_or_else(|| {
+            SessionError::flag(
+                "--out",
+                format!("{} holds 10 000 recovered recordings", dir.display()),
+            )
+        })?;
+    let r = recover(recording, &copy)?;
+    say(format_args!(
+        "trial {}: an earlier session of it was interrupted; its recording ({r}) is kept finished as {}; the trial runs again",
+        k + 1,
+        copy.display()
+    ));
+    Ok(())
+}
+
 impl Study<'_> {
     /// Runs, measures and files trial `k` of the plan; `false` when a
     /// signal stopped it (nothing filed).
@@ -184,6 +215,7 @@ impl Study<'_> {
             make_loop: None,
             external_base: false,
         };
+        recover_interrupted(&session_dir.join("session.mcap"), k)?;
         let end = run_session(&options, session, &self.trust)?;
         let recording = session_dir.join("session.mcap");
         if end == SessionEnd::Signal {

@@ -27,6 +27,34 @@ pub struct PeopleManifest<'a> {
     pub subject_numbers: Vec<u32>,
     /// No seed: people drove (0, as the virtual studies' field).
     pub seed: u64,
+    /// The recordings of interrupted sessions (the process killed, the
+    /// disk full), each a finished copy made by `cwa recording recover`
+    /// (`sessions/…/session.recovered-N.mcap`); each of those trials was
+    /// run again, and its filed row is the run that ended.
+    pub recovered_sessions: Vec<String>,
+}
+
+/// The recovered recordings under `dir/sessions/`, as paths relative to
+/// `dir`, sorted.
+fn recovered_sessions(dir: &Path) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(dir.join("sessions"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .flat_map(|trial| {
+            let name = trial.file_name().to_string_lossy().into_owned();
+            std::fs::read_dir(trial.path())
+                .into_iter()
+                .flatten()
+                .flatten()
+                .map(|f| f.file_name().to_string_lossy().into_owned())
+                .filter(|f| f.starts_with("session.recovered-") && f.ends_with(".mcap"))
+                .map(move |f| format!("sessions/{name}/{f}"))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    out.sort();
+    out
 }
 
 /// The trials already filed in `dir/trials.csv` (other subjects, earlier
@@ -69,6 +97,7 @@ pub fn write_filed(
         subjects: subjects.len(),
         subject_numbers: subjects,
         seed: 0,
+        recovered_sessions: recovered_sessions(dir),
     };
     let text = serde_json::to_string_pretty(&manifest)
         .map_err(crate::error::encode_err("manifest.json"))?;

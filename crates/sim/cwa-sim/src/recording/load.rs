@@ -112,6 +112,13 @@ fn number(info: &BTreeMap<String, String>, key: &str, file: &Path) -> Result<f64
         .map_err(|_| bad(format!("cwa-session: {key} is not a number")))
 }
 
+/// How the recording `file` ends: finished, or where an unfinished one
+/// (a session killed, a disk that filled) ends. A damaged file, or one
+/// that is not a CWA recording, is an error naming it.
+pub fn ending_of(file: &Path) -> Result<Ending, SimError> {
+    Ok(open_recording(file)?.ending)
+}
+
 /// Reads `file` ([`open_recording`]) into the session's scenario and
 /// cycles.
 pub(crate) fn load(file: &Path) -> Result<Loaded, SimError> {

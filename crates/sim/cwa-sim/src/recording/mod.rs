@@ -29,7 +29,7 @@ mod recover;
 mod replay;
 
 pub use integrity::Ending;
-pub use load::{recorded_timing, recorded_trail, CycleTiming};
+pub use load::{ending_of, recorded_timing, recorded_trail, CycleTiming};
 pub use recover::{recover, Recovered};
 pub use replay::{replay, replay_into, replay_rows, ReplayOutcome};
 

@@ -15,6 +15,11 @@ fn experiment_serve_files_a_persons_trials() {
         format!("127.0.0.1:{}", free_port()),
     );
     let out = dir.join("study");
+    // An earlier session of the first trial was killed: its recording,
+    // unfinished, is in the trial's folder.
+    let interrupted = out.join("sessions/s004-Ty1-t01");
+    std::fs::create_dir_all(&interrupted).unwrap();
+    std::fs::copy(killed_recording(&dir), interrupted.join("session.mcap")).unwrap();
     let mut serve = cwa()
         .args(["experiment", "serve"])
         .arg(&protocol)
@@ -75,7 +80,40 @@ fn experiment_serve_files_a_persons_trials() {
         "{said:#?}"
     );
     subject_4s_two_trials_are_filed(&out);
+    // The interrupted session: said, kept as it was, a finished copy
+    // made, and the copy noted in the manifest.
+    assert!(
+        said.iter()
+            .any(|l| l.starts_with("trial 1: an earlier session of it was interrupted")),
+        "{said:#?}"
+    );
+    assert!(interrupted.join("session.earlier-1.mcap").is_file());
+    let copy = interrupted.join("session.recovered-1.mcap");
+    let replayed = cwa().arg("replay").arg(&copy).ok();
+    assert!(
+        replayed.contains("bit-identical") && !replayed.contains("unfinished"),
+        "{replayed}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(
+        manifest["recovered_sessions"],
+        serde_json::json!(["sessions/s004-Ty1-t01/session.recovered-1.mcap"])
+    );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The recording of a `cwa serve` killed with SIGKILL two seconds in
+/// (unfinished): its path.
+fn killed_recording(dir: &Path) -> PathBuf {
+    let killed = dir.join("killed");
+    let mut served = support::serve_for(&killed, 30.0);
+    served.wait_state(10.0, "two seconds of cycles", |s| {
+        s["t_s"].as_f64().unwrap_or(0.0) >= 2.0
+    });
+    served.proc.0.kill().unwrap();
+    served.proc.0.wait().unwrap();
+    killed.join("rec/session.mcap")
 }
 
 /// Case 1 (the wall) with one trial a condition, its scenarios named from
