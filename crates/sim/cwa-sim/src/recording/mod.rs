@@ -18,7 +18,7 @@
 //! (its records, its CRC) and hands it to the OS at least every
 //! [`FLUSH_EVERY`], asks the OS to put it on the disk (`fdatasync`) at
 //! least every [`SYNC_EVERY`], and at a clean end adds the summary and
-//! index and syncs. Every reader checks the file first ([`integrity`]):
+//! index and syncs. Every reader checks the file first (`integrity`):
 //! an unfinished file is read up to its last whole chunk and said to be
 //! unfinished ([`Ending::Unfinished`]); damage anywhere is refused.
 
