@@ -16,8 +16,10 @@
 //! growth): no minute from the second on holds more descriptors or
 //! threads than the second; and, for a run of 10 minutes or more,
 //! the resident memory's slope after the first two minutes (a least-
-//! squares line) under [`RSS_SLOPE_MB_PER_H`]. A failed verdict is an
-//! error (exit 1).
+//! squares line), beyond what the recording's index grows by
+//! ([`index_mb_per_h`]: the MCAP writer keeps each chunk's index entry
+//! for the summary it writes at the end), under [`RSS_SLOPE_MB_PER_H`].
+//! A failed verdict is an error (exit 1).
 
 use crate::flood::{drive_with, quantile, read_announcements, with_serve, Announced};
 use crate::Result;
@@ -27,8 +29,24 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// The largest resident-memory slope of a run without a leak, MB/h.
+/// The largest resident-memory slope of a run without a leak, MB/h, over
+/// what the recording's own index takes ([`index_mb_per_h`]).
 pub const RSS_SLOPE_MB_PER_H: f64 = 1.0;
+
+/// What the recorder keeps in memory for each chunk, bytes: the MCAP
+/// writer holds every chunk's index entry (seven offsets, a map of the
+/// channels' message-index offsets, the compression's name) until it
+/// writes the summary at the end, about 104 bytes in its list and a
+/// map node of about 150 on the heap, rounded up for the list's spare
+/// capacity.
+pub const INDEX_BYTES_PER_CHUNK: f64 = 350.0;
+
+/// The recording's index growth the verdict allows for, MB/h: a chunk
+/// every [`cwa_sim::recording::FLUSH_EVERY`], [`INDEX_BYTES_PER_CHUNK`]
+/// each (2.5 MB/h at 0.5 s; a day's session holds some 60 MB of it).
+pub fn index_mb_per_h() -> f64 {
+    INDEX_BYTES_PER_CHUNK * 3600.0 / cwa_sim::recording::FLUSH_EVERY.as_secs_f64() / 1e6
+}
 
 const WARD: &str = include_str!("../../../../examples/scenarios/10_ward_map.toml");
 const WARD_PATH: &str = include_str!("../../../../examples/paths/ward-door.toml");
@@ -316,9 +334,11 @@ fn verdict(rows: &[Minute]) -> Result<()> {
     if rows.len() >= 10 {
         let rss: Vec<f64> = rows[2..].iter().map(|m| m.rss_mb).collect();
         let slope = slope_mb_per_h(&rss);
-        let rss_ok = slope < RSS_SLOPE_MB_PER_H;
+        let index = index_mb_per_h();
+        let rss_ok = slope - index < RSS_SLOPE_MB_PER_H;
         say!(
-            "RSS slope after minute 2: {slope:+.2} MB/h (goal < {RSS_SLOPE_MB_PER_H} MB/h): {}",
+            "RSS slope after minute 2: {slope:+.2} MB/h, {:+.2} MB/h beyond the recording's index ({index:.2} MB/h; goal < {RSS_SLOPE_MB_PER_H} MB/h): {}",
+            slope - index,
             crate::flood::met(rss_ok)
         );
         ok &= rss_ok;
