@@ -12,7 +12,7 @@
 //! recording's size.
 //!
 //! The descriptors and threads of a minute are the least of ten looks over
-//! a second (a request in flight holds one for a moment). The verdict (no
+//! five seconds (a request in flight holds one for a moment). The verdict (no
 //! growth): no minute from the second on holds more descriptors or
 //! threads than the second; and, for a run of 10 minutes or more,
 //! the resident memory's slope after the first two minutes (a least-
@@ -283,13 +283,13 @@ fn measure(a: &Announced, pid: u32, rtts: &mut [f64]) -> Minute {
         .and_then(|t| t.parse().ok())
         .unwrap_or(f64::NAN);
     // A request in flight holds a descriptor (and a planning job a
-    // thread) for a moment: the least of ten looks over a second is what
-    // the server keeps; a leak stays in it.
+    // thread) for a moment: the least of ten looks over five seconds is
+    // what the server keeps; a leak stays in it.
     let (mut fds, mut threads) = (usize::MAX, usize::MAX);
     for _ in 0..10 {
         fds = fds.min(std::fs::read_dir(format!("/proc/{pid}/fd")).map_or(0, Iterator::count));
         threads = threads.min(status_field(pid, "Threads:").unwrap_or(0.0) as usize);
-        std::thread::sleep(Duration::from_millis(100));
+        std::thread::sleep(Duration::from_millis(500));
     }
     Minute {
         rss_mb: status_field(pid, "VmRSS:").unwrap_or(f64::NAN) / 1024.0,
