@@ -67,8 +67,12 @@ fn a_squatter_on_either_loopback_refuses_the_start_by_name() {
     for link in [format!("127.0.0.1:{p}"), format!("localhost:{p}")] {
         let (ok, err) = serve_exits(&dir, &link, "127.0.0.1:0");
         assert!(!ok, "started beside a squatter on [::1]:{p}: {err}");
+        // The squatter's [::1]:p, named; or 127.0.0.1:p, should another
+        // program (a test running beside this one) hold that at the
+        // moment: a refusal by name too.
         assert!(
-            err.contains(&format!("--link [::1]:{p} is held by another program")),
+            err.contains(&format!("--link [::1]:{p} is held by another program"))
+                || err.contains(&format!("--link 127.0.0.1:{p} is held by another program")),
             "--link {link}: {err}"
         );
         assert!(!dir.join("rec").exists(), "recorded before refusing");
